@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs what the bench needs and is missing: Debian packages with apt-get (one
+# `apt-get update` first, only when something is missing) and the page's and tests'
+# npm packages with `npm ci` from the committed lock file. Safe to run again: when
+# everything is present it only checks and exits.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+debs=(
+  build-essential pkg-config
+  libserialport-dev libmicrohttpd-dev libsqlite3-dev sqlite3 libjansson-dev
+  simavr libsimavr-dev libelf-dev gcc-avr avr-libc binutils-avr avrdude
+  clang libclang-rt-14-dev
+  nodejs npm chromium wrk socat
+)
+
+missing=()
+for p in "${debs[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    # nodejs/npm may come from outside Debian on this machine; accept them on PATH.
+    case "$p" in
+      nodejs) command -v node >/dev/null && continue ;;
+      npm) command -v npm >/dev/null && continue ;;
+    esac
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]})); then
+  echo "deps: installing ${missing[*]}" >&2
+  if [ "$(id -u)" != 0 ]; then SUDO=sudo; else SUDO=; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
+fi
+
+# npm ci only when node_modules is missing or older than the lock file.
+if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+  echo "deps: npm ci" >&2
+  npm ci --no-audit --no-fund --loglevel=error >&2
+fi
