@@ -1,0 +1,64 @@
+/* link_internal.h — what the link backends share, private to server/link*.c.
+ *
+ * link.c owns the object, errors, counters and the corruption hook; each backend
+ * supplies open and the raw byte moves. Serial, pty and tcp are all file descriptors
+ * and share link_fd_ops (poll + read/write with the errno mapped to a link error);
+ * the pipe has its own. */
+#ifndef HILBENCH_LINK_INTERNAL_H
+#define HILBENCH_LINK_INTERNAL_H
+
+#include <pthread.h>
+#include <stdatomic.h>
+
+#include "link.h"
+
+struct sp_port;
+struct link_pipe_end;
+
+typedef struct link_ops {
+    /* Wait up to timeout_ms for bytes; > 0 count, 0 none, -1 error (set on l). */
+    ssize_t (*read_some)(link_t *l, void *buf, size_t cap, int timeout_ms);
+    /* Move some bytes, waiting up to timeout_ms for room; > 0 count, 0 no room in
+     * time, -1 error (set on l). */
+    ssize_t (*write_some)(link_t *l, const void *buf, size_t len, int timeout_ms);
+    void (*close)(link_t *l); /* release the device; the link object stays */
+} link_ops_t;
+
+struct link {
+    link_kind_t kind;
+    link_spec_t spec;
+    char spec_text[300];
+    const link_ops_t *ops;
+    int fd;                      /* device or socket; the pipe's eventfd */
+    struct sp_port *sp;          /* serial via libserialport, else NULL */
+    struct link_pipe_end *pipe;  /* pipe, else NULL */
+
+    pthread_mutex_t err_lock;
+    link_error_t err;
+
+    _Atomic double corrupt_rate;
+    uint64_t rng_read, rng_write; /* one generator per direction: no shared state */
+    atomic_uint_fast64_t bytes_read, bytes_written, bytes_corrupted;
+};
+
+extern const link_ops_t link_fd_ops;
+
+/* Record an error on l (or only in *out when l is NULL); printf-style message. */
+void link_set_error(link_t *l, link_error_t *out, link_err_t kind, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+/* Map an errno from opening a device to an error kind. */
+link_err_t link_errno_open_kind(int e);
+
+/* Allocate a link with its common parts; fd = -1. */
+link_t *link_alloc(link_kind_t kind, const char *spec_text);
+
+/* Backends: open into l (l->spec already set). 0, or -1 with *err filled. */
+int link_serial_open(link_t *l, link_error_t *err);
+int link_tcp_open(link_t *l, int connect_timeout_ms, link_error_t *err);
+
+/* Milliseconds left until deadline_ns (CLOCK_MONOTONIC); -1 passes through "forever". */
+int64_t link_now_ns(void);
+int link_ms_left(int64_t deadline_ns);
+
+#endif

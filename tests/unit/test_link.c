@@ -1,0 +1,186 @@
+/* test_link.c — spec parsing, the in-memory pipe, the corruption hook, the port list.
+ *
+ * Specs: every accepted form parses to the right fields; every malformed one is
+ * LINK_ERR_BAD_SPEC, never an open attempt. The pipe: a stream crosses intact both
+ * ways at once, at full speed and through a tiny FIFO (partial writes and reads);
+ * its fd polls readable exactly when there is something to read; a write deadline
+ * returns the partial count; the far end closing is "connection closed". */
+#include "check.h"
+#include "test_link_stream.h"
+
+#include <poll.h>
+#include <stdlib.h>
+#include <time.h>
+
+static void test_good_specs(void)
+{
+    link_spec_t s;
+    link_error_t e;
+    CHECK(link_spec_parse("serial:/dev/ttyACM0", &s, &e) == 0, "%s", e.msg);
+    CHECK(s.kind == LINK_KIND_SERIAL && strcmp(s.path, "/dev/ttyACM0") == 0 &&
+              s.baud == 115200, "path %s baud %d", s.path, s.baud);
+    CHECK(link_spec_parse("serial:/dev/ttyUSB1@57600", &s, &e) == 0, "%s", e.msg);
+    CHECK(strcmp(s.path, "/dev/ttyUSB1") == 0 && s.baud == 57600, "%s %d", s.path, s.baud);
+    CHECK(link_spec_parse("serial:/tmp/a@b/tty@500000", &s, &e) == 0, "%s", e.msg);
+    CHECK(strcmp(s.path, "/tmp/a@b/tty") == 0 && s.baud == 500000, "%s %d", s.path, s.baud);
+    CHECK(link_spec_parse("tcp:127.0.0.1:5760", &s, &e) == 0, "%s", e.msg);
+    CHECK(s.kind == LINK_KIND_TCP && strcmp(s.host, "127.0.0.1") == 0 &&
+              strcmp(s.port, "5760") == 0, "%s %s", s.host, s.port);
+    CHECK(link_spec_parse("tcp:[::1]:65535", &s, &e) == 0, "%s", e.msg);
+    CHECK(strcmp(s.host, "::1") == 0 && strcmp(s.port, "65535") == 0, "%s %s", s.host, s.port);
+    CHECK(link_spec_parse("tcp:esp-link.local:23", &s, &e) == 0, "%s", e.msg);
+    CHECK(strcmp(s.host, "esp-link.local") == 0, "%s", s.host);
+}
+
+static void test_bad_specs(void)
+{
+    static const char *bad[] = {
+        "", "serial", "serial:", "serial:dev/ttyACM0", "serial:/dev/ttyACM0@",
+        "serial:/dev/ttyACM0@fast", "serial:/dev/ttyACM0@0", "serial:/dev/ttyACM0@-9600",
+        "serial:/dev/ttyACM0@99999999", "serial:/dev/tty ACM0", "serial:@115200",
+        "tcp:", "tcp:host", "tcp:host:", "tcp::5760", "tcp:host:0", "tcp:host:65536",
+        "tcp:host:12ab", "tcp:::1:5760", "tcp:[::1]5760", "tcp:[::1", "tcp:a b:1",
+        "udp:127.0.0.1:14550", "Serial:/dev/ttyACM0", "/dev/ttyACM0", "virtual", "none",
+        "tcp:host:+80", "tcp:host: 80",
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        link_spec_t s;
+        link_error_t e = { LINK_OK, "" };
+        int r = link_spec_parse(bad[i], &s, &e);
+        CHECK(r == -1 && e.kind == LINK_ERR_BAD_SPEC && e.msg[0],
+              "\"%s\" gave %d (%s)", bad[i], r, link_err_name(e.kind));
+        /* link_open must refuse it the same way, before touching anything */
+        e.kind = LINK_OK;
+        link_t *l = link_open(bad[i], 100, &e);
+        CHECK(l == NULL && e.kind == LINK_ERR_BAD_SPEC, "open \"%s\": %s", bad[i],
+              link_err_name(e.kind));
+        link_close(l);
+    }
+    CHECK(link_spec_parse(NULL, &(link_spec_t){0}, &(link_error_t){0}) == -1, "NULL spec");
+}
+
+static void test_pipe_stream(size_t capacity, size_t max_block, uint64_t total)
+{
+    link_t *a, *b;
+    CHECK(link_pipe_pair(capacity, &a, &b) == 0, "pipe pair");
+    CHECK(link_kind(a) == LINK_KIND_PIPE, "kind");
+    /* both directions at once: four threads */
+    stream_job_t w1 = { { a, -1 }, 11, total, max_block, 0, 0, 0 };
+    stream_job_t r1 = { { b, -1 }, 11, total, max_block, 0, 0, 0 };
+    stream_job_t w2 = { { b, -1 }, 22, total, max_block, 0, 0, 0 };
+    stream_job_t r2 = { { a, -1 }, 22, total, max_block, 0, 0, 0 };
+    pthread_t t[4];
+    pthread_create(&t[0], NULL, stream_reader, &r1);
+    pthread_create(&t[1], NULL, stream_reader, &r2);
+    pthread_create(&t[2], NULL, stream_writer, &w1);
+    pthread_create(&t[3], NULL, stream_writer, &w2);
+    for (int i = 0; i < 4; i++)
+        pthread_join(t[i], NULL);
+    CHECK(!w1.failed && !r1.failed && r1.moved == total && r1.mismatches == 0,
+          "a->b cap %zu: moved %llu of %llu, %llu wrong", capacity,
+          (unsigned long long)r1.moved, (unsigned long long)total,
+          (unsigned long long)r1.mismatches);
+    CHECK(!w2.failed && !r2.failed && r2.moved == total && r2.mismatches == 0,
+          "b->a cap %zu: moved %llu, %llu wrong", capacity, (unsigned long long)r2.moved,
+          (unsigned long long)r2.mismatches);
+    link_counters_t c = link_counters(a);
+    CHECK(c.bytes_written == total && c.bytes_read == total, "counters %llu %llu",
+          (unsigned long long)c.bytes_written, (unsigned long long)c.bytes_read);
+    link_close(a);
+    link_close(b);
+}
+
+static int poll_ready(link_t *l)
+{
+    struct pollfd p = { .fd = link_fd(l), .events = POLLIN };
+    return poll(&p, 1, 0) == 1 && (p.revents & POLLIN);
+}
+
+static void test_pipe_edges(void)
+{
+    link_t *a, *b;
+    CHECK(link_pipe_pair(16, &a, &b) == 0, "pipe pair");
+    uint8_t buf[100] = { 0 };
+    CHECK(!poll_ready(b), "empty pipe polls readable");
+    CHECK(link_read(b, buf, sizeof buf, 0) == 0, "non-blocking read of nothing");
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    CHECK(link_read(b, buf, sizeof buf, 50) == 0, "timed read of nothing");
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double waited = (t1.tv_sec - t0.tv_sec) + (t1.tv_nsec - t0.tv_nsec) * 1e-9;
+    CHECK(waited >= 0.045 && waited < 1.0, "read timeout waited %.3f s", waited);
+
+    /* a full FIFO and nobody reading: the deadline gives back what fitted */
+    ssize_t w = link_write(a, buf, sizeof buf, 50);
+    CHECK(w == 16, "partial write returned %zd", w);
+    CHECK(link_last_error(a).kind == LINK_ERR_TIMEOUT, "error %s",
+          link_err_name(link_last_error(a).kind));
+    CHECK(poll_ready(b), "pipe with data does not poll readable");
+    CHECK(link_read(b, buf, 10, 0) == 10, "partial read");
+    CHECK(poll_ready(b), "still 6 bytes: should poll readable");
+    CHECK(link_read(b, buf, 100, 0) == 6, "rest");
+    CHECK(!poll_ready(b), "drained pipe still polls readable");
+
+    /* close: the reader drains what is left, then sees the close */
+    CHECK(link_write(a, "xyz", 3, 0) == 3, "write 3");
+    link_close(a);
+    CHECK(poll_ready(b), "closed end should poll readable");
+    CHECK(link_read(b, buf, 100, 0) == 3, "bytes before the close are kept");
+    CHECK(link_read(b, buf, 100, 100) == -1, "read after close");
+    CHECK(link_last_error(b).kind == LINK_ERR_CLOSED, "error %s",
+          link_err_name(link_last_error(b).kind));
+    CHECK(link_write(b, "x", 1, 100) == -1 && link_last_error(b).kind == LINK_ERR_CLOSED,
+          "write to a closed pipe");
+    CHECK(link_reopen(b, 0) == -1, "a pipe cannot be reopened");
+    link_close(b);
+}
+
+static void test_corruption(void)
+{
+    link_t *a, *b;
+    CHECK(link_pipe_pair(1 << 20, &a, &b) == 0, "pipe pair");
+    enum { N = 200000 };
+    static uint8_t sent[N], got[N];
+    for (int i = 0; i < N; i++)
+        sent[i] = stream_byte(5, (uint64_t)i);
+    link_set_corruption(a, 0.01, 42);
+    CHECK(link_write(a, sent, N, 1000) == N, "write");
+    CHECK(link_read(b, got, N, 1000) == N, "read");
+    int differ = 0;
+    for (int i = 0; i < N; i++)
+        differ += sent[i] != got[i];
+    uint64_t counted = link_counters(a).bytes_corrupted;
+    CHECK((uint64_t)differ == counted, "differ %d, counted %llu", differ,
+          (unsigned long long)counted);
+    CHECK(differ > 1700 && differ < 2300, "1 %% of %d bytes: %d corrupted", N, differ);
+    CHECK(sent[0] == stream_byte(5, 0), "the caller's buffer was left alone");
+    link_set_corruption(a, 0, 0);
+    CHECK(link_write(a, sent, 1000, 1000) == 1000 && link_read(b, got, 1000, 1000) == 1000 &&
+              memcmp(sent, got, 1000) == 0, "corruption off: bytes intact");
+    link_close(a);
+    link_close(b);
+}
+
+static void test_port_list(void)
+{
+    link_port_info_t ports[32];
+    link_error_t e;
+    int n = link_list_ports(ports, 32, &e);
+    CHECK(n >= 0, "list ports: %s", e.msg);
+    for (int i = 0; i < n && i < 32; i++)
+        CHECK(ports[i].name[0] == '/', "port %d name \"%s\"", i, ports[i].name);
+    printf("serial ports visible: %d\n", n);
+}
+
+int main(void)
+{
+    test_good_specs();
+    test_bad_specs();
+    test_pipe_stream(0, 4096, 8u << 20);  /* full speed, 64 KiB FIFO */
+    test_pipe_stream(7, 300, 200000);     /* every write and read partial */
+    test_pipe_edges();
+    test_corruption();
+    test_port_list();
+    CHECK(strcmp(link_err_name(LINK_ERR_UNPLUGGED), "device unplugged") == 0, "names");
+    return check_summary();
+}
