@@ -1,20 +1,238 @@
 /* store.h — the SQLite store: experiments, samples, events.
  *
- * Sketch of the contract for the store's owner, who refines it; keep these names.
- * - store_open applies db/schema.sql and migrations (PRAGMA user_version), sets WAL,
- *   and marks `interrupted` every running experiment whose owner process is gone.
- * - Sample rows go through a bounded queue to a writer thread that commits in
- *   batches; store_writer_push never blocks the stepping loop.
- * - Every function returns 0 on success or -1 with a one-line reason in err. */
+ * One database file (WAL mode) holds every run: the experiments table (request,
+ * status, timestamps, params/provenance/metrics as JSON text), the samples table (one
+ * row per step, one column per sample_t column, NaN stored as NULL), a per-block
+ * min/max summary of the samples written alongside them (so a long run downsamples
+ * without a scan), and an events table (status changes with their reasons, notes).
+ *
+ * - store_open applies db/schema.sql (embedded in the binary) and migrations
+ *   (PRAGMA user_version), sets WAL, and marks `interrupted` every queued or running
+ *   experiment whose owner process (pid + start time from /proc) is gone. A file that
+ *   is not a hilbench database, or one with a newer schema, is refused untouched.
+ * - Sample rows go through a bounded single-producer ring to a writer thread with its
+ *   own connection that commits in batches (1000 rows or 100 ms); store_writer_push
+ *   never blocks the stepping loop. A full disk or I/O error stops the writer with its
+ *   reason; rows already committed stay.
+ * - A store_t may be shared by threads (calls are serialised by a mutex inside);
+ *   sample cursors and writers use their own connections.
+ * - Every function returns STORE_OK (0) or a negative STORE_E* code with a one-line
+ *   reason in err (err may be NULL when errlen is 0). */
 #ifndef HILBENCH_STORE_H
 #define HILBENCH_STORE_H
 
-#include <stdint.h>
+#include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include <jansson.h>
 
 #include "sample.h"
 
 typedef struct store store_t;
 typedef struct store_writer store_writer_t;
+typedef struct store_cursor store_cursor_t;
+
+/* Result codes. All failures are negative, so `if (rc < 0)` catches them; the web
+ * layer maps NOT_FOUND to 404, BUSY to 409, BAD_INPUT to 400, the rest to 500. */
+enum {
+    STORE_OK = 0,
+    STORE_ERR = -1,        /* SQLite or system error (reason in err) */
+    STORE_NOT_FOUND = -2,  /* no such experiment */
+    STORE_BUSY = -3,       /* e.g. delete of a queued or running experiment */
+    STORE_BAD_INPUT = -4,  /* unknown field, sort key, filter value, bad JSON */
+    STORE_QUEUE_FULL = -5, /* writer ring full: the row was dropped (count it) */
+    STORE_DISK_FULL = -6,  /* SQLITE_FULL or SQLITE_IOERR: the writer stopped */
+};
+
+#define STORE_SCHEMA_VERSION 1
+#define STORE_DEFAULT_DB "var/hilbench.db"
+
+typedef enum {
+    STORE_QUEUED,
+    STORE_RUNNING,
+    STORE_DONE,
+    STORE_ABORTED,
+    STORE_FAILED,
+    STORE_INTERRUPTED,
+} store_status_t;
+
+/* "queued", "running", ...; NULL for an out-of-range value. */
+const char *store_status_name(store_status_t status);
+/* Parses a status name; STORE_BAD_INPUT for anything else. */
+int store_status_parse(const char *name, store_status_t *out);
+
+/* ---- opening ------------------------------------------------------------------ */
+
+enum { STORE_OPEN_NOCREATE = 1 }; /* refuse (STORE_NOT_FOUND) if the file is missing */
+
+/* Opens (creating the file and its directory if needed) and prepares the store. */
+int store_open(store_t **out, const char *path, char *err, size_t errlen);
+int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
+                     size_t errlen);
+void store_close(store_t *st);
+/* How many experiments this open marked `interrupted`. */
+int store_recovered_count(const store_t *st);
+const char *store_path(const store_t *st);
+
+/* ---- experiments -------------------------------------------------------------- */
+
+/* What a new experiment is; the strings are copied. params may be NULL ({}). */
+typedef struct store_experiment_spec {
+    const char *scenario;
+    const char *airframe;
+    const char *board;
+    const char *mode; /* "lockstep" | "realtime" */
+    double rate_hz;
+    double duration_s;
+    uint64_t seed; /* stored as a 64-bit integer; shown as a JSON integer */
+    bool props_off;
+    const json_t *params; /* object of the run's --set values (as requested) */
+} store_experiment_spec_t;
+
+/* Creates an experiment with status `queued`, owned by this process. */
+int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
+                            int64_t *id_out, char *err, size_t errlen);
+
+/* Moves an experiment to a status. running stamps started_at and takes ownership
+ * (this process); done/aborted/failed/interrupted stamp finished_at. reason (may be
+ * NULL) is stored on the row and as a "status" event. */
+int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
+                                const char *reason, char *err, size_t errlen);
+int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
+                                char *err, size_t errlen);
+/* progress01 in [0, 1]. (A running writer also stores progress: store_writer_progress.) */
+int store_experiment_set_progress(store_t *st, int64_t id, double progress01,
+                                  char *err, size_t errlen);
+/* Replace the metrics / provenance object (must be a JSON object). */
+int store_experiment_set_metrics(store_t *st, int64_t id, const json_t *metrics,
+                                 char *err, size_t errlen);
+int store_experiment_set_provenance(store_t *st, int64_t id, const json_t *provenance,
+                                    char *err, size_t errlen);
+/* An event at run time t_s (NaN if none), stamped with the wall clock. */
+int store_event_add(store_t *st, int64_t id, double t_s, const char *kind,
+                    const char *message, char *err, size_t errlen);
+/* Array of {"at", "t_s", "kind", "message"} in order. Caller json_decref()s. */
+int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
+                            size_t errlen);
+
+/* The experiment as one object, the same for `show --json` and GET /api/experiments/ID:
+ * {"id", "scenario", "airframe", "board", "mode", "rate_hz", "duration_s", "seed",
+ *  "props_off", "status", "reason", "progress", "samples" (rows committed),
+ *  "created_at", "started_at", "finished_at" (ISO-8601 UTC or null),
+ *  "params": {...}, "provenance": {...}, "metrics": {...}}.  Caller json_decref()s. */
+int store_experiment_get(store_t *st, int64_t id, json_t **out, char *err,
+                         size_t errlen);
+
+/* Deletes an experiment with its samples, summary and events. STORE_BUSY while it is
+ * queued or running (stop it first). */
+int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen);
+
+/* Number of queued experiments on the same board created before id (0 = next). */
+int store_queue_ahead(store_t *st, int64_t id, int64_t *ahead_out, char *err,
+                      size_t errlen);
+
+/* ---- listing ------------------------------------------------------------------ */
+
+#define STORE_MAX_METRIC_FILTERS 8
+
+typedef struct store_metric_filter {
+    char name[64];
+    double min, max; /* NaN = unbounded */
+} store_metric_filter_t;
+
+typedef struct store_list_query {
+    char scenario[64];  /* "" = any */
+    char status[128];   /* "" = any; one status or a comma-separated list */
+    char board[256];    /* "" = any */
+    double since, until; /* created_at window, unix seconds; NaN = unbounded */
+    int n_metrics;
+    store_metric_filter_t metrics[STORE_MAX_METRIC_FILTERS];
+    /* A column (id, scenario, airframe, board, mode, status, rate_hz, duration_s,
+     * seed, progress, created_at, started_at, finished_at) or a metric name
+     * ("metrics.NAME" or a bare NAME that is not a column). Default "id". */
+    char sort[80];
+    bool descending; /* default true: newest first */
+    int64_t limit;   /* default 50, at most 1000 */
+    int64_t offset;  /* default 0 */
+} store_list_query_t;
+
+void store_list_query_init(store_list_query_t *q);
+/* Sets one filter from a key and its text value, as the HTTP query string and the
+ * CLI give them: scenario, status, board, since, until (unix seconds or ISO-8601
+ * date/time, UTC), sort, order (asc|desc), limit, offset, min_NAME, max_NAME (metric
+ * thresholds, e.g. max_overshoot_pct=10). STORE_BAD_INPUT for an unknown key or value. */
+int store_list_query_set(store_list_query_t *q, const char *key, const char *value,
+                         char *err, size_t errlen);
+/* Items (array of experiment objects as in store_experiment_get) and the total number
+ * matching the filters ignoring limit/offset. Caller json_decref()s *items_out. */
+int store_experiment_list(store_t *st, const store_list_query_t *q, json_t **items_out,
+                          int64_t *total_out, char *err, size_t errlen);
+
+/* "2026-12-13", "2026-12-13T01:30:00Z", "2026-12-13 01:30:00" (UTC) or unix seconds. */
+int store_parse_time(const char *text, double *unix_s_out);
+
+/* ---- writing samples ---------------------------------------------------------- */
+
+typedef struct store_writer_stats {
+    uint64_t pushed;    /* rows accepted into the ring */
+    uint64_t dropped;   /* rows refused because the ring was full */
+    uint64_t committed; /* rows in committed transactions */
+    uint64_t batches;   /* transactions committed */
+} store_writer_stats_t;
+
+/* Starts the writer thread for one experiment. capacity_rows 0 = default (32768, a
+ * little over two minutes at 250 Hz). Rows get seq 0, 1, 2, ... in push order. */
+int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
+                       store_writer_t **out, char *err, size_t errlen);
+/* Single producer. Never blocks: STORE_QUEUE_FULL (row dropped, counted) or
+ * STORE_DISK_FULL / STORE_ERR once the writer has stopped on an error. */
+int store_writer_push(store_writer_t *w, const sample_t *s);
+/* For runs that are not real time (sim, lockstep): waits for room instead of
+ * dropping. Returns as store_writer_push, never STORE_QUEUE_FULL. */
+int store_writer_push_wait(store_writer_t *w, const sample_t *s);
+/* Progress in [0, 1] committed with the next batch (no I/O on the caller's thread). */
+void store_writer_progress(store_writer_t *w, double progress01);
+/* STORE_OK while healthy, else the code and reason that stopped the writer
+ * (lock-free read; safe to call every step). */
+int store_writer_status(store_writer_t *w, char *err, size_t errlen);
+/* Flushes the ring, commits, stops the thread and frees the writer. Returns STORE_OK
+ * or the error that stopped it (e.g. STORE_DISK_FULL, "disk full"). stats may be NULL. */
+int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *err,
+                        size_t errlen);
+
+/* ---- reading samples ---------------------------------------------------------- */
+
+/* All rows in seq order, on a connection of the cursor's own (a consistent snapshot;
+ * it does not hold the store's lock, so a long export does not stall other calls). */
+int store_samples_open(store_t *st, int64_t id, store_cursor_t **out, char *err,
+                       size_t errlen);
+/* 1 and *s filled (NULL columns as NaN), 0 at the end, or a negative code. */
+int store_samples_next(store_cursor_t *c, sample_t *s, char *err, size_t errlen);
+void store_samples_close(store_cursor_t *c);
+
+/* CSV text: the header row is the vocabulary; numbers as %.17g (round-trip exact),
+ * NaN as an empty field. Each returns the length written (as snprintf). */
+int store_csv_header(char *buf, size_t len);
+int store_csv_row(const sample_t *s, char *buf, size_t len);
+
+/* Whole exports to a stream. CSV: header + rows. JSON: {"experiment": {...},
+ * "fields": [...], "rows": [[...], ...]} with NaN as null, numbers as %.17g. */
+int store_samples_write_csv(store_t *st, int64_t id, FILE *out, char *err,
+                            size_t errlen);
+int store_samples_write_json(store_t *st, int64_t id, FILE *out, char *err,
+                             size_t errlen);
+
+/* Columnar samples for plotting: fields is a comma-separated list of column names
+ * (NULL or "" = all; t_s always comes first). max_points 0 = every row; otherwise at
+ * most max_points points per field, each bucket giving its min and max in the order
+ * they occurred (at the bucket's first and last t_s), built from the writer's block
+ * summary so a 900k-row run answers in milliseconds. Result:
+ * {"id", "rows" (total), "points", "downsampled": bool, "fields": [...],
+ *  "columns": {"t_s": [...], "alt_m": [...]}} with null for NaN.
+ * STORE_BAD_INPUT for an unknown field or max_points == 1. */
+int store_samples_columns(store_t *st, int64_t id, const char *fields,
+                          int64_t max_points, json_t **out, char *err, size_t errlen);
 
 #endif
