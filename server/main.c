@@ -1,7 +1,276 @@
-/* main.c — placeholder entry point until the CLI lands (issue 2). */
+/* main.c — the `hilbench` command line: one experiment from the shell (sim, run),
+ * the store's queries (list, show, export), the built-in tables (scenarios,
+ * airframe show), and the hand-offs to the daemon (serve) and the board probe
+ * (board check).
+ *
+ * sim/run read like their contract: parse, validate (bad input: one line, exit 2,
+ * nothing written), open the sinks (store, CSV), execute, report. */
+#include <errno.h>
+#include <inttypes.h>
+#include <signal.h>
 #include <stdio.h>
-int main(void)
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "board_check.h"
+#include "cli.h"
+#include "experiment.h"
+#include "serve.h"
+#include "store.h"
+#include "version.h"
+
+static const char usage_text[] =
+    "usage: hilbench COMMAND [OPTIONS]\n"
+    "\n"
+    "Experiments:\n"
+    "  sim --scenario NAME [--airframe NAME|FILE] [--duration S] [--rate HZ]\n"
+    "      [--seed N] [--set KEY=VALUE]... [--no-noise] [--db FILE | --no-db]\n"
+    "      [--csv FILE|-]\n"
+    "                 run a scenario on board none (the flight code on this host),\n"
+    "                 faster than real time; prints the experiment id\n"
+    "  run --board SPEC --scenario NAME [same options as sim] [--lockstep|--realtime]\n"
+    "      [--props-off]\n"
+    "                 run a scenario on a board: virtual, serial:/dev/PATH[@BAUD],\n"
+    "                 tcp:HOST:PORT or none; a serial board needs --props-off\n"
+    "\n"
+    "Stored runs (every command takes --db FILE, default var/hilbench.db):\n"
+    "  list [--json] [--scenario S] [--status S] [--board B] [--since T] [--until T]\n"
+    "       [--sort KEY] [--order asc|desc] [--limit N] [--offset N]\n"
+    "  show ID [--json]\n"
+    "  export ID [--format csv|json]\n"
+    "\n"
+    "Reference:\n"
+    "  scenarios [--json]     scenarios with their parameters, defaults and units\n"
+    "  airframe show NAME|FILE\n"
+    "  board check SPEC       probe a board: heartbeat, firmware, link rate\n"
+    "\n"
+    "Daemon:\n"
+    "  serve [--listen HOST:PORT] [--db FILE] [--board SPEC] [--token-file FILE]\n"
+    "\n"
+    "  --help, --version\n"
+    "\n"
+    "--set KEY=VALUE sets a scenario parameter or, on closed-loop scenarios, a flight\n"
+    "gain. --csv - writes only the samples as CSV to stdout. --rate is control steps\n"
+    "per second (default 250 for sim, 100 for a board); physics takes ceil(1000/rate)\n"
+    "substeps per step. Exit status: 0 done, 1 the run did not finish, 2 bad input.\n";
+
+static atomic_bool stop_requested;
+
+static void on_signal(int sig)
 {
-    fprintf(stderr, "hilbench: not built yet\n");
-    return 2;
+    (void)sig;
+    atomic_store(&stop_requested, true);
+}
+
+typedef struct run_options {
+    experiment_request_t req;
+    const char *db;
+    bool no_db;
+    const char *csv;   /* NULL, "-" or a path */
+    bool is_run;       /* `run` rather than `sim` */
+    bool have_board;
+} run_options_t;
+
+static int parse_set(experiment_request_t *req, const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    if (!eq || eq == kv)
+        return cli_bad("--set needs KEY=VALUE, got '%s'", kv);
+    char key[64];
+    size_t n = (size_t)(eq - kv);
+    if (n >= sizeof key)
+        return cli_bad("parameter name too long in '%s'", kv);
+    memcpy(key, kv, n);
+    key[n] = '\0';
+    double value;
+    if (!cli_parse_double(eq + 1, &value))
+        return cli_bad("--set %s: '%s' is not a number", key, eq + 1);
+    char err[256];
+    if (experiment_request_set(req, key, value, err, sizeof err) != 0)
+        return cli_bad("%s", err);
+    return CLI_OK;
+}
+
+static int copy_text(char *dst, size_t len, const char *src, const char *what)
+{
+    if (strlen(src) >= len)
+        return cli_bad("%s too long: '%.40s...'", what, src);
+    memcpy(dst, src, strlen(src) + 1);
+    return CLI_OK;
+}
+
+/* One option of sim/run with a value; returns CLI_OK, CLI_BAD_INPUT or -1 (not one). */
+static int parse_valued(run_options_t *o, const char *name, const char *v)
+{
+    experiment_request_t *req = &o->req;
+    if (strcmp(name, "--scenario") == 0)
+        return copy_text(req->scenario, sizeof req->scenario, v, "scenario name");
+    if (strcmp(name, "--airframe") == 0)
+        return copy_text(req->airframe, sizeof req->airframe, v, "airframe");
+    if (strcmp(name, "--board") == 0 && o->is_run) {
+        o->have_board = true;
+        return copy_text(req->board, sizeof req->board, v, "board spec");
+    }
+    if (strcmp(name, "--duration") == 0) {
+        if (!cli_parse_double(v, &req->duration_s) || req->duration_s <= 0)
+            return cli_bad("bad duration '%s' (seconds, more than 0)", v);
+        return CLI_OK;
+    }
+    if (strcmp(name, "--rate") == 0) {
+        if (!cli_parse_double(v, &req->rate_hz))
+            return cli_bad("bad rate '%s' (steps per second)", v);
+        return CLI_OK;
+    }
+    if (strcmp(name, "--seed") == 0)
+        return cli_parse_u64(v, &req->seed) ? CLI_OK
+                                             : cli_bad("bad seed '%s' (a whole number >= 0)", v);
+    if (strcmp(name, "--set") == 0)
+        return parse_set(req, v);
+    if (strcmp(name, "--db") == 0) { o->db = v; return CLI_OK; }
+    if (strcmp(name, "--csv") == 0) { o->csv = v; return CLI_OK; }
+    return -1;
+}
+
+static int parse_flag(run_options_t *o, const char *arg)
+{
+    if (strcmp(arg, "--no-db") == 0) { o->no_db = true; return CLI_OK; }
+    if (strcmp(arg, "--no-noise") == 0) { o->req.noise = false; return CLI_OK; }
+    if (!o->is_run)
+        return -1;
+    if (strcmp(arg, "--lockstep") == 0) { o->req.mode = EXP_MODE_LOCKSTEP; return CLI_OK; }
+    if (strcmp(arg, "--realtime") == 0) { o->req.mode = EXP_MODE_REALTIME; return CLI_OK; }
+    if (strcmp(arg, "--props-off") == 0) { o->req.props_off = true; return CLI_OK; }
+    return -1;
+}
+
+static int parse_run_options(int argc, char **argv, run_options_t *o)
+{
+    static const char *const valued[] = {"--scenario", "--airframe", "--board", "--duration",
+                                         "--rate", "--seed", "--set", "--db", "--csv", NULL};
+    const char *cmd = o->is_run ? "run" : "sim";
+    for (int i = 1; i < argc; i++) {
+        int r = parse_flag(o, argv[i]);
+        for (int k = 0; r < 0 && valued[k]; k++) {
+            const char *v;
+            int m = cli_opt_value(argc, argv, &i, valued[k], &v);
+            if (m < 0) return CLI_BAD_INPUT;
+            if (m > 0) r = parse_valued(o, valued[k], v);
+        }
+        if (r == CLI_BAD_INPUT) return r;
+        if (r < 0) return cli_bad("unknown option '%s' for %s (see hilbench --help)", argv[i], cmd);
+    }
+    if (!o->req.scenario[0])
+        return cli_bad("%s needs --scenario NAME (see hilbench scenarios)", cmd);
+    if (o->is_run && !o->have_board)
+        return cli_bad("run needs --board SPEC (virtual, serial:/dev/PATH, tcp:HOST:PORT, none)");
+    if (o->no_db && o->db)
+        return cli_bad("--db and --no-db exclude each other");
+    return CLI_OK;
+}
+
+static void progress_bar(void *ctx, double progress01)
+{
+    (void)ctx;
+    int width = 40, filled = (int)(progress01 * width + 0.5);
+    fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
+            width - filled, "", (int)(progress01 * 100 + 0.5));
+    if (progress01 >= 1.0)
+        fputc('\n', stderr);
+}
+
+/* Opens the store and the CSV output; on failure nothing has been written. */
+static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
+{
+    char err[256];
+    *st = NULL;
+    *csv = NULL;
+    if (!o->no_db && store_open(st, o->db ? o->db : STORE_DEFAULT_DB, err, sizeof err) < 0)
+        return cli_bad("%s", err);
+    if (o->csv && strcmp(o->csv, "-") == 0) {
+        *csv = stdout;
+    } else if (o->csv) {
+        *csv = fopen(o->csv, "w");
+        if (!*csv) {
+            if (*st) store_close(*st);
+            return cli_bad("cannot write %s: %s", o->csv, strerror(errno));
+        }
+    }
+    return CLI_OK;
+}
+
+static void report(const run_options_t *o, const experiment_result_t *res)
+{
+    double sim_s = (double)res->steps / o->req.rate_hz;
+    fprintf(stderr, "hilbench: %s %s: %ld steps (%.3g s simulated) in %.3f s wall",
+            o->req.scenario, exp_status_name(res->status), res->steps, sim_s, res->wall_s);
+    if (res->id)
+        fprintf(stderr, ", experiment %" PRId64, res->id);
+    if (res->reason[0])
+        fprintf(stderr, ": %s", res->reason);
+    fputc('\n', stderr);
+    bool csv_on_stdout = o->csv && strcmp(o->csv, "-") == 0;
+    if (res->id && !csv_on_stdout)
+        printf("%" PRId64 "\n", res->id);
+}
+
+static int cmd_experiment(int argc, char **argv, bool is_run)
+{
+    run_options_t o = {.is_run = is_run};
+    experiment_request_init(&o.req);
+    int rc = parse_run_options(argc, argv, &o);
+    if (rc != CLI_OK)
+        return rc;
+    char err[256];
+    if (experiment_validate(&o.req, err, sizeof err) != 0)
+        return cli_bad("%s", err);
+    store_t *st;
+    FILE *csv;
+    if ((rc = open_sinks(&o, &st, &csv)) != CLI_OK)
+        return rc;
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
+    experiment_sinks_t sinks = {.store = st, .csv = csv,
+                                .hooks = {.stop = &stop_requested}};
+    if (is_run && isatty(STDERR_FILENO))
+        sinks.hooks.on_progress = progress_bar;
+    experiment_result_t res;
+    int ok = experiment_execute(&o.req, &sinks, &res);
+    if (csv && csv != stdout)
+        fclose(csv);
+    if (st)
+        store_close(st);
+    report(&o, &res);
+    return ok == 0 ? CLI_OK : CLI_FAILED;
+}
+
+static int cmd_board(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "check") != 0)
+        return cli_bad("usage: hilbench board check SPEC");
+    return board_check_main(argc - 1, argv + 1);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2)
+        return fputs(usage_text, stderr), CLI_BAD_INPUT;
+    const char *cmd = argv[1];
+    int sub_argc = argc - 1;
+    char **sub_argv = argv + 1;
+    if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0)
+        return fputs(usage_text, stdout), CLI_OK;
+    if (strcmp(cmd, "--version") == 0)
+        return printf("hilbench %s\n", hilbench_version()), CLI_OK;
+    if (strcmp(cmd, "sim") == 0) return cmd_experiment(sub_argc, sub_argv, false);
+    if (strcmp(cmd, "run") == 0) return cmd_experiment(sub_argc, sub_argv, true);
+    if (strcmp(cmd, "list") == 0) return cli_list(sub_argc, sub_argv);
+    if (strcmp(cmd, "show") == 0) return cli_show(sub_argc, sub_argv);
+    if (strcmp(cmd, "export") == 0) return cli_export(sub_argc, sub_argv);
+    if (strcmp(cmd, "scenarios") == 0) return cli_scenarios(sub_argc, sub_argv);
+    if (strcmp(cmd, "airframe") == 0) return cli_airframe(sub_argc, sub_argv);
+    if (strcmp(cmd, "board") == 0) return cmd_board(sub_argc, sub_argv);
+    if (strcmp(cmd, "serve") == 0) return serve_main(sub_argc, sub_argv);
+    return cli_bad("unknown command '%s' (see hilbench --help)", cmd);
 }

@@ -1,0 +1,346 @@
+/* cli_query.c — the commands that read: list, show, export (from the store), and
+ * scenarios, airframe show (from the built-in tables). Output goes to stdout, errors
+ * to stderr as one line. */
+#include "cli.h"
+
+#include <inttypes.h>
+#include <jansson.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "airframe.h"
+#include "experiment.h"
+#include "store.h"
+
+/* Opens the store named by --db without creating it; a missing file is reported as
+ * missing (status CLI_BAD_INPUT) unless allow_missing (then *out = NULL, CLI_OK). */
+static int open_store(const char *path, bool allow_missing, store_t **out)
+{
+    char err[256];
+    *out = NULL;
+    int st = store_open_flags(out, path, STORE_OPEN_NOCREATE, err, sizeof err);
+    if (st == STORE_NOT_FOUND && allow_missing)
+        return CLI_OK;
+    if (st == STORE_NOT_FOUND)
+        return cli_bad("no database at %s", path);
+    if (st < 0)
+        return cli_bad("%s", err);
+    return CLI_OK;
+}
+
+static bool parse_id(const char *text, int64_t *id)
+{
+    uint64_t v;
+    if (!cli_parse_u64(text, &v) || v == 0 || v > INT64_MAX)
+        return false;
+    *id = (int64_t)v;
+    return true;
+}
+
+static const char *str_or(const json_t *obj, const char *key, const char *dflt)
+{
+    const char *s = json_string_value(json_object_get(obj, key));
+    return s ? s : dflt;
+}
+
+static void print_list_row(const json_t *e)
+{
+    const json_t *metrics = json_object_get(e, "metrics");
+    const json_t *rms = json_object_get(metrics, "rms_error");
+    char rms_text[32] = "-";
+    if (json_is_number(rms))
+        snprintf(rms_text, sizeof rms_text, "%.4g", json_number_value(rms));
+    printf("%-6" JSON_INTEGER_FORMAT " %-12s %-8s %-22s %-11s %-20s %8" JSON_INTEGER_FORMAT
+           " %10s\n",
+           json_integer_value(json_object_get(e, "id")), str_or(e, "scenario", "?"),
+           str_or(e, "airframe", "?"), str_or(e, "board", "?"), str_or(e, "status", "?"),
+           str_or(e, "created_at", "-"), json_integer_value(json_object_get(e, "samples")),
+           rms_text);
+}
+
+static int list_filters(int argc, char **argv, store_list_query_t *q, const char **db,
+                        bool *as_json)
+{
+    static const char *const keys[] = {"scenario", "status", "board", "since", "until",
+                                       "sort", "order", "limit", "offset", NULL};
+    for (int i = 1; i < argc; i++) {
+        const char *v;
+        int m;
+        if (strcmp(argv[i], "--json") == 0) { *as_json = true; continue; }
+        if ((m = cli_opt_value(argc, argv, &i, "--db", db)) != 0) {
+            if (m < 0) return CLI_BAD_INPUT;
+            continue;
+        }
+        bool matched = false;
+        for (int k = 0; keys[k] && !matched; k++) {
+            char flag[32];
+            snprintf(flag, sizeof flag, "--%s", keys[k]);
+            if ((m = cli_opt_value(argc, argv, &i, flag, &v)) < 0) return CLI_BAD_INPUT;
+            if (m > 0) {
+                char err[256];
+                if (store_list_query_set(q, keys[k], v, err, sizeof err) < 0)
+                    return cli_bad("%s", err);
+                matched = true;
+            }
+        }
+        if (!matched)
+            return cli_bad("unknown option '%s' for list (see hilbench --help)", argv[i]);
+    }
+    return CLI_OK;
+}
+
+int cli_list(int argc, char **argv)
+{
+    store_list_query_t q;
+    store_list_query_init(&q);
+    const char *db = STORE_DEFAULT_DB;
+    bool as_json = false;
+    int rc = list_filters(argc, argv, &q, &db, &as_json);
+    if (rc != CLI_OK)
+        return rc;
+    store_t *st;
+    if ((rc = open_store(db, true, &st)) != CLI_OK)
+        return rc;
+    json_t *items = json_array();
+    int64_t total = 0;
+    char err[256];
+    if (st && store_experiment_list(st, &q, &items, &total, err, sizeof err) < 0) {
+        store_close(st);
+        json_decref(items);
+        return cli_bad("%s", err);
+    }
+    if (as_json) {
+        json_t *out = json_pack("{s:O, s:I}", "items", items, "total", (json_int_t)total);
+        json_dumpf(out, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+        fputc('\n', stdout);
+        json_decref(out);
+    } else {
+        printf("%-6s %-12s %-8s %-22s %-11s %-20s %8s %10s\n", "ID", "SCENARIO", "AIRFRAME",
+               "BOARD", "STATUS", "CREATED", "SAMPLES", "RMS_ERROR");
+        size_t i;
+        json_t *e;
+        json_array_foreach(items, i, e) print_list_row(e);
+    }
+    json_decref(items);
+    if (st)
+        store_close(st);
+    return CLI_OK;
+}
+
+/* Parses "ID [--db FILE] [flag...]" where the extra flags are handled by `extra`. */
+typedef int (*extra_opt_fn)(int argc, char **argv, int *i, void *ctx);
+
+static int id_and_db(int argc, char **argv, const char *cmd, int64_t *id, const char **db,
+                     extra_opt_fn extra, void *ctx)
+{
+    bool have_id = false;
+    for (int i = 1; i < argc; i++) {
+        int m = cli_opt_value(argc, argv, &i, "--db", db);
+        if (m < 0) return CLI_BAD_INPUT;
+        if (m > 0) continue;
+        if (argv[i][0] == '-') {
+            m = extra ? extra(argc, argv, &i, ctx) : 0;
+            if (m < 0) return CLI_BAD_INPUT;
+            if (m == 0)
+                return cli_bad("unknown option '%s' for %s (see hilbench --help)", argv[i], cmd);
+            continue;
+        }
+        if (have_id)
+            return cli_bad("%s takes one experiment id, got '%s' too", cmd, argv[i]);
+        if (!parse_id(argv[i], id))
+            return cli_bad("bad experiment id '%s' (a positive whole number)", argv[i]);
+        have_id = true;
+    }
+    if (!have_id)
+        return cli_bad("%s needs an experiment id (see hilbench list)", cmd);
+    return CLI_OK;
+}
+
+static int json_flag(int argc, char **argv, int *i, void *ctx)
+{
+    (void)argc;
+    if (strcmp(argv[*i], "--json") != 0)
+        return 0;
+    *(bool *)ctx = true;
+    return 1;
+}
+
+static void print_object_lines(const char *title, const json_t *obj)
+{
+    const char *key;
+    json_t *v;
+    if (!json_is_object(obj) || json_object_size(obj) == 0)
+        return;
+    printf("%s:\n", title);
+    json_object_foreach((json_t *)obj, key, v) {
+        char *text = json_dumps(v, JSON_COMPACT | JSON_ENCODE_ANY | JSON_REAL_PRECISION(10));
+        printf("  %-22s %s\n", key, text ? text : "?");
+        free(text);
+    }
+}
+
+static void print_experiment(const json_t *e)
+{
+    static const char *const fields[] = {"id", "scenario", "airframe", "board", "mode",
+                                         "rate_hz", "duration_s", "seed", "status",
+                                         "reason", "progress", "samples", "created_at",
+                                         "started_at", "finished_at", NULL};
+    for (int i = 0; fields[i]; i++) {
+        json_t *v = json_object_get(e, fields[i]);
+        if (!v || json_is_null(v))
+            continue;
+        char *text = json_is_string(v) ? strdup(json_string_value(v))
+                                       : json_dumps(v, JSON_ENCODE_ANY | JSON_REAL_PRECISION(10));
+        printf("%-12s %s\n", fields[i], text ? text : "?");
+        free(text);
+    }
+    print_object_lines("params", json_object_get(e, "params"));
+    print_object_lines("metrics", json_object_get(e, "metrics"));
+    const json_t *prov = json_object_get(e, "provenance");
+    json_t *brief = json_deep_copy(prov);
+    if (json_is_object(brief)) {
+        json_object_del(brief, "airframe"); /* long: see show --json */
+        json_object_del(brief, "gains");
+        json_t *af = json_object_get(prov, "airframe");
+        if (json_is_object(af) && json_is_string(json_object_get(af, "name")))
+            json_object_set(brief, "airframe", json_object_get(af, "name"));
+    }
+    print_object_lines("provenance", brief);
+    json_decref(brief);
+    print_object_lines("gains", json_object_get(prov, "gains"));
+}
+
+int cli_show(int argc, char **argv)
+{
+    int64_t id = 0;
+    const char *db = STORE_DEFAULT_DB;
+    bool as_json = false;
+    int rc = id_and_db(argc, argv, "show", &id, &db, json_flag, &as_json);
+    if (rc != CLI_OK)
+        return rc;
+    store_t *st;
+    if ((rc = open_store(db, false, &st)) != CLI_OK)
+        return rc;
+    json_t *e = NULL;
+    char err[256];
+    int got = store_experiment_get(st, id, &e, err, sizeof err);
+    store_close(st);
+    if (got == STORE_NOT_FOUND)
+        return cli_bad("no experiment %" PRId64 " in %s", id, db);
+    if (got < 0)
+        return cli_bad("%s", err);
+    if (as_json) {
+        json_dumpf(e, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
+        fputc('\n', stdout);
+    } else {
+        print_experiment(e);
+    }
+    json_decref(e);
+    return CLI_OK;
+}
+
+static int format_flag(int argc, char **argv, int *i, void *ctx)
+{
+    const char *v;
+    int m = cli_opt_value(argc, argv, i, "--format", &v);
+    if (m <= 0)
+        return m;
+    if (strcmp(v, "csv") != 0 && strcmp(v, "json") != 0) {
+        cli_bad("unknown export format '%s' (csv or json)", v);
+        return -1;
+    }
+    *(const char **)ctx = v;
+    return 1;
+}
+
+int cli_export(int argc, char **argv)
+{
+    int64_t id = 0;
+    const char *db = STORE_DEFAULT_DB, *format = "csv";
+    int rc = id_and_db(argc, argv, "export", &id, &db, format_flag, &format);
+    if (rc != CLI_OK)
+        return rc;
+    store_t *st;
+    if ((rc = open_store(db, false, &st)) != CLI_OK)
+        return rc;
+    char err[256];
+    json_t *e = NULL;
+    int got = store_experiment_get(st, id, &e, err, sizeof err);
+    json_decref(e);
+    if (got >= 0)
+        got = strcmp(format, "csv") == 0
+                  ? store_samples_write_csv(st, id, stdout, err, sizeof err)
+                  : store_samples_write_json(st, id, stdout, err, sizeof err);
+    store_close(st);
+    if (got == STORE_NOT_FOUND)
+        return cli_bad("no experiment %" PRId64 " in %s", id, db);
+    if (got < 0) {
+        fprintf(stderr, "hilbench: export %" PRId64 ": %s\n", id, err);
+        return CLI_FAILED;
+    }
+    if (fflush(stdout) == EOF) {
+        fprintf(stderr, "hilbench: export %" PRId64 ": cannot write the output\n", id);
+        return CLI_FAILED;
+    }
+    return CLI_OK;
+}
+
+static void print_scenario(const scenario_t *sc)
+{
+    printf("%s\n  %s\n  airframe %s, %s, default duration %g s\n", sc->name, sc->description,
+           sc->default_airframe, sc->closed_loop ? "closed loop" : "open loop",
+           sc->default_duration_s);
+    for (int i = 0; sc->params[i].key; i++) {
+        const scenario_param_t *p = &sc->params[i];
+        char dflt[48];
+        snprintf(dflt, sizeof dflt, "%g%s%s", p->default_value, p->unit[0] ? " " : "", p->unit);
+        printf("    %-12s %-10s %s\n", p->key, dflt, p->description);
+    }
+    if (sc->closed_loop)
+        printf("    (and any flight gain, e.g. --set NAME=VALUE; see show --json)\n");
+}
+
+int cli_scenarios(int argc, char **argv)
+{
+    bool as_json = false;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--json") == 0)
+            as_json = true;
+        else
+            return cli_bad("unknown option '%s' for scenarios (see hilbench --help)", argv[i]);
+    }
+    if (as_json) {
+        json_t *arr = json_array();
+        for (int i = 0; scenario_table[i]; i++)
+            json_array_append_new(arr, scenario_to_json(scenario_table[i]));
+        json_dumpf(arr, stdout, JSON_INDENT(2));
+        fputc('\n', stdout);
+        json_decref(arr);
+        return CLI_OK;
+    }
+    for (int i = 0; scenario_table[i]; i++) {
+        if (i) putchar('\n');
+        print_scenario(scenario_table[i]);
+    }
+    return CLI_OK;
+}
+
+int cli_airframe(int argc, char **argv)
+{
+    if (argc < 2 || strcmp(argv[1], "show") != 0)
+        return cli_bad("usage: hilbench airframe show NAME|FILE");
+    if (argc != 3)
+        return cli_bad("airframe show takes one airframe name or file (built in: paper, x525)");
+    airframe_t af;
+    char err[256];
+    if (airframe_load(argv[2], &af, err, sizeof err) != 0)
+        return cli_bad("%s", err);
+    char *text = airframe_to_json(&af);
+    if (!text)
+        return cli_bad("out of memory");
+    puts(text);
+    free(text);
+    return CLI_OK;
+}

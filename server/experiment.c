@@ -1,0 +1,224 @@
+/* experiment.c — requests (defaults, --set, validation) and the board `none` run.
+ *
+ * Validation is the single gate for bad input from every front end: whatever it
+ * accepts can be stored and run; whatever it refuses leaves nothing behind. The
+ * board `none` loop is the run context's step (run.h) with the host flight code as
+ * the controller, or the scenario's own commands when it is open loop. */
+#include "experiment.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "hil.h"
+#include "run.h"
+#include "sil.h"
+
+#define SIM_DEFAULT_RATE_HZ 250.0
+#define BOARD_DEFAULT_RATE_HZ 100.0
+
+void experiment_request_init(experiment_request_t *req)
+{
+    memset(req, 0, sizeof *req);
+    snprintf(req->board, sizeof req->board, "none");
+    req->duration_s = NAN;
+    req->rate_hz = NAN;
+    req->seed = 1;
+    req->mode = EXP_MODE_LOCKSTEP;
+    req->noise = true;
+}
+
+int experiment_request_set(experiment_request_t *req, const char *key, double value,
+                           char *err, size_t errlen)
+{
+    if (!key[0] || strlen(key) >= sizeof req->params[0].key) {
+        snprintf(err, errlen, "bad parameter name '%s'", key);
+        return -1;
+    }
+    for (int i = 0; i < req->n_params; i++) {
+        if (strcmp(req->params[i].key, key) == 0) { /* the last --set wins */
+            req->params[i].value = value;
+            return 0;
+        }
+    }
+    if (req->n_params >= EXP_MAX_PARAMS) {
+        snprintf(err, errlen, "too many parameters (at most %d)", EXP_MAX_PARAMS);
+        return -1;
+    }
+    snprintf(req->params[req->n_params].key, sizeof req->params[0].key, "%s", key);
+    req->params[req->n_params].value = value;
+    req->n_params++;
+    return 0;
+}
+
+static void list_param_keys(const scenario_t *sc, char *buf, size_t len)
+{
+    size_t n = 0;
+    buf[0] = '\0';
+    for (int i = 0; sc->params[i].key && n < len; i++)
+        n += (size_t)snprintf(buf + n, len - n, "%s%s", i ? ", " : "", sc->params[i].key);
+}
+
+static int check_param(const scenario_t *sc, const char *key, double value, char *err,
+                       size_t errlen)
+{
+    int i = scenario_param_index(sc, key);
+    if (i >= 0) {
+        const scenario_param_t *p = &sc->params[i];
+        if (!isfinite(value) || value < p->min || value > p->max ||
+            (p->integer && value != floor(value))) {
+            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g %s)", key, value,
+                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit);
+            return -1;
+        }
+        return 0;
+    }
+    int known = 0;
+    char why[200];
+    if (sc->closed_loop && sil_param_check(key, value, &known, why, sizeof why) == 0)
+        return 0;
+    if (known) {
+        snprintf(err, errlen, "%s", why);
+        return -1;
+    }
+    char keys[200];
+    list_param_keys(sc, keys, sizeof keys);
+    snprintf(err, errlen, "unknown parameter '%s' for scenario %s (parameters: %s%s)", key,
+             sc->name, keys, sc->closed_loop ? "; or a flight gain" : "");
+    return -1;
+}
+
+static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *err,
+                         size_t errlen)
+{
+    bool board_none = strcmp(req->board, "none") == 0;
+    if (isnan(req->duration_s))
+        req->duration_s = sc->default_duration_s;
+    if (isnan(req->rate_hz))
+        req->rate_hz = board_none ? SIM_DEFAULT_RATE_HZ : BOARD_DEFAULT_RATE_HZ;
+    if (!(req->duration_s > 0) || req->duration_s > EXP_DURATION_MAX_S) {
+        snprintf(err, errlen, "duration %g s out of range (more than 0, at most %g)",
+                 req->duration_s, EXP_DURATION_MAX_S);
+        return -1;
+    }
+    if (!(req->rate_hz >= EXP_RATE_MIN_HZ && req->rate_hz <= EXP_RATE_MAX_HZ)) {
+        snprintf(err, errlen, "rate %g Hz out of range (%g to %g)", req->rate_hz,
+                 EXP_RATE_MIN_HZ, EXP_RATE_MAX_HZ);
+        return -1;
+    }
+    if (lround(req->duration_s * req->rate_hz) < 1) {
+        snprintf(err, errlen, "duration %g s is shorter than one step at %g Hz",
+                 req->duration_s, req->rate_hz);
+        return -1;
+    }
+    return 0;
+}
+
+int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
+{
+    const scenario_t *sc = scenario_find(req->scenario);
+    if (!sc) {
+        snprintf(err, errlen, "unknown scenario '%s' (see: hilbench scenarios)", req->scenario);
+        return -1;
+    }
+    if (!req->airframe[0])
+        snprintf(req->airframe, sizeof req->airframe, "%s", sc->default_airframe);
+    airframe_t af;
+    char why[200];
+    if (airframe_load(req->airframe, &af, why, sizeof why) != 0) {
+        snprintf(err, errlen, "%s", why);
+        return -1;
+    }
+    if (!req->board[0])
+        snprintf(req->board, sizeof req->board, "none");
+    if (strcmp(req->board, "none") != 0 &&
+        hil_board_spec_check(req->board, err, errlen) != 0)
+        return -1;
+    if (check_numbers(req, sc, err, errlen) != 0)
+        return -1;
+    for (int i = 0; i < req->n_params; i++)
+        if (check_param(sc, req->params[i].key, req->params[i].value, err, errlen) != 0)
+            return -1;
+    return 0;
+}
+
+/* The board `none` step loop. */
+static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reason,
+                     size_t len)
+{
+    double pwm[AIRFRAME_MOTORS];
+    while (!run_done(rc)) {
+        if (run_stop_requested(rc, reason, len)) {
+            *status = EXP_ABORTED;
+            return;
+        }
+        run_sense(rc);
+        run_targets(rc);
+        if (sil) {
+            sil_step(sil, &rc->frame, &rc->sp, pwm, &rc->sample);
+            run_command_pwm(rc, pwm);
+        } else if (rc->open.kind == EXP_OPEN_PWM_US) {
+            run_command_pwm(rc, rc->open.value);
+        } else {
+            run_command_rotor(rc, rc->open.value);
+        }
+        run_record(rc);
+        run_advance(rc);
+    }
+    /* A sink that failed on the last row. */
+    if (run_stop_requested(rc, reason, len) && rc->sink_error[0])
+        *status = EXP_ABORTED;
+}
+
+static int fail(experiment_result_t *result, int64_t id, const char *why)
+{
+    memset(result, 0, sizeof *result);
+    result->id = id;
+    result->status = EXP_FAILED;
+    snprintf(result->reason, sizeof result->reason, "%s", why);
+    return -1;
+}
+
+static int sim_execute(const experiment_request_t *req, const experiment_sinks_t *sinks,
+                       experiment_result_t *result)
+{
+    static run_ctx_t rc_zero;
+    run_ctx_t rc = rc_zero;
+    char err[256];
+    if (run_open(&rc, req, sinks, err, sizeof err) != 0) {
+        int64_t id = rc.id;
+        run_close(&rc, err);
+        return fail(result, id, err);
+    }
+    sil_t *sil = NULL;
+    if (rc.sc->closed_loop) {
+        sil = sil_new(rc.gain_overrides, err, sizeof err);
+        if (!sil) {
+            int64_t id = rc.id;
+            run_close(&rc, err);
+            return fail(result, id, err);
+        }
+        run_set_provenance(&rc, "gains", sil_gains_json(sil));
+    }
+    if (run_start(&rc, err, sizeof err) != 0) {
+        int64_t id = rc.id;
+        sil_free(sil);
+        run_close(&rc, err);
+        return fail(result, id, err);
+    }
+    exp_status_t status = EXP_DONE;
+    char reason[256] = "";
+    sim_loop(&rc, sil, &status, reason, sizeof reason);
+    int rcode = run_finish(&rc, status, reason, result);
+    sil_free(sil);
+    run_close(&rc, NULL);
+    return rcode;
+}
+
+int experiment_execute(const experiment_request_t *req, const experiment_sinks_t *sinks,
+                       experiment_result_t *result)
+{
+    if (strcmp(req->board, "none") == 0)
+        return sim_execute(req, sinks, result);
+    return hil_execute(req, sinks, result);
+}

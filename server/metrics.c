@@ -1,0 +1,111 @@
+/* metrics.c — online step-response metrics (definitions in metrics.h). */
+#include "metrics.h"
+
+#include <math.h>
+
+#define SETTLE_BAND 0.02
+#define STEADY_WINDOW_S 1.0
+
+void metrics_begin(metrics_acc_t *m, const exp_metric_def_t *def, double end_s)
+{
+    *m = (metrics_acc_t){.def = *def, .end_s = end_s, .t10 = NAN, .t90 = NAN,
+                         .peak = -INFINITY, .enter_t = NAN, .first_t_after = NAN};
+}
+
+static double target_at(const exp_metric_def_t *d, double t_s)
+{
+    return d->has_step && t_s < d->step_time_s ? d->from : d->to;
+}
+
+/* Time at which y crosses `level` (in the step's direction) between the previous
+ * sample and this one, by linear interpolation. */
+static double crossing(const metrics_acc_t *m, double t, double y, double level)
+{
+    if (!m->have_prev || y == m->prev_y)
+        return t;
+    double f = (level - m->prev_y) / (y - m->prev_y);
+    if (f < 0) f = 0;
+    if (f > 1) f = 1;
+    return m->prev_t + f * (t - m->prev_t);
+}
+
+static void add_step_response(metrics_acc_t *m, double t, double y)
+{
+    const exp_metric_def_t *d = &m->def;
+    double step = d->to - d->from;
+    double sign = step >= 0 ? 1.0 : -1.0;
+    double progress = step != 0 ? (y - d->from) / step : 1.0; /* 0 at from, 1 at to */
+    if (isnan(m->first_t_after))
+        m->first_t_after = t;
+    if (isnan(m->t10) && progress >= 0.1)
+        m->t10 = crossing(m, t, y, d->from + 0.1 * step);
+    if (isnan(m->t90) && progress >= 0.9)
+        m->t90 = crossing(m, t, y, d->from + 0.9 * step);
+    double excursion = (y - d->to) * sign;
+    if (excursion > m->peak)
+        m->peak = excursion;
+    bool inside = fabs(y - d->to) <= SETTLE_BAND * fabs(step);
+    if (!inside)
+        m->enter_t = NAN;
+    else if (isnan(m->enter_t))
+        m->enter_t = t;
+    m->prev_t = t;
+    m->prev_y = y;
+    m->have_prev = true;
+}
+
+void metrics_add(metrics_acc_t *m, const sample_t *s)
+{
+    const exp_metric_def_t *d = &m->def;
+    if (!d->active)
+        return;
+    double t = s->t_s;
+    double y = ((const double *)s)[d->column];
+    if (isnan(y))
+        return;
+    double err = target_at(d, t) - y;
+    if (d->has_step && t >= d->step_time_s)
+        add_step_response(m, t, y);
+    if (t >= d->window_start_s) {
+        m->sq_sum += err * err;
+        m->sq_n++;
+    }
+    if (t >= m->end_s - STEADY_WINDOW_S) {
+        m->ss_sum += err;
+        m->ss_n++;
+    }
+}
+
+void metrics_result(const metrics_acc_t *m, metrics_t *out)
+{
+    const exp_metric_def_t *d = &m->def;
+    *out = (metrics_t){NAN, NAN, NAN, NAN, NAN, NAN};
+    if (!d->active)
+        return;
+    out->rms_error = m->sq_n ? sqrt(m->sq_sum / (double)m->sq_n) : NAN;
+    out->steady_state_error = m->ss_n ? m->ss_sum / (double)m->ss_n : NAN;
+    if (!d->has_step || isnan(m->first_t_after))
+        return;
+    double step = fabs(d->to - d->from);
+    out->rise_time_s = !isnan(m->t10) && !isnan(m->t90) ? m->t90 - m->t10 : NAN;
+    out->overshoot_pct = step > 0 && m->peak > 0 ? 100.0 * m->peak / step : 0.0;
+    out->settling_time_s = m->enter_t - d->step_time_s; /* NaN: outside at the end */
+}
+
+static void put(json_t *obj, const char *key, double v)
+{
+    if (!isnan(v) && !isinf(v))
+        json_object_set_new(obj, key, json_real(v));
+}
+
+json_t *metrics_to_json(const metrics_t *m)
+{
+    json_t *obj = json_object();
+    put(obj, "rise_time_s", m->rise_time_s);
+    put(obj, "overshoot_pct", m->overshoot_pct);
+    put(obj, "settling_time_s", m->settling_time_s);
+    put(obj, "steady_state_error", m->steady_state_error);
+    put(obj, "rms_error", m->rms_error);
+    put(obj, "wall_s", m->wall_s);
+    return obj;
+}

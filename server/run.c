@@ -1,0 +1,410 @@
+/* run.c — the run context (see run.h): set-up, one step's pieces, and the end.
+ *
+ * Sinks are best effort in one direction only: a sink that fails (disk full, a CSV
+ * pipe closed) stops the run as `aborted` with its reason at the next step, and rows
+ * already written stay. */
+#include "run.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "version.h"
+
+#define RADS_TO_RPM (60.0 / (2.0 * M_PI))
+#define PROGRESS_STEP 0.01
+
+static double wall_since(const struct timespec *t0)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)(now.tv_sec - t0->tv_sec) + 1e-9 * (double)(now.tv_nsec - t0->tv_nsec);
+}
+
+static store_status_t store_status_of(exp_status_t st)
+{
+    return st == EXP_DONE ? STORE_DONE : st == EXP_ABORTED ? STORE_ABORTED : STORE_FAILED;
+}
+
+const char *exp_status_name(exp_status_t st)
+{
+    return st == EXP_DONE ? "done" : st == EXP_ABORTED ? "aborted" : "failed";
+}
+
+static void resolve_params(run_ctx_t *rc)
+{
+    const scenario_t *sc = rc->sc;
+    rc->sv.sc = sc;
+    for (int i = 0; sc->params[i].key; i++)
+        rc->sv.value[i] = sc->params[i].default_value;
+    rc->gain_overrides = json_object();
+    for (int i = 0; i < rc->req.n_params; i++) {
+        int k = scenario_param_index(sc, rc->req.params[i].key);
+        if (k >= 0)
+            rc->sv.value[k] = rc->req.params[i].value;
+        else
+            json_object_set_new(rc->gain_overrides, rc->req.params[i].key,
+                                json_real(rc->req.params[i].value));
+    }
+}
+
+static json_t *requested_params_json(const experiment_request_t *req)
+{
+    json_t *o = json_object();
+    for (int i = 0; i < req->n_params; i++)
+        json_object_set_new(o, req->params[i].key, json_real(req->params[i].value));
+    return o;
+}
+
+static json_t *scenario_params_json(const scenario_values_t *sv)
+{
+    json_t *o = json_object();
+    for (int i = 0; sv->sc->params[i].key; i++)
+        json_object_set_new(o, sv->sc->params[i].key, json_real(sv->value[i]));
+    return o;
+}
+
+static void build_provenance(run_ctx_t *rc)
+{
+    json_t *p = json_object();
+    json_object_set_new(p, "server_version", json_string(hilbench_version()));
+    char *af_text = airframe_to_json(&rc->af);
+    json_t *af = af_text ? json_loads(af_text, 0, NULL) : NULL;
+    free(af_text);
+    json_object_set_new(p, "airframe", af ? af : json_null());
+    json_object_set_new(p, "board", json_string(rc->req.board));
+    json_object_set_new(p, "seed", json_integer((json_int_t)rc->req.seed));
+    json_object_set_new(p, "sensor_noise", json_boolean(rc->req.noise));
+    json_object_set_new(p, "scenario_params", scenario_params_json(&rc->sv));
+    json_object_set_new(p, "physics_substeps", json_integer(rc->substeps));
+    json_object_set_new(p, "physics_dt_s", json_real(rc->phys_dt_s));
+    json_object_set_new(p, "gains", json_null());
+    rc->provenance = p;
+}
+
+static int create_row(run_ctx_t *rc, char *err, size_t errlen)
+{
+    json_t *params = requested_params_json(&rc->req);
+    store_experiment_spec_t spec = {
+        .scenario = rc->req.scenario, .airframe = rc->req.airframe, .board = rc->req.board,
+        .mode = rc->req.mode == EXP_MODE_REALTIME ? "realtime" : "lockstep",
+        .rate_hz = rc->rate_hz, .duration_s = rc->req.duration_s, .seed = rc->req.seed,
+        .props_off = rc->req.props_off, .params = params,
+    };
+    int st = store_experiment_create(rc->store, &spec, &rc->id, err, errlen);
+    json_decref(params);
+    return st < 0 ? -1 : 0;
+}
+
+int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_sinks_t *sinks,
+             char *err, size_t errlen)
+{
+    memset(rc, 0, sizeof *rc);
+    rc->req = *req;
+    rc->sc = scenario_find(req->scenario);
+    if (!rc->sc) {
+        snprintf(err, errlen, "unknown scenario '%s'", req->scenario);
+        return -1;
+    }
+    if (airframe_load(req->airframe, &rc->af, err, errlen) != 0)
+        return -1;
+    resolve_params(rc);
+    rc->rate_hz = req->rate_hz;
+    rc->step_dt_s = 1.0 / rc->rate_hz;
+    rc->substeps = (int)ceil(1000.0 / rc->rate_hz - 1e-9);
+    if (rc->substeps < 1)
+        rc->substeps = 1;
+    rc->phys_dt_s = rc->step_dt_s / rc->substeps;
+    rc->n_steps = lround(req->duration_s * rc->rate_hz);
+
+    plant_init(&rc->plant, &rc->af);
+    rc->sc->initial(&rc->sv, &rc->plant);
+    for (int m = 0; m < AIRFRAME_MOTORS; m++) {
+        rc->cmd_rads[m] = rc->plant.s.rotor_rads[m];
+        rc->pwm_us[m] = NAN;
+    }
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = req->noise;
+    cfg.seed = req->seed;
+    rc->sensors = sensors_new(&cfg);
+    if (!rc->sensors) {
+        snprintf(err, errlen, "cannot create the sensor models (out of memory)");
+        return -1;
+    }
+    exp_metric_def_t def;
+    rc->sc->metric(&rc->sv, &rc->af, &def);
+    metrics_begin(&rc->metrics, &def, (double)rc->n_steps * rc->step_dt_s);
+    build_provenance(rc);
+    rc->extra_metrics = json_object();
+
+    rc->store = sinks ? sinks->store : NULL;
+    rc->csv = sinks ? sinks->csv : NULL;
+    if (sinks)
+        rc->hooks = sinks->hooks;
+    rc->id = sinks ? sinks->id : 0;
+    if (rc->store && rc->id == 0 && create_row(rc, err, errlen) != 0)
+        return -1;
+    rc->last_progress = -1.0;
+    return 0;
+}
+
+void run_set_provenance(run_ctx_t *rc, const char *key, json_t *value)
+{
+    json_object_set_new(rc->provenance, key, value ? value : json_null());
+}
+
+int run_start(run_ctx_t *rc, char *err, size_t errlen)
+{
+    if (rc->store) {
+        if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
+            store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
+            store_writer_start(rc->store, rc->id, 0, &rc->writer, err, errlen) < 0)
+            return -1;
+    }
+    if (rc->csv) {
+        char header[SAMPLE_NCOLS * 24];
+        store_csv_header(header, sizeof header);
+        if (fputs(header, rc->csv) == EOF) {
+            snprintf(err, errlen, "cannot write the CSV output");
+            return -1;
+        }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &rc->wall0);
+    return 0;
+}
+
+double run_time_s(const run_ctx_t *rc)
+{
+    return (double)rc->step * rc->step_dt_s;
+}
+
+bool run_done(const run_ctx_t *rc)
+{
+    return rc->step >= rc->n_steps;
+}
+
+bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
+{
+    if (rc->sink_error[0]) {
+        snprintf(reason, len, "%s", rc->sink_error);
+        return true;
+    }
+    if (rc->hooks.stop && atomic_load(rc->hooks.stop)) {
+        snprintf(reason, len, "stopped");
+        return true;
+    }
+    return false;
+}
+
+static void fill_truth(run_ctx_t *rc)
+{
+    sample_t *s = &rc->sample;
+    const plant_state_t *st = &rc->plant.s;
+    s->t_s = run_time_s(rc);
+    s->x_m = st->pos_m[0];
+    s->y_m = st->pos_m[1];
+    s->z_m = st->pos_m[2];
+    s->alt_m = -st->pos_m[2];
+    s->vx_ms = st->vel_ms[0];
+    s->vy_ms = st->vel_ms[1];
+    s->vz_ms = st->vel_ms[2];
+    plant_euler(&rc->plant, &s->roll_rad, &s->pitch_rad, &s->yaw_rad);
+    s->p_rads = st->omega_rads[0];
+    s->q_rads = st->omega_rads[1];
+    s->r_rads = st->omega_rads[2];
+    s->rpm1 = st->rotor_rads[0] * RADS_TO_RPM;
+    s->rpm2 = st->rotor_rads[1] * RADS_TO_RPM;
+    s->rpm3 = st->rotor_rads[2] * RADS_TO_RPM;
+    s->rpm4 = st->rotor_rads[3] * RADS_TO_RPM;
+}
+
+static void fill_sensors(run_ctx_t *rc)
+{
+    sample_t *s = &rc->sample;
+    const sensor_frame_t *f = &rc->frame;
+    s->acc_x_ms2 = f->acc_ms2[0];
+    s->acc_y_ms2 = f->acc_ms2[1];
+    s->acc_z_ms2 = f->acc_ms2[2];
+    s->gyro_x_rads = f->gyro_rads[0];
+    s->gyro_y_rads = f->gyro_rads[1];
+    s->gyro_z_rads = f->gyro_rads[2];
+    s->mag_x_ga = f->mag_ga[0];
+    s->mag_y_ga = f->mag_ga[1];
+    s->mag_z_ga = f->mag_ga[2];
+    s->baro_hpa = f->abs_pressure_hpa;
+    s->baro_alt_m = f->pressure_alt_m;
+}
+
+void run_sense(run_ctx_t *rc)
+{
+    sample_clear(&rc->sample);
+    fill_truth(rc);
+    sensors_synth(rc->sensors, &rc->plant, &rc->frame);
+    fill_sensors(rc);
+}
+
+void run_targets(run_ctx_t *rc)
+{
+    double t = run_time_s(rc);
+    sample_t *s = &rc->sample;
+    if (rc->sc->closed_loop) {
+        rc->sc->setpoint(&rc->sv, t, &rc->sp);
+        s->sp_roll_rad = rc->sp.roll_rad;
+        s->sp_pitch_rad = rc->sp.pitch_rad;
+        s->sp_yaw_rad = rc->sp.yaw_rad;
+        s->sp_alt_m = rc->sp.alt_hold ? rc->sp.alt_m : NAN;
+        s->sp_thrust = rc->sp.alt_hold ? NAN : rc->sp.thrust;
+    } else {
+        rc->sc->open_loop(&rc->sv, &rc->af, t, &rc->open);
+    }
+}
+
+void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS])
+{
+    for (int m = 0; m < AIRFRAME_MOTORS; m++) {
+        rc->pwm_us[m] = pwm_us[m];
+        rc->cmd_rads[m] = airframe_pwm_to_rads(&rc->af, pwm_us[m]);
+    }
+}
+
+void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS])
+{
+    for (int m = 0; m < AIRFRAME_MOTORS; m++) {
+        rc->pwm_us[m] = NAN;
+        rc->cmd_rads[m] = rads[m];
+    }
+}
+
+static void push_row(run_ctx_t *rc)
+{
+    if (rc->writer && !rc->sink_error[0]) {
+        int st = rc->realtime ? store_writer_push(rc->writer, &rc->sample)
+                              : store_writer_push_wait(rc->writer, &rc->sample);
+        if (st == STORE_QUEUE_FULL) {
+            rc->rows_dropped++;
+        } else if (st < 0) {
+            char why[200];
+            store_writer_status(rc->writer, why, sizeof why);
+            snprintf(rc->sink_error, sizeof rc->sink_error, "store: %s", why);
+        }
+    }
+    if (rc->csv && !rc->sink_error[0]) {
+        char line[SAMPLE_NCOLS * 26 + 2];
+        store_csv_row(&rc->sample, line, sizeof line);
+        if (fputs(line, rc->csv) == EOF)
+            snprintf(rc->sink_error, sizeof rc->sink_error, "cannot write the CSV output");
+    }
+}
+
+static void report_progress(run_ctx_t *rc)
+{
+    double progress = rc->n_steps ? (double)(rc->step + 1) / (double)rc->n_steps : 1.0;
+    if (progress - rc->last_progress < PROGRESS_STEP && progress < 1.0)
+        return;
+    rc->last_progress = progress;
+    if (rc->writer)
+        store_writer_progress(rc->writer, progress);
+    if (rc->hooks.on_progress)
+        rc->hooks.on_progress(rc->hooks.ctx, progress);
+}
+
+void run_record(run_ctx_t *rc)
+{
+    sample_t *s = &rc->sample;
+    s->pwm1_us = rc->pwm_us[0];
+    s->pwm2_us = rc->pwm_us[1];
+    s->pwm3_us = rc->pwm_us[2];
+    s->pwm4_us = rc->pwm_us[3];
+    s->wall_s = wall_since(&rc->wall0);
+    metrics_add(&rc->metrics, s);
+    push_row(rc);
+    if (rc->hooks.on_sample)
+        rc->hooks.on_sample(rc->hooks.ctx, s);
+    report_progress(rc);
+}
+
+void run_advance(run_ctx_t *rc)
+{
+    for (int i = 0; i < rc->substeps; i++)
+        plant_step(&rc->plant, rc->cmd_rads, rc->phys_dt_s);
+    rc->step++;
+}
+
+static json_t *final_metrics(run_ctx_t *rc, double wall_s)
+{
+    metrics_t m;
+    metrics_result(&rc->metrics, &m);
+    m.wall_s = wall_s;
+    json_t *obj = metrics_to_json(&m);
+    json_object_update(obj, rc->extra_metrics);
+    if (rc->rows_dropped)
+        json_object_set_new(obj, "rows_dropped", json_integer(rc->rows_dropped));
+    return obj;
+}
+
+/* Flush the writer; a failure there turns a finished run into an aborted one. */
+static void finish_writer(run_ctx_t *rc, exp_status_t *status, char *reason, size_t len)
+{
+    if (!rc->writer)
+        return;
+    char why[200];
+    int st = store_writer_finish(rc->writer, NULL, why, sizeof why);
+    rc->writer = NULL;
+    if (st < 0 && *status == EXP_DONE) {
+        *status = EXP_ABORTED;
+        snprintf(reason, len, "store: %s", why);
+    }
+}
+
+int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
+               experiment_result_t *result)
+{
+    char why[256];
+    snprintf(why, sizeof why, "%s", reason ? reason : "");
+    double wall_s = wall_since(&rc->wall0);
+    finish_writer(rc, &status, why, sizeof why);
+    if (rc->csv && fflush(rc->csv) == EOF && status == EXP_DONE) {
+        status = EXP_ABORTED;
+        snprintf(why, sizeof why, "cannot write the CSV output");
+    }
+    if (rc->store) {
+        char err[256];
+        json_t *metrics = final_metrics(rc, wall_s);
+        store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err);
+        store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
+        store_experiment_set_status(rc->store, rc->id, store_status_of(status),
+                                    why[0] ? why : NULL, err, sizeof err);
+        json_decref(metrics);
+    }
+    if (result) {
+        memset(result, 0, sizeof *result);
+        result->id = rc->id;
+        result->status = status;
+        snprintf(result->reason, sizeof result->reason, "%s", why);
+        result->steps = rc->step;
+        result->wall_s = wall_s;
+    }
+    rc->id = 0; /* finished: run_close leaves the row alone */
+    return status == EXP_DONE ? 0 : -1;
+}
+
+void run_close(run_ctx_t *rc, const char *reason)
+{
+    if (rc->writer) {
+        store_writer_finish(rc->writer, NULL, NULL, 0);
+        rc->writer = NULL;
+    }
+    if (rc->store && rc->id) {
+        char err[256];
+        store_experiment_set_status(rc->store, rc->id, STORE_FAILED,
+                                    reason ? reason : "failed", err, sizeof err);
+        rc->id = 0;
+    }
+    sensors_free(rc->sensors);
+    rc->sensors = NULL;
+    json_decref(rc->provenance);
+    json_decref(rc->gain_overrides);
+    json_decref(rc->extra_metrics);
+    rc->provenance = rc->gain_overrides = rc->extra_metrics = NULL;
+}

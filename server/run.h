@@ -1,0 +1,113 @@
+/* run.h — the run context: everything one experiment needs except its controller.
+ *
+ * Airframe, plant, sensors, the scenario's state, sample recording (to the store's
+ * writer, to a CSV stream, to the caller's hooks), metrics accumulation and
+ * provenance, in one struct driven step by step. Board `none` (experiment.c) and the
+ * HIL runner (branch link) drive the same pieces; only where the motor commands come
+ * from differs. One step reads as the data flow in DESIGN.md:
+ *
+ *     run_sense(rc);                    truth -> sensor frame; sample row started
+ *     run_targets(rc);                  scenario setpoint (closed loop) or commands
+ *     ... controller: flight_step on the host, or the board over the link ...
+ *     run_command_pwm(rc, pwm_us);      ESC curve -> rotor commands (or
+ *                                       run_command_rotor for rotor speeds)
+ *     run_record(rc);                   the sample row -> store, CSV, hooks, metrics
+ *     run_advance(rc);                  physics substeps to the next step
+ *
+ * The driver fills the columns only it knows (est_*, latency_ms, held) in rc->sample
+ * between run_sense and run_record. The loop ends when run_done(rc) or
+ * run_stop_requested(rc); run_finish records how it ended.
+ *
+ * Threads: all calls from the stepping thread. The store's writer thread takes the
+ * rows; nothing here blocks on the disk (sim runs use the writer's waiting push, a
+ * real-time driver sets rc->realtime so rows are never waited for). */
+#ifndef HILBENCH_RUN_H
+#define HILBENCH_RUN_H
+
+#include <jansson.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <time.h>
+
+#include "experiment.h"
+#include "metrics.h"
+#include "plant.h"
+#include "sensors.h"
+#include "store.h"
+
+typedef struct run_ctx {
+    experiment_request_t req;  /* validated copy */
+    const scenario_t *sc;
+    scenario_values_t sv;      /* the scenario's parameters as used */
+    json_t *gain_overrides;    /* --set keys that are not scenario parameters: {name: value} */
+
+    airframe_t af;
+    plant_t plant;
+    sensors_t *sensors;
+    sensor_frame_t frame;      /* the sensors at the current step (run_sense) */
+    exp_setpoint_t sp;         /* closed loop: the setpoint at the current step */
+    exp_open_loop_t open;      /* open loop: the commands at the current step */
+    double cmd_rads[AIRFRAME_MOTORS]; /* rotor commands held over the next step */
+    double pwm_us[AIRFRAME_MOTORS];   /* NaN when commanded as rotor speeds */
+
+    double rate_hz, step_dt_s, phys_dt_s;
+    int substeps;              /* ceil(1000 / rate_hz) */
+    long step, n_steps;        /* current step index; steps in the run */
+    bool realtime;             /* rows are pushed without waiting (may drop) */
+
+    sample_t sample;           /* the row being built for the current step */
+    metrics_acc_t metrics;
+    json_t *provenance;        /* version, airframe, gains, seed, board, ... */
+    json_t *extra_metrics;     /* the driver's own (link) metrics, merged at the end */
+
+    /* sinks */
+    store_t *store;
+    store_writer_t *writer;
+    int64_t id;                /* experiment row, 0 when not stored */
+    FILE *csv;
+    experiment_hooks_t hooks;
+    long rows_dropped;         /* rows the writer refused (real time only) */
+    char sink_error[256];      /* first sink failure (disk full, CSV write error) */
+
+    struct timespec wall0;
+    double last_progress;
+} run_ctx_t;
+
+/* Load the airframe, place the plant as the scenario starts, create the sensors, and
+ * build the provenance (gains: run_set_provenance "gains"). If sinks->store is set
+ * and sinks->id is 0 the experiment row is created (queued); an existing id is
+ * reused. Returns 0, or -1 with a reason. */
+int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_sinks_t *sinks,
+             char *err, size_t errlen);
+
+/* A provenance entry; steals the reference. "gains" is the controller's gains as used
+ * (object name -> value: the host flight params, or what the board confirmed); others
+ * as the driver knows them ("firmware_build", ...). */
+void run_set_provenance(run_ctx_t *rc, const char *key, json_t *value);
+
+/* Mark the row running, start the writer and the CSV header, start the wall clock.
+ * Returns 0, or -1 with a reason (the row is then marked failed). */
+int run_start(run_ctx_t *rc, char *err, size_t errlen);
+
+double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
+bool run_done(const run_ctx_t *rc);     /* all steps taken */
+/* The stop flag was set, or a sink failed (disk full): reason filled. */
+bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
+
+void run_sense(run_ctx_t *rc);
+void run_targets(run_ctx_t *rc);
+void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS]);
+void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS]);
+void run_record(run_ctx_t *rc);
+void run_advance(run_ctx_t *rc);
+
+/* Flush the rows, store metrics (control metrics, wall_s, extra_metrics), the final
+ * status and reason; fill result. Returns 0 for done, -1 otherwise. */
+int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
+               experiment_result_t *result);
+
+/* Free everything (after run_finish, or instead of it when run_start was never
+ * reached: a row created by run_open is then marked failed with reason). */
+void run_close(run_ctx_t *rc, const char *reason);
+
+#endif

@@ -1,0 +1,74 @@
+/* scenario_motor.c — motor-step: one motor's PWM step, the bench's motor-response test.
+ *
+ * Open loop on `x525`: the chosen motor sits at from_us (its rotor already at the
+ * speed the ESC curve gives for it), the others at others_us, and at step_time_s the
+ * chosen motor jumps to to_us. The control metrics are those of that rotor's speed
+ * (rpmN) against the ESC curve's steady speeds at from_us and to_us. On the real
+ * board this is MAV_CMD_DO_MOTOR_TEST with the propellers off. */
+#include "experiment.h"
+
+#include <math.h>
+
+#define RADS_TO_RPM (60.0 / (2.0 * M_PI))
+
+static int chosen_motor(const scenario_values_t *v)
+{
+    int m = (int)scenario_value(v, "motor") - 1;
+    return m < 0 ? 0 : m >= AIRFRAME_MOTORS ? AIRFRAME_MOTORS - 1 : m;
+}
+
+static void motor_pwm(const scenario_values_t *v, double t_s, double pwm_us[AIRFRAME_MOTORS])
+{
+    int chosen = chosen_motor(v);
+    for (int m = 0; m < AIRFRAME_MOTORS; m++)
+        pwm_us[m] = scenario_value(v, "others_us");
+    pwm_us[chosen] = t_s < scenario_value(v, "step_time_s") ? scenario_value(v, "from_us")
+                                                             : scenario_value(v, "to_us");
+}
+
+static void motor_initial(const scenario_values_t *v, plant_t *p)
+{
+    double pwm[AIRFRAME_MOTORS];
+    motor_pwm(v, 0.0, pwm);
+    for (int m = 0; m < AIRFRAME_MOTORS; m++)
+        p->s.rotor_rads[m] = airframe_pwm_to_rads(p->af, pwm[m]);
+}
+
+static void motor_open_loop(const scenario_values_t *v, const airframe_t *af, double t_s,
+                            exp_open_loop_t *out)
+{
+    (void)af;
+    out->kind = EXP_OPEN_PWM_US;
+    motor_pwm(v, t_s, out->value);
+}
+
+static void motor_metric(const scenario_values_t *v, const airframe_t *af,
+                         exp_metric_def_t *out)
+{
+    static const char *const column[AIRFRAME_MOTORS] = {"rpm1", "rpm2", "rpm3", "rpm4"};
+    double step_time_s = scenario_value(v, "step_time_s");
+    *out = (exp_metric_def_t){
+        .active = true, .has_step = true,
+        .column = sample_column_index(column[chosen_motor(v)]),
+        .step_time_s = step_time_s, .window_start_s = step_time_s,
+        .from = airframe_pwm_to_rads(af, scenario_value(v, "from_us")) * RADS_TO_RPM,
+        .to = airframe_pwm_to_rads(af, scenario_value(v, "to_us")) * RADS_TO_RPM,
+    };
+}
+
+static const scenario_param_t motor_params[] = {
+    {"motor", 1, "", "which motor steps (1-4, the airframe's numbering)", 1, 4, true},
+    {"from_us", 1300, "us", "pulse width before the step", 800, 2200, false},
+    {"to_us", 1600, "us", "pulse width after the step", 800, 2200, false},
+    {"step_time_s", 0.5, "s", "time of the step", 0, 86400, false},
+    {"others_us", 1000, "us", "pulse width of the other motors (1000: stopped)", 800, 2200, false},
+    {0},
+};
+
+const scenario_t scenario_motor_step = {
+    .name = "motor-step",
+    .description = "One motor's PWM step from from_us to to_us at step_time_s (rotor speed response)",
+    .default_airframe = "x525", .closed_loop = false, .default_duration_s = 2.0,
+    .params = motor_params, .initial = motor_initial, .open_loop = motor_open_loop,
+    .metric = motor_metric,
+};
