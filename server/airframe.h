@@ -1,10 +1,12 @@
 /* airframe.h — a quadcopter's physical description, loaded from a JSON file.
  *
- * Airframes live in airframes/NAME.json (`paper`, `x525`); a name containing '/' or
- * ending in .json is read as a path. Every number in a file carries its source
- * ({"value": 1.3983, "source": "paper, Table 1"}); the loader keeps only the value.
+ * The built-in airframes (`paper`, `x525`) are the files airframes/NAME.json, embedded
+ * in the binary at build time so they load from any working directory; a name that
+ * contains '/' or ends in ".json" is read as a path instead. Every number in a file
+ * carries its source ({"value": 1.3983, "source": "paper, Table 1"}); the loader keeps
+ * the value and the source, so `airframe_to_json` can show where each number came from.
  * Motors are numbered as the airframe numbers them (DESIGN.md), each with its position
- * in the body frame (FRD, metres) and its spin seen from above. */
+ * in the body frame (FRD, metres), a label, and its spin seen from above. */
 #ifndef HILBENCH_AIRFRAME_H
 #define HILBENCH_AIRFRAME_H
 
@@ -12,39 +14,74 @@
 #include <stddef.h>
 
 #define AIRFRAME_MOTORS 4
+#define AIRFRAME_SOURCE_LEN 240
 
 typedef struct airframe_motor {
     char position[24];  /* "front-right", "rear-left", ... for labels */
     double x_m, y_m;    /* body frame FRD: x forward, y right */
     int spin;           /* +1 CCW seen from above, -1 CW */
+    char source[AIRFRAME_SOURCE_LEN]; /* where x_m, y_m come from */
 } airframe_motor_t;
+
+/* The scalar fields in file order; the X-macro drives the loader, the range checks
+ * and airframe_to_json, so a field is declared once. X(name, min, max). */
+#define AIRFRAME_SCALARS(X)                                                         \
+    X(mass_kg, 1e-3, 1e3)                                                           \
+    X(g_ms2, 1e-3, 100.0)                                                           \
+    X(ixx_kgm2, 1e-7, 1e3) X(iyy_kgm2, 1e-7, 1e3) X(izz_kgm2, 1e-7, 1e3)            \
+    X(k_thrust, 1e-12, 1.0)   /* N per (rad/s)^2 */                                 \
+    X(k_yaw, 0.0, 1.0)        /* N*m per (rad/s)^2 (paper: L*k; real: c_q) */       \
+    X(motor_tau_s, 0.0, 10.0) /* first-order lag; 0 = none (rotor at command) */    \
+    X(rotor_min_rads, 0.0, 1e7) /* a nonzero command is raised to at least this */  \
+    X(rotor_max_rads, 1e-3, 1e7) /* commands are clamped to this */                 \
+    X(esc_min_us, 500.0, 2500.0) /* below: motor stopped; at: esc_idle_rads */     \
+    X(esc_max_us, 500.0, 2500.0) /* at and above: esc_max_rads */                  \
+    X(esc_idle_rads, 0.0, 1e7)                                                      \
+    X(esc_max_rads, 1e-3, 1e7)                                                      \
+    X(drag_lin_nsm, 0.0, 1e3)  /* linear drag, N per m/s, on the velocity */        \
+    X(drag_rot_nms, 0.0, 1e3)  /* rotational drag, N*m per rad/s, on each rate */
+
+enum {
+#define AIRFRAME_IDX_(name, lo, hi) AIRFRAME_F_##name,
+    AIRFRAME_SCALARS(AIRFRAME_IDX_)
+#undef AIRFRAME_IDX_
+    AIRFRAME_F_ground,
+    AIRFRAME_NFIELDS
+};
 
 typedef struct airframe {
     char name[64];
-    double mass_kg;
-    double g_ms2;
-    double ixx_kgm2, iyy_kgm2, izz_kgm2;
-    double k_thrust;        /* N per (rad/s)^2 */
-    double k_yaw;           /* N*m per (rad/s)^2 (paper: L*k; real: c_q) */
-    double motor_tau_s;     /* first-order lag; 0 = none */
-    double rotor_min_rads, rotor_max_rads; /* speed limits; 0/inf on `paper` */
-    double esc_min_us, esc_max_us;         /* ESC range: min_us -> idle, max_us -> max */
-    double esc_idle_rads;   /* speed at esc_min_us (spinning at idle when armed) */
-    double drag_lin_nsm;    /* linear body drag, N per m/s */
-    double drag_rot_nms;    /* rotational drag, N*m per rad/s */
+    char description[256];
+#define AIRFRAME_FIELD_(name, lo, hi) double name;
+    AIRFRAME_SCALARS(AIRFRAME_FIELD_)
+#undef AIRFRAME_FIELD_
     bool ground;            /* ground contact at alt_m = 0 */
     airframe_motor_t motor[AIRFRAME_MOTORS];
+    char source[AIRFRAME_NFIELDS][AIRFRAME_SOURCE_LEN]; /* per field, by AIRFRAME_F_* */
 } airframe_t;
 
-/* Load by name (airframes/NAME.json, searched under the given dir or the built-in
- * default) or by path. Returns 0, or -1 with a one-line reason in err. */
+/* Load a built-in airframe by name, or a file by path. Returns 0, or -1 with one line
+ * (no newline) naming the file and the problem in err; af is then unspecified. */
 int airframe_load(const char *name_or_path, airframe_t *af, char *err, size_t errlen);
 
-/* The airframe as loaded, as a JSON text (for provenance and `airframe show`);
- * caller frees. */
+/* Parse an airframe from JSON text; `origin` names it in error messages. */
+int airframe_parse(const char *json_text, const char *origin, airframe_t *af, char *err,
+                   size_t errlen);
+
+/* The airframe as loaded (values and sources, the same shape as the file), as JSON
+ * text for provenance and `airframe show`; caller frees with free(). NULL only when
+ * out of memory. */
 char *airframe_to_json(const airframe_t *af);
 
 /* Names of the built-in airframes, NULL-terminated. */
 extern const char *const airframe_builtin_names[];
+
+/* The ESC's PWM-to-speed curve (rad/s): below esc_min_us (or NaN) the rotor stops; from
+ * esc_min_us to esc_max_us the speed rises linearly from esc_idle_rads to esc_max_rads;
+ * above esc_max_us it stays at esc_max_rads. */
+double airframe_pwm_to_rads(const airframe_t *af, double pwm_us);
+
+/* Its inverse on [esc_min_us, esc_max_us] (for open-loop scenarios that know a speed). */
+double airframe_rads_to_pwm(const airframe_t *af, double rads);
 
 #endif

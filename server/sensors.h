@@ -2,8 +2,9 @@
  *
  * Accelerometer (specific force, FRD, m/s^2), gyro (rad/s), magnetometer (gauss, the
  * earth field at home, default San Juan PR), barometer (standard atmosphere, hPa) and
- * GPS, each with noise and a bias from a seeded generator. With noise off every value
- * equals the truth exactly. The values are what goes into HIL_SENSOR / HIL_GPS. */
+ * GPS, each with white noise and a constant per-run bias drawn from a seeded generator.
+ * With noise off every value equals the truth exactly. The values are what goes into
+ * HIL_SENSOR / HIL_GPS (the link decides how often GPS is sent). */
 #ifndef HILBENCH_SENSORS_H
 #define HILBENCH_SENSORS_H
 
@@ -13,24 +14,43 @@
 #include "plant.h"
 
 typedef struct sensor_frame {
-    uint64_t time_us;
+    uint64_t time_us;        /* plant time, rounded to the microsecond */
     double acc_ms2[3], gyro_rads[3], mag_ga[3];
     double abs_pressure_hpa, pressure_alt_m, temperature_c;
     /* GPS */
     double lat_deg, lon_deg, gps_alt_m, vel_ned_ms[3];
 } sensor_frame_t;
 
+/* Per-sample standard deviations (white noise) and the standard deviation of the
+ * constant bias drawn once per run. Defaults (sensors_default_config) come from the
+ * APM 2.6 parts' datasheets: see sensors.c for the densities and the arithmetic. */
+typedef struct sensor_noise {
+    double acc_sigma_ms2, acc_bias_sigma_ms2;
+    double gyro_sigma_rads, gyro_bias_sigma_rads;
+    double mag_sigma_ga, mag_bias_sigma_ga;
+    double baro_sigma_m, baro_bias_sigma_m;   /* on the pressure altitude */
+    double gps_pos_sigma_m, gps_alt_sigma_m, gps_vel_sigma_ms;
+} sensor_noise_t;
+
 typedef struct sensors_config {
     bool noise;
     uint64_t seed;
     double home_lat_deg, home_lon_deg, home_alt_m; /* default: Polytechnic University of Puerto Rico, San Juan */
+    double mag_ned_ga[3];  /* earth field at home, NED, gauss */
+    sensor_noise_t n;
 } sensors_config_t;
 
 typedef struct sensors sensors_t; /* opaque: generator and bias state */
 
 void sensors_default_config(sensors_config_t *cfg);
+/* NULL only when out of memory. */
 sensors_t *sensors_new(const sensors_config_t *cfg);
 void sensors_free(sensors_t *s);
 void sensors_synth(sensors_t *s, const plant_t *p, sensor_frame_t *out);
+
+/* International Standard Atmosphere (troposphere, below 11 km), geopotential metres. */
+double isa_pressure_hpa(double alt_m);
+double isa_temperature_c(double alt_m);
+double isa_altitude_m(double pressure_hpa);
 
 #endif
