@@ -1,0 +1,63 @@
+/* flight.c — flight_init() and flight_step(), the pipeline.
+ *
+ * flight_step() reads as the data flow: time, estimate, control, mix, supervise. Each
+ * stage lives in its own file and sees only its typed inputs (flight.h). The optional
+ * FLIGHT_STAGE_HOOK(n) marks the stage boundaries (0 before the estimator, 1 before the
+ * controller, 2 before the mixer, 3 before the supervisor, 4 at the end): a cycle bench
+ * for the AVR defines it to toggle a pin that simavr times; otherwise it is nothing. */
+#include "flight.h"
+#include "flight_internal.h"
+
+#include <string.h>
+
+#ifndef FLIGHT_STAGE_HOOK
+#define FLIGHT_STAGE_HOOK(n) ((void)0)
+#endif
+
+/* Gaps in the frames' own time beyond this integrate as this much: a lockstep server
+ * that paused, or frames lost on the link. */
+#define DT_MAX_US 100000u
+
+
+void flight_init(flight_t *f)
+{
+    memset(f, 0, sizeof *f);
+    flight_params_default(&f->params);
+    f->est.q[0] = 1.0f;
+    f->est.down_body[2] = 1.0f;
+    for (int i = 0; i < FLIGHT_MOTORS; i++)
+        f->motors.pwm_us[i] = FLIGHT_PWM_OFF_US;
+}
+
+/* dt from the frames' time; 0 for the first frame and for a repeat or a step back. */
+static float step_dt(flight_t *f, uint64_t time_us)
+{
+    uint32_t gap_us = 0;
+    if (f->have_time && time_us > f->last_time_us) {
+        uint64_t d = time_us - f->last_time_us;
+        gap_us = d > 0xffffffffu ? 0xffffffffu : (uint32_t)d;
+    }
+    f->last_time_us = time_us;
+    f->have_time = true;
+    flight_supervise_gap(f, gap_us);
+    return (float)(gap_us > DT_MAX_US ? DT_MAX_US : gap_us) * 1e-6f;
+}
+
+void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
+                 flight_output_t *out)
+{
+    flight_command_t cmd;
+
+    FLIGHT_STAGE_HOOK(0);
+    float dt_s = step_dt(f, s->time_us);
+    flight_estimate(f, s, dt_s, &f->est);
+    FLIGHT_STAGE_HOOK(1);
+    flight_control(f, &f->est, sp, dt_s, &cmd);
+    FLIGHT_STAGE_HOOK(2);
+    flight_mix(&f->params, &cmd, &f->motors);
+    FLIGHT_STAGE_HOOK(3);
+    if (f->sup.rx_pending < 255)
+        f->sup.rx_pending++;
+    flight_supervise(f, &f->motors, &f->est, out);
+    FLIGHT_STAGE_HOOK(4);
+}
