@@ -1,0 +1,208 @@
+/* mavlink_parse.c — the byte-at-a-time frame parser and its link-quality counters.
+ *
+ * A state machine over the header, payload, CRC and (for signed v2 frames) the
+ * signature. It stores only payloads of known messages (no more than the largest of
+ * them), checks lengths as soon as the id is known, and after any rejection starts
+ * again at the current byte if that byte is a magic, so it resynchronises after
+ * garbage without buffering it. Unknown ids are skipped by their length byte, since
+ * their CRC_EXTRA is unknown; everything dropped is counted in p->stats. */
+#include "mavlink.h"
+
+#include <string.h>
+
+enum {
+    ST_IDLE,
+    ST_LEN,
+    ST_INCOMPAT,
+    ST_COMPAT,
+    ST_SEQ,
+    ST_SYSID,
+    ST_COMPID,
+    ST_MSGID0,
+    ST_MSGID1,
+    ST_MSGID2,
+    ST_PAYLOAD,
+    ST_CRC1,
+    ST_CRC2,
+    ST_SIGNATURE
+};
+
+void mavlink_parser_init(mavlink_parser_t *p)
+{
+    memset(p, 0, sizeof(*p));
+    p->state = ST_IDLE;
+}
+
+static void start_frame(mavlink_parser_t *p, uint8_t byte)
+{
+    if (byte == MAVLINK_V1_MAGIC || byte == MAVLINK_V2_MAGIC) {
+        p->frame.version = byte == MAVLINK_V1_MAGIC ? 1 : 2;
+        p->frame.incompat_flags = 0;
+        p->frame.compat_flags = 0;
+        p->frame.msgid = 0;
+        p->crc = MAVLINK_CRC_INIT;
+        p->state = ST_LEN;
+    } else {
+        p->stats.garbage_bytes++;
+        p->state = ST_IDLE;
+    }
+}
+
+/* A rejected candidate: the byte that condemned it may itself start a frame. */
+static void reject(mavlink_parser_t *p, uint32_t *counter, uint8_t byte)
+{
+    (*counter)++;
+    p->state = ST_IDLE;
+    if (byte == MAVLINK_V1_MAGIC || byte == MAVLINK_V2_MAGIC)
+        start_frame(p, byte);
+}
+
+/* The id is complete: look it up and check the length against what the spec allows
+ * (v1: base..full; v2: up to full, shorter payloads being truncated zeros). */
+static void header_done(mavlink_parser_t *p, uint8_t byte)
+{
+    mavlink_msg_info_t info;
+    mavlink_frame_t *f = &p->frame;
+    p->known = mavlink_msg_info(f->msgid, &info);
+    if (p->known) {
+        bool ok = f->len <= info.full_len && (f->version == 2 || f->len >= info.base_len);
+        if (!ok) {
+            reject(p, &p->stats.bad_frames, byte);
+            return;
+        }
+        p->crc_extra = info.crc_extra;
+        p->full_len = info.full_len;
+    }
+    p->idx = 0;
+    p->state = f->len ? ST_PAYLOAD : ST_CRC1;
+}
+
+static void track_sequence(mavlink_parser_t *p)
+{
+    const mavlink_frame_t *f = &p->frame;
+    mavlink_seq_track_t *free_slot = NULL;
+    for (uint8_t i = 0; i < MAVLINK_MAX_SENDERS; i++) {
+        mavlink_seq_track_t *t = &p->senders[i];
+        if (!t->used) {
+            if (!free_slot)
+                free_slot = t;
+            continue;
+        }
+        if (t->sysid == f->sysid && t->compid == f->compid) {
+            uint8_t gap = (uint8_t)(f->seq - t->last_seq - 1);
+            t->lost += gap;
+            p->stats.seq_lost += gap;
+            t->last_seq = f->seq;
+            return;
+        }
+    }
+    if (!free_slot) {
+        p->stats.untracked++;
+        return;
+    }
+    free_slot->used = 1;
+    free_slot->sysid = f->sysid;
+    free_slot->compid = f->compid;
+    free_slot->last_seq = f->seq;
+}
+
+/* The second CRC byte: decide the frame's fate. */
+static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
+{
+    mavlink_frame_t *f = &p->frame;
+    bool is_signed = (f->incompat_flags & MAVLINK_INCOMPAT_SIGNED) != 0;
+    if (!p->known) {
+        p->stats.unknown_ids++;
+    } else {
+        uint16_t crc = mavlink_crc_accumulate(p->crc, p->crc_extra);
+        if (crc != (uint16_t)(p->crc_lo | ((uint16_t)byte << 8))) {
+            reject(p, &p->stats.crc_errors, byte);
+            return NULL;
+        }
+        if (!is_signed) {
+            memset(f->payload + f->len, 0, (size_t)(p->full_len - f->len));
+            p->stats.frames++;
+            track_sequence(p);
+            p->state = ST_IDLE;
+            return f;
+        }
+        p->stats.signed_frames++;
+    }
+    p->idx = MAVLINK_SIGNATURE_LEN;
+    p->state = is_signed ? ST_SIGNATURE : ST_IDLE;
+    return NULL;
+}
+
+const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
+{
+    mavlink_frame_t *f = &p->frame;
+    if (p->state != ST_IDLE && p->state < ST_CRC1)
+        p->crc = mavlink_crc_accumulate(p->crc, byte);
+    switch (p->state) {
+    case ST_IDLE:
+        start_frame(p, byte);
+        break;
+    case ST_LEN:
+        f->len = byte;
+        p->state = f->version == 2 ? ST_INCOMPAT : ST_SEQ;
+        break;
+    case ST_INCOMPAT:
+        f->incompat_flags = byte;
+        if (byte & (uint8_t)~MAVLINK_INCOMPAT_SIGNED)
+            reject(p, &p->stats.bad_frames, byte); /* the spec: drop unknown flags */
+        else
+            p->state = ST_COMPAT;
+        break;
+    case ST_COMPAT:
+        f->compat_flags = byte;
+        p->state = ST_SEQ;
+        break;
+    case ST_SEQ:
+        f->seq = byte;
+        p->state = ST_SYSID;
+        break;
+    case ST_SYSID:
+        f->sysid = byte;
+        p->state = ST_COMPID;
+        break;
+    case ST_COMPID:
+        f->compid = byte;
+        p->state = ST_MSGID0;
+        break;
+    case ST_MSGID0:
+        f->msgid = byte;
+        if (f->version == 1)
+            header_done(p, byte);
+        else
+            p->state = ST_MSGID1;
+        break;
+    case ST_MSGID1:
+        f->msgid |= (uint32_t)byte << 8;
+        p->state = ST_MSGID2;
+        break;
+    case ST_MSGID2:
+        f->msgid |= (uint32_t)byte << 16;
+        header_done(p, byte);
+        break;
+    case ST_PAYLOAD:
+        if (p->known)
+            f->payload[p->idx] = byte;
+        if (++p->idx == f->len)
+            p->state = ST_CRC1;
+        break;
+    case ST_CRC1:
+        p->crc_lo = byte;
+        p->state = ST_CRC2;
+        break;
+    case ST_CRC2:
+        return frame_done(p, byte);
+    case ST_SIGNATURE:
+        if (--p->idx == 0)
+            p->state = ST_IDLE;
+        break;
+    default:
+        p->state = ST_IDLE;
+        break;
+    }
+    return NULL;
+}
