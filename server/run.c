@@ -123,11 +123,10 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
         rc->cmd_rads[m] = rc->plant.s.rotor_rads[m];
         rc->pwm_us[m] = NAN;
     }
-    sensors_config_t cfg;
-    sensors_default_config(&cfg);
-    cfg.noise = req->noise;
-    cfg.seed = req->seed;
-    rc->sensors = sensors_new(&cfg);
+    sensors_default_config(&rc->sensors_cfg);
+    rc->sensors_cfg.noise = req->noise;
+    rc->sensors_cfg.seed = req->seed;
+    rc->sensors = sensors_new(&rc->sensors_cfg);
     if (!rc->sensors) {
         snprintf(err, errlen, "cannot create the sensor models (out of memory)");
         return -1;

@@ -43,6 +43,7 @@ typedef struct run_ctx {
 
     airframe_t af;
     plant_t plant;
+    sensors_config_t sensors_cfg;
     sensors_t *sensors;
     sensor_frame_t frame;      /* the sensors at the current step (run_sense) */
     exp_setpoint_t sp;         /* closed loop: the setpoint at the current step */

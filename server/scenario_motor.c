@@ -28,10 +28,11 @@ static void motor_pwm(const scenario_values_t *v, double t_s, double pwm_us[AIRF
 
 static void motor_initial(const scenario_values_t *v, plant_t *p)
 {
-    double pwm[AIRFRAME_MOTORS];
+    double pwm[AIRFRAME_MOTORS], rads[AIRFRAME_MOTORS];
     motor_pwm(v, 0.0, pwm);
     for (int m = 0; m < AIRFRAME_MOTORS; m++)
-        p->s.rotor_rads[m] = airframe_pwm_to_rads(p->af, pwm[m]);
+        rads[m] = airframe_pwm_to_rads(p->af, pwm[m]);
+    plant_set_rotors(p, rads);
 }
 
 static void motor_open_loop(const scenario_values_t *v, const airframe_t *af, double t_s,

@@ -21,7 +21,9 @@ static void paper_commands(const scenario_values_t *v, double out_rads[AIRFRAME_
 
 static void paper_initial(const scenario_values_t *v, plant_t *p)
 {
-    paper_commands(v, p->s.rotor_rads);
+    double rads[AIRFRAME_MOTORS];
+    paper_commands(v, rads);
+    plant_set_rotors(p, rads);
 }
 
 static void paper_open_loop(const scenario_values_t *v, const airframe_t *af, double t_s,

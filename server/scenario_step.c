@@ -20,9 +20,10 @@ static void hover_initial(const scenario_values_t *v, plant_t *p)
     double w = sqrt(af->mass_kg * af->g_ms2 / (AIRFRAME_MOTORS * af->k_thrust));
     if (af->rotor_max_rads > 0 && w > af->rotor_max_rads)
         w = af->rotor_max_rads;
+    double rads[AIRFRAME_MOTORS] = {w, w, w, w};
     p->s.pos_m[2] = -scenario_value(v, "alt_m");
-    for (int m = 0; m < AIRFRAME_MOTORS; m++)
-        p->s.rotor_rads[m] = w;
+    p->on_ground = false;
+    plant_set_rotors(p, rads);
 }
 
 static step_axis_t axis_of(const scenario_t *sc)

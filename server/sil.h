@@ -13,12 +13,21 @@
 
 typedef struct sil sil_t;
 
-/* Is name a flight gain, and value acceptable for it? 0, or -1 with a reason
- * (err says "unknown" with errno-free text when the name is not a gain: *known = 0). */
+/* Is name a flight gain (the flight code's parameter table, case-insensitive: --set
+ * ATC_RAT_RLL_P=0.05), and value within its range? 0, or -1 with a reason; *known
+ * says whether the name is a gain at all. */
 int sil_param_check(const char *name, double value, int *known, char *err, size_t errlen);
 
-/* The flight code with its default gains, then overrides ({name: value}), armed. */
-sil_t *sil_new(const json_t *overrides, char *err, size_t errlen);
+/* The flight code with its default gains (COMPASS_DEC from the sensors' earth field),
+ * then overrides ({name: value}). NULL with a reason if an override is refused. */
+sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, char *err,
+               size_t errlen);
+/* Before the run: stream frames of the plant as it starts (frozen) for a few steps,
+ * as a board gets them before arming, then arm. The altitude reference is the
+ * plant's altitude at arming; sil_step translates setpoints and estimates to the
+ * world's altitude. 0, or -1 with the flight code's reason. */
+int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s,
+            char *err, size_t errlen);
 /* The gains as used: {name: value}. Caller owns the reference. */
 json_t *sil_gains_json(const sil_t *s);
 /* One flight_step: motor pulse widths out, the estimate into the sample's est_*. */

@@ -1,0 +1,158 @@
+/* sil.c — board `none`: the host build of firmware_shim/flight driven directly.
+ *
+ * The flight code counts time from the sensor frames; the run starts at plant time 0
+ * but the code has already seen SIL_PRIME_FRAMES frames before it (the pre-arming
+ * stream a real board gets), so its clock runs ahead of the plant's by the priming
+ * time. Its altitude is relative to where it was armed, as on a real board; this file
+ * adds that reference back so setpoints and estimates are in the world's altitude. */
+#include "sil.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "flight/flight.h"
+
+#define SIL_PRIME_FRAMES 10
+
+struct sil {
+    flight_t f;
+    uint64_t clock_offset_us; /* flight time = plant time + this */
+    double alt_ref_m;         /* world altitude at arming */
+};
+
+static void upper_name(const char *name, char out[FLIGHT_PARAM_NAME_LEN + 1])
+{
+    size_t i = 0;
+    for (; name[i] && i < FLIGHT_PARAM_NAME_LEN; i++)
+        out[i] = (char)toupper((unsigned char)name[i]);
+    out[i] = '\0';
+}
+
+int sil_param_check(const char *name, double value, int *known, char *err, size_t errlen)
+{
+    char up[FLIGHT_PARAM_NAME_LEN + 1];
+    upper_name(name, up);
+    int idx = strlen(name) <= FLIGHT_PARAM_NAME_LEN ? flight_param_find(up) : -1;
+    *known = idx >= 0;
+    flight_param_info_t info;
+    if (idx < 0 || !flight_param_info(idx, &info)) {
+        snprintf(err, errlen, "unknown flight gain '%s'", name);
+        return -1;
+    }
+    if (!isfinite(value) || value < info.min || value > info.max) {
+        snprintf(err, errlen, "flight gain %s=%g out of range (%g to %g)", info.name, value,
+                 (double)info.min, (double)info.max);
+        return -1;
+    }
+    return 0;
+}
+
+static double declination_rad(const sensors_config_t *cfg)
+{
+    return atan2(cfg->mag_ned_ga[1], cfg->mag_ned_ga[0]);
+}
+
+sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, char *err,
+               size_t errlen)
+{
+    sil_t *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    flight_init(&s->f);
+    if (sensors_cfg)
+        flight_param_set_by_name(&s->f, "COMPASS_DEC", (float)declination_rad(sensors_cfg));
+    const char *key;
+    json_t *v;
+    json_object_foreach((json_t *)overrides, key, v) {
+        char up[FLIGHT_PARAM_NAME_LEN + 1];
+        upper_name(key, up);
+        flight_param_result_t r = flight_param_set_by_name(&s->f, up, (float)json_number_value(v));
+        if (r != FLIGHT_PARAM_OK) {
+            snprintf(err, errlen, "flight gain %s: %s", key, flight_param_result_str(r));
+            free(s);
+            return NULL;
+        }
+    }
+    return s;
+}
+
+json_t *sil_gains_json(const sil_t *s)
+{
+    json_t *o = json_object();
+    for (int i = 0; i < flight_param_count(); i++) {
+        flight_param_info_t info;
+        float value;
+        if (flight_param_info(i, &info) && flight_param_get(&s->f, i, &value) == FLIGHT_PARAM_OK)
+            json_object_set_new(o, info.name, json_real((double)value));
+    }
+    return o;
+}
+
+static void to_flight_sensors(const sensor_frame_t *fr, uint64_t time_us, flight_sensors_t *fs)
+{
+    fs->time_us = time_us;
+    for (int i = 0; i < 3; i++) {
+        fs->acc_ms2[i] = (float)fr->acc_ms2[i];
+        fs->gyro_rads[i] = (float)fr->gyro_rads[i];
+        fs->mag_ga[i] = (float)fr->mag_ga[i];
+    }
+    fs->pressure_hpa = (float)fr->abs_pressure_hpa;
+    fs->baro_alt_m = (float)fr->pressure_alt_m;
+}
+
+int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s, char *err,
+            size_t errlen)
+{
+    uint64_t step_us = (uint64_t)llround(step_dt_s * 1e6);
+    if (step_us == 0)
+        step_us = 1;
+    flight_setpoint_t idle = {.thrust = 0.0f};
+    flight_output_t out;
+    for (int i = 0; i < SIL_PRIME_FRAMES; i++) {
+        sensor_frame_t fr;
+        flight_sensors_t fs;
+        sensors_synth(sensors, plant, &fr);
+        to_flight_sensors(&fr, (uint64_t)i * step_us, &fs);
+        flight_step(&s->f, &fs, &idle, &out);
+        flight_tick(&s->f, (uint32_t)fs.time_us, &out);
+    }
+    s->clock_offset_us = (uint64_t)SIL_PRIME_FRAMES * step_us;
+    flight_result_t r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
+    if (r != FLIGHT_OK) {
+        snprintf(err, errlen, "the flight code refused to arm: %s", flight_result_str(r));
+        return -1;
+    }
+    s->alt_ref_m = -plant->s.pos_m[2];
+    return 0;
+}
+
+void sil_step(sil_t *s, const sensor_frame_t *frame, const exp_setpoint_t *sp,
+              double pwm_us[AIRFRAME_MOTORS], sample_t *row)
+{
+    flight_sensors_t fs;
+    to_flight_sensors(frame, frame->time_us + s->clock_offset_us, &fs);
+    flight_setpoint_t fsp = {
+        .roll_rad = (float)sp->roll_rad, .pitch_rad = (float)sp->pitch_rad,
+        .yaw_rad = (float)sp->yaw_rad, .alt_m = (float)(sp->alt_m - s->alt_ref_m),
+        .thrust = isnan(sp->thrust) ? 0.0f : (float)sp->thrust, .alt_hold = sp->alt_hold,
+    };
+    flight_output_t out;
+    flight_step(&s->f, &fs, &fsp, &out);
+    flight_tick(&s->f, (uint32_t)fs.time_us, &out);
+    for (int m = 0; m < AIRFRAME_MOTORS; m++)
+        pwm_us[m] = out.pwm_us[m];
+    row->est_roll_rad = out.est_roll_rad;
+    row->est_pitch_rad = out.est_pitch_rad;
+    row->est_yaw_rad = out.est_yaw_rad;
+    row->est_alt_m = (double)out.est_alt_m + s->alt_ref_m;
+}
+
+void sil_free(sil_t *s)
+{
+    free(s);
+}

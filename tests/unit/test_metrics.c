@@ -1,0 +1,102 @@
+/* test_metrics.c — the step-response metrics on traces with known answers: a
+ * first-order response (rise time tau*ln 9, no overshoot, settling tau*ln 50), a
+ * damped second-order one (overshoot exp(-zeta*pi/sqrt(1-zeta^2))), a step down, a
+ * response that never settles, and hover's error-only metrics. */
+#include "check.h"
+#include "metrics.h"
+
+#include <math.h>
+#include <string.h>
+
+#define DT 0.0001
+
+static metrics_t run_trace(const exp_metric_def_t *def, double end_s, double (*y)(double t))
+{
+    metrics_acc_t acc;
+    metrics_begin(&acc, def, end_s);
+    sample_t s;
+    sample_clear(&s);
+    long n = lround(end_s / DT);
+    for (long i = 0; i < n; i++) {
+        s.t_s = i * DT;
+        s.roll_rad = y(s.t_s);
+        metrics_add(&acc, &s);
+    }
+    metrics_t m;
+    metrics_result(&acc, &m);
+    return m;
+}
+
+static const double tau = 0.2, t_step = 1.0;
+static double first_order(double t) { return t < t_step ? 0.0 : 2.0 * (1.0 - exp(-(t - t_step) / tau)); }
+static double first_order_down(double t) { return t < t_step ? 2.0 : 2.0 * exp(-(t - t_step) / tau); }
+
+static const double zeta = 0.5, wn = 10.0;
+static double second_order(double t)
+{
+    if (t < t_step) return 0.0;
+    double u = t - t_step, wd = wn * sqrt(1 - zeta * zeta);
+    return 1.0 - exp(-zeta * wn * u) * (cos(wd * u) + zeta / sqrt(1 - zeta * zeta) * sin(wd * u));
+}
+static double never_settles(double t) { return t < t_step ? 0.0 : 1.0 + 0.5 * sin(20 * t); }
+static double hover_wobble(double t) { return 1.0 + 0.03 * sin(2 * M_PI * t) + (t > 9 ? 0.01 : 0.0); }
+
+int main(void)
+{
+    exp_metric_def_t def = {.active = true, .has_step = true,
+                            .column = sample_column_index("roll_rad"),
+                            .step_time_s = t_step, .window_start_s = t_step, .from = 0, .to = 2};
+    metrics_t m = run_trace(&def, 4.0, first_order);
+    CHECK_NEAR(m.rise_time_s, tau * log(9.0), 2e-4, "first order rise time");
+    CHECK_NEAR(m.overshoot_pct, 0.0, 1e-12, "first order overshoot");
+    CHECK_NEAR(m.settling_time_s, tau * log(50.0), 2e-4, "first order settling time");
+    /* mean error over the last second: 2 e^{-(t-1)/tau} over t in [3, 4) */
+    double ss = 2.0 * tau * (exp(-2.0 / tau) - exp(-3.0 / tau));
+    CHECK_NEAR(m.steady_state_error, ss, 1e-6, "first order steady state error");
+    /* rms over [1, 4): sqrt(mean of 4 e^{-2u/tau}) */
+    double rms = sqrt(4.0 * tau / 2.0 * (1 - exp(-2 * 3.0 / tau)) / 3.0);
+    CHECK_NEAR(m.rms_error, rms, 1e-3, "first order rms error");
+
+    exp_metric_def_t down = def;
+    down.from = 2;
+    down.to = 0;
+    m = run_trace(&down, 4.0, first_order_down);
+    CHECK_NEAR(m.rise_time_s, tau * log(9.0), 2e-4, "step down rise time");
+    CHECK_NEAR(m.overshoot_pct, 0.0, 1e-12, "step down overshoot");
+    CHECK(isnan(m.settling_time_s) == 0, "step down settles");
+
+    exp_metric_def_t unit = def;
+    unit.to = 1;
+    m = run_trace(&unit, 3.0, second_order);
+    double os = 100.0 * exp(-zeta * M_PI / sqrt(1 - zeta * zeta));
+    CHECK_NEAR(m.overshoot_pct, os, 0.01, "second order overshoot");
+    CHECK(m.settling_time_s > 0.6 && m.settling_time_s < 0.9, "second order settling %g",
+          m.settling_time_s);
+
+    m = run_trace(&unit, 3.0, never_settles);
+    CHECK(isnan(m.settling_time_s), "never settles gives NaN, got %g", m.settling_time_s);
+    CHECK_NEAR(m.overshoot_pct, 50.0, 0.01, "never settles overshoot");
+
+    exp_metric_def_t hover = {.active = true, .column = sample_column_index("roll_rad"),
+                              .from = 1, .to = 1, .window_start_s = 5.0};
+    m = run_trace(&hover, 10.0, hover_wobble);
+    CHECK(isnan(m.rise_time_s) && isnan(m.overshoot_pct) && isnan(m.settling_time_s),
+          "hover has no step metrics");
+    CHECK_NEAR(m.steady_state_error, -0.01, 1e-5, "hover steady state (mean over the last second)");
+    CHECK(m.rms_error > 0.03 / sqrt(2) && m.rms_error < 0.03 / sqrt(2) + 0.004,
+          "hover rms %g", m.rms_error);
+
+    exp_metric_def_t off = {.active = false};
+    m = run_trace(&off, 1.0, first_order);
+    json_t *j = metrics_to_json(&m);
+    CHECK(json_object_size(j) == 0, "inactive metrics: empty object, got %zu",
+          json_object_size(j));
+    json_decref(j);
+    m.wall_s = 0.5;
+    m.rms_error = 0.25;
+    j = metrics_to_json(&m);
+    CHECK(json_object_size(j) == 2 && json_real_value(json_object_get(j, "rms_error")) == 0.25,
+          "NaN left out, values kept");
+    json_decref(j);
+    return check_summary();
+}
