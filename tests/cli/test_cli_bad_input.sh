@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# test_cli_bad_input.sh — every kind of bad input on the command line exits 2 with
+# exactly one line on stderr, nothing on stdout, and writes nothing: no database
+# created, no experiment row added to an existing one, no CSV file, a file that is not
+# a database left byte-for-byte as it was.
+. "$(dirname "$0")/lib.sh"
+
+DB=$T/existing.db
+"$HB" sim --scenario paper-fig6 --duration 0.1 --db "$DB" >/dev/null 2>&1
+rows_before=$("$HB" list --db "$DB" | wc -l)
+printf 'this is not a database, just text\n%.0s' {1..200} >"$T/notadb"
+cp "$T/notadb" "$T/notadb.orig"
+
+bad() {
+  local what=$1; shift
+  local fresh=$T/fresh-$PASS-$FAILED.db csvf=$T/out-$PASS-$FAILED.csv
+  local args=("$@") i
+  for i in "${!args[@]}"; do
+    args[$i]=${args[$i]//@FRESH@/$fresh}
+    args[$i]=${args[$i]//@CSV@/$csvf}
+    args[$i]=${args[$i]//@DB@/$DB}
+    args[$i]=${args[$i]//@NOTADB@/$T/notadb}
+  done
+  "$HB" "${args[@]}" >"$T/out" 2>"$T/err"
+  local rc=$? lines
+  lines=$(wc -l <"$T/err")
+  if [ "$rc" -ne 2 ]; then fail "$what: exit $rc, want 2"; return; fi
+  if [ "$lines" -ne 1 ]; then fail "$what: $lines lines on stderr"; cat "$T/err"; return; fi
+  if [ -s "$T/out" ]; then fail "$what: wrote to stdout"; return; fi
+  if [ -e "$fresh" ] || [ -e "$csvf" ]; then fail "$what: created a file"; return; fi
+  ok
+}
+
+bad "unknown scenario"        sim --scenario nope --db @FRESH@ --csv @CSV@
+bad "missing scenario"        sim --db @FRESH@
+bad "unknown airframe"        sim --scenario hover --airframe nope --db @FRESH@ --csv @CSV@
+bad "airframe file missing"   sim --scenario hover --airframe /nonexistent/af.json --db @FRESH@
+bad "unknown parameter"       sim --scenario hover --set nope=1 --db @FRESH@ --csv @CSV@
+bad "parameter of another scenario" sim --scenario hover --set step_deg=5 --db @FRESH@
+bad "flight gain on open loop" sim --scenario paper-fig4 --set ATC_RAT_RLL_P=0.1 --db @FRESH@
+bad "flight gain out of range" sim --scenario hover --set ATC_RAT_RLL_P=99 --db @FRESH@
+bad "parameter out of range"  sim --scenario step-roll --set step_deg=100 --db @FRESH@
+bad "parameter not a number"  sim --scenario step-roll --set step_deg=ten --db @FRESH@
+bad "set without ="           sim --scenario step-roll --set step_deg --db @FRESH@
+bad "motor not whole"         sim --scenario motor-step --set motor=1.5 --db @FRESH@
+bad "negative duration"       sim --scenario hover --duration -1 --db @FRESH@ --csv @CSV@
+bad "zero duration"           sim --scenario hover --duration 0 --db @FRESH@
+bad "non-numeric duration"    sim --scenario hover --duration abc --db @FRESH@
+bad "duration with unit"      sim --scenario hover --duration 10s --db @FRESH@
+bad "huge duration"           sim --scenario hover --duration 1e9 --db @FRESH@
+bad "rate zero"               sim --scenario hover --rate 0 --db @FRESH@
+bad "rate too high"           sim --scenario hover --rate 1e6 --db @FRESH@
+bad "rate not a number"       sim --scenario hover --rate fast --db @FRESH@
+bad "negative seed"           sim --scenario hover --seed -1 --db @FRESH@
+bad "unknown flag"            sim --scenario hover --bogus --db @FRESH@
+bad "flag of run on sim"      sim --scenario hover --realtime --db @FRESH@
+bad "missing value"           sim --scenario hover --db @FRESH@ --duration
+bad "db and no-db"            sim --scenario hover --no-db --db @FRESH@
+bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
+bad "not a database (list)"   list --db @NOTADB@
+bad "not a database (show)"   show 1 --db @NOTADB@
+bad "unknown command"         fly --db @FRESH@
+bad "run without board"       run --scenario hover --db @FRESH@
+bad "unparsable board"        run --board bogus:xx --scenario hover --db @FRESH@
+bad "show without id"         show --db @DB@
+bad "show bad id"             show abc --db @DB@
+bad "show unknown id"         show 999999 --db @DB@
+bad "export unknown format"   export 1 --format xml --db @DB@
+bad "export unknown id"       export 424242 --db @DB@
+bad "list unknown filter"     list --colour red --db @DB@
+bad "list bad status"         list --status flying --db @DB@
+bad "unknown airframe (show)" airframe show nope
+bad "scenarios bad flag"      scenarios --all
+
+check "not-a-database file untouched" cmp -s "$T/notadb" "$T/notadb.orig"
+rows_after=$("$HB" list --db "$DB" | wc -l)
+check "no experiment added ($rows_before -> $rows_after rows)" [ "$rows_before" = "$rows_after" ]
+summary

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# test_cli_roundtrip.sh — a sim run is stored and comes back whole: list shows it,
+# show --json has the design's fields and provenance, export gives the vocabulary's
+# header and one row per step, bit-exact against the CSV the run streamed itself;
+# `--csv -` writes only CSV to stdout with round-trip precision; --no-db stores nothing.
+. "$(dirname "$0")/lib.sh"
+
+DB=$T/runs.db
+vocab=$(awk '/#define SAMPLE_COLUMNS/,/^$/' server/sample.h | grep -o 'X([a-z0-9_]*)' |
+        sed 's/X(\(.*\))/\1/' | paste -sd, -)
+
+id=$("$HB" sim --scenario step-roll --duration 1 --seed 7 --db "$DB" --csv "$T/run.csv" 2>"$T/err")
+check "sim exits 0 and prints the id ($id)" [ -n "$id" ]
+check "stderr names the outcome" grep -q 'done' "$T/err"
+check "list shows the run" sh -c "'$HB' list --db '$DB' | awk '\$1 == \"$id\" && \$2 == \"step-roll\" && \$5 == \"done\"' | grep -q ."
+
+"$HB" show "$id" --json --db "$DB" >"$T/show.json"
+for key in '"id"' '"scenario": "step-roll"' '"airframe": "x525"' '"board": "none"' \
+           '"status": "done"' '"seed": 7' '"rate_hz"' '"params"' '"provenance"' '"metrics"' \
+           '"server_version"' '"gains"' '"ATC_RAT_RLL_P"' '"mass_kg"' '"rise_time_s"' '"wall_s"'; do
+  check "show --json has $key" grep -q "$key" "$T/show.json"
+done
+check "show text" sh -c "'$HB' show '$id' --db '$DB' | grep -q '^status *done'"
+
+"$HB" export "$id" --db "$DB" >"$T/export.csv"
+check "export header is the vocabulary" [ "$(head -n 1 "$T/export.csv")" = "$vocab" ]
+check "export has 250 rows for 1 s at 250 Hz" [ "$(($(wc -l <"$T/export.csv") - 1))" -eq 250 ]
+check "streamed CSV header" [ "$(head -n 1 "$T/run.csv")" = "$vocab" ]
+# Stored and streamed rows are the same doubles: every column but wall_s is identical text.
+wall=$(echo "$vocab" | tr , '\n' | grep -n '^wall_s$' | cut -d: -f1)
+cut -d, -f"$wall" --complement "$T/export.csv" >"$T/a"
+cut -d, -f"$wall" --complement "$T/run.csv" >"$T/b"
+check "stored rows bit-exact with the streamed ones" cmp -s "$T/a" "$T/b"
+
+"$HB" export "$id" --format json --db "$DB" >"$T/export.json"
+check "export json has rows" grep -q '"rows"' "$T/export.json"
+
+"$HB" sim --scenario paper-fig4 --duration 0.5 --no-db --csv - >"$T/stdout.csv" 2>"$T/err2"
+check "--csv -: header first" [ "$(head -n 1 "$T/stdout.csv")" = "$vocab" ]
+check "--csv -: 125 rows and nothing else" [ "$(wc -l <"$T/stdout.csv")" -eq 126 ]
+check "--csv -: every row has every column" \
+  awk -F, -v n="$(echo "$vocab" | tr , '\n' | wc -l)" 'NF != n { exit 1 }' "$T/stdout.csv"
+# Full precision: each number reprints to itself with %.17g (what it was written with),
+# and an inexact value such as alt_m carries 17 significant digits.
+check "--csv -: numbers round-trip with %.17g" awk -F, 'NR > 1 { for (i = 1; i <= NF; i++)
+  if ($i != "" && sprintf("%.17g", $i + 0) != $i) { print "field " i ": " $i; exit 1 } }' "$T/stdout.csv"
+alt=$(awk -F, 'NR == 100 { print $5 }' "$T/stdout.csv")
+check "--csv -: alt_m at full precision ($alt)" [ "$(echo "$alt" | tr -d '.-' | sed 's/e.*//' | wc -c)" -ge 16 ]
+check "--csv -: NaN as empty (no board estimate on open loop)" \
+  awk -F, -v c="$(echo "$vocab" | tr , '\n' | grep -n '^est_roll_rad$' | cut -d: -f1)" \
+  'NR > 1 && $c != "" { exit 1 }' "$T/stdout.csv"
+check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
+summary
