@@ -1,0 +1,137 @@
+/* test_sensors.c — synthetic sensors at rest and in motion, with noise off (exact
+ * truth) and on (mean and spread within bounds, reproducible from the seed). */
+#include "check.h"
+
+#include <string.h>
+
+#include "airframe.h"
+#include "plant.h"
+#include "sensors.h"
+
+static airframe_t x525;
+
+static void test_exact_at_rest(void)
+{
+    plant_t p;
+    plant_init(&p, &x525);
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = false;
+    sensors_t *s = sensors_new(&cfg);
+    sensor_frame_t f;
+    sensors_synth(s, &p, &f);
+    CHECK(f.acc_ms2[0] == 0.0 && f.acc_ms2[1] == 0.0 && f.acc_ms2[2] == -9.80665,
+          "accelerometer at rest (%g, %g, %g)", f.acc_ms2[0], f.acc_ms2[1], f.acc_ms2[2]);
+    CHECK(f.gyro_rads[0] == 0.0 && f.gyro_rads[1] == 0.0 && f.gyro_rads[2] == 0.0, "gyro at rest");
+    CHECK(f.mag_ga[0] == 0.26445 && f.mag_ga[1] == -0.06474 && f.mag_ga[2] == 0.23821,
+          "mag, level facing north, is the NED field");
+    CHECK(f.lat_deg == cfg.home_lat_deg && f.lon_deg == cfg.home_lon_deg && f.gps_alt_m == cfg.home_alt_m,
+          "GPS at home");
+    CHECK(f.pressure_alt_m == cfg.home_alt_m, "pressure altitude at home");
+    CHECK(f.abs_pressure_hpa == isa_pressure_hpa(cfg.home_alt_m), "pressure is the ISA value");
+    CHECK_NEAR(isa_pressure_hpa(0.0), 1013.25, 1e-12, "ISA sea level");
+    CHECK_NEAR(isa_pressure_hpa(1000.0), 898.746, 0.01, "ISA at 1000 m");
+    CHECK_NEAR(isa_altitude_m(isa_pressure_hpa(1234.5)), 1234.5, 1e-8, "ISA altitude inverts pressure");
+    CHECK_NEAR(f.temperature_c, 15.0 - 0.0065 * cfg.home_alt_m, 1e-12, "ISA temperature");
+    CHECK(f.time_us == 0, "time zero");
+    sensors_free(s);
+}
+
+static void test_exact_in_motion(void)
+{
+    plant_t p;
+    plant_init(&p, &x525);
+    p.s.pos_m[0] = 111.0, p.s.pos_m[1] = -222.0, p.s.pos_m[2] = -50.0;
+    p.s.vel_ms[0] = 1.0, p.s.vel_ms[1] = 2.0, p.s.vel_ms[2] = -0.5;
+    p.s.omega_rads[0] = 0.1, p.s.omega_rads[1] = -0.2, p.s.omega_rads[2] = 0.3;
+    p.on_ground = false;
+    plant_set_euler(&p, 0.0, 0.0, 3.14159265358979323846 / 2.0); /* facing east */
+    const double w[4] = {500, 500, 500, 500};
+    plant_set_rotors(&p, w);
+    p.t_s = 12.3456789;
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = false;
+    sensors_t *s = sensors_new(&cfg);
+    sensor_frame_t f;
+    sensors_synth(s, &p, &f);
+    for (int i = 0; i < 3; i++) {
+        CHECK(f.acc_ms2[i] == p.specific_force_frd[i], "acc[%d] is the specific force", i);
+        CHECK(f.gyro_rads[i] == p.s.omega_rads[i], "gyro[%d] is the body rate", i);
+        CHECK(f.vel_ned_ms[i] == p.s.vel_ms[i], "GPS velocity[%d]", i);
+    }
+    /* facing east: body x sees the east component, body y minus north */
+    CHECK_NEAR(f.mag_ga[0], -0.06474, 1e-15, "mag x facing east");
+    CHECK_NEAR(f.mag_ga[1], -0.26445, 1e-15, "mag y facing east");
+    CHECK_NEAR(f.mag_ga[2], 0.23821, 1e-15, "mag z");
+    CHECK(f.pressure_alt_m == cfg.home_alt_m + 50.0, "pressure altitude follows altitude");
+    CHECK(f.gps_alt_m == cfg.home_alt_m + 50.0, "GPS altitude");
+    /* 111 m north is about 0.001 deg of latitude; 222 m west about 0.0021 deg of longitude */
+    CHECK_NEAR((f.lat_deg - cfg.home_lat_deg) * 110740.0, 111.0, 0.5, "latitude offset");
+    CHECK_NEAR((f.lon_deg - cfg.home_lon_deg) * 105650.0, -222.0, 1.0, "longitude offset");
+    CHECK(f.time_us == 12345679, "time rounds to the microsecond (%llu)", (unsigned long long)f.time_us);
+    sensors_free(s);
+}
+
+static void test_noise(void)
+{
+    plant_t p;
+    plant_init(&p, &x525);
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = true;
+    cfg.seed = 42;
+    const int n = 20000;
+    double sum[3] = {0}, sq[3] = {0}, bsum = 0, bsq = 0;
+    sensors_t *s = sensors_new(&cfg);
+    sensor_frame_t f;
+    for (int k = 0; k < n; k++) {
+        sensors_synth(s, &p, &f);
+        for (int i = 0; i < 3; i++) {
+            sum[i] += f.gyro_rads[i];
+            sq[i] += f.gyro_rads[i] * f.gyro_rads[i];
+        }
+        bsum += f.acc_ms2[2];
+        bsq += f.acc_ms2[2] * f.acc_ms2[2];
+    }
+    for (int i = 0; i < 3; i++) {
+        const double mean = sum[i] / n, sd = sqrt(sq[i] / n - mean * mean);
+        CHECK(fabs(sd - cfg.n.gyro_sigma_rads) < 0.05 * cfg.n.gyro_sigma_rads, "gyro[%d] sd %g", i, sd);
+        CHECK(fabs(mean) < 5.0 * cfg.n.gyro_bias_sigma_rads, "gyro[%d] mean %g within the bias spread", i, mean);
+        CHECK(fabs(mean) > 1e-7, "gyro[%d] has a bias", i);
+    }
+    const double amean = bsum / n, asd = sqrt(bsq / n - amean * amean);
+    CHECK(fabs(asd - cfg.n.acc_sigma_ms2) < 0.05 * cfg.n.acc_sigma_ms2, "acc z sd %g", asd);
+    CHECK(fabs(amean + 9.80665) < 5.0 * cfg.n.acc_bias_sigma_ms2, "acc z mean %g near -g", amean);
+    sensors_free(s);
+    /* the same seed reproduces the stream; another seed does not */
+    sensor_frame_t a, b, c;
+    sensors_t *s1 = sensors_new(&cfg), *s2 = sensors_new(&cfg);
+    cfg.seed = 43;
+    sensors_t *s3 = sensors_new(&cfg);
+    for (int k = 0; k < 10; k++) {
+        sensors_synth(s1, &p, &a);
+        sensors_synth(s2, &p, &b);
+        sensors_synth(s3, &p, &c);
+    }
+    CHECK(memcmp(&a, &b, sizeof a) == 0, "same seed, same readings");
+    CHECK(a.gyro_rads[0] != c.gyro_rads[0] && a.pressure_alt_m != c.pressure_alt_m, "another seed differs");
+    CHECK_NEAR(a.abs_pressure_hpa, isa_pressure_hpa(a.pressure_alt_m), 1e-9,
+               "noisy pressure and pressure altitude agree");
+    sensors_free(s1);
+    sensors_free(s2);
+    sensors_free(s3);
+}
+
+int main(void)
+{
+    char err[256];
+    if (airframe_load("x525", &x525, err, sizeof err) != 0) {
+        printf("FAIL %s\n", err);
+        return 1;
+    }
+    test_exact_at_rest();
+    test_exact_in_motion();
+    test_noise();
+    return check_summary();
+}
