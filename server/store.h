@@ -75,6 +75,9 @@ void store_close(store_t *st);
 /* How many experiments this open marked `interrupted`. */
 int store_recovered_count(const store_t *st);
 const char *store_path(const store_t *st);
+/* Caps the file at max_pages pages of 16 KiB on this and every later connection
+ * (writers, cursors): a small disk for tests (also HILBENCH_STORE_MAX_PAGES). */
+void store_limit_pages(store_t *st, int64_t max_pages);
 
 /* ---- experiments -------------------------------------------------------------- */
 
@@ -197,6 +200,8 @@ void store_writer_progress(store_writer_t *w, double progress01);
 /* STORE_OK while healthy, else the code and reason that stopped the writer
  * (lock-free read; safe to call every step). */
 int store_writer_status(store_writer_t *w, char *err, size_t errlen);
+/* Rows committed so far (lock-free). */
+uint64_t store_writer_committed(store_writer_t *w);
 /* Flushes the ring, commits, stops the thread and frees the writer. Returns STORE_OK
  * or the error that stopped it (e.g. STORE_DISK_FULL, "disk full"). stats may be NULL. */
 int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *err,

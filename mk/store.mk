@@ -1,0 +1,12 @@
+# mk/store.mk — the store's build rules: db/schema.sql embedded into the binary as a
+# C string (so hilbench works from any directory), the store's tests and benchmark.
+
+STORE_SCHEMA_INC := $(BUILD)/gen/store_schema.inc
+
+# Each schema line becomes one C string literal line.
+$(STORE_SCHEMA_INC): db/schema.sql
+	@mkdir -p $(@D)
+	sed -e 's/\\/\\\\/g' -e 's/"/\\"/g' -e 's/^/"/' -e 's/$$/\\n"/' $< > $@.tmp
+	mv $@.tmp $@
+
+$(BUILD)/host/server/store_schema.o: $(STORE_SCHEMA_INC)

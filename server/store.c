@@ -1,0 +1,374 @@
+/* store.c — opening and closing the store: the file check, the embedded schema and
+ * migrations, connection settings, and the helpers the other store files share.
+ *
+ * Opening reads before it writes: a file that is not a SQLite database, a SQLite
+ * database of some other program, or a hilbench database with a newer schema is
+ * refused with one line and not modified. Only then is WAL set and the schema applied.
+ * The samples table is checked against sample.h's column list on every open, so a
+ * changed vocabulary without a migration is a clear error, not a crash later. */
+#include "store_internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+/* Migrations from version N to N+1, applied in order at open. None yet: schema.sql is
+ * version 1. A change adds db/migrations/00N_name.sql, its text here, and bumps
+ * STORE_SCHEMA_VERSION and the user_version line in schema.sql. */
+static const char *const store_migrations[STORE_SCHEMA_VERSION] = {NULL};
+
+int store_fail(char *err, size_t errlen, int code, const char *fmt, ...)
+{
+    if (err && errlen) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err, errlen, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+int store_sqlite_fail(sqlite3 *db, int rc, const char *what, char *err, size_t errlen)
+{
+    int base = rc & 0xff;
+    const char *msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+    if (base == SQLITE_FULL)
+        return store_fail(err, errlen, STORE_DISK_FULL, "disk full (%s)", what);
+    if (base == SQLITE_IOERR)
+        return store_fail(err, errlen, STORE_DISK_FULL, "I/O error (%s: %s)", what, msg);
+    return store_fail(err, errlen, STORE_ERR, "%s: %s", what, msg);
+}
+
+double store_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+json_t *store_time_json(double unix_s)
+{
+    if (isnan(unix_s))
+        return json_null();
+    time_t secs = (time_t)floor(unix_s);
+    int ms = (int)((unix_s - (double)secs) * 1000.0);
+    if (ms > 999)
+        ms = 999;
+    struct tm tm;
+    gmtime_r(&secs, &tm);
+    char buf[80];
+    snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+             tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, ms);
+    return json_string(buf);
+}
+
+int store_exec(sqlite3 *db, const char *sql, char *err, size_t errlen)
+{
+    int rc = sqlite3_exec(db, sql, NULL, NULL, NULL);
+    return rc == SQLITE_OK ? STORE_OK : store_sqlite_fail(db, rc, sql, err, errlen);
+}
+
+sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen)
+{
+    int free_slot = -1;
+    for (int i = 0; i < STORE_STMT_CACHE; i++) {
+        if (st->cache[i].sql == sql) {
+            sqlite3_reset(st->cache[i].stmt);
+            sqlite3_clear_bindings(st->cache[i].stmt);
+            return st->cache[i].stmt;
+        }
+        if (!st->cache[i].sql && free_slot < 0)
+            free_slot = i;
+    }
+    sqlite3_stmt *stmt = NULL;
+    int rc = sqlite3_prepare_v2(st->db, sql, -1, &stmt, NULL);
+    if (rc != SQLITE_OK) {
+        store_sqlite_fail(st->db, rc, "prepare", err, errlen);
+        return NULL;
+    }
+    if (free_slot >= 0) {
+        st->cache[free_slot].sql = sql;
+        st->cache[free_slot].stmt = stmt;
+    } else {
+        /* Cache full: a programming error (more distinct statements than slots). */
+        sqlite3_finalize(stmt);
+        store_fail(err, errlen, STORE_ERR, "statement cache full");
+        return NULL;
+    }
+    return stmt;
+}
+
+/* mkdir -p of the directory part of path. */
+static int make_parent_dirs(const char *path, char *err, size_t errlen)
+{
+    char *dir = strdup(path);
+    if (!dir)
+        return store_fail(err, errlen, STORE_ERR, "out of memory");
+    char *slash = strrchr(dir, '/');
+    int rc = STORE_OK;
+    if (slash && slash != dir) {
+        *slash = '\0';
+        for (char *p = dir + 1; *p; p++) {
+            if (*p != '/')
+                continue;
+            *p = '\0';
+            if (mkdir(dir, 0777) != 0 && errno != EEXIST)
+                rc = store_fail(err, errlen, STORE_ERR, "cannot create %s: %s", dir,
+                                strerror(errno));
+            *p = '/';
+            if (rc)
+                break;
+        }
+        if (!rc && mkdir(dir, 0777) != 0 && errno != EEXIST)
+            rc = store_fail(err, errlen, STORE_ERR, "cannot create %s: %s", dir,
+                            strerror(errno));
+    }
+    free(dir);
+    return rc;
+}
+
+static int apply_settings(sqlite3 *db, int64_t max_pages, char *err, size_t errlen)
+{
+    sqlite3_busy_timeout(db, STORE_BUSY_TIMEOUT_MS);
+    int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF;",
+                        err, errlen);
+    if (rc == STORE_OK && max_pages > 0) {
+        char sql[64];
+        snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld", (long long)max_pages);
+        sqlite3_stmt *s = NULL;
+        if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) == SQLITE_OK)
+            sqlite3_step(s);
+        sqlite3_finalize(s);
+    }
+    return rc;
+}
+
+int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
+                  size_t errlen)
+{
+    sqlite3 *db = NULL;
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    if (rc != SQLITE_OK) {
+        rc = store_sqlite_fail(db, rc, path, err, errlen);
+        sqlite3_close(db);
+        return rc;
+    }
+    rc = apply_settings(db, max_pages, err, errlen);
+    if (rc) {
+        sqlite3_close(db);
+        return rc;
+    }
+    *out = db;
+    return STORE_OK;
+}
+
+static int read_int(sqlite3 *db, const char *sql, int64_t *out, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = NULL;
+    int rc = sqlite3_prepare_v2(db, sql, -1, &s, NULL);
+    if (rc == SQLITE_OK) {
+        rc = sqlite3_step(s);
+        if (rc == SQLITE_ROW) {
+            *out = sqlite3_column_int64(s, 0);
+            rc = SQLITE_OK;
+        }
+    }
+    if (rc != SQLITE_OK)
+        rc = store_sqlite_fail(db, rc, "read", err, errlen);
+    sqlite3_finalize(s);
+    return rc;
+}
+
+/* What is in the file before anything is written: new (empty), ours (version), or
+ * something else (refused). */
+static int classify(sqlite3 *db, const char *path, int64_t *version_out, char *err,
+                    size_t errlen)
+{
+    int64_t app_id = 0, version = 0, n_objects = 0;
+    char why[256];
+    if (read_int(db, "SELECT count(*) FROM sqlite_schema", &n_objects, why, sizeof why) ||
+        read_int(db, "PRAGMA application_id", &app_id, why, sizeof why) ||
+        read_int(db, "PRAGMA user_version", &version, why, sizeof why)) {
+        if (sqlite3_errcode(db) == SQLITE_NOTADB)
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "%s is not a database (not an SQLite file)", path);
+        return store_fail(err, errlen, STORE_ERR, "cannot read %s: %s", path, why);
+    }
+    if (app_id == 0 && n_objects == 0) {
+        *version_out = 0;
+        return STORE_OK;
+    }
+    if (app_id != STORE_APPLICATION_ID)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s is an SQLite database of another program, not a hilbench "
+                          "store", path);
+    if (version > STORE_SCHEMA_VERSION)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s has schema version %lld, newer than this hilbench's %d: "
+                          "use a newer hilbench", path, (long long)version,
+                          STORE_SCHEMA_VERSION);
+    if (version < 1)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s is a damaged hilbench store (schema version %lld)", path,
+                          (long long)version);
+    *version_out = version;
+    return STORE_OK;
+}
+
+/* Creates or migrates inside one write transaction, re-reading the version there so
+ * two processes opening a new file at once do not both apply the schema. */
+static int bring_schema_up_to_date(sqlite3 *db, char *err, size_t errlen)
+{
+    int rc = store_exec(db, "BEGIN IMMEDIATE", err, errlen);
+    if (rc)
+        return rc;
+    int64_t version = 0;
+    rc = read_int(db, "PRAGMA user_version", &version, err, errlen);
+    if (!rc && version == 0)
+        rc = store_exec(db, store_schema_sql, err, errlen);
+    for (int64_t v = version ? version : STORE_SCHEMA_VERSION;
+         !rc && v < STORE_SCHEMA_VERSION; v++) {
+        rc = store_exec(db, store_migrations[v], err, errlen);
+        if (!rc) {
+            char sql[48];
+            snprintf(sql, sizeof sql, "PRAGMA user_version = %lld", (long long)(v + 1));
+            rc = store_exec(db, sql, err, errlen);
+        }
+    }
+    if (rc) {
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+        return rc;
+    }
+    return store_exec(db, "COMMIT", err, errlen);
+}
+
+/* The samples table must list sample_key and then sample.h's columns in order. */
+static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = NULL;
+    int rc = sqlite3_prepare_v2(db, "SELECT name FROM pragma_table_info('samples') "
+                                    "ORDER BY cid", -1, &s, NULL);
+    if (rc != SQLITE_OK)
+        return store_sqlite_fail(db, rc, "samples columns", err, errlen);
+    int i = -1;
+    rc = STORE_OK;
+    while (sqlite3_step(s) == SQLITE_ROW) {
+        const char *name = (const char *)sqlite3_column_text(s, 0);
+        const char *want = i < 0 ? "sample_key"
+                           : i < SAMPLE_NCOLS ? sample_column_names[i] : "(none)";
+        if (strcmp(name, want) != 0) {
+            rc = store_fail(err, errlen, STORE_ERR,
+                            "samples column %d is %s, sample.h says %s: the schema needs "
+                            "a migration", i + 1, name, want);
+            break;
+        }
+        i++;
+    }
+    sqlite3_finalize(s);
+    if (rc == STORE_OK && i != SAMPLE_NCOLS)
+        rc = store_fail(err, errlen, STORE_ERR,
+                        "samples has %d sample columns, sample.h has %d: the schema "
+                        "needs a migration", i, SAMPLE_NCOLS);
+    return rc;
+}
+
+static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
+{
+    struct stat sb;
+    if (stat(st->path, &sb) == 0) {
+        if (!S_ISREG(sb.st_mode))
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "%s is not a database (not a regular file)", st->path);
+    } else if (flags & STORE_OPEN_NOCREATE) {
+        return store_fail(err, errlen, STORE_NOT_FOUND, "%s does not exist", st->path);
+    } else {
+        int rc = make_parent_dirs(st->path, err, errlen);
+        if (rc)
+            return rc;
+    }
+    int rc = sqlite3_open_v2(st->path, &st->db,
+                             SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL);
+    if (rc != SQLITE_OK)
+        return store_sqlite_fail(st->db, rc, st->path, err, errlen);
+    sqlite3_busy_timeout(st->db, STORE_BUSY_TIMEOUT_MS);
+    int64_t version = 0;
+    rc = classify(st->db, st->path, &version, err, errlen);
+    if (rc)
+        return rc;
+    if (version == 0) {
+        char sql[48];
+        snprintf(sql, sizeof sql, "PRAGMA page_size = %d", STORE_PAGE_SIZE);
+        if ((rc = store_exec(st->db, sql, err, errlen)))
+            return rc;
+    }
+    if ((rc = store_exec(st->db, "PRAGMA journal_mode = WAL", err, errlen)) ||
+        (rc = apply_settings(st->db, 0, err, errlen)) ||
+        (rc = bring_schema_up_to_date(st->db, err, errlen)) ||
+        (rc = check_samples_columns(st->db, err, errlen)))
+        return rc;
+    return store_mark_interrupted(st, err, errlen);
+}
+
+int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
+                     size_t errlen)
+{
+    *out = NULL;
+    if (!path || !*path)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "no database file given");
+    store_t *st = calloc(1, sizeof *st);
+    if (!st || !(st->path = strdup(path))) {
+        free(st);
+        return store_fail(err, errlen, STORE_ERR, "out of memory");
+    }
+    pthread_mutex_init(&st->lock, NULL);
+    const char *env_pages = getenv("HILBENCH_STORE_MAX_PAGES");
+    if (env_pages && *env_pages)
+        st->max_pages = strtoll(env_pages, NULL, 10);
+    int rc = open_checked(st, flags, err, errlen);
+    if (rc) {
+        store_close(st);
+        return rc;
+    }
+    *out = st;
+    return STORE_OK;
+}
+
+int store_open(store_t **out, const char *path, char *err, size_t errlen)
+{
+    return store_open_flags(out, path, 0, err, errlen);
+}
+
+void store_close(store_t *st)
+{
+    if (!st)
+        return;
+    for (int i = 0; i < STORE_STMT_CACHE; i++)
+        sqlite3_finalize(st->cache[i].stmt);
+    sqlite3_close(st->db);
+    pthread_mutex_destroy(&st->lock);
+    free(st->path);
+    free(st);
+}
+
+int store_recovered_count(const store_t *st)
+{
+    return st->recovered;
+}
+
+const char *store_path(const store_t *st)
+{
+    return st->path;
+}
+
+void store_limit_pages(store_t *st, int64_t max_pages)
+{
+    pthread_mutex_lock(&st->lock);
+    st->max_pages = max_pages;
+    apply_settings(st->db, max_pages, NULL, 0);
+    pthread_mutex_unlock(&st->lock);
+}

@@ -1,0 +1,490 @@
+/* store_exp.c — one experiment's row: create, status changes, progress, metrics,
+ * provenance, events, the JSON object every front end shows, delete, queue place.
+ *
+ * Each call is one short statement (or one transaction) under the store's lock, on a
+ * cached prepared statement. Every status change is also an event, so a run's history
+ * (queued, running, aborted: "link lost") can be read back in order. */
+#include "store_internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const status_names[] = {
+    [STORE_QUEUED] = "queued",   [STORE_RUNNING] = "running",
+    [STORE_DONE] = "done",       [STORE_ABORTED] = "aborted",
+    [STORE_FAILED] = "failed",   [STORE_INTERRUPTED] = "interrupted",
+};
+#define N_STATUS ((int)(sizeof status_names / sizeof status_names[0]))
+
+const char *store_status_name(store_status_t status)
+{
+    return (int)status >= 0 && (int)status < N_STATUS ? status_names[status] : NULL;
+}
+
+int store_status_parse(const char *name, store_status_t *out)
+{
+    for (int i = 0; name && i < N_STATUS; i++)
+        if (strcmp(name, status_names[i]) == 0) {
+            *out = (store_status_t)i;
+            return STORE_OK;
+        }
+    return STORE_BAD_INPUT;
+}
+
+static int json_object_text(const json_t *obj, const char *what, char **out, char *err,
+                            size_t errlen)
+{
+    if (!obj) {
+        *out = strdup("{}");
+    } else if (!json_is_object(obj)) {
+        return store_fail(err, errlen, STORE_BAD_INPUT, "%s must be a JSON object", what);
+    } else {
+        *out = json_dumps(obj, JSON_COMPACT | JSON_SORT_KEYS);
+    }
+    return *out ? STORE_OK : store_fail(err, errlen, STORE_ERR, "cannot encode %s", what);
+}
+
+static const char SQL_CREATE[] =
+    "INSERT INTO experiments (scenario, airframe, board, mode, rate_hz, duration_s, "
+    "seed, props_off, params, created_at, owner_pid, owner_start, owner_boot) "
+    "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)";
+
+static void bind_owner(sqlite3_stmt *s, int first)
+{
+    store_owner_t me;
+    store_owner_self(&me);
+    sqlite3_bind_int64(s, first, me.pid);
+    if (me.start_ticks >= 0)
+        sqlite3_bind_int64(s, first + 1, me.start_ticks);
+    sqlite3_bind_text(s, first + 2, me.boot_id, -1, SQLITE_TRANSIENT);
+}
+
+int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
+                            int64_t *id_out, char *err, size_t errlen)
+{
+    const char *mode = spec->mode && *spec->mode ? spec->mode : "lockstep";
+    if (!spec->scenario || !*spec->scenario || !spec->board || !*spec->board)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "scenario and board are required");
+    if (strcmp(mode, "lockstep") != 0 && strcmp(mode, "realtime") != 0)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "mode must be lockstep or realtime, not %s", mode);
+    char *params = NULL;
+    int rc = json_object_text(spec->params, "params", &params, err, errlen);
+    if (rc)
+        return rc;
+    pthread_mutex_lock(&st->lock);
+    sqlite3_stmt *s = store_stmt(st, SQL_CREATE, err, errlen);
+    if (!s) {
+        rc = STORE_ERR;
+    } else {
+        sqlite3_bind_text(s, 1, spec->scenario, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(s, 2, spec->airframe ? spec->airframe : "", -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(s, 3, spec->board, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(s, 4, mode, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_double(s, 5, spec->rate_hz);
+        sqlite3_bind_double(s, 6, spec->duration_s);
+        sqlite3_bind_int64(s, 7, (int64_t)spec->seed);
+        sqlite3_bind_int(s, 8, spec->props_off ? 1 : 0);
+        sqlite3_bind_text(s, 9, params, -1, SQLITE_TRANSIENT);
+        sqlite3_bind_double(s, 10, store_now());
+        bind_owner(s, 11);
+        int sr = sqlite3_step(s);
+        if (sr == SQLITE_DONE)
+            *id_out = sqlite3_last_insert_rowid(st->db);
+        else
+            rc = store_sqlite_fail(st->db, sr, "create experiment", err, errlen);
+        sqlite3_reset(s);
+    }
+    pthread_mutex_unlock(&st->lock);
+    free(params);
+    return rc;
+}
+
+static const char SQL_STATUS[] = "SELECT status FROM experiments WHERE id = ?1";
+
+int store_lookup_status(store_t *st, int64_t id, store_status_t *out, char *err,
+                        size_t errlen)
+{
+    sqlite3_stmt *s = store_stmt(st, SQL_STATUS, err, errlen);
+    if (!s)
+        return STORE_ERR;
+    sqlite3_bind_int64(s, 1, id);
+    int rc = sqlite3_step(s);
+    if (rc == SQLITE_ROW) {
+        store_status_parse((const char *)sqlite3_column_text(s, 0), out);
+        rc = STORE_OK;
+    } else if (rc == SQLITE_DONE) {
+        rc = store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld", (long long)id);
+    } else {
+        rc = store_sqlite_fail(st->db, rc, "read status", err, errlen);
+    }
+    sqlite3_reset(s);
+    return rc;
+}
+
+int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
+                                char *err, size_t errlen)
+{
+    pthread_mutex_lock(&st->lock);
+    int rc = store_lookup_status(st, id, out, err, errlen);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+/* One UPDATE on a cached statement that binds ?1 = id; NOT_FOUND if no row changed. */
+typedef void (*binder_fn)(sqlite3_stmt *s, const void *arg);
+
+static int update_one(store_t *st, const char *sql, int64_t id, binder_fn bind,
+                      const void *arg, const char *what, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = store_stmt(st, sql, err, errlen);
+    if (!s)
+        return STORE_ERR;
+    sqlite3_bind_int64(s, 1, id);
+    if (bind)
+        bind(s, arg);
+    int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    if (rc != SQLITE_DONE)
+        return store_sqlite_fail(st->db, rc, what, err, errlen);
+    if (sqlite3_changes(st->db) == 0)
+        return store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld", (long long)id);
+    return STORE_OK;
+}
+
+static const char SQL_EVENT_ADD[] =
+    "INSERT INTO events (experiment_id, at, t_s, kind, message) VALUES (?1, ?2, ?3, ?4, ?5)";
+
+static int event_add_locked(store_t *st, int64_t id, double t_s, const char *kind,
+                            const char *message, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = store_stmt(st, SQL_EVENT_ADD, err, errlen);
+    if (!s)
+        return STORE_ERR;
+    sqlite3_bind_int64(s, 1, id);
+    sqlite3_bind_double(s, 2, store_now());
+    if (!isnan(t_s))
+        sqlite3_bind_double(s, 3, t_s);
+    sqlite3_bind_text(s, 4, kind, -1, SQLITE_TRANSIENT);
+    sqlite3_bind_text(s, 5, message ? message : "", -1, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    return rc == SQLITE_DONE ? STORE_OK
+                             : store_sqlite_fail(st->db, rc, "add event", err, errlen);
+}
+
+int store_event_add(store_t *st, int64_t id, double t_s, const char *kind,
+                    const char *message, char *err, size_t errlen)
+{
+    if (!kind || !*kind)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "an event needs a kind");
+    pthread_mutex_lock(&st->lock);
+    store_status_t cur;
+    int rc = store_lookup_status(st, id, &cur, err, errlen);
+    if (!rc)
+        rc = event_add_locked(st, id, t_s, kind, message, err, errlen);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+static const char SQL_SET_RUNNING[] =
+    "UPDATE experiments SET status = 'running', reason = ?2, started_at = ?3, "
+    "owner_pid = ?4, owner_start = ?5, owner_boot = ?6 WHERE id = ?1";
+static const char SQL_SET_QUEUED[] =
+    "UPDATE experiments SET status = 'queued', reason = ?2 WHERE id = ?1";
+static const char SQL_SET_FINAL[] =
+    "UPDATE experiments SET status = ?4, reason = ?2, finished_at = ?3 WHERE id = ?1";
+
+typedef struct { const char *reason; store_status_t status; } status_arg_t;
+
+static void bind_status(sqlite3_stmt *s, const void *arg)
+{
+    const status_arg_t *a = arg;
+    if (a->reason)
+        sqlite3_bind_text(s, 2, a->reason, -1, SQLITE_TRANSIENT);
+    if (a->status == STORE_QUEUED)
+        return;
+    sqlite3_bind_double(s, 3, store_now());
+    if (a->status == STORE_RUNNING)
+        bind_owner(s, 4);
+    else
+        sqlite3_bind_text(s, 4, store_status_name(a->status), -1, SQLITE_STATIC);
+}
+
+int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
+                                const char *reason, char *err, size_t errlen)
+{
+    const char *name = store_status_name(status);
+    if (!name)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
+    const char *sql = status == STORE_RUNNING  ? SQL_SET_RUNNING
+                      : status == STORE_QUEUED ? SQL_SET_QUEUED
+                                               : SQL_SET_FINAL;
+    status_arg_t arg = {reason && *reason ? reason : NULL, status};
+    char msg[512];
+    snprintf(msg, sizeof msg, "%s%s%s", name, arg.reason ? ": " : "",
+             arg.reason ? arg.reason : "");
+    pthread_mutex_lock(&st->lock);
+    int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
+    if (!rc)
+        rc = update_one(st, sql, id, bind_status, &arg, "set status", err, errlen);
+    if (!rc)
+        rc = event_add_locked(st, id, NAN, "status", msg, err, errlen);
+    if (!rc)
+        rc = store_exec(st->db, "COMMIT", err, errlen);
+    if (rc)
+        sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+static const char SQL_PROGRESS[] = "UPDATE experiments SET progress = ?2 WHERE id = ?1";
+
+static void bind_double2(sqlite3_stmt *s, const void *arg)
+{
+    sqlite3_bind_double(s, 2, *(const double *)arg);
+}
+
+int store_experiment_set_progress(store_t *st, int64_t id, double progress01,
+                                  char *err, size_t errlen)
+{
+    if (!(progress01 >= 0.0 && progress01 <= 1.0))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "progress must be within 0..1");
+    pthread_mutex_lock(&st->lock);
+    int rc = update_one(st, SQL_PROGRESS, id, bind_double2, &progress01, "set progress",
+                        err, errlen);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+static void bind_text2(sqlite3_stmt *s, const void *arg)
+{
+    sqlite3_bind_text(s, 2, (const char *)arg, -1, SQLITE_TRANSIENT);
+}
+
+static int set_json(store_t *st, const char *sql, int64_t id, const json_t *obj,
+                    const char *what, char *err, size_t errlen)
+{
+    if (!obj)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "%s must be a JSON object", what);
+    char *text = NULL;
+    int rc = json_object_text(obj, what, &text, err, errlen);
+    if (rc)
+        return rc;
+    pthread_mutex_lock(&st->lock);
+    rc = update_one(st, sql, id, bind_text2, text, what, err, errlen);
+    pthread_mutex_unlock(&st->lock);
+    free(text);
+    return rc;
+}
+
+static const char SQL_METRICS[] = "UPDATE experiments SET metrics = ?2 WHERE id = ?1";
+static const char SQL_PROVENANCE[] = "UPDATE experiments SET provenance = ?2 WHERE id = ?1";
+
+int store_experiment_set_metrics(store_t *st, int64_t id, const json_t *metrics,
+                                 char *err, size_t errlen)
+{
+    return set_json(st, SQL_METRICS, id, metrics, "metrics", err, errlen);
+}
+
+int store_experiment_set_provenance(store_t *st, int64_t id, const json_t *provenance,
+                                    char *err, size_t errlen)
+{
+    return set_json(st, SQL_PROVENANCE, id, provenance, "provenance", err, errlen);
+}
+
+static const char SQL_EVENTS[] =
+    "SELECT at, t_s, kind, message FROM events WHERE experiment_id = ?1 ORDER BY id";
+
+int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
+                            size_t errlen)
+{
+    *out = NULL;
+    pthread_mutex_lock(&st->lock);
+    store_status_t cur;
+    int rc = store_lookup_status(st, id, &cur, err, errlen);
+    sqlite3_stmt *s = rc ? NULL : store_stmt(st, SQL_EVENTS, err, errlen);
+    if (!rc && !s)
+        rc = STORE_ERR;
+    if (!rc) {
+        json_t *arr = json_array();
+        sqlite3_bind_int64(s, 1, id);
+        int sr;
+        while ((sr = sqlite3_step(s)) == SQLITE_ROW) {
+            json_t *ev = json_object();
+            json_object_set_new(ev, "at", store_time_json(sqlite3_column_double(s, 0)));
+            json_object_set_new(ev, "t_s", sqlite3_column_type(s, 1) == SQLITE_NULL
+                                               ? json_null()
+                                               : json_real(sqlite3_column_double(s, 1)));
+            json_object_set_new(ev, "kind", json_string((const char *)sqlite3_column_text(s, 2)));
+            json_object_set_new(ev, "message",
+                                json_string((const char *)sqlite3_column_text(s, 3)));
+            json_array_append_new(arr, ev);
+        }
+        sqlite3_reset(s);
+        if (sr != SQLITE_DONE) {
+            json_decref(arr);
+            rc = store_sqlite_fail(st->db, sr, "read events", err, errlen);
+        } else {
+            *out = arr;
+        }
+    }
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+/* ---- the experiment object ---------------------------------------------------- */
+
+static json_t *text_or_null(sqlite3_stmt *s, int col)
+{
+    const unsigned char *t = sqlite3_column_text(s, col);
+    return t ? json_string((const char *)t) : json_null();
+}
+
+static json_t *time_or_null(sqlite3_stmt *s, int col)
+{
+    return sqlite3_column_type(s, col) == SQLITE_NULL
+               ? json_null()
+               : store_time_json(sqlite3_column_double(s, col));
+}
+
+static json_t *object_column(sqlite3_stmt *s, int col)
+{
+    const char *t = (const char *)sqlite3_column_text(s, col);
+    json_t *obj = t ? json_loads(t, 0, NULL) : NULL;
+    if (!json_is_object(obj)) {
+        json_decref(obj);
+        obj = json_object();
+    }
+    return obj;
+}
+
+json_t *store_row_json(sqlite3_stmt *s)
+{
+    json_t *o = json_object();
+    json_object_set_new(o, "id", json_integer(sqlite3_column_int64(s, 0)));
+    json_object_set_new(o, "scenario", text_or_null(s, 1));
+    json_object_set_new(o, "airframe", text_or_null(s, 2));
+    json_object_set_new(o, "board", text_or_null(s, 3));
+    json_object_set_new(o, "mode", text_or_null(s, 4));
+    json_object_set_new(o, "rate_hz", json_real(sqlite3_column_double(s, 5)));
+    json_object_set_new(o, "duration_s", json_real(sqlite3_column_double(s, 6)));
+    json_object_set_new(o, "seed", json_integer(sqlite3_column_int64(s, 7)));
+    json_object_set_new(o, "props_off", json_boolean(sqlite3_column_int(s, 8)));
+    json_object_set_new(o, "status", text_or_null(s, 9));
+    json_object_set_new(o, "reason", text_or_null(s, 10));
+    json_object_set_new(o, "progress", json_real(sqlite3_column_double(s, 11)));
+    json_object_set_new(o, "samples", json_integer(sqlite3_column_int64(s, 12)));
+    json_object_set_new(o, "created_at", time_or_null(s, 13));
+    json_object_set_new(o, "started_at", time_or_null(s, 14));
+    json_object_set_new(o, "finished_at", time_or_null(s, 15));
+    json_object_set_new(o, "params", object_column(s, 16));
+    json_object_set_new(o, "provenance", object_column(s, 17));
+    json_object_set_new(o, "metrics", object_column(s, 18));
+    return o;
+}
+
+static const char SQL_GET[] =
+    "SELECT " STORE_EXP_COLUMNS " FROM experiments WHERE id = ?1";
+
+int store_experiment_get(store_t *st, int64_t id, json_t **out, char *err,
+                         size_t errlen)
+{
+    *out = NULL;
+    pthread_mutex_lock(&st->lock);
+    int rc = STORE_ERR;
+    sqlite3_stmt *s = store_stmt(st, SQL_GET, err, errlen);
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        int sr = sqlite3_step(s);
+        if (sr == SQLITE_ROW) {
+            *out = store_row_json(s);
+            rc = STORE_OK;
+        } else if (sr == SQLITE_DONE) {
+            rc = store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld",
+                            (long long)id);
+        } else {
+            rc = store_sqlite_fail(st->db, sr, "read experiment", err, errlen);
+        }
+        sqlite3_reset(s);
+    }
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+/* ---- delete and queue place --------------------------------------------------- */
+
+static const char SQL_DEL_SAMPLES[] =
+    "DELETE FROM samples WHERE sample_key BETWEEN ?1 AND ?2";
+static const char SQL_DEL_BLOCKS[] = "DELETE FROM sample_blocks WHERE experiment_id = ?1";
+static const char SQL_DEL_EVENTS[] = "DELETE FROM events WHERE experiment_id = ?1";
+static const char SQL_DEL_EXP[] = "DELETE FROM experiments WHERE id = ?1";
+
+static int delete_rows(store_t *st, const char *sql, int64_t id, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = store_stmt(st, sql, err, errlen);
+    if (!s)
+        return STORE_ERR;
+    if (sql == SQL_DEL_SAMPLES) {
+        sqlite3_bind_int64(s, 1, STORE_KEY(id, 0));
+        sqlite3_bind_int64(s, 2, STORE_KEY_LAST(id));
+    } else {
+        sqlite3_bind_int64(s, 1, id);
+    }
+    int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    return rc == SQLITE_DONE ? STORE_OK : store_sqlite_fail(st->db, rc, "delete", err, errlen);
+}
+
+int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
+{
+    pthread_mutex_lock(&st->lock);
+    int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
+    store_status_t cur = STORE_DONE;
+    if (!rc)
+        rc = store_lookup_status(st, id, &cur, err, errlen);
+    if (!rc && (cur == STORE_QUEUED || cur == STORE_RUNNING))
+        rc = store_fail(err, errlen, STORE_BUSY, "experiment %lld is %s: stop it first",
+                        (long long)id, store_status_name(cur));
+    if (!rc)
+        rc = delete_rows(st, SQL_DEL_SAMPLES, id, err, errlen);
+    if (!rc)
+        rc = delete_rows(st, SQL_DEL_BLOCKS, id, err, errlen);
+    if (!rc)
+        rc = delete_rows(st, SQL_DEL_EVENTS, id, err, errlen);
+    if (!rc)
+        rc = delete_rows(st, SQL_DEL_EXP, id, err, errlen);
+    if (!rc)
+        rc = store_exec(st->db, "COMMIT", err, errlen);
+    if (rc)
+        sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+static const char SQL_AHEAD[] =
+    "SELECT count(*) FROM experiments WHERE status = 'queued' AND id < ?1 "
+    "AND board = (SELECT board FROM experiments WHERE id = ?1)";
+
+int store_queue_ahead(store_t *st, int64_t id, int64_t *ahead_out, char *err,
+                      size_t errlen)
+{
+    pthread_mutex_lock(&st->lock);
+    store_status_t cur;
+    int rc = store_lookup_status(st, id, &cur, err, errlen);
+    sqlite3_stmt *s = rc ? NULL : store_stmt(st, SQL_AHEAD, err, errlen);
+    if (!rc && !s)
+        rc = STORE_ERR;
+    if (!rc) {
+        sqlite3_bind_int64(s, 1, id);
+        int sr = sqlite3_step(s);
+        if (sr == SQLITE_ROW)
+            *ahead_out = sqlite3_column_int64(s, 0);
+        else
+            rc = store_sqlite_fail(st->db, sr, "queue place", err, errlen);
+        sqlite3_reset(s);
+    }
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}

@@ -1,0 +1,73 @@
+/* store_internal.h — what the store's files share and nobody else sees: the store
+ * handle, the statement cache, error helpers and the owner-process identity. */
+#ifndef HILBENCH_STORE_INTERNAL_H
+#define HILBENCH_STORE_INTERNAL_H
+
+#include <pthread.h>
+#include <sqlite3.h>
+#include <stdint.h>
+
+#include "store.h"
+
+#define STORE_APPLICATION_ID 0x48494C42 /* 'HILB' */
+#define STORE_PAGE_SIZE 16384
+#define STORE_BUSY_TIMEOUT_MS 5000
+#define STORE_BLOCK_ROWS 64 /* rows per sample_blocks summary row */
+#define STORE_STMT_CACHE 32
+
+/* sample_key = experiment_id * 2^32 + seq (see db/schema.sql). */
+#define STORE_KEY(id, seq) (((int64_t)(id) << 32) | (int64_t)(seq))
+#define STORE_KEY_LAST(id) (STORE_KEY(id, 0) | 0xffffffffLL)
+
+struct store {
+    sqlite3 *db;
+    pthread_mutex_t lock;
+    char *path;
+    int recovered;
+    int64_t max_pages; /* 0 = no limit (a test's stand-in for a small disk) */
+    struct { const char *sql; sqlite3_stmt *stmt; } cache[STORE_STMT_CACHE];
+};
+
+/* The identity of a process that can own a run. */
+typedef struct store_owner {
+    int64_t pid;
+    int64_t start_ticks; /* -1 if unknown */
+    char boot_id[40];    /* "" if unknown */
+} store_owner_t;
+
+void store_owner_self(store_owner_t *out);
+/* True if the process described is still the one running (same pid, start, boot). */
+bool store_owner_alive(const store_owner_t *o);
+
+/* Schema text embedded from db/schema.sql (store_schema.c). */
+extern const char store_schema_sql[];
+
+int store_fail(char *err, size_t errlen, int code, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+/* Maps a SQLite result to a store code with "what: sqlite message" as the reason. */
+int store_sqlite_fail(sqlite3 *db, int rc, const char *what, char *err, size_t errlen);
+
+/* Opens one more connection to the store's file with the store's settings. */
+int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
+                  size_t errlen);
+/* A cached prepared statement (reset, bindings cleared); the caller holds st->lock.
+ * sql must be a string with static storage: it is the cache key. */
+sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen);
+int store_exec(sqlite3 *db, const char *sql, char *err, size_t errlen);
+
+double store_now(void);
+/* ISO-8601 UTC with milliseconds, or JSON null for NaN. */
+json_t *store_time_json(double unix_s);
+/* The experiment's existence and status, caller holds the lock. */
+int store_lookup_status(store_t *st, int64_t id, store_status_t *out, char *err,
+                        size_t errlen);
+int store_mark_interrupted(store_t *st, char *err, size_t errlen);
+
+/* The experiment columns store_row_json reads, in its order. */
+#define STORE_EXP_COLUMNS                                                          \
+    "id, scenario, airframe, board, mode, rate_hz, duration_s, seed, props_off, "  \
+    "status, reason, progress, n_samples, created_at, started_at, finished_at, "   \
+    "params, provenance, metrics"
+json_t *store_row_json(sqlite3_stmt *s);
+
+#endif

@@ -1,0 +1,398 @@
+/* store_list.c — listing experiments with filters, metric thresholds, sort and paging.
+ *
+ * The query text is assembled from fixed fragments only: values are always bound
+ * parameters, a sort column comes from a whitelist, and a metric name (checked to be
+ * [A-Za-z0-9_]) reaches SQL only as the bound json_extract path. So nothing a user
+ * types becomes SQL. The total ignores limit and offset, for paging. */
+#include "store_internal.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define LIST_DEFAULT_LIMIT 50
+#define LIST_MAX_LIMIT 1000
+
+static const char *const sort_columns[] = {
+    "id", "scenario", "airframe", "board", "mode", "status", "rate_hz", "duration_s",
+    "seed", "progress", "created_at", "started_at", "finished_at", NULL,
+};
+
+void store_list_query_init(store_list_query_t *q)
+{
+    memset(q, 0, sizeof *q);
+    q->since = q->until = NAN;
+    snprintf(q->sort, sizeof q->sort, "id");
+    q->descending = true;
+    q->limit = LIST_DEFAULT_LIMIT;
+}
+
+static bool is_metric_name(const char *s)
+{
+    if (!*s || strlen(s) >= sizeof(((store_metric_filter_t *)0)->name))
+        return false;
+    for (; *s; s++)
+        if (!isalnum((unsigned char)*s) && *s != '_')
+            return false;
+    return true;
+}
+
+static bool is_sort_column(const char *s)
+{
+    for (int i = 0; sort_columns[i]; i++)
+        if (strcmp(sort_columns[i], s) == 0)
+            return true;
+    return false;
+}
+
+static int parse_number(const char *text, double *out)
+{
+    if (!text || !*text)
+        return STORE_BAD_INPUT;
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (*end || errno || !isfinite(v))
+        return STORE_BAD_INPUT;
+    *out = v;
+    return STORE_OK;
+}
+
+int store_parse_time(const char *text, double *unix_s_out)
+{
+    if (parse_number(text, unix_s_out) == STORE_OK)
+        return STORE_OK;
+    static const char *const formats[] = {"%Y-%m-%dT%H:%M:%S", "%Y-%m-%d %H:%M:%S",
+                                          "%Y-%m-%dT%H:%M", "%Y-%m-%d", NULL};
+    for (int i = 0; text && formats[i]; i++) {
+        struct tm tm;
+        memset(&tm, 0, sizeof tm);
+        const char *end = strptime(text, formats[i], &tm);
+        if (!end)
+            continue;
+        double frac = 0;
+        if (*end == '.') {
+            char *fend;
+            frac = strtod(end, &fend);
+            end = fend;
+        }
+        if (*end == 'Z')
+            end++;
+        if (*end)
+            continue;
+        *unix_s_out = (double)timegm(&tm) + frac;
+        return STORE_OK;
+    }
+    return STORE_BAD_INPUT;
+}
+
+static int copy_field(char *dst, size_t len, const char *key, const char *value,
+                      char *err, size_t errlen)
+{
+    if (strlen(value) >= len)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "%s is too long", key);
+    memcpy(dst, value, strlen(value) + 1);
+    return STORE_OK;
+}
+
+static int check_status_list(const char *value, char *err, size_t errlen)
+{
+    char buf[128];
+    snprintf(buf, sizeof buf, "%s", value);
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        store_status_t s;
+        if (store_status_parse(tok, &s))
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "unknown status '%s' (queued, running, done, aborted, "
+                              "failed, interrupted)", tok);
+    }
+    return STORE_OK;
+}
+
+static int set_metric_bound(store_list_query_t *q, const char *name, bool is_min,
+                            const char *value, char *err, size_t errlen)
+{
+    if (!is_metric_name(name))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "bad metric name '%s'", name);
+    double v;
+    if (parse_number(value, &v))
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s_%s needs a number, not '%s'", is_min ? "min" : "max", name,
+                          value);
+    store_metric_filter_t *f = NULL;
+    for (int i = 0; i < q->n_metrics; i++)
+        if (strcmp(q->metrics[i].name, name) == 0)
+            f = &q->metrics[i];
+    if (!f) {
+        if (q->n_metrics == STORE_MAX_METRIC_FILTERS)
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "at most %d metric filters", STORE_MAX_METRIC_FILTERS);
+        f = &q->metrics[q->n_metrics++];
+        snprintf(f->name, sizeof f->name, "%s", name);
+        f->min = f->max = NAN;
+    }
+    if (is_min)
+        f->min = v;
+    else
+        f->max = v;
+    return STORE_OK;
+}
+
+static int set_count(int64_t *dst, const char *key, const char *value, int64_t lo,
+                     int64_t hi, char *err, size_t errlen)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(value, &end, 10);
+    if (!*value || *end || errno || v < lo || v > hi)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s must be a whole number from %lld to %lld, not '%s'", key,
+                          (long long)lo, (long long)hi, value);
+    *dst = v;
+    return STORE_OK;
+}
+
+int store_list_query_set(store_list_query_t *q, const char *key, const char *value,
+                         char *err, size_t errlen)
+{
+    if (!key || !value)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "filter without a key or value");
+    if (strcmp(key, "scenario") == 0)
+        return copy_field(q->scenario, sizeof q->scenario, key, value, err, errlen);
+    if (strcmp(key, "board") == 0)
+        return copy_field(q->board, sizeof q->board, key, value, err, errlen);
+    if (strcmp(key, "status") == 0) {
+        int rc = copy_field(q->status, sizeof q->status, key, value, err, errlen);
+        return rc ? rc : check_status_list(value, err, errlen);
+    }
+    if (strcmp(key, "since") == 0 || strcmp(key, "until") == 0) {
+        double *dst = key[0] == 's' ? &q->since : &q->until;
+        if (!*value) {
+            *dst = NAN;
+            return STORE_OK;
+        }
+        if (store_parse_time(value, dst))
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "%s needs a date (2026-12-13, 2026-12-13T01:30:00Z) or "
+                              "unix seconds, not '%s'", key, value);
+        return STORE_OK;
+    }
+    if (strcmp(key, "sort") == 0) {
+        const char *name = strncmp(value, "metrics.", 8) == 0 ? value + 8 : value;
+        if (!is_sort_column(value) && !is_metric_name(name))
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "cannot sort by '%s' (a column such as id, created_at, "
+                              "scenario, or a metric name)", value);
+        return copy_field(q->sort, sizeof q->sort, key, value, err, errlen);
+    }
+    if (strcmp(key, "order") == 0) {
+        if (strcmp(value, "asc") && strcmp(value, "desc"))
+            return store_fail(err, errlen, STORE_BAD_INPUT,
+                              "order must be asc or desc, not '%s'", value);
+        q->descending = value[0] == 'd';
+        return STORE_OK;
+    }
+    if (strcmp(key, "limit") == 0)
+        return set_count(&q->limit, key, value, 1, LIST_MAX_LIMIT, err, errlen);
+    if (strcmp(key, "offset") == 0)
+        return set_count(&q->offset, key, value, 0, INT64_MAX / 2, err, errlen);
+    if (strncmp(key, "min_", 4) == 0 || strncmp(key, "max_", 4) == 0)
+        return set_metric_bound(q, key + 4, key[1] == 'i', value, err, errlen);
+    return store_fail(err, errlen, STORE_BAD_INPUT,
+                      "unknown filter '%s' (scenario, status, board, since, until, sort, "
+                      "order, limit, offset, min_METRIC, max_METRIC)", key);
+}
+
+/* ---- building and running the query ------------------------------------------- */
+
+typedef struct {
+    char sql[2048];
+    size_t len;
+    /* Bound values in placeholder order. */
+    int n;
+    struct { bool is_text; const char *text; double num; } v[64];
+} query_t;
+
+static void add_sql(query_t *b, const char *s)
+{
+    size_t n = strlen(s);
+    if (b->len + n < sizeof b->sql) {
+        memcpy(b->sql + b->len, s, n + 1);
+        b->len += n;
+    }
+}
+
+static void add_text(query_t *b, const char *t)
+{
+    b->v[b->n].is_text = true;
+    b->v[b->n++].text = t;
+}
+
+static void add_num(query_t *b, double d)
+{
+    b->v[b->n].is_text = false;
+    b->v[b->n++].num = d;
+}
+
+static void add_where(query_t *b, const store_list_query_t *q, char paths[][96],
+                      char statuses[][16])
+{
+    add_sql(b, " FROM experiments WHERE 1");
+    if (q->scenario[0]) {
+        add_sql(b, " AND scenario = ?");
+        add_text(b, q->scenario);
+    }
+    if (q->board[0]) {
+        add_sql(b, " AND board = ?");
+        add_text(b, q->board);
+    }
+    if (q->status[0]) {
+        add_sql(b, " AND status IN (");
+        char buf[128];
+        snprintf(buf, sizeof buf, "%s", q->status);
+        char *save = NULL;
+        int n = 0;
+        for (char *t = strtok_r(buf, ",", &save); t && n < 8;
+             t = strtok_r(NULL, ",", &save), n++) {
+            snprintf(statuses[n], 16, "%s", t);
+            add_sql(b, n ? ", ?" : "?");
+            add_text(b, statuses[n]);
+        }
+        add_sql(b, ")");
+    }
+    if (!isnan(q->since)) {
+        add_sql(b, " AND created_at >= ?");
+        add_num(b, q->since);
+    }
+    if (!isnan(q->until)) {
+        add_sql(b, " AND created_at <= ?");
+        add_num(b, q->until);
+    }
+    for (int i = 0; i < q->n_metrics; i++) {
+        const store_metric_filter_t *f = &q->metrics[i];
+        snprintf(paths[i], 96, "$.%s", f->name);
+        if (!isnan(f->min)) {
+            add_sql(b, " AND json_extract(metrics, ?) >= ?");
+            add_text(b, paths[i]);
+            add_num(b, f->min);
+        }
+        if (!isnan(f->max)) {
+            add_sql(b, " AND json_extract(metrics, ?) <= ?");
+            add_text(b, paths[i]);
+            add_num(b, f->max);
+        }
+    }
+}
+
+static int prepare_bound(sqlite3 *db, const query_t *b, sqlite3_stmt **out, char *err,
+                         size_t errlen)
+{
+    int rc = sqlite3_prepare_v2(db, b->sql, -1, out, NULL);
+    if (rc != SQLITE_OK)
+        return store_sqlite_fail(db, rc, "list query", err, errlen);
+    for (int i = 0; i < b->n; i++) {
+        if (b->v[i].is_text)
+            sqlite3_bind_text(*out, i + 1, b->v[i].text, -1, SQLITE_STATIC);
+        else
+            sqlite3_bind_double(*out, i + 1, b->v[i].num);
+    }
+    return STORE_OK;
+}
+
+static int run_count(sqlite3 *db, const query_t *where, int64_t *total, char *err,
+                     size_t errlen)
+{
+    query_t b = *where;
+    memmove(b.sql + 16, b.sql, b.len + 1);
+    memcpy(b.sql, "SELECT count(*) ", 16);
+    sqlite3_stmt *s = NULL;
+    int rc = prepare_bound(db, &b, &s, err, errlen);
+    if (!rc) {
+        int sr = sqlite3_step(s);
+        if (sr == SQLITE_ROW)
+            *total = sqlite3_column_int64(s, 0);
+        else
+            rc = store_sqlite_fail(db, sr, "count", err, errlen);
+    }
+    sqlite3_finalize(s);
+    return rc;
+}
+
+/* Runs missing a metric sort after those that have it, in either order. */
+static void add_order(query_t *b, const store_list_query_t *q, char *path, size_t plen)
+{
+    const char *dir = q->descending ? " DESC" : " ASC";
+    const char *sort = q->sort[0] ? q->sort : "id";
+    add_sql(b, " ORDER BY ");
+    if (is_sort_column(sort)) {
+        add_sql(b, sort);
+        add_sql(b, " IS NULL, ");
+        add_sql(b, sort);
+    } else {
+        const char *name = strncmp(sort, "metrics.", 8) == 0 ? sort + 8 : sort;
+        snprintf(path, plen, "$.%s", name);
+        add_sql(b, "json_extract(metrics, ?) IS NULL, json_extract(metrics, ?)");
+        add_text(b, path);
+        add_text(b, path);
+    }
+    add_sql(b, dir);
+    add_sql(b, ", id");
+    add_sql(b, dir);
+    add_sql(b, " LIMIT ? OFFSET ?");
+    add_num(b, (double)(q->limit > 0 ? q->limit : LIST_DEFAULT_LIMIT));
+    add_num(b, (double)(q->offset > 0 ? q->offset : 0));
+}
+
+int store_experiment_list(store_t *st, const store_list_query_t *q, json_t **items_out,
+                          int64_t *total_out, char *err, size_t errlen)
+{
+    *items_out = NULL;
+    const char *sort = q->sort[0] ? q->sort : "id";
+    const char *metric = strncmp(sort, "metrics.", 8) == 0 ? sort + 8 : sort;
+    if (!is_sort_column(sort) && !is_metric_name(metric))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "cannot sort by '%s'", sort);
+    if (q->status[0] && check_status_list(q->status, err, errlen))
+        return STORE_BAD_INPUT;
+    for (int i = 0; i < q->n_metrics; i++)
+        if (!is_metric_name(q->metrics[i].name))
+            return store_fail(err, errlen, STORE_BAD_INPUT, "bad metric name '%s'",
+                              q->metrics[i].name);
+
+    query_t where = {0};
+    char paths[STORE_MAX_METRIC_FILTERS][96], statuses[8][16], sort_path[96];
+    add_where(&where, q, paths, statuses);
+    query_t b = where;
+    b.len = 0;
+    b.sql[0] = '\0';
+    add_sql(&b, "SELECT " STORE_EXP_COLUMNS);
+    add_sql(&b, where.sql);
+    add_order(&b, q, sort_path, sizeof sort_path);
+
+    pthread_mutex_lock(&st->lock);
+    int rc = store_exec(st->db, "BEGIN", err, errlen);
+    if (!rc)
+        rc = run_count(st->db, &where, total_out, err, errlen);
+    sqlite3_stmt *s = NULL;
+    if (!rc)
+        rc = prepare_bound(st->db, &b, &s, err, errlen);
+    if (!rc) {
+        json_t *items = json_array();
+        int sr;
+        while ((sr = sqlite3_step(s)) == SQLITE_ROW)
+            json_array_append_new(items, store_row_json(s));
+        if (sr != SQLITE_DONE) {
+            json_decref(items);
+            rc = store_sqlite_fail(st->db, sr, "list", err, errlen);
+        } else {
+            *items_out = items;
+        }
+    }
+    sqlite3_finalize(s);
+    sqlite3_exec(st->db, "COMMIT", NULL, NULL, NULL);
+    pthread_mutex_unlock(&st->lock);
+    return rc;
+}

@@ -1,0 +1,75 @@
+/* store_owner.c — who owns a run, and whether that process is still alive.
+ *
+ * A pid alone is not an identity: pids are reused, and after a reboot every pid is
+ * new. A run's owner is recorded as pid + start time (clock ticks after boot, field 22
+ * of /proc/PID/stat) + the kernel's boot id, and it is alive only if all three still
+ * match. A process we may not signal (EPERM) exists; its start time decides. */
+#include "store_internal.h"
+
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static int64_t start_ticks_of(int64_t pid)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%lld/stat", (long long)pid);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    /* The command name (field 2) may hold spaces and parentheses: skip to the last ')'. */
+    char *p = strrchr(buf, ')');
+    if (!p)
+        return -1;
+    p++;
+    /* Fields 3..21 follow, then field 22 is starttime. */
+    for (int field = 3; field <= 22; field++) {
+        while (*p == ' ')
+            p++;
+        if (field == 22)
+            return strtoll(p, NULL, 10);
+        p = strchr(p, ' ');
+        if (!p)
+            return -1;
+    }
+    return -1;
+}
+
+static void read_boot_id(char *out, size_t len)
+{
+    out[0] = '\0';
+    FILE *f = fopen("/proc/sys/kernel/random/boot_id", "r");
+    if (!f)
+        return;
+    if (fgets(out, (int)len, f))
+        out[strcspn(out, "\n")] = '\0';
+    fclose(f);
+}
+
+void store_owner_self(store_owner_t *out)
+{
+    out->pid = getpid();
+    out->start_ticks = start_ticks_of(out->pid);
+    read_boot_id(out->boot_id, sizeof out->boot_id);
+}
+
+bool store_owner_alive(const store_owner_t *o)
+{
+    if (o->pid <= 0)
+        return false;
+    char boot[40];
+    read_boot_id(boot, sizeof boot);
+    if (o->boot_id[0] && boot[0] && strcmp(o->boot_id, boot) != 0)
+        return false;
+    if (kill((pid_t)o->pid, 0) != 0 && errno != EPERM)
+        return false;
+    if (o->start_ticks < 0)
+        return true; /* no start time recorded: the pid is all we can go by */
+    return start_ticks_of(o->pid) == o->start_ticks;
+}

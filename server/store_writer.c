@@ -1,0 +1,417 @@
+/* store_writer.c — the sample writer: a single-producer ring and a thread that commits.
+ *
+ * The stepping loop (possibly the real-time thread) only copies a row into the ring
+ * and publishes it with one release store: no lock, no syscall, no allocation. The
+ * writer thread, on its own SQLite connection, drains the ring into one transaction
+ * and commits every STORE_BATCH_ROWS rows or STORE_BATCH_MS after the transaction's
+ * first row, whichever comes first; when the ring is empty it sleeps 1 ms (polling
+ * keeps the producer free of any wake-up call). With each committed batch go the
+ * run's row count and progress, and the min/max summary of every completed block of
+ * STORE_BLOCK_ROWS rows, so a reader always sees rows, count and summary agree.
+ *
+ * SQLITE_FULL or an I/O error rolls the batch back and stops the writer; earlier
+ * batches stay committed and pushes report the error, so the run can end `aborted`
+ * ("disk full"). The rolled-back WAL frames are reused by the next small write (the
+ * status update), which is why that update still fits on a full disk. */
+#include "store_internal.h"
+
+#include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define STORE_BATCH_ROWS 1000
+#define STORE_BATCH_MS 100
+#define STORE_DEFAULT_RING 32768
+
+typedef struct block_acc {
+    int64_t seq_first;
+    int n;
+    double t_first, t_last;
+    double min[SAMPLE_NCOLS], max[SAMPLE_NCOLS];
+    int min_at[SAMPLE_NCOLS], max_at[SAMPLE_NCOLS];
+} block_acc_t;
+
+struct store_writer {
+    int64_t exp_id;
+    sqlite3 *db;
+    sqlite3_stmt *ins, *blk, *upd;
+    pthread_t thread;
+
+    sample_t *ring;
+    size_t mask;
+    _Atomic size_t head; /* next slot the producer writes */
+    _Atomic size_t tail; /* next slot the writer reads */
+    atomic_bool stop;
+    atomic_int state; /* STORE_OK, or the code that stopped the writer */
+    char reason[256]; /* written before state is published */
+    _Atomic uint64_t progress_bits; /* a double; all ones = unset */
+
+    /* producer-owned */
+    uint64_t pushed, dropped;
+    /* writer-owned (read after join, or atomically) */
+    _Atomic uint64_t committed;
+    uint64_t batches, seq, txn_rows;
+    block_acc_t blk_acc;
+};
+
+static double mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+/* ---- the block summary -------------------------------------------------------- */
+
+static void block_reset(block_acc_t *b, int64_t seq_first)
+{
+    b->seq_first = seq_first;
+    b->n = 0;
+    for (int c = 0; c < SAMPLE_NCOLS; c++) {
+        b->min[c] = b->max[c] = NAN;
+        b->min_at[c] = b->max_at[c] = 0;
+    }
+}
+
+static void block_add(block_acc_t *b, const sample_t *s)
+{
+    const double *v = (const double *)s;
+    if (b->n == 0)
+        b->t_first = s->t_s;
+    b->t_last = s->t_s;
+    for (int c = 0; c < SAMPLE_NCOLS; c++) {
+        double x = v[c];
+        if (isnan(x))
+            continue;
+        if (isnan(b->min[c]) || x < b->min[c]) {
+            b->min[c] = x;
+            b->min_at[c] = b->n;
+        }
+        if (isnan(b->max[c]) || x > b->max[c]) {
+            b->max[c] = x;
+            b->max_at[c] = b->n;
+        }
+    }
+    b->n++;
+}
+
+/* float64 arrays are stored little-endian whatever the host. */
+static void put_le_doubles(unsigned char *out, const double *v, int n)
+{
+    for (int i = 0; i < n; i++) {
+        uint64_t bits;
+        memcpy(&bits, &v[i], 8);
+        for (int k = 0; k < 8; k++)
+            out[i * 8 + k] = (unsigned char)(bits >> (8 * k));
+    }
+}
+
+static int block_write(store_writer_t *w)
+{
+    block_acc_t *b = &w->blk_acc;
+    unsigned char mins[SAMPLE_NCOLS * 8], maxs[SAMPLE_NCOLS * 8], first[SAMPLE_NCOLS];
+    put_le_doubles(mins, b->min, SAMPLE_NCOLS);
+    put_le_doubles(maxs, b->max, SAMPLE_NCOLS);
+    for (int c = 0; c < SAMPLE_NCOLS; c++)
+        first[c] = b->min_at[c] <= b->max_at[c];
+    sqlite3_stmt *s = w->blk;
+    sqlite3_bind_int64(s, 1, w->exp_id);
+    sqlite3_bind_int64(s, 2, b->seq_first);
+    sqlite3_bind_int(s, 3, b->n);
+    if (isnan(b->t_first)) sqlite3_bind_null(s, 4); else sqlite3_bind_double(s, 4, b->t_first);
+    if (isnan(b->t_last)) sqlite3_bind_null(s, 5); else sqlite3_bind_double(s, 5, b->t_last);
+    sqlite3_bind_blob(s, 6, mins, sizeof mins, SQLITE_TRANSIENT);
+    sqlite3_bind_blob(s, 7, maxs, sizeof maxs, SQLITE_TRANSIENT);
+    sqlite3_bind_blob(s, 8, first, sizeof first, SQLITE_TRANSIENT);
+    int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    return rc;
+}
+
+/* ---- the writer thread -------------------------------------------------------- */
+
+static void writer_stop_on(store_writer_t *w, int rc, const char *what)
+{
+    int code = store_sqlite_fail(w->db, rc, what, w->reason, sizeof w->reason);
+    atomic_store_explicit(&w->state, code, memory_order_release);
+}
+
+static int insert_row(store_writer_t *w, const sample_t *s)
+{
+    const double *v = (const double *)s;
+    sqlite3_stmt *st = w->ins;
+    sqlite3_bind_int64(st, 1, STORE_KEY(w->exp_id, w->seq));
+    for (int c = 0; c < SAMPLE_NCOLS; c++) {
+        if (isnan(v[c]))
+            sqlite3_bind_null(st, c + 2);
+        else
+            sqlite3_bind_double(st, c + 2, v[c]);
+    }
+    int rc = sqlite3_step(st);
+    sqlite3_reset(st);
+    if (rc != SQLITE_DONE)
+        return rc;
+    block_add(&w->blk_acc, s);
+    w->seq++;
+    w->txn_rows++;
+    if (w->blk_acc.n == STORE_BLOCK_ROWS) {
+        rc = block_write(w);
+        if (rc != SQLITE_DONE)
+            return rc;
+        block_reset(&w->blk_acc, (int64_t)w->seq);
+    }
+    return SQLITE_DONE;
+}
+
+static int commit_batch(store_writer_t *w, bool final)
+{
+    int rc;
+    if (final && w->blk_acc.n > 0 && (rc = block_write(w)) != SQLITE_DONE)
+        return rc;
+    sqlite3_stmt *u = w->upd;
+    sqlite3_bind_int64(u, 1, w->exp_id);
+    sqlite3_bind_int64(u, 2, (int64_t)w->seq);
+    uint64_t bits = atomic_load_explicit(&w->progress_bits, memory_order_relaxed);
+    double p;
+    memcpy(&p, &bits, sizeof p);
+    if (bits == UINT64_MAX)
+        sqlite3_bind_null(u, 3);
+    else
+        sqlite3_bind_double(u, 3, p);
+    rc = sqlite3_step(u);
+    sqlite3_reset(u);
+    if (rc != SQLITE_DONE)
+        return rc;
+    rc = sqlite3_exec(w->db, "COMMIT", NULL, NULL, NULL);
+    if (rc != SQLITE_OK)
+        return rc;
+    atomic_store_explicit(&w->committed, w->seq, memory_order_release);
+    w->batches++;
+    w->txn_rows = 0;
+    return SQLITE_DONE;
+}
+
+/* Row counts and block state as of the last commit, after a rolled-back batch. */
+static void forget_uncommitted(store_writer_t *w)
+{
+    sqlite3_exec(w->db, "ROLLBACK", NULL, NULL, NULL);
+    w->seq = atomic_load(&w->committed);
+    w->txn_rows = 0;
+}
+
+static void *writer_main(void *arg)
+{
+    store_writer_t *w = arg;
+    double txn_start = 0;
+    bool in_txn = false;
+    for (;;) {
+        size_t tail = atomic_load_explicit(&w->tail, memory_order_relaxed);
+        size_t head = atomic_load_explicit(&w->head, memory_order_acquire);
+        bool stopping = atomic_load_explicit(&w->stop, memory_order_acquire);
+        if (head != tail && !in_txn) {
+            int rc = sqlite3_exec(w->db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+            if (rc != SQLITE_OK) {
+                writer_stop_on(w, rc, "begin batch");
+                break;
+            }
+            in_txn = true;
+            txn_start = mono_ms();
+        }
+        int rc = SQLITE_DONE;
+        while (head != tail && w->txn_rows < STORE_BATCH_ROWS && rc == SQLITE_DONE) {
+            rc = insert_row(w, &w->ring[tail & w->mask]);
+            tail++;
+            atomic_store_explicit(&w->tail, tail, memory_order_release);
+        }
+        bool drained = head == tail;
+        if (rc == SQLITE_DONE && in_txn &&
+            (w->txn_rows >= STORE_BATCH_ROWS || mono_ms() - txn_start >= STORE_BATCH_MS ||
+             (stopping && drained))) {
+            rc = commit_batch(w, stopping && drained);
+            in_txn = false;
+        }
+        if (rc != SQLITE_DONE) {
+            writer_stop_on(w, rc, "write samples");
+            forget_uncommitted(w);
+            break;
+        }
+        if (stopping && drained && !in_txn)
+            break;
+        if (drained) {
+            struct timespec nap = {0, 1000000};
+            nanosleep(&nap, NULL);
+        }
+    }
+    return NULL;
+}
+
+/* ---- the public calls --------------------------------------------------------- */
+
+static int prepare_all(store_writer_t *w, char *err, size_t errlen)
+{
+    char sql[4096];
+    size_t n = (size_t)snprintf(sql, sizeof sql, "INSERT INTO samples (sample_key");
+    for (int c = 0; c < SAMPLE_NCOLS; c++)
+        n += (size_t)snprintf(sql + n, sizeof sql - n, ", %s", sample_column_names[c]);
+    n += (size_t)snprintf(sql + n, sizeof sql - n, ") VALUES (?");
+    for (int c = 0; c < SAMPLE_NCOLS; c++)
+        n += (size_t)snprintf(sql + n, sizeof sql - n, ", ?");
+    snprintf(sql + n, sizeof sql - n, ")");
+    static const char blk[] =
+        "INSERT OR REPLACE INTO sample_blocks (experiment_id, seq_first, n_rows, "
+        "t_first, t_last, min_values, max_values, min_first) "
+        "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)";
+    static const char upd[] =
+        "UPDATE experiments SET n_samples = ?2, progress = coalesce(?3, progress) "
+        "WHERE id = ?1";
+    int rc;
+    if ((rc = sqlite3_prepare_v2(w->db, sql, -1, &w->ins, NULL)) != SQLITE_OK ||
+        (rc = sqlite3_prepare_v2(w->db, blk, -1, &w->blk, NULL)) != SQLITE_OK ||
+        (rc = sqlite3_prepare_v2(w->db, upd, -1, &w->upd, NULL)) != SQLITE_OK)
+        return store_sqlite_fail(w->db, rc, "prepare writer", err, errlen);
+    sqlite3_exec(w->db, "PRAGMA cache_size = -32768", NULL, NULL, NULL);
+    return STORE_OK;
+}
+
+static void writer_free(store_writer_t *w)
+{
+    sqlite3_finalize(w->ins);
+    sqlite3_finalize(w->blk);
+    sqlite3_finalize(w->upd);
+    sqlite3_close(w->db);
+    free(w->ring);
+    free(w);
+}
+
+/* A writer appends after the rows the run already has (none, for a new run). */
+static int existing_rows(store_writer_t *w, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = NULL;
+    int rc = sqlite3_prepare_v2(w->db, "SELECT n_samples FROM experiments WHERE id = ?1",
+                                -1, &s, NULL);
+    if (rc != SQLITE_OK)
+        return store_sqlite_fail(w->db, rc, "writer start", err, errlen);
+    sqlite3_bind_int64(s, 1, w->exp_id);
+    rc = sqlite3_step(s);
+    int out = STORE_OK;
+    if (rc == SQLITE_ROW)
+        w->seq = (uint64_t)sqlite3_column_int64(s, 0);
+    else if (rc == SQLITE_DONE)
+        out = store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld",
+                         (long long)w->exp_id);
+    else
+        out = store_sqlite_fail(w->db, rc, "writer start", err, errlen);
+    sqlite3_finalize(s);
+    return out;
+}
+
+int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
+                       store_writer_t **out, char *err, size_t errlen)
+{
+    *out = NULL;
+    size_t cap = 1024;
+    size_t want = capacity_rows ? capacity_rows : STORE_DEFAULT_RING;
+    while (cap < want)
+        cap <<= 1;
+    store_writer_t *w = calloc(1, sizeof *w);
+    if (!w || !(w->ring = malloc(cap * sizeof(sample_t)))) {
+        free(w);
+        return store_fail(err, errlen, STORE_ERR, "out of memory for the writer ring");
+    }
+    w->exp_id = experiment_id;
+    w->mask = cap - 1;
+    atomic_init(&w->progress_bits, UINT64_MAX);
+    int rc = store_connect(store_path(st), st->max_pages, &w->db, err, errlen);
+    if (!rc)
+        rc = prepare_all(w, err, errlen);
+    if (!rc)
+        rc = existing_rows(w, err, errlen);
+    if (!rc) {
+        atomic_init(&w->committed, w->seq);
+        block_reset(&w->blk_acc, (int64_t)w->seq);
+        if (pthread_create(&w->thread, NULL, writer_main, w) != 0)
+            rc = store_fail(err, errlen, STORE_ERR, "cannot start the writer thread");
+    }
+    if (rc) {
+        writer_free(w);
+        return rc;
+    }
+    *out = w;
+    return STORE_OK;
+}
+
+static int try_push(store_writer_t *w, const sample_t *s)
+{
+    int state = atomic_load_explicit(&w->state, memory_order_acquire);
+    if (state != STORE_OK)
+        return state;
+    size_t head = atomic_load_explicit(&w->head, memory_order_relaxed);
+    size_t tail = atomic_load_explicit(&w->tail, memory_order_acquire);
+    if (head - tail > w->mask)
+        return STORE_QUEUE_FULL;
+    w->ring[head & w->mask] = *s;
+    atomic_store_explicit(&w->head, head + 1, memory_order_release);
+    w->pushed++;
+    return STORE_OK;
+}
+
+int store_writer_push(store_writer_t *w, const sample_t *s)
+{
+    int rc = try_push(w, s);
+    if (rc == STORE_QUEUE_FULL)
+        w->dropped++;
+    return rc;
+}
+
+int store_writer_push_wait(store_writer_t *w, const sample_t *s)
+{
+    for (;;) {
+        int rc = try_push(w, s);
+        if (rc != STORE_QUEUE_FULL)
+            return rc;
+        struct timespec nap = {0, 200000};
+        nanosleep(&nap, NULL);
+    }
+}
+
+void store_writer_progress(store_writer_t *w, double progress01)
+{
+    if (!(progress01 >= 0.0 && progress01 <= 1.0))
+        return;
+    uint64_t bits;
+    memcpy(&bits, &progress01, sizeof bits);
+    atomic_store_explicit(&w->progress_bits, bits, memory_order_relaxed);
+}
+
+int store_writer_status(store_writer_t *w, char *err, size_t errlen)
+{
+    int state = atomic_load_explicit(&w->state, memory_order_acquire);
+    if (state != STORE_OK)
+        store_fail(err, errlen, state, "%s", w->reason);
+    return state;
+}
+
+uint64_t store_writer_committed(store_writer_t *w)
+{
+    return atomic_load_explicit(&w->committed, memory_order_acquire);
+}
+
+int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *err,
+                        size_t errlen)
+{
+    if (!w)
+        return STORE_OK;
+    atomic_store_explicit(&w->stop, true, memory_order_release);
+    pthread_join(w->thread, NULL);
+    if (stats) {
+        stats->pushed = w->pushed;
+        stats->dropped = w->dropped;
+        stats->committed = atomic_load(&w->committed);
+        stats->batches = w->batches;
+    }
+    int rc = store_writer_status(w, err, errlen);
+    writer_free(w);
+    return rc;
+}
