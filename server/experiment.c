@@ -192,7 +192,7 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
     }
     sil_t *sil = NULL;
     if (rc.sc->closed_loop) {
-        sil = sil_new(rc.gain_overrides, &rc.sensors_cfg, err, sizeof err);
+        sil = sil_new(rc.gain_overrides, &rc.af, &rc.sensors_cfg, err, sizeof err);
         if (sil && sil_arm(sil, rc.sensors, &rc.plant, rc.step_dt_s, err, sizeof err) != 0) {
             sil_free(sil);
             sil = NULL;

@@ -1,9 +1,10 @@
 /* sil.c — board `none`: the host build of firmware_shim/flight driven directly.
  *
  * The flight code counts time from the sensor frames; the run starts at plant time 0
- * but the code has already seen SIL_PRIME_FRAMES frames before it (the pre-arming
+ * but the code has already seen SIL_PRIME_S of frames before it (the pre-arming
  * stream a real board gets), so its clock runs ahead of the plant's by the priming
- * time. Its altitude is relative to where it was armed, as on a real board; this file
+ * time. MOT_THST_HOVER, which ArduCopter learns in flight, is set from the airframe
+ * (the ESC pulse that carries the weight) unless the run sets it. Its altitude is relative to where it was armed, as on a real board; this file
  * adds that reference back so setpoints and estimates are in the world's altitude. */
 #include "sil.h"
 
@@ -15,7 +16,10 @@
 
 #include "flight/flight.h"
 
-#define SIL_PRIME_FRAMES 10
+/* A real board gets its sensor stream for seconds before it is armed, and the
+ * estimator's slow states (gyro bias, the altitude filter's accelerometer bias, time
+ * constant INAV_TC_Z) settle in that time; 10 s of frames at rest do the same here. */
+#define SIL_PRIME_S 10.0
 
 struct sil {
     flight_t f;
@@ -55,8 +59,18 @@ static double declination_rad(const sensors_config_t *cfg)
     return atan2(cfg->mag_ned_ga[1], cfg->mag_ned_ga[0]);
 }
 
-sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, char *err,
-               size_t errlen)
+/* The collective thrust (0..1 between MOT_PWM_MIN and MOT_PWM_MAX) that hovers. */
+static void set_hover_thrust(flight_t *f, const airframe_t *af)
+{
+    double w = sqrt(af->mass_kg * af->g_ms2 / (AIRFRAME_MOTORS * af->k_thrust));
+    double pwm = airframe_rads_to_pwm(af, w);
+    double lo = f->params.pwm_min, hi = f->params.pwm_max;
+    if (isfinite(pwm) && hi > lo)
+        flight_param_set_by_name(f, "MOT_THST_HOVER", (float)((pwm - lo) / (hi - lo)));
+}
+
+sil_t *sil_new(const json_t *overrides, const airframe_t *af,
+               const sensors_config_t *sensors_cfg, char *err, size_t errlen)
 {
     sil_t *s = calloc(1, sizeof *s);
     if (!s) {
@@ -68,9 +82,11 @@ sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, cha
         flight_param_set_by_name(&s->f, "COMPASS_DEC", (float)declination_rad(sensors_cfg));
     const char *key;
     json_t *v;
+    bool hover_set = false;
     json_object_foreach((json_t *)overrides, key, v) {
         char up[FLIGHT_PARAM_NAME_LEN + 1];
         upper_name(key, up);
+        hover_set |= strcmp(up, "MOT_THST_HOVER") == 0;
         flight_param_result_t r = flight_param_set_by_name(&s->f, up, (float)json_number_value(v));
         if (r != FLIGHT_PARAM_OK) {
             snprintf(err, errlen, "flight gain %s: %s", key, flight_param_result_str(r));
@@ -78,7 +94,24 @@ sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, cha
             return NULL;
         }
     }
+    if (af && !hover_set)
+        set_hover_thrust(&s->f, af);
     return s;
+}
+
+/* The double nearest the float's shortest decimal form: 0.03f is shown as 0.03, not
+ * 0.029999999329447746 (the float itself is what the flight code uses). */
+static double float_as_decimal(float v)
+{
+    char text[32];
+    snprintf(text, sizeof text, "%.9g", (double)v);
+    for (int digits = 6; digits < 9; digits++) {
+        char shorter[32];
+        snprintf(shorter, sizeof shorter, "%.*g", digits, (double)v);
+        if (strtof(shorter, NULL) == v)
+            return strtod(shorter, NULL);
+    }
+    return strtod(text, NULL);
 }
 
 json_t *sil_gains_json(const sil_t *s)
@@ -88,7 +121,7 @@ json_t *sil_gains_json(const sil_t *s)
         flight_param_info_t info;
         float value;
         if (flight_param_info(i, &info) && flight_param_get(&s->f, i, &value) == FLIGHT_PARAM_OK)
-            json_object_set_new(o, info.name, json_real((double)value));
+            json_object_set_new(o, info.name, json_real(float_as_decimal(value)));
     }
     return o;
 }
@@ -113,7 +146,8 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         step_us = 1;
     flight_setpoint_t idle = {.thrust = 0.0f};
     flight_output_t out;
-    for (int i = 0; i < SIL_PRIME_FRAMES; i++) {
+    long frames = lround(SIL_PRIME_S / step_dt_s);
+    for (long i = 0; i < frames; i++) {
         sensor_frame_t fr;
         flight_sensors_t fs;
         sensors_synth(sensors, plant, &fr);
@@ -121,7 +155,7 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         flight_step(&s->f, &fs, &idle, &out);
         flight_tick(&s->f, (uint32_t)fs.time_us, &out);
     }
-    s->clock_offset_us = (uint64_t)SIL_PRIME_FRAMES * step_us;
+    s->clock_offset_us = (uint64_t)frames * step_us;
     flight_result_t r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
     if (r != FLIGHT_OK) {
         snprintf(err, errlen, "the flight code refused to arm: %s", flight_result_str(r));

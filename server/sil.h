@@ -18,10 +18,12 @@ typedef struct sil sil_t;
  * says whether the name is a gain at all. */
 int sil_param_check(const char *name, double value, int *known, char *err, size_t errlen);
 
-/* The flight code with its default gains (COMPASS_DEC from the sensors' earth field),
- * then overrides ({name: value}). NULL with a reason if an override is refused. */
-sil_t *sil_new(const json_t *overrides, const sensors_config_t *sensors_cfg, char *err,
-               size_t errlen);
+/* The flight code with its default gains, COMPASS_DEC from the sensors' earth field,
+ * then overrides ({name: value}), then MOT_THST_HOVER from the airframe unless
+ * overridden. NULL with a reason if an override is refused. The HIL runner can use
+ * the same call to get the gains to push to a board (sil_gains_json). */
+sil_t *sil_new(const json_t *overrides, const airframe_t *af,
+               const sensors_config_t *sensors_cfg, char *err, size_t errlen);
 /* Before the run: stream frames of the plant as it starts (frozen) for a few steps,
  * as a board gets them before arming, then arm. The altitude reference is the
  * plant's altitude at arming; sil_step translates setpoints and estimates to the
