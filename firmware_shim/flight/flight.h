@@ -118,8 +118,10 @@ typedef struct flight_params {
     float pwm_ceil;         /* MOT_PWM_CEIL: no armed output above this (bench), µs */
     float fs_timeout_ms;    /* FS_TIMEOUT_MS: no sensor frame this long -> failsafe */
     float arm_min_frames;   /* ARM_MIN_FRAMES: frames needed in the last 100 ms to arm */
-    float ahrs_kp;          /* AHRS_KP: accelerometer correction, 1/s */
-    float ahrs_ki;          /* AHRS_KI: gyro bias learning, 1/s^2 */
+    float ahrs_kp;          /* AHRS_KP: accelerometer correction in flight, 1/s */
+    float ahrs_ki;          /* AHRS_KI: gyro bias learning in flight, 1/s^2 */
+    float ahrs_kp_gnd;      /* AHRS_KP_GND: the same while disarmed, 1/s */
+    float ahrs_ki_gnd;      /* AHRS_KI_GND: the same while disarmed, 1/s^2 */
     float ahrs_mag_kp;      /* AHRS_MAG_KP: magnetometer (yaw) correction, 1/s */
     float compass_dec;      /* COMPASS_DEC: magnetic declination, rad (east +) */
     float inav_tc_z;        /* INAV_TC_Z: baro/accel complementary time constant, s */

@@ -8,6 +8,13 @@
  * integral term learns the gyro bias. The first frame sets the attitude outright from
  * the accelerometer and the magnetometer, so the filter starts converged.
  *
+ * Two sets of gains: on the ground (disarmed) the accelerometer is a true gravity
+ * reference, so strong gains (AHRS_*_GND) converge fast and learn the gyro bias; in
+ * flight a multirotor's accelerometer mostly measures its own thrust axis (a tilted
+ * vehicle accelerates sideways and feels no sideways force but drag), so it says
+ * "level" whenever the vehicle is tilted, and the in-flight gains are weak: the gyro
+ * carries the attitude through manoeuvres, the accelerometer only bounds the drift.
+ *
  * Cost matters on the AVR (a float multiply ~100 cycles, a divide or sqrt several
  * hundred, atan2 a few thousand): the accelerometer is scaled by 1/g instead of
  * normalised, the quaternion is renormalised by one Newton step instead of a sqrt, only
@@ -114,9 +121,11 @@ static float mag_heading_error(const float mg[3], const dcm_t *m, float dec)
     return (hx * s - hy * c) / sqrtf(h2);
 }
 
-static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p,
+static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
                         const flight_sensors_t *s, float dt, const dcm_t *m)
 {
+    float kp = on_ground ? p->ahrs_kp_gnd : p->ahrs_kp;
+    float ki = on_ground ? p->ahrs_ki_gnd : p->ahrs_ki;
     float ea[3], corr[3], w[3];
     acc_error(s->acc_ms2, m, ea);
     float ez = p->ahrs_mag_kp > 0.0f ? mag_heading_error(s->mag_ga, m, p->compass_dec) : 0.0f;
@@ -124,9 +133,9 @@ static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p,
         /* a yaw correction about world down is, in body axes, along the down vector */
         float down_i = i == 0 ? m->r20 : (i == 1 ? m->r21 : m->r22);
         float e_i = ea[i] + ez * down_i;
-        a->gyro_bias[i] = flight_clampf(a->gyro_bias[i] - p->ahrs_ki * e_i * dt,
+        a->gyro_bias[i] = flight_clampf(a->gyro_bias[i] - ki * e_i * dt,
                                         -GYRO_BIAS_MAX_RADS, GYRO_BIAS_MAX_RADS);
-        corr[i] = p->ahrs_kp * ea[i] + p->ahrs_mag_kp * ez * down_i;
+        corr[i] = kp * ea[i] + p->ahrs_mag_kp * ez * down_i;
         w[i] = s->gyro_rads[i] - a->gyro_bias[i] + corr[i];
     }
     float *q = a->q, h = 0.5f * dt;
@@ -177,7 +186,7 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
         ahrs_init(&f->ahrs, p, s);
     } else if (dt_s > 0.0f) {
         dcm_from_q(f->ahrs.q, &m);
-        ahrs_update(&f->ahrs, p, s, dt_s, &m);
+        ahrs_update(&f->ahrs, p, !f->sup.armed, s, dt_s, &m);
     }
     dcm_from_q(f->ahrs.q, &m);
     for (int i = 0; i < 4; i++)

@@ -68,9 +68,11 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("FS_TIMEOUT_MS", fs_timeout_ms, 100.0f, 20.0f, 5000.0f),
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),
     /* estimator */
-    P("AHRS_KP", ahrs_kp, 1.0f, 0.0f, 20.0f),
-    P("AHRS_KI", ahrs_ki, 0.02f, 0.0f, 1.0f),
-    P("AHRS_MAG_KP", ahrs_mag_kp, 0.5f, 0.0f, 10.0f),
+    P("AHRS_KP", ahrs_kp, 0.2f, 0.0f, 20.0f),
+    P("AHRS_KI", ahrs_ki, 0.01f, 0.0f, 5.0f),
+    P("AHRS_KP_GND", ahrs_kp_gnd, 2.0f, 0.0f, 20.0f),
+    P("AHRS_KI_GND", ahrs_ki_gnd, 1.0f, 0.0f, 5.0f),
+    P("AHRS_MAG_KP", ahrs_mag_kp, 2.0f, 0.0f, 10.0f),
     P("COMPASS_DEC", compass_dec, 0.0f, -3.14159265f, 3.14159265f),
     P("INAV_TC_Z", inav_tc_z, 2.0f, 0.2f, 20.0f),
 };
