@@ -13,6 +13,9 @@
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
 #define PROGRESS_STEP 0.01
+/* A run that is not real time waits for room in the writer's ring, so a small one
+ * (1.6 MB: 16 s at 250 Hz) is enough and costs fewer page faults than the default. */
+#define RUN_SIM_RING_ROWS 4096
 
 static double wall_since(const struct timespec *t0)
 {
@@ -158,7 +161,8 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
     if (rc->store) {
         if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
             store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
-            store_writer_start(rc->store, rc->id, 0, &rc->writer, err, errlen) < 0)
+            store_writer_start(rc->store, rc->id, rc->realtime ? 0 : RUN_SIM_RING_ROWS, &rc->writer,
+                               err, errlen) < 0)
             return -1;
     }
     if (rc->csv) {

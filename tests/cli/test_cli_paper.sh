@@ -30,22 +30,22 @@ check "fig4: altitude and yaw match the closed form to 1e-9" awk -F, \
     ea = ($ca - a) / a; ey = ($cy - y) / y; if (ea < 0) ea = -ea; if (ey < 0) ey = -ey
     if (ea > worst) worst = ea; if (ey > worst) worst = ey
     if ($cr > 1e-12 || $cr < -1e-12 || $cp > 1e-12 || $cp < -1e-12) bad = 1 }
-  END { printf "fig4 worst relative error %.3g\n", worst; exit !(worst < 1e-9 && !bad && NR > 400) }'
+  END { printf "fig4 worst relative error %.3g\n", worst; exit !(worst < 1e-9 && !bad && NR > 400) }' "$T/fig4.csv"
 
 for fig in 5 6; do
   "$HB" sim --scenario paper-fig$fig --duration 0.6 --no-db --csv - >"$T/fig$fig.csv" 2>/dev/null
   if [ $fig = 5 ]; then angle=pitch_rad inertia=$iy o1=roll_rad; else angle=roll_rad inertia=$ix o1=pitch_rad; fi
   check "fig$fig: $angle matches the closed form to 1e-9, altitude grows, others < 1e-12" awk -F, \
-    -v ky="$ky" -v in="$inertia" \
+    -v ky="$ky" -v inr="$inertia" \
     -v ct="$(cols "$T/fig$fig.csv" t_s)" -v cang="$(cols "$T/fig$fig.csv" $angle)" \
     -v ca="$(cols "$T/fig$fig.csv" alt_m)" -v co="$(cols "$T/fig$fig.csv" $o1)" \
     -v cy="$(cols "$T/fig$fig.csv" yaw_rad)" '
     BEGIN { pi = atan2(0, -1); w0 = 2000 * pi / 30; w1 = 2010 * pi / 30
-            acc = ky * 2 * (w1 * w1 - w0 * w0) / in; worst = 0; prev = -1 }
+            acc = ky * 2 * (w1 * w1 - w0 * w0) / inr; worst = 0; prev = -1 }
     NR > 1 && $ct > 0 { t = $ct; x = 0.5 * acc * t * t; e = ($cang - x) / x
       if (e < 0) e = -e; if (e > worst) worst = e
       if ($ca <= prev) bad = 1; prev = $ca
       if ($co > 1e-12 || $co < -1e-12 || $cy > 1e-12 || $cy < -1e-12) bad = 2 }
-    END { printf "worst relative error %.3g (bad %d)\n", worst, bad; exit !(worst < 1e-9 && !bad && NR > 100) }'
+    END { printf "worst relative error %.3g (bad %d)\n", worst, bad; exit !(worst < 1e-9 && !bad && NR > 100) }' "$T/fig$fig.csv"
 done
 summary

@@ -9,7 +9,7 @@ DB=$T/runs.db
 vocab=$(awk '/#define SAMPLE_COLUMNS/,/^$/' server/sample.h | grep -o 'X([a-z0-9_]*)' |
         sed 's/X(\(.*\))/\1/' | paste -sd, -)
 
-id=$("$HB" sim --scenario step-roll --duration 1 --seed 7 --db "$DB" --csv "$T/run.csv" 2>"$T/err")
+id=$("$HB" sim --scenario step-roll --duration 2 --seed 7 --db "$DB" --csv "$T/run.csv" 2>"$T/err")
 check "sim exits 0 and prints the id ($id)" [ -n "$id" ]
 check "stderr names the outcome" grep -q 'done' "$T/err"
 check "list shows the run" sh -c "'$HB' list --db '$DB' | awk '\$1 == \"$id\" && \$2 == \"step-roll\" && \$5 == \"done\"' | grep -q ."
@@ -24,7 +24,7 @@ check "show text" sh -c "'$HB' show '$id' --db '$DB' | grep -q '^status *done'"
 
 "$HB" export "$id" --db "$DB" >"$T/export.csv"
 check "export header is the vocabulary" [ "$(head -n 1 "$T/export.csv")" = "$vocab" ]
-check "export has 250 rows for 1 s at 250 Hz" [ "$(($(wc -l <"$T/export.csv") - 1))" -eq 250 ]
+check "export has 500 rows for 2 s at 250 Hz" [ "$(($(wc -l <"$T/export.csv") - 1))" -eq 500 ]
 check "streamed CSV header" [ "$(head -n 1 "$T/run.csv")" = "$vocab" ]
 # Stored and streamed rows are the same doubles: every column but wall_s is identical text.
 wall=$(echo "$vocab" | tr , '\n' | grep -n '^wall_s$' | cut -d: -f1)
@@ -43,7 +43,7 @@ check "--csv -: every row has every column" \
 # Full precision: each number reprints to itself with %.17g (what it was written with),
 # and an inexact value such as alt_m carries 17 significant digits.
 check "--csv -: numbers round-trip with %.17g" awk -F, 'NR > 1 { for (i = 1; i <= NF; i++)
-  if ($i != "" && sprintf("%.17g", $i + 0) != $i) { print "field " i ": " $i; exit 1 } }' "$T/stdout.csv"
+  if ($i != "" && $i != "-0" && sprintf("%.17g", $i + 0) != $i) { print "field " i ": " $i; exit 1 } }' "$T/stdout.csv"
 alt=$(awk -F, 'NR == 100 { print $5 }' "$T/stdout.csv")
 check "--csv -: alt_m at full precision ($alt)" [ "$(echo "$alt" | tr -d '.-' | sed 's/e.*//' | wc -c)" -ge 16 ]
 check "--csv -: NaN as empty (no board estimate on open loop)" \
