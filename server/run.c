@@ -13,6 +13,9 @@
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
 #define PROGRESS_STEP 0.01
+/* A run that is not real time waits for room in the writer's ring, so a small one
+ * (1.6 MB: 16 s at 250 Hz) is enough and costs fewer page faults than the default. */
+#define RUN_SIM_RING_ROWS 4096
 
 static double wall_since(const struct timespec *t0)
 {
@@ -123,11 +126,10 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
         rc->cmd_rads[m] = rc->plant.s.rotor_rads[m];
         rc->pwm_us[m] = NAN;
     }
-    sensors_config_t cfg;
-    sensors_default_config(&cfg);
-    cfg.noise = req->noise;
-    cfg.seed = req->seed;
-    rc->sensors = sensors_new(&cfg);
+    sensors_default_config(&rc->sensors_cfg);
+    rc->sensors_cfg.noise = req->noise;
+    rc->sensors_cfg.seed = req->seed;
+    rc->sensors = sensors_new(&rc->sensors_cfg);
     if (!rc->sensors) {
         snprintf(err, errlen, "cannot create the sensor models (out of memory)");
         return -1;
@@ -159,7 +161,8 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
     if (rc->store) {
         if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
             store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
-            store_writer_start(rc->store, rc->id, 0, &rc->writer, err, errlen) < 0)
+            store_writer_start(rc->store, rc->id, rc->realtime ? 0 : RUN_SIM_RING_ROWS, &rc->writer,
+                               err, errlen) < 0)
             return -1;
     }
     if (rc->csv) {
