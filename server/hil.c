@@ -1,0 +1,454 @@
+/* hil.c — the HIL runner: one experiment on a board (virtual, serial:, tcp:).
+ *
+ * The run reads as its life cycle:
+ *     open the board (start the vboard child, or open the port: a real board resets)
+ *     wait for its HEARTBEAT, streaming sensor frames at rest all along
+ *     read its build id and MAVLink version; push the gains (PARAM_SET), read them back
+ *     arm (closed-loop scenarios)
+ *     the step loop: lockstep, or real time on its own thread (hil_loop.c)
+ *     disarm, stop the stream, store the link metrics and the board's messages
+ * Anything that fails before the loop starts is a `failed` run; anything during it
+ * is `aborted`; either way the reason is stored and the rows so far are kept. The
+ * plant, sensors, scenario and recording are the run context's (run.h), the same
+ * pieces board `none` uses. Test hook: HILBENCH_LINK_CORRUPT=RATE flips a bit in that
+ * fraction of the bytes crossing the link, both ways. */
+#include "hil_internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "sil.h"
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int ms_until(int64_t deadline_ns)
+{
+    int64_t left = deadline_ns - now_ns();
+    return left <= 0 ? 0 : (int)((left + 999999) / 1000000);
+}
+
+int hil_board_spec_check(const char *spec, char *err, size_t errlen)
+{
+    bool is_virtual;
+    link_spec_t ls;
+    link_error_t e;
+    if (hil_board_spec_parse(spec, &is_virtual, &ls, &e) == 0)
+        return 0;
+    snprintf(err, errlen, "%s", e.msg);
+    return -1;
+}
+
+uint64_t hil_frame_time_us(const hil_run_t *h, long g)
+{
+    return HIL_T0_US + (uint64_t)llround((double)g * h->dt_us);
+}
+
+void hil_link_lost(hil_run_t *h)
+{
+    char why[256];
+    link_error_t e = link_last_error(h->board.link);
+    h->link_dead = true;
+    if (!hil_board_alive(&h->board, why, sizeof why))
+        snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+    else
+        snprintf(h->reason, sizeof h->reason, "link lost: %.200s", e.msg);
+}
+
+int hil_setup_frame(hil_run_t *h)
+{
+    long g = h->frame_index++;
+    uint64_t t = hil_frame_time_us(h, g);
+    long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
+    long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+    if ((g % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
+        (g % per_gps == 0 && hil_send_gps(&h->s, &h->rest, t) != 0) ||
+        hil_send_sensor(&h->s, &h->rest, t) != 0) {
+        hil_link_lost(h);
+        return -1;
+    }
+    /* lockstep: wait for the answer (briefly while the board may still be booting);
+     * real time: one step period, whatever comes */
+    int wait_ms = h->realtime ? (int)ceil(h->dt_us / 1000.0) : h->s.have_answer ? 1000 : 100;
+    int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
+    for (;;) {
+        if (!h->realtime && h->s.have_answer && h->s.last.echo == (uint32_t)t)
+            return 0;
+        int left = ms_until(deadline);
+        if (left == 0)
+            return 0;
+        if (hil_pump(&h->s, left) < 0) {
+            hil_link_lost(h);
+            return -1;
+        }
+    }
+}
+
+typedef bool (*setup_cond_t)(const hil_run_t *h, const void *arg);
+
+/* Stream at-rest frames until cond holds: 1, 0 on timeout, -1 link lost or stopped. */
+static int setup_until(hil_run_t *h, setup_cond_t cond, const void *arg, int timeout_ms)
+{
+    int64_t deadline = now_ns() + (int64_t)timeout_ms * 1000000;
+    while (!cond(h, arg)) {
+        if (now_ns() >= deadline)
+            return 0;
+        if (h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
+            snprintf(h->reason, sizeof h->reason, "stopped");
+            return -1;
+        }
+        char why[256];
+        if (!hil_board_alive(&h->board, why, sizeof why)) {
+            snprintf(h->reason, sizeof h->reason, "%.250s", why);
+            return -1;
+        }
+        if (hil_setup_frame(h) != 0)
+            return -1;
+    }
+    return 1;
+}
+
+/* ---- the handshake -------------------------------------------------------------- */
+
+static bool have_heartbeat(const hil_run_t *h, const void *arg)
+{
+    (void)arg;
+    return h->s.have_heartbeat;
+}
+
+static int wait_heartbeat(hil_run_t *h)
+{
+    int allowance_s = h->board.is_serial ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
+    int r = setup_until(h, have_heartbeat, NULL, allowance_s * 1000);
+    if (r == 0) {
+        const char *hint = h->board.is_virtual
+                               ? "the firmware in the virtual board is not answering"
+                           : h->board.is_serial
+                               ? "is firmware_shim flashed on it (make flash PORT=...) and "
+                                 "is it the right port and baud rate?"
+                               : "is the peer a MAVLink board?";
+        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.80s within %d s: %.120s",
+                 h->rc.req.board, allowance_s, hint);
+        return -1;
+    }
+    if (r < 0)
+        return -1;
+    /* A build id usually follows the first heartbeat; give it a few frames. */
+    for (int i = 0; i < 10 && !h->s.build_id[0]; i++)
+        if (hil_setup_frame(h) != 0)
+            return -1;
+    return 0;
+}
+
+typedef struct param_wait { const char *name; uint64_t seen_before; } param_wait_t;
+
+static bool param_seen(const hil_run_t *h, const void *arg)
+{
+    const param_wait_t *w = arg;
+    return h->s.param_values > w->seen_before && json_object_get(h->s.params, w->name);
+}
+
+static bool params_complete(const hil_run_t *h, const void *arg)
+{
+    (void)arg;
+    return h->s.param_count >= 0 && json_object_size(h->s.params) >= (size_t)h->s.param_count;
+}
+
+/* PARAM_SET one gain and check the value the board reports back. */
+static int set_param(hil_run_t *h, const char *name, float want)
+{
+    int r = 0;
+    for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
+        json_object_del(h->s.params, name);
+        param_wait_t w = { name, h->s.param_values };
+        if (hil_send_param_set(&h->s, name, want) != 0) {
+            hil_link_lost(h);
+            return -1;
+        }
+        r = setup_until(h, param_seen, &w, 1000);
+    }
+    if (r < 0)
+        return -1;
+    if (r == 0) {
+        snprintf(h->reason, sizeof h->reason, "the board did not confirm %.16s = %g%s%.60s%s",
+                 name, (double)want, h->s.last_text[0] ? " (it said: " : "", h->s.last_text,
+                 h->s.last_text[0] ? ")" : "");
+        return -1;
+    }
+    double got = json_number_value(json_object_get(h->s.params, name));
+    if ((float)got != want) {
+        snprintf(h->reason, sizeof h->reason,
+                 "the board kept %.16s = %g, not %g as asked (out of its range?)", name, got,
+                 (double)want);
+        return -1;
+    }
+    return 0;
+}
+
+/* The board gets the gains board `none` would fly with (defaults, the run's --set
+ * gains, hover thrust from the airframe, declination from the sensors' field): list
+ * what it has, set what differs, and record its confirmed values as the provenance. */
+static int sync_gains(hil_run_t *h)
+{
+    char err[256];
+    sil_t *sil = sil_new(h->rc.gain_overrides, &h->rc.af, &h->rc.sensors_cfg, err, sizeof err);
+    if (!sil) {
+        snprintf(h->reason, sizeof h->reason, "%.250s", err);
+        return -1;
+    }
+    json_t *want = sil_gains_json(sil);
+    sil_free(sil);
+    int r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_complete, NULL, 3000)
+                                                     : (hil_link_lost(h), -1);
+    const char *name;
+    json_t *v;
+    json_object_foreach(want, name, v) {
+        if (r < 0)
+            break;
+        json_t *have = json_object_get(h->s.params, name);
+        float target = (float)json_number_value(v);
+        if (!have || (float)json_number_value(have) != target)
+            r = set_param(h, name, target) == 0 ? 1 : -1;
+    }
+    json_decref(want);
+    if (r < 0)
+        return -1;
+    run_set_provenance(&h->rc, "gains", json_deep_copy(h->s.params));
+    return 0;
+}
+
+/* The estimator's slow states settle on seconds of frames at rest before arming, as
+ * on a real board and as board `none` does (sil.c): frames from the run's own sensor
+ * models, so the noise the run then sees is the same as `none`'s. */
+static int prime(hil_run_t *h)
+{
+    double prime_s = h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
+    long frames = lround(prime_s * h->rc.rate_hz);
+    sensor_frame_t quiet = h->rest;
+    int r = 0;
+    for (long i = 0; i < frames && r == 0; i++) {
+        sensors_synth(h->rc.sensors, &h->rc.plant, &h->rest);
+        r = hil_setup_frame(h);
+        if (h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
+            snprintf(h->reason, sizeof h->reason, "stopped");
+            r = -1;
+        }
+    }
+    h->rest = quiet;
+    return r;
+}
+
+typedef struct ack_wait { uint16_t command; uint64_t acks_before; } ack_wait_t;
+
+static bool ack_seen(const hil_run_t *h, const void *arg)
+{
+    const ack_wait_t *w = arg;
+    return h->s.acks > w->acks_before && h->s.ack_command == w->command;
+}
+
+static const char *mav_result_name(int r)
+{
+    static const char *const names[] = { "accepted", "temporarily rejected", "denied",
+                                         "unsupported", "failed", "in progress", "cancelled" };
+    return r >= 0 && r < 7 ? names[r] : "unknown result";
+}
+
+/* COMMAND_LONG until its COMMAND_ACK: 0 accepted, 1 refused or unanswered (reason
+ * set), -1 link lost. */
+static int hil_command(hil_run_t *h, uint16_t command, const float param[7], const char *what)
+{
+    int r = 0;
+    for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
+        ack_wait_t w = { command, h->s.acks };
+        if (hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
+            hil_link_lost(h);
+            return -1;
+        }
+        r = setup_until(h, ack_seen, &w, 1000);
+    }
+    if (r < 0)
+        return -1;
+    if (r == 0) {
+        snprintf(h->reason, sizeof h->reason, "the board did not answer the %s command", what);
+        return 1;
+    }
+    if (h->s.ack_result != 0) {
+        snprintf(h->reason, sizeof h->reason, "the board refused to %.10s: %.30s%s%.60s%s", what,
+                 mav_result_name(h->s.ack_result), h->s.last_text[0] ? " (" : "",
+                 h->s.last_text, h->s.last_text[0] ? ")" : "");
+        return 1;
+    }
+    return 0;
+}
+
+static int arm(hil_run_t *h, bool on)
+{
+    float p[7] = { on ? 1.0f : 0.0f, 0, 0, 0, 0, 0, 0 };
+    return hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
+}
+
+/* ---- around the loop --------------------------------------------------------------- */
+
+static void rest_from_plant(hil_run_t *h)
+{
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = false;
+    sensors_t *quiet = sensors_new(&cfg);
+    if (quiet) {
+        sensors_synth(quiet, &h->rc.plant, &h->rest);
+        sensors_free(quiet);
+    }
+}
+
+static void corruption_hook(hil_run_t *h)
+{
+    const char *c = getenv("HILBENCH_LINK_CORRUPT");
+    double rate = c ? strtod(c, NULL) : 0;
+    if (rate > 0 && rate < 1) {
+        link_set_corruption(h->board.link, rate, h->rc.req.seed);
+        json_object_set_new(h->rc.extra_metrics, "link_corrupt_rate", json_real(rate));
+    }
+}
+
+/* Disarm and stop the stream, on every way out once the board answered. */
+static void wind_down(hil_run_t *h, bool armed)
+{
+    if (h->link_dead)
+        return;
+    char keep[256];
+    snprintf(keep, sizeof keep, "%s", h->reason);
+    h->realtime = false; /* answered frames from here on */
+    if (armed || h->s.armed)
+        arm(h, false);
+    snprintf(h->reason, sizeof h->reason, "%s", keep);
+}
+
+static void store_board_messages(hil_run_t *h)
+{
+    if (!h->rc.store || !h->rc.id)
+        return;
+    size_t i;
+    json_t *m;
+    json_array_foreach(h->s.messages, i, m) {
+        char err[128];
+        store_event_add(h->rc.store, h->rc.id, NAN, "board",
+                        json_string_value(json_object_get(m, "text")), err, sizeof err);
+    }
+}
+
+static void link_metrics(hil_run_t *h)
+{
+    json_t *o = h->rc.extra_metrics;
+    const mavlink_stats_t *ps = hil_rx_stats(&h->s);
+    hil_stats_to_json(&h->st, h->realtime, o);
+    json_object_set_new(o, "crc_errors", json_integer(ps->crc_errors));
+    json_object_set_new(o, "bad_frames", json_integer(ps->bad_frames));
+    json_object_set_new(o, "board_seq_lost", json_integer(ps->seq_lost));
+    link_counters_t c = link_counters(h->board.link);
+    json_object_set_new(o, "link_bytes_in", json_integer((json_int_t)c.bytes_read));
+    json_object_set_new(o, "link_bytes_out", json_integer((json_int_t)c.bytes_written));
+    if (c.bytes_corrupted)
+        json_object_set_new(o, "link_bytes_corrupted", json_integer((json_int_t)c.bytes_corrupted));
+}
+
+static int fail_result(experiment_result_t *result, int64_t id, const char *why)
+{
+    memset(result, 0, sizeof *result);
+    result->id = id;
+    result->status = EXP_FAILED;
+    snprintf(result->reason, sizeof result->reason, "%s", why);
+    return -1;
+}
+
+/* Everything before the first step; 0, or -1 with h->reason (a failed run). */
+static int set_up(hil_run_t *h, bool *armed)
+{
+    link_error_t e;
+    if (hil_board_open(&h->board, h->rc.req.board, !h->realtime, &e) != 0) {
+        snprintf(h->reason, sizeof h->reason, "%s", e.msg);
+        return -1;
+    }
+    hil_session_init(&h->s, h->board.link);
+    corruption_hook(h);
+    rest_from_plant(h);
+    if (wait_heartbeat(h) != 0)
+        return -1;
+    run_set_provenance(&h->rc, "firmware_build",
+                       h->s.build_id[0] ? json_string(h->s.build_id) : json_null());
+    run_set_provenance(&h->rc, "mavlink_version", json_integer(h->s.version));
+    run_set_provenance(&h->rc, "board_link", json_string(link_kind_name(link_kind(h->board.link))));
+    if (sync_gains(h) != 0)
+        return -1;
+    if (h->rc.sc->closed_loop) {
+        if (prime(h) != 0)
+            return -1;
+        h->alt_ref_m = plant_alt_m(&h->rc.plant);
+        int r = arm(h, true);
+        *armed = r >= 0; /* even an unanswered arm may have armed it */
+        if (r != 0)
+            return -1;
+    }
+    return 0;
+}
+
+int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks,
+                experiment_result_t *result)
+{
+    hil_run_t *h = calloc(1, sizeof *h);
+    char err[256];
+    if (!h || hil_stats_init(&h->st) != 0) {
+        free(h);
+        return fail_result(result, 0, "out of memory");
+    }
+    if (run_open(&h->rc, req, sinks, err, sizeof err) != 0) {
+        int64_t id = h->rc.id;
+        run_close(&h->rc, err);
+        hil_stats_free(&h->st);
+        free(h);
+        return fail_result(result, id, err);
+    }
+    h->realtime = req->mode == EXP_MODE_REALTIME;
+    h->rc.realtime = h->realtime;
+    h->dt_us = 1e6 / h->rc.rate_hz;
+    h->best_step = -1;
+    bool armed = false;
+    int rcode;
+    if (set_up(h, &armed) != 0 || run_start(&h->rc, err, sizeof err) != 0) {
+        if (!h->reason[0])
+            snprintf(h->reason, sizeof h->reason, "%s", err);
+        if (h->board.link)
+            wind_down(h, armed);
+        store_board_messages(h);
+        int64_t id = h->rc.id;
+        run_close(&h->rc, h->reason);
+        rcode = fail_result(result, id, h->reason);
+    } else {
+        h->step_base = h->frame_index;
+        exp_status_t status = h->realtime ? hil_realtime_loop(h) : hil_lockstep_loop(h);
+        /* the rest frames after the run carry the last state the board saw */
+        h->rest = h->rc.frame;
+        h->frame_index = h->step_base + h->rc.step + 1;
+        bool was_rt = h->realtime;
+        wind_down(h, armed);
+        h->realtime = was_rt;
+        link_metrics(h);
+        store_board_messages(h);
+        rcode = run_finish(&h->rc, status, status == EXP_DONE ? NULL : h->reason, result);
+        run_close(&h->rc, NULL);
+    }
+    if (h->board.link)
+        hil_session_free(&h->s);
+    hil_board_close(&h->board);
+    hil_board_forget(&h->board);
+    hil_stats_free(&h->st);
+    free(h);
+    return rcode;
+}

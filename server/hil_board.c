@@ -1,0 +1,234 @@
+/* hil_board.c — open a board by spec; for `virtual`, run and reap the vboard child.
+ *
+ * The child gets --die-with-parent so a server that dies does not leave simulated
+ * boards behind, and its stderr goes to a temporary file: when it fails to start,
+ * or dies during a run, its last line is the reason a user sees. */
+#include "hil_board.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <libgen.h>
+#include <limits.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define VBOARD_START_MS 5000
+
+int hil_board_spec_parse(const char *spec, bool *is_virtual, link_spec_t *ls, link_error_t *err)
+{
+    *is_virtual = strcmp(spec, "virtual") == 0;
+    if (*is_virtual)
+        return 0;
+    if (link_spec_parse(spec, ls, err) == 0)
+        return 0;
+    if (strncmp(spec, "serial:", 7) != 0 && strncmp(spec, "tcp:", 4) != 0)
+        snprintf(err->msg, sizeof err->msg,
+                 "unknown board '%.100s' (use none, virtual, serial:/dev/PATH[@BAUD] or "
+                 "tcp:HOST:PORT)", spec);
+    return -1;
+}
+
+/* name in the directory of the running program, or the one above it; env wins. */
+static int find_program(const char *env, const char *name, char *out, size_t len)
+{
+    const char *e = getenv(env);
+    if (e && *e) {
+        snprintf(out, len, "%s", e);
+        return access(out, R_OK) == 0 ? 0 : -1;
+    }
+    char exe[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0)
+        return -1;
+    exe[n] = '\0';
+    char *dir = dirname(exe);
+    snprintf(out, len, "%s/%s", dir, name);
+    if (access(out, R_OK) == 0)
+        return 0;
+    snprintf(out, len, "%s/../%s", dir, name);
+    return access(out, R_OK) == 0 ? 0 : -1;
+}
+
+/* The last non-empty line of the child's stderr, for messages. */
+static void child_last_line(const hil_board_t *b, char *out, size_t len)
+{
+    out[0] = '\0';
+    FILE *f = b->child_log[0] ? fopen(b->child_log, "r") : NULL;
+    if (!f)
+        return;
+    char line[256];
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\n")] = '\0';
+        if (line[0])
+            snprintf(out, len, "%s", line);
+    }
+    fclose(f);
+}
+
+/* Read the first stdout line (the pty path) within the start-up allowance. */
+static int read_pty_path(int fd, char *out, size_t len)
+{
+    size_t got = 0;
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (;;) {
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        long ms = (now.tv_sec - t0.tv_sec) * 1000 + (now.tv_nsec - t0.tv_nsec) / 1000000;
+        if (ms >= VBOARD_START_MS)
+            return -1;
+        struct pollfd p = { .fd = fd, .events = POLLIN };
+        if (poll(&p, 1, (int)(VBOARD_START_MS - ms)) <= 0)
+            continue;
+        ssize_t r = read(fd, out + got, len - 1 - got);
+        if (r <= 0)
+            return -1; /* the child closed stdout: it died */
+        got += (size_t)r;
+        out[got] = '\0';
+        char *nl = strchr(out, '\n');
+        if (nl) {
+            *nl = '\0';
+            return 0;
+        }
+        if (got >= len - 1)
+            return -1;
+    }
+}
+
+static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
+{
+    char vboard[PATH_MAX], elf[PATH_MAX];
+    if (find_program("HILBENCH_VBOARD", "hilbench-vboard", vboard, sizeof vboard) != 0 ||
+        find_program("HILBENCH_FIRMWARE_ELF", "firmware_shim.elf", elf, sizeof elf) != 0) {
+        snprintf(err->msg, sizeof err->msg,
+                 "the virtual board is not built: run make (needs build/hilbench-vboard "
+                 "and build/firmware_shim.elf)");
+        err->kind = LINK_ERR_NO_DEVICE;
+        return -1;
+    }
+    snprintf(b->child_log, sizeof b->child_log, "/tmp/hilbench-vboard-XXXXXX");
+    int logfd = mkstemp(b->child_log);
+    int out[2];
+    if (logfd < 0 || pipe2(out, O_CLOEXEC) != 0) {
+        snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
+                 strerror(errno));
+        err->kind = LINK_ERR_IO;
+        if (logfd >= 0)
+            close(logfd);
+        return -1;
+    }
+    pid_t pid = fork();
+    if (pid == 0) {
+        dup2(out[1], STDOUT_FILENO);
+        dup2(logfd, STDERR_FILENO);
+        execl(vboard, vboard, fast ? "--fast" : "--realtime", "--die-with-parent", elf,
+              (char *)NULL);
+        fprintf(stderr, "cannot run %s: %s\n", vboard, strerror(errno));
+        _exit(127);
+    }
+    close(out[1]);
+    close(logfd);
+    if (pid < 0) {
+        close(out[0]);
+        snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
+                 strerror(errno));
+        err->kind = LINK_ERR_IO;
+        return -1;
+    }
+    b->child = pid;
+    int r = read_pty_path(out[0], b->pty_path, sizeof b->pty_path);
+    close(out[0]);
+    if (r != 0) {
+        char last[256];
+        hil_board_close(b); /* kills and reaps; the log survives until below */
+        child_last_line(b, last, sizeof last);
+        snprintf(err->msg, sizeof err->msg, "the virtual board did not start%s%.200s",
+                 last[0] ? ": " : "", last);
+        err->kind = LINK_ERR_IO;
+        return -1;
+    }
+    return 0;
+}
+
+int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err)
+{
+    memset(b, 0, sizeof *b);
+    snprintf(b->spec, sizeof b->spec, "%s", spec);
+    link_spec_t ls;
+    if (hil_board_spec_parse(spec, &b->is_virtual, &ls, err) != 0)
+        return -1;
+    if (b->is_virtual) {
+        if (spawn_vboard(b, fast, err) != 0) {
+            hil_board_forget(b);
+            return -1;
+        }
+        memset(&ls, 0, sizeof ls);
+        ls.kind = LINK_KIND_SERIAL;
+        ls.baud = LINK_DEFAULT_BAUD;
+        snprintf(ls.path, sizeof ls.path, "%s", b->pty_path);
+    }
+    b->link = link_open_spec(&ls, 3000, err);
+    if (!b->link) {
+        hil_board_close(b);
+        hil_board_forget(b);
+        return -1;
+    }
+    b->is_serial = link_kind(b->link) == LINK_KIND_SERIAL;
+    return 0;
+}
+
+bool hil_board_alive(hil_board_t *b, char *why, size_t len)
+{
+    if (!b->child)
+        return true;
+    int status;
+    pid_t r = waitpid(b->child, &status, WNOHANG);
+    if (r == 0)
+        return true;
+    b->child = 0;
+    char last[256];
+    child_last_line(b, last, sizeof last);
+    if (r > 0 && WIFSIGNALED(status))
+        snprintf(why, len, "the virtual board was killed (signal %d)%s%.180s", WTERMSIG(status),
+                 last[0] ? ": " : "", last);
+    else
+        snprintf(why, len, "the virtual board exited%s%.200s", last[0] ? ": " : "", last);
+    return false;
+}
+
+void hil_board_close(hil_board_t *b)
+{
+    if (b->link) {
+        link_close(b->link);
+        b->link = NULL;
+    }
+    if (b->child > 0) {
+        kill(b->child, SIGTERM);
+        for (int i = 0; i < 100; i++) { /* up to 1 s, then no more waiting */
+            if (waitpid(b->child, NULL, WNOHANG) != 0) {
+                b->child = 0;
+                break;
+            }
+            usleep(10000);
+        }
+        if (b->child > 0) {
+            kill(b->child, SIGKILL);
+            waitpid(b->child, NULL, 0);
+            b->child = 0;
+        }
+    }
+}
+
+void hil_board_forget(hil_board_t *b)
+{
+    if (b->child_log[0])
+        unlink(b->child_log);
+    b->child_log[0] = '\0';
+}

@@ -1,0 +1,43 @@
+/* hil_board.h — opening a board by its spec: a link, and for `virtual` the child.
+ *
+ * `virtual` starts build/hilbench-vboard on the firmware ELF (--fast for lockstep,
+ * --realtime otherwise), reads the pty path it prints, and opens it as serial:PTY.
+ * The programs are found next to the running executable (or its parent directory,
+ * for test binaries under build/tests), or where HILBENCH_VBOARD and
+ * HILBENCH_FIRMWARE_ELF say. `serial:` and `tcp:` open the link directly. Closing
+ * stops the child (SIGTERM, then SIGKILL after a second) and reaps it. */
+#ifndef HILBENCH_HIL_BOARD_H
+#define HILBENCH_HIL_BOARD_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <sys/types.h>
+
+#include "link.h"
+
+typedef struct hil_board {
+    char spec[256];
+    bool is_virtual;
+    bool is_serial;       /* a real serial port: opening resets the board */
+    link_t *link;
+    pid_t child;          /* the vboard, 0 when none */
+    char pty_path[256];
+    char child_log[512];  /* the vboard's stderr file (kept for the error message) */
+} hil_board_t;
+
+/* Syntax only: virtual, serial:PATH[@BAUD], tcp:HOST:PORT. */
+int hil_board_spec_parse(const char *spec, bool *is_virtual, link_spec_t *ls, link_error_t *err);
+
+/* Open the board. fast: the vboard's --fast (lockstep). Returns 0, or -1 with a
+ * reason a user can act on (err->kind says which kind of failure). */
+int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err);
+
+/* For the virtual board: false once the child has exited (why says how). */
+bool hil_board_alive(hil_board_t *b, char *why, size_t len);
+
+/* Close the link, stop and reap the child. The child's log stays for messages... */
+void hil_board_close(hil_board_t *b);
+/* ...until this removes it. */
+void hil_board_forget(hil_board_t *b);
+
+#endif

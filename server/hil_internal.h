@@ -1,0 +1,68 @@
+/* hil_internal.h — one HIL run's state, shared by hil.c (set-up and the end) and
+ * hil_loop.c (the lockstep and real-time step loops). Private to server/hil*.c.
+ *
+ * Frame times. Every HIL_SENSOR of a run, set-up and steps alike, has time_usec =
+ * HIL_T0_US + round(g * dt_us) for a global frame index g: set-up frames first, then
+ * step k is g = setup_frames + k, then the frames that follow the run while it
+ * disarms. The board's flight code takes its clock from these times, so they only ever
+ * grow, and an answer's echo (the low 32 bits) names its step. */
+#ifndef HILBENCH_HIL_INTERNAL_H
+#define HILBENCH_HIL_INTERNAL_H
+
+#include "hil.h"
+#include "hil_board.h"
+#include "hil_session.h"
+#include "hil_stats.h"
+#include "run.h"
+
+#define HIL_T0_US 1000000ull          /* the first frame's time: 1 s after "boot" */
+#define HIL_HEARTBEAT_S_SERIAL 6      /* USB open resets the board: ~2 s bootloader */
+#define HIL_HEARTBEAT_S 3
+#define HIL_SILENT_MS 2000            /* no answer this long: the board is silent */
+#define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after */
+#define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
+#define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
+
+typedef struct hil_run {
+    run_ctx_t rc;
+    hil_board_t board;
+    hil_session_t s;
+    hil_stats_t st;
+    bool realtime;
+    double dt_us;
+
+    long frame_index;        /* next set-up / post-run frame (g) */
+    long step_base;          /* g of step 0 */
+    sensor_frame_t rest;     /* what set-up and post-run frames carry */
+
+    /* the newest answer to a step, as the callback matched it */
+    long best_step;
+    hil_answer_t best;
+    double best_latency_ms;
+
+    double alt_ref_m;        /* plant altitude at arming: the board's altitude zero */
+    bool sp_sent;
+    exp_setpoint_t sp_last;
+    long sp_sent_step;
+    double test_pwm[HIL_MAX_MOTORS]; /* open-loop PWM: the motor tests sent */
+    uint8_t confirmation;
+
+    bool link_dead;
+    char reason[256];
+} hil_run_t;
+
+uint64_t hil_frame_time_us(const hil_run_t *h, long g);
+
+/* Set-up helpers (hil.c). One at-rest frame, answered (lockstep) or paced (real time):
+ * 0, or -1 when the link failed (h->reason set). */
+int hil_setup_frame(hil_run_t *h);
+
+/* The step loops (hil_loop.c): run to the end or to an abort; return the status and
+ * fill h->reason. */
+exp_status_t hil_lockstep_loop(hil_run_t *h);
+exp_status_t hil_realtime_loop(hil_run_t *h);
+
+/* Set h->reason from the link's last error (and the child's fate); marks it dead. */
+void hil_link_lost(hil_run_t *h);
+
+#endif

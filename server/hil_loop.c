@@ -1,0 +1,436 @@
+/* hil_loop.c — the HIL step loops: lockstep, and real time on a dedicated thread.
+ *
+ * One step, either way: sense (run context), send the setpoint when it changed (and
+ * at 2 Hz as a refresh), HIL_GPS at 10 Hz and HEARTBEAT at 1 Hz of simulated time,
+ * the HIL_SENSOR frame; take the board's SERVO_OUTPUT_RAW; motor PWM through the ESC
+ * curve into the plant; record; advance.
+ *
+ * Lockstep waits for the answer to this step's own frame (resending the same frame,
+ * which the board answers again without a second flight step, every 250 ms; silent
+ * for 2 s is an abort). Real time releases steps at absolute times (clock_nanosleep
+ * on CLOCK_MONOTONIC), applies the newest answer that has arrived, and holds the
+ * previous values when none came since the last step (a held step). Jitter is the
+ * wake-up lateness; a deadline miss is a step whose work ended after the next
+ * release. The real-time thread touches only the plant, the link and the store's
+ * non-blocking queue: rows for the live hooks and the CSV go through a ring to the
+ * calling thread, which does that I/O. */
+#include "hil_internal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+#include <unistd.h>
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+/* ---- matching answers to steps ---------------------------------------------------- */
+
+#define ECHO_NONE (-1)
+#define ECHO_SETUP (-2)
+
+/* Which step an echo names (relative to the newest, so 32-bit wrap does not matter). */
+static long echo_step(const hil_run_t *h, uint32_t echo)
+{
+    long newest = h->st.newest_step;
+    if (newest < 0)
+        return ECHO_SETUP;
+    uint32_t t_new = (uint32_t)hil_frame_time_us(h, h->step_base + newest);
+    int32_t delta = (int32_t)(echo - t_new);
+    long k = newest + lround((double)delta / h->dt_us);
+    if (k > newest || k < -h->step_base ||
+        (uint32_t)hil_frame_time_us(h, h->step_base + k) != echo)
+        return ECHO_NONE;
+    return k < 0 ? ECHO_SETUP : k;
+}
+
+static void on_answer(void *ctx, const hil_answer_t *a)
+{
+    hil_run_t *h = ctx;
+    long k = echo_step(h, a->echo);
+    if (k == ECHO_SETUP)
+        return; /* a late answer to a set-up frame: not the run's */
+    double lat = hil_stats_answer(&h->st, k, a->rx_ns);
+    if (isfinite(lat) && k > h->best_step) {
+        h->best_step = k;
+        h->best = *a;
+        h->best_latency_ms = lat;
+    }
+}
+
+/* ---- one step's pieces ------------------------------------------------------------- */
+
+static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
+{
+    return a->roll_rad == b->roll_rad && a->pitch_rad == b->pitch_rad &&
+           a->yaw_rad == b->yaw_rad && a->alt_m == b->alt_m && a->thrust == b->thrust &&
+           a->alt_hold == b->alt_hold;
+}
+
+/* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. */
+static int step_commands(hil_run_t *h, uint64_t t_us)
+{
+    run_ctx_t *rc = &h->rc;
+    long k = rc->step;
+    if (rc->sc->closed_loop) {
+        long refresh = lround(rc->rate_hz / 2) > 0 ? lround(rc->rate_hz / 2) : 1;
+        if (h->sp_sent && same_setpoint(&rc->sp, &h->sp_last) && k - h->sp_sent_step < refresh)
+            return 0;
+        const exp_setpoint_t *sp = &rc->sp;
+        if (hil_send_setpoint(&h->s, sp->roll_rad, sp->pitch_rad, sp->yaw_rad, sp->thrust,
+                              sp->alt_hold, sp->alt_m - h->alt_ref_m, (uint32_t)(t_us / 1000)) != 0)
+            return -1;
+        h->sp_last = *sp;
+        h->sp_sent = true;
+        h->sp_sent_step = k;
+    } else if (rc->open.kind == EXP_OPEN_PWM_US) {
+        double left_s = (double)(rc->n_steps - k) * rc->step_dt_s + 2.0;
+        for (int m = 0; m < HIL_MAX_MOTORS; m++) {
+            if (rc->open.value[m] == h->test_pwm[m])
+                continue;
+            /* MAV_CMD_DO_MOTOR_TEST: instance, throttle type PWM, value, timeout, count */
+            float p[7] = { (float)(m + 1), 1.0f, (float)rc->open.value[m], (float)left_s,
+                           1.0f, 0, 0 };
+            if (hil_send_command(&h->s, HIL_MAV_CMD_MOTOR_TEST, p, 0) != 0)
+                return -1;
+            h->test_pwm[m] = rc->open.value[m];
+        }
+    }
+    return 0;
+}
+
+static int send_step(hil_run_t *h, long k, bool retry)
+{
+    long g = h->step_base + k;
+    uint64_t t = hil_frame_time_us(h, g);
+    long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
+    long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+    if (!retry) {
+        if (step_commands(h, t) != 0 ||
+            (k % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
+            (k % per_gps == 0 && hil_send_gps(&h->s, &h->rc.frame, t) != 0))
+            return -1;
+    }
+    if (hil_send_sensor(&h->s, &h->rc.frame, t) != 0)
+        return -1;
+    hil_stats_sent(&h->st, k, now_ns());
+    return 0;
+}
+
+/* The board's answer (or, before any, motors off) into the plant and the row. */
+static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency_ms)
+{
+    run_ctx_t *rc = &h->rc;
+    double off[HIL_MAX_MOTORS] = { 1000, 1000, 1000, 1000 };
+    const double *pwm = a ? a->pwm_us : h->s.have_answer ? h->s.last.pwm_us : off;
+    if (rc->sc->closed_loop || rc->open.kind == EXP_OPEN_PWM_US)
+        run_command_pwm(rc, pwm);
+    else
+        run_command_rotor(rc, rc->open.value); /* open loop on rotor speeds: the board
+                                                  only answers, for the link figures */
+    rc->sample.held = held ? 1.0 : 0.0;
+    rc->sample.latency_ms = latency_ms;
+    if (h->s.have_attitude) {
+        rc->sample.est_roll_rad = h->s.att_roll_rad;
+        rc->sample.est_pitch_rad = h->s.att_pitch_rad;
+        rc->sample.est_yaw_rad = h->s.att_yaw_rad;
+    }
+}
+
+static void begin_loop(hil_run_t *h)
+{
+    for (int m = 0; m < HIL_MAX_MOTORS; m++)
+        h->test_pwm[m] = 1000; /* what the board drives unless told otherwise */
+    h->s.on_answer = on_answer;
+    h->s.on_answer_ctx = h;
+}
+
+/* ---- lockstep ---------------------------------------------------------------------- */
+
+static exp_status_t wait_answer(hil_run_t *h, long k)
+{
+    int64_t t0 = now_ns(), retry_at = t0 + (int64_t)HIL_RETRY_MS * 1000000;
+    while (h->best_step < k) {
+        int64_t now = now_ns();
+        if (now >= retry_at) {
+            char why[256];
+            if (!hil_board_alive(&h->board, why, sizeof why)) {
+                snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+                return EXP_ABORTED;
+            }
+            if (now - t0 >= (int64_t)HIL_SILENT_MS * 1000000) {
+                snprintf(h->reason, sizeof h->reason,
+                         "board silent: no answer to the sensor frame of t = %.3f s for %d s",
+                         run_time_s(&h->rc), HIL_SILENT_MS / 1000);
+                return EXP_ABORTED;
+            }
+            if (send_step(h, k, true) != 0) {
+                hil_link_lost(h);
+                return EXP_ABORTED;
+            }
+            retry_at = now + (int64_t)HIL_RETRY_MS * 1000000;
+            continue;
+        }
+        int left = (int)((retry_at - now + 999999) / 1000000);
+        if (hil_pump(&h->s, left) < 0) {
+            hil_link_lost(h);
+            return EXP_ABORTED;
+        }
+    }
+    return EXP_DONE;
+}
+
+exp_status_t hil_lockstep_loop(hil_run_t *h)
+{
+    run_ctx_t *rc = &h->rc;
+    begin_loop(h);
+    exp_status_t status = EXP_DONE;
+    while (!run_done(rc)) {
+        if (run_stop_requested(rc, h->reason, sizeof h->reason))
+            return EXP_ABORTED;
+        long k = rc->step;
+        run_sense(rc);
+        run_targets(rc);
+        if (send_step(h, k, false) != 0) {
+            hil_link_lost(h);
+            status = EXP_ABORTED;
+            break;
+        }
+        status = wait_answer(h, k);
+        if (status != EXP_DONE)
+            break;
+        apply(h, &h->best, false, h->best_latency_ms);
+        run_record(rc);
+        run_advance(rc);
+    }
+    hil_stats_close(&h->st);
+    if (status == EXP_DONE && run_stop_requested(rc, h->reason, sizeof h->reason))
+        status = EXP_ABORTED; /* a sink failed on the last row */
+    return status;
+}
+
+/* ---- real time --------------------------------------------------------------------- */
+
+#define LIVE_RING 2048
+
+typedef struct live_ring {
+    sample_t rows[LIVE_RING];
+    atomic_uint head, tail; /* head: next write (RT thread), tail: next read */
+    atomic_ulong dropped;
+} live_ring_t;
+
+typedef struct rt_job {
+    hil_run_t *h;
+    live_ring_t *ring;
+    experiment_hooks_t user_hooks; /* the caller's, called from the calling thread */
+    FILE *csv;
+    exp_status_t status;
+    atomic_bool finished;
+    bool fifo, locked;
+    char sched_note[160];
+} rt_job_t;
+
+static void rt_on_sample(void *ctx, const sample_t *s)
+{
+    live_ring_t *r = ((rt_job_t *)ctx)->ring;
+    unsigned head = atomic_load_explicit(&r->head, memory_order_relaxed);
+    unsigned tail = atomic_load_explicit(&r->tail, memory_order_acquire);
+    if (head - tail >= LIVE_RING) {
+        atomic_fetch_add(&r->dropped, 1);
+        return;
+    }
+    r->rows[head % LIVE_RING] = *s;
+    atomic_store_explicit(&r->head, head + 1, memory_order_release);
+}
+
+static void rt_progress(void *ctx, double p)
+{
+    rt_job_t *j = ctx;
+    if (j->user_hooks.on_progress)
+        j->user_hooks.on_progress(j->user_hooks.ctx, p);
+}
+
+/* The calling thread's share: the rows' I/O. */
+static void drain_live(rt_job_t *j)
+{
+    live_ring_t *r = j->ring;
+    unsigned tail = atomic_load_explicit(&r->tail, memory_order_relaxed);
+    unsigned head = atomic_load_explicit(&r->head, memory_order_acquire);
+    char line[SAMPLE_NCOLS * 26 + 2];
+    for (; tail != head; tail++) {
+        const sample_t *s = &r->rows[tail % LIVE_RING];
+        if (j->user_hooks.on_sample)
+            j->user_hooks.on_sample(j->user_hooks.ctx, s);
+        if (j->csv) {
+            store_csv_row(s, line, sizeof line);
+            if (fputs(line, j->csv) == EOF && !j->h->rc.sink_error[0])
+                snprintf(j->h->rc.sink_error, sizeof j->h->rc.sink_error,
+                         "cannot write the CSV output");
+        }
+    }
+    atomic_store_explicit(&r->tail, tail, memory_order_release);
+}
+
+static void sleep_until(int64_t t_ns)
+{
+    struct timespec ts = { .tv_sec = t_ns / 1000000000, .tv_nsec = t_ns % 1000000000 };
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+    }
+}
+
+/* Collect answers as they come, until shortly before the next release. */
+static int collect_until(hil_run_t *h, int64_t release_ns)
+{
+    for (;;) {
+        int64_t left = release_ns - now_ns() - 300000; /* wake 0.3 ms early */
+        int ms = (int)(left / 1000000);
+        if (ms < 1)
+            return 0;
+        if (hil_pump(&h->s, ms) < 0)
+            return -1;
+    }
+}
+
+static exp_status_t rt_steps(hil_run_t *h)
+{
+    run_ctx_t *rc = &h->rc;
+    int64_t period = llround(1e9 / rc->rate_hz);
+    int64_t release = now_ns() + period;
+    long applied = h->best_step;
+    int64_t last_answer_ns = now_ns();
+    uint64_t answers_seen = h->s.answers;
+    while (!run_done(rc)) {
+        sleep_until(release);
+        int64_t woke = now_ns();
+        hil_hist_add(&h->st.jitter_us, (double)(woke - release) / 1000.0);
+        if (run_stop_requested(rc, h->reason, sizeof h->reason))
+            return EXP_ABORTED;
+        if (hil_pump(&h->s, 0) < 0) {
+            hil_link_lost(h);
+            return EXP_ABORTED;
+        }
+        long k = rc->step;
+        run_sense(rc);
+        run_targets(rc);
+        if (send_step(h, k, false) != 0) {
+            hil_link_lost(h);
+            return EXP_ABORTED;
+        }
+        bool fresh = h->best_step > applied;
+        bool held = !fresh && k > 0;
+        apply(h, fresh ? &h->best : NULL, held, fresh ? h->best_latency_ms : NAN);
+        h->st.held_steps += held;
+        applied = h->best_step;
+        run_record(rc);
+        run_advance(rc);
+        release += period;
+        if (now_ns() > release)
+            h->st.deadline_misses++;
+        if (collect_until(h, release) != 0) {
+            hil_link_lost(h);
+            return EXP_ABORTED;
+        }
+        if (h->s.answers != answers_seen) {
+            answers_seen = h->s.answers;
+            last_answer_ns = now_ns();
+        } else if (now_ns() - last_answer_ns > (int64_t)HIL_SILENT_MS * 1000000) {
+            char why[256];
+            if (!hil_board_alive(&h->board, why, sizeof why))
+                snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+            else
+                snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
+                         HIL_SILENT_MS / 1000);
+            return EXP_ABORTED;
+        }
+    }
+    /* late answers still count for loss and latency */
+    int64_t drain_end = now_ns() + 200000000;
+    while (h->best_step < rc->step - 1 && now_ns() < drain_end)
+        if (hil_pump(&h->s, 10) < 0)
+            break;
+    return EXP_DONE;
+}
+
+static void *rt_main(void *arg)
+{
+    rt_job_t *j = arg;
+    j->status = rt_steps(j->h);
+    atomic_store(&j->finished, true);
+    return NULL;
+}
+
+/* SCHED_FIFO where permitted, otherwise an ordinary thread (and say so). */
+static int start_rt_thread(rt_job_t *j, pthread_t *t)
+{
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    struct sched_param sp = { .sched_priority = sched_get_priority_min(SCHED_FIFO) + 40 };
+    pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED);
+    pthread_attr_setschedpolicy(&attr, SCHED_FIFO);
+    pthread_attr_setschedparam(&attr, &sp);
+    int e = pthread_create(t, &attr, rt_main, j);
+    pthread_attr_destroy(&attr);
+    if (e == 0) {
+        j->fifo = true;
+        return 0;
+    }
+    snprintf(j->sched_note, sizeof j->sched_note,
+             "SCHED_FIFO not permitted (%s): the real-time thread runs SCHED_OTHER",
+             strerror(e));
+    return pthread_create(t, NULL, rt_main, j);
+}
+
+exp_status_t hil_realtime_loop(hil_run_t *h)
+{
+    static live_ring_t ring_zero;
+    live_ring_t *ring = malloc(sizeof *ring);
+    rt_job_t j = { .h = h, .ring = ring, .user_hooks = h->rc.hooks, .csv = h->rc.csv };
+    if (!ring) {
+        snprintf(h->reason, sizeof h->reason, "out of memory");
+        return EXP_ABORTED;
+    }
+    *ring = ring_zero;
+    begin_loop(h);
+    h->rc.hooks.on_sample = rt_on_sample;
+    h->rc.hooks.on_progress = rt_progress; /* non-blocking by contract: called directly */
+    h->rc.hooks.ctx = &j;
+    h->rc.csv = NULL;
+    j.locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    pthread_t t;
+    if (start_rt_thread(&j, &t) != 0) {
+        snprintf(h->reason, sizeof h->reason, "cannot start the real-time thread");
+        j.status = EXP_ABORTED;
+    } else {
+        while (!atomic_load(&j.finished)) {
+            drain_live(&j);
+            usleep(5000);
+        }
+        pthread_join(t, NULL);
+        drain_live(&j);
+    }
+    if (j.locked)
+        munlockall();
+    if (j.sched_note[0] || !j.locked)
+        fprintf(stderr, "hilbench: %s%s%s\n", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
+                j.locked ? "" : "mlockall not permitted: memory may page");
+    h->rc.hooks = j.user_hooks;
+    h->rc.csv = j.csv;
+    hil_stats_close(&h->st);
+    json_t *o = h->rc.extra_metrics;
+    json_object_set_new(o, "sched_fifo", json_boolean(j.fifo));
+    json_object_set_new(o, "mlockall", json_boolean(j.locked));
+    if (atomic_load(&ring->dropped))
+        json_object_set_new(o, "live_rows_dropped", json_integer((json_int_t)atomic_load(&ring->dropped)));
+    free(ring);
+    return j.status;
+}

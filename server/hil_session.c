@@ -1,0 +1,292 @@
+/* hil_session.c — MAVLink frames to and from one board (see hil_session.h).
+ *
+ * Frames are sent in the version the board speaks (v1 until its first heartbeat says
+ * otherwise; ArduCopter on the APM 2.x never spoke v2). The build id is taken from a
+ * STATUSTEXT that names the firmware build ("hilbench-fw 0.3 build 1a2b3c"): MAVLink
+ * has no build-id message an AVR can afford, and a text costs one frame at boot. */
+#include "hil_session.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <strings.h>
+#include <time.h>
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+void hil_session_init(hil_session_t *s, link_t *link)
+{
+    memset(s, 0, sizeof *s);
+    s->link = link;
+    mavlink_parser_init(&s->rx);
+    s->tx = (mavlink_sender_t){ .version = 1, .sysid = HIL_GCS_SYSID, .compid = HIL_GCS_COMPID };
+    s->write_timeout_ms = 200;
+    s->version = 0;
+    s->board_sysid = 1;
+    s->board_compid = 1;
+    s->params = json_object();
+    s->param_count = -1;
+    s->messages = json_array();
+}
+
+void hil_session_free(hil_session_t *s)
+{
+    json_decref(s->params);
+    json_decref(s->messages);
+    s->params = s->messages = NULL;
+}
+
+/* ---- receiving ---------------------------------------------------------------- */
+
+static void on_heartbeat(hil_session_t *s, const mavlink_frame_t *f)
+{
+    mavlink_heartbeat_t hb;
+    if (!mavlink_decode_heartbeat(f, &hb))
+        return;
+    if (hb.type == 6 /* MAV_TYPE_GCS */)
+        return; /* another ground station on a shared link, not the board */
+    if (!s->have_heartbeat) {
+        s->version = f->version;
+        s->tx.version = f->version;
+        s->board_sysid = f->sysid;
+        s->board_compid = f->compid;
+    }
+    s->have_heartbeat = true;
+    s->heartbeats++;
+    s->armed = (hb.base_mode & HIL_MAV_MODE_FLAG_SAFETY_ARMED) != 0;
+}
+
+static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
+{
+    mavlink_servo_output_raw_t m;
+    if (!mavlink_decode_servo_output_raw(f, &m))
+        return;
+    hil_answer_t a = { .echo = m.time_usec, .rx_ns = now_ns() };
+    a.pwm_us[0] = m.servo1_raw;
+    a.pwm_us[1] = m.servo2_raw;
+    a.pwm_us[2] = m.servo3_raw;
+    a.pwm_us[3] = m.servo4_raw;
+    s->last = a;
+    s->have_answer = true;
+    s->answers++;
+    if (s->on_answer)
+        s->on_answer(s->on_answer_ctx, &a);
+}
+
+static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
+{
+    mavlink_param_value_t m;
+    if (!mavlink_decode_param_value(f, &m))
+        return;
+    char name[17];
+    memcpy(name, m.param_id, 16);
+    name[16] = '\0';
+    json_object_set_new(s->params, name, json_real(m.param_value));
+    snprintf(s->last_param, sizeof s->last_param, "%s", name);
+    s->param_count = m.param_count;
+    s->param_values++;
+}
+
+/* "hilbench-fw 0.3.1 build 1a2b3c4" -> the whole text is the build id. */
+static bool names_build(const char *text)
+{
+    return strncasecmp(text, "hilbench", 8) == 0 || strcasestr(text, "build") != NULL;
+}
+
+static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
+{
+    mavlink_statustext_t m;
+    if (!mavlink_decode_statustext(f, &m))
+        return;
+    memcpy(s->last_text, m.text, 50);
+    s->last_text[50] = '\0';
+    s->texts++;
+    if (!s->build_id[0] && names_build(s->last_text))
+        snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
+    if (json_array_size(s->messages) < 200)
+        json_array_append_new(s->messages, json_pack("{s:i, s:s}", "severity", m.severity,
+                                                     "text", s->last_text));
+}
+
+static void dispatch(hil_session_t *s, const mavlink_frame_t *f)
+{
+    s->last_rx_ns = now_ns();
+    switch (f->msgid) {
+    case MAVLINK_MSG_ID_HEARTBEAT: on_heartbeat(s, f); break;
+    case MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: on_servo(s, f); break;
+    case MAVLINK_MSG_ID_ATTITUDE: {
+        mavlink_attitude_t m;
+        if (mavlink_decode_attitude(f, &m)) {
+            s->have_attitude = true;
+            s->att_roll_rad = m.roll;
+            s->att_pitch_rad = m.pitch;
+            s->att_yaw_rad = m.yaw;
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_COMMAND_ACK: {
+        mavlink_command_ack_t m;
+        if (mavlink_decode_command_ack(f, &m)) {
+            s->ack_command = m.command;
+            s->ack_result = m.result;
+            s->acks++;
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_PARAM_VALUE: on_param_value(s, f); break;
+    case MAVLINK_MSG_ID_STATUSTEXT: on_statustext(s, f); break;
+    default: break;
+    }
+}
+
+int hil_pump(hil_session_t *s, int timeout_ms)
+{
+    uint8_t buf[512];
+    int frames = 0;
+    ssize_t n = link_read(s->link, buf, sizeof buf, timeout_ms);
+    while (n > 0) {
+        for (ssize_t i = 0; i < n; i++) {
+            const mavlink_frame_t *f = mavlink_parse_byte(&s->rx, buf[i]);
+            if (f) {
+                dispatch(s, f);
+                frames++;
+            }
+        }
+        if ((size_t)n < sizeof buf)
+            break;
+        n = link_read(s->link, buf, sizeof buf, 0); /* more was waiting */
+    }
+    return n < 0 ? -1 : frames;
+}
+
+/* ---- sending ------------------------------------------------------------------- */
+
+static int send_msg(hil_session_t *s, uint32_t msgid, const void *msg)
+{
+    uint8_t frame[MAVLINK_MAX_FRAME_LEN];
+    size_t len = mavlink_encode(&s->tx, msgid, msg, frame);
+    if (len == 0)
+        return -1;
+    ssize_t w = link_write(s->link, frame, len, s->write_timeout_ms);
+    if (w != (ssize_t)len)
+        return -1;
+    s->frames_sent++;
+    return 0;
+}
+
+int hil_send_heartbeat(hil_session_t *s)
+{
+    mavlink_heartbeat_t hb = { .type = 6 /* GCS */, .autopilot = 8 /* INVALID */,
+                               .mavlink_version = 3 };
+    return send_msg(s, MAVLINK_MSG_ID_HEARTBEAT, &hb);
+}
+
+static float f32(double v) { return (float)v; }
+
+int hil_send_sensor(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec)
+{
+    mavlink_hil_sensor_t m = {
+        .time_usec = time_usec,
+        .xacc = f32(f->acc_ms2[0]), .yacc = f32(f->acc_ms2[1]), .zacc = f32(f->acc_ms2[2]),
+        .xgyro = f32(f->gyro_rads[0]), .ygyro = f32(f->gyro_rads[1]),
+        .zgyro = f32(f->gyro_rads[2]),
+        .xmag = f32(f->mag_ga[0]), .ymag = f32(f->mag_ga[1]), .zmag = f32(f->mag_ga[2]),
+        .abs_pressure = f32(f->abs_pressure_hpa), .diff_pressure = 0,
+        .pressure_alt = f32(f->pressure_alt_m), .temperature = f32(f->temperature_c),
+        .fields_updated = 0x1FFF, /* acc, gyro, mag, abs, diff, alt, temperature */
+    };
+    if (send_msg(s, MAVLINK_MSG_ID_HIL_SENSOR, &m) != 0)
+        return -1;
+    s->sensor_frames_sent++;
+    return 0;
+}
+
+int hil_send_gps(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec)
+{
+    double vn = f->vel_ned_ms[0], ve = f->vel_ned_ms[1], vd = f->vel_ned_ms[2];
+    double speed = sqrt(vn * vn + ve * ve);
+    double cog = atan2(ve, vn) * 180.0 / M_PI;
+    if (cog < 0)
+        cog += 360.0;
+    mavlink_hil_gps_t m = {
+        .time_usec = time_usec,
+        .lat = (int32_t)lround(f->lat_deg * 1e7), .lon = (int32_t)lround(f->lon_deg * 1e7),
+        .alt = (int32_t)lround(f->gps_alt_m * 1000.0),
+        .eph = 100, .epv = 150, /* cm: HDOP 1.0, VDOP 1.5 */
+        .vel = (uint16_t)lround(speed * 100.0),
+        .vn = (int16_t)lround(vn * 100.0), .ve = (int16_t)lround(ve * 100.0),
+        .vd = (int16_t)lround(vd * 100.0),
+        .cog = speed > 0.1 ? (uint16_t)lround(cog * 100.0) : UINT16_MAX,
+        .fix_type = 3, .satellites_visible = 10,
+    };
+    return send_msg(s, MAVLINK_MSG_ID_HIL_GPS, &m);
+}
+
+int hil_send_command(hil_session_t *s, uint16_t command, const float param[7],
+                     uint8_t confirmation)
+{
+    mavlink_command_long_t m = {
+        .param1 = param[0], .param2 = param[1], .param3 = param[2], .param4 = param[3],
+        .param5 = param[4], .param6 = param[5], .param7 = param[6], .command = command,
+        .target_system = s->board_sysid, .target_component = s->board_compid,
+        .confirmation = confirmation,
+    };
+    return send_msg(s, MAVLINK_MSG_ID_COMMAND_LONG, &m);
+}
+
+int hil_send_param_set(hil_session_t *s, const char *name, float value)
+{
+    mavlink_param_set_t m = { .param_value = value, .target_system = s->board_sysid,
+                              .target_component = s->board_compid,
+                              .param_type = 9 /* MAV_PARAM_TYPE_REAL32 */ };
+    size_t n = strlen(name); /* NUL-terminated only when shorter than 16 */
+    memcpy(m.param_id, name, n < sizeof m.param_id ? n : sizeof m.param_id);
+    return send_msg(s, MAVLINK_MSG_ID_PARAM_SET, &m);
+}
+
+int hil_send_param_request_list(hil_session_t *s)
+{
+    mavlink_param_request_list_t m = { .target_system = s->board_sysid,
+                                       .target_component = s->board_compid };
+    return send_msg(s, MAVLINK_MSG_ID_PARAM_REQUEST_LIST, &m);
+}
+
+/* ZYX Euler -> quaternion w x y z. */
+static void euler_to_q(double r, double p, double y, float q[4])
+{
+    double cr = cos(r / 2), sr = sin(r / 2), cp = cos(p / 2), sp = sin(p / 2);
+    double cy = cos(y / 2), sy = sin(y / 2);
+    q[0] = (float)(cr * cp * cy + sr * sp * sy);
+    q[1] = (float)(sr * cp * cy - cr * sp * sy);
+    q[2] = (float)(cr * sp * cy + sr * cp * sy);
+    q[3] = (float)(cr * cp * sy - sr * sp * cy);
+}
+
+int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, double yaw_rad,
+                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms)
+{
+    mavlink_set_attitude_target_t a = {
+        .time_boot_ms = time_boot_ms, .thrust = isfinite(thrust) ? (float)thrust : 0.0f,
+        .target_system = s->board_sysid, .target_component = s->board_compid,
+        .type_mask = 0x07, /* ignore the body rates: attitude and thrust only */
+    };
+    euler_to_q(roll_rad, pitch_rad, yaw_rad, a.q);
+    if (alt_hold)
+        a.type_mask |= 0x40; /* ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE: altitude rules */
+    if (send_msg(s, MAVLINK_MSG_ID_SET_ATTITUDE_TARGET, &a) != 0)
+        return -1;
+    if (!alt_hold)
+        return 0;
+    mavlink_set_position_target_local_ned_t p = {
+        .time_boot_ms = time_boot_ms, .z = (float)-alt_m,
+        .target_system = s->board_sysid, .target_component = s->board_compid,
+        .coordinate_frame = 1, /* MAV_FRAME_LOCAL_NED */
+        .type_mask = 0x0FFB,   /* everything ignored but z */
+    };
+    return send_msg(s, MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED, &p);
+}

@@ -1,0 +1,103 @@
+/* hil_session.h — the server's MAVLink conversation with one board over a link.
+ *
+ * Owns the parser and the sender, sends the frames the HIL link defines (HIL_SENSOR,
+ * HIL_GPS, HEARTBEAT, COMMAND_LONG, PARAM_SET, setpoints) and keeps what the board
+ * said last: its heartbeat (sysid, MAVLink version, armed flag), the newest
+ * SERVO_OUTPUT_RAW (the motor answer, with the echo of the sensor frame's time), its
+ * ATTITUDE estimate, COMMAND_ACKs, PARAM_VALUEs and STATUSTEXTs. The step loops and
+ * the set-up sequence are built on hil_pump (read what is there, decode, remember)
+ * and the senders. Used from one thread at a time. */
+#ifndef HILBENCH_HIL_SESSION_H
+#define HILBENCH_HIL_SESSION_H
+
+#include <jansson.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "link.h"
+#include "mavlink/mavlink.h"
+#include "sensors.h"
+
+#define HIL_GCS_SYSID 255
+#define HIL_GCS_COMPID 190 /* MAV_COMP_ID_MISSIONPLANNER, as ground stations use */
+#define HIL_MAX_MOTORS 4
+#define HIL_MAV_CMD_ARM_DISARM 400
+#define HIL_MAV_CMD_MOTOR_TEST 209
+#define HIL_MAV_MODE_FLAG_SAFETY_ARMED 128
+
+/* One SERVO_OUTPUT_RAW. */
+typedef struct hil_answer {
+    uint32_t echo;                  /* low 32 bits of the answered frame's time_usec */
+    double pwm_us[HIL_MAX_MOTORS];
+    int64_t rx_ns;                  /* CLOCK_MONOTONIC when it was parsed */
+} hil_answer_t;
+
+typedef struct hil_session hil_session_t;
+/* Called for every answer as it is parsed (the loops' latency bookkeeping). */
+typedef void (*hil_answer_fn)(void *ctx, const hil_answer_t *a);
+
+struct hil_session {
+    link_t *link;
+    mavlink_parser_t rx;
+    mavlink_sender_t tx;
+    int write_timeout_ms;
+
+    /* the board */
+    bool have_heartbeat;
+    int version;                    /* 1 or 2, from the first heartbeat's magic */
+    uint8_t board_sysid, board_compid;
+    bool armed;                     /* from its heartbeat's base_mode */
+    uint64_t heartbeats;
+    int64_t last_rx_ns;             /* any good frame */
+
+    bool have_answer;
+    hil_answer_t last;
+    uint64_t answers;               /* SERVO_OUTPUT_RAW received (frames_received) */
+    hil_answer_fn on_answer;
+    void *on_answer_ctx;
+
+    bool have_attitude;
+    float att_roll_rad, att_pitch_rad, att_yaw_rad;
+
+    uint64_t acks;                  /* COMMAND_ACKs received */
+    uint16_t ack_command;
+    uint8_t ack_result;
+
+    json_t *params;                 /* name -> value, as the board reported them */
+    uint64_t param_values;          /* PARAM_VALUEs received */
+    int param_count;                /* the board's count, -1 until known */
+    char last_param[17];
+
+    char last_text[51];             /* newest STATUSTEXT */
+    uint64_t texts;
+    char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
+    json_t *messages;               /* STATUSTEXTs so far, for the run's events */
+
+    uint64_t sensor_frames_sent;
+    uint64_t frames_sent;           /* every frame written */
+};
+
+void hil_session_init(hil_session_t *s, link_t *link);
+void hil_session_free(hil_session_t *s); /* not the link */
+
+/* Read what the link has (waiting up to timeout_ms for the first byte; 0 = do not
+ * wait), parse it, remember it. Returns the number of good frames, or -1 when the
+ * link failed (link_last_error says why). */
+int hil_pump(hil_session_t *s, int timeout_ms);
+
+/* Senders: 0, or -1 when the link failed or the write missed its deadline. */
+int hil_send_heartbeat(hil_session_t *s);
+int hil_send_sensor(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec);
+int hil_send_gps(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec);
+int hil_send_command(hil_session_t *s, uint16_t command, const float param[7],
+                     uint8_t confirmation);
+int hil_send_param_set(hil_session_t *s, const char *name, float value);
+int hil_send_param_request_list(hil_session_t *s);
+/* Attitude (and collective thrust, 0..1) target; with alt_hold also the altitude. */
+int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, double yaw_rad,
+                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms);
+
+/* The parser's drop counters (CRC errors etc.). */
+static inline const mavlink_stats_t *hil_rx_stats(const hil_session_t *s) { return &s->rx.stats; }
+
+#endif
