@@ -213,6 +213,7 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
         run_record(rc);
         run_advance(rc);
     }
+    h->s.on_answer = NULL; /* answers after the run are not the run's */
     hil_stats_close(&h->st);
     if (status == EXP_DONE && run_stop_requested(rc, h->reason, sizeof h->reason))
         status = EXP_ABORTED; /* a sink failed on the last row */
@@ -281,10 +282,18 @@ static void drain_live(rt_job_t *j)
     atomic_store_explicit(&r->tail, tail, memory_order_release);
 }
 
+/* Sleep to just before t_ns, then spin the rest: a timer wake-up on a loaded machine
+ * is tens to hundreds of microseconds late, the spin is not (it costs ~1.5 % of a
+ * core at 100 Hz). */
+#define SPIN_NS 150000
+
 static void sleep_until(int64_t t_ns)
 {
-    struct timespec ts = { .tv_sec = t_ns / 1000000000, .tv_nsec = t_ns % 1000000000 };
+    int64_t early = t_ns - SPIN_NS;
+    struct timespec ts = { .tv_sec = early / 1000000000, .tv_nsec = early % 1000000000 };
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+    }
+    while (now_ns() < t_ns) {
     }
 }
 
@@ -292,7 +301,7 @@ static void sleep_until(int64_t t_ns)
 static int collect_until(hil_run_t *h, int64_t release_ns)
 {
     for (;;) {
-        int64_t left = release_ns - now_ns() - 300000; /* wake 0.3 ms early */
+        int64_t left = release_ns - now_ns() - SPIN_NS - 300000; /* before the spin */
         int ms = (int)(left / 1000000);
         if (ms < 1)
             return 0;
@@ -425,6 +434,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
                 j.locked ? "" : "mlockall not permitted: memory may page");
     h->rc.hooks = j.user_hooks;
     h->rc.csv = j.csv;
+    h->s.on_answer = NULL;
     hil_stats_close(&h->st);
     json_t *o = h->rc.extra_metrics;
     json_object_set_new(o, "sched_fifo", json_boolean(j.fifo));

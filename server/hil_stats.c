@@ -148,6 +148,7 @@ void hil_stats_to_json(const hil_stats_t *st, bool realtime, json_t *o)
     json_object_set_new(o, "answers_unmatched", json_integer((json_int_t)st->answers_unmatched));
     json_object_set_new(o, "sensor_retries", json_integer((json_int_t)st->retries));
     if (realtime) {
+        json_object_set_new(o, "jitter_p50_us", num(hil_hist_quantile(&st->jitter_us, 0.5)));
         json_object_set_new(o, "jitter_p99_us", num(hil_hist_quantile(&st->jitter_us, 0.99)));
         json_object_set_new(o, "jitter_max_us", num(st->jitter_us.n ? st->jitter_us.max : NAN));
         json_object_set_new(o, "deadline_misses", json_integer((json_int_t)st->deadline_misses));

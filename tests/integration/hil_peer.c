@@ -1,0 +1,285 @@
+/* hil_peer.c — a MAVLink board written for the tests, behind tcp:127.0.0.1:PORT.
+ *
+ * It speaks the HIL link as firmware_shim does, with the host build of the flight
+ * code (firmware_shim/flight) and the project's codec: HEARTBEAT at 1 Hz of frame
+ * time, a build-id STATUSTEXT, SERVO_OUTPUT_RAW answering each HIL_SENSOR with its
+ * echo (a repeated frame is answered again without a second flight step), ATTITUDE
+ * every 4th frame, PARAM_REQUEST_LIST / PARAM_SET / PARAM_VALUE, arm and disarm with
+ * COMMAND_ACK, setpoints. Its faults are what the protocol tests need:
+ *   --no-heartbeat     never sends a heartbeat (it still answers sensor frames)
+ *   --refuse-arm       COMMAND_ACK "temporarily rejected" and a STATUSTEXT
+ *   --late-every N     every Nth answer is held back and sent after the next one
+ *   --dup-every N      every Nth answer is sent twice
+ *   --wrong-every N    every Nth answer carries a wrong echo (the retry gets the right one)
+ *   --die-after N      closes the connection after N sensor frames
+ *   --v2               speaks MAVLink v2
+ * Prints the port on stdout, serves one connection, exits when it closes. */
+#include <arpa/inet.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "flight/flight.h"
+#include "mavlink/mavlink.h"
+
+typedef struct peer {
+    int fd;
+    mavlink_sender_t tx;
+    flight_t f;
+    flight_setpoint_t sp;
+    bool no_heartbeat, refuse_arm;
+    long late_every, dup_every, wrong_every, die_after;
+    long frames;                 /* distinct sensor frames */
+    uint64_t last_time_us;
+    mavlink_servo_output_raw_t last_answer;
+    bool have_held;
+    mavlink_servo_output_raw_t held;
+    uint32_t next_heartbeat_us;
+    bool said_build;
+} peer_t;
+
+static void send_msg(peer_t *p, uint32_t id, const void *msg)
+{
+    uint8_t buf[MAVLINK_MAX_FRAME_LEN];
+    size_t n = mavlink_encode(&p->tx, id, msg, buf);
+    if (n && write(p->fd, buf, n) != (ssize_t)n)
+        exit(0); /* the server went away */
+}
+
+static void send_text(peer_t *p, uint8_t severity, const char *text)
+{
+    mavlink_statustext_t t = { .severity = severity };
+    memcpy(t.text, text, strlen(text) < sizeof t.text ? strlen(text) : sizeof t.text);
+    send_msg(p, MAVLINK_MSG_ID_STATUSTEXT, &t);
+}
+
+static void heartbeat(peer_t *p)
+{
+    if (p->no_heartbeat)
+        return;
+    mavlink_heartbeat_t hb = { .type = 2 /* quadrotor */, .autopilot = 0,
+                               .base_mode = (uint8_t)(32 /* HIL */ | (p->f.sup.armed ? 128 : 0)),
+                               .system_status = 3, .mavlink_version = 3 };
+    send_msg(p, MAVLINK_MSG_ID_HEARTBEAT, &hb);
+    if (!p->said_build) {
+        send_text(p, 6, "hilbench-peer 1.0 build test");
+        p->said_build = true;
+    }
+}
+
+static void param_value(peer_t *p, int index)
+{
+    flight_param_info_t info;
+    float v;
+    if (!flight_param_info(index, &info) || flight_param_get(&p->f, index, &v) != FLIGHT_PARAM_OK)
+        return;
+    mavlink_param_value_t m = { .param_value = v, .param_count = (uint16_t)flight_param_count(),
+                                .param_index = (uint16_t)index, .param_type = 9 };
+    memcpy(m.param_id, info.name, strlen(info.name) < 16 ? strlen(info.name) : 16);
+    send_msg(p, MAVLINK_MSG_ID_PARAM_VALUE, &m);
+}
+
+static void answer(peer_t *p, mavlink_servo_output_raw_t a)
+{
+    if (p->late_every && p->frames % p->late_every == 0 && !p->have_held) {
+        p->held = a; /* goes out after the next answer */
+        p->have_held = true;
+        return;
+    }
+    if (p->wrong_every && p->frames % p->wrong_every == 0)
+        a.time_usec += 7; /* names no frame the server sent */
+    send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
+    if (p->dup_every && p->frames % p->dup_every == 0)
+        send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
+    if (p->have_held && (!p->late_every || p->frames % p->late_every != 0)) {
+        send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &p->held);
+        p->have_held = false;
+    }
+}
+
+static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
+{
+    uint32_t now = (uint32_t)m->time_usec;
+    if (m->time_usec == p->last_time_us) { /* a retry: the same answer again */
+        send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &p->last_answer);
+        return;
+    }
+    p->last_time_us = m->time_usec;
+    p->frames++;
+    if (p->die_after && p->frames > p->die_after)
+        exit(0);
+    if (now - p->next_heartbeat_us < 0x80000000u) {
+        heartbeat(p);
+        p->next_heartbeat_us = now + 1000000;
+    }
+    flight_sensors_t s = { .time_us = m->time_usec,
+                           .acc_ms2 = { m->xacc, m->yacc, m->zacc },
+                           .gyro_rads = { m->xgyro, m->ygyro, m->zgyro },
+                           .mag_ga = { m->xmag, m->ymag, m->zmag },
+                           .pressure_hpa = m->abs_pressure, .baro_alt_m = m->pressure_alt };
+    flight_output_t out;
+    flight_step(&p->f, &s, &p->sp, &out);
+    if (flight_tick(&p->f, now, &out) == FLIGHT_EVENT_FAILSAFE)
+        send_text(p, 2, "failsafe: sensor stream lost");
+    mavlink_servo_output_raw_t a = { .time_usec = now, .servo1_raw = out.pwm_us[0],
+                                     .servo2_raw = out.pwm_us[1], .servo3_raw = out.pwm_us[2],
+                                     .servo4_raw = out.pwm_us[3] };
+    p->last_answer = a;
+    answer(p, a);
+    if (p->frames % 4 == 0) {
+        mavlink_attitude_t att = { .time_boot_ms = now / 1000, .roll = out.est_roll_rad,
+                                   .pitch = out.est_pitch_rad, .yaw = out.est_yaw_rad };
+        send_msg(p, MAVLINK_MSG_ID_ATTITUDE, &att);
+    }
+}
+
+static void ack(peer_t *p, uint16_t command, uint8_t result)
+{
+    mavlink_command_ack_t a = { .command = command, .result = result };
+    send_msg(p, MAVLINK_MSG_ID_COMMAND_ACK, &a);
+}
+
+static void on_command(peer_t *p, const mavlink_command_long_t *c)
+{
+    uint32_t now = (uint32_t)p->last_time_us;
+    if (c->command == 400 && c->param1 == 1.0f) {
+        if (p->refuse_arm) {
+            send_text(p, 4, "arming refused: peer told to");
+            ack(p, 400, 1);
+            return;
+        }
+        flight_result_t r = flight_arm(&p->f, now);
+        if (r != FLIGHT_OK)
+            send_text(p, 4, flight_result_str(r));
+        ack(p, 400, r == FLIGHT_OK ? 0 : 1);
+    } else if (c->command == 400) {
+        flight_disarm(&p->f);
+        ack(p, 400, 0);
+    } else if (c->command == 209) {
+        flight_result_t r = flight_motor_test(&p->f, (uint8_t)c->param1, (uint16_t)c->param3,
+                                              (uint32_t)(c->param4 * 1000), now);
+        ack(p, 209, r == FLIGHT_OK ? 0 : 4);
+    } else {
+        ack(p, c->command, 3);
+    }
+}
+
+static void on_frame(peer_t *p, const mavlink_frame_t *fr)
+{
+    switch (fr->msgid) {
+    case MAVLINK_MSG_ID_HIL_SENSOR: {
+        mavlink_hil_sensor_t m;
+        if (mavlink_decode_hil_sensor(fr, &m))
+            on_sensor(p, &m);
+        break;
+    }
+    case MAVLINK_MSG_ID_COMMAND_LONG: {
+        mavlink_command_long_t c;
+        if (mavlink_decode_command_long(fr, &c))
+            on_command(p, &c);
+        break;
+    }
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        for (int i = 0; i < flight_param_count(); i++)
+            param_value(p, i);
+        break;
+    case MAVLINK_MSG_ID_PARAM_SET: {
+        mavlink_param_set_t m;
+        if (!mavlink_decode_param_set(fr, &m))
+            break;
+        char name[17] = { 0 };
+        memcpy(name, m.param_id, 16);
+        if (flight_param_set_by_name(&p->f, name, m.param_value) != FLIGHT_PARAM_OK)
+            send_text(p, 4, "bad parameter");
+        int idx = flight_param_find(name);
+        if (idx >= 0)
+            param_value(p, idx);
+        break;
+    }
+    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET: {
+        mavlink_set_attitude_target_t a;
+        if (!mavlink_decode_set_attitude_target(fr, &a))
+            break;
+        float w = a.q[0], x = a.q[1], y = a.q[2], z = a.q[3];
+        p->sp.roll_rad = atan2f(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
+        p->sp.pitch_rad = asinf(fmaxf(-1, fminf(1, 2 * (w * y - z * x))));
+        p->sp.yaw_rad = atan2f(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+        p->sp.thrust = a.thrust;
+        p->sp.alt_hold = (a.type_mask & 0x40) != 0;
+        break;
+    }
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED: {
+        mavlink_set_position_target_local_ned_t m;
+        if (mavlink_decode_set_position_target_local_ned(fr, &m)) {
+            p->sp.alt_m = -m.z;
+            p->sp.alt_hold = true;
+        }
+        break;
+    }
+    default:
+        break;
+    }
+}
+
+static long opt_long(int argc, char **argv, const char *name)
+{
+    for (int i = 1; i + 1 < argc; i++)
+        if (strcmp(argv[i], name) == 0)
+            return atol(argv[i + 1]);
+    return 0;
+}
+
+static bool opt_flag(int argc, char **argv, const char *name)
+{
+    for (int i = 1; i < argc; i++)
+        if (strcmp(argv[i], name) == 0)
+            return true;
+    return false;
+}
+
+int main(int argc, char **argv)
+{
+    static peer_t p;
+    p.no_heartbeat = opt_flag(argc, argv, "--no-heartbeat");
+    p.refuse_arm = opt_flag(argc, argv, "--refuse-arm");
+    p.late_every = opt_long(argc, argv, "--late-every");
+    p.dup_every = opt_long(argc, argv, "--dup-every");
+    p.wrong_every = opt_long(argc, argv, "--wrong-every");
+    p.die_after = opt_long(argc, argv, "--die-after");
+    p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
+                               .compid = 1 };
+    flight_init(&p.f);
+
+    int ls = socket(AF_INET, SOCK_STREAM, 0);
+    struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };
+    socklen_t len = sizeof a;
+    if (ls < 0 || bind(ls, (struct sockaddr *)&a, sizeof a) != 0 || listen(ls, 1) != 0 ||
+        getsockname(ls, (struct sockaddr *)&a, &len) != 0) {
+        perror("hil_peer: listen");
+        return 1;
+    }
+    printf("%d\n", ntohs(a.sin_port));
+    fflush(stdout);
+    p.fd = accept(ls, NULL, NULL);
+    close(ls);
+    if (p.fd < 0)
+        return 1;
+    int one = 1;
+    setsockopt(p.fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    mavlink_parser_t rx;
+    mavlink_parser_init(&rx);
+    uint8_t buf[4096];
+    ssize_t n;
+    while ((n = read(p.fd, buf, sizeof buf)) > 0)
+        for (ssize_t i = 0; i < n; i++) {
+            const mavlink_frame_t *fr = mavlink_parse_byte(&rx, buf[i]);
+            if (fr)
+                on_frame(&p, fr);
+        }
+    return 0;
+}
