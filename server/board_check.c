@@ -1,0 +1,180 @@
+/* board_check.c — `hilbench board check SPEC`: is there a working board at SPEC?
+ *
+ * Opens the board (for `virtual`, starts the vboard), waits for its heartbeat with
+ * the bootloader's allowance, reads its build id and MAVLink version, then measures
+ * the link: sensor frames at rest sent one at a time, each waiting for its answer,
+ * for about a second (the lockstep rate and the answer latency). What is wrong is
+ * said in words a student can act on; exit 0 when the board answers, 1 when it does
+ * not, 2 for a spec that cannot be parsed. The board stays disarmed throughout. */
+#include "board_check.h"
+
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "hil_board.h"
+#include "hil_session.h"
+#include "hil_stats.h"
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+/* A level vehicle at rest at sea level (what the board's estimator expects). */
+static void rest_frame(sensor_frame_t *f)
+{
+    memset(f, 0, sizeof *f);
+    f->acc_ms2[2] = -9.80665;
+    f->mag_ga[0] = 0.27;
+    f->mag_ga[2] = 0.32;
+    f->abs_pressure_hpa = 1013.25;
+    f->temperature_c = 15.0;
+    f->lat_deg = 18.4224;
+    f->lon_deg = -66.0579;
+}
+
+static const char *hint_for(link_err_t kind)
+{
+    switch (kind) {
+    case LINK_ERR_PERMISSION: return "add your user to the dialout group, then log out and in";
+    case LINK_ERR_BUSY: return "close the other program that has the port open (Mission Planner, "
+                               "a serial monitor, another hilbench)";
+    case LINK_ERR_NO_DEVICE: return "plug the board in; `ls /dev/ttyACM*` should show it";
+    case LINK_ERR_NOT_SERIAL: return "name the board's serial port, e.g. serial:/dev/ttyACM0";
+    case LINK_ERR_REFUSED: return "start the bridge or peer, or check the port number";
+    default: return "";
+    }
+}
+
+/* Heartbeat wait: ours every 0.5 s and sensor frames at rest at 50 Hz (firmware that
+ * takes its clock from the frames, and the vboard, move on input), the board's within
+ * the allowance. */
+static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, uint64_t *t_us)
+{
+    int64_t end = now_ns() + (int64_t)allowance_s * 1000000000;
+    int64_t next_hb = 0;
+    sensor_frame_t f;
+    rest_frame(&f);
+    while (!s->have_heartbeat && now_ns() < end) {
+        if (now_ns() >= next_hb) {
+            if (hil_send_heartbeat(s) != 0)
+                return false;
+            next_hb = now_ns() + 500000000;
+        }
+        *t_us += 20000;
+        char why[256];
+        if (hil_send_sensor(s, &f, *t_us) != 0 || !hil_board_alive(b, why, sizeof why) ||
+            hil_pump(s, 20) < 0)
+            return false;
+    }
+    /* the build id follows the first heartbeat */
+    int64_t text_end = now_ns() + 500000000;
+    while (s->have_heartbeat && !s->build_id[0] && now_ns() < text_end)
+        if (hil_pump(s, 50) < 0)
+            return false;
+    return s->have_heartbeat;
+}
+
+typedef struct probe {
+    hil_stats_t st;
+    long frames_answered;
+} probe_t;
+
+/* Frames one at a time for about a second: the lockstep rate and latency. */
+static void measure(hil_session_t *s, probe_t *p, uint64_t t_us)
+{
+    sensor_frame_t f;
+    rest_frame(&f);
+    int64_t start = now_ns(), end = start + 1000000000;
+    long k = 0;
+    while (now_ns() < end) {
+        t_us += 10000;
+        if (hil_send_sensor(s, &f, t_us) != 0)
+            return;
+        hil_stats_sent(&p->st, k, now_ns());
+        int64_t give_up = now_ns() + 200000000;
+        while (now_ns() < give_up && !(s->have_answer && s->last.echo == (uint32_t)t_us))
+            if (hil_pump(s, 5) < 0)
+                return;
+        if (s->have_answer && s->last.echo == (uint32_t)t_us) {
+            hil_stats_answer(&p->st, k, s->last.rx_ns);
+            p->frames_answered++;
+        }
+        k++;
+    }
+    hil_stats_close(&p->st);
+}
+
+int board_check_main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: hilbench board check SPEC (virtual, serial:/dev/PATH[@BAUD], "
+                        "tcp:HOST:PORT)\n");
+        return 2;
+    }
+    const char *spec = argv[1];
+    bool is_virtual;
+    link_spec_t ls;
+    link_error_t e;
+    if (hil_board_spec_parse(spec, &is_virtual, &ls, &e) != 0) {
+        fprintf(stderr, "hilbench: %s\n", e.msg);
+        return 2;
+    }
+    hil_board_t b;
+    if (hil_board_open(&b, spec, false, &e) != 0) {
+        const char *hint = hint_for(e.kind);
+        printf("board %s: cannot open: %s\n%s%s%s", spec, e.msg, hint[0] ? "  what to do: " : "",
+               hint, hint[0] ? "\n" : "");
+        return 1;
+    }
+    printf("board %s: opened (%s)\n", spec, link_kind_name(link_kind(b.link)));
+    hil_session_t s;
+    hil_session_init(&s, b.link);
+    int allowance_s = b.is_serial ? 6 : 3;
+    int status = 1;
+    uint64_t t_us = 1000000;
+    if (!wait_heartbeat(&s, &b, allowance_s, &t_us)) {
+        char why[256] = "";
+        link_error_t le = link_last_error(b.link);
+        if (!hil_board_alive(&b, why, sizeof why) || le.kind != LINK_OK)
+            printf("  no heartbeat: %s\n", why[0] ? why : le.msg);
+        else
+            printf("  no heartbeat within %d s: no firmware is answering. Flash firmware_shim "
+                   "(make flash PORT=...), check the baud rate (the firmware runs 115200 on "
+                   "USB, 57600 on a radio), and that nothing else talks on the port.\n",
+                   allowance_s);
+    } else {
+        printf("  heartbeat: system %u component %u, MAVLink v%d%s\n", s.board_sysid,
+               s.board_compid, s.version, s.armed ? ", ARMED" : ", disarmed");
+        printf("  firmware build: %s\n", s.build_id[0] ? s.build_id : "(not reported)");
+        probe_t p;
+        if (hil_stats_init(&p.st) == 0) {
+            p.frames_answered = 0;
+            measure(&s, &p, t_us);
+            if (p.frames_answered == 0) {
+                printf("  link: the board sent a heartbeat but answered no HIL_SENSOR frame: "
+                       "is it firmware_shim, and not ArduCopter?\n");
+            } else {
+                printf("  link: %ld sensor frames answered in 1 s one at a time (%.0f Hz), "
+                       "latency p50 %.2f ms, p99 %.2f ms, %llu lost, %u CRC errors\n",
+                       p.frames_answered, (double)p.frames_answered,
+                       hil_hist_quantile(&p.st.latency_ms, 0.5),
+                       hil_hist_quantile(&p.st.latency_ms, 0.99),
+                       (unsigned long long)p.st.frames_lost, hil_rx_stats(&s)->crc_errors);
+                if (ls.kind == LINK_KIND_SERIAL && !is_virtual)
+                    printf("  at %d baud 8N1 the link carries at most about %.0f sensor frames "
+                           "per second\n", ls.baud, (ls.baud / 10.0 - 457) / 72.0);
+                status = 0;
+            }
+            hil_stats_free(&p.st);
+        }
+    }
+    hil_session_free(&s);
+    hil_board_close(&b);
+    hil_board_forget(&b);
+    printf("%s\n", status == 0 ? "board OK" : "board NOT OK");
+    return status;
+}
