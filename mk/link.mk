@@ -8,3 +8,9 @@ $(filter $(BUILD)/tests/test_link%,$(UNIT_BINS)): tests/unit/test_link_stream.h
 $(BUILD)/tests/hil_peer: tests/integration/hil_peer.c $(HOST_LIB)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) $< $(HOST_LIB) $(HOST_LIBS) -o $@
+
+# HIL integration tests: scripts that run build/hilbench against the test peer (tcp:)
+# and, when it is built, the virtual board.
+LINK_HIL_TESTS := $(sort $(wildcard tests/integration/test_hil_*.sh))
+TEST_DEPS += $(BUILD)/hilbench $(BUILD)/tests/hil_peer
+TEST_CMDS += $(LINK_HIL_TESTS)

@@ -76,7 +76,7 @@ int hil_setup_frame(hil_run_t *h)
     }
     /* lockstep: wait for the answer (briefly while the board may still be booting);
      * real time: one step period, whatever comes */
-    int wait_ms = h->realtime ? (int)ceil(h->dt_us / 1000.0) : h->s.have_answer ? 1000 : 100;
+    int wait_ms = h->realtime ? (int)ceil(h->dt_us / 1000.0) : h->s.have_answer ? HIL_RETRY_MS : 100;
     int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
     for (;;) {
         if (!h->realtime && h->s.have_answer && h->s.last.echo == (uint32_t)t)

@@ -140,10 +140,11 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
                                                   only answers, for the link figures */
     rc->sample.held = held ? 1.0 : 0.0;
     rc->sample.latency_ms = latency_ms;
-    if (h->s.have_attitude) {
-        rc->sample.est_roll_rad = h->s.att_roll_rad;
-        rc->sample.est_pitch_rad = h->s.att_pitch_rad;
-        rc->sample.est_yaw_rad = h->s.att_yaw_rad;
+    const hil_answer_t *est = a ? a : h->s.have_answer ? &h->s.last : NULL;
+    if (est && est->have_attitude) {
+        rc->sample.est_roll_rad = est->att_roll_rad;
+        rc->sample.est_pitch_rad = est->att_pitch_rad;
+        rc->sample.est_yaw_rad = est->att_yaw_rad;
     }
 }
 

@@ -71,6 +71,10 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     a.pwm_us[1] = m.servo2_raw;
     a.pwm_us[2] = m.servo3_raw;
     a.pwm_us[3] = m.servo4_raw;
+    a.have_attitude = s->have_attitude;
+    a.att_roll_rad = s->att_roll_rad;
+    a.att_pitch_rad = s->att_pitch_rad;
+    a.att_yaw_rad = s->att_yaw_rad;
     s->last = a;
     s->have_answer = true;
     s->answers++;

@@ -30,6 +30,10 @@ typedef struct hil_answer {
     uint32_t echo;                  /* low 32 bits of the answered frame's time_usec */
     double pwm_us[HIL_MAX_MOTORS];
     int64_t rx_ns;                  /* CLOCK_MONOTONIC when it was parsed */
+    /* the board's newest ATTITUDE when this answer was parsed: taken in stream order,
+     * so a lockstep run records the same estimate however the bytes were chunked */
+    bool have_attitude;
+    float att_roll_rad, att_pitch_rad, att_yaw_rad;
 } hil_answer_t;
 
 typedef struct hil_session hil_session_t;

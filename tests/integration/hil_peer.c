@@ -13,6 +13,7 @@
  *   --wrong-every N    every Nth answer carries a wrong echo (the retry gets the right one)
  *   --die-after N      closes the connection after N sensor frames
  *   --v2               speaks MAVLink v2
+ *   --from N           the answer faults above start at the Nth sensor frame
  * Prints the port on stdout, serves one connection, exits when it closes. */
 #include <arpa/inet.h>
 #include <math.h>
@@ -33,7 +34,7 @@ typedef struct peer {
     flight_t f;
     flight_setpoint_t sp;
     bool no_heartbeat, refuse_arm;
-    long late_every, dup_every, wrong_every, die_after;
+    long late_every, dup_every, wrong_every, die_after, faults_from;
     long frames;                 /* distinct sensor frames */
     uint64_t last_time_us;
     mavlink_servo_output_raw_t last_answer;
@@ -84,19 +85,24 @@ static void param_value(peer_t *p, int index)
     send_msg(p, MAVLINK_MSG_ID_PARAM_VALUE, &m);
 }
 
+static bool fault(const peer_t *p, long every)
+{
+    return every && p->frames >= p->faults_from && p->frames % every == 0;
+}
+
 static void answer(peer_t *p, mavlink_servo_output_raw_t a)
 {
-    if (p->late_every && p->frames % p->late_every == 0 && !p->have_held) {
+    if (fault(p, p->late_every) && !p->have_held) {
         p->held = a; /* goes out after the next answer */
         p->have_held = true;
         return;
     }
-    if (p->wrong_every && p->frames % p->wrong_every == 0)
+    if (fault(p, p->wrong_every))
         a.time_usec += 7; /* names no frame the server sent */
     send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
-    if (p->dup_every && p->frames % p->dup_every == 0)
+    if (fault(p, p->dup_every))
         send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
-    if (p->have_held && (!p->late_every || p->frames % p->late_every != 0)) {
+    if (p->have_held && !fault(p, p->late_every)) {
         send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &p->held);
         p->have_held = false;
     }
@@ -129,13 +135,13 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
     mavlink_servo_output_raw_t a = { .time_usec = now, .servo1_raw = out.pwm_us[0],
                                      .servo2_raw = out.pwm_us[1], .servo3_raw = out.pwm_us[2],
                                      .servo4_raw = out.pwm_us[3] };
-    p->last_answer = a;
-    answer(p, a);
-    if (p->frames % 4 == 0) {
+    if (p->frames % 4 == 0) { /* before the answer, so the answer follows its estimate */
         mavlink_attitude_t att = { .time_boot_ms = now / 1000, .roll = out.est_roll_rad,
                                    .pitch = out.est_pitch_rad, .yaw = out.est_yaw_rad };
         send_msg(p, MAVLINK_MSG_ID_ATTITUDE, &att);
     }
+    p->last_answer = a;
+    answer(p, a);
 }
 
 static void ack(peer_t *p, uint16_t command, uint8_t result)
@@ -251,6 +257,7 @@ int main(int argc, char **argv)
     p.dup_every = opt_long(argc, argv, "--dup-every");
     p.wrong_every = opt_long(argc, argv, "--wrong-every");
     p.die_after = opt_long(argc, argv, "--die-after");
+    p.faults_from = opt_long(argc, argv, "--from");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);

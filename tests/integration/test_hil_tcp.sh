@@ -1,0 +1,129 @@
+#!/usr/bin/env bash
+# test_hil_tcp.sh — the HIL runner against a MAVLink peer written for the test
+# (build/tests/hil_peer: the host flight code behind tcp:), for the protocol's corner
+# cases: duplicated, late and wrong answers change nothing in lockstep (the rows are
+# identical to a clean run); a board that refuses to arm, or never sends a heartbeat,
+# is a failed run with the reason; a board that dies mid-run is an aborted run with its
+# rows kept; real time records jitter, held steps and latency; MAVLink v2 is detected;
+# a spec that cannot be parsed is refused (exit 2, nothing stored) and a serial path
+# that does not exist is a failed run.
+. "$(dirname "$0")/hil_lib.sh"
+
+DB=$T/hil.db
+run() { "$HB" run --db "$DB" "$@" 2>"$T/err"; }
+
+# A clean lockstep step-roll: the reference.
+start_peer
+id_ref=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
+check "clean run exits 0 ($(cat "$T/err"))" [ $? -eq 0 ]
+check "clean run done" eq "$(field "$DB" "$id_ref" status)" done
+check "300 samples" eq "$(field "$DB" "$id_ref" samples)" 300
+check "no frame lost" eq "$(metric "$DB" "$id_ref" frames_lost)" 0
+check "300 answers" eq "$(metric "$DB" "$id_ref" frames_received)" 300
+check "build id recorded" eq "$(metric "$DB" "$id_ref" firmware_build)" '"hilbench-peer'
+check "MAVLink v1 detected" eq "$(metric "$DB" "$id_ref" mavlink_version)" 1
+check "gains read back from the board" ge "$(metric "$DB" "$id_ref" ATC_RAT_RLL_P)" 0.001
+check "latency recorded" gt "$(metric "$DB" "$id_ref" latency_p99_ms)" 0
+rows_sans_wall "$DB" "$id_ref" >"$T/ref.csv"
+
+# The same run with each kind of answer trouble: identical rows, the trouble counted.
+same_rows() {
+  local what=$1 id=$2
+  rows_sans_wall "$DB" "$id" >"$T/got.csv"
+  check "$what: done" eq "$(field "$DB" "$id" status)" done
+  check "$what: rows identical to the clean run" cmp -s "$T/ref.csv" "$T/got.csv"
+}
+start_peer --dup-every 7
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
+same_rows "duplicated answers" "$id"
+check "duplicates counted" gt "$(metric "$DB" "$id" answers_duplicate)" 10
+
+start_peer --wrong-every 50 --from 1000
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
+same_rows "answers to the wrong frame" "$id"
+check "wrong answers counted" ge "$(metric "$DB" "$id" answers_unmatched)" 4
+check "wrong answers retried" ge "$(metric "$DB" "$id" sensor_retries)" 4
+check "nothing lost" eq "$(metric "$DB" "$id" frames_lost)" 0
+
+start_peer --late-every 60 --from 1000
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
+same_rows "late answers" "$id"
+check "late answers retried" ge "$(metric "$DB" "$id" sensor_retries)" 3
+
+# Real time at 100 Hz with late answers: held steps, jitter, latency recorded.
+start_peer --late-every 20
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --rate 100 --duration 2)
+check "real-time run done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "real time: 200 samples" eq "$(field "$DB" "$id" samples)" 200
+check "real time: held steps counted" ge "$(metric "$DB" "$id" held_steps)" 5
+check "real time: jitter recorded" ge "$(metric "$DB" "$id" jitter_p99_us)" 0
+check "real time: deadline misses recorded" ge "$(metric "$DB" "$id" deadline_misses)" 0
+check "real time: a late answer's latency is a step or more" ge "$(metric "$DB" "$id" latency_max_ms)" 9
+check "real time: link rate near 100 Hz" le "$(metric "$DB" "$id" link_rate_hz)" 105
+
+# MAVLink v2.
+start_peer --v2
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "v2 run done" eq "$(field "$DB" "$id" status)" done
+check "MAVLink v2 detected" eq "$(metric "$DB" "$id" mavlink_version)" 2
+
+# A board that refuses to arm, one that never sends a heartbeat: failed, with why.
+start_peer --refuse-arm
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "refused arm exits 1" [ $? -eq 1 ]
+check "refused arm: failed" eq "$(field "$DB" "$id" status)" failed
+check "refused arm: reason says so" grep -q "refused to arm" <<<"$(reason "$DB" "$id")"
+check "refused arm: the board's message kept" grep -q "peer told to" <<<"$(reason "$DB" "$id")"
+
+start_peer --no-heartbeat
+start=$(date +%s)
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "no heartbeat exits 1" [ $? -eq 1 ]
+check "no heartbeat: failed" eq "$(field "$DB" "$id" status)" failed
+check "no heartbeat: reason" grep -q "no heartbeat" <<<"$(reason "$DB" "$id")"
+check "no heartbeat: gives up within 6 s" le $(($(date +%s) - start)) 6
+
+# A board that dies mid-run (after the 10 s priming and 1.5 s of the run): aborted,
+# rows kept, and the next run works.
+start_peer --die-after 1150
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "died: exit 1" [ $? -eq 1 ]
+check "died: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "died: reason link lost" grep -q "link lost" <<<"$(reason "$DB" "$id")"
+n=$(field "$DB" "$id" samples)
+check "died: rows kept ($n)" ge "$n" 100
+check "died: not all rows" le "$n" 299
+start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "the next run works" eq "$(field "$DB" "$id" status)" done
+
+# Bad specs: refused before anything is stored; a missing device: a failed run.
+before=$("$HB" list --db "$DB" | wc -l)
+for spec in "tcp:127.0.0.1" "tcp:host:99999" "serial:dev/ttyACM0" "serial:/dev/ttyACM0@fast" "usb:0"; do
+  "$HB" run --db "$DB" --board "$spec" --scenario hover >"$T/out" 2>"$T/err"
+  check "spec '$spec' exits 2" [ $? -eq 2 ]
+  check "spec '$spec' says why in one line" [ "$(wc -l <"$T/err")" -eq 1 ]
+done
+check "bad specs stored nothing" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
+id=$(run --board serial:/dev/ttyACM-hilbench-missing --props-off --scenario hover)
+check "missing device exits 1" [ $? -eq 1 ]
+check "missing device: failed" eq "$(field "$DB" "$id" status)" failed
+check "missing device: reason" grep -q "no such device" <<<"$(reason "$DB" "$id")"
+id=$(run --board tcp:127.0.0.1:1 --scenario hover)
+check "refused connection: failed" eq "$(field "$DB" "$id" status)" failed
+check "refused connection: reason" grep -q "connection refused" <<<"$(reason "$DB" "$id")"
+
+# board check against the peer, and against nothing.
+start_peer
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out"
+check "board check OK exits 0" [ $? -eq 0 ]
+check "board check reports the build" grep -q "hilbench-peer 1.0 build test" "$T/out"
+check "board check reports the version" grep -q "MAVLink v1" "$T/out"
+check "board check measures the link" grep -q "sensor frames answered" "$T/out"
+"$HB" board check serial:/dev/null >"$T/out"
+check "board check /dev/null exits 1" [ $? -eq 1 ]
+check "board check /dev/null: not a serial device" grep -q "not a serial device" "$T/out"
+"$HB" board check "tcp:[::1" >"$T/out" 2>"$T/err"
+check "board check bad spec exits 2" [ $? -eq 2 ]
+
+summary
