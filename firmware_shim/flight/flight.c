@@ -29,14 +29,15 @@ void flight_init(flight_t *f)
         f->motors.pwm_us[i] = FLIGHT_PWM_OFF_US;
 }
 
-/* dt from the frames' time; 0 for the first frame and for a repeat or a step back. */
+/* dt from the frames' time; 0 for the first frame and for a repeat or a step back.
+ * The low 32 bits suffice (a gap of over half an hour is not a gap we integrate) and
+ * cost the AVR far less than 64-bit arithmetic. */
 static float step_dt(flight_t *f, uint64_t time_us)
 {
     uint32_t gap_us = 0;
-    if (f->have_time && time_us > f->last_time_us) {
-        uint64_t d = time_us - f->last_time_us;
-        gap_us = d > 0xffffffffu ? 0xffffffffu : (uint32_t)d;
-    }
+    int32_t d = (int32_t)((uint32_t)time_us - (uint32_t)f->last_time_us);
+    if (f->have_time && d > 0)
+        gap_us = (uint32_t)d;
     f->last_time_us = time_us;
     f->have_time = true;
     flight_supervise_gap(f, gap_us);

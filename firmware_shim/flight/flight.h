@@ -67,6 +67,8 @@ typedef struct flight_estimate {
     float down_body[3];    /* world down in body axes (third row of the DCM) */
     float alt_m;           /* above the ground reference, up-positive */
     float climb_ms;        /* vertical speed, up-positive */
+    float alt_dt_s;        /* how far the altitude estimate advanced with this frame; 0
+                              on the frames it skips (it runs at half the frame rate) */
 } flight_estimate_t;
 
 /* What flight_control() asks of the mixer: normalised, thrust 0..1, torques about
@@ -144,13 +146,22 @@ typedef enum flight_param_result {
 
 typedef struct flight_ahrs {
     float q[4];
+    float dcm[9];        /* q as a rotation matrix, row-major, kept with q */
     float gyro_bias[3];  /* rad/s, learned by the integral term */
+    float acc_corr_rads[3], mag_corr_rads[3]; /* the last corrections, held */
+    float corr_rads[3];  /* their sum less the bias: what the gyro integrates with */
+    float acc_dt_s, mag_dt_s; /* time since each correction was last worked out */
+    uint8_t slot;        /* frame counter: which slow work this frame does */
+    float dec_rad, dec_cos, dec_sin; /* COMPASS_DEC and its cos/sin, as last computed */
+    bool dec_ok;
     bool initialised;    /* set from the first frame's accelerometer and magnetometer */
 } flight_ahrs_t;
 
 typedef struct flight_altest {
     float alt_m, climb_ms, acc_bias_ms2;
     float ref_m;         /* baro_alt_m of the ground reference */
+    float tc_s, k1, k2, k3; /* INAV_TC_Z and the filter gains, as last computed */
+    float pending_dt_s;  /* time not yet integrated (the filter runs every 2nd frame) */
     bool initialised;
 } flight_altest_t;
 
@@ -162,6 +173,7 @@ typedef struct flight_pid {
 
 typedef struct flight_ctrl {
     flight_pid_t rate[3];
+    float thrust;        /* the altitude hold's last output, held between its runs */
     float velz_integ;
     float prev_climb_ms, climb_d_filt;
 } flight_ctrl_t;

@@ -20,14 +20,29 @@
 /* Below this collective the vehicle is taken to be on the ground. */
 #define THRUST_LANDED 0.02f
 
-static float lowpass_alpha(float cutoff_hz, float dt)
+/* The derivative terms' first-order low-pass, d += alpha (dmeas/dt - d), written as
+ * d += wc dmeas - alpha d with wc = 2 pi fc and alpha = wc dt (forward Euler, fine for
+ * fc dt << 1): no divide by dt. */
+typedef struct lowpass {
+    float wc, alpha;
+} lowpass_t;
+
+static lowpass_t lowpass_for(float cutoff_hz, float dt)
 {
-    /* first-order: alpha = dt / (dt + 1/(2 pi fc)), ~ 2 pi fc dt for fc dt << 1 */
-    return flight_minf(FLIGHT_TWO_PI * cutoff_hz * dt, 1.0f);
+    lowpass_t lp;
+    lp.wc = FLIGHT_TWO_PI * cutoff_hz;
+    lp.alpha = lp.wc * dt;
+    if (lp.alpha > 1.0f) { /* a long gap: restart the filter from this sample */
+        lp.wc *= 1.0f / lp.alpha;
+        lp.alpha = 1.0f;
+    }
+    if (dt <= 0.0f)
+        lp.wc = 0.0f; /* a repeated frame: no derivative to take */
+    return lp;
 }
 
 static float pid_rate(flight_pid_t *pid, float kp, float ki, float kd, float imax,
-                      float demand, float meas, float dt, float inv_dt, float alpha,
+                      float demand, float meas, float dt, const lowpass_t *lp,
                       bool hold_integrator)
 {
     float err = demand - meas;
@@ -35,10 +50,13 @@ static float pid_rate(flight_pid_t *pid, float kp, float ki, float kd, float ima
         pid->integ = 0.0f;
     else
         pid->integ = flight_clampf(pid->integ + ki * err * dt, -imax, imax);
-    if (dt > 0.0f)
-        pid->d_filt += alpha * ((meas - pid->prev_meas) * inv_dt - pid->d_filt);
+    float out = kp * err + pid->integ;
+    if (kd > 0.0f) {
+        pid->d_filt += lp->wc * (meas - pid->prev_meas) - lp->alpha * pid->d_filt;
+        out -= kd * pid->d_filt;
+    }
     pid->prev_meas = meas;
-    return kp * err + pid->integ - kd * pid->d_filt;
+    return out;
 }
 
 /* Euler-angle rate demand to body rates, with the DCM's bottom row standing in for the
@@ -50,9 +68,10 @@ static void euler_to_body_rates(const float e[3], const float down[3], float b[3
     b[2] = -down[1] * e[1] + down[2] * e[2];
 }
 
+/* Runs when the altitude estimate has advanced (every second frame), over its dt. */
 static float altitude_hold(flight_ctrl_t *c, const flight_params_t *p,
                            const flight_estimate_t *est, float alt_sp, float dt,
-                           float inv_dt, bool hold_integrator)
+                           bool hold_integrator)
 {
     float climb_sp = flight_clampf(p->posz_p * (alt_sp - est->alt_m), -p->velz_max,
                                    p->velz_max);
@@ -62,11 +81,14 @@ static float altitude_hold(flight_ctrl_t *c, const flight_params_t *p,
     else
         c->velz_integ = flight_clampf(c->velz_integ + p->velz_i * err * dt, -p->velz_imax,
                                       p->velz_imax);
-    if (dt > 0.0f)
-        c->climb_d_filt += lowpass_alpha(p->rate_d_hz, dt) *
-                           ((est->climb_ms - c->prev_climb_ms) * inv_dt - c->climb_d_filt);
+    float t = p->thst_hover + p->velz_p * err + c->velz_integ;
+    if (p->velz_d > 0.0f) {
+        lowpass_t lp = lowpass_for(p->rate_d_hz, dt);
+        c->climb_d_filt += lp.wc * (est->climb_ms - c->prev_climb_ms) -
+                           lp.alpha * c->climb_d_filt;
+        t -= p->velz_d * c->climb_d_filt;
+    }
     c->prev_climb_ms = est->climb_ms;
-    float t = p->thst_hover + p->velz_p * err + c->velz_integ - p->velz_d * c->climb_d_filt;
     /* 1/cos(tilt) ~ 2 - cos(tilt) near level (0.02 % low at 10 deg); floored at 45 deg */
     float c_tilt = flight_maxf(est->down_body[2], 0.7071f);
     return flight_clampf(t * (2.0f - c_tilt), 0.0f, 1.0f);
@@ -77,13 +99,14 @@ void flight_control(flight_t *f, const flight_estimate_t *est, const flight_setp
 {
     const flight_params_t *p = &f->params;
     flight_ctrl_t *c = &f->ctrl;
-    float inv_dt = dt_s > 0.0f ? 1.0f / dt_s : 0.0f;
     bool disarmed = !f->sup.armed;
+    lowpass_t lp = lowpass_for(p->rate_d_hz, dt_s);
 
-    if (sp->alt_hold)
-        cmd->thrust = altitude_hold(c, p, est, sp->alt_m, dt_s, inv_dt, disarmed);
-    else
-        cmd->thrust = flight_clampf(sp->thrust, 0.0f, 1.0f);
+    if (!sp->alt_hold)
+        c->thrust = flight_clampf(sp->thrust, 0.0f, 1.0f);
+    else if (est->alt_dt_s > 0.0f)
+        c->thrust = altitude_hold(c, p, est, sp->alt_m, est->alt_dt_s, disarmed);
+    cmd->thrust = c->thrust;
     bool hold = disarmed || cmd->thrust < THRUST_LANDED;
 
     float euler_rate[3], rate_sp[3];
@@ -95,12 +118,10 @@ void flight_control(flight_t *f, const flight_estimate_t *est, const flight_setp
     rate_sp[1] = flight_clampf(rate_sp[1], -p->rate_rp_max, p->rate_rp_max);
     rate_sp[2] = flight_clampf(rate_sp[2], -p->rate_y_max, p->rate_y_max);
 
-    float alpha = lowpass_alpha(p->rate_d_hz, dt_s);
     float out[3];
     for (int i = 0; i < 3; i++)
         out[i] = pid_rate(&c->rate[i], p->rate_p[i], p->rate_i[i], p->rate_d[i],
-                          p->rate_imax, rate_sp[i], est->rate_rads[i], dt_s, inv_dt,
-                          alpha, hold);
+                          p->rate_imax, rate_sp[i], est->rate_rads[i], dt_s, &lp, hold);
     cmd->roll = out[0];
     cmd->pitch = out[1];
     cmd->yaw = out[2];

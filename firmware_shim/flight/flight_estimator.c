@@ -15,11 +15,19 @@
  * "level" whenever the vehicle is tilted, and the in-flight gains are weak: the gyro
  * carries the attitude through manoeuvres, the accelerometer only bounds the drift.
  *
- * Cost matters on the AVR (a float multiply ~100 cycles, a divide or sqrt several
- * hundred, atan2 a few thousand): the accelerometer is scaled by 1/g instead of
- * normalised, the quaternion is renormalised by one Newton step instead of a sqrt, only
- * the DCM entries that are used are formed, and the only trig per step is the Euler
- * angles the controller and the ATTITUDE report need.
+ * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
+ * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
+ * multi-rate, and the slow work is spread over a four-frame cycle so no frame carries
+ * all of it: the gyro integrates every frame; the accelerometer correction is worked
+ * out on slot 0, the magnetometer's (and the renormalisation) on slot 2, each over the
+ * time since it last ran, and held in between; the altitude filter runs on slots 1 and
+ * 3. The corrections' bandwidth is a few rad/s, far below even the slow rate (62 Hz
+ * at a 250 Hz stream; the APM's HMC5883L only samples at 75 Hz anyway), and the
+ * altitude loop's is lower still. Besides: the accelerometer is scaled by 1/g instead of normalised, the
+ * quaternion is renormalised by one Newton step instead of a sqrt, the rotation matrix
+ * is formed once a frame and kept, the Euler angles come from polynomial atan2/asin
+ * (flight_math.h), and whatever depends only on a parameter (the declination's cos and
+ * sin, the altitude filter's gains) is recomputed only when the parameter changes.
  *
  * Altitude: a third-order complementary filter (altitude, climb rate, accelerometer
  * bias) of the barometer and the vertical specific force, with one time constant
@@ -34,25 +42,26 @@
 #define ACC_MIN2 ((0.5f * FLIGHT_G_MS2) * (0.5f * FLIGHT_G_MS2))
 #define ACC_MAX2 ((1.5f * FLIGHT_G_MS2) * (1.5f * FLIGHT_G_MS2))
 #define GYRO_BIAS_MAX_RADS 0.2f
+#define SLOT_ACC 0u
+#define SLOT_MAG 2u
 
-typedef struct dcm {
-    float r00, r01, r02, r10, r11, r12, r20, r21, r22;
-} dcm_t;
+enum { R00, R01, R02, R10, R11, R12, R20, R21, R22 };
 
-static void dcm_from_q(const float q[4], dcm_t *m)
+static void dcm_from_q(const float q[4], float m[9])
 {
     float w = q[0], x = q[1], y = q[2], z = q[3];
-    float xx = x * x, yy = y * y, zz = z * z;
-    float xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
-    m->r00 = 1.0f - 2.0f * (yy + zz);
-    m->r01 = 2.0f * (xy - wz);
-    m->r02 = 2.0f * (xz + wy);
-    m->r10 = 2.0f * (xy + wz);
-    m->r11 = 1.0f - 2.0f * (xx + zz);
-    m->r12 = 2.0f * (yz - wx);
-    m->r20 = 2.0f * (xz - wy);
-    m->r21 = 2.0f * (yz + wx);
-    m->r22 = 1.0f - 2.0f * (xx + yy);
+    float x2 = 2.0f * x, y2 = 2.0f * y, z2 = 2.0f * z;
+    float xx = x * x2, yy = y * y2, zz = z * z2;
+    float xy = x * y2, xz = x * z2, yz = y * z2, wx = w * x2, wy = w * y2, wz = w * z2;
+    m[R00] = 1.0f - (yy + zz);
+    m[R01] = xy - wz;
+    m[R02] = xz + wy;
+    m[R10] = xy + wz;
+    m[R11] = 1.0f - (xx + zz);
+    m[R12] = yz - wx;
+    m[R20] = xz - wy;
+    m[R21] = yz + wx;
+    m[R22] = 1.0f - (xx + yy);
 }
 
 static void q_from_euler(float roll, float pitch, float yaw, float q[4])
@@ -66,7 +75,8 @@ static void q_from_euler(float roll, float pitch, float yaw, float q[4])
     q[3] = cr * cp * sy - sr * sp * cy;
 }
 
-/* Roll and pitch from the measured down, yaw from the field levelled by them. */
+/* Roll and pitch from the measured down, yaw from the field levelled by them. Runs
+ * once, so it may use libm. */
 static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_sensors_t *s)
 {
     const float *f = s->acc_ms2, *m = s->mag_ga;
@@ -78,13 +88,17 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     float heading = atan2f(hy, hx); /* a float: avr-libc declares it double */
     float yaw = flight_wrap_pi(p->compass_dec - heading);
     q_from_euler(roll, pitch, yaw, a->q);
-    a->gyro_bias[0] = a->gyro_bias[1] = a->gyro_bias[2] = 0.0f;
+    dcm_from_q(a->q, a->dcm);
+    for (int i = 0; i < 3; i++)
+        a->gyro_bias[i] = a->corr_rads[i] = a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
+    a->acc_dt_s = a->mag_dt_s = 0.0f;
+    a->slot = 0;
     a->initialised = true;
 }
 
 /* Measured down (-f/g) crossed with estimated down: the rotation that brings the
  * estimate toward the measurement. Zero when the vehicle is accelerating hard. */
-static void acc_error(const float f[3], const dcm_t *m, float e[3])
+static void acc_error(const float f[3], const float m[9], float e[3])
 {
     float n2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
     if (n2 < ACC_MIN2 || n2 > ACC_MAX2) {
@@ -93,68 +107,113 @@ static void acc_error(const float f[3], const dcm_t *m, float e[3])
     }
     float k = -1.0f / FLIGHT_G_MS2;
     float dx = k * f[0], dy = k * f[1], dz = k * f[2];
-    e[0] = dy * m->r22 - dz * m->r21;
-    e[1] = dz * m->r20 - dx * m->r22;
-    e[2] = dx * m->r21 - dy * m->r20;
+    e[0] = dy * m[R22] - dz * m[R21];
+    e[1] = dz * m[R20] - dx * m[R22];
+    e[2] = dx * m[R21] - dy * m[R20];
 }
 
-/* Heading error about world down, sin of the angle from the measured field's horizontal
- * direction (in world axes) to the declination's. */
-static float mag_heading_error(const float mg[3], const dcm_t *m, float dec)
+/* Heading error about world down: the sine of the angle from the measured field's
+ * horizontal direction (in world axes) to the declination's. */
+static float mag_heading_error(flight_ahrs_t *a, const float mg[3], float dec)
 {
-    float hx = m->r00 * mg[0] + m->r01 * mg[1] + m->r02 * mg[2];
-    float hy = m->r10 * mg[0] + m->r11 * mg[1] + m->r12 * mg[2];
+    const float *m = a->dcm;
+    if (!a->dec_ok || dec != a->dec_rad) {
+        a->dec_rad = dec;
+        a->dec_cos = cosf(dec);
+        a->dec_sin = sinf(dec);
+        a->dec_ok = true;
+    }
+    float hx = m[R00] * mg[0] + m[R01] * mg[1] + m[R02] * mg[2];
+    float hy = m[R10] * mg[0] + m[R11] * mg[1] + m[R12] * mg[2];
     float h2 = hx * hx + hy * hy;
     if (h2 < 1e-6f)
         return 0.0f;
-    /* cos/sin of the declination: small-angle series, exact enough for |dec| < 0.5 rad
-     * (0.3 % at 0.5) and free of trig; a larger declination uses the libm call */
-    float c, s;
-    if (dec > -0.5f && dec < 0.5f) {
-        float d2 = dec * dec;
-        c = 1.0f - 0.5f * d2 + d2 * d2 * (1.0f / 24.0f);
-        s = dec * (1.0f - d2 * (1.0f / 6.0f));
-    } else {
-        c = cosf(dec);
-        s = sinf(dec);
-    }
-    return (hx * s - hy * c) / sqrtf(h2);
+    return (hx * a->dec_sin - hy * a->dec_cos) / sqrtf(h2);
 }
 
-static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
-                        const flight_sensors_t *s, float dt, const dcm_t *m)
+static void sum_corrections(flight_ahrs_t *a)
+{
+    for (int i = 0; i < 3; i++)
+        a->corr_rads[i] = a->acc_corr_rads[i] + a->mag_corr_rads[i] - a->gyro_bias[i];
+}
+
+static void learn_bias(flight_ahrs_t *a, const float e[3], float kidt)
+{
+    if (kidt <= 0.0f)
+        return;
+    for (int i = 0; i < 3; i++)
+        a->gyro_bias[i] = flight_clampf(a->gyro_bias[i] - kidt * e[i], -GYRO_BIAS_MAX_RADS,
+                                        GYRO_BIAS_MAX_RADS);
+}
+
+/* Slot 0: the accelerometer's pull on roll and pitch, and the bias it reveals. */
+static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
+                             const flight_sensors_t *s)
 {
     float kp = on_ground ? p->ahrs_kp_gnd : p->ahrs_kp;
     float ki = on_ground ? p->ahrs_ki_gnd : p->ahrs_ki;
-    float ea[3], corr[3], w[3];
-    acc_error(s->acc_ms2, m, ea);
-    float ez = p->ahrs_mag_kp > 0.0f ? mag_heading_error(s->mag_ga, m, p->compass_dec) : 0.0f;
-    for (int i = 0; i < 3; i++) {
-        /* a yaw correction about world down is, in body axes, along the down vector */
-        float down_i = i == 0 ? m->r20 : (i == 1 ? m->r21 : m->r22);
-        float e_i = ea[i] + ez * down_i;
-        a->gyro_bias[i] = flight_clampf(a->gyro_bias[i] - ki * e_i * dt,
-                                        -GYRO_BIAS_MAX_RADS, GYRO_BIAS_MAX_RADS);
-        corr[i] = kp * ea[i] + p->ahrs_mag_kp * ez * down_i;
-        w[i] = s->gyro_rads[i] - a->gyro_bias[i] + corr[i];
+    float ea[3];
+    acc_error(s->acc_ms2, a->dcm, ea);
+    learn_bias(a, ea, ki * a->acc_dt_s);
+    for (int i = 0; i < 3; i++)
+        a->acc_corr_rads[i] = kp * ea[i];
+    a->acc_dt_s = 0.0f;
+    sum_corrections(a);
+}
+
+/* Slot 2: the magnetometer's pull on the heading, about world down (in body axes, along
+ * the down vector); and |q| brought back to 1 by one Newton step (the norm drifts by
+ * O(dt^2) a frame). */
+static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
+                             const flight_sensors_t *s)
+{
+    float ki = on_ground ? p->ahrs_ki_gnd : p->ahrs_ki;
+    const float *down = &a->dcm[R20];
+    if (p->ahrs_mag_kp > 0.0f) {
+        float ez = mag_heading_error(a, s->mag_ga, p->compass_dec), em[3];
+        for (int i = 0; i < 3; i++) {
+            em[i] = ez * down[i];
+            a->mag_corr_rads[i] = p->ahrs_mag_kp * em[i];
+        }
+        learn_bias(a, em, ki * a->mag_dt_s);
+    } else {
+        a->mag_corr_rads[0] = a->mag_corr_rads[1] = a->mag_corr_rads[2] = 0.0f;
     }
-    float *q = a->q, h = 0.5f * dt;
-    float q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
-    q[0] = q0 + h * (-q1 * w[0] - q2 * w[1] - q3 * w[2]);
-    q[1] = q1 + h * (q0 * w[0] + q2 * w[2] - q3 * w[1]);
-    q[2] = q2 + h * (q0 * w[1] - q1 * w[2] + q3 * w[0]);
-    q[3] = q3 + h * (q0 * w[2] + q1 * w[1] - q2 * w[0]);
-    /* one Newton step toward |q| = 1: the norm is off by O(dt^2) a step */
-    float n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
-    float k = 1.5f - 0.5f * n2;
+    a->mag_dt_s = 0.0f;
+    sum_corrections(a);
+    float *q = a->q;
+    float k = 1.5f - 0.5f * (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (int i = 0; i < 4; i++)
         q[i] *= k;
 }
 
-/* Vertical acceleration, up-positive: specific force rotated to world down, plus g. */
-static float climb_accel(const float f[3], const dcm_t *m)
+static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
+                        const flight_sensors_t *s, float dt)
 {
-    return -(m->r20 * f[0] + m->r21 * f[1] + m->r22 * f[2]) - FLIGHT_G_MS2;
+    a->acc_dt_s += dt;
+    a->mag_dt_s += dt;
+    uint8_t slot = a->slot++ & 3u;
+    if (slot == SLOT_ACC)
+        ahrs_correct_acc(a, p, on_ground, s);
+    else if (slot == SLOT_MAG)
+        ahrs_correct_mag(a, p, on_ground, s);
+    /* q += q (x) (0, w) dt / 2, w the gyro plus the held corrections (less the bias) */
+    float *q = a->q, h = 0.5f * dt;
+    float wx = h * (s->gyro_rads[0] + a->corr_rads[0]);
+    float wy = h * (s->gyro_rads[1] + a->corr_rads[1]);
+    float wz = h * (s->gyro_rads[2] + a->corr_rads[2]);
+    float q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
+    q[0] = q0 - q1 * wx - q2 * wy - q3 * wz;
+    q[1] = q1 + q0 * wx + q2 * wz - q3 * wy;
+    q[2] = q2 + q0 * wy - q1 * wz + q3 * wx;
+    q[3] = q3 + q0 * wz + q1 * wy - q2 * wx;
+    dcm_from_q(q, a->dcm);
+}
+
+/* Vertical acceleration, up-positive: specific force rotated to world down, plus g. */
+static float climb_accel(const float f[3], const float m[9])
+{
+    return -(m[R20] * f[0] + m[R21] * f[1] + m[R22] * f[2]) - FLIGHT_G_MS2;
 }
 
 static void altest_update(flight_altest_t *e, const flight_params_t *p,
@@ -162,44 +221,52 @@ static void altest_update(flight_altest_t *e, const flight_params_t *p,
 {
     if (!e->initialised) {
         e->ref_m = s->baro_alt_m;
-        e->alt_m = e->climb_ms = e->acc_bias_ms2 = 0.0f;
+        e->alt_m = e->climb_ms = e->acc_bias_ms2 = e->pending_dt_s = 0.0f;
         e->initialised = true;
         return;
     }
-    /* gains of the third-order filter with all three poles at -1/tc */
-    float k1 = 3.0f / p->inav_tc_z;
-    float k2 = k1 * k1 * (1.0f / 3.0f);
-    float k3 = k2 * k1 * (1.0f / 9.0f);
+    if (p->inav_tc_z != e->tc_s) {
+        /* the third-order filter with all three poles at -1/tc */
+        e->tc_s = p->inav_tc_z;
+        e->k1 = 3.0f / e->tc_s;
+        e->k2 = e->k1 * e->k1 * (1.0f / 3.0f);
+        e->k3 = e->k2 * e->k1 * (1.0f / 9.0f);
+    }
     float err = (s->baro_alt_m - e->ref_m) - e->alt_m;
-    e->acc_bias_ms2 += k3 * err * dt;
+    e->acc_bias_ms2 += e->k3 * err * dt;
     float a = acc_up + e->acc_bias_ms2;
-    e->alt_m += (e->climb_ms + 0.5f * a * dt + k1 * err) * dt;
-    e->climb_ms += (a + k2 * err) * dt;
+    e->alt_m += (e->climb_ms + 0.5f * a * dt + e->k1 * err) * dt;
+    e->climb_ms += (a + e->k2 * err) * dt;
 }
 
 void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
                      flight_estimate_t *est)
 {
     const flight_params_t *p = &f->params;
-    dcm_t m;
-    if (!f->ahrs.initialised) {
-        ahrs_init(&f->ahrs, p, s);
-    } else if (dt_s > 0.0f) {
-        dcm_from_q(f->ahrs.q, &m);
-        ahrs_update(&f->ahrs, p, !f->sup.armed, s, dt_s, &m);
-    }
-    dcm_from_q(f->ahrs.q, &m);
+    flight_ahrs_t *a = &f->ahrs;
+    if (!a->initialised)
+        ahrs_init(a, p, s);
+    else if (dt_s > 0.0f)
+        ahrs_update(a, p, !f->sup.armed, s, dt_s);
+    const float *m = a->dcm;
     for (int i = 0; i < 4; i++)
-        est->q[i] = f->ahrs.q[i];
-    est->roll_rad = atan2f(m.r21, m.r22);
-    est->pitch_rad = -asinf(flight_clampf(m.r20, -1.0f, 1.0f));
-    est->yaw_rad = atan2f(m.r10, m.r00);
-    for (int i = 0; i < 3; i++)
-        est->rate_rads[i] = s->gyro_rads[i] - f->ahrs.gyro_bias[i];
-    est->down_body[0] = m.r20;
-    est->down_body[1] = m.r21;
-    est->down_body[2] = m.r22;
-    altest_update(&f->alt, p, s, climb_accel(s->acc_ms2, &m), dt_s);
+        est->q[i] = a->q[i];
+    est->roll_rad = flight_atan2f(m[R21], m[R22]);
+    est->pitch_rad = -flight_asinf(m[R20]);
+    est->yaw_rad = flight_atan2f(m[R10], m[R00]);
+    for (int i = 0; i < 3; i++) {
+        est->rate_rads[i] = s->gyro_rads[i] - a->gyro_bias[i];
+        est->down_body[i] = m[R20 + i];
+    }
+    /* the altitude filter on the odd slots (the AHRS has just counted this frame) */
+    flight_altest_t *e = &f->alt;
+    e->pending_dt_s += dt_s;
+    est->alt_dt_s = 0.0f;
+    if (!e->initialised || ((a->slot & 1u) == 0u && e->pending_dt_s > 0.0f)) {
+        est->alt_dt_s = e->pending_dt_s;
+        altest_update(e, p, s, climb_accel(s->acc_ms2, m), e->pending_dt_s);
+        e->pending_dt_s = 0.0f;
+    }
     est->alt_m = f->alt.alt_m;
     est->climb_ms = f->alt.climb_ms;
 }

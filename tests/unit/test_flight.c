@@ -387,6 +387,7 @@ static void test_control(void)
     memset(&e, 0, sizeof e);
     e.q[0] = 1.0f;
     e.down_body[2] = 1.0f;
+    e.alt_dt_s = dt; /* a frame on which the altitude estimate advanced */
     flight_setpoint_t ah = {0, 0, 0, 1.0f, 0, true};
     e.alt_m = 1.0f;
     flight_control(&f, &e, &ah, dt, &c);
@@ -407,6 +408,7 @@ static void test_control(void)
     CHECK(c.thrust < f.params.thst_hover, "climbing: damped (%g)", (double)c.thrust);
     e.climb_ms = 0.0f;
     e.down_body[2] = 0.9f; /* tilted ~26 deg */
+    e.alt_dt_s = dt;
     flight_init(&f);
     f.sup.armed = true;
     flight_control(&f, &e, &ah, dt, &c);
