@@ -268,6 +268,53 @@ static json_t *sourced(json_t *value, const char *source)
     return json_pack("{s:o, s:s}", "value", value, "source", source);
 }
 
+/* jansson writes reals with 17 digits (0.0192 as 0.019199999999999998); rewrite each
+ * number outside strings in the fewest digits that read back as the same double. */
+static char *shortest_numbers(const char *text)
+{
+    size_t n = strlen(text);
+    char *out = malloc(n + 1);
+    if (!out) return NULL;
+    size_t o = 0;
+    bool in_str = false;
+    for (size_t i = 0; i < n;) {
+        char ch = text[i];
+        if (in_str) {
+            out[o++] = ch;
+            i++;
+            if (ch == '\\' && i < n) out[o++] = text[i++];
+            else if (ch == '"') in_str = false;
+            continue;
+        }
+        if (ch == '"') in_str = true;
+        if (ch == '-' || (ch >= '0' && ch <= '9')) {
+            char *end;
+            double v = strtod(text + i, &end);
+            char buf[40];
+            for (int prec = 1; prec <= 17; prec++) {
+                snprintf(buf, sizeof buf, "%.*g", prec, v);
+                if (strtod(buf, NULL) == v) break;
+            }
+            size_t len = strlen(buf), tok = (size_t)(end - (text + i));
+            if (tok == 0) { /* a lone '-': not a number, copy it */
+                out[o++] = ch;
+                i++;
+                continue;
+            }
+            const char *src = len <= tok ? buf : text + i;
+            if (len > tok) len = tok;
+            memcpy(out + o, src, len);
+            o += len;
+            i += tok;
+            continue;
+        }
+        out[o++] = ch;
+        i++;
+    }
+    out[o] = '\0';
+    return out;
+}
+
 char *airframe_to_json(const airframe_t *af)
 {
     json_t *root = json_object();
@@ -292,7 +339,10 @@ char *airframe_to_json(const airframe_t *af)
     json_object_set_new(root, "motors", motors);
     char *text = json_dumps(root, JSON_INDENT(2) | JSON_PRESERVE_ORDER | JSON_REAL_PRECISION(17));
     json_decref(root);
-    return text;
+    if (!text) return NULL;
+    char *shorter = shortest_numbers(text);
+    free(text);
+    return shorter;
 }
 
 double airframe_pwm_to_rads(const airframe_t *af, double pwm_us)
