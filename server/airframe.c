@@ -360,3 +360,8 @@ double airframe_rads_to_pwm(const airframe_t *af, double rads)
     if (rads >= af->esc_max_rads) return af->esc_max_us;
     return af->esc_min_us + (rads - af->esc_idle_rads) / span * (af->esc_max_us - af->esc_min_us);
 }
+
+double airframe_hover_rads(const airframe_t *af)
+{
+    return sqrt(af->mass_kg * af->g_ms2 / (4.0 * af->k_thrust));
+}

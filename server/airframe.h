@@ -81,7 +81,11 @@ extern const char *const airframe_builtin_names[];
  * above esc_max_us it stays at esc_max_rads. */
 double airframe_pwm_to_rads(const airframe_t *af, double pwm_us);
 
-/* Its inverse on [esc_min_us, esc_max_us] (for open-loop scenarios that know a speed). */
+/* The rotor speed (rad/s) at which four rotors carry the weight: sqrt(m g / (4 k)). */
+double airframe_hover_rads(const airframe_t *af);
+
+/* The inverse of airframe_pwm_to_rads on [esc_min_us, esc_max_us] (for open-loop
+ * scenarios that know a speed). */
 double airframe_rads_to_pwm(const airframe_t *af, double rads);
 
 #endif

@@ -178,7 +178,8 @@ int main(void)
         printf("FAIL cannot load x525: %s\n", err);
         return 1;
     }
-    hover = sqrt(af.mass_kg * af.g_ms2 / (4.0 * af.k_thrust));
+    hover = airframe_hover_rads(&af);
+    CHECK_NEAR(af.k_thrust * 4.0 * hover * hover, af.mass_kg * af.g_ms2, 1e-12, "hover speed carries the weight");
     printf("x525: hover %.1f rad/s = %.0f rpm, max %.0f rpm, thrust/weight %.2f\n", hover,
            hover * PLANT_RPM_PER_RADS, af.rotor_max_rads * PLANT_RPM_PER_RADS,
            af.rotor_max_rads * af.rotor_max_rads / (hover * hover));
