@@ -135,6 +135,17 @@ void plant_rotation(const plant_t *p, double r[3][3])
     r[2][2] = 1.0 - 2.0 * (x * x + y * y);
 }
 
+/* Held on the ground this step: in contact, not climbing, thrust no more than weight. */
+static int held_on_ground(const plant_t *p)
+{
+    const plant_state_t *s = &p->s;
+    if (!p->af->ground || s->pos_m[2] < 0.0 || s->vel_ms[2] < 0.0) return 0;
+    const double *w = s->rotor_rads;
+    const double thrust_up = p->c.k * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]) *
+                             (1.0 - 2.0 * (s->q[1] * s->q[1] + s->q[2] * s->q[2]));
+    return thrust_up <= p->af->mass_kg * p->c.g;
+}
+
 /* Specific force, FRD: (thrust + drag)/m in flight; the ground's reaction when held. */
 static void update_specific_force(plant_t *p)
 {
@@ -161,7 +172,12 @@ void plant_init(plant_t *p, const airframe_t *af)
     p->s.q[0] = 1.0;
     p->renormalize = true;
     coef_init(&p->c, af);
-    p->on_ground = af->ground;
+    plant_refresh(p);
+}
+
+void plant_refresh(plant_t *p)
+{
+    p->on_ground = held_on_ground(p);
     update_specific_force(p);
 }
 
@@ -179,7 +195,7 @@ void plant_set_rotors(plant_t *p, const double rads[AIRFRAME_MOTORS])
         p->cmd_rads[i] = limit_cmd(p->af, rads[i]);
         p->s.rotor_rads[i] = p->cmd_rads[i];
     }
-    update_specific_force(p);
+    plant_refresh(p);
 }
 
 void plant_set_euler(plant_t *p, double roll_rad, double pitch_rad, double yaw_rad)
@@ -191,7 +207,7 @@ void plant_set_euler(plant_t *p, double roll_rad, double pitch_rad, double yaw_r
     p->s.q[1] = sr * cp * cy - cr * sp * sy;
     p->s.q[2] = cr * sp * cy + sr * cp * sy;
     p->s.q[3] = cr * cp * sy - sr * sp * cy;
-    update_specific_force(p);
+    plant_refresh(p);
 }
 
 void plant_euler(const plant_t *p, double *roll_rad, double *pitch_rad, double *yaw_rad)
@@ -203,17 +219,6 @@ void plant_euler(const plant_t *p, double *roll_rad, double *pitch_rad, double *
     if (roll_rad) *roll_rad = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
     if (pitch_rad) *pitch_rad = asin(sp);
     if (yaw_rad) *yaw_rad = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-}
-
-/* Held on the ground this step: in contact, not climbing, thrust no more than weight. */
-static int held_on_ground(plant_t *p)
-{
-    const plant_state_t *s = &p->s;
-    if (!p->af->ground || s->pos_m[2] < 0.0 || s->vel_ms[2] < 0.0) return 0;
-    const double *w = s->rotor_rads;
-    const double thrust_up = p->c.k * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]) *
-                             (1.0 - 2.0 * (s->q[1] * s->q[1] + s->q[2] * s->q[2]));
-    return thrust_up <= p->af->mass_kg * p->c.g;
 }
 
 /* A step that ended below ground: back on it, at rest, level, same heading. */

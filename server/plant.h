@@ -58,6 +58,11 @@ void plant_init(plant_t *p, const airframe_t *af);
  * too: `paper` starts with its motors already at their commanded speed. */
 void plant_set_rotors(plant_t *p, const double rads[AIRFRAME_MOTORS]);
 
+/* After writing p->s directly (a start in the air, a given velocity): recompute the
+ * ground contact and the specific force from the state. plant_set_rotors and
+ * plant_set_euler do this themselves. */
+void plant_refresh(plant_t *p);
+
 /* Set the attitude from ZYX Euler angles (rates unchanged). */
 void plant_set_euler(plant_t *p, double roll_rad, double pitch_rad, double yaw_rad);
 

@@ -151,7 +151,8 @@ static void test_drag(void)
     plant_t p;
     plant_init(&p, &af);
     p.s.pos_m[2] = -1000.0;
-    p.on_ground = false;
+    plant_refresh(&p);
+    CHECK(!p.on_ground && p.specific_force_frd[2] == 0.0, "refresh: in the air, rotors off, free fall");
     const double w[4] = {0, 0, 0, 0};
     for (int n = 0; n < 5000; n++) plant_step(&p, w, DT);
     const double c = af.drag_lin_nsm / af.mass_kg, g = af.g_ms2, t = 5.0;

@@ -44,7 +44,6 @@ static void test_exact_in_motion(void)
     p.s.pos_m[0] = 111.0, p.s.pos_m[1] = -222.0, p.s.pos_m[2] = -50.0;
     p.s.vel_ms[0] = 1.0, p.s.vel_ms[1] = 2.0, p.s.vel_ms[2] = -0.5;
     p.s.omega_rads[0] = 0.1, p.s.omega_rads[1] = -0.2, p.s.omega_rads[2] = 0.3;
-    p.on_ground = false;
     plant_set_euler(&p, 0.0, 0.0, 3.14159265358979323846 / 2.0); /* facing east */
     const double w[4] = {500, 500, 500, 500};
     plant_set_rotors(&p, w);
