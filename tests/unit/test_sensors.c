@@ -82,6 +82,8 @@ static void test_noise(void)
     cfg.seed = 42;
     const int n = 20000;
     double sum[3] = {0}, sq[3] = {0}, bsum = 0, bsq = 0;
+    /* baro altitude, GPS north (m), magnetometer x: sums and squares */
+    double o_sum[3] = {0}, o_sq[3] = {0};
     sensors_t *s = sensors_new(&cfg);
     sensor_frame_t f;
     for (int k = 0; k < n; k++) {
@@ -92,6 +94,20 @@ static void test_noise(void)
         }
         bsum += f.acc_ms2[2];
         bsq += f.acc_ms2[2] * f.acc_ms2[2];
+        const double o[3] = {f.pressure_alt_m - cfg.home_alt_m,
+                             (f.lat_deg - cfg.home_lat_deg) * 110685.0, f.mag_ga[0] - cfg.mag_ned_ga[0]};
+        for (int i = 0; i < 3; i++) {
+            o_sum[i] += o[i];
+            o_sq[i] += o[i] * o[i];
+        }
+    }
+    const char *o_name[3] = {"baro altitude", "GPS north", "mag x"};
+    const double o_sigma[3] = {cfg.n.baro_sigma_m, cfg.n.gps_pos_sigma_m, cfg.n.mag_sigma_ga};
+    const double o_bias[3] = {cfg.n.baro_bias_sigma_m, 0.0, cfg.n.mag_bias_sigma_ga};
+    for (int i = 0; i < 3; i++) {
+        const double mean = o_sum[i] / n, sd = sqrt(o_sq[i] / n - mean * mean);
+        CHECK(fabs(sd - o_sigma[i]) < 0.05 * o_sigma[i], "%s sd %g vs %g", o_name[i], sd, o_sigma[i]);
+        CHECK(fabs(mean) < 5.0 * o_bias[i] + 5.0 * o_sigma[i] / sqrt(n), "%s mean %g", o_name[i], mean);
     }
     for (int i = 0; i < 3; i++) {
         const double mean = sum[i] / n, sd = sqrt(sq[i] / n - mean * mean);
