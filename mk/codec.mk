@@ -20,7 +20,7 @@ $(BUILD)/mavlink-interop: tests/interop/mavlink_interop.c $(HOST_LIB) $(CODEC_HD
 	$(HOST_CC) $(HOST_CFLAGS) $< $(HOST_LIB) -ljansson -lm -o $@
 
 # libFuzzer target: the codec sources rebuilt with the fuzzer and sanitizers.
-$(BUILD)/fuzz/fuzz_mavlink: tests/fuzz/fuzz_mavlink.c $(CODEC_SRCS) $(CODEC_HDRS)
+$(BUILD)/fuzz/fuzz_mavlink: tests/fuzz/fuzz_mavlink.c tests/fuzz/fuzz_checks.h $(CODEC_SRCS) $(CODEC_HDRS)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) -std=c11 -g -O1 $(WARN) -ffp-contract=off -Ifirmware_shim \
 	  -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \

@@ -17,9 +17,10 @@
  * the parser and is valid until the next byte is fed. frame->version (1 or 2) tells
  * which framing the peer speaks. The parser accepts what the spec allows: v1 payloads
  * from the base length up to the length with extensions, v2 payloads up to the length
- * with extensions (shorter ones are zero-extended). It skips unknown message ids and
- * signed v2 frames (the 13 signature bytes are consumed, not checked) and counts
- * everything it drops in parser.stats. */
+ * with extensions (shorter ones are zero-extended). It skips unknown message ids
+ * (hunting for the next magic right after their header, since their length cannot
+ * be verified) and signed v2 frames (the 13 signature bytes are consumed, not
+ * checked), and counts everything it drops in parser.stats. */
 #ifndef MAVLINK_H
 #define MAVLINK_H
 
@@ -164,7 +165,7 @@ typedef struct mavlink_stats {
     uint32_t frames;        /* good frames delivered */
     uint32_t crc_errors;    /* known id, allowed length, checksum wrong */
     uint32_t bad_frames;    /* length not allowed for the id, or unknown incompat flags */
-    uint32_t unknown_ids;   /* frames of ids not in the table, skipped unchecked */
+    uint32_t unknown_ids;   /* headers naming ids not in the table (skipped, see parse.c) */
     uint32_t signed_frames; /* signed v2 frames, skipped (with their signature) */
     uint32_t seq_lost;      /* frames missing by sequence number, over tracked senders */
     uint32_t garbage_bytes; /* bytes outside any frame, while hunting for a magic */
@@ -188,7 +189,6 @@ typedef struct mavlink_parser {
     uint8_t idx;       /* payload bytes read, or signature bytes still to skip */
     uint8_t crc_extra;
     uint8_t full_len;
-    uint8_t known;     /* msgid is in the table */
     uint8_t crc_lo;
 } mavlink_parser_t;
 

@@ -4,8 +4,13 @@
  * signature. It stores only payloads of known messages (no more than the largest of
  * them), checks lengths as soon as the id is known, and after any rejection starts
  * again at the current byte if that byte is a magic, so it resynchronises after
- * garbage without buffering it. Unknown ids are skipped by their length byte, since
- * their CRC_EXTRA is unknown; everything dropped is counted in p->stats. */
+ * garbage without buffering it. A frame of an unknown id cannot be checked (its
+ * CRC_EXTRA is unknown), so its length byte cannot be trusted either: skipping that
+ * many bytes after a false magic would swallow the real frames behind it (a frame cut
+ * short by a board reset, then a good frame, is the common case). So an unknown id is
+ * counted and the parser goes back to hunting for a magic at once; the rest of such a
+ * frame counts as garbage, and any false start inside it still has to pass the
+ * length and CRC checks. Everything dropped is counted in p->stats. */
 #include "mavlink.h"
 
 #include <string.h>
@@ -63,16 +68,17 @@ static void header_done(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_msg_info_t info;
     mavlink_frame_t *f = &p->frame;
-    p->known = mavlink_msg_info(f->msgid, &info);
-    if (p->known) {
-        bool ok = f->len <= info.full_len && (f->version == 2 || f->len >= info.base_len);
-        if (!ok) {
-            reject(p, &p->stats.bad_frames, byte);
-            return;
-        }
-        p->crc_extra = info.crc_extra;
-        p->full_len = info.full_len;
+    if (!mavlink_msg_info(f->msgid, &info)) {
+        reject(p, &p->stats.unknown_ids, byte);
+        return;
     }
+    bool ok = f->len <= info.full_len && (f->version == 2 || f->len >= info.base_len);
+    if (!ok) {
+        reject(p, &p->stats.bad_frames, byte);
+        return;
+    }
+    p->crc_extra = info.crc_extra;
+    p->full_len = info.full_len;
     p->idx = 0;
     p->state = f->len ? ST_PAYLOAD : ST_CRC1;
 }
@@ -111,26 +117,22 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_frame_t *f = &p->frame;
     bool is_signed = (f->incompat_flags & MAVLINK_INCOMPAT_SIGNED) != 0;
-    if (!p->known) {
-        p->stats.unknown_ids++;
-    } else {
-        uint16_t crc = mavlink_crc_accumulate(p->crc, p->crc_extra);
-        if (crc != (uint16_t)(p->crc_lo | ((uint16_t)byte << 8))) {
-            reject(p, &p->stats.crc_errors, byte);
-            return NULL;
-        }
-        if (!is_signed) {
-            memset(f->payload + f->len, 0, (size_t)(p->full_len - f->len));
-            p->stats.frames++;
-            track_sequence(p);
-            p->state = ST_IDLE;
-            return f;
-        }
-        p->stats.signed_frames++;
+    uint16_t crc = mavlink_crc_accumulate(p->crc, p->crc_extra);
+    if (crc != (uint16_t)(p->crc_lo | ((uint16_t)byte << 8))) {
+        reject(p, &p->stats.crc_errors, byte);
+        return NULL;
     }
-    p->idx = MAVLINK_SIGNATURE_LEN;
-    p->state = is_signed ? ST_SIGNATURE : ST_IDLE;
-    return NULL;
+    if (is_signed) { /* signing is not used: consume the signature, drop the frame */
+        p->stats.signed_frames++;
+        p->idx = MAVLINK_SIGNATURE_LEN;
+        p->state = ST_SIGNATURE;
+        return NULL;
+    }
+    memset(f->payload + f->len, 0, (size_t)(p->full_len - f->len));
+    p->stats.frames++;
+    track_sequence(p);
+    p->state = ST_IDLE;
+    return f;
 }
 
 const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
@@ -185,8 +187,7 @@ const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
         header_done(p, byte);
         break;
     case ST_PAYLOAD:
-        if (p->known)
-            f->payload[p->idx] = byte;
+        f->payload[p->idx] = byte;
         if (++p->idx == f->len)
             p->state = ST_CRC1;
         break;

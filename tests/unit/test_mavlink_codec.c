@@ -267,10 +267,10 @@ static void test_stream(void)
     memcpy(stream + n, stray, sizeof(stray));
     n += sizeof(stray);
     n += make_hil_sensor(stream + n, 1, 10);
-    /* unknown id 200, v1, 40 bytes containing a magic: skipped by length */
+    /* unknown id 200, v1, 40 bytes: skipped (its bytes count as garbage) */
     mavlink_header_t hu = {1, 0, 0, 3, 1, 1, 200};
     uint8_t junk[40];
-    memset(junk, MAVLINK_V2_MAGIC, sizeof(junk));
+    memset(junk, 0x55, sizeof(junk));
     n += mavlink_frame_raw(stream + n, &hu, junk, sizeof(junk), 0);
     /* a signed v2 frame: CRC good, signature consumed, frame skipped */
     size_t m = make_hil_sensor(frame, 2, 11);
@@ -293,7 +293,7 @@ static void test_stream(void)
     CHECK(p.stats.unknown_ids == 1, "unknown ids %u", p.stats.unknown_ids);
     CHECK(p.stats.signed_frames == 1, "signed %u", p.stats.signed_frames);
     CHECK(p.stats.seq_lost == 1 + 7, "seq lost %u", p.stats.seq_lost);
-    CHECK(p.stats.garbage_bytes == 37 + 2, "garbage %u", p.stats.garbage_bytes);
+    CHECK(p.stats.garbage_bytes == 37 + 2 + 40 + 2, "garbage %u", p.stats.garbage_bytes);
     CHECK(p.stats.bad_frames == 1, "stray candidate rejected: %u", p.stats.bad_frames);
 
     /* senders tracked separately; a fifth is untracked */
