@@ -59,3 +59,7 @@ BENCH_CMDS += $(BUILD)/bench/bench_mavlink tests/bench/bench_mavlink_avr.sh
 
 fuzz: $(BUILD)/fuzz/fuzz_mavlink $(BUILD)/fuzz/seed/.stamp
 	FUZZ_TIME=$(FUZZ_TIME) tests/fuzz/run-fuzz.sh
+
+# The unit-test pattern rule does not track headers; the codec's tests depend on them.
+$(filter $(BUILD)/tests/test_mavlink%,$(UNIT_BINS)): $(CODEC_HDRS)
+$(BUILD)/tests/test_mavlink_regressions: tests/fuzz/fuzz_checks.h

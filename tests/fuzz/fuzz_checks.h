@@ -76,11 +76,13 @@ static bool fuzz_check_input(const uint8_t *data, size_t size)
         }
     }
     EXPECT(p.stats.frames == delivered);
-    /* every byte is garbage or in a candidate; a candidate spans >= 8 bytes and shares
-     * at most its last byte with the next one (the parser restarts on a magic there) */
+    /* every byte is garbage or in a candidate, and a candidate shares at most its last
+     * byte with the next one (the parser restarts on a magic there): so the spans less
+     * one add up to at most the input. A checked frame spans >= 8 bytes, an unknown id
+     * >= 6 (the parser stops after its header). */
     EXPECT(p.stats.garbage_bytes <= size);
-    EXPECT((uint64_t)7 * (delivered + p.stats.crc_errors + p.stats.unknown_ids +
-                          p.stats.signed_frames) <= size);
+    EXPECT((uint64_t)7 * (delivered + p.stats.crc_errors + p.stats.signed_frames) +
+               (uint64_t)5 * p.stats.unknown_ids <= size);
 
     /* the unpacker on raw bytes, every message, every length up to the input's */
     msg_buf_t msg;
