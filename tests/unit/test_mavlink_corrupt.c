@@ -1,0 +1,167 @@
+/* test_mavlink_corrupt.c — the parser on a valid stream with random bytes injected.
+ *
+ * A stream of random frames (every message, v1 and v2 mixed, random values) is
+ * corrupted at 0.1 %, 1 % and 10 % of its bytes, each hit either overwriting the byte
+ * with a different value or inserting a random byte. The parser must never crash,
+ * must deliver only frames that were sent (a corrupted candidate passes the 16-bit CRC
+ * about once in 65,536 tries: those false accepts are counted and bounded), and must
+ * recover nearly every frame the corruption did not touch. The figures are printed:
+ * frames sent, left intact, recovered, false accepts, and the parser's counters. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "mavlink/mavlink.h"
+
+#define N_FRAMES 100000
+
+static uint64_t rng = 0x9E3779B97F4A7C15ull;
+static uint64_t rnd(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return rng;
+}
+
+static uint64_t fnv(const uint8_t *p, size_t n)
+{
+    uint64_t h = 1469598103934665603ull;
+    while (n--)
+        h = (h ^ *p++) * 1099511628211ull;
+    return h;
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+typedef struct {
+    uint8_t *bytes;
+    size_t len;
+    size_t *frame_start; /* offset of each frame in the clean stream */
+    uint64_t *hashes;    /* sorted hashes of the frames' bytes */
+} stream_t;
+
+static void make_stream(stream_t *s)
+{
+    s->bytes = malloc((size_t)N_FRAMES * MAVLINK_MAX_FRAME_LEN);
+    s->frame_start = malloc(sizeof(size_t) * (N_FRAMES + 1));
+    s->hashes = malloc(sizeof(uint64_t) * N_FRAMES);
+    s->len = 0;
+    mavlink_sender_t tx[2] = {{1, 1, 1, 0}, {2, 1, 2, 0}}; /* own sequences */
+    for (int i = 0; i < N_FRAMES; i++) {
+        mavlink_msg_info_t info;
+        mavlink_msg_info_at((uint8_t)(rnd() % mavlink_msg_count()), &info);
+        union { uint64_t a; uint8_t b[256]; } msg;
+        uint8_t payload[MAVLINK_MAX_PAYLOAD_LEN];
+        for (unsigned k = 0; k < info.full_len; k++)
+            payload[k] = (uint8_t)rnd();
+        mavlink_unpack_payload(info.msgid, payload, info.full_len, msg.b);
+        uint8_t *out = s->bytes + s->len;
+        size_t n = mavlink_encode(&tx[rnd() % 2], info.msgid, msg.b, out);
+        s->frame_start[i] = s->len;
+        s->hashes[i] = fnv(out, n);
+        s->len += n;
+    }
+    s->frame_start[N_FRAMES] = s->len;
+    qsort(s->hashes, N_FRAMES, sizeof(uint64_t), cmp_u64);
+}
+
+/* Corrupts the clean stream at rate_ppm; marks which frames were touched. */
+static size_t corrupt(const stream_t *s, uint32_t rate_ppm, uint8_t *out, uint8_t *touched)
+{
+    size_t n = 0;
+    int frame = 0;
+    memset(touched, 0, N_FRAMES);
+    for (size_t i = 0; i < s->len; i++) {
+        while (i >= s->frame_start[frame + 1])
+            frame++;
+        uint8_t byte = s->bytes[i];
+        if (rnd() % 1000000 < rate_ppm) {
+            if (rnd() % 2) {
+                byte ^= (uint8_t)(1 + rnd() % 255); /* overwrite with a different value */
+                touched[frame] = 1;
+            } else {
+                out[n++] = (uint8_t)rnd(); /* insert a byte before this one */
+                if (i > s->frame_start[frame])
+                    touched[frame] = 1; /* before its first byte it lies between frames */
+            }
+        }
+        out[n++] = byte;
+    }
+    return n;
+}
+
+static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_of_intact)
+{
+    uint8_t *bad = malloc(s->len * 2 + 16);
+    uint8_t *touched = malloc(N_FRAMES);
+    size_t n = corrupt(s, rate_ppm, bad, touched);
+    unsigned intact = 0;
+    for (int i = 0; i < N_FRAMES; i++)
+        intact += !touched[i];
+
+    static mavlink_parser_t p;
+    mavlink_parser_init(&p);
+    unsigned genuine = 0, false_accepts = 0;
+    for (size_t i = 0; i < n; i++) {
+        const mavlink_frame_t *f = mavlink_parse_byte(&p, bad[i]);
+        if (!f)
+            continue;
+        mavlink_msg_info_t info;
+        mavlink_msg_info(f->msgid, &info);
+        mavlink_header_t h = {f->version, f->incompat_flags, f->compat_flags, f->seq,
+                              f->sysid,   f->compid,         f->msgid};
+        uint8_t frame[MAVLINK_MAX_FRAME_LEN];
+        size_t len = mavlink_frame_raw(frame, &h, f->payload, f->len, info.crc_extra);
+        uint64_t hash = fnv(frame, len);
+        if (bsearch(&hash, s->hashes, N_FRAMES, sizeof(uint64_t), cmp_u64))
+            genuine++;
+        else
+            false_accepts++;
+    }
+    const mavlink_stats_t *st = &p.stats;
+    double pct = rate_ppm / 10000.0;
+    printf("corrupt %.1f%%: %d frames sent (%zu bytes), %u intact, %u recovered "
+           "(%.1f%% of intact, %.1f%% of sent), %u false accepts; crc_errors %u, "
+           "bad_frames %u, unknown_ids %u, seq_lost %u, garbage_bytes %u\n",
+           pct, N_FRAMES, s->len, intact, genuine, 100.0 * genuine / intact,
+           100.0 * genuine / N_FRAMES, false_accepts, st->crc_errors, st->bad_frames,
+           st->unknown_ids, st->seq_lost, st->garbage_bytes);
+    CHECK(st->frames == genuine + false_accepts, "frames counted at %.1f%%", pct);
+    /* a false accept needs a corrupted candidate to pass the CRC: ~1 in 65,536 */
+    double expected_false = (st->crc_errors + false_accepts) / 65536.0;
+    CHECK(false_accepts <= 3 + 10 * expected_false,
+          "%u false accepts at %.1f%% (expected about %.2f)", false_accepts, pct, expected_false);
+    CHECK(genuine >= min_recovered_of_intact * intact,
+          "recovered %u of %u intact frames at %.1f%%", genuine, intact, pct);
+    CHECK(genuine <= (unsigned)N_FRAMES, "no frame twice");
+    free(bad);
+    free(touched);
+}
+
+int main(void)
+{
+    stream_t s;
+    make_stream(&s);
+
+    /* the clean stream first: everything arrives, nothing is counted as dropped */
+    static mavlink_parser_t p;
+    mavlink_parser_init(&p);
+    for (size_t i = 0; i < s.len; i++)
+        mavlink_parse_byte(&p, s.bytes[i]);
+    CHECK(p.stats.frames == N_FRAMES && p.stats.crc_errors == 0 && p.stats.bad_frames == 0 &&
+              p.stats.garbage_bytes == 0 && p.stats.seq_lost == 0,
+          "clean stream: %u frames", p.stats.frames);
+
+    run_rate(&s, 1000, 0.995);  /* 0.1 % */
+    run_rate(&s, 10000, 0.99);  /* 1 % */
+    run_rate(&s, 100000, 0.95); /* 10 % */
+    free(s.bytes);
+    free(s.frame_start);
+    free(s.hashes);
+    return check_summary();
+}
