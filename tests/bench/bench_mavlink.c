@@ -4,7 +4,8 @@
  * of its bytes corrupted (overwritten or inserted), parsed byte by byte; MB/s of
  * input. Encode: mavlink_encode_hil_sensor into a frame buffer, v1 and v2, ns per
  * frame; and parse + decode of one HIL_SENSOR frame. Each figure is the median of 7
- * runs. Prints one line per figure. */
+ * runs, with the best run beside it (the machine is shared, so the median carries
+ * other programs' load). Prints one line per figure. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,6 +38,7 @@ static int cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
+/* sorts v: v[0] is then the smallest, v[n / 2] the median */
 static double median(double *v, int n)
 {
     qsort(v, n, sizeof(double), cmp_double);
@@ -88,9 +90,10 @@ static void bench_parser(void)
         mbs[r] = n / dt / 1e6;
         frames = p.stats.frames;
     }
-    printf("codec parser throughput: %.1f MB/s (median of %d; %.1f MB mixed v1/v2 stream, "
-           "1%% bytes corrupted, %u frames delivered)\n",
-           median(mbs, RUNS), RUNS, n / 1e6, frames);
+    double med = median(mbs, RUNS);
+    printf("codec parser throughput: %.1f MB/s (median of %d, best %.1f; %.1f MB mixed v1/v2 "
+           "stream, 1%% bytes corrupted, %u frames delivered)\n",
+           med, RUNS, mbs[RUNS - 1], n / 1e6, frames);
     free(stream);
 }
 
@@ -121,8 +124,9 @@ static void bench_encode(int version)
         ns[r] = (now_s() - t0) / N * 1e9;
     }
     (void)sink;
-    printf("codec encode HIL_SENSOR v%d: %.0f ns/frame (median of %d x %d)\n", version,
-           median(ns, RUNS), RUNS, N);
+    double med = median(ns, RUNS);
+    printf("codec encode HIL_SENSOR v%d: %.0f ns/frame (median of %d x %d, best %.0f)\n",
+           version, med, RUNS, N, ns[0]);
 }
 
 static void bench_decode(void)
@@ -151,8 +155,9 @@ static void bench_decode(void)
         ns[r] = (now_s() - t0) / N * 1e9;
     }
     (void)sink;
-    printf("codec parse+decode HIL_SENSOR v1: %.0f ns/frame (median of %d x %d)\n",
-           median(ns, RUNS), RUNS, N);
+    double med = median(ns, RUNS);
+    printf("codec parse+decode HIL_SENSOR v1: %.0f ns/frame (median of %d x %d, best %.0f)\n",
+           med, RUNS, N, ns[0]);
 }
 
 int main(void)
