@@ -120,10 +120,12 @@ typedef struct flight_params {
     float pwm_ceil;         /* MOT_PWM_CEIL: no armed output above this (bench), µs */
     float fs_timeout_ms;    /* FS_TIMEOUT_MS: no sensor frame this long -> failsafe */
     float arm_min_frames;   /* ARM_MIN_FRAMES: frames needed in the last 100 ms to arm */
-    float ahrs_kp;          /* AHRS_KP: accelerometer correction in flight, 1/s */
+    float ahrs_kp;          /* AHRS_KP: accelerometer correction in flight (near level
+                               only), 1/s */
     float ahrs_ki;          /* AHRS_KI: gyro bias learning in flight, 1/s^2 */
-    float ahrs_kp_gnd;      /* AHRS_KP_GND: the same while disarmed, 1/s */
-    float ahrs_ki_gnd;      /* AHRS_KI_GND: the same while disarmed, 1/s^2 */
+    float ahrs_kp_gnd;      /* AHRS_KP_GND: accelerometer correction disarmed, 1/s */
+    float ahrs_gcal_s;      /* AHRS_GCAL_S: disarmed and still, the gyro bias is the
+                               gyro's running mean over up to this long, s; 0 = off */
     float ahrs_mag_kp;      /* AHRS_MAG_KP: magnetometer (yaw) correction, 1/s */
     float compass_dec;      /* COMPASS_DEC: magnetic declination, rad (east +) */
     float inav_tc_z;        /* INAV_TC_Z: baro/accel complementary time constant, s */
@@ -151,6 +153,9 @@ typedef struct flight_ahrs {
     float acc_corr_rads[3], mag_corr_rads[3]; /* the last corrections, held */
     float corr_rads[3];  /* their sum less the bias: what the gyro integrates with */
     float acc_dt_s, mag_dt_s; /* time since each correction was last worked out */
+    float acc_sum[3], gyro_sum[3]; /* summed over the frames since the last slot 0 */
+    uint8_t sum_n;
+    uint16_t gcal_n;     /* averages in the gyro calibration's running mean */
     uint8_t slot;        /* frame counter: which slow work this frame does */
     float dec_rad, dec_cos, dec_sin; /* COMPASS_DEC and its cos/sin, as last computed */
     bool dec_ok;
@@ -162,6 +167,11 @@ typedef struct flight_altest {
     float ref_m;         /* baro_alt_m of the ground reference */
     float tc_s, k1, k2, k3; /* INAV_TC_Z and the filter gains, as last computed */
     float pending_dt_s;  /* time not yet integrated (the filter runs every 2nd frame) */
+    float baro_sum_m;    /* barometer summed over those frames */
+    float acc_sum[3];    /* and the specific force: a sample on every second frame
+                            alone would alias the thrust's own two-frame rhythm */
+    uint8_t baro_n;
+    uint16_t cal_n;      /* samples in the on-ground accelerometer-bias mean */
     bool initialised;
 } flight_altest_t;
 

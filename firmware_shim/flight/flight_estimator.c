@@ -8,12 +8,16 @@
  * integral term learns the gyro bias. The first frame sets the attitude outright from
  * the accelerometer and the magnetometer, so the filter starts converged.
  *
- * Two sets of gains: on the ground (disarmed) the accelerometer is a true gravity
- * reference, so strong gains (AHRS_*_GND) converge fast and learn the gyro bias; in
- * flight a multirotor's accelerometer mostly measures its own thrust axis (a tilted
- * vehicle accelerates sideways and feels no sideways force but drag), so it says
- * "level" whenever the vehicle is tilted, and the in-flight gains are weak: the gyro
- * carries the attitude through manoeuvres, the accelerometer only bounds the drift.
+ * On the ground and in flight the accelerometer means different things. Disarmed, the
+ * vehicle sits still: the accelerometer is a true gravity reference (a strong gain,
+ * AHRS_KP_GND) and the gyro reads its own bias, which a running mean learns (the gyro
+ * calibration every flight controller does at rest; not while the gyro says it is
+ * moving). In flight a multirotor's accelerometer mostly measures its own thrust axis:
+ * a tilted vehicle accelerates sideways and feels no sideways force but drag, so the
+ * accelerometer says "level" whenever it is tilted. So in flight the gyro carries the
+ * attitude and the accelerometer only bounds the drift, weakly (AHRS_KP) and only near
+ * level (within TILT_GATE), where that bias is small; the magnetometer, which no
+ * acceleration disturbs, keeps its gain.
  *
  * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
@@ -34,6 +38,7 @@
  * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is
  * clean enough to damp the altitude loop. */
 #include "flight.h"
+#include "flight_internal.h"
 #include "flight_math.h"
 
 #include <math.h>
@@ -43,6 +48,8 @@
 #define ACC_MAX2 ((1.5f * FLIGHT_G_MS2) * (1.5f * FLIGHT_G_MS2))
 #define GYRO_BIAS_MAX_RADS 0.2f
 #define SLOT_ACC 0u
+#define TILT_GATE_COS 0.99619f /* cos 5 deg */
+#define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
 
 enum { R00, R01, R02, R10, R11, R12, R20, R21, R22 };
@@ -92,6 +99,10 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     for (int i = 0; i < 3; i++)
         a->gyro_bias[i] = a->corr_rads[i] = a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
     a->acc_dt_s = a->mag_dt_s = 0.0f;
+    for (int i = 0; i < 3; i++)
+        a->acc_sum[i] = a->gyro_sum[i] = 0.0f;
+    a->sum_n = 0;
+    a->gcal_n = 0;
     a->slot = 0;
     a->initialised = true;
 }
@@ -146,17 +157,50 @@ static void learn_bias(flight_ahrs_t *a, const float e[3], float kidt)
                                         GYRO_BIAS_MAX_RADS);
 }
 
-/* Slot 0: the accelerometer's pull on roll and pitch, and the bias it reveals. */
-static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
-                             const flight_sensors_t *s)
+/* At rest the gyro reads its bias: a running mean of the slot averages, the plain mean
+ * at first (the best estimate of a constant), then exponential over AHRS_GCAL_S. */
+static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const float avg[3])
 {
-    float kp = on_ground ? p->ahrs_kp_gnd : p->ahrs_kp;
-    float ki = on_ground ? p->ahrs_ki_gnd : p->ahrs_ki;
-    float ea[3];
-    acc_error(s->acc_ms2, a->dcm, ea);
-    learn_bias(a, ea, ki * a->acc_dt_s);
     for (int i = 0; i < 3; i++)
+        if (flight_absf(avg[i] - a->gyro_bias[i]) > GCAL_STILL_RADS) {
+            a->gcal_n = 0; /* moving: start again once still */
+            return;
+        }
+    if (a->gcal_n < 0xffffu)
+        a->gcal_n++;
+    float alpha = 1.0f / (float)a->gcal_n;
+    float floor = a->acc_dt_s / p->ahrs_gcal_s;
+    if (alpha < floor)
+        alpha = floor;
+    for (int i = 0; i < 3; i++)
+        a->gyro_bias[i] += alpha * (avg[i] - a->gyro_bias[i]);
+}
+
+/* Slot 0: the accelerometer's pull on roll and pitch (from the mean over the frames
+ * since the last slot 0), and on the ground the gyro calibration. */
+static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground)
+{
+    float inv_n = a->sum_n ? 1.0f / (float)a->sum_n : 0.0f;
+    float mean[3], ea[3];
+    for (int i = 0; i < 3; i++)
+        mean[i] = a->acc_sum[i] * inv_n;
+    acc_error(mean, a->dcm, ea);
+    float kp = p->ahrs_kp_gnd;
+    if (on_ground) {
+        if (p->ahrs_gcal_s > 0.0f && a->sum_n) {
+            for (int i = 0; i < 3; i++)
+                mean[i] = a->gyro_sum[i] * inv_n;
+            gyro_calibrate(a, p, mean);
+        }
+    } else {
+        kp = a->dcm[R22] > TILT_GATE_COS ? p->ahrs_kp : 0.0f;
+        learn_bias(a, ea, p->ahrs_ki * a->acc_dt_s);
+    }
+    for (int i = 0; i < 3; i++) {
         a->acc_corr_rads[i] = kp * ea[i];
+        a->acc_sum[i] = a->gyro_sum[i] = 0.0f;
+    }
+    a->sum_n = 0;
     a->acc_dt_s = 0.0f;
     sum_corrections(a);
 }
@@ -167,7 +211,7 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
 static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
                              const flight_sensors_t *s)
 {
-    float ki = on_ground ? p->ahrs_ki_gnd : p->ahrs_ki;
+    float ki = on_ground ? 0.0f : p->ahrs_ki;
     const float *down = &a->dcm[R20];
     if (p->ahrs_mag_kp > 0.0f) {
         float ez = mag_heading_error(a, s->mag_ga, p->compass_dec), em[3];
@@ -192,9 +236,15 @@ static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_grou
 {
     a->acc_dt_s += dt;
     a->mag_dt_s += dt;
+    for (int i = 0; i < 3; i++)
+        a->acc_sum[i] += s->acc_ms2[i];
+    if (on_ground)
+        for (int i = 0; i < 3; i++)
+            a->gyro_sum[i] += s->gyro_rads[i];
+    a->sum_n++;
     uint8_t slot = a->slot++ & 3u;
     if (slot == SLOT_ACC)
-        ahrs_correct_acc(a, p, on_ground, s);
+        ahrs_correct_acc(a, p, on_ground);
     else if (slot == SLOT_MAG)
         ahrs_correct_mag(a, p, on_ground, s);
     /* q += q (x) (0, w) dt / 2, w the gyro plus the held corrections (less the bias) */
@@ -216,13 +266,31 @@ static float climb_accel(const float f[3], const float m[9])
     return -(m[R20] * f[0] + m[R21] * f[1] + m[R22] * f[2]) - FLIGHT_G_MS2;
 }
 
-static void altest_update(flight_altest_t *e, const flight_params_t *p,
-                          const flight_sensors_t *s, float acc_up, float dt)
+/* Disarmed the vehicle sits on the ground: it is not accelerating, so the vertical
+ * specific force is the accelerometer's bias, learned as a running mean (the plain mean
+ * first, then exponential over AHRS_GCAL_S); the altitude is the barometer smoothed
+ * over GROUND_ALT_TC_S and the climb rate zero. So the flight filter starts with the
+ * bias it would otherwise take many time constants to find. */
+#define GROUND_ALT_TC_S 0.5f
+
+static void altest_ground(flight_altest_t *e, const flight_params_t *p, float baro_m,
+                          float acc_up, float dt)
 {
-    if (!e->initialised) {
-        e->ref_m = s->baro_alt_m;
-        e->alt_m = e->climb_ms = e->acc_bias_ms2 = e->pending_dt_s = 0.0f;
-        e->initialised = true;
+    if (e->cal_n < 0xffffu)
+        e->cal_n++;
+    float alpha = 1.0f / (float)e->cal_n;
+    if (p->ahrs_gcal_s > 0.0f && alpha < dt / p->ahrs_gcal_s)
+        alpha = dt / p->ahrs_gcal_s;
+    e->acc_bias_ms2 += alpha * (-acc_up - e->acc_bias_ms2);
+    e->alt_m += flight_minf(dt * (1.0f / GROUND_ALT_TC_S), 1.0f) * (baro_m - e->alt_m);
+    e->climb_ms = 0.0f;
+}
+
+static void altest_update(flight_altest_t *e, const flight_params_t *p, bool on_ground,
+                          float baro_m, float acc_up, float dt)
+{
+    if (on_ground) {
+        altest_ground(e, p, baro_m, acc_up, dt);
         return;
     }
     if (p->inav_tc_z != e->tc_s) {
@@ -232,11 +300,20 @@ static void altest_update(flight_altest_t *e, const flight_params_t *p,
         e->k2 = e->k1 * e->k1 * (1.0f / 3.0f);
         e->k3 = e->k2 * e->k1 * (1.0f / 9.0f);
     }
-    float err = (s->baro_alt_m - e->ref_m) - e->alt_m;
+    float err = baro_m - e->alt_m;
     e->acc_bias_ms2 += e->k3 * err * dt;
     float a = acc_up + e->acc_bias_ms2;
     e->alt_m += (e->climb_ms + 0.5f * a * dt + e->k1 * err) * dt;
     e->climb_ms += (a + e->k2 * err) * dt;
+}
+
+/* Re-zero the reference here, and the barometer readings summed but not yet used. */
+void flight_altest_zero(flight_altest_t *e)
+{
+    e->ref_m += e->alt_m;
+    e->baro_sum_m -= e->alt_m * (float)e->baro_n;
+    e->alt_m = 0.0f;
+    e->climb_ms = 0.0f;
 }
 
 void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
@@ -258,14 +335,35 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
         est->rate_rads[i] = s->gyro_rads[i] - a->gyro_bias[i];
         est->down_body[i] = m[R20 + i];
     }
-    /* the altitude filter on the odd slots (the AHRS has just counted this frame) */
+    /* the altitude filter on the odd slots (the AHRS has just counted this frame), on
+     * the mean of the barometer readings since it last ran */
     flight_altest_t *e = &f->alt;
-    e->pending_dt_s += dt_s;
     est->alt_dt_s = 0.0f;
-    if (!e->initialised || ((a->slot & 1u) == 0u && e->pending_dt_s > 0.0f)) {
-        est->alt_dt_s = e->pending_dt_s;
-        altest_update(e, p, s, climb_accel(s->acc_ms2, m), e->pending_dt_s);
-        e->pending_dt_s = 0.0f;
+    if (!e->initialised) {
+        e->ref_m = s->baro_alt_m;
+        e->alt_m = e->climb_ms = e->acc_bias_ms2 = e->pending_dt_s = e->baro_sum_m = 0.0f;
+        e->acc_sum[0] = e->acc_sum[1] = e->acc_sum[2] = 0.0f;
+        e->baro_n = 0;
+        e->cal_n = 0;
+        e->initialised = true;
+    } else {
+        e->pending_dt_s += dt_s;
+        e->baro_sum_m += s->baro_alt_m - e->ref_m;
+        for (int i = 0; i < 3; i++)
+            e->acc_sum[i] += s->acc_ms2[i];
+        e->baro_n++;
+        if ((a->slot & 3u) == 0u && e->pending_dt_s > 0.0f) {
+            float k = e->baro_n == 4 ? 0.25f : 1.0f / (float)e->baro_n, acc[3];
+            for (int i = 0; i < 3; i++) {
+                acc[i] = k * e->acc_sum[i];
+                e->acc_sum[i] = 0.0f;
+            }
+            est->alt_dt_s = e->pending_dt_s;
+            altest_update(e, p, !f->sup.armed, k * e->baro_sum_m, climb_accel(acc, m),
+                          e->pending_dt_s);
+            e->pending_dt_s = e->baro_sum_m = 0.0f;
+            e->baro_n = 0;
+        }
     }
     est->alt_m = f->alt.alt_m;
     est->climb_ms = f->alt.climb_ms;

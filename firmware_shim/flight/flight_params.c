@@ -37,15 +37,15 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     /* attitude angle loops: angle error -> body rate demand */
     P("ATC_ANG_RLL_P", ang_p[0], 6.0f, 0.0f, 20.0f),
     P("ATC_ANG_PIT_P", ang_p[1], 6.0f, 0.0f, 20.0f),
-    P("ATC_ANG_YAW_P", ang_p[2], 3.0f, 0.0f, 20.0f),
+    P("ATC_ANG_YAW_P", ang_p[2], 4.0f, 0.0f, 20.0f),
     /* body-rate PIDs: rate error -> normalised torque command */
-    P("ATC_RAT_RLL_P", rate_p[0], 0.03f, 0.0f, 1.0f),
-    P("ATC_RAT_RLL_I", rate_i[0], 0.03f, 0.0f, 2.0f),
+    P("ATC_RAT_RLL_P", rate_p[0], 0.05f, 0.0f, 1.0f),
+    P("ATC_RAT_RLL_I", rate_i[0], 0.05f, 0.0f, 2.0f),
     P("ATC_RAT_RLL_D", rate_d[0], 0.001f, 0.0f, 0.1f),
-    P("ATC_RAT_PIT_P", rate_p[1], 0.03f, 0.0f, 1.0f),
-    P("ATC_RAT_PIT_I", rate_i[1], 0.03f, 0.0f, 2.0f),
+    P("ATC_RAT_PIT_P", rate_p[1], 0.05f, 0.0f, 1.0f),
+    P("ATC_RAT_PIT_I", rate_i[1], 0.05f, 0.0f, 2.0f),
     P("ATC_RAT_PIT_D", rate_d[1], 0.001f, 0.0f, 0.1f),
-    P("ATC_RAT_YAW_P", rate_p[2], 0.3f, 0.0f, 2.0f),
+    P("ATC_RAT_YAW_P", rate_p[2], 0.5f, 0.0f, 2.0f),
     P("ATC_RAT_YAW_I", rate_i[2], 0.1f, 0.0f, 2.0f),
     P("ATC_RAT_YAW_D", rate_d[2], 0.0f, 0.0f, 0.1f),
     P("ATC_RAT_IMAX", rate_imax, 0.1f, 0.0f, 0.5f),
@@ -59,8 +59,9 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("PSC_VELZ_D", velz_d, 0.0f, 0.0f, 1.0f),
     P("PSC_VELZ_IMAX", velz_imax, 0.2f, 0.0f, 0.5f),
     P("PSC_VELZ_MAX", velz_max, 1.5f, 0.1f, 5.0f),
-    /* outputs */
-    P("MOT_THST_HOVER", thst_hover, 0.5f, 0.05f, 0.9f),
+    /* outputs; the hover thrust is the x525's: (491 - 105) / (785 - 105) rad/s, its
+     * hover speed on its linear ESC curve (airframes/x525.json) */
+    P("MOT_THST_HOVER", thst_hover, 0.57f, 0.05f, 0.9f),
     P("MOT_PWM_MIN", pwm_min, 1100.0f, 1000.0f, 1500.0f),
     P("MOT_PWM_MAX", pwm_max, 1900.0f, 1500.0f, 2200.0f),
     P("MOT_PWM_CEIL", pwm_ceil, 1900.0f, 1000.0f, 2200.0f),
@@ -68,13 +69,15 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("FS_TIMEOUT_MS", fs_timeout_ms, 100.0f, 20.0f, 5000.0f),
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),
     /* estimator */
-    P("AHRS_KP", ahrs_kp, 0.2f, 0.0f, 20.0f),
-    P("AHRS_KI", ahrs_ki, 0.01f, 0.0f, 5.0f),
+    P("AHRS_KP", ahrs_kp, 0.05f, 0.0f, 20.0f),
+    P("AHRS_KI", ahrs_ki, 0.0f, 0.0f, 5.0f),
     P("AHRS_KP_GND", ahrs_kp_gnd, 2.0f, 0.0f, 20.0f),
-    P("AHRS_KI_GND", ahrs_ki_gnd, 1.0f, 0.0f, 5.0f),
-    P("AHRS_MAG_KP", ahrs_mag_kp, 2.0f, 0.0f, 10.0f),
-    P("COMPASS_DEC", compass_dec, 0.0f, -3.14159265f, 3.14159265f),
-    P("INAV_TC_Z", inav_tc_z, 2.0f, 0.2f, 20.0f),
+    P("AHRS_GCAL_S", ahrs_gcal_s, 10.0f, 0.0f, 600.0f),
+    P("AHRS_MAG_KP", ahrs_mag_kp, 1.0f, 0.0f, 10.0f),
+    /* the default home's (San Juan, PR; WMM-2025 as server/sensors.c has it): atan2 of
+     * the field's east and north components, -0.06474 and 0.26445 G */
+    P("COMPASS_DEC", compass_dec, -0.2409f, -3.14159265f, 3.14159265f),
+    P("INAV_TC_Z", inav_tc_z, 1.0f, 0.2f, 20.0f),
 };
 
 #define PARAM_COUNT ((int)(sizeof param_table / sizeof param_table[0]))

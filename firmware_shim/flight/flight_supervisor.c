@@ -125,9 +125,8 @@ flight_result_t flight_arm(flight_t *f, uint32_t now_us)
     if (!stream_healthy(s, &f->params, now_us))
         return FLIGHT_ERR_NO_SENSORS;
     reset_control(f);
-    /* the ground is where we arm: re-zero the altitude reference */
-    f->alt.ref_m += f->alt.alt_m;
-    f->alt.alt_m = 0.0f;
+    /* the ground is where we arm */
+    flight_altest_zero(&f->alt);
     f->est.alt_m = 0.0f;
     s->armed = true;
     s->failsafe = false;

@@ -60,9 +60,11 @@ static void truth_init(truth_t *t, double roll, double pitch, double yaw)
 {
     memset(t, 0, sizeof *t);
     q_euler(roll, pitch, yaw, t->q);
-    /* San Juan-like field: 0.27 G horizontal pointing north, 0.2 G down */
-    t->mag_ned[0] = 0.27;
-    t->mag_ned[2] = 0.20;
+    /* the default home's field (San Juan, PR), whose declination COMPASS_DEC defaults
+     * to */
+    t->mag_ned[0] = 0.26445;
+    t->mag_ned[1] = -0.06474;
+    t->mag_ned[2] = 0.23821;
     t->alt_m = 12.0; /* baro datum need not be zero */
     t->t_us = 1000000;
 }
@@ -293,24 +295,38 @@ static void test_estimator(void)
         CHECK_NEAR(est_err_deg(&o, &t, a), 0, 0.2, "attitude with gyro bias (deg)");
     CHECK_NEAR(o.est_rate_rads[2], 0, 0.002, "bias removed from the rate out");
 
-    /* altitude: datum removed, then a climb at 1 m/s tracked with its rate */
+    /* altitude: datum removed; armed (the flight filter), a climb at 1 m/s tracked with
+     * its rate */
     flight_init(&f);
     truth_init(&t, 0, 0, 0);
     run(&f, &t, still, 250, &o);
     CHECK_NEAR(o.est_alt_m, 0, 1e-4, "starts at the ground reference");
+    CHECK(flight_arm(&f, (uint32_t)t.t_us) == FLIGHT_OK, "armed for the climb");
+    double alt0 = t.alt_m;
     t.climb_acc_ms2 = 1.0;
     run(&f, &t, still, 250, &o);
     t.climb_acc_ms2 = 0.0;
     run(&f, &t, still, 250 * 3, &o);
     CHECK_NEAR(o.est_climb_ms, 1.0, 0.02, "climb rate (m/s)");
-    CHECK_NEAR(o.est_alt_m, t.alt_m - 12.0, 0.02, "altitude while climbing (m)");
-    /* a biased accelerometer: the filter learns it from the barometer */
+    CHECK_NEAR(o.est_alt_m, t.alt_m - alt0, 0.02, "altitude while climbing (m)");
+    /* a biased accelerometer: on the ground the bias is learned outright... */
     flight_init(&f);
     truth_init(&t, 0, 0, 0);
-    for (int i = 0; i < 250 * 60; i++) {
+    for (int i = 0; i < 250 * 5; i++) {
         truth_step(&t, still, DT_US * 1e-6, &s);
         s.acc_ms2[2] += 0.3f;
         flight_step(&f, &s, &hold_level, &o);
+        flight_tick(&f, (uint32_t)t.t_us, &o);
+    }
+    CHECK_NEAR(f.alt.acc_bias_ms2, 0.3, 0.005, "accelerometer bias learned on the ground");
+    CHECK_NEAR(o.est_climb_ms, 0, 1e-6, "no climb on the ground");
+    /* ...and in flight the barometer takes over: a bias that appears after arming */
+    CHECK(flight_arm(&f, (uint32_t)t.t_us) == FLIGHT_OK, "armed");
+    for (int i = 0; i < 250 * 30; i++) {
+        truth_step(&t, still, DT_US * 1e-6, &s);
+        s.acc_ms2[2] += 0.5f;
+        flight_step(&f, &s, &hold_level, &o);
+        flight_tick(&f, (uint32_t)t.t_us, &o);
     }
     CHECK_NEAR(o.est_alt_m, 0, 0.01, "accelerometer bias does not drift altitude");
     CHECK_NEAR(o.est_climb_ms, 0, 0.01, "nor the climb rate");
