@@ -45,12 +45,12 @@ CREATE INDEX experiments_by_created  ON experiments (created_at);
 
 -- One row per step. sample_key = experiment_id * 2^32 + seq keeps a run's rows
 -- contiguous and in order in the table's own b-tree, with no second index to update
--- (inserts are the hot path). experiment_id and seq are derived from it; a fast
--- per-run query uses the key range (see db/queries.sql).
+-- (inserts are the hot path: no index, no generated column). experiment_id is stored
+-- for plain queries; a fast per-run query uses the key range, and the view
+-- samples_seq adds seq (see db/queries.sql).
 CREATE TABLE samples (
     sample_key    INTEGER PRIMARY KEY,
-    experiment_id INTEGER GENERATED ALWAYS AS (sample_key >> 32) VIRTUAL,
-    seq           INTEGER GENERATED ALWAYS AS (sample_key & 4294967295) VIRTUAL,
+    experiment_id INTEGER NOT NULL,
     -- truth from the plant
     t_s REAL,
     x_m REAL,
@@ -103,6 +103,9 @@ CREATE TABLE samples (
     held REAL,
     wall_s REAL
 );
+
+CREATE VIEW samples_seq AS
+    SELECT sample_key & 4294967295 AS seq, * FROM samples;
 
 -- The writer's summary: for each block of (up to) 64 consecutive rows starting at
 -- seq_first, per column, the minimum and maximum (non-NULL values; little-endian

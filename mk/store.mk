@@ -10,3 +10,12 @@ $(STORE_SCHEMA_INC): db/schema.sql
 	mv $@.tmp $@
 
 $(BUILD)/host/server/store_schema.o: $(STORE_SCHEMA_INC)
+
+# The store's benchmark (make bench): insert rate and the 900k-row downsample query.
+STORE_BENCH := $(BUILD)/bench/bench_store
+$(STORE_BENCH): tests/bench/bench_store.c server/store.h $(HOST_LIB)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $< $(HOST_LIB) $(HOST_LIBS) -o $@
+
+BENCH_DEPS += $(STORE_BENCH)
+BENCH_CMDS += $(STORE_BENCH)

@@ -152,7 +152,9 @@ int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
                   size_t errlen)
 {
     sqlite3 *db = NULL;
-    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    /* NOMUTEX: each of these connections is used by one thread only, and SQLite's
+     * per-call mutex is a measurable share of a 46-value insert. */
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX, NULL);
     if (rc != SQLITE_OK) {
         rc = store_sqlite_fail(db, rc, path, err, errlen);
         sqlite3_close(db);
@@ -247,7 +249,8 @@ static int bring_schema_up_to_date(sqlite3 *db, char *err, size_t errlen)
     return store_exec(db, "COMMIT", err, errlen);
 }
 
-/* The samples table must list sample_key and then sample.h's columns in order. */
+/* The samples table must list sample_key, experiment_id, then sample.h's columns in
+ * order. */
 static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
 {
     sqlite3_stmt *s = NULL;
@@ -255,16 +258,17 @@ static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
                                     "ORDER BY cid", -1, &s, NULL);
     if (rc != SQLITE_OK)
         return store_sqlite_fail(db, rc, "samples columns", err, errlen);
-    int i = -1;
+    int i = -2;
     rc = STORE_OK;
     while (sqlite3_step(s) == SQLITE_ROW) {
         const char *name = (const char *)sqlite3_column_text(s, 0);
-        const char *want = i < 0 ? "sample_key"
+        const char *want = i == -2 ? "sample_key"
+                           : i == -1 ? "experiment_id"
                            : i < SAMPLE_NCOLS ? sample_column_names[i] : "(none)";
         if (strcmp(name, want) != 0) {
             rc = store_fail(err, errlen, STORE_ERR,
                             "samples column %d is %s, sample.h says %s: the schema needs "
-                            "a migration", i + 1, name, want);
+                            "a migration", i + 3, name, want);
             break;
         }
         i++;

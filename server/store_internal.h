@@ -47,7 +47,8 @@ int store_fail(char *err, size_t errlen, int code, const char *fmt, ...)
 /* Maps a SQLite result to a store code with "what: sqlite message" as the reason. */
 int store_sqlite_fail(sqlite3 *db, int rc, const char *what, char *err, size_t errlen);
 
-/* Opens one more connection to the store's file with the store's settings. */
+/* Opens one more connection to the store's file with the store's settings, for use
+ * by one thread at a time (a writer, a cursor). */
 int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
                   size_t errlen);
 /* A cached prepared statement (reset, bindings cleared); the caller holds st->lock.

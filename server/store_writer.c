@@ -252,10 +252,13 @@ static void *writer_main(void *arg)
 static int prepare_all(store_writer_t *w, char *err, size_t errlen)
 {
     char sql[4096];
-    size_t n = (size_t)snprintf(sql, sizeof sql, "INSERT INTO samples (sample_key");
+    size_t n = (size_t)snprintf(sql, sizeof sql,
+                                "INSERT INTO samples (sample_key, experiment_id");
     for (int c = 0; c < SAMPLE_NCOLS; c++)
         n += (size_t)snprintf(sql + n, sizeof sql - n, ", %s", sample_column_names[c]);
-    n += (size_t)snprintf(sql + n, sizeof sql - n, ") VALUES (?");
+    /* The run's id is ours (an integer), so it goes in the text: one bind less a row. */
+    n += (size_t)snprintf(sql + n, sizeof sql - n, ") VALUES (?, %lld",
+                          (long long)w->exp_id);
     for (int c = 0; c < SAMPLE_NCOLS; c++)
         n += (size_t)snprintf(sql + n, sizeof sql - n, ", ?");
     snprintf(sql + n, sizeof sql - n, ")");

@@ -58,12 +58,14 @@ static void test_file_matches_sample_h(void)
     sqlite3_stmt *s;
     sqlite3_prepare_v2(db, "SELECT name, type FROM pragma_table_info('samples') ORDER BY cid",
                        -1, &s, NULL);
-    int i = -1, mismatches = 0;
+    int i = -2, mismatches = 0;
     while (sqlite3_step(s) == SQLITE_ROW) {
         const char *name = (const char *)sqlite3_column_text(s, 0);
         const char *type = (const char *)sqlite3_column_text(s, 1);
-        if (i < 0) {
+        if (i == -2) {
             CHECK(strcmp(name, "sample_key") == 0, "first column sample_key, got %s", name);
+        } else if (i == -1) {
+            CHECK(strcmp(name, "experiment_id") == 0, "then experiment_id, got %s", name);
         } else if (i >= SAMPLE_NCOLS || strcmp(name, sample_column_names[i]) != 0 ||
                    strcmp(type, "REAL") != 0) {
             mismatches++;
