@@ -99,8 +99,10 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
                             int64_t *id_out, char *err, size_t errlen);
 
 /* Moves an experiment to a status. running stamps started_at and takes ownership
- * (this process); done/aborted/failed/interrupted stamp finished_at. reason (may be
- * NULL) is stored on the row and as a "status" event. */
+ * (this process), and only a queued run can start: STORE_BUSY otherwise (e.g. it was
+ * cancelled meanwhile), so a runner can claim a run safely. done/aborted/failed/
+ * interrupted stamp finished_at. reason (may be NULL) is stored on the row and as a
+ * "status" event. */
 int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,

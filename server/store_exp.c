@@ -190,7 +190,7 @@ int store_event_add(store_t *st, int64_t id, double t_s, const char *kind,
 
 static const char SQL_SET_RUNNING[] =
     "UPDATE experiments SET status = 'running', reason = ?2, started_at = ?3, "
-    "owner_pid = ?4, owner_start = ?5, owner_boot = ?6 WHERE id = ?1";
+    "owner_pid = ?4, owner_start = ?5, owner_boot = ?6 WHERE id = ?1 AND status = 'queued'";
 static const char SQL_SET_QUEUED[] =
     "UPDATE experiments SET status = 'queued', reason = ?2 WHERE id = ?1";
 static const char SQL_SET_FINAL[] =
@@ -229,6 +229,11 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
     if (!rc)
         rc = update_one(st, sql, id, bind_status, &arg, "set status", err, errlen);
+    store_status_t cur;
+    if (rc == STORE_NOT_FOUND && status == STORE_RUNNING &&
+        store_lookup_status(st, id, &cur, err, errlen) == STORE_OK)
+        rc = store_fail(err, errlen, STORE_BUSY, "experiment %lld is %s, not queued: it "
+                        "cannot start", (long long)id, store_status_name(cur));
     if (!rc)
         rc = event_add_locked(st, id, NAN, "status", msg, err, errlen);
     if (!rc)

@@ -105,6 +105,8 @@ static void test_experiment_round_trip(store_t *st)
           "event");
     CHECK(store_experiment_set_status(st, id, STORE_ABORTED, "link lost", err, sizeof err) == 0,
           "aborted");
+    CHECK(store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err) ==
+              STORE_BUSY && strstr(err, "aborted"), "an aborted run cannot start: %s", err);
     CHECK(store_experiment_get(st, id, &o, err, sizeof err) == 0, "get again");
     CHECK(strcmp(json_string_value(json_object_get(o, "status")), "aborted") == 0, "aborted");
     CHECK(strcmp(json_string_value(json_object_get(o, "reason")), "link lost") == 0, "reason");
