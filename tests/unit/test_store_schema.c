@@ -113,6 +113,74 @@ static void test_new_store_settings(const char *dir)
     CHECK(strchr(err, '\n') == NULL, "one line");
 }
 
+
+/* Every example query in db/queries.sql runs on a real store and finds run 1. */
+static void test_example_queries(const char *dir)
+{
+    char path[128], err[256];
+    snprintf(path, sizeof path, "%s/queries.db", dir);
+    store_t *st = NULL;
+    if (store_open(&st, path, err, sizeof err))
+        return;
+    store_experiment_spec_t spec = {.scenario = "step-roll", .board = "none",
+                                    .mode = "realtime", .rate_hz = 250, .duration_s = 2};
+    int64_t id = 0;
+    store_experiment_create(st, &spec, &id, err, sizeof err);
+    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
+    store_writer_t *w;
+    store_writer_start(st, id, 0, &w, err, sizeof err);
+    sample_t smp;
+    for (int i = 0; i < 500; i++) {
+        sample_clear(&smp);
+        smp.t_s = i * 0.004;
+        smp.roll_rad = smp.est_roll_rad = smp.pitch_rad = smp.est_pitch_rad = 0.01 * i;
+        smp.latency_ms = 10 + i % 7;
+        store_writer_push_wait(w, &smp);
+    }
+    store_writer_finish(w, NULL, err, sizeof err);
+    json_t *m = json_pack("{s:f,s:f,s:f}", "rise_time_s", 0.2, "overshoot_pct", 8.0,
+                          "settling_time_s", 0.9);
+    store_experiment_set_metrics(st, id, m, err, sizeof err);
+    json_decref(m);
+    store_experiment_set_status(st, id, STORE_DONE, NULL, err, sizeof err);
+    int64_t id2 = 0; /* and one that did not finish */
+    store_experiment_create(st, &spec, &id2, err, sizeof err);
+    store_experiment_set_status(st, id2, STORE_FAILED, "no heartbeat", err, sizeof err);
+    store_close(st);
+    CHECK(id == 1, "the example run is run 1");
+
+    char *text = read_file("db/queries.sql");
+    CHECK(text != NULL, "db/queries.sql readable");
+    if (!text)
+        return;
+    sqlite3 *db;
+    sqlite3_open(path, &db);
+    const char *sql = text;
+    int n_queries = 0;
+    while (sql && *sql) {
+        sqlite3_stmt *s = NULL;
+        const char *tail = NULL;
+        int rc = sqlite3_prepare_v2(db, sql, -1, &s, &tail);
+        if (rc != SQLITE_OK) {
+            CHECK(0, "query %d: %s", n_queries + 1, sqlite3_errmsg(db));
+            break;
+        }
+        if (!s) /* only comments or blanks left */
+            break;
+        int rows = 0, sr;
+        while ((sr = sqlite3_step(s)) == SQLITE_ROW)
+            rows++;
+        n_queries++;
+        CHECK(sr == SQLITE_DONE, "query %d runs: %s", n_queries, sqlite3_errmsg(db));
+        CHECK(rows > 0, "query %d finds the example run", n_queries);
+        sqlite3_finalize(s);
+        sql = tail;
+    }
+    CHECK(n_queries >= 10, "%d example queries", n_queries);
+    sqlite3_close(db);
+    free(text);
+}
+
 int main(void)
 {
     char dir[64] = "/tmp/hilbench-schema-XXXXXX";
@@ -120,6 +188,7 @@ int main(void)
         return 1;
     test_file_matches_sample_h();
     test_new_store_settings(dir);
+    test_example_queries(dir);
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     if (system(cmd) != 0)
