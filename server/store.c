@@ -135,8 +135,9 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
 static int apply_settings(sqlite3 *db, int64_t max_pages, char *err, size_t errlen)
 {
     sqlite3_busy_timeout(db, STORE_BUSY_TIMEOUT_MS);
-    int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF;",
-                        err, errlen);
+    /* journal_size_limit: a WAL that grew during a fast run is cut back to 64 MiB. */
+    int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF; "
+                            "PRAGMA journal_size_limit = 67108864;", err, errlen);
     if (rc == STORE_OK && max_pages > 0) {
         char sql[64];
         snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld", (long long)max_pages);

@@ -9,6 +9,12 @@
  * run's row count and progress, and the min/max summary of every completed block of
  * STORE_BLOCK_ROWS rows, so a reader always sees rows, count and summary agree.
  *
+ * Checkpoints (copying the WAL into the database file, with an fsync) would stall
+ * the inserts if the committing thread ran them, so the writer's connection does not
+ * auto-checkpoint; a second thread with its own connection runs a PASSIVE checkpoint
+ * every STORE_CKPT_MS while the run lasts. A fast run (sim) can outpace it, and then
+ * the WAL grows for the length of the run; journal_size_limit trims it afterwards.
+ *
  * SQLITE_FULL or an I/O error rolls the batch back and stops the writer; earlier
  * batches stay committed and pushes report the error, so the run can end `aborted`
  * ("disk full"). The rolled-back WAL frames are reused by the next small write (the
@@ -24,6 +30,7 @@
 #define STORE_BATCH_ROWS 1000
 #define STORE_BATCH_MS 100
 #define STORE_DEFAULT_RING 32768
+#define STORE_CKPT_MS 100
 
 typedef struct block_acc {
     int64_t seq_first;
@@ -38,6 +45,10 @@ struct store_writer {
     sqlite3 *db;
     sqlite3_stmt *ins, *blk, *upd;
     pthread_t thread;
+    sqlite3 *ckpt_db;
+    pthread_t ckpt_thread;
+    bool ckpt_running;
+    atomic_bool ckpt_stop;
 
     sample_t *ring;
     size_t mask;
@@ -247,6 +258,44 @@ static void *writer_main(void *arg)
     return NULL;
 }
 
+/* The checkpointer: errors are ignored (a busy database, a full disk): the writer
+ * reports its own failures, and an unfinished checkpoint only leaves the WAL longer. */
+static void *checkpoint_main(void *arg)
+{
+    store_writer_t *w = arg;
+    int slept_ms = 0;
+    while (!atomic_load_explicit(&w->ckpt_stop, memory_order_acquire)) {
+        struct timespec nap = {0, 5 * 1000000};
+        nanosleep(&nap, NULL);
+        slept_ms += 5;
+        if (slept_ms < STORE_CKPT_MS)
+            continue;
+        slept_ms = 0;
+        sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+    }
+    return NULL;
+}
+
+static void checkpointer_start(store_writer_t *w, const store_t *st)
+{
+    char ignored[128];
+    if (store_connect(store_path(st), st->max_pages, &w->ckpt_db, ignored, sizeof ignored))
+        return; /* without it, the store's other connections checkpoint as usual */
+    sqlite3_exec(w->db, "PRAGMA wal_autocheckpoint = 0", NULL, NULL, NULL);
+    w->ckpt_running = pthread_create(&w->ckpt_thread, NULL, checkpoint_main, w) == 0;
+    if (!w->ckpt_running)
+        sqlite3_exec(w->db, "PRAGMA wal_autocheckpoint = 1000", NULL, NULL, NULL);
+}
+
+static void checkpointer_stop(store_writer_t *w)
+{
+    if (w->ckpt_running) {
+        atomic_store_explicit(&w->ckpt_stop, true, memory_order_release);
+        pthread_join(w->ckpt_thread, NULL);
+        w->ckpt_running = false;
+    }
+}
+
 /* ---- the public calls --------------------------------------------------------- */
 
 static int prepare_all(store_writer_t *w, char *err, size_t errlen)
@@ -284,6 +333,7 @@ static void writer_free(store_writer_t *w)
     sqlite3_finalize(w->blk);
     sqlite3_finalize(w->upd);
     sqlite3_close(w->db);
+    sqlite3_close(w->ckpt_db);
     free(w->ring);
     free(w);
 }
@@ -334,10 +384,12 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     if (!rc) {
         atomic_init(&w->committed, w->seq);
         block_reset(&w->blk_acc, (int64_t)w->seq);
+        checkpointer_start(w, st);
         if (pthread_create(&w->thread, NULL, writer_main, w) != 0)
             rc = store_fail(err, errlen, STORE_ERR, "cannot start the writer thread");
     }
     if (rc) {
+        checkpointer_stop(w);
         writer_free(w);
         return rc;
     }
@@ -408,6 +460,7 @@ int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *er
         return STORE_OK;
     atomic_store_explicit(&w->stop, true, memory_order_release);
     pthread_join(w->thread, NULL);
+    checkpointer_stop(w);
     if (stats) {
         stats->pushed = w->pushed;
         stats->dropped = w->dropped;

@@ -25,6 +25,13 @@ static double now_s(void)
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -131,13 +138,20 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    double rates[3];
-    for (int r = 0; r < 3; r++)
+    double rates[3], cpu[3];
+    for (int r = 0; r < 3; r++) {
+        double c0 = cpu_s();
         rates[r] = insert_run(st, n_insert, NULL);
+        cpu[r] = (double)n_insert / (cpu_s() - c0);
+    }
+    double med = median(rates, 3), med_cpu = median(cpu, 3);
+    double loadavg[1] = {0};
+    getloadavg(loadavg, 1);
     printf("store insert: %.0f rows/s median of 3 (%lld full rows each; %d REAL columns "
-           "+ key, %zu bytes of values per row; min %.0f, max %.0f)\n",
-           median(rates, 3), (long long)n_insert, SAMPLE_NCOLS, sizeof(sample_t), rates[0],
-           rates[2]);
+           "+ key + experiment_id, %zu bytes of values per row; best %.0f; %.0f rows per "
+           "CPU-second of the process; load average %.2f)\n",
+           med, (long long)n_insert, SAMPLE_NCOLS, sizeof(sample_t), rates[2], med_cpu,
+           loadavg[0]);
 
     int64_t id = 0;
     double rate = insert_run(st, 900000, &id);
