@@ -323,7 +323,9 @@ static int prepare_all(store_writer_t *w, char *err, size_t errlen)
         (rc = sqlite3_prepare_v2(w->db, blk, -1, &w->blk, NULL)) != SQLITE_OK ||
         (rc = sqlite3_prepare_v2(w->db, upd, -1, &w->upd, NULL)) != SQLITE_OK)
         return store_sqlite_fail(w->db, rc, "prepare writer", err, errlen);
-    sqlite3_exec(w->db, "PRAGMA cache_size = -32768", NULL, NULL, NULL);
+    /* Appends touch only the right edge of the b-tree: a small cache is enough, and
+     * a large one costs page faults on fresh memory for every new page. */
+    sqlite3_exec(w->db, "PRAGMA cache_size = -2048", NULL, NULL, NULL);
     return STORE_OK;
 }
 
