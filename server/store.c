@@ -170,6 +170,33 @@ int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
     return STORE_OK;
 }
 
+int store_reader_get(store_t *st, sqlite3 **out, char *err, size_t errlen)
+{
+    pthread_mutex_lock(&st->pool_lock);
+    sqlite3 *db = st->n_idle ? st->idle[--st->n_idle] : NULL;
+    pthread_mutex_unlock(&st->pool_lock);
+    if (db) {
+        *out = db;
+        return STORE_OK;
+    }
+    return store_connect(st->path, 0, out, err, errlen);
+}
+
+void store_reader_put(store_t *st, sqlite3 *db)
+{
+    if (!db)
+        return;
+    if (!sqlite3_get_autocommit(db))
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    pthread_mutex_lock(&st->pool_lock);
+    if (st->n_idle < STORE_POOL) {
+        st->idle[st->n_idle++] = db;
+        db = NULL;
+    }
+    pthread_mutex_unlock(&st->pool_lock);
+    sqlite3_close(db);
+}
+
 static int read_int(sqlite3 *db, const char *sql, int64_t *out, char *err, size_t errlen)
 {
     sqlite3_stmt *s = NULL;
@@ -331,6 +358,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
         return store_fail(err, errlen, STORE_ERR, "out of memory");
     }
     pthread_mutex_init(&st->lock, NULL);
+    pthread_mutex_init(&st->pool_lock, NULL);
     const char *env_pages = getenv("HILBENCH_STORE_MAX_PAGES");
     if (env_pages && *env_pages)
         st->max_pages = strtoll(env_pages, NULL, 10);
@@ -354,8 +382,11 @@ void store_close(store_t *st)
         return;
     for (int i = 0; i < STORE_STMT_CACHE; i++)
         sqlite3_finalize(st->cache[i].stmt);
+    for (int i = 0; i < st->n_idle; i++)
+        sqlite3_close(st->idle[i]);
     sqlite3_close(st->db);
     pthread_mutex_destroy(&st->lock);
+    pthread_mutex_destroy(&st->pool_lock);
     free(st->path);
     free(st);
 }

@@ -15,7 +15,8 @@
  *   never blocks the stepping loop. A full disk or I/O error stops the writer with its
  *   reason; rows already committed stay.
  * - A store_t may be shared by threads (calls are serialised by a mutex inside);
- *   sample cursors and writers use their own connections.
+ *   writers, sample cursors and store_samples_columns use connections of their own,
+ *   so a long read or a run's inserts never hold up the other calls.
  * - Every function returns STORE_OK (0) or a negative STORE_E* code with a one-line
  *   reason in err (err may be NULL when errlen is 0). */
 #ifndef HILBENCH_STORE_H

@@ -130,16 +130,25 @@ static double le_double(const unsigned char *blob, int len, int col)
     return d;
 }
 
+static sqlite3_stmt *prepare(sqlite3 *db, const char *sql, char *err, size_t errlen)
+{
+    sqlite3_stmt *s = NULL;
+    int rc = sqlite3_prepare_v2(db, sql, -1, &s, NULL);
+    if (rc != SQLITE_OK)
+        store_sqlite_fail(db, rc, "prepare", err, errlen);
+    return s;
+}
+
 static const char SQL_BLOCKS[] =
     "SELECT seq_first, n_rows, t_first, t_last, min_values, max_values, min_first "
     "FROM sample_blocks WHERE experiment_id = ?1 ORDER BY seq_first";
 
 /* Adds the blocks that cover rows 0.. contiguously; returns the first row not covered. */
-static int add_blocks(store_t *st, int64_t id, buckets_t *b, int64_t n_rows,
+static int add_blocks(sqlite3 *db, int64_t id, buckets_t *b, int64_t n_rows,
                       int64_t *covered, char *err, size_t errlen)
 {
     *covered = 0;
-    sqlite3_stmt *s = store_stmt(st, SQL_BLOCKS, err, errlen);
+    sqlite3_stmt *s = prepare(db, SQL_BLOCKS, err, errlen);
     if (!s)
         return STORE_ERR;
     sqlite3_bind_int64(s, 1, id);
@@ -167,14 +176,15 @@ static int add_blocks(store_t *st, int64_t id, buckets_t *b, int64_t n_rows,
         bucket_add(b, seq, n, t0, t1, mins, maxs, first);
         *covered = seq + n;
     }
-    sqlite3_reset(s);
-    return rc == SQLITE_ROW || rc == SQLITE_DONE
-               ? STORE_OK
-               : store_sqlite_fail(st->db, rc, "read sample blocks", err, errlen);
+    int out = rc == SQLITE_ROW || rc == SQLITE_DONE
+                  ? STORE_OK
+                  : store_sqlite_fail(db, rc, "read sample blocks", err, errlen);
+    sqlite3_finalize(s);
+    return out;
 }
 
 /* SELECT sample_key, t_s, <fields> over rows [from, ...) of the run. */
-static int prepare_rows(store_t *st, const buckets_t *b, int64_t id, int64_t from,
+static int prepare_rows(sqlite3 *db, const buckets_t *b, int64_t id, int64_t from,
                         sqlite3_stmt **out, char *err, size_t errlen)
 {
     char sql[4096];
@@ -183,9 +193,9 @@ static int prepare_rows(store_t *st, const buckets_t *b, int64_t id, int64_t fro
         n += (size_t)snprintf(sql + n, sizeof sql - n, ", %s", sample_column_names[b->col[f]]);
     snprintf(sql + n, sizeof sql - n,
              " FROM samples WHERE sample_key BETWEEN ?1 AND ?2 ORDER BY sample_key");
-    int rc = sqlite3_prepare_v2(st->db, sql, -1, out, NULL);
+    int rc = sqlite3_prepare_v2(db, sql, -1, out, NULL);
     if (rc != SQLITE_OK)
-        return store_sqlite_fail(st->db, rc, "read samples", err, errlen);
+        return store_sqlite_fail(db, rc, "read samples", err, errlen);
     sqlite3_bind_int64(*out, 1, STORE_KEY(id, from));
     sqlite3_bind_int64(*out, 2, STORE_KEY_LAST(id));
     return STORE_OK;
@@ -196,11 +206,11 @@ static double column_or_nan(sqlite3_stmt *s, int i)
     return sqlite3_column_type(s, i) == SQLITE_NULL ? NAN : sqlite3_column_double(s, i);
 }
 
-static int add_rows(store_t *st, int64_t id, buckets_t *b, int64_t from, char *err,
+static int add_rows(sqlite3 *db, int64_t id, buckets_t *b, int64_t from, char *err,
                     size_t errlen)
 {
     sqlite3_stmt *s = NULL;
-    int rc = prepare_rows(st, b, id, from, &s, err, errlen);
+    int rc = prepare_rows(db, b, id, from, &s, err, errlen);
     if (rc)
         return rc;
     double v[SAMPLE_NCOLS];
@@ -214,7 +224,7 @@ static int add_rows(store_t *st, int64_t id, buckets_t *b, int64_t from, char *e
     }
     sqlite3_finalize(s);
     return sr == SQLITE_DONE ? STORE_OK
-                             : store_sqlite_fail(st->db, sr, "read samples", err, errlen);
+                             : store_sqlite_fail(db, sr, "read samples", err, errlen);
 }
 
 static json_t *num(double x)
@@ -223,11 +233,11 @@ static json_t *num(double x)
 }
 
 /* Every row as it is (no downsampling). */
-static int all_rows(store_t *st, int64_t id, const buckets_t *b, json_t **arrays,
+static int all_rows(sqlite3 *db, int64_t id, const buckets_t *b, json_t **arrays,
                     int64_t *points, char *err, size_t errlen)
 {
     sqlite3_stmt *s = NULL;
-    int rc = prepare_rows(st, b, id, 0, &s, err, errlen);
+    int rc = prepare_rows(db, b, id, 0, &s, err, errlen);
     if (rc)
         return rc;
     int sr;
@@ -239,7 +249,7 @@ static int all_rows(store_t *st, int64_t id, const buckets_t *b, json_t **arrays
     }
     sqlite3_finalize(s);
     return sr == SQLITE_DONE ? STORE_OK
-                             : store_sqlite_fail(st->db, sr, "read samples", err, errlen);
+                             : store_sqlite_fail(db, sr, "read samples", err, errlen);
 }
 
 static void emit_buckets(const buckets_t *b, json_t **arrays, int64_t *points)
@@ -267,9 +277,9 @@ static void emit_buckets(const buckets_t *b, json_t **arrays, int64_t *points)
 
 static const char SQL_NROWS[] = "SELECT n_samples FROM experiments WHERE id = ?1";
 
-static int run_rows(store_t *st, int64_t id, int64_t *n, char *err, size_t errlen)
+static int run_rows(sqlite3 *db, int64_t id, int64_t *n, char *err, size_t errlen)
 {
-    sqlite3_stmt *s = store_stmt(st, SQL_NROWS, err, errlen);
+    sqlite3_stmt *s = prepare(db, SQL_NROWS, err, errlen);
     if (!s)
         return STORE_ERR;
     sqlite3_bind_int64(s, 1, id);
@@ -280,13 +290,13 @@ static int run_rows(store_t *st, int64_t id, int64_t *n, char *err, size_t errle
     } else if (rc == SQLITE_DONE) {
         rc = store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld", (long long)id);
     } else {
-        rc = store_sqlite_fail(st->db, rc, "read experiment", err, errlen);
+        rc = store_sqlite_fail(db, rc, "read experiment", err, errlen);
     }
-    sqlite3_reset(s);
+    sqlite3_finalize(s);
     return rc;
 }
 
-static int downsample(store_t *st, int64_t id, buckets_t *b, int64_t n_rows,
+static int downsample(sqlite3 *db, int64_t id, buckets_t *b, int64_t n_rows,
                       int64_t max_points, json_t **arrays, int64_t *points, char *err,
                       size_t errlen)
 {
@@ -299,9 +309,9 @@ static int downsample(store_t *st, int64_t id, buckets_t *b, int64_t n_rows,
         return store_fail(err, errlen, STORE_ERR, "out of memory for %lld buckets",
                           (long long)nb);
     int64_t covered = 0;
-    int rc = use_blocks ? add_blocks(st, id, b, n_rows, &covered, err, errlen) : STORE_OK;
+    int rc = use_blocks ? add_blocks(db, id, b, n_rows, &covered, err, errlen) : STORE_OK;
     if (!rc)
-        rc = add_rows(st, id, b, covered, err, errlen);
+        rc = add_rows(db, id, b, covered, err, errlen);
     if (!rc)
         emit_buckets(b, arrays, points);
     return rc;
@@ -324,18 +334,23 @@ int store_samples_columns(store_t *st, int64_t id, const char *fields,
         arrays[f] = json_array();
     int64_t n_rows = 0, points = 0;
     bool downsampled = false;
-    pthread_mutex_lock(&st->lock);
-    rc = store_exec(st->db, "BEGIN", err, errlen);
+    /* A connection of its own: a long read (every row of a long run) must not hold
+     * the store's lock; the read transaction makes count, blocks and rows agree. */
+    sqlite3 *db = NULL;
+    rc = store_reader_get(st, &db, err, errlen);
     if (!rc)
-        rc = run_rows(st, id, &n_rows, err, errlen);
+        rc = store_exec(db, "BEGIN", err, errlen);
+    if (!rc)
+        rc = run_rows(db, id, &n_rows, err, errlen);
     if (!rc) {
         downsampled = max_points > 0 && n_rows > max_points;
-        rc = downsampled ? downsample(st, id, &b, n_rows, max_points, arrays, &points, err,
+        rc = downsampled ? downsample(db, id, &b, n_rows, max_points, arrays, &points, err,
                                       errlen)
-                         : all_rows(st, id, &b, arrays, &points, err, errlen);
+                         : all_rows(db, id, &b, arrays, &points, err, errlen);
     }
-    sqlite3_exec(st->db, "COMMIT", NULL, NULL, NULL);
-    pthread_mutex_unlock(&st->lock);
+    if (db)
+        sqlite3_exec(db, "COMMIT", NULL, NULL, NULL);
+    store_reader_put(st, db);
     buckets_free(&b);
     if (rc) {
         for (int f = 0; f <= b.nf; f++)

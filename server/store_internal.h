@@ -14,6 +14,7 @@
 #define STORE_BUSY_TIMEOUT_MS 5000
 #define STORE_BLOCK_ROWS 64 /* rows per sample_blocks summary row */
 #define STORE_STMT_CACHE 32
+#define STORE_POOL 4
 
 /* sample_key = experiment_id * 2^32 + seq (see db/schema.sql). */
 #define STORE_KEY(id, seq) (((int64_t)(id) << 32) | (int64_t)(seq))
@@ -26,6 +27,10 @@ struct store {
     int recovered;
     int64_t max_pages; /* 0 = no limit (a test's stand-in for a small disk) */
     struct { const char *sql; sqlite3_stmt *stmt; } cache[STORE_STMT_CACHE];
+    /* Idle reader connections, reused by columns and cursors (own lock). */
+    pthread_mutex_t pool_lock;
+    int n_idle;
+    sqlite3 *idle[STORE_POOL];
 };
 
 /* The identity of a process that can own a run. */
@@ -51,6 +56,9 @@ int store_sqlite_fail(sqlite3 *db, int rc, const char *what, char *err, size_t e
  * by one thread at a time (a writer, a cursor). */
 int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
                   size_t errlen);
+/* A reader connection from the pool (or a new one), and its return. */
+int store_reader_get(store_t *st, sqlite3 **out, char *err, size_t errlen);
+void store_reader_put(store_t *st, sqlite3 *db);
 /* A cached prepared statement (reset, bindings cleared); the caller holds st->lock.
  * sql must be a string with static storage: it is the cache key. */
 sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen);

@@ -11,6 +11,7 @@
 #include <string.h>
 
 struct store_cursor {
+    store_t *st;
     sqlite3 *db;
     sqlite3_stmt *stmt;
 };
@@ -37,7 +38,8 @@ int store_samples_open(store_t *st, int64_t id, store_cursor_t **out, char *err,
     store_cursor_t *c = calloc(1, sizeof *c);
     if (!c)
         return store_fail(err, errlen, STORE_ERR, "out of memory");
-    int rc = store_connect(store_path(st), 0, &c->db, err, errlen);
+    c->st = st;
+    int rc = store_reader_get(st, &c->db, err, errlen);
     if (!rc)
         rc = store_exec(c->db, "BEGIN", err, errlen);
     if (!rc) {
@@ -95,7 +97,7 @@ void store_samples_close(store_cursor_t *c)
     sqlite3_finalize(c->stmt);
     if (c->db)
         sqlite3_exec(c->db, "COMMIT", NULL, NULL, NULL);
-    sqlite3_close(c->db);
+    store_reader_put(c->st, c->db);
     free(c);
 }
 
