@@ -63,3 +63,16 @@ fuzz: $(BUILD)/fuzz/fuzz_mavlink $(BUILD)/fuzz/seed/.stamp
 # The unit-test pattern rule does not track headers; the codec's tests depend on them.
 $(filter $(BUILD)/tests/test_mavlink%,$(UNIT_BINS)): $(CODEC_HDRS)
 $(BUILD)/tests/test_mavlink_regressions: tests/fuzz/fuzz_checks.h
+
+# Exact AVR cycle counts of encode and parse+decode, on simavr.
+$(BUILD)/avr/codec_cycles.elf: tests/bench/bench_mavlink_avr_cycles_main.c $(CODEC_SRCS) $(CODEC_HDRS)
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CODEC_FLAGS) $< $(CODEC_SRCS) -o $@
+
+$(BUILD)/bench/bench_mavlink_avr_cycles: tests/bench/bench_mavlink_avr_cycles.c
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $$(pkg-config --cflags simavr) $< \
+	  $$(pkg-config --libs simavr) -lelf -o $@
+
+BENCH_DEPS += $(BUILD)/avr/codec_cycles.elf $(BUILD)/bench/bench_mavlink_avr_cycles
+BENCH_CMDS += $(BUILD)/bench/bench_mavlink_avr_cycles

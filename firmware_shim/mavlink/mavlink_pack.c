@@ -1,8 +1,8 @@
 /* mavlink_pack.c — payloads to and from typed structs, and frames around payloads.
  *
- * One walk over the table's field descriptors serves both directions: byte by byte
- * between a struct member and its little-endian wire position, so no unaligned word
- * access happens on any host and the code stays small on the AVR. The frame side
+ * One walk over the table's field descriptors serves both directions, moving each
+ * field as bytes between its struct member and its little-endian wire position, so
+ * no unaligned word access happens on any host and the code stays small on the AVR. The frame side
  * applies the spec's length rules: v1 sends the base fields only, v2 sends
  * extensions and drops trailing zeros but never the first byte. */
 #include "mavlink.h"
@@ -10,10 +10,37 @@
 #include <string.h>
 
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_BIG_ENDIAN__
-#define HOST_BYTE_(i, size) ((uint8_t)((size) - 1 - (i)))
+#define HOST_BIG_ENDIAN_ 1
 #else
-#define HOST_BYTE_(i, size) (i)
+#define HOST_BIG_ENDIAN_ 0
 #endif
+
+/* Moves one field (count elements of size bytes) between struct and wire. On a
+ * little-endian target (the AVR, x86, ARM) struct and wire bytes are in the same
+ * order and array elements are contiguous, so a field is one memcpy; a big-endian
+ * host reverses each element. unpack: wire bytes at or past avail read as zero. */
+static void move_field(uint8_t *member, uint8_t *wire, uint8_t size, uint8_t count,
+                       uint8_t avail, bool to_wire)
+{
+    uint8_t n = (uint8_t)(size * count);
+    if (!HOST_BIG_ENDIAN_) {
+        if (to_wire) {
+            memcpy(wire, member, n);
+        } else {
+            uint8_t have = avail < n ? avail : n;
+            memcpy(member, wire, have);
+            memset(member + have, 0, (size_t)(n - have));
+        }
+        return;
+    }
+    for (uint8_t i = 0; i < n; i++) {
+        uint8_t *host = member + (i - i % size) + (size - 1 - i % size);
+        if (to_wire)
+            wire[i] = *host;
+        else
+            *host = i < avail ? wire[i] : 0;
+    }
+}
 
 /* to_wire: struct -> payload (len ignored); else payload -> struct, with payload
  * bytes at or past len read as zero (v2 truncation, short v1 reads). */
@@ -25,16 +52,9 @@ static void walk_fields(const mavlink_msg_info_t *info, uint8_t *msg, uint8_t *p
         mavlink_field_t field;
         mavlink_msg_field(info, f, &field);
         uint8_t size = mavlink_type_size(field.type);
-        uint8_t *member = msg + field.offset;
-        for (uint8_t e = 0; e < field.count; e++, member += size) {
-            for (uint8_t i = 0; i < size; i++, pos++) {
-                uint8_t *host = member + HOST_BYTE_(i, size);
-                if (to_wire)
-                    payload[pos] = *host;
-                else
-                    *host = pos < len ? payload[pos] : 0;
-            }
-        }
+        uint8_t avail = len > pos ? (uint8_t)(len - pos) : 0;
+        move_field(msg + field.offset, payload + pos, size, field.count, avail, to_wire);
+        pos = (uint8_t)(pos + size * field.count);
     }
 }
 
