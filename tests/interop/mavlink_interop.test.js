@@ -280,6 +280,40 @@ async function main() {
     compareValues(c.clazz, c.values, data, what, c.version === 1); // v1 carries no extensions
   });
 
+  // node-mavlink's signed v2 frames: we skip each one whole (CRC checked, 13 signature
+  // bytes consumed) and deliver the unsigned frame right behind it
+  const key = mavlink.MavLinkPacketSignature.key('hilbench interop');
+  const signedReqs = [];
+  const v2cases = cases.filter(c => c.version === 2 && c.kind === 'random');
+  const signedCases = info.messages.map(m => v2cases.find(c => c.m.msgid === m.msgid)).filter(Boolean);
+  for (const c of signedCases) {
+    const proto = new mavlink.MavLinkProtocolV2(c.sysid, c.compid, mavlink.MavLinkProtocolV2.IFLAG_SIGNED);
+    const msg = new c.clazz();
+    Object.assign(msg, c.values);
+    const signed = proto.sign(proto.serialize(msg, c.seq), 1, key);
+    signedReqs.push({ op: 'decode', frame: Buffer.concat([signed, c.nodeFrame]).toString('hex') });
+  }
+  runHelper(signedReqs).forEach((r, i) => {
+    const c = signedCases[i];
+    check(r.stats && r.stats.signed_frames === 1 && r.frames.length === 1 && r.frames[0].seq === c.seq &&
+          r.stats.crc_errors === 0 && r.stats.garbage_bytes === 0,
+          `${c.m.name}: node-signed frame skipped whole, next frame delivered (${show(r.stats)})`);
+  });
+
+  // every node frame back to back, with bytes of noise (no magic) between some of them:
+  // one parser must deliver all of them, in order
+  const pieces = [];
+  for (const c of cases) {
+    pieces.push(c.nodeFrame);
+    if (rnd32() % 4 === 0) pieces.push(Buffer.from([rnd32() % 0xfd, rnd32() % 0xfd, rnd32() % 0xfd]));
+  }
+  const [whole] = runHelper([{ op: 'decode', frame: Buffer.concat(pieces).toString('hex') }]);
+  check(whole.frames && whole.frames.length === cases.length &&
+        whole.frames.every((f, i) => f.msgid === cases[i].m.msgid && f.seq === cases[i].seq),
+        `one stream of all ${cases.length} node frames: delivered ${whole.frames && whole.frames.length} (${show(whole.stats)})`);
+  console.log(`interop: ${signedCases.length} node-signed frames skipped; one stream of ${cases.length} node frames ` +
+              `with noise: ${whole.frames.length} delivered, ${whole.stats.garbage_bytes} noise bytes skipped`);
+
   const nMsgs = info.messages.length;
   console.log(`interop: ${nMsgs} messages x v1/v2 x ${kinds.length + SAMPLES} value sets = ${cases.length} cases, both directions`);
   for (const d of Object.values(deviations))
