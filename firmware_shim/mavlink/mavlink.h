@@ -142,7 +142,8 @@ typedef struct mavlink_header {
 
 /* Frames len payload bytes as they are, with no length policy (for tests and tools:
  * out holds header + len + 2 bytes; payload may already sit at out + header length).
- * A signature is not appended even if the signed flag is set. */
+ * A signature is not appended even if the signed flag is set. Returns the frame
+ * length; 0 for a version other than 1 or 2, or an id the version cannot carry. */
 size_t mavlink_frame_raw(uint8_t *out, const mavlink_header_t *h, const uint8_t *payload,
                          uint8_t len, uint8_t crc_extra);
 
@@ -168,7 +169,8 @@ typedef struct mavlink_stats {
     uint32_t unknown_ids;   /* headers naming ids not in the table (skipped, see parse.c) */
     uint32_t signed_frames; /* signed v2 frames, skipped (with their signature) */
     uint32_t seq_lost;      /* frames missing by sequence number, over tracked senders */
-    uint32_t garbage_bytes; /* bytes outside any frame, while hunting for a magic */
+    uint32_t garbage_bytes; /* bytes outside any frame while hunting for a magic,
+                               including the rest of a frame with an unknown id */
     uint32_t untracked;     /* good frames from senders beyond MAVLINK_MAX_SENDERS */
 } mavlink_stats_t;
 

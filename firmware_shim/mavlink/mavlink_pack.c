@@ -81,6 +81,9 @@ size_t mavlink_frame_raw(uint8_t *out, const mavlink_header_t *h, const uint8_t 
                          uint8_t len, uint8_t crc_extra)
 {
     size_t n = 0;
+    if ((h->version != 1 && h->version != 2) || (h->version == 1 && h->msgid > 0xFF) ||
+        h->msgid > 0xFFFFFF)
+        return 0;
     if (h->version == 1) {
         out[n++] = MAVLINK_V1_MAGIC;
         out[n++] = len;

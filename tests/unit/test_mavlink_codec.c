@@ -239,6 +239,19 @@ static void test_lengths_and_flags(void)
               s.temperature == 20.0f && s.fields_updated == 0 && s.id == 0,
           "truncated v2 zero-extended");
 
+    /* frame_raw refuses what no frame can carry */
+    mavlink_header_t hv = {3, 0, 0, 0, 1, 1, 0};
+    CHECK(mavlink_frame_raw(frame, &hv, payload, 9, 50) == 0, "version 3 refused");
+    mavlink_header_t hid = {1, 0, 0, 0, 1, 1, 300};
+    CHECK(mavlink_frame_raw(frame, &hid, payload, 9, 50) == 0, "id 300 in v1 refused");
+    hid.version = 2;
+    CHECK(mavlink_frame_raw(frame, &hid, payload, 9, 50) == 21, "id 300 in v2 framed");
+    mavlink_sender_t bad_tx = {0, 1, 1, 0};
+    mavlink_heartbeat_t hb0 = {0, 0, 0, 0, 0, 3};
+    CHECK(mavlink_encode_heartbeat(&bad_tx, &hb0, frame) == 0 && bad_tx.seq == 0,
+          "encode refuses version 0");
+    CHECK(mavlink_encode(&tx2, 3, &hb0, frame) == 0, "encode refuses an unknown id");
+
     /* bad CRC */
     n = make_hil_sensor(frame, 1, 0);
     frame[10] ^= 0x01;
