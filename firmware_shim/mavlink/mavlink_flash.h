@@ -13,10 +13,12 @@
 #include <avr/pgmspace.h>
 #define MAVLINK_FLASH PROGMEM
 #define MAVLINK_FLASH_U8(p) pgm_read_byte(p)
+#define MAVLINK_FLASH_U16(p) pgm_read_word(p)
 #define MAVLINK_FLASH_COPY(dst, src, n) memcpy_P((dst), (src), (n))
 #else
 #define MAVLINK_FLASH
 #define MAVLINK_FLASH_U8(p) (*(const uint8_t *)(p))
+#define MAVLINK_FLASH_U16(p) (*(const uint16_t *)(p))
 #define MAVLINK_FLASH_COPY(dst, src, n) memcpy((dst), (src), (n))
 #endif
 

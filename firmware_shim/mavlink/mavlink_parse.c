@@ -12,6 +12,7 @@
  * frame counts as garbage, and any false start inside it still has to pass the
  * length and CRC checks. Everything dropped is counted in p->stats. */
 #include "mavlink.h"
+#include "mavlink_crc_step.h"
 
 #include <string.h>
 
@@ -117,7 +118,7 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_frame_t *f = &p->frame;
     bool is_signed = (f->incompat_flags & MAVLINK_INCOMPAT_SIGNED) != 0;
-    uint16_t crc = mavlink_crc_accumulate(p->crc, p->crc_extra);
+    uint16_t crc = mavlink_crc_step(p->crc, p->crc_extra);
     if (crc != (uint16_t)(p->crc_lo | ((uint16_t)byte << 8))) {
         reject(p, &p->stats.crc_errors, byte);
         return NULL;
@@ -135,11 +136,16 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
     return f;
 }
 
-const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
+/* Every state but the payload; kept out of line so that the payload bytes (most of
+ * the traffic) do not pay for its register saves on the AVR. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_frame_t *f = &p->frame;
     if (p->state != ST_IDLE && p->state < ST_CRC1)
-        p->crc = mavlink_crc_accumulate(p->crc, byte);
+        p->crc = mavlink_crc_step(p->crc, byte);
     switch (p->state) {
     case ST_IDLE:
         start_frame(p, byte);
@@ -186,11 +192,6 @@ const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
         f->msgid |= (uint32_t)byte << 16;
         header_done(p, byte);
         break;
-    case ST_PAYLOAD:
-        f->payload[p->idx] = byte;
-        if (++p->idx == f->len)
-            p->state = ST_CRC1;
-        break;
     case ST_CRC1:
         p->crc_lo = byte;
         p->state = ST_CRC2;
@@ -205,5 +206,16 @@ const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
         p->state = ST_IDLE;
         break;
     }
+    return NULL;
+}
+
+const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
+{
+    if (p->state != ST_PAYLOAD)
+        return parse_other(p, byte);
+    p->crc = mavlink_crc_step(p->crc, byte);
+    p->frame.payload[p->idx] = byte;
+    if (++p->idx == p->frame.len)
+        p->state = ST_CRC1;
     return NULL;
 }

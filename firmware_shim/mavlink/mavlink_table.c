@@ -43,16 +43,17 @@ bool mavlink_msg_info_at(uint8_t index, mavlink_msg_info_t *info)
     return true;
 }
 
-/* Binary search: the table is sorted by id (a unit test checks it). */
+/* Binary search on the ids alone (the table is sorted by id, a unit test checks it);
+ * the row is copied out of flash once, when found. */
 bool mavlink_msg_info(uint32_t msgid, mavlink_msg_info_t *info)
 {
     uint8_t lo = 0, hi = (uint8_t)MSG_COUNT;
     while (lo < hi) {
         uint8_t mid = (uint8_t)((lo + hi) / 2);
-        mavlink_msg_info_at(mid, info);
-        if (info->msgid == msgid)
-            return true;
-        if (info->msgid < msgid)
+        uint16_t id = MAVLINK_FLASH_U16(&msg_table[mid].msgid);
+        if (id == msgid)
+            return mavlink_msg_info_at(mid, info);
+        if (id < msgid)
             lo = (uint8_t)(mid + 1);
         else
             hi = mid;
