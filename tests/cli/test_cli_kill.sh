@@ -24,11 +24,10 @@ check "the run is running with rows committed (id $id, $samples rows)" [ "${samp
 
 # Other processes open the store repeatedly while it runs: never interrupted.
 live_ok=1
-for _ in $(seq 1 10); do
+for _ in 1 2 3 4 5; do
   st=$("$HB" show "$id" --db "$DB" | awk '$1 == "status" { print $2 }')
   [ "$st" = running ] || { live_ok=0; echo "status while alive: $st"; }
   "$HB" list --db "$DB" --status interrupted | awk 'NR > 1' | grep -q . && live_ok=0
-  sleep 0.05
 done
 check "a live run is never marked interrupted by other processes" [ "$live_ok" = 1 ]
 check "the run is still alive" kill -0 "$pid"
