@@ -233,7 +233,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
     signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
     experiment_sinks_t sinks = {.store = st, .csv = csv,
                                 .hooks = {.stop = &stop_requested}};
-    if (is_run && isatty(STDERR_FILENO))
+    if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;
     int ok = experiment_execute(&o.req, &sinks, &res);
