@@ -202,8 +202,10 @@ static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
 static void report(const run_options_t *o, const experiment_result_t *res)
 {
     double sim_s = (double)res->steps / o->req.rate_hz;
-    fprintf(stderr, "hilbench: %s %s: %ld steps (%.3g s simulated) in %.3f s wall",
-            o->req.scenario, exp_status_name(res->status), res->steps, sim_s, res->wall_s);
+    fprintf(stderr, "hilbench: %s %s", o->req.scenario, exp_status_name(res->status));
+    if (res->status != EXP_FAILED)
+        fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
+                res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);
     if (res->reason[0])
