@@ -73,6 +73,18 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
             if (m < 0) return CLI_BAD_INPUT;
             continue;
         }
+        if ((m = cli_opt_value(argc, argv, &i, "--filter", &v)) != 0) {
+            if (m < 0) return CLI_BAD_INPUT;
+            const char *eq = strchr(v, '=');
+            char key[80], err[256];
+            if (!eq || eq == v || (size_t)(eq - v) >= sizeof key)
+                return cli_bad("--filter needs KEY=VALUE (e.g. max_overshoot_pct=10), got '%s'", v);
+            memcpy(key, v, (size_t)(eq - v));
+            key[eq - v] = '\0';
+            if (store_list_query_set(q, key, eq + 1, err, sizeof err) < 0)
+                return cli_bad("%s", err);
+            continue;
+        }
         bool matched = false;
         for (int k = 0; keys[k] && !matched; k++) {
             char flag[32];

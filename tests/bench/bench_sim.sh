@@ -11,18 +11,22 @@ T=$(mktemp -d "${TMPDIR:-/tmp}/hilbench-bench.XXXXXX")
 trap 'rm -rf "$T"' EXIT
 DB=$T/bench.db
 "$HB" sim --scenario hover --duration 1 --db "$DB" >/dev/null 2>&1 # create the file
-procs=() walls=()
+procs=() walls=() cpus=()
+load=$(cut -d' ' -f1-3 /proc/loadavg)
 for i in $(seq 1 "$RUNS"); do
   t0=$(date +%s%N)
-  id=$("$HB" sim --scenario hover --duration 60 --rate 250 --db "$DB" 2>/dev/null) || { echo "run failed"; exit 1; }
+  id=$(TIMEFORMAT='%U %S'; { time "$HB" sim --scenario hover --duration 60 --rate 250 --db "$DB" 2>/dev/null >"$T/id"; } 2>"$T/cpu") || { echo "run failed"; exit 1; }
   t1=$(date +%s%N)
+  id=$(cat "$T/id")
+  cpus+=($(awk '{ printf "%d", ($1 + $2) * 1e6 }' "$T/cpu"))
   procs+=($(( (t1 - t0) / 1000 )))
   walls+=($("$HB" show "$id" --db "$DB" | awk '$1 == "wall_s" { printf "%d", $2 * 1e6 }'))
   rows=$("$HB" show "$id" --db "$DB" | awk '$1 == "samples" { print $2 }')
 done
 median() { printf '%s\n' "$@" | sort -n | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }'; }
-mp=$(median "${procs[@]}") mw=$(median "${walls[@]}")
+mp=$(median "${procs[@]}") mw=$(median "${walls[@]}") mc=$(median "${cpus[@]}")
 echo "sim hover 60 s, board none, 250 steps/s, physics 1 kHz, stored ($rows rows of $(awk '/#define SAMPLE_COLUMNS/,/^$/' server/sample.h | grep -o 'X([a-z0-9_]*)' | wc -l) doubles):"
 echo "  process wall median $(awk -v u="$mp" 'BEGIN { printf "%.1f", u / 1000 }') ms over $RUNS runs (goal <= 100 ms); run wall_s median $(awk -v u="$mw" 'BEGIN { printf "%.1f", u / 1000 }') ms"
+echo "  process CPU (both threads) median $(awk -v u="$mc" 'BEGIN { printf "%.1f", u / 1000 }') ms; load average before: $load"
 echo "  real-time factor $(awk -v u="$mp" 'BEGIN { printf "%.0f", 60e6 / u }')x"
 awk -v u="$mp" 'BEGIN { exit !(u <= 100000) }' || { echo "  ABOVE GOAL"; exit 1; }

@@ -69,6 +69,8 @@ bad "export unknown format"   export 1 --format xml --db @DB@
 bad "export unknown id"       export 424242 --db @DB@
 bad "list unknown filter"     list --colour red --db @DB@
 bad "list bad status"         list --status flying --db @DB@
+bad "list bad filter"         list --filter bogus=1 --db @DB@
+bad "list filter without ="   list --filter max_rms_error --db @DB@
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 

@@ -14,6 +14,8 @@ check "sim exits 0 and prints the id ($id)" [ -n "$id" ]
 check "stderr names the outcome" grep -q 'done' "$T/err"
 check "list shows the run" sh -c "'$HB' list --db '$DB' | awk '\$1 == \"$id\" && \$2 == \"step-roll\" && \$5 == \"done\"' | grep -q ."
 
+check "list --filter on a metric keeps it" sh -c "'$HB' list --db '$DB' --filter min_rise_time_s=0 | awk 'NR > 1' | grep -q step-roll"
+check "list --filter on a metric drops it" sh -c "! '$HB' list --db '$DB' --filter max_rise_time_s=0 | awk 'NR > 1' | grep -q ."
 "$HB" show "$id" --json --db "$DB" >"$T/show.json"
 for key in '"id"' '"scenario": "step-roll"' '"airframe": "x525"' '"board": "none"' \
            '"status": "done"' '"seed": 7' '"rate_hz"' '"params"' '"provenance"' '"metrics"' \
