@@ -134,6 +134,12 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     if (strcmp(req->board, "none") != 0 &&
         hil_board_spec_check(req->board, err, errlen) != 0)
         return -1;
+    /* A real board drives real motors: the user must say the propellers are off. */
+    if (strncmp(req->board, "serial:", 7) == 0 && !req->props_off) {
+        snprintf(err, errlen, "a run on a serial board needs --props-off (confirm that the "
+                              "propellers are off)");
+        return -1;
+    }
     if (check_numbers(req, sc, err, errlen) != 0)
         return -1;
     for (int i = 0; i < req->n_params; i++)
