@@ -3,12 +3,15 @@
  * Validation is the single gate for bad input from every front end: whatever it
  * accepts can be stored and run; whatever it refuses leaves nothing behind. The
  * board `none` loop is the run context's step (run.h) with the host flight code as
- * the controller, or the scenario's own commands when it is open loop. */
+ * the controller, or the scenario's own commands when it is open loop; as fast as it
+ * goes (lockstep), or paced to the wall clock (real time, a run to watch live). */
 #include "experiment.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include "hil.h"
 #include "run.h"
@@ -148,12 +151,33 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     return 0;
 }
 
+/* Real time on board `none` (a run to watch live): sleep to step n's absolute release
+ * time, counted from the first step, so lateness never accumulates. */
+static void pace(const run_ctx_t *rc, const struct timespec *t0)
+{
+    double at_s = (double)rc->step * rc->step_dt_s;
+    struct timespec due = *t0;
+    due.tv_sec += (time_t)at_s;
+    due.tv_nsec += (long)((at_s - floor(at_s)) * 1e9);
+    if (due.tv_nsec >= 1000000000L) {
+        due.tv_sec++;
+        due.tv_nsec -= 1000000000L;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &due, NULL) == EINTR)
+        if (rc->hooks.stop && atomic_load(rc->hooks.stop))
+            return;
+}
+
 /* The board `none` step loop. */
 static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reason,
                      size_t len)
 {
     double pwm[AIRFRAME_MOTORS];
+    struct timespec t0;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     while (!run_done(rc)) {
+        if (rc->realtime)
+            pace(rc, &t0);
         if (run_stop_requested(rc, reason, len)) {
             *status = EXP_ABORTED;
             return;
@@ -210,6 +234,7 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
         }
         run_set_provenance(&rc, "gains", sil_gains_json(sil));
     }
+    rc.realtime = req->mode == EXP_MODE_REALTIME;
     if (run_start(&rc, err, sizeof err) != 0) {
         int64_t id = rc.id;
         sil_free(sil);

@@ -52,4 +52,11 @@ check "--csv -: NaN as empty (no board estimate on open loop)" \
   awk -F, -v c="$(echo "$vocab" | tr , '\n' | grep -n '^est_roll_rad$' | cut -d: -f1)" \
   'NR > 1 && $c != "" { exit 1 }' "$T/stdout.csv"
 check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
+
+# Board none in real time is paced to the wall clock (0.5 s run: 0.45-1.5 s of wall).
+t0=$(date +%s%N)
+rid=$("$HB" run --board none --realtime --scenario hover --duration 0.5 --db "$DB" 2>/dev/null)
+ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+check "run --board none --realtime takes the run's duration ($ms ms)" [ "$ms" -ge 450 ] && [ "$ms" -le 1500 ]
+check "and is stored as realtime" [ "$(field "$DB" "$rid" mode)" = realtime ]
 summary
