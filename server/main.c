@@ -258,7 +258,7 @@ static int cmd_board(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2)
-        return fputs(usage_text, stderr), CLI_BAD_INPUT;
+        return cli_bad("no command given (see hilbench --help)");
     const char *cmd = argv[1];
     int sub_argc = argc - 1;
     char **sub_argv = argv + 1;

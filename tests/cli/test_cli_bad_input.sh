@@ -60,6 +60,7 @@ bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
 bad "unknown command"         fly --db @FRESH@
+bad "no command"
 bad "run without board"       run --scenario hover --db @FRESH@
 bad "unparsable board"        run --board bogus:xx --scenario hover --db @FRESH@
 bad "serial board without --props-off" run --board serial:/dev/ttyACM0 --scenario hover --db @FRESH@
