@@ -1,0 +1,464 @@
+/* api.c — routes /api/ requests and answers the catalogue and experiment endpoints.
+ *
+ * Every answer is JSON; every refusal is a 4xx with {"error"} that names what was
+ * wrong (a 5xx only when the store itself fails). A finished experiment never changes
+ * again, so its JSON text is cached (and dropped on delete): that keeps
+ * GET /api/experiments/ID off SQLite for the common case of a page polling past runs.
+ * Queued and running experiments are read fresh and carry their place in line and
+ * live progress. */
+#include "api.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "api_backend.h"
+#include "queue.h"
+#include "version.h"
+
+static api_config_t g_cfg;
+static char *g_scenarios_text, *g_airframes_text;
+static struct timespec g_started;
+
+/* ---- cache of finished experiments ---------------------------------------------- */
+
+#define CACHE_SLOTS 1024
+static struct { int64_t id; char *text; } g_cache[CACHE_SLOTS];
+static pthread_rwlock_t g_cache_lock = PTHREAD_RWLOCK_INITIALIZER;
+
+static bool cache_send(struct MHD_Connection *c, int64_t id, enum MHD_Result *ret)
+{
+    bool hit = false;
+    pthread_rwlock_rdlock(&g_cache_lock);
+    unsigned slot = (unsigned)((uint64_t)id % CACHE_SLOTS);
+    if (g_cache[slot].id == id && g_cache[slot].text) {
+        *ret = http_send(c, 200, "application/json", g_cache[slot].text,
+                         strlen(g_cache[slot].text), true);
+        hit = true;
+    }
+    pthread_rwlock_unlock(&g_cache_lock);
+    return hit;
+}
+
+static void cache_put(int64_t id, const char *text)
+{
+    char *copy = strdup(text);
+    if (!copy)
+        return;
+    pthread_rwlock_wrlock(&g_cache_lock);
+    unsigned slot = (unsigned)((uint64_t)id % CACHE_SLOTS);
+    free(g_cache[slot].text);
+    g_cache[slot].id = id;
+    g_cache[slot].text = copy;
+    pthread_rwlock_unlock(&g_cache_lock);
+}
+
+static void cache_drop(int64_t id)
+{
+    pthread_rwlock_wrlock(&g_cache_lock);
+    unsigned slot = (unsigned)((uint64_t)id % CACHE_SLOTS);
+    if (g_cache[slot].id == id) {
+        free(g_cache[slot].text);
+        g_cache[slot].text = NULL;
+        g_cache[slot].id = 0;
+    }
+    pthread_rwlock_unlock(&g_cache_lock);
+}
+
+static bool status_is_final(const char *s)
+{
+    return s && (!strcmp(s, "done") || !strcmp(s, "aborted") || !strcmp(s, "failed") ||
+                 !strcmp(s, "interrupted"));
+}
+
+/* ---- boards ----------------------------------------------------------------------- */
+
+static bool is_serial_spec(const char *b)
+{
+    return !strncmp(b, "serial:", 7);
+}
+
+bool api_board_allowed(const char *board, bool *is_serial)
+{
+    *is_serial = is_serial_spec(board);
+    if (!strcmp(board, "none"))
+        return true;
+    for (int i = 0; i < g_cfg.n_boards; i++)
+        if (!strcmp(board, g_cfg.boards[i]))
+            return true;
+    if (!*is_serial)
+        return false;
+    /* A serial port this machine has, at any baud: serial:PATH or serial:PATH@BAUD. */
+    json_t *ports = bk_serial_ports();
+    size_t i;
+    json_t *p;
+    bool found = false;
+    json_array_foreach(ports, i, p) {
+        const char *spec = json_string_value(json_object_get(p, "spec"));
+        size_t n = strlen(spec);
+        if (!strncmp(board, spec, n) && (board[n] == '\0' || board[n] == '@'))
+            found = true;
+    }
+    json_decref(ports);
+    return found;
+}
+
+static json_t *board_json(const char *spec, const char *kind, const char *description)
+{
+    int64_t running = 0;
+    int waiting = 0;
+    queue_board_load(spec, &running, &waiting);
+    return json_pack("{s:s,s:s,s:s,s:b,s:o,s:i}", "spec", spec, "kind", kind, "description",
+                     description, "props_off_required", is_serial_spec(spec), "running",
+                     running ? json_integer(running) : json_null(), "waiting", waiting);
+}
+
+static const char *board_kind(const char *spec)
+{
+    if (!strcmp(spec, "virtual"))
+        return "virtual";
+    if (!strncmp(spec, "tcp:", 4))
+        return "tcp";
+    if (is_serial_spec(spec))
+        return "serial";
+    return "other";
+}
+
+static enum MHD_Result get_boards(const http_req_t *req)
+{
+    json_t *a = json_array();
+    json_array_append_new(a, board_json("none", "none",
+                                        "software in the loop: the flight code on the host"));
+    for (int i = 0; i < g_cfg.n_boards; i++) {
+        const char *spec = g_cfg.boards[i];
+        const char *kind = board_kind(spec);
+        const char *desc = !strcmp(kind, "virtual")
+                               ? "the firmware on a simulated ATmega2560 (simavr)"
+                               : "the board this bench drives";
+        json_array_append_new(a, board_json(spec, kind, desc));
+    }
+    json_t *ports = bk_serial_ports();
+    size_t i;
+    json_t *p;
+    json_array_foreach(ports, i, p) {
+        const char *spec = json_string_value(json_object_get(p, "spec"));
+        bool configured = false;
+        for (int k = 0; k < g_cfg.n_boards; k++)
+            configured |= !strcmp(spec, g_cfg.boards[k]);
+        if (configured)
+            continue;
+        const char *d = json_string_value(json_object_get(p, "description"));
+        json_array_append_new(a, board_json(spec, "serial", d && *d ? d : "serial port"));
+    }
+    json_decref(ports);
+    return http_send_json(req->conn, 200, json_pack("{s:o}", "boards", a));
+}
+
+/* ---- simple endpoints ------------------------------------------------------------- */
+
+static enum MHD_Result get_health(const http_req_t *req)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    char body[160];
+    int n = snprintf(body, sizeof body, "{\"ok\":true,\"version\":\"%s\",\"uptime_s\":%ld}",
+                     hilbench_version(), (long)(now.tv_sec - g_started.tv_sec));
+    return http_send(req->conn, 200, "application/json", body, (size_t)n, true);
+}
+
+static enum MHD_Result send_text(const http_req_t *req, const char *text)
+{
+    return http_send(req->conn, 200, "application/json", text, strlen(text), true);
+}
+
+/* ---- experiments ----------------------------------------------------------------- */
+
+static enum MHD_Result post_experiment(const http_req_t *req)
+{
+    experiment_request_t er;
+    char err[512];
+    if (api_parse_request(req->body, req->body_len, &er, err, sizeof err))
+        return http_send_error(req->conn, 400, "%s", err);
+    bool serial = false;
+    if (!api_board_allowed(er.board, &serial))
+        return http_send_error(req->conn, 400,
+                               "unknown board '%.200s' (GET /api/boards lists this bench's)",
+                               er.board);
+    if (serial && !er.props_off)
+        return http_send_error(req->conn, 400, "board %.200s is a real board: confirm that "
+                                               "the propellers are off (\"props_off\": true)",
+                               er.board);
+    if (bk_validate(&er, err, sizeof err))
+        return http_send_error(req->conn, 400, "%s", err);
+    int64_t id = 0;
+    if (bk_create(&er, &id, err, sizeof err))
+        return http_send_error(req->conn, 500, "could not store the experiment: %s", err);
+    if (queue_submit(id, &er, err, sizeof err)) {
+        bk_finish_unstarted(id, "failed", err);
+        return http_send_error(req->conn, 503, "%s", err);
+    }
+    int place = queue_place(id);
+    json_t *j = json_pack("{s:I,s:s,s:s,s:i}", "id", (json_int_t)id, "status",
+                          place == 0 ? "running" : "queued", "board", er.board, "place",
+                          place < 0 ? 0 : place);
+    return http_send_json(req->conn, 201, j);
+}
+
+typedef struct list_args {
+    store_list_query_t q;
+    char err[256];
+    bool bad;
+} list_args_t;
+
+static enum MHD_Result list_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+                                const char *value)
+{
+    (void)kind;
+    list_args_t *a = cls;
+    if (a->bad)
+        return MHD_NO;
+    char mapped[96];
+    /* metric.NAME.min / metric.NAME.max are spelled min_NAME / max_NAME in the store. */
+    size_t n = strlen(key);
+    if (!strncmp(key, "metric.", 7) && n > 11 &&
+        (!strcmp(key + n - 4, ".min") || !strcmp(key + n - 4, ".max")) && n < 80) {
+        snprintf(mapped, sizeof mapped, "%s_%.*s", key + n - 3, (int)(n - 11), key + 7);
+        key = mapped;
+    }
+    if (store_list_query_set(&a->q, key, value ? value : "", a->err, sizeof a->err) < 0) {
+        a->bad = true;
+        return MHD_NO;
+    }
+    return MHD_YES;
+}
+
+static enum MHD_Result list_experiments(const http_req_t *req)
+{
+    list_args_t a = {.bad = false};
+    store_list_query_init(&a.q);
+    MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, list_arg, &a);
+    if (a.bad)
+        return http_send_error(req->conn, 400, "%s", a.err);
+    json_t *out = NULL;
+    char err[256];
+    int rc = bk_list(&a.q, &out, err, sizeof err);
+    if (rc == 2)
+        return http_send_error(req->conn, 400, "%s", err);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    /* Runs in line carry their place, as on the run's own page. */
+    size_t i;
+    json_t *e;
+    json_array_foreach(json_object_get(out, "experiments"), i, e) {
+        const char *st = json_string_value(json_object_get(e, "status"));
+        if (st && !status_is_final(st)) {
+            int64_t id = json_integer_value(json_object_get(e, "id"));
+            int place = queue_place(id);
+            json_object_set_new(e, "place", place >= 0 ? json_integer(place) : json_null());
+        }
+    }
+    return http_send_json(req->conn, 200, out);
+}
+
+static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
+{
+    enum MHD_Result ret;
+    if (cache_send(req->conn, id, &ret))
+        return ret;
+    json_t *j = NULL;
+    char err[256];
+    int rc = bk_get(id, &j, err, sizeof err);
+    if (rc == 1)
+        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    const char *st = json_string_value(json_object_get(j, "status"));
+    live_t *l = queue_live_acquire(id);
+    if (l) {
+        live_snapshot_t s;
+        live_snapshot(l, &s);
+        queue_live_release(l);
+        if (!s.ended) {
+            json_object_set_new(j, "place", json_integer(s.place));
+            if (s.place == 0)
+                json_object_set_new(j, "progress", json_real(s.progress));
+        }
+    } else if (status_is_final(st)) {
+        char *text = json_dumps(j, JSON_COMPACT);
+        if (text) {
+            cache_put(id, text);
+            free(text);
+        }
+    }
+    return http_send_json(req->conn, 200, j);
+}
+
+static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
+{
+    queue_stop_t r = queue_stop(id);
+    if (r == QUEUE_STOPPING)
+        return http_send_json(req->conn, 202, json_pack("{s:I,s:s}", "id", (json_int_t)id,
+                                                        "status", "stopping"));
+    if (r == QUEUE_CANCELLED)
+        return http_send_json(req->conn, 200, json_pack("{s:I,s:s,s:s}", "id",
+                                                        (json_int_t)id, "status", "aborted",
+                                                        "reason",
+                                                        "cancelled before it started"));
+    json_t *j = NULL;
+    char err[256];
+    int rc = bk_get(id, &j, err, sizeof err);
+    if (rc == 1)
+        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    const char *st = json_string_value(json_object_get(j, "status"));
+    enum MHD_Result ret = http_send_error(req->conn, 409,
+                                          "experiment %lld is not running here (status %s)",
+                                          (long long)id, st ? st : "unknown");
+    json_decref(j);
+    return ret;
+}
+
+static enum MHD_Result delete_experiment(const http_req_t *req, int64_t id)
+{
+    int place = queue_place(id);
+    if (place >= 0)
+        return http_send_error(req->conn, 409, "experiment %lld is %s: stop it first",
+                               (long long)id, place == 0 ? "running" : "queued");
+    char err[256];
+    int rc = bk_delete(id, err, sizeof err);
+    if (rc == 1)
+        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
+    if (rc == 3)
+        return http_send_error(req->conn, 409, "%s", err);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    cache_drop(id);
+    return http_send_json(req->conn, 200, json_pack("{s:I}", "deleted", (json_int_t)id));
+}
+
+static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
+{
+    const char *fields = http_arg(req, "fields");
+    const char *mp = http_arg(req, "max_points");
+    int64_t max_points = 2000;
+    if (mp) {
+        char *end;
+        errno = 0;
+        long long v = strtoll(mp, &end, 10);
+        if (!*mp || *end || errno || v < 0 || v > 10000000)
+            return http_send_error(req->conn, 400, "max_points must be a whole number from "
+                                                   "0 (every row) to 10000000");
+        max_points = v;
+    }
+    json_t *out = NULL;
+    char err[256];
+    int rc = bk_samples(id, fields, max_points, &out, err, sizeof err);
+    if (rc == 1)
+        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
+    if (rc == 2)
+        return http_send_error(req->conn, 400, "%s", err);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    return http_send_json(req->conn, 200, out);
+}
+
+/* ---- routing --------------------------------------------------------------------- */
+
+static bool parse_id(const char *s, size_t n, int64_t *id)
+{
+    if (n == 0 || n > 15)
+        return false;
+    int64_t v = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (!isdigit((unsigned char)s[i]))
+            return false;
+        v = v * 10 + (s[i] - '0');
+    }
+    *id = v;
+    return v > 0;
+}
+
+static enum MHD_Result not_allowed(const http_req_t *req)
+{
+    return http_send_error(req->conn, 405, "%s is not allowed on %s", req->method, req->url);
+}
+
+static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
+{
+    const char *slash = strchr(rest, '/');
+    size_t n = slash ? (size_t)(slash - rest) : strlen(rest);
+    int64_t id;
+    if (!parse_id(rest, n, &id))
+        return http_send_error(req->conn, 404, "no experiment '%.40s'", rest);
+    const char *sub = slash ? slash + 1 : "";
+    bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
+    if (!*sub) {
+        if (get)
+            return get_experiment(req, id);
+        if (!strcmp(req->method, "DELETE"))
+            return delete_experiment(req, id);
+        return not_allowed(req);
+    }
+    if (!strcmp(sub, "stop"))
+        return !strcmp(req->method, "POST") ? stop_experiment(req, id) : not_allowed(req);
+    if (!get)
+        return not_allowed(req);
+    if (!strcmp(sub, "samples"))
+        return get_samples(req, id);
+    if (!strcmp(sub, "samples.csv"))
+        return api_export_serve(req, id, "csv");
+    if (!strcmp(sub, "export.json"))
+        return api_export_serve(req, id, "json");
+    if (!strcmp(sub, "live"))
+        return api_live_serve(req, id);
+    return http_send_error(req->conn, 404, "no such endpoint: %.200s", req->url);
+}
+
+enum MHD_Result api_handle(const http_req_t *req)
+{
+    const char *p = req->url[4] == '/' ? req->url + 5 : "";
+    bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
+    if (!strcmp(p, "health"))
+        return get ? get_health(req) : not_allowed(req);
+    if (!strcmp(p, "scenarios"))
+        return get ? send_text(req, g_scenarios_text) : not_allowed(req);
+    if (!strcmp(p, "airframes"))
+        return get ? send_text(req, g_airframes_text) : not_allowed(req);
+    if (!strcmp(p, "boards"))
+        return get ? get_boards(req) : not_allowed(req);
+    if (!strcmp(p, "experiments")) {
+        if (get)
+            return list_experiments(req);
+        if (!strcmp(req->method, "POST"))
+            return post_experiment(req);
+        return not_allowed(req);
+    }
+    if (!strncmp(p, "experiments/", 12))
+        return route_experiment(req, p + 12);
+    return http_send_error(req->conn, 404, "no such endpoint: %.200s", req->url);
+}
+
+int api_init(const api_config_t *cfg)
+{
+    g_cfg = *cfg;
+    clock_gettime(CLOCK_MONOTONIC, &g_started);
+    json_t *s = json_pack("{s:o}", "scenarios", bk_scenarios());
+    json_t *a = json_pack("{s:o}", "airframes", bk_airframes());
+    g_scenarios_text = json_dumps(s, JSON_COMPACT);
+    g_airframes_text = json_dumps(a, JSON_COMPACT);
+    json_decref(s);
+    json_decref(a);
+    if (!g_scenarios_text || !g_airframes_text)
+        return -1;
+    return api_live_start();
+}
+
+void api_shutdown(void)
+{
+    api_live_stop();
+}

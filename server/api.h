@@ -1,0 +1,45 @@
+/* api.h — the JSON API under /api/: routing and handlers.
+ *
+ * api.c routes and answers the catalogue and experiment endpoints, api_request.c turns
+ * a POST body into a validated experiment request, api_live.c streams a run as
+ * server-sent events, api_export.c streams CSV/JSON downloads. The list of endpoints
+ * is in DESIGN.md ("Interfaces") and README. */
+#ifndef HILBENCH_API_H
+#define HILBENCH_API_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "experiment.h"
+#include "http.h"
+
+#define API_MAX_BOARDS 8
+#define API_JSON_MAX_DEPTH 8
+
+typedef struct api_config {
+    const char *boards[API_MAX_BOARDS]; /* configured besides `none` (e.g. "virtual") */
+    int n_boards;
+} api_config_t;
+
+int api_init(const api_config_t *cfg);
+/* End every live stream (before the HTTP daemon stops). */
+void api_shutdown(void);
+enum MHD_Result api_handle(const http_req_t *req);
+
+/* api_request.c: parse a POST /api/experiments body; returns 0 or -1 with err. */
+int api_parse_request(const char *body, size_t len, experiment_request_t *req, char *err,
+                      size_t errlen);
+
+/* api_live.c */
+int api_live_start(void);
+void api_live_stop(void);
+enum MHD_Result api_live_serve(const http_req_t *req, int64_t id);
+
+/* api_export.c: "csv" or "json" download of a whole run. */
+enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *format);
+
+/* Is board a spec this bench may run on (none, configured, a serial port found)? */
+bool api_board_allowed(const char *board, bool *is_serial);
+
+#endif

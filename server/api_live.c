@@ -1,0 +1,295 @@
+/* api_live.c — GET /api/experiments/ID/live: a run as server-sent events.
+ *
+ * Events: `status` {"id","status","place"} whenever it or the place changes,
+ * `progress` {"progress"} as it moves, `samples` {"fields","columns"} with the rows
+ * since the last event (at most 200, evenly thinned), and a last `end`
+ * {"id","status","reason"} after which the stream closes. About 20 events a second.
+ *
+ * No thread waits for a stream: when a stream has nothing to send its connection is
+ * suspended, and a ticker resumes every parked stream each 50 ms; the content reader
+ * then looks again. A run that is not in this server's queues (finished, or run by
+ * another process) is read from the store once a second until it ends. */
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "api_backend.h"
+#include "queue.h"
+
+#define LIVE_MAX_ROWS_PER_EVENT 200
+#define LIVE_TICK_MS 50
+
+typedef struct stream {
+    struct MHD_Connection *conn;
+    int64_t id;
+    live_t *live;
+    uint64_t cursor;
+    char status[16];
+    int place;
+    double progress;
+    bool done;
+    double last_emit_s, last_poll_s;
+    char *buf;
+    size_t len, off, cap;
+    bool suspended;          /* g_mu */
+    struct stream *next;     /* g_mu */
+} stream_t;
+
+static pthread_mutex_t g_mu = PTHREAD_MUTEX_INITIALIZER;
+static stream_t *g_streams;
+static pthread_t g_ticker;
+static volatile bool g_ticker_run, g_stopping;
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+static void emit_raw(stream_t *s, const char *text, size_t n)
+{
+    if (s->len + n > s->cap) {
+        size_t cap = s->cap ? s->cap : 4096;
+        while (cap < s->len + n)
+            cap *= 2;
+        char *p = realloc(s->buf, cap);
+        if (!p)
+            return;
+        s->buf = p;
+        s->cap = cap;
+    }
+    memcpy(s->buf + s->len, text, n);
+    s->len += n;
+}
+
+static void emit(stream_t *s, const char *event, json_t *data)
+{
+    char *text = json_dumps(data, JSON_COMPACT);
+    json_decref(data);
+    if (!text)
+        return;
+    char head[48];
+    int n = snprintf(head, sizeof head, "event: %s\ndata: ", event);
+    emit_raw(s, head, (size_t)n);
+    emit_raw(s, text, strlen(text));
+    emit_raw(s, "\n\n", 2);
+    free(text);
+}
+
+static void emit_rows(stream_t *s)
+{
+    static double rows[LIVE_RING * LIVE_NFIELDS];
+    static pthread_mutex_t rows_mu = PTHREAD_MUTEX_INITIALIZER;
+    pthread_mutex_lock(&rows_mu);
+    size_t n = live_rows_since(s->live, &s->cursor, rows, LIVE_RING);
+    if (n) {
+        size_t step = (n + LIVE_MAX_ROWS_PER_EVENT - 1) / LIVE_MAX_ROWS_PER_EVENT;
+        json_t *fields = json_array(), *cols = json_object();
+        for (int f = 0; f < LIVE_NFIELDS; f++) {
+            json_t *col = json_array();
+            /* Thin from the newest row back so the latest value is always sent. */
+            size_t first = (n - 1) % step;
+            for (size_t i = first; i < n; i += step) {
+                double v = rows[i * LIVE_NFIELDS + (size_t)f];
+                json_array_append_new(col, isfinite(v) ? json_real(v) : json_null());
+            }
+            json_array_append_new(fields, json_string(live_field_names[f]));
+            json_object_set_new(cols, live_field_names[f], col);
+        }
+        emit(s, "samples", json_pack("{s:o,s:o}", "fields", fields, "columns", cols));
+    }
+    pthread_mutex_unlock(&rows_mu);
+}
+
+static void build_from_live(stream_t *s)
+{
+    live_snapshot_t snap;
+    live_snapshot(s->live, &snap);
+    if (strcmp(snap.status, s->status) || snap.place != s->place) {
+        snprintf(s->status, sizeof s->status, "%s", snap.status);
+        s->place = snap.place;
+        emit(s, "status", json_pack("{s:I,s:s,s:s,s:i}", "id", (json_int_t)s->id, "status",
+                                    snap.status, "board", snap.board, "place", snap.place));
+    }
+    double p = snap.ended && !strcmp(snap.status, "done") ? 1.0 : snap.progress;
+    if (fabs(p - s->progress) >= 0.001) {
+        s->progress = p;
+        emit(s, "progress", json_pack("{s:f}", "progress", p));
+    }
+    emit_rows(s);
+    if (snap.ended) {
+        emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
+                                 snap.status, "reason", snap.reason));
+        s->done = true;
+    }
+}
+
+static void build_from_store(stream_t *s, double t)
+{
+    if (t - s->last_poll_s < 1.0 && s->last_poll_s > 0)
+        return;
+    s->last_poll_s = t;
+    json_t *j = NULL;
+    char err[128];
+    if (bk_get(s->id, &j, err, sizeof err)) {
+        emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
+                                 "deleted", "reason", "the experiment is gone"));
+        s->done = true;
+        return;
+    }
+    const char *st = json_string_value(json_object_get(j, "status"));
+    const char *reason = json_string_value(json_object_get(j, "reason"));
+    double p = json_number_value(json_object_get(j, "progress"));
+    st = st ? st : "unknown";
+    if (strcmp(st, s->status)) {
+        snprintf(s->status, sizeof s->status, "%s", st);
+        emit(s, "status", json_pack("{s:I,s:s,s:n}", "id", (json_int_t)s->id, "status", st,
+                                    "place"));
+    }
+    if (fabs(p - s->progress) >= 0.001) {
+        s->progress = p;
+        emit(s, "progress", json_pack("{s:f}", "progress", p));
+    }
+    if (strcmp(st, "queued") && strcmp(st, "running")) {
+        emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status", st,
+                                 "reason", reason ? reason : ""));
+        s->done = true;
+    }
+    json_decref(j);
+}
+
+static ssize_t sse_read(void *cls, uint64_t pos, char *out, size_t max)
+{
+    (void)pos;
+    stream_t *s = cls;
+    if (s->off == s->len) {
+        s->off = s->len = 0;
+        if (s->done || g_stopping)
+            return MHD_CONTENT_READER_END_OF_STREAM;
+        double t = now_s();
+        if (t - s->last_emit_s >= 0.045) {
+            if (s->live)
+                build_from_live(s);
+            else
+                build_from_store(s, t);
+            if (s->len == 0 && t - s->last_emit_s > 15.0)
+                emit_raw(s, ": keepalive\n\n", 13);
+            if (s->len)
+                s->last_emit_s = t;
+        }
+        if (s->len == 0) {
+            pthread_mutex_lock(&g_mu);
+            s->suspended = true;
+            MHD_suspend_connection(s->conn);
+            pthread_mutex_unlock(&g_mu);
+            return 0;
+        }
+    }
+    size_t n = s->len - s->off < max ? s->len - s->off : max;
+    memcpy(out, s->buf + s->off, n);
+    s->off += n;
+    return (ssize_t)n;
+}
+
+static void sse_free(void *cls)
+{
+    stream_t *s = cls;
+    pthread_mutex_lock(&g_mu);
+    for (stream_t **p = &g_streams; *p; p = &(*p)->next)
+        if (*p == s) {
+            *p = s->next;
+            break;
+        }
+    pthread_mutex_unlock(&g_mu);
+    queue_live_release(s->live);
+    free(s->buf);
+    free(s);
+}
+
+static void *ticker_main(void *arg)
+{
+    (void)arg;
+    while (g_ticker_run) {
+        usleep(LIVE_TICK_MS * 1000);
+        pthread_mutex_lock(&g_mu);
+        for (stream_t *s = g_streams; s; s = s->next)
+            if (s->suspended) {
+                s->suspended = false;
+                MHD_resume_connection(s->conn);
+            }
+        pthread_mutex_unlock(&g_mu);
+    }
+    return NULL;
+}
+
+enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
+{
+    json_t *j = NULL;
+    char err[128];
+    int rc = bk_get(id, &j, err, sizeof err);
+    if (rc == 1)
+        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
+    if (rc)
+        return http_send_error(req->conn, 500, "%s", err);
+    json_decref(j);
+    if (g_stopping)
+        return http_send_error(req->conn, 503, "the server is shutting down");
+    stream_t *s = calloc(1, sizeof *s);
+    if (!s)
+        return MHD_NO;
+    s->conn = req->conn;
+    s->id = id;
+    s->live = queue_live_acquire(id);
+    s->place = -2;
+    s->progress = -1;
+    s->last_emit_s = -1;
+    struct MHD_Response *r =
+        MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16 * 1024, sse_read, s, sse_free);
+    if (!r) {
+        queue_live_release(s->live);
+        free(s);
+        return MHD_NO;
+    }
+    pthread_mutex_lock(&g_mu);
+    s->next = g_streams;
+    g_streams = s;
+    pthread_mutex_unlock(&g_mu);
+    MHD_add_response_header(r, "Content-Type", "text/event-stream");
+    MHD_add_response_header(r, "Cache-Control", "no-store");
+    http_add_common_headers(r);
+    enum MHD_Result ret = MHD_queue_response(req->conn, 200, r);
+    MHD_destroy_response(r);
+    return ret;
+}
+
+int api_live_start(void)
+{
+    g_stopping = false;
+    g_ticker_run = true;
+    return pthread_create(&g_ticker, NULL, ticker_main, NULL) ? -1 : 0;
+}
+
+void api_live_stop(void)
+{
+    if (!g_ticker_run)
+        return;
+    g_stopping = true;
+    /* Let every stream see g_stopping and close (the ticker keeps resuming them). */
+    for (int i = 0; i < 40; i++) {
+        pthread_mutex_lock(&g_mu);
+        bool empty = g_streams == NULL;
+        pthread_mutex_unlock(&g_mu);
+        if (empty)
+            break;
+        usleep(25 * 1000);
+    }
+    g_ticker_run = false;
+    pthread_join(g_ticker, NULL);
+}

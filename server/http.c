@@ -1,0 +1,443 @@
+/* http.c — the libmicrohttpd daemon, request bodies, and the rules every request obeys.
+ *
+ * One daemon, epoll with a thread pool the size of the machine (the API is cheap per
+ * request; the live streams park themselves with suspend/resume instead of holding a
+ * thread). A request's body is collected up to HTTP_BODY_LIMIT (a declared
+ * Content-Length above it is refused before the body is read). Before any handler
+ * runs: the Host header must name this server (this is what defeats DNS rebinding),
+ * and a request that changes something must also carry a matching Origin if any,
+ * Content-Type: application/json (which a foreign page cannot send without a CORS
+ * preflight, and we answer no preflight), and the bearer token when one is set. */
+#include "http.h"
+
+#include <arpa/inet.h>
+#include <ctype.h>
+#include <netdb.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <unistd.h>
+
+#include "api.h"
+
+static struct MHD_Daemon *g_daemon;
+static http_config_t g_cfg;
+
+typedef struct conn_ctx {
+    char *body;
+    size_t len, cap;
+    bool too_big;
+    bool answered;
+} conn_ctx_t;
+
+static const char CSP[] =
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
+    "connect-src 'self'; font-src 'self'; manifest-src 'self'; base-uri 'none'; "
+    "form-action 'self'; frame-ancestors 'none'";
+
+void http_add_common_headers(struct MHD_Response *r)
+{
+    MHD_add_response_header(r, "Content-Security-Policy", CSP);
+    MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
+    MHD_add_response_header(r, "X-Frame-Options", "DENY");
+    MHD_add_response_header(r, "Referrer-Policy", "no-referrer");
+    MHD_add_response_header(r, "Cross-Origin-Resource-Policy", "same-origin");
+}
+
+enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
+                          const void *body, size_t len, bool no_store)
+{
+    struct MHD_Response *r =
+        MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
+    if (!r)
+        return MHD_NO;
+    MHD_add_response_header(r, "Content-Type", ctype);
+    if (no_store)
+        MHD_add_response_header(r, "Cache-Control", "no-store");
+    http_add_common_headers(r);
+    if (status == 401)
+        MHD_add_response_header(r, "WWW-Authenticate", "Bearer");
+    enum MHD_Result ret = MHD_queue_response(c, status, r);
+    MHD_destroy_response(r);
+    return ret;
+}
+
+enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
+{
+    char *text = json_dumps(j, JSON_COMPACT);
+    json_decref(j);
+    if (!text)
+        return http_send_error(c, 500, "could not encode the answer");
+    enum MHD_Result ret = http_send(c, status, "application/json", text, strlen(text), true);
+    free(text);
+    return ret;
+}
+
+enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const char *fmt,
+                                ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_t *j = json_pack("{s:s}", "error", msg);
+    char *text = j ? json_dumps(j, JSON_COMPACT) : NULL;
+    json_decref(j);
+    const char *body = text ? text : "{\"error\":\"internal error\"}";
+    enum MHD_Result ret = http_send(c, status, "application/json", body, strlen(body), true);
+    free(text);
+    return ret;
+}
+
+const char *http_arg(const http_req_t *req, const char *key)
+{
+    return MHD_lookup_connection_value(req->conn, MHD_GET_ARGUMENT_KIND, key);
+}
+
+/* ---- pure checks ---------------------------------------------------------------- */
+
+bool http_token_ok(const char *expected, const char *authorization)
+{
+    static const char prefix[] = "Bearer ";
+    if (!expected || !authorization || strncmp(authorization, prefix, sizeof prefix - 1))
+        return false;
+    const char *given = authorization + sizeof prefix - 1;
+    size_t n_exp = strlen(expected), n_given = strlen(given);
+    /* Every byte of the expected token is compared whatever the given one holds, so
+     * the time taken says nothing about how much of it matched. */
+    unsigned char diff = (unsigned char)(n_exp != n_given);
+    for (size_t i = 0; i < n_exp; i++) {
+        unsigned char g = i < n_given ? (unsigned char)given[i] : 0;
+        diff |= g ^ (unsigned char)expected[i];
+    }
+    return diff == 0 && n_exp > 0;
+}
+
+int http_json_depth(const char *text, size_t len)
+{
+    int depth = 0, deepest = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < len; i++) {
+        char ch = text[i];
+        if (in_string) {
+            if (ch == '\\')
+                i++;
+            else if (ch == '"')
+                in_string = false;
+        } else if (ch == '"') {
+            in_string = true;
+        } else if (ch == '[' || ch == '{') {
+            if (++depth > deepest)
+                deepest = depth;
+        } else if (ch == ']' || ch == '}') {
+            depth--;
+        }
+    }
+    return deepest;
+}
+
+bool http_path_is_safe(const char *path)
+{
+    if (!path || path[0] != '/')
+        return false;
+    const char *seg = path + 1;
+    for (const char *p = path + 1;; p++) {
+        if (*p == '/' || *p == '\0') {
+            size_t n = (size_t)(p - seg);
+            /* no empty, "." or ".." segment, and no hidden file */
+            if (*p == '/' && n == 0)
+                return false;
+            if (n > 0 && seg[0] == '.')
+                return false;
+            if (*p == '\0')
+                return true;
+            seg = p + 1;
+            continue;
+        }
+        if (!(isalnum((unsigned char)*p) || *p == '.' || *p == '-' || *p == '_'))
+            return false;
+    }
+}
+
+const char *http_mime_for(const char *path)
+{
+    static const struct { const char *ext, *type; } types[] = {
+        {".html", "text/html; charset=utf-8"},
+        {".js", "text/javascript; charset=utf-8"},
+        {".mjs", "text/javascript; charset=utf-8"},
+        {".css", "text/css; charset=utf-8"},
+        {".json", "application/json"},
+        {".svg", "image/svg+xml"},
+        {".png", "image/png"},
+        {".ico", "image/x-icon"},
+        {".txt", "text/plain; charset=utf-8"},
+        {".webmanifest", "application/manifest+json"},
+    };
+    const char *dot = strrchr(path, '.');
+    if (!dot || strchr(dot, '/'))
+        return NULL;
+    for (size_t i = 0; i < sizeof types / sizeof types[0]; i++)
+        if (!strcasecmp(dot, types[i].ext))
+            return types[i].type;
+    return NULL;
+}
+
+static bool is_wildcard(const char *host)
+{
+    return !strcmp(host, "0.0.0.0") || !strcmp(host, "::") || !strcmp(host, "");
+}
+
+static bool is_ip_literal(const char *name)
+{
+    unsigned char buf[16];
+    return inet_pton(AF_INET, name, buf) == 1 || inet_pton(AF_INET6, name, buf) == 1;
+}
+
+static bool name_allowed(const http_config_t *cfg, const char *name)
+{
+    if (!strcasecmp(name, cfg->host))
+        return true;
+    bool loopback_name = !strcasecmp(name, "localhost") || !strcmp(name, "127.0.0.1") ||
+                         !strcmp(name, "::1");
+    if (cfg->loopback && loopback_name)
+        return true;
+    if (is_wildcard(cfg->host)) {
+        /* Listening everywhere: any address literal names us (DNS rebinding needs a
+         * domain name), and so does this machine's own name. */
+        if (loopback_name || is_ip_literal(name))
+            return true;
+        char me[256];
+        if (gethostname(me, sizeof me) == 0) {
+            me[sizeof me - 1] = '\0';
+            size_t n = strlen(me);
+            if (!strcasecmp(name, me))
+                return true;
+            if (!strncasecmp(name, me, n) && !strcasecmp(name + n, ".local"))
+                return true;
+        }
+    }
+    return false;
+}
+
+/* "name:port", "[v6]:port" or a bare name (port 80). */
+bool http_host_allowed(const http_config_t *cfg, const char *host)
+{
+    if (!host || !*host || strlen(host) > 255)
+        return false;
+    char name[256];
+    const char *port_s = NULL;
+    if (host[0] == '[') {
+        const char *end = strchr(host, ']');
+        if (!end)
+            return false;
+        size_t n = (size_t)(end - host - 1);
+        memcpy(name, host + 1, n);
+        name[n] = '\0';
+        if (end[1] == ':')
+            port_s = end + 2;
+        else if (end[1] != '\0')
+            return false;
+    } else {
+        const char *colon = strchr(host, ':');
+        size_t n = colon ? (size_t)(colon - host) : strlen(host);
+        memcpy(name, host, n);
+        name[n] = '\0';
+        if (colon)
+            port_s = colon + 1;
+    }
+    unsigned long port = 80;
+    if (port_s) {
+        char *end;
+        if (!isdigit((unsigned char)*port_s))
+            return false;
+        port = strtoul(port_s, &end, 10);
+        if (*end)
+            return false;
+    }
+    return port == cfg->port && name_allowed(cfg, name);
+}
+
+bool http_origin_allowed(const http_config_t *cfg, const char *origin)
+{
+    static const char scheme[] = "http://";
+    if (!origin || strncasecmp(origin, scheme, sizeof scheme - 1))
+        return false;
+    return http_host_allowed(cfg, origin + sizeof scheme - 1);
+}
+
+/* ---- the access handler ----------------------------------------------------------- */
+
+static bool is_mutating(const char *method)
+{
+    return strcmp(method, "GET") && strcmp(method, "HEAD");
+}
+
+static bool content_type_is_json(const char *ct)
+{
+    static const char want[] = "application/json";
+    if (!ct || strncasecmp(ct, want, sizeof want - 1))
+        return false;
+    char next = ct[sizeof want - 1];
+    return next == '\0' || next == ';' || next == ' ';
+}
+
+/* Returns true when the request may go on; otherwise an error is queued in *ret. */
+static bool check_rules(struct MHD_Connection *c, const char *method, enum MHD_Result *ret)
+{
+    const char *host = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Host");
+    if (!http_host_allowed(&g_cfg, host)) {
+        *ret = http_send_error(c, 403, "the Host header (%s) does not name this server",
+                               host ? host : "missing");
+        return false;
+    }
+    if (!is_mutating(method))
+        return true;
+    const char *origin = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Origin");
+    if (origin && !http_origin_allowed(&g_cfg, origin)) {
+        *ret = http_send_error(c, 403, "requests from another site (Origin %s) are refused",
+                               origin);
+        return false;
+    }
+    const char *ct = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Type");
+    if (!content_type_is_json(ct)) {
+        *ret = http_send_error(c, 415, "a request that changes something needs "
+                                       "Content-Type: application/json");
+        return false;
+    }
+    if (g_cfg.token) {
+        const char *auth = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Authorization");
+        if (!http_token_ok(g_cfg.token, auth)) {
+            *ret = http_send_error(c, 401, "this server needs Authorization: Bearer <token> "
+                                           "for requests that change something");
+            return false;
+        }
+    }
+    return true;
+}
+
+static bool body_append(conn_ctx_t *cx, const char *data, size_t n)
+{
+    if (cx->len + n > HTTP_BODY_LIMIT)
+        return false;
+    if (cx->len + n + 1 > cx->cap) {
+        size_t cap = cx->cap ? cx->cap * 2 : 1024;
+        while (cap < cx->len + n + 1)
+            cap *= 2;
+        char *p = realloc(cx->body, cap);
+        if (!p)
+            return false;
+        cx->body = p;
+        cx->cap = cap;
+    }
+    memcpy(cx->body + cx->len, data, n);
+    cx->len += n;
+    cx->body[cx->len] = '\0';
+    return true;
+}
+
+static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
+                                  const char *method, const char *version,
+                                  const char *upload, size_t *upload_size, void **con_cls)
+{
+    (void)cls;
+    (void)version;
+    conn_ctx_t *cx = *con_cls;
+    if (!cx) {
+        cx = calloc(1, sizeof *cx);
+        if (!cx)
+            return MHD_NO;
+        *con_cls = cx;
+        const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Length");
+        if (cl && strtoull(cl, NULL, 10) > HTTP_BODY_LIMIT) {
+            cx->answered = true;
+            return http_send_error(c, 413, "the request body is larger than %d bytes",
+                                   HTTP_BODY_LIMIT);
+        }
+        return MHD_YES;
+    }
+    if (*upload_size) {
+        if (!cx->too_big && !body_append(cx, upload, *upload_size))
+            cx->too_big = true;
+        *upload_size = 0;
+        return MHD_YES;
+    }
+    if (cx->answered)
+        return MHD_YES;
+    cx->answered = true;
+    if (cx->too_big)
+        return http_send_error(c, 413, "the request body is larger than %d bytes",
+                               HTTP_BODY_LIMIT);
+
+    enum MHD_Result refused;
+    if (!check_rules(c, method, &refused))
+        return refused;
+
+    http_req_t req = {.conn = c, .method = method, .url = url, .body = cx->body,
+                      .body_len = cx->len};
+    if (!strncmp(url, "/api/", 5) || !strcmp(url, "/api"))
+        return api_handle(&req);
+    if (strcmp(method, "GET") && strcmp(method, "HEAD"))
+        return http_send_error(c, 405, "%s is not allowed here", method);
+    return http_static_serve(&req, &g_cfg);
+}
+
+static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    (void)cls;
+    (void)c;
+    (void)toe;
+    conn_ctx_t *cx = *con_cls;
+    if (cx) {
+        free(cx->body);
+        free(cx);
+        *con_cls = NULL;
+    }
+}
+
+int http_start(const http_config_t *cfg, char *err, size_t errlen)
+{
+    g_cfg = *cfg;
+    struct addrinfo hints = {.ai_socktype = SOCK_STREAM, .ai_flags = AI_NUMERICHOST | AI_PASSIVE};
+    struct addrinfo *ai = NULL;
+    char port_s[8];
+    snprintf(port_s, sizeof port_s, "%u", cfg->port);
+    int rc = getaddrinfo(cfg->host[0] ? cfg->host : NULL, port_s, &hints, &ai);
+    if (rc) {
+        snprintf(err, errlen, "cannot listen on %s: %s (give a numeric address)", cfg->host,
+                 gai_strerror(rc));
+        return -1;
+    }
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    unsigned pool = ncpu < 2 ? 2 : ncpu > 8 ? 8 : (unsigned)ncpu;
+    unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME |
+                     MHD_USE_ERROR_LOG;
+    if (ai->ai_family == AF_INET6)
+        flags |= MHD_USE_IPv6;
+    g_daemon = MHD_start_daemon(flags, cfg->port, NULL, NULL, on_request, NULL,
+                                MHD_OPTION_SOCK_ADDR, ai->ai_addr,
+                                MHD_OPTION_THREAD_POOL_SIZE, pool,
+                                MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
+                                MHD_OPTION_CONNECTION_LIMIT, (unsigned)512,
+                                MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned)1,
+                                MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
+                                MHD_OPTION_END);
+    freeaddrinfo(ai);
+    if (!g_daemon) {
+        snprintf(err, errlen, "cannot listen on %s port %u (in use, or not an address of "
+                              "this machine)", cfg->host, cfg->port);
+        return -1;
+    }
+    return 0;
+}
+
+void http_stop(void)
+{
+    if (g_daemon) {
+        MHD_stop_daemon(g_daemon);
+        g_daemon = NULL;
+    }
+}

@@ -1,0 +1,67 @@
+/* http.h — the bench's HTTP front door on libmicrohttpd.
+ *
+ * http.c owns the daemon (epoll, a small thread pool, suspend/resume for the live
+ * streams), reads request bodies up to a limit, applies the rules every request must
+ * pass (Host and Origin naming this server, JSON content type and bearer token on
+ * mutating requests) and hands the request to the API router or the static file
+ * server. Nothing here knows about experiments: handlers see an http_req_t and answer
+ * through the http_send_* helpers, which add the security headers every response
+ * carries. */
+#ifndef HILBENCH_HTTP_H
+#define HILBENCH_HTTP_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <jansson.h>
+#include <microhttpd.h>
+
+#define HTTP_BODY_LIMIT (64 * 1024) /* bytes; larger bodies get 413 */
+
+typedef struct http_config {
+    char host[256];          /* listen address as given ("127.0.0.1", "::1", "0.0.0.0") */
+    uint16_t port;
+    const char *web_dir;     /* static files: the page */
+    const char *vendor_dir;  /* static files under /vendor/ (uPlot from npm) */
+    const char *token;       /* NULL = no token; else required on mutating requests */
+    bool loopback;           /* the listen address is a loopback address */
+} http_config_t;
+
+typedef struct http_req {
+    struct MHD_Connection *conn;
+    const char *method;
+    const char *url;   /* decoded path, no query */
+    char *body;        /* NUL-terminated, body_len bytes; NULL when empty */
+    size_t body_len;
+} http_req_t;
+
+/* Start and stop the daemon. http_start returns 0 or -1 with a reason in err. */
+int http_start(const http_config_t *cfg, char *err, size_t errlen);
+void http_stop(void);
+
+/* Responses. Each returns what the access handler must return. */
+enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
+                          const void *body, size_t len, bool no_store);
+enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j);
+enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status,
+                                const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* Add the headers every response carries (CSP, nosniff, frame and referrer rules). */
+void http_add_common_headers(struct MHD_Response *r);
+
+/* A query argument of the current request, or NULL. */
+const char *http_arg(const http_req_t *req, const char *key);
+
+/* Static files (http_static.c): answers GET for a path under the web or vendor dir. */
+enum MHD_Result http_static_serve(const http_req_t *req, const http_config_t *cfg);
+
+/* Pure checks, exposed for the unit test. */
+bool http_path_is_safe(const char *path);
+const char *http_mime_for(const char *path); /* NULL = not a type we serve */
+bool http_host_allowed(const http_config_t *cfg, const char *host);
+bool http_origin_allowed(const http_config_t *cfg, const char *origin);
+bool http_token_ok(const char *expected, const char *authorization);
+int http_json_depth(const char *text, size_t len); /* deepest [ / { nesting */
+
+#endif

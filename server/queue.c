@@ -1,0 +1,419 @@
+/* queue.c — the per-board FIFO queues, their runner threads, and the live records.
+ *
+ * One global mutex guards the lines and the registry of live records (both small);
+ * each live record has its own mutex for its sample ring, so the stepping thread only
+ * ever contends with a live-view reader copying rows out, and then it drops the row
+ * instead of waiting (pthread_mutex_trylock). A record is reference counted: the
+ * runner holds one while the run is queued or running, each live stream one more. */
+#include "queue.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api_backend.h"
+
+const char *const live_field_names[LIVE_NFIELDS] = {
+#define LIVE_NAME_(n) #n,
+    LIVE_FIELDS(LIVE_NAME_)
+#undef LIVE_NAME_
+};
+
+typedef struct runner runner_t;
+
+struct live {
+    int refs;                /* g_mu */
+    int64_t id;
+    experiment_request_t req;
+    runner_t *runner;
+    live_t *next;            /* g_mu: next in the board's line */
+    live_t *reg_next;        /* g_mu: registry */
+    char status[16];         /* g_mu */
+    char reason[256];        /* g_mu */
+    bool ended;              /* g_mu */
+    atomic_bool stop;
+    _Atomic uint64_t progress_bits;
+    int stride, counter;     /* stepping thread only */
+    int col[LIVE_NFIELDS];   /* sample column of each live field */
+    pthread_mutex_t ring_mu;
+    uint64_t pushed;         /* ring_mu: rows ever pushed */
+    double ring[LIVE_RING][LIVE_NFIELDS];
+};
+
+struct runner {
+    char board[256];
+    pthread_t thread;
+    live_t *head, *tail;     /* g_mu: waiting, in order */
+    live_t *current;         /* g_mu: running */
+    runner_t *next;
+};
+
+static pthread_mutex_t g_mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t g_cv = PTHREAD_COND_INITIALIZER;
+static runner_t *g_runners;
+static live_t *g_registry;
+static bool g_shutting_down;
+
+/* ---- live records --------------------------------------------------------------- */
+
+static live_t *live_new(int64_t id, const experiment_request_t *req)
+{
+    live_t *l = calloc(1, sizeof *l);
+    if (!l)
+        return NULL;
+    l->refs = 1;
+    l->id = id;
+    l->req = *req;
+    snprintf(l->status, sizeof l->status, "queued");
+    pthread_mutex_init(&l->ring_mu, NULL);
+    /* About 50 rows per simulated second reach the live view. */
+    double rate = req->rate_hz > 0 ? req->rate_hz : 250.0;
+    l->stride = rate > 50.0 ? (int)lround(rate / 50.0) : 1;
+    for (int i = 0; i < LIVE_NFIELDS; i++)
+        l->col[i] = sample_column_index(live_field_names[i]);
+    return l;
+}
+
+static void live_unref_locked(live_t *l)
+{
+    if (--l->refs == 0) {
+        pthread_mutex_destroy(&l->ring_mu);
+        free(l);
+    }
+}
+
+void queue_live_release(live_t *l)
+{
+    if (!l)
+        return;
+    pthread_mutex_lock(&g_mu);
+    live_unref_locked(l);
+    pthread_mutex_unlock(&g_mu);
+}
+
+static live_t *registry_find_locked(int64_t id)
+{
+    for (live_t *l = g_registry; l; l = l->reg_next)
+        if (l->id == id)
+            return l;
+    return NULL;
+}
+
+static void registry_remove_locked(live_t *l)
+{
+    for (live_t **p = &g_registry; *p; p = &(*p)->reg_next)
+        if (*p == l) {
+            *p = l->reg_next;
+            return;
+        }
+}
+
+live_t *queue_live_acquire(int64_t id)
+{
+    pthread_mutex_lock(&g_mu);
+    live_t *l = registry_find_locked(id);
+    if (l)
+        l->refs++;
+    pthread_mutex_unlock(&g_mu);
+    return l;
+}
+
+static int place_locked(const live_t *l)
+{
+    if (l->ended)
+        return -1;
+    if (l->runner->current == l)
+        return 0;
+    int n = 1;
+    for (const live_t *w = l->runner->head; w; w = w->next, n++)
+        if (w == l)
+            return n;
+    return -1;
+}
+
+static double live_progress(live_t *l)
+{
+    uint64_t bits = atomic_load(&l->progress_bits);
+    double p;
+    memcpy(&p, &bits, sizeof p);
+    return p;
+}
+
+void live_snapshot(live_t *l, live_snapshot_t *out)
+{
+    pthread_mutex_lock(&g_mu);
+    out->id = l->id;
+    snprintf(out->board, sizeof out->board, "%s", l->req.board);
+    snprintf(out->status, sizeof out->status, "%s", l->status);
+    snprintf(out->reason, sizeof out->reason, "%s", l->reason);
+    out->ended = l->ended;
+    out->place = place_locked(l);
+    pthread_mutex_unlock(&g_mu);
+    out->progress = live_progress(l);
+}
+
+size_t live_rows_since(live_t *l, uint64_t *cursor, double *rows, size_t max_rows)
+{
+    pthread_mutex_lock(&l->ring_mu);
+    uint64_t end = l->pushed;
+    uint64_t start = *cursor;
+    if (end - start > LIVE_RING)
+        start = end - LIVE_RING;
+    if (end - start > max_rows)
+        start = end - max_rows;
+    size_t n = 0;
+    for (uint64_t i = start; i < end; i++, n++)
+        memcpy(rows + n * LIVE_NFIELDS, l->ring[i % LIVE_RING], sizeof l->ring[0]);
+    pthread_mutex_unlock(&l->ring_mu);
+    *cursor = end;
+    return n;
+}
+
+/* ---- hooks (stepping thread: never block) -------------------------------------- */
+
+static void hook_progress(void *ctx, double p)
+{
+    live_t *l = ctx;
+    uint64_t bits;
+    memcpy(&bits, &p, sizeof bits);
+    atomic_store(&l->progress_bits, bits);
+}
+
+static void hook_sample(void *ctx, const sample_t *s)
+{
+    live_t *l = ctx;
+    if (l->counter++ % l->stride)
+        return;
+    if (pthread_mutex_trylock(&l->ring_mu))
+        return;
+    const double *cols = (const double *)s;
+    double *row = l->ring[l->pushed % LIVE_RING];
+    for (int i = 0; i < LIVE_NFIELDS; i++)
+        row[i] = l->col[i] >= 0 ? cols[l->col[i]] : NAN;
+    l->pushed++;
+    pthread_mutex_unlock(&l->ring_mu);
+}
+
+/* ---- runners ------------------------------------------------------------------- */
+
+static void finish_locked(live_t *l, const char *status, const char *reason)
+{
+    snprintf(l->status, sizeof l->status, "%s", status);
+    snprintf(l->reason, sizeof l->reason, "%s", reason ? reason : "");
+    l->ended = true;
+    registry_remove_locked(l);
+}
+
+static void run_one(live_t *l)
+{
+    experiment_hooks_t hooks = {.on_progress = hook_progress, .on_sample = hook_sample,
+                                .ctx = l, .stop = &l->stop};
+    char err[256] = "";
+    bk_execute(l->id, &l->req, &hooks, err, sizeof err);
+    /* The store has the final word on how it ended. */
+    char status[16] = "failed", reason[256], gerr[128];
+    snprintf(reason, sizeof reason, "%s", err);
+    json_t *j = NULL;
+    if (bk_get(l->id, &j, gerr, sizeof gerr) == 0) {
+        const char *st = json_string_value(json_object_get(j, "status"));
+        const char *r = json_string_value(json_object_get(j, "reason"));
+        if (st)
+            snprintf(status, sizeof status, "%s", st);
+        if (r)
+            snprintf(reason, sizeof reason, "%s", r);
+        json_decref(j);
+    }
+    pthread_mutex_lock(&g_mu);
+    finish_locked(l, status, reason);
+    l->runner->current = NULL;
+    live_unref_locked(l);
+    pthread_mutex_unlock(&g_mu);
+}
+
+static void *runner_main(void *arg)
+{
+    runner_t *r = arg;
+    pthread_mutex_lock(&g_mu);
+    for (;;) {
+        while (!r->head && !g_shutting_down)
+            pthread_cond_wait(&g_cv, &g_mu);
+        if (g_shutting_down)
+            break;
+        live_t *l = r->head;
+        r->head = l->next;
+        if (!r->head)
+            r->tail = NULL;
+        l->next = NULL;
+        r->current = l;
+        snprintf(l->status, sizeof l->status, "running");
+        pthread_mutex_unlock(&g_mu);
+        run_one(l);
+        pthread_mutex_lock(&g_mu);
+    }
+    pthread_mutex_unlock(&g_mu);
+    return NULL;
+}
+
+static runner_t *runner_get_locked(const char *board, char *err, size_t errlen)
+{
+    for (runner_t *r = g_runners; r; r = r->next)
+        if (!strcmp(r->board, board))
+            return r;
+    runner_t *r = calloc(1, sizeof *r);
+    if (!r) {
+        snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    snprintf(r->board, sizeof r->board, "%s", board);
+    if (pthread_create(&r->thread, NULL, runner_main, r)) {
+        free(r);
+        snprintf(err, errlen, "cannot start a runner thread for board %s", board);
+        return NULL;
+    }
+    r->next = g_runners;
+    g_runners = r;
+    return r;
+}
+
+int queue_start(void)
+{
+    pthread_mutex_lock(&g_mu);
+    g_shutting_down = false;
+    pthread_mutex_unlock(&g_mu);
+    return 0;
+}
+
+int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t errlen)
+{
+    live_t *l = live_new(id, req);
+    if (!l) {
+        snprintf(err, errlen, "out of memory");
+        return -1;
+    }
+    pthread_mutex_lock(&g_mu);
+    runner_t *r = g_shutting_down ? NULL : runner_get_locked(req->board, err, errlen);
+    if (!r) {
+        if (g_shutting_down)
+            snprintf(err, errlen, "the server is shutting down");
+        pthread_mutex_unlock(&g_mu);
+        free(l);
+        return -1;
+    }
+    l->runner = r;
+    l->refs = 1; /* the line's */
+    if (r->tail)
+        r->tail->next = l;
+    else
+        r->head = l;
+    r->tail = l;
+    l->reg_next = g_registry;
+    g_registry = l;
+    pthread_cond_broadcast(&g_cv);
+    pthread_mutex_unlock(&g_mu);
+    return 0;
+}
+
+int queue_place(int64_t id)
+{
+    pthread_mutex_lock(&g_mu);
+    live_t *l = registry_find_locked(id);
+    int place = l ? place_locked(l) : -1;
+    pthread_mutex_unlock(&g_mu);
+    return place;
+}
+
+static bool unlink_waiting_locked(runner_t *r, live_t *l)
+{
+    live_t *prev = NULL;
+    for (live_t *w = r->head; w; prev = w, w = w->next) {
+        if (w != l)
+            continue;
+        if (prev)
+            prev->next = w->next;
+        else
+            r->head = w->next;
+        if (r->tail == w)
+            r->tail = prev;
+        w->next = NULL;
+        return true;
+    }
+    return false;
+}
+
+queue_stop_t queue_stop(int64_t id)
+{
+    pthread_mutex_lock(&g_mu);
+    live_t *l = registry_find_locked(id);
+    if (!l || l->ended) {
+        pthread_mutex_unlock(&g_mu);
+        return QUEUE_NOT_FOUND;
+    }
+    if (l->runner->current == l) {
+        atomic_store(&l->stop, true);
+        pthread_mutex_unlock(&g_mu);
+        return QUEUE_STOPPING;
+    }
+    unlink_waiting_locked(l->runner, l);
+    finish_locked(l, "aborted", "cancelled before it started");
+    pthread_mutex_unlock(&g_mu);
+    bk_finish_unstarted(id, "aborted", "cancelled before it started");
+    queue_live_release(l);
+    return QUEUE_CANCELLED;
+}
+
+void queue_board_load(const char *board, int64_t *running_id, int *waiting)
+{
+    *running_id = 0;
+    *waiting = 0;
+    pthread_mutex_lock(&g_mu);
+    for (runner_t *r = g_runners; r; r = r->next) {
+        if (strcmp(r->board, board))
+            continue;
+        if (r->current)
+            *running_id = r->current->id;
+        for (live_t *w = r->head; w; w = w->next)
+            (*waiting)++;
+    }
+    pthread_mutex_unlock(&g_mu);
+}
+
+void queue_shutdown(void)
+{
+    static const char why[] = "the server stopped before this run started";
+    pthread_mutex_lock(&g_mu);
+    g_shutting_down = true;
+    live_t *left = NULL;
+    for (runner_t *r = g_runners; r; r = r->next) {
+        if (r->current)
+            atomic_store(&r->current->stop, true);
+        while (r->head) {
+            live_t *l = r->head;
+            r->head = l->next;
+            finish_locked(l, "interrupted", why);
+            l->next = left;
+            left = l;
+        }
+        r->tail = NULL;
+    }
+    pthread_cond_broadcast(&g_cv);
+    pthread_mutex_unlock(&g_mu);
+    while (left) {
+        live_t *l = left;
+        left = l->next;
+        bk_finish_unstarted(l->id, "interrupted", why);
+        queue_live_release(l);
+    }
+    pthread_mutex_lock(&g_mu);
+    runner_t *runners = g_runners;
+    g_runners = NULL;
+    pthread_mutex_unlock(&g_mu);
+    while (runners) {
+        runner_t *r = runners;
+        runners = r->next;
+        pthread_join(r->thread, NULL);
+        free(r);
+    }
+}

@@ -1,0 +1,73 @@
+/* queue.h — one run queue and one runner thread per board.
+ *
+ * A board runs one experiment at a time; starts on a busy board wait in a FIFO (first
+ * come, first served). Each queued or running experiment has a live record: its
+ * status, place, progress, and a ring of recent samples (a subset of the columns,
+ * decimated to about 50 rows per simulated second) that the live view streams. The
+ * run's hooks write it without blocking: progress is an atomic, and a sample that
+ * finds the ring busy is dropped rather than waited for.
+ *
+ * Shutdown: the running experiment on each board is told to stop (the runner disarms
+ * the board and commits its rows, ending `aborted`), and runs still queued are marked
+ * `interrupted` ("the server stopped before this run started"); nothing is picked up
+ * again on the next start, so a restart never starts motors on its own. */
+#ifndef HILBENCH_QUEUE_H
+#define HILBENCH_QUEUE_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "experiment.h"
+
+#define LIVE_RING 4096
+
+#define LIVE_FIELDS(X)                                                         \
+    X(t_s) X(roll_rad) X(pitch_rad) X(yaw_rad) X(sp_roll_rad) X(sp_pitch_rad)  \
+    X(sp_yaw_rad) X(alt_m) X(sp_alt_m) X(pwm1_us) X(pwm2_us) X(pwm3_us)        \
+    X(pwm4_us) X(rpm1) X(rpm2) X(rpm3) X(rpm4) X(latency_ms) X(held) X(wall_s)
+
+enum {
+#define LIVE_COUNT_(n) +1
+    LIVE_NFIELDS = 0 LIVE_FIELDS(LIVE_COUNT_)
+#undef LIVE_COUNT_
+};
+extern const char *const live_field_names[LIVE_NFIELDS];
+
+typedef struct live live_t;
+
+typedef struct live_snapshot {
+    int64_t id;
+    char board[256];
+    char status[16]; /* queued | running | the final status once ended */
+    int place;       /* 0 running, N >= 1 N-th in line, -1 ended */
+    double progress; /* 0..1 */
+    bool ended;
+    char reason[256];
+} live_snapshot_t;
+
+int queue_start(void);
+/* Stop the running experiments, mark the queued ones, join the runners. */
+void queue_shutdown(void);
+
+/* Put a created experiment in its board's line (the runner is created on first use). */
+int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t errlen);
+
+/* -1 not queued or running, 0 running, N >= 1 place in line. */
+int queue_place(int64_t id);
+
+typedef enum { QUEUE_NOT_FOUND, QUEUE_STOPPING, QUEUE_CANCELLED } queue_stop_t;
+queue_stop_t queue_stop(int64_t id);
+
+/* Per-board load for /api/boards: running id (0 none) and how many wait. */
+void queue_board_load(const char *board, int64_t *running_id, int *waiting);
+
+/* The live record of a queued or running experiment, or NULL; hold it while reading. */
+live_t *queue_live_acquire(int64_t id);
+void queue_live_release(live_t *l);
+void live_snapshot(live_t *l, live_snapshot_t *out);
+/* Copy the rows after *cursor (at most max_rows, the newest if more were lost) into
+ * rows[LIVE_NFIELDS * n]; returns n and moves *cursor. */
+size_t live_rows_since(live_t *l, uint64_t *cursor, double *rows, size_t max_rows);
+
+#endif

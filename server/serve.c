@@ -1,0 +1,272 @@
+/* serve.c — `hilbench serve`: the bench's daemon, start to finish.
+ *
+ *   1. options: --listen HOST:PORT (127.0.0.1:8080), --db FILE (var/hilbench.db),
+ *      --board SPEC (repeatable; the boards this bench drives besides `none`),
+ *      --token-file FILE (required for any address but 127.0.0.1), --web DIR;
+ *   2. open the store, which marks `interrupted` the runs a dead process left behind;
+ *   3. the run queues (one runner thread per board, created on its first run);
+ *   4. the HTTP server;
+ *   5. wait for SIGINT or SIGTERM (the handler only writes a byte to a pipe);
+ *   6. shut down: close the live streams, stop the HTTP server, stop each running
+ *      experiment (its runner disarms the board and commits its rows; it ends
+ *      `aborted`), mark runs still queued `interrupted`, close the store. */
+#include "serve.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <getopt.h>
+#include <libgen.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "api.h"
+#include "api_backend.h"
+#include "http.h"
+#include "queue.h"
+
+typedef struct serve_opts {
+    char host[256];
+    uint16_t port;
+    const char *db;
+    const char *token_file;
+    const char *web_dir;
+    api_config_t api;
+} serve_opts_t;
+
+static int g_wake[2] = {-1, -1};
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    int saved = errno;
+    if (write(g_wake[1], "x", 1) < 0) { /* nothing more a handler may do */ }
+    errno = saved;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: hilbench serve [--listen HOST:PORT] [--db FILE] [--board SPEC]...\n"
+               "                      [--token-file FILE] [--web DIR]\n"
+               "  --listen      address and port (default 127.0.0.1:8080; [::1]:PORT for IPv6)\n"
+               "  --db          the SQLite store (default var/hilbench.db)\n"
+               "  --board       a board this bench drives besides `none` (virtual,\n"
+               "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable\n"
+               "  --token-file  a file holding the bearer token that requests which change\n"
+               "                something must carry; required for any address but 127.0.0.1\n"
+               "  --web         the page's directory (default: web/ next to build/)\n");
+}
+
+static int parse_listen(const char *text, serve_opts_t *o)
+{
+    const char *colon;
+    size_t n;
+    if (text[0] == '[') {
+        const char *end = strchr(text, ']');
+        if (!end || end[1] != ':')
+            return -1;
+        n = (size_t)(end - text - 1);
+        if (n >= sizeof o->host)
+            return -1;
+        memcpy(o->host, text + 1, n);
+        colon = end + 1;
+    } else {
+        colon = strrchr(text, ':');
+        if (!colon)
+            return -1;
+        n = (size_t)(colon - text);
+        if (n >= sizeof o->host || memchr(text, ':', n))
+            return -1;
+        memcpy(o->host, text, n);
+    }
+    o->host[n] = '\0';
+    char *end;
+    long port = strtol(colon + 1, &end, 10);
+    if (!colon[1] || *end || port < 1 || port > 65535)
+        return -1;
+    o->port = (uint16_t)port;
+    return 0;
+}
+
+static int parse_opts(int argc, char **argv, serve_opts_t *o)
+{
+    static const struct option longopts[] = {
+        {"listen", required_argument, NULL, 'l'}, {"db", required_argument, NULL, 'd'},
+        {"board", required_argument, NULL, 'b'},  {"token-file", required_argument, NULL, 't'},
+        {"web", required_argument, NULL, 'w'},    {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    snprintf(o->host, sizeof o->host, "127.0.0.1");
+    o->port = 8080;
+    o->db = STORE_DEFAULT_DB;
+    int c;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'l':
+            if (parse_listen(optarg, o)) {
+                fprintf(stderr, "hilbench serve: --listen wants HOST:PORT or [V6]:PORT, "
+                                "not '%s'\n", optarg);
+                return -1;
+            }
+            break;
+        case 'd': o->db = optarg; break;
+        case 't': o->token_file = optarg; break;
+        case 'w': o->web_dir = optarg; break;
+        case 'b':
+            if (!strcmp(optarg, "none"))
+                break;
+            if (o->api.n_boards == API_MAX_BOARDS) {
+                fprintf(stderr, "hilbench serve: at most %d --board options\n", API_MAX_BOARDS);
+                return -1;
+            }
+            o->api.boards[o->api.n_boards++] = optarg;
+            break;
+        case 'h': usage(stdout); exit(0);
+        default: usage(stderr); return -1;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "hilbench serve: unexpected argument '%s'\n", argv[optind]);
+        return -1;
+    }
+    return 0;
+}
+
+/* The token: the file's first line, trimmed; at least 16 characters. */
+static char *read_token(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "hilbench serve: cannot read the token file %s: %s\n", path,
+                strerror(errno));
+        return NULL;
+    }
+    struct stat st;
+    if (fstat(fileno(f), &st) == 0 && (st.st_mode & 077))
+        fprintf(stderr, "hilbench serve: warning: %s is readable by others (chmod 600 it)\n",
+                path);
+    char line[512] = "";
+    if (!fgets(line, sizeof line, f))
+        line[0] = '\0';
+    fclose(f);
+    size_t n = strcspn(line, "\r\n");
+    while (n && (line[n - 1] == ' ' || line[n - 1] == '\t'))
+        n--;
+    line[n] = '\0';
+    if (n < 16) {
+        fprintf(stderr, "hilbench serve: the token in %s must be at least 16 characters\n",
+                path);
+        return NULL;
+    }
+    return strdup(line);
+}
+
+static bool is_loopback(const char *host)
+{
+    return !strncmp(host, "127.", 4) || !strcmp(host, "::1") || !strcmp(host, "localhost");
+}
+
+/* web/ and the uPlot files, found next to the binary (build/hilbench -> ./web). */
+static void find_dirs(const char *web_opt, char *web, char *vendor, size_t cap)
+{
+    char exe[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    exe[n > 0 ? n : 0] = '\0';
+    char *dir = n > 0 ? dirname(exe) : ".";
+    struct stat st;
+    if (web_opt)
+        snprintf(web, cap, "%s", web_opt);
+    else {
+        snprintf(web, cap, "%s/../web", dir);
+        if (stat(web, &st) || !S_ISDIR(st.st_mode))
+            snprintf(web, cap, "web");
+    }
+    snprintf(vendor, cap, "%s/web-vendor", dir);
+    if (stat(vendor, &st) || !S_ISDIR(st.st_mode))
+        snprintf(vendor, cap, "%s/../node_modules/uplot/dist", dir);
+}
+
+static int install_signals(void)
+{
+    if (pipe2(g_wake, O_CLOEXEC))
+        return -1;
+    struct sigaction sa = {.sa_handler = on_signal};
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN); /* a browser that goes away mid-download is not fatal */
+    return 0;
+}
+
+static void wait_for_signal(void)
+{
+    char b;
+    while (read(g_wake[0], &b, 1) < 0 && errno == EINTR)
+        ;
+}
+
+int serve_main(int argc, char **argv)
+{
+    serve_opts_t o = {0};
+    if (parse_opts(argc, argv, &o))
+        return 2;
+    bool default_addr = !strcmp(o.host, "127.0.0.1");
+    if (!default_addr && !o.token_file) {
+        fprintf(stderr, "hilbench serve: listening on %s (not 127.0.0.1) needs --token-file: "
+                        "anyone who can reach it could start motors\n", o.host);
+        return 2;
+    }
+    char *token = o.token_file ? read_token(o.token_file) : NULL;
+    if (o.token_file && !token)
+        return 2;
+
+    char err[512];
+    if (bk_open(o.db, err, sizeof err)) {
+        fprintf(stderr, "hilbench serve: %s\n", err);
+        free(token);
+        return 1;
+    }
+    int recovered = store_recovered_count(bk_store());
+    if (recovered)
+        fprintf(stderr, "hilbench serve: marked %d unfinished run(s) interrupted\n", recovered);
+
+    char web[PATH_MAX], vendor[PATH_MAX];
+    find_dirs(o.web_dir, web, vendor, sizeof web);
+    http_config_t hc = {.port = o.port, .web_dir = web, .vendor_dir = vendor,
+                        .token = token, .loopback = is_loopback(o.host)};
+    snprintf(hc.host, sizeof hc.host, "%s", o.host);
+
+    int rc = 1;
+    if (install_signals() || queue_start() || api_init(&o.api)) {
+        fprintf(stderr, "hilbench serve: cannot start the run queues\n");
+        goto out_store;
+    }
+    if (http_start(&hc, err, sizeof err)) {
+        fprintf(stderr, "hilbench serve: %s\n", err);
+        goto out_queues;
+    }
+    bool v6 = strchr(o.host, ':') != NULL;
+    fprintf(stderr, "hilbench serve: http://%s%s%s:%u/ (store %s; boards: none",
+            v6 ? "[" : "", o.host, v6 ? "]" : "", o.port, o.db);
+    for (int i = 0; i < o.api.n_boards; i++)
+        fprintf(stderr, ", %s", o.api.boards[i]);
+    fprintf(stderr, "%s)\n", token ? "; token required" : "");
+
+    wait_for_signal();
+    fprintf(stderr, "hilbench serve: shutting down\n");
+    rc = 0;
+    api_shutdown();
+    http_stop();
+out_queues:
+    api_shutdown();
+    queue_shutdown();
+out_store:
+    bk_close();
+    free(token);
+    fprintf(stderr, "hilbench serve: stopped\n");
+    return rc;
+}
