@@ -94,7 +94,7 @@ json_t *bk_serial_ports(void)
     int n = link_list_ports(ports, 16, &lerr);
     for (int i = 0; i < n && i < 16; i++) {
         char spec[300];
-        snprintf(spec, sizeof spec, "serial:%s", ports[i].name);
+        snprintf(spec, sizeof spec, "serial:%.255s", ports[i].name);
         json_array_append_new(a, json_pack("{s:s,s:s,s:s}", "spec", spec, "path",
                                            ports[i].name, "description",
                                            ports[i].description));

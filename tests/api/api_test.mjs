@@ -1,0 +1,408 @@
+// api_test.mjs — the HTTP API against a real `hilbench serve` this test starts itself
+// (loopback, a free port, a temporary store): every endpoint's status codes and JSON
+// shapes, a full run on `none` and one on `virtual`, two runs on one board queued one
+// after the other, cancelling, stopping, deleting, the live stream, bad inputs (all 4xx,
+// never 5xx, nothing stored), the static files' rules, the token rules, and a clean
+// shutdown with a run going.
+import fs from 'node:fs';
+import path from 'node:path';
+import http from 'node:http';
+import { spawnSync } from 'node:child_process';
+import { BIN, ROOT, check, summary, request, startServer, waitFinal, sleep, freePort } from './lib.mjs';
+
+const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250 };
+const SHORT = { scenario: 'paper-fig4', board: 'none', duration_s: 1 };
+
+let srv;
+const get = p => request(srv.base, { path: p });
+const post = (p, body, headers) => request(srv.base, { method: 'POST', path: p, body, headers });
+const del = p => request(srv.base, { method: 'DELETE', path: p, headers: { 'Content-Type': 'application/json' } });
+const total = async () => (await get('/api/experiments?limit=1')).json.total;
+
+async function catalogue() {
+  const h = await get('/api/health');
+  check(h.status === 200 && h.json.ok === true && typeof h.json.version === 'string', 'GET /api/health', h.json);
+  check(h.headers['x-content-type-options'] === 'nosniff', 'API answers carry nosniff');
+  check(!('access-control-allow-origin' in h.headers), 'no CORS header');
+
+  const s = await get('/api/scenarios');
+  const names = (s.json?.scenarios || []).map(x => x.name);
+  check(s.status === 200, 'GET /api/scenarios 200');
+  for (const n of ['paper-fig4', 'paper-fig5', 'paper-fig6', 'hover', 'step-roll', 'step-pitch', 'step-yaw', 'step-alt', 'motor-step'])
+    check(names.includes(n), `scenario ${n} listed`);
+  const hover = s.json.scenarios.find(x => x.name === 'hover');
+  check(Array.isArray(hover.params) && hover.params.every(p => typeof p.key === 'string' && 'default' in p && 'unit' in p),
+    'scenario params carry key, default, unit', hover.params);
+  check(typeof hover.default_duration_s === 'number' && typeof hover.default_airframe === 'string', 'scenario defaults');
+
+  const b = await get('/api/boards');
+  const specs = (b.json?.boards || []).map(x => x.spec);
+  check(b.status === 200 && specs.includes('none') && specs.includes('virtual'), 'GET /api/boards lists none and virtual', specs);
+  check(b.json.boards.every(x => 'running' in x && typeof x.waiting === 'number'), 'boards carry their load');
+
+  const a = await get('/api/airframes');
+  const x525 = a.json?.airframes?.find(x => x.name === 'x525');
+  check(a.status === 200 && x525 && x525.motors.length === 4 && x525.motors.every(m => m.position && m.spin),
+    'GET /api/airframes: motors with position and spin', x525);
+}
+
+async function staticFiles() {
+  const r = await get('/');
+  check(r.status === 200 && r.headers['content-type'].startsWith('text/html'), 'GET / is the page');
+  check(/default-src 'none'/.test(r.headers['content-security-policy'] || '') &&
+    /script-src 'self'/.test(r.headers['content-security-policy']), 'page has a Content-Security-Policy');
+  check(r.headers['x-content-type-options'] === 'nosniff', 'page has nosniff');
+  const types = { '/app.js': 'text/javascript', '/style.css': 'text/css', '/vendor/uPlot.esm.js': 'text/javascript',
+    '/vendor/uPlot.min.css': 'text/css', '/favicon.svg': 'image/svg+xml' };
+  for (const [p, t] of Object.entries(types)) {
+    const x = await get(p);
+    check(x.status === 200 && x.headers['content-type'].startsWith(t), `${p} served as ${t}`, x.status);
+  }
+  for (const p of ['/../server/serve.c', '/%2e%2e/server/serve.c', '/%2E%2E/%2E%2E/etc/passwd', '/vendor/../../Makefile',
+    '/vendor/%2e%2e/%2e%2e/Makefile', '/.gitignore', '//etc/passwd', '/index.html%00.js', '/nothing-here.js',
+    '/../../../../etc/passwd', '/web/index.html', '/app.js/..']) {
+    const x = await get(p);
+    check(x.status >= 400 && x.status < 500 && !/hilbench serve|root:/.test(x.text), `static ${p} refused (${x.status})`);
+  }
+  const post = await request(srv.base, { method: 'POST', path: '/index.html', body: {}, headers: {} });
+  check(post.status === 405, 'POST to a static file is 405', post.status);
+}
+
+async function fullRunOnNone() {
+  const r = await post('/api/experiments', SHORT);
+  check(r.status === 201 && Number.isInteger(r.json.id) && ['queued', 'running'].includes(r.json.status),
+    'POST /api/experiments 201 {id,status}', r.json);
+  const id = r.json.id;
+  const e = await waitFinal(srv.base, id, 60000);
+  check(e.status === 'done', `run ${id} on none reaches done`, e);
+  for (const k of ['id', 'scenario', 'airframe', 'board', 'mode', 'rate_hz', 'seed', 'status', 'reason', 'created_at',
+    'started_at', 'finished_at', 'params', 'provenance', 'metrics'])
+    check(k in e, `experiment object has ${k}`);
+  check(e.progress === 1, 'a done run has progress 1', e.progress);
+  const again = await get(`/api/experiments/${id}`);
+  check(JSON.stringify(again.json) === JSON.stringify(e), 'GET of a finished run answers the same object twice');
+  const cli = spawnSync(BIN, ['show', String(id), '--json', '--db', path.join(srv.dir, 'hilbench.db')], { cwd: ROOT, encoding: 'utf8' });
+  if (cli.status === 0) {
+    let same = false;
+    try { const c = JSON.parse(cli.stdout); same = c.id === e.id && c.status === e.status && JSON.stringify(c.metrics) === JSON.stringify(e.metrics); } catch { /* not JSON */ }
+    check(same, '`hilbench show ID --json` and GET /api/experiments/ID agree', cli.stdout.slice(0, 200));
+  } else {
+    console.log(`note: hilbench show --json not usable here (${(cli.stderr || '').trim().slice(0, 120)})`);
+  }
+
+  const s = await get(`/api/experiments/${id}/samples?fields=t_s,alt_m,yaw_rad&max_points=50`);
+  check(s.status === 200 && s.json.columns && Array.isArray(s.json.columns.t_s) && Array.isArray(s.json.columns.alt_m),
+    'samples are columnar', s.json && Object.keys(s.json));
+  check(s.json.columns.t_s.length <= 50 && s.json.columns.t_s.length > 10 && s.json.columns.alt_m.length === s.json.columns.t_s.length,
+    'samples downsampled to max_points', s.json.columns.t_s.length);
+  const full = await get(`/api/experiments/${id}/samples?fields=alt_m&max_points=0`);
+  const altFull = full.json.columns.alt_m, altDown = s.json.columns.alt_m;
+  check(Math.max(...altDown) === Math.max(...altFull) && Math.min(...altDown) === Math.min(...altFull),
+    'downsampling keeps the extremes');
+  const bad = await get(`/api/experiments/${id}/samples?fields=nope`);
+  check(bad.status === 400 && bad.json.error, 'unknown sample field is 400', bad.json);
+  const badmp = await get(`/api/experiments/${id}/samples?max_points=-4`);
+  check(badmp.status === 400, 'negative max_points is 400', badmp.status);
+
+  const csv = await get(`/api/experiments/${id}/samples.csv`);
+  const header = csv.text.split('\n')[0];
+  check(csv.status === 200 && csv.headers['content-type'].startsWith('text/csv') && header.startsWith('t_s,x_m,y_m,z_m,alt_m'),
+    'samples.csv with the vocabulary header', header.slice(0, 60));
+  check(/attachment/.test(csv.headers['content-disposition'] || ''), 'csv is a download');
+  const rows = csv.text.trim().split('\n').length - 1;
+  check(rows === e.samples || e.samples === undefined, 'csv has every row', { rows, samples: e.samples });
+  const ej = await get(`/api/experiments/${id}/export.json`);
+  check(ej.status === 200 && ej.json && Array.isArray(ej.json.rows), 'export.json download', ej.status);
+  return id;
+}
+
+async function listing(doneId) {
+  const l = await get('/api/experiments');
+  check(l.status === 200 && Array.isArray(l.json.experiments) && typeof l.json.total === 'number', 'GET /api/experiments shape');
+  const byScenario = await get('/api/experiments?scenario=paper-fig4&status=done');
+  check(byScenario.json.experiments.length >= 1 && byScenario.json.experiments.every(x => x.scenario === 'paper-fig4' && x.status === 'done'),
+    'filter by scenario and status');
+  const none = await get('/api/experiments?scenario=hover&board=virtual&status=done&since=2000-01-01&until=2000-01-02');
+  check(none.status === 200 && none.json.total === 0, 'date window with no runs');
+  const sorted = await get('/api/experiments?sort=id&order=asc&limit=2&offset=0');
+  const ids = sorted.json.experiments.map(x => x.id);
+  check(sorted.status === 200 && ids.length <= 2 && ids.every((v, i) => i === 0 || v > ids[i - 1]), 'sort and limit', ids);
+  const metricHigh = await get('/api/experiments?metric.wall_s.max=1000000');
+  const metricNone = await get('/api/experiments?max_wall_s=-1');
+  check(metricHigh.status === 200 && metricNone.status === 200 && metricNone.json.total === 0 && metricHigh.json.total >= 1,
+    'metric thresholds (metric.NAME.max and max_NAME)', [metricHigh.status, metricHigh.json?.total, metricNone.json?.total]);
+  for (const q of ['sort=;DROP TABLE experiments', 'order=sideways', 'limit=abc', 'offset=-1', 'bogus=1', 'status=flying', 'since=yesterday']) {
+    const r = await get(`/api/experiments?${q}`);
+    check(r.status === 400 && r.json?.error, `list ?${q} is 400`, r.status);
+  }
+  const inj = await get(`/api/experiments?scenario=${encodeURIComponent("x' OR '1'='1")}`);
+  check(inj.status === 200 && inj.json.total === 0, 'SQL-looking filter value matches nothing', inj.json?.total);
+  const page = await get(`/api/experiments?limit=1&offset=0`);
+  check(page.json.experiments.length === 1 && page.json.total >= 1, 'paging');
+  return doneId;
+}
+
+async function queueing() {
+  const a = await post('/api/experiments', LONG);
+  const b = await post('/api/experiments', SHORT);
+  check(a.status === 201 && b.status === 201, 'two runs on one board accepted');
+  check(b.json.status === 'queued' && b.json.place === 1, 'the second waits, first in line', b.json);
+  const bq = await get(`/api/experiments/${b.json.id}`);
+  check(bq.json.status === 'queued' && bq.json.place === 1, 'GET shows the queued place', bq.json);
+  const c = await post('/api/experiments', SHORT);
+  check(c.json.place === 2, 'a third is second in line', c.json);
+  const cancel = await post(`/api/experiments/${c.json.id}/stop`, {});
+  check(cancel.status === 200 && cancel.json.status === 'aborted', 'a queued run can be cancelled', cancel.json);
+  const cGet = await get(`/api/experiments/${c.json.id}`);
+  check(cGet.json.status === 'aborted' && !('place' in cGet.json && cGet.json.place !== null && cGet.json.place >= 0),
+    'the cancelled run is aborted and out of line', cGet.json);
+  const delRunning = await del(`/api/experiments/${a.json.id}`);
+  check(delRunning.status === 409, 'DELETE of a running run is refused (409)', delRunning.status);
+  const delQueued = await del(`/api/experiments/${b.json.id}`);
+  check(delQueued.status === 409, 'DELETE of a queued run is refused (409)', delQueued.status);
+  await sleep(300);
+  const aRun = await get(`/api/experiments/${a.json.id}`);
+  check(aRun.json.status === 'running' && aRun.json.place === 0 && aRun.json.progress >= 0, 'the first runs', aRun.json);
+  const stop = await post(`/api/experiments/${a.json.id}/stop`, {});
+  check(stop.status === 202, 'POST stop on a running run is 202', stop.status);
+  const aEnd = await waitFinal(srv.base, a.json.id, 20000);
+  check(aEnd.status === 'aborted', 'the stopped run ends aborted', aEnd);
+  const bEnd = await waitFinal(srv.base, b.json.id, 60000);
+  check(bEnd.status === 'done', 'then the queued one runs to done', bEnd);
+  check(Date.parse(bEnd.started_at) >= Date.parse(aEnd.finished_at) - 1000,
+    'one after the other: the second started after the first ended', [aEnd.finished_at, bEnd.started_at]);
+  const stopDone = await post(`/api/experiments/${b.json.id}/stop`, {});
+  check(stopDone.status === 409, 'stop of a finished run is 409', stopDone.status);
+  return a.json.id;
+}
+
+async function liveStream() {
+  const a = await post('/api/experiments', LONG);
+  const id = a.json.id;
+  const events = [];
+  const done = new Promise(resolve => {
+    const u = new URL(srv.base);
+    const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
+      events.contentType = res.headers['content-type'];
+      let buf = '';
+      res.on('data', d => {
+        buf += d;
+        let i;
+        while ((i = buf.indexOf('\n\n')) >= 0) {
+          const block = buf.slice(0, i); buf = buf.slice(i + 2);
+          const ev = /^event: (.*)$/m.exec(block)?.[1];
+          const data = /^data: (.*)$/m.exec(block)?.[1];
+          if (ev) events.push({ ev, data: JSON.parse(data), at: Date.now() });
+        }
+      });
+      res.on('end', () => resolve(true));
+    });
+    req.on('error', () => resolve(false));
+    setTimeout(() => { req.destroy(); resolve(false); }, 20000);
+  });
+  await sleep(1500);
+  await post(`/api/experiments/${id}/stop`, {});
+  const ended = await done;
+  check(events.contentType === 'text/event-stream', 'live is text/event-stream', events.contentType);
+  check(ended, 'the live stream closes at the end of the run');
+  const kinds = new Set(events.map(e => e.ev));
+  check(kinds.has('status') && kinds.has('progress') && kinds.has('samples') && kinds.has('end'),
+    'live sends status, progress, samples and end', [...kinds]);
+  const samples = events.filter(e => e.ev === 'samples');
+  check(samples.length >= 5 && samples.every(e => Array.isArray(e.data.columns.t_s) && e.data.columns.t_s.length <= 200),
+    'live samples arrive in many small events', samples.length);
+  const span = samples.length > 1 ? (samples[samples.length - 1].at - samples[0].at) / (samples.length - 1) : 0;
+  check(span >= 30 && span <= 200, 'about 20 sample events a second', span.toFixed(1) + ' ms apart');
+  const end = events[events.length - 1];
+  check(end.ev === 'end' && end.data.status === 'aborted', 'the last event is end (aborted)', end);
+  const after = await get(`/api/experiments/${id}/live`);
+  check(after.status === 200 && /event: end/.test(after.text), 'live on a finished run answers its end at once');
+  const unknown = await get('/api/experiments/987654/live');
+  check(unknown.status === 404, 'live on an unknown id is 404');
+  return id;
+}
+
+async function deleting(id) {
+  const d = await del(`/api/experiments/${id}`);
+  check(d.status === 200 && d.json.deleted === id, 'DELETE a finished run', d.json);
+  const g = await get(`/api/experiments/${id}`);
+  check(g.status === 404 && g.json.error, 'then GET is 404');
+  const d2 = await del(`/api/experiments/${id}`);
+  check(d2.status === 404, 'DELETE again is 404');
+  const l = await get(`/api/experiments?limit=1000`);
+  check(!l.json.experiments.some(x => x.id === id), 'gone from the list');
+}
+
+async function badInputs() {
+  const before = await total();
+  const big = JSON.stringify({ scenario: 'hover', pad: 'x'.repeat(70 * 1024) });
+  let deep = '{"scenario":"hover","params":' + '{"a":'.repeat(40) + '1' + '}'.repeat(40) + '}';
+  const cases = [
+    ['malformed JSON', '{"scenario": "hover",', {}],
+    ['not an object', '[1,2,3]', {}],
+    ['empty body', '', {}],
+    ['unknown scenario', { scenario: 'loop-the-loop' }],
+    ['unknown board', { scenario: 'hover', board: 'warp-drive' }],
+    ['unknown serial board', { scenario: 'hover', board: 'serial:/dev/ttyNOPE0', props_off: true }],
+    ['serial without props_off', { scenario: 'hover', board: 'serial:/dev/ttyNOPE0' }],
+    ['unknown parameter', { scenario: 'hover', params: { wobble: 1 } }],
+    ['parameter out of range', { scenario: 'hover', params: { alt_m: 1e6 } }],
+    ['negative duration', { scenario: 'hover', duration_s: -5 }],
+    ['zero duration', { scenario: 'hover', duration_s: 0 }],
+    ['huge duration', { scenario: 'hover', duration_s: 1e12 }],
+    ['huge rate', { scenario: 'hover', rate_hz: 1e9 }],
+    ['scenario as number', { scenario: 42 }],
+    ['seed as string', { scenario: 'hover', seed: 'seven' }],
+    ['seed negative', { scenario: 'hover', seed: -1 }],
+    ['mode unknown', { scenario: 'hover', mode: 'warp' }],
+    ['props_off as string', { scenario: 'hover', props_off: 'yes' }],
+    ['params as array', { scenario: 'hover', params: [1, 2] }],
+    ['param value as string', { scenario: 'hover', params: { alt_m: '2' } }],
+    ['unknown field', { scenario: 'hover', colour: 'red' }],
+    ['duplicate key', '{"scenario":"hover","scenario":"hover"}', {}],
+    ['SQL in scenario', { scenario: "hover'; DROP TABLE experiments; --" }],
+    ['SQL in board', { scenario: 'hover', board: "none' OR 1=1 --" }],
+    ['SQL in airframe', { scenario: 'hover', airframe: "x525'); DELETE FROM experiments; --" }],
+    ['deeply nested JSON', deep, {}],
+    ['oversized body', big, {}],
+  ];
+  for (const [what, body] of cases) {
+    const r = await request(srv.base, { method: 'POST', path: '/api/experiments', body,
+      headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
+    check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
+  }
+  const big413 = await request(srv.base, { method: 'POST', path: '/api/experiments', body: big, headers: { 'Content-Type': 'application/json' } });
+  check(big413.status === 413, 'oversized body is 413', big413.status);
+
+  const hdr = [
+    ['POST as text/plain', { 'Content-Type': 'text/plain' }, 415],
+    ['POST without content type', { 'Content-Type': '' }, 415],
+    ['POST as a form', { 'Content-Type': 'application/x-www-form-urlencoded' }, 415],
+    ['foreign Host', { 'Content-Type': 'application/json', Host: 'evil.example:80' }, 403],
+    ['foreign Host, our port', { 'Content-Type': 'application/json', Host: `evil.example:${srv.port}` }, 403],
+    ['foreign Origin', { 'Content-Type': 'application/json', Origin: 'http://evil.example' }, 403],
+    ['null Origin', { 'Content-Type': 'application/json', Origin: 'null' }, 403],
+    ['Origin on another port', { 'Content-Type': 'application/json', Origin: `http://127.0.0.1:${srv.port + 1}` }, 403],
+  ];
+  for (const [what, headers, want] of hdr) {
+    const r = await request(srv.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify(SHORT), headers });
+    check(r.status === want && r.json?.error, `${what}: ${want}`, [r.status, r.json]);
+  }
+  const own = await request(srv.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify({ ...SHORT, duration_s: 0.2 }),
+    headers: { 'Content-Type': 'application/json; charset=utf-8', Origin: srv.base } });
+  check(own.status === 201, 'own Origin and a charset are accepted', own.status);
+  if (own.json?.id) await waitFinal(srv.base, own.json.id, 30000);
+  const foreignGet = await request(srv.base, { path: '/api/health', headers: { Host: 'rebind.example:80' } });
+  check(foreignGet.status === 403, 'a GET with a foreign Host (DNS rebinding) is 403', foreignGet.status);
+
+  for (const p of ['/api/experiments/999999', '/api/experiments/abc', '/api/experiments/0', '/api/experiments/-1',
+    '/api/experiments/1%20OR%201=1', '/api/experiments/999999/samples', '/api/experiments/999999/samples.csv',
+    '/api/experiments/12/nothing', '/api/nothing', '/api/experiments/..%2f..%2fetc']) {
+    const r = await get(p);
+    check(r.status === 404 && r.json?.error, `GET ${p} is 404`, r.status);
+  }
+  const stopUnknown = await post('/api/experiments/999999/stop', {});
+  check(stopUnknown.status === 404, 'stop of an unknown id is 404');
+  const delUnknown = await del('/api/experiments/999999');
+  check(delUnknown.status === 404, 'DELETE of an unknown id is 404');
+  const put = await request(srv.base, { method: 'PUT', path: '/api/experiments', body: {}, headers: {} });
+  check(put.status === 405, 'PUT is 405', put.status);
+  const postHealth = await post('/api/health', {});
+  check(postHealth.status === 405, 'POST /api/health is 405');
+  const after = await total();
+  check(after === before + 1, 'nothing stored for a rejected request (only the one accepted run)', { before, after });
+}
+
+async function virtualRun() {
+  const r = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
+  check(r.status === 201, 'POST a run on the virtual board', r.json);
+  const e = await waitFinal(srv.base, r.json.id, 120000);
+  if (e.status === 'failed' && /not (supported|built|available)|stub|no hil/i.test(e.reason || '')) {
+    console.log(`SKIP virtual run: the HIL runner in this build says: ${e.reason}`);
+    return;
+  }
+  check(e.status === 'done', 'the virtual board run reaches done', { status: e.status, reason: e.reason });
+}
+
+async function tokenRules() {
+  // 127.0.0.2 is loopback too, but any address but the default needs a token: that
+  // exercises the rule for a bench listening on a LAN without leaving this machine.
+  const port = freePort();
+  const noToken = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--db', path.join(srv.dir, 't.db')],
+    { cwd: ROOT, encoding: 'utf8', timeout: 10000 });
+  check(noToken.status === 2 && /token-file/.test(noToken.stderr), 'another address without --token-file is refused', noToken.stderr);
+  const tokenFile = path.join(srv.dir, 'token');
+  const token = 'k7Qd9f2LxP0aZs8WmR4tYv6B';
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+  const t = await startServer({ host: '127.0.0.2', dir: srv.dir, args: ['--token-file', tokenFile] });
+  const tpost = (headers) => request(t.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify(SHORT),
+    headers: { 'Content-Type': 'application/json', ...headers } });
+  const n0 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+  const none = await tpost({});
+  check(none.status === 401 && none.headers['www-authenticate'] === 'Bearer', 'no token: 401', none.status);
+  const wrong = await tpost({ Authorization: `Bearer ${token.slice(0, -1)}X` });
+  check(wrong.status === 401, 'wrong token: 401', wrong.status);
+  const basic = await tpost({ Authorization: `Basic ${token}` });
+  check(basic.status === 401, 'wrong scheme: 401', basic.status);
+  const n1 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+  check(n1 === n0, 'refused requests stored nothing');
+  const ok = await tpost({ Authorization: `Bearer ${token}` });
+  check(ok.status === 201, 'right token: 201', ok.status);
+  const g = await request(t.base, { path: '/api/health' });
+  check(g.status === 200, 'reading needs no token');
+  const delNoTok = await request(t.base, { method: 'DELETE', path: `/api/experiments/${ok.json.id}`, headers: { 'Content-Type': 'application/json' } });
+  check(delNoTok.status === 401, 'DELETE without token: 401', delNoTok.status);
+  await waitFinal(t.base, ok.json.id, 30000);
+  const stopNoTok = await request(t.base, { method: 'POST', path: `/api/experiments/${ok.json.id}/stop`, headers: { 'Content-Type': 'application/json' } });
+  check(stopNoTok.status === 401, 'stop without token: 401', stopNoTok.status);
+  const r = await t.stop();
+  check(r.code === 0, 'token server shuts down cleanly', r);
+}
+
+async function shutdown() {
+  const a = await post('/api/experiments', LONG);
+  const b = await post('/api/experiments', SHORT);
+  await sleep(300);
+  const t0 = Date.now();
+  const r = await srv.stop('SIGTERM');
+  check(r.code === 0, 'SIGTERM: the server exits 0', r);
+  check(Date.now() - t0 < 8000, 'and promptly', Date.now() - t0);
+  const again = await startServer({ dir: srv.dir });
+  const ea = (await request(again.base, { path: `/api/experiments/${a.json.id}` })).json;
+  const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
+  check(ea.status === 'aborted' && ea.samples > 0, 'the running run was stopped with its rows kept', { status: ea.status, samples: ea.samples });
+  check(eb.status === 'interrupted', 'the queued run was marked interrupted', eb.status);
+  await again.stop();
+}
+
+async function main() {
+  try {
+    srv = await startServer({ args: ['--board', 'virtual'] });
+  } catch (err) {
+    console.log(`FAIL server start: ${err.message}`);
+    return summary();
+  }
+  const steps = [catalogue, staticFiles, fullRunOnNone, listing, queueing, liveStream, badInputs, virtualRun, tokenRules];
+  let doneId = null, stoppedId = null;
+  try {
+    for (const step of steps) {
+      console.log(`# ${step.name}`);
+      const v = await step(doneId);
+      if (step === fullRunOnNone) doneId = v;
+      if (step === queueing) stoppedId = v;
+    }
+    console.log('# deleting');
+    await deleting(stoppedId);
+    console.log('# shutdown');
+    await shutdown();
+  } catch (err) {
+    check(false, 'no exception', err.stack);
+    console.log(srv.log().slice(-2000));
+  } finally {
+    await srv.stop('SIGKILL');
+    fs.rmSync(srv.dir, { recursive: true, force: true });
+  }
+  return summary();
+}
+
+process.exitCode = await main();

@@ -1,0 +1,109 @@
+/* test_web_http.c — the HTTP layer's pure rules: static paths, MIME types, Host and
+ * Origin matching, the bearer token compare, JSON nesting depth, and the POST body
+ * parser's refusals. The API tests (tests/api) check the same rules end to end. */
+#include <string.h>
+
+#include "api.h"
+#include "check.h"
+#include "http.h"
+
+static void test_paths(void)
+{
+    CHECK(http_path_is_safe("/index.html"), "plain file");
+    CHECK(http_path_is_safe("/vendor/uPlot.esm.js"), "vendor file");
+    CHECK(!http_path_is_safe("/../etc/passwd"), "dot-dot");
+    CHECK(!http_path_is_safe("/a/../../x.js"), "dot-dot inside");
+    CHECK(!http_path_is_safe("/.git/config"), "hidden");
+    CHECK(!http_path_is_safe("//etc/passwd"), "empty segment");
+    CHECK(!http_path_is_safe("/a%2e%2e/x"), "percent left over");
+    CHECK(!http_path_is_safe("/a\\b.js"), "backslash");
+    CHECK(!http_path_is_safe("index.html"), "relative");
+    CHECK(!http_path_is_safe("/dir/"), "trailing slash");
+}
+
+static void test_mime(void)
+{
+    CHECK(!strncmp(http_mime_for("/a.js"), "text/javascript", 15), "js");
+    CHECK(!strncmp(http_mime_for("/a.css"), "text/css", 8), "css");
+    CHECK(!strncmp(http_mime_for("/index.html"), "text/html", 9), "html");
+    CHECK(!strcmp(http_mime_for("/f.svg"), "image/svg+xml"), "svg");
+    CHECK(http_mime_for("/a.sh") == NULL, "unknown type is not served");
+    CHECK(http_mime_for("/Makefile") == NULL, "no extension");
+}
+
+static void test_hosts(void)
+{
+    http_config_t lo = {.host = "127.0.0.1", .port = 8080, .loopback = true};
+    CHECK(http_host_allowed(&lo, "127.0.0.1:8080"), "exact");
+    CHECK(http_host_allowed(&lo, "localhost:8080"), "localhost on loopback");
+    CHECK(http_host_allowed(&lo, "[::1]:8080"), "v6 loopback name");
+    CHECK(!http_host_allowed(&lo, "127.0.0.1:8081"), "other port");
+    CHECK(!http_host_allowed(&lo, "evil.example:8080"), "rebinding name");
+    CHECK(!http_host_allowed(&lo, "127.0.0.1"), "no port means 80");
+    CHECK(!http_host_allowed(&lo, ""), "empty");
+    CHECK(!http_host_allowed(&lo, NULL), "missing");
+    CHECK(!http_host_allowed(&lo, "127.0.0.1:80x"), "junk port");
+    http_config_t any = {.host = "0.0.0.0", .port = 9000, .loopback = false};
+    CHECK(http_host_allowed(&any, "192.168.1.20:9000"), "wildcard: address literal");
+    CHECK(!http_host_allowed(&any, "attacker.example:9000"), "wildcard: foreign name");
+    CHECK(http_origin_allowed(&lo, "http://127.0.0.1:8080"), "own origin");
+    CHECK(!http_origin_allowed(&lo, "http://evil.example"), "foreign origin");
+    CHECK(!http_origin_allowed(&lo, "null"), "null origin");
+    CHECK(!http_origin_allowed(&lo, "https://127.0.0.1:8080"), "wrong scheme");
+}
+
+static void test_token(void)
+{
+    const char *tok = "0123456789abcdef0123";
+    CHECK(http_token_ok(tok, "Bearer 0123456789abcdef0123"), "right token");
+    CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef012"), "short");
+    CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef01234"), "long");
+    CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef0124"), "one byte off");
+    CHECK(!http_token_ok(tok, "Basic 0123456789abcdef0123"), "scheme");
+    CHECK(!http_token_ok(tok, NULL), "missing");
+    CHECK(!http_token_ok("", "Bearer "), "empty token never matches");
+}
+
+static void test_depth(void)
+{
+    const char *flat = "{\"a\":[1,2,{\"b\":3}]}";
+    CHECK(http_json_depth(flat, strlen(flat)) == 3, "depth 3");
+    const char *str = "{\"a\":\"[[[[{{{{\"}";
+    CHECK(http_json_depth(str, strlen(str)) == 1, "brackets in strings do not count");
+    const char *esc = "{\"a\":\"\\\"[[[\"}";
+    CHECK(http_json_depth(esc, strlen(esc)) == 1, "escaped quote");
+}
+
+static void test_body(void)
+{
+    experiment_request_t r;
+    char err[256];
+    const char *ok = "{\"scenario\":\"hover\",\"duration_s\":2,\"seed\":7,\"mode\":\"lockstep\"}";
+    CHECK(api_parse_request(ok, strlen(ok), &r, err, sizeof err) == 0, "good body: %s", err);
+    CHECK(!strcmp(r.scenario, "hover") && r.seed == 7 && r.duration_s == 2, "fields read");
+    const char *bad[] = {
+        "", "{", "[]", "{\"duration_s\":1}", "{\"scenario\":1}",
+        "{\"scenario\":\"hover\",\"duration_s\":-1}", "{\"scenario\":\"hover\",\"duration_s\":1e9}",
+        "{\"scenario\":\"hover\",\"seed\":-3}", "{\"scenario\":\"hover\",\"seed\":1.5}",
+        "{\"scenario\":\"hover\",\"mode\":\"fast\"}", "{\"scenario\":\"hover\",\"colour\":1}",
+        "{\"scenario\":\"hover\",\"params\":{\"x\":\"1\"}}", "{\"scenario\":\"hover\",\"props_off\":1}",
+        "{\"scenario\":\"hover\",\"scenario\":\"hover\"}",
+        "{\"scenario\":\"hover\",\"params\":{\"a\":[[[[[[[[[[1]]]]]]]]]]}}",
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        err[0] = '\0';
+        CHECK(api_parse_request(bad[i], strlen(bad[i]), &r, err, sizeof err) == -1 && err[0],
+              "refused: %s", bad[i]);
+    }
+}
+
+int main(void)
+{
+    test_paths();
+    test_mime();
+    test_hosts();
+    test_token();
+    test_depth();
+    test_body();
+    return check_summary();
+}

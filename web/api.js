@@ -1,0 +1,50 @@
+// api.js — the page's calls to the bench's JSON API. Every call that changes something
+// sends Content-Type: application/json (the server refuses it otherwise); errors come
+// back as {"error": "..."} and are thrown as Error with that text.
+
+async function call(method, path, body) {
+  const opts = { method, headers: {} };
+  if (method !== 'GET') {
+    opts.headers['Content-Type'] = 'application/json';
+    opts.body = body === undefined ? '{}' : JSON.stringify(body);
+    if (method === 'DELETE') delete opts.body;
+  }
+  const res = await fetch(path, opts);
+  let data = null;
+  try { data = await res.json(); } catch { /* an empty or non-JSON answer */ }
+  if (!res.ok) {
+    const err = new Error((data && data.error) || `${res.status} ${res.statusText}`);
+    err.status = res.status;
+    throw err;
+  }
+  return data;
+}
+
+export const api = {
+  health: () => call('GET', '/api/health'),
+  scenarios: () => call('GET', '/api/scenarios').then(d => d.scenarios),
+  boards: () => call('GET', '/api/boards').then(d => d.boards),
+  airframes: () => call('GET', '/api/airframes').then(d => d.airframes),
+  start: req => call('POST', '/api/experiments', req),
+  list: params => call('GET', '/api/experiments?' + new URLSearchParams(params)),
+  get: id => call('GET', `/api/experiments/${id}`),
+  samples: (id, fields, maxPoints = 2000) =>
+    call('GET', `/api/experiments/${id}/samples?` +
+      new URLSearchParams({ fields: fields.join(','), max_points: String(maxPoints) })),
+  stop: id => call('POST', `/api/experiments/${id}/stop`),
+  remove: id => call('DELETE', `/api/experiments/${id}`),
+  liveUrl: id => `/api/experiments/${id}/live`,
+  csvUrl: id => `/api/experiments/${id}/samples.csv`,
+  jsonUrl: id => `/api/experiments/${id}/export.json`,
+};
+
+// Catalogues change only with a new server build: fetch once per page load.
+let catalogue = null;
+export function loadCatalogue() {
+  if (!catalogue) {
+    catalogue = Promise.all([api.scenarios(), api.airframes()])
+      .then(([scenarios, airframes]) => ({ scenarios, airframes }));
+    catalogue.catch(() => { catalogue = null; });
+  }
+  return catalogue;
+}

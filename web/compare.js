@@ -1,0 +1,41 @@
+// compare.js — two or more runs overlaid on the same plots (#/compare/3,5,8), with
+// their metrics side by side. Without ids it explains how to pick runs.
+import { api } from './api.js';
+import { h, badge, fmtNum, metricLabel, errorBox } from './util.js';
+import { drawCompare, compareVariables, palette } from './plots.js';
+
+export async function compareView(main, arg) {
+  const ids = (arg || '').split(',').map(s => s.trim()).filter(s => /^\d+$/.test(s));
+  main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Compare runs')));
+  if (ids.length < 2) {
+    main.append(h('div', { class: 'card' }, h('p', {}, 'Pick two or more runs in ',
+      h('a', { href: '#/runs' }, 'Past runs'), ' (tick their boxes) and press “Compare selected”.')));
+    return null;
+  }
+  const fields = ['t_s', ...compareVariables.map(v => v.field)];
+  const runs = [];
+  const errors = h('div');
+  main.append(errors);
+  for (const id of ids) {
+    try {
+      const [run, s] = await Promise.all([api.get(id), api.samples(id, fields, 2000)]);
+      runs.push({ ...run, cols: s.columns });
+    } catch (err) { errors.append(errorBox(new Error(`run #${id}: ${err.message}`))); }
+  }
+  const names = [...new Set(runs.flatMap(r => Object.keys(r.metrics || {})))];
+  const table = h('table', { id: 'compare-table' },
+    h('thead', {}, h('tr', {}, h('th', {}, ''), runs.map((r, i) => h('th', {},
+      h('span', { class: 'swatch', style: undefined }, '■ '), h('a', { href: `#/run/${r.id}` }, `#${r.id}`))))),
+    h('tbody', {},
+      h('tr', {}, h('td', {}, 'scenario'), runs.map(r => h('td', {}, r.scenario))),
+      h('tr', {}, h('td', {}, 'board'), runs.map(r => h('td', {}, r.board))),
+      h('tr', {}, h('td', {}, 'status'), runs.map(r => h('td', {}, badge(r.status)))),
+      names.map(m => h('tr', {}, h('td', {}, metricLabel(m)),
+        runs.map(r => h('td', { class: 'num' }, fmtNum(r.metrics?.[m], 4)))))));
+  // Colour each run's header like its line.
+  table.querySelectorAll('thead .swatch').forEach((el, i) => { el.style.color = palette[i % palette.length]; });
+  const plotsEl = h('div', { class: 'grid plots', id: 'compare-plots' });
+  main.append(h('div', { class: 'card' }, h('div', { class: 'table-wrap' }, table)), plotsEl);
+  const charts = drawCompare(plotsEl, runs, compareVariables);
+  return () => charts.forEach(c => c.destroy());
+}

@@ -1,0 +1,105 @@
+// live.js — the Live view: one run as it happens (progress bar, plots fed by the
+// server-sent events, Stop or Cancel, its place in line while queued), or, without an
+// id, the runs now queued or running on this bench.
+import { api, loadCatalogue } from './api.js';
+import { h, badge, errorBox, ordinal, fmtTime } from './util.js';
+import { RunPlots, runFields } from './plots.js';
+
+const MAX_LIVE_POINTS = 20000;
+
+async function liveList(main) {
+  const res = await api.list({ status: 'queued,running', sort: 'id', order: 'asc', limit: 100 });
+  const rows = res.experiments.map(e => h('tr', {},
+    h('td', {}, h('a', { href: `#/live/${e.id}` }, `#${e.id}`)), h('td', {}, e.scenario),
+    h('td', {}, e.board), h('td', {}, badge(e.status)),
+    h('td', {}, e.status === 'queued' && e.place ? `${ordinal(e.place)} in line` : ''),
+    h('td', {}, fmtTime(e.created_at))));
+  main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Live')),
+    h('div', { class: 'card' }, rows.length
+      ? h('div', { class: 'table-wrap' }, h('table', {},
+        h('thead', {}, h('tr', {}, ['run', 'scenario', 'board', 'status', 'place', 'created'].map(t => h('th', {}, t)))),
+        h('tbody', {}, rows)))
+      : h('p', { class: 'muted' }, 'Nothing is running. ', h('a', { href: '#/start' }, 'Start a run.'))));
+}
+
+export async function liveView(main, id) {
+  if (!id) return liveList(main);
+  const [run, { airframes }] = await Promise.all([api.get(id), loadCatalogue()]);
+  const airframe = airframes.find(a => a.name === run.airframe);
+  const statusEl = h('span', { id: 'live-status' }, badge(run.status));
+  const placeEl = h('span', { class: 'muted', id: 'live-place' });
+  const bar = h('div', { id: 'live-bar' });
+  const pct = h('span', { class: 'pct', id: 'live-pct' }, '0 %');
+  const stopBtn = h('button', { class: 'btn danger', id: 'stop' }, 'Stop');
+  const notes = h('div', { 'aria-live': 'polite' });
+  const plotsEl = h('div', { class: 'grid plots' });
+  main.append(
+    h('div', { class: 'titlebar' }, h('h1', {}, `Run #${run.id}`), statusEl,
+      h('span', { class: 'muted' }, `${run.scenario} · ${run.board} · ${run.airframe}`),
+      h('span', { class: 'spacer' }), placeEl, stopBtn),
+    h('div', { class: 'card' }, h('div', { class: 'progress-row' },
+      h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), notes),
+    plotsEl);
+
+  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
+  const cols = Object.fromEntries(runFields.map(f => [f, []]));
+  let status = run.status, ended = false, pending = false;
+
+  function setProgress(p) {
+    const v = Math.max(0, Math.min(1, p || 0));
+    bar.style.width = `${(v * 100).toFixed(1)}%`;
+    pct.textContent = `${Math.round(v * 100)} %`;
+  }
+  function setStatus(st, place) {
+    status = st;
+    statusEl.replaceChildren(badge(st));
+    placeEl.textContent = st === 'queued' && place > 0 ? `${ordinal(place)} in line on ${run.board}` : '';
+    stopBtn.textContent = st === 'queued' ? 'Cancel' : 'Stop';
+    stopBtn.hidden = st !== 'queued' && st !== 'running';
+  }
+  function redraw() {
+    if (pending) return;
+    pending = true;
+    requestAnimationFrame(() => { pending = false; plots.draw(cols); });
+  }
+  setStatus(run.status, run.place);
+  setProgress(run.progress);
+
+  stopBtn.addEventListener('click', async () => {
+    stopBtn.disabled = true;
+    try { await api.stop(run.id); } catch (err) { notes.append(errorBox(err)); }
+    stopBtn.disabled = false;
+  });
+
+  const es = new EventSource(api.liveUrl(run.id));
+  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place); });
+  es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
+  es.addEventListener('samples', ev => {
+    const d = JSON.parse(ev.data);
+    for (const f of runFields) {
+      const src = d.columns[f];
+      if (!src) continue;
+      const dst = cols[f];
+      for (const v of src) dst.push(v);
+      if (dst.length > MAX_LIVE_POINTS) dst.splice(0, dst.length - MAX_LIVE_POINTS);
+    }
+    redraw();
+  });
+  es.addEventListener('end', async ev => {
+    ended = true;
+    es.close();
+    const d = JSON.parse(ev.data);
+    setStatus(d.status, -1);
+    if (d.status === 'done') setProgress(1);
+    notes.replaceChildren(h('p', {}, d.reason ? `Ended: ${d.reason}. ` : 'Finished. ',
+      h('a', { href: `#/run/${run.id}`, id: 'open-run' }, 'Open the run’s page')));
+    try {
+      const full = await api.samples(run.id, runFields, 2000);
+      plots.draw(full.columns);
+    } catch (err) { notes.append(errorBox(err)); }
+  });
+  es.onerror = () => {
+    if (!ended && es.readyState === EventSource.CLOSED) notes.replaceChildren(errorBox(new Error('lost the live stream')));
+  };
+  return () => { es.close(); plots.destroy(); };
+}

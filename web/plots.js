@@ -1,0 +1,175 @@
+// plots.js — uPlot charts for a run: attitude against setpoint, altitude, motor PWM and
+// speed, link latency and rate. Data comes columnar ({t_s: [...], roll_rad: [...]}) from
+// /samples or from the live stream; angles are shown in degrees, every axis says its
+// unit, and motors are labelled by their position on the airframe.
+import uPlot from '/vendor/uPlot.esm.js';
+import { h, motorLabel } from './util.js';
+
+export const palette = ['#1f5fae', '#d1495b', '#2a9d5c', '#e09f1f', '#7b4bb7', '#00798c',
+  '#8d6e63', '#c2185b'];
+
+const deg = v => (v === null || v === undefined ? null : v * 180 / Math.PI);
+const same = v => (v === undefined ? null : v);
+
+// Each group is one chart; each series takes a field and an optional transform.
+export function runGroups(airframe) {
+  const motors = [1, 2, 3, 4];
+  return [
+    {
+      id: 'attitude', title: 'Attitude vs setpoint', unit: '°', series: [
+        { field: 'roll_rad', label: 'roll', color: palette[0], f: deg },
+        { field: 'sp_roll_rad', label: 'roll setpoint', color: palette[0], f: deg, dash: [6, 4] },
+        { field: 'pitch_rad', label: 'pitch', color: palette[1], f: deg },
+        { field: 'sp_pitch_rad', label: 'pitch setpoint', color: palette[1], f: deg, dash: [6, 4] },
+        { field: 'yaw_rad', label: 'yaw', color: palette[2], f: deg },
+        { field: 'sp_yaw_rad', label: 'yaw setpoint', color: palette[2], f: deg, dash: [6, 4] },
+      ],
+    },
+    {
+      id: 'altitude', title: 'Altitude', unit: 'm', series: [
+        { field: 'alt_m', label: 'altitude', color: palette[0] },
+        { field: 'sp_alt_m', label: 'setpoint', color: palette[3], dash: [6, 4] },
+      ],
+    },
+    {
+      id: 'pwm', title: 'Motor PWM', unit: 'µs',
+      series: motors.map(n => ({ field: `pwm${n}_us`, label: motorLabel(airframe, n), color: palette[n - 1] })),
+    },
+    {
+      id: 'rpm', title: 'Motor speed', unit: 'rpm',
+      series: motors.map(n => ({ field: `rpm${n}`, label: motorLabel(airframe, n), color: palette[n - 1] })),
+    },
+    {
+      id: 'link', title: 'Link latency and rate', unit: 'ms', unit2: 'Hz', series: [
+        { field: 'latency_ms', label: 'latency (ms)', color: palette[4] },
+        { field: 'link_rate_hz', label: 'link rate (Hz)', color: palette[5], scale: 'hz' },
+      ],
+    },
+  ];
+}
+
+export const runFields = ['t_s', 'roll_rad', 'pitch_rad', 'yaw_rad', 'sp_roll_rad', 'sp_pitch_rad',
+  'sp_yaw_rad', 'alt_m', 'sp_alt_m', 'pwm1_us', 'pwm2_us', 'pwm3_us', 'pwm4_us', 'rpm1', 'rpm2',
+  'rpm3', 'rpm4', 'latency_ms', 'wall_s'];
+
+// Steps per wall-clock second, from simulated time and wall time (a sliding window).
+export function addLinkRate(cols, rateHz) {
+  const t = cols.t_s || [], w = cols.wall_s || [];
+  const out = new Array(t.length).fill(null);
+  const span = 5;
+  for (let i = span; i < t.length; i++) {
+    const dw = w[i] - w[i - span], dt = t[i] - t[i - span];
+    if (w[i] !== null && w[i - span] !== null && dw > 1e-6) out[i] = (dt * rateHz) / dw;
+  }
+  cols.link_rate_hz = out;
+  return cols;
+}
+
+function hasData(arr) {
+  return Array.isArray(arr) && arr.some(v => v !== null && v !== undefined && Number.isFinite(v));
+}
+
+function sizeOf(el) {
+  const w = Math.max(260, Math.floor(el.clientWidth || 600));
+  return { width: w, height: w < 500 ? 200 : 240 };
+}
+
+function axisFor(label, side = 3, scale) {
+  return { label, side, scale, labelSize: 18, size: 56, stroke: 'currentColor',
+    grid: { stroke: 'rgba(128,128,128,.15)' }, ticks: { stroke: 'rgba(128,128,128,.3)' } };
+}
+
+// One chart in a card; redraws itself on resize.
+export class Chart {
+  constructor(parent, title, seriesDefs, units) {
+    this.defs = seriesDefs;
+    this.units = units;
+    this.card = h('div', { class: 'card plot', dataset: { plot: title } }, h('h2', {}, title));
+    this.body = h('div', { class: 'plot-body' });
+    this.card.append(this.body);
+    parent.append(this.card);
+    this.u = null;
+    this.ro = new ResizeObserver(() => this.u && this.u.setSize(sizeOf(this.body)));
+    this.ro.observe(this.body);
+  }
+
+  // x: array; ys: arrays in defs order (already transformed).
+  draw(x, ys) {
+    const keep = this.defs.map((d, i) => hasData(ys[i]));
+    if (!x.length || !keep.some(Boolean)) {
+      if (this.u) { this.u.destroy(); this.u = null; }
+      this.body.replaceChildren(h('div', { class: 'empty' }, 'no data for this plot'));
+      return;
+    }
+    const defs = this.defs.filter((_, i) => keep[i]);
+    const data = [x, ...ys.filter((_, i) => keep[i])];
+    const sig = defs.map(d => d.label).join('|');
+    if (this.u && this.sig === sig) { this.u.setData(data); return; }
+    if (this.u) this.u.destroy();
+    this.body.replaceChildren();
+    this.sig = sig;
+    const scales = { x: { time: false } };
+    const axes = [axisFor('t (s)', 2, 'x'), axisFor(this.units[0], 3, 'y')];
+    if (defs.some(d => d.scale === 'hz')) {
+      scales.hz = {};
+      axes.push({ ...axisFor(this.units[1], 1, 'hz'), grid: { show: false } });
+    }
+    const opts = {
+      ...sizeOf(this.body),
+      scales,
+      axes,
+      cursor: { drag: { x: true, y: false } },
+      legend: { live: true },
+      series: [{ label: 't (s)', value: (u, v) => (v == null ? '—' : v.toFixed(3)) },
+        ...defs.map(d => ({ label: d.label, stroke: d.color, width: 1.6, dash: d.dash,
+          scale: d.scale || 'y', spanGaps: false,
+          value: (u, v) => (v == null ? '—' : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3)) }))],
+    };
+    this.u = new uPlot(opts, data, this.body);
+  }
+
+  destroy() { this.ro.disconnect(); if (this.u) this.u.destroy(); this.card.remove(); }
+}
+
+// The run plots, fed columnar data.
+export class RunPlots {
+  constructor(container, airframe, rateHz) {
+    this.rateHz = rateHz;
+    this.groups = runGroups(airframe);
+    this.charts = this.groups.map(g => new Chart(container, g.title, g.series, [g.unit, g.unit2]));
+  }
+
+  draw(cols) {
+    addLinkRate(cols, this.rateHz);
+    const x = cols.t_s || [];
+    this.groups.forEach((g, i) => {
+      this.charts[i].draw(x, g.series.map(s => (cols[s.field] || []).map(s.f || same)));
+    });
+  }
+
+  destroy() { this.charts.forEach(c => c.destroy()); }
+}
+
+// Several runs overlaid: one chart per variable, one series per run, on a joined x.
+export function drawCompare(container, runs, variables) {
+  const charts = [];
+  for (const v of variables) {
+    const defs = runs.map((r, i) => ({ label: `#${r.id} ${r.scenario}`, color: palette[i % palette.length] }));
+    const chart = new Chart(container, v.title, defs, [v.unit]);
+    const tables = runs.map(r => [r.cols.t_s || [], (r.cols[v.field] || []).map(v.f || same)]);
+    const joined = tables.length ? uPlot.join(tables) : [[]];
+    chart.draw(joined[0], joined.slice(1));
+    charts.push(chart);
+  }
+  return charts;
+}
+
+export const compareVariables = [
+  { field: 'roll_rad', title: 'Roll', unit: '°', f: deg },
+  { field: 'pitch_rad', title: 'Pitch', unit: '°', f: deg },
+  { field: 'yaw_rad', title: 'Yaw', unit: '°', f: deg },
+  { field: 'alt_m', title: 'Altitude', unit: 'm' },
+  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'µs' },
+  { field: 'rpm1', title: 'Motor 1 speed', unit: 'rpm' },
+  { field: 'latency_ms', title: 'Link latency', unit: 'ms' },
+];

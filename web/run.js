@@ -1,0 +1,68 @@
+// run.js — one run's page: what it was (scenario, board, airframe, mode, rate, seed,
+// times), its parameters, provenance and metrics, its plots, and CSV / JSON downloads.
+import { api, loadCatalogue } from './api.js';
+import { h, badge, fmtNum, fmtTime, metricLabel, confirmDialog, errorBox } from './util.js';
+import { RunPlots, runFields } from './plots.js';
+
+function kv(rows) {
+  return h('table', { class: 'kv' }, h('tbody', {}, rows.map(([k, v]) => h('tr', {}, h('td', {}, k), h('td', {}, v)))));
+}
+
+export async function runView(main, id) {
+  const [run, { airframes }] = await Promise.all([api.get(id), loadCatalogue()]);
+  const airframe = airframes.find(a => a.name === run.airframe);
+  const errors = h('div');
+  const del = h('button', { class: 'btn danger', id: 'delete-run',
+    disabled: run.status === 'running' || run.status === 'queued' }, 'Delete');
+  del.addEventListener('click', async () => {
+    if (!(await confirmDialog(`Delete run #${run.id} and all its samples? This cannot be undone.`, 'Delete'))) return;
+    try { await api.remove(run.id); location.hash = '#/runs'; } catch (err) { errors.replaceChildren(errorBox(err)); }
+  });
+  const live = run.status === 'running' || run.status === 'queued'
+    ? h('a', { class: 'btn', href: `#/live/${run.id}` }, 'Watch live') : null;
+
+  const summary = kv([
+    ['status', h('span', {}, badge(run.status), run.reason ? ` ${run.reason}` : '')],
+    ['scenario', run.scenario], ['board', run.board], ['airframe', run.airframe],
+    ['mode', run.mode], ['rate', `${fmtNum(run.rate_hz)} steps/s`],
+    ['duration', `${fmtNum(run.duration_s)} s`], ['seed', String(run.seed)],
+    ['propellers off', run.props_off ? 'confirmed' : 'not asked'],
+    ['samples', fmtNum(run.samples)],
+    ['created', fmtTime(run.created_at)], ['started', fmtTime(run.started_at)],
+    ['finished', fmtTime(run.finished_at)],
+  ]);
+  const metrics = Object.entries(run.metrics || {});
+  const metricsEl = metrics.length
+    ? kv(metrics.map(([k, v]) => [metricLabel(k), h('span', { class: 'num' }, fmtNum(v, 4))]))
+    : h('p', { class: 'muted' }, 'No metrics (yet).');
+  const params = Object.entries(run.params || {});
+  const paramsEl = params.length ? kv(params.map(([k, v]) => [k, fmtNum(v, 6)]))
+    : h('p', { class: 'muted' }, 'Scenario defaults.');
+  const prov = run.provenance || {};
+
+  const plotsEl = h('div', { class: 'grid plots' });
+  main.append(
+    h('div', { class: 'titlebar' }, h('h1', {}, `Run #${run.id}`), badge(run.status),
+      h('span', { class: 'muted' }, `${run.scenario} on ${run.board}`), h('span', { class: 'spacer' }),
+      live,
+      h('a', { class: 'btn', href: api.csvUrl(run.id), download: `hilbench-${run.id}.csv`, id: 'download-csv' }, '⬇ CSV'),
+      h('a', { class: 'btn', href: api.jsonUrl(run.id), download: `hilbench-${run.id}.json`, id: 'download-json' }, '⬇ JSON'),
+      h('a', { class: 'btn', href: `#/runs`, title: 'select runs to compare in the table' }, 'Compare…'),
+      del),
+    errors,
+    h('div', { class: 'grid two' },
+      h('div', { class: 'card' }, h('h2', {}, 'Run'), summary),
+      h('div', {},
+        h('div', { class: 'card', id: 'metrics' }, h('h2', {}, 'Metrics'), metricsEl),
+        h('div', { class: 'card' }, h('h2', {}, 'Parameters'), paramsEl),
+        h('div', { class: 'card' }, h('details', {}, h('summary', {}, 'Provenance'),
+          h('pre', {}, JSON.stringify(prov, null, 2)))))),
+    plotsEl);
+
+  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
+  try {
+    const res = await api.samples(run.id, runFields, 2000);
+    plots.draw(res.columns);
+  } catch (err) { errors.replaceChildren(errorBox(err)); }
+  return () => plots.destroy();
+}

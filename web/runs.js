@@ -1,0 +1,128 @@
+// runs.js — Past runs: a table of experiments with filters (scenario, status, board,
+// dates, a metric threshold), sorting by any column, paging, delete (after asking), and
+// a selection to compare.
+import { api, loadCatalogue } from './api.js';
+import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel } from './util.js';
+
+const PAGE = 25;
+const state = { filters: {}, sort: 'id', order: 'desc', offset: 0, selected: new Set() };
+
+const columns = [
+  { key: 'id', label: '#', sort: 'id', cell: e => h('a', { href: `#/run/${e.id}` }, `#${e.id}`) },
+  { key: 'scenario', label: 'scenario', sort: 'scenario', cell: e => e.scenario },
+  { key: 'board', label: 'board', sort: 'board', cell: e => e.board },
+  { key: 'airframe', label: 'airframe', sort: 'airframe', cell: e => e.airframe },
+  { key: 'status', label: 'status', sort: 'status', cell: e => badge(e.status) },
+  { key: 'created_at', label: 'created', sort: 'created_at', cell: e => fmtTime(e.created_at) },
+  { key: 'duration_s', label: 'duration (s)', sort: 'duration_s', num: true, cell: e => fmtNum(e.duration_s) },
+  { key: 'overshoot_pct', label: 'overshoot (%)', sort: 'overshoot_pct', num: true, cell: e => fmtNum(e.metrics?.overshoot_pct) },
+  { key: 'rise_time_s', label: 'rise (s)', sort: 'rise_time_s', num: true, cell: e => fmtNum(e.metrics?.rise_time_s) },
+  { key: 'rms_error', label: 'rms error', sort: 'rms_error', num: true, cell: e => fmtNum(e.metrics?.rms_error) },
+];
+
+const metricNames = ['overshoot_pct', 'rise_time_s', 'settling_time_s', 'steady_state_error',
+  'rms_error', 'link_rate_hz', 'latency_p99_ms', 'jitter_p99_us', 'frames_lost', 'wall_s'];
+
+function input(attrs) { return h('input', attrs); }
+function field(label, el) { return h('div', { class: 'field' }, h('label', { for: el.id }, label), el); }
+
+export async function runsView(main) {
+  const { scenarios } = await loadCatalogue();
+  const f = state.filters;
+  const scenarioSel = h('select', { id: 'flt-scenario' }, h('option', { value: '' }, 'any'),
+    scenarios.map(s => h('option', { value: s.name, selected: f.scenario === s.name }, s.name)));
+  const statusSel = h('select', { id: 'flt-status' }, h('option', { value: '' }, 'any'),
+    ['queued', 'running', 'done', 'aborted', 'failed', 'interrupted']
+      .map(s => h('option', { value: s, selected: f.status === s }, s)));
+  const board = input({ id: 'flt-board', type: 'text', placeholder: 'any', value: f.board || '' });
+  const since = input({ id: 'flt-since', type: 'date', value: f.since || '' });
+  const until = input({ id: 'flt-until', type: 'date', value: f.until || '' });
+  const metricSel = h('select', { id: 'flt-metric' }, h('option', { value: '' }, '—'),
+    metricNames.map(m => h('option', { value: m, selected: f.metric === m }, metricLabel(m))));
+  const mmin = input({ id: 'flt-min', type: 'number', step: 'any', placeholder: 'min', value: f.min ?? '' });
+  const mmax = input({ id: 'flt-max', type: 'number', step: 'any', placeholder: 'max', value: f.max ?? '' });
+  const errors = h('div');
+  const tableEl = h('div', { class: 'table-wrap' });
+  const pager = h('div', { class: 'pager' });
+  const compareBtn = h('button', { class: 'btn primary', id: 'compare-selected', disabled: true }, 'Compare selected');
+
+  const readFilters = () => {
+    Object.assign(f, { scenario: scenarioSel.value, status: statusSel.value, board: board.value.trim(),
+      since: since.value, until: until.value, metric: metricSel.value, min: mmin.value, max: mmax.value });
+    state.offset = 0;
+    load();
+  };
+  const filterForm = h('form', { class: 'card', id: 'filters' },
+    h('div', { class: 'form' }, field('Scenario', scenarioSel), field('Status', statusSel),
+      field('Board', board), field('From', since), field('Until', until),
+      field('Metric', metricSel), field('at least', mmin), field('at most', mmax)),
+    h('div', { class: 'actions' }, h('button', { class: 'btn', type: 'submit' }, 'Apply filters'),
+      h('button', { class: 'btn', type: 'reset' }, 'Clear')));
+  filterForm.addEventListener('submit', ev => { ev.preventDefault(); readFilters(); });
+  filterForm.addEventListener('reset', () => { setTimeout(readFilters, 0); });
+  for (const el of [scenarioSel, statusSel, metricSel]) el.addEventListener('change', readFilters);
+
+  compareBtn.addEventListener('click', () => {
+    location.hash = `#/compare/${[...state.selected].sort((a, b) => a - b).join(',')}`;
+  });
+  const updateCompare = () => {
+    compareBtn.disabled = state.selected.size < 2;
+    compareBtn.textContent = `Compare selected (${state.selected.size})`;
+  };
+
+  async function remove(e) {
+    if (!(await confirmDialog(`Delete run #${e.id} (${e.scenario}) and all its samples? This cannot be undone.`, 'Delete'))) return;
+    try {
+      await api.remove(e.id);
+      state.selected.delete(e.id);
+      load();
+    } catch (err) { errors.replaceChildren(errorBox(err)); }
+  }
+
+  function render(res) {
+    const head = h('tr', {}, h('th', {}, ''), columns.map(c => {
+      const th = h('th', { class: `sortable${c.num ? ' num' : ''}${state.sort === c.sort ? ' sorted' : ''}${state.sort === c.sort && state.order === 'asc' ? ' asc' : ''}`,
+        'data-sort': c.sort, title: `sort by ${c.label}` }, c.label);
+      th.addEventListener('click', () => {
+        if (state.sort === c.sort) state.order = state.order === 'asc' ? 'desc' : 'asc';
+        else { state.sort = c.sort; state.order = c.num ? 'asc' : 'desc'; }
+        state.offset = 0;
+        load();
+      });
+      return th;
+    }), h('th', {}, ''));
+    const body = res.experiments.map(e => {
+      const box = h('input', { type: 'checkbox', 'aria-label': `select run ${e.id}`, checked: state.selected.has(e.id) });
+      box.addEventListener('change', () => { box.checked ? state.selected.add(e.id) : state.selected.delete(e.id); updateCompare(); });
+      const del = h('button', { class: 'btn small danger', title: 'delete this run',
+        disabled: e.status === 'running' || e.status === 'queued' }, 'Delete');
+      del.addEventListener('click', () => remove(e));
+      return h('tr', { 'data-id': e.id }, h('td', {}, box),
+        columns.map(c => h('td', { class: c.num ? 'num' : '' }, c.cell(e))), h('td', {}, del));
+    });
+    tableEl.replaceChildren(res.experiments.length
+      ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
+      : h('p', { class: 'muted' }, 'No runs match these filters.'));
+    const from = res.total ? state.offset + 1 : 0, to = state.offset + res.experiments.length;
+    const prev = h('button', { class: 'btn small', disabled: state.offset === 0 }, '‹ Previous');
+    const next = h('button', { class: 'btn small', disabled: to >= res.total }, 'Next ›');
+    prev.addEventListener('click', () => { state.offset = Math.max(0, state.offset - PAGE); load(); });
+    next.addEventListener('click', () => { state.offset += PAGE; load(); });
+    pager.replaceChildren(h('span', { class: 'muted' }, `${from}–${to} of ${res.total}`), prev, next);
+    updateCompare();
+  }
+
+  async function load() {
+    errors.replaceChildren();
+    const q = { sort: state.sort, order: state.order, limit: PAGE, offset: state.offset };
+    for (const k of ['scenario', 'status', 'board', 'since', 'until']) if (f[k]) q[k] = f[k];
+    if (f.until) q.until = `${f.until}T23:59:59Z`;
+    if (f.metric && f.min !== '' && f.min !== undefined) q[`min_${f.metric}`] = f.min;
+    if (f.metric && f.max !== '' && f.max !== undefined) q[`max_${f.metric}`] = f.max;
+    try { render(await api.list(q)); } catch (err) { errors.replaceChildren(errorBox(err)); }
+  }
+
+  main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Past runs'), h('span', { class: 'spacer' }), compareBtn),
+    filterForm, errors, h('div', { class: 'card' }, tableEl, pager));
+  await load();
+}
