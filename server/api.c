@@ -364,7 +364,7 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
         return http_send_error(req->conn, 400, "%s", err);
     if (rc)
         return http_send_error(req->conn, 500, "%s", err);
-    return http_send_json(req->conn, 200, out);
+    return http_send_json_prec(req->conn, 200, out, 10);
 }
 
 /* ---- routing --------------------------------------------------------------------- */
@@ -449,8 +449,8 @@ int api_init(const api_config_t *cfg)
     clock_gettime(CLOCK_MONOTONIC, &g_started);
     json_t *s = json_pack("{s:o}", "scenarios", bk_scenarios());
     json_t *a = json_pack("{s:o}", "airframes", bk_airframes());
-    g_scenarios_text = json_dumps(s, JSON_COMPACT);
-    g_airframes_text = json_dumps(a, JSON_COMPACT);
+    g_scenarios_text = json_dumps(s, JSON_COMPACT | JSON_REAL_PRECISION(12));
+    g_airframes_text = json_dumps(a, JSON_COMPACT | JSON_REAL_PRECISION(12));
     json_decref(s);
     json_decref(a);
     if (!g_scenarios_text || !g_airframes_text)

@@ -71,7 +71,7 @@ static void emit_raw(stream_t *s, const char *text, size_t n)
 
 static void emit(stream_t *s, const char *event, json_t *data)
 {
-    char *text = json_dumps(data, JSON_COMPACT);
+    char *text = json_dumps(data, JSON_COMPACT | JSON_REAL_PRECISION(10));
     json_decref(data);
     if (!text)
         return;

@@ -28,7 +28,7 @@ static int get_string(json_t *v, const char *field, char *dst, size_t cap, char 
     if (!json_is_string(v))
         return fail(err, errlen, "'%s' must be a string", field);
     const char *s = json_string_value(v);
-    if (strlen(s) >= cap || memchr(s, '\0', json_string_length(v)) != s + strlen(s))
+    if (strlen(s) >= cap || strlen(s) != json_string_length(v))
         return fail(err, errlen, "'%s' is too long or holds a NUL", field);
     snprintf(dst, cap, "%s", s);
     return 0;

@@ -66,7 +66,13 @@ enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char 
 
 enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
 {
-    char *text = json_dumps(j, JSON_COMPACT);
+    return http_send_json_prec(c, status, j, 17);
+}
+
+enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, json_t *j,
+                                    int digits)
+{
+    char *text = json_dumps(j, JSON_COMPACT | JSON_REAL_PRECISION(digits));
     json_decref(j);
     if (!text)
         return http_send_error(c, 500, "could not encode the answer");

@@ -44,6 +44,9 @@ void http_stop(void);
 enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
                           const void *body, size_t len, bool no_store);
 enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j);
+/* The same with numbers to `digits` significant digits (plots need no 17). */
+enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, json_t *j,
+                                    int digits);
 enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status,
                                 const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
