@@ -404,6 +404,30 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     }
 }
 
+/* MHD's own unescaping, except that %00 stays as it is: a NUL would cut the path
+ * short ("/index.html%00.js" would name index.html), while a '%' left in it is simply
+ * refused by http_path_is_safe. */
+static size_t unescape(void *cls, struct MHD_Connection *c, char *s)
+{
+    (void)cls;
+    (void)c;
+    char *out = s;
+    for (char *in = s; *in; in++) {
+        if (in[0] == '%' && isxdigit((unsigned char)in[1]) && isxdigit((unsigned char)in[2])) {
+            char hex[3] = {in[1], in[2], 0};
+            long v = strtol(hex, NULL, 16);
+            if (v != 0) {
+                *out++ = (char)v;
+                in += 2;
+                continue;
+            }
+        }
+        *out++ = *in;
+    }
+    *out = '\0';
+    return (size_t)(out - s);
+}
+
 int http_start(const http_config_t *cfg, char *err, size_t errlen)
 {
     g_cfg = *cfg;
@@ -430,6 +454,7 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                                 MHD_OPTION_CONNECTION_LIMIT, (unsigned)512,
                                 MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned)1,
                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
+                                MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,
                                 MHD_OPTION_END);
     freeaddrinfo(ai);
     if (!g_daemon) {

@@ -226,6 +226,13 @@ static void run_one(live_t *l)
             snprintf(reason, sizeof reason, "%s", r);
         json_decref(j);
     }
+    /* A runner that gave up before touching the row (a board it cannot drive) leaves
+     * it queued or running: it failed, and says why. */
+    if (!strcmp(status, "queued") || !strcmp(status, "running")) {
+        snprintf(status, sizeof status, "failed");
+        snprintf(reason, sizeof reason, "%s", err[0] ? err : "the run ended without a status");
+        bk_finish_unstarted(l->id, status, reason);
+    }
     pthread_mutex_lock(&g_mu);
     finish_locked(l, status, reason);
     l->runner->current = NULL;

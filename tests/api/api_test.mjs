@@ -132,7 +132,8 @@ async function listing(doneId) {
   check(metricHigh.status === 200 && metricNone.status === 200 && metricNone.json.total === 0 && metricHigh.json.total >= 1,
     'metric thresholds (metric.NAME.max and max_NAME)', [metricHigh.status, metricHigh.json?.total, metricNone.json?.total]);
   for (const q of ['sort=;DROP TABLE experiments', 'order=sideways', 'limit=abc', 'offset=-1', 'bogus=1', 'status=flying', 'since=yesterday']) {
-    const r = await get(`/api/experiments?${q}`);
+    const [k, v] = q.split('=');
+    const r = await get(`/api/experiments?${k}=${encodeURIComponent(v)}`);
     check(r.status === 400 && r.json?.error, `list ?${q} is 400`, r.status);
   }
   const inj = await get(`/api/experiments?scenario=${encodeURIComponent("x' OR '1'='1")}`);
