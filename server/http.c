@@ -153,8 +153,8 @@ bool http_path_is_safe(const char *path)
     for (const char *p = path + 1;; p++) {
         if (*p == '/' || *p == '\0') {
             size_t n = (size_t)(p - seg);
-            /* no empty, "." or ".." segment, and no hidden file */
-            if (*p == '/' && n == 0)
+            /* no empty, "." or ".." segment, no hidden file, no trailing slash */
+            if (n == 0)
                 return false;
             if (n > 0 && seg[0] == '.')
                 return false;

@@ -24,7 +24,7 @@ export async function compareView(main, arg) {
   }
   const names = [...new Set(runs.flatMap(r => Object.keys(r.metrics || {})))];
   const table = h('table', { id: 'compare-table' },
-    h('thead', {}, h('tr', {}, h('th', {}, ''), runs.map((r, i) => h('th', {},
+    h('thead', {}, h('tr', {}, h('th', {}, ''), runs.map((r, i) => h('th', { class: 'num' },
       h('span', { class: 'swatch', style: undefined }, '■ '), h('a', { href: `#/run/${r.id}` }, `#${r.id}`))))),
     h('tbody', {},
       h('tr', {}, h('td', {}, 'scenario'), runs.map(r => h('td', {}, r.scenario))),

@@ -16,7 +16,7 @@ export function runGroups(airframe) {
   const motors = [1, 2, 3, 4];
   return [
     {
-      id: 'attitude', title: 'Attitude vs setpoint', unit: '°', series: [
+      id: 'attitude', title: 'Attitude vs setpoint (dashed)', unit: 'angle (°)', series: [
         { field: 'roll_rad', label: 'roll', color: palette[0], f: deg },
         { field: 'sp_roll_rad', label: 'roll setpoint', color: palette[0], f: deg, dash: [6, 4] },
         { field: 'pitch_rad', label: 'pitch', color: palette[1], f: deg },
@@ -26,21 +26,21 @@ export function runGroups(airframe) {
       ],
     },
     {
-      id: 'altitude', title: 'Altitude', unit: 'm', series: [
+      id: 'altitude', title: 'Altitude', unit: 'altitude (m)', series: [
         { field: 'alt_m', label: 'altitude', color: palette[0] },
         { field: 'sp_alt_m', label: 'setpoint', color: palette[3], dash: [6, 4] },
       ],
     },
     {
-      id: 'pwm', title: 'Motor PWM', unit: 'µs',
+      id: 'pwm', title: 'Motor PWM', unit: 'pulse width (µs)',
       series: motors.map(n => ({ field: `pwm${n}_us`, label: motorLabel(airframe, n), color: palette[n - 1] })),
     },
     {
-      id: 'rpm', title: 'Motor speed', unit: 'rpm',
+      id: 'rpm', title: 'Motor speed', unit: 'speed (rpm)',
       series: motors.map(n => ({ field: `rpm${n}`, label: motorLabel(airframe, n), color: palette[n - 1] })),
     },
     {
-      id: 'link', title: 'Link latency and rate', unit: 'ms', unit2: 'Hz', series: [
+      id: 'link', title: 'Link latency and rate', unit: 'latency (ms)', unit2: 'rate (steps/s)', series: [
         { field: 'latency_ms', label: 'latency (ms)', color: palette[4] },
         { field: 'link_rate_hz', label: 'link rate (Hz)', color: palette[5], scale: 'hz' },
       ],
@@ -72,6 +72,14 @@ function hasData(arr) {
 function sizeOf(el) {
   const w = Math.max(260, Math.floor(el.clientWidth || 600));
   return { width: w, height: w < 500 ? 200 : 240 };
+}
+
+// 1500 -> "1.5k", 2000000 -> "2M": short tick labels for wide ranges.
+function si(v) {
+  const a = Math.abs(v);
+  if (a >= 1e6) return `${+(v / 1e6).toFixed(1)}M`;
+  if (a >= 1e4) return `${+(v / 1e3).toFixed(1)}k`;
+  return String(+v.toFixed(3));
 }
 
 function axisFor(label, side = 3, scale) {
@@ -112,7 +120,8 @@ export class Chart {
     const axes = [axisFor('t (s)', 2, 'x'), axisFor(this.units[0], 3, 'y')];
     if (defs.some(d => d.scale === 'hz')) {
       scales.hz = {};
-      axes.push({ ...axisFor(this.units[1], 1, 'hz'), grid: { show: false } });
+      axes.push({ ...axisFor(this.units[1], 1, 'hz'), size: 64, grid: { show: false },
+        values: (u, ticks) => ticks.map(si) });
     }
     const opts = {
       ...sizeOf(this.body),
@@ -150,11 +159,17 @@ export class RunPlots {
   destroy() { this.charts.forEach(c => c.destroy()); }
 }
 
+// "#3 step-roll on none, step_deg=5": what tells overlaid runs apart.
+export function runLabel(r) {
+  const params = Object.entries(r.params || {}).map(([k, v]) => `${k}=${v}`).join(' ');
+  return `#${r.id} ${r.scenario} on ${r.board}${params ? ', ' + params : ''}`;
+}
+
 // Several runs overlaid: one chart per variable, one series per run, on a joined x.
 export function drawCompare(container, runs, variables) {
   const charts = [];
   for (const v of variables) {
-    const defs = runs.map((r, i) => ({ label: `#${r.id} ${r.scenario}`, color: palette[i % palette.length] }));
+    const defs = runs.map((r, i) => ({ label: runLabel(r), color: palette[i % palette.length] }));
     const chart = new Chart(container, v.title, defs, [v.unit]);
     const tables = runs.map(r => [r.cols.t_s || [], (r.cols[v.field] || []).map(v.f || same)]);
     const joined = tables.length ? uPlot.join(tables) : [[]];
@@ -165,11 +180,11 @@ export function drawCompare(container, runs, variables) {
 }
 
 export const compareVariables = [
-  { field: 'roll_rad', title: 'Roll', unit: '°', f: deg },
-  { field: 'pitch_rad', title: 'Pitch', unit: '°', f: deg },
-  { field: 'yaw_rad', title: 'Yaw', unit: '°', f: deg },
-  { field: 'alt_m', title: 'Altitude', unit: 'm' },
-  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'µs' },
-  { field: 'rpm1', title: 'Motor 1 speed', unit: 'rpm' },
-  { field: 'latency_ms', title: 'Link latency', unit: 'ms' },
+  { field: 'roll_rad', title: 'Roll', unit: 'roll (°)', f: deg },
+  { field: 'pitch_rad', title: 'Pitch', unit: 'pitch (°)', f: deg },
+  { field: 'yaw_rad', title: 'Yaw', unit: 'yaw (°)', f: deg },
+  { field: 'alt_m', title: 'Altitude', unit: 'altitude (m)' },
+  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'pulse width (µs)' },
+  { field: 'rpm1', title: 'Motor 1 speed', unit: 'speed (rpm)' },
+  { field: 'latency_ms', title: 'Link latency', unit: 'latency (ms)' },
 ];
