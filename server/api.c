@@ -69,6 +69,8 @@ static void cache_drop(int64_t id)
     pthread_rwlock_unlock(&g_cache_lock);
 }
 
+static void samples_cache_drop(int64_t id);
+
 static bool status_is_final(const char *s)
 {
     return s && (!strcmp(s, "done") || !strcmp(s, "aborted") || !strcmp(s, "failed") ||
@@ -338,7 +340,73 @@ static enum MHD_Result delete_experiment(const http_req_t *req, int64_t id)
     if (rc)
         return http_send_error(req->conn, 500, "%s", err);
     cache_drop(id);
+    samples_cache_drop(id);
     return http_send_json(req->conn, 200, json_pack("{s:I}", "deleted", (json_int_t)id));
+}
+
+/* Downsampled samples of a finished run never change either: the last few answers
+ * are kept whole (a page reload, a compare view, several students on one run). */
+#define SAMPLES_CACHE_SLOTS 8
+static struct {
+    int64_t id;
+    char key[600];
+    char *text;
+    size_t len;
+    uint64_t used;
+} g_scache[SAMPLES_CACHE_SLOTS];
+static uint64_t g_scache_clock;
+static pthread_mutex_t g_scache_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static bool samples_cache_send(struct MHD_Connection *c, int64_t id, const char *key,
+                               enum MHD_Result *ret)
+{
+    bool hit = false;
+    pthread_mutex_lock(&g_scache_lock);
+    for (int i = 0; i < SAMPLES_CACHE_SLOTS && !hit; i++)
+        if (g_scache[i].text && g_scache[i].id == id && !strcmp(g_scache[i].key, key)) {
+            g_scache[i].used = ++g_scache_clock;
+            *ret = http_send(c, 200, "application/json", g_scache[i].text, g_scache[i].len, true);
+            hit = true;
+        }
+    pthread_mutex_unlock(&g_scache_lock);
+    return hit;
+}
+
+static void samples_cache_put(int64_t id, const char *key, char *text, size_t len)
+{
+    pthread_mutex_lock(&g_scache_lock);
+    int victim = 0;
+    for (int i = 1; i < SAMPLES_CACHE_SLOTS; i++)
+        if (g_scache[i].used < g_scache[victim].used)
+            victim = i;
+    free(g_scache[victim].text);
+    g_scache[victim].id = id;
+    snprintf(g_scache[victim].key, sizeof g_scache[victim].key, "%s", key);
+    g_scache[victim].text = text;
+    g_scache[victim].len = len;
+    g_scache[victim].used = ++g_scache_clock;
+    pthread_mutex_unlock(&g_scache_lock);
+}
+
+static void samples_cache_drop(int64_t id)
+{
+    pthread_mutex_lock(&g_scache_lock);
+    for (int i = 0; i < SAMPLES_CACHE_SLOTS; i++)
+        if (g_scache[i].id == id) {
+            free(g_scache[i].text);
+            g_scache[i].text = NULL;
+            g_scache[i].id = 0;
+        }
+    pthread_mutex_unlock(&g_scache_lock);
+}
+
+static bool run_is_final(int64_t id)
+{
+    store_status_t st;
+    char err[128];
+    if (queue_place(id) >= 0 || store_experiment_get_status(bk_store(), id, &st, err, sizeof err) < 0)
+        return false;
+    return st != STORE_QUEUED && st != STORE_RUNNING;
 }
 
 static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
@@ -355,6 +423,12 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
                                                    "0 (every row) to 10000000");
         max_points = v;
     }
+    char key[600];
+    bool cacheable = (!fields || strlen(fields) < 500) && run_is_final(id);
+    snprintf(key, sizeof key, "%lld|%.500s", (long long)max_points, fields ? fields : "*");
+    enum MHD_Result ret;
+    if (cacheable && samples_cache_send(req->conn, id, key, &ret))
+        return ret;
     json_t *out = NULL;
     char err[256];
     int rc = bk_samples(id, fields, max_points, &out, err, sizeof err);
@@ -364,7 +438,17 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
         return http_send_error(req->conn, 400, "%s", err);
     if (rc)
         return http_send_error(req->conn, 500, "%s", err);
-    return http_send_json_prec(req->conn, 200, out, 10);
+    char *text = json_dumps(out, JSON_COMPACT | JSON_REAL_PRECISION(10));
+    json_decref(out);
+    if (!text)
+        return http_send_error(req->conn, 500, "could not encode the samples");
+    size_t len = strlen(text);
+    ret = http_send(req->conn, 200, "application/json", text, len, true);
+    if (cacheable)
+        samples_cache_put(id, key, text, len);
+    else
+        free(text);
+    return ret;
 }
 
 /* ---- routing --------------------------------------------------------------------- */
