@@ -365,8 +365,8 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
 {
     char why[256];
     snprintf(why, sizeof why, "%s", reason ? reason : "");
-    double wall_s = wall_since(&rc->wall0);
     finish_writer(rc, &status, why, sizeof why);
+    double wall_s = wall_since(&rc->wall0); /* a run is over when its rows are committed */
     if (rc->csv && fflush(rc->csv) == EOF && status == EXP_DONE) {
         status = EXP_ABORTED;
         snprintf(why, sizeof why, "cannot write the CSV output");
