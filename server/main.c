@@ -180,21 +180,42 @@ static void progress_bar(void *ctx, double progress01)
         fputc('\n', stderr);
 }
 
-/* Opens the store and the CSV output; on failure nothing has been written. */
+/* Removes a database file this process created (with its WAL and shared memory). */
+static void remove_new_db(const char *path)
+{
+    char side[4096];
+    unlink(path);
+    snprintf(side, sizeof side, "%s-wal", path);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", path);
+    unlink(side);
+}
+
+/* Opens the store and the CSV output; on failure nothing has been written (a database
+ * file created here is removed again; the CSV file is opened last, so an existing one
+ * is only truncated once everything else is in place). */
 static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
 {
     char err[256];
+    const char *db = o->db ? o->db : STORE_DEFAULT_DB;
+    bool db_existed = access(db, F_OK) == 0;
     *st = NULL;
     *csv = NULL;
-    if (!o->no_db && store_open(st, o->db ? o->db : STORE_DEFAULT_DB, err, sizeof err) < 0)
+    if (!o->no_db && store_open(st, db, err, sizeof err) < 0)
         return cli_bad("%s", err);
     if (o->csv && strcmp(o->csv, "-") == 0) {
         *csv = stdout;
     } else if (o->csv) {
         *csv = fopen(o->csv, "w");
         if (!*csv) {
-            if (*st) store_close(*st);
-            return cli_bad("cannot write %s: %s", o->csv, strerror(errno));
+            int e = errno;
+            if (*st) {
+                store_close(*st);
+                *st = NULL;
+                if (!db_existed)
+                    remove_new_db(db);
+            }
+            return cli_bad("cannot write %s: %s", o->csv, strerror(e));
         }
     }
     return CLI_OK;

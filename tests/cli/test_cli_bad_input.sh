@@ -56,6 +56,7 @@ bad "unknown flag"            sim --scenario hover --bogus --db @FRESH@
 bad "flag of run on sim"      sim --scenario hover --realtime --db @FRESH@
 bad "missing value"           sim --scenario hover --db @FRESH@ --duration
 bad "db and no-db"            sim --scenario hover --no-db --db @FRESH@
+bad "csv file cannot be written" sim --scenario paper-fig4 --db @FRESH@ --csv /nonexistent/dir/out.csv
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
