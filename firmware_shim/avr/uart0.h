@@ -1,0 +1,26 @@
+/* uart0.h — USART0, the APM 2.6's USB port (through the 32U2) or its telemetry radio.
+ *
+ * Interrupt driven with ring buffers so that the main loop never waits on the wire:
+ * the RX ISR stores each byte, the UDRE ISR sends the next one. The baud rate is
+ * HIL_BAUD if the build sets it (make firmware BAUD=...), otherwise chosen at boot
+ * like ArduPilot does: PA1 low means USB is connected (115200), high means the radio
+ * (57600). Baud rates use U2X: UBRR 16 at 16 MHz is really 117,647 baud. */
+#ifndef UART0_H
+#define UART0_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#define UART0_RX_BYTES 256 /* a power of two: 21 ms at 115200, two HIL_SENSOR frames */
+#define UART0_TX_BYTES 256
+
+void uart0_init(void);
+uint32_t uart0_baud(void);     /* the nominal rate chosen at init */
+int uart0_read(void);          /* next received byte, or -1 */
+uint8_t uart0_tx_free(void);   /* bytes that can be queued without waiting */
+/* Queues len bytes; if they do not fit, queues none and returns false, so a frame is
+ * never sent in part. */
+bool uart0_write(const uint8_t *buf, uint16_t len);
+uint16_t uart0_rx_overruns(void); /* bytes lost because the RX ring was full */
+
+#endif

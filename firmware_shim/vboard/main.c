@@ -1,0 +1,369 @@
+/* hilbench-vboard — the virtual APM 2.6: firmware_shim's ELF on a simulated ATmega2560.
+ *
+ * The whole life of the program is here: parse options, load the ELF into libsimavr,
+ * bridge UART0 to a pty (its path is the first line on stdout), attach the PWM meter
+ * and the side channel, then run in slices of 1 ms of simulated time until SIGTERM,
+ * `quit`, or the firmware stops. Two ways to spend simulated time:
+ *
+ *   --realtime (default)  simulated time follows the wall clock.
+ *   --fast                simulated time advances only while there is input to
+ *                         process plus a fixed budget after the last byte in or out,
+ *                         then the board idles; new host input is taken only while
+ *                         idle and is fed from a slice boundary, so a run depends on
+ *                         the byte stream alone, and a pause on the host side is no
+ *                         pause on the board (its 100 ms failsafe never trips on it).
+ */
+#include "pwm_meter.h"
+#include "side_channel.h"
+#include "uart_bridge.h"
+
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+#include <simavr/sim_time.h>
+#include <simavr/avr_ioport.h>
+
+#include <errno.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <time.h>
+#include <unistd.h>
+
+#define SLICE_US 1000u
+#define PAINT_BYTE 0xC5 /* firmware_shim/avr/stack_paint.c fills free SRAM with it */
+
+typedef struct options {
+    const char *elf_path;
+    const char *link_path;
+    int side_fd;
+    bool fast, marks, die_with_parent;
+    uint32_t budget_us, gather_us;
+} options_t;
+
+typedef struct vboard {
+    options_t opt;
+    avr_t *avr;
+    uart_bridge_t *uart;
+    pwm_meter_t *pwm;
+    side_channel_t *side;
+    volatile int slice_done;
+    bool running;                 /* --fast: spending simulated time */
+    avr_cycle_count_t budget_end; /* --fast: idle from this cycle on */
+    avr_cycle_count_t run_until;  /* --fast: `run USEC` asked for this much */
+    bool quit;
+    const char *exit_reason;
+} vboard_t;
+
+static volatile sig_atomic_t got_signal;
+
+static void on_signal(int sig) { got_signal = sig; }
+
+static void usage(FILE *to)
+{
+    fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH] [--side-fd N]\n"
+          "                       [--budget-us N] [--gather-us N] [--marks]\n"
+          "                       [--die-with-parent] FIRMWARE.elf\n"
+          "Runs the firmware on a simulated ATmega2560 at 16 MHz; UART0 is a pty whose\n"
+          "path is the first line on stdout. Side channel (--side-fd, one line each):\n"
+          "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"
+          "          idle CYCLE | mark CYCLE VALUE | exit CYCLE REASON\n"
+          "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
+          "          mem? -> mem FREE_BYTES | run USEC (--fast) | quit\n",
+          to);
+}
+
+static int parse_options(int argc, char **argv, options_t *o)
+{
+    *o = (options_t){.side_fd = -1, .budget_us = 5000, .gather_us = 500};
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        bool has_value = i + 1 < argc;
+        if (strcmp(a, "--fast") == 0) o->fast = true;
+        else if (strcmp(a, "--realtime") == 0) o->fast = false;
+        else if (strcmp(a, "--marks") == 0) o->marks = true;
+        else if (strcmp(a, "--die-with-parent") == 0) o->die_with_parent = true;
+        else if (strcmp(a, "--link") == 0 && has_value) o->link_path = argv[++i];
+        else if (strcmp(a, "--side-fd") == 0 && has_value) o->side_fd = atoi(argv[++i]);
+        else if (strcmp(a, "--budget-us") == 0 && has_value) o->budget_us = (uint32_t)atol(argv[++i]);
+        else if (strcmp(a, "--gather-us") == 0 && has_value) o->gather_us = (uint32_t)atol(argv[++i]);
+        else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) { usage(stdout); exit(0); }
+        else if (a[0] != '-' && !o->elf_path) o->elf_path = a;
+        else { fprintf(stderr, "vboard: bad argument '%s'\n", a); return -1; }
+    }
+    if (!o->elf_path) {
+        fprintf(stderr, "vboard: no firmware ELF given\n");
+        return -1;
+    }
+    return 0;
+}
+
+static avr_cycle_count_t on_slice(avr_t *avr, avr_cycle_count_t when, void *param)
+{
+    ((vboard_t *)param)->slice_done = 1;
+    return when + avr_usec_to_cycles(avr, SLICE_US);
+}
+
+static void on_pwm_change(void *ctx, int ch, avr_cycle_count_t rise, uint32_t width)
+{
+    vboard_t *vb = ctx;
+    side_printf(vb->side, "pwm %llu %d %.4f", (unsigned long long)rise, ch + 1, width / 16.0);
+}
+
+static void on_mark(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    vboard_t *vb = param;
+    side_printf(vb->side, "mark %llu %u", (unsigned long long)vb->avr->cycle, value & 0xff);
+}
+
+/* simavr logs to stdout by default; stdout carries only the pty path here. */
+static void log_to_stderr(avr_t *avr, const int level, const char *fmt, va_list ap)
+{
+    if (level > (avr ? avr->log : LOG_ERROR))
+        return;
+    vfprintf(stderr, fmt, ap);
+}
+
+static avr_t *load_avr(const char *path)
+{
+    avr_global_logger_set(log_to_stderr);
+    elf_firmware_t fw;
+    memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(path, &fw) != 0) {
+        fprintf(stderr, "vboard: cannot read firmware ELF '%s'\n", path);
+        return NULL;
+    }
+    if (!fw.mmcu[0])
+        snprintf(fw.mmcu, sizeof fw.mmcu, "atmega2560");
+    if (!fw.frequency)
+        fw.frequency = 16000000;
+    avr_t *avr = avr_make_mcu_by_name(fw.mmcu);
+    if (!avr) {
+        fprintf(stderr, "vboard: simavr does not know MCU '%s'\n", fw.mmcu);
+        return NULL;
+    }
+    avr_init(avr);
+    avr->log = LOG_ERROR; /* its warnings are noise here (OCR writes at reset) */
+    avr_load_firmware(avr, &fw);
+    return avr;
+}
+
+static unsigned longest_paint_run(const avr_t *avr)
+{
+    unsigned best = 0, run = 0;
+    for (uint32_t a = 0x200; a <= avr->ramend; a++) {
+        run = avr->data[a] == PAINT_BYTE ? run + 1 : 0;
+        if (run > best)
+            best = run;
+    }
+    return best;
+}
+
+static void do_command(vboard_t *vb, const char *cmd)
+{
+    avr_t *avr = vb->avr;
+    unsigned long long now = (unsigned long long)avr->cycle;
+    if (strcmp(cmd, "pwm?") == 0) {
+        double w[PWM_CHANNELS];
+        for (int i = 0; i < PWM_CHANNELS; i++)
+            w[i] = pwm_meter_channel(vb->pwm, i)->width_cycles / 16.0;
+        side_printf(vb->side, "pwmnow %llu %.4f %.4f %.4f %.4f", now, w[0], w[1], w[2], w[3]);
+    } else if (strcmp(cmd, "time?") == 0) {
+        side_printf(vb->side, "time %llu", now);
+    } else if (strcmp(cmd, "mem?") == 0) {
+        side_printf(vb->side, "mem %u", longest_paint_run(avr));
+    } else if (strncmp(cmd, "run ", 4) == 0 && vb->opt.fast) {
+        vb->run_until = avr->cycle + avr_usec_to_cycles(avr, (uint32_t)atol(cmd + 4));
+    } else if (strncmp(cmd, "peek ", 5) == 0) {
+        unsigned long a = strtoul(cmd + 5, NULL, 0);
+        if (a + 1 <= avr->ramend)
+            side_printf(vb->side, "peek 0x%lx %u %u", a, avr->data[a], avr->data[a + 1]);
+    } else if (strcmp(cmd, "quit") == 0) {
+        vb->quit = true;
+        vb->exit_reason = "quit";
+    } else {
+        side_printf(vb->side, "error unknown command '%s'", cmd);
+    }
+}
+
+static void read_commands(vboard_t *vb)
+{
+    bool eof;
+    const char *cmd;
+    while ((cmd = side_next_command(vb->side, &eof)))
+        do_command(vb, cmd);
+}
+
+/* Runs the AVR until the next slice boundary; false once the firmware has stopped. */
+static bool run_slice(vboard_t *vb)
+{
+    vb->slice_done = 0;
+    while (!vb->slice_done) {
+        int state = avr_run(vb->avr);
+        if (state == cpu_Crashed) {
+            vb->exit_reason = "firmware crashed";
+            return false;
+        }
+        if (state == cpu_Done) {
+            vb->exit_reason = "firmware stopped (sleep with interrupts off, or exit)";
+            return false;
+        }
+    }
+    return true;
+}
+
+static uint64_t wall_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+/* Waits up to timeout_ns for host input or a command; returns true if any came. */
+static bool wait_io(vboard_t *vb, int64_t timeout_ns)
+{
+    struct pollfd fds[2] = {{uart_bridge_master_fd(vb->uart), POLLIN, 0},
+                            {side_fd(vb->side), POLLIN, 0}};
+    struct timespec ts = {timeout_ns / 1000000000, timeout_ns % 1000000000};
+    int n = ppoll(fds, vb->side ? 2 : 1, timeout_ns < 0 ? NULL : &ts, NULL);
+    if (n <= 0)
+        return false;
+    if (fds[1].revents & POLLIN)
+        read_commands(vb);
+    /* POLLHUP on the master just means no client has the pty open. */
+    return (fds[0].revents & POLLIN) != 0 || (fds[1].revents & POLLIN) != 0;
+}
+
+static void fast_update_budget(vboard_t *vb)
+{
+    avr_t *avr = vb->avr;
+    avr_cycle_count_t budget = avr_usec_to_cycles(avr, vb->opt.budget_us);
+    if (uart_bridge_input_pending(vb->uart))
+        vb->budget_end = avr->cycle + budget;
+    avr_cycle_count_t after_tx = uart_bridge_last_tx_cycle(vb->uart) + budget;
+    if (uart_bridge_last_tx_cycle(vb->uart) && after_tx > vb->budget_end)
+        vb->budget_end = after_tx;
+}
+
+/* --fast: one step of the idle/busy machine. */
+static bool fast_step(vboard_t *vb)
+{
+    avr_t *avr = vb->avr;
+    fast_update_budget(vb);
+    bool busy = avr->cycle < vb->budget_end || avr->cycle < vb->run_until;
+    if (busy && !vb->running)
+        side_printf(vb->side, "busy %llu", (unsigned long long)avr->cycle);
+    if (!busy && vb->running)
+        side_printf(vb->side, "idle %llu", (unsigned long long)avr->cycle);
+    vb->running = busy;
+    if (busy)
+        return run_slice(vb);
+    uart_bridge_flush_host(vb->uart);
+    side_flush(vb->side);
+    if (!wait_io(vb, 200000000))
+        return true;
+    /* Gather the rest of a burst the host wrote in pieces, so that where the board
+     * starts each byte depends on the stream, not on how the kernel split it. */
+    while (uart_bridge_read_host(vb->uart) > 0)
+        wait_io(vb, (int64_t)vb->opt.gather_us * 1000);
+    read_commands(vb);
+    return true;
+}
+
+/* --realtime: one slice, then sleep off any lead over the wall clock. */
+static bool realtime_step(vboard_t *vb, uint64_t *start_ns)
+{
+    if (!run_slice(vb))
+        return false;
+    uart_bridge_read_host(vb->uart);
+    uart_bridge_flush_host(vb->uart);
+    side_flush(vb->side);
+    int64_t sim = (int64_t)avr_cycles_to_nsec(vb->avr, vb->avr->cycle);
+    int64_t wall = (int64_t)(wall_ns() - *start_ns);
+    if (wall - sim > 50000000) /* more than 50 ms behind: do not race to catch up */
+        *start_ns = wall_ns() - (uint64_t)sim;
+    else if (sim > wall)
+        wait_io(vb, sim - wall);
+    else
+        read_commands(vb);
+    return true;
+}
+
+static int setup(vboard_t *vb, char *pty_path, size_t len)
+{
+    vb->avr = load_avr(vb->opt.elf_path);
+    if (!vb->avr)
+        return -1;
+    vb->uart = uart_bridge_open(vb->avr, pty_path, len);
+    if (!vb->uart)
+        return -1;
+    vb->side = side_open(vb->opt.side_fd);
+    vb->pwm = pwm_meter_attach(vb->avr, on_pwm_change, vb);
+    if (!vb->pwm)
+        return -1;
+    if (vb->opt.marks)
+        avr_irq_register_notify(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('K'),
+                                              IOPORT_IRQ_REG_PORT), on_mark, vb);
+    avr_cycle_timer_register_usec(vb->avr, SLICE_US, on_slice, vb);
+    if (vb->opt.link_path) {
+        unlink(vb->opt.link_path); /* a stale link from an earlier run */
+        if (symlink(pty_path, vb->opt.link_path) < 0) {
+            fprintf(stderr, "vboard: cannot link %s: %s\n", vb->opt.link_path, strerror(errno));
+            return -1;
+        }
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    vboard_t vb = {0};
+    if (parse_options(argc, argv, &vb.opt) < 0) {
+        usage(stderr);
+        return 64;
+    }
+    if (vb.opt.die_with_parent)
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+    struct sigaction sa = {.sa_handler = on_signal};
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    char pty_path[256];
+    if (setup(&vb, pty_path, sizeof pty_path) < 0)
+        return 1;
+    printf("%s\n", pty_path);
+    fflush(stdout);
+    side_printf(vb.side, "ready %llu %s", (unsigned long long)vb.avr->cycle,
+                vb.opt.fast ? "fast" : "realtime");
+    /* --fast: boot is input too, so the board gets to say hello. */
+    vb.budget_end = avr_usec_to_cycles(vb.avr, vb.opt.budget_us);
+
+    uint64_t start_ns = wall_ns();
+    int rc = 0;
+    while (!got_signal && !vb.quit) {
+        bool alive = vb.opt.fast ? fast_step(&vb) : realtime_step(&vb, &start_ns);
+        if (!alive) {
+            rc = 3;
+            break;
+        }
+    }
+    if (got_signal)
+        vb.exit_reason = "signal";
+    char reason[160];
+    snprintf(reason, sizeof reason, "%s (pc 0x%05x)", vb.exit_reason, (unsigned)vb.avr->pc);
+    side_printf(vb.side, "exit %llu %s", (unsigned long long)vb.avr->cycle, reason);
+    if (rc)
+        fprintf(stderr, "vboard: %s at cycle %llu\n", reason, (unsigned long long)vb.avr->cycle);
+    uart_bridge_flush_host(vb.uart);
+    side_close(vb.side);
+    if (vb.opt.link_path)
+        unlink(vb.opt.link_path);
+    uart_bridge_close(vb.uart);
+    pwm_meter_free(vb.pwm);
+    return rc;
+}

@@ -1,0 +1,34 @@
+/* pwm_meter.h — the motor pulse widths as an ESC would measure them.
+ *
+ * Listens to the pin IRQs of the four APM 2.6 motor outputs (CH1 PB6, CH2 PB5,
+ * CH3 PH5, CH4 PH4) and times each high pulse from its rising to its falling edge in
+ * CPU cycles. A pulse longer than 95 % of the 490 Hz period is a runt of a missed
+ * compare match (simavr does not double-buffer OCR) and is ignored. */
+#ifndef PWM_METER_H
+#define PWM_METER_H
+
+#include <simavr/sim_avr.h>
+#include <stdbool.h>
+#include <stdint.h>
+
+#define PWM_CHANNELS 4
+
+typedef struct pwm_channel {
+    avr_cycle_count_t rise_cycle;      /* of the pulse in progress, 0 if none */
+    avr_cycle_count_t last_rise_cycle; /* of the last accepted pulse */
+    uint32_t width_cycles;             /* of the last accepted pulse, 0 if none */
+    uint32_t reported_cycles;          /* width last reported as a change */
+    uint64_t pulses, runts;
+} pwm_channel_t;
+
+typedef struct pwm_meter pwm_meter_t;
+
+/* on_change(ctx, channel 0..3, rise cycle, width in cycles) on a new width. */
+typedef void (*pwm_change_fn)(void *ctx, int channel, avr_cycle_count_t rise_cycle,
+                              uint32_t width_cycles);
+
+pwm_meter_t *pwm_meter_attach(avr_t *avr, pwm_change_fn on_change, void *ctx);
+const pwm_channel_t *pwm_meter_channel(const pwm_meter_t *m, int channel);
+void pwm_meter_free(pwm_meter_t *m);
+
+#endif

@@ -1,0 +1,123 @@
+/* side_channel.c — buffered, non-blocking line I/O on the side-channel fd. */
+#include "side_channel.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#define OUT_BYTES (1u << 20)
+#define IN_BYTES 4096u
+
+struct side_channel {
+    int fd;
+    char out[OUT_BYTES];
+    size_t out_len;
+    unsigned long dropped;
+    char in[IN_BYTES];
+    size_t in_len, in_used; /* in_used: bytes of the line handed out last time */
+};
+
+side_channel_t *side_open(int fd)
+{
+    if (fd < 0)
+        return NULL;
+    side_channel_t *s = calloc(1, sizeof *s);
+    if (!s)
+        return NULL;
+    s->fd = fd;
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+    fcntl(fd, F_SETFD, FD_CLOEXEC);
+    return s;
+}
+
+void side_close(side_channel_t *s)
+{
+    if (!s)
+        return;
+    /* The last lines (the exit reason) matter: give the reader a moment. */
+    fcntl(s->fd, F_SETFL, fcntl(s->fd, F_GETFL) & ~O_NONBLOCK);
+    side_flush(s);
+    close(s->fd);
+    free(s);
+}
+
+int side_fd(const side_channel_t *s) { return s ? s->fd : -1; }
+
+void side_printf(side_channel_t *s, const char *fmt, ...)
+{
+    if (!s)
+        return;
+    char line[512];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(line, sizeof line - 1, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        return;
+    if ((size_t)n > sizeof line - 2)
+        n = sizeof line - 2;
+    line[n++] = '\n';
+    if (s->out_len + (size_t)n > OUT_BYTES) {
+        s->dropped++;
+        return;
+    }
+    memcpy(s->out + s->out_len, line, (size_t)n);
+    s->out_len += (size_t)n;
+    if (s->out_len > OUT_BYTES / 2)
+        side_flush(s);
+}
+
+void side_flush(side_channel_t *s)
+{
+    if (!s)
+        return;
+    if (s->dropped && s->out_len + 64 < OUT_BYTES) {
+        unsigned long d = s->dropped;
+        s->dropped = 0;
+        s->out_len += (size_t)snprintf(s->out + s->out_len, 64, "dropped %lu\n", d);
+    }
+    size_t done = 0;
+    while (done < s->out_len) {
+        ssize_t w = write(s->fd, s->out + done, s->out_len - done);
+        if (w <= 0)
+            break; /* EAGAIN, or the reader is gone */
+        done += (size_t)w;
+    }
+    memmove(s->out, s->out + done, s->out_len - done);
+    s->out_len -= done;
+}
+
+const char *side_next_command(side_channel_t *s, bool *eof)
+{
+    *eof = false;
+    if (!s)
+        return NULL;
+    if (s->in_used) {
+        memmove(s->in, s->in + s->in_used, s->in_len - s->in_used);
+        s->in_len -= s->in_used;
+        s->in_used = 0;
+    }
+    char *nl = memchr(s->in, '\n', s->in_len);
+    if (!nl && s->in_len < IN_BYTES - 1) {
+        ssize_t n = read(s->fd, s->in + s->in_len, IN_BYTES - 1 - s->in_len);
+        if (n == 0)
+            *eof = true;
+        else if (n > 0)
+            s->in_len += (size_t)n;
+        else if (errno != EAGAIN && errno != EINTR)
+            *eof = true;
+        nl = memchr(s->in, '\n', s->in_len);
+    }
+    if (!nl) {
+        if (s->in_len == IN_BYTES - 1)
+            s->in_len = 0; /* an endless line: drop it rather than wedge */
+        return NULL;
+    }
+    *nl = '\0';
+    s->in_used = (size_t)(nl - s->in) + 1;
+    return s->in;
+}

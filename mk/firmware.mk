@@ -1,0 +1,73 @@
+# mk/firmware.mk — the board side: firmware_shim for the ATmega2560 and the virtual board.
+#
+# build/firmware_shim.elf/.hex: firmware_shim/avr plus the shared flight and MAVLink
+# code (the same files the host library compiles), built with avr-gcc -Os.
+# build/firmware_shim_profile.elf: the same with HIL_PROFILE, which writes region
+# markers to PORTK for the cycle benchmarks (never flash it: it drives PORTK).
+# build/hilbench-vboard: libsimavr host program that runs the ELF behind a pty.
+#
+#   make firmware [BAUD=500000]   fixed baud rate instead of the USB-sense choice
+#   make flash PORT=/dev/ttyACM0  avrdude over the stk500v2 bootloader
+
+AVR_CC     := avr-gcc
+AVR_OBJCOPY := avr-objcopy
+AVR_SIZE   := avr-size
+BAUD       ?=
+FW_VERSION := 0.1.0
+FW_COMMIT  := $(shell git rev-parse --short=10 HEAD 2>/dev/null || echo nogit)$(shell git diff --quiet HEAD -- firmware_shim 2>/dev/null || echo -dirty)
+FW_BUILD_ID := $(FW_VERSION)+$(FW_COMMIT)
+
+AVR_CFLAGS := -mmcu=atmega2560 -DF_CPU=16000000UL -Os -std=c99 $(WARN) \
+              -ffunction-sections -fdata-sections -I. -Ifirmware_shim \
+              -DHIL_BUILD_ID='"$(FW_BUILD_ID)"' $(if $(BAUD),-DHIL_BAUD=$(BAUD)UL)
+AVR_LDFLAGS := -mmcu=atmega2560 -Wl,--gc-sections
+AVR_LIBS   := -lm
+
+FW_SRCS := $(wildcard firmware_shim/avr/*.c) $(SHARED_SRCS)
+FW_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr/%.o)
+FW_PROFILE_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr-profile/%.o)
+FW_FLAGS_STAMP := $(BUILD)/avr/flags.stamp
+
+VBOARD_SRCS := $(wildcard firmware_shim/vboard/*.c)
+VBOARD_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf -lutil
+VBOARD_CFLAGS := $(HOST_CFLAGS) $(shell pkg-config --cflags simavr 2>/dev/null)
+
+ALL_TARGETS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex \
+               $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
+
+# Rebuild the AVR objects when the flags (baud, build id) change.
+$(FW_FLAGS_STAMP): FORCE | $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	@echo '$(AVR_CFLAGS)' | cmp -s - $@ || echo '$(AVR_CFLAGS)' > $@
+
+$(BUILD)/avr/%.o: %.c $(FW_FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CFLAGS) -MMD -MP -c $< -o $@
+
+$(BUILD)/avr-profile/%.o: %.c $(FW_FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CFLAGS) -DHIL_PROFILE -MMD -MP -c $< -o $@
+
+$(BUILD)/firmware_shim.elf: $(FW_OBJS)
+	$(AVR_CC) $(AVR_LDFLAGS) $^ $(AVR_LIBS) -o $@
+	@$(AVR_SIZE) $@
+
+$(BUILD)/firmware_shim_profile.elf: $(FW_PROFILE_OBJS)
+	$(AVR_CC) $(AVR_LDFLAGS) $^ $(AVR_LIBS) -o $@
+
+$(BUILD)/firmware_shim.hex: $(BUILD)/firmware_shim.elf
+	$(AVR_OBJCOPY) -O ihex -R .eeprom $< $@
+
+$(BUILD)/hilbench-vboard: $(VBOARD_SRCS) $(wildcard firmware_shim/vboard/*.h) | $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(VBOARD_CFLAGS) $(VBOARD_SRCS) $(VBOARD_LIBS) -o $@
+
+firmware: $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex
+
+flash: $(BUILD)/firmware_shim.hex
+	@firmware_shim/avr/flash.sh $(PORT) $<
+
+.PHONY: FORCE
+FORCE:
+
+-include $(shell find $(BUILD)/avr $(BUILD)/avr-profile -name '*.d' 2>/dev/null)
