@@ -71,3 +71,7 @@ flash: $(BUILD)/firmware_shim.hex
 FORCE:
 
 -include $(shell find $(BUILD)/avr $(BUILD)/avr-profile -name '*.d' 2>/dev/null)
+
+# Tests under the virtual board (Python 3 standard library only).
+TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
+TEST_CMDS += tests/firmware/test_firmware.py

@@ -4,13 +4,17 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 
+#include "profile.h"
+
 static volatile uint16_t overflows; /* high 16 bits of a 32-bit count of 0.5 µs ticks */
 static volatile uint16_t ms_high;   /* overflows of `overflows`, for 71+ minute uptimes */
 
 ISR(TIMER5_OVF_vect)
 {
+    PROF_ISR_ENTER();
     if (++overflows == 0)
         ms_high++;
+    PROF_ISR_EXIT();
 }
 
 void clock_init(void)

@@ -1,15 +1,49 @@
-/* temporary HAL smoke test: echoes UART bytes, sets CH1 from them */
+/* main.c — firmware_shim for the APM 2.6: MAVLink HIL in, motor PWM out.
+ *
+ * The whole life of the firmware: set up the UART, the clock and the PWM outputs
+ * (every output at 1000 µs from the first period on), then loop forever: hand what
+ * the UART received to the MAVLink parser and each good frame to the board, then let
+ * the board do what time asks of it (failsafe, heartbeat, queued replies). At most a
+ * ring's worth of bytes is parsed between two polls, so a flood of input can never
+ * hold off the failsafe. */
+#include <avr/interrupt.h>
+
+#include "board.h"
 #include "clock.h"
+#include "mav_out.h"
+#include "profile.h"
 #include "pwm.h"
 #include "uart0.h"
-#include <avr/interrupt.h>
+
+#define BYTES_PER_POLL 64
+
+static board_t board;
+
+static void parse_input(void)
+{
+    for (uint8_t n = 0; n < BYTES_PER_POLL; n++) {
+        int c = uart0_read();
+        if (c < 0)
+            return;
+        PROF_SET(PROF_LINK);
+        const mavlink_frame_t *frame = mavlink_parse_byte(&board.parser, (uint8_t)c);
+        if (frame)
+            board_handle_frame(&board, frame);
+    }
+}
+
 int main(void)
 {
-    uart0_init(); clock_init(); pwm_init(); sei();
-    uint32_t last = clock_ms();
+    PROF_INIT();
+    pwm_init();
+    clock_init();
+    uart0_init();
+    mav_out_init();
+    sei();
+    board_init(&board);
     for (;;) {
-        int c = uart0_read();
-        if (c >= 0) { uint8_t b = (uint8_t)c; uart0_write(&b, 1); pwm_write_us(0, (uint16_t)(1000 + 4 * b)); }
-        if (clock_ms() - last >= 1000) { last += 1000; uart0_write((const uint8_t *)"tick\n", 5); }
+        parse_input();
+        board_poll(&board);
+        PROF_SET(PROF_IDLE);
     }
 }

@@ -4,6 +4,8 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 
+#include "profile.h"
+
 #define PWM_TOP 4081u /* 2,000,000 / 490 */
 
 static volatile uint16_t pending_ocr[PWM_CHANNELS];
@@ -26,11 +28,13 @@ static uint16_t ocr_for(uint16_t pulse_us)
 
 ISR(TIMER1_OVF_vect)
 {
+    PROF_ISR_ENTER();
     SET_OCR(OCR1B, pending_ocr[0]);
     SET_OCR(OCR1A, pending_ocr[1]);
     SET_OCR(OCR4C, pending_ocr[2]);
     SET_OCR(OCR4B, pending_ocr[3]);
     TIMSK1 &= (uint8_t)~_BV(TOIE1); /* nothing more to copy until the next write */
+    PROF_ISR_EXIT();
 }
 
 void pwm_init(void)

@@ -3,6 +3,8 @@
 
 #include <avr/interrupt.h>
 #include <avr/io.h>
+
+#include "profile.h"
 #include <util/atomic.h>
 
 static volatile uint8_t rx_buf[UART0_RX_BYTES], tx_buf[UART0_TX_BYTES];
@@ -40,24 +42,30 @@ uint32_t uart0_baud(void) { return baud_nominal; }
 
 ISR(USART0_RX_vect)
 {
+    PROF_ISR_ENTER();
     uint8_t byte = UDR0;
     uint8_t next = (uint8_t)(rx_head + 1);
     if (next == rx_tail) {
         rx_overruns++;
+        PROF_ISR_EXIT();
         return;
     }
     rx_buf[rx_head] = byte;
     rx_head = next;
+    PROF_ISR_EXIT();
 }
 
 ISR(USART0_UDRE_vect)
 {
+    PROF_ISR_ENTER();
     if (tx_head == tx_tail) {
         UCSR0B &= (uint8_t)~_BV(UDRIE0);
+        PROF_ISR_EXIT();
         return;
     }
     UDR0 = tx_buf[tx_tail];
     tx_tail = (uint8_t)(tx_tail + 1);
+    PROF_ISR_EXIT();
 }
 
 int uart0_read(void)

@@ -34,6 +34,7 @@
 #include <unistd.h>
 
 #define SLICE_US 1000u
+#define BOOT_US 100000u /* --fast runs this long at start: boot, first heartbeat */
 #define PAINT_BYTE 0xC5 /* firmware_shim/avr/stack_paint.c fills free SRAM with it */
 
 typedef struct options {
@@ -341,7 +342,7 @@ int main(int argc, char **argv)
     side_printf(vb.side, "ready %llu %s", (unsigned long long)vb.avr->cycle,
                 vb.opt.fast ? "fast" : "realtime");
     /* --fast: boot is input too, so the board gets to say hello. */
-    vb.budget_end = avr_usec_to_cycles(vb.avr, vb.opt.budget_us);
+    vb.budget_end = avr_usec_to_cycles(vb.avr, BOOT_US);
 
     uint64_t start_ns = wall_ns();
     int rc = 0;

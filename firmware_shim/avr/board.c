@@ -1,0 +1,120 @@
+/* board.c — the firmware's state: init, dispatch of received frames, and what happens
+ * with the passing of MCU time (see board.h). */
+#include "board_internal.h"
+
+#include <avr/pgmspace.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "clock.h"
+#include "mav_consts.h"
+#include "mav_out.h"
+#include "stack_paint.h"
+#include "uart0.h"
+
+#ifndef HIL_BUILD_ID
+#define HIL_BUILD_ID "unknown"
+#endif
+
+#define HEARTBEAT_PERIOD_MS 1000u
+#define PARAM_VALUE_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_PARAM_VALUE_BASE_LEN + MAVLINK_CRC_LEN)
+#define STATUSTEXT_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_STATUSTEXT_BASE_LEN + MAVLINK_CRC_LEN)
+
+void board_init(board_t *b)
+{
+    memset(b, 0, sizeof *b);
+    flight_init(&b->flight);
+    mavlink_parser_init(&b->parser);
+    b->param_next = -1;
+    b->build_text_pending = true; /* said once at boot, again on request */
+    b->last_heartbeat_ms = clock_ms() - HEARTBEAT_PERIOD_MS; /* the first one now */
+    flight_tick(&b->flight, clock_us(), &b->out);
+}
+
+void board_text(uint8_t severity, const char *prefix_P, const char *suffix)
+{
+    char text[51];
+    strncpy_P(text, prefix_P, sizeof text - 1);
+    text[sizeof text - 1] = '\0';
+    if (suffix) {
+        size_t n = strlen(text);
+        strncpy(text + n, suffix, sizeof text - 1 - n);
+        text[sizeof text - 1] = '\0';
+    }
+    mav_send_statustext(severity, text);
+}
+
+void board_report_event(board_t *b, flight_event_t ev)
+{
+    (void)b;
+    if (ev == FLIGHT_EVENT_FAILSAFE)
+        board_text(MAV_SEVERITY_CRITICAL, PSTR("failsafe: sensor stream lost, disarmed"), NULL);
+    else if (ev == FLIGHT_EVENT_MOTOR_TEST_END)
+        board_text(MAV_SEVERITY_INFO, PSTR("motor test done"), NULL);
+}
+
+void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
+{
+    switch (frame->msgid) {
+    case MAVLINK_MSG_ID_HIL_SENSOR:
+        board_on_hil_sensor(b, frame);
+        break;
+    case MAVLINK_MSG_ID_HIL_GPS:
+        b->gps_frames++; /* the flight code flies on the IMU and barometer alone */
+        break;
+    case MAVLINK_MSG_ID_COMMAND_LONG:
+        board_on_command(b, frame);
+        break;
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        b->param_next = 0;
+        break;
+    case MAVLINK_MSG_ID_PARAM_SET:
+        board_on_param_set(b, frame);
+        break;
+    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
+        board_on_attitude_target(b, frame);
+        break;
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+        board_on_position_target(b, frame);
+        break;
+    default:
+        break; /* HEARTBEAT from the server and the rest: nothing to do */
+    }
+}
+
+static void send_build_text(board_t *b)
+{
+    if (!mav_can_send(2 * STATUSTEXT_LEN))
+        return;
+    char text[51];
+    snprintf_P(text, sizeof text, PSTR("hilbench-fw %s"), HIL_BUILD_ID);
+    mav_send_statustext(MAV_SEVERITY_INFO, text);
+    snprintf_P(text, sizeof text, PSTR("sram free %u B, baud %lu, rx overruns %u"),
+               stack_free_bytes(), (unsigned long)uart0_baud(), uart0_rx_overruns());
+    mav_send_statustext(MAV_SEVERITY_INFO, text);
+    b->build_text_pending = false;
+}
+
+/* One PARAM_VALUE per call, and only with room left for a STATUSTEXT as well. */
+static void send_next_param(board_t *b)
+{
+    if (b->param_next < 0 || !mav_can_send(PARAM_VALUE_LEN + STATUSTEXT_LEN))
+        return;
+    mav_send_param_value(&b->flight, b->param_next);
+    if (++b->param_next >= flight_param_count())
+        b->param_next = -1;
+}
+
+void board_poll(board_t *b)
+{
+    flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
+    board_apply_outputs(b);
+    board_report_event(b, ev);
+    uint32_t now_ms = clock_ms();
+    if ((uint32_t)(now_ms - b->last_heartbeat_ms) >= HEARTBEAT_PERIOD_MS &&
+        mav_send_heartbeat(b->out.armed, b->out.failsafe))
+        b->last_heartbeat_ms += HEARTBEAT_PERIOD_MS * ((now_ms - b->last_heartbeat_ms) / HEARTBEAT_PERIOD_MS);
+    if (b->build_text_pending)
+        send_build_text(b);
+    send_next_param(b);
+}

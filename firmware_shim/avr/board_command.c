@@ -1,0 +1,95 @@
+/* board_command.c — COMMAND_LONG: arm/disarm, the motor test, the build id request.
+ *
+ * Every command gets a COMMAND_ACK. A refusal says why twice: the ACK's result
+ * (TEMPORARILY_REJECTED when the state forbids it now, e.g. no sensor stream; DENIED
+ * for arguments that can never work) and a STATUSTEXT with the flight code's reason. */
+#include "board_internal.h"
+
+#include <avr/pgmspace.h>
+
+#include "clock.h"
+#include "mav_consts.h"
+#include "mav_out.h"
+
+static uint8_t ack_result(flight_result_t r)
+{
+    switch (r) {
+    case FLIGHT_OK: return MAV_RESULT_ACCEPTED;
+    case FLIGHT_ERR_BAD_MOTOR:
+    case FLIGHT_ERR_BAD_PWM: return MAV_RESULT_DENIED;
+    default: return MAV_RESULT_TEMPORARILY_REJECTED;
+    }
+}
+
+static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
+{
+    if (c->param1 < 0.5f) {
+        bool was_armed = b->flight.sup.armed;
+        flight_disarm(&b->flight);
+        flight_tick(&b->flight, clock_us(), &b->out);
+        board_apply_outputs(b);
+        mav_send_command_ack(c->command, MAV_RESULT_ACCEPTED);
+        if (was_armed)
+            board_text(MAV_SEVERITY_NOTICE, PSTR("disarmed"), NULL);
+        return;
+    }
+    bool was_armed = b->flight.sup.armed;
+    flight_result_t r = flight_arm(&b->flight, clock_us());
+    mav_send_command_ack(c->command, ack_result(r));
+    if (r != FLIGHT_OK)
+        board_text(MAV_SEVERITY_WARNING, PSTR("arming refused: "), flight_result_str(r));
+    else if (!was_armed)
+        board_text(MAV_SEVERITY_NOTICE, PSTR("armed"), NULL);
+}
+
+/* param1 motor 1..4, param2 throttle type, param3 throttle, param4 duration s. */
+static void motor_test(board_t *b, const mavlink_command_long_t *c)
+{
+    float pwm = c->param3;
+    if ((int)c->param2 == MOTOR_TEST_THROTTLE_PERCENT)
+        pwm = b->flight.params.pwm_min + (b->flight.params.pwm_max - b->flight.params.pwm_min) * c->param3 / 100.0f;
+    else if ((int)c->param2 != MOTOR_TEST_THROTTLE_PWM)
+        pwm = -1.0f; /* pilot pass-through and the rest mean nothing on a bench */
+    float motor = c->param1, secs = c->param4;
+    flight_result_t r = FLIGHT_ERR_BAD_PWM;
+    if (pwm >= 0.0f && pwm < 65535.0f && secs >= 0.0f && secs <= 600.0f && motor >= 0.0f && motor < 256.0f)
+        r = flight_motor_test(&b->flight, (uint8_t)motor, (uint16_t)(pwm + 0.5f),
+                              (uint32_t)(secs * 1000.0f + 0.5f), clock_us());
+    mav_send_command_ack(c->command, ack_result(r));
+    if (r != FLIGHT_OK)
+        board_text(MAV_SEVERITY_WARNING, PSTR("motor test refused: "), flight_result_str(r));
+    flight_tick(&b->flight, clock_us(), &b->out);
+    board_apply_outputs(b);
+}
+
+void board_on_command(board_t *b, const mavlink_frame_t *frame)
+{
+    mavlink_command_long_t c;
+    if (!mavlink_decode_command_long(frame, &c))
+        return;
+    if (c.target_system != 0 && c.target_system != MAV_SYSID)
+        return; /* for another vehicle */
+    switch (c.command) {
+    case MAV_CMD_COMPONENT_ARM_DISARM:
+        arm_disarm(b, &c);
+        break;
+    case MAV_CMD_DO_MOTOR_TEST:
+        motor_test(b, &c);
+        break;
+    case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
+        mav_send_command_ack(c.command, MAV_RESULT_ACCEPTED);
+        b->build_text_pending = true;
+        break;
+    case MAV_CMD_REQUEST_MESSAGE:
+        if ((int)c.param1 == MAVLINK_MSG_ID_AUTOPILOT_VERSION) {
+            mav_send_command_ack(c.command, MAV_RESULT_ACCEPTED);
+            b->build_text_pending = true;
+        } else {
+            mav_send_command_ack(c.command, MAV_RESULT_UNSUPPORTED);
+        }
+        break;
+    default:
+        mav_send_command_ack(c.command, MAV_RESULT_UNSUPPORTED);
+        break;
+    }
+}

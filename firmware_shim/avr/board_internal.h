@@ -1,0 +1,17 @@
+/* board_internal.h — what the board_*.c files share and nothing else uses. */
+#ifndef BOARD_INTERNAL_H
+#define BOARD_INTERNAL_H
+
+#include "board.h"
+
+void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame);
+void board_on_command(board_t *b, const mavlink_frame_t *frame);
+void board_on_param_set(board_t *b, const mavlink_frame_t *frame);
+void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame);
+void board_on_position_target(board_t *b, const mavlink_frame_t *frame);
+void board_apply_outputs(board_t *b);
+void board_report_event(board_t *b, flight_event_t ev);
+/* STATUSTEXT of a flash-resident prefix and an optional RAM suffix. */
+void board_text(uint8_t severity, const char *prefix_P, const char *suffix);
+
+#endif

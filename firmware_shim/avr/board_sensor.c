@@ -1,0 +1,77 @@
+/* board_sensor.c — HIL_SENSOR in, one flight_step, SERVO_OUTPUT_RAW out.
+ *
+ * The output is written to the timers before the answer is queued, so the answer
+ * never reports a width the pins will not carry. ATTITUDE follows about every 40 ms of
+ * sensor time (25 Hz) rather than of MCU time, so a lockstep run sends the same
+ * messages however fast the host drives it. */
+#include "board.h"
+#include "board_internal.h"
+
+#include "clock.h"
+#include "mav_out.h"
+#include "profile.h"
+#include "pwm.h"
+
+#define ATTITUDE_PERIOD_US 40000u
+
+static void to_sensors(const mavlink_hil_sensor_t *m, flight_sensors_t *s)
+{
+    s->time_us = m->time_usec;
+    s->acc_ms2[0] = m->xacc;
+    s->acc_ms2[1] = m->yacc;
+    s->acc_ms2[2] = m->zacc;
+    s->gyro_rads[0] = m->xgyro;
+    s->gyro_rads[1] = m->ygyro;
+    s->gyro_rads[2] = m->zgyro;
+    s->mag_ga[0] = m->xmag;
+    s->mag_ga[1] = m->ymag;
+    s->mag_ga[2] = m->zmag;
+    s->pressure_hpa = m->abs_pressure;
+    s->baro_alt_m = m->pressure_alt;
+}
+
+void board_apply_outputs(board_t *b)
+{
+    for (uint8_t i = 0; i < FLIGHT_MOTORS; i++)
+        if (pwm_read_us(i) != b->out.pwm_us[i]) {
+            PROF_SET(PROF_PWM_WRITE);
+            pwm_write_us(i, b->out.pwm_us[i]);
+        }
+}
+
+static void maybe_send_attitude(board_t *b, uint32_t frame_us)
+{
+    if (b->sensor_frames > 1 && (uint32_t)(frame_us - b->last_attitude_frame_us) < ATTITUDE_PERIOD_US)
+        return;
+    const float rpy[3] = {b->out.est_roll_rad, b->out.est_pitch_rad, b->out.est_yaw_rad};
+    if (mav_send_attitude(clock_ms(), rpy, b->out.est_rate_rads))
+        b->last_attitude_frame_us = frame_us;
+}
+
+void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
+{
+    mavlink_hil_sensor_t m;
+    if (!mavlink_decode_hil_sensor(frame, &m))
+        return;
+    uint32_t echo = (uint32_t)m.time_usec;
+    if (b->have_frame && m.time_usec == b->last_frame_time_us) {
+        b->repeated_frames++;
+        mav_send_servo_output_raw(echo, b->answer_pwm_us);
+        return;
+    }
+    flight_sensors_t s;
+    to_sensors(&m, &s);
+    PROF_SET(PROF_FLIGHT);
+    flight_step(&b->flight, &s, &b->setpoint, &b->out);
+    flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
+    board_apply_outputs(b);
+    PROF_SET(PROF_LINK);
+    b->sensor_frames++;
+    b->have_frame = true;
+    b->last_frame_time_us = m.time_usec;
+    for (uint8_t i = 0; i < FLIGHT_MOTORS; i++)
+        b->answer_pwm_us[i] = b->out.pwm_us[i];
+    mav_send_servo_output_raw(echo, b->answer_pwm_us);
+    board_report_event(b, ev);
+    maybe_send_attitude(b, echo);
+}
