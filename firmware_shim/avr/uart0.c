@@ -31,10 +31,13 @@ void uart0_init(void)
     baud_nominal = choose_baud();
     /* Arduino's rounding with U2X: 115200 -> 16, 57600 -> 34, 500000 -> 3. */
     uint16_t ubrr = (uint16_t)((F_CPU / 4u / baud_nominal - 1u) / 2u);
-    UBRR0H = (uint8_t)(ubrr >> 8);
-    UBRR0L = (uint8_t)ubrr;
+    /* U2X and the frame format before UBRR, and UBRR0L last: simavr computes its byte
+     * time when UBRR0L is written and would otherwise time every byte without U2X,
+     * at half the speed. The chip does not care about the order. */
     UCSR0A = _BV(U2X0);
     UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
+    UBRR0H = (uint8_t)(ubrr >> 8);
+    UBRR0L = (uint8_t)ubrr;
     UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
 }
 

@@ -100,7 +100,156 @@ def test_stream():
                 % (flights, flights_after - flights))
 
 
-CASES = {'boot': test_boot, 'stream': test_stream}
+def test_armed():
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'armed: arming with a sensor stream is accepted')
+        R.check('armed' in vb.texts(), 'armed: STATUSTEXT "armed"')
+        vb.send(vb.enc.attitude_target(0.6))
+        mismatch, seen, t = [], [], T0 + 10 * STEP_US
+        for i in range(30):
+            gyro = (0.3 * ((i % 7) - 3) / 3, -0.2 * ((i % 5) - 2) / 2, 0.1 * ((i % 3) - 1))
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US, gyro=gyro))
+            got = answers(vb)
+            want = servo4(got[-1])
+            pins = vb.pwm_now()
+            seen.append(want)
+            if not near(pins, want, 1.0):
+                mismatch.append((want, pins))
+        R.check(not mismatch, 'armed: every pin matches SERVO_OUTPUT_RAW within 1 us (%s)' % mismatch[:2])
+        R.check(len({tuple(w) for w in seen}) > 10, 'armed: the outputs follow the flight code (%d distinct)'
+                % len({tuple(w) for w in seen}))
+        R.check(all(1100 <= x <= 1900 for w in seen for x in w), 'armed: outputs within MOT_PWM_MIN..MAX')
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(hb and hb[-1]['base_mode'] & 128, 'armed: HEARTBEAT says armed')
+        # the PWM ceiling clamps every armed output
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 1500.0))
+        vb.send(vb.enc.attitude_target(1.0))
+        t = t + 40 * STEP_US
+        stream(vb, 10, t)
+        got = [servo4(d) for d in answers(vb)]
+        pins = vb.pwm_now()
+        R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.25,
+                'armed: MOT_PWM_CEIL=1500 clamps answers and pins (max %d, pins %s)'
+                % (max(max(w) for w in got), pins))
+        vb.send(vb.enc.arm(False))
+        stream(vb, 3, t + 20 * STEP_US)
+        R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')
+
+
+def test_failsafe():
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        stream(vb, 10, T0 + 10 * STEP_US)
+        R.check(min(vb.pwm_now()) > 1050, 'failsafe: armed pins above idle before the stream stops')
+        last_frame_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        vb.command('run 1200000')
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_frame_end):
+            if abs(w - 1000) <= 0.25 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_frame_end) / 16000 if len(falls) == 4 else None
+        R.check(delay_ms is not None and delay_ms <= 110,
+                'failsafe: all pins at 1000 us within 110 ms of the last frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+        R.check(delay_ms is not None and delay_ms >= 95, 'failsafe: and not before the 100 ms timeout')
+        R.check(any(t.startswith('failsafe') for t in vb.texts()), 'failsafe: STATUSTEXT says so: %s' % vb.texts())
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(hb and not hb[-1]['base_mode'] & 128, 'failsafe: HEARTBEAT says disarmed')
+        stream(vb, 3, T0 + 100 * STEP_US)
+        R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
+
+
+def test_arm_refused():
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['command'] == 400 and acks[0]['result'] == 1,
+                'arm refused: COMMAND_ACK TEMPORARILY_REJECTED without a sensor stream (%s)' % acks)
+        texts = vb.texts()
+        R.check(any(t.startswith('arming refused') for t in texts), 'arm refused: STATUSTEXT: %s' % texts)
+        # a stream that stopped is no stream either
+        stream(vb, 10, T0)
+        vb.command('run 300000')
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['result'] == 1, 'arm refused: also after the stream stopped')
+        R.check(near(vb.pwm_now(), [1000] * 4), 'arm refused: pins stay at 1000 us')
+
+
+def test_params():
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.command('run 200000')
+        vals = [d for n, d in vb.take('PARAM_VALUE')]
+        count = vals[0]['param_count'] if vals else 0
+        R.check(count > 10 and sorted(d['param_index'] for d in vals) == list(range(count)),
+                'params: the list has every index once (%d of %d)' % (len(vals), count))
+        table = {d['param_id']: d['param_value'] for d in vals}
+        for name in ('ATC_RAT_RLL_P', 'MOT_PWM_CEIL', 'FS_TIMEOUT_MS'):
+            R.check(name in table, 'params: %s is in the list' % name)
+        vb.send(vb.enc.param_set('ATC_RAT_RLL_P', 0.05))
+        echo = [d for n, d in vb.take('PARAM_VALUE')]
+        R.check(echo and echo[0]['param_id'] == 'ATC_RAT_RLL_P' and abs(echo[0]['param_value'] - 0.05) < 1e-7,
+                'params: PARAM_SET is answered with the new value')
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.command('run 200000')
+        again = {d['param_id']: d['param_value'] for n, d in vb.take('PARAM_VALUE')}
+        R.check(abs(again.get('ATC_RAT_RLL_P', 0) - 0.05) < 1e-7 and
+                all(again[k] == v for k, v in table.items() if k != 'ATC_RAT_RLL_P'),
+                'params: the list shows the change and nothing else changed')
+        vb.take()
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 5000.0))
+        echo = [d for n, d in vb.take('PARAM_VALUE')]
+        R.check(echo and echo[0]['param_value'] == table['MOT_PWM_CEIL'],
+                'params: an out-of-range value is refused, PARAM_VALUE keeps the old one')
+        R.check(any(t.startswith('bad parameter') and 'MOT_PWM_CEIL' in t for t in vb.texts()),
+                'params: with a STATUSTEXT naming it: %s' % vb.texts())
+        vb.take()
+        vb.send(vb.enc.param_set('NO_SUCH_PARAM', 1.0))
+        R.check(not vb.take('PARAM_VALUE') and any('NO_SUCH_PARAM' in t for t in vb.texts()),
+                'params: an unknown name gets a STATUSTEXT and no PARAM_VALUE')
+        vb.take()
+        vb.send(vb.enc.param_set('FS_TIMEOUT_MS', float('nan')))
+        R.check(any('FS_TIMEOUT_MS' in t for t in vb.texts()), 'params: NaN is refused')
+
+
+def test_motor_test():
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        vb.take()
+        start_cycle = vb.cycle()
+        vb.send(vb.enc.command(209, 2, 1, 1300, 0.5))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['command'] == 209 and acks[0]['result'] == 0, 'motor test: accepted (%s)' % acks)
+        stream(vb, 80, T0 + 10 * STEP_US)
+        ev = [(r, c, w) for r, c, w in vb.pwm_events(start_cycle)]
+        on = [r for r, c, w in ev if c == 2 and abs(w - 1300) <= 0.25]
+        off = [r for r, c, w in ev if c == 2 and abs(w - 1000) <= 0.25 and on and r > on[0]]
+        others = [w for r, c, w in ev if c != 2]
+        dur_ms = (off[0] - on[0]) / 16000 if on and off else None
+        R.check(on and not others, 'motor test: output 2 alone went to 1300 us')
+        R.check(dur_ms is not None and 495 <= dur_ms <= 510, 'motor test: for its 0.5 s (%s ms)'
+                % (None if dur_ms is None else round(dur_ms, 1)))
+        R.check(near(vb.pwm_now(), [1000] * 4), 'motor test: then every output is back at 1000 us')
+        R.check('motor test done' in vb.texts(), 'motor test: STATUSTEXT at the end')
+        vb.take()
+        vb.send(vb.enc.command(209, 7, 1, 1300, 0.5))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['result'] == 2, 'motor test: motor 7 is DENIED')
+
+
+CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
+         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)

@@ -18,7 +18,7 @@ VBOARD = os.path.join(ROOT, 'build', 'hilbench-vboard')
 ELF = os.path.join(ROOT, 'build', 'firmware_shim.elf')
 PROFILE_ELF = os.path.join(ROOT, 'build', 'firmware_shim_profile.elf')
 CYCLES_PER_US = 16
-BYTE_CYCLES = 1502  # simavr times a UART byte as 11 bits at UBRR 16 + U2X
+BYTE_CYCLES = 1496  # simavr times a UART byte as 11 bits: (UBRR 16 + 1) * 8 * 11
 
 # id: (name, struct format of the v1 payload in wire order, crc_extra, field names)
 MSGS = {
