@@ -44,12 +44,14 @@ void board_text(uint8_t severity, const char *prefix_P, const char *suffix)
     mav_send_statustext(severity, text);
 }
 
+/* The failsafe is reported when the outputs say it latched, not by the tick's event
+ * alone: the flight code also fails safe on a gap in the frames' own time. */
 void board_report_event(board_t *b, flight_event_t ev)
 {
-    (void)b;
-    if (ev == FLIGHT_EVENT_FAILSAFE)
+    if (b->out.failsafe && !b->failsafe_reported)
         board_text(MAV_SEVERITY_CRITICAL, PSTR("failsafe: sensor stream lost, disarmed"), NULL);
-    else if (ev == FLIGHT_EVENT_MOTOR_TEST_END)
+    b->failsafe_reported = b->out.failsafe;
+    if (ev == FLIGHT_EVENT_MOTOR_TEST_END)
         board_text(MAV_SEVERITY_INFO, PSTR("motor test done"), NULL);
 }
 

@@ -42,7 +42,7 @@ typedef struct options {
     const char *link_path;
     int side_fd;
     bool fast, marks, die_with_parent;
-    uint32_t budget_us, gather_us;
+    uint32_t budget_us, tx_tail_us, gather_us;
 } options_t;
 
 typedef struct vboard {
@@ -66,7 +66,7 @@ static void on_signal(int sig) { got_signal = sig; }
 static void usage(FILE *to)
 {
     fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH] [--side-fd N]\n"
-          "                       [--budget-us N] [--gather-us N] [--marks]\n"
+          "                       [--budget-us N] [--tx-tail-us N] [--gather-us N] [--marks]\n"
           "                       [--die-with-parent] FIRMWARE.elf\n"
           "Runs the firmware on a simulated ATmega2560 at 16 MHz; UART0 is a pty whose\n"
           "path is the first line on stdout. Side channel (--side-fd, one line each):\n"
@@ -79,7 +79,7 @@ static void usage(FILE *to)
 
 static int parse_options(int argc, char **argv, options_t *o)
 {
-    *o = (options_t){.side_fd = -1, .budget_us = 5000, .gather_us = 500};
+    *o = (options_t){.side_fd = -1, .budget_us = 6000, .tx_tail_us = 2000, .gather_us = 500};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         bool has_value = i + 1 < argc;
@@ -90,6 +90,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         else if (strcmp(a, "--link") == 0 && has_value) o->link_path = argv[++i];
         else if (strcmp(a, "--side-fd") == 0 && has_value) o->side_fd = atoi(argv[++i]);
         else if (strcmp(a, "--budget-us") == 0 && has_value) o->budget_us = (uint32_t)atol(argv[++i]);
+        else if (strcmp(a, "--tx-tail-us") == 0 && has_value) o->tx_tail_us = (uint32_t)atol(argv[++i]);
         else if (strcmp(a, "--gather-us") == 0 && has_value) o->gather_us = (uint32_t)atol(argv[++i]);
         else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) { usage(stdout); exit(0); }
         else if (a[0] != '-' && !o->elf_path) o->elf_path = a;
@@ -239,14 +240,17 @@ static bool wait_io(vboard_t *vb, int64_t timeout_ns)
     return (fds[0].revents & POLLIN) != 0 || (fds[1].revents & POLLIN) != 0;
 }
 
+/* --fast: the board stays busy budget_us after the last input byte was taken (long
+ * enough for the firmware to answer: parse, flight_step) and tx_tail_us after the last
+ * byte it sent, so an answer that has started always gets out whole. */
 static void fast_update_budget(vboard_t *vb)
 {
     avr_t *avr = vb->avr;
-    avr_cycle_count_t budget = avr_usec_to_cycles(avr, vb->opt.budget_us);
     if (uart_bridge_input_pending(vb->uart))
-        vb->budget_end = avr->cycle + budget;
-    avr_cycle_count_t after_tx = uart_bridge_last_tx_cycle(vb->uart) + budget;
-    if (uart_bridge_last_tx_cycle(vb->uart) && after_tx > vb->budget_end)
+        vb->budget_end = avr->cycle + avr_usec_to_cycles(avr, vb->opt.budget_us);
+    avr_cycle_count_t last_tx = uart_bridge_last_tx_cycle(vb->uart);
+    avr_cycle_count_t after_tx = last_tx + avr_usec_to_cycles(avr, vb->opt.tx_tail_us);
+    if (last_tx && after_tx > vb->budget_end)
         vb->budget_end = after_tx;
 }
 

@@ -120,20 +120,22 @@ def test_armed():
         R.check(len({tuple(w) for w in seen}) > 10, 'armed: the outputs follow the flight code (%d distinct)'
                 % len({tuple(w) for w in seen}))
         R.check(all(1100 <= x <= 1900 for w in seen for x in w), 'armed: outputs within MOT_PWM_MIN..MAX')
-        hb = [d for n, d in vb.take('HEARTBEAT')]
-        R.check(hb and hb[-1]['base_mode'] & 128, 'armed: HEARTBEAT says armed')
         # the PWM ceiling clamps every armed output
         vb.send(vb.enc.param_set('MOT_PWM_CEIL', 1500.0))
         vb.send(vb.enc.attitude_target(1.0))
-        t = t + 40 * STEP_US
-        stream(vb, 10, t)
+        t = t + 30 * STEP_US
+        vb.take('HEARTBEAT')
+        stream(vb, 70, t)  # > 1 s of simulated time: a heartbeat or two
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(hb and all(d['base_mode'] & 128 and d['system_status'] == 4 for d in hb),
+                'armed: HEARTBEAT says armed and active (%s %s)' % ([(d['base_mode'], d['system_status']) for d in hb], vb.texts()))
         got = [servo4(d) for d in answers(vb)]
         pins = vb.pwm_now()
         R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.25,
                 'armed: MOT_PWM_CEIL=1500 clamps answers and pins (max %d, pins %s)'
                 % (max(max(w) for w in got), pins))
         vb.send(vb.enc.arm(False))
-        stream(vb, 3, t + 20 * STEP_US)
+        stream(vb, 3, t + 80 * STEP_US)
         R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')
 
 
