@@ -13,7 +13,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from vb import BYTE_CYCLES, CYCLES_PER_US, PROFILE_ELF, Encoder, Results, VBoard  # noqa: E402
+from vb import BYTE_CYCLES, PROFILE_ELF, Results, VBoard, frame_v1  # noqa: E402
 
 R = Results()
 T0 = 5_000_000_000  # sensor times above 2^32, so the echo's truncation is exercised
@@ -250,8 +250,119 @@ def test_motor_test():
         R.check(acks and acks[0]['result'] == 2, 'motor test: motor 7 is DENIED')
 
 
+def lockstep_run(pauses):
+    """Arms and streams 40 frames with some setpoints; returns (bytes out, pwm events)."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.55, q=(0.9990482, 0.0436194, 0.0, 0.0)))
+        for i in range(40):
+            if pauses and i in (5, 20):
+                time.sleep(0.6)  # the host is busy: 6x the failsafe timeout
+            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * STEP_US, gyro=(0.02 * (i % 4), 0.0, 0.0)))
+        return vb.rx, vb.pwm_events(), vb.texts(), answers(vb)
+
+
+def test_fast():
+    rx1, pwm1, texts1, ans1 = lockstep_run(pauses=True)
+    rx2, pwm2, texts2, ans2 = lockstep_run(pauses=False)
+    R.check(not any(t.startswith('failsafe') for t in texts1),
+            'fast: long host pauses in a lockstep exchange never trip the failsafe: %s' % texts1)
+    R.check(ans1 and all(min(servo4(d)) > 1000 for d in ans1[-40:]), 'fast: and the board stayed armed')
+    R.check(rx1 == rx2 and len(rx1) > 1000, 'fast: identical byte streams give identical answers (%d bytes)'
+            % len(rx1))
+    R.check(pwm1 == pwm2 and len(pwm1) > 20, 'fast: and identical pulse trains on the pins (%d changes)'
+            % len(pwm1))
+
+
+def test_realtime():
+    with VBoard(fast=False) as vb:
+        start = time.time()
+        while time.time() - start < 2.2:
+            vb.pump(0.05)
+        wall = time.time() - start
+        sim = vb.cycle() / 16e6
+        hb = vb.take('HEARTBEAT')
+        R.check(2 <= len(hb) <= 3, '--realtime: a heartbeat a second (%d in %.1f s)' % (len(hb), wall))
+        R.check(abs(sim - wall) < 0.25, '--realtime: simulated time follows the wall clock '
+                '(%.2f s vs %.2f s)' % (sim, wall))
+        times = [T0 + i * STEP_US for i in range(20)]
+        for t in times:
+            os.write(vb.fd, vb.enc.hil_sensor(t))
+            time.sleep(0.01)
+        end = time.time() + 1.0
+        while time.time() < end and len([m for m in vb.msgs if m[0] == 'SERVO_OUTPUT_RAW']) < 20:
+            vb.pump(0.05)
+        got = answers(vb)
+        R.check([d['time_usec'] for d in got] == [t & 0xFFFFFFFF for t in times],
+                '--realtime: a 100 Hz stream is answered frame by frame (%d/20)' % len(got))
+
+
+def test_bad_input():
+    rng = random.Random(7)
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        t = T0
+
+        def still_answers(what):
+            nonlocal t
+            vb.take()
+            t += STEP_US
+            vb.send(vb.enc.hil_sensor(t))
+            vb.send(vb.enc.hil_sensor(t + STEP_US))
+            t += STEP_US
+            got = answers(vb)
+            R.check(got and got[-1]['time_usec'] == t & 0xFFFFFFFF, 'bad input: answers after %s' % what)
+
+        vb.send(bytes(rng.randrange(256) for _ in range(3000)))
+        still_answers('3000 random bytes')
+        frame = bytearray(vb.enc.hil_sensor(t + 1))
+        frame[20] ^= 0x55
+        vb.send(bytes(frame) * 20)
+        still_answers('20 frames with a bad CRC')
+        vb.send(b'\xFE\xFF' + bytes(rng.randrange(256) for _ in range(300)))
+        vb.send(b'\xFD\xFF\x00\x00\x01\x01\x01\x6b\x00\x00' + bytes(300))
+        still_answers('oversized v1 and v2 frames')
+        vb.send(b''.join(frame_v1(mid, bytes(40), crc_extra=0) for mid in (5, 99, 150, 200, 254)))
+        still_answers('unknown message ids')
+        vb.send(frame_v1(107, bytes(10)) + frame_v1(76, bytes(3)))  # too short for their ids
+        still_answers('frames too short for their id')
+        # a flood: 150 sensor frames back to back, more than the link carries in a second
+        flood = b''.join(vb.enc.hil_sensor(t + (i + 1) * STEP_US) for i in range(150))
+        t += 150 * STEP_US
+        vb.take()
+        vb.send(flood)
+        got = answers(vb)
+        R.check(len(got) >= 140, 'bad input: a flood of 150 frames is answered (%d answers)' % len(got))
+        still_answers('the flood')
+        R.check(vb.proc.poll() is None, 'bad input: the vboard and the firmware are still running')
+
+
+def test_ram():
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        stream(vb, 20, T0 + 10 * STEP_US)
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.send(bytes(random.Random(3).randrange(256) for _ in range(2000)))
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 9999.0))
+        vb.take()
+        vb.send(vb.enc.command(520))
+        vb.command('run 50000')
+        free = int(vb.command('mem?', 'mem')[1])
+        own = [t for t in vb.texts() if t.startswith('sram free')]
+        own_free = int(own[0].split()[2].rstrip(',')) if own else -1
+        print('# SRAM never touched after a workout: %d of 8192 bytes (firmware says %d)' % (free, own_free))
+        R.check(free >= 2048, 'ram: at least 2 KB of SRAM never touched (%d B)' % free)
+        R.check(own and abs(own_free - free) <= 64, "ram: the firmware's own high-water mark agrees (%s)" % own)
+        R.check(any(t.startswith('hilbench-fw ') for t in vb.texts()),
+                'ram: MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES repeats the build id')
+
+
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
-         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test}
+         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)
