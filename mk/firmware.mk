@@ -27,6 +27,10 @@ FW_SRCS := $(wildcard firmware_shim/avr/*.c) $(SHARED_SRCS)
 FW_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr/%.o)
 FW_PROFILE_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr-profile/%.o)
 FW_FLAGS_STAMP := $(BUILD)/avr/flags.stamp
+# The flight code's stage hook writes PORTK (data address 0x108) directly: flight.c
+# includes no AVR headers.
+PROFILE_FLAGS := -DHIL_PROFILE \
+  '-DFLIGHT_STAGE_HOOK(n)=(*(volatile unsigned char *)0x108 = (unsigned char)(20 + (n)))'
 
 VBOARD_SRCS := $(wildcard firmware_shim/vboard/*.c)
 VBOARD_LIBS := $(shell pkg-config --libs simavr 2>/dev/null || echo -lsimavr) -lelf -lutil
@@ -46,7 +50,7 @@ $(BUILD)/avr/%.o: %.c $(FW_FLAGS_STAMP)
 
 $(BUILD)/avr-profile/%.o: %.c $(FW_FLAGS_STAMP)
 	@mkdir -p $(@D)
-	$(AVR_CC) $(AVR_CFLAGS) -DHIL_PROFILE -MMD -MP -c $< -o $@
+	$(AVR_CC) $(AVR_CFLAGS) $(PROFILE_FLAGS) -MMD -MP -c $< -o $@
 
 $(BUILD)/firmware_shim.elf: $(FW_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ $(AVR_LIBS) -o $@
@@ -75,3 +79,6 @@ FORCE:
 # Tests under the virtual board (Python 3 standard library only).
 TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
 TEST_CMDS += tests/firmware/test_firmware.py
+
+BENCH_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
+BENCH_CMDS += tests/bench/bench_firmware.py

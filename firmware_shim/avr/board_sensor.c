@@ -34,7 +34,7 @@ void board_apply_outputs(board_t *b)
 {
     for (uint8_t i = 0; i < FLIGHT_MOTORS; i++)
         if (pwm_read_us(i) != b->out.pwm_us[i]) {
-            PROF_SET(PROF_PWM_WRITE);
+            PROF_SET(PROF_PWM_WRITE + i);
             pwm_write_us(i, b->out.pwm_us[i]);
         }
 }
@@ -51,18 +51,24 @@ static void maybe_send_attitude(board_t *b, uint32_t frame_us)
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_hil_sensor_t m;
-    if (!mavlink_decode_hil_sensor(frame, &m))
+    PROF_SET(PROF_DECODE);
+    bool ok = mavlink_decode_hil_sensor(frame, &m);
+    PROF_SET(PROF_LINK);
+    if (!ok)
         return;
     uint32_t echo = (uint32_t)m.time_usec;
     if (b->have_frame && m.time_usec == b->last_frame_time_us) {
         b->repeated_frames++;
+        PROF_SET(PROF_ENCODE);
         mav_send_servo_output_raw(echo, b->answer_pwm_us);
+        PROF_SET(PROF_LINK);
         return;
     }
     flight_sensors_t s;
     to_sensors(&m, &s);
     PROF_SET(PROF_FLIGHT);
     flight_step(&b->flight, &s, &b->setpoint, &b->out);
+    PROF_SET(PROF_STAGE_BASE + 4);
     flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
     board_apply_outputs(b);
     PROF_SET(PROF_LINK);
@@ -71,7 +77,9 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
     b->last_frame_time_us = m.time_usec;
     for (uint8_t i = 0; i < FLIGHT_MOTORS; i++)
         b->answer_pwm_us[i] = b->out.pwm_us[i];
+    PROF_SET(PROF_ENCODE);
     mav_send_servo_output_raw(echo, b->answer_pwm_us);
+    PROF_SET(PROF_LINK);
     board_report_event(b, ev);
     maybe_send_attitude(b, echo);
 }

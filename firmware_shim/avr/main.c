@@ -25,8 +25,9 @@ static void parse_input(void)
         int c = uart0_read();
         if (c < 0)
             return;
-        PROF_SET(PROF_LINK);
+        PROF_SET(PROF_PARSE);
         const mavlink_frame_t *frame = mavlink_parse_byte(&board.parser, (uint8_t)c);
+        PROF_SET(PROF_LINK);
         if (frame)
             board_handle_frame(&board, frame);
     }
@@ -43,6 +44,7 @@ int main(void)
     board_init(&board);
     for (;;) {
         parse_input();
+        PROF_SET(PROF_POLL);
         board_poll(&board);
         PROF_SET(PROF_IDLE);
     }

@@ -10,21 +10,18 @@
 
 enum profile_region {
     PROF_IDLE = 0,      /* the main loop found nothing to do */
-    PROF_FLIGHT = 1,    /* flight_step and flight_tick after a sensor frame */
-    PROF_LINK = 2,      /* parsing, dispatching and encoding MAVLink */
+    PROF_FLIGHT = 1,    /* entering flight_step (the stage hooks take over at once) */
+    PROF_LINK = 2,      /* dispatching MAVLink frames, commands, parameters */
     PROF_ISR = 3,       /* any interrupt handler */
-    PROF_PWM_WRITE = 4, /* a pulse marking the moment new widths are written */
-    PROF_ESTIMATE = 5,  /* stage regions, used by the stage benchmark */
-    PROF_CONTROL = 6,
-    PROF_MIX = 7,
-    PROF_SUPERVISE = 8,
-    PROF_PARSE = 9,
-    PROF_DECODE = 10,
-    PROF_ENCODE = 11,
-    PROF_STEP = 12,
-    PROF_DONE = 0xFF
+    PROF_POLL = 4,      /* board_poll: failsafe tick, heartbeat, queued replies */
+    PROF_PARSE = 5,     /* mavlink_parse_byte */
+    PROF_DECODE = 6,    /* decoding a HIL_SENSOR payload */
+    PROF_ENCODE = 7,    /* encoding and queueing the SERVO_OUTPUT_RAW answer */
+    /* 20..24: FLIGHT_STAGE_HOOK(0..4) inside flight_step (see mk/firmware.mk):
+     * 20 dt + estimator, 21 controller, 22 mixer, 23 supervisor, 24 flight_tick */
+    PROF_STAGE_BASE = 20,
+    PROF_PWM_WRITE = 40 /* 40 + channel: the moment a new width is handed to the timer */
 };
-
 #ifdef HIL_PROFILE
 #include <avr/io.h>
 #define PROF_INIT() do { DDRK = 0xFF; PORTK = PROF_IDLE; } while (0)
