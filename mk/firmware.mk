@@ -77,7 +77,12 @@ FORCE:
 -include $(shell find $(BUILD)/avr $(BUILD)/avr-profile -name '*.d' 2>/dev/null)
 
 # Tests under the virtual board (Python 3 standard library only).
-TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
+$(BUILD)/tests/firmware_crash.elf: tests/firmware/crash_fw.c
+	@mkdir -p $(@D)
+	$(AVR_CC) -mmcu=atmega2560 -DF_CPU=16000000UL -Os $(WARN) $< -o $@
+
+TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard \
+             $(BUILD)/firmware_shim.hex $(BUILD)/tests/firmware_crash.elf
 TEST_CMDS += tests/firmware/test_firmware.py
 
 BENCH_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard

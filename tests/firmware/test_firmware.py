@@ -360,9 +360,49 @@ def test_ram():
                 'ram: MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES repeats the build id')
 
 
+def test_vboard_process():
+    """The vboard as a process: --link, SIGTERM, a dead firmware, a bad ELF."""
+    import signal
+    import subprocess
+    import tempfile
+    from vb import ELF, ROOT, VBOARD
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-')
+    link = os.path.join(tmp, 'board')
+    with VBoard(extra=['--link', link]) as vb:
+        vb.wait_idle()
+        R.check(os.path.realpath(link) == vb.pty_path, 'vboard: --link points at the pty')
+        fd = os.open(link, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        os.close(fd)
+        vb.proc.send_signal(signal.SIGTERM)
+        rc = vb.proc.wait(timeout=5)
+        R.check(rc == 0, 'vboard: SIGTERM ends it cleanly (exit %s)' % rc)
+        R.check(not os.path.lexists(link), 'vboard: and removes its link')
+    crash_elf = os.path.join(ROOT, 'build', 'tests', 'firmware_crash.elf')
+    p = subprocess.run([VBOARD, '--fast', crash_elf], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 3 and 'firmware stopped' in p.stderr,
+            'vboard: a firmware that stops ends the vboard with the reason (exit %d: %s)'
+            % (p.returncode, p.stderr.strip()[-80:]))
+    p = subprocess.run([VBOARD, os.path.join(tmp, 'missing.elf')], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode != 0 and 'cannot read firmware' in p.stderr, 'vboard: a missing ELF is a clear error')
+    p = subprocess.run([VBOARD, '--bogus', ELF], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 64 and 'usage' in p.stderr, 'vboard: a bad option prints the usage')
+    flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
+    hexfile = os.path.join(ROOT, 'build', 'firmware_shim.hex')
+    p = subprocess.run([flash, os.path.join(tmp, 'ttyACM9'), hexfile], capture_output=True, text=True)
+    R.check(p.returncode == 2 and 'does not exist' in p.stderr, 'flash: a missing port says so: %s' % p.stderr.strip())
+    master, slave = os.openpty()
+    p = subprocess.run([flash, os.ttyname(slave), hexfile], capture_output=True, text=True)
+    R.check(p.returncode == 2 and 'busy' in p.stderr, 'flash: a port another program holds is busy: %s'
+            % p.stderr.strip()[:90])
+    os.close(master)
+    os.close(slave)
+    os.rmdir(tmp)
+
+
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
-         'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram}
+         'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
+         'vboard': test_vboard_process}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)
