@@ -19,7 +19,9 @@ FW_BUILD_ID := $(FW_VERSION)+$(FW_COMMIT)
 
 AVR_CFLAGS := -mmcu=atmega2560 -DF_CPU=16000000UL -Os -std=c99 $(WARN) \
               -ffunction-sections -fdata-sections -I. -Ifirmware_shim \
-              -DHIL_BUILD_ID='"$(FW_BUILD_ID)"' $(if $(BAUD),-DHIL_BAUD=$(BAUD)UL)
+              $(if $(BAUD),-DHIL_BAUD=$(BAUD)UL)
+# Only board.c reads the build id, so only it is rebuilt when the commit changes.
+FW_ID_FLAGS := -DHIL_BUILD_ID='"$(FW_BUILD_ID)"'
 AVR_LDFLAGS := -mmcu=atmega2560 -Wl,--gc-sections
 AVR_LIBS   := -lm
 
@@ -27,6 +29,7 @@ FW_SRCS := $(wildcard firmware_shim/avr/*.c) $(SHARED_SRCS)
 FW_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr/%.o)
 FW_PROFILE_OBJS := $(FW_SRCS:%.c=$(BUILD)/avr-profile/%.o)
 FW_FLAGS_STAMP := $(BUILD)/avr/flags.stamp
+FW_ID_STAMP := $(BUILD)/avr/build-id.stamp
 # The flight code's stage hook writes PORTK (data address 0x108) directly: flight.c
 # includes no AVR headers.
 PROFILE_FLAGS := -DHIL_PROFILE \
@@ -43,6 +46,13 @@ ALL_TARGETS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex \
 $(FW_FLAGS_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	@echo '$(AVR_CFLAGS)' | cmp -s - $@ || echo '$(AVR_CFLAGS)' > $@
+
+$(FW_ID_STAMP): FORCE | $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	@echo '$(FW_BUILD_ID)' | cmp -s - $@ || echo '$(FW_BUILD_ID)' > $@
+
+$(BUILD)/avr/firmware_shim/avr/board.o $(BUILD)/avr-profile/firmware_shim/avr/board.o: $(FW_ID_STAMP)
+$(BUILD)/avr/firmware_shim/avr/board.o $(BUILD)/avr-profile/firmware_shim/avr/board.o: AVR_CFLAGS += $(FW_ID_FLAGS)
 
 $(BUILD)/avr/%.o: %.c $(FW_FLAGS_STAMP)
 	@mkdir -p $(@D)
@@ -69,7 +79,7 @@ $(BUILD)/hilbench-vboard: $(VBOARD_SRCS) $(wildcard firmware_shim/vboard/*.h) | 
 firmware: $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex
 
 flash: $(BUILD)/firmware_shim.hex
-	@firmware_shim/avr/flash.sh $(PORT) $<
+	@firmware_shim/avr/flash.sh "$(PORT)" $<
 
 .PHONY: FORCE
 FORCE:
