@@ -17,6 +17,7 @@
 #endif
 
 #define HEARTBEAT_PERIOD_MS 1000u
+#define GCS_SILENCE_MS 3000u /* a server heartbeat after this long starts a new session */
 #define PARAM_VALUE_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_PARAM_VALUE_BASE_LEN + MAVLINK_CRC_LEN)
 #define STATUSTEXT_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_STATUSTEXT_BASE_LEN + MAVLINK_CRC_LEN)
 
@@ -55,6 +56,18 @@ void board_report_event(board_t *b, flight_event_t ev)
         board_text(MAV_SEVERITY_INFO, PSTR("motor test done"), NULL);
 }
 
+/* A server that starts a session (its first heartbeat, or the first after a silence)
+ * hears the build id again: it may have opened the port after the boot text, or
+ * flushed it on open. */
+static void board_on_gcs_heartbeat(board_t *b)
+{
+    uint32_t now_ms = clock_ms();
+    if (!b->gcs_seen || (uint32_t)(now_ms - b->last_gcs_heartbeat_ms) > GCS_SILENCE_MS)
+        b->build_text_pending = true;
+    b->gcs_seen = true;
+    b->last_gcs_heartbeat_ms = now_ms;
+}
+
 void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
 {
     switch (frame->msgid) {
@@ -79,8 +92,11 @@ void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
     case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
         board_on_position_target(b, frame);
         break;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        board_on_gcs_heartbeat(b);
+        break;
     default:
-        break; /* HEARTBEAT from the server and the rest: nothing to do */
+        break; /* the rest: nothing to do */
     }
 }
 

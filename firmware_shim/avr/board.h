@@ -27,7 +27,9 @@ typedef struct board {
     uint32_t last_heartbeat_ms;
     int16_t param_next;            /* next PARAM_VALUE of a list request, -1: none */
     bool build_text_pending;
-    bool failsafe_reported;        /* STATUSTEXT sent for the latched failsafe */
+    bool failsafe_reported;
+    bool gcs_seen;                 /* a server heartbeat has come in */
+    uint32_t last_gcs_heartbeat_ms;        /* STATUSTEXT sent for the latched failsafe */
     uint32_t sensor_frames, repeated_frames, gps_frames;
 } board_t;
 

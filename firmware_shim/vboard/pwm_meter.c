@@ -1,7 +1,8 @@
 /* pwm_meter.c — pulse widths from pin edges (see pwm_meter.h).
  *
  * A change is reported when a width differs from the last reported one by more than
- * 4 cycles (0.25 µs): simavr places edges within ±2 cycles, so jitter never reports. */
+ * 8 cycles (0.5 µs): simavr lands an edge between instructions, up to ~5 cycles late,
+ * and that jitter must not report; widths are whole microseconds (16 cycles) apart. */
 #include "pwm_meter.h"
 
 #include <simavr/avr_ioport.h>
@@ -10,7 +11,7 @@
 #define PERIOD_CYCLES (4082u * 8u) /* ICR 4081 + 1 ticks of 8 cycles: 490 Hz */
 #define RUNT_CYCLES (PERIOD_CYCLES * 95u / 100u)
 #define MIN_CYCLES 16u /* one microsecond: anything shorter is not a pulse */
-#define CHANGE_CYCLES 4u
+#define CHANGE_CYCLES 8u
 
 typedef struct pin_hook {
     struct pwm_meter *meter;

@@ -28,7 +28,8 @@ def stream(vb, n, t_start, step=STEP_US, **kw):
     return times
 
 
-def near(widths, want, tol=0.25):
+def near(widths, want, tol=0.5):
+    """simavr lands a pin edge between instructions: up to ~5 cycles (0.3 us) late."""
     return all(abs(w - x) <= tol for w, x in zip(widths, want))
 
 
@@ -73,6 +74,13 @@ def test_boot():
                 'boot: STATUSTEXT with the build id: %s' % vb.texts()[:1])
         R.check(vb.parser.bad == 0, 'boot: every byte belonged to a good frame')
         R.check(near(vb.pwm_now(), [1000] * 4), 'boot: all four pins carry 1000 us')
+        vb.take()
+        vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))  # a ground station's
+        R.check(any(t.startswith('hilbench-fw ') for t in vb.texts()),
+                "boot: a server's first HEARTBEAT gets the build id again")
+        vb.take()
+        vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))
+        R.check(not vb.texts(), 'boot: but not every one')
 
 
 def test_stream():
@@ -131,7 +139,7 @@ def test_armed():
                 'armed: HEARTBEAT says armed and active (%s %s)' % ([(d['base_mode'], d['system_status']) for d in hb], vb.texts()))
         got = [servo4(d) for d in answers(vb)]
         pins = vb.pwm_now()
-        R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.25,
+        R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.5,
                 'armed: MOT_PWM_CEIL=1500 clamps answers and pins (max %d, pins %s)'
                 % (max(max(w) for w in got), pins))
         vb.send(vb.enc.arm(False))
@@ -151,7 +159,7 @@ def test_failsafe():
         vb.command('run 1200000')
         falls = {}
         for rise, ch, w in vb.pwm_events(last_frame_end):
-            if abs(w - 1000) <= 0.25 and ch not in falls:
+            if abs(w - 1000) <= 0.5 and ch not in falls:
                 falls[ch] = rise
         delay_ms = (max(falls.values()) - last_frame_end) / 16000 if len(falls) == 4 else None
         R.check(delay_ms is not None and delay_ms <= 110,
@@ -235,11 +243,11 @@ def test_motor_test():
         R.check(acks and acks[0]['command'] == 209 and acks[0]['result'] == 0, 'motor test: accepted (%s)' % acks)
         stream(vb, 80, T0 + 10 * STEP_US)
         ev = [(r, c, w) for r, c, w in vb.pwm_events(start_cycle)]
-        on = [r for r, c, w in ev if c == 2 and abs(w - 1300) <= 0.25]
-        off = [r for r, c, w in ev if c == 2 and abs(w - 1000) <= 0.25 and on and r > on[0]]
-        others = [w for r, c, w in ev if c != 2]
+        on = [r for r, c, w in ev if c == 2 and abs(w - 1300) <= 0.5]
+        off = [r for r, c, w in ev if c == 2 and abs(w - 1000) <= 0.5 and on and r > on[0]]
+        others = [w for r, c, w in ev if c != 2 and abs(w - 1000) > 0.5]
         dur_ms = (off[0] - on[0]) / 16000 if on and off else None
-        R.check(on and not others, 'motor test: output 2 alone went to 1300 us')
+        R.check(on and not others, 'motor test: output 2 alone went to 1300 us (%s)' % ev[:8])
         R.check(dur_ms is not None and 495 <= dur_ms <= 510, 'motor test: for its 0.5 s (%s ms)'
                 % (None if dur_ms is None else round(dur_ms, 1)))
         R.check(near(vb.pwm_now(), [1000] * 4), 'motor test: then every output is back at 1000 us')

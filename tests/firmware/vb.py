@@ -228,18 +228,26 @@ class VBoard:
         self._read_pty()
 
     def send(self, data):
-        """Writes bytes to the board. In --fast, waits for the answers as well."""
+        """Writes bytes to the board, all of them (the pty takes about 4 KB at a time).
+        In --fast, also waits until the board has answered and gone idle again."""
+        view = memoryview(data)
         if self.fast:
             self.wait_idle()
+        deadline = time.time() + 60
+        while view:
             before = self.idle_count
-        os.write(self.fd, data)
-        if self.fast:
-            deadline = time.time() + 30
-            while self.idle_count == before:
+            try:
+                n = os.write(self.fd, view)
+            except BlockingIOError:
+                n = 0
+            view = view[n:]
+            while self.fast and self.idle_count == before or (not self.fast and view and n == 0):
                 if self.state == 'exited' or time.time() > deadline:
                     raise RuntimeError('vboard did not answer')
-                self.pump(0.05)
-            self._read_pty()
+                self.pump(0.01)
+                if not self.fast:
+                    break
+        self._read_pty()
 
     def command(self, line, reply=None, timeout=10.0):
         """Sends a side-channel command; returns the first new event named reply."""
