@@ -95,6 +95,7 @@ export class Chart {
     this.card = h('div', { class: 'card plot', dataset: { plot: title } }, h('h2', {}, title));
     this.body = h('div', { class: 'plot-body' });
     this.card.append(this.body);
+    this.body.append(h('div', { class: 'empty' }, 'waiting for samples…'));
     parent.append(this.card);
     this.u = null;
     this.ro = new ResizeObserver(() => this.u && this.u.setSize(sizeOf(this.body)));

@@ -3,6 +3,7 @@
 import { api, loadCatalogue } from './api.js';
 import { h, badge, fmtNum, fmtTime, metricLabel, confirmDialog, errorBox } from './util.js';
 import { RunPlots, runFields } from './plots.js';
+import { forgetRun } from './runs.js';
 
 function kv(rows) {
   return h('table', { class: 'kv' }, h('tbody', {}, rows.map(([k, v]) => h('tr', {}, h('td', {}, k), h('td', {}, v)))));
@@ -16,7 +17,7 @@ export async function runView(main, id) {
     disabled: run.status === 'running' || run.status === 'queued' }, 'Delete');
   del.addEventListener('click', async () => {
     if (!(await confirmDialog(`Delete run #${run.id} and all its samples? This cannot be undone.`, 'Delete'))) return;
-    try { await api.remove(run.id); location.hash = '#/runs'; } catch (err) { errors.replaceChildren(errorBox(err)); }
+    try { await api.remove(run.id); forgetRun(run.id); location.hash = '#/runs'; } catch (err) { errors.replaceChildren(errorBox(err)); }
   });
   const live = run.status === 'running' || run.status === 'queued'
     ? h('a', { class: 'btn', href: `#/live/${run.id}` }, 'Watch live') : null;

@@ -7,6 +7,9 @@ import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel } from 
 const PAGE = 25;
 const state = { filters: {}, sort: 'id', order: 'desc', offset: 0, selected: new Set() };
 
+// A run deleted elsewhere (its own page) leaves the compare selection too.
+export function forgetRun(id) { state.selected.delete(Number(id)); }
+
 const columns = [
   { key: 'id', label: '#', sort: 'id', cell: e => h('a', { href: `#/run/${e.id}` }, `#${e.id}`) },
   { key: 'scenario', label: 'scenario', sort: 'scenario', cell: e => e.scenario },

@@ -122,6 +122,33 @@ async function run(srv, browser) {
   await page.waitForURL(/#\/runs/);
   check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 404, 'confirmed delete removes it');
 
+  // A long run watched live, a second one queued behind it: its place shows, Cancel
+  // cancels it, Stop stops the first.
+  const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
+    body: { scenario: 'step-roll', board: 'none', duration_s: 86400 } });
+  const queued = await request(srv.base, { method: 'POST', path: '/api/experiments',
+    body: { scenario: 'hover', board: 'none', duration_s: 2 } });
+  await page.goto(`${srv.base}/#/live/${queued.json.id}`);
+  await page.waitForFunction(() => /in line/.test(document.querySelector('#live-place')?.textContent || ''));
+  check((await page.textContent('#live-place')).includes('1st in line'), 'a queued run shows its place',
+    await page.textContent('#live-place'));
+  check((await page.textContent('#stop')) === 'Cancel', 'a queued run offers Cancel');
+  await shot(page, 'queued.png');
+  await page.click('#stop');
+  await page.waitForFunction(() => /aborted/.test(document.querySelector('#live-status')?.textContent || ''));
+  check(true, 'Cancel ends the queued run (aborted)');
+  await page.goto(`${srv.base}/#/live/${long.json.id}`);
+  await page.waitForFunction(() => parseInt(document.querySelector('#live-pct')?.textContent || '0', 10) >= 0 &&
+    document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
+  await page.waitForTimeout(1500);
+  const inkRunning = await plotInk(page, '#view');
+  check(inkRunning.filter(n => n > 200).length >= 3, 'plots grow while the run goes on', inkRunning);
+  check((await page.textContent('#live-status')).includes('running'), 'status shows running');
+  await shot(page, 'live-running.png');
+  await page.click('#stop');
+  await page.waitForSelector('#open-run', { timeout: 20000 });
+  check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
+
   // A phone.
   await page.setViewportSize({ width: 390, height: 844 });
   for (const [hash, name] of [['#/start', 'start-phone.png'], [`#/run/${id}`, 'run-phone.png'], ['#/runs', 'runs-phone.png']]) {
