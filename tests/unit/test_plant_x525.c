@@ -151,7 +151,8 @@ static void test_drag(void)
     plant_t p;
     plant_init(&p, &af);
     p.s.pos_m[2] = -1000.0;
-    p.on_ground = false;
+    plant_refresh(&p);
+    CHECK(!p.on_ground && p.specific_force_frd[2] == 0.0, "refresh: in the air, rotors off, free fall");
     const double w[4] = {0, 0, 0, 0};
     for (int n = 0; n < 5000; n++) plant_step(&p, w, DT);
     const double c = af.drag_lin_nsm / af.mass_kg, g = af.g_ms2, t = 5.0;
@@ -178,7 +179,8 @@ int main(void)
         printf("FAIL cannot load x525: %s\n", err);
         return 1;
     }
-    hover = sqrt(af.mass_kg * af.g_ms2 / (4.0 * af.k_thrust));
+    hover = airframe_hover_rads(&af);
+    CHECK_NEAR(af.k_thrust * 4.0 * hover * hover, af.mass_kg * af.g_ms2, 1e-12, "hover speed carries the weight");
     printf("x525: hover %.1f rad/s = %.0f rpm, max %.0f rpm, thrust/weight %.2f\n", hover,
            hover * PLANT_RPM_PER_RADS, af.rotor_max_rads * PLANT_RPM_PER_RADS,
            af.rotor_max_rads * af.rotor_max_rads / (hover * hover));
