@@ -36,7 +36,8 @@ static const char usage_text[] =
     "\n"
     "Stored runs (every command takes --db FILE, default var/hilbench.db):\n"
     "  list [--json] [--scenario S] [--status S] [--board B] [--since T] [--until T]\n"
-    "       [--sort KEY] [--order asc|desc] [--limit N] [--offset N]\n"
+    "       [--filter min_METRIC=X|max_METRIC=X]... [--sort KEY] [--order asc|desc]\n"
+    "       [--limit N] [--offset N]\n"
     "  show ID [--json]\n"
     "  export ID [--format csv|json]\n"
     "\n"
@@ -202,8 +203,10 @@ static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
 static void report(const run_options_t *o, const experiment_result_t *res)
 {
     double sim_s = (double)res->steps / o->req.rate_hz;
-    fprintf(stderr, "hilbench: %s %s: %ld steps (%.3g s simulated) in %.3f s wall",
-            o->req.scenario, exp_status_name(res->status), res->steps, sim_s, res->wall_s);
+    fprintf(stderr, "hilbench: %s %s", o->req.scenario, exp_status_name(res->status));
+    if (res->status != EXP_FAILED)
+        fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
+                res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);
     if (res->reason[0])
@@ -233,7 +236,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
     signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
     experiment_sinks_t sinks = {.store = st, .csv = csv,
                                 .hooks = {.stop = &stop_requested}};
-    if (is_run && isatty(STDERR_FILENO))
+    if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;
     int ok = experiment_execute(&o.req, &sinks, &res);
@@ -255,7 +258,7 @@ static int cmd_board(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2)
-        return fputs(usage_text, stderr), CLI_BAD_INPUT;
+        return cli_bad("no command given (see hilbench --help)");
     const char *cmd = argv[1];
     int sub_argc = argc - 1;
     char **sub_argv = argv + 1;
