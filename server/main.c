@@ -36,7 +36,8 @@ static const char usage_text[] =
     "\n"
     "Stored runs (every command takes --db FILE, default var/hilbench.db):\n"
     "  list [--json] [--scenario S] [--status S] [--board B] [--since T] [--until T]\n"
-    "       [--sort KEY] [--order asc|desc] [--limit N] [--offset N]\n"
+    "       [--filter min_METRIC=X|max_METRIC=X]... [--sort KEY] [--order asc|desc]\n"
+    "       [--limit N] [--offset N]\n"
     "  show ID [--json]\n"
     "  export ID [--format csv|json]\n"
     "\n"
@@ -179,21 +180,42 @@ static void progress_bar(void *ctx, double progress01)
         fputc('\n', stderr);
 }
 
-/* Opens the store and the CSV output; on failure nothing has been written. */
+/* Removes a database file this process created (with its WAL and shared memory). */
+static void remove_new_db(const char *path)
+{
+    char side[4096];
+    unlink(path);
+    snprintf(side, sizeof side, "%s-wal", path);
+    unlink(side);
+    snprintf(side, sizeof side, "%s-shm", path);
+    unlink(side);
+}
+
+/* Opens the store and the CSV output; on failure nothing has been written (a database
+ * file created here is removed again; the CSV file is opened last, so an existing one
+ * is only truncated once everything else is in place). */
 static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
 {
     char err[256];
+    const char *db = o->db ? o->db : STORE_DEFAULT_DB;
+    bool db_existed = access(db, F_OK) == 0;
     *st = NULL;
     *csv = NULL;
-    if (!o->no_db && store_open(st, o->db ? o->db : STORE_DEFAULT_DB, err, sizeof err) < 0)
+    if (!o->no_db && store_open(st, db, err, sizeof err) < 0)
         return cli_bad("%s", err);
     if (o->csv && strcmp(o->csv, "-") == 0) {
         *csv = stdout;
     } else if (o->csv) {
         *csv = fopen(o->csv, "w");
         if (!*csv) {
-            if (*st) store_close(*st);
-            return cli_bad("cannot write %s: %s", o->csv, strerror(errno));
+            int e = errno;
+            if (*st) {
+                store_close(*st);
+                *st = NULL;
+                if (!db_existed)
+                    remove_new_db(db);
+            }
+            return cli_bad("cannot write %s: %s", o->csv, strerror(e));
         }
     }
     return CLI_OK;
@@ -202,8 +224,10 @@ static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
 static void report(const run_options_t *o, const experiment_result_t *res)
 {
     double sim_s = (double)res->steps / o->req.rate_hz;
-    fprintf(stderr, "hilbench: %s %s: %ld steps (%.3g s simulated) in %.3f s wall",
-            o->req.scenario, exp_status_name(res->status), res->steps, sim_s, res->wall_s);
+    fprintf(stderr, "hilbench: %s %s", o->req.scenario, exp_status_name(res->status));
+    if (res->status != EXP_FAILED)
+        fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
+                res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);
     if (res->reason[0])
@@ -233,7 +257,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
     signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
     experiment_sinks_t sinks = {.store = st, .csv = csv,
                                 .hooks = {.stop = &stop_requested}};
-    if (is_run && isatty(STDERR_FILENO))
+    if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;
     int ok = experiment_execute(&o.req, &sinks, &res);
@@ -255,7 +279,7 @@ static int cmd_board(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2)
-        return fputs(usage_text, stderr), CLI_BAD_INPUT;
+        return cli_bad("no command given (see hilbench --help)");
     const char *cmd = argv[1];
     int sub_argc = argc - 1;
     char **sub_argv = argv + 1;

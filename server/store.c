@@ -135,8 +135,9 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
 static int apply_settings(sqlite3 *db, int64_t max_pages, char *err, size_t errlen)
 {
     sqlite3_busy_timeout(db, STORE_BUSY_TIMEOUT_MS);
-    int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF;",
-                        err, errlen);
+    /* journal_size_limit: a WAL that grew during a fast run is cut back to 64 MiB. */
+    int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF; "
+                            "PRAGMA journal_size_limit = 67108864;", err, errlen);
     if (rc == STORE_OK && max_pages > 0) {
         char sql[64];
         snprintf(sql, sizeof sql, "PRAGMA max_page_count = %lld", (long long)max_pages);
@@ -152,7 +153,9 @@ int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
                   size_t errlen)
 {
     sqlite3 *db = NULL;
-    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    /* NOMUTEX: each of these connections is used by one thread only, and SQLite's
+     * per-call mutex is a measurable share of a 46-value insert. */
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX, NULL);
     if (rc != SQLITE_OK) {
         rc = store_sqlite_fail(db, rc, path, err, errlen);
         sqlite3_close(db);
@@ -165,6 +168,33 @@ int store_connect(const char *path, int64_t max_pages, sqlite3 **out, char *err,
     }
     *out = db;
     return STORE_OK;
+}
+
+int store_reader_get(store_t *st, sqlite3 **out, char *err, size_t errlen)
+{
+    pthread_mutex_lock(&st->pool_lock);
+    sqlite3 *db = st->n_idle ? st->idle[--st->n_idle] : NULL;
+    pthread_mutex_unlock(&st->pool_lock);
+    if (db) {
+        *out = db;
+        return STORE_OK;
+    }
+    return store_connect(st->path, 0, out, err, errlen);
+}
+
+void store_reader_put(store_t *st, sqlite3 *db)
+{
+    if (!db)
+        return;
+    if (!sqlite3_get_autocommit(db))
+        sqlite3_exec(db, "ROLLBACK", NULL, NULL, NULL);
+    pthread_mutex_lock(&st->pool_lock);
+    if (st->n_idle < STORE_POOL) {
+        st->idle[st->n_idle++] = db;
+        db = NULL;
+    }
+    pthread_mutex_unlock(&st->pool_lock);
+    sqlite3_close(db);
 }
 
 static int read_int(sqlite3 *db, const char *sql, int64_t *out, char *err, size_t errlen)
@@ -247,7 +277,8 @@ static int bring_schema_up_to_date(sqlite3 *db, char *err, size_t errlen)
     return store_exec(db, "COMMIT", err, errlen);
 }
 
-/* The samples table must list sample_key and then sample.h's columns in order. */
+/* The samples table must list sample_key, experiment_id, then sample.h's columns in
+ * order. */
 static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
 {
     sqlite3_stmt *s = NULL;
@@ -255,16 +286,17 @@ static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
                                     "ORDER BY cid", -1, &s, NULL);
     if (rc != SQLITE_OK)
         return store_sqlite_fail(db, rc, "samples columns", err, errlen);
-    int i = -1;
+    int i = -2;
     rc = STORE_OK;
     while (sqlite3_step(s) == SQLITE_ROW) {
         const char *name = (const char *)sqlite3_column_text(s, 0);
-        const char *want = i < 0 ? "sample_key"
+        const char *want = i == -2 ? "sample_key"
+                           : i == -1 ? "experiment_id"
                            : i < SAMPLE_NCOLS ? sample_column_names[i] : "(none)";
         if (strcmp(name, want) != 0) {
             rc = store_fail(err, errlen, STORE_ERR,
                             "samples column %d is %s, sample.h says %s: the schema needs "
-                            "a migration", i + 1, name, want);
+                            "a migration", i + 3, name, want);
             break;
         }
         i++;
@@ -326,6 +358,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
         return store_fail(err, errlen, STORE_ERR, "out of memory");
     }
     pthread_mutex_init(&st->lock, NULL);
+    pthread_mutex_init(&st->pool_lock, NULL);
     const char *env_pages = getenv("HILBENCH_STORE_MAX_PAGES");
     if (env_pages && *env_pages)
         st->max_pages = strtoll(env_pages, NULL, 10);
@@ -349,8 +382,11 @@ void store_close(store_t *st)
         return;
     for (int i = 0; i < STORE_STMT_CACHE; i++)
         sqlite3_finalize(st->cache[i].stmt);
+    for (int i = 0; i < st->n_idle; i++)
+        sqlite3_close(st->idle[i]);
     sqlite3_close(st->db);
     pthread_mutex_destroy(&st->lock);
+    pthread_mutex_destroy(&st->pool_lock);
     free(st->path);
     free(st);
 }

@@ -56,12 +56,15 @@ bad "unknown flag"            sim --scenario hover --bogus --db @FRESH@
 bad "flag of run on sim"      sim --scenario hover --realtime --db @FRESH@
 bad "missing value"           sim --scenario hover --db @FRESH@ --duration
 bad "db and no-db"            sim --scenario hover --no-db --db @FRESH@
+bad "csv file cannot be written" sim --scenario paper-fig4 --db @FRESH@ --csv /nonexistent/dir/out.csv
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
 bad "unknown command"         fly --db @FRESH@
+bad "no command"
 bad "run without board"       run --scenario hover --db @FRESH@
 bad "unparsable board"        run --board bogus:xx --scenario hover --db @FRESH@
+bad "serial board without --props-off" run --board serial:/dev/ttyACM0 --scenario hover --db @FRESH@
 bad "show without id"         show --db @DB@
 bad "show bad id"             show abc --db @DB@
 bad "show unknown id"         show 999999 --db @DB@
@@ -69,6 +72,8 @@ bad "export unknown format"   export 1 --format xml --db @DB@
 bad "export unknown id"       export 424242 --db @DB@
 bad "list unknown filter"     list --colour red --db @DB@
 bad "list bad status"         list --status flying --db @DB@
+bad "list bad filter"         list --filter bogus=1 --db @DB@
+bad "list filter without ="   list --filter max_rms_error --db @DB@
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 

@@ -14,6 +14,8 @@ check "sim exits 0 and prints the id ($id)" [ -n "$id" ]
 check "stderr names the outcome" grep -q 'done' "$T/err"
 check "list shows the run" sh -c "'$HB' list --db '$DB' | awk '\$1 == \"$id\" && \$2 == \"step-roll\" && \$5 == \"done\"' | grep -q ."
 
+check "list --filter on a metric keeps it" sh -c "'$HB' list --db '$DB' --filter min_rise_time_s=0 | awk 'NR > 1' | grep -q step-roll"
+check "list --filter on a metric drops it" sh -c "! '$HB' list --db '$DB' --filter max_rise_time_s=0 | awk 'NR > 1' | grep -q ."
 "$HB" show "$id" --json --db "$DB" >"$T/show.json"
 for key in '"id"' '"scenario": "step-roll"' '"airframe": "x525"' '"board": "none"' \
            '"status": "done"' '"seed": 7' '"rate_hz"' '"params"' '"provenance"' '"metrics"' \
@@ -50,4 +52,11 @@ check "--csv -: NaN as empty (no board estimate on open loop)" \
   awk -F, -v c="$(echo "$vocab" | tr , '\n' | grep -n '^est_roll_rad$' | cut -d: -f1)" \
   'NR > 1 && $c != "" { exit 1 }' "$T/stdout.csv"
 check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
+
+# Board none in real time is paced to the wall clock (0.5 s run: 0.45-1.5 s of wall).
+t0=$(date +%s%N)
+rid=$("$HB" run --board none --realtime --scenario hover --duration 0.5 --db "$DB" 2>/dev/null)
+ms=$(( ($(date +%s%N) - t0) / 1000000 ))
+check "run --board none --realtime takes the run's duration ($ms ms)" [ "$ms" -ge 450 ] && [ "$ms" -le 1500 ]
+check "and is stored as realtime" [ "$(field "$DB" "$rid" mode)" = realtime ]
 summary

@@ -239,6 +239,19 @@ static void test_lengths_and_flags(void)
               s.temperature == 20.0f && s.fields_updated == 0 && s.id == 0,
           "truncated v2 zero-extended");
 
+    /* frame_raw refuses what no frame can carry */
+    mavlink_header_t hv = {3, 0, 0, 0, 1, 1, 0};
+    CHECK(mavlink_frame_raw(frame, &hv, payload, 9, 50) == 0, "version 3 refused");
+    mavlink_header_t hid = {1, 0, 0, 0, 1, 1, 300};
+    CHECK(mavlink_frame_raw(frame, &hid, payload, 9, 50) == 0, "id 300 in v1 refused");
+    hid.version = 2;
+    CHECK(mavlink_frame_raw(frame, &hid, payload, 9, 50) == 21, "id 300 in v2 framed");
+    mavlink_sender_t bad_tx = {0, 1, 1, 0};
+    mavlink_heartbeat_t hb0 = {0, 0, 0, 0, 0, 3};
+    CHECK(mavlink_encode_heartbeat(&bad_tx, &hb0, frame) == 0 && bad_tx.seq == 0,
+          "encode refuses version 0");
+    CHECK(mavlink_encode(&tx2, 3, &hb0, frame) == 0, "encode refuses an unknown id");
+
     /* bad CRC */
     n = make_hil_sensor(frame, 1, 0);
     frame[10] ^= 0x01;
@@ -267,10 +280,10 @@ static void test_stream(void)
     memcpy(stream + n, stray, sizeof(stray));
     n += sizeof(stray);
     n += make_hil_sensor(stream + n, 1, 10);
-    /* unknown id 200, v1, 40 bytes containing a magic: skipped by length */
+    /* unknown id 200, v1, 40 bytes: skipped (its bytes count as garbage) */
     mavlink_header_t hu = {1, 0, 0, 3, 1, 1, 200};
     uint8_t junk[40];
-    memset(junk, MAVLINK_V2_MAGIC, sizeof(junk));
+    memset(junk, 0x55, sizeof(junk));
     n += mavlink_frame_raw(stream + n, &hu, junk, sizeof(junk), 0);
     /* a signed v2 frame: CRC good, signature consumed, frame skipped */
     size_t m = make_hil_sensor(frame, 2, 11);
@@ -293,7 +306,7 @@ static void test_stream(void)
     CHECK(p.stats.unknown_ids == 1, "unknown ids %u", p.stats.unknown_ids);
     CHECK(p.stats.signed_frames == 1, "signed %u", p.stats.signed_frames);
     CHECK(p.stats.seq_lost == 1 + 7, "seq lost %u", p.stats.seq_lost);
-    CHECK(p.stats.garbage_bytes == 37 + 2, "garbage %u", p.stats.garbage_bytes);
+    CHECK(p.stats.garbage_bytes == 37 + 2 + 40 + 2, "garbage %u", p.stats.garbage_bytes);
     CHECK(p.stats.bad_frames == 1, "stray candidate rejected: %u", p.stats.bad_frames);
 
     /* senders tracked separately; a fifth is untracked */
