@@ -41,7 +41,7 @@ typedef struct options {
     const char *elf_path;
     const char *link_path;
     int side_fd;
-    bool fast, marks, die_with_parent;
+    bool fast, marks, die_with_parent, radio;
     uint32_t budget_us, tx_tail_us, gather_us;
 } options_t;
 
@@ -67,9 +67,11 @@ static void usage(FILE *to)
 {
     fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH] [--side-fd N]\n"
           "                       [--budget-us N] [--tx-tail-us N] [--gather-us N] [--marks]\n"
-          "                       [--die-with-parent] FIRMWARE.elf\n"
+          "                       [--radio] [--die-with-parent] FIRMWARE.elf\n"
           "Runs the firmware on a simulated ATmega2560 at 16 MHz; UART0 is a pty whose\n"
-          "path is the first line on stdout. Side channel (--side-fd, one line each):\n"
+          "path is the first line on stdout. --radio holds the USB-sense pin PA1 high, as\n"
+          "on a 3DR radio (the firmware then runs 57600 unless built with BAUD=).\n"
+          "Side channel (--side-fd, one line each):\n"
           "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"
           "          idle CYCLE | mark CYCLE VALUE | exit CYCLE REASON\n"
           "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
@@ -87,6 +89,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         else if (strcmp(a, "--realtime") == 0) o->fast = false;
         else if (strcmp(a, "--marks") == 0) o->marks = true;
         else if (strcmp(a, "--die-with-parent") == 0) o->die_with_parent = true;
+        else if (strcmp(a, "--radio") == 0) o->radio = true;
         else if (strcmp(a, "--link") == 0 && has_value) o->link_path = argv[++i];
         else if (strcmp(a, "--side-fd") == 0 && has_value) o->side_fd = atoi(argv[++i]);
         else if (strcmp(a, "--budget-us") == 0 && has_value) o->budget_us = (uint32_t)atol(argv[++i]);
@@ -310,6 +313,9 @@ static int setup(vboard_t *vb, char *pty_path, size_t len)
     vb->pwm = pwm_meter_attach(vb->avr, on_pwm_change, vb);
     if (!vb->pwm)
         return -1;
+    /* PA1 low (the default of an undriven input here) is USB; high is the radio. */
+    if (vb->opt.radio)
+        avr_raise_irq(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), 1);
     if (vb->opt.marks)
         avr_irq_register_notify(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('K'),
                                               IOPORT_IRQ_REG_PORT), on_mark, vb);

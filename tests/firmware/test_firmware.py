@@ -407,10 +407,52 @@ def test_vboard_process():
     os.rmdir(tmp)
 
 
+def test_radio():
+    """PA1 high (a telemetry radio instead of USB): 57600 baud, as ArduPilot does."""
+    with VBoard(extra=['--radio']) as vb:
+        vb.wait_idle()
+        vb.take()
+        vb.send(vb.enc.command(520))
+        texts = [t for t in vb.texts() if t.startswith('sram free')]
+        R.check(texts and 'baud 57600' in texts[0], 'radio: PA1 high selects 57600 (%s)' % texts)
+        vb.send(vb.enc.hil_sensor(T0))
+        got = answers(vb)
+        busy = vb.last_busy_cycle()
+        R.check(len(got) == 1, 'radio: and the link still answers')
+        idle = [int(e[1]) for e in vb.events if e[0] == 'idle'][-1]
+        # 72 bytes in at 57,142 baud take 13.9 ms and 29 out 5.6 ms: a step is busy
+        # ~28 ms; at 115200 it is ~15 ms
+        R.check(idle - busy > 16 * 22000, 'radio: bytes are timed at 57600 (%.1f ms busy)'
+                % ((idle - busy) / 16000))
+
+
+def test_alt_target():
+    """SET_POSITION_TARGET_LOCAL_NED: altitude hold on; a target above means more thrust."""
+    def outputs(target_z, mask=0x0FF8):
+        with VBoard() as vb:
+            vb.wait_idle()
+            arm_with_stream(vb, T0)
+            vb.send(vb.enc.attitude_target(0.5))
+            if target_z is not None:
+                vb.send(vb.enc.msg('SET_POSITION_TARGET_LOCAL_NED', 0, 0.0, 0.0, target_z, 0.0, 0.0, 0.0,
+                                   0.0, 0.0, 0.0, 0.0, 0.0, mask, 1, 1, 1))
+            stream(vb, 20, T0 + 10 * STEP_US)
+            return sum(servo4(answers(vb)[-1])) / 4
+    hold_up = outputs(-2.0)
+    hold_down = outputs(2.0)
+    masked = outputs(-2.0, mask=0x0FFF)
+    manual = outputs(None)
+    R.check(hold_up > hold_down + 20, 'alt target: 2 m above gives more thrust than 2 m below (%.0f vs %.0f us)'
+            % (hold_up, hold_down))
+    R.check(abs(masked - manual) < 1, 'alt target: with z masked it changes nothing (%.0f vs %.0f us)'
+            % (masked, manual))
+
+
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
-         'vboard': test_vboard_process}
+         'vboard': test_vboard_process,
+         'radio': test_radio, 'alt_target': test_alt_target}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)
