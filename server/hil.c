@@ -230,6 +230,9 @@ static int sync_gains(hil_run_t *h)
 static int prime(hil_run_t *h)
 {
     double prime_s = h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
+    const char *env = getenv("HILBENCH_PRIME_S");
+    if (env)
+        prime_s = strtod(env, NULL);
     long frames = lround(prime_s * h->rc.rate_hz);
     sensor_frame_t quiet = h->rest;
     int r = 0;
@@ -368,6 +371,26 @@ static int fail_result(experiment_result_t *result, int64_t id, const char *why)
     return -1;
 }
 
+/* The run's first setpoint goes out before arming: the frames between arming and the
+ * first step then already fly it (the altitude hold computes its thrust on every
+ * second frame; without this a first step that falls between would hold the idle
+ * thrust of the set-up). */
+static int first_setpoint(hil_run_t *h)
+{
+    exp_setpoint_t sp;
+    h->rc.sc->setpoint(&h->rc.sv, 0.0, &sp);
+    if (hil_send_setpoint(&h->s, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, sp.thrust, sp.alt_hold,
+                          sp.alt_m - h->alt_ref_m,
+                          (uint32_t)(hil_frame_time_us(h, h->frame_index) / 1000)) != 0) {
+        hil_link_lost(h);
+        return -1;
+    }
+    h->sp_last = sp;
+    h->sp_sent = true;
+    h->sp_sent_step = 0;
+    return 0;
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -391,6 +414,8 @@ static int set_up(hil_run_t *h, bool *armed)
         if (prime(h) != 0)
             return -1;
         h->alt_ref_m = plant_alt_m(&h->rc.plant);
+        if (first_setpoint(h) != 0)
+            return -1;
         int r = arm(h, true);
         *armed = r >= 0; /* even an unanswered arm may have armed it */
         if (r != 0)
