@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# test_hil_virtual.sh — the HIL runner on the virtual board (firmware_shim.elf on
+# simavr behind a pty), issue 5's tests: hover in lockstep holds altitude; step-roll
+# gives metrics within 10 % of board none (the same flight code on the host) and an
+# altitude trace within 2 cm RMS of it; two lockstep runs with the same seed store
+# identical rows; a real-time run at 100 Hz completes with jitter, held steps and
+# latency recorded; killing the board mid-run aborts the run within 2 s with its rows
+# kept, and the next run works; 0.1 % corrupted bytes complete with the CRC errors
+# counted (1 % is reported). Runs other than the comparison with none prime the
+# board for 1 s instead of 10 (HILBENCH_PRIME_S) to keep the test short.
+. "$(dirname "$0")/hil_lib.sh"
+
+for f in build/hilbench-vboard build/firmware_shim.elf; do
+  [ -e "$f" ] || { echo "missing $f (run make)"; echo "0 passed, 1 failed"; exit 1; }
+done
+DB=$T/virtual.db
+run() { "$HB" run --db "$DB" "$@" 2>"$T/err"; }
+col() { # col ID NAME: one column of the stored samples
+  "$HB" export "$2" --db "$1" --format csv | awk -F, -v c="$3" '
+    NR == 1 { for (i = 1; i <= NF; i++) if ($i == c) k = i; next } { print $k }'
+}
+within_pct() { awk -v a="$1" -v b="$2" -v p="$3" 'BEGIN {
+  d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b; exit !(a != "" && b != "" && d <= p / 100 * m) }'; }
+
+# Step-roll against board none: same flight code, host build vs AVR build on simavr.
+id_none=$("$HB" sim --db "$DB" --scenario step-roll --rate 100 2>/dev/null)
+id_v=$(run --board virtual --scenario step-roll --lockstep)
+check "step-roll on virtual done ($(cat "$T/err"))" eq "$(field "$DB" "$id_v" status)" done
+for m in rise_time_s overshoot_pct settling_time_s rms_error; do
+  a=$(metric "$DB" "$id_v" $m) b=$(metric "$DB" "$id_none" $m)
+  check "step-roll $m within 10 % of none ($a vs $b)" within_pct "$a" "$b" 10
+done
+paste -d, <(col "$DB" "$id_v" alt_m) <(col "$DB" "$id_none" alt_m) >"$T/alt.csv"
+rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s / n) : 1e9 }' "$T/alt.csv")
+check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
+check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v" firmware_build)"
+check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
+check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
+check "latency floor respected (p50 >= 9 ms of byte times)" ge "$(metric "$DB" "$id_v" latency_p50_ms)" 9
+
+export HILBENCH_PRIME_S=1
+
+# Hover holds altitude; a second identical run stores identical rows.
+id_h1=$(run --board virtual --scenario hover --lockstep --duration 3 --seed 7)
+check "hover done ($(cat "$T/err"))" eq "$(field "$DB" "$id_h1" status)" done
+dev=$(col "$DB" "$id_h1" alt_m | awk '{ d = $1 - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
+check "hover holds 1 m within 10 cm (max off $dev m)" le "$dev" 0.10
+id_h2=$(run --board virtual --scenario hover --lockstep --duration 3 --seed 7)
+rows_sans_wall "$DB" "$id_h1" >"$T/h1.csv"
+rows_sans_wall "$DB" "$id_h2" >"$T/h2.csv"
+check "determinism: same seed, identical rows" cmp -s "$T/h1.csv" "$T/h2.csv"
+check "determinism: 300 rows each" eq "$(wc -l <"$T/h2.csv")" 301
+
+# Real time at 100 Hz.
+id=$(run --board virtual --scenario hover --realtime --rate 100 --duration 3)
+check "real time 100 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "real time: 300 rows" eq "$(field "$DB" "$id" samples)" 300
+for m in jitter_p99_us held_steps latency_p50_ms latency_p99_ms deadline_misses frames_lost link_rate_hz; do
+  check "real time: $m recorded" ge "$(metric "$DB" "$id" $m)" 0
+done
+echo "real time 100 Hz: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
+
+# Kill the virtual board in the middle of a run.
+"$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 60 >"$T/kill.out" 2>"$T/kill.err" &
+hb=$!
+CHILDREN+=($hb)
+vb=""
+for _ in $(seq 600); do # up to 60 s for the set-up on a loaded machine
+  vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
+  [ -n "$vb" ] && "$HB" list --db "$DB" --status running | grep -q virtual && break
+  sleep 0.1
+done
+sleep 1
+kill -9 "$vb" 2>/dev/null
+t0=$(date +%s.%N)
+for _ in $(seq 100); do kill -0 "$hb" 2>/dev/null || break; sleep 0.05; done
+wait "$hb"
+rc=$?
+dt=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }')
+id=$(tail -n 1 "$T/kill.out")
+check "killed board: run exits 1" [ "$rc" -eq 1 ]
+check "killed board: aborted within 2 s (${dt} s)" le "$dt" 2
+check "killed board: status aborted" eq "$(field "$DB" "$id" status)" aborted
+check "killed board: reason names the board" grep -q "virtual board" <<<"$(reason "$DB" "$id")"
+check "killed board: rows kept" gt "$(field "$DB" "$id" samples)" 0
+echo "killed board: noticed and aborted in $dt s; reason: $(reason "$DB" "$id")"
+id=$(run --board virtual --scenario hover --lockstep --duration 1)
+check "after a killed board the next run works" eq "$(field "$DB" "$id" status)" done
+
+# Corrupted bytes between server and board.
+id=$(HILBENCH_LINK_CORRUPT=0.001 run --board virtual --scenario hover --lockstep --duration 3)
+check "0.1 % corrupted: done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "0.1 % corrupted: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 0
+check "0.1 % corrupted: bytes were corrupted" gt "$(metric "$DB" "$id" link_bytes_corrupted)" 0
+echo "0.1 % corrupted: $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|frames_lost|sensor_retries|link_bytes_corrupted' | tr -s ' ' | tr '\n' ';')"
+id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3)
+st=$(field "$DB" "$id" status)
+check "1 % corrupted: ends cleanly ($st)" grep -qE '^(done|aborted|failed)$' <<<"$st"
+echo "1 % corrupted: status $st; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|frames_lost|sensor_retries|link_bytes_corrupted|rms_error' | tr -s ' ' | tr '\n' ';') $(reason "$DB" "$id")"
+
+# board check on the virtual board.
+"$HB" board check virtual >"$T/out"
+check "board check virtual exits 0" [ $? -eq 0 ]
+check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
+
+summary
