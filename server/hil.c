@@ -75,8 +75,12 @@ int hil_setup_frame(hil_run_t *h)
         return -1;
     }
     /* lockstep: wait for the answer (briefly while the board may still be booting);
-     * real time: one step period, whatever comes */
-    int wait_ms = h->realtime ? (int)ceil(h->dt_us / 1000.0) : h->s.have_answer ? HIL_RETRY_MS : 100;
+     * real time: one step period, whatever comes, but at least 100 frames a second so
+     * that a slow run still passes the board's arming check (ARM_MIN_FRAMES in 100 ms
+     * of its own clock); the frames' times still advance by one step each */
+    int period_ms = (int)ceil(h->dt_us / 1000.0);
+    int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
+                  : h->s.have_answer ? HIL_RETRY_MS : 100;
     int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
     for (;;) {
         if (!h->realtime && h->s.have_answer && h->s.last.echo == (uint32_t)t)
