@@ -14,3 +14,7 @@ $(BUILD)/tests/hil_peer: tests/integration/hil_peer.c $(HOST_LIB)
 LINK_HIL_TESTS := $(sort $(wildcard tests/integration/test_hil_*.sh))
 TEST_DEPS += $(BUILD)/hilbench $(BUILD)/tests/hil_peer
 TEST_CMDS += $(LINK_HIL_TESTS)
+
+# HIL benchmarks on the virtual board (BENCH_HIL_SECONDS=10 for a quick look).
+BENCH_DEPS += $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
+BENCH_CMDS += tests/bench/bench_hil.sh

@@ -10,6 +10,7 @@
 #include <libgen.h>
 #include <limits.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -126,6 +127,13 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
     }
     pid_t pid = fork();
     if (pid == 0) {
+        /* A real-time run needs the simulated AVR to keep up with the wall clock on a
+         * busy machine: SCHED_FIFO where permitted, below the server's step thread. It
+         * paces itself by sleeping, so it takes only what the AVR's time needs. */
+        if (!fast) {
+            struct sched_param sp = { .sched_priority = sched_get_priority_min(SCHED_FIFO) + 30 };
+            sched_setscheduler(0, SCHED_FIFO, &sp);
+        }
         dup2(out[1], STDOUT_FILENO);
         dup2(logfd, STDERR_FILENO);
         execl(vboard, vboard, fast ? "--fast" : "--realtime", "--die-with-parent", elf,

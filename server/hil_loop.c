@@ -70,11 +70,15 @@ static void on_answer(void *ctx, const hil_answer_t *a)
 
 /* ---- one step's pieces ------------------------------------------------------------- */
 
+/* Equal, NaN included (an altitude-hold setpoint has no thrust): a setpoint that never
+ * compared equal would go out every step and take the link's capacity. */
+static bool same_value(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
+
 static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
 {
-    return a->roll_rad == b->roll_rad && a->pitch_rad == b->pitch_rad &&
-           a->yaw_rad == b->yaw_rad && a->alt_m == b->alt_m && a->thrust == b->thrust &&
-           a->alt_hold == b->alt_hold;
+    return same_value(a->roll_rad, b->roll_rad) && same_value(a->pitch_rad, b->pitch_rad) &&
+           same_value(a->yaw_rad, b->yaw_rad) && same_value(a->alt_m, b->alt_m) &&
+           same_value(a->thrust, b->thrust) && a->alt_hold == b->alt_hold;
 }
 
 /* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. */
