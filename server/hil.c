@@ -395,6 +395,21 @@ static int first_setpoint(hil_run_t *h)
     return 0;
 }
 
+/* Real time: the set-up's burst (the parameter list, the arm exchange) may still be
+ * queued in the link; a few frames that each wait for their answer empty it, so the
+ * run's first steps do not inherit its latency. */
+static int drain(hil_run_t *h)
+{
+    if (!h->realtime)
+        return 0;
+    h->realtime = false;
+    int r = 0;
+    for (int i = 0; i < 3 && r == 0; i++)
+        r = hil_setup_frame(h);
+    h->realtime = true;
+    return r;
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -425,7 +440,7 @@ static int set_up(hil_run_t *h, bool *armed)
         if (r != 0)
             return -1;
     }
-    return 0;
+    return drain(h);
 }
 
 int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks,
