@@ -8,6 +8,7 @@
  * not, 2 for a spec that cannot be parsed. The board stays disarmed throughout. */
 #include "board_check.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -55,7 +56,7 @@ static const char *hint_for(link_err_t kind)
 static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, uint64_t *t_us)
 {
     int64_t end = now_ns() + (int64_t)allowance_s * 1000000000;
-    int64_t next_hb = 0;
+    int64_t next_hb = 0, next_frame = 0;
     sensor_frame_t f;
     rest_frame(&f);
     while (!s->have_heartbeat && now_ns() < end) {
@@ -64,10 +65,14 @@ static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, ui
                 return false;
             next_hb = now_ns() + 500000000;
         }
-        *t_us += 20000;
+        if (now_ns() >= next_frame) {
+            *t_us += 20000;
+            if (hil_send_sensor(s, &f, *t_us) != 0)
+                return false;
+            next_frame = now_ns() + 20000000;
+        }
         char why[256];
-        if (hil_send_sensor(s, &f, *t_us) != 0 || !hil_board_alive(b, why, sizeof why) ||
-            hil_pump(s, 20) < 0)
+        if (!hil_board_alive(b, why, sizeof why) || hil_pump(s, 5) < 0)
             return false;
     }
     /* the build id follows the first heartbeat */
@@ -80,31 +85,43 @@ static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, ui
 
 typedef struct probe {
     hil_stats_t st;
+    uint64_t t0_us;     /* time_usec of frame 0; frame k is t0 + 10 ms k */
     long frames_answered;
 } probe_t;
 
-/* Frames one at a time for about a second: the lockstep rate and latency. */
+static void on_probe_answer(void *ctx, const hil_answer_t *a)
+{
+    probe_t *p = ctx;
+    uint32_t d = a->echo - (uint32_t)p->t0_us;
+    if (d % 10000 == 0 && !isnan(hil_stats_answer(&p->st, (long)(d / 10000), a->rx_ns)))
+        p->frames_answered++;
+}
+
+/* Frames one at a time for about a second: the lockstep rate and latency. An answer
+ * that comes after its frame was given up on still counts for the latency. */
 static void measure(hil_session_t *s, probe_t *p, uint64_t t_us)
 {
     sensor_frame_t f;
     rest_frame(&f);
-    int64_t start = now_ns(), end = start + 1000000000;
-    long k = 0;
-    while (now_ns() < end) {
-        t_us += 10000;
-        if (hil_send_sensor(s, &f, t_us) != 0)
-            return;
+    p->t0_us = t_us + 10000;
+    s->on_answer = on_probe_answer;
+    s->on_answer_ctx = p;
+    int64_t end = now_ns() + 1000000000;
+    for (long k = 0; now_ns() < end; k++) {
+        if (hil_send_sensor(s, &f, p->t0_us + (uint64_t)k * 10000) != 0)
+            break;
         hil_stats_sent(&p->st, k, now_ns());
-        int64_t give_up = now_ns() + 200000000;
-        while (now_ns() < give_up && !(s->have_answer && s->last.echo == (uint32_t)t_us))
+        int64_t give_up = now_ns() + 500000000;
+        while (now_ns() < give_up && !hil_stats_is_answered(&p->st, k))
             if (hil_pump(s, 5) < 0)
-                return;
-        if (s->have_answer && s->last.echo == (uint32_t)t_us) {
-            hil_stats_answer(&p->st, k, s->last.rx_ns);
-            p->frames_answered++;
-        }
-        k++;
+                goto out;
     }
+    int64_t drain = now_ns() + 300000000;
+    while (now_ns() < drain)
+        if (hil_pump(s, 10) < 0)
+            break;
+out:
+    s->on_answer = NULL;
     hil_stats_close(&p->st);
 }
 

@@ -15,10 +15,12 @@
 #include "hil_internal.h"
 
 #include <math.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "sil.h"
 
@@ -56,7 +58,13 @@ void hil_link_lost(hil_run_t *h)
     char why[256];
     link_error_t e = link_last_error(h->board.link);
     h->link_dead = true;
-    if (!hil_board_alive(&h->board, why, sizeof why))
+    /* the pty closes as the vboard dies: give its exit a moment, to say what happened */
+    bool alive = hil_board_alive(&h->board, why, sizeof why);
+    for (int i = 0; alive && h->board.child && i < 30; i++) {
+        usleep(10000);
+        alive = hil_board_alive(&h->board, why, sizeof why);
+    }
+    if (!alive)
         snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
     else
         snprintf(h->reason, sizeof h->reason, "link lost: %.200s", e.msg);
@@ -68,9 +76,10 @@ int hil_setup_frame(hil_run_t *h)
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
     long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+    hil_hold(&h->s); /* with any command sent just before: one burst */
     if ((g % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
         (g % per_gps == 0 && hil_send_gps(&h->s, &h->rest, t) != 0) ||
-        hil_send_sensor(&h->s, &h->rest, t) != 0) {
+        hil_send_sensor(&h->s, &h->rest, t) != 0 || hil_flush(&h->s) != 0) {
         hil_link_lost(h);
         return -1;
     }
@@ -79,20 +88,35 @@ int hil_setup_frame(hil_run_t *h)
      * that a slow run still passes the board's arming check (ARM_MIN_FRAMES in 100 ms
      * of its own clock); the frames' times still advance by one step each */
     int period_ms = (int)ceil(h->dt_us / 1000.0);
+    bool side = h->board.side_fd >= 0;
     int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
-                  : h->s.have_answer ? HIL_RETRY_MS : 100;
+                  : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? HIL_RETRY_MS : 100;
     int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
+    hil_board_side_mark(&h->board);
     for (;;) {
-        if (!h->realtime && h->s.have_answer && h->s.last.echo == (uint32_t)t)
+        bool answered = h->s.have_answer && h->s.last.echo == (uint32_t)t;
+        /* lockstep: done when answered, or with the side channel when the board went
+         * idle after it (answered or not: the next input then finds it idle) */
+        if (!h->realtime && (side ? hil_board_side_done(&h->board) : answered))
             return 0;
         int left = ms_until(deadline);
         if (left == 0)
             return 0;
-        if (hil_pump(&h->s, left) < 0) {
+        if (hil_wait_io(h, left) < 0) {
             hil_link_lost(h);
             return -1;
         }
     }
+}
+
+int hil_wait_io(hil_run_t *h, int timeout_ms)
+{
+    struct pollfd p[2] = { { link_fd(h->board.link), POLLIN, 0 },
+                           { h->board.side_fd, POLLIN, 0 } };
+    int n = h->board.side_fd >= 0 ? 2 : 1;
+    if (poll(p, (nfds_t)n, timeout_ms) > 0 && n == 2 && p[1].revents)
+        hil_board_side_read(&h->board);
+    return hil_pump(&h->s, 0) < 0 ? -1 : 0;
 }
 
 typedef bool (*setup_cond_t)(const hil_run_t *h, const void *arg);
@@ -172,6 +196,7 @@ static int set_param(hil_run_t *h, const char *name, float want)
     for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
         json_object_del(h->s.params, name);
         param_wait_t w = { name, h->s.param_values };
+        hil_hold(&h->s);
         if (hil_send_param_set(&h->s, name, want) != 0) {
             hil_link_lost(h);
             return -1;
@@ -209,6 +234,7 @@ static int sync_gains(hil_run_t *h)
     }
     json_t *want = sil_gains_json(sil);
     sil_free(sil);
+    hil_hold(&h->s);
     int r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_complete, NULL, 3000)
                                                      : (hil_link_lost(h), -1);
     const char *name;
@@ -274,6 +300,7 @@ static int hil_command(hil_run_t *h, uint16_t command, const float param[7], con
     int r = 0;
     for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
         ack_wait_t w = { command, h->s.acks };
+        hil_hold(&h->s);
         if (hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
             hil_link_lost(h);
             return -1;
@@ -383,6 +410,7 @@ static int first_setpoint(hil_run_t *h)
 {
     exp_setpoint_t sp;
     h->rc.sc->setpoint(&h->rc.sv, 0.0, &sp);
+    hil_hold(&h->s);
     if (hil_send_setpoint(&h->s, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, sp.thrust, sp.alt_hold,
                           sp.alt_m - h->alt_ref_m,
                           (uint32_t)(hil_frame_time_us(h, h->frame_index) / 1000)) != 0) {

@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -116,7 +117,9 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
     }
     snprintf(b->child_log, sizeof b->child_log, "/tmp/hilbench-vboard-XXXXXX");
     int logfd = mkstemp(b->child_log);
-    int out[2];
+    int out[2], side[2] = { -1, -1 };
+    if (fast && socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, side) != 0)
+        side[0] = side[1] = -1;
     if (logfd < 0 || pipe2(out, O_CLOEXEC) != 0) {
         snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
                  strerror(errno));
@@ -136,6 +139,11 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
         }
         dup2(out[1], STDOUT_FILENO);
         dup2(logfd, STDERR_FILENO);
+        if (side[1] >= 0) {
+            dup2(side[1], 3);
+            execl(vboard, vboard, "--fast", "--side-fd", "3", "--die-with-parent", elf,
+                  (char *)NULL);
+        }
         execl(vboard, vboard, fast ? "--fast" : "--realtime", "--die-with-parent", elf,
               (char *)NULL);
         fprintf(stderr, "cannot run %s: %s\n", vboard, strerror(errno));
@@ -143,6 +151,11 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
     }
     close(out[1]);
     close(logfd);
+    if (side[1] >= 0) {
+        close(side[1]);
+        fcntl(side[0], F_SETFL, O_NONBLOCK);
+        b->side_fd = side[0];
+    }
     if (pid < 0) {
         close(out[0]);
         snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
@@ -168,6 +181,7 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
 int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err)
 {
     memset(b, 0, sizeof *b);
+    b->side_fd = -1;
     snprintf(b->spec, sizeof b->spec, "%s", spec);
     link_spec_t ls;
     if (hil_board_spec_parse(spec, &b->is_virtual, &ls, err) != 0)
@@ -211,11 +225,52 @@ bool hil_board_alive(hil_board_t *b, char *why, size_t len)
     return false;
 }
 
+void hil_board_side_mark(hil_board_t *b)
+{
+    b->side_busy = b->side_done = false;
+}
+
+/* Lines: "busy CYCLE", "idle CYCLE" matter here; pwm, mark, ready lines do not. */
+void hil_board_side_read(hil_board_t *b)
+{
+    if (b->side_fd < 0)
+        return;
+    for (;;) {
+        ssize_t n = read(b->side_fd, b->side_buf + b->side_len, sizeof b->side_buf - 1 - b->side_len);
+        if (n == 0) { /* the vboard is gone; the link says so too */
+            close(b->side_fd);
+            b->side_fd = -1;
+            return;
+        }
+        if (n < 0)
+            return;
+        b->side_len += (size_t)n;
+        b->side_buf[b->side_len] = '\0';
+        char *line = b->side_buf, *nl;
+        while ((nl = strchr(line, '\n'))) {
+            *nl = '\0';
+            if (strncmp(line, "busy ", 5) == 0)
+                b->side_busy = true;
+            else if (strncmp(line, "idle ", 5) == 0 && b->side_busy)
+                b->side_done = true;
+            line = nl + 1;
+        }
+        b->side_len = strlen(line);
+        memmove(b->side_buf, line, b->side_len);
+        if (b->side_len >= sizeof b->side_buf - 1)
+            b->side_len = 0; /* a line longer than any the vboard writes: drop it */
+    }
+}
+
 void hil_board_close(hil_board_t *b)
 {
     if (b->link) {
         link_close(b->link);
         b->link = NULL;
+    }
+    if (b->side_fd >= 0) {
+        close(b->side_fd);
+        b->side_fd = -1;
     }
     if (b->child > 0) {
         kill(b->child, SIGTERM);

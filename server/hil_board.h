@@ -23,6 +23,13 @@ typedef struct hil_board {
     pid_t child;          /* the vboard, 0 when none */
     char pty_path[256];
     char child_log[512];  /* the vboard's stderr file (kept for the error message) */
+    /* --fast vboard: its side channel says when it goes busy (took input) and idle
+     * (done with it, answers flushed): lockstep resends a frame only when the board
+     * went busy and idle again after it without answering, never on a wall-clock guess */
+    int side_fd;          /* -1 when none */
+    char side_buf[512];
+    size_t side_len;
+    bool side_busy, side_done;
 } hil_board_t;
 
 /* Syntax only: virtual, serial:PATH[@BAUD], tcp:HOST:PORT. */
@@ -34,6 +41,12 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
 
 /* For the virtual board: false once the child has exited (why says how). */
 bool hil_board_alive(hil_board_t *b, char *why, size_t len);
+
+/* Side channel (fd -1 without one): after a send, mark; read what the vboard said;
+ * done = it went busy and then idle since the mark. */
+void hil_board_side_mark(hil_board_t *b);
+void hil_board_side_read(hil_board_t *b);
+static inline bool hil_board_side_done(const hil_board_t *b) { return b->side_fd >= 0 && b->side_done; }
 
 /* Close the link, stop and reap the child. The child's log stays for messages... */
 void hil_board_close(hil_board_t *b);

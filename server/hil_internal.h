@@ -20,6 +20,8 @@
 #define HIL_HEARTBEAT_S 3
 #define HIL_SILENT_MS 2000            /* no answer this long: the board is silent */
 #define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after */
+#define HIL_SIDE_SAFETY_MS 5000       /* ...or, with the vboard's side channel, only when
+                                         it went idle unanswered (or after this long) */
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
 
@@ -56,6 +58,10 @@ uint64_t hil_frame_time_us(const hil_run_t *h, long g);
 /* Set-up helpers (hil.c). One at-rest frame, answered (lockstep) or paced (real time):
  * 0, or -1 when the link failed (h->reason set). */
 int hil_setup_frame(hil_run_t *h);
+
+/* Wait up to timeout_ms for the link or the vboard's side channel, then take what
+ * came: 0, or -1 when the link failed (not yet reported). */
+int hil_wait_io(hil_run_t *h, int timeout_ms);
 
 /* The step loops (hil_loop.c): run to the end or to an abort; return the status and
  * fill h->reason. */

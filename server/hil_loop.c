@@ -119,13 +119,14 @@ static int send_step(hil_run_t *h, long k, bool retry)
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
     long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+    hil_hold(&h->s); /* the step's frames in one burst */
     if (!retry) {
         if (step_commands(h, t) != 0 ||
             (k % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
             (k % per_gps == 0 && hil_send_gps(&h->s, &h->rc.frame, t) != 0))
             return -1;
     }
-    if (hil_send_sensor(&h->s, &h->rc.frame, t) != 0)
+    if (hil_send_sensor(&h->s, &h->rc.frame, t) != 0 || hil_flush(&h->s) != 0)
         return -1;
     hil_stats_sent(&h->st, k, now_ns());
     return 0;
@@ -164,30 +165,40 @@ static void begin_loop(hil_run_t *h)
 
 static exp_status_t wait_answer(hil_run_t *h, long k)
 {
-    int64_t t0 = now_ns(), retry_at = t0 + (int64_t)HIL_RETRY_MS * 1000000;
-    while (h->best_step < k) {
+    /* With the vboard's side channel a frame is resent when the board went idle
+     * without answering it (lost in the link): the byte stream, and so the run, does
+     * not depend on how fast this machine is. Without one, after HIL_RETRY_MS. */
+    bool side = h->board.side_fd >= 0;
+    int64_t retry_ns = (int64_t)(side ? HIL_SIDE_SAFETY_MS : HIL_RETRY_MS) * 1000000;
+    int64_t silent_ns = (int64_t)(side ? 2 * HIL_SIDE_SAFETY_MS : HIL_SILENT_MS) * 1000000;
+    int64_t t0 = now_ns(), retry_at = t0 + retry_ns;
+    hil_board_side_mark(&h->board);
+    /* done when answered and, with the side channel, the board has gone idle after it
+     * (the next frame then finds it idle, as --fast takes input only then) */
+    while (h->best_step < k || (side && !hil_board_side_done(&h->board))) {
         int64_t now = now_ns();
-        if (now >= retry_at) {
+        if (now >= retry_at || (hil_board_side_done(&h->board) && h->best_step < k)) {
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why)) {
                 snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
                 return EXP_ABORTED;
             }
-            if (now - t0 >= (int64_t)HIL_SILENT_MS * 1000000) {
+            if (now - t0 >= silent_ns) {
                 snprintf(h->reason, sizeof h->reason,
-                         "board silent: no answer to the sensor frame of t = %.3f s for %d s",
-                         run_time_s(&h->rc), HIL_SILENT_MS / 1000);
+                         "board silent: no answer to the sensor frame of t = %.3f s for %.0f s",
+                         run_time_s(&h->rc), (double)silent_ns * 1e-9);
                 return EXP_ABORTED;
             }
             if (send_step(h, k, true) != 0) {
                 hil_link_lost(h);
                 return EXP_ABORTED;
             }
-            retry_at = now + (int64_t)HIL_RETRY_MS * 1000000;
+            hil_board_side_mark(&h->board);
+            retry_at = now + retry_ns;
             continue;
         }
         int left = (int)((retry_at - now + 999999) / 1000000);
-        if (hil_pump(&h->s, left) < 0) {
+        if (hil_wait_io(h, left) < 0) {
             hil_link_lost(h);
             return EXP_ABORTED;
         }

@@ -170,16 +170,36 @@ int hil_pump(hil_session_t *s, int timeout_ms)
 
 /* ---- sending ------------------------------------------------------------------- */
 
+static int write_all(hil_session_t *s, const uint8_t *buf, size_t len)
+{
+    return link_write(s->link, buf, len, s->write_timeout_ms) == (ssize_t)len ? 0 : -1;
+}
+
+int hil_flush(hil_session_t *s)
+{
+    s->hold = false;
+    size_t n = s->out_len;
+    s->out_len = 0;
+    return n ? write_all(s, s->out, n) : 0;
+}
+
 static int send_msg(hil_session_t *s, uint32_t msgid, const void *msg)
 {
     uint8_t frame[MAVLINK_MAX_FRAME_LEN];
     size_t len = mavlink_encode(&s->tx, msgid, msg, frame);
     if (len == 0)
         return -1;
-    ssize_t w = link_write(s->link, frame, len, s->write_timeout_ms);
-    if (w != (ssize_t)len)
-        return -1;
     s->frames_sent++;
+    if (!s->hold)
+        return write_all(s, frame, len);
+    if (s->out_len + len > sizeof s->out) {
+        size_t n = s->out_len;
+        s->out_len = 0;
+        if (write_all(s, s->out, n) != 0)
+            return -1;
+    }
+    memcpy(s->out + s->out_len, frame, len);
+    s->out_len += len;
     return 0;
 }
 

@@ -79,6 +79,13 @@ struct hil_session {
 
     uint64_t sensor_frames_sent;
     uint64_t frames_sent;           /* every frame written */
+
+    /* While held, frames collect here and go out in one write at hil_flush: a step's
+     * frames (or a command and the frame after it) reach the board as one burst, so
+     * where the vboard takes them does not depend on how this process was scheduled. */
+    bool hold;
+    size_t out_len;
+    uint8_t out[1024];
 };
 
 void hil_session_init(hil_session_t *s, link_t *link);
@@ -88,6 +95,11 @@ void hil_session_free(hil_session_t *s); /* not the link */
  * wait), parse it, remember it. Returns the number of good frames, or -1 when the
  * link failed (link_last_error says why). */
 int hil_pump(hil_session_t *s, int timeout_ms);
+
+/* Hold frames from now on / write what is held and stop holding (0, or -1 when the
+ * link failed). */
+static inline void hil_hold(hil_session_t *s) { s->hold = true; }
+int hil_flush(hil_session_t *s);
 
 /* Senders: 0, or -1 when the link failed or the write missed its deadline. */
 int hil_send_heartbeat(hil_session_t *s);

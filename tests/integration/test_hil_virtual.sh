@@ -36,7 +36,6 @@ check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
 check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v" firmware_build)"
 check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
 check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
-check "latency floor respected (p50 >= 9 ms of byte times)" ge "$(metric "$DB" "$id_v" latency_p50_ms)" 9
 
 export HILBENCH_PRIME_S=1
 
@@ -58,6 +57,7 @@ check "real time: 300 rows" eq "$(field "$DB" "$id" samples)" 300
 for m in jitter_p99_us held_steps latency_p50_ms latency_p99_ms deadline_misses frames_lost link_rate_hz; do
   check "real time: $m recorded" ge "$(metric "$DB" "$id" $m)" 0
 done
+check "real time: latency above the byte-time floor (p50 >= 9 ms)" ge "$(metric "$DB" "$id" latency_p50_ms)" 9
 echo "real time 100 Hz: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
 
 # Kill the virtual board in the middle of a run.
