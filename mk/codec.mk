@@ -76,3 +76,19 @@ $(BUILD)/bench/bench_mavlink_avr_cycles: tests/bench/bench_mavlink_avr_cycles.c
 
 BENCH_DEPS += $(BUILD)/avr/codec_cycles.elf $(BUILD)/bench/bench_mavlink_avr_cycles
 BENCH_CMDS += $(BUILD)/bench/bench_mavlink_avr_cycles
+
+# The AVR build of the codec against the host build: one workload, run on simavr and
+# on the host, byte streams compared.
+$(BUILD)/avr/codec_vectors.elf: tests/interop/avr_codec_main.c tests/interop/avr_codec_vectors.h \
+                                $(CODEC_SRCS) $(CODEC_HDRS)
+	@mkdir -p $(@D)
+	$(AVR_CC) $(AVR_CODEC_FLAGS) $< $(CODEC_SRCS) -o $@
+
+$(BUILD)/avr-codec-check: tests/interop/avr_codec_check.c tests/interop/avr_codec_vectors.h \
+                          $(HOST_LIB) $(CODEC_HDRS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -Itests $$(pkg-config --cflags simavr) $< $(HOST_LIB) \
+	  $$(pkg-config --libs simavr) -lelf -lm -o $@
+
+TEST_DEPS += $(BUILD)/avr/codec_vectors.elf $(BUILD)/avr-codec-check
+TEST_CMDS += $(BUILD)/avr-codec-check
