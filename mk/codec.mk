@@ -90,5 +90,6 @@ $(BUILD)/avr-codec-check: tests/interop/avr_codec_check.c tests/interop/avr_code
 	$(HOST_CC) $(HOST_CFLAGS) -Itests $$(pkg-config --cflags simavr) $< $(HOST_LIB) \
 	  $$(pkg-config --libs simavr) -lelf -lm -o $@
 
-TEST_DEPS += $(BUILD)/avr/codec_vectors.elf $(BUILD)/avr-codec-check
-TEST_CMDS += $(BUILD)/avr-codec-check
+TEST_DEPS += $(BUILD)/avr/codec_vectors.elf $(BUILD)/avr-codec-check \
+             $(BUILD)/avr/codec_probe.elf $(BUILD)/avr/codec_probe_base.elf
+TEST_CMDS += $(BUILD)/avr-codec-check tests/bench/bench_mavlink_avr.sh

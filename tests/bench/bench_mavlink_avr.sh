@@ -3,7 +3,9 @@
 #
 # Compares avr-size of build/avr/codec_probe.elf (a minimal main that encodes every
 # message and runs a parser, avr-gcc -Os) with the same main without the codec, and
-# lists the codec's largest symbols. Fails if the codec needs more than 6 KB of flash.
+# lists the codec's largest symbols. Fails if the codec needs more than 6 KB of flash,
+# or its parser and send buffer more than 300 B of SRAM; the last line counts those two
+# checks ("N passed, N failed"), so make test runs it too.
 set -u
 cd "$(dirname "$0")/../.."
 with=build/avr/codec_probe.elf base=build/avr/codec_probe_base.elf
@@ -21,4 +23,9 @@ echo "codec AVR SRAM: $ram bytes with the probe's message buffer (data $data + b
      "parser $(sym parser) B, frame buffer $(sym frame_buf) B, message union $(sym msg) B"
 echo "largest codec symbols (flash):"
 avr-nm -S --size-sort -t d "$with" | awk '$3 ~ /[tTrR]/ { printf "  %5d %s\n", $2, $4 }' | tail -n 8
-[ "$flash" -le 6144 ]
+pass=0 fail=0
+if [ "$flash" -le 6144 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL flash $flash > 6144"; fi
+state=$(( $(sym parser) + $(sym frame_buf) ))
+if [ "$state" -le 300 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL parser + buffer $state > 300"; fi
+echo "avr-size: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]

@@ -6,7 +6,8 @@
  * zero-extended payload, and values that survive decode -> encode -> parse -> decode
  * unchanged in the frame's own version (v1 drops extensions, so those compare as
  * zero). The drop counters must account for the input. The unpacker must take any
- * bytes for any message at any length. */
+ * bytes for any message at any length, and the values it makes must survive
+ * encode -> parse -> decode. */
 #ifndef FUZZ_CHECKS_H
 #define FUZZ_CHECKS_H
 
@@ -91,6 +92,25 @@ static bool fuzz_check_input(const uint8_t *data, size_t size)
         mavlink_msg_info_at(m, &info);
         uint8_t len = (uint8_t)(size < info.full_len ? size : info.full_len);
         EXPECT(mavlink_unpack_payload(info.msgid, data, len, msg.bytes));
+    }
+    /* and the values the input makes for one message (picked by its first byte) must
+     * survive encode -> parse -> decode, in the version its second byte picks */
+    if (size >= 2) {
+        mavlink_msg_info_t info;
+        mavlink_msg_info_at((uint8_t)(data[0] % mavlink_msg_count()), &info);
+        uint8_t len = (uint8_t)(size - 2 < info.full_len ? size - 2 : info.full_len);
+        EXPECT(mavlink_unpack_payload(info.msgid, data + 2, len, msg.bytes));
+        mavlink_sender_t tx = {(uint8_t)(1 + (data[1] & 1)), 1, 1, data[1]};
+        uint8_t frame[MAVLINK_MAX_FRAME_LEN];
+        size_t n = mavlink_encode(&tx, info.msgid, msg.bytes, frame);
+        static mavlink_parser_t p3;
+        mavlink_parser_init(&p3);
+        const mavlink_frame_t *g = NULL;
+        for (size_t i = 0; i < n; i++)
+            if (!g)
+                g = mavlink_parse_byte(&p3, frame[i]);
+        EXPECT(g && p3.stats.frames == 1 && g->msgid == info.msgid);
+        EXPECT(fuzz_check_frame(g));
     }
     return true;
 }
