@@ -17,10 +17,11 @@
  * the parser and is valid until the next byte is fed. frame->version (1 or 2) tells
  * which framing the peer speaks. The parser accepts what the spec allows: v1 payloads
  * from the base length up to the length with extensions, v2 payloads up to the length
- * with extensions (shorter ones are zero-extended). It skips unknown message ids
- * (hunting for the next magic right after their header, since their length cannot
- * be verified) and signed v2 frames (the 13 signature bytes are consumed, not
- * checked), and counts everything it drops in parser.stats. */
+ * with extensions (shorter ones, even empty ones as node-mavlink sends, are
+ * zero-extended). It skips unknown message ids (hunting for the next magic right
+ * after their header, since their length cannot be verified) and signed v2 frames
+ * (CRC checked, the 13 signature bytes consumed but not verified), and counts
+ * everything it drops in parser.stats. */
 #ifndef MAVLINK_H
 #define MAVLINK_H
 
