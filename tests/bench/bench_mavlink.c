@@ -4,8 +4,8 @@
  * of its bytes corrupted (overwritten or inserted), parsed byte by byte; MB/s of
  * input. Encode: mavlink_encode_hil_sensor into a frame buffer, v1 and v2, ns per
  * frame; and parse + decode of one HIL_SENSOR frame. Each figure is the median of 7
- * runs, with the best run beside it (the machine is shared, so the median carries
- * other programs' load). Prints one line per figure. */
+ * runs of thread CPU time, with the best run beside it (the machine is shared: cache
+ * and core contention still move the median). Prints one line per figure. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,10 +25,12 @@ static uint64_t rnd(void)
     return rng;
 }
 
+/* CPU time of this thread: on the shared machine, time spent descheduled while other
+ * programs run is not the codec's. */
 static double now_s(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
