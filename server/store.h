@@ -15,7 +15,8 @@
  *   never blocks the stepping loop. A full disk or I/O error stops the writer with its
  *   reason; rows already committed stay.
  * - A store_t may be shared by threads (calls are serialised by a mutex inside);
- *   sample cursors and writers use their own connections.
+ *   writers, sample cursors and store_samples_columns use connections of their own,
+ *   so a long read or a run's inserts never hold up the other calls.
  * - Every function returns STORE_OK (0) or a negative STORE_E* code with a one-line
  *   reason in err (err may be NULL when errlen is 0). */
 #ifndef HILBENCH_STORE_H
@@ -99,8 +100,10 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
                             int64_t *id_out, char *err, size_t errlen);
 
 /* Moves an experiment to a status. running stamps started_at and takes ownership
- * (this process); done/aborted/failed/interrupted stamp finished_at. reason (may be
- * NULL) is stored on the row and as a "status" event. */
+ * (this process), and only a queued run can start: STORE_BUSY otherwise (e.g. it was
+ * cancelled meanwhile), so a runner can claim a run safely. done/aborted/failed/
+ * interrupted stamp finished_at. reason (may be NULL) is stored on the row and as a
+ * "status" event. */
 int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
