@@ -73,7 +73,7 @@ $(BUILD)/hilbench: $(BUILD)/host/server/main.o $(HOST_LIB)
 
 $(BUILD)/tests/%: tests/unit/%.c tests/check.h $(HOST_LIB)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_CFLAGS) -Itests $< $(HOST_LIB) $(HOST_LIBS) -o $@
+	$(HOST_CC) $(HOST_CFLAGS) -Itests -MMD -MP -MF $@.d $< $(HOST_LIB) $(HOST_LIBS) -o $@
 
 test: all $(TEST_DEPS)
 	tests/run-tests $(TEST_CMDS)
@@ -88,4 +88,4 @@ run: all
 clean:
 	rm -rf $(BUILD)
 
--include $(shell find $(BUILD)/host -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD)/host $(BUILD)/tests -name '*.d' 2>/dev/null)
