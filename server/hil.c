@@ -457,7 +457,13 @@ static int set_up(hil_run_t *h, bool *armed)
     run_set_provenance(&h->rc, "board_link", json_string(link_kind_name(link_kind(h->board.link))));
     if (sync_gains(h) != 0)
         return -1;
-    if (h->rc.sc->closed_loop) {
+    if (!h->rc.sc->closed_loop) {
+        /* open loop: no estimator to settle, but the board takes a motor test only
+         * with a sensor stream coming in (ARM_MIN_FRAMES in 100 ms) */
+        for (int i = 0; i < 50; i++)
+            if (hil_setup_frame(h) != 0)
+                return -1;
+    } else {
         if (prime(h) != 0)
             return -1;
         h->alt_ref_m = plant_alt_m(&h->rc.plant);

@@ -169,6 +169,7 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
     } else if (c->command == 209) {
         flight_result_t r = flight_motor_test(&p->f, (uint8_t)c->param1, (uint16_t)c->param3,
                                               (uint32_t)(c->param4 * 1000), now);
+        if (getenv("HIL_PEER_DEBUG")) fprintf(stderr, "motor test %d %d %d -> %s\n", (int)c->param1, (int)c->param3, (int)(c->param4 * 1000), flight_result_str(r));
         ack(p, 209, r == FLIGHT_OK ? 0 : 4);
     } else {
         ack(p, c->command, 3);

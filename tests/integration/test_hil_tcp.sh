@@ -61,6 +61,18 @@ check "real time: deadline misses recorded" ge "$(metric "$DB" "$id" deadline_mi
 check "real time: a late answer's latency is a step or more" ge "$(metric "$DB" "$id" latency_max_ms)" 9
 check "real time: link rate near 100 Hz" le "$(metric "$DB" "$id" link_rate_hz)" 105
 
+# motor-step on a board is MAV_CMD_DO_MOTOR_TEST; the rotor follows the board's PWM
+# as it follows the commanded PWM on board none.
+start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step)
+id_none=$("$HB" sim --db "$DB" --scenario motor-step --rate 100 2>/dev/null)
+check "motor-step on the board done" eq "$(field "$DB" "$id" status)" done
+for m in rise_time_s settling_time_s; do
+  check "motor-step $m as on none" eq "$(metric "$DB" "$id" $m)" "$(metric "$DB" "$id_none" $m)"
+done
+check "motor-step: the rotor held from_us before the step" \
+  eq "$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "pwm1_us") c = i; next } NR == 11 { print $c }')" 1300
+
 # MAVLink v2.
 start_peer --v2
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
