@@ -81,14 +81,19 @@ static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
            same_value(a->thrust, b->thrust) && a->alt_hold == b->alt_hold;
 }
 
-/* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. */
-static int step_commands(hil_run_t *h, uint64_t t_us)
+/* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. Changes go
+ * before the step's sensor frame (the board flies them from this step on, as board
+ * none does); the 2 Hz refresh of an unchanged setpoint goes after it (refresh), so
+ * that its 108 bytes do not delay the sensor frame. */
+static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
 {
     run_ctx_t *rc = &h->rc;
     long k = rc->step;
     if (rc->sc->closed_loop) {
         long refresh = lround(rc->rate_hz / 2) > 0 ? lround(rc->rate_hz / 2) : 1;
-        if (h->sp_sent && same_setpoint(&rc->sp, &h->sp_last) && k - h->sp_sent_step < refresh)
+        bool changed = !h->sp_sent || !same_setpoint(&rc->sp, &h->sp_last);
+        bool due = k - h->sp_sent_step >= refresh;
+        if (refresh_pass ? changed || !due : !changed)
             return 0;
         const exp_setpoint_t *sp = &rc->sp;
         if (hil_send_setpoint(&h->s, sp->roll_rad, sp->pitch_rad, sp->yaw_rad, sp->thrust,
@@ -97,7 +102,7 @@ static int step_commands(hil_run_t *h, uint64_t t_us)
         h->sp_last = *sp;
         h->sp_sent = true;
         h->sp_sent_step = k;
-    } else if (rc->open.kind == EXP_OPEN_PWM_US) {
+    } else if (rc->open.kind == EXP_OPEN_PWM_US && !refresh_pass) {
         double left_s = (double)(rc->n_steps - k) * rc->step_dt_s + 2.0;
         for (int m = 0; m < HIL_MAX_MOTORS; m++) {
             if (rc->open.value[m] == h->test_pwm[m])
@@ -119,14 +124,18 @@ static int send_step(hil_run_t *h, long k, bool retry)
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
     long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
-    hil_hold(&h->s); /* the step's frames in one burst */
-    if (!retry) {
-        if (step_commands(h, t) != 0 ||
-            (k % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
-            (k % per_gps == 0 && hil_send_gps(&h->s, &h->rc.frame, t) != 0))
-            return -1;
-    }
-    if (hil_send_sensor(&h->s, &h->rc.frame, t) != 0 || hil_flush(&h->s) != 0)
+    /* the step's frames in one burst, the sensor frame as early as it can be: what
+     * changed first, then the frame, then what only needs to arrive before the next */
+    hil_hold(&h->s);
+    if (!retry && step_commands(h, t, false) != 0)
+        return -1;
+    if (hil_send_sensor(&h->s, &h->rc.frame, t) != 0)
+        return -1;
+    if (!retry && (step_commands(h, t, true) != 0 ||
+                   (k % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
+                   (k % per_gps == 0 && hil_send_gps(&h->s, &h->rc.frame, t) != 0)))
+        return -1;
+    if (hil_flush(&h->s) != 0)
         return -1;
     hil_stats_sent(&h->st, k, now_ns());
     return 0;
