@@ -128,7 +128,7 @@ static int setup_until(hil_run_t *h, setup_cond_t cond, const void *arg, int tim
     while (!cond(h, arg)) {
         if (now_ns() >= deadline)
             return 0;
-        if (h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
+        if (!h->winding_down && h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
             snprintf(h->reason, sizeof h->reason, "stopped");
             return -1;
         }
@@ -359,9 +359,11 @@ static void wind_down(hil_run_t *h, bool armed)
         return;
     char keep[256];
     snprintf(keep, sizeof keep, "%s", h->reason);
-    h->realtime = false; /* answered frames from here on */
+    h->realtime = false;    /* answered frames from here on */
+    h->winding_down = true; /* a stopped run still disarms */
     if (armed || h->s.armed)
         arm(h, false);
+    hil_flush(&h->s);
     snprintf(h->reason, sizeof h->reason, "%s", keep);
 }
 

@@ -50,6 +50,7 @@ typedef struct hil_run {
     uint8_t confirmation;
 
     bool link_dead;
+    bool winding_down;       /* disarming after the run: the stop flag no longer stops */
     char reason[256];
 } hil_run_t;
 

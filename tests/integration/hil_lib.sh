@@ -19,10 +19,12 @@ fail() { FAILED=$((FAILED + 1)); echo "FAIL $*"; }
 check() { local what=$1; shift; if "$@"; then ok; else fail "$what"; fi; }
 summary() { echo "$PASS passed, $FAILED failed"; [ "$FAILED" -eq 0 ]; }
 
-# start_peer [PEER OPTIONS]: sets PEER_PORT (and remembers the pid for cleanup).
+# start_peer [PEER OPTIONS]: sets PEER_PORT and PEER_LOG (its stderr, with
+# HIL_PEER_DEBUG=1 in the environment) and remembers the pid for cleanup.
 start_peer() {
   local out=$T/peer.$RANDOM
-  "$PEER" "$@" >"$out" &
+  PEER_LOG=$out.log
+  "$PEER" "$@" >"$out" 2>"$PEER_LOG" &
   CHILDREN+=($!)
   for _ in $(seq 100); do [ -s "$out" ] && break; sleep 0.02; done
   PEER_PORT=$(head -n 1 "$out")

@@ -14,6 +14,8 @@
  *   --die-after N      closes the connection after N sensor frames
  *   --v2               speaks MAVLink v2
  *   --from N           the answer faults above start at the Nth sensor frame
+ * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
+ * command gave.
  * Prints the port on stdout, serves one connection, exits when it closes. */
 #include <arpa/inet.h>
 #include <math.h>
@@ -165,6 +167,8 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
         ack(p, 400, r == FLIGHT_OK ? 0 : 1);
     } else if (c->command == 400) {
         flight_disarm(&p->f);
+        if (getenv("HIL_PEER_DEBUG"))
+            fprintf(stderr, "disarmed\n");
         ack(p, 400, 0);
     } else if (c->command == 209) {
         flight_result_t r = flight_motor_test(&p->f, (uint8_t)c->param1, (uint16_t)c->param3,

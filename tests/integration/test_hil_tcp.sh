@@ -73,6 +73,24 @@ done
 check "motor-step: the rotor held from_us before the step" \
   eq "$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "pwm1_us") c = i; next } NR == 11 { print $c }')" 1300
 
+# Stopped from outside (SIGINT, as the page's Stop does through the same flag): the
+# run is aborted with "stopped", its rows so far kept, and the board disarmed.
+export HIL_PEER_DEBUG=1; start_peer; unset HIL_PEER_DEBUG
+"$HB" run --db "$DB" --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime \
+  --duration 60 >"$T/stop.out" 2>"$T/stop.err" &
+hb=$!
+CHILDREN+=($hb)
+for _ in $(seq 100); do "$HB" list --db "$DB" --status running | grep -q tcp && break; sleep 0.1; done
+sleep 1
+kill -INT "$hb"
+wait "$hb"
+check "stopped run exits 1" [ $? -eq 1 ]
+id=$(tail -n 1 "$T/stop.out")
+check "stopped: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "stopped: reason" eq "$(reason "$DB" "$id")" stopped
+check "stopped: rows kept" ge "$(field "$DB" "$id" samples)" 50
+check "stopped: the board was disarmed" grep -q disarmed "$PEER_LOG"
+
 # MAVLink v2.
 start_peer --v2
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
