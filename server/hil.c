@@ -415,7 +415,8 @@ static int first_setpoint(hil_run_t *h)
     hil_hold(&h->s);
     if (hil_send_setpoint(&h->s, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, sp.thrust, sp.alt_hold,
                           sp.alt_m - h->alt_ref_m,
-                          (uint32_t)(hil_frame_time_us(h, h->frame_index) / 1000)) != 0) {
+                          (uint32_t)(hil_frame_time_us(h, h->frame_index) / 1000),
+                          HIL_SP_BOTH) != 0) {
         hil_link_lost(h);
         return -1;
     }

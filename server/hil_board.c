@@ -203,6 +203,7 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
         return -1;
     }
     b->is_serial = link_kind(b->link) == LINK_KIND_SERIAL;
+    b->baud = ls.baud;
     return 0;
 }
 

@@ -19,6 +19,7 @@ typedef struct hil_board {
     char spec[256];
     bool is_virtual;
     bool is_serial;       /* a real serial port: opening resets the board */
+    int baud;             /* serial: the spec's rate (the link's byte budget) */
     link_t *link;
     pid_t child;          /* the vboard, 0 when none */
     char pty_path[256];

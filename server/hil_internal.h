@@ -22,6 +22,7 @@
 #define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after */
 #define HIL_SIDE_SAFETY_MS 5000       /* ...or, with the vboard's side channel, only when
                                          it went idle unanswered (or after this long) */
+#define HIL_SENSOR_FRAME_BYTES 72     /* a v1 HIL_SENSOR on the wire */
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
 

@@ -81,27 +81,52 @@ static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
            same_value(a->thrust, b->thrust) && a->alt_hold == b->alt_hold;
 }
 
-/* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. Changes go
- * before the step's sensor frame (the board flies them from this step on, as board
- * none does); the 2 Hz refresh of an unchanged setpoint goes after it (refresh), so
- * that its 108 bytes do not delay the sensor frame. */
+/* The link's bytes per second, for the refresh's budget: simavr's UART times a byte
+ * as 11 bits; a real port as 10 (8N1); tcp is not the limit. */
+static double link_bytes_per_s(const hil_run_t *h)
+{
+    link_kind_t kind = link_kind(h->board.link);
+    if (kind == LINK_KIND_TCP || kind == LINK_KIND_PIPE)
+        return 1e9;
+    return h->board.is_virtual ? LINK_DEFAULT_BAUD / 11.0 : h->board.baud / 10.0;
+}
+
+/* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. A change goes
+ * before the step's sensor frame (the board flies it from this step on, as board
+ * none does). An unchanged setpoint is refreshed once a second (one of its two
+ * messages at a time, after the sensor frame, on a step without GPS) only when the
+ * step's bytes still fit its period: a refresh must never delay the next sensor frame,
+ * and the board keeps its setpoint anyway. */
 static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
 {
     run_ctx_t *rc = &h->rc;
     long k = rc->step;
     if (rc->sc->closed_loop) {
-        long refresh = lround(rc->rate_hz / 2) > 0 ? lround(rc->rate_hz / 2) : 1;
-        bool changed = !h->sp_sent || !same_setpoint(&rc->sp, &h->sp_last);
-        bool due = k - h->sp_sent_step >= refresh;
-        if (refresh_pass ? changed || !due : !changed)
-            return 0;
         const exp_setpoint_t *sp = &rc->sp;
+        bool changed = !h->sp_sent || !same_setpoint(sp, &h->sp_last);
+        int parts = HIL_SP_BOTH;
+        if (refresh_pass) {
+            long per_s = lround(rc->rate_hz) > 0 ? lround(rc->rate_hz) : 1;
+            long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+            long phase = (k - h->sp_sent_step) % per_s;
+            double budget = link_bytes_per_s(h) / rc->rate_hz;
+            parts = phase == per_s / 2 ? HIL_SP_ATTITUDE
+                    : phase == per_s / 2 + 1 && sp->alt_hold ? HIL_SP_POSITION : 0;
+            if (changed || !parts || k % per_gps == 0 || k == h->sp_sent_step ||
+                HIL_SENSOR_FRAME_BYTES + (parts == HIL_SP_ATTITUDE ? 47 : 61) > budget)
+                return 0;
+        } else if (!changed) {
+            return 0;
+        }
         if (hil_send_setpoint(&h->s, sp->roll_rad, sp->pitch_rad, sp->yaw_rad, sp->thrust,
-                              sp->alt_hold, sp->alt_m - h->alt_ref_m, (uint32_t)(t_us / 1000)) != 0)
+                              sp->alt_hold, sp->alt_m - h->alt_ref_m, (uint32_t)(t_us / 1000),
+                              parts) != 0)
             return -1;
-        h->sp_last = *sp;
-        h->sp_sent = true;
-        h->sp_sent_step = k;
+        if (changed) {
+            h->sp_last = *sp;
+            h->sp_sent = true;
+            h->sp_sent_step = k;
+        }
     } else if (rc->open.kind == EXP_OPEN_PWM_US && !refresh_pass) {
         double left_s = (double)(rc->n_steps - k) * rc->step_dt_s + 2.0;
         for (int m = 0; m < HIL_MAX_MOTORS; m++) {

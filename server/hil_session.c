@@ -292,7 +292,8 @@ static void euler_to_q(double r, double p, double y, float q[4])
 }
 
 int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, double yaw_rad,
-                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms)
+                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms,
+                      int parts)
 {
     mavlink_set_attitude_target_t a = {
         .time_boot_ms = time_boot_ms, .thrust = isfinite(thrust) ? (float)thrust : 0.0f,
@@ -302,9 +303,9 @@ int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, doubl
     euler_to_q(roll_rad, pitch_rad, yaw_rad, a.q);
     if (alt_hold)
         a.type_mask |= 0x40; /* ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE: altitude rules */
-    if (send_msg(s, MAVLINK_MSG_ID_SET_ATTITUDE_TARGET, &a) != 0)
+    if ((parts & HIL_SP_ATTITUDE) && send_msg(s, MAVLINK_MSG_ID_SET_ATTITUDE_TARGET, &a) != 0)
         return -1;
-    if (!alt_hold)
+    if (!alt_hold || !(parts & HIL_SP_POSITION))
         return 0;
     mavlink_set_position_target_local_ned_t p = {
         .time_boot_ms = time_boot_ms, .z = (float)-alt_m,

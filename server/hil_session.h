@@ -109,9 +109,14 @@ int hil_send_command(hil_session_t *s, uint16_t command, const float param[7],
                      uint8_t confirmation);
 int hil_send_param_set(hil_session_t *s, const char *name, float value);
 int hil_send_param_request_list(hil_session_t *s);
-/* Attitude (and collective thrust, 0..1) target; with alt_hold also the altitude. */
+/* Attitude (and collective thrust, 0..1) target; with alt_hold also the altitude.
+ * parts: HIL_SP_ATTITUDE and/or HIL_SP_POSITION (the latter only with alt_hold). */
+#define HIL_SP_ATTITUDE 1
+#define HIL_SP_POSITION 2
+#define HIL_SP_BOTH 3
 int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, double yaw_rad,
-                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms);
+                      double thrust, bool alt_hold, double alt_m, uint32_t time_boot_ms,
+                      int parts);
 
 /* The parser's drop counters (CRC errors etc.). */
 static inline const mavlink_stats_t *hil_rx_stats(const hil_session_t *s) { return &s->rx.stats; }
