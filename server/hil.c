@@ -298,7 +298,11 @@ static const char *mav_result_name(int r)
 static int hil_command(hil_run_t *h, uint16_t command, const float param[7], const char *what)
 {
     int r = 0;
-    for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
+    uint64_t texts_before = h->s.texts;
+    /* resent when unanswered, and when "temporarily rejected" (a corrupted link can
+     * leave the board a frame short of its arming check): then after a few more
+     * frames of the stream */
+    for (int attempt = 0; attempt < 3; attempt++) {
         ack_wait_t w = { command, h->s.acks };
         hil_hold(&h->s);
         if (hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
@@ -306,17 +310,23 @@ static int hil_command(hil_run_t *h, uint16_t command, const float param[7], con
             return -1;
         }
         r = setup_until(h, ack_seen, &w, 1000);
+        if (r < 0)
+            return -1;
+        if (r == 1 && h->s.ack_result != 1 /* MAV_RESULT_TEMPORARILY_REJECTED */)
+            break;
+        for (int i = 0; r == 1 && i < 10; i++)
+            if (hil_setup_frame(h) != 0)
+                return -1;
     }
-    if (r < 0)
-        return -1;
     if (r == 0) {
         snprintf(h->reason, sizeof h->reason, "the board did not answer the %s command", what);
         return 1;
     }
     if (h->s.ack_result != 0) {
+        bool said = h->s.texts > texts_before; /* what it said since the command */
         snprintf(h->reason, sizeof h->reason, "the board refused to %.10s: %.30s%s%.60s%s", what,
-                 mav_result_name(h->s.ack_result), h->s.last_text[0] ? " (" : "",
-                 h->s.last_text, h->s.last_text[0] ? ")" : "");
+                 mav_result_name(h->s.ack_result), said ? " (" : "", said ? h->s.last_text : "",
+                 said ? ")" : "");
         return 1;
     }
     return 0;
