@@ -6,7 +6,9 @@
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/kill.db
-"$HB" sim --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
+# One step a second of 1000 physics substeps: a few thousand rows a second of wall
+# time, so the file stays small however long the machine takes to run the checks.
+"$HB" sim --scenario paper-fig4 --rate 1 --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
 pid=$!
 CHILDREN+=("$pid")
 
