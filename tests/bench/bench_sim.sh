@@ -29,4 +29,12 @@ echo "sim hover 60 s, board none, 250 steps/s, physics 1 kHz, stored ($rows rows
 echo "  process wall median $(awk -v u="$mp" 'BEGIN { printf "%.1f", u / 1000 }') ms over $RUNS runs (goal <= 100 ms); run wall_s median $(awk -v u="$mw" 'BEGIN { printf "%.1f", u / 1000 }') ms"
 echo "  process CPU (both threads) median $(awk -v u="$mc" 'BEGIN { printf "%.1f", u / 1000 }') ms; load average before: $load"
 echo "  real-time factor $(awk -v u="$mp" 'BEGIN { printf "%.0f", 60e6 / u }')x"
+# The step loop alone (sensors, flight code, 4 RK4 substeps, metrics), not stored.
+loops=()
+for i in $(seq 1 "$RUNS"); do
+  loops+=($("$HB" sim --scenario hover --duration 600 --no-db 2>&1 >/dev/null |
+            sed -n 's/.* in \([0-9.]*\) s wall.*/\1/p' | awk '{ printf "%d", $1 * 1e6 }'))
+done
+ml=$(median "${loops[@]}")
+echo "  step loop alone (hover 600 s, --no-db): $(awk -v u="$ml" 'BEGIN { printf "%.1f ms, %.0f steps/s", u / 1000, 150000 / (u / 1e6) }')"
 awk -v u="$mp" 'BEGIN { exit !(u <= 100000) }' || { echo "  ABOVE GOAL"; exit 1; }
