@@ -17,7 +17,16 @@ $(BUILD)/avr-check/flight/%.o: firmware_shim/flight/%.c $(wildcard firmware_shim
 .PHONY: flight-avr-check
 flight-avr-check: $(FLIGHT_AVR_OBJS)
 
-TEST_DEPS += $(FLIGHT_AVR_OBJS)
+# And on the host with the float warnings the shared flags leave out.
+FLIGHT_HOSTCHK_OBJS := $(FLIGHT_SRCS:firmware_shim/flight/%.c=$(BUILD)/host-check/flight/%.o)
+$(BUILD)/host-check/flight/%.o: firmware_shim/flight/%.c $(wildcard firmware_shim/flight/*.h)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(SHARED_CFLAGS) -Wdouble-promotion -Wfloat-conversion -Wconversion -Wshadow \
+	    -c $< -o $@
+
+flight-avr-check: $(FLIGHT_HOSTCHK_OBJS)
+
+TEST_DEPS += $(FLIGHT_AVR_OBJS) $(FLIGHT_HOSTCHK_OBJS)
 
 # The cycle bench: the flight code on a simulated ATmega2560 (simavr), cycles per stage
 # and per flight_step against the 40,000-cycle budget. It doubles as a test: it runs

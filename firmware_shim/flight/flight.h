@@ -157,6 +157,7 @@ typedef struct flight_ahrs {
     uint8_t sum_n;
     uint16_t gcal_n;     /* averages in the gyro calibration's running mean */
     uint8_t slot;        /* frame counter: which slow work this frame does */
+    float yaw_rad;       /* exact on slot 1, carried by the yaw rate in between */
     float dec_rad, dec_cos, dec_sin; /* COMPASS_DEC and its cos/sin, as last computed */
     bool dec_ok;
     bool initialised;    /* set from the first frame's accelerometer and magnetometer */

@@ -23,9 +23,10 @@
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
  * multi-rate, and the slow work is spread over a four-frame cycle so no frame carries
  * all of it: the gyro integrates every frame; the accelerometer correction is worked
- * out on slot 0, the magnetometer's (and the renormalisation) on slot 2, each over the
- * time since it last ran, and held in between; the altitude filter runs on slots 1 and
- * 3. The corrections' bandwidth is a few rad/s, far below even the slow rate (62 Hz
+ * out on slot 0 and the magnetometer's on slot 2, each over the time since it last
+ * ran, and held in between; slot 1 renormalises the quaternion and takes the yaw angle
+ * exactly (atan2; in between the yaw rate carries it); the altitude filter runs on
+ * slot 3 over the means of the four frames' barometer and accelerometer. The corrections' bandwidth is a few rad/s, far below even the slow rate (62 Hz
  * at a 250 Hz stream; the APM's HMC5883L only samples at 75 Hz anyway), and the
  * altitude loop's is lower still. Besides: the accelerometer is scaled by 1/g instead of normalised, the
  * quaternion is renormalised by one Newton step instead of a sqrt, the rotation matrix
@@ -48,6 +49,7 @@
 #define ACC_MAX2 ((1.5f * FLIGHT_G_MS2) * (1.5f * FLIGHT_G_MS2))
 #define GYRO_BIAS_MAX_RADS 0.2f
 #define SLOT_ACC 0u
+#define SLOT_NORM 1u
 #define TILT_GATE_COS 0.99619f /* cos 5 deg */
 #define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
@@ -206,8 +208,7 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
 }
 
 /* Slot 2: the magnetometer's pull on the heading, about world down (in body axes, along
- * the down vector); and |q| brought back to 1 by one Newton step (the norm drifts by
- * O(dt^2) a frame). */
+ * the down vector). */
 static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
                              const flight_sensors_t *s)
 {
@@ -225,7 +226,11 @@ static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on
     }
     a->mag_dt_s = 0.0f;
     sum_corrections(a);
-    float *q = a->q;
+}
+
+/* Slot 1: |q| back to 1 by one Newton step (the norm drifts by O(dt^2) a frame). */
+static void ahrs_normalise(float q[4])
+{
     float k = 1.5f - 0.5f * (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (int i = 0; i < 4; i++)
         q[i] *= k;
@@ -247,6 +252,8 @@ static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_grou
         ahrs_correct_acc(a, p, on_ground);
     else if (slot == SLOT_MAG)
         ahrs_correct_mag(a, p, on_ground, s);
+    else if (slot == SLOT_NORM)
+        ahrs_normalise(a->q);
     /* q += q (x) (0, w) dt / 2, w the gyro plus the held corrections (less the bias) */
     float *q = a->q, h = 0.5f * dt;
     float wx = h * (s->gyro_rads[0] + a->corr_rads[0]);
@@ -330,7 +337,16 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
         est->q[i] = a->q[i];
     est->roll_rad = flight_atan2f(m[R21], m[R22]);
     est->pitch_rad = -flight_asinf(m[R20]);
-    est->yaw_rad = flight_atan2f(m[R10], m[R00]);
+    if ((a->slot & 3u) == SLOT_NORM + 1u || dt_s <= 0.0f) {
+        a->yaw_rad = flight_atan2f(m[R10], m[R00]);
+    } else {
+        /* yaw rate = (q sin roll + r cos roll) / cos pitch = (q R21 + r R22) / cos^2
+         * pitch; cos^2 pitch ~ 1 over the three frames to the next exact value */
+        float q_rads = s->gyro_rads[1] + a->corr_rads[1];
+        float r_rads = s->gyro_rads[2] + a->corr_rads[2];
+        a->yaw_rad = flight_wrap_pi(a->yaw_rad + (q_rads * m[R21] + r_rads * m[R22]) * dt_s);
+    }
+    est->yaw_rad = a->yaw_rad;
     for (int i = 0; i < 3; i++) {
         est->rate_rads[i] = s->gyro_rads[i] - a->gyro_bias[i];
         est->down_body[i] = m[R20 + i];

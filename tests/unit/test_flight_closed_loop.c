@@ -36,11 +36,20 @@
 #include <string.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
-#define RATE_HZ 250
-#define SUBSTEPS 4
+#define PHYSICS_HZ 1000
+#define MAX_DELAY 8
 #define T_ARM_S 2.0
 #define T_STEP_S (T_ARM_S + 6.0)  /* after take-off and settling */
 #define N_SEEDS 5
+
+/* The loop's rate and the link's delay: 250 Hz with none is the `none` board; a real
+ * or virtual board runs 100 Hz or so and answers a frame or two late. */
+typedef struct loop_cfg {
+    int rate_hz;
+    int delay_frames; /* PWM applied this many frames after the frame it answers */
+} loop_cfg_t;
+
+static loop_cfg_t g_loop = {250, 0};
 
 typedef struct sim {
     airframe_t af;
@@ -49,6 +58,7 @@ typedef struct sim {
     flight_t f;
     flight_output_t out;
     flight_setpoint_t sp;
+    uint16_t pwm_hist[MAX_DELAY + 1][AIRFRAME_MOTORS];
     long frame;
 } sim_t;
 
@@ -78,7 +88,7 @@ static int sim_init(sim_t *s, noise_t noise, uint64_t seed)
     return s->sens ? 0 : -1;
 }
 
-static double sim_t_s(const sim_t *s) { return (double)s->frame / RATE_HZ; }
+static double sim_t_s(const sim_t *s) { return (double)s->frame / g_loop.rate_hz; }
 
 static void sim_frame(sim_t *s)
 {
@@ -97,11 +107,16 @@ static void sim_frame(sim_t *s)
     flight_tick(&s->f, (uint32_t)fr.time_us, &s->out);
     if (!s->f.sup.armed && sim_t_s(s) >= T_ARM_S)
         flight_arm(&s->f, (uint32_t)fr.time_us);
+    /* the answer to this frame reaches the motors delay_frames later */
+    memcpy(s->pwm_hist[s->frame % (MAX_DELAY + 1)], s->out.pwm_us, sizeof s->out.pwm_us);
+    long src = s->frame - g_loop.delay_frames;
+    const uint16_t *pwm = s->pwm_hist[(src < 0 ? 0 : src) % (MAX_DELAY + 1)];
     double cmd[AIRFRAME_MOTORS];
     for (int i = 0; i < AIRFRAME_MOTORS; i++)
-        cmd[i] = airframe_pwm_to_rads(&s->af, s->out.pwm_us[i]);
-    for (int k = 0; k < SUBSTEPS; k++)
-        plant_step(&s->p, cmd, 1.0 / (RATE_HZ * SUBSTEPS));
+        cmd[i] = airframe_pwm_to_rads(&s->af, pwm[i]);
+    int substeps = (PHYSICS_HZ + g_loop.rate_hz - 1) / g_loop.rate_hz;
+    for (int k = 0; k < substeps; k++)
+        plant_step(&s->p, cmd, 1.0 / ((double)g_loop.rate_hz * substeps));
     s->frame++;
 }
 
@@ -136,14 +151,14 @@ static metrics_t step_metrics(const response_t *r, double band)
         if (frac > peak)
             peak = frac;
         if (m.rise_s < 0 && frac >= 0.9)
-            m.rise_s = (double)i / RATE_HZ;
+            m.rise_s = (double)i / g_loop.rate_hz;
         if (fabs(r->v[i] - r->target) > band)
             last_out = i;
     }
     m.overshoot_pct = peak > 1 ? (peak - 1) * 100 : 0;
-    m.settle_s = (double)(last_out + 1) / RATE_HZ;
+    m.settle_s = (double)(last_out + 1) / g_loop.rate_hz;
     double sum = 0;
-    int k = RATE_HZ; /* the last second */
+    int k = g_loop.rate_hz; /* the last second */
     for (int i = r->n - k; i < r->n; i++)
         sum += r->v[i];
     m.ss_error = sum / k - r->target;
@@ -184,7 +199,7 @@ static metrics_t run_step(axis_t ax, double amount, double dur_s, double band, n
         nb++;
     }
     response_t r;
-    r.n = (int)(dur_s * RATE_HZ);
+    r.n = (int)(dur_s * g_loop.rate_hz);
     r.v = calloc((size_t)r.n, sizeof *r.v);
     double unwrap = 0, prev = truth(&s, ax);
     r.start = absolute ? 0 : before / nb;
@@ -310,6 +325,29 @@ static void test_alt_step(void)
     }
 }
 
+/* The same gains at a board's rate and latency: 100 Hz, answers two frames (20 ms)
+ * late, as a pipelined link gives them. Looser than the `none` bounds, but stable and
+ * well damped. */
+static void test_board_rate(void)
+{
+    g_loop.rate_hz = 100;
+    g_loop.delay_frames = 2;
+    metrics_t m = run_step(AX_ROLL, 10 * DEG, 3.0, 0.2 * DEG, NOISE_OFF, 1, true);
+    report("roll 10 deg @100 Hz +20 ms", m, DEG);
+    CHECK(m.overshoot_pct <= 15, "100 Hz +20 ms roll: overshoot %.1f %% <= 15", m.overshoot_pct);
+    CHECK(m.settle_s <= 1.5, "100 Hz +20 ms roll: settles in %.3f s <= 1.5", m.settle_s);
+    m = run_step(AX_YAW, 30 * DEG, 3.0, 0.6 * DEG, NOISE_OFF, 1, false);
+    report("yaw 30 deg @100 Hz +20 ms", m, DEG);
+    CHECK(m.overshoot_pct <= 15 && m.settle_s <= 1.5, "100 Hz +20 ms yaw: %.1f %%, %.3f s",
+          m.overshoot_pct, m.settle_s);
+    m = run_step(AX_ALT, 1.0, 6.0, 0.02, NOISE_ON, 1, false);
+    report("altitude +1 m @100 Hz +20 ms", m, 1.0);
+    CHECK(m.overshoot_pct <= 15 && fabs(m.ss_error) <= 0.05, "100 Hz +20 ms alt: %.1f %%, %.3f m",
+          m.overshoot_pct, m.ss_error);
+    g_loop.rate_hz = 250;
+    g_loop.delay_frames = 0;
+}
+
 int main(void)
 {
     test_hover();
@@ -317,5 +355,6 @@ int main(void)
     test_attitude_step(AX_PITCH, "pitch");
     test_yaw_step();
     test_alt_step();
+    test_board_rate();
     return check_summary();
 }
