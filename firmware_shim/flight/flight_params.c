@@ -76,7 +76,7 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("AHRS_MAG_KP", ahrs_mag_kp, 1.0f, 0.0f, 10.0f),
     /* the default home's (San Juan, PR; WMM-2025 as server/sensors.c has it): atan2 of
      * the field's east and north components, -0.06474 and 0.26445 G */
-    P("COMPASS_DEC", compass_dec, -0.2409f, -3.14159265f, 3.14159265f),
+    P("COMPASS_DEC", compass_dec, -0.2401f, -3.14159265f, 3.14159265f),
     P("INAV_TC_Z", inav_tc_z, 1.0f, 0.2f, 20.0f),
 };
 

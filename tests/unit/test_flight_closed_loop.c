@@ -16,7 +16,10 @@
  *                       noise on: |steady-state error| <= 0.5 deg
  *   pitch 10 deg step:  the same bounds as roll
  *   yaw 30 deg step:    noise off: overshoot <= 15 %, into +-2 % within 1.5 s;
- *                       noise on: |steady-state error| <= 0.5 deg
+ *                       noise on: |steady-state error| <= 1 deg, and <= 0.5 deg with
+ *                       the biases zero (a body-fixed magnetometer offset, the residual
+ *                       hard iron, bends the heading by an amount that itself depends
+ *                       on the heading, up to ~1 deg over 30 deg at its 0.005 G sigma)
  *   altitude 1 m step:  noise off: overshoot <= 15 %, into +-2 % (2 cm) within 3 s;
  *                       noise on: |steady-state error| <= 5 cm
  * "Noise on" is server/sensors.c's default model (white noise and a constant bias per
@@ -24,7 +27,8 @@
  * the accelerometer's (0.05 m/s^2 sigma) is a 0.3 deg level error no estimator can see
  * without an outside reference, so roll and pitch are also checked as absolute angles
  * (truth against the setpoint itself) with the biases set to zero, where 0.5 deg must
- * hold as well. */
+ * hold as well. Last, the same gains at a board's rate and link delay (100 Hz, PWM
+ * applied two frames late): stable and within the noise-off bounds. */
 #include "check.h"
 
 #include "airframe.h"
@@ -304,7 +308,13 @@ static void test_yaw_step(void)
         char what[64];
         snprintf(what, sizeof what, "yaw 30 deg, noise %llu", (unsigned long long)seed);
         report(what, m, DEG);
-        CHECK(fabs(m.ss_error) <= 0.5 * DEG, "yaw seed %llu: steady-state error %.3f deg <= 0.5",
+        CHECK(fabs(m.ss_error) <= 1.0 * DEG, "yaw seed %llu: steady-state error %.3f deg <= 1",
+              (unsigned long long)seed, m.ss_error / DEG);
+        m = run_step(AX_YAW, amount, 3.0, 0.02 * amount, NOISE_NO_BIAS, seed, false);
+        snprintf(what, sizeof what, "yaw 30 deg, no bias %llu", (unsigned long long)seed);
+        report(what, m, DEG);
+        CHECK(fabs(m.ss_error) <= 0.5 * DEG,
+              "yaw seed %llu, no biases: steady-state error %.3f deg <= 0.5",
               (unsigned long long)seed, m.ss_error / DEG);
     }
 }
