@@ -1,0 +1,161 @@
+/* board.c — the firmware's state: init, dispatch of received frames, and what happens
+ * with the passing of MCU time (see board.h). */
+#include "board_internal.h"
+
+#include <avr/pgmspace.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "clock.h"
+#include "mav_consts.h"
+#include "mav_out.h"
+#include "stack_paint.h"
+#include "uart0.h"
+
+#ifndef HIL_BUILD_ID
+#define HIL_BUILD_ID "unknown"
+#endif
+
+#define HEARTBEAT_PERIOD_MS 1000u
+#define GCS_SILENCE_MS 3000u /* a server heartbeat after this long starts a new session */
+#define PARAM_VALUE_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_PARAM_VALUE_BASE_LEN + MAVLINK_CRC_LEN)
+#define STATUSTEXT_LEN (MAVLINK_V1_HEADER_LEN + MAVLINK_MSG_STATUSTEXT_BASE_LEN + MAVLINK_CRC_LEN)
+
+void board_init(board_t *b)
+{
+    memset(b, 0, sizeof *b);
+    flight_init(&b->flight);
+    mavlink_parser_init(&b->parser);
+    b->param_next = -1;
+    b->build_text_pending = true; /* said once at boot, again on request */
+    b->last_heartbeat_ms = clock_ms() - HEARTBEAT_PERIOD_MS; /* the first one now */
+    flight_tick(&b->flight, clock_us(), &b->out);
+}
+
+void board_text(uint8_t severity, const char *prefix_P, const char *suffix)
+{
+    char text[51];
+    strncpy_P(text, prefix_P, sizeof text - 1);
+    text[sizeof text - 1] = '\0';
+    if (suffix) {
+        size_t n = strlen(text);
+        strncpy(text + n, suffix, sizeof text - 1 - n);
+        text[sizeof text - 1] = '\0';
+    }
+    mav_send_statustext(severity, text);
+}
+
+/* The failsafe is reported when the outputs say it latched, not by the tick's event
+ * alone: the flight code also fails safe on a gap in the frames' own time. */
+void board_report_event(board_t *b, flight_event_t ev)
+{
+    if (b->out.failsafe && !b->failsafe_reported)
+        board_text(MAV_SEVERITY_CRITICAL, PSTR("failsafe: sensor stream lost, disarmed"), NULL);
+    b->failsafe_reported = b->out.failsafe;
+    if (ev == FLIGHT_EVENT_MOTOR_TEST_END)
+        board_text(MAV_SEVERITY_INFO, PSTR("motor test done"), NULL);
+}
+
+/* A server that starts a session (its first heartbeat, or the first after a silence)
+ * hears the build id again: it may have opened the port after the boot text, or
+ * flushed it on open. */
+static void board_on_gcs_heartbeat(board_t *b)
+{
+    uint32_t now_ms = clock_ms();
+    if (!b->gcs_seen || (uint32_t)(now_ms - b->last_gcs_heartbeat_ms) > GCS_SILENCE_MS)
+        b->build_text_pending = true;
+    b->gcs_seen = true;
+    b->last_gcs_heartbeat_ms = now_ms;
+}
+
+void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
+{
+    switch (frame->msgid) {
+    case MAVLINK_MSG_ID_HIL_SENSOR:
+        board_on_hil_sensor(b, frame);
+        break;
+    case MAVLINK_MSG_ID_HIL_GPS:
+        b->gps_frames++; /* the flight code flies on the IMU and barometer alone */
+        break;
+    case MAVLINK_MSG_ID_COMMAND_LONG:
+        board_on_command(b, frame);
+        break;
+    case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
+        b->param_next = 0;
+        break;
+    case MAVLINK_MSG_ID_PARAM_SET:
+        board_on_param_set(b, frame);
+        break;
+    case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET:
+        board_on_attitude_target(b, frame);
+        break;
+    case MAVLINK_MSG_ID_SET_POSITION_TARGET_LOCAL_NED:
+        board_on_position_target(b, frame);
+        break;
+    case MAVLINK_MSG_ID_HEARTBEAT:
+        board_on_gcs_heartbeat(b);
+        break;
+    default:
+        break; /* the rest: nothing to do */
+    }
+}
+
+/* Appends a flash string, or a number, to text (51 bytes). utoa/ultoa rather than
+ * snprintf: vfprintf alone would take a kilobyte of the 32 KB flash budget. */
+static void append_P(char *text, const char *s_P)
+{
+    size_t n = strlen(text);
+    strncpy_P(text + n, s_P, 50 - n);
+    text[50] = '\0';
+}
+
+static void append_num(char *text, unsigned long v)
+{
+    char digits[11];
+    size_t n = strlen(text);
+    ultoa(v, digits, 10);
+    strncpy(text + n, digits, 50 - n);
+    text[50] = '\0';
+}
+
+static void send_build_text(board_t *b)
+{
+    if (!mav_can_send(2 * STATUSTEXT_LEN))
+        return;
+    char text[51] = "";
+    append_P(text, PSTR("hilbench-fw " HIL_BUILD_ID));
+    mav_send_statustext(MAV_SEVERITY_INFO, text);
+    text[0] = '\0';
+    append_P(text, PSTR("sram free "));
+    append_num(text, stack_free_bytes());
+    append_P(text, PSTR(" B, baud "));
+    append_num(text, uart0_baud());
+    append_P(text, PSTR(", rx overruns "));
+    append_num(text, uart0_rx_overruns());
+    mav_send_statustext(MAV_SEVERITY_INFO, text);
+    b->build_text_pending = false;
+}
+
+/* One PARAM_VALUE per call, and only with room left for a STATUSTEXT as well. */
+static void send_next_param(board_t *b)
+{
+    if (b->param_next < 0 || !mav_can_send(PARAM_VALUE_LEN + STATUSTEXT_LEN))
+        return;
+    mav_send_param_value(&b->flight, b->param_next);
+    if (++b->param_next >= flight_param_count())
+        b->param_next = -1;
+}
+
+void board_poll(board_t *b)
+{
+    flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
+    board_apply_outputs(b);
+    board_report_event(b, ev);
+    uint32_t now_ms = clock_ms();
+    if ((uint32_t)(now_ms - b->last_heartbeat_ms) >= HEARTBEAT_PERIOD_MS &&
+        mav_send_heartbeat(b->out.armed, b->out.failsafe))
+        b->last_heartbeat_ms += HEARTBEAT_PERIOD_MS * ((now_ms - b->last_heartbeat_ms) / HEARTBEAT_PERIOD_MS);
+    if (b->build_text_pending)
+        send_build_text(b);
+    send_next_param(b);
+}
