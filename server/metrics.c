@@ -5,6 +5,7 @@
 
 #define SETTLE_BAND 0.02
 #define STEADY_WINDOW_S 1.0
+#define BASELINE_WINDOW_S 0.5
 
 void metrics_begin(metrics_acc_t *m, const exp_metric_def_t *def, double end_s)
 {
@@ -29,8 +30,22 @@ static double crossing(const metrics_acc_t *m, double t, double y, double level)
     return m->prev_t + f * (t - m->prev_t);
 }
 
+/* At the step: the response is measured from where y really was (its mean over the
+ * half second before), so a level offset that no sensor can reveal (an accelerometer
+ * bias tilts the whole flight) is not counted as step error. */
+static void set_baseline(metrics_acc_t *m)
+{
+    exp_metric_def_t *d = &m->def;
+    double base = m->pre_n ? m->pre_sum / (double)m->pre_n : d->from;
+    d->to = base + (d->to - d->from);
+    d->from = base;
+    m->based = true;
+}
+
 static void add_step_response(metrics_acc_t *m, double t, double y)
 {
+    if (!m->based)
+        set_baseline(m);
     const exp_metric_def_t *d = &m->def;
     double step = d->to - d->from;
     double sign = step >= 0 ? 1.0 : -1.0;
@@ -63,9 +78,13 @@ void metrics_add(metrics_acc_t *m, const sample_t *s)
     double y = ((const double *)s)[d->column];
     if (isnan(y))
         return;
-    double err = target_at(d, t) - y;
+    if (d->has_step && t < d->step_time_s && t >= d->step_time_s - BASELINE_WINDOW_S) {
+        m->pre_sum += y;
+        m->pre_n++;
+    }
     if (d->has_step && t >= d->step_time_s)
         add_step_response(m, t, y);
+    double err = target_at(d, t) - y;
     if (t >= d->window_start_s) {
         m->sq_sum += err * err;
         m->sq_n++;

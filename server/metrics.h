@@ -2,7 +2,10 @@
  *
  * Defined (DESIGN.md) on the scenario's controlled variable y (exp_metric_def_t):
  * the target r(t) is `from` before the step and `to` after it, and with
- * d = to - from:
+ * d = to - from. A step's response is its change from where y was: `from` is taken as
+ * y's mean over the 0.5 s before the step (the nominal `from` if there is none) and
+ * `to` moves with it, so a constant level offset that no sensor can reveal (an
+ * accelerometer bias tilts the whole flight) is not counted as step error:
  *   rise_time_s        time from y first reaching from + 0.1 d to first reaching
  *                      from + 0.9 d (linear interpolation between samples);
  *   overshoot_pct      largest excursion of y beyond `to`, in the step's direction,
@@ -35,6 +38,8 @@ typedef struct metrics_acc {
     double peak;              /* largest (y - to) * sign(d) after the step */
     double enter_t;           /* time y last entered the 2 % band; NaN while outside */
     double first_t_after;     /* time of the first sample after the step */
+    double pre_sum; long pre_n; /* y over the baseline window before the step */
+    bool based;               /* from/to moved to the measured baseline */
     double sq_sum; long sq_n;
     double ss_sum; long ss_n;
 } metrics_acc_t;

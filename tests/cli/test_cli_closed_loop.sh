@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # test_cli_closed_loop.sh — the closed-loop scenarios as a user runs them
-# (`hilbench sim`, board none, default gains), judged by the metrics the run stores:
+# (`hilbench sim`, board none, default gains), judged by the metrics the run stores
+# (metrics.h: a step's response is its change from the 0.5 s before the step).
+# "noise on" runs use seeds 1-3, all of which must pass.
 #   hover 20 s, noise on:          rms_error (alt, after 5 s) <= 0.05 m
 #   step-roll 10 deg, noise off:   overshoot <= 15 %, settling (2 %) <= 1.5 s
 #   step-roll 10 deg, noise on:    |steady_state_error| <= 0.5 deg
@@ -11,41 +13,50 @@
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/cl.db
+SEEDS="1 2 3"
 abs() { awk -v a="$1" 'BEGIN { if (a == "") exit 1; print (a < 0 ? -a : a) }'; }
 sim() { "$HB" sim --db "$DB" "$@" 2>/dev/null; }
+show() { echo "  $1: $("$HB" show "$2" --db "$DB" | awk '/^  (rise_time_s|overshoot_pct|settling_time_s|steady_state_error|rms_error) / { printf "%s=%.4g ", $1, $2 }')"; }
 
-id=$(sim --scenario hover --duration 20)
-rms=$(metric "$DB" "$id" rms_error)
-check "hover holds altitude: rms $rms m <= 0.05" le "$rms" 0.05
-
-for axis in roll pitch; do
-  id=$(sim --scenario step-$axis --no-noise --duration 4)
-  os=$(metric "$DB" "$id" overshoot_pct) ts=$(metric "$DB" "$id" settling_time_s)
-  check "step-$axis noise off: overshoot $os % <= 15" le "$os" 15
-  check "step-$axis noise off: settling $ts s <= 1.5" le "$ts" 1.5
-  id=$(sim --scenario step-$axis --duration 4)
-  sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
-  check "step-$axis noise on: |sse| $sse rad <= 0.5 deg" le "$sse" 0.0087266
+for seed in $SEEDS; do
+  id=$(sim --scenario hover --duration 20 --seed "$seed")
+  show "hover seed $seed" "$id"
+  rms=$(metric "$DB" "$id" rms_error)
+  check "hover seed $seed holds altitude: rms $rms m <= 0.05" le "$rms" 0.05
 done
 
-id=$(sim --scenario step-yaw --no-noise --duration 6)
-os=$(metric "$DB" "$id" overshoot_pct) ts=$(metric "$DB" "$id" settling_time_s)
-check "step-yaw noise off: overshoot $os % <= 20" le "$os" 20
-check "step-yaw noise off: settling $ts s <= 3" le "$ts" 3
-id=$(sim --scenario step-yaw --duration 6)
-sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
-check "step-yaw noise on: |sse| $sse rad <= 1 deg" le "$sse" 0.017453
+# step_noise_off SCENARIO DURATION MAX_OVERSHOOT MAX_SETTLING
+step_noise_off() {
+  local id os ts
+  id=$(sim --scenario "$1" --no-noise --duration "$2")
+  show "$1 noise off" "$id"
+  os=$(metric "$DB" "$id" overshoot_pct) ts=$(metric "$DB" "$id" settling_time_s)
+  check "$1 noise off: overshoot $os % <= $3" le "$os" "$3"
+  check "$1 noise off: settling $ts s <= $4" le "$ts" "$4"
+}
+# step_noise_on SCENARIO DURATION MAX_ABS_SSE (in the variable's unit)
+step_noise_on() {
+  local id sse seed
+  for seed in $SEEDS; do
+    id=$(sim --scenario "$1" --duration "$2" --seed "$seed")
+    show "$1 seed $seed" "$id"
+    sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
+    check "$1 noise on, seed $seed: |sse| $sse <= $3" le "$sse" "$3"
+  done
+}
 
-id=$(sim --scenario step-alt --no-noise --duration 8)
-os=$(metric "$DB" "$id" overshoot_pct) ts=$(metric "$DB" "$id" settling_time_s)
-check "step-alt noise off: overshoot $os % <= 20" le "$os" 20
-check "step-alt noise off: settling $ts s <= 4" le "$ts" 4
-id=$(sim --scenario step-alt --duration 8)
-sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
-check "step-alt noise on: |sse| $sse m <= 0.05" le "$sse" 0.05
+for axis in roll pitch; do
+  step_noise_off step-$axis 4 15 1.5
+  step_noise_on step-$axis 4 0.0087266   # 0.5 deg
+done
+step_noise_off step-yaw 6 20 3
+step_noise_on step-yaw 6 0.017453         # 1 deg
+step_noise_off step-alt 8 20 4
+step_noise_on step-alt 8 0.05
 
 tau=$("$HB" airframe show x525 | tr -d '\n ' | grep -o '"motor_tau_s":{"value":[-0-9.e+]*' | grep -o '[-0-9.e+]*$')
 id=$(sim --scenario motor-step --rate 1000)
+show motor-step "$id"
 rt=$(metric "$DB" "$id" rise_time_s)
 want=$(awk -v t="$tau" 'BEGIN { print t * log(9) }')
 check "motor-step rise time $rt s ~ tau ln 9 = $want s" \

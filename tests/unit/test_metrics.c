@@ -38,6 +38,7 @@ static double second_order(double t)
     double u = t - t_step, wd = wn * sqrt(1 - zeta * zeta);
     return 1.0 - exp(-zeta * wn * u) * (cos(wd * u) + zeta / sqrt(1 - zeta * zeta) * sin(wd * u));
 }
+static double offset_first_order(double t) { return 0.3 + first_order(t); }
 static double never_settles(double t) { return t < t_step ? 0.0 : 1.0 + 0.5 * sin(20 * t); }
 static double hover_wobble(double t) { return 1.0 + 0.03 * sin(2 * M_PI * t) + (t > 9 ? 0.01 : 0.0); }
 
@@ -56,6 +57,13 @@ int main(void)
     /* rms over [1, 4): sqrt(mean of 4 e^{-2u/tau}) */
     double rms = sqrt(4.0 * tau / 2.0 * (1 - exp(-2 * 3.0 / tau)) / 3.0);
     CHECK_NEAR(m.rms_error, rms, 1e-3, "first order rms error");
+
+    /* A level offset before the step is not step error: the same metrics, shifted. */
+    metrics_t shifted = run_trace(&def, 4.0, offset_first_order);
+    CHECK_NEAR(shifted.rise_time_s, m.rise_time_s, 1e-9, "offset: rise time unchanged");
+    CHECK_NEAR(shifted.settling_time_s, m.settling_time_s, 1e-9, "offset: settling unchanged");
+    CHECK_NEAR(shifted.steady_state_error, m.steady_state_error, 1e-9, "offset: sse unchanged");
+    CHECK_NEAR(shifted.overshoot_pct, 0.0, 1e-9, "offset: no overshoot");
 
     exp_metric_def_t down = def;
     down.from = 2;
