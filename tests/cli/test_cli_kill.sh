@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# test_cli_kill.sh — a long `hilbench sim` killed with SIGKILL mid-run: the next
+# test_cli_kill.sh — a long live run (`hilbench run --board none --realtime`) killed
+# with SIGKILL mid-run: the next
 # process that opens the store marks it `interrupted`, the file passes
 # PRAGMA integrity_check, and the committed rows are kept. While the run is alive,
 # other processes opening the same store (list, show) never mark it interrupted.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/kill.db
-# One step a second of 1000 physics substeps: a few thousand rows a second of wall
-# time, so the file stays small however long the machine takes to run the checks.
-"$HB" sim --scenario paper-fig4 --rate 1 --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
+# A live run (board none in real time, 250 rows a second of wall time): it cannot end
+# on its own during the test however slow the machine is, and its file stays small.
+"$HB" run --board none --realtime --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
 pid=$!
 CHILDREN+=("$pid")
 

@@ -6,8 +6,8 @@
 
 DB=$T/stop.db
 for sig in INT TERM; do
-  # Few rows per second of wall time (1 step/s of 1000 substeps): a small file.
-  "$HB" sim --scenario paper-fig4 --rate 1 --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
+  # A live run (board none in real time): it runs until it is stopped.
+  "$HB" run --board none --realtime --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
   pid=$!
   CHILDREN=("$pid")
   for _ in $(seq 1 100); do
