@@ -311,7 +311,7 @@ static void print_scenario(const scenario_t *sc)
         printf("    %-12s %-10s %s\n", p->key, dflt, p->description);
     }
     if (sc->closed_loop)
-        printf("    (and any flight gain, e.g. --set NAME=VALUE; see show --json)\n");
+        printf("    (and any flight gain, e.g. --set ATC_RAT_RLL_P=0.03; a run's gains: show ID)\n");
 }
 
 int cli_scenarios(int argc, char **argv)
