@@ -128,6 +128,9 @@ typedef struct flight_params {
                                gyro's running mean over up to this long, s; 0 = off */
     float ahrs_mag_kp;      /* AHRS_MAG_KP: magnetometer (yaw) correction, 1/s */
     float compass_dec;      /* COMPASS_DEC: magnetic declination, rad (east +) */
+    float trim_x, trim_y;   /* AHRS_TRIM_X, AHRS_TRIM_Y: the accelerometer's level, rad
+                               (the roll and pitch it reads when level; set by
+                               flight_calibrate_level) */
     float inav_tc_z;        /* INAV_TC_Z: baro/accel complementary time constant, s */
 } flight_params_t;
 
@@ -256,6 +259,12 @@ void flight_disarm(flight_t *f);
  * arming, disarming or the failsafe. */
 flight_result_t flight_motor_test(flight_t *f, uint8_t motor, uint16_t pwm_us,
                                   uint32_t duration_ms, uint32_t now_us);
+
+/* Level calibration (MAV_CMD_PREFLIGHT_CALIBRATION, accelerometer level): the vehicle
+ * is standing level now, so whatever roll and pitch the estimate shows is the
+ * accelerometer's error; it goes into AHRS_TRIM_X/Y and the attitude is set level
+ * (yaw kept). Only disarmed, after at least one frame. */
+flight_result_t flight_calibrate_level(flight_t *f);
 
 const char *flight_result_str(flight_result_t r);   /* e.g. for STATUSTEXT */
 

@@ -89,12 +89,14 @@ static void q_from_euler(float roll, float pitch, float yaw, float q[4])
 static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_sensors_t *s)
 {
     const float *f = s->acc_ms2, *m = s->mag_ga;
-    float roll = atan2f(-f[1], -f[2]);
-    float pitch = atan2f(f[0], sqrtf(f[1] * f[1] + f[2] * f[2]));
+    /* through float locals: avr-libc declares its float functions double */
+    float roll = atan2f(-f[1], -f[2]), pitch = atan2f(f[0], sqrtf(f[1] * f[1] + f[2] * f[2]));
+    roll -= p->trim_x;
+    pitch -= p->trim_y;
     float cr = cosf(roll), sr = sinf(roll), cp = cosf(pitch), sp = sinf(pitch);
     float hx = cp * m[0] + sp * (sr * m[1] + cr * m[2]);
     float hy = cr * m[1] - sr * m[2];
-    float heading = atan2f(hy, hx); /* a float: avr-libc declares it double */
+    float heading = atan2f(hy, hx);
     float yaw = flight_wrap_pi(p->compass_dec - heading);
     q_from_euler(roll, pitch, yaw, a->q);
     dcm_from_q(a->q, a->dcm);
@@ -107,6 +109,15 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     a->gcal_n = 0;
     a->slot = 0;
     a->initialised = true;
+}
+
+/* The specific force turned by the level trim (small angles: f + trim x f), so that
+ * the accelerometer of a vehicle standing level reads level. */
+static void apply_trim(const flight_params_t *p, const float in[3], float f[3])
+{
+    f[0] = in[0] + p->trim_y * in[2];
+    f[1] = in[1] - p->trim_x * in[2];
+    f[2] = in[2] + p->trim_x * in[1] - p->trim_y * in[0];
 }
 
 /* Measured down (-f/g) crossed with estimated down: the rotation that brings the
@@ -183,10 +194,11 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
 static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground)
 {
     float inv_n = a->sum_n ? 1.0f / (float)a->sum_n : 0.0f;
-    float mean[3], ea[3];
+    float mean[3], trimmed[3], ea[3];
     for (int i = 0; i < 3; i++)
         mean[i] = a->acc_sum[i] * inv_n;
-    acc_error(mean, a->dcm, ea);
+    apply_trim(p, mean, trimmed);
+    acc_error(trimmed, a->dcm, ea);
     float kp = p->ahrs_kp_gnd;
     if (on_ground) {
         if (p->ahrs_gcal_s > 0.0f && a->sum_n) {
@@ -312,6 +324,27 @@ static void altest_update(flight_altest_t *e, const flight_params_t *p, bool on_
     float a = acc_up + e->acc_bias_ms2;
     e->alt_m += (e->climb_ms + 0.5f * a * dt + e->k1 * err) * dt;
     e->climb_ms += (a + e->k2 * err) * dt;
+}
+
+flight_result_t flight_calibrate_level(flight_t *f)
+{
+    if (f->sup.armed)
+        return FLIGHT_ERR_ARMED;
+    flight_ahrs_t *a = &f->ahrs;
+    if (!a->initialised)
+        return FLIGHT_ERR_NOT_READY;
+    flight_params_t *p = &f->params;
+    const float *m = a->dcm;
+    float roll = atan2f(m[R21], m[R22]), pitch = asinf(flight_clampf(-m[R20], -1.0f, 1.0f));
+    p->trim_x = flight_clampf(p->trim_x + roll, -0.1745f, 0.1745f);
+    p->trim_y = flight_clampf(p->trim_y + pitch, -0.1745f, 0.1745f);
+    float yaw = atan2f(m[R10], m[R00]);
+    q_from_euler(0.0f, 0.0f, yaw, a->q);
+    dcm_from_q(a->q, a->dcm);
+    for (int i = 0; i < 3; i++)
+        a->acc_corr_rads[i] = 0.0f;
+    sum_corrections(a);
+    return FLIGHT_OK;
 }
 
 /* Re-zero the reference here, and the barometer readings summed but not yet used. */

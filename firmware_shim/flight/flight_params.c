@@ -77,6 +77,8 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     /* the default home's (San Juan, PR; WMM-2025 as server/sensors.c has it): atan2 of
      * the field's east and north components, -0.06474 and 0.26445 G */
     P("COMPASS_DEC", compass_dec, -0.2401f, -3.14159265f, 3.14159265f),
+    P("AHRS_TRIM_X", trim_x, 0.0f, -0.1745f, 0.1745f),
+    P("AHRS_TRIM_Y", trim_y, 0.0f, -0.1745f, 0.1745f),
     P("INAV_TC_Z", inav_tc_z, 1.0f, 0.2f, 20.0f),
 };
 

@@ -140,10 +140,11 @@ int main(int argc, char **argv)
     printf("  %-10s median %6lu cycles  max %6lu\n", "tick", med, max);
     int ok = total_max <= BUDGET_CYCLES;
     printf("flight_step max %lu <= %d: %s\n", total_max, BUDGET_CYCLES, ok ? "ok" : "OVER");
-    static const char *paths[6] = {"parameter set/get", "parameter range check", "disarm",
-                                   "motor test", "failsafe", "arming refused without stream"};
+    static const char *paths[7] = {"parameter set/get", "parameter range check", "disarm",
+                                   "motor test", "failsafe", "arming refused without stream",
+                                   "level calibration"};
     int passed = ok, failed = !ok;
-    for (int i = 0; i < 6; i++) {
+    for (int i = 0; i < 7; i++) {
         int good = (b.paths >> i) & 1;
         if (!good)
             printf("FAIL on the AVR: %s\n", paths[i]);

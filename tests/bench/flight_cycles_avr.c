@@ -6,7 +6,8 @@
  * code is built with FLIGHT_STAGE_HOOK(n) writing n to GPIOR0; the host side
  * (flight_cycles.c) stamps each write with the simulated cycle count. 0xF0 marks a
  * tick, 0xFF the end. Then the other paths, each a bit in GPIOR2 when it behaved:
- * parameters, disarm, the motor test, the failsafe, arming refused without a stream
+ * parameters, disarm, the motor test, the failsafe, arming refused without a stream,
+ * level calibration
  * (on the AVR build is where a miscompilation would show). */
 #include <avr/io.h>
 
@@ -78,6 +79,9 @@ int main(void)
     }
     if (flight_arm(&f, now + 200000u) == FLIGHT_ERR_NO_SENSORS)
         ok |= 1u << 5;
+    if (flight_calibrate_level(&f) == FLIGHT_OK && out.est_roll_rad == out.est_roll_rad &&
+        f.params.trim_x != 0.0f)
+        ok |= 1u << 6;
     GPIOR2 = ok;
     GPIOR0 = 0xFF;
     for (;;)

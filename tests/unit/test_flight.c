@@ -550,6 +550,64 @@ static void test_supervisor(void)
     CHECK(strlen(flight_result_str(FLIGHT_ERR_NO_SENSORS)) > 0, "reason text");
 }
 
+/* Level calibration: a biased accelerometer reads a tilt while level; calibrating
+ * moves that into AHRS_TRIM_X/Y and the estimate reads level from then on. */
+static void test_level_calibration(void)
+{
+    flight_t f;
+    flight_output_t o;
+    truth_t t;
+    flight_sensors_t s;
+    flight_init(&f);
+    CHECK(flight_calibrate_level(&f) == FLIGHT_ERR_NOT_READY, "no frame yet");
+    truth_init(&t, 0, 0, 0.5);
+    /* +0.1 m/s^2 on y reads as 0.58 deg of left roll, -0.05 on x as 0.29 deg nose down */
+    for (int i = 0; i < 250 * 5; i++) {
+        truth_step(&t, still, DT_US * 1e-6, &s);
+        s.acc_ms2[1] += 0.1f;
+        s.acc_ms2[0] -= 0.05f;
+        flight_step(&f, &s, &hold_level, &o);
+        flight_tick(&f, (uint32_t)t.t_us, &o);
+    }
+    double roll_read = atan2(-0.1, G), pitch_read = atan2(-0.05, G);
+    CHECK_NEAR(o.est_roll_rad, roll_read, 0.002, "biased accelerometer tilts the estimate");
+    CHECK_NEAR(o.est_pitch_rad, pitch_read, 0.002, "in pitch too");
+    double yaw_before = o.est_yaw_rad;
+    CHECK(flight_calibrate_level(&f) == FLIGHT_OK, "calibrate level");
+    float tx, ty;
+    flight_param_get_by_name(&f, "AHRS_TRIM_X", &tx);
+    flight_param_get_by_name(&f, "AHRS_TRIM_Y", &ty);
+    CHECK_NEAR(tx, roll_read, 0.002, "AHRS_TRIM_X holds the roll it read");
+    CHECK_NEAR(ty, pitch_read, 0.002, "AHRS_TRIM_Y the pitch");
+    CHECK_NEAR(atan2(f.ahrs.dcm[3], f.ahrs.dcm[0]), yaw_before, 1e-4, "yaw kept");
+    for (int i = 0; i < 250 * 10; i++) {
+        truth_step(&t, still, DT_US * 1e-6, &s);
+        s.acc_ms2[1] += 0.1f;
+        s.acc_ms2[0] -= 0.05f;
+        flight_step(&f, &s, &hold_level, &o);
+        flight_tick(&f, (uint32_t)t.t_us, &o);
+    }
+    CHECK_NEAR(o.est_roll_rad, 0, 2e-4, "level after calibration (roll)");
+    CHECK_NEAR(o.est_pitch_rad, 0, 2e-4, "level after calibration (pitch)");
+    CHECK_NEAR(o.est_yaw_rad, 0.5, 0.003, "and the heading right");
+    /* a fresh start with the trims as parameters (as a board keeps them) reads level at
+     * once */
+    flight_t g;
+    flight_init(&g);
+    flight_param_set_by_name(&g, "AHRS_TRIM_X", tx);
+    flight_param_set_by_name(&g, "AHRS_TRIM_Y", ty);
+    truth_step(&t, still, DT_US * 1e-6, &s);
+    s.acc_ms2[1] += 0.1f;
+    s.acc_ms2[0] -= 0.05f;
+    flight_step(&g, &s, &hold_level, &o);
+    CHECK_NEAR(o.est_roll_rad, 0, 2e-4, "first frame with trims: level");
+    CHECK_NEAR(o.est_pitch_rad, 0, 2e-4, "first frame with trims: level (pitch)");
+    /* never while armed */
+    run(&f, &t, still, 10, &o);
+    CHECK(flight_arm(&f, (uint32_t)t.t_us) == FLIGHT_OK, "arm");
+    CHECK(flight_calibrate_level(&f) == FLIGHT_ERR_ARMED, "no calibration armed");
+}
+
 /* A repeated frame (same time_us) integrates nothing. */
 static void test_repeat_frame(void)
 {
@@ -574,6 +632,7 @@ int main(void)
     test_estimator();
     test_control();
     test_supervisor();
+    test_level_calibration();
     test_repeat_frame();
     return check_summary();
 }

@@ -26,8 +26,9 @@
  * run) over N_SEEDS seeds, all of which must pass. The biases tilt the whole flight:
  * the accelerometer's (0.05 m/s^2 sigma) is a 0.3 deg level error no estimator can see
  * without an outside reference, so roll and pitch are also checked as absolute angles
- * (truth against the setpoint itself) with the biases set to zero, where 0.5 deg must
- * hold as well. Last, the same gains at a board's rate and link delay (100 Hz, PWM
+ * (truth against the setpoint itself) with the biases set to zero, and with them after
+ * a level calibration (flight_calibrate_level before arming, the vehicle standing
+ * level on the ground), where 0.5 deg must hold as well. Last, the same gains at a board's rate and link delay (100 Hz, PWM
  * applied two frames late): stable and within the noise-off bounds. */
 #include "check.h"
 
@@ -64,7 +65,10 @@ typedef struct sim {
     flight_setpoint_t sp;
     uint16_t pwm_hist[MAX_DELAY + 1][AIRFRAME_MOTORS];
     long frame;
+    bool calibrate_level; /* flight_calibrate_level() just before arming */
 } sim_t;
+
+static bool g_calibrate_level;
 
 typedef enum noise { NOISE_OFF, NOISE_ON, NOISE_NO_BIAS } noise_t;
 
@@ -89,6 +93,7 @@ static int sim_init(sim_t *s, noise_t noise, uint64_t seed)
     flight_init(&s->f);
     s->sp.alt_hold = true;
     s->sp.alt_m = 1.0f;
+    s->calibrate_level = g_calibrate_level;
     return s->sens ? 0 : -1;
 }
 
@@ -109,8 +114,11 @@ static void sim_frame(sim_t *s)
     fs.baro_alt_m = (float)fr.pressure_alt_m;
     flight_step(&s->f, &fs, &s->sp, &s->out);
     flight_tick(&s->f, (uint32_t)fr.time_us, &s->out);
-    if (!s->f.sup.armed && sim_t_s(s) >= T_ARM_S)
+    if (!s->f.sup.armed && sim_t_s(s) >= T_ARM_S) {
+        if (s->calibrate_level)
+            flight_calibrate_level(&s->f);
         flight_arm(&s->f, (uint32_t)fr.time_us);
+    }
     /* the answer to this frame reaches the motors delay_frames later */
     memcpy(s->pwm_hist[s->frame % (MAX_DELAY + 1)], s->out.pwm_us, sizeof s->out.pwm_us);
     long src = s->frame - g_loop.delay_frames;
@@ -287,6 +295,14 @@ static void test_attitude_step(axis_t ax, const char *name)
         m = run_step(ax, amount, 3.0, 0.02 * amount, NOISE_ON, seed, true);
         snprintf(what, sizeof what, "%s absolute, noise %llu", name, (unsigned long long)seed);
         report(what, m, DEG);
+        g_calibrate_level = true;
+        m = run_step(ax, amount, 3.0, 0.02 * amount, NOISE_ON, seed, true);
+        g_calibrate_level = false;
+        snprintf(what, sizeof what, "%s absolute, levelled %llu", name, (unsigned long long)seed);
+        report(what, m, DEG);
+        CHECK(fabs(m.ss_error) <= 0.5 * DEG,
+              "%s seed %llu, level calibrated: absolute steady-state error %.3f deg <= 0.5",
+              name, (unsigned long long)seed, m.ss_error / DEG);
         m = run_step(ax, amount, 3.0, 0.02 * amount, NOISE_NO_BIAS, seed, true);
         snprintf(what, sizeof what, "%s absolute, no bias %llu", name, (unsigned long long)seed);
         report(what, m, DEG);
