@@ -4,7 +4,8 @@
  * but the code has already seen SIL_PRIME_S of frames before it (the pre-arming
  * stream a real board gets), so its clock runs ahead of the plant's by the priming
  * time. MOT_THST_HOVER, which ArduCopter learns in flight, is set from the airframe
- * (the ESC pulse that carries the weight) unless the run sets it. Its altitude is relative to where it was armed, as on a real board; this file
+ * (the ESC pulse that carries the weight) unless the run sets it, and the level is
+ * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. Its altitude is relative to where it was armed, as on a real board; this file
  * adds that reference back so setpoints and estimates are in the world's altitude. */
 #include "sil.h"
 
@@ -23,6 +24,7 @@
 
 struct sil {
     flight_t f;
+    bool trim_set;            /* AHRS_TRIM_X/Y given: no level calibration */
     uint64_t clock_offset_us; /* flight time = plant time + this */
     double alt_ref_m;         /* world altitude at arming */
 };
@@ -87,6 +89,7 @@ sil_t *sil_new(const json_t *overrides, const airframe_t *af,
         char up[FLIGHT_PARAM_NAME_LEN + 1];
         upper_name(key, up);
         hover_set |= strcmp(up, "MOT_THST_HOVER") == 0;
+        s->trim_set |= strncmp(up, "AHRS_TRIM_", 10) == 0;
         flight_param_result_t r = flight_param_set_by_name(&s->f, up, (float)json_number_value(v));
         if (r != FLIGHT_PARAM_OK) {
             snprintf(err, errlen, "flight gain %s: %s", key, flight_param_result_str(r));
@@ -156,7 +159,16 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         flight_tick(&s->f, (uint32_t)fs.time_us, &out);
     }
     s->clock_offset_us = (uint64_t)frames * step_us;
-    flight_result_t r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
+    /* The vehicle starts level: calibrate the accelerometer's level there, as a user
+     * does on the bench before flying (its bias is otherwise a level error no
+     * estimator can see). */
+    flight_result_t r = s->trim_set ? FLIGHT_OK : flight_calibrate_level(&s->f);
+    if (r != FLIGHT_OK) {
+        snprintf(err, errlen, "the flight code refused the level calibration: %s",
+                 flight_result_str(r));
+        return -1;
+    }
+    r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
     if (r != FLIGHT_OK) {
         snprintf(err, errlen, "the flight code refused to arm: %s", flight_result_str(r));
         return -1;
