@@ -7,6 +7,7 @@
  * goes (lockstep), or paced to the wall clock (real time, a run to watch live). */
 #include "experiment.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -91,6 +92,28 @@ static int check_param(const scenario_t *sc, const char *key, double value, char
     return -1;
 }
 
+/* Flight gains are case-insensitive (--set atc_rat_rll_p=...): store them under their
+ * table name, and let the last of two spellings of one gain win. */
+static void normalize_gain_keys(experiment_request_t *req, const scenario_t *sc)
+{
+    for (int i = 0; i < req->n_params; i++) {
+        char *key = req->params[i].key;
+        if (scenario_param_index(sc, key) >= 0)
+            continue;
+        for (char *c = key; *c; c++)
+            *c = (char)toupper((unsigned char)*c);
+    }
+    int kept = 0;
+    for (int i = 0; i < req->n_params; i++) {
+        bool later = false;
+        for (int j = i + 1; j < req->n_params && !later; j++)
+            later = strcmp(req->params[i].key, req->params[j].key) == 0;
+        if (!later)
+            req->params[kept++] = req->params[i];
+    }
+    req->n_params = kept;
+}
+
 static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *err,
                          size_t errlen)
 {
@@ -148,6 +171,7 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     for (int i = 0; i < req->n_params; i++)
         if (check_param(sc, req->params[i].key, req->params[i].value, err, errlen) != 0)
             return -1;
+    normalize_gain_keys(req, sc);
     return 0;
 }
 

@@ -94,6 +94,10 @@ int main(void)
     snprintf(bad.scenario, sizeof bad.scenario, "hover");
     experiment_request_set(&bad, "ATC_RAT_RLL_P", 0.05, err, sizeof err);
     CHECK(experiment_validate(&bad, err, sizeof err) == 0, "a flight gain is a valid --set: %s", err);
+    experiment_request_set(&bad, "atc_rat_rll_p", 0.04, err, sizeof err);
+    CHECK(experiment_validate(&bad, err, sizeof err) == 0 && bad.n_params == 1 &&
+              strcmp(bad.params[0].key, "ATC_RAT_RLL_P") == 0 && bad.params[0].value == 0.04,
+          "gain names are case-insensitive, the last spelling wins (%d)", bad.n_params);
     experiment_request_set(&bad, "atc_rat_rll_p", 5.0, err, sizeof err);
     CHECK(experiment_validate(&bad, err, sizeof err) != 0 && strstr(err, "out of range"),
           "a gain out of its range is refused: %s", err);
