@@ -132,9 +132,28 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
     return rc;
 }
 
+/* SQLite's own busy handler backs off to sleeps of tens of milliseconds, and a writer
+ * that commits batch after batch leaves the lock free only for short gaps (see
+ * store_writer.c): a waiter polling that slowly would starve. Polling every 250 us
+ * catches a gap; the total wait stays STORE_BUSY_TIMEOUT_MS. */
+static int busy_poll(void *ctx, int count)
+{
+    (void)ctx;
+    if ((long)count * 250 >= (long)STORE_BUSY_TIMEOUT_MS * 1000)
+        return 0;
+    struct timespec nap = {0, 250 * 1000};
+    nanosleep(&nap, NULL);
+    return 1;
+}
+
+void store_set_busy(sqlite3 *db)
+{
+    sqlite3_busy_handler(db, busy_poll, NULL);
+}
+
 static int apply_settings(sqlite3 *db, int64_t max_pages, char *err, size_t errlen)
 {
-    sqlite3_busy_timeout(db, STORE_BUSY_TIMEOUT_MS);
+    store_set_busy(db);
     /* journal_size_limit: a WAL that grew during a fast run is cut back to 64 MiB. */
     int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF; "
                             "PRAGMA journal_size_limit = 67108864;", err, errlen);
@@ -251,9 +270,14 @@ static int classify(sqlite3 *db, const char *path, int64_t *version_out, char *e
 }
 
 /* Creates or migrates inside one write transaction, re-reading the version there so
- * two processes opening a new file at once do not both apply the schema. */
-static int bring_schema_up_to_date(sqlite3 *db, char *err, size_t errlen)
+ * two processes opening a new file at once do not both apply the schema. A store that
+ * is up to date is not written at all: opening (list, show) beside a run that is
+ * writing must not wait for the write lock. */
+static int bring_schema_up_to_date(sqlite3 *db, int64_t seen_version, char *err,
+                                   size_t errlen)
 {
+    if (seen_version == STORE_SCHEMA_VERSION)
+        return STORE_OK;
     int rc = store_exec(db, "BEGIN IMMEDIATE", err, errlen);
     if (rc)
         return rc;
@@ -327,7 +351,7 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
                              SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL);
     if (rc != SQLITE_OK)
         return store_sqlite_fail(st->db, rc, st->path, err, errlen);
-    sqlite3_busy_timeout(st->db, STORE_BUSY_TIMEOUT_MS);
+    store_set_busy(st->db);
     int64_t version = 0;
     rc = classify(st->db, st->path, &version, err, errlen);
     if (rc)
@@ -340,7 +364,7 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
     }
     if ((rc = store_exec(st->db, "PRAGMA journal_mode = WAL", err, errlen)) ||
         (rc = apply_settings(st->db, 0, err, errlen)) ||
-        (rc = bring_schema_up_to_date(st->db, err, errlen)) ||
+        (rc = bring_schema_up_to_date(st->db, version, err, errlen)) ||
         (rc = check_samples_columns(st->db, err, errlen)))
         return rc;
     return store_mark_interrupted(st, err, errlen);

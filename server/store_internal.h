@@ -63,6 +63,8 @@ void store_reader_put(store_t *st, sqlite3 *db);
  * sql must be a string with static storage: it is the cache key. */
 sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen);
 int store_exec(sqlite3 *db, const char *sql, char *err, size_t errlen);
+/* The store's busy handler (a fast poll up to STORE_BUSY_TIMEOUT_MS). */
+void store_set_busy(sqlite3 *db);
 
 double store_now(void);
 /* ISO-8601 UTC with milliseconds, or JSON null for NaN. */

@@ -31,6 +31,13 @@
 #define STORE_BATCH_MS 100
 #define STORE_DEFAULT_RING 32768
 #define STORE_CKPT_MS 100
+/* While rows keep coming faster than they commit, the writer would hold the write
+ * lock back to back and starve every other writer (another process creating a run, a
+ * status update): so every STORE_YIELD_EVERY batches it leaves the lock free for
+ * STORE_YIELD_US, which the store's 250 us busy poll catches. About 4 % of the peak
+ * insert rate; a real-time run never hits it. */
+#define STORE_YIELD_EVERY 2
+#define STORE_YIELD_US 300
 
 typedef struct block_acc {
     int64_t seq_first;
@@ -217,6 +224,7 @@ static void *writer_main(void *arg)
     store_writer_t *w = arg;
     double txn_start = 0;
     bool in_txn = false;
+    unsigned streak = 0;
     for (;;) {
         size_t tail = atomic_load_explicit(&w->tail, memory_order_relaxed);
         size_t head = atomic_load_explicit(&w->head, memory_order_acquire);
@@ -242,6 +250,10 @@ static void *writer_main(void *arg)
              (stopping && drained))) {
             rc = commit_batch(w, stopping && drained);
             in_txn = false;
+            if (rc == SQLITE_DONE && !drained && ++streak % STORE_YIELD_EVERY == 0) {
+                struct timespec gap = {0, STORE_YIELD_US * 1000};
+                nanosleep(&gap, NULL);
+            }
         }
         if (rc != SQLITE_DONE) {
             writer_stop_on(w, rc, "write samples");

@@ -350,6 +350,89 @@ static void test_concurrent_reader(void)
     store_close(st);
 }
 
+/* ---- other writers beside a writer at full speed ---------------------------------- */
+
+typedef struct {
+    const char *path;
+    atomic_bool writing;
+    int done, failed;
+    double worst_ms;
+} bystander_t;
+
+static double mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+/* Opens the store and starts and ends runs, as another process (or an API thread)
+ * would while a fast run writes: each must get its turn at the write lock. */
+static void *bystander_main(void *arg)
+{
+    bystander_t *b = arg;
+    char e[256];
+    while (!atomic_load(&b->writing))
+        ;
+    for (int k = 0; k < 10 && atomic_load(&b->writing); k++) {
+        double t0 = mono_ms();
+        store_t *st;
+        if (store_open(&st, b->path, e, sizeof e)) {
+            printf("bystander open: %s\n", e);
+            b->failed++;
+            continue;
+        }
+        store_experiment_spec_t spec = {.scenario = "hover", .board = "virtual",
+                                        .mode = "lockstep"};
+        int64_t id;
+        if (store_experiment_create(st, &spec, &id, e, sizeof e) ||
+            store_experiment_set_status(st, id, STORE_FAILED, "no heartbeat", e, sizeof e)) {
+            printf("bystander write: %s\n", e);
+            b->failed++;
+        } else {
+            b->done++;
+        }
+        store_close(st);
+        double ms = mono_ms() - t0;
+        if (ms > b->worst_ms)
+            b->worst_ms = ms;
+    }
+    return NULL;
+}
+
+static void test_no_starvation(void)
+{
+    char path[128];
+    path_in(path, sizeof path, dir, "busy.db");
+    store_t *st;
+    if (store_open(&st, path, err, sizeof err))
+        return;
+    bystander_t b = {.path = path};
+    int64_t id = new_run(st, "none");
+    store_writer_t *w;
+    store_writer_start(st, id, 4096, &w, err, sizeof err);
+    pthread_t t;
+    pthread_create(&t, NULL, bystander_main, &b);
+    sample_t s;
+    double t0 = mono_ms();
+    atomic_store(&b.writing, true);
+    /* Write flat out until the bystander is through (at most 20 s). */
+    for (int64_t i = 0; b.done + b.failed < 10 && mono_ms() - t0 < 20000; i++) {
+        row(&s, i);
+        store_writer_push_wait(w, &s);
+    }
+    atomic_store(&b.writing, false);
+    pthread_join(t, NULL);
+    store_writer_stats_t stats;
+    store_writer_finish(w, &stats, err, sizeof err);
+    printf("beside a writer at full speed (%llu rows): 10 open+create+status, worst %.1f ms\n",
+           (unsigned long long)stats.committed, b.worst_ms);
+    CHECK(b.done == 10 && b.failed == 0, "other writers get the lock (%d ok, %d failed)",
+          b.done, b.failed);
+    CHECK(b.worst_ms < 2000, "within 2 s each (worst %.1f ms)", b.worst_ms);
+    store_close(st);
+}
+
 /* ---- a full disk ---------------------------------------------------------------- */
 
 /* try_mount: a real small filesystem if permitted; otherwise (and always once more)
@@ -507,6 +590,7 @@ int main(void)
     test_live_owner();
     test_kill9();
     test_concurrent_reader();
+    test_no_starvation();
     test_full_disk(true);
     test_full_disk(false);
     char cmd[128];
