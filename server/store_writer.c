@@ -55,7 +55,9 @@ struct store_writer {
     sqlite3 *ckpt_db;
     pthread_t ckpt_thread;
     bool ckpt_running;
-    atomic_bool ckpt_stop;
+    bool ckpt_stop; /* under ckpt_lock */
+    pthread_mutex_t ckpt_lock;
+    pthread_cond_t ckpt_wake;
 
     sample_t *ring;
     size_t mask;
@@ -275,16 +277,21 @@ static void *writer_main(void *arg)
 static void *checkpoint_main(void *arg)
 {
     store_writer_t *w = arg;
-    int slept_ms = 0;
-    while (!atomic_load_explicit(&w->ckpt_stop, memory_order_acquire)) {
-        struct timespec nap = {0, 5 * 1000000};
-        nanosleep(&nap, NULL);
-        slept_ms += 5;
-        if (slept_ms < STORE_CKPT_MS)
+    pthread_mutex_lock(&w->ckpt_lock);
+    while (!w->ckpt_stop) {
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += STORE_CKPT_MS * 1000000L;
+        until.tv_sec += until.tv_nsec / 1000000000L;
+        until.tv_nsec %= 1000000000L;
+        /* Woken at once by finish, so stopping never waits out a period. */
+        if (pthread_cond_timedwait(&w->ckpt_wake, &w->ckpt_lock, &until) == 0 || w->ckpt_stop)
             continue;
-        slept_ms = 0;
+        pthread_mutex_unlock(&w->ckpt_lock);
         sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+        pthread_mutex_lock(&w->ckpt_lock);
     }
+    pthread_mutex_unlock(&w->ckpt_lock);
     return NULL;
 }
 
@@ -302,7 +309,10 @@ static void checkpointer_start(store_writer_t *w, const store_t *st)
 static void checkpointer_stop(store_writer_t *w)
 {
     if (w->ckpt_running) {
-        atomic_store_explicit(&w->ckpt_stop, true, memory_order_release);
+        pthread_mutex_lock(&w->ckpt_lock);
+        w->ckpt_stop = true;
+        pthread_cond_signal(&w->ckpt_wake);
+        pthread_mutex_unlock(&w->ckpt_lock);
         pthread_join(w->ckpt_thread, NULL);
         w->ckpt_running = false;
     }
@@ -348,6 +358,8 @@ static void writer_free(store_writer_t *w)
     sqlite3_finalize(w->upd);
     sqlite3_close(w->db);
     sqlite3_close(w->ckpt_db);
+    pthread_mutex_destroy(&w->ckpt_lock);
+    pthread_cond_destroy(&w->ckpt_wake);
     free(w->ring);
     free(w);
 }
@@ -389,6 +401,8 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     }
     w->exp_id = experiment_id;
     w->mask = cap - 1;
+    pthread_mutex_init(&w->ckpt_lock, NULL);
+    pthread_cond_init(&w->ckpt_wake, NULL);
     atomic_init(&w->progress_bits, UINT64_MAX);
     int rc = store_connect(store_path(st), st->max_pages, &w->db, err, errlen);
     if (!rc)

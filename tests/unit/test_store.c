@@ -148,12 +148,14 @@ static void test_samples_round_trip(store_t *st)
     store_writer_t *w = NULL;
     CHECK(store_writer_start(st, id, 0, &w, err, sizeof err) == 0, "writer: %s", err);
     sample_t s;
+    int64_t refused = 0;
     for (int64_t i = 0; i < n; i++) {
         make_row(&s, i);
-        CHECK(store_writer_push_wait(w, &s) == STORE_OK, "push %lld", (long long)i);
+        refused += store_writer_push_wait(w, &s) != STORE_OK;
         if (i == n / 2)
             store_writer_progress(w, 0.5);
     }
+    CHECK(refused == 0, "%lld pushes refused", (long long)refused);
     store_writer_stats_t stats;
     CHECK(store_writer_finish(w, &stats, err, sizeof err) == 0, "finish: %s", err);
     CHECK(stats.committed == (uint64_t)n && stats.pushed == (uint64_t)n && stats.dropped == 0,
