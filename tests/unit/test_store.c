@@ -233,6 +233,45 @@ static void test_samples_round_trip(store_t *st)
     free(buf);
 }
 
+/* A producer faster than the disk: push never waits, refuses with QUEUE_FULL, and the
+ * stats count exactly what was refused; every accepted row is stored, in order. */
+static void test_queue_full(store_t *st)
+{
+    int64_t id = create(st, "hover", "none", 3);
+    store_writer_t *w = NULL;
+    CHECK(store_writer_start(st, id, 1024, &w, err, sizeof err) == 0, "writer: %s", err);
+    sample_t s;
+    int64_t accepted = 0, full = 0, other = 0;
+    for (int64_t i = 0; i < 200000; i++) {
+        make_row(&s, accepted);
+        int rc = store_writer_push(w, &s);
+        if (rc == STORE_OK)
+            accepted++;
+        else if (rc == STORE_QUEUE_FULL)
+            full++;
+        else
+            other++;
+    }
+    store_writer_stats_t stats;
+    CHECK(store_writer_finish(w, &stats, err, sizeof err) == 0, "finish: %s", err);
+    CHECK(full > 0 && other == 0, "a 1024-row ring overflows (%lld full)", (long long)full);
+    CHECK(stats.dropped == (uint64_t)full && stats.pushed == (uint64_t)accepted,
+          "stats count refusals: %llu/%lld, %llu/%lld", (unsigned long long)stats.dropped,
+          (long long)full, (unsigned long long)stats.pushed, (long long)accepted);
+    CHECK(stats.committed == (uint64_t)accepted, "every accepted row committed");
+    store_cursor_t *c;
+    int64_t n = 0, bad = 0;
+    sample_t got, want;
+    store_samples_open(st, id, &c, err, sizeof err);
+    while (store_samples_next(c, &got, err, sizeof err) == 1) {
+        make_row(&want, n++);
+        bad += memcmp(&got.t_s, &want.t_s, sizeof got.t_s) != 0;
+    }
+    store_samples_close(c);
+    CHECK(n == accepted && bad == 0, "stored %lld of %lld accepted in order (%lld bad)",
+          (long long)n, (long long)accepted, (long long)bad);
+}
+
 static void test_downsample(store_t *st)
 {
     /* 100,000 rows of a slow sine with one-row spikes the plot must keep. */
@@ -456,6 +495,7 @@ int main(void)
     if (st) {
         test_experiment_round_trip(st);
         test_samples_round_trip(st);
+        test_queue_full(st);
         test_downsample(st);
         store_close(st);
     }
