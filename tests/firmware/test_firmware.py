@@ -1,0 +1,424 @@
+#!/usr/bin/env python3
+"""test_firmware.py - firmware_shim under the virtual board (hilbench-vboard).
+
+Each case starts its own vboard (mostly --fast, where simulated time is a function of
+the byte stream), drives it over its pty and checks what comes back and what the
+motor pins carry (measured by the vboard from the pin edges). Run one case by name:
+tests/firmware/test_firmware.py stream failsafe
+"""
+import os
+import random
+import struct
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from vb import BYTE_CYCLES, PROFILE_ELF, Results, VBoard, frame_v1  # noqa: E402
+
+R = Results()
+T0 = 5_000_000_000  # sensor times above 2^32, so the echo's truncation is exercised
+STEP_US = 10_000
+
+
+def stream(vb, n, t_start, step=STEP_US, **kw):
+    """Sends n HIL_SENSOR frames in lockstep; returns their times."""
+    times = [t_start + i * step for i in range(n)]
+    for t in times:
+        vb.send(vb.enc.hil_sensor(t, **kw))
+    return times
+
+
+def near(widths, want, tol=0.5):
+    """simavr lands a pin edge between instructions: up to ~5 cycles (0.3 us) late."""
+    return all(abs(w - x) <= tol for w, x in zip(widths, want))
+
+
+def flight_steps(vb):
+    """Entries into the profile ELF's flight region, not counting returns from ISRs."""
+    n, prev = 0, None
+    for e in vb.events:
+        if e[0] == 'mark':
+            if e[2] == '1' and prev != '3':
+                n += 1
+            prev = e[2]
+    return n
+
+
+def answers(vb):
+    return [d for n, d in vb.take('SERVO_OUTPUT_RAW')]
+
+
+def servo4(d):
+    return [d['servo1_raw'], d['servo2_raw'], d['servo3_raw'], d['servo4_raw']]
+
+
+def arm_with_stream(vb, t):
+    stream(vb, 10, t)
+    vb.take()
+    vb.send(vb.enc.arm(True))
+    acks = vb.take('COMMAND_ACK')
+    return acks and acks[0][1]['result'] == 0
+
+
+def test_boot():
+    with VBoard() as vb:
+        vb.wait_idle()
+        hb = [d for n, d in vb.msgs if n == 'HEARTBEAT']
+        idle_cycle = [int(e[1]) for e in vb.events if e[0] == 'idle'][0]
+        R.check(hb, 'boot: a HEARTBEAT')
+        R.check(idle_cycle < 16_000_000, 'boot: it came within one simulated second '
+                '(board idle at %.1f ms)' % (idle_cycle / 16000))
+        R.check(hb and hb[0]['base_mode'] & 32, 'boot: HEARTBEAT has MAV_MODE_FLAG_HIL_ENABLED')
+        R.check(hb and not hb[0]['base_mode'] & 128, 'boot: disarmed')
+        R.check(any(t.startswith('hilbench-fw ') for t in vb.texts()),
+                'boot: STATUSTEXT with the build id: %s' % vb.texts()[:1])
+        R.check(vb.parser.bad == 0, 'boot: every byte belonged to a good frame')
+        R.check(near(vb.pwm_now(), [1000] * 4), 'boot: all four pins carry 1000 us')
+        vb.take()
+        vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))  # a ground station's
+        R.check(any(t.startswith('hilbench-fw ') for t in vb.texts()),
+                "boot: a server's first HEARTBEAT gets the build id again")
+        vb.take()
+        vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))
+        R.check(not vb.texts(), 'boot: but not every one')
+
+
+def test_stream():
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        vb.take()
+        times = stream(vb, 40, T0)
+        got = answers(vb)
+        R.check(len(got) == 40, 'stream: one SERVO_OUTPUT_RAW per HIL_SENSOR (%d/40)' % len(got))
+        R.check([d['time_usec'] for d in got] == [t & 0xFFFFFFFF for t in times],
+                'stream: each echoes the low 32 bits of its frame time')
+        R.check(all(servo4(d) == [1000] * 4 for d in got), 'stream: disarmed answers say 1000 us')
+        R.check(near(vb.pwm_now(), [1000] * 4), 'stream: disarmed pins measure 1000 us')
+        atts = vb.take('ATTITUDE')
+        R.check(9 <= len(atts) <= 11, 'stream: ATTITUDE at ~25 Hz of sensor time (%d in 0.4 s)' % len(atts))
+        flights = flight_steps(vb)
+        # the same frame again: the same answer, and no second flight_step
+        vb.send(vb.enc.hil_sensor(times[-1], gyro=(0.5, 0.5, 0.5)))
+        again = answers(vb)
+        flights_after = flight_steps(vb)
+        R.check(len(again) == 1 and again[0]['time_usec'] == got[-1]['time_usec']
+                and servo4(again[0]) == servo4(got[-1]), 'stream: a repeated frame gets the same answer')
+        R.check(flights == 40 and flights_after == flights,
+                'stream: flight_step ran once per new frame (%d) and not for the repeat (%d)'
+                % (flights, flights_after - flights))
+
+
+def test_armed():
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'armed: arming with a sensor stream is accepted')
+        R.check('armed' in vb.texts(), 'armed: STATUSTEXT "armed"')
+        vb.send(vb.enc.attitude_target(0.6))
+        mismatch, seen, t = [], [], T0 + 10 * STEP_US
+        for i in range(30):
+            gyro = (0.3 * ((i % 7) - 3) / 3, -0.2 * ((i % 5) - 2) / 2, 0.1 * ((i % 3) - 1))
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US, gyro=gyro))
+            got = answers(vb)
+            want = servo4(got[-1])
+            pins = vb.pwm_now()
+            seen.append(want)
+            if not near(pins, want, 1.0):
+                mismatch.append((want, pins))
+        R.check(not mismatch, 'armed: every pin matches SERVO_OUTPUT_RAW within 1 us (%s)' % mismatch[:2])
+        R.check(len({tuple(w) for w in seen}) > 10, 'armed: the outputs follow the flight code (%d distinct)'
+                % len({tuple(w) for w in seen}))
+        R.check(all(1100 <= x <= 1900 for w in seen for x in w), 'armed: outputs within MOT_PWM_MIN..MAX')
+        # the PWM ceiling clamps every armed output
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 1500.0))
+        vb.send(vb.enc.attitude_target(1.0))
+        t = t + 30 * STEP_US
+        vb.take('HEARTBEAT')
+        stream(vb, 70, t)  # > 1 s of simulated time: a heartbeat or two
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(hb and all(d['base_mode'] & 128 and d['system_status'] == 4 for d in hb),
+                'armed: HEARTBEAT says armed and active (%s %s)' % ([(d['base_mode'], d['system_status']) for d in hb], vb.texts()))
+        got = [servo4(d) for d in answers(vb)]
+        pins = vb.pwm_now()
+        R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.5,
+                'armed: MOT_PWM_CEIL=1500 clamps answers and pins (max %d, pins %s)'
+                % (max(max(w) for w in got), pins))
+        vb.send(vb.enc.arm(False))
+        stream(vb, 3, t + 80 * STEP_US)
+        R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')
+
+
+def test_failsafe():
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        stream(vb, 10, T0 + 10 * STEP_US)
+        R.check(min(vb.pwm_now()) > 1050, 'failsafe: armed pins above idle before the stream stops')
+        last_frame_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        vb.command('run 1200000')
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_frame_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_frame_end) / 16000 if len(falls) == 4 else None
+        R.check(delay_ms is not None and delay_ms <= 110,
+                'failsafe: all pins at 1000 us within 110 ms of the last frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+        R.check(delay_ms is not None and delay_ms >= 95, 'failsafe: and not before the 100 ms timeout')
+        R.check(any(t.startswith('failsafe') for t in vb.texts()), 'failsafe: STATUSTEXT says so: %s' % vb.texts())
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(hb and not hb[-1]['base_mode'] & 128, 'failsafe: HEARTBEAT says disarmed')
+        stream(vb, 3, T0 + 100 * STEP_US)
+        R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
+
+
+def test_arm_refused():
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['command'] == 400 and acks[0]['result'] == 1,
+                'arm refused: COMMAND_ACK TEMPORARILY_REJECTED without a sensor stream (%s)' % acks)
+        texts = vb.texts()
+        R.check(any(t.startswith('arming refused') for t in texts), 'arm refused: STATUSTEXT: %s' % texts)
+        # a stream that stopped is no stream either
+        stream(vb, 10, T0)
+        vb.command('run 300000')
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['result'] == 1, 'arm refused: also after the stream stopped')
+        R.check(near(vb.pwm_now(), [1000] * 4), 'arm refused: pins stay at 1000 us')
+
+
+def test_params():
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.command('run 200000')
+        vals = [d for n, d in vb.take('PARAM_VALUE')]
+        count = vals[0]['param_count'] if vals else 0
+        R.check(count > 10 and sorted(d['param_index'] for d in vals) == list(range(count)),
+                'params: the list has every index once (%d of %d)' % (len(vals), count))
+        table = {d['param_id']: d['param_value'] for d in vals}
+        for name in ('ATC_RAT_RLL_P', 'MOT_PWM_CEIL', 'FS_TIMEOUT_MS'):
+            R.check(name in table, 'params: %s is in the list' % name)
+        vb.send(vb.enc.param_set('ATC_RAT_RLL_P', 0.05))
+        echo = [d for n, d in vb.take('PARAM_VALUE')]
+        R.check(echo and echo[0]['param_id'] == 'ATC_RAT_RLL_P' and abs(echo[0]['param_value'] - 0.05) < 1e-7,
+                'params: PARAM_SET is answered with the new value')
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.command('run 200000')
+        again = {d['param_id']: d['param_value'] for n, d in vb.take('PARAM_VALUE')}
+        R.check(abs(again.get('ATC_RAT_RLL_P', 0) - 0.05) < 1e-7 and
+                all(again[k] == v for k, v in table.items() if k != 'ATC_RAT_RLL_P'),
+                'params: the list shows the change and nothing else changed')
+        vb.take()
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 5000.0))
+        echo = [d for n, d in vb.take('PARAM_VALUE')]
+        R.check(echo and echo[0]['param_value'] == table['MOT_PWM_CEIL'],
+                'params: an out-of-range value is refused, PARAM_VALUE keeps the old one')
+        R.check(any(t.startswith('bad parameter') and 'MOT_PWM_CEIL' in t for t in vb.texts()),
+                'params: with a STATUSTEXT naming it: %s' % vb.texts())
+        vb.take()
+        vb.send(vb.enc.param_set('NO_SUCH_PARAM', 1.0))
+        R.check(not vb.take('PARAM_VALUE') and any('NO_SUCH_PARAM' in t for t in vb.texts()),
+                'params: an unknown name gets a STATUSTEXT and no PARAM_VALUE')
+        vb.take()
+        vb.send(vb.enc.param_set('FS_TIMEOUT_MS', float('nan')))
+        R.check(any('FS_TIMEOUT_MS' in t for t in vb.texts()), 'params: NaN is refused')
+
+
+def test_motor_test():
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        vb.take()
+        start_cycle = vb.cycle()
+        vb.send(vb.enc.command(209, 2, 1, 1300, 0.5))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['command'] == 209 and acks[0]['result'] == 0, 'motor test: accepted (%s)' % acks)
+        stream(vb, 80, T0 + 10 * STEP_US)
+        ev = [(r, c, w) for r, c, w in vb.pwm_events(start_cycle)]
+        on = [r for r, c, w in ev if c == 2 and abs(w - 1300) <= 0.5]
+        off = [r for r, c, w in ev if c == 2 and abs(w - 1000) <= 0.5 and on and r > on[0]]
+        others = [w for r, c, w in ev if c != 2 and abs(w - 1000) > 0.5]
+        dur_ms = (off[0] - on[0]) / 16000 if on and off else None
+        R.check(on and not others, 'motor test: output 2 alone went to 1300 us (%s)' % ev[:8])
+        R.check(dur_ms is not None and 495 <= dur_ms <= 510, 'motor test: for its 0.5 s (%s ms)'
+                % (None if dur_ms is None else round(dur_ms, 1)))
+        R.check(near(vb.pwm_now(), [1000] * 4), 'motor test: then every output is back at 1000 us')
+        R.check('motor test done' in vb.texts(), 'motor test: STATUSTEXT at the end')
+        vb.take()
+        vb.send(vb.enc.command(209, 7, 1, 1300, 0.5))
+        acks = [d for n, d in vb.take('COMMAND_ACK')]
+        R.check(acks and acks[0]['result'] == 2, 'motor test: motor 7 is DENIED')
+
+
+def lockstep_run(pauses):
+    """Arms and streams 40 frames with some setpoints; returns (bytes out, pwm events)."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.55, q=(0.9990482, 0.0436194, 0.0, 0.0)))
+        for i in range(40):
+            if pauses and i in (5, 20):
+                time.sleep(0.6)  # the host is busy: 6x the failsafe timeout
+            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * STEP_US, gyro=(0.02 * (i % 4), 0.0, 0.0)))
+        return vb.rx, vb.pwm_events(), vb.texts(), answers(vb)
+
+
+def test_fast():
+    rx1, pwm1, texts1, ans1 = lockstep_run(pauses=True)
+    rx2, pwm2, texts2, ans2 = lockstep_run(pauses=False)
+    R.check(not any(t.startswith('failsafe') for t in texts1),
+            'fast: long host pauses in a lockstep exchange never trip the failsafe: %s' % texts1)
+    R.check(ans1 and all(min(servo4(d)) > 1000 for d in ans1[-40:]), 'fast: and the board stayed armed')
+    R.check(rx1 == rx2 and len(rx1) > 1000, 'fast: identical byte streams give identical answers (%d bytes)'
+            % len(rx1))
+    R.check(pwm1 == pwm2 and len(pwm1) > 20, 'fast: and identical pulse trains on the pins (%d changes)'
+            % len(pwm1))
+
+
+def test_realtime():
+    with VBoard(fast=False) as vb:
+        start = time.time()
+        while time.time() - start < 2.2:
+            vb.pump(0.05)
+        wall = time.time() - start
+        sim = vb.cycle() / 16e6
+        hb = vb.take('HEARTBEAT')
+        R.check(2 <= len(hb) <= 3, '--realtime: a heartbeat a second (%d in %.1f s)' % (len(hb), wall))
+        R.check(abs(sim - wall) < 0.25, '--realtime: simulated time follows the wall clock '
+                '(%.2f s vs %.2f s)' % (sim, wall))
+        times = [T0 + i * STEP_US for i in range(20)]
+        for t in times:
+            os.write(vb.fd, vb.enc.hil_sensor(t))
+            time.sleep(0.01)
+        end = time.time() + 1.0
+        while time.time() < end and len([m for m in vb.msgs if m[0] == 'SERVO_OUTPUT_RAW']) < 20:
+            vb.pump(0.05)
+        got = answers(vb)
+        R.check([d['time_usec'] for d in got] == [t & 0xFFFFFFFF for t in times],
+                '--realtime: a 100 Hz stream is answered frame by frame (%d/20)' % len(got))
+
+
+def test_bad_input():
+    rng = random.Random(7)
+    with VBoard() as vb:
+        vb.wait_idle()
+        vb.take()
+        t = T0
+
+        def still_answers(what):
+            nonlocal t
+            vb.take()
+            t += STEP_US
+            vb.send(vb.enc.hil_sensor(t))
+            vb.send(vb.enc.hil_sensor(t + STEP_US))
+            t += STEP_US
+            got = answers(vb)
+            R.check(got and got[-1]['time_usec'] == t & 0xFFFFFFFF, 'bad input: answers after %s' % what)
+
+        vb.send(bytes(rng.randrange(256) for _ in range(3000)))
+        still_answers('3000 random bytes')
+        frame = bytearray(vb.enc.hil_sensor(t + 1))
+        frame[20] ^= 0x55
+        vb.send(bytes(frame) * 20)
+        still_answers('20 frames with a bad CRC')
+        vb.send(b'\xFE\xFF' + bytes(rng.randrange(256) for _ in range(300)))
+        vb.send(b'\xFD\xFF\x00\x00\x01\x01\x01\x6b\x00\x00' + bytes(300))
+        still_answers('oversized v1 and v2 frames')
+        vb.send(b''.join(frame_v1(mid, bytes(40), crc_extra=0) for mid in (5, 99, 150, 200, 254)))
+        still_answers('unknown message ids')
+        vb.send(frame_v1(107, bytes(10)) + frame_v1(76, bytes(3)))  # too short for their ids
+        still_answers('frames too short for their id')
+        # a flood: 150 sensor frames back to back, more than the link carries in a second
+        flood = b''.join(vb.enc.hil_sensor(t + (i + 1) * STEP_US) for i in range(150))
+        t += 150 * STEP_US
+        vb.take()
+        vb.send(flood)
+        got = answers(vb)
+        R.check(len(got) >= 140, 'bad input: a flood of 150 frames is answered (%d answers)' % len(got))
+        still_answers('the flood')
+        R.check(vb.proc.poll() is None, 'bad input: the vboard and the firmware are still running')
+
+
+def test_ram():
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        stream(vb, 20, T0 + 10 * STEP_US)
+        vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+        vb.send(bytes(random.Random(3).randrange(256) for _ in range(2000)))
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 9999.0))
+        vb.take()
+        vb.send(vb.enc.command(520))
+        vb.command('run 50000')
+        free = int(vb.command('mem?', 'mem')[1])
+        own = [t for t in vb.texts() if t.startswith('sram free')]
+        own_free = int(own[0].split()[2].rstrip(',')) if own else -1
+        print('# SRAM never touched after a workout: %d of 8192 bytes (firmware says %d)' % (free, own_free))
+        R.check(free >= 2048, 'ram: at least 2 KB of SRAM never touched (%d B)' % free)
+        R.check(own and abs(own_free - free) <= 64, "ram: the firmware's own high-water mark agrees (%s)" % own)
+        R.check(any(t.startswith('hilbench-fw ') for t in vb.texts()),
+                'ram: MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES repeats the build id')
+
+
+def test_vboard_process():
+    """The vboard as a process: --link, SIGTERM, a dead firmware, a bad ELF."""
+    import signal
+    import subprocess
+    import tempfile
+    from vb import ELF, ROOT, VBOARD
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-')
+    link = os.path.join(tmp, 'board')
+    with VBoard(extra=['--link', link]) as vb:
+        vb.wait_idle()
+        R.check(os.path.realpath(link) == vb.pty_path, 'vboard: --link points at the pty')
+        fd = os.open(link, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        os.close(fd)
+        vb.proc.send_signal(signal.SIGTERM)
+        rc = vb.proc.wait(timeout=5)
+        R.check(rc == 0, 'vboard: SIGTERM ends it cleanly (exit %s)' % rc)
+        R.check(not os.path.lexists(link), 'vboard: and removes its link')
+    crash_elf = os.path.join(ROOT, 'build', 'tests', 'firmware_crash.elf')
+    p = subprocess.run([VBOARD, '--fast', crash_elf], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 3 and 'firmware stopped' in p.stderr,
+            'vboard: a firmware that stops ends the vboard with the reason (exit %d: %s)'
+            % (p.returncode, p.stderr.strip()[-80:]))
+    p = subprocess.run([VBOARD, os.path.join(tmp, 'missing.elf')], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode != 0 and 'cannot read firmware' in p.stderr, 'vboard: a missing ELF is a clear error')
+    p = subprocess.run([VBOARD, '--bogus', ELF], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 64 and 'usage' in p.stderr, 'vboard: a bad option prints the usage')
+    flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
+    hexfile = os.path.join(ROOT, 'build', 'firmware_shim.hex')
+    p = subprocess.run([flash, os.path.join(tmp, 'ttyACM9'), hexfile], capture_output=True, text=True)
+    R.check(p.returncode == 2 and 'does not exist' in p.stderr, 'flash: a missing port says so: %s' % p.stderr.strip())
+    master, slave = os.openpty()
+    p = subprocess.run([flash, os.ttyname(slave), hexfile], capture_output=True, text=True)
+    R.check(p.returncode == 2 and 'busy' in p.stderr, 'flash: a port another program holds is busy: %s'
+            % p.stderr.strip()[:90])
+    os.close(master)
+    os.close(slave)
+    os.rmdir(tmp)
+
+
+CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
+         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
+         'vboard': test_vboard_process}
+
+if __name__ == '__main__':
+    names = sys.argv[1:] or list(CASES)
+    for name in names:
+        start = time.time()
+        try:
+            CASES[name]()
+        except Exception as e:  # a crashed case is a failed case, and the rest still run
+            R.check(False, '%s: raised %r' % (name, e))
+        print('# %s took %.1f s' % (name, time.time() - start), flush=True)
+    sys.exit(R.summary())
