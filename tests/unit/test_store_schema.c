@@ -78,6 +78,12 @@ static void test_file_matches_sample_h(void)
     CHECK(mismatches == 0 && i == SAMPLE_NCOLS,
           "samples columns = sample.h's %d in order (%d columns, %d mismatches)",
           SAMPLE_NCOLS, i, mismatches);
+    if (mismatches || i != SAMPLE_NCOLS) {
+        /* What schema.sql should say, generated from sample.h (plus a migration). */
+        printf("samples columns from sample.h:\n");
+        for (int c = 0; c < SAMPLE_NCOLS; c++)
+            printf("    %s REAL%s\n", sample_column_names[c], c + 1 < SAMPLE_NCOLS ? "," : "");
+    }
     sqlite3_close(db);
     free(text);
 }
