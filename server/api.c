@@ -261,6 +261,8 @@ static enum MHD_Result list_experiments(const http_req_t *req)
             int64_t id = json_integer_value(json_object_get(e, "id"));
             int place = queue_place(id);
             json_object_set_new(e, "place", place >= 0 ? json_integer(place) : json_null());
+            if (place == 0)
+                json_object_set_new(e, "status", json_string("running"));
         }
     }
     return http_send_json(req->conn, 200, out);
@@ -286,8 +288,12 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
         queue_live_release(l);
         if (!s.ended) {
             json_object_set_new(j, "place", json_integer(s.place));
-            if (s.place == 0)
+            /* Its board is busy with it even while it boots (before the store says
+             * running): show it as running. */
+            if (s.place == 0) {
+                json_object_set_new(j, "status", json_string("running"));
                 json_object_set_new(j, "progress", json_real(s.progress));
+            }
         }
     } else if (status_is_final(st)) {
         char *text = json_dumps(j, JSON_COMPACT);

@@ -61,13 +61,24 @@ fields='t_s,roll_rad,pitch_rad,yaw_rad,sp_roll_rad,sp_pitch_rad,sp_yaw_rad,alt_m
 echo "samples?max_points=~2000, page's 19 fields: $(median_ms "$base/api/experiments/$big/samples?fields=$fields") uncached; $(cached_ms "$base/api/experiments/$big/samples?fields=$fields") cached"
 echo "samples?max_points=~2000, all 49 fields:    $(median_ms "$base/api/experiments/$big/samples?x=1") uncached; $(cached_ms "$base/api/experiments/$big/samples?x=1") cached"
 
-# Real-time jitter under API load needs the HIL runner's real-time mode.
-rt=$(post '{"scenario":"hover","board":"none","mode":"realtime","duration_s":5}')
-(wrk -t2 -c32 -d6s "$base/api/experiments/$small" >/dev/null 2>&1 &)
+# Real-time jitter under API load: a real-time run on the virtual board while wrk
+# hammers GET /api/experiments/ID.
+kill $pid 2>/dev/null; wait $pid 2>/dev/null
+build/hilbench serve --listen 127.0.0.1:$port --db "$dir/db" --board virtual >"$dir/log" 2>&1 &
+pid=$!
+for i in $(seq 50); do curl -sf "$base/api/health" >/dev/null && break; sleep 0.1; done
+rt=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":20}')
+for i in $(seq 200); do
+  curl -sf "$base/api/experiments/$rt" | grep -q '"started_at":"' && break; sleep 0.1
+done
+wrk -t2 -c32 -d25s "$base/api/experiments/$small" >"$dir/wrk-rt" 2>&1
 st=$(wait_done "$rt")
-jit=$(curl -sf "$base/api/experiments/$rt" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2)
+m=$(curl -sf "$base/api/experiments/$rt")
+jit=$(echo "$m" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2)
+miss=$(echo "$m" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2)
+load=$(awk '/Requests\/sec/ {print $2}' "$dir/wrk-rt")
 if [ -n "$jit" ]; then
-  echo "real-time run under wrk load: jitter p99 $jit us ($st)"
+  echo "real-time run (virtual, 20 s) under $load req/s of wrk: jitter p99 $jit us, deadline misses ${miss:-?} ($st)"
 else
-  echo "real-time run under wrk load: no jitter_p99_us reported (board none has no real-time loop in this build; $st)"
+  echo "real-time run under wrk load: no jitter_p99_us reported ($st: $(echo "$m" | grep -o '"reason":[^,]*'))"
 fi
