@@ -18,9 +18,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "api.h"
+
+#define HTTP_THREAD_NICE 10
 
 static struct MHD_Daemon *g_daemon;
 static http_config_t g_cfg;
@@ -350,6 +353,13 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
 {
     (void)cls;
     (void)version;
+    /* The HTTP threads yield to the runs: a busy page must not starve the stepping
+     * thread, the virtual board or the sample writer. (Linux: nice is per thread.) */
+    static _Thread_local bool niced;
+    if (!niced) {
+        niced = true;
+        if (setpriority(PRIO_PROCESS, (id_t)gettid(), HTTP_THREAD_NICE)) { /* best effort */ }
+    }
     conn_ctx_t *cx = *con_cls;
     if (!cx) {
         cx = calloc(1, sizeof *cx);

@@ -233,6 +233,8 @@ static void run_one(live_t *l)
         snprintf(reason, sizeof reason, "%s", err[0] ? err : "the run ended without a status");
         bk_finish_unstarted(l->id, status, reason);
     }
+    fprintf(stderr, "hilbench serve: run %lld on %s: %s%s%s\n", (long long)l->id,
+            l->req.board, status, reason[0] ? " — " : "", reason);
     pthread_mutex_lock(&g_mu);
     finish_locked(l, status, reason);
     l->runner->current = NULL;
@@ -257,6 +259,8 @@ static void *runner_main(void *arg)
         r->current = l;
         snprintf(l->status, sizeof l->status, "running");
         pthread_mutex_unlock(&g_mu);
+        fprintf(stderr, "hilbench serve: run %lld on %s: starting %s\n", (long long)l->id,
+                l->req.board, l->req.scenario);
         run_one(l);
         pthread_mutex_lock(&g_mu);
     }

@@ -314,15 +314,23 @@ async function badInputs() {
   check(after === before + 1, 'nothing stored for a rejected request (only the one accepted run)', { before, after });
 }
 
+// Started first (its board boots for a while) and awaited before the steps that run
+// long rows-as-fast-as-possible runs on none: those can starve another run's status
+// updates of the store's write lock (reported to the store's owner).
+let virtualPost = null;
+async function virtualStart() {
+  virtualPost = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
+  check(virtualPost.status === 201, 'POST a run on the virtual board', virtualPost.json);
+}
+
 async function virtualRun() {
-  const r = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
-  check(r.status === 201, 'POST a run on the virtual board', r.json);
-  const e = await waitFinal(srv.base, r.json.id, 120000);
+  const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
   if (e.status === 'failed' && /not (supported|built|available)|stub|no hil/i.test(e.reason || '')) {
     console.log(`SKIP virtual run: the HIL runner in this build says: ${e.reason}`);
     return;
   }
-  check(e.status === 'done', 'the virtual board run reaches done', { status: e.status, reason: e.reason });
+  check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
+  check(e.metrics && e.metrics.frames_received > 0, 'with link metrics', e.metrics);
 }
 
 async function tokenRules() {
@@ -361,17 +369,31 @@ async function tokenRules() {
 }
 
 async function shutdown() {
+  // A run on the virtual board, one on none, and one waiting behind it; then SIGTERM.
+  // (The run on none starts once the virtual one is under way: a none run writes rows
+  // as fast as it can, and a board starting meanwhile can find the store locked.)
+  const v = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 600 });
+  let vRunning = false;
+  for (let i = 0; i < 600 && !vRunning; i++) {
+    const e = (await get(`/api/experiments/${v.json.id}`)).json;
+    vRunning = e.started_at && e.samples > 0;
+    if (!vRunning) await sleep(100);
+  }
   const a = await post('/api/experiments', LONG);
   const b = await post('/api/experiments', SHORT);
   await sleep(300);
+  check(vRunning, 'the virtual board run is going before the shutdown', { post: v.json, now: (await get(`/api/experiments/${v.json.id}`)).json.status, boards: (await get('/api/boards')).json, log: srv.log().slice(-600) });
   const t0 = Date.now();
   const r = await srv.stop('SIGTERM');
   check(r.code === 0, 'SIGTERM: the server exits 0', r);
-  check(Date.now() - t0 < 8000, 'and promptly', Date.now() - t0);
+  check(Date.now() - t0 < 10000, 'and promptly', Date.now() - t0);
+  check(/shutting down/.test(srv.log()) && /stopped/.test(srv.log()), 'it says so on stderr', srv.log().slice(-800));
   const again = await startServer({ dir: srv.dir });
+  const ev = (await request(again.base, { path: `/api/experiments/${v.json.id}` })).json;
   const ea = (await request(again.base, { path: `/api/experiments/${a.json.id}` })).json;
   const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
-  check(ea.status === 'aborted' && ea.samples > 0, 'the running run was stopped with its rows kept', { status: ea.status, samples: ea.samples });
+  check(ev.status === 'aborted' && ev.samples > 0, 'the virtual run was stopped with its rows kept', { status: ev.status, samples: ev.samples, reason: ev.reason });
+  check(ea.status === 'aborted' && ea.samples > 0, 'the run on none was stopped with its rows kept', { status: ea.status, samples: ea.samples });
   check(eb.status === 'interrupted', 'the queued run was marked interrupted', eb.status);
   await again.stop();
 }
@@ -383,7 +405,7 @@ async function main() {
     console.log(`FAIL server start: ${err.message}`);
     return summary();
   }
-  const steps = [catalogue, staticFiles, fullRunOnNone, listing, queueing, liveStream, badInputs, virtualRun, tokenRules];
+  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, liveStream, badInputs, tokenRules];
   let doneId = null, stoppedId = null;
   try {
     for (const step of steps) {
