@@ -145,6 +145,10 @@ async function listing(doneId) {
 
 async function queueing() {
   const a = await post('/api/experiments', LONG);
+  for (let i = 0; i < 100; i++) {  // its runner picks it up
+    if ((await get(`/api/experiments/${a.json.id}`)).json.place === 0) break;
+    await sleep(50);
+  }
   const b = await post('/api/experiments', SHORT);
   check(a.status === 201 && b.status === 201, 'two runs on one board accepted');
   check(b.json.status === 'queued' && b.json.place === 1, 'the second waits, first in line', b.json);
@@ -271,6 +275,14 @@ async function badInputs() {
     const r = await request(srv.base, { method: 'POST', path: '/api/experiments', body,
       headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
     check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
+  }
+  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
+  if (serial) {
+    const r = await post('/api/experiments', { scenario: 'hover', board: serial.spec });
+    check(r.status === 400 && /propellers/.test(r.json?.error || ''), `a real board (${serial.spec}) without props_off is refused`, r.json);
+    check(serial.props_off_required === true, 'boards say a serial board needs the confirmation');
+  } else {
+    console.log('note: no serial port on this machine; the props_off rule is checked on a made-up one only');
   }
   const big413 = await request(srv.base, { method: 'POST', path: '/api/experiments', body: big, headers: { 'Content-Type': 'application/json' } });
   check(big413.status === 413, 'oversized body is 413', big413.status);

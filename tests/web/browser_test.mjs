@@ -42,7 +42,21 @@ async function run(srv, browser) {
   await page.selectOption('#scenario', 'step-roll');
   const paramCount = await page.$$eval('input[data-param]', els => els.length);
   check(paramCount >= 2, 'scenario parameters shown with defaults', paramCount);
+  const serialSpec = await page.$eval('#board', sel => [...sel.options].find(o => o.dataset.kind === 'serial')?.value);
+  if (serialSpec) {
+    const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    await page.selectOption('#board', serialSpec);
+    check(await page.isVisible('#props-off'), 'a real board asks for the propellers-off confirmation');
+    await page.click('#start');
+    await page.waitForSelector('#start-form .alert.error');
+    const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(after === before, 'without the confirmation nothing starts');
+    await shot(page, 'start-serial.png');
+  } else {
+    console.log('note: no serial port listed; the propellers-off dialog is not exercised');
+  }
   await page.selectOption('#board', 'none');
+  check(!(await page.isVisible('#props-off')), 'board none needs no confirmation');
   await page.fill('#duration', '60');
   await shot(page, 'start.png');
   await page.click('#start');
