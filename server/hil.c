@@ -75,8 +75,12 @@ int hil_setup_frame(hil_run_t *h)
         return -1;
     }
     /* lockstep: wait for the answer (briefly while the board may still be booting);
-     * real time: one step period, whatever comes */
-    int wait_ms = h->realtime ? (int)ceil(h->dt_us / 1000.0) : h->s.have_answer ? 1000 : 100;
+     * real time: one step period, whatever comes, but at least 100 frames a second so
+     * that a slow run still passes the board's arming check (ARM_MIN_FRAMES in 100 ms
+     * of its own clock); the frames' times still advance by one step each */
+    int period_ms = (int)ceil(h->dt_us / 1000.0);
+    int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
+                  : h->s.have_answer ? HIL_RETRY_MS : 100;
     int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
     for (;;) {
         if (!h->realtime && h->s.have_answer && h->s.last.echo == (uint32_t)t)
@@ -230,6 +234,9 @@ static int sync_gains(hil_run_t *h)
 static int prime(hil_run_t *h)
 {
     double prime_s = h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
+    const char *env = getenv("HILBENCH_PRIME_S");
+    if (env)
+        prime_s = strtod(env, NULL);
     long frames = lround(prime_s * h->rc.rate_hz);
     sensor_frame_t quiet = h->rest;
     int r = 0;
@@ -368,6 +375,41 @@ static int fail_result(experiment_result_t *result, int64_t id, const char *why)
     return -1;
 }
 
+/* The run's first setpoint goes out before arming: the frames between arming and the
+ * first step then already fly it (the altitude hold computes its thrust on every
+ * second frame; without this a first step that falls between would hold the idle
+ * thrust of the set-up). */
+static int first_setpoint(hil_run_t *h)
+{
+    exp_setpoint_t sp;
+    h->rc.sc->setpoint(&h->rc.sv, 0.0, &sp);
+    if (hil_send_setpoint(&h->s, sp.roll_rad, sp.pitch_rad, sp.yaw_rad, sp.thrust, sp.alt_hold,
+                          sp.alt_m - h->alt_ref_m,
+                          (uint32_t)(hil_frame_time_us(h, h->frame_index) / 1000)) != 0) {
+        hil_link_lost(h);
+        return -1;
+    }
+    h->sp_last = sp;
+    h->sp_sent = true;
+    h->sp_sent_step = 0;
+    return 0;
+}
+
+/* Real time: the set-up's burst (the parameter list, the arm exchange) may still be
+ * queued in the link; a few frames that each wait for their answer empty it, so the
+ * run's first steps do not inherit its latency. */
+static int drain(hil_run_t *h)
+{
+    if (!h->realtime)
+        return 0;
+    h->realtime = false;
+    int r = 0;
+    for (int i = 0; i < 3 && r == 0; i++)
+        r = hil_setup_frame(h);
+    h->realtime = true;
+    return r;
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -391,12 +433,14 @@ static int set_up(hil_run_t *h, bool *armed)
         if (prime(h) != 0)
             return -1;
         h->alt_ref_m = plant_alt_m(&h->rc.plant);
+        if (first_setpoint(h) != 0)
+            return -1;
         int r = arm(h, true);
         *armed = r >= 0; /* even an unanswered arm may have armed it */
         if (r != 0)
             return -1;
     }
-    return 0;
+    return drain(h);
 }
 
 int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks,

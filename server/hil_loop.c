@@ -70,11 +70,15 @@ static void on_answer(void *ctx, const hil_answer_t *a)
 
 /* ---- one step's pieces ------------------------------------------------------------- */
 
+/* Equal, NaN included (an altitude-hold setpoint has no thrust): a setpoint that never
+ * compared equal would go out every step and take the link's capacity. */
+static bool same_value(double a, double b) { return a == b || (isnan(a) && isnan(b)); }
+
 static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
 {
-    return a->roll_rad == b->roll_rad && a->pitch_rad == b->pitch_rad &&
-           a->yaw_rad == b->yaw_rad && a->alt_m == b->alt_m && a->thrust == b->thrust &&
-           a->alt_hold == b->alt_hold;
+    return same_value(a->roll_rad, b->roll_rad) && same_value(a->pitch_rad, b->pitch_rad) &&
+           same_value(a->yaw_rad, b->yaw_rad) && same_value(a->alt_m, b->alt_m) &&
+           same_value(a->thrust, b->thrust) && a->alt_hold == b->alt_hold;
 }
 
 /* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. */
@@ -140,10 +144,11 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
                                                   only answers, for the link figures */
     rc->sample.held = held ? 1.0 : 0.0;
     rc->sample.latency_ms = latency_ms;
-    if (h->s.have_attitude) {
-        rc->sample.est_roll_rad = h->s.att_roll_rad;
-        rc->sample.est_pitch_rad = h->s.att_pitch_rad;
-        rc->sample.est_yaw_rad = h->s.att_yaw_rad;
+    const hil_answer_t *est = a ? a : h->s.have_answer ? &h->s.last : NULL;
+    if (est && est->have_attitude) {
+        rc->sample.est_roll_rad = est->att_roll_rad;
+        rc->sample.est_pitch_rad = est->att_pitch_rad;
+        rc->sample.est_yaw_rad = est->att_yaw_rad;
     }
 }
 
