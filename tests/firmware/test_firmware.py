@@ -410,14 +410,24 @@ def test_vboard_process():
     os.rmdir(tmp)
 
 
+def baud_of(vb):
+    vb.take()
+    vb.send(vb.enc.command(520))
+    texts = [t for t in vb.texts() if t.startswith('sram free')]
+    return int(texts[0].split('baud ')[1].split(',')[0]) if texts else None
+
+
 def test_radio():
-    """PA1 high (a telemetry radio instead of USB): 57600 baud, as ArduPilot does."""
+    """PA1 high (a telemetry radio instead of USB): 57600 baud, as ArduPilot does,
+    unless the build fixed the rate (make firmware BAUD=...)."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        usb = baud_of(vb)
     with VBoard(extra=['--radio']) as vb:
         vb.wait_idle()
-        vb.take()
-        vb.send(vb.enc.command(520))
-        texts = [t for t in vb.texts() if t.startswith('sram free')]
-        R.check(texts and 'baud 57600' in texts[0], 'radio: PA1 high selects 57600 (%s)' % texts)
+        radio = baud_of(vb)
+        want = 57600 if usb == 115200 else usb
+        R.check(radio == want, 'radio: PA1 high selects %s baud (USB %s, radio %s)' % (want, usb, radio))
         vb.send(vb.enc.hil_sensor(T0))
         got = answers(vb)
         busy = vb.last_busy_cycle()
@@ -425,7 +435,7 @@ def test_radio():
         idle = [int(e[1]) for e in vb.events if e[0] == 'idle'][-1]
         # 72 bytes in at 57,142 baud take 13.9 ms and 29 out 5.6 ms: a step is busy
         # ~28 ms; at 115200 it is ~15 ms
-        R.check(idle - busy > 16 * 22000, 'radio: bytes are timed at 57600 (%.1f ms busy)'
+        R.check(want != 57600 or idle - busy > 16 * 22000, 'radio: bytes are timed at 57600 (%.1f ms busy)'
                 % ((idle - busy) / 16000))
 
 
