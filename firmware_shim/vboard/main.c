@@ -232,7 +232,7 @@ static uint64_t wall_ns(void)
 static bool wait_io(vboard_t *vb, int64_t timeout_ns)
 {
     struct pollfd fds[2] = {{uart_bridge_master_fd(vb->uart), POLLIN, 0},
-                            {side_fd(vb->side), POLLIN, 0}};
+                            {side_poll_fd(vb->side), POLLIN, 0}};
     struct timespec ts = {timeout_ns / 1000000000, timeout_ns % 1000000000};
     int n = ppoll(fds, vb->side ? 2 : 1, timeout_ns < 0 ? NULL : &ts, NULL);
     if (n <= 0)

@@ -19,6 +19,7 @@ struct side_channel {
     unsigned long dropped;
     char in[IN_BYTES];
     size_t in_len, in_used; /* in_used: bytes of the line handed out last time */
+    bool read_closed;       /* the peer closed its end, or the fd is write-only */
 };
 
 side_channel_t *side_open(int fd)
@@ -46,6 +47,8 @@ void side_close(side_channel_t *s)
 }
 
 int side_fd(const side_channel_t *s) { return s ? s->fd : -1; }
+
+int side_poll_fd(const side_channel_t *s) { return s && !s->read_closed ? s->fd : -1; }
 
 void side_printf(side_channel_t *s, const char *fmt, ...)
 {
@@ -94,8 +97,10 @@ void side_flush(side_channel_t *s)
 const char *side_next_command(side_channel_t *s, bool *eof)
 {
     *eof = false;
-    if (!s)
+    if (!s || s->read_closed) {
+        *eof = s != NULL;
         return NULL;
+    }
     if (s->in_used) {
         memmove(s->in, s->in + s->in_used, s->in_len - s->in_used);
         s->in_len -= s->in_used;
@@ -104,12 +109,10 @@ const char *side_next_command(side_channel_t *s, bool *eof)
     char *nl = memchr(s->in, '\n', s->in_len);
     if (!nl && s->in_len < IN_BYTES - 1) {
         ssize_t n = read(s->fd, s->in + s->in_len, IN_BYTES - 1 - s->in_len);
-        if (n == 0)
-            *eof = true;
-        else if (n > 0)
+        if (n > 0)
             s->in_len += (size_t)n;
-        else if (errno != EAGAIN && errno != EINTR)
-            *eof = true;
+        else if (n == 0 || (errno != EAGAIN && errno != EINTR))
+            *eof = s->read_closed = true; /* commands end; events still go out */
         nl = memchr(s->in, '\n', s->in_len);
     }
     if (!nl) {

@@ -16,6 +16,7 @@ typedef struct side_channel side_channel_t;
 side_channel_t *side_open(int fd); /* NULL fd < 0: every call below is a no-op */
 void side_close(side_channel_t *s);
 int side_fd(const side_channel_t *s); /* -1 when none */
+int side_poll_fd(const side_channel_t *s); /* -1 once no more commands can come */
 
 void side_printf(side_channel_t *s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
