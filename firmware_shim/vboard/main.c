@@ -75,7 +75,8 @@ static void usage(FILE *to)
           "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"
           "          idle CYCLE | mark CYCLE VALUE | exit CYCLE REASON\n"
           "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
-          "          mem? -> mem FREE_BYTES | run USEC (--fast) | quit\n",
+          "          mem? -> mem FREE_BYTES | run USEC (--fast) | peek ADDR -> peek ADDR B0 B1 |\n"
+          "          quit\n",
           to);
 }
 
@@ -268,8 +269,13 @@ static bool fast_step(vboard_t *vb)
     if (!busy && vb->running)
         side_printf(vb->side, "idle %llu", (unsigned long long)avr->cycle);
     vb->running = busy;
-    if (busy)
-        return run_slice(vb);
+    if (busy) {
+        bool alive = run_slice(vb);
+        /* Output may go out at once (it changes nothing on the board); input waits. */
+        uart_bridge_flush_host(vb->uart);
+        side_flush(vb->side);
+        return alive;
+    }
     uart_bridge_flush_host(vb->uart);
     side_flush(vb->side);
     if (!wait_io(vb, 200000000))

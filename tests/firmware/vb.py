@@ -11,6 +11,7 @@ import socket
 import struct
 import subprocess
 import time
+import termios
 import tty
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -152,7 +153,7 @@ class VBoard:
             self.close()
             raise RuntimeError('vboard printed no pty path')
         self.fd = os.open(self.pty_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-        tty.setraw(self.fd)
+        tty.setraw(self.fd, termios.TCSANOW)  # TCSAFLUSH would drop the boot messages
         self.side_buf = b''
         self.events = []      # every side-channel line, split
         self.rx = b''         # every byte the firmware sent
