@@ -97,6 +97,8 @@ def test_stream():
         atts = vb.take('ATTITUDE')
         R.check(9 <= len(atts) <= 11, 'stream: ATTITUDE at ~25 Hz of sensor time (%d in 0.4 s)' % len(atts))
         flights = flight_steps(vb)
+        vb.send(vb.enc.hil_gps(times[-1]))
+        R.check(not vb.take('SERVO_OUTPUT_RAW'), 'stream: HIL_GPS is taken without an answer of its own')
         # the same frame again: the same answer, and no second flight_step
         vb.send(vb.enc.hil_sensor(times[-1], gyro=(0.5, 0.5, 0.5)))
         again = answers(vb)
