@@ -198,7 +198,8 @@ static enum MHD_Result post_experiment(const http_req_t *req)
         return http_send_error(req->conn, 400, "%s", err);
     int64_t id = 0;
     if (bk_create(&er, &id, err, sizeof err))
-        return http_send_error(req->conn, 500, "could not store the experiment: %s", err);
+        return http_send_error(req->conn, 503, "could not store the experiment now (%s); "
+                                               "try again", err);
     if (queue_submit(id, &er, err, sizeof err)) {
         bk_finish_unstarted(id, "failed", err);
         return http_send_error(req->conn, 503, "%s", err);

@@ -123,7 +123,14 @@ int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t er
         .props_off = req->props_off,
         .params = params,
     };
-    int rc = store_experiment_create(g_store, &spec, id, err, errlen);
+    /* A run writing rows as fast as it can may hold SQLite's write lock past the
+     * busy timeout; a start request is worth a second and third try. */
+    int rc = STORE_ERR;
+    for (int attempt = 0; attempt < 3 && rc < 0; attempt++) {
+        rc = store_experiment_create(g_store, &spec, id, err, errlen);
+        if (rc < 0 && !strstr(err, "locked") && !strstr(err, "busy"))
+            break;
+    }
     json_decref(params);
     return rc < 0 ? -1 : 0;
 }

@@ -10,7 +10,9 @@ import http from 'node:http';
 import { spawnSync } from 'node:child_process';
 import { BIN, ROOT, check, summary, request, startServer, waitFinal, sleep, freePort } from './lib.mjs';
 
-const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250 };
+// LONG paces to the wall clock (real time on none): a run that lasts until stopped,
+// writing 250 rows/s like a run someone watches.
+const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250, mode: 'realtime' };
 const SHORT = { scenario: 'paper-fig4', board: 'none', duration_s: 1 };
 
 let srv;
