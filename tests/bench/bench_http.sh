@@ -67,6 +67,10 @@ kill $pid 2>/dev/null; wait $pid 2>/dev/null
 build/hilbench serve --listen 127.0.0.1:$port --db "$dir/db" --board virtual >"$dir/log" 2>&1 &
 pid=$!
 for i in $(seq 50); do curl -sf "$base/api/health" >/dev/null && break; sleep 0.1; done
+rt0=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":10}')
+st0=$(wait_done "$rt0")
+m0=$(curl -sf "$base/api/experiments/$rt0")
+echo "real-time run (virtual, 10 s) without load: jitter p99 $(echo "$m0" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2) us, deadline misses $(echo "$m0" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2) ($st0)"
 rt=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":20}')
 for i in $(seq 200); do
   curl -sf "$base/api/experiments/$rt" | grep -q '"started_at":"' && break; sleep 0.1
