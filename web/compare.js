@@ -1,7 +1,7 @@
 // compare.js — two or more runs overlaid on the same plots (#/compare/3,5,8), with
 // their metrics side by side. Without ids it explains how to pick runs.
 import { api } from './api.js';
-import { h, badge, fmtNum, metricLabel, errorBox } from './util.js';
+import { h, badge, fmtNum, metricLabel, metricOrder, errorBox } from './util.js';
 import { drawCompare, compareVariables, palette } from './plots.js';
 
 export async function compareView(main, arg) {
@@ -22,7 +22,7 @@ export async function compareView(main, arg) {
       runs.push({ ...run, cols: s.columns });
     } catch (err) { errors.append(errorBox(new Error(`run #${id}: ${err.message}`))); }
   }
-  const names = [...new Set(runs.flatMap(r => Object.keys(r.metrics || {})))];
+  const names = [...new Set(runs.flatMap(r => Object.keys(r.metrics || {})))].sort(metricOrder);
   const table = h('table', { id: 'compare-table' },
     h('thead', {}, h('tr', {}, h('th', {}, ''), runs.map((r, i) => h('th', { class: 'num' },
       h('span', { class: 'swatch', style: undefined }, '■ '), h('a', { href: `#/run/${r.id}` }, `#${r.id}`))))),

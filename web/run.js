@@ -1,7 +1,7 @@
 // run.js — one run's page: what it was (scenario, board, airframe, mode, rate, seed,
 // times), its parameters, provenance and metrics, its plots, and CSV / JSON downloads.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, fmtNum, fmtTime, metricLabel, confirmDialog, errorBox } from './util.js';
+import { h, badge, fmtNum, fmtTime, metricLabel, metricOrder, confirmDialog, errorBox } from './util.js';
 import { RunPlots, runFields } from './plots.js';
 import { forgetRun } from './runs.js';
 
@@ -32,7 +32,7 @@ export async function runView(main, id) {
     ['created', fmtTime(run.created_at)], ['started', fmtTime(run.started_at)],
     ['finished', fmtTime(run.finished_at)],
   ]);
-  const metrics = Object.entries(run.metrics || {});
+  const metrics = Object.entries(run.metrics || {}).sort((a, b) => metricOrder(a[0], b[0]));
   const metricsEl = metrics.length
     ? kv(metrics.map(([k, v]) => [metricLabel(k), h('span', { class: 'num' }, fmtNum(v, 4))]))
     : h('p', { class: 'muted' }, 'No metrics (yet).');

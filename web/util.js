@@ -52,10 +52,20 @@ export const metricUnits = {
   jitter_p99_us: 'µs', deadline_misses: '', wall_s: 's',
 };
 
+const suffixUnits = { s: 's', pct: '%', hz: 'Hz', ms: 'ms', us: 'µs' };
+
 export function metricLabel(name) {
-  const unit = metricUnits[name];
+  const m = /_(s|pct|hz|ms|us)$/.exec(name);
+  const unit = metricUnits[name] ?? (m ? suffixUnits[m[1]] : '');
   const base = name.replace(/_(s|pct|hz|ms|us)$/, '').replace(/_/g, ' ');
   return unit ? `${base} (${unit})` : base;
+}
+
+// The control metrics first, then the link's, then anything else by name.
+export function metricOrder(a, b) {
+  const order = Object.keys(metricUnits);
+  const ia = order.indexOf(a), ib = order.indexOf(b);
+  return (ia < 0 ? 99 : ia) - (ib < 0 ? 99 : ib) || a.localeCompare(b);
 }
 
 const dialog = () => document.getElementById('confirm');

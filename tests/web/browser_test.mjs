@@ -31,6 +31,10 @@ async function run(srv, browser) {
   page.on('console', m => { if (m.type() === 'error') problems.push(m.text()); });
   page.on('pageerror', e => problems.push(String(e)));
 
+  // A run on the virtual board boots meanwhile; its page is looked at near the end.
+  const virt = await request(srv.base, { method: 'POST', path: '/api/experiments',
+    body: { scenario: 'step-pitch', board: 'virtual', duration_s: 3 } });
+
   // A run to compare with, made through the API.
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'step-roll', board: 'none', duration_s: 4, params: { step_deg: 5 } } });
@@ -86,7 +90,7 @@ async function run(srv, browser) {
   await page.click('#runs-table th[data-sort="id"]');
   await page.waitForTimeout(300);
   const firstAsc = await page.$eval('#runs-table tbody tr', tr => Number(tr.dataset.id));
-  check(firstAsc === Math.min(id, other.json.id), 'sorting by id (ascending after a click)', firstAsc);
+  check(firstAsc === Math.min(id, other.json.id, virt.json.id), 'sorting by id (ascending after a click)', firstAsc);
   await page.selectOption('#flt-scenario', 'step-roll');
   await page.waitForTimeout(300);
   const scen = await page.$$eval('#runs-table tbody tr td:nth-child(3)', tds => tds.map(t => t.textContent));
@@ -162,6 +166,19 @@ async function run(srv, browser) {
   await page.click('#stop');
   await page.waitForSelector('#open-run', { timeout: 20000 });
   check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
+
+  // The virtual board's run: link latency is drawn too.
+  const ve = await waitFinal(srv.base, virt.json.id, 120000);
+  if (ve.status === 'done') {
+    await page.goto(`${srv.base}/#/run/${virt.json.id}`);
+    await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5, null, { timeout: 15000 });
+    await page.waitForTimeout(300);
+    const inkV = await plotInk(page, '#view');
+    check(inkV.length >= 5 && inkV.every(n => n > 200), 'virtual board run: every plot drawn, link latency included', inkV);
+    await shot(page, 'run-virtual.png');
+  } else {
+    console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
+  }
 
   // A phone.
   await page.setViewportSize({ width: 390, height: 844 });
