@@ -20,7 +20,8 @@
  *
  * Threads: all calls from the stepping thread. The store's writer thread takes the
  * rows; nothing here blocks on the disk (sim runs use the writer's waiting push, a
- * real-time driver sets rc->realtime so rows are never waited for). */
+ * real-time driver sets rc->realtime before run_start, so rows are never waited for
+ * and the writer gets the store's large default ring). */
 #ifndef HILBENCH_RUN_H
 #define HILBENCH_RUN_H
 
