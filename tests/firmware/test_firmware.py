@@ -442,23 +442,28 @@ def test_radio():
 
 
 def test_alt_target():
-    """SET_POSITION_TARGET_LOCAL_NED: altitude hold on; a target above means more thrust."""
-    def outputs(target_z, mask=0x0FF8):
+    """SET_POSITION_TARGET_LOCAL_NED turns altitude hold on: a target above asks for more
+    thrust than one below, and the collective of SET_ATTITUDE_TARGET no longer passes
+    through. With the z bit masked it changes nothing. (The sensors here stand still, so
+    only the first frames after the target say which way the controller pushes.)"""
+    def outputs(target_z, thrust=0.5, mask=0x0FF8):
         with VBoard() as vb:
             vb.wait_idle()
             arm_with_stream(vb, T0)
-            vb.send(vb.enc.attitude_target(0.5))
+            vb.send(vb.enc.attitude_target(thrust))
             if target_z is not None:
                 vb.send(vb.enc.msg('SET_POSITION_TARGET_LOCAL_NED', 0, 0.0, 0.0, target_z, 0.0, 0.0, 0.0,
                                    0.0, 0.0, 0.0, 0.0, 0.0, mask, 1, 1, 1))
-            stream(vb, 20, T0 + 10 * STEP_US)
-            return sum(servo4(answers(vb)[-1])) / 4
-    hold_up = outputs(-2.0)
-    hold_down = outputs(2.0)
-    masked = outputs(-2.0, mask=0x0FFF)
-    manual = outputs(None)
-    R.check(hold_up > hold_down + 20, 'alt target: 2 m above gives more thrust than 2 m below (%.0f vs %.0f us)'
+            stream(vb, 8, T0 + 10 * STEP_US)
+            got = answers(vb)
+            return sum(sum(servo4(d)) / 4 for d in got[2:8]) / 6
+    hold_up, hold_down = outputs(-2.0), outputs(2.0)
+    R.check(hold_up > hold_down + 5, 'alt target: 2 m above gives more thrust than 2 m below (%.1f vs %.1f us)'
             % (hold_up, hold_down))
+    low, high = outputs(-2.0, thrust=0.1), outputs(-2.0, thrust=0.9)
+    R.check(abs(low - high) < 1, 'alt target: under altitude hold the collective does not pass through '
+            '(%.1f vs %.1f us)' % (low, high))
+    masked, manual = outputs(-2.0, mask=0x0FFF), outputs(None)
     R.check(abs(masked - manual) < 1, 'alt target: with z masked it changes nothing (%.0f vs %.0f us)'
             % (masked, manual))
 
