@@ -111,16 +111,29 @@ def ocr_delays(pwm_marks, pwm_ev):
     return delays
 
 
+def cpu_seconds(pid):
+    """user + system CPU time of a process, from /proc (clock ticks of 1/100 s)."""
+    with open('/proc/%d/stat' % pid) as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def bench_fast_speed(n=300):
+    """Lockstep at 100 Hz sensor time. Wall time depends on how busy the machine is;
+    the vboard's own CPU time says how fast it runs on a core of its own."""
     with VBoard(elf=ELF) as vb:
         vb.wait_idle()
-        c0 = vb.cycle()
+        c0, cpu0 = vb.cycle(), cpu_seconds(vb.proc.pid)
         start = time.time()
         for i in range(n):
             vb.send(vb.enc.hil_sensor(T0 + i * 10_000))
         wall = time.time() - start
         sim = (vb.cycle() - c0) / F_CPU
-    return sim, wall, n
+        cpu = cpu_seconds(vb.proc.pid) - cpu0
+        t0, cpu0 = time.time(), cpu_seconds(vb.proc.pid)
+        vb.command('run 2000000')
+        raw_wall, raw_cpu = time.time() - t0, cpu_seconds(vb.proc.pid) - cpu0
+    return sim, wall, cpu, n, raw_wall, raw_cpu
 
 
 def med(xs):
@@ -158,9 +171,13 @@ def main():
     if d:
         print('\nOCR write -> rising edge of the pulse carrying it: median %.0f us, min %.0f, max %.0f us'
               ' (%d writes; period 2041 us)' % (med(d) / 16, min(d) / 16, max(d) / 16, len(d)))
-    sim, wall, n = bench_fast_speed()
+    sim, wall, cpu, n, raw_wall, raw_cpu = bench_fast_speed()
     print('\n--fast lockstep: %d frames, %.2f s simulated in %.2f s wall: %.1fx real time, %.0f frames/s'
           % (n, sim, wall, sim / wall, n / wall))
+    print('  vboard CPU time %.2f s: %.1fx real time per CPU second (load average %.1f)'
+          % (cpu, sim / max(cpu, 0.01), os.getloadavg()[0]))
+    print('--fast run 2 s, idle firmware: %.1fx real time wall, %.1fx per CPU second'
+          % (2.0 / raw_wall, 2.0 / max(raw_cpu, 0.01)))
     print('answers in the cycle run: %d' % answers)
 
 
