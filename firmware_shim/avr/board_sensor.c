@@ -7,6 +7,9 @@
 #include "board.h"
 #include "board_internal.h"
 
+#include <stddef.h>
+#include <string.h>
+
 #include "clock.h"
 #include "mav_out.h"
 #include "profile.h"
@@ -14,18 +17,16 @@
 
 #define ATTITUDE_PERIOD_US 40000u
 
+/* The nine IMU and magnetometer floats lie in the same order in both structs, so one
+ * copy moves them (checked at compile time; C99 has no static_assert). */
+#define SAME_LAYOUT(name, cond) typedef char name[(cond) ? 1 : -1]
+SAME_LAYOUT(hil_imu, offsetof(mavlink_hil_sensor_t, zmag) - offsetof(mavlink_hil_sensor_t, xacc) == 8 * sizeof(float));
+SAME_LAYOUT(flight_imu, offsetof(flight_sensors_t, mag_ga[2]) - offsetof(flight_sensors_t, acc_ms2[0]) == 8 * sizeof(float));
+
 static void to_sensors(const mavlink_hil_sensor_t *m, flight_sensors_t *s)
 {
     s->time_us = m->time_usec;
-    s->acc_ms2[0] = m->xacc;
-    s->acc_ms2[1] = m->yacc;
-    s->acc_ms2[2] = m->zacc;
-    s->gyro_rads[0] = m->xgyro;
-    s->gyro_rads[1] = m->ygyro;
-    s->gyro_rads[2] = m->zgyro;
-    s->mag_ga[0] = m->xmag;
-    s->mag_ga[1] = m->ymag;
-    s->mag_ga[2] = m->zmag;
+    memcpy(s->acc_ms2, &m->xacc, 9 * sizeof(float));
     s->pressure_hpa = m->abs_pressure;
     s->baro_alt_m = m->pressure_alt;
 }
