@@ -31,6 +31,13 @@
 #define STORE_BATCH_MS 100
 #define STORE_DEFAULT_RING 32768
 #define STORE_CKPT_MS 100
+/* While rows keep coming faster than they commit, the writer would hold the write
+ * lock back to back and starve every other writer (another process creating a run, a
+ * status update): so every STORE_YIELD_EVERY batches it leaves the lock free for
+ * STORE_YIELD_US, which the store's 250 us busy poll catches. About 4 % of the peak
+ * insert rate; a real-time run never hits it. */
+#define STORE_YIELD_EVERY 2
+#define STORE_YIELD_US 300
 
 typedef struct block_acc {
     int64_t seq_first;
@@ -48,7 +55,9 @@ struct store_writer {
     sqlite3 *ckpt_db;
     pthread_t ckpt_thread;
     bool ckpt_running;
-    atomic_bool ckpt_stop;
+    bool ckpt_stop; /* under ckpt_lock */
+    pthread_mutex_t ckpt_lock;
+    pthread_cond_t ckpt_wake;
 
     sample_t *ring;
     size_t mask;
@@ -217,6 +226,7 @@ static void *writer_main(void *arg)
     store_writer_t *w = arg;
     double txn_start = 0;
     bool in_txn = false;
+    unsigned streak = 0;
     for (;;) {
         size_t tail = atomic_load_explicit(&w->tail, memory_order_relaxed);
         size_t head = atomic_load_explicit(&w->head, memory_order_acquire);
@@ -242,6 +252,10 @@ static void *writer_main(void *arg)
              (stopping && drained))) {
             rc = commit_batch(w, stopping && drained);
             in_txn = false;
+            if (rc == SQLITE_DONE && !drained && ++streak % STORE_YIELD_EVERY == 0) {
+                struct timespec gap = {0, STORE_YIELD_US * 1000};
+                nanosleep(&gap, NULL);
+            }
         }
         if (rc != SQLITE_DONE) {
             writer_stop_on(w, rc, "write samples");
@@ -263,16 +277,21 @@ static void *writer_main(void *arg)
 static void *checkpoint_main(void *arg)
 {
     store_writer_t *w = arg;
-    int slept_ms = 0;
-    while (!atomic_load_explicit(&w->ckpt_stop, memory_order_acquire)) {
-        struct timespec nap = {0, 5 * 1000000};
-        nanosleep(&nap, NULL);
-        slept_ms += 5;
-        if (slept_ms < STORE_CKPT_MS)
+    pthread_mutex_lock(&w->ckpt_lock);
+    while (!w->ckpt_stop) {
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += STORE_CKPT_MS * 1000000L;
+        until.tv_sec += until.tv_nsec / 1000000000L;
+        until.tv_nsec %= 1000000000L;
+        /* Woken at once by finish, so stopping never waits out a period. */
+        if (pthread_cond_timedwait(&w->ckpt_wake, &w->ckpt_lock, &until) == 0 || w->ckpt_stop)
             continue;
-        slept_ms = 0;
+        pthread_mutex_unlock(&w->ckpt_lock);
         sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+        pthread_mutex_lock(&w->ckpt_lock);
     }
+    pthread_mutex_unlock(&w->ckpt_lock);
     return NULL;
 }
 
@@ -290,7 +309,10 @@ static void checkpointer_start(store_writer_t *w, const store_t *st)
 static void checkpointer_stop(store_writer_t *w)
 {
     if (w->ckpt_running) {
-        atomic_store_explicit(&w->ckpt_stop, true, memory_order_release);
+        pthread_mutex_lock(&w->ckpt_lock);
+        w->ckpt_stop = true;
+        pthread_cond_signal(&w->ckpt_wake);
+        pthread_mutex_unlock(&w->ckpt_lock);
         pthread_join(w->ckpt_thread, NULL);
         w->ckpt_running = false;
     }
@@ -336,6 +358,8 @@ static void writer_free(store_writer_t *w)
     sqlite3_finalize(w->upd);
     sqlite3_close(w->db);
     sqlite3_close(w->ckpt_db);
+    pthread_mutex_destroy(&w->ckpt_lock);
+    pthread_cond_destroy(&w->ckpt_wake);
     free(w->ring);
     free(w);
 }
@@ -377,6 +401,8 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     }
     w->exp_id = experiment_id;
     w->mask = cap - 1;
+    pthread_mutex_init(&w->ckpt_lock, NULL);
+    pthread_cond_init(&w->ckpt_wake, NULL);
     atomic_init(&w->progress_bits, UINT64_MAX);
     int rc = store_connect(store_path(st), st->max_pages, &w->db, err, errlen);
     if (!rc)
