@@ -7,6 +7,7 @@
 import fs from 'node:fs';
 import path from 'node:path';
 import http from 'node:http';
+import net from 'node:net';
 import { spawnSync } from 'node:child_process';
 import { BIN, ROOT, check, summary, request, startServer, waitFinal, sleep, freePort } from './lib.mjs';
 
@@ -337,6 +338,37 @@ async function virtualStart() {
   check(virtualPost.status === 201, 'POST a run on the virtual board', virtualPost.json);
 }
 
+// Raw bytes that are not proper HTTP: the server answers 4xx or closes, and lives on.
+function raw(bytes) {
+  return new Promise(resolve => {
+    const u = new URL(srv.base);
+    const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+    let out = '';
+    sock.on('data', d => { out += d; });
+    sock.on('error', () => resolve(out));
+    sock.on('close', () => resolve(out));
+    sock.setTimeout(3000, () => sock.destroy());
+    sock.write(bytes, () => sock.end());
+  });
+}
+
+async function rawRequests() {
+  const cases = [
+    ['garbage request line', 'GARBAGE\r\n\r\n'],
+    ['no Host on HTTP/1.1', 'GET /api/health HTTP/1.1\r\n\r\n'],
+    ['huge header', `GET /api/health HTTP/1.1\r\nHost: x\r\nX-Big: ${'a'.repeat(100000)}\r\n\r\n`],
+    ['bad Content-Length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n'],
+    ['body shorter than its length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{"a":'],
+  ];
+  for (const [what, bytes] of cases) {
+    const out = await raw(bytes);
+    const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
+    check(status === 0 || (status >= 400 && status < 500), `${what}: answered ${status || 'by closing'}`);
+  }
+  const h = await get('/api/health');
+  check(h.status === 200, 'the server lives on after raw garbage');
+}
+
 async function virtualRun() {
   const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
   if (e.status === 'failed' && /not (supported|built|available)|stub|no hil/i.test(e.reason || '')) {
@@ -419,7 +451,7 @@ async function main() {
     console.log(`FAIL server start: ${err.message}`);
     return summary();
   }
-  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, liveStream, badInputs, tokenRules];
+  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, liveStream, badInputs, rawRequests, tokenRules];
   let doneId = null, stoppedId = null;
   try {
     for (const step of steps) {
