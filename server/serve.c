@@ -26,6 +26,7 @@
 
 #include "api.h"
 #include "api_backend.h"
+#include "hil.h"
 #include "http.h"
 #include "queue.h"
 
@@ -219,6 +220,13 @@ int serve_main(int argc, char **argv)
         fprintf(stderr, "hilbench serve: listening on %s (not 127.0.0.1) needs --token-file: "
                         "anyone who can reach it could start motors\n", o.host);
         return 2;
+    }
+    for (int i = 0; i < o.api.n_boards; i++) {
+        char why[300];
+        if (hil_board_spec_check(o.api.boards[i], why, sizeof why)) {
+            fprintf(stderr, "hilbench serve: --board %s: %s\n", o.api.boards[i], why);
+            return 2;
+        }
     }
     char *token = o.token_file ? read_token(o.token_file) : NULL;
     if (o.token_file && !token)
