@@ -102,14 +102,14 @@ void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
 
 /* Appends a flash string, or a number, to text (51 bytes). utoa/ultoa rather than
  * snprintf: vfprintf alone would take a kilobyte of the 32 KB flash budget. */
-static void append_P(char *text, const char *s_P)
+void board_append_P(char *text, const char *s_P)
 {
     size_t n = strlen(text);
     strncpy_P(text + n, s_P, 50 - n);
     text[50] = '\0';
 }
 
-static void append_num(char *text, unsigned long v)
+void board_append_num(char *text, unsigned long v)
 {
     char digits[11];
     size_t n = strlen(text);
@@ -123,15 +123,15 @@ static void send_build_text(board_t *b)
     if (!mav_can_send(2 * STATUSTEXT_LEN))
         return;
     char text[51] = "";
-    append_P(text, PSTR("hilbench-fw " HIL_BUILD_ID));
+    board_append_P(text, PSTR("hilbench-fw " HIL_BUILD_ID));
     mav_send_statustext(MAV_SEVERITY_INFO, text);
     text[0] = '\0';
-    append_P(text, PSTR("sram free "));
-    append_num(text, stack_free_bytes());
-    append_P(text, PSTR(" B, baud "));
-    append_num(text, uart0_baud());
-    append_P(text, PSTR(", rx overruns "));
-    append_num(text, uart0_rx_overruns());
+    board_append_P(text, PSTR("sram free "));
+    board_append_num(text, stack_free_bytes());
+    board_append_P(text, PSTR(" B, baud "));
+    board_append_num(text, uart0_baud());
+    board_append_P(text, PSTR(", rx overruns "));
+    board_append_num(text, uart0_rx_overruns());
     mav_send_statustext(MAV_SEVERITY_INFO, text);
     b->build_text_pending = false;
 }

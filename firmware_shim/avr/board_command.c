@@ -1,4 +1,5 @@
-/* board_command.c — COMMAND_LONG: arm/disarm, the motor test, the build id request.
+/* board_command.c — COMMAND_LONG: arm/disarm, the motor test, the build id request
+ * (the level calibration is in board_calibrate.c).
  *
  * Every command gets a COMMAND_ACK. A refusal says why twice: the ACK's result
  * (TEMPORARILY_REJECTED when the state forbids it now, e.g. no sensor stream; DENIED
@@ -75,6 +76,9 @@ void board_on_command(board_t *b, const mavlink_frame_t *frame)
         break;
     case MAV_CMD_DO_MOTOR_TEST:
         motor_test(b, &c);
+        break;
+    case MAV_CMD_PREFLIGHT_CALIBRATION:
+        board_on_preflight_calibration(b, &c);
         break;
     case MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
         mav_send_command_ack(c.command, MAV_RESULT_ACCEPTED);

@@ -6,6 +6,7 @@
 
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame);
 void board_on_command(board_t *b, const mavlink_frame_t *frame);
+void board_on_preflight_calibration(board_t *b, const mavlink_command_long_t *c);
 void board_on_param_set(board_t *b, const mavlink_frame_t *frame);
 void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame);
 void board_on_position_target(board_t *b, const mavlink_frame_t *frame);
@@ -13,5 +14,8 @@ void board_apply_outputs(board_t *b);
 void board_report_event(board_t *b, flight_event_t ev);
 /* STATUSTEXT of a flash-resident prefix and an optional RAM suffix. */
 void board_text(uint8_t severity, const char *prefix_P, const char *suffix);
+/* Append to a 51-byte STATUSTEXT buffer: a flash string, an unsigned number. */
+void board_append_P(char *text, const char *s_P);
+void board_append_num(char *text, unsigned long v);
 
 #endif

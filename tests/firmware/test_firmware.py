@@ -6,6 +6,7 @@ the byte stream), drives it over its pty and checks what comes back and what the
 motor pins carry (measured by the vboard from the pin edges). Run one case by name:
 tests/firmware/test_firmware.py stream failsafe
 """
+import math
 import os
 import random
 import struct
@@ -468,11 +469,112 @@ def test_alt_target():
             % (masked, manual))
 
 
+def param_table(vb):
+    """Every parameter by name, from a PARAM_REQUEST_LIST."""
+    vb.take('PARAM_VALUE')
+    vb.send(vb.enc.msg('PARAM_REQUEST_LIST', 1, 1))
+    vb.command('run 200000')
+    return {d['param_id']: d['param_value'] for n, d in vb.take('PARAM_VALUE')}
+
+
+def biased_acc(roll_deg, pitch_deg, g=9.80665):
+    """What an accelerometer mounted roll_deg, pitch_deg off level reads on a level vehicle."""
+    r, p = math.radians(roll_deg), math.radians(pitch_deg)
+    return (g * math.sin(p), -g * math.cos(p) * math.sin(r), -g * math.cos(p) * math.cos(r))
+
+
+def calibrate(vb, *params):
+    """MAV_CMD_PREFLIGHT_CALIBRATION (241); returns (ack results, STATUSTEXTs)."""
+    vb.take()
+    vb.send(vb.enc.command(241, *params))
+    acks = [d for n, d in vb.take('COMMAND_ACK')]
+    return [(d['command'], d['result']) for d in acks], vb.texts()
+
+
+LEVEL = (0.0, 0.0, 0.0, 0.0, 2.0)  # param5 = 2: the level calibration
+
+
+def test_level():
+    """MAV_CMD_PREFLIGHT_CALIBRATION param5=2 stores the accelerometer's level error in
+    AHRS_TRIM_X/Y (ArduPilot's "calibrate level"), after which the estimate reads level."""
+    roll_deg, pitch_deg = 2.0, -1.5
+    acc = biased_acc(roll_deg, pitch_deg)
+    with VBoard() as vb:
+        vb.wait_idle()
+        before = param_table(vb)
+        R.check(before.get('AHRS_TRIM_X') == 0.0 and before.get('AHRS_TRIM_Y') == 0.0,
+                'level: the trims start at 0 (%s %s)' % (before.get('AHRS_TRIM_X'), before.get('AHRS_TRIM_Y')))
+        stream(vb, 20, T0, acc=acc)
+        att = [d for n, d in vb.take('ATTITUDE')]
+        R.check(att and abs(math.degrees(att[-1]['roll']) - roll_deg) < 0.1
+                and abs(math.degrees(att[-1]['pitch']) - pitch_deg) < 0.1,
+                'level: before, the biased accelerometer tilts the estimate (%s)'
+                % ([round(math.degrees(att[-1][k]), 2) for k in ('roll', 'pitch')] if att else None))
+        acks, texts = calibrate(vb, *LEVEL)  # while the stream is live (reading the list takes 200 ms)
+        R.check(acks == [(241, 0)], 'level: COMMAND_ACK ACCEPTED (%s)' % acks)
+        said = [t for t in texts if t.startswith('level calibrated: trim x ')]
+        words = said[0].split() if said else []
+        R.check(len(words) == 8 and words[5] == 'y' and words[7] == 'deg'
+                and abs(float(words[4]) - roll_deg) <= 0.02 and abs(float(words[6]) - pitch_deg) <= 0.02,
+                'level: STATUSTEXT says the new trims in degrees (%s)' % texts)
+        after = param_table(vb)
+        tx, ty = after.get('AHRS_TRIM_X', 0.0), after.get('AHRS_TRIM_Y', 0.0)
+        R.check(abs(tx - math.radians(roll_deg)) < 3e-4 and abs(ty - math.radians(pitch_deg)) < 3e-4,
+                'level: PARAM_VALUE AHRS_TRIM_X/Y are the bias (%.5f %.5f rad, want %.5f %.5f)'
+                % (tx, ty, math.radians(roll_deg), math.radians(pitch_deg)))
+        R.check(all(after[k] == v for k, v in before.items() if not k.startswith('AHRS_TRIM_')),
+                'level: and no other parameter changed')
+        stream(vb, 20, T0 + 20 * STEP_US, acc=acc)
+        att = [d for n, d in vb.take('ATTITUDE')]
+        R.check(att and all(abs(math.degrees(d[k])) < 0.05 for d in att for k in ('roll', 'pitch')),
+                'level: afterwards the same frames read level (%s)'
+                % [[round(math.degrees(d[k]), 3) for k in ('roll', 'pitch')] for d in att[:3]])
+        acks, texts = calibrate(vb, *LEVEL)
+        again = param_table(vb)
+        R.check(acks == [(241, 0)] and abs(again['AHRS_TRIM_X'] - tx) < 1e-4 and abs(again['AHRS_TRIM_Y'] - ty) < 1e-4,
+                'level: calibrating again, still level, keeps the trims (%s %s)'
+                % (again['AHRS_TRIM_X'], again['AHRS_TRIM_Y']))
+        for params, what in (((1.0,), 'gyro'), ((0.0, 0.0, 1.0), 'barometer'), ((0.0, 0.0, 0.0, 0.0, 1.0), 'full accel'),
+                             ((0.0, 0.0, 0.0, 0.0, 2.0, 1.0), 'level with param6')):
+            acks, texts = calibrate(vb, *params)
+            R.check(acks == [(241, 3)] and any(t.startswith('calibration: level only') for t in texts),
+                    'level: %s calibration is UNSUPPORTED with a STATUSTEXT (%s %s)' % (what, acks, texts))
+        R.check(arm_with_stream(vb, T0 + 40 * STEP_US), 'level: arms')
+        acks, texts = calibrate(vb, *LEVEL)
+        R.check(acks == [(241, 1)] and 'level calibration refused: armed' in texts,
+                'level: armed, TEMPORARILY_REJECTED (%s %s)' % (acks, texts))
+        vb.send(vb.enc.arm(False))
+        final = param_table(vb)
+        R.check(final['AHRS_TRIM_X'] == again['AHRS_TRIM_X'] and final['AHRS_TRIM_Y'] == again['AHRS_TRIM_Y'],
+                'level: refusals leave the trims as they were')
+
+
+def test_level_refused():
+    """No level calibration without a live sensor stream: none yet, or one that stopped."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        acks, texts = calibrate(vb, *LEVEL)
+        R.check(acks == [(241, 1)] and 'level calibration refused: no sensor stream' in texts,
+                'level refused: before any sensor frame, TEMPORARILY_REJECTED (%s %s)' % (acks, texts))
+        stream(vb, 10, T0, acc=biased_acc(3.0, 1.0))
+        vb.command('run 300000')  # 300 ms: three times FS_TIMEOUT_MS
+        acks, texts = calibrate(vb, *LEVEL)
+        R.check(acks == [(241, 1)] and 'level calibration refused: no sensor stream' in texts,
+                'level refused: after the stream stopped, too (%s %s)' % (acks, texts))
+        table = param_table(vb)
+        R.check(table.get('AHRS_TRIM_X') == 0.0 and table.get('AHRS_TRIM_Y') == 0.0,
+                'level refused: the trims stay 0')
+        stream(vb, 3, T0 + 40 * STEP_US, acc=biased_acc(3.0, 1.0))
+        acks, texts = calibrate(vb, *LEVEL)
+        R.check(acks == [(241, 0)], 'level refused: and once the stream is back it is accepted (%s)' % acks)
+
+
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
          'vboard': test_vboard_process,
-         'radio': test_radio, 'alt_target': test_alt_target}
+         'radio': test_radio, 'alt_target': test_alt_target,
+         'level': test_level, 'level_refused': test_level_refused}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)
