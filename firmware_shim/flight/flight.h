@@ -68,7 +68,7 @@ typedef struct flight_estimate {
     float alt_m;           /* above the ground reference, up-positive */
     float climb_ms;        /* vertical speed, up-positive */
     float alt_dt_s;        /* how far the altitude estimate advanced with this frame; 0
-                              on the frames it skips (it runs at half the frame rate) */
+                              on the frames it skips (it runs every fourth frame) */
 } flight_estimate_t;
 
 /* What flight_control() asks of the mixer: normalised, thrust 0..1, torques about
@@ -170,9 +170,9 @@ typedef struct flight_altest {
     float alt_m, climb_ms, acc_bias_ms2;
     float ref_m;         /* baro_alt_m of the ground reference */
     float tc_s, k1, k2, k3; /* INAV_TC_Z and the filter gains, as last computed */
-    float pending_dt_s;  /* time not yet integrated (the filter runs every 2nd frame) */
+    float pending_dt_s;  /* time not yet integrated (the filter runs every 4th frame) */
     float baro_sum_m;    /* barometer summed over those frames */
-    float acc_sum[3];    /* and the specific force: a sample on every second frame
+    float acc_sum[3];    /* and the specific force: one sample in four
                             alone would alias the thrust's own two-frame rhythm */
     uint8_t baro_n;
     uint16_t cal_n;      /* samples in the on-ground accelerometer-bias mean */

@@ -68,7 +68,7 @@ static void euler_to_body_rates(const float e[3], const float down[3], float b[3
     b[2] = -down[1] * e[1] + down[2] * e[2];
 }
 
-/* Runs when the altitude estimate has advanced (every second frame), over its dt. */
+/* Runs when the altitude estimate has advanced (every fourth frame), over its dt. */
 static float altitude_hold(flight_ctrl_t *c, const flight_params_t *p,
                            const flight_estimate_t *est, float alt_sp, float dt,
                            bool hold_integrator)

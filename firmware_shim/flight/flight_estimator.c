@@ -2,11 +2,11 @@
  * barometer.
  *
  * Attitude: a Mahony complementary filter on a quaternion. The gyro integrates; the
- * accelerometer pulls the estimated "down" toward the measured one (roll and pitch),
- * the magnetometer pulls the heading toward the field's horizontal direction (yaw only,
- * tilt-compensated by rotating the measured field into the world frame), and an
- * integral term learns the gyro bias. The first frame sets the attitude outright from
- * the accelerometer and the magnetometer, so the filter starts converged.
+ * accelerometer pulls the estimated "down" toward the measured one (roll and pitch,
+ * after the level trim AHRS_TRIM_X/Y), the magnetometer pulls the heading toward the
+ * field's horizontal direction (yaw only, tilt-compensated by rotating the measured
+ * field into the world frame). The first frame sets the attitude outright from the
+ * accelerometer and the magnetometer, so the filter starts converged.
  *
  * On the ground and in flight the accelerometer means different things. Disarmed, the
  * vehicle sits still: the accelerometer is a true gravity reference (a strong gain,
@@ -16,28 +16,31 @@
  * a tilted vehicle accelerates sideways and feels no sideways force but drag, so the
  * accelerometer says "level" whenever it is tilted. So in flight the gyro carries the
  * attitude and the accelerometer only bounds the drift, weakly (AHRS_KP) and only near
- * level (within TILT_GATE), where that bias is small; the magnetometer, which no
- * acceleration disturbs, keeps its gain.
+ * level (within 5 deg), where that error is small; an in-flight bias integrator
+ * (AHRS_KI) is there but off by default. The magnetometer, which no acceleration
+ * disturbs, keeps its gain throughout.
  *
  * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
- * multi-rate, and the slow work is spread over a four-frame cycle so no frame carries
- * all of it: the gyro integrates every frame; the accelerometer correction is worked
- * out on slot 0 and the magnetometer's on slot 2, each over the time since it last
- * ran, and held in between; slot 1 renormalises the quaternion and takes the yaw angle
- * exactly (atan2; in between the yaw rate carries it); the altitude filter runs on
- * slot 3 over the means of the four frames' barometer and accelerometer. The corrections' bandwidth is a few rad/s, far below even the slow rate (62 Hz
- * at a 250 Hz stream; the APM's HMC5883L only samples at 75 Hz anyway), and the
- * altitude loop's is lower still. Besides: the accelerometer is scaled by 1/g instead of normalised, the
- * quaternion is renormalised by one Newton step instead of a sqrt, the rotation matrix
- * is formed once a frame and kept, the Euler angles come from polynomial atan2/asin
- * (flight_math.h), and whatever depends only on a parameter (the declination's cos and
- * sin, the altitude filter's gains) is recomputed only when the parameter changes.
+ * multi-rate, its slow work spread over a four-frame cycle so that no frame carries all
+ * of it: the gyro integrates every frame; the accelerometer correction is worked out on
+ * slot 0 and the magnetometer's on slot 2, each over the time since it last ran, and
+ * held in between; slot 1 renormalises the quaternion and takes the yaw angle exactly
+ * (in between the yaw rate carries it); the altitude filter runs on slot 3 over the
+ * four frames' mean barometer and specific force. The corrections' bandwidth is a few
+ * rad/s, far below even the slow rate (62 Hz at a 250 Hz stream; the APM's HMC5883L
+ * samples at 75 Hz anyway), the altitude loop's lower still. Besides: the
+ * accelerometer is scaled by 1/g instead of normalised, the quaternion renormalised by
+ * one Newton step instead of a sqrt, the rotation matrix formed once a frame and kept,
+ * the Euler angles come from polynomial atan2/asin (flight_math.h), and what depends
+ * only on a parameter (the declination's cos and sin, the altitude filter's gains) is
+ * recomputed only when the parameter changes.
  *
  * Altitude: a third-order complementary filter (altitude, climb rate, accelerometer
  * bias) of the barometer and the vertical specific force, with one time constant
- * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is
- * clean enough to damp the altitude loop. */
+ * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is clean
+ * enough to damp the altitude loop. On the ground it learns the accelerometer's bias
+ * directly (the vehicle is not accelerating) and holds the barometer's mean. */
 #include "flight.h"
 #include "flight_internal.h"
 #include "flight_math.h"
@@ -90,7 +93,8 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
 {
     const float *f = s->acc_ms2, *m = s->mag_ga;
     /* through float locals: avr-libc declares its float functions double */
-    float roll = atan2f(-f[1], -f[2]), pitch = atan2f(f[0], sqrtf(f[1] * f[1] + f[2] * f[2]));
+    float roll = atan2f(-f[1], -f[2]);
+    float pitch = atan2f(f[0], sqrtf(f[1] * f[1] + f[2] * f[2]));
     roll -= p->trim_x;
     pitch -= p->trim_y;
     float cr = cosf(roll), sr = sinf(roll), cp = cosf(pitch), sp = sinf(pitch);
@@ -100,8 +104,10 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     float yaw = flight_wrap_pi(p->compass_dec - heading);
     q_from_euler(roll, pitch, yaw, a->q);
     dcm_from_q(a->q, a->dcm);
-    for (int i = 0; i < 3; i++)
-        a->gyro_bias[i] = a->corr_rads[i] = a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
+    for (int i = 0; i < 3; i++) {
+        a->gyro_bias[i] = a->corr_rads[i] = 0.0f;
+        a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
+    }
     a->acc_dt_s = a->mag_dt_s = 0.0f;
     for (int i = 0; i < 3; i++)
         a->acc_sum[i] = a->gyro_sum[i] = 0.0f;
@@ -377,7 +383,8 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
          * pitch; cos^2 pitch ~ 1 over the three frames to the next exact value */
         float q_rads = s->gyro_rads[1] + a->corr_rads[1];
         float r_rads = s->gyro_rads[2] + a->corr_rads[2];
-        a->yaw_rad = flight_wrap_pi(a->yaw_rad + (q_rads * m[R21] + r_rads * m[R22]) * dt_s);
+        float yaw_rate = q_rads * m[R21] + r_rads * m[R22];
+        a->yaw_rad = flight_wrap_pi(a->yaw_rad + yaw_rate * dt_s);
     }
     est->yaw_rad = a->yaw_rad;
     for (int i = 0; i < 3; i++) {

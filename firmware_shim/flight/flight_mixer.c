@@ -30,7 +30,8 @@ static int16_t to_us(float v, float range_us)
     return (int16_t)(us < 0.0f ? us - 0.5f : us + 0.5f);
 }
 
-void flight_mix(const flight_params_t *p, const flight_command_t *cmd, flight_motors_t *motors)
+void flight_mix(const flight_params_t *p, const flight_command_t *cmd,
+                flight_motors_t *motors)
 {
     /* In whole microseconds of the armed range, as integers from here on: four float
      * conversions instead of some fifty float operations (the AVR's cost). */

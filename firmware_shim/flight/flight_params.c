@@ -183,7 +183,8 @@ const char *flight_param_result_str(flight_param_result_t r)
     case FLIGHT_PARAM_UNKNOWN: return "unknown parameter";
     case FLIGHT_PARAM_NOT_FINITE: return "value is not a finite number";
     case FLIGHT_PARAM_OUT_OF_RANGE: return "value out of range";
-    case FLIGHT_PARAM_INCONSISTENT: return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
+    case FLIGHT_PARAM_INCONSISTENT:
+        return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
     }
     return "?";
 }

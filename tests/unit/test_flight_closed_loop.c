@@ -28,8 +28,9 @@
  * without an outside reference, so roll and pitch are also checked as absolute angles
  * (truth against the setpoint itself) with the biases set to zero, and with them after
  * a level calibration (flight_calibrate_level before arming, the vehicle standing
- * level on the ground), where 0.5 deg must hold as well. Last, the same gains at a board's rate and link delay (100 Hz, PWM
- * applied two frames late): stable and within the noise-off bounds. */
+ * level on the ground), where 0.5 deg must hold as well. Last, the same gains at a
+ * board's rate and link delay (100 Hz, PWM applied two frames late): stable and within
+ * the noise-off bounds. */
 #include "check.h"
 
 #include "airframe.h"
