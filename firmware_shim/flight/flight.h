@@ -224,7 +224,7 @@ typedef enum flight_result {
     FLIGHT_ERR_NO_SENSORS,     /* fewer than ARM_MIN_FRAMES frames in the last 100 ms */
     FLIGHT_ERR_NOT_READY,      /* no sensor frame has been stepped yet */
     FLIGHT_ERR_MOTOR_TEST,     /* arming while a motor test runs */
-    FLIGHT_ERR_ARMED,          /* a motor test while armed */
+    FLIGHT_ERR_ARMED,          /* a motor test or level calibration while armed */
     FLIGHT_ERR_BAD_MOTOR,      /* motor number outside 1..4 */
     FLIGHT_ERR_BAD_PWM         /* test pulse outside [1000, MOT_PWM_CEIL] */
 } flight_result_t;
@@ -239,7 +239,8 @@ typedef enum flight_event {
 void flight_init(flight_t *f);
 
 /* One sensor frame through the pipeline. A frame whose time_us is not after the last
- * one integrates nothing (dt = 0); gaps are clamped to 100 ms. */
+ * one integrates nothing (dt = 0); gaps are clamped to 100 ms, and a gap in time_us
+ * longer than FS_TIMEOUT_MS while armed fails safe (frames lost on the link). */
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
                  flight_output_t *out);
 
