@@ -152,7 +152,13 @@ int bk_finish_unstarted(int64_t id, const char *status, const char *reason)
     if (store_status_parse(status, &st) < 0)
         return -1;
     char err[256];
-    return store_experiment_set_status(g_store, id, st, reason, err, sizeof err) < 0 ? -1 : 0;
+    int rc = STORE_ERR;
+    for (int attempt = 0; attempt < 3 && rc < 0; attempt++) /* see bk_create */
+        rc = store_experiment_set_status(g_store, id, st, reason, err, sizeof err);
+    if (rc < 0)
+        fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s\n", (long long)id,
+                status, err);
+    return rc < 0 ? -1 : 0;
 }
 
 static int map_rc(int rc)

@@ -34,7 +34,7 @@ export async function startView(main) {
   const duration = h('input', { id: 'duration', type: 'number', min: '0.1', step: 'any', name: 'duration_s' });
   const rate = h('input', { id: 'rate', type: 'number', min: '1', step: 'any', name: 'rate_hz' });
   const mode = h('select', { id: 'mode', name: 'mode' },
-    h('option', { value: 'lockstep' }, 'lockstep (deterministic)'),
+    h('option', { value: 'lockstep', title: 'deterministic: the plant waits for each answer' }, 'lockstep'),
     h('option', { value: 'realtime' }, 'real time'));
   const seed = h('input', { id: 'seed', type: 'number', min: '0', step: '1', value: '1', name: 'seed' });
   const desc = h('p', { class: 'desc' });
@@ -51,7 +51,7 @@ export async function startView(main) {
     const sc = current();
     desc.textContent = sc.description || '';
     duration.value = sc.default_duration_s;
-    airframeSel.replaceChildren(h('option', { value: '' }, `scenario default (${sc.default_airframe})`),
+    airframeSel.replaceChildren(h('option', { value: '' }, `default (${sc.default_airframe})`),
       airframes.map(a => h('option', { value: a.name }, a.name)));
     params.replaceChildren(...paramInputs(sc));
     if (!sc.params || !sc.params.length) params.append(h('p', { class: 'muted' }, 'This scenario has no parameters.'));
