@@ -412,6 +412,22 @@ async function tokenRules() {
   check(stopNoTok.status === 401, 'stop without token: 401', stopNoTok.status);
   const r = await t.stop();
   check(r.code === 0, 'token server shuts down cleanly', r);
+
+  // The same rule on IPv6 loopback ([::1]), with its own Host spelling.
+  let v6 = null;
+  try { v6 = await startServer({ host: '::1', dir: srv.dir, args: ['--token-file', tokenFile] }); } catch (err) {
+    console.log(`note: no IPv6 loopback here (${err.message.split('\n')[0]}); [::1] not checked`);
+  }
+  if (v6) {
+    const h6 = await request(v6.base, { path: '/api/health' });
+    check(h6.status === 200, 'listening on [::1]: GET with Host [::1]:PORT', h6.status);
+    const p6 = await request(v6.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify(SHORT),
+      headers: { 'Content-Type': 'application/json' } });
+    check(p6.status === 401, '[::1] without the token: 401', p6.status);
+    const lh = await request(v6.base, { path: '/api/health', headers: { Host: `localhost:${v6.port}` } });
+    check(lh.status === 200, 'Host localhost:PORT names a loopback server', lh.status);
+    await v6.stop();
+  }
 }
 
 async function shutdown() {
