@@ -10,7 +10,7 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 export const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
-export const BIN = path.join(ROOT, 'build/hilbench');
+export const BIN = process.env.HILBENCH_BIN || path.join(ROOT, 'build/hilbench');
 
 let passed = 0, failed = 0;
 export function check(cond, what, detail) {
