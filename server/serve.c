@@ -267,10 +267,10 @@ int serve_main(int argc, char **argv)
     wait_for_signal();
     fprintf(stderr, "hilbench serve: shutting down\n");
     rc = 0;
-    api_shutdown();
+    api_shutdown(); /* the live streams first: MHD cannot stop with parked connections */
     http_stop();
 out_queues:
-    api_shutdown();
+    api_shutdown(); /* (a no-op when done above) */
     queue_shutdown();
 out_store:
     bk_close();
