@@ -68,7 +68,7 @@ typedef struct flight_estimate {
     float alt_m;           /* above the ground reference, up-positive */
     float climb_ms;        /* vertical speed, up-positive */
     float alt_dt_s;        /* how far the altitude estimate advanced with this frame; 0
-                              on the frames it skips (it runs at half the frame rate) */
+                              on the frames it skips (it runs every fourth frame) */
 } flight_estimate_t;
 
 /* What flight_control() asks of the mixer: normalised, thrust 0..1, torques about
@@ -170,9 +170,9 @@ typedef struct flight_altest {
     float alt_m, climb_ms, acc_bias_ms2;
     float ref_m;         /* baro_alt_m of the ground reference */
     float tc_s, k1, k2, k3; /* INAV_TC_Z and the filter gains, as last computed */
-    float pending_dt_s;  /* time not yet integrated (the filter runs every 2nd frame) */
+    float pending_dt_s;  /* time not yet integrated (the filter runs every 4th frame) */
     float baro_sum_m;    /* barometer summed over those frames */
-    float acc_sum[3];    /* and the specific force: a sample on every second frame
+    float acc_sum[3];    /* and the specific force: one sample in four
                             alone would alias the thrust's own two-frame rhythm */
     uint8_t baro_n;
     uint16_t cal_n;      /* samples in the on-ground accelerometer-bias mean */
@@ -224,7 +224,7 @@ typedef enum flight_result {
     FLIGHT_ERR_NO_SENSORS,     /* fewer than ARM_MIN_FRAMES frames in the last 100 ms */
     FLIGHT_ERR_NOT_READY,      /* no sensor frame has been stepped yet */
     FLIGHT_ERR_MOTOR_TEST,     /* arming while a motor test runs */
-    FLIGHT_ERR_ARMED,          /* a motor test while armed */
+    FLIGHT_ERR_ARMED,          /* a motor test or level calibration while armed */
     FLIGHT_ERR_BAD_MOTOR,      /* motor number outside 1..4 */
     FLIGHT_ERR_BAD_PWM         /* test pulse outside [1000, MOT_PWM_CEIL] */
 } flight_result_t;
@@ -239,7 +239,8 @@ typedef enum flight_event {
 void flight_init(flight_t *f);
 
 /* One sensor frame through the pipeline. A frame whose time_us is not after the last
- * one integrates nothing (dt = 0); gaps are clamped to 100 ms. */
+ * one integrates nothing (dt = 0); gaps are clamped to 100 ms, and a gap in time_us
+ * longer than FS_TIMEOUT_MS while armed fails safe (frames lost on the link). */
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
                  flight_output_t *out);
 
