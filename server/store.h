@@ -186,6 +186,7 @@ typedef struct store_writer_stats {
     uint64_t dropped;   /* rows refused because the ring was full */
     uint64_t committed; /* rows in committed transactions */
     uint64_t batches;   /* transactions committed */
+    double writer_cpu_s; /* CPU time the writer thread used */
 } store_writer_stats_t;
 
 /* Starts the writer thread for one experiment. capacity_rows 0 = default (32768, a

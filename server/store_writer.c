@@ -73,6 +73,7 @@ struct store_writer {
     /* writer-owned (read after join, or atomically) */
     _Atomic uint64_t committed;
     uint64_t batches, seq, txn_rows;
+    double cpu_s;
     block_acc_t blk_acc;
 };
 
@@ -269,6 +270,9 @@ static void *writer_main(void *arg)
             nanosleep(&nap, NULL);
         }
     }
+    struct timespec cpu;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+    w->cpu_s = cpu.tv_sec + cpu.tv_nsec * 1e-9;
     return NULL;
 }
 
@@ -494,6 +498,7 @@ int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *er
         stats->dropped = w->dropped;
         stats->committed = atomic_load(&w->committed);
         stats->batches = w->batches;
+        stats->writer_cpu_s = w->cpu_s;
     }
     int rc = store_writer_status(w, err, errlen);
     writer_free(w);

@@ -64,6 +64,8 @@ static int64_t new_run(store_t *st)
     return id;
 }
 
+static double last_writer_rate; /* rows per CPU-second of the writer thread */
+
 /* Writes n full rows into a new run; returns rows per second, end to end. */
 static double insert_run(store_t *st, int64_t n, int64_t *id_out)
 {
@@ -90,6 +92,7 @@ static double insert_run(store_t *st, int64_t n, int64_t *id_out)
     }
     if (id_out)
         *id_out = id;
+    last_writer_rate = stats.writer_cpu_s > 0 ? (double)n / stats.writer_cpu_s : 0;
     return (double)n / dt;
 }
 
@@ -138,13 +141,14 @@ int main(int argc, char **argv)
         return 1;
     }
 
-    double rates[3], cpu[3];
+    double rates[3], cpu[3], wcpu[3];
     for (int r = 0; r < 3; r++) {
         double c0 = cpu_s();
         rates[r] = insert_run(st, n_insert, NULL);
         cpu[r] = (double)n_insert / (cpu_s() - c0);
+        wcpu[r] = last_writer_rate;
     }
-    double med = median(rates, 3), med_cpu = median(cpu, 3);
+    double med = median(rates, 3), med_cpu = median(cpu, 3), med_w = median(wcpu, 3);
     double loadavg[1] = {0};
     getloadavg(loadavg, 1);
     printf("store insert: %.0f rows/s median of 3 (%lld full rows each; %d REAL columns "
@@ -152,6 +156,8 @@ int main(int argc, char **argv)
            "CPU-second of the process; load average %.2f)\n",
            med, (long long)n_insert, SAMPLE_NCOLS, sizeof(sample_t), rates[2], med_cpu,
            loadavg[0]);
+    printf("store insert: the writer thread alone commits %.0f rows per CPU-second (the "
+           "rate it sustains on a core of its own)\n", med_w);
 
     int64_t id = 0;
     double rate = insert_run(st, 900000, &id);
