@@ -71,6 +71,10 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     a.pwm_us[1] = m.servo2_raw;
     a.pwm_us[2] = m.servo3_raw;
     a.pwm_us[3] = m.servo4_raw;
+    a.have_attitude = s->have_attitude;
+    a.att_roll_rad = s->att_roll_rad;
+    a.att_pitch_rad = s->att_pitch_rad;
+    a.att_yaw_rad = s->att_yaw_rad;
     s->last = a;
     s->have_answer = true;
     s->answers++;
@@ -166,16 +170,36 @@ int hil_pump(hil_session_t *s, int timeout_ms)
 
 /* ---- sending ------------------------------------------------------------------- */
 
+static int write_all(hil_session_t *s, const uint8_t *buf, size_t len)
+{
+    return link_write(s->link, buf, len, s->write_timeout_ms) == (ssize_t)len ? 0 : -1;
+}
+
+int hil_flush(hil_session_t *s)
+{
+    s->hold = false;
+    size_t n = s->out_len;
+    s->out_len = 0;
+    return n ? write_all(s, s->out, n) : 0;
+}
+
 static int send_msg(hil_session_t *s, uint32_t msgid, const void *msg)
 {
     uint8_t frame[MAVLINK_MAX_FRAME_LEN];
     size_t len = mavlink_encode(&s->tx, msgid, msg, frame);
     if (len == 0)
         return -1;
-    ssize_t w = link_write(s->link, frame, len, s->write_timeout_ms);
-    if (w != (ssize_t)len)
-        return -1;
     s->frames_sent++;
+    if (!s->hold)
+        return write_all(s, frame, len);
+    if (s->out_len + len > sizeof s->out) {
+        size_t n = s->out_len;
+        s->out_len = 0;
+        if (write_all(s, s->out, n) != 0)
+            return -1;
+    }
+    memcpy(s->out + s->out_len, frame, len);
+    s->out_len += len;
     return 0;
 }
 

@@ -76,7 +76,9 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("AHRS_MAG_KP", ahrs_mag_kp, 1.0f, 0.0f, 10.0f),
     /* the default home's (San Juan, PR; WMM-2025 as server/sensors.c has it): atan2 of
      * the field's east and north components, -0.06474 and 0.26445 G */
-    P("COMPASS_DEC", compass_dec, -0.2409f, -3.14159265f, 3.14159265f),
+    P("COMPASS_DEC", compass_dec, -0.2401f, -3.14159265f, 3.14159265f),
+    P("AHRS_TRIM_X", trim_x, 0.0f, -0.1745f, 0.1745f),
+    P("AHRS_TRIM_Y", trim_y, 0.0f, -0.1745f, 0.1745f),
     P("INAV_TC_Z", inav_tc_z, 1.0f, 0.2f, 20.0f),
 };
 
@@ -181,7 +183,8 @@ const char *flight_param_result_str(flight_param_result_t r)
     case FLIGHT_PARAM_UNKNOWN: return "unknown parameter";
     case FLIGHT_PARAM_NOT_FINITE: return "value is not a finite number";
     case FLIGHT_PARAM_OUT_OF_RANGE: return "value out of range";
-    case FLIGHT_PARAM_INCONSISTENT: return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
+    case FLIGHT_PARAM_INCONSISTENT:
+        return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
     }
     return "?";
 }

@@ -7,10 +7,13 @@
 import fs from 'node:fs';
 import path from 'node:path';
 import http from 'node:http';
+import net from 'node:net';
 import { spawnSync } from 'node:child_process';
 import { BIN, ROOT, check, summary, request, startServer, waitFinal, sleep, freePort } from './lib.mjs';
 
-const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250 };
+// LONG paces to the wall clock (real time on none): a run that lasts until stopped,
+// writing 250 rows/s like a run someone watches.
+const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250, mode: 'realtime' };
 const SHORT = { scenario: 'paper-fig4', board: 'none', duration_s: 1 };
 
 let srv;
@@ -145,6 +148,10 @@ async function listing(doneId) {
 
 async function queueing() {
   const a = await post('/api/experiments', LONG);
+  for (let i = 0; i < 100; i++) {  // its runner picks it up
+    if ((await get(`/api/experiments/${a.json.id}`)).json.place === 0) break;
+    await sleep(50);
+  }
   const b = await post('/api/experiments', SHORT);
   check(a.status === 201 && b.status === 201, 'two runs on one board accepted');
   check(b.json.status === 'queued' && b.json.place === 1, 'the second waits, first in line', b.json);
@@ -272,6 +279,14 @@ async function badInputs() {
       headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
     check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
   }
+  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
+  if (serial) {
+    const r = await post('/api/experiments', { scenario: 'hover', board: serial.spec });
+    check(r.status === 400 && /propellers/.test(r.json?.error || ''), `a real board (${serial.spec}) without props_off is refused`, r.json);
+    check(serial.props_off_required === true, 'boards say a serial board needs the confirmation');
+  } else {
+    console.log('note: no serial port on this machine; the props_off rule is checked on a made-up one only');
+  }
   const big413 = await request(srv.base, { method: 'POST', path: '/api/experiments', body: big, headers: { 'Content-Type': 'application/json' } });
   check(big413.status === 413, 'oversized body is 413', big413.status);
 
@@ -314,15 +329,54 @@ async function badInputs() {
   check(after === before + 1, 'nothing stored for a rejected request (only the one accepted run)', { before, after });
 }
 
+// Started first (its board boots for a while) and awaited before the steps that run
+// long rows-as-fast-as-possible runs on none: those can starve another run's status
+// updates of the store's write lock (reported to the store's owner).
+let virtualPost = null;
+async function virtualStart() {
+  virtualPost = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
+  check(virtualPost.status === 201, 'POST a run on the virtual board', virtualPost.json);
+}
+
+// Raw bytes that are not proper HTTP: the server answers 4xx or closes, and lives on.
+function raw(bytes) {
+  return new Promise(resolve => {
+    const u = new URL(srv.base);
+    const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+    let out = '';
+    sock.on('data', d => { out += d; });
+    sock.on('error', () => resolve(out));
+    sock.on('close', () => resolve(out));
+    sock.setTimeout(3000, () => sock.destroy());
+    sock.write(bytes, () => sock.end());
+  });
+}
+
+async function rawRequests() {
+  const cases = [
+    ['garbage request line', 'GARBAGE\r\n\r\n'],
+    ['no Host on HTTP/1.1', 'GET /api/health HTTP/1.1\r\n\r\n'],
+    ['huge header', `GET /api/health HTTP/1.1\r\nHost: x\r\nX-Big: ${'a'.repeat(100000)}\r\n\r\n`],
+    ['bad Content-Length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n'],
+    ['body shorter than its length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{"a":'],
+  ];
+  for (const [what, bytes] of cases) {
+    const out = await raw(bytes);
+    const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
+    check(status === 0 || (status >= 400 && status < 500), `${what}: answered ${status || 'by closing'}`);
+  }
+  const h = await get('/api/health');
+  check(h.status === 200, 'the server lives on after raw garbage');
+}
+
 async function virtualRun() {
-  const r = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
-  check(r.status === 201, 'POST a run on the virtual board', r.json);
-  const e = await waitFinal(srv.base, r.json.id, 120000);
+  const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
   if (e.status === 'failed' && /not (supported|built|available)|stub|no hil/i.test(e.reason || '')) {
     console.log(`SKIP virtual run: the HIL runner in this build says: ${e.reason}`);
     return;
   }
-  check(e.status === 'done', 'the virtual board run reaches done', { status: e.status, reason: e.reason });
+  check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
+  check(e.metrics && e.metrics.frames_received > 0, 'with link metrics', e.metrics);
 }
 
 async function tokenRules() {
@@ -361,17 +415,31 @@ async function tokenRules() {
 }
 
 async function shutdown() {
+  // A run on the virtual board, one on none, and one waiting behind it; then SIGTERM.
+  // (The run on none starts once the virtual one is under way: a none run writes rows
+  // as fast as it can, and a board starting meanwhile can find the store locked.)
+  const v = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 600 });
+  let vRunning = false;
+  for (let i = 0; i < 600 && !vRunning; i++) {
+    const e = (await get(`/api/experiments/${v.json.id}`)).json;
+    vRunning = e.started_at && e.samples > 0;
+    if (!vRunning) await sleep(100);
+  }
   const a = await post('/api/experiments', LONG);
   const b = await post('/api/experiments', SHORT);
   await sleep(300);
+  check(vRunning, 'the virtual board run is going before the shutdown', { post: v.json, now: (await get(`/api/experiments/${v.json.id}`)).json.status, boards: (await get('/api/boards')).json, log: srv.log().slice(-600) });
   const t0 = Date.now();
   const r = await srv.stop('SIGTERM');
   check(r.code === 0, 'SIGTERM: the server exits 0', r);
-  check(Date.now() - t0 < 8000, 'and promptly', Date.now() - t0);
+  check(Date.now() - t0 < 10000, 'and promptly', Date.now() - t0);
+  check(/shutting down/.test(srv.log()) && /stopped/.test(srv.log()), 'it says so on stderr', srv.log().slice(-800));
   const again = await startServer({ dir: srv.dir });
+  const ev = (await request(again.base, { path: `/api/experiments/${v.json.id}` })).json;
   const ea = (await request(again.base, { path: `/api/experiments/${a.json.id}` })).json;
   const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
-  check(ea.status === 'aborted' && ea.samples > 0, 'the running run was stopped with its rows kept', { status: ea.status, samples: ea.samples });
+  check(ev.status === 'aborted' && ev.samples > 0, 'the virtual run was stopped with its rows kept', { status: ev.status, samples: ev.samples, reason: ev.reason });
+  check(ea.status === 'aborted' && ea.samples > 0, 'the run on none was stopped with its rows kept', { status: ea.status, samples: ea.samples });
   check(eb.status === 'interrupted', 'the queued run was marked interrupted', eb.status);
   await again.stop();
 }
@@ -383,7 +451,7 @@ async function main() {
     console.log(`FAIL server start: ${err.message}`);
     return summary();
   }
-  const steps = [catalogue, staticFiles, fullRunOnNone, listing, queueing, liveStream, badInputs, virtualRun, tokenRules];
+  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, liveStream, badInputs, rawRequests, tokenRules];
   let doneId = null, stoppedId = null;
   try {
     for (const step of steps) {
