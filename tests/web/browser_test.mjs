@@ -143,7 +143,7 @@ async function run(srv, browser) {
   // A long run watched live, a second one queued behind it: its place shows, Cancel
   // cancels it, Stop stops the first.
   const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
-    body: { scenario: 'step-roll', board: 'none', duration_s: 86400 } });
+    body: { scenario: 'step-roll', board: 'none', duration_s: 86400, mode: 'realtime' } });
   const queued = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'hover', board: 'none', duration_s: 2 } });
   await page.goto(`${srv.base}/#/live/${queued.json.id}`);
