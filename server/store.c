@@ -9,6 +9,7 @@
 #include "store_internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -16,6 +17,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 /* Migrations from version N to N+1, applied in order at open. None yet: schema.sql is
  * version 1. A change adds db/migrations/00N_name.sql, its text here, and bumps
@@ -370,6 +372,39 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
     return store_mark_interrupted(st, err, errlen);
 }
 
+/* The ballast file: STORE_RESERVE_BYTES kept beside the database while there is room,
+ * released when a writer meets a full disk, so that the small transaction that ends
+ * the run (`aborted`, "disk full") still finds space. */
+static void reserve_path(const char *db_path, char *out, size_t len)
+{
+    snprintf(out, len, "%s-reserve", db_path);
+}
+
+static void reserve_make(const char *db_path)
+{
+    char path[4096];
+    reserve_path(db_path, path, sizeof path);
+    struct stat sb;
+    if (stat(path, &sb) == 0 && sb.st_size >= STORE_RESERVE_BYTES)
+        return;
+    int fd = open(path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        return;
+    if (posix_fallocate(fd, 0, STORE_RESERVE_BYTES) != 0) {
+        close(fd);
+        unlink(path); /* no room for it: nothing to release later either */
+        return;
+    }
+    close(fd);
+}
+
+void store_reserve_release(const char *db_path)
+{
+    char path[4096];
+    reserve_path(db_path, path, sizeof path);
+    unlink(path);
+}
+
 int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
                      size_t errlen)
 {
@@ -391,6 +426,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
         store_close(st);
         return rc;
     }
+    reserve_make(st->path);
     *out = st;
     return STORE_OK;
 }

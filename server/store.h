@@ -207,7 +207,10 @@ int store_writer_status(store_writer_t *w, char *err, size_t errlen);
 /* Rows committed so far (lock-free). */
 uint64_t store_writer_committed(store_writer_t *w);
 /* Flushes the ring, commits, stops the thread and frees the writer. Returns STORE_OK
- * or the error that stopped it (e.g. STORE_DISK_FULL, "disk full"). stats may be NULL. */
+ * or the error that stopped it (e.g. STORE_DISK_FULL, "disk full"). stats may be NULL.
+ * On a full disk it also frees the 256 KiB ballast file kept beside the database
+ * (FILE-reserve, made at open when there is room), so that the status update that
+ * ends the run (`aborted`, "disk full") has space. */
 int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *err,
                         size_t errlen);
 

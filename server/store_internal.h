@@ -15,6 +15,7 @@
 #define STORE_BLOCK_ROWS 64 /* rows per sample_blocks summary row */
 #define STORE_STMT_CACHE 32
 #define STORE_POOL 4
+#define STORE_RESERVE_BYTES (256 * 1024)
 
 /* sample_key = experiment_id * 2^32 + seq (see db/schema.sql). */
 #define STORE_KEY(id, seq) (((int64_t)(id) << 32) | (int64_t)(seq))
@@ -43,6 +44,9 @@ typedef struct store_owner {
 void store_owner_self(store_owner_t *out);
 /* True if the process described is still the one running (same pid, start, boot). */
 bool store_owner_alive(const store_owner_t *o);
+
+/* Frees the ballast beside the database (after a full disk). */
+void store_reserve_release(const char *db_path);
 
 /* Schema text embedded from db/schema.sql (store_schema.c). */
 extern const char store_schema_sql[];

@@ -49,6 +49,7 @@ typedef struct block_acc {
 
 struct store_writer {
     int64_t exp_id;
+    const char *path; /* the store's, for the ballast file */
     sqlite3 *db;
     sqlite3_stmt *ins, *blk, *upd;
     pthread_t thread;
@@ -404,6 +405,7 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
         return store_fail(err, errlen, STORE_ERR, "out of memory for the writer ring");
     }
     w->exp_id = experiment_id;
+    w->path = store_path(st);
     w->mask = cap - 1;
     pthread_mutex_init(&w->ckpt_lock, NULL);
     pthread_cond_init(&w->ckpt_wake, NULL);
@@ -501,6 +503,9 @@ int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *er
         stats->writer_cpu_s = w->cpu_s;
     }
     int rc = store_writer_status(w, err, errlen);
+    /* After the checkpointer stopped, so the space goes to ending the run. */
+    if (rc == STORE_DISK_FULL)
+        store_reserve_release(w->path);
     writer_free(w);
     return rc;
 }

@@ -4,7 +4,7 @@
  * - a run whose owner is alive is never marked (nor one owned by a live process), but a
  *   reused pid with another start time is;
  * - a reader (other connection) reading while the writer writes;
- * - a full disk: a 1 MiB tmpfs when this test may mount one (root), else
+ * - a full disk: a 2 MiB tmpfs when this test may mount one (root), else
  *   PRAGMA max_page_count; the writer stops with "disk full", committed rows stay,
  *   the run ends aborted, the store reopens intact;
  * - files that are not a hilbench store: refused with one line and left untouched. */
@@ -442,9 +442,9 @@ static void test_full_disk(bool try_mount)
     char mnt[128], path[160];
     path_in(mnt, sizeof mnt, dir, try_mount ? "small" : "capped");
     mkdir(mnt, 0755);
-    bool mounted = try_mount && mount("tmpfs", mnt, "tmpfs", 0, "size=1m") == 0;
+    bool mounted = try_mount && mount("tmpfs", mnt, "tmpfs", 0, "size=2m") == 0;
     if (mounted)
-        printf("full disk: a 1 MiB tmpfs mounted at %s\n", mnt);
+        printf("full disk: a 2 MiB tmpfs mounted at %s\n", mnt);
     else if (try_mount)
         printf("full disk: cannot mount a tmpfs (%s); the max_page_count run stands in\n",
                strerror(errno));
@@ -477,6 +477,9 @@ static void test_full_disk(bool try_mount)
     store_writer_stats_t stats;
     rc = store_writer_finish(w, &stats, why, sizeof why);
     CHECK(rc == STORE_DISK_FULL && strstr(why, "disk full") != NULL, "finish: %s", why);
+    char reserve[200];
+    snprintf(reserve, sizeof reserve, "%s-reserve", path);
+    CHECK(access(reserve, F_OK) != 0, "the ballast file was released for the status update");
     CHECK(stats.committed > 0 && stats.committed < (uint64_t)i, "committed %llu of %lld",
           (unsigned long long)stats.committed, (long long)i);
     rc = store_experiment_set_status(st, id, STORE_ABORTED, "disk full", err, sizeof err);

@@ -95,6 +95,9 @@ static void test_new_store_settings(const char *dir)
     store_t *st = NULL;
     CHECK(store_open(&st, path, err, sizeof err) == 0, "open: %s", err);
     store_close(st);
+    char reserve[160];
+    snprintf(reserve, sizeof reserve, "%s-reserve", path);
+    CHECK(access(reserve, F_OK) == 0, "a ballast file kept beside the store");
     CHECK(store_open(&st, path, err, sizeof err) == 0, "reopen: %s", err);
     store_close(st);
     sqlite3 *db;
