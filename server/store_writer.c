@@ -49,6 +49,7 @@ typedef struct block_acc {
 
 struct store_writer {
     int64_t exp_id;
+    const char *path; /* the store's, for the ballast file */
     sqlite3 *db;
     sqlite3_stmt *ins, *blk, *upd;
     pthread_t thread;
@@ -73,6 +74,7 @@ struct store_writer {
     /* writer-owned (read after join, or atomically) */
     _Atomic uint64_t committed;
     uint64_t batches, seq, txn_rows;
+    double cpu_s;
     block_acc_t blk_acc;
 };
 
@@ -269,6 +271,9 @@ static void *writer_main(void *arg)
             nanosleep(&nap, NULL);
         }
     }
+    struct timespec cpu;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+    w->cpu_s = cpu.tv_sec + cpu.tv_nsec * 1e-9;
     return NULL;
 }
 
@@ -400,6 +405,7 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
         return store_fail(err, errlen, STORE_ERR, "out of memory for the writer ring");
     }
     w->exp_id = experiment_id;
+    w->path = store_path(st);
     w->mask = cap - 1;
     pthread_mutex_init(&w->ckpt_lock, NULL);
     pthread_cond_init(&w->ckpt_wake, NULL);
@@ -494,8 +500,12 @@ int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *er
         stats->dropped = w->dropped;
         stats->committed = atomic_load(&w->committed);
         stats->batches = w->batches;
+        stats->writer_cpu_s = w->cpu_s;
     }
     int rc = store_writer_status(w, err, errlen);
+    /* After the checkpointer stopped, so the space goes to ending the run. */
+    if (rc == STORE_DISK_FULL)
+        store_reserve_release(w->path);
     writer_free(w);
     return rc;
 }
