@@ -12,7 +12,7 @@ debs=(
   simavr libsimavr-dev libelf-dev gcc-avr avr-libc binutils-avr avrdude
   clang libclang-rt-14-dev
   nodejs npm chromium wrk socat
-  python3 psmisc
+  python3 psmisc curl
 )
 
 missing=()
