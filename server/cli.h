@@ -16,8 +16,9 @@
 /* Prints "hilbench: <message>" on stderr; returns CLI_BAD_INPUT. */
 int cli_bad(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
-/* Whole-string, finite number. */
-bool cli_parse_double(const char *text, double *out);
+/* Whole-string plain decimal number (decimal.h); false with *why (when why is not
+ * NULL) saying what is wrong with it: "is not a decimal number", "is too large"... */
+bool cli_parse_double(const char *text, double *out, const char **why);
 /* Whole-string decimal unsigned 64-bit integer. */
 bool cli_parse_u64(const char *text, uint64_t *out);
 

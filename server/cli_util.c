@@ -1,6 +1,9 @@
-/* cli_util.c — strict parsing for the command line: a number is the whole argument
- * or it is bad input ("10s", "", "nan" are all refused). */
+/* cli_util.c — strict parsing for the command line: a number is the whole argument,
+ * in plain decimal (decimal.h), or it is bad input ("10s", "", "nan", "0x10" are all
+ * refused). */
 #include "cli.h"
+
+#include "decimal.h"
 
 #include <errno.h>
 #include <math.h>
@@ -20,15 +23,12 @@ int cli_bad(const char *fmt, ...)
     return CLI_BAD_INPUT;
 }
 
-bool cli_parse_double(const char *text, double *out)
+bool cli_parse_double(const char *text, double *out, const char **why)
 {
-    char *end;
-    errno = 0;
-    double v = strtod(text, &end);
-    if (end == text || *end || errno == ERANGE || !isfinite(v))
-        return false;
-    *out = v;
-    return true;
+    decimal_result_t r = decimal_parse(text, out);
+    if (why)
+        *why = decimal_result_str(r);
+    return r == DECIMAL_OK;
 }
 
 bool cli_parse_u64(const char *text, uint64_t *out)

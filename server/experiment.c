@@ -9,6 +9,7 @@
 
 #include <ctype.h>
 #include <errno.h>
+#include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -140,6 +141,48 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
     return 0;
 }
 
+/* A step or settling time set at or past the end leaves nothing to measure: refuse
+ * it. A default one past the end of a short run (a 2 s hover, settle_s 5) is a run
+ * without those metrics, which smoke tests and quick looks rely on. */
+static int check_times(const experiment_request_t *req, const scenario_t *sc, char *err,
+                       size_t errlen)
+{
+    for (int i = 0; i < req->n_params; i++) {
+        const char *key = req->params[i].key;
+        if (strcmp(key, "step_time_s") != 0 && strcmp(key, "settle_s") != 0)
+            continue;
+        if (scenario_param_index(sc, key) >= 0 && req->params[i].value >= req->duration_s) {
+            snprintf(err, errlen, "parameter %s=%g s is not before the end of the %g s run "
+                                  "(use a smaller %s or a longer duration)",
+                     key, req->params[i].value, req->duration_s, key);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* Board `none` streams frames at the run's rate in the flight code's own clock, and
+ * it arms only with ARM_MIN_FRAMES of them in its 100 ms window. */
+static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc, char *err,
+                          size_t errlen)
+{
+    if (!sc->closed_loop || strcmp(req->board, "none") != 0)
+        return 0;
+    double frames = NAN;
+    for (int i = 0; i < req->n_params; i++)
+        if (strcmp(req->params[i].key, "ARM_MIN_FRAMES") == 0)
+            frames = req->params[i].value;
+    if (isnan(frames))
+        frames = sil_param_default("ARM_MIN_FRAMES");
+    if (sil_rate_can_arm(req->rate_hz, frames))
+        return 0;
+    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board none: "
+                          "the flight code arms only with ARM_MIN_FRAMES=%g frames in 100 ms, "
+                          "which needs at least %.10g Hz",
+             req->rate_hz, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
+    return -1;
+}
+
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
 {
     const scenario_t *sc = scenario_find(req->scenario);
@@ -168,10 +211,17 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     }
     if (check_numbers(req, sc, err, errlen) != 0)
         return -1;
+    if (req->seed > EXP_SEED_MAX) {
+        snprintf(err, errlen, "seed %" PRIu64 " out of range (0 to %" PRIu64 ")", req->seed,
+                 EXP_SEED_MAX);
+        return -1;
+    }
     for (int i = 0; i < req->n_params; i++)
         if (check_param(sc, req->params[i].key, req->params[i].value, err, errlen) != 0)
             return -1;
     normalize_gain_keys(req, sc);
+    if (check_times(req, sc, err, errlen) != 0 || check_arm_rate(req, sc, err, errlen) != 0)
+        return -1;
     return 0;
 }
 

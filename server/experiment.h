@@ -27,6 +27,8 @@
 #define EXP_RATE_MIN_HZ 1.0
 #define EXP_RATE_MAX_HZ 10000.0
 #define EXP_DURATION_MAX_S 86400.0
+/* Seeds are stored and shown as signed 64-bit integers (SQLite, JSON). */
+#define EXP_SEED_MAX ((uint64_t)INT64_MAX)
 
 typedef enum { EXP_MODE_LOCKSTEP, EXP_MODE_REALTIME } exp_mode_t;
 
@@ -138,8 +140,10 @@ typedef struct experiment_hooks {
 
 /* Fill defaults and check everything that can be checked without opening a board:
  * scenario, airframe (loadable), parameter keys (scenario parameters or flight
- * gains), duration, rate, board spec syntax. Returns 0, or -1 with a one-line reason
- * a user can act on. */
+ * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that a
+ * step or settle time the request sets falls inside the run; and, for a closed-loop scenario on board
+ * `none`, that the rate gives the flight code enough frames to arm (sil.h). Returns
+ * 0, or -1 with a one-line reason a user can act on. */
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen);
 
 /* Where a run's rows go. Any may be NULL/absent. */

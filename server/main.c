@@ -85,8 +85,9 @@ static int parse_set(experiment_request_t *req, const char *kv)
     memcpy(key, kv, n);
     key[n] = '\0';
     double value;
-    if (!cli_parse_double(eq + 1, &value))
-        return cli_bad("--set %s: '%s' is not a number", key, eq + 1);
+    const char *why;
+    if (!cli_parse_double(eq + 1, &value, &why))
+        return cli_bad("--set %s: '%s' %s", key, eq + 1, why);
     char err[256];
     if (experiment_request_set(req, key, value, err, sizeof err) != 0)
         return cli_bad("%s", err);
@@ -113,19 +114,25 @@ static int parse_valued(run_options_t *o, const char *name, const char *v)
         o->have_board = true;
         return copy_text(req->board, sizeof req->board, v, "board spec");
     }
+    const char *why;
     if (strcmp(name, "--duration") == 0) {
-        if (!cli_parse_double(v, &req->duration_s) || req->duration_s <= 0)
+        if (!cli_parse_double(v, &req->duration_s, &why))
+            return cli_bad("bad duration '%s': it %s (seconds, more than 0)", v, why);
+        if (req->duration_s <= 0)
             return cli_bad("bad duration '%s' (seconds, more than 0)", v);
         return CLI_OK;
     }
     if (strcmp(name, "--rate") == 0) {
-        if (!cli_parse_double(v, &req->rate_hz))
-            return cli_bad("bad rate '%s' (steps per second)", v);
+        if (!cli_parse_double(v, &req->rate_hz, &why))
+            return cli_bad("bad rate '%s': it %s (steps per second)", v, why);
         return CLI_OK;
     }
-    if (strcmp(name, "--seed") == 0)
-        return cli_parse_u64(v, &req->seed) ? CLI_OK
-                                             : cli_bad("bad seed '%s' (a whole number >= 0)", v);
+    if (strcmp(name, "--seed") == 0) {
+        if (!cli_parse_u64(v, &req->seed) || req->seed > EXP_SEED_MAX)
+            return cli_bad("bad seed '%s' (a whole number from 0 to %" PRIu64 ")", v,
+                           (uint64_t)EXP_SEED_MAX);
+        return CLI_OK;
+    }
     if (strcmp(name, "--set") == 0)
         return parse_set(req, v);
     if (strcmp(name, "--db") == 0) { o->db = v; return CLI_OK; }

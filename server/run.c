@@ -208,7 +208,7 @@ static void fill_truth(run_ctx_t *rc)
     s->x_m = st->pos_m[0];
     s->y_m = st->pos_m[1];
     s->z_m = st->pos_m[2];
-    s->alt_m = -st->pos_m[2];
+    s->alt_m = 0.0 - st->pos_m[2]; /* +0 for z = +0 and -0 alike (-z gives -0) */
     s->vx_ms = st->vel_ms[0];
     s->vy_ms = st->vel_ms[1];
     s->vz_ms = st->vel_ms[2];

@@ -56,6 +56,39 @@ int sil_param_check(const char *name, double value, int *known, char *err, size_
     return 0;
 }
 
+double sil_param_default(const char *name)
+{
+    char up[FLIGHT_PARAM_NAME_LEN + 1];
+    upper_name(name, up);
+    flight_param_info_t info;
+    int idx = flight_param_find(up);
+    return idx >= 0 && flight_param_info(idx, &info) ? (double)info.def : NAN;
+}
+
+/* The flight clock's step: what sil_arm stamps the frames with. */
+static uint64_t frame_step_us(double step_dt_s)
+{
+    uint64_t step_us = (uint64_t)llround(step_dt_s * 1e6);
+    return step_us ? step_us : 1;
+}
+
+/* sil_arm arms at the last primed frame's time; the check counts the frames stamped
+ * in the 100 ms before it, that one included, so k frames need a step of at most
+ * 100 ms / (k - 1). (The prime gives 10 s of frames and the history keeps 16, more
+ * than ARM_MIN_FRAMES can ask for.) */
+double sil_min_arm_rate_hz(double arm_min_frames)
+{
+    long k = (long)ceil((double)(float)arm_min_frames);
+    if (k <= 1)
+        return 0.0; /* the frame at the arming time itself is enough */
+    return 1e6 / (double)(FLIGHT_ARM_WINDOW_US / (unsigned long)(k - 1));
+}
+
+bool sil_rate_can_arm(double rate_hz, double arm_min_frames)
+{
+    return rate_hz >= sil_min_arm_rate_hz(arm_min_frames);
+}
+
 static double declination_rad(const sensors_config_t *cfg)
 {
     return atan2(cfg->mag_ned_ga[1], cfg->mag_ned_ga[0]);
@@ -144,9 +177,7 @@ static void to_flight_sensors(const sensor_frame_t *fr, uint64_t time_us, flight
 int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s, char *err,
             size_t errlen)
 {
-    uint64_t step_us = (uint64_t)llround(step_dt_s * 1e6);
-    if (step_us == 0)
-        step_us = 1;
+    uint64_t step_us = frame_step_us(step_dt_s);
     flight_setpoint_t idle = {.thrust = 0.0f};
     flight_output_t out;
     long frames = lround(SIL_PRIME_S / step_dt_s);

@@ -5,6 +5,7 @@
 #define HILBENCH_SIL_H
 
 #include <jansson.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 #include "experiment.h"
@@ -17,6 +18,15 @@ typedef struct sil sil_t;
  * ATC_RAT_RLL_P=0.05), and value within its range? 0, or -1 with a reason; *known
  * says whether the name is a gain at all. */
 int sil_param_check(const char *name, double value, int *known, char *err, size_t errlen);
+
+/* A flight gain's default (case-insensitive name), NaN when there is no such gain. */
+double sil_param_default(const char *name);
+/* The lowest rate at which the frames sil_arm streams give the flight code the
+ * arm_min_frames frames (ARM_MIN_FRAMES) it wants in its 100 ms window to arm: a step
+ * of at most 100 ms / (ceil(arm_min_frames) - 1), 40 Hz for the default 5. At this
+ * rate or above, sil_rate_can_arm, and the arming check passes. */
+bool sil_rate_can_arm(double rate_hz, double arm_min_frames);
+double sil_min_arm_rate_hz(double arm_min_frames);
 
 /* The flight code with its default gains, COMPASS_DEC from the sensors' earth field,
  * then overrides ({name: value}), then MOT_THST_HOVER from the airframe unless

@@ -1,12 +1,15 @@
 /* store_list.c — listing experiments with filters, metric thresholds, sort and paging.
  *
  * The query text is assembled from fixed fragments only: values are always bound
- * parameters, a sort column comes from a whitelist, and a metric name (checked to be
- * [A-Za-z0-9_]) reaches SQL only as the bound json_extract path. So nothing a user
- * types becomes SQL. The total ignores limit and offset, for paging. */
+ * parameters, a sort column comes from a whitelist, and a metric name (one of those
+ * runs store, metric_names below) reaches SQL only as the bound json_extract path. So
+ * nothing a user types becomes SQL, and a misspelt metric is an error rather than a
+ * filter that silently matches nothing. Numbers are plain decimal (decimal.h). The
+ * total ignores limit and offset, for paging. */
 #include "store_internal.h"
 
-#include <ctype.h>
+#include "decimal.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -21,6 +24,20 @@ static const char *const sort_columns[] = {
     "seed", "progress", "created_at", "started_at", "finished_at", NULL,
 };
 
+/* Every metric a run stores: DESIGN.md's list, then what the HIL runner adds (its
+ * link counters, server/hil*.c). A metric added there must be added here to be
+ * filtered or sorted on. */
+static const char *const metric_names[] = {
+    "rise_time_s", "overshoot_pct", "settling_time_s", "steady_state_error", "rms_error",
+    "link_rate_hz", "frames_sent", "frames_received", "frames_lost", "crc_errors",
+    "held_steps", "latency_p50_ms", "latency_p99_ms", "jitter_p99_us", "deadline_misses",
+    "wall_s",
+    "latency_max_ms", "jitter_p50_us", "jitter_max_us", "answers_duplicate",
+    "answers_unmatched", "sensor_retries", "bad_frames", "board_seq_lost",
+    "link_bytes_in", "link_bytes_out", "link_bytes_corrupted", "link_corrupt_rate",
+    "live_rows_dropped", "sched_fifo", "mlockall", NULL,
+};
+
 void store_list_query_init(store_list_query_t *q)
 {
     memset(q, 0, sizeof *q);
@@ -32,12 +49,18 @@ void store_list_query_init(store_list_query_t *q)
 
 static bool is_metric_name(const char *s)
 {
-    if (!*s || strlen(s) >= sizeof(((store_metric_filter_t *)0)->name))
-        return false;
-    for (; *s; s++)
-        if (!isalnum((unsigned char)*s) && *s != '_')
-            return false;
-    return true;
+    for (int i = 0; metric_names[i]; i++)
+        if (strcmp(metric_names[i], s) == 0)
+            return true;
+    return false;
+}
+
+static int unknown_metric(const char *name, char *err, size_t errlen)
+{
+    return store_fail(err, errlen, STORE_BAD_INPUT,
+                      "unknown metric '%.64s' (rise_time_s, overshoot_pct, settling_time_s, "
+                      "steady_state_error, rms_error, wall_s, link_rate_hz, frames_lost, "
+                      "latency_p99_ms, ...)", name);
 }
 
 static bool is_sort_column(const char *s)
@@ -50,15 +73,7 @@ static bool is_sort_column(const char *s)
 
 static int parse_number(const char *text, double *out)
 {
-    if (!text || !*text)
-        return STORE_BAD_INPUT;
-    char *end;
-    errno = 0;
-    double v = strtod(text, &end);
-    if (*end || errno || !isfinite(v))
-        return STORE_BAD_INPUT;
-    *out = v;
-    return STORE_OK;
+    return decimal_parse(text, out) == DECIMAL_OK ? STORE_OK : STORE_BAD_INPUT;
 }
 
 int store_parse_time(const char *text, double *unix_s_out)
@@ -117,12 +132,12 @@ static int set_metric_bound(store_list_query_t *q, const char *name, bool is_min
                             const char *value, char *err, size_t errlen)
 {
     if (!is_metric_name(name))
-        return store_fail(err, errlen, STORE_BAD_INPUT, "bad metric name '%s'", name);
+        return unknown_metric(name, err, errlen);
     double v;
-    if (parse_number(value, &v))
-        return store_fail(err, errlen, STORE_BAD_INPUT,
-                          "%s_%s needs a number, not '%s'", is_min ? "min" : "max", name,
-                          value);
+    decimal_result_t r = decimal_parse(value, &v);
+    if (r != DECIMAL_OK)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "%s_%s needs a number: '%.64s' %s",
+                          is_min ? "min" : "max", name, value, decimal_result_str(r));
     store_metric_filter_t *f = NULL;
     for (int i = 0; i < q->n_metrics; i++)
         if (strcmp(q->metrics[i].name, name) == 0)
@@ -148,7 +163,8 @@ static int set_count(int64_t *dst, const char *key, const char *value, int64_t l
     char *end;
     errno = 0;
     long long v = strtoll(value, &end, 10);
-    if (!*value || *end || errno || v < lo || v > hi)
+    bool digits = *value && strspn(value, "0123456789") == strlen(value);
+    if (!digits || *end || errno || v < lo || v > hi)
         return store_fail(err, errlen, STORE_BAD_INPUT,
                           "%s must be a whole number from %lld to %lld, not '%s'", key,
                           (long long)lo, (long long)hi, value);
@@ -185,8 +201,8 @@ int store_list_query_set(store_list_query_t *q, const char *key, const char *val
         const char *name = strncmp(value, "metrics.", 8) == 0 ? value + 8 : value;
         if (!is_sort_column(value) && !is_metric_name(name))
             return store_fail(err, errlen, STORE_BAD_INPUT,
-                              "cannot sort by '%s' (a column such as id, created_at, "
-                              "scenario, or a metric name)", value);
+                              "cannot sort by '%.64s' (a column such as id, created_at, "
+                              "scenario, or a metric such as rms_error)", value);
         return copy_field(q->sort, sizeof q->sort, key, value, err, errlen);
     }
     if (strcmp(key, "order") == 0) {
@@ -359,8 +375,7 @@ int store_experiment_list(store_t *st, const store_list_query_t *q, json_t **ite
         return STORE_BAD_INPUT;
     for (int i = 0; i < q->n_metrics; i++)
         if (!is_metric_name(q->metrics[i].name))
-            return store_fail(err, errlen, STORE_BAD_INPUT, "bad metric name '%s'",
-                              q->metrics[i].name);
+            return unknown_metric(q->metrics[i].name, err, errlen);
 
     query_t where = {0};
     char paths[STORE_MAX_METRIC_FILTERS][96], statuses[8][16], sort_path[96];

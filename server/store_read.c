@@ -111,9 +111,13 @@ int store_csv_header(char *buf, size_t len)
     return (int)n;
 }
 
-/* One value as text: %.17g, or `empty` for NaN and infinities (JSON has no inf). */
+/* One value as text: %.17g, or `empty` for NaN and infinities (JSON has no inf).
+ * Negative zero is written as 0: SQLite keeps a stored -0.0 as 0, so this is what
+ * makes a streamed row and the same row exported again the same text. */
 static size_t put_number(char *buf, size_t room, double x, const char *empty)
 {
+    if (x == 0.0)
+        x = 0.0;
     int n = isfinite(x) ? snprintf(buf, room, "%.17g", x) : snprintf(buf, room, "%s", empty);
     return n < 0 ? 0 : (size_t)n;
 }

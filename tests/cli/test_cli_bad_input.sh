@@ -74,6 +74,42 @@ bad "list unknown filter"     list --colour red --db @DB@
 bad "list bad status"         list --status flying --db @DB@
 bad "list bad filter"         list --filter bogus=1 --db @DB@
 bad "list filter without ="   list --filter max_rms_error --db @DB@
+# Closed loop on board none needs ARM_MIN_FRAMES frames in the flight code's 100 ms
+# arming window: 40 Hz for the default 5, 150.016 Hz for 16.
+for r in 1 2.5 5 10 20 39.99; do
+  bad "hover at $r Hz cannot arm" sim --scenario hover --rate "$r" --db @DB@ --csv @CSV@
+done
+bad "step-roll at 20 Hz cannot arm" sim --scenario step-roll --rate 20 --db @FRESH@
+bad "ARM_MIN_FRAMES=16 needs 150 Hz" sim --scenario hover --rate 100 --set ARM_MIN_FRAMES=16 --db @DB@
+check "the arming message names the minimum" sh -c "'$HB' sim --scenario hover --rate 20 --no-db 2>&1 | grep -q 'at least 40 Hz'"
+check "and follows ARM_MIN_FRAMES" sh -c "'$HB' sim --scenario hover --rate 20 --set arm_min_frames=16 --no-db 2>&1 | grep -q 'at least 150.016 Hz'"
+bad "seed above INT64_MAX"    sim --scenario paper-fig4 --seed 9223372036854775808 --db @DB@ --csv @CSV@
+bad "seed above UINT64_MAX"   sim --scenario paper-fig4 --seed 18446744073709551616 --db @FRESH@
+bad "step after the end"      sim --scenario step-roll --set step_time_s=100 --db @DB@ --csv @CSV@
+bad "step at the end"         sim --scenario step-roll --set step_time_s=4 --db @DB@
+bad "step at the end of a shorter run" sim --scenario step-alt --duration 0.5 --set step_time_s=0.5 --db @DB@
+bad "motor step after the end" sim --scenario motor-step --set step_time_s=2 --duration 1 --db @DB@
+bad "settle after the end"    sim --scenario hover --set settle_s=100 --db @DB@ --csv @CSV@
+bad "hex --set value"         sim --scenario paper-fig4 --set rpm1=0x10 --db @DB@ --csv @CSV@
+bad "hex float --set value"   sim --scenario paper-fig4 --set rpm1=0x1p4 --db @FRESH@
+bad "inf --set value"         sim --scenario paper-fig4 --set rpm1=inf --db @FRESH@
+bad "nan --set value"         sim --scenario paper-fig4 --set rpm1=nan --db @FRESH@
+bad "--set value too large"   sim --scenario paper-fig4 --set rpm1=1e999 --db @FRESH@
+bad "--set value rounds to 0" sim --scenario paper-fig4 --set rpm1=1e-400 --db @FRESH@
+bad "--set value with blank"  sim --scenario paper-fig4 --set "rpm1= 5" --db @FRESH@
+bad "hex duration"            sim --scenario paper-fig4 --duration 0x1 --db @FRESH@
+bad "infinite duration"       sim --scenario paper-fig4 --duration inf --db @FRESH@
+bad "hex rate"                sim --scenario paper-fig4 --rate 0x100 --db @FRESH@
+bad "hex gain"                sim --scenario hover --set ATC_RAT_RLL_P=0x0 --db @FRESH@
+check "1e-400 is called too small" sh -c "'$HB' sim --scenario paper-fig4 --set rpm1=1e-400 --no-db 2>&1 | grep -q 'too small'"
+bad "list unknown metric filter" list --filter max_bogus=0.1 --db @DB@
+bad "list unknown metric min"  list --filter min_rms_err=0 --db @DB@
+bad "list unknown sort"        list --sort bogus --db @DB@
+bad "list unknown metric sort" list --sort metrics.bogus --db @DB@
+bad "list hex metric bound"    list --filter max_rms_error=0x1 --db @DB@
+bad "list inf metric bound"    list --filter max_rms_error=inf --db @DB@
+bad "list hex limit"           list --limit 0x5 --db @DB@
+bad "list hex since"           list --since 0x10 --db @DB@
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 

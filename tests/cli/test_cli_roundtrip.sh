@@ -34,6 +34,16 @@ cut -d, -f"$wall" --complement "$T/export.csv" >"$T/a"
 cut -d, -f"$wall" --complement "$T/run.csv" >"$T/b"
 check "stored rows bit-exact with the streamed ones" cmp -s "$T/a" "$T/b"
 
+# A run that stays on the ground (motor-step: z = 0 throughout) streams alt_m = 0, not
+# -0, so its CSV is the exported one again, and no column anywhere shows -0.
+mid=$("$HB" sim --scenario motor-step --duration 1 --db "$T/motor.db" --csv "$T/motor.csv" 2>/dev/null)
+"$HB" export "$mid" --db "$T/motor.db" >"$T/motor-export.csv"
+cut -d, -f"$wall" --complement "$T/motor-export.csv" >"$T/a"
+cut -d, -f"$wall" --complement "$T/motor.csv" >"$T/b"
+check "motor-step: streamed CSV equals the exported one" cmp -s "$T/a" "$T/b"
+check "motor-step: no -0 in the streamed CSV" sh -c "! grep -qE '(^|,)-0(,|\$)' '$T/motor.csv'"
+check "motor-step: alt_m is 0 on the ground" awk -F, 'NR > 1 && $5 != "0" { exit 1 } END { exit NR < 2 }' "$T/motor.csv"
+
 "$HB" export "$id" --format json --db "$DB" >"$T/export.json"
 check "export json has rows" grep -q '"rows"' "$T/export.json"
 
@@ -45,12 +55,22 @@ check "--csv -: every row has every column" \
 # Full precision: each number reprints to itself with %.17g (what it was written with),
 # and an inexact value such as alt_m carries 17 significant digits.
 check "--csv -: numbers round-trip with %.17g" awk -F, 'NR > 1 { for (i = 1; i <= NF; i++)
-  if ($i != "" && $i != "-0" && sprintf("%.17g", $i + 0) != $i) { print "field " i ": " $i; exit 1 } }' "$T/stdout.csv"
+  if ($i != "" && sprintf("%.17g", $i + 0) != $i) { print "field " i ": " $i; exit 1 } }' "$T/stdout.csv"
 alt=$(awk -F, 'NR == 100 { print $5 }' "$T/stdout.csv")
 check "--csv -: alt_m at full precision ($alt)" [ "$(echo "$alt" | tr -d '.-' | sed 's/e.*//' | wc -c)" -ge 16 ]
 check "--csv -: NaN as empty (no board estimate on open loop)" \
   awk -F, -v c="$(echo "$vocab" | tr , '\n' | grep -n '^est_roll_rad$' | cut -d: -f1)" \
   'NR > 1 && $c != "" { exit 1 }' "$T/stdout.csv"
+# Edges of what is accepted: the lowest arming rate, the largest seed, a subnormal.
+check "hover at 40 Hz (the arming minimum) runs" "$HB" sim --scenario hover --rate 40 --duration 2 --set settle_s=1 --no-db 2>/dev/null
+check "ARM_MIN_FRAMES=16 at 150.016 Hz runs" "$HB" sim --scenario hover --rate 150.016 --set ARM_MIN_FRAMES=16 --duration 1 --set settle_s=0.5 --no-db 2>/dev/null
+check "ARM_MIN_FRAMES=1 at 10 Hz runs" "$HB" sim --scenario hover --rate 10 --set ARM_MIN_FRAMES=1 --duration 2 --set settle_s=1 --no-db 2>/dev/null
+check "hover shorter than its default settle_s runs" "$HB" sim --scenario hover --duration 2 --no-db 2>/dev/null
+check "step-roll with the step just before the end runs" "$HB" sim --scenario step-roll --set step_time_s=3.9 --no-db 2>/dev/null
+check "--set rpm1=1e-320 (a subnormal) is accepted" "$HB" sim --scenario paper-fig4 --duration 0.1 --set rpm1=1e-320 --no-db 2>/dev/null
+sid=$("$HB" sim --scenario paper-fig4 --duration 0.1 --seed 9223372036854775807 --db "$T/seed.db" 2>/dev/null)
+check "seed INT64_MAX is stored as itself" [ "$(field "$T/seed.db" "$sid" seed | head -n 1)" = 9223372036854775807 ]
+check "list sorts and filters on a link metric name" "$HB" list --db "$DB" --sort frames_lost --filter max_latency_p99_ms=5 >/dev/null
 check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
 
 # Board none in real time is paced to the wall clock (0.5 s run: 0.45-1.5 s of wall).
