@@ -282,6 +282,9 @@ static void *writer_main(void *arg)
 static void *checkpoint_main(void *arg)
 {
     store_writer_t *w = arg;
+    /* First what earlier runs left in the WAL (closing keeps it, store.c), while this
+     * run is starting: then the end of this run finds only its own rows there. */
+    sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
     pthread_mutex_lock(&w->ckpt_lock);
     while (!w->ckpt_stop) {
         struct timespec until;

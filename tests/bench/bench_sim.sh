@@ -24,9 +24,14 @@ for i in $(seq 1 "$RUNS"); do
   rows=$("$HB" show "$id" --db "$DB" | awk '$1 == "samples" { print $2 }')
 done
 median() { printf '%s\n' "$@" | sort -n | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }'; }
+mean() { printf '%s\n' "$@" | awk '{ s += $1 } END { printf "%d", s / NR }'; }
 mp=$(median "${procs[@]}") mw=$(median "${walls[@]}") mc=$(median "${cpus[@]}")
+mm=$(mean "${procs[@]}") mx=$(printf '%s\n' "${procs[@]}" | sort -n | tail -n 1)
 echo "sim hover 60 s, board none, 250 steps/s, physics 1 kHz, stored ($rows rows of $(awk '/#define SAMPLE_COLUMNS/,/^$/' server/sample.h | grep -o 'X([a-z0-9_]*)' | wc -l) doubles):"
 echo "  process wall median $(awk -v u="$mp" 'BEGIN { printf "%.1f", u / 1000 }') ms over $RUNS runs (goal <= 100 ms); run wall_s median $(awk -v u="$mw" 'BEGIN { printf "%.1f", u / 1000 }') ms"
+# Closing keeps the WAL, and a commit that finds it past 1000 pages checkpoints it: the
+# mean and the slowest run carry that share, which the median can hide.
+echo "  process wall mean $(awk -v u="$mm" 'BEGIN { printf "%.1f", u / 1000 }') ms, slowest $(awk -v u="$mx" 'BEGIN { printf "%.1f", u / 1000 }') ms"
 echo "  process CPU (both threads) median $(awk -v u="$mc" 'BEGIN { printf "%.1f", u / 1000 }') ms; load average before: $load"
 echo "  real-time factor $(awk -v u="$mp" 'BEGIN { printf "%.0f", 60e6 / u }')x"
 # The step loop alone (sensors, flight code, 4 RK4 substeps, metrics), not stored.

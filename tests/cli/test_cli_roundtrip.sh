@@ -24,6 +24,8 @@ for key in '"id"' '"scenario": "step-roll"' '"airframe": "x525"' '"board": "none
 done
 check "show text" sh -c "'$HB' show '$id' --db '$DB' | grep -q '^status *done'"
 
+# Closing keeps the WAL (no checkpoint on close: store.c); the next process reads it.
+check "the WAL is kept after the run's process ends" [ -s "$DB-wal" ]
 "$HB" export "$id" --db "$DB" >"$T/export.csv"
 check "export header is the vocabulary" [ "$(head -n 1 "$T/export.csv")" = "$vocab" ]
 check "export has 500 rows for 2 s at 250 Hz" [ "$(($(wc -l <"$T/export.csv") - 1))" -eq 500 ]
