@@ -12,6 +12,7 @@
  * Checkpoints (copying the WAL into the database file, with an fsync) would stall
  * the inserts if the committing thread ran them, so the writer's connection does not
  * auto-checkpoint; a second thread with its own connection runs a PASSIVE checkpoint
+ * when it starts (what earlier runs left: closing keeps the WAL, store.c) and then
  * every STORE_CKPT_MS while the run lasts. A fast run (sim) can outpace it, and then
  * the WAL grows for the length of the run; journal_size_limit trims it afterwards.
  *
