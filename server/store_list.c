@@ -25,8 +25,8 @@ static const char *const sort_columns[] = {
 };
 
 /* Every metric a run stores: DESIGN.md's list, then what the HIL runner adds (its
- * link counters, server/hil*.c). A metric added there must be added here to be
- * filtered or sorted on. */
+ * link counters, server/hil*.c) and run.c's rows_dropped. A metric added there must
+ * be added here to be filtered or sorted on. */
 static const char *const metric_names[] = {
     "rise_time_s", "overshoot_pct", "settling_time_s", "steady_state_error", "rms_error",
     "link_rate_hz", "frames_sent", "frames_received", "frames_lost", "crc_errors",
@@ -35,7 +35,7 @@ static const char *const metric_names[] = {
     "latency_max_ms", "jitter_p50_us", "jitter_max_us", "answers_duplicate",
     "answers_unmatched", "sensor_retries", "bad_frames", "board_seq_lost",
     "link_bytes_in", "link_bytes_out", "link_bytes_corrupted", "link_corrupt_rate",
-    "live_rows_dropped", "sched_fifo", "mlockall", NULL,
+    "live_rows_dropped", "sched_fifo", "mlockall", "rows_dropped", NULL,
 };
 
 void store_list_query_init(store_list_query_t *q)
