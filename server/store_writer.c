@@ -12,6 +12,7 @@
  * Checkpoints (copying the WAL into the database file, with an fsync) would stall
  * the inserts if the committing thread ran them, so the writer's connection does not
  * auto-checkpoint; a second thread with its own connection runs a PASSIVE checkpoint
+ * when it starts (what earlier runs left: closing keeps the WAL, store.c) and then
  * every STORE_CKPT_MS while the run lasts. A fast run (sim) can outpace it, and then
  * the WAL grows for the length of the run; journal_size_limit trims it afterwards.
  *
@@ -282,6 +283,9 @@ static void *writer_main(void *arg)
 static void *checkpoint_main(void *arg)
 {
     store_writer_t *w = arg;
+    /* First what earlier runs left in the WAL (closing keeps it, store.c), while this
+     * run is starting: then the end of this run finds only its own rows there. */
+    sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
     pthread_mutex_lock(&w->ckpt_lock);
     while (!w->ckpt_stop) {
         struct timespec until;
