@@ -123,7 +123,14 @@ int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t er
         .props_off = req->props_off,
         .params = params,
     };
-    int rc = store_experiment_create(g_store, &spec, id, err, errlen);
+    /* A run writing rows as fast as it can may hold SQLite's write lock past the
+     * busy timeout; a start request is worth a second and third try. */
+    int rc = STORE_ERR;
+    for (int attempt = 0; attempt < 3 && rc < 0; attempt++) {
+        rc = store_experiment_create(g_store, &spec, id, err, errlen);
+        if (rc < 0 && !strstr(err, "locked") && !strstr(err, "busy"))
+            break;
+    }
     json_decref(params);
     return rc < 0 ? -1 : 0;
 }
@@ -145,7 +152,13 @@ int bk_finish_unstarted(int64_t id, const char *status, const char *reason)
     if (store_status_parse(status, &st) < 0)
         return -1;
     char err[256];
-    return store_experiment_set_status(g_store, id, st, reason, err, sizeof err) < 0 ? -1 : 0;
+    int rc = STORE_ERR;
+    for (int attempt = 0; attempt < 3 && rc < 0; attempt++) /* see bk_create */
+        rc = store_experiment_set_status(g_store, id, st, reason, err, sizeof err);
+    if (rc < 0)
+        fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s\n", (long long)id,
+                status, err);
+    return rc < 0 ? -1 : 0;
 }
 
 static int map_rc(int rc)

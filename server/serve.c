@@ -26,6 +26,7 @@
 
 #include "api.h"
 #include "api_backend.h"
+#include "hil.h"
 #include "http.h"
 #include "queue.h"
 
@@ -220,6 +221,13 @@ int serve_main(int argc, char **argv)
                         "anyone who can reach it could start motors\n", o.host);
         return 2;
     }
+    for (int i = 0; i < o.api.n_boards; i++) {
+        char why[300];
+        if (hil_board_spec_check(o.api.boards[i], why, sizeof why)) {
+            fprintf(stderr, "hilbench serve: --board %s: %s\n", o.api.boards[i], why);
+            return 2;
+        }
+    }
     char *token = o.token_file ? read_token(o.token_file) : NULL;
     if (o.token_file && !token)
         return 2;
@@ -259,10 +267,10 @@ int serve_main(int argc, char **argv)
     wait_for_signal();
     fprintf(stderr, "hilbench serve: shutting down\n");
     rc = 0;
-    api_shutdown();
+    api_shutdown(); /* the live streams first: MHD cannot stop with parked connections */
     http_stop();
 out_queues:
-    api_shutdown();
+    api_shutdown(); /* (a no-op when done above) */
     queue_shutdown();
 out_store:
     bk_close();

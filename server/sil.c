@@ -4,7 +4,8 @@
  * but the code has already seen SIL_PRIME_S of frames before it (the pre-arming
  * stream a real board gets), so its clock runs ahead of the plant's by the priming
  * time. MOT_THST_HOVER, which ArduCopter learns in flight, is set from the airframe
- * (the ESC pulse that carries the weight) unless the run sets it. Its altitude is relative to where it was armed, as on a real board; this file
+ * (the ESC pulse that carries the weight) unless the run sets it, and the level is
+ * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. Its altitude is relative to where it was armed, as on a real board; this file
  * adds that reference back so setpoints and estimates are in the world's altitude. */
 #include "sil.h"
 
@@ -23,6 +24,7 @@
 
 struct sil {
     flight_t f;
+    bool trim_set;            /* AHRS_TRIM_X/Y given: no level calibration */
     uint64_t clock_offset_us; /* flight time = plant time + this */
     double alt_ref_m;         /* world altitude at arming */
 };
@@ -52,6 +54,39 @@ int sil_param_check(const char *name, double value, int *known, char *err, size_
         return -1;
     }
     return 0;
+}
+
+double sil_param_default(const char *name)
+{
+    char up[FLIGHT_PARAM_NAME_LEN + 1];
+    upper_name(name, up);
+    flight_param_info_t info;
+    int idx = flight_param_find(up);
+    return idx >= 0 && flight_param_info(idx, &info) ? (double)info.def : NAN;
+}
+
+/* The flight clock's step: what sil_arm stamps the frames with. */
+static uint64_t frame_step_us(double step_dt_s)
+{
+    uint64_t step_us = (uint64_t)llround(step_dt_s * 1e6);
+    return step_us ? step_us : 1;
+}
+
+/* sil_arm arms at the last primed frame's time; the check counts the frames stamped
+ * in the 100 ms before it, that one included, so k frames need a step of at most
+ * 100 ms / (k - 1). (The prime gives 10 s of frames and the history keeps 16, more
+ * than ARM_MIN_FRAMES can ask for.) */
+double sil_min_arm_rate_hz(double arm_min_frames)
+{
+    long k = (long)ceil((double)(float)arm_min_frames);
+    if (k <= 1)
+        return 0.0; /* the frame at the arming time itself is enough */
+    return 1e6 / (double)(FLIGHT_ARM_WINDOW_US / (unsigned long)(k - 1));
+}
+
+bool sil_rate_can_arm(double rate_hz, double arm_min_frames)
+{
+    return rate_hz >= sil_min_arm_rate_hz(arm_min_frames);
 }
 
 static double declination_rad(const sensors_config_t *cfg)
@@ -87,6 +122,7 @@ sil_t *sil_new(const json_t *overrides, const airframe_t *af,
         char up[FLIGHT_PARAM_NAME_LEN + 1];
         upper_name(key, up);
         hover_set |= strcmp(up, "MOT_THST_HOVER") == 0;
+        s->trim_set |= strncmp(up, "AHRS_TRIM_", 10) == 0;
         flight_param_result_t r = flight_param_set_by_name(&s->f, up, (float)json_number_value(v));
         if (r != FLIGHT_PARAM_OK) {
             snprintf(err, errlen, "flight gain %s: %s", key, flight_param_result_str(r));
@@ -141,9 +177,7 @@ static void to_flight_sensors(const sensor_frame_t *fr, uint64_t time_us, flight
 int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s, char *err,
             size_t errlen)
 {
-    uint64_t step_us = (uint64_t)llround(step_dt_s * 1e6);
-    if (step_us == 0)
-        step_us = 1;
+    uint64_t step_us = frame_step_us(step_dt_s);
     flight_setpoint_t idle = {.thrust = 0.0f};
     flight_output_t out;
     long frames = lround(SIL_PRIME_S / step_dt_s);
@@ -156,7 +190,16 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         flight_tick(&s->f, (uint32_t)fs.time_us, &out);
     }
     s->clock_offset_us = (uint64_t)frames * step_us;
-    flight_result_t r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
+    /* The vehicle starts level: calibrate the accelerometer's level there, as a user
+     * does on the bench before flying (its bias is otherwise a level error no
+     * estimator can see). */
+    flight_result_t r = s->trim_set ? FLIGHT_OK : flight_calibrate_level(&s->f);
+    if (r != FLIGHT_OK) {
+        snprintf(err, errlen, "the flight code refused the level calibration: %s",
+                 flight_result_str(r));
+        return -1;
+    }
+    r = flight_arm(&s->f, (uint32_t)(s->clock_offset_us - step_us));
     if (r != FLIGHT_OK) {
         snprintf(err, errlen, "the flight code refused to arm: %s", flight_result_str(r));
         return -1;

@@ -9,6 +9,7 @@
 #include "store_internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -16,6 +17,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 /* Migrations from version N to N+1, applied in order at open. None yet: schema.sql is
  * version 1. A change adds db/migrations/00N_name.sql, its text here, and bumps
@@ -132,9 +134,42 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
     return rc;
 }
 
+/* SQLite's own busy handler backs off to sleeps of tens of milliseconds, and a writer
+ * that commits batch after batch leaves the lock free only for short gaps (see
+ * store_writer.c): a waiter polling that slowly would starve. Polling every 250 us
+ * catches a gap; the total wait stays STORE_BUSY_TIMEOUT_MS. */
+static int busy_poll(void *ctx, int count)
+{
+    (void)ctx;
+    if ((long)count * 250 >= (long)STORE_BUSY_TIMEOUT_MS * 1000)
+        return 0;
+    struct timespec nap = {0, 250 * 1000};
+    nanosleep(&nap, NULL);
+    return 1;
+}
+
+void store_set_busy(sqlite3 *db)
+{
+    sqlite3_busy_handler(db, busy_poll, NULL);
+}
+
+/* Closing the last connection would checkpoint the whole WAL into the database and
+ * delete it (two fsyncs and an unlink of a file the size of the run: 15-30 ms at the
+ * end of every `hilbench sim`), and the next process would create the WAL again (two
+ * more fsyncs). Instead the WAL stays: the writer's checkpointer thread copies it in
+ * the background during the next run, and a commit on a connection that finds it
+ * longer than the auto-checkpoint limit (1000 pages, 16 MiB) does it then, which
+ * bounds it. A WAL left behind, by a close or by kill -9, is what SQLite reads at
+ * every open anyway. */
+static void keep_wal_on_close(sqlite3 *db)
+{
+    sqlite3_db_config(db, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, NULL);
+}
+
 static int apply_settings(sqlite3 *db, int64_t max_pages, char *err, size_t errlen)
 {
-    sqlite3_busy_timeout(db, STORE_BUSY_TIMEOUT_MS);
+    store_set_busy(db);
+    keep_wal_on_close(db);
     /* journal_size_limit: a WAL that grew during a fast run is cut back to 64 MiB. */
     int rc = store_exec(db, "PRAGMA synchronous = NORMAL; PRAGMA foreign_keys = OFF; "
                             "PRAGMA journal_size_limit = 67108864;", err, errlen);
@@ -251,9 +286,14 @@ static int classify(sqlite3 *db, const char *path, int64_t *version_out, char *e
 }
 
 /* Creates or migrates inside one write transaction, re-reading the version there so
- * two processes opening a new file at once do not both apply the schema. */
-static int bring_schema_up_to_date(sqlite3 *db, char *err, size_t errlen)
+ * two processes opening a new file at once do not both apply the schema. A store that
+ * is up to date is not written at all: opening (list, show) beside a run that is
+ * writing must not wait for the write lock. */
+static int bring_schema_up_to_date(sqlite3 *db, int64_t seen_version, char *err,
+                                   size_t errlen)
 {
+    if (seen_version == STORE_SCHEMA_VERSION)
+        return STORE_OK;
     int rc = store_exec(db, "BEGIN IMMEDIATE", err, errlen);
     if (rc)
         return rc;
@@ -327,7 +367,7 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
                              SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL);
     if (rc != SQLITE_OK)
         return store_sqlite_fail(st->db, rc, st->path, err, errlen);
-    sqlite3_busy_timeout(st->db, STORE_BUSY_TIMEOUT_MS);
+    store_set_busy(st->db);
     int64_t version = 0;
     rc = classify(st->db, st->path, &version, err, errlen);
     if (rc)
@@ -340,10 +380,43 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
     }
     if ((rc = store_exec(st->db, "PRAGMA journal_mode = WAL", err, errlen)) ||
         (rc = apply_settings(st->db, 0, err, errlen)) ||
-        (rc = bring_schema_up_to_date(st->db, err, errlen)) ||
+        (rc = bring_schema_up_to_date(st->db, version, err, errlen)) ||
         (rc = check_samples_columns(st->db, err, errlen)))
         return rc;
     return store_mark_interrupted(st, err, errlen);
+}
+
+/* The ballast file: STORE_RESERVE_BYTES kept beside the database while there is room,
+ * released when a writer meets a full disk, so that the small transaction that ends
+ * the run (`aborted`, "disk full") still finds space. */
+static void reserve_path(const char *db_path, char *out, size_t len)
+{
+    snprintf(out, len, "%s-reserve", db_path);
+}
+
+static void reserve_make(const char *db_path)
+{
+    char path[4096];
+    reserve_path(db_path, path, sizeof path);
+    struct stat sb;
+    if (stat(path, &sb) == 0 && sb.st_size >= STORE_RESERVE_BYTES)
+        return;
+    int fd = open(path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0)
+        return;
+    if (posix_fallocate(fd, 0, STORE_RESERVE_BYTES) != 0) {
+        close(fd);
+        unlink(path); /* no room for it: nothing to release later either */
+        return;
+    }
+    close(fd);
+}
+
+void store_reserve_release(const char *db_path)
+{
+    char path[4096];
+    reserve_path(db_path, path, sizeof path);
+    unlink(path);
 }
 
 int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
@@ -367,6 +440,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
         store_close(st);
         return rc;
     }
+    reserve_make(st->path);
     *out = st;
     return STORE_OK;
 }

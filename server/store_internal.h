@@ -15,6 +15,7 @@
 #define STORE_BLOCK_ROWS 64 /* rows per sample_blocks summary row */
 #define STORE_STMT_CACHE 32
 #define STORE_POOL 4
+#define STORE_RESERVE_BYTES (256 * 1024)
 
 /* sample_key = experiment_id * 2^32 + seq (see db/schema.sql). */
 #define STORE_KEY(id, seq) (((int64_t)(id) << 32) | (int64_t)(seq))
@@ -44,6 +45,9 @@ void store_owner_self(store_owner_t *out);
 /* True if the process described is still the one running (same pid, start, boot). */
 bool store_owner_alive(const store_owner_t *o);
 
+/* Frees the ballast beside the database (after a full disk). */
+void store_reserve_release(const char *db_path);
+
 /* Schema text embedded from db/schema.sql (store_schema.c). */
 extern const char store_schema_sql[];
 
@@ -63,6 +67,8 @@ void store_reader_put(store_t *st, sqlite3 *db);
  * sql must be a string with static storage: it is the cache key. */
 sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen);
 int store_exec(sqlite3 *db, const char *sql, char *err, size_t errlen);
+/* The store's busy handler (a fast poll up to STORE_BUSY_TIMEOUT_MS). */
+void store_set_busy(sqlite3 *db);
 
 double store_now(void);
 /* ISO-8601 UTC with milliseconds, or JSON null for NaN. */

@@ -68,7 +68,7 @@ typedef struct flight_estimate {
     float alt_m;           /* above the ground reference, up-positive */
     float climb_ms;        /* vertical speed, up-positive */
     float alt_dt_s;        /* how far the altitude estimate advanced with this frame; 0
-                              on the frames it skips (it runs at half the frame rate) */
+                              on the frames it skips (it runs every fourth frame) */
 } flight_estimate_t;
 
 /* What flight_control() asks of the mixer: normalised, thrust 0..1, torques about
@@ -128,6 +128,9 @@ typedef struct flight_params {
                                gyro's running mean over up to this long, s; 0 = off */
     float ahrs_mag_kp;      /* AHRS_MAG_KP: magnetometer (yaw) correction, 1/s */
     float compass_dec;      /* COMPASS_DEC: magnetic declination, rad (east +) */
+    float trim_x, trim_y;   /* AHRS_TRIM_X, AHRS_TRIM_Y: the accelerometer's level, rad
+                               (the roll and pitch it reads when level; set by
+                               flight_calibrate_level) */
     float inav_tc_z;        /* INAV_TC_Z: baro/accel complementary time constant, s */
 } flight_params_t;
 
@@ -157,6 +160,7 @@ typedef struct flight_ahrs {
     uint8_t sum_n;
     uint16_t gcal_n;     /* averages in the gyro calibration's running mean */
     uint8_t slot;        /* frame counter: which slow work this frame does */
+    float yaw_rad;       /* exact on slot 1, carried by the yaw rate in between */
     float dec_rad, dec_cos, dec_sin; /* COMPASS_DEC and its cos/sin, as last computed */
     bool dec_ok;
     bool initialised;    /* set from the first frame's accelerometer and magnetometer */
@@ -166,9 +170,9 @@ typedef struct flight_altest {
     float alt_m, climb_ms, acc_bias_ms2;
     float ref_m;         /* baro_alt_m of the ground reference */
     float tc_s, k1, k2, k3; /* INAV_TC_Z and the filter gains, as last computed */
-    float pending_dt_s;  /* time not yet integrated (the filter runs every 2nd frame) */
+    float pending_dt_s;  /* time not yet integrated (the filter runs every 4th frame) */
     float baro_sum_m;    /* barometer summed over those frames */
-    float acc_sum[3];    /* and the specific force: a sample on every second frame
+    float acc_sum[3];    /* and the specific force: one sample in four
                             alone would alias the thrust's own two-frame rhythm */
     uint8_t baro_n;
     uint16_t cal_n;      /* samples in the on-ground accelerometer-bias mean */
@@ -220,7 +224,7 @@ typedef enum flight_result {
     FLIGHT_ERR_NO_SENSORS,     /* fewer than ARM_MIN_FRAMES frames in the last 100 ms */
     FLIGHT_ERR_NOT_READY,      /* no sensor frame has been stepped yet */
     FLIGHT_ERR_MOTOR_TEST,     /* arming while a motor test runs */
-    FLIGHT_ERR_ARMED,          /* a motor test while armed */
+    FLIGHT_ERR_ARMED,          /* a motor test or level calibration while armed */
     FLIGHT_ERR_BAD_MOTOR,      /* motor number outside 1..4 */
     FLIGHT_ERR_BAD_PWM         /* test pulse outside [1000, MOT_PWM_CEIL] */
 } flight_result_t;
@@ -235,7 +239,8 @@ typedef enum flight_event {
 void flight_init(flight_t *f);
 
 /* One sensor frame through the pipeline. A frame whose time_us is not after the last
- * one integrates nothing (dt = 0); gaps are clamped to 100 ms. */
+ * one integrates nothing (dt = 0); gaps are clamped to 100 ms, and a gap in time_us
+ * longer than FS_TIMEOUT_MS while armed fails safe (frames lost on the link). */
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
                  flight_output_t *out);
 
@@ -255,6 +260,12 @@ void flight_disarm(flight_t *f);
  * arming, disarming or the failsafe. */
 flight_result_t flight_motor_test(flight_t *f, uint8_t motor, uint16_t pwm_us,
                                   uint32_t duration_ms, uint32_t now_us);
+
+/* Level calibration (MAV_CMD_PREFLIGHT_CALIBRATION, accelerometer level): the vehicle
+ * is standing level now, so whatever roll and pitch the estimate shows is the
+ * accelerometer's error; it goes into AHRS_TRIM_X/Y and the attitude is set level
+ * (yaw kept). Only disarmed, after at least one frame. */
+flight_result_t flight_calibrate_level(flight_t *f);
 
 const char *flight_result_str(flight_result_t r);   /* e.g. for STATUSTEXT */
 

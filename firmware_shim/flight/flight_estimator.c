@@ -2,11 +2,11 @@
  * barometer.
  *
  * Attitude: a Mahony complementary filter on a quaternion. The gyro integrates; the
- * accelerometer pulls the estimated "down" toward the measured one (roll and pitch),
- * the magnetometer pulls the heading toward the field's horizontal direction (yaw only,
- * tilt-compensated by rotating the measured field into the world frame), and an
- * integral term learns the gyro bias. The first frame sets the attitude outright from
- * the accelerometer and the magnetometer, so the filter starts converged.
+ * accelerometer pulls the estimated "down" toward the measured one (roll and pitch,
+ * after the level trim AHRS_TRIM_X/Y), the magnetometer pulls the heading toward the
+ * field's horizontal direction (yaw only, tilt-compensated by rotating the measured
+ * field into the world frame). The first frame sets the attitude outright from the
+ * accelerometer and the magnetometer, so the filter starts converged.
  *
  * On the ground and in flight the accelerometer means different things. Disarmed, the
  * vehicle sits still: the accelerometer is a true gravity reference (a strong gain,
@@ -16,27 +16,31 @@
  * a tilted vehicle accelerates sideways and feels no sideways force but drag, so the
  * accelerometer says "level" whenever it is tilted. So in flight the gyro carries the
  * attitude and the accelerometer only bounds the drift, weakly (AHRS_KP) and only near
- * level (within TILT_GATE), where that bias is small; the magnetometer, which no
- * acceleration disturbs, keeps its gain.
+ * level (within 5 deg), where that error is small; an in-flight bias integrator
+ * (AHRS_KI) is there but off by default. The magnetometer, which no acceleration
+ * disturbs, keeps its gain throughout.
  *
  * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
- * multi-rate, and the slow work is spread over a four-frame cycle so no frame carries
- * all of it: the gyro integrates every frame; the accelerometer correction is worked
- * out on slot 0, the magnetometer's (and the renormalisation) on slot 2, each over the
- * time since it last ran, and held in between; the altitude filter runs on slots 1 and
- * 3. The corrections' bandwidth is a few rad/s, far below even the slow rate (62 Hz
- * at a 250 Hz stream; the APM's HMC5883L only samples at 75 Hz anyway), and the
- * altitude loop's is lower still. Besides: the accelerometer is scaled by 1/g instead of normalised, the
- * quaternion is renormalised by one Newton step instead of a sqrt, the rotation matrix
- * is formed once a frame and kept, the Euler angles come from polynomial atan2/asin
- * (flight_math.h), and whatever depends only on a parameter (the declination's cos and
- * sin, the altitude filter's gains) is recomputed only when the parameter changes.
+ * multi-rate, its slow work spread over a four-frame cycle so that no frame carries all
+ * of it: the gyro integrates every frame; the accelerometer correction is worked out on
+ * slot 0 and the magnetometer's on slot 2, each over the time since it last ran, and
+ * held in between; slot 1 renormalises the quaternion and takes the yaw angle exactly
+ * (in between the yaw rate carries it); the altitude filter runs on slot 3 over the
+ * four frames' mean barometer and specific force. The corrections' bandwidth is a few
+ * rad/s, far below even the slow rate (62 Hz at a 250 Hz stream; the APM's HMC5883L
+ * samples at 75 Hz anyway), the altitude loop's lower still. Besides: the
+ * accelerometer is scaled by 1/g instead of normalised, the quaternion renormalised by
+ * one Newton step instead of a sqrt, the rotation matrix formed once a frame and kept,
+ * the Euler angles come from polynomial atan2/asin (flight_math.h), and what depends
+ * only on a parameter (the declination's cos and sin, the altitude filter's gains) is
+ * recomputed only when the parameter changes.
  *
  * Altitude: a third-order complementary filter (altitude, climb rate, accelerometer
  * bias) of the barometer and the vertical specific force, with one time constant
- * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is
- * clean enough to damp the altitude loop. */
+ * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is clean
+ * enough to damp the altitude loop. On the ground it learns the accelerometer's bias
+ * directly (the vehicle is not accelerating) and holds the barometer's mean. */
 #include "flight.h"
 #include "flight_internal.h"
 #include "flight_math.h"
@@ -48,6 +52,7 @@
 #define ACC_MAX2 ((1.5f * FLIGHT_G_MS2) * (1.5f * FLIGHT_G_MS2))
 #define GYRO_BIAS_MAX_RADS 0.2f
 #define SLOT_ACC 0u
+#define SLOT_NORM 1u
 #define TILT_GATE_COS 0.99619f /* cos 5 deg */
 #define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
@@ -87,17 +92,22 @@ static void q_from_euler(float roll, float pitch, float yaw, float q[4])
 static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_sensors_t *s)
 {
     const float *f = s->acc_ms2, *m = s->mag_ga;
+    /* through float locals: avr-libc declares its float functions double */
     float roll = atan2f(-f[1], -f[2]);
     float pitch = atan2f(f[0], sqrtf(f[1] * f[1] + f[2] * f[2]));
+    roll -= p->trim_x;
+    pitch -= p->trim_y;
     float cr = cosf(roll), sr = sinf(roll), cp = cosf(pitch), sp = sinf(pitch);
     float hx = cp * m[0] + sp * (sr * m[1] + cr * m[2]);
     float hy = cr * m[1] - sr * m[2];
-    float heading = atan2f(hy, hx); /* a float: avr-libc declares it double */
+    float heading = atan2f(hy, hx);
     float yaw = flight_wrap_pi(p->compass_dec - heading);
     q_from_euler(roll, pitch, yaw, a->q);
     dcm_from_q(a->q, a->dcm);
-    for (int i = 0; i < 3; i++)
-        a->gyro_bias[i] = a->corr_rads[i] = a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
+    for (int i = 0; i < 3; i++) {
+        a->gyro_bias[i] = a->corr_rads[i] = 0.0f;
+        a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
+    }
     a->acc_dt_s = a->mag_dt_s = 0.0f;
     for (int i = 0; i < 3; i++)
         a->acc_sum[i] = a->gyro_sum[i] = 0.0f;
@@ -105,6 +115,15 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     a->gcal_n = 0;
     a->slot = 0;
     a->initialised = true;
+}
+
+/* The specific force turned by the level trim (small angles: f + trim x f), so that
+ * the accelerometer of a vehicle standing level reads level. */
+static void apply_trim(const flight_params_t *p, const float in[3], float f[3])
+{
+    f[0] = in[0] + p->trim_y * in[2];
+    f[1] = in[1] - p->trim_x * in[2];
+    f[2] = in[2] + p->trim_x * in[1] - p->trim_y * in[0];
 }
 
 /* Measured down (-f/g) crossed with estimated down: the rotation that brings the
@@ -181,10 +200,11 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
 static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground)
 {
     float inv_n = a->sum_n ? 1.0f / (float)a->sum_n : 0.0f;
-    float mean[3], ea[3];
+    float mean[3], trimmed[3], ea[3];
     for (int i = 0; i < 3; i++)
         mean[i] = a->acc_sum[i] * inv_n;
-    acc_error(mean, a->dcm, ea);
+    apply_trim(p, mean, trimmed);
+    acc_error(trimmed, a->dcm, ea);
     float kp = p->ahrs_kp_gnd;
     if (on_ground) {
         if (p->ahrs_gcal_s > 0.0f && a->sum_n) {
@@ -206,8 +226,7 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
 }
 
 /* Slot 2: the magnetometer's pull on the heading, about world down (in body axes, along
- * the down vector); and |q| brought back to 1 by one Newton step (the norm drifts by
- * O(dt^2) a frame). */
+ * the down vector). */
 static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on_ground,
                              const flight_sensors_t *s)
 {
@@ -225,7 +244,11 @@ static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on
     }
     a->mag_dt_s = 0.0f;
     sum_corrections(a);
-    float *q = a->q;
+}
+
+/* Slot 1: |q| back to 1 by one Newton step (the norm drifts by O(dt^2) a frame). */
+static void ahrs_normalise(float q[4])
+{
     float k = 1.5f - 0.5f * (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     for (int i = 0; i < 4; i++)
         q[i] *= k;
@@ -247,6 +270,8 @@ static void ahrs_update(flight_ahrs_t *a, const flight_params_t *p, bool on_grou
         ahrs_correct_acc(a, p, on_ground);
     else if (slot == SLOT_MAG)
         ahrs_correct_mag(a, p, on_ground, s);
+    else if (slot == SLOT_NORM)
+        ahrs_normalise(a->q);
     /* q += q (x) (0, w) dt / 2, w the gyro plus the held corrections (less the bias) */
     float *q = a->q, h = 0.5f * dt;
     float wx = h * (s->gyro_rads[0] + a->corr_rads[0]);
@@ -307,6 +332,27 @@ static void altest_update(flight_altest_t *e, const flight_params_t *p, bool on_
     e->climb_ms += (a + e->k2 * err) * dt;
 }
 
+flight_result_t flight_calibrate_level(flight_t *f)
+{
+    if (f->sup.armed)
+        return FLIGHT_ERR_ARMED;
+    flight_ahrs_t *a = &f->ahrs;
+    if (!a->initialised)
+        return FLIGHT_ERR_NOT_READY;
+    flight_params_t *p = &f->params;
+    const float *m = a->dcm;
+    float roll = atan2f(m[R21], m[R22]), pitch = asinf(flight_clampf(-m[R20], -1.0f, 1.0f));
+    p->trim_x = flight_clampf(p->trim_x + roll, -0.1745f, 0.1745f);
+    p->trim_y = flight_clampf(p->trim_y + pitch, -0.1745f, 0.1745f);
+    float yaw = atan2f(m[R10], m[R00]);
+    q_from_euler(0.0f, 0.0f, yaw, a->q);
+    dcm_from_q(a->q, a->dcm);
+    for (int i = 0; i < 3; i++)
+        a->acc_corr_rads[i] = 0.0f;
+    sum_corrections(a);
+    return FLIGHT_OK;
+}
+
 /* Re-zero the reference here, and the barometer readings summed but not yet used. */
 void flight_altest_zero(flight_altest_t *e)
 {
@@ -330,7 +376,17 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
         est->q[i] = a->q[i];
     est->roll_rad = flight_atan2f(m[R21], m[R22]);
     est->pitch_rad = -flight_asinf(m[R20]);
-    est->yaw_rad = flight_atan2f(m[R10], m[R00]);
+    if ((a->slot & 3u) == SLOT_NORM + 1u || dt_s <= 0.0f) {
+        a->yaw_rad = flight_atan2f(m[R10], m[R00]);
+    } else {
+        /* yaw rate = (q sin roll + r cos roll) / cos pitch = (q R21 + r R22) / cos^2
+         * pitch; cos^2 pitch ~ 1 over the three frames to the next exact value */
+        float q_rads = s->gyro_rads[1] + a->corr_rads[1];
+        float r_rads = s->gyro_rads[2] + a->corr_rads[2];
+        float yaw_rate = q_rads * m[R21] + r_rads * m[R22];
+        a->yaw_rad = flight_wrap_pi(a->yaw_rad + yaw_rate * dt_s);
+    }
+    est->yaw_rad = a->yaw_rad;
     for (int i = 0; i < 3; i++) {
         est->rate_rads[i] = s->gyro_rads[i] - a->gyro_bias[i];
         est->down_body[i] = m[R20 + i];

@@ -4,7 +4,7 @@
  * - a run whose owner is alive is never marked (nor one owned by a live process), but a
  *   reused pid with another start time is;
  * - a reader (other connection) reading while the writer writes;
- * - a full disk: a 1 MiB tmpfs when this test may mount one (root), else
+ * - a full disk: a 2 MiB tmpfs when this test may mount one (root), else
  *   PRAGMA max_page_count; the writer stops with "disk full", committed rows stay,
  *   the run ends aborted, the store reopens intact;
  * - files that are not a hilbench store: refused with one line and left untouched. */
@@ -350,6 +350,89 @@ static void test_concurrent_reader(void)
     store_close(st);
 }
 
+/* ---- other writers beside a writer at full speed ---------------------------------- */
+
+typedef struct {
+    const char *path;
+    atomic_bool writing;
+    int done, failed;
+    double worst_ms;
+} bystander_t;
+
+static double mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+/* Opens the store and starts and ends runs, as another process (or an API thread)
+ * would while a fast run writes: each must get its turn at the write lock. */
+static void *bystander_main(void *arg)
+{
+    bystander_t *b = arg;
+    char e[256];
+    while (!atomic_load(&b->writing))
+        ;
+    for (int k = 0; k < 10 && atomic_load(&b->writing); k++) {
+        double t0 = mono_ms();
+        store_t *st;
+        if (store_open(&st, b->path, e, sizeof e)) {
+            printf("bystander open: %s\n", e);
+            b->failed++;
+            continue;
+        }
+        store_experiment_spec_t spec = {.scenario = "hover", .board = "virtual",
+                                        .mode = "lockstep"};
+        int64_t id;
+        if (store_experiment_create(st, &spec, &id, e, sizeof e) ||
+            store_experiment_set_status(st, id, STORE_FAILED, "no heartbeat", e, sizeof e)) {
+            printf("bystander write: %s\n", e);
+            b->failed++;
+        } else {
+            b->done++;
+        }
+        store_close(st);
+        double ms = mono_ms() - t0;
+        if (ms > b->worst_ms)
+            b->worst_ms = ms;
+    }
+    return NULL;
+}
+
+static void test_no_starvation(void)
+{
+    char path[128];
+    path_in(path, sizeof path, dir, "busy.db");
+    store_t *st;
+    if (store_open(&st, path, err, sizeof err))
+        return;
+    bystander_t b = {.path = path};
+    int64_t id = new_run(st, "none");
+    store_writer_t *w;
+    store_writer_start(st, id, 4096, &w, err, sizeof err);
+    pthread_t t;
+    pthread_create(&t, NULL, bystander_main, &b);
+    sample_t s;
+    double t0 = mono_ms();
+    atomic_store(&b.writing, true);
+    /* Write flat out until the bystander is through (at most 20 s). */
+    for (int64_t i = 0; b.done + b.failed < 10 && mono_ms() - t0 < 20000; i++) {
+        row(&s, i);
+        store_writer_push_wait(w, &s);
+    }
+    atomic_store(&b.writing, false);
+    pthread_join(t, NULL);
+    store_writer_stats_t stats;
+    store_writer_finish(w, &stats, err, sizeof err);
+    printf("beside a writer at full speed (%llu rows): 10 open+create+status, worst %.1f ms\n",
+           (unsigned long long)stats.committed, b.worst_ms);
+    CHECK(b.done == 10 && b.failed == 0, "other writers get the lock (%d ok, %d failed)",
+          b.done, b.failed);
+    CHECK(b.worst_ms < 2000, "within 2 s each (worst %.1f ms)", b.worst_ms);
+    store_close(st);
+}
+
 /* ---- a full disk ---------------------------------------------------------------- */
 
 /* try_mount: a real small filesystem if permitted; otherwise (and always once more)
@@ -359,9 +442,9 @@ static void test_full_disk(bool try_mount)
     char mnt[128], path[160];
     path_in(mnt, sizeof mnt, dir, try_mount ? "small" : "capped");
     mkdir(mnt, 0755);
-    bool mounted = try_mount && mount("tmpfs", mnt, "tmpfs", 0, "size=1m") == 0;
+    bool mounted = try_mount && mount("tmpfs", mnt, "tmpfs", 0, "size=2m") == 0;
     if (mounted)
-        printf("full disk: a 1 MiB tmpfs mounted at %s\n", mnt);
+        printf("full disk: a 2 MiB tmpfs mounted at %s\n", mnt);
     else if (try_mount)
         printf("full disk: cannot mount a tmpfs (%s); the max_page_count run stands in\n",
                strerror(errno));
@@ -394,6 +477,9 @@ static void test_full_disk(bool try_mount)
     store_writer_stats_t stats;
     rc = store_writer_finish(w, &stats, why, sizeof why);
     CHECK(rc == STORE_DISK_FULL && strstr(why, "disk full") != NULL, "finish: %s", why);
+    char reserve[200];
+    snprintf(reserve, sizeof reserve, "%s-reserve", path);
+    CHECK(access(reserve, F_OK) != 0, "the ballast file was released for the status update");
     CHECK(stats.committed > 0 && stats.committed < (uint64_t)i, "committed %llu of %lld",
           (unsigned long long)stats.committed, (long long)i);
     rc = store_experiment_set_status(st, id, STORE_ABORTED, "disk full", err, sizeof err);
@@ -507,6 +593,7 @@ int main(void)
     test_live_owner();
     test_kill9();
     test_concurrent_reader();
+    test_no_starvation();
     test_full_disk(true);
     test_full_disk(false);
     char cmd[128];

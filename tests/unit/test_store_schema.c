@@ -78,6 +78,12 @@ static void test_file_matches_sample_h(void)
     CHECK(mismatches == 0 && i == SAMPLE_NCOLS,
           "samples columns = sample.h's %d in order (%d columns, %d mismatches)",
           SAMPLE_NCOLS, i, mismatches);
+    if (mismatches || i != SAMPLE_NCOLS) {
+        /* What schema.sql should say, generated from sample.h (plus a migration). */
+        printf("samples columns from sample.h:\n");
+        for (int c = 0; c < SAMPLE_NCOLS; c++)
+            printf("    %s REAL%s\n", sample_column_names[c], c + 1 < SAMPLE_NCOLS ? "," : "");
+    }
     sqlite3_close(db);
     free(text);
 }
@@ -89,6 +95,9 @@ static void test_new_store_settings(const char *dir)
     store_t *st = NULL;
     CHECK(store_open(&st, path, err, sizeof err) == 0, "open: %s", err);
     store_close(st);
+    char reserve[160];
+    snprintf(reserve, sizeof reserve, "%s-reserve", path);
+    CHECK(access(reserve, F_OK) == 0, "a ballast file kept beside the store");
     CHECK(store_open(&st, path, err, sizeof err) == 0, "reopen: %s", err);
     store_close(st);
     sqlite3 *db;
