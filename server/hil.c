@@ -193,6 +193,7 @@ static bool params_complete(const hil_run_t *h, const void *arg)
 static int set_param(hil_run_t *h, const char *name, float want)
 {
     int r = 0;
+    uint64_t texts_before = h->s.texts;
     for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
         json_object_del(h->s.params, name);
         param_wait_t w = { name, h->s.param_values };
@@ -206,9 +207,10 @@ static int set_param(hil_run_t *h, const char *name, float want)
     if (r < 0)
         return -1;
     if (r == 0) {
+        bool said = h->s.texts > texts_before; /* what it said since the PARAM_SET */
         snprintf(h->reason, sizeof h->reason, "the board did not confirm %.16s = %g%s%.60s%s",
-                 name, (double)want, h->s.last_text[0] ? " (it said: " : "", h->s.last_text,
-                 h->s.last_text[0] ? ")" : "");
+                 name, (double)want, said ? " (it said: " : "", said ? h->s.last_text : "",
+                 said ? ")" : "");
         return -1;
     }
     double got = json_number_value(json_object_get(h->s.params, name));

@@ -26,10 +26,16 @@ within_pct() { awk -v a="$1" -v b="$2" -v p="$3" 'BEGIN {
 id_none=$("$HB" sim --db "$DB" --scenario step-roll --rate 100 2>/dev/null)
 id_v=$(run --board virtual --scenario step-roll --lockstep)
 check "step-roll on virtual done ($(cat "$T/err"))" eq "$(field "$DB" "$id_v" status)" done
-for m in rise_time_s overshoot_pct settling_time_s rms_error; do
+for m in rise_time_s settling_time_s rms_error; do
   a=$(metric "$DB" "$id_v" $m) b=$(metric "$DB" "$id_none" $m)
   check "step-roll $m within 10 % of none ($a vs $b)" within_pct "$a" "$b" 10
 done
+# The overshoot of a well-damped step is a fraction of a percent, where 10 % of it is
+# below the noise: within 10 %, or within 1 percentage point (0.1 deg of a 10 deg step).
+a=$(metric "$DB" "$id_v" overshoot_pct) b=$(metric "$DB" "$id_none" overshoot_pct)
+check "step-roll overshoot within 10 % or 1 point of none ($a vs $b)" \
+  awk -v a="$a" -v b="$b" 'BEGIN { d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b
+    exit !(a != "" && b != "" && (d <= 0.1 * m || d <= 1.0)) }'
 paste -d, <(col "$DB" "$id_v" alt_m) <(col "$DB" "$id_none" alt_m) >"$T/alt.csv"
 rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s / n) : 1e9 }' "$T/alt.csv")
 check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
