@@ -3,7 +3,10 @@
  * A pid alone is not an identity: pids are reused, and after a reboot every pid is
  * new. A run's owner is recorded as pid + start time (clock ticks after boot, field 22
  * of /proc/PID/stat) + the kernel's boot id, and it is alive only if all three still
- * match. A process we may not signal (EPERM) exists; its start time decides. */
+ * match. A process we may not signal (EPERM) exists; its start time decides. A zombie
+ * (died, not yet reaped by its parent) still answers kill(pid, 0) but will never touch
+ * its runs again, so it counts as gone: a daemon restarted by hand a second after a
+ * crash must not see its old runs as still running. */
 #include "store_internal.h"
 
 #include <errno.h>
@@ -13,6 +16,9 @@
 #include <string.h>
 #include <unistd.h>
 
+#define OWNER_DEAD (-2)
+
+/* Field 22 of /proc/PID/stat (start time), -1 if unreadable, OWNER_DEAD for a zombie. */
 static int64_t start_ticks_of(int64_t pid)
 {
     char path[64], buf[1024];
@@ -28,10 +34,12 @@ static int64_t start_ticks_of(int64_t pid)
     if (!p)
         return -1;
     p++;
-    /* Fields 3..21 follow, then field 22 is starttime. */
+    /* Field 3 is the state, fields 4..21 follow, then field 22 is starttime. */
     for (int field = 3; field <= 22; field++) {
         while (*p == ' ')
             p++;
+        if (field == 3 && (*p == 'Z' || *p == 'X'))
+            return OWNER_DEAD;
         if (field == 22)
             return strtoll(p, NULL, 10);
         p = strchr(p, ' ');
@@ -69,7 +77,10 @@ bool store_owner_alive(const store_owner_t *o)
         return false;
     if (kill((pid_t)o->pid, 0) != 0 && errno != EPERM)
         return false;
+    int64_t now_ticks = start_ticks_of(o->pid);
+    if (now_ticks == OWNER_DEAD)
+        return false;
     if (o->start_ticks < 0)
         return true; /* no start time recorded: the pid is all we can go by */
-    return start_ticks_of(o->pid) == o->start_ticks;
+    return now_ticks == o->start_ticks;
 }

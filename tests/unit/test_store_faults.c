@@ -199,6 +199,61 @@ static void test_kill9(void)
     store_close(st);
 }
 
+/* ---- a zombie owner -------------------------------------------------------------- */
+
+/* An owner that died but is not yet reaped still answers kill(pid, 0); its runs must
+ * be marked all the same (a daemon restarted right after a crash). */
+static void test_zombie_owner(void)
+{
+    char path[128];
+    path_in(path, sizeof path, dir, "zombie.db");
+    int ready[2];
+    if (pipe(ready))
+        return;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(ready[0]);
+        store_t *st;
+        if (store_open(&st, path, err, sizeof err))
+            _exit(3);
+        int64_t id = new_run(st, "virtual");
+        store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
+        if (write(ready[1], &id, sizeof id) != sizeof id)
+            _exit(4);
+        _exit(0); /* dies with its run "running", as a crash would */
+    }
+    close(ready[1]);
+    int64_t id = 0;
+    CHECK(read(ready[0], &id, sizeof id) == sizeof id, "zombie child ready");
+    close(ready[0]);
+    /* Wait (bounded) until the child is a zombie: exited, not reaped. */
+    bool zombie = false;
+    for (int i = 0; i < 500 && !zombie; i++) {
+        char statpath[64], buf[256] = "";
+        snprintf(statpath, sizeof statpath, "/proc/%d/stat", (int)pid);
+        FILE *f = fopen(statpath, "r");
+        if (f) {
+            size_t n = fread(buf, 1, sizeof buf - 1, f);
+            buf[n] = '\0';
+            fclose(f);
+        }
+        char *p = strrchr(buf, ')');
+        zombie = p && p[1] == ' ' && p[2] == 'Z';
+        if (!zombie)
+            usleep(10000);
+    }
+    CHECK(zombie, "the child is a zombie");
+    store_t *st;
+    CHECK(store_open(&st, path, err, sizeof err) == 0, "open beside a zombie owner: %s", err);
+    if (st) {
+        CHECK(store_recovered_count(st) == 1, "the zombie's run is marked (%d)",
+              store_recovered_count(st));
+        CHECK(strcmp(status_of(st, id), "interrupted") == 0, "status %s", status_of(st, id));
+        store_close(st);
+    }
+    waitpid(pid, NULL, 0);
+}
+
 /* ---- a live owner --------------------------------------------------------------- */
 
 static void test_live_owner(void)
@@ -591,6 +646,7 @@ int main(void)
     setvbuf(stdout, NULL, _IOLBF, 0);
     test_not_a_store();
     test_live_owner();
+    test_zombie_owner();
     test_kill9();
     test_concurrent_reader();
     test_no_starvation();
