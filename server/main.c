@@ -71,6 +71,7 @@ typedef struct run_options {
     const char *csv;   /* NULL, "-" or a path */
     bool is_run;       /* `run` rather than `sim` */
     bool have_board;
+    const char *mode_flag; /* the --lockstep or --realtime given, to refuse both */
 } run_options_t;
 
 static int parse_set(experiment_request_t *req, const char *kv)
@@ -146,8 +147,13 @@ static int parse_flag(run_options_t *o, const char *arg)
     if (strcmp(arg, "--no-noise") == 0) { o->req.noise = false; return CLI_OK; }
     if (!o->is_run)
         return -1;
-    if (strcmp(arg, "--lockstep") == 0) { o->req.mode = EXP_MODE_LOCKSTEP; return CLI_OK; }
-    if (strcmp(arg, "--realtime") == 0) { o->req.mode = EXP_MODE_REALTIME; return CLI_OK; }
+    if (strcmp(arg, "--lockstep") == 0 || strcmp(arg, "--realtime") == 0) {
+        if (o->mode_flag && strcmp(o->mode_flag, arg) != 0)
+            return cli_bad("%s and %s contradict each other: give one", o->mode_flag, arg);
+        o->mode_flag = arg;
+        o->req.mode = arg[2] == 'l' ? EXP_MODE_LOCKSTEP : EXP_MODE_REALTIME;
+        return CLI_OK;
+    }
     if (strcmp(arg, "--props-off") == 0) { o->req.props_off = true; return CLI_OK; }
     return -1;
 }
