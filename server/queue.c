@@ -403,7 +403,7 @@ void queue_shutdown(void)
         while (r->head) {
             live_t *l = r->head;
             r->head = l->next;
-            finish_locked(l, "interrupted", why);
+            finish_locked(l, "aborted", why);
             l->next = left;
             left = l;
         }
@@ -414,7 +414,7 @@ void queue_shutdown(void)
     while (left) {
         live_t *l = left;
         left = l->next;
-        bk_finish_unstarted(l->id, "interrupted", why);
+        bk_finish_unstarted(l->id, "aborted", why);
         queue_live_release(l);
     }
     pthread_mutex_lock(&g_mu);

@@ -8,8 +8,9 @@
  * finds the ring busy is dropped rather than waited for.
  *
  * Shutdown: the running experiment on each board is told to stop (the runner disarms
- * the board and commits its rows, ending `aborted`), and runs still queued are marked
- * `interrupted` ("the server stopped before this run started"); nothing is picked up
+ * the board and commits its rows, ending `aborted`), and runs still queued end
+ * `aborted` too ("the server stopped before this run started": `interrupted` is kept
+ * for runs whose process died); nothing is picked up
  * again on the next start, so a restart never starts motors on its own. */
 #ifndef HILBENCH_QUEUE_H
 #define HILBENCH_QUEUE_H

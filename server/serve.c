@@ -9,7 +9,7 @@
  *   5. wait for SIGINT or SIGTERM (the handler only writes a byte to a pipe);
  *   6. shut down: close the live streams, stop the HTTP server, stop each running
  *      experiment (its runner disarms the board and commits its rows; it ends
- *      `aborted`), mark runs still queued `interrupted`, close the store. */
+ *      `aborted`), end runs still queued `aborted`, close the store. */
 #include "serve.h"
 
 #include <errno.h>

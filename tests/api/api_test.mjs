@@ -456,7 +456,7 @@ async function shutdown() {
   const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
   check(ev.status === 'aborted' && ev.samples > 0, 'the virtual run was stopped with its rows kept', { status: ev.status, samples: ev.samples, reason: ev.reason });
   check(ea.status === 'aborted' && ea.samples > 0, 'the run on none was stopped with its rows kept', { status: ea.status, samples: ea.samples });
-  check(eb.status === 'interrupted', 'the queued run was marked interrupted', eb.status);
+  check(eb.status === 'aborted' && /server stopped/.test(eb.reason || ''), 'the queued run was aborted: the server stopped before it started', { status: eb.status, reason: eb.reason });
   await again.stop();
 }
 
