@@ -1,15 +1,29 @@
 // api.js — the page's calls to the bench's JSON API. Every call that changes something
 // sends Content-Type: application/json (the server refuses it otherwise); errors come
-// back as {"error": "..."} and are thrown as Error with that text.
+// back as {"error": "..."} and are thrown as Error with that text. A bench shared
+// beyond loopback (`serve --token-file`) answers 401 to a change without its bearer
+// token: the page then asks for the token once and keeps it for this tab only
+// (sessionStorage), so it is never written to disk by the page.
 
-async function call(method, path, body) {
+const TOKEN_KEY = 'hilbench.token';
+
+async function call(method, path, body, retried = false) {
   const opts = { method, headers: {} };
   if (method !== 'GET') {
     opts.headers['Content-Type'] = 'application/json';
     opts.body = body === undefined ? '{}' : JSON.stringify(body);
     if (method === 'DELETE') delete opts.body;
+    const token = sessionStorage.getItem(TOKEN_KEY);
+    if (token) opts.headers.Authorization = `Bearer ${token}`;
   }
   const res = await fetch(path, opts);
+  if (res.status === 401 && method !== 'GET' && !retried) {
+    const token = window.prompt('This bench needs its access token to start, stop or delete runs:');
+    if (token) {
+      sessionStorage.setItem(TOKEN_KEY, token.trim());
+      return call(method, path, body, true);
+    }
+  }
   let data = null;
   try { data = await res.json(); } catch { /* an empty or non-JSON answer */ }
   if (!res.ok) {

@@ -193,6 +193,36 @@ async function run(srv, browser) {
   await page.close();
 }
 
+// A bench shared beyond loopback needs its token: the page asks for it on the first
+// change the server refuses with 401, keeps it for the tab, and the run starts.
+async function tokenPrompt(browser) {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-web-token-'));
+  const tokenFile = path.join(dir, 'token');
+  const token = 'p3Lw8Zq1Vn5Ck2Rt7Hy4Md9S';
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+  const srv = await startServer({ host: '127.0.0.2', dir, args: ['--token-file', tokenFile] });
+  const page = await browser.newPage();
+  try {
+    const asked = [];
+    page.on('dialog', d => { asked.push(d.message()); d.accept(token); });
+    await page.goto(`${srv.base}/#/start`);
+    await page.waitForSelector('#scenario option[value="hover"]', { state: 'attached' });
+    await page.selectOption('#scenario', 'hover');
+    await page.selectOption('#board', 'none');
+    await page.fill('#duration', '1');
+    await page.click('#start');
+    await page.waitForURL(/#\/live\/\d+/, { timeout: 10000 });
+    check(asked.length === 1 && /token/.test(asked[0]), 'the page asks for the token once', asked);
+    const id = Number(page.url().match(/#\/live\/(\d+)/)[1]);
+    const e = await waitFinal(srv.base, id, 30000);
+    check(e.status === 'done', 'the run started with the token finishes', e.status);
+  } finally {
+    await page.close();
+    await srv.stop();
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+}
+
 async function main() {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-chromium-'));
   let srv = null, browser = null;
@@ -205,6 +235,7 @@ async function main() {
         '--disable-component-update', '--disable-sync', '--no-first-run'],
     });
     await run(srv, browser);
+    await tokenPrompt(browser);
   } catch (err) {
     check(false, 'no exception', err.stack);
     if (srv) console.log(srv.log().slice(-1500));
