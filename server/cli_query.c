@@ -193,6 +193,25 @@ static void print_object_lines(const char *title, const json_t *obj)
     }
 }
 
+/* One line per event: when, the run time if it has one, what kind, what happened. */
+static void print_events(const json_t *events)
+{
+    if (!json_is_array(events) || json_array_size(events) == 0)
+        return;
+    printf("events:\n");
+    size_t i;
+    json_t *ev;
+    json_array_foreach(events, i, ev) {
+        const json_t *t = json_object_get(ev, "t_s");
+        char t_text[32] = "";
+        if (json_is_number(t))
+            snprintf(t_text, sizeof t_text, "t=%.3f s", json_number_value(t));
+        printf("  %s %-10s %-8s %s\n", json_string_value(json_object_get(ev, "at")), t_text,
+               json_string_value(json_object_get(ev, "kind")),
+               json_string_value(json_object_get(ev, "message")));
+    }
+}
+
 static void print_experiment(const json_t *e)
 {
     static const char *const fields[] = {"id", "scenario", "airframe", "board", "mode",
@@ -222,6 +241,7 @@ static void print_experiment(const json_t *e)
     print_object_lines("provenance", brief);
     json_decref(brief);
     print_object_lines("gains", json_object_get(prov, "gains"));
+    print_events(json_object_get(e, "events"));
 }
 
 int cli_show(int argc, char **argv)

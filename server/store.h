@@ -123,7 +123,8 @@ int store_event_add(store_t *st, int64_t id, double t_s, const char *kind,
 int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
                             size_t errlen);
 
-/* The experiment as one object, the same for `show --json` and GET /api/experiments/ID:
+/* The experiment as one object, the same for `show --json` and GET /api/experiments/ID
+ * (with its events under "events"):
  * {"id", "scenario", "airframe", "board", "mode", "rate_hz", "duration_s", "seed",
  *  "props_off", "status", "reason", "progress", "samples" (rows committed),
  *  "created_at", "started_at", "finished_at" (ISO-8601 UTC or null),

@@ -415,6 +415,11 @@ int store_experiment_get(store_t *st, int64_t id, json_t **out, char *err,
         sqlite3_reset(s);
     }
     pthread_mutex_unlock(&st->lock);
+    /* The run's story (status changes with their reasons, the board's messages) belongs
+     * with the run: `show` and GET /api/experiments/ID both carry it. */
+    json_t *events = NULL;
+    if (rc == STORE_OK && store_experiment_events(st, id, &events, err, errlen) == STORE_OK)
+        json_object_set_new(*out, "events", events);
     return rc;
 }
 

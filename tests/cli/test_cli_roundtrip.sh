@@ -23,6 +23,8 @@ for key in '"id"' '"scenario": "step-roll"' '"airframe": "x525"' '"board": "none
   check "show --json has $key" grep -q "$key" "$T/show.json"
 done
 check "show text" sh -c "'$HB' show '$id' --db '$DB' | grep -q '^status *done'"
+check "show --json carries the run's events (running, then done)" sh -c "grep -A2 '\"kind\": \"status\"' '$T/show.json' | grep -q '\"message\": \"done\"'"
+check "show lists the events" sh -c "'$HB' show '$id' --db '$DB' | grep -q '^events:'"
 
 # Closing keeps the WAL (no checkpoint on close: store.c); the next process reads it.
 check "the WAL is kept after the run's process ends" [ -s "$DB-wal" ]
