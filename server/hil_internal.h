@@ -50,6 +50,8 @@ typedef struct hil_run {
     double test_pwm[HIL_MAX_MOTORS]; /* open-loop PWM: the motor tests sent */
     uint8_t confirmation;
 
+    uint64_t disarms_at_start; /* the session's disarm count as the steps began */
+
     bool link_dead;
     bool winding_down;       /* disarming after the run: the stop flag no longer stops */
     char reason[256];

@@ -193,6 +193,26 @@ static void begin_loop(hil_run_t *h)
         h->test_pwm[m] = 1000; /* what the board drives unless told otherwise */
     h->s.on_answer = on_answer;
     h->s.on_answer_ctx = h;
+    h->s.failsafe = false; /* only what the board says from the first step on */
+    h->disarms_at_start = h->s.disarms;
+}
+
+/* A closed-loop run flies armed: a board that failed safe (its sensor-timeout
+ * failsafe, say, after this process stalled) or disarmed by itself drives its motors
+ * at idle from then on, and the rest of the run would record a fall, not the
+ * scenario. True, with h->reason, when that happened. The session latches both as it
+ * parses, so the real-time thread only reads two fields here. */
+static bool board_gave_up(hil_run_t *h)
+{
+    if (!h->rc.sc->closed_loop)
+        return false;
+    if (h->s.failsafe)
+        snprintf(h->reason, sizeof h->reason, "the board failed safe: %s", h->s.failsafe_text);
+    else if (h->s.disarms != h->disarms_at_start)
+        snprintf(h->reason, sizeof h->reason, "the board disarmed itself");
+    else
+        return false;
+    return true;
 }
 
 /* ---- lockstep ---------------------------------------------------------------------- */
@@ -257,6 +277,8 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
             break;
         }
         status = wait_answer(h, k);
+        if (status == EXP_DONE && board_gave_up(h))
+            status = EXP_ABORTED;
         if (status != EXP_DONE)
             break;
         apply(h, &h->best, false, h->best_latency_ms);
@@ -371,6 +393,13 @@ static exp_status_t rt_steps(hil_run_t *h)
     while (!run_done(rc)) {
         sleep_until(release);
         int64_t woke = now_ns();
+        if (woke - release >= period) {
+            /* the thread stalled past whole periods: those releases are gone (each a
+             * deadline miss); resume at the latest, not with a burst of late steps */
+            int64_t missed = (woke - release) / period;
+            release += missed * period;
+            h->st.deadline_misses += (uint64_t)missed;
+        }
         hil_hist_add(&h->st.jitter_us, (double)(woke - release) / 1000.0);
         if (run_stop_requested(rc, h->reason, sizeof h->reason))
             return EXP_ABORTED;
@@ -378,6 +407,8 @@ static exp_status_t rt_steps(hil_run_t *h)
             hil_link_lost(h);
             return EXP_ABORTED;
         }
+        if (board_gave_up(h))
+            return EXP_ABORTED;
         long k = rc->step;
         run_sense(rc);
         run_targets(rc);

@@ -58,7 +58,10 @@ static void on_heartbeat(hil_session_t *s, const mavlink_frame_t *f)
     }
     s->have_heartbeat = true;
     s->heartbeats++;
-    s->armed = (hb.base_mode & HIL_MAV_MODE_FLAG_SAFETY_ARMED) != 0;
+    bool armed = (hb.base_mode & HIL_MAV_MODE_FLAG_SAFETY_ARMED) != 0;
+    if (s->armed && !armed)
+        s->disarms++;
+    s->armed = armed;
 }
 
 static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
@@ -110,6 +113,10 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     memcpy(s->last_text, m.text, 50);
     s->last_text[50] = '\0';
     s->texts++;
+    if (strcasestr(s->last_text, "failsafe")) {
+        s->failsafe = true;
+        snprintf(s->failsafe_text, sizeof s->failsafe_text, "%s", s->last_text);
+    }
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
     if (json_array_size(s->messages) < 200)

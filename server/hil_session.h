@@ -51,6 +51,7 @@ struct hil_session {
     int version;                    /* 1 or 2, from the first heartbeat's magic */
     uint8_t board_sysid, board_compid;
     bool armed;                     /* from its heartbeat's base_mode */
+    uint64_t disarms;               /* heartbeats that found it disarmed after armed */
     uint64_t heartbeats;
     int64_t last_rx_ns;             /* any good frame */
 
@@ -76,6 +77,9 @@ struct hil_session {
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
     json_t *messages;               /* STATUSTEXTs so far, for the run's events */
+    bool failsafe;                  /* a STATUSTEXT said "failsafe" (latched; the
+                                       step loop clears it as it starts) */
+    char failsafe_text[51];
 
     uint64_t sensor_frames_sent;
     uint64_t frames_sent;           /* every frame written */

@@ -109,4 +109,31 @@ echo "1 % corrupted: status $st; $("$HB" show "$id" --db "$DB" | grep -E 'crc_er
 check "board check virtual exits 0" [ $? -eq 0 ]
 check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
 
+# This process stalls mid-run (SIGSTOP for 300 ms, real time): the board's 100 ms
+# sensor-timeout failsafe disarms it, and the run must end aborted with the board's
+# reason and its rows, not done with half of them at idle PWM. (The real-time run
+# above, with no stall, stays done.)
+"$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 8 >"$T/stop.out" 2>"$T/stop.err" &
+hb=$!
+CHILDREN+=($hb)
+for _ in $(seq 600); do
+  "$HB" list --db "$DB" --status running | grep -q virtual && break
+  sleep 0.1
+done
+sleep 3
+kill -STOP "$hb"; sleep 0.3; kill -CONT "$hb"
+wait "$hb"
+rc=$?
+id=$(tail -n 1 "$T/stop.out")
+check "stalled server: run exits 1 ($(tail -n 1 "$T/stop.err"))" [ "$rc" -eq 1 ]
+check "stalled server: status aborted" eq "$(field "$DB" "$id" status)" aborted
+check "stalled server: reason is the board's failsafe" \
+  grep -q "the board failed safe: failsafe" <<<"$(reason "$DB" "$id")"
+n=$(field "$DB" "$id" samples)
+check "stalled server: rows kept ($n)" gt "$n" 0
+check "stalled server: ended early ($n of 800 rows)" [ "${n:-800}" -lt 800 ]
+check "stalled server: missed releases counted ($(metric "$DB" "$id" deadline_misses))" \
+  ge "$(metric "$DB" "$id" deadline_misses)" 20
+echo "stalled server: $n rows; deadline_misses $(metric "$DB" "$id" deadline_misses); reason: $(reason "$DB" "$id")"
+
 summary
