@@ -12,6 +12,8 @@
  *   --dup-every N      every Nth answer is sent twice
  *   --wrong-every N    every Nth answer carries a wrong echo (the retry gets the right one)
  *   --die-after N      closes the connection after N sensor frames
+ *   --disarm-after N   disarms by itself at the Nth sensor frame (its heartbeat says so)
+ *   --failsafe-after N the same with a failsafe STATUSTEXT
  *   --v2               speaks MAVLink v2
  *   --from N           the answer faults above start at the Nth sensor frame
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
@@ -37,6 +39,7 @@ typedef struct peer {
     flight_setpoint_t sp;
     bool no_heartbeat, refuse_arm;
     long late_every, dup_every, wrong_every, die_after, faults_from;
+    long disarm_after, failsafe_after;
     long frames;                 /* distinct sensor frames */
     uint64_t last_time_us;
     mavlink_servo_output_raw_t last_answer;
@@ -121,6 +124,10 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
     p->frames++;
     if (p->die_after && p->frames > p->die_after)
         exit(0);
+    if (p->frames == p->disarm_after || p->frames == p->failsafe_after)
+        flight_disarm(&p->f);
+    if (p->frames == p->failsafe_after)
+        send_text(p, 2, "failsafe: peer told to, disarmed");
     if (now - p->next_heartbeat_us < 0x80000000u) {
         heartbeat(p);
         p->next_heartbeat_us = now + 1000000;
@@ -263,6 +270,8 @@ int main(int argc, char **argv)
     p.wrong_every = opt_long(argc, argv, "--wrong-every");
     p.die_after = opt_long(argc, argv, "--die-after");
     p.faults_from = opt_long(argc, argv, "--from");
+    p.disarm_after = opt_long(argc, argv, "--disarm-after");
+    p.failsafe_after = opt_long(argc, argv, "--failsafe-after");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);

@@ -4,7 +4,7 @@
 # cases: duplicated, late and wrong answers change nothing in lockstep (the rows are
 # identical to a clean run); a board that refuses to arm, or never sends a heartbeat,
 # is a failed run with the reason; a board that dies mid-run is an aborted run with its
-# rows kept; real time records jitter, held steps and latency; MAVLink v2 is detected;
+# rows kept, and so is one that fails safe or disarms by itself; real time records jitter, held steps and latency; MAVLink v2 is detected;
 # a spec that cannot be parsed is refused (exit 2, nothing stored) and a serial path
 # that does not exist is a failed run.
 . "$(dirname "$0")/hil_lib.sh"
@@ -155,5 +155,23 @@ check "board check /dev/null exits 1" [ $? -eq 1 ]
 check "board check /dev/null: not a serial device" grep -q "not a serial device" "$T/out"
 "$HB" board check "tcp:[::1" >"$T/out" 2>"$T/err"
 check "board check bad spec exits 2" [ $? -eq 2 ]
+
+# A board that fails safe or disarms by itself mid-run (lockstep, after the priming
+# and 1.5 s of the run): aborted with the board's reason, rows kept, exit 1.
+start_peer --failsafe-after 1150
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "failed safe: exit 1" [ $? -eq 1 ]
+check "failed safe: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "failed safe: the board's reason" \
+  grep -q "the board failed safe: failsafe: peer told to" <<<"$(reason "$DB" "$id")"
+n=$(field "$DB" "$id" samples)
+check "failed safe: rows kept, run cut short ($n)" awk -v n="$n" 'BEGIN { exit !(n > 0 && n < 300) }'
+start_peer --disarm-after 1150
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "disarmed itself: exit 1" [ $? -eq 1 ]
+check "disarmed itself: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "disarmed itself: reason" grep -q "the board disarmed itself" <<<"$(reason "$DB" "$id")"
+n=$(field "$DB" "$id" samples)
+check "disarmed itself: rows kept, run cut short ($n)" awk -v n="$n" 'BEGIN { exit !(n > 0 && n < 300) }'
 
 summary

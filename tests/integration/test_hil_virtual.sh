@@ -6,7 +6,8 @@
 # identical rows; a real-time run at 100 Hz completes with jitter, held steps and
 # latency recorded; killing the board mid-run aborts the run within 2 s with its rows
 # kept, and the next run works; 0.1 % corrupted bytes complete with the CRC errors
-# counted (1 % is reported). Runs other than the comparison with none prime the
+# counted (1 % is reported); a 300 ms stall of this process (SIGSTOP) mid-run in real
+# time trips the board's failsafe and aborts the run with its reason. Runs other than the comparison with none prime the
 # board for 1 s instead of 10 (HILBENCH_PRIME_S) to keep the test short.
 . "$(dirname "$0")/hil_lib.sh"
 
