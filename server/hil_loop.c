@@ -13,9 +13,10 @@
  * wake-up lateness; a deadline miss is a step whose work ended after the next
  * release; after a stall longer than a period the missed releases are skipped (each a
  * miss), not run back to back. A closed-loop run ends aborted when the board fails
- * safe or disarms by itself: its motors idle from then on. The real-time thread touches only the plant, the link and the store's
- * non-blocking queue: rows for the live hooks and the CSV go through a ring to the
- * calling thread, which does that I/O. */
+ * safe or disarms by itself: its motors idle from then on. The real-time thread
+ * touches only the plant, the link and the store's non-blocking queue: rows for the
+ * live hooks and the CSV go through a ring to the calling thread, which does that
+ * I/O. */
 #include "hil_internal.h"
 
 #include <errno.h>
