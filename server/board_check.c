@@ -37,15 +37,27 @@ static void rest_frame(sensor_frame_t *f)
     f->lon_deg = -66.0579;
 }
 
-static const char *hint_for(link_err_t kind)
+/* What to do, by what failed and on which kind of link: a tcp: board has no USB
+ * cable or dialout group, a serial one no host name or port number. */
+static const char *hint_for(link_err_t kind, link_kind_t link)
 {
+    if (link == LINK_KIND_TCP) {
+        switch (kind) {
+        case LINK_ERR_NO_DEVICE: return "check the host name, and that the machine running the "
+                                        "bridge is up and reachable from here";
+        case LINK_ERR_REFUSED: return "nothing listens on that port: start the bridge or peer "
+                                      "there, or check the port number";
+        case LINK_ERR_TIMEOUT: return "the host did not answer: check that it is reachable "
+                                      "(network, firewall) and the bridge is running";
+        default: return "check that the bridge is running and reachable at that address";
+        }
+    }
     switch (kind) {
     case LINK_ERR_PERMISSION: return "add your user to the dialout group, then log out and in";
     case LINK_ERR_BUSY: return "close the other program that has the port open (Mission Planner, "
                                "a serial monitor, another hilbench)";
     case LINK_ERR_NO_DEVICE: return "plug the board in; `ls /dev/ttyACM*` should show it";
     case LINK_ERR_NOT_SERIAL: return "name the board's serial port, e.g. serial:/dev/ttyACM0";
-    case LINK_ERR_REFUSED: return "start the bridge or peer, or check the port number";
     default: return "";
     }
 }
@@ -142,7 +154,7 @@ int board_check_main(int argc, char **argv)
     }
     hil_board_t b;
     if (hil_board_open(&b, spec, false, &e) != 0) {
-        const char *hint = hint_for(e.kind);
+        const char *hint = hint_for(e.kind, ls.kind);
         printf("board %s: cannot open: %s\n%s%s%s", spec, e.msg, hint[0] ? "  what to do: " : "",
                hint, hint[0] ? "\n" : "");
         return 1;

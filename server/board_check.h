@@ -1,6 +1,7 @@
 /* board_check.h — `hilbench board check SPEC`: open a board, wait for its heartbeat,
- * report build id, MAVLink version, link rate and what is wrong. Owner: the HIL
- * runner (branch link); board_check_stub.c stands in until it lands. */
+ * report build id, MAVLink version, link rate and what is wrong, with a hint chosen
+ * by the link kind (serial: cable, permissions, busy port; tcp: host, bridge, port).
+ * Implemented in board_check.c. */
 #ifndef HILBENCH_BOARD_CHECK_H
 #define HILBENCH_BOARD_CHECK_H
 

@@ -161,12 +161,14 @@ static int check_times(const experiment_request_t *req, const scenario_t *sc, ch
     return 0;
 }
 
-/* Board `none` streams frames at the run's rate in the flight code's own clock, and
- * it arms only with ARM_MIN_FRAMES of them in its 100 ms window. */
+/* Every board streams frames at the run's rate in the flight code's own clock (board
+ * `none` directly, the HIL runner as HIL_SENSOR times, set-up frames included), and the
+ * flight code arms only with ARM_MIN_FRAMES of them in its 100 ms window: a closed-loop
+ * run below that rate is refused here rather than stored as a failed run. */
 static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc, char *err,
                           size_t errlen)
 {
-    if (!sc->closed_loop || strcmp(req->board, "none") != 0)
+    if (!sc->closed_loop)
         return 0;
     double frames = NAN;
     for (int i = 0; i < req->n_params; i++)
@@ -176,10 +178,10 @@ static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc,
         frames = sil_param_default("ARM_MIN_FRAMES");
     if (sil_rate_can_arm(req->rate_hz, frames))
         return 0;
-    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board none: "
+    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board %s: "
                           "the flight code arms only with ARM_MIN_FRAMES=%g frames in 100 ms, "
                           "which needs at least %.10g Hz",
-             req->rate_hz, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
+             req->rate_hz, req->board, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
     return -1;
 }
 

@@ -4,7 +4,7 @@
  *     open the board (start the vboard child, or open the port: a real board resets)
  *     wait for its HEARTBEAT, streaming sensor frames at rest all along
  *     read its build id and MAVLink version; push the gains (PARAM_SET), read them back
- *     arm (closed-loop scenarios)
+ *     calibrate the level, then arm (closed-loop scenarios)
  *     the step loop: lockstep, or real time on its own thread (hil_loop.c)
  *     disarm, stop the stream, store the link metrics and the board's messages
  * Anything that fails before the loop starts is a `failed` run; anything during it
@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -340,6 +341,89 @@ static int arm(hil_run_t *h, bool on)
     return hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
 }
 
+/* ---- the level calibration ----------------------------------------------------- */
+
+#define HIL_MAV_CMD_PREFLIGHT_CALIBRATION 241
+#define HIL_LEVEL_TEXT "level calibrated: trim"
+
+static bool trims_given(const hil_run_t *h)
+{
+    for (int i = 0; i < h->rc.req.n_params; i++)
+        if (strncasecmp(h->rc.req.params[i].key, "AHRS_TRIM_", 10) == 0)
+            return true;
+    return false;
+}
+
+typedef struct text_wait { size_t messages_before; double x_deg, y_deg; } text_wait_t;
+
+/* "level calibrated: trim x -1.50 y 0.25 deg", said since the command. */
+static bool level_text_seen(const hil_run_t *h, const void *arg)
+{
+    text_wait_t *w = (text_wait_t *)arg;
+    for (size_t i = w->messages_before; i < json_array_size(h->s.messages); i++) {
+        const char *t = json_string_value(json_object_get(json_array_get(h->s.messages, i), "text"));
+        if (t && sscanf(t, HIL_LEVEL_TEXT " x %lf y %lf deg", &w->x_deg, &w->y_deg) == 2)
+            return true;
+    }
+    return false;
+}
+
+static void warn_event(hil_run_t *h, const char *message)
+{
+    char err[128];
+    if (h->rc.store && h->rc.id)
+        store_event_add(h->rc.store, h->rc.id, NAN, "warning", message, err, sizeof err);
+}
+
+/* As board `none` does (sil.c), the level is calibrated at rest after the priming
+ * stream and before arming, unless the run sets the trims: the accelerometer's bias is
+ * otherwise a level error the estimator cannot see. The command goes out in the burst
+ * of the next at-rest frame, so the stream never pauses. Older firmware answers
+ * UNSUPPORTED: a warning, and the board flies on its own trims. The trims it reports
+ * go into the provenance (the gains, and level_trim_x/y_deg as it said them). */
+static int calibrate_level(hil_run_t *h)
+{
+    if (trims_given(h)) {
+        run_set_provenance(&h->rc, "level_calibration", json_string("skipped: the run sets AHRS_TRIM"));
+        return 0;
+    }
+    text_wait_t w = { json_array_size(h->s.messages), NAN, NAN };
+    float p[7] = { 0, 0, 0, 0, 2.0f /* param5: level */, 0, 0 };
+    int r = hil_command(h, HIL_MAV_CMD_PREFLIGHT_CALIBRATION, p, "calibrate");
+    if (r < 0)
+        return -1;
+    if (r == 1 && h->s.acks && h->s.ack_command == HIL_MAV_CMD_PREFLIGHT_CALIBRATION &&
+        h->s.ack_result == 3 /* MAV_RESULT_UNSUPPORTED */) {
+        h->reason[0] = '\0';
+        warn_event(h, "the board does not support the level calibration (older firmware?): it "
+                      "flies with the accelerometer level it has, unlike board none");
+        run_set_provenance(&h->rc, "level_calibration", json_string("unsupported by the board"));
+        return 0;
+    }
+    if (r != 0)
+        return -1;
+    run_set_provenance(&h->rc, "level_calibration", json_string("accepted"));
+    /* a fixed count of frames for the text (it trails the ACK by its bytes' time on the
+     * UART), whenever it comes: lockstep runs stay identical frame for frame */
+    for (int i = 0; i < 10; i++)
+        if (hil_setup_frame(h) != 0)
+            return -1;
+    if (setup_until(h, level_text_seen, &w, 1000) < 0)
+        return -1;
+    if (isnan(w.x_deg)) {
+        warn_event(h, "the board calibrated its level but did not say the trims");
+        return 0;
+    }
+    run_set_provenance(&h->rc, "level_trim_x_deg", json_real(w.x_deg));
+    run_set_provenance(&h->rc, "level_trim_y_deg", json_real(w.y_deg));
+    /* the gains as confirmed before now hold the old trims: the board's new ones
+     * (to its text's 0.01 deg) */
+    json_object_set_new(h->s.params, "AHRS_TRIM_X", json_real(w.x_deg * M_PI / 180.0));
+    json_object_set_new(h->s.params, "AHRS_TRIM_Y", json_real(w.y_deg * M_PI / 180.0));
+    run_set_provenance(&h->rc, "gains", json_deep_copy(h->s.params));
+    return 0;
+}
+
 /* ---- around the loop --------------------------------------------------------------- */
 
 static void rest_from_plant(hil_run_t *h)
@@ -479,7 +563,7 @@ static int set_up(hil_run_t *h, bool *armed)
             if (hil_setup_frame(h) != 0)
                 return -1;
     } else {
-        if (prime(h) != 0)
+        if (prime(h) != 0 || calibrate_level(h) != 0)
             return -1;
         h->alt_ref_m = plant_alt_m(&h->rc.plant);
         if (first_setpoint(h) != 0)

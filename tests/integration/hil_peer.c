@@ -13,6 +13,7 @@
  *   --wrong-every N    every Nth answer carries a wrong echo (the retry gets the right one)
  *   --die-after N      closes the connection after N sensor frames
  *   --v2               speaks MAVLink v2
+ *   --no-calibrate     answers the level calibration (241) UNSUPPORTED, as older firmware
  *   --from N           the answer faults above start at the Nth sensor frame
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
  * command gave.
@@ -35,7 +36,7 @@ typedef struct peer {
     mavlink_sender_t tx;
     flight_t f;
     flight_setpoint_t sp;
-    bool no_heartbeat, refuse_arm;
+    bool no_heartbeat, refuse_arm, no_calibrate;
     long late_every, dup_every, wrong_every, die_after, faults_from;
     long frames;                 /* distinct sensor frames */
     uint64_t last_time_us;
@@ -175,6 +176,17 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
                                               (uint32_t)(c->param4 * 1000), now);
         if (getenv("HIL_PEER_DEBUG")) fprintf(stderr, "motor test %d %d %d -> %s\n", (int)c->param1, (int)c->param3, (int)(c->param4 * 1000), flight_result_str(r));
         ack(p, 209, r == FLIGHT_OK ? 0 : 4);
+    } else if (c->command == 241 && !p->no_calibrate && c->param5 == 2.0f) {
+        /* the level calibration, as firmware_shim's board_calibrate.c answers it */
+        flight_result_t r = flight_calibrate_level(&p->f);
+        ack(p, 241, r == FLIGHT_OK ? 0 : 1);
+        char text[51];
+        if (r == FLIGHT_OK)
+            snprintf(text, sizeof text, "level calibrated: trim x %.2f y %.2f deg",
+                     (double)p->f.params.trim_x * 57.29578, (double)p->f.params.trim_y * 57.29578);
+        else
+            snprintf(text, sizeof text, "level calibration refused: %s", flight_result_str(r));
+        send_text(p, r == FLIGHT_OK ? 6 : 4, text);
     } else {
         ack(p, c->command, 3);
     }
@@ -258,6 +270,7 @@ int main(int argc, char **argv)
     static peer_t p;
     p.no_heartbeat = opt_flag(argc, argv, "--no-heartbeat");
     p.refuse_arm = opt_flag(argc, argv, "--refuse-arm");
+    p.no_calibrate = opt_flag(argc, argv, "--no-calibrate");
     p.late_every = opt_long(argc, argv, "--late-every");
     p.dup_every = opt_long(argc, argv, "--dup-every");
     p.wrong_every = opt_long(argc, argv, "--wrong-every");

@@ -10,6 +10,7 @@
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/hil.db
+not() { ! "$@"; }
 run() { "$HB" run --db "$DB" "$@" 2>"$T/err"; }
 
 # A clean lockstep step-roll: the reference.
@@ -24,7 +25,21 @@ check "build id recorded" eq "$(metric "$DB" "$id_ref" firmware_build)" '"hilben
 check "MAVLink v1 detected" eq "$(metric "$DB" "$id_ref" mavlink_version)" 1
 check "gains read back from the board" ge "$(metric "$DB" "$id_ref" ATC_RAT_RLL_P)" 0.001
 check "latency recorded" gt "$(metric "$DB" "$id_ref" latency_p99_ms)" 0
+check "level calibrated before arming" eq "$(metric "$DB" "$id_ref" level_calibration)" '"accepted"'
+check "the board's level trim recorded" ge "$(metric "$DB" "$id_ref" level_trim_x_deg)" -10
+check "the trim in the gains too" ge "$(metric "$DB" "$id_ref" AHRS_TRIM_Y)" -0.2
 rows_sans_wall "$DB" "$id_ref" >"$T/ref.csv"
+
+# Older firmware: the calibration is UNSUPPORTED, a warning and not a failure; a run
+# that sets the trims skips it.
+start_peer --no-calibrate
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "calibration unsupported: run done" eq "$(field "$DB" "$id" status)" done
+check "calibration unsupported: recorded" eq "$(metric "$DB" "$id" level_calibration)" '"unsupported'
+start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set AHRS_TRIM_X=0.01)
+check "trims set: calibration skipped" eq "$(metric "$DB" "$id" level_calibration)" '"skipped:'
+check "trims set: kept" eq "$(metric "$DB" "$id" AHRS_TRIM_X)" 0.01
 
 # The same run with each kind of answer trouble: identical rows, the trouble counted.
 same_rows() {
@@ -134,6 +149,9 @@ for spec in "tcp:127.0.0.1" "tcp:host:99999" "serial:dev/ttyACM0" "serial:/dev/t
   check "spec '$spec' exits 2" [ $? -eq 2 ]
   check "spec '$spec' says why in one line" [ "$(wc -l <"$T/err")" -eq 1 ]
 done
+"$HB" run --db "$DB" --board "tcp:127.0.0.1:1" --scenario hover --rate 20 >"$T/out" 2>"$T/err"
+check "closed loop below the arming rate on a board exits 2" [ $? -eq 2 ]
+check "below the arming rate: says why" grep -q "too low for a closed-loop scenario" "$T/err"
 check "bad specs stored nothing" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 id=$(run --board serial:/dev/ttyACM-hilbench-missing --props-off --scenario hover)
 check "missing device exits 1" [ $? -eq 1 ]
@@ -153,6 +171,14 @@ check "board check measures the link" grep -q "sensor frames answered" "$T/out"
 "$HB" board check serial:/dev/null >"$T/out"
 check "board check /dev/null exits 1" [ $? -eq 1 ]
 check "board check /dev/null: not a serial device" grep -q "not a serial device" "$T/out"
+"$HB" board check tcp:nohost.invalid:5760 >"$T/out"
+check "board check unknown host exits 1" [ $? -eq 1 ]
+check "board check unknown host: tcp hint" grep -q "check the host name" "$T/out"
+check "board check unknown host: no serial hint" not grep -q "ttyACM" "$T/out"
+"$HB" board check tcp:127.0.0.1:1 >"$T/out"
+check "board check refused: nothing listens" grep -q "nothing listens on that port" "$T/out"
+"$HB" board check serial:/dev/ttyACM-hilbench-missing >"$T/out"
+check "board check missing serial: serial hint" grep -q "plug the board in" "$T/out"
 "$HB" board check "tcp:[::1" >"$T/out" 2>"$T/err"
 check "board check bad spec exits 2" [ $? -eq 2 ]
 
