@@ -41,6 +41,14 @@ rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s 
 check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
 check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v" firmware_build)"
 check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
+check "the firmware calibrated its level before arming" eq "$(metric "$DB" "$id_v" level_calibration)" '"accepted"'
+check "the level trims it reported recorded" ge "$(metric "$DB" "$id_v" level_trim_x_deg)" -10
+echo "step-roll virtual vs none: $(for m in rise_time_s settling_time_s rms_error overshoot_pct; do echo -n "$m $(metric "$DB" "$id_v" $m)/$(metric "$DB" "$id_none" $m); "; done)alt RMS $rms m"
+# Below the arming rate a closed-loop run is refused as on board none (nothing stored).
+before=$("$HB" list --db "$DB" | wc -l)
+"$HB" run --db "$DB" --board virtual --scenario hover --rate 20 >/dev/null 2>"$T/err"
+check "virtual at 20 Hz: refused (exit 2)" [ $? -eq 2 ]
+check "virtual at 20 Hz: nothing stored" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
 
 export HILBENCH_PRIME_S=1
