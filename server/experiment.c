@@ -13,6 +13,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 
 #include "hil.h"
@@ -161,27 +162,42 @@ static int check_times(const experiment_request_t *req, const scenario_t *sc, ch
     return 0;
 }
 
-/* Every board streams frames at the run's rate in the flight code's own clock (board
- * `none` directly, the HIL runner as HIL_SENSOR times, set-up frames included), and the
- * flight code arms only with ARM_MIN_FRAMES of them in its 100 ms window: a closed-loop
- * run below that rate is refused here rather than stored as a failed run. */
+static double param_in_force(const experiment_request_t *req, const char *name)
+{
+    for (int i = 0; i < req->n_params; i++)
+        if (strcasecmp(req->params[i].key, name) == 0)
+            return req->params[i].value;
+    return sil_param_default(name);
+}
+
+/* Board `none` streams frames at the run's rate in the flight code's own clock, and
+ * it arms only with ARM_MIN_FRAMES of them in its 100 ms window. A board's set-up
+ * frames go at 50 Hz or more whatever the rate (hil.c), so it arms; but in flight a
+ * step must stay well inside the board's failsafe (FS_TIMEOUT_MS without a frame):
+ * at most half of it, so that one late frame does not trip it. */
 static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc, char *err,
                           size_t errlen)
 {
     if (!sc->closed_loop)
         return 0;
-    double frames = NAN;
-    for (int i = 0; i < req->n_params; i++)
-        if (strcmp(req->params[i].key, "ARM_MIN_FRAMES") == 0)
-            frames = req->params[i].value;
-    if (isnan(frames))
-        frames = sil_param_default("ARM_MIN_FRAMES");
+    if (strcmp(req->board, "none") != 0) {
+        double fs_ms = param_in_force(req, "FS_TIMEOUT_MS");
+        double min_hz = 2000.0 / fs_ms;
+        if (req->rate_hz >= min_hz)
+            return 0;
+        snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on a board: "
+                              "its failsafe trips after FS_TIMEOUT_MS=%g ms without a frame, "
+                              "which needs at least %.10g Hz (a step of at most half of it)",
+                 req->rate_hz, fs_ms, ceil(min_hz * 1000.0) / 1000.0);
+        return -1;
+    }
+    double frames = param_in_force(req, "ARM_MIN_FRAMES");
     if (sil_rate_can_arm(req->rate_hz, frames))
         return 0;
-    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board %s: "
+    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board none: "
                           "the flight code arms only with ARM_MIN_FRAMES=%g frames in 100 ms, "
                           "which needs at least %.10g Hz",
-             req->rate_hz, req->board, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
+             req->rate_hz, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
     return -1;
 }
 

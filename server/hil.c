@@ -14,6 +14,7 @@
  * fraction of the bytes crossing the link, both ways. */
 #include "hil_internal.h"
 
+#include <limits.h>
 #include <math.h>
 #include <poll.h>
 #include <stdio.h>
@@ -51,7 +52,12 @@ int hil_board_spec_check(const char *spec, char *err, size_t errlen)
 
 uint64_t hil_frame_time_us(const hil_run_t *h, long g)
 {
-    return HIL_T0_US + (uint64_t)llround((double)g * h->dt_us);
+    if (h->setup_dt_us == h->dt_us)
+        return HIL_T0_US + (uint64_t)llround((double)g * h->dt_us);
+    if (g <= h->step_base) /* set-up frames: at the set-up rate */
+        return HIL_T0_US + (uint64_t)llround((double)g * h->setup_dt_us);
+    return HIL_T0_US + (uint64_t)llround((double)h->step_base * h->setup_dt_us +
+                                         (double)(g - h->step_base) * h->dt_us);
 }
 
 void hil_link_lost(hil_run_t *h)
@@ -75,7 +81,7 @@ int hil_setup_frame(hil_run_t *h)
 {
     long g = h->frame_index++;
     uint64_t t = hil_frame_time_us(h, g);
-    long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
+    long per_s = lround(1e6 / h->setup_dt_us) > 0 ? lround(1e6 / h->setup_dt_us) : 1;
     long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
     hil_hold(&h->s); /* with any command sent just before: one burst */
     if ((g % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
@@ -88,7 +94,7 @@ int hil_setup_frame(hil_run_t *h)
      * real time: one step period, whatever comes, but at least 100 frames a second so
      * that a slow run still passes the board's arming check (ARM_MIN_FRAMES in 100 ms
      * of its own clock); the frames' times still advance by one step each */
-    int period_ms = (int)ceil(h->dt_us / 1000.0);
+    int period_ms = (int)ceil(h->setup_dt_us / 1000.0);
     bool side = h->board.side_fd >= 0;
     int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
                   : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? HIL_RETRY_MS : 100;
@@ -266,7 +272,7 @@ static int prime(hil_run_t *h)
     const char *env = getenv("HILBENCH_PRIME_S");
     if (env)
         prime_s = strtod(env, NULL);
-    long frames = lround(prime_s * h->rc.rate_hz);
+    long frames = lround(prime_s * 1e6 / h->setup_dt_us);
     sensor_frame_t quiet = h->rest;
     int r = 0;
     for (long i = 0; i < frames && r == 0; i++) {
@@ -595,6 +601,11 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     h->realtime = req->mode == EXP_MODE_REALTIME;
     h->rc.realtime = h->realtime;
     h->dt_us = 1e6 / h->rc.rate_hz;
+    /* set-up frames are not steps: at a low run rate they go at HIL_SETUP_MIN_HZ, so
+     * that the board's arming check (ARM_MIN_FRAMES in 100 ms of the frames' clock)
+     * passes; from step 0 on the frames' times advance by the run's step */
+    h->setup_dt_us = h->rc.rate_hz >= HIL_SETUP_MIN_HZ ? h->dt_us : 1e6 / HIL_SETUP_MIN_HZ;
+    h->step_base = LONG_MAX; /* until the loop starts */
     h->best_step = -1;
     bool armed = false;
     int rcode;

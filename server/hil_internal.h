@@ -4,7 +4,8 @@
  * Frame times. Every HIL_SENSOR of a run, set-up and steps alike, has time_usec =
  * HIL_T0_US + round(g * dt_us) for a global frame index g: set-up frames first, then
  * step k is g = setup_frames + k, then the frames that follow the run while it
- * disarms. The board's flight code takes its clock from these times, so they only ever
+ * disarms. Below HIL_SETUP_MIN_HZ the set-up frames (g <= step_base) are spaced by
+ * setup_dt_us instead, and the steps follow on from the last of them. The board's flight code takes its clock from these times, so they only ever
  * grow, and an answer's echo (the low 32 bits) names its step. */
 #ifndef HILBENCH_HIL_INTERNAL_H
 #define HILBENCH_HIL_INTERNAL_H
@@ -25,6 +26,7 @@
 #define HIL_SENSOR_FRAME_BYTES 72     /* a v1 HIL_SENSOR on the wire */
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
+#define HIL_SETUP_MIN_HZ 50.0         /* set-up frames at least this often (arming check) */
 
 typedef struct hil_run {
     run_ctx_t rc;
@@ -32,7 +34,8 @@ typedef struct hil_run {
     hil_session_t s;
     hil_stats_t st;
     bool realtime;
-    double dt_us;
+    double dt_us;            /* a step */
+    double setup_dt_us;      /* a set-up frame: dt_us, or shorter at low run rates */
 
     long frame_index;        /* next set-up / post-run frame (g) */
     long step_base;          /* g of step 0 */

@@ -48,6 +48,12 @@ static long echo_step(const hil_run_t *h, uint32_t echo)
     uint32_t t_new = (uint32_t)hil_frame_time_us(h, h->step_base + newest);
     int32_t delta = (int32_t)(echo - t_new);
     long k = newest + lround((double)delta / h->dt_us);
+    if (k < 0 && h->setup_dt_us != h->dt_us) { /* set-up frames at their own spacing */
+        int32_t d0 = (int32_t)(echo - (uint32_t)hil_frame_time_us(h, h->step_base));
+        long g = h->step_base + lround((double)d0 / h->setup_dt_us);
+        return g >= 0 && g <= h->step_base && (uint32_t)hil_frame_time_us(h, g) == echo
+                   ? ECHO_SETUP : ECHO_NONE;
+    }
     if (k > newest || k < -h->step_base ||
         (uint32_t)hil_frame_time_us(h, h->step_base + k) != echo)
         return ECHO_NONE;

@@ -30,6 +30,13 @@ check "the board's level trim recorded" ge "$(metric "$DB" "$id_ref" level_trim_
 check "the trim in the gains too" ge "$(metric "$DB" "$id_ref" AHRS_TRIM_Y)" -0.2
 rows_sans_wall "$DB" "$id_ref" >"$T/ref.csv"
 
+# A low rate (set-up frames at 50 Hz, steps at 20 Hz): the board arms and flies it.
+start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --rate 20 --duration 1)
+check "hover at 20 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "hover at 20 Hz: 20 samples" eq "$(field "$DB" "$id" samples)" 20
+check "hover at 20 Hz: no answer unmatched" eq "$(metric "$DB" "$id" answers_unmatched)" 0
+
 # Older firmware: the calibration is UNSUPPORTED, a warning and not a failure; a run
 # that sets the trims skips it.
 start_peer --no-calibrate
@@ -149,9 +156,9 @@ for spec in "tcp:127.0.0.1" "tcp:host:99999" "serial:dev/ttyACM0" "serial:/dev/t
   check "spec '$spec' exits 2" [ $? -eq 2 ]
   check "spec '$spec' says why in one line" [ "$(wc -l <"$T/err")" -eq 1 ]
 done
-"$HB" run --db "$DB" --board "tcp:127.0.0.1:1" --scenario hover --rate 20 >"$T/out" 2>"$T/err"
-check "closed loop below the arming rate on a board exits 2" [ $? -eq 2 ]
-check "below the arming rate: says why" grep -q "too low for a closed-loop scenario" "$T/err"
+"$HB" run --db "$DB" --board "tcp:127.0.0.1:1" --scenario hover --rate 15 >"$T/out" 2>"$T/err"
+check "closed loop below the failsafe's rate on a board exits 2" [ $? -eq 2 ]
+check "below the failsafe's rate: says why" grep -q "too low for a closed-loop scenario" "$T/err"
 check "bad specs stored nothing" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 id=$(run --board serial:/dev/ttyACM-hilbench-missing --props-off --scenario hover)
 check "missing device exits 1" [ $? -eq 1 ]

@@ -44,11 +44,6 @@ check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
 check "the firmware calibrated its level before arming" eq "$(metric "$DB" "$id_v" level_calibration)" '"accepted"'
 check "the level trims it reported recorded" ge "$(metric "$DB" "$id_v" level_trim_x_deg)" -10
 echo "step-roll virtual vs none: $(for m in rise_time_s settling_time_s rms_error overshoot_pct; do echo -n "$m $(metric "$DB" "$id_v" $m)/$(metric "$DB" "$id_none" $m); "; done)alt RMS $rms m"
-# Below the arming rate a closed-loop run is refused as on board none (nothing stored).
-before=$("$HB" list --db "$DB" | wc -l)
-"$HB" run --db "$DB" --board virtual --scenario hover --rate 20 >/dev/null 2>"$T/err"
-check "virtual at 20 Hz: refused (exit 2)" [ $? -eq 2 ]
-check "virtual at 20 Hz: nothing stored" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
 
 export HILBENCH_PRIME_S=1
@@ -63,6 +58,22 @@ rows_sans_wall "$DB" "$id_h1" >"$T/h1.csv"
 rows_sans_wall "$DB" "$id_h2" >"$T/h2.csv"
 check "determinism: same seed, identical rows" cmp -s "$T/h1.csv" "$T/h2.csv"
 check "determinism: 300 rows each" eq "$(wc -l <"$T/h2.csv")" 301
+
+# A low rate: the set-up frames go at 50 Hz, so the board arms; two runs agree.
+id_l1=$(run --board virtual --scenario hover --lockstep --rate 20 --duration 2 --seed 3)
+check "hover at 20 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id_l1" status)" done
+dev=$(col "$DB" "$id_l1" alt_m | awk '{ d = $1 - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
+# (the altitude hold runs at half the step rate: at 10 Hz it sags, but it flies; an
+# unarmed board would fall the whole metre)
+check "hover at 20 Hz flies: within 30 cm of 1 m (max off $dev m)" le "$dev" 0.30
+id_l2=$(run --board virtual --scenario hover --lockstep --rate 20 --duration 2 --seed 3)
+check "20 Hz determinism: identical rows" cmp -s <(rows_sans_wall "$DB" "$id_l1") <(rows_sans_wall "$DB" "$id_l2")
+# Below what the board's failsafe allows: refused, nothing stored.
+before=$("$HB" list --db "$DB" | wc -l)
+"$HB" run --db "$DB" --board virtual --scenario hover --rate 15 >/dev/null 2>"$T/err"
+check "virtual at 15 Hz: refused (exit 2)" [ $? -eq 2 ]
+check "virtual at 15 Hz: says why" grep -q "failsafe" "$T/err"
+check "virtual at 15 Hz: nothing stored" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 
 # Real time at 100 Hz.
 id=$(run --board virtual --scenario hover --realtime --rate 100 --duration 3)
