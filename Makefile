@@ -44,6 +44,9 @@ all: # real prerequisites are added below, after the area fragments
 
 all: $(ALL_TARGETS)
 
+# Whatever an area builds needs the packages first, even under make -j.
+$(ALL_TARGETS) $(TEST_DEPS) $(BENCH_DEPS): | $(DEPS_STAMP)
+
 deps: | $(BUILD)
 	scripts/deps.sh
 	@touch $(DEPS_STAMP)
