@@ -40,9 +40,9 @@ export function runGroups(airframe) {
       series: motors.map(n => ({ field: `rpm${n}`, label: motorLabel(airframe, n), color: palette[n - 1] })),
     },
     {
-      id: 'link', title: 'Link latency and rate', unit: 'latency (ms)', unit2: 'rate (steps/s)', series: [
+      id: 'link', title: 'Link latency and step rate', unit: 'latency (ms)', unit2: 'steps per wall-clock second', series: [
         { field: 'latency_ms', label: 'latency (ms)', color: palette[4] },
-        { field: 'link_rate_hz', label: 'link rate (Hz)', color: palette[5], scale: 'hz' },
+        { field: 'link_rate_hz', label: 'steps per wall-clock second (board none: how far faster than real time)', color: palette[5], scale: 'hz' },
       ],
     },
   ];
