@@ -42,7 +42,7 @@ export function runGroups(airframe) {
     {
       id: 'link', title: 'Link latency and step rate', unit: 'latency (ms)', unit2: 'steps per wall-clock second', series: [
         { field: 'latency_ms', label: 'latency (ms)', color: palette[4] },
-        { field: 'link_rate_hz', label: 'steps per wall-clock second (board none: how far faster than real time)', color: palette[5], scale: 'hz' },
+        { field: 'link_rate_hz', label: 'steps/s (wall clock)', color: palette[5], scale: 'hz' },
       ],
     },
   ];
