@@ -477,8 +477,10 @@ static void store_board_messages(hil_run_t *h)
     json_t *m;
     json_array_foreach(h->s.messages, i, m) {
         char err[128];
-        store_event_add(h->rc.store, h->rc.id, NAN, "board",
-                        json_string_value(json_object_get(m, "text")), err, sizeof err);
+        json_t *t = json_object_get(m, "t_s");
+        store_event_add(h->rc.store, h->rc.id, json_is_number(t) ? json_number_value(t) : NAN,
+                        "board", json_string_value(json_object_get(m, "text")), err,
+                        sizeof err);
     }
 }
 

@@ -278,6 +278,7 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
         if (run_stop_requested(rc, h->reason, sizeof h->reason))
             return EXP_ABORTED;
         long k = rc->step;
+        h->s.clock_t_s = (double)k * rc->step_dt_s;
         run_sense(rc);
         run_targets(rc);
         if (send_step(h, k, false) != 0) {
@@ -419,6 +420,7 @@ static exp_status_t rt_steps(hil_run_t *h)
         if (board_gave_up(h))
             return EXP_ABORTED;
         long k = rc->step;
+        h->s.clock_t_s = (double)k * rc->step_dt_s;
         run_sense(rc);
         run_targets(rc);
         if (send_step(h, k, false) != 0) {

@@ -32,6 +32,7 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->params = json_object();
     s->param_count = -1;
     s->messages = json_array();
+    s->clock_t_s = NAN;
 }
 
 void hil_session_free(hil_session_t *s)
@@ -119,9 +120,12 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     }
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
-    if (json_array_size(s->messages) < 200)
-        json_array_append_new(s->messages, json_pack("{s:i, s:s}", "severity", m.severity,
-                                                     "text", s->last_text));
+    if (json_array_size(s->messages) < 200) {
+        json_t *msg = json_pack("{s:i, s:s}", "severity", m.severity, "text", s->last_text);
+        if (msg && isfinite(s->clock_t_s))
+            json_object_set_new(msg, "t_s", json_real(s->clock_t_s));
+        json_array_append_new(s->messages, msg);
+    }
 }
 
 static void dispatch(hil_session_t *s, const mavlink_frame_t *f)

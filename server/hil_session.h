@@ -77,6 +77,8 @@ struct hil_session {
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
     json_t *messages;               /* STATUSTEXTs so far, for the run's events */
+    double clock_t_s;               /* the run's time, set by the step loops (NaN in
+                                       set-up): when each message came, for its event */
     bool failsafe;                  /* a STATUSTEXT said "failsafe" (latched; the
                                        step loop clears it as it starts) */
     char failsafe_text[51];

@@ -199,6 +199,10 @@ check "failed safe: the board's reason" \
   grep -q "the board failed safe: failsafe: peer told to" <<<"$(reason "$DB" "$id")"
 n=$(field "$DB" "$id" samples)
 check "failed safe: rows kept, run cut short ($n)" awk -v n="$n" 'BEGIN { exit !(n > 0 && n < 300) }'
+# The board's message is an event carrying the run time it came at (within the run).
+ev_t=$("$HB" show "$id" --db "$DB" | awk '/^events:/ { on = 1 } on && /peer told to/ { sub(/^t=/, "", $2); print $2; exit }')
+check "failed safe: the board's message is an event at its run time ($ev_t s)" \
+  awk -v t="$ev_t" 'BEGIN { exit !(t != "" && t + 0 > 0 && t + 0 < 3) }'
 start_peer --disarm-after 1150
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
 check "disarmed itself: exit 1" [ $? -eq 1 ]
