@@ -226,6 +226,21 @@ static bool board_gave_up(hil_run_t *h)
 
 /* ---- lockstep ---------------------------------------------------------------------- */
 
+/* The first half of every step, in both loops: the sensors and setpoints of step k
+ * from the plant, and its frames onto the link. -1 when the link failed (noted). */
+static int sense_and_send(hil_run_t *h, long k)
+{
+    run_ctx_t *rc = &h->rc;
+    h->s.clock_t_s = (double)k * rc->step_dt_s;
+    run_sense(rc);
+    run_targets(rc);
+    if (send_step(h, k, false) != 0) {
+        hil_link_lost(h);
+        return -1;
+    }
+    return 0;
+}
+
 static exp_status_t wait_answer(hil_run_t *h, long k)
 {
     /* With the vboard's side channel a frame is resent when the board went idle
@@ -278,11 +293,7 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
         if (run_stop_requested(rc, h->reason, sizeof h->reason))
             return EXP_ABORTED;
         long k = rc->step;
-        h->s.clock_t_s = (double)k * rc->step_dt_s;
-        run_sense(rc);
-        run_targets(rc);
-        if (send_step(h, k, false) != 0) {
-            hil_link_lost(h);
+        if (sense_and_send(h, k) != 0) {
             status = EXP_ABORTED;
             break;
         }
@@ -420,13 +431,8 @@ static exp_status_t rt_steps(hil_run_t *h)
         if (board_gave_up(h))
             return EXP_ABORTED;
         long k = rc->step;
-        h->s.clock_t_s = (double)k * rc->step_dt_s;
-        run_sense(rc);
-        run_targets(rc);
-        if (send_step(h, k, false) != 0) {
-            hil_link_lost(h);
+        if (sense_and_send(h, k) != 0)
             return EXP_ABORTED;
-        }
         bool fresh = h->best_step > applied;
         bool held = !fresh && k > 0;
         apply(h, fresh ? &h->best : NULL, held, fresh ? h->best_latency_ms : NAN);
