@@ -341,10 +341,15 @@ static int hil_command(hil_run_t *h, uint16_t command, const float param[7], con
     return 0;
 }
 
+/* Arming moves the board's altitude zero to here: an estimate it sent before is on the
+ * old zero, so the rows take only those that follow. */
 static int arm(hil_run_t *h, bool on)
 {
     float p[7] = { on ? 1.0f : 0.0f, 0, 0, 0, 0, 0, 0 };
-    return hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
+    int r = hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
+    if (on && r == 0)
+        h->s.have_alt = false;
+    return r;
 }
 
 /* ---- the level calibration ----------------------------------------------------- */
@@ -366,11 +371,10 @@ typedef struct text_wait { size_t messages_before; double x_deg, y_deg; } text_w
 static bool level_text_seen(const hil_run_t *h, const void *arg)
 {
     text_wait_t *w = (text_wait_t *)arg;
-    for (size_t i = w->messages_before; i < json_array_size(h->s.messages); i++) {
-        const char *t = json_string_value(json_object_get(json_array_get(h->s.messages, i), "text"));
-        if (t && sscanf(t, HIL_LEVEL_TEXT " x %lf y %lf deg", &w->x_deg, &w->y_deg) == 2)
+    for (size_t i = w->messages_before; i < h->s.n_messages; i++)
+        if (sscanf(h->s.messages[i].text, HIL_LEVEL_TEXT " x %lf y %lf deg", &w->x_deg,
+                   &w->y_deg) == 2)
             return true;
-    }
     return false;
 }
 
@@ -393,7 +397,7 @@ static int calibrate_level(hil_run_t *h)
         run_set_provenance(&h->rc, "level_calibration", json_string("skipped: the run sets AHRS_TRIM"));
         return 0;
     }
-    text_wait_t w = { json_array_size(h->s.messages), NAN, NAN };
+    text_wait_t w = { h->s.n_messages, NAN, NAN };
     float p[7] = { 0, 0, 0, 0, 2.0f /* param5: level */, 0, 0 };
     int r = hil_command(h, HIL_MAV_CMD_PREFLIGHT_CALIBRATION, p, "calibrate");
     if (r < 0)
@@ -469,18 +473,20 @@ static void wind_down(hil_run_t *h, bool armed)
     snprintf(h->reason, sizeof h->reason, "%s", keep);
 }
 
+/* After the run, on the calling thread: the board's messages become events. */
 static void store_board_messages(hil_run_t *h)
 {
     if (!h->rc.store || !h->rc.id)
         return;
-    size_t i;
-    json_t *m;
-    json_array_foreach(h->s.messages, i, m) {
-        char err[128];
-        json_t *t = json_object_get(m, "t_s");
-        store_event_add(h->rc.store, h->rc.id, json_is_number(t) ? json_number_value(t) : NAN,
-                        "board", json_string_value(json_object_get(m, "text")), err,
-                        sizeof err);
+    char err[128];
+    for (size_t i = 0; i < h->s.n_messages; i++)
+        store_event_add(h->rc.store, h->rc.id, h->s.messages[i].t_s, "board",
+                        h->s.messages[i].text, err, sizeof err);
+    if (h->s.messages_dropped) {
+        char note[96];
+        snprintf(note, sizeof note, "%llu more board messages not kept (only the first %d are)",
+                 (unsigned long long)h->s.messages_dropped, HIL_MAX_MESSAGES);
+        store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
     }
 }
 

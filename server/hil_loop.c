@@ -194,6 +194,8 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
         rc->sample.est_pitch_rad = est->att_pitch_rad;
         rc->sample.est_yaw_rad = est->att_yaw_rad;
     }
+    if (est && est->have_alt) /* the board's zero is where it armed */
+        rc->sample.est_alt_m = est->est_alt_m + h->alt_ref_m;
 }
 
 static void begin_loop(hil_run_t *h)
@@ -513,6 +515,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
     h->rc.hooks.ctx = &j;
     h->rc.csv = NULL;
     j.locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    h->s.no_alloc = true; /* the thread parses the board's frames: no allocation there */
     pthread_t t;
     if (start_rt_thread(&j, &t) != 0) {
         snprintf(h->reason, sizeof h->reason, "cannot start the real-time thread");
@@ -525,6 +528,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         pthread_join(t, NULL);
         drain_live(&j);
     }
+    h->s.no_alloc = false;
     if (j.locked)
         munlockall();
     if (j.sched_note[0] || !j.locked)

@@ -31,15 +31,13 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->board_compid = 1;
     s->params = json_object();
     s->param_count = -1;
-    s->messages = json_array();
     s->clock_t_s = NAN;
 }
 
 void hil_session_free(hil_session_t *s)
 {
     json_decref(s->params);
-    json_decref(s->messages);
-    s->params = s->messages = NULL;
+    s->params = NULL;
 }
 
 /* ---- receiving ---------------------------------------------------------------- */
@@ -79,6 +77,8 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     a.att_roll_rad = s->att_roll_rad;
     a.att_pitch_rad = s->att_pitch_rad;
     a.att_yaw_rad = s->att_yaw_rad;
+    a.have_alt = s->have_alt;
+    a.est_alt_m = s->est_alt_m;
     s->last = a;
     s->have_answer = true;
     s->answers++;
@@ -94,7 +94,11 @@ static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
     char name[17];
     memcpy(name, m.param_id, 16);
     name[16] = '\0';
-    json_object_set_new(s->params, name, json_real(m.param_value));
+    json_t *have = json_object_get(s->params, name);
+    if (json_is_real(have))
+        json_real_set(have, m.param_value); /* in place: no allocation */
+    else if (!s->no_alloc)
+        json_object_set_new(s->params, name, json_real(m.param_value));
     snprintf(s->last_param, sizeof s->last_param, "%s", name);
     s->param_count = m.param_count;
     s->param_values++;
@@ -120,11 +124,13 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     }
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
-    if (json_array_size(s->messages) < 200) {
-        json_t *msg = json_pack("{s:i, s:s}", "severity", m.severity, "text", s->last_text);
-        if (msg && isfinite(s->clock_t_s))
-            json_object_set_new(msg, "t_s", json_real(s->clock_t_s));
-        json_array_append_new(s->messages, msg);
+    if (s->n_messages < HIL_MAX_MESSAGES) {
+        hil_message_t *msg = &s->messages[s->n_messages++];
+        memcpy(msg->text, s->last_text, sizeof msg->text);
+        msg->severity = m.severity;
+        msg->t_s = s->clock_t_s;
+    } else {
+        s->messages_dropped++;
     }
 }
 
@@ -141,6 +147,15 @@ static void dispatch(hil_session_t *s, const mavlink_frame_t *f)
             s->att_roll_rad = m.roll;
             s->att_pitch_rad = m.pitch;
             s->att_yaw_rad = m.yaw;
+        }
+        break;
+    }
+    case MAVLINK_MSG_ID_LOCAL_POSITION_NED: {
+        mavlink_local_position_ned_t m;
+        if (mavlink_decode_local_position_ned(f, &m)) {
+            s->have_alt = true;
+            s->est_alt_m = -m.z;
+            s->est_climb_ms = -m.vz;
         }
         break;
     }

@@ -4,9 +4,10 @@
  * HIL_GPS, HEARTBEAT, COMMAND_LONG, PARAM_SET, setpoints) and keeps what the board
  * said last: its heartbeat (sysid, MAVLink version, armed flag), the newest
  * SERVO_OUTPUT_RAW (the motor answer, with the echo of the sensor frame's time), its
- * ATTITUDE estimate, COMMAND_ACKs, PARAM_VALUEs and STATUSTEXTs. The step loops and
+ * ATTITUDE and altitude (LOCAL_POSITION_NED) estimates, COMMAND_ACKs, PARAM_VALUEs and STATUSTEXTs. The step loops and
  * the set-up sequence are built on hil_pump (read what is there, decode, remember)
- * and the senders. Used from one thread at a time. */
+ * and the senders. Used from one thread at a time; parsing allocates nothing once
+ * no_alloc is set (the real-time thread's rule). */
 #ifndef HILBENCH_HIL_SESSION_H
 #define HILBENCH_HIL_SESSION_H
 
@@ -34,7 +35,17 @@ typedef struct hil_answer {
      * so a lockstep run records the same estimate however the bytes were chunked */
     bool have_attitude;
     float att_roll_rad, att_pitch_rad, att_yaw_rad;
+    bool have_alt;                  /* and its newest altitude estimate (LOCAL_POSITION_NED) */
+    float est_alt_m;                /* above where it armed, up-positive */
 } hil_answer_t;
+
+/* One STATUSTEXT as the board said it. */
+#define HIL_MAX_MESSAGES 200
+typedef struct hil_message {
+    char text[51];
+    uint8_t severity;
+    double t_s;                     /* the run's time when it came; NaN in set-up */
+} hil_message_t;
 
 typedef struct hil_session hil_session_t;
 /* Called for every answer as it is parsed (the loops' latency bookkeeping). */
@@ -63,6 +74,8 @@ struct hil_session {
 
     bool have_attitude;
     float att_roll_rad, att_pitch_rad, att_yaw_rad;
+    bool have_alt;                  /* LOCAL_POSITION_NED: the board's altitude estimate */
+    float est_alt_m, est_climb_ms;  /* -z, -vz: above its arming point, up-positive */
 
     uint64_t acks;                  /* COMMAND_ACKs received */
     uint16_t ack_command;
@@ -76,9 +89,15 @@ struct hil_session {
     char last_text[51];             /* newest STATUSTEXT */
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
-    json_t *messages;               /* STATUSTEXTs so far, for the run's events */
+    /* STATUSTEXTs so far, for the run's events: a fixed array, since they may arrive
+     * on the real-time thread, which must not allocate (stored after the run) */
+    hil_message_t messages[HIL_MAX_MESSAGES];
+    size_t n_messages;
+    uint64_t messages_dropped;      /* beyond HIL_MAX_MESSAGES */
     double clock_t_s;               /* the run's time, set by the step loops (NaN in
                                        set-up): when each message came, for its event */
+    bool no_alloc;                  /* set while the real-time thread pumps: a PARAM_VALUE
+                                       then updates a known name only */
     bool failsafe;                  /* a STATUSTEXT said "failsafe" (latched; the
                                        step loop clears it as it starts) */
     char failsafe_text[51];

@@ -24,12 +24,13 @@ typedef struct board {
     uint64_t last_frame_time_us;
     uint16_t answer_pwm_us[FLIGHT_MOTORS]; /* what the last answer said */
     uint32_t last_attitude_frame_us;
+    bool alt_pending;              /* the altitude estimate is due after that ATTITUDE */
     uint32_t last_heartbeat_ms;
     int16_t param_next;            /* next PARAM_VALUE of a list request, -1: none */
     bool build_text_pending;
-    bool failsafe_reported;
+    bool failsafe_reported;        /* STATUSTEXT sent for the latched failsafe */
     bool gcs_seen;                 /* a server heartbeat has come in */
-    uint32_t last_gcs_heartbeat_ms;        /* STATUSTEXT sent for the latched failsafe */
+    uint32_t last_gcs_heartbeat_ms;
     uint32_t sensor_frames, repeated_frames, gps_frames;
 } board_t;
 

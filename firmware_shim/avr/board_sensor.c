@@ -3,7 +3,8 @@
  * The output is written to the timers before the answer is queued, so the answer
  * never reports a width the pins will not carry. ATTITUDE follows about every 40 ms of
  * sensor time (25 Hz) rather than of MCU time, so a lockstep run sends the same
- * messages however fast the host drives it. */
+ * messages however fast the host drives it; the altitude estimate (LOCAL_POSITION_NED)
+ * at the same rate, half a period later. */
 #include "board.h"
 #include "board_internal.h"
 
@@ -40,13 +41,25 @@ void board_apply_outputs(board_t *b)
         }
 }
 
-static void maybe_send_attitude(board_t *b, uint32_t frame_us)
+/* ATTITUDE every ATTITUDE_PERIOD_US of sensor time, and the altitude estimate
+ * (LOCAL_POSITION_NED) on the first frame at least half a period after it: one of the
+ * two after an answer at most, so that at the link's top rate neither delays the next
+ * answer (an answer and a 36-byte frame fit one 141 Hz period; two would not). */
+static void maybe_send_estimate(board_t *b, uint32_t frame_us)
 {
-    if (b->sensor_frames > 1 && (uint32_t)(frame_us - b->last_attitude_frame_us) < ATTITUDE_PERIOD_US)
+    uint32_t since_us = frame_us - b->last_attitude_frame_us;
+    if (b->alt_pending && since_us >= ATTITUDE_PERIOD_US / 2) {
+        if (mav_send_local_position_ned(clock_ms(), b->out.est_alt_m, b->out.est_climb_ms))
+            b->alt_pending = false;
+        return;
+    }
+    if (b->sensor_frames > 1 && since_us < ATTITUDE_PERIOD_US)
         return;
     const float rpy[3] = {b->out.est_roll_rad, b->out.est_pitch_rad, b->out.est_yaw_rad};
-    if (mav_send_attitude(clock_ms(), rpy, b->out.est_rate_rads))
+    if (mav_send_attitude(clock_ms(), rpy, b->out.est_rate_rads)) {
         b->last_attitude_frame_us = frame_us;
+        b->alt_pending = true;
+    }
 }
 
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
@@ -82,5 +95,5 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
     mav_send_servo_output_raw(echo, b->answer_pwm_us);
     PROF_SET(PROF_LINK);
     board_report_event(b, ev);
-    maybe_send_attitude(b, echo);
+    maybe_send_estimate(b, echo);
 }

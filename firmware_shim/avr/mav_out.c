@@ -74,6 +74,18 @@ bool mav_send_attitude(uint32_t time_boot_ms, const float rpy_rad[3], const floa
     return send(MAVLINK_MSG_ID_ATTITUDE, &m, false);
 }
 
+/* LOCAL_POSITION_NED with the altitude estimate alone: z = -alt, vz = -climb (NED); the
+ * flight code estimates no horizontal position, so x, y, vx and vy stay 0. */
+bool mav_send_local_position_ned(uint32_t time_boot_ms, float alt_m, float climb_ms)
+{
+    mavlink_local_position_ned_t m;
+    memset(&m, 0, sizeof m);
+    m.time_boot_ms = time_boot_ms;
+    m.z = -alt_m;
+    m.vz = -climb_ms;
+    return send(MAVLINK_MSG_ID_LOCAL_POSITION_NED, &m, false);
+}
+
 bool mav_send_command_ack(uint16_t command, uint8_t result)
 {
     mavlink_command_ack_t m;

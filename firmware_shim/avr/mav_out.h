@@ -19,6 +19,7 @@ void mav_out_init(void);
 bool mav_send_servo_output_raw(uint32_t time_usec, const uint16_t pwm_us[4]);
 bool mav_send_heartbeat(bool armed, bool failsafe);
 bool mav_send_attitude(uint32_t time_boot_ms, const float rpy_rad[3], const float rate_rads[3]);
+bool mav_send_local_position_ned(uint32_t time_boot_ms, float alt_m, float climb_ms);
 bool mav_send_command_ack(uint16_t command, uint8_t result);
 bool mav_send_param_value(const flight_t *f, int index); /* name and value from the flight code */
 bool mav_send_statustext(uint8_t severity, const char *text);

@@ -28,6 +28,7 @@
     X(PARAM_VALUE, param_value, 22, 220)                                           \
     X(PARAM_SET, param_set, 23, 168)                                               \
     X(ATTITUDE, attitude, 30, 39)                                                  \
+    X(LOCAL_POSITION_NED, local_position_ned, 32, 185)                             \
     X(SERVO_OUTPUT_RAW, servo_output_raw, 36, 222)                                 \
     X(MANUAL_CONTROL, manual_control, 69, 243)                                     \
     X(COMMAND_LONG, command_long, 76, 152)                                         \
@@ -84,6 +85,12 @@
     S(M, u32, time_boot_ms) S(M, f32, roll) S(M, f32, pitch) S(M, f32, yaw)        \
     S(M, f32, rollspeed) S(M, f32, pitchspeed) S(M, f32, yawspeed)
 #define MAVLINK_EXT_attitude(S, A, M)
+
+/* The board's altitude estimate: z = -alt_m, vz = -climb_ms (it estimates no x, y). */
+#define MAVLINK_FIELDS_local_position_ned(S, A, M)                                 \
+    S(M, u32, time_boot_ms) S(M, f32, x) S(M, f32, y) S(M, f32, z) S(M, f32, vx)   \
+    S(M, f32, vy) S(M, f32, vz)
+#define MAVLINK_EXT_local_position_ned(S, A, M)
 
 #define MAVLINK_FIELDS_servo_output_raw(S, A, M)                                   \
     S(M, u32, time_usec) S(M, u16, servo1_raw) S(M, u16, servo2_raw)               \

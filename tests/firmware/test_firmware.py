@@ -10,11 +10,12 @@ import math
 import os
 import random
 import struct
+import subprocess
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from vb import BYTE_CYCLES, PROFILE_ELF, Results, VBoard, frame_v1  # noqa: E402
+from vb import BYTE_CYCLES, PROFILE_ELF, ROOT, Results, VBoard, frame_v1  # noqa: E402
 
 R = Results()
 T0 = 5_000_000_000  # sensor times above 2^32, so the echo's truncation is exercised
@@ -469,6 +470,53 @@ def test_alt_target():
             % (masked, manual))
 
 
+def test_altitude():
+    """The board reports its altitude estimate in LOCAL_POSITION_NED (z = -alt, vz =
+    -climb, nothing horizontal) at the rate of ATTITUDE, each half a period after an
+    ATTITUDE, so that no answer is followed by both."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'altitude: arms')
+        vb.take()
+        n = 100  # 1 s of sensor time, the barometer climbing 0.5 m/s from the arming point
+        for i in range(n):
+            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * STEP_US, alt_m=0.005 * i))
+        msgs = vb.take()
+        pos = [d for m, d in msgs if m == 'LOCAL_POSITION_NED']
+        atts = [d for m, d in msgs if m == 'ATTITUDE']
+        R.check(23 <= len(pos) <= 26 and abs(len(pos) - len(atts)) <= 1,
+                'altitude: LOCAL_POSITION_NED at ~25 Hz of sensor time, as ATTITUDE (%d and %d in 1 s)'
+                % (len(pos), len(atts)))
+        R.check(pos and all(d['x'] == 0 and d['y'] == 0 and d['vx'] == 0 and d['vy'] == 0 for d in pos),
+                'altitude: no horizontal estimate claimed')
+        last = pos[-1] if pos else {'z': 0.0, 'vz': 0.0}
+        R.check(-0.55 < last['z'] < -0.25 and -0.8 < last['vz'] < -0.2,
+                'altitude: z and vz follow the climb (z %.3f m, vz %.3f m/s; baro 0.495 m, 0.5 m/s)'
+                % (last['z'], last['vz']))
+        zs = [d['z'] for d in pos]
+        R.check(all(b <= a + 0.02 for a, b in zip(zs, zs[1:])), 'altitude: z falls as the board climbs (%s)'
+                % [round(z, 3) for z in zs[:6]])
+        both, seen = 0, set()
+        for m, d in msgs:
+            if m == 'SERVO_OUTPUT_RAW':
+                both += seen == {'ATTITUDE', 'LOCAL_POSITION_NED'}
+                seen = set()
+            elif m in ('ATTITUDE', 'LOCAL_POSITION_NED'):
+                seen.add(m)
+        R.check(both == 0, 'altitude: never ATTITUDE and LOCAL_POSITION_NED after the same answer (%d)' % both)
+
+
+def test_size():
+    """Our own flash budget of 32 KB for .text + .data (the ATmega2560 has 256 KB; see
+    tests/bench/RESULTS.firmware.md), and 4 KB of static SRAM."""
+    elf = os.path.join(ROOT, 'build', 'firmware_shim.elf')
+    out = subprocess.run(['avr-size', elf], capture_output=True, text=True).stdout.split('\n')
+    text, data, bss = (int(x) for x in out[1].split()[:3])
+    print('# flash %d B (.text %d + .data %d) of 32768, static SRAM %d B' % (text + data, text, data, data + bss))
+    R.check(text + data <= 32768, 'size: flash %d B within the 32768 B budget' % (text + data))
+    R.check(data + bss <= 4096, 'size: static SRAM %d B within 4096 B' % (data + bss))
+
+
 def param_table(vb):
     """Every parameter by name, from a PARAM_REQUEST_LIST."""
     vb.take('PARAM_VALUE')
@@ -574,7 +622,8 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
          'vboard': test_vboard_process,
          'radio': test_radio, 'alt_target': test_alt_target,
-         'level': test_level, 'level_refused': test_level_refused}
+         'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
+         'size': test_size}
 
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)

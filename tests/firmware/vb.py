@@ -28,6 +28,7 @@ MSGS = {
     22: ('PARAM_VALUE', '<fHH16sB', 220, 'param_value param_count param_index param_id param_type'),
     23: ('PARAM_SET', '<fBB16sB', 168, 'param_value target_system target_component param_id param_type'),
     30: ('ATTITUDE', '<Iffffff', 39, 'time_boot_ms roll pitch yaw rollspeed pitchspeed yawspeed'),
+    32: ('LOCAL_POSITION_NED', '<Iffffff', 185, 'time_boot_ms x y z vx vy vz'),
     36: ('SERVO_OUTPUT_RAW', '<IHHHHHHHHB', 222,
          'time_usec servo1_raw servo2_raw servo3_raw servo4_raw servo5_raw servo6_raw servo7_raw servo8_raw port'),
     76: ('COMMAND_LONG', '<fffffffHBBB', 152,

@@ -4,7 +4,7 @@
  * code (firmware_shim/flight) and the project's codec: HEARTBEAT at 1 Hz of frame
  * time, a build-id STATUSTEXT, SERVO_OUTPUT_RAW answering each HIL_SENSOR with its
  * echo (a repeated frame is answered again without a second flight step), ATTITUDE
- * every 4th frame, PARAM_REQUEST_LIST / PARAM_SET / PARAM_VALUE, arm and disarm with
+ * every 4th frame and LOCAL_POSITION_NED (the altitude estimate) two frames after it, PARAM_REQUEST_LIST / PARAM_SET / PARAM_VALUE, arm and disarm with
  * COMMAND_ACK, setpoints. Its faults are what the protocol tests need:
  *   --no-heartbeat     never sends a heartbeat (it still answers sensor frames)
  *   --refuse-arm       COMMAND_ACK "temporarily rejected" and a STATUSTEXT
@@ -149,6 +149,10 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
         mavlink_attitude_t att = { .time_boot_ms = now / 1000, .roll = out.est_roll_rad,
                                    .pitch = out.est_pitch_rad, .yaw = out.est_yaw_rad };
         send_msg(p, MAVLINK_MSG_ID_ATTITUDE, &att);
+    } else if (p->frames % 4 == 2) { /* the altitude estimate, half a period later */
+        mavlink_local_position_ned_t pos = { .time_boot_ms = now / 1000, .z = -out.est_alt_m,
+                                             .vz = -out.est_climb_ms };
+        send_msg(p, MAVLINK_MSG_ID_LOCAL_POSITION_NED, &pos);
     }
     p->last_answer = a;
     answer(p, a);

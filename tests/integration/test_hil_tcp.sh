@@ -28,6 +28,8 @@ check "latency recorded" gt "$(metric "$DB" "$id_ref" latency_p99_ms)" 0
 check "level calibrated before arming" eq "$(metric "$DB" "$id_ref" level_calibration)" '"accepted"'
 check "the board's level trim recorded" ge "$(metric "$DB" "$id_ref" level_trim_x_deg)" -10
 check "the trim in the gains too" ge "$(metric "$DB" "$id_ref" AHRS_TRIM_Y)" -0.2
+n_est=$("$HB" export "$id_ref" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "est_alt_m") c = i; next } $c != "" { n++ } END { print n + 0 }')
+check "the board's altitude estimate recorded ($n_est of 300 rows)" ge "$n_est" 290
 rows_sans_wall "$DB" "$id_ref" >"$T/ref.csv"
 
 # A low rate (set-up frames at 50 Hz, steps at 20 Hz): the board arms and flies it.

@@ -40,11 +40,19 @@ check "step-roll overshoot within 10 % or 1 point of none ($a vs $b)" \
 paste -d, <(col "$DB" "$id_v" alt_m) <(col "$DB" "$id_none" alt_m) >"$T/alt.csv"
 rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s / n) : 1e9 }' "$T/alt.csv")
 check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
+# The board's own altitude estimate (LOCAL_POSITION_NED at 25 Hz) beside the truth and
+# beside none's (the same estimator on the host, every step).
+paste -d, <(col "$DB" "$id_v" est_alt_m) <(col "$DB" "$id_none" est_alt_m) <(col "$DB" "$id_v" alt_m) >"$T/est.csv"
+read -r n_est rms_none rms_truth < <(awk -F, '$1 != "" { n++; d = $1 - $2; a += d * d; e = $1 - $3; b += e * e }
+  END { printf "%d %.6f %.6f\n", n, n ? sqrt(a / n) : 1e9, n ? sqrt(b / n) : 1e9 }' "$T/est.csv")
+check "the board's altitude estimate recorded (est_alt_m in $n_est of 400 rows)" ge "$n_est" 390
+check "est_alt_m within 3 cm RMS of none's estimate ($rms_none m)" le "$rms_none" 0.03
+check "est_alt_m within 5 cm RMS of the true altitude ($rms_truth m)" le "$rms_truth" 0.05
 check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v" firmware_build)"
 check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
 check "the firmware calibrated its level before arming" eq "$(metric "$DB" "$id_v" level_calibration)" '"accepted"'
 check "the level trims it reported recorded" ge "$(metric "$DB" "$id_v" level_trim_x_deg)" -10
-echo "step-roll virtual vs none: $(for m in rise_time_s settling_time_s rms_error overshoot_pct; do echo -n "$m $(metric "$DB" "$id_v" $m)/$(metric "$DB" "$id_none" $m); "; done)alt RMS $rms m"
+echo "step-roll virtual vs none: $(for m in rise_time_s settling_time_s rms_error overshoot_pct; do echo -n "$m $(metric "$DB" "$id_v" $m)/$(metric "$DB" "$id_none" $m); "; done)alt RMS $rms m; est_alt_m RMS vs none $rms_none m, vs truth $rms_truth m"
 check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
 
 export HILBENCH_PRIME_S=1

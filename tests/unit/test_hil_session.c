@@ -1,0 +1,130 @@
+/* test_hil_session.c — the server's side of the MAVLink conversation, over an in-memory
+ * link: what the board says is remembered (its messages with severity and run time,
+ * its attitude and altitude estimates carried by the answer that follows them,
+ * parameters), and once no_alloc is set (the real-time thread's rule) parsing
+ * allocates nothing: counted through jansson's allocator, which is what the session
+ * used to allocate board messages and parameters with. */
+#include "check.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "hil_session.h"
+
+static long json_allocs;
+
+static void *counting_malloc(size_t n)
+{
+    json_allocs++;
+    return malloc(n);
+}
+
+static link_t *board_end;
+static mavlink_sender_t board_tx = { .version = 1, .sysid = 1, .compid = 1 };
+
+static void board_says(uint32_t msgid, const void *msg)
+{
+    uint8_t buf[MAVLINK_MAX_FRAME_LEN];
+    size_t n = mavlink_encode(&board_tx, msgid, msg, buf);
+    CHECK(n > 0 && link_write(board_end, buf, n, 1000) == (ssize_t)n, "board frame %u written",
+          (unsigned)msgid);
+}
+
+static void text(uint8_t severity, const char *t)
+{
+    mavlink_statustext_t m = { .severity = severity };
+    memcpy(m.text, t, strlen(t) < sizeof m.text ? strlen(t) : sizeof m.text);
+    board_says(MAVLINK_MSG_ID_STATUSTEXT, &m);
+
+}
+
+static void param(const char *name, float v)
+{
+    mavlink_param_value_t m = { .param_value = v, .param_count = 40, .param_type = 9 };
+    memcpy(m.param_id, name, strlen(name) < sizeof m.param_id ? strlen(name) : sizeof m.param_id);
+    board_says(MAVLINK_MSG_ID_PARAM_VALUE, &m);
+}
+
+static int pump_all(hil_session_t *s)
+{
+    int frames = 0, n;
+    while ((n = hil_pump(s, 50)) > 0)
+        frames += n;
+    return n < 0 ? -1 : frames;
+}
+
+static void test_no_alloc(hil_session_t *s)
+{
+    param("ATC_RAT_RLL_P", 0.1f);
+    CHECK(pump_all(s) == 1, "set-up PARAM_VALUE parsed");
+    CHECK_NEAR(json_number_value(json_object_get(s->params, "ATC_RAT_RLL_P")), 0.1f, 0,
+               "set-up: parameter remembered");
+
+    s->no_alloc = true;
+    s->clock_t_s = 1.5;
+    json_allocs = 0;
+    text(2, "failsafe: sensor stream lost, disarmed");
+    text(6, "hello");
+    param("ATC_RAT_RLL_P", 0.2f);
+    param("NEW_ONE", 3.0f);
+    mavlink_attitude_t att = { .roll = 0.25f };
+    board_says(MAVLINK_MSG_ID_ATTITUDE, &att);
+    mavlink_local_position_ned_t pos = { .z = -1.25f, .vz = 0.5f };
+    board_says(MAVLINK_MSG_ID_LOCAL_POSITION_NED, &pos);
+    mavlink_servo_output_raw_t a = { .time_usec = 42, .servo1_raw = 1234 };
+    board_says(MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
+    mavlink_heartbeat_t hb = { .type = 2, .base_mode = 128 | 32, .mavlink_version = 3 };
+    board_says(MAVLINK_MSG_ID_HEARTBEAT, &hb);
+    CHECK(pump_all(s) == 8, "eight frames parsed");
+    CHECK(json_allocs == 0, "no_alloc: parsing allocated nothing (%ld allocations)", json_allocs);
+
+    CHECK(s->n_messages == 2, "two messages kept (%zu)", s->n_messages);
+    CHECK(strcmp(s->messages[0].text, "failsafe: sensor stream lost, disarmed") == 0 &&
+              s->messages[0].severity == 2 && s->messages[0].t_s == 1.5,
+          "message 0: text, severity, run time");
+    CHECK(strcmp(s->messages[1].text, "hello") == 0 && s->messages[1].severity == 6,
+          "message 1");
+    CHECK(s->failsafe && strstr(s->failsafe_text, "failsafe"), "the failsafe text latched");
+    CHECK_NEAR(json_number_value(json_object_get(s->params, "ATC_RAT_RLL_P")), 0.2f, 0,
+               "no_alloc: a known parameter updated in place");
+    CHECK(!json_object_get(s->params, "NEW_ONE"), "no_alloc: an unknown one not added");
+    CHECK(s->have_answer && s->last.echo == 42 && s->last.pwm_us[0] == 1234, "the answer");
+    CHECK(s->last.have_attitude && s->last.att_roll_rad == 0.25f, "it carries the attitude");
+    CHECK(s->last.have_alt && s->last.est_alt_m == 1.25f, "and the altitude (-z)");
+    CHECK_NEAR(s->est_climb_ms, -0.5, 1e-6, "climb rate is -vz");
+    CHECK(s->armed, "armed from the heartbeat");
+    s->no_alloc = false;
+}
+
+static void test_overflow(hil_session_t *s)
+{
+    size_t before = s->n_messages;
+    for (int i = 0; i < HIL_MAX_MESSAGES + 5; i++) {
+        char t[32];
+        snprintf(t, sizeof t, "message %d", i);
+        text(6, t);
+        if (i % 50 == 49)
+            pump_all(s);
+    }
+    pump_all(s);
+    CHECK(s->n_messages == HIL_MAX_MESSAGES, "kept up to %d (%zu)", HIL_MAX_MESSAGES,
+          s->n_messages);
+    CHECK(s->messages_dropped == before + 5, "the rest counted (%llu)",
+          (unsigned long long)s->messages_dropped);
+    CHECK(strcmp(s->messages[before].text, "message 0") == 0, "in order");
+}
+
+int main(void)
+{
+    json_set_alloc_funcs(counting_malloc, free);
+    link_t *server_end;
+    CHECK(link_pipe_pair(0, &server_end, &board_end) == 0, "pipe pair");
+    static hil_session_t s;
+    hil_session_init(&s, server_end);
+    test_no_alloc(&s);
+    test_overflow(&s);
+    hil_session_free(&s);
+    link_close(server_end);
+    link_close(board_end);
+    return check_summary();
+}
