@@ -1,5 +1,10 @@
 /* hil_board.c — open a board by spec; for `virtual`, run and reap the vboard child.
  *
+ * The vboard's UART0 is one end of a socketpair (its --link-fd), not its pty: a pty
+ * hands every byte to a kernel worker thread of ordinary priority, and on a loaded
+ * machine (wrk on the API, measured) that thread waited 15–60 ms, long enough for
+ * the firmware's 100 ms sensor failsafe to trip in a real-time run. simavr's UART
+ * still paces the bytes at the baud rate, so the link budget is the same.
  * The child gets --die-with-parent so a server that dies does not leave simulated
  * boards behind, and its stderr goes to a temporary file: when it fails to start,
  * or dies during a run, its last line is the reason a user sees. */
@@ -74,8 +79,9 @@ static void child_last_line(const hil_board_t *b, char *out, size_t len)
     fclose(f);
 }
 
-/* Read the first stdout line (the pty path) within the start-up allowance. */
-static int read_pty_path(int fd, char *out, size_t len)
+/* Read the first stdout line (`fd 4`, or a pty's path) within the start-up allowance:
+ * the board is up once it is there. */
+static int read_ready_line(int fd, char *out, size_t len)
 {
     size_t got = 0;
     struct timespec t0;
@@ -104,7 +110,35 @@ static int read_pty_path(int fd, char *out, size_t len)
     }
 }
 
-static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
+/* In the child: the link socket becomes fd 4 and the side channel fd 3 (moved above
+ * both first, so that neither dup2 closes the other), then exec. */
+static void exec_vboard(const char *vboard, const char *elf, bool fast, int link_fd, int side_fd)
+{
+    int lf = fcntl(link_fd, F_DUPFD_CLOEXEC, 10);
+    int sf = side_fd >= 0 ? fcntl(side_fd, F_DUPFD_CLOEXEC, 10) : -1;
+    if (lf < 0 || dup2(lf, 4) < 0 || (sf >= 0 && dup2(sf, 3) < 0)) {
+        fprintf(stderr, "cannot pass the link to %s: %s\n", vboard, strerror(errno));
+        _exit(127);
+    }
+    const char *argv[12];
+    int n = 0;
+    argv[n++] = vboard;
+    argv[n++] = fast ? "--fast" : "--realtime";
+    argv[n++] = "--link-fd";
+    argv[n++] = "4";
+    if (sf >= 0) {
+        argv[n++] = "--side-fd";
+        argv[n++] = "3";
+    }
+    argv[n++] = "--die-with-parent";
+    argv[n++] = elf;
+    argv[n] = NULL;
+    execv(vboard, (char *const *)argv);
+    fprintf(stderr, "cannot run %s: %s\n", vboard, strerror(errno));
+    _exit(127);
+}
+
+static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *err)
 {
     char vboard[PATH_MAX], elf[PATH_MAX];
     if (find_program("HILBENCH_VBOARD", "hilbench-vboard", vboard, sizeof vboard) != 0 ||
@@ -117,15 +151,18 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
     }
     snprintf(b->child_log, sizeof b->child_log, "/tmp/hilbench-vboard-XXXXXX");
     int logfd = mkstemp(b->child_log);
-    int out[2], side[2] = { -1, -1 };
+    int out[2] = { -1, -1 }, side[2] = { -1, -1 }, link[2] = { -1, -1 };
     if (fast && socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, side) != 0)
         side[0] = side[1] = -1;
-    if (logfd < 0 || pipe2(out, O_CLOEXEC) != 0) {
+    if (logfd < 0 || pipe2(out, O_CLOEXEC) != 0 ||
+        socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, link) != 0) {
         snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
                  strerror(errno));
         err->kind = LINK_ERR_IO;
-        if (logfd >= 0)
-            close(logfd);
+        int fds[] = { logfd, out[0], out[1], side[0], side[1] };
+        for (size_t i = 0; i < sizeof fds / sizeof fds[0]; i++)
+            if (fds[i] >= 0)
+                close(fds[i]);
         return -1;
     }
     pid_t pid = fork();
@@ -139,18 +176,11 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
         }
         dup2(out[1], STDOUT_FILENO);
         dup2(logfd, STDERR_FILENO);
-        if (side[1] >= 0) {
-            dup2(side[1], 3);
-            execl(vboard, vboard, "--fast", "--side-fd", "3", "--die-with-parent", elf,
-                  (char *)NULL);
-        }
-        execl(vboard, vboard, fast ? "--fast" : "--realtime", "--die-with-parent", elf,
-              (char *)NULL);
-        fprintf(stderr, "cannot run %s: %s\n", vboard, strerror(errno));
-        _exit(127);
+        exec_vboard(vboard, elf, fast, link[1], side[1]);
     }
     close(out[1]);
     close(logfd);
+    close(link[1]);
     if (side[1] >= 0) {
         close(side[1]);
         fcntl(side[0], F_SETFL, O_NONBLOCK);
@@ -158,16 +188,19 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
     }
     if (pid < 0) {
         close(out[0]);
+        close(link[0]);
         snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
                  strerror(errno));
         err->kind = LINK_ERR_IO;
         return -1;
     }
     b->child = pid;
-    int r = read_pty_path(out[0], b->pty_path, sizeof b->pty_path);
+    char ready[64];
+    int r = read_ready_line(out[0], ready, sizeof ready);
     close(out[0]);
     if (r != 0) {
         char last[256];
+        close(link[0]);
         hil_board_close(b); /* kills and reaps; the log survives until below */
         child_last_line(b, last, sizeof last);
         snprintf(err->msg, sizeof err->msg, "the virtual board did not start%s%.200s",
@@ -175,6 +208,7 @@ static int spawn_vboard(hil_board_t *b, bool fast, link_error_t *err)
         err->kind = LINK_ERR_IO;
         return -1;
     }
+    *link_out = link[0];
     return 0;
 }
 
@@ -187,16 +221,16 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
     if (hil_board_spec_parse(spec, &b->is_virtual, &ls, err) != 0)
         return -1;
     if (b->is_virtual) {
-        if (spawn_vboard(b, fast, err) != 0) {
+        int fd;
+        if (spawn_vboard(b, fast, &fd, err) != 0) {
             hil_board_forget(b);
             return -1;
         }
-        memset(&ls, 0, sizeof ls);
-        ls.kind = LINK_KIND_SERIAL;
-        ls.baud = LINK_DEFAULT_BAUD;
-        snprintf(ls.path, sizeof ls.path, "%s", b->pty_path);
+        b->link = link_adopt_socket(fd, "the virtual board", err);
+        ls.baud = LINK_DEFAULT_BAUD; /* the firmware's USB rate, simulated by simavr */
+    } else {
+        b->link = link_open_spec(&ls, 3000, err);
     }
-    b->link = link_open_spec(&ls, 3000, err);
     if (!b->link) {
         hil_board_close(b);
         hil_board_forget(b);

@@ -1,7 +1,7 @@
 /* hil_board.h — opening a board by its spec: a link, and for `virtual` the child.
  *
  * `virtual` starts build/hilbench-vboard on the firmware ELF (--fast for lockstep,
- * --realtime otherwise), reads the pty path it prints, and opens it as serial:PTY.
+ * --realtime otherwise) with its UART0 on one end of a socketpair (a `socket` link).
  * The programs are found next to the running executable (or its parent directory,
  * for test binaries under build/tests), or where HILBENCH_VBOARD and
  * HILBENCH_FIRMWARE_ELF say. `serial:` and `tcp:` open the link directly. Closing
@@ -22,7 +22,6 @@ typedef struct hil_board {
     int baud;             /* serial: the spec's rate (the link's byte budget) */
     link_t *link;
     pid_t child;          /* the vboard, 0 when none */
-    char pty_path[256];
     char child_log[512];  /* the vboard's stderr file (kept for the error message) */
     /* --fast vboard: its side channel says when it goes busy (took input) and idle
      * (done with it, answers flushed): lockstep resends a frame only when the board

@@ -8,6 +8,7 @@
 #include "link_internal.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <poll.h>
 #include <stdarg.h>
@@ -66,6 +67,7 @@ const char *link_kind_name(link_kind_t kind)
     case LINK_KIND_PTY: return "pty";
     case LINK_KIND_TCP: return "tcp";
     case LINK_KIND_PIPE: return "pipe";
+    case LINK_KIND_SOCKET: return "socket";
     }
     return "unknown";
 }
@@ -261,10 +263,36 @@ link_t *link_open(const char *spec, int connect_timeout_ms, link_error_t *err)
     return link_open_spec(&s, connect_timeout_ms, err);
 }
 
+link_t *link_adopt_socket(int fd, const char *name, link_error_t *err)
+{
+    link_t *l = link_alloc(LINK_KIND_SOCKET, name);
+    if (!l) {
+        close(fd);
+        link_set_error(NULL, err, LINK_ERR_IO, "out of memory");
+        return NULL;
+    }
+    int type = 0;
+    socklen_t len = sizeof type;
+    if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &len) != 0 || type != SOCK_STREAM) {
+        link_set_error(NULL, err, LINK_ERR_NOT_SERIAL, "%s is not a connected stream socket",
+                       name);
+        close(fd);
+        pthread_mutex_destroy(&l->err_lock);
+        free(l);
+        return NULL;
+    }
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+    fcntl(fd, F_SETFD, FD_CLOEXEC);
+    l->fd = fd;
+    l->ops = &link_fd_ops;
+    return l;
+}
+
 int link_reopen(link_t *l, int connect_timeout_ms)
 {
-    if (l->kind == LINK_KIND_PIPE) {
-        link_set_error(l, NULL, LINK_ERR_IO, "an in-memory pipe cannot be reopened");
+    if (l->kind == LINK_KIND_PIPE || l->kind == LINK_KIND_SOCKET) {
+        link_set_error(l, NULL, LINK_ERR_IO, "%s cannot be reopened",
+                       l->kind == LINK_KIND_PIPE ? "an in-memory pipe" : l->spec_text);
         return -1;
     }
     if (l->ops)
@@ -390,7 +418,10 @@ ssize_t link_write(link_t *l, const void *buf, size_t len, int timeout_ms)
 
 /* ---- file-descriptor backends ------------------------------------------------ */
 
-static bool is_socket(const link_t *l) { return l->kind == LINK_KIND_TCP; }
+static bool is_socket(const link_t *l)
+{
+    return l->kind == LINK_KIND_TCP || l->kind == LINK_KIND_SOCKET;
+}
 
 /* The link is gone: a tty that hung up is unplugged, a socket is closed. */
 static ssize_t fd_gone(link_t *l, int e)

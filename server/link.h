@@ -8,7 +8,10 @@
  *           libserialport refuses ptys, so plain termios in raw mode is used;
  *   tcp     `tcp:HOST:PORT` (`tcp:[::1]:PORT` for an IPv6 literal), via getaddrinfo;
  *   pipe    an in-memory pair of thread-safe byte FIFOs, for tests and for putting
- *           host-built flight code behind the real codec.
+ *           host-built flight code behind the real codec;
+ *   socket  a connected stream socket handed over by the caller (the virtual board's
+ *           socketpair: unlike a pty, no kernel worker thread sits between the two
+ *           ends, so a loaded machine cannot hold the bytes back).
  * Parsing a spec is separate from opening it: a spec that cannot be parsed is
  * LINK_ERR_BAD_SPEC (bad input), anything else that fails is a link that cannot be
  * opened. Errors carry a kind and a sentence a student can act on.
@@ -44,7 +47,13 @@ typedef struct link_error {
     char msg[256]; /* one line, names the device and the cause */
 } link_error_t;
 
-typedef enum { LINK_KIND_SERIAL, LINK_KIND_PTY, LINK_KIND_TCP, LINK_KIND_PIPE } link_kind_t;
+typedef enum {
+    LINK_KIND_SERIAL,
+    LINK_KIND_PTY,
+    LINK_KIND_TCP,
+    LINK_KIND_PIPE,
+    LINK_KIND_SOCKET,
+} link_kind_t;
 
 #define LINK_DEFAULT_BAUD 115200
 
@@ -66,6 +75,11 @@ int link_spec_parse(const char *text, link_spec_t *out, link_error_t *err);
  * or NULL with *err filled. */
 link_t *link_open(const char *spec, int connect_timeout_ms, link_error_t *err);
 link_t *link_open_spec(const link_spec_t *spec, int connect_timeout_ms, link_error_t *err);
+
+/* Take over fd, a connected stream socket (AF_UNIX socketpair end, say); name is what
+ * messages call it. The link owns fd from here on, also when this fails (NULL, *err
+ * filled). It cannot be reopened. */
+link_t *link_adopt_socket(int fd, const char *name, link_error_t *err);
 
 /* Two connected in-memory ends; each direction buffers up to capacity bytes
  * (0: 64 KiB). Writes beyond capacity wait for the reader, up to their deadline. */
@@ -95,7 +109,7 @@ int link_reopen(link_t *l, int connect_timeout_ms);
 void link_close(link_t *l);
 
 link_kind_t link_kind(const link_t *l);
-const char *link_kind_name(link_kind_t kind); /* "serial", "pty", "tcp", "pipe" */
+const char *link_kind_name(link_kind_t kind); /* "serial", "pty", "tcp", "pipe", "socket" */
 const char *link_err_name(link_err_t kind);   /* "no such device", "port busy", ... */
 const char *link_spec_text(const link_t *l);  /* as opened ("pipe" for a pipe) */
 

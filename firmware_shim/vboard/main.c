@@ -1,7 +1,8 @@
 /* hilbench-vboard — the virtual APM 2.6: firmware_shim's ELF on a simulated ATmega2560.
  *
  * The whole life of the program is here: parse options, load the ELF into libsimavr,
- * bridge UART0 to a pty (its path is the first line on stdout), attach the PWM meter
+ * bridge UART0 to a pty (its path is the first line on stdout) or to the socket the
+ * parent passed with --link-fd (then that line is `fd N`), attach the PWM meter
  * and the side channel, then run in slices of 1 ms of simulated time until SIGTERM,
  * `quit`, or the firmware stops. Two ways to spend simulated time:
  *
@@ -40,6 +41,7 @@
 typedef struct options {
     const char *elf_path;
     const char *link_path;
+    int link_fd; /* -1: a pty */
     int side_fd;
     bool fast, marks, die_with_parent, radio;
     uint32_t budget_us, tx_tail_us, gather_us;
@@ -65,11 +67,12 @@ static void on_signal(int sig) { got_signal = sig; }
 
 static void usage(FILE *to)
 {
-    fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH] [--side-fd N]\n"
+    fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH | --link-fd N] [--side-fd N]\n"
           "                       [--budget-us N] [--tx-tail-us N] [--gather-us N] [--marks]\n"
           "                       [--radio] [--die-with-parent] FIRMWARE.elf\n"
           "Runs the firmware on a simulated ATmega2560 at 16 MHz; UART0 is a pty whose\n"
-          "path is the first line on stdout. --radio holds the USB-sense pin PA1 high, as\n"
+          "path is the first line on stdout (--link-fd N: UART0 is the connected stream\n"
+          "socket N instead, and that line is `fd N`). --radio holds the USB-sense pin PA1 high, as\n"
           "on a 3DR radio (the firmware then runs 57600 unless built with BAUD=).\n"
           "Side channel (--side-fd, one line each):\n"
           "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"
@@ -82,7 +85,7 @@ static void usage(FILE *to)
 
 static int parse_options(int argc, char **argv, options_t *o)
 {
-    *o = (options_t){.side_fd = -1, .budget_us = 6000, .tx_tail_us = 2000, .gather_us = 500};
+    *o = (options_t){.link_fd = -1, .side_fd = -1, .budget_us = 6000, .tx_tail_us = 2000, .gather_us = 500};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         bool has_value = i + 1 < argc;
@@ -93,6 +96,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         else if (strcmp(a, "--radio") == 0) o->radio = true;
         else if (strcmp(a, "--link") == 0 && has_value) o->link_path = argv[++i];
         else if (strcmp(a, "--side-fd") == 0 && has_value) o->side_fd = atoi(argv[++i]);
+        else if (strcmp(a, "--link-fd") == 0 && has_value) o->link_fd = atoi(argv[++i]);
         else if (strcmp(a, "--budget-us") == 0 && has_value) o->budget_us = (uint32_t)atol(argv[++i]);
         else if (strcmp(a, "--tx-tail-us") == 0 && has_value) o->tx_tail_us = (uint32_t)atol(argv[++i]);
         else if (strcmp(a, "--gather-us") == 0 && has_value) o->gather_us = (uint32_t)atol(argv[++i]);
@@ -102,6 +106,10 @@ static int parse_options(int argc, char **argv, options_t *o)
     }
     if (!o->elf_path) {
         fprintf(stderr, "vboard: no firmware ELF given\n");
+        return -1;
+    }
+    if (o->link_path && o->link_fd >= 0) {
+        fprintf(stderr, "vboard: --link names a pty, --link-fd replaces it: give one\n");
         return -1;
     }
     return 0;
@@ -312,7 +320,12 @@ static int setup(vboard_t *vb, char *pty_path, size_t len)
     vb->avr = load_avr(vb->opt.elf_path);
     if (!vb->avr)
         return -1;
-    vb->uart = uart_bridge_open(vb->avr, pty_path, len);
+    if (vb->opt.link_fd >= 0) {
+        vb->uart = uart_bridge_open_fd(vb->avr, vb->opt.link_fd);
+        snprintf(pty_path, len, "fd %d", vb->opt.link_fd);
+    } else {
+        vb->uart = uart_bridge_open(vb->avr, pty_path, len);
+    }
     if (!vb->uart)
         return -1;
     vb->side = side_open(vb->opt.side_fd);
@@ -366,6 +379,10 @@ int main(int argc, char **argv)
         bool alive = vb.opt.fast ? fast_step(&vb) : realtime_step(&vb, &start_ns);
         if (!alive) {
             rc = 3;
+            break;
+        }
+        if (uart_bridge_host_gone(vb.uart)) {
+            vb.exit_reason = "the host closed the link";
             break;
         }
     }

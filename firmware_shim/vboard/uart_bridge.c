@@ -1,4 +1,4 @@
-/* uart_bridge.c — UART0 <-> pseudo-terminal (see uart_bridge.h for why it exists).
+/* uart_bridge.c — UART0 <-> pseudo-terminal or socket (see uart_bridge.h for why).
  *
  * The slave side stays open here so that the master never reads EIO while no client
  * has the pty open, and it is put in raw mode so that a client that sets no termios of
@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -28,8 +29,8 @@ struct uart_bridge {
     avr_t *avr;
     avr_uart_t *uart;
     avr_irq_t *irq_input;
-    int master_fd, slave_fd;
-    bool xon;
+    int master_fd, slave_fd; /* slave_fd -1: master_fd is a socket */
+    bool xon, host_gone;
     byte_queue_t to_avr, to_host;
     avr_cycle_count_t last_tx_cycle;
     uint64_t tx_dropped;
@@ -104,15 +105,19 @@ static int open_raw_pty(int *master, int *slave, char *path, size_t path_len)
     return 0;
 }
 
-uart_bridge_t *uart_bridge_open(avr_t *avr, char *path_out, size_t path_len)
+/* What both kinds share: UART0 found, its flags, the IRQ hooks. */
+static uart_bridge_t *bridge_new(avr_t *avr)
 {
     uart_bridge_t *b = calloc(1, sizeof *b);
-    if (!b)
+    if (!b) {
+        fprintf(stderr, "vboard: out of memory\n");
         return NULL;
+    }
     b->avr = avr;
+    b->master_fd = b->slave_fd = -1;
     b->uart = find_uart0(avr);
-    if (!b->uart || open_raw_pty(&b->master_fd, &b->slave_fd, path_out, path_len) < 0) {
-        fprintf(stderr, "vboard: %s\n", b->uart ? strerror(errno) : "no UART0 on this MCU");
+    if (!b->uart) {
+        fprintf(stderr, "vboard: no UART0 on this MCU\n");
         free(b);
         return NULL;
     }
@@ -130,12 +135,52 @@ uart_bridge_t *uart_bridge_open(avr_t *avr, char *path_out, size_t path_len)
     return b;
 }
 
+uart_bridge_t *uart_bridge_open(avr_t *avr, char *path_out, size_t path_len)
+{
+    int master, slave;
+    if (open_raw_pty(&master, &slave, path_out, path_len) < 0) {
+        fprintf(stderr, "vboard: cannot create a pty: %s\n", strerror(errno));
+        return NULL;
+    }
+    uart_bridge_t *b = bridge_new(avr);
+    if (!b) {
+        close(master);
+        close(slave);
+        return NULL;
+    }
+    b->master_fd = master;
+    b->slave_fd = slave;
+    return b;
+}
+
+uart_bridge_t *uart_bridge_open_fd(avr_t *avr, int fd)
+{
+    int type = 0;
+    socklen_t len = sizeof type;
+    if (getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &len) != 0 || type != SOCK_STREAM) {
+        fprintf(stderr, "vboard: --link-fd %d is not a connected stream socket\n", fd);
+        return NULL;
+    }
+    fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
+    fcntl(fd, F_SETFD, FD_CLOEXEC);
+    uart_bridge_t *b = bridge_new(avr);
+    if (!b) {
+        close(fd);
+        return NULL;
+    }
+    b->master_fd = fd;
+    return b;
+}
+
+bool uart_bridge_host_gone(const uart_bridge_t *b) { return b->host_gone; }
+
 void uart_bridge_close(uart_bridge_t *b)
 {
     if (!b)
         return;
     close(b->master_fd);
-    close(b->slave_fd);
+    if (b->slave_fd >= 0)
+        close(b->slave_fd);
     free(b);
 }
 
@@ -149,6 +194,8 @@ int uart_bridge_read_host(uart_bridge_t *b)
     if (want == 0)
         return 0;
     ssize_t n = read(b->master_fd, buf, want);
+    if (n == 0 && b->slave_fd < 0)
+        b->host_gone = true; /* the socket's other end closed */
     if (n <= 0)
         return 0; /* EAGAIN, or EIO while no client: nothing to read */
     for (ssize_t i = 0; i < n; i++)
@@ -165,9 +212,11 @@ void uart_bridge_flush_host(uart_bridge_t *b)
         while (n < sizeof buf && tail != b->to_host.head)
             buf[n++] = b->to_host.data[tail++ & (QUEUE_BYTES - 1)];
         ssize_t w = write(b->master_fd, buf, n);
+        if (w < 0 && b->slave_fd < 0 && (errno == EPIPE || errno == ECONNRESET))
+            b->host_gone = true;
         if (w <= 0) {
-            if (w < 0 && errno != EAGAIN && errno != EIO)
-                fprintf(stderr, "vboard: pty write: %s\n", strerror(errno));
+            if (w < 0 && errno != EAGAIN && errno != EIO && !b->host_gone)
+                fprintf(stderr, "vboard: link write: %s\n", strerror(errno));
             /* Nobody is reading: drop rather than stall the simulation. */
             if (queue_len(&b->to_host) > QUEUE_BYTES / 2) {
                 b->tx_dropped += queue_len(&b->to_host);

@@ -375,7 +375,7 @@ def test_ram():
 
 
 def test_vboard_process():
-    """The vboard as a process: --link, SIGTERM, a dead firmware, a bad ELF."""
+    """The vboard as a process: --link, --link-fd, SIGTERM, a dead firmware, a bad ELF."""
     import signal
     import subprocess
     import tempfile
@@ -391,6 +391,41 @@ def test_vboard_process():
         rc = vb.proc.wait(timeout=5)
         R.check(rc == 0, 'vboard: SIGTERM ends it cleanly (exit %s)' % rc)
         R.check(not os.path.lexists(link), 'vboard: and removes its link')
+    # --link-fd: UART0 on a socket the parent passes (the server's way), not a pty
+    import socket
+    ours, theirs = socket.socketpair()
+    proc = subprocess.Popen([VBOARD, '--realtime', '--link-fd', str(theirs.fileno()), ELF],
+                            pass_fds=[theirs.fileno()], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    theirs.close()
+    first = proc.stdout.readline().strip()
+    R.check(first == 'fd %d' % ours.fileno() or first.startswith('fd '),
+            'vboard --link-fd: the ready line names the descriptor (%r)' % first)
+    ours.settimeout(0.2)
+    def heartbeat_in(b):  # a whole v1 HEARTBEAT frame: FE 09 seq sys comp 00, 9 + 2 more
+        i = b.find(b'\xfe\x09')
+        return i >= 0 and len(b) >= i + 17 and b[i + 5] == 0
+    got, deadline = b'', time.monotonic() + 5
+    while time.monotonic() < deadline and not heartbeat_in(got):
+        try:
+            got += ours.recv(4096)
+        except socket.timeout:
+            pass
+    R.check(heartbeat_in(got), 'vboard --link-fd: a HEARTBEAT comes over the socket (%d bytes)' % len(got))
+    ours.close()
+    try:
+        rc = proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        rc = proc.wait()
+    err = proc.stderr.read()
+    R.check(rc == 0 and 'link write' not in err,
+            'vboard --link-fd: the host closing the socket ends it cleanly (exit %s %s)' % (rc, err.strip()[-80:]))
+    p = subprocess.run([VBOARD, '--link', link, '--link-fd', '0', ELF], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 64 and 'give one' in p.stderr, 'vboard: --link with --link-fd is refused')
+    p = subprocess.run([VBOARD, '--link-fd', '0', ELF], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=20)
+    R.check(p.returncode != 0 and 'not a connected stream socket' in p.stderr,
+            'vboard: --link-fd on something that is not a socket is a clear error (%s)' % p.stderr.strip()[-70:])
     crash_elf = os.path.join(ROOT, 'build', 'tests', 'firmware_crash.elf')
     p = subprocess.run([VBOARD, '--fast', crash_elf], capture_output=True, text=True, timeout=20)
     R.check(p.returncode == 3 and 'firmware stopped' in p.stderr,
