@@ -551,6 +551,15 @@ static int drain(hil_run_t *h)
     return r;
 }
 
+/* Armed, no output goes below MOT_PWM_MIN as the board confirmed it, so answers
+ * below it on every motor mean a disarmed board; with MOT_PWM_MIN at 1000 an armed
+ * idle looks the same, and only the board's text and heartbeat can tell. */
+static void watch_idle(hil_run_t *h)
+{
+    double min_us = json_number_value(json_object_get(h->s.params, "MOT_PWM_MIN"));
+    h->s.idle_below_us = h->rc.sc->closed_loop && min_us > 1000.0 ? min_us : 0;
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -628,6 +637,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         rcode = fail_result(result, id, h->reason);
     } else {
         h->step_base = h->frame_index;
+        watch_idle(h);
         exp_status_t status = h->realtime ? hil_realtime_loop(h) : hil_lockstep_loop(h);
         /* the rest frames after the run carry the last state the board saw */
         h->rest = h->rc.frame;

@@ -27,6 +27,7 @@
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
 #define HIL_SETUP_MIN_HZ 50.0         /* set-up frames at least this often (arming check) */
+#define HIL_IDLE_ANSWERS 3            /* answers in a row below MOT_PWM_MIN: it disarmed */
 
 typedef struct hil_run {
     run_ctx_t rc;

@@ -205,20 +205,29 @@ static void begin_loop(hil_run_t *h)
     h->s.on_answer = on_answer;
     h->s.on_answer_ctx = h;
     h->s.failsafe = false; /* only what the board says from the first step on */
+    h->s.disarm_said = false;
+    h->s.idle_answers = 0;
     h->disarms_at_start = h->s.disarms;
 }
 
 /* A closed-loop run flies armed: a board that failed safe (its sensor-timeout
  * failsafe, say, after this process stalled) or disarmed by itself drives its motors
  * at idle from then on, and the rest of the run would record a fall, not the
- * scenario. True, with h->reason, when that happened. The session latches both as it
- * parses, so the real-time thread only reads two fields here. */
+ * scenario. True, with h->reason, when that happened: the board said so (STATUSTEXT),
+ * its answers say so (HIL_IDLE_ANSWERS in a row below MOT_PWM_MIN), or its heartbeat
+ * does. The session latches these as it parses; the real-time thread only reads. */
 static bool board_gave_up(hil_run_t *h)
 {
     if (!h->rc.sc->closed_loop)
         return false;
     if (h->s.failsafe)
         snprintf(h->reason, sizeof h->reason, "the board failed safe: %s", h->s.failsafe_text);
+    else if (h->s.disarm_said)
+        snprintf(h->reason, sizeof h->reason, "the board disarmed itself: %s", h->s.disarm_text);
+    else if (h->s.idle_answers >= HIL_IDLE_ANSWERS)
+        snprintf(h->reason, sizeof h->reason,
+                 "the board disarmed itself: every motor below MOT_PWM_MIN (%.0f us) in %d "
+                 "answers in a row", h->s.idle_below_us, HIL_IDLE_ANSWERS);
     else if (h->s.disarms != h->disarms_at_start)
         snprintf(h->reason, sizeof h->reason, "the board disarmed itself");
     else

@@ -79,6 +79,10 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     a.att_yaw_rad = s->att_yaw_rad;
     a.have_alt = s->have_alt;
     a.est_alt_m = s->est_alt_m;
+    bool idle = s->idle_below_us > 0;
+    for (int i = 0; i < HIL_MAX_MOTORS; i++)
+        idle = idle && a.pwm_us[i] < s->idle_below_us;
+    s->idle_answers = idle ? s->idle_answers + 1 : 0;
     s->last = a;
     s->have_answer = true;
     s->answers++;
@@ -121,6 +125,10 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     if (strcasestr(s->last_text, "failsafe")) {
         s->failsafe = true;
         snprintf(s->failsafe_text, sizeof s->failsafe_text, "%s", s->last_text);
+    }
+    else if (strncasecmp(s->last_text, "disarmed", 8) == 0) {
+        s->disarm_said = true;
+        snprintf(s->disarm_text, sizeof s->disarm_text, "%s", s->last_text);
     }
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);

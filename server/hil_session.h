@@ -69,6 +69,11 @@ struct hil_session {
     bool have_answer;
     hil_answer_t last;
     uint64_t answers;               /* SERVO_OUTPUT_RAW received (frames_received) */
+    /* A board that disarmed, seen in its answers rather than at its 1 Hz heartbeat:
+     * consecutive answers with every motor below idle_below_us (0: not watched; the
+     * run sets MOT_PWM_MIN, below which no armed output goes) */
+    double idle_below_us;
+    uint64_t idle_answers;
     hil_answer_fn on_answer;
     void *on_answer_ctx;
 
@@ -101,6 +106,8 @@ struct hil_session {
     bool failsafe;                  /* a STATUSTEXT said "failsafe" (latched; the
                                        step loop clears it as it starts) */
     char failsafe_text[51];
+    bool disarm_said;               /* a STATUSTEXT began "disarmed" (latched likewise) */
+    char disarm_text[51];
 
     uint64_t sensor_frames_sent;
     uint64_t frames_sent;           /* every frame written */

@@ -32,7 +32,7 @@ void board_init(board_t *b)
     flight_tick(&b->flight, clock_us(), &b->out);
 }
 
-void board_text(uint8_t severity, const char *prefix_P, const char *suffix)
+bool board_text(uint8_t severity, const char *prefix_P, const char *suffix)
 {
     char text[51];
     strncpy_P(text, prefix_P, sizeof text - 1);
@@ -42,16 +42,25 @@ void board_text(uint8_t severity, const char *prefix_P, const char *suffix)
         strncpy(text + n, suffix, sizeof text - 1 - n);
         text[sizeof text - 1] = '\0';
     }
-    mav_send_statustext(severity, text);
+    return mav_send_statustext(severity, text);
 }
 
-/* The failsafe is reported when the outputs say it latched, not by the tick's event
- * alone: the flight code also fails safe on a gap in the frames' own time. */
+/* Every disarm the board does by itself is said, so the server need not wait for the
+ * next heartbeat to learn it: the failsafe when the outputs say it latched (the flight
+ * code also fails safe on a gap in the frames' own time), any other disarm that no
+ * command asked for (arm_disarm clears was_armed). Each stays pending until its text
+ * fits the transmit ring. */
 void board_report_event(board_t *b, flight_event_t ev)
 {
-    if (b->out.failsafe && !b->failsafe_reported)
-        board_text(MAV_SEVERITY_CRITICAL, PSTR("failsafe: sensor stream lost, disarmed"), NULL);
-    b->failsafe_reported = b->out.failsafe;
+    if (!b->out.failsafe)
+        b->failsafe_reported = false;
+    else if (!b->failsafe_reported)
+        b->failsafe_reported =
+            board_text(MAV_SEVERITY_CRITICAL, PSTR("failsafe: sensor stream lost, disarmed"), NULL);
+    if (b->out.armed || b->out.failsafe)
+        b->was_armed = b->out.armed;
+    else if (b->was_armed)
+        b->was_armed = !board_text(MAV_SEVERITY_WARNING, PSTR("disarmed by itself"), NULL);
     if (ev == FLIGHT_EVENT_MOTOR_TEST_END)
         board_text(MAV_SEVERITY_INFO, PSTR("motor test done"), NULL);
 }

@@ -29,6 +29,7 @@ typedef struct board {
     int16_t param_next;            /* next PARAM_VALUE of a list request, -1: none */
     bool build_text_pending;
     bool failsafe_reported;        /* STATUSTEXT sent for the latched failsafe */
+    bool was_armed;                /* armed when last reported (see board_report_event) */
     bool gcs_seen;                 /* a server heartbeat has come in */
     uint32_t last_gcs_heartbeat_ms;
     uint32_t sensor_frames, repeated_frames, gps_frames;

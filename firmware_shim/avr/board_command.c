@@ -32,6 +32,7 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         mav_send_command_ack(c->command, MAV_RESULT_ACCEPTED);
         if (was_armed)
             board_text(MAV_SEVERITY_NOTICE, PSTR("disarmed"), NULL);
+        b->was_armed = false; /* asked for: not a disarm by itself */
         return;
     }
     bool was_armed = b->flight.sup.armed;

@@ -13,7 +13,7 @@ void board_on_position_target(board_t *b, const mavlink_frame_t *frame);
 void board_apply_outputs(board_t *b);
 void board_report_event(board_t *b, flight_event_t ev);
 /* STATUSTEXT of a flash-resident prefix and an optional RAM suffix. */
-void board_text(uint8_t severity, const char *prefix_P, const char *suffix);
+bool board_text(uint8_t severity, const char *prefix_P, const char *suffix); /* false: no room */
 /* Append to a 51-byte STATUSTEXT buffer: a flash string, an unsigned number. */
 void board_append_P(char *text, const char *s_P);
 void board_append_num(char *text, unsigned long v);

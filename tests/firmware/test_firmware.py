@@ -177,6 +177,47 @@ def test_failsafe():
         R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
 
 
+def test_failsafe_gap():
+    """Frames keep coming but their own time jumps past FS_TIMEOUT_MS (frames lost on
+    the link): the flight code fails safe by itself, and the board says so at once in a
+    STATUSTEXT, in the same burst as the first answer at 1000 us, not only at its next
+    1 Hz heartbeat."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'failsafe gap: arms')
+        vb.send(vb.enc.attitude_target(0.5))
+        stream(vb, 5, T0 + 10 * STEP_US)
+        vb.take()
+        t = T0 + 15 * STEP_US + 300_000  # 300 ms of sensor time missing
+        vb.send(vb.enc.hil_sensor(t))
+        msgs = vb.take()
+        got = [d for m, d in msgs if m == 'SERVO_OUTPUT_RAW']
+        texts = [d['text'] for m, d in msgs if m == 'STATUSTEXT']
+        R.check(got and servo4(got[-1]) == [1000] * 4, 'failsafe gap: the answer says 1000 us (%s)'
+                % [servo4(d) for d in got])
+        R.check(any(x.startswith('failsafe') for x in texts) and not any(m == 'HEARTBEAT' for m, d in msgs),
+                'failsafe gap: STATUSTEXT right after that frame, before any heartbeat (%s)' % texts)
+        stream(vb, 5, t + STEP_US)
+        R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts()),
+                'failsafe gap: said once (%s)' % vb.texts())
+    # The same with the transmit ring full of other texts (a burst of bad PARAM_SETs, each
+    # answered with a STATUSTEXT) when it fails safe: the text waits for room, it is
+    # not lost.
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        stream(vb, 5, T0 + 10 * STEP_US)
+        vb.take()
+        burst = b''.join(vb.enc.param_set('NO_SUCH_%02d' % i, 1.0) for i in range(16))
+        vb.send(burst + vb.enc.hil_sensor(T0 + 15 * STEP_US + 300_000))
+        vb.command('run 200000')
+        texts = vb.texts()
+        dropped = 16 - sum(x.startswith('bad parameter') for x in texts)
+        R.check(dropped > 0, 'failsafe gap, ring full: some of the burst\'s texts found no room (%d)' % dropped)
+        R.check(any(x.startswith('failsafe') for x in texts),
+                'failsafe gap, ring full: the failsafe text still goes out (%s)' % texts[-3:])
+
+
 def test_arm_refused():
     with VBoard() as vb:
         vb.wait_idle()
@@ -653,6 +694,7 @@ def test_level_refused():
 
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
+         'failsafe_gap': test_failsafe_gap,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
          'vboard': test_vboard_process,

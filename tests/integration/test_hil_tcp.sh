@@ -212,5 +212,17 @@ check "disarmed itself: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "disarmed itself: reason" grep -q "the board disarmed itself" <<<"$(reason "$DB" "$id")"
 n=$(field "$DB" "$id" samples)
 check "disarmed itself: rows kept, run cut short ($n)" awk -v n="$n" 'BEGIN { exit !(n > 0 && n < 300) }'
+# It said nothing and its next heartbeat is 50 frames away: the answers tell, within
+# HIL_IDLE_ANSWERS (3) steps, so at most 2 rows fly disarmed.
+idle=$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "pwm1_us") c = i; next }
+  { n = ($c == 1000 && $(c + 1) == 1000 && $(c + 2) == 1000 && $(c + 3) == 1000) ? n + 1 : 0 } END { print n + 0 }')
+check "disarmed itself: noticed from the answers, $idle rows at 1000 us (heartbeat: ~50)" \
+  awk -v n="$idle" 'BEGIN { exit !(n >= 1 && n <= 2) }'
+check "disarmed itself: the reason says how" grep -q "answers in a row" <<<"$(reason "$DB" "$id")"
+# The same in real time.
+start_peer --disarm-after 450
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 3)
+check "disarmed itself, real time: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "disarmed itself, real time: from the answers" grep -q "answers in a row" <<<"$(reason "$DB" "$id")"
 
 summary
