@@ -77,6 +77,19 @@ void hil_link_lost(hil_run_t *h)
         snprintf(h->reason, sizeof h->reason, "link lost: %.200s", e.msg);
 }
 
+int hil_retry_ms(const hil_run_t *h)
+{
+    if (!(h->answer_ms >= 0))
+        return HIL_RETRY_MS;
+    double ms = 4.0 * h->answer_ms;
+    return ms < HIL_RETRY_MIN_MS ? HIL_RETRY_MIN_MS : ms > HIL_RETRY_MS ? HIL_RETRY_MS : (int)ms;
+}
+
+static void note_answer_ms(hil_run_t *h, double ms)
+{
+    h->answer_ms = isnan(h->answer_ms) ? ms : 0.9 * h->answer_ms + 0.1 * ms;
+}
+
 int hil_setup_frame(hil_run_t *h)
 {
     long g = h->frame_index++;
@@ -97,16 +110,37 @@ int hil_setup_frame(hil_run_t *h)
     int period_ms = (int)ceil(h->setup_dt_us / 1000.0);
     bool side = h->board.side_fd >= 0;
     int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
-                  : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? HIL_RETRY_MS : 100;
-    int64_t deadline = now_ns() + (int64_t)wait_ms * 1000000;
+                  : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? hil_retry_ms(h) : 100;
+    int64_t sent = now_ns(), deadline = sent + (int64_t)wait_ms * 1000000;
+    int resends = 0;
     hil_board_side_mark(&h->board);
     for (;;) {
         bool answered = h->s.have_answer && h->s.last.echo == (uint32_t)t;
+        if (answered && !h->realtime && !side)
+            note_answer_ms(h, (double)(h->s.last.rx_ns - sent) * 1e-6);
         /* lockstep: done when answered, or with the side channel when the board went
          * idle after it (answered or not: the next input then finds it idle) */
-        if (!h->realtime && (side ? hil_board_side_done(&h->board) : answered))
+        bool idle = side && hil_board_side_done(&h->board);
+        bool resend = !h->realtime && h->s.have_answer && resends < HIL_SETUP_RESENDS;
+        if (!h->realtime && (answered || (idle && !resend)))
             return 0;
         int left = ms_until(deadline);
+        /* lockstep: an unanswered frame (lost on the link, or its answer) is resent, up
+         * to HIL_SETUP_RESENDS times, when the board went idle or the wait ran out, so
+         * that a lossy link still gives the board nearly every set-up frame, one after
+         * another: its estimator settles on the priming as on board none, and its
+         * arming check finds the frames it wants */
+        if (resend && (side ? idle : left == 0)) {
+            resends++;
+            if (hil_send_sensor(&h->s, &h->rest, t) != 0) {
+                hil_link_lost(h);
+                return -1;
+            }
+            sent = now_ns();
+            deadline = sent + (int64_t)wait_ms * 1000000;
+            hil_board_side_mark(&h->board);
+            continue;
+        }
         if (left == 0)
             return 0;
         if (hil_wait_io(h, left) < 0) {
@@ -128,12 +162,15 @@ int hil_wait_io(hil_run_t *h, int timeout_ms)
 
 typedef bool (*setup_cond_t)(const hil_run_t *h, const void *arg);
 
-/* Stream at-rest frames until cond holds: 1, 0 on timeout, -1 link lost or stopped. */
-static int setup_until(hil_run_t *h, setup_cond_t cond, const void *arg, int timeout_ms)
+/* Stream at-rest frames until cond holds, for at most max_frames frames and timeout_ms:
+ * 1, 0 on timeout, -1 link lost or stopped. A budget in frames rather than wall time
+ * keeps a lockstep set-up the same byte stream however fast this machine is. */
+static int setup_until_n(hil_run_t *h, setup_cond_t cond, const void *arg, long max_frames,
+                         int timeout_ms)
 {
     int64_t deadline = now_ns() + (int64_t)timeout_ms * 1000000;
-    while (!cond(h, arg)) {
-        if (now_ns() >= deadline)
+    for (long n = 0; !cond(h, arg); n++) {
+        if (now_ns() >= deadline || n >= max_frames)
             return 0;
         if (!h->winding_down && h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
             snprintf(h->reason, sizeof h->reason, "stopped");
@@ -148,6 +185,17 @@ static int setup_until(hil_run_t *h, setup_cond_t cond, const void *arg, int tim
             return -1;
     }
     return 1;
+}
+
+static int setup_until(hil_run_t *h, setup_cond_t cond, const void *arg, int timeout_ms)
+{
+    return setup_until_n(h, cond, arg, LONG_MAX, timeout_ms);
+}
+
+/* The frames to wait for a reply on the given attempt: doubling from 10, up to 160. */
+static long backoff_frames(int attempt)
+{
+    return 10L << (attempt < 4 ? attempt : 4);
 }
 
 /* ---- the handshake -------------------------------------------------------------- */
@@ -175,10 +223,22 @@ static int wait_heartbeat(hil_run_t *h)
     }
     if (r < 0)
         return -1;
-    /* A build id usually follows the first heartbeat; give it a few frames. */
-    for (int i = 0; i < 10 && !h->s.build_id[0]; i++)
-        if (hil_setup_frame(h) != 0)
-            return -1;
+    /* A build id usually follows the first heartbeat; give it a few frames, then ask
+     * again (MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: firmware_shim repeats its text),
+     * as a corrupted link may have lost the text. */
+    for (int ask = 0; ask < 3 && !h->s.build_id[0]; ask++) {
+        if (ask > 0) {
+            float p[7] = { 1, 0, 0, 0, 0, 0, 0 };
+            hil_hold(&h->s);
+            if (hil_send_command(&h->s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0) {
+                hil_link_lost(h);
+                return -1;
+            }
+        }
+        for (int i = 0; i < 10 && !h->s.build_id[0]; i++)
+            if (hil_setup_frame(h) != 0)
+                return -1;
+    }
     return 0;
 }
 
@@ -190,18 +250,38 @@ static bool param_seen(const hil_run_t *h, const void *arg)
     return h->s.param_values > w->seen_before && json_object_get(h->s.params, w->name);
 }
 
-static bool params_complete(const hil_run_t *h, const void *arg)
+static bool params_complete(const hil_run_t *h)
 {
-    (void)arg;
     return h->s.param_count >= 0 && json_object_size(h->s.params) >= (size_t)h->s.param_count;
 }
 
-/* PARAM_SET one gain and check the value the board reports back. */
+/* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
+ * the last (some were lost on the link). */
+typedef struct list_wait { uint64_t seen; long quiet_frames; } list_wait_t;
+
+static bool params_settled(const hil_run_t *h, const void *arg)
+{
+    list_wait_t *w = (list_wait_t *)arg;
+    if (params_complete(h))
+        return true;
+    if (h->s.param_values != w->seen) {
+        w->seen = h->s.param_values;
+        w->quiet_frames = 0;
+        return false;
+    }
+    return h->s.param_values > 0 && ++w->quiet_frames > 25;
+}
+
+#define HIL_PARAM_ATTEMPTS 10
+#define HIL_LIST_ROUNDS 3
+
+/* PARAM_SET one gain and check the value the board reports back; resent, waiting
+ * longer each time, while no PARAM_VALUE for it comes (either frame may be lost). */
 static int set_param(hil_run_t *h, const char *name, float want)
 {
     int r = 0;
     uint64_t texts_before = h->s.texts;
-    for (int attempt = 0; attempt < 3 && r == 0; attempt++) {
+    for (int attempt = 0; attempt < HIL_PARAM_ATTEMPTS && r == 0; attempt++) {
         json_object_del(h->s.params, name);
         param_wait_t w = { name, h->s.param_values };
         hil_hold(&h->s);
@@ -209,7 +289,7 @@ static int set_param(hil_run_t *h, const char *name, float want)
             hil_link_lost(h);
             return -1;
         }
-        r = setup_until(h, param_seen, &w, 1000);
+        r = setup_until_n(h, param_seen, &w, backoff_frames(attempt), 1000);
     }
     if (r < 0)
         return -1;
@@ -243,9 +323,15 @@ static int sync_gains(hil_run_t *h)
     }
     json_t *want = sil_gains_json(sil);
     sil_free(sil);
-    hil_hold(&h->s);
-    int r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_complete, NULL, 3000)
+    /* the list again while values are missing (lost on the link); what still is
+     * missing then is set, and its PARAM_VALUE read, one by one below */
+    int r = 0;
+    for (int round = 0; round < HIL_LIST_ROUNDS && r >= 0 && !params_complete(h); round++) {
+        list_wait_t w = { h->s.param_values, 0 };
+        hil_hold(&h->s);
+        r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, 3000)
                                                      : (hil_link_lost(h), -1);
+    }
     const char *name;
     json_t *v;
     json_object_foreach(want, name, v) {
@@ -266,6 +352,13 @@ static int sync_gains(hil_run_t *h)
 /* The estimator's slow states settle on seconds of frames at rest before arming, as
  * on a real board and as board `none` does (sil.c): frames from the run's own sensor
  * models, so the noise the run then sees is the same as `none`'s. */
+static int first_setpoint(hil_run_t *h);
+
+/* Also sends the first setpoint at every sixth of the way through: MAVLink confirms
+ * no setpoint, and a copy lost on a corrupted link (47 and 61 bytes: 38 and 46 % of
+ * them at 1 % of bytes corrupted) would leave the board without its target. In the priming, not after it, so that the frames
+ * before arming stay as many, and as noisy, as board `none` sees (quiet extra frames
+ * there moved the board's altitude estimate by centimetres). */
 static int prime(hil_run_t *h)
 {
     double prime_s = h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
@@ -277,7 +370,9 @@ static int prime(hil_run_t *h)
     int r = 0;
     for (long i = 0; i < frames && r == 0; i++) {
         sensors_synth(h->rc.sensors, &h->rc.plant, &h->rest);
-        r = hil_setup_frame(h);
+        if (i > 0 && i % (frames / 6 > 0 ? frames / 6 : 1) == 0 && i < frames)
+            r = first_setpoint(h);
+        r = r == 0 ? hil_setup_frame(h) : r;
         if (h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
             snprintf(h->reason, sizeof h->reason, "stopped");
             r = -1;
@@ -302,28 +397,46 @@ static const char *mav_result_name(int r)
     return r >= 0 && r < 7 ? names[r] : "unknown result";
 }
 
+#define HIL_COMMAND_ATTEMPTS 8
+#define HIL_BURST_FRAMES 14
+
+/* HIL_BURST_FRAMES at-rest sensor frames back to back, held to go out with what
+ * follows (a command): the board's arming check wants ARM_MIN_FRAMES frames in its
+ * last 100 ms, which frames answered one at a time may not give when the link loses
+ * half of them (1 % of bytes corrupted loses half the 72-byte frames); back to back,
+ * at the link's byte rate, 100 ms holds about 14. 0, or -1 when the link failed. */
+static int burst_frames(hil_run_t *h)
+{
+    for (int i = 0; i < HIL_BURST_FRAMES; i++)
+        if (hil_send_sensor(&h->s, &h->rest, hil_frame_time_us(h, h->frame_index++)) != 0)
+            return -1;
+    return 0;
+}
+
 /* COMMAND_LONG until its COMMAND_ACK: 0 accepted, 1 refused or unanswered (reason
  * set), -1 link lost. */
 static int hil_command(hil_run_t *h, uint16_t command, const float param[7], const char *what)
 {
     int r = 0;
     uint64_t texts_before = h->s.texts;
-    /* resent when unanswered, and when "temporarily rejected" (a corrupted link can
-     * leave the board a frame short of its arming check): then after a few more
-     * frames of the stream */
-    for (int attempt = 0; attempt < 3; attempt++) {
+    /* resent when unanswered (the command or its ACK lost), and when "temporarily
+     * rejected" (a corrupted link can leave the board a frame short of its arming
+     * check): then after more frames of the stream, more each time */
+    for (int attempt = 0; attempt < HIL_COMMAND_ATTEMPTS; attempt++) {
         ack_wait_t w = { command, h->s.acks };
         hil_hold(&h->s);
-        if (hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
+        bool rejected = r == 1; /* the last attempt was answered, "temporarily rejected" */
+        if ((rejected && burst_frames(h) != 0) ||
+            hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
             hil_link_lost(h);
             return -1;
         }
-        r = setup_until(h, ack_seen, &w, 1000);
+        r = setup_until_n(h, ack_seen, &w, backoff_frames(attempt), 1000);
         if (r < 0)
             return -1;
         if (r == 1 && h->s.ack_result != 1 /* MAV_RESULT_TEMPORARILY_REJECTED */)
             break;
-        for (int i = 0; r == 1 && i < 10; i++)
+        for (long i = 0; r == 1 && i < backoff_frames(attempt); i++)
             if (hil_setup_frame(h) != 0)
                 return -1;
     }
@@ -399,27 +512,31 @@ static int calibrate_level(hil_run_t *h)
     }
     text_wait_t w = { h->s.n_messages, NAN, NAN };
     float p[7] = { 0, 0, 0, 0, 2.0f /* param5: level */, 0, 0 };
-    int r = hil_command(h, HIL_MAV_CMD_PREFLIGHT_CALIBRATION, p, "calibrate");
-    if (r < 0)
-        return -1;
-    if (r == 1 && h->s.acks && h->s.ack_command == HIL_MAV_CMD_PREFLIGHT_CALIBRATION &&
-        h->s.ack_result == 3 /* MAV_RESULT_UNSUPPORTED */) {
-        h->reason[0] = '\0';
-        warn_event(h, "the board does not support the level calibration (older firmware?): it "
-                      "flies with the accelerometer level it has, unlike board none");
-        run_set_provenance(&h->rc, "level_calibration", json_string("unsupported by the board"));
-        return 0;
-    }
-    if (r != 0)
-        return -1;
-    run_set_provenance(&h->rc, "level_calibration", json_string("accepted"));
-    /* a fixed count of frames for the text (it trails the ACK by its bytes' time on the
-     * UART), whenever it comes: lockstep runs stay identical frame for frame */
-    for (int i = 0; i < 10; i++)
-        if (hil_setup_frame(h) != 0)
+    /* the text with the trims may be lost on the link: calibrating again at rest finds
+     * the same trims, so the command is simply repeated */
+    for (int attempt = 0; attempt < 3 && isnan(w.x_deg); attempt++) {
+        int r = hil_command(h, HIL_MAV_CMD_PREFLIGHT_CALIBRATION, p, "calibrate");
+        if (r < 0)
             return -1;
-    if (setup_until(h, level_text_seen, &w, 1000) < 0)
-        return -1;
+        if (r == 1 && h->s.acks && h->s.ack_command == HIL_MAV_CMD_PREFLIGHT_CALIBRATION &&
+            h->s.ack_result == 3 /* MAV_RESULT_UNSUPPORTED */) {
+            h->reason[0] = '\0';
+            warn_event(h, "the board does not support the level calibration (older firmware?): "
+                          "it flies with the accelerometer level it has, unlike board none");
+            run_set_provenance(&h->rc, "level_calibration", json_string("unsupported by the board"));
+            return 0;
+        }
+        if (r != 0)
+            return -1;
+        run_set_provenance(&h->rc, "level_calibration", json_string("accepted"));
+        /* a fixed count of frames for the text (it trails the ACK by its bytes' time on
+         * the UART), whenever it comes: lockstep runs stay identical frame for frame */
+        for (int i = 0; i < 10; i++)
+            if (hil_setup_frame(h) != 0)
+                return -1;
+        if (setup_until_n(h, level_text_seen, &w, 40, 1000) < 0)
+            return -1;
+    }
     if (isnan(w.x_deg)) {
         warn_event(h, "the board calibrated its level but did not say the trims");
         return 0;
@@ -586,9 +703,9 @@ static int set_up(hil_run_t *h, bool *armed)
             if (hil_setup_frame(h) != 0)
                 return -1;
     } else {
+        h->alt_ref_m = plant_alt_m(&h->rc.plant); /* at rest from here to arming */
         if (prime(h) != 0 || calibrate_level(h) != 0)
             return -1;
-        h->alt_ref_m = plant_alt_m(&h->rc.plant);
         if (first_setpoint(h) != 0)
             return -1;
         int r = arm(h, true);
@@ -623,6 +740,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
      * passes; from step 0 on the frames' times advance by the run's step */
     h->setup_dt_us = h->rc.rate_hz >= HIL_SETUP_MIN_HZ ? h->dt_us : 1e6 / HIL_SETUP_MIN_HZ;
     h->step_base = LONG_MAX; /* until the loop starts */
+    h->answer_ms = NAN;
     h->best_step = -1;
     bool armed = false;
     int rcode;

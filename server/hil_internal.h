@@ -20,7 +20,10 @@
 #define HIL_HEARTBEAT_S_SERIAL 6      /* USB open resets the board: ~2 s bootloader */
 #define HIL_HEARTBEAT_S 3
 #define HIL_SILENT_MS 2000            /* no answer this long: the board is silent */
-#define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after */
+#define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after at
+                                         most this long (hil_retry_ms: sooner on a fast link) */
+#define HIL_RETRY_MIN_MS 5
+#define HIL_SETUP_RESENDS 3           /* lockstep: an unanswered set-up frame resent */
 #define HIL_SIDE_SAFETY_MS 5000       /* ...or, with the vboard's side channel, only when
                                          it went idle unanswered (or after this long) */
 #define HIL_SENSOR_FRAME_BYTES 72     /* a v1 HIL_SENSOR on the wire */
@@ -48,6 +51,7 @@ typedef struct hil_run {
     double best_latency_ms;
 
     double alt_ref_m;        /* plant altitude at arming: the board's altitude zero */
+    double answer_ms;        /* a running mean of how long answers take (NaN: none yet) */
     bool sp_sent;
     exp_setpoint_t sp_last;
     long sp_sent_step;
@@ -62,6 +66,11 @@ typedef struct hil_run {
 } hil_run_t;
 
 uint64_t hil_frame_time_us(const hil_run_t *h, long g);
+
+/* Lockstep without the vboard's side channel: how long to wait for an answer before
+ * resending the frame: four times the answers' running mean, within HIL_RETRY_MIN_MS
+ * .. HIL_RETRY_MS (a lost frame on a lossy fast link costs tens of ms, not 250). */
+int hil_retry_ms(const hil_run_t *h);
 
 /* Set-up helpers (hil.c). One at-rest frame, answered (lockstep) or paced (real time):
  * 0, or -1 when the link failed (h->reason set). */

@@ -256,9 +256,9 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
 {
     /* With the vboard's side channel a frame is resent when the board went idle
      * without answering it (lost in the link): the byte stream, and so the run, does
-     * not depend on how fast this machine is. Without one, after HIL_RETRY_MS. */
+     * not depend on how fast this machine is. Without one, after hil_retry_ms. */
     bool side = h->board.side_fd >= 0;
-    int64_t retry_ns = (int64_t)(side ? HIL_SIDE_SAFETY_MS : HIL_RETRY_MS) * 1000000;
+    int64_t retry_ns = (int64_t)(side ? HIL_SIDE_SAFETY_MS : hil_retry_ms(h)) * 1000000;
     int64_t silent_ns = (int64_t)(side ? 2 * HIL_SIDE_SAFETY_MS : HIL_SILENT_MS) * 1000000;
     int64_t t0 = now_ns(), retry_at = t0 + retry_ns;
     hil_board_side_mark(&h->board);

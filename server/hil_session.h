@@ -24,6 +24,7 @@
 #define HIL_MAX_MOTORS 4
 #define HIL_MAV_CMD_ARM_DISARM 400
 #define HIL_MAV_CMD_MOTOR_TEST 209
+#define HIL_MAV_CMD_REQUEST_CAPABILITIES 520 /* firmware_shim: says its build id again */
 #define HIL_MAV_MODE_FLAG_SAFETY_ARMED 128
 
 /* One SERVO_OUTPUT_RAW. */

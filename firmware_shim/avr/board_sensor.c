@@ -73,6 +73,7 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
     uint32_t echo = (uint32_t)m.time_usec;
     if (b->have_frame && m.time_usec == b->last_frame_time_us) {
         b->repeated_frames++;
+        flight_note_frame(&b->flight); /* the server is there, resending: not a lost stream */
         PROF_SET(PROF_ENCODE);
         mav_send_servo_output_raw(echo, b->answer_pwm_us);
         PROF_SET(PROF_LINK);

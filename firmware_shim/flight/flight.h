@@ -249,6 +249,11 @@ void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t
  * motor tests. Fills out with what the outputs should be now. */
 flight_event_t flight_tick(flight_t *f, uint32_t now_us, flight_output_t *out);
 
+/* A sensor frame the caller answers again without stepping (a lockstep retry of the
+ * last one, whose answer was lost): the stream is alive, and the next flight_tick()
+ * counts it as a frame received, for the failsafe and the arming check. */
+void flight_note_frame(flight_t *f);
+
 /* Arming resets the integrators and zeroes the altitude reference; refused (with the
  * reason) while the sensor stream is not coming in. Arming again is OK and changes
  * nothing. */

@@ -100,6 +100,12 @@ flight_event_t flight_tick(flight_t *f, uint32_t now_us, flight_output_t *out)
     return ev;
 }
 
+void flight_note_frame(flight_t *f)
+{
+    if (f->sup.rx_pending < 255)
+        f->sup.rx_pending++;
+}
+
 void flight_supervise_gap(flight_t *f, uint32_t gap_us)
 {
     if (f->sup.armed && gap_us > timeout_us(&f->params)) {

@@ -118,6 +118,7 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
 {
     uint32_t now = (uint32_t)m->time_usec;
     if (m->time_usec == p->last_time_us) { /* a retry: the same answer again */
+        flight_note_frame(&p->f);
         send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &p->last_answer);
         return;
     }
@@ -198,6 +199,9 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
         else
             snprintf(text, sizeof text, "level calibration refused: %s", flight_result_str(r));
         send_text(p, r == FLIGHT_OK ? 6 : 4, text);
+    } else if (c->command == 520) { /* as firmware_shim: the build id again */
+        ack(p, 520, 0);
+        send_text(p, 6, "hilbench-peer 1.0 build test");
     } else {
         ack(p, c->command, 3);
     }

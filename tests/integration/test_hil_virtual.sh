@@ -127,10 +127,26 @@ check "0.1 % corrupted: done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)"
 check "0.1 % corrupted: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 0
 check "0.1 % corrupted: bytes were corrupted" gt "$(metric "$DB" "$id" link_bytes_corrupted)" 0
 echo "0.1 % corrupted: $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|frames_lost|sensor_retries|link_bytes_corrupted' | tr -s ' ' | tr '\n' ';')"
-id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3)
-st=$(field "$DB" "$id" status)
-check "1 % corrupted: ends cleanly ($st)" grep -qE '^(done|aborted|failed)$' <<<"$st"
-echo "1 % corrupted: status $st; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|frames_lost|sensor_retries|link_bytes_corrupted|rms_error' | tr -s ' ' | tr '\n' ';') $(reason "$DB" "$id")"
+# 1 %: half the 72-byte sensor frames are lost. The set-up (parameters, calibration,
+# arming) must succeed on every seed; the run itself may then trip the board's own
+# 100 ms failsafe (eight frames in a row lost on the link, at the vboard's ~13 ms of
+# MCU time per exchange), which aborts it with the board's reason. With the failsafe's
+# timeout at 500 ms the run completes and hovers.
+for seed in 1 2 3; do
+  id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3 --seed $seed)
+  st=$(field "$DB" "$id" status) why=$(reason "$DB" "$id")
+  check "1 % corrupted, seed $seed: the set-up succeeds ($st: $why)" \
+    grep -qE '^(done|aborted)$' <<<"$st"
+  [ "$st" = done ] || check "1 % corrupted, seed $seed: aborted only by the board's failsafe" \
+    grep -qE 'the board (failed safe|disarmed itself)' <<<"$why"
+  echo "1 % corrupted, seed $seed: status $st, $(field "$DB" "$id" samples) of 300 rows; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|sensor_retries|link_bytes_corrupted' | tr -s ' ' | tr '\n' ';') $why"
+done
+id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3 --seed 7 --set FS_TIMEOUT_MS=500)
+check "1 % corrupted, FS_TIMEOUT_MS=500: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+dev=$(col "$DB" "$id" alt_m | awk '{ d = $1 - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
+check "1 % corrupted, FS_TIMEOUT_MS=500: hovers within 15 cm of 1 m ($dev m)" le "$dev" 0.15
+check "1 % corrupted, FS_TIMEOUT_MS=500: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 50
+echo "1 % corrupted, FS_TIMEOUT_MS=500: $(field "$DB" "$id" status), max off 1 m $dev m; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|sensor_retries' | tr -s ' ' | tr '\n' ';')"
 
 # board check on the virtual board.
 "$HB" board check virtual >"$T/out"
