@@ -366,7 +366,6 @@ static int prime(hil_run_t *h)
     if (env)
         prime_s = strtod(env, NULL);
     long frames = lround(prime_s * 1e6 / h->setup_dt_us);
-    sensor_frame_t quiet = h->rest;
     int r = 0;
     for (long i = 0; i < frames && r == 0; i++) {
         sensors_synth(h->rc.sensors, &h->rc.plant, &h->rest);
@@ -378,7 +377,12 @@ static int prime(hil_run_t *h)
             r = -1;
         }
     }
-    h->rest = quiet;
+    /* The frames up to arming (the calibration, the arm exchange) repeat the last primed
+     * one rather than going back to the noise-free rest: board `none` calibrates its
+     * level and arms on the sensor model's frames, accelerometer bias and all, and
+     * frames without it taught the board other trims (0.4 deg apart) and another
+     * altitude reference. Repeating one sample draws no more noise, so the steps'
+     * noise stays `none`'s. */
     return r;
 }
 

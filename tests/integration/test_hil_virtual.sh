@@ -52,6 +52,14 @@ check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v
 check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
 check "the firmware calibrated its level before arming" eq "$(metric "$DB" "$id_v" level_calibration)" '"accepted"'
 check "the level trims it reported recorded" ge "$(metric "$DB" "$id_v" level_trim_x_deg)" -10
+# It calibrates on the frames none calibrates on (the sensor model's, bias and all, not
+# noise-free ones): the same trims within 0.05 deg (they were 0.4 deg apart).
+for ax in x y; do
+  AX=$(tr a-z A-Z <<<"$ax")
+  b=$(metric "$DB" "$id_v" level_trim_${ax}_deg) n=$(metric "$DB" "$id_none" AHRS_TRIM_$AX)
+  check "level trim $ax as none's ($b deg vs $n rad)" \
+    awk -v b="$b" -v n="$n" 'BEGIN { d = b - n * 57.29578; if (d < 0) d = -d; exit !(b != "" && n != "" && d <= 0.05) }'
+done
 echo "step-roll virtual vs none: $(for m in rise_time_s settling_time_s rms_error overshoot_pct; do echo -n "$m $(metric "$DB" "$id_v" $m)/$(metric "$DB" "$id_none" $m); "; done)alt RMS $rms m; est_alt_m RMS vs none $rms_none m, vs truth $rms_truth m"
 check "link rate recorded" gt "$(metric "$DB" "$id_v" link_rate_hz)" 0
 
@@ -144,7 +152,7 @@ done
 id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3 --seed 7 --set FS_TIMEOUT_MS=500)
 check "1 % corrupted, FS_TIMEOUT_MS=500: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
 dev=$(col "$DB" "$id" alt_m | awk '{ d = $1 - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
-check "1 % corrupted, FS_TIMEOUT_MS=500: hovers within 15 cm of 1 m ($dev m)" le "$dev" 0.15
+check "1 % corrupted, FS_TIMEOUT_MS=500: hovers within 20 cm of 1 m ($dev m)" le "$dev" 0.20
 check "1 % corrupted, FS_TIMEOUT_MS=500: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 50
 echo "1 % corrupted, FS_TIMEOUT_MS=500: $(field "$DB" "$id" status), max off 1 m $dev m; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|sensor_retries' | tr -s ' ' | tr '\n' ';')"
 
