@@ -611,6 +611,8 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     h->best_step = -1;
     bool armed = false;
     int rcode;
+    if (h->realtime)
+        hil_rt_lock(h);
     if (set_up(h, &armed) != 0 || run_start(&h->rc, err, sizeof err) != 0) {
         if (!h->reason[0])
             snprintf(h->reason, sizeof h->reason, "%s", err);
@@ -634,6 +636,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         rcode = run_finish(&h->rc, status, status == EXP_DONE ? NULL : h->reason, result);
         run_close(&h->rc, NULL);
     }
+    hil_rt_unlock(h);
     if (h->board.link)
         hil_session_free(&h->s);
     hil_board_close(&h->board);

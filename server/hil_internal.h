@@ -34,6 +34,7 @@ typedef struct hil_run {
     hil_session_t s;
     hil_stats_t st;
     bool realtime;
+    bool mem_locked;         /* real time: mlockall held for the run (hil_rt_lock) */
     double dt_us;            /* a step */
     double setup_dt_us;      /* a set-up frame: dt_us, or shorter at low run rates */
 
@@ -74,6 +75,12 @@ int hil_wait_io(hil_run_t *h, int timeout_ms);
  * fill h->reason. */
 exp_status_t hil_lockstep_loop(hil_run_t *h);
 exp_status_t hil_realtime_loop(hil_run_t *h);
+
+/* Real time: lock the process's memory (mlockall) before the board is opened, since
+ * it takes 20–60 ms here, and a pause that long between the set-up stream and the
+ * first step would come close to the board's 100 ms failsafe. Unlock after the run. */
+void hil_rt_lock(hil_run_t *h);
+void hil_rt_unlock(hil_run_t *h);
 
 /* Set h->reason from the link's last error (and the child's fate); marks it dead. */
 void hil_link_lost(hil_run_t *h);

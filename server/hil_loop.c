@@ -375,26 +375,57 @@ static void drain_live(rt_job_t *j)
     atomic_store_explicit(&r->tail, tail, memory_order_release);
 }
 
-/* Sleep to just before t_ns, then spin the rest: a timer wake-up on a loaded machine
- * is tens to hundreds of microseconds late, the spin is not (it costs ~1.5 % of a
- * core at 100 Hz). */
-#define SPIN_NS 150000
+/* Sleep to just before t_ns, then spin the rest: a timer wake-up is tens to hundreds
+ * of microseconds late, the spin is not. How early to wake adapts to how late the
+ * timer has been: on a busy machine wake-ups are quick (~30 µs), on an idle VM whose
+ * cores halt they are slower (hundreds of µs, measured), so a fixed margin is either
+ * too short there or wasted here. The margin is twice the worst lateness of the last
+ * 64 wake-ups plus 50 µs, between 150 µs and 2 ms (2 % to 20 % of a core at 100 Hz);
+ * a wake-up later than the margin raises it at once, a quiet window lowers it. */
+#define SPIN_MIN_NS 150000
+#define SPIN_MAX_NS 2000000
+#define SPIN_WINDOW 64
 
-static void sleep_until(int64_t t_ns)
+typedef struct spin {
+    int64_t margin_ns;    /* wake this long before the release */
+    int64_t worst_ns;     /* worst timer lateness in this window */
+    int n;                /* wake-ups in this window */
+} spin_t;
+
+static int64_t spin_margin_for(int64_t late_ns)
 {
-    int64_t early = t_ns - SPIN_NS;
-    struct timespec ts = { .tv_sec = early / 1000000000, .tv_nsec = early % 1000000000 };
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+    int64_t m = 2 * late_ns + 50000;
+    return m < SPIN_MIN_NS ? SPIN_MIN_NS : m > SPIN_MAX_NS ? SPIN_MAX_NS : m;
+}
+
+static void sleep_until(spin_t *sp, int64_t t_ns)
+{
+    int64_t early = t_ns - sp->margin_ns;
+    if (now_ns() < early) {
+        struct timespec ts = { .tv_sec = early / 1000000000, .tv_nsec = early % 1000000000 };
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {
+        }
+        int64_t late = now_ns() - early;
+        if (late > sp->worst_ns)
+            sp->worst_ns = late;
+        if (spin_margin_for(late) > sp->margin_ns)
+            sp->margin_ns = spin_margin_for(late);
+        if (++sp->n == SPIN_WINDOW) {
+            sp->margin_ns = spin_margin_for(sp->worst_ns);
+            sp->worst_ns = 0;
+            sp->n = 0;
+        }
     }
     while (now_ns() < t_ns) {
     }
 }
 
-/* Collect answers as they come, until shortly before the next release. */
-static int collect_until(hil_run_t *h, int64_t release_ns)
+/* Collect answers as they come, until shortly before the next release (before the
+ * spin, with 300 µs for the last read to end). */
+static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
 {
     for (;;) {
-        int64_t left = release_ns - now_ns() - SPIN_NS - 300000; /* before the spin */
+        int64_t left = release_ns - now_ns() - sp->margin_ns - 300000;
         int ms = (int)(left / 1000000);
         if (ms < 1)
             return 0;
@@ -411,8 +442,9 @@ static exp_status_t rt_steps(hil_run_t *h)
     long applied = h->best_step;
     int64_t last_answer_ns = now_ns();
     uint64_t answers_seen = h->s.answers;
+    spin_t spin = { .margin_ns = SPIN_MIN_NS };
     while (!run_done(rc)) {
-        sleep_until(release);
+        sleep_until(&spin, release);
         int64_t woke = now_ns();
         if (woke - release >= period) {
             /* the thread stalled past whole periods: those releases are gone (each a
@@ -443,7 +475,7 @@ static exp_status_t rt_steps(hil_run_t *h)
         release += period;
         if (now_ns() > release)
             h->st.deadline_misses++;
-        if (collect_until(h, release) != 0) {
+        if (collect_until(h, &spin, release) != 0) {
             hil_link_lost(h);
             return EXP_ABORTED;
         }
@@ -497,6 +529,32 @@ static int start_rt_thread(rt_job_t *j, pthread_t *t)
     return pthread_create(t, NULL, rt_main, j);
 }
 
+/* mlockall is per process and the daemon may run real-time runs on two boards at
+ * once: the lock is counted, the last run out unlocks. */
+static pthread_mutex_t mem_lock_mu = PTHREAD_MUTEX_INITIALIZER;
+static int mem_lock_users;
+
+void hil_rt_lock(hil_run_t *h)
+{
+    pthread_mutex_lock(&mem_lock_mu);
+    if (mem_lock_users > 0 || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+        mem_lock_users++;
+        h->mem_locked = true;
+    }
+    pthread_mutex_unlock(&mem_lock_mu);
+}
+
+void hil_rt_unlock(hil_run_t *h)
+{
+    if (!h->mem_locked)
+        return;
+    pthread_mutex_lock(&mem_lock_mu);
+    if (--mem_lock_users == 0)
+        munlockall();
+    pthread_mutex_unlock(&mem_lock_mu);
+    h->mem_locked = false;
+}
+
 exp_status_t hil_realtime_loop(hil_run_t *h)
 {
     static live_ring_t ring_zero;
@@ -512,7 +570,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
     h->rc.hooks.on_progress = rt_progress; /* non-blocking by contract: called directly */
     h->rc.hooks.ctx = &j;
     h->rc.csv = NULL;
-    j.locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    j.locked = h->mem_locked;
     pthread_t t;
     if (start_rt_thread(&j, &t) != 0) {
         snprintf(h->reason, sizeof h->reason, "cannot start the real-time thread");
@@ -525,8 +583,6 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         pthread_join(t, NULL);
         drain_live(&j);
     }
-    if (j.locked)
-        munlockall();
     if (j.sched_note[0] || !j.locked)
         fprintf(stderr, "hilbench: %s%s%s\n", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
                 j.locked ? "" : "mlockall not permitted: memory may page");

@@ -71,18 +71,24 @@ rt0=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s"
 st0=$(wait_done "$rt0")
 m0=$(curl -sf "$base/api/experiments/$rt0")
 echo "real-time run (virtual, 10 s) without load: jitter p99 $(echo "$m0" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2) us, deadline misses $(echo "$m0" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2) ($st0)"
-rt=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":20}')
-for i in $(seq 200); do
-  curl -sf "$base/api/experiments/$rt" | grep -q '"started_at":"' && break; sleep 0.1
+# BENCH_JITTER_RUNS (default 3) loaded runs; each line, then the median of their p99s.
+metric() { echo "$1" | grep -o "\"$2\":[0-9.eE+-]*" | cut -d: -f2; }
+jits=
+for n in $(seq "${BENCH_JITTER_RUNS:-3}"); do
+  rt=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":20}')
+  for i in $(seq 200); do
+    curl -sf "$base/api/experiments/$rt" | grep -q '"started_at":"' && break; sleep 0.1
+  done
+  wrk -t2 -c32 -d25s "$base/api/experiments/$small" >"$dir/wrk-rt" 2>&1
+  st=$(wait_done "$rt")
+  m=$(curl -sf "$base/api/experiments/$rt")
+  jit=$(metric "$m" jitter_p99_us)
+  load=$(awk '/Requests\/sec/ {print $2}' "$dir/wrk-rt")
+  if [ -n "$jit" ]; then
+    jits="$jits $jit"
+    echo "real-time run (virtual, 20 s) under $load req/s of wrk: jitter p99 $jit us, deadline misses $(metric "$m" deadline_misses), held steps $(metric "$m" held_steps), frames lost $(metric "$m" frames_lost) ($st)"
+  else
+    echo "real-time run under wrk load: no jitter_p99_us reported ($st: $(echo "$m" | grep -o '"reason":[^,]*'))"
+  fi
 done
-wrk -t2 -c32 -d25s "$base/api/experiments/$small" >"$dir/wrk-rt" 2>&1
-st=$(wait_done "$rt")
-m=$(curl -sf "$base/api/experiments/$rt")
-jit=$(echo "$m" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2)
-miss=$(echo "$m" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2)
-load=$(awk '/Requests\/sec/ {print $2}' "$dir/wrk-rt")
-if [ -n "$jit" ]; then
-  echo "real-time run (virtual, 20 s) under $load req/s of wrk: jitter p99 $jit us, deadline misses ${miss:-?} ($st)"
-else
-  echo "real-time run under wrk load: no jitter_p99_us reported ($st: $(echo "$m" | grep -o '"reason":[^,]*'))"
-fi
+[ -n "$jits" ] && echo "jitter p99 under wrk load, median of $(echo $jits | wc -w) runs: $(echo $jits | tr ' ' '\n' | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}') us"
