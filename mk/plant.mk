@@ -12,4 +12,4 @@ $(PLANT_BENCH): tests/bench/bench_plant.c $(HOST_LIB)
 	$(HOST_CC) $(HOST_CFLAGS) $< $(HOST_LIB) $(HOST_LIBS) -o $@
 
 BENCH_DEPS += $(PLANT_BENCH)
-BENCH_CMDS += $(PLANT_BENCH)
+BENCH_CMDS += $(PLANT_BENCH) tests/bench/bench_octave.sh
