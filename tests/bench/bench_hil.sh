@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# bench_hil.sh — the HIL link on the virtual board (firmware_shim.elf on simavr behind
-# a pty), real time, as `hilbench run --board virtual --realtime` flies it:
+# bench_hil.sh — the HIL link on the virtual board (firmware_shim.elf on simavr, its
+# UART0 on a socketpair to the server), real time, as `hilbench run --board virtual
+# --realtime` flies it:
 #   1. link rate: hover at each rate of RATES for SECONDS; the highest rate with no
 #      deadline miss and no lost frame, as a fraction of the ~141 frames/s simavr's
 #      UART timing allows at 115200 (DESIGN.md; 157 on a real board). Goal >= 95 %.
