@@ -269,18 +269,26 @@ static enum MHD_Result list_experiments(const http_req_t *req)
     return http_send_json(req->conn, 200, out);
 }
 
+bool api_fetch_experiment(const http_req_t *req, int64_t id, json_t **j, enum MHD_Result *ret)
+{
+    char err[256];
+    *j = NULL;
+    int rc = bk_get(id, j, err, sizeof err);
+    if (rc == 0)
+        return true;
+    *ret = rc == 1 ? http_send_error(req->conn, 404, "no experiment %lld", (long long)id)
+                   : http_send_error(req->conn, 500, "%s", err);
+    return false;
+}
+
 static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
 {
     enum MHD_Result ret;
     if (cache_send(req->conn, id, &ret))
         return ret;
-    json_t *j = NULL;
-    char err[256];
-    int rc = bk_get(id, &j, err, sizeof err);
-    if (rc == 1)
-        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
-    if (rc)
-        return http_send_error(req->conn, 500, "%s", err);
+    json_t *j;
+    if (!api_fetch_experiment(req, id, &j, &ret))
+        return ret;
     const char *st = json_string_value(json_object_get(j, "status"));
     live_t *l = queue_live_acquire(id);
     if (l) {
@@ -317,15 +325,12 @@ static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
                                                         (json_int_t)id, "status", "aborted",
                                                         "reason",
                                                         "cancelled before it started"));
-    json_t *j = NULL;
-    char err[256];
-    int rc = bk_get(id, &j, err, sizeof err);
-    if (rc == 1)
-        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
-    if (rc)
-        return http_send_error(req->conn, 500, "%s", err);
+    json_t *j;
+    enum MHD_Result ret;
+    if (!api_fetch_experiment(req, id, &j, &ret))
+        return ret;
     const char *st = json_string_value(json_object_get(j, "status"));
-    enum MHD_Result ret = http_send_error(req->conn, 409,
+    ret = http_send_error(req->conn, 409,
                                           "experiment %lld is not running here (status %s)",
                                           (long long)id, st ? st : "unknown");
     json_decref(j);

@@ -39,6 +39,10 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id);
 /* api_export.c: "csv" or "json" download of a whole run. */
 enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *format);
 
+/* The stored experiment id into *j (the caller frees it): true; or false with the
+ * 404 (no such experiment) or 500 answer already sent, its result in *ret. */
+bool api_fetch_experiment(const http_req_t *req, int64_t id, json_t **j, enum MHD_Result *ret);
+
 /* Is board a spec this bench may run on (none, configured, a serial port found)? */
 bool api_board_allowed(const char *board, bool *is_serial);
 

@@ -231,13 +231,10 @@ static void *ticker_main(void *arg)
 
 enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
 {
-    json_t *j = NULL;
-    char err[128];
-    int rc = bk_get(id, &j, err, sizeof err);
-    if (rc == 1)
-        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
-    if (rc)
-        return http_send_error(req->conn, 500, "%s", err);
+    json_t *j;
+    enum MHD_Result ret;
+    if (!api_fetch_experiment(req, id, &j, &ret))
+        return ret;
     json_decref(j);
     if (g_stopping)
         return http_send_error(req->conn, 503, "the server is shutting down");
@@ -264,7 +261,7 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
     MHD_add_response_header(r, "Content-Type", "text/event-stream");
     MHD_add_response_header(r, "Cache-Control", "no-store");
     http_add_common_headers(r);
-    enum MHD_Result ret = MHD_queue_response(req->conn, 200, r);
+    ret = MHD_queue_response(req->conn, 200, r);
     MHD_destroy_response(r);
     return ret;
 }
