@@ -76,6 +76,19 @@ static int get_params(json_t *v, experiment_request_t *req, char *err, size_t er
     return 0;
 }
 
+/* Over HTTP only the built-in airframes: a path would let any client make the server
+ * read (and quote from) its files. The command line still takes paths. */
+static int get_airframe(json_t *v, experiment_request_t *req, char *err, size_t errlen)
+{
+    if (get_string(v, "airframe", req->airframe, sizeof req->airframe, err, errlen) != 0)
+        return -1;
+    for (const char *const *n = airframe_builtin_names; *n; n++)
+        if (!strcmp(*n, req->airframe))
+            return 0;
+    return fail(err, errlen, "unknown airframe '%.64s' (the API takes the built-in airframes: "
+                             "see GET /api/airframes)", req->airframe);
+}
+
 static int get_field(const char *key, json_t *v, experiment_request_t *req, char *err,
                      size_t errlen)
 {
@@ -84,7 +97,7 @@ static int get_field(const char *key, json_t *v, experiment_request_t *req, char
     if (!strcmp(key, "board"))
         return get_string(v, key, req->board, sizeof req->board, err, errlen);
     if (!strcmp(key, "airframe"))
-        return get_string(v, key, req->airframe, sizeof req->airframe, err, errlen);
+        return get_airframe(v, req, err, errlen);
     if (!strcmp(key, "duration_s"))
         return get_positive(v, key, EXP_DURATION_MAX_S, &req->duration_s, err, errlen);
     if (!strcmp(key, "rate_hz"))

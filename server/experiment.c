@@ -134,6 +134,12 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
                  EXP_RATE_MIN_HZ, EXP_RATE_MAX_HZ);
         return -1;
     }
+    if (req->duration_s * req->rate_hz > EXP_STEPS_MAX) {
+        snprintf(err, errlen, "duration %g s at %g Hz is %.0f steps, more than the %.0f a run "
+                              "may record (shorten it or lower the rate)",
+                 req->duration_s, req->rate_hz, req->duration_s * req->rate_hz, EXP_STEPS_MAX);
+        return -1;
+    }
     if (lround(req->duration_s * req->rate_hz) < 1) {
         snprintf(err, errlen, "duration %g s is shorter than one step at %g Hz",
                  req->duration_s, req->rate_hz);

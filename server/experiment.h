@@ -27,6 +27,9 @@
 #define EXP_RATE_MIN_HZ 1.0
 #define EXP_RATE_MAX_HZ 10000.0
 #define EXP_DURATION_MAX_S 86400.0
+/* Rows a run may have (duration x rate): 24 h at 250 steps/s fits, about 10 GB of
+ * samples; a day at 10 kHz (864 million rows) is refused before anything is stored. */
+#define EXP_STEPS_MAX 25000000.0
 /* Seeds are stored and shown as signed 64-bit integers (SQLite, JSON). */
 #define EXP_SEED_MAX ((uint64_t)INT64_MAX)
 

@@ -268,8 +268,22 @@ static void *runner_main(void *arg)
     return NULL;
 }
 
-static runner_t *runner_get_locked(const char *board, char *err, size_t errlen)
+/* One line per device: serial:/dev/ttyACM0@57600 and serial:/dev/ttyACM0 are the same
+ * board, so the key drops the baud rate. */
+static void board_key(const char *board, char *out, size_t len)
 {
+    snprintf(out, len, "%s", board);
+    if (!strncmp(out, "serial:", 7)) {
+        char *at = strrchr(out, '@');
+        if (at)
+            *at = '\0';
+    }
+}
+
+static runner_t *runner_get_locked(const char *spec, char *err, size_t errlen)
+{
+    char board[sizeof ((runner_t *)0)->board];
+    board_key(spec, board, sizeof board);
     for (runner_t *r = g_runners; r; r = r->next)
         if (!strcmp(r->board, board))
             return r;
@@ -375,8 +389,10 @@ queue_stop_t queue_stop(int64_t id)
     return QUEUE_CANCELLED;
 }
 
-void queue_board_load(const char *board, int64_t *running_id, int *waiting)
+void queue_board_load(const char *spec, int64_t *running_id, int *waiting)
 {
+    char board[sizeof ((runner_t *)0)->board];
+    board_key(spec, board, sizeof board);
     *running_id = 0;
     *waiting = 0;
     pthread_mutex_lock(&g_mu);

@@ -181,6 +181,24 @@ async function queueing() {
     'one after the other: the second started after the first ended', [aEnd.finished_at, bEnd.started_at]);
   const stopDone = await post(`/api/experiments/${b.json.id}/stop`, {});
   check(stopDone.status === 409, 'stop of a finished run is 409', stopDone.status);
+  // One line per serial device, whatever baud rate the spec names.
+  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
+  if (serial) {
+    const dev = serial.spec.replace(/@\d+$/, '');
+    const s1 = await post('/api/experiments', { scenario: 'hover', board: `${dev}@57600`, props_off: true, duration_s: 1 });
+    const s2 = await post('/api/experiments', { scenario: 'hover', board: dev, props_off: true, duration_s: 1 });
+    await sleep(300); // both runners (if there were two lines) would have started by now
+    const g1 = (await get(`/api/experiments/${s1.json.id}`)).json;
+    const g2 = (await get(`/api/experiments/${s2.json.id}`)).json;
+    check(s1.status === 201 && s2.status === 201 && g1.place === 0 && g2.status === 'queued' && g2.place === 1,
+      `${dev}@57600 and ${dev} wait in one line`, [g1.status, g1.place, g2.status, g2.place]);
+    await post(`/api/experiments/${s2.json.id}/stop`, {});
+    await post(`/api/experiments/${s1.json.id}/stop`, {});
+    await waitFinal(srv.base, s1.json.id, 20000);
+    await waitFinal(srv.base, s2.json.id, 20000);
+  } else {
+    console.log('note: no serial port on this machine; one line per device is not checked');
+  }
   return a.json.id;
 }
 
@@ -271,6 +289,9 @@ async function badInputs() {
     ['SQL in scenario', { scenario: "hover'; DROP TABLE experiments; --" }],
     ['SQL in board', { scenario: 'hover', board: "none' OR 1=1 --" }],
     ['SQL in airframe', { scenario: 'hover', airframe: "x525'); DELETE FROM experiments; --" }],
+    ['airframe as a server path', { scenario: 'hover', airframe: '/etc/hostname' }],
+    ['airframe as a relative .json', { scenario: 'hover', airframe: 'airframes/x525.json' }],
+    ['more rows than a run may have', { scenario: 'paper-fig4', duration_s: 86400, rate_hz: 10000 }],
     ['deeply nested JSON', deep, {}],
     ['oversized body', big, {}],
   ];
@@ -279,6 +300,10 @@ async function badInputs() {
       headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
     check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
   }
+  const leak = await post('/api/experiments', { scenario: 'hover', airframe: '/etc/hostname' });
+  const host = fs.readFileSync('/etc/hostname', 'utf8').trim();
+  check(leak.status === 400 && /built-in airframes/.test(leak.json?.error || '') && !(host && leak.json.error.includes(host)),
+    'an airframe path is refused without reading the file', leak.json);
   const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
   if (serial) {
     const r = await post('/api/experiments', { scenario: 'hover', board: serial.spec });
@@ -367,6 +392,14 @@ async function rawRequests() {
   }
   const h = await get('/api/health');
   check(h.status === 200, 'the server lives on after raw garbage');
+  // A second server on the same port must not start and share it (SO_REUSEPORT would
+  // split the requests between two stores).
+  const dir2 = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-second-'));
+  const second = spawnSync(BIN, ['serve', '--listen', `127.0.0.1:${srv.port}`, '--db', path.join(dir2, 'db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(second.status === 1 && /cannot listen/.test(second.stderr), 'a second serve on a port in use exits 1 saying so',
+    { status: second.status, stderr: second.stderr.slice(-200) });
+  fs.rmSync(dir2, { recursive: true, force: true });
 }
 
 async function virtualRun() {
