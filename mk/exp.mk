@@ -16,3 +16,7 @@ TEST_CMDS += $(EXP_CLI_TESTS)
 
 BENCH_DEPS += $(BUILD)/hilbench
 BENCH_CMDS += tests/bench/bench_sim.sh
+
+# build/hilbench needs at start only the libraries it calls there: libmicrohttpd (and
+# the GnuTLS it brings) is opened by server/mhd_lazy.c when `serve` starts it.
+$(BUILD)/hilbench: HOST_LIBS := -Wl,--as-needed $(HOST_LIBS)

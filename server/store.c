@@ -156,11 +156,10 @@ void store_set_busy(sqlite3 *db)
 /* Closing the last connection would checkpoint the whole WAL into the database and
  * delete it (two fsyncs and an unlink of a file the size of the run: 15-30 ms at the
  * end of every `hilbench sim`), and the next process would create the WAL again (two
- * more fsyncs). Instead the WAL stays: the writer's checkpointer thread copies it in
- * the background during the next run, and a commit on a connection that finds it
- * longer than the auto-checkpoint limit (1000 pages, 16 MiB) does it then, which
- * bounds it. A WAL left behind, by a close or by kill -9, is what SQLite reads at
- * every open anyway. */
+ * more fsyncs). Instead the WAL stays: the writer's checkpointer thread has copied a
+ * run into the database by the time the run ends (store_writer.c), so the next write
+ * starts the WAL over and what stays is short. A WAL left behind, by a close or by
+ * kill -9, is what SQLite reads at every open anyway. */
 static void keep_wal_on_close(sqlite3 *db)
 {
     sqlite3_db_config(db, SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 1, NULL);

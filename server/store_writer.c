@@ -11,10 +11,18 @@
  *
  * Checkpoints (copying the WAL into the database file, with an fsync) would stall
  * the inserts if the committing thread ran them, so the writer's connection does not
- * auto-checkpoint; a second thread with its own connection runs a PASSIVE checkpoint
- * when it starts (what earlier runs left: closing keeps the WAL, store.c) and then
- * every STORE_CKPT_MS while the run lasts. A fast run (sim) can outpace it, and then
- * the WAL grows for the length of the run; journal_size_limit trims it afterwards.
+ * auto-checkpoint; a second thread with its own connection runs PASSIVE checkpoints:
+ * once when it starts (what an earlier run left), after every commit of the writer
+ * (so it copies while the run is still writing and falls behind by a batch or two at
+ * most), and a last one when the run's rows are all committed. After that last one
+ * the WAL holds nothing that is not in the database, so the next write (the run's
+ * final status) starts the WAL over from its beginning: the WAL stays the size of
+ * one run, and the next process that opens the store, which must read every frame
+ * in the WAL to rebuild its index, reads only that status update. A long fast run
+ * would still grow the WAL for its whole length; when a commit leaves more than
+ * STORE_WAL_MAX_FRAMES frames, the writer waits for the checkpointer to catch up
+ * before its next batch, which then restarts the WAL (rows wait in the ring
+ * meanwhile: a real-time run's ring holds two minutes at 250 Hz).
  *
  * SQLITE_FULL or an I/O error rolls the batch back and stops the writer; earlier
  * batches stay committed and pushes report the error, so the run can end `aborted`
@@ -32,6 +40,8 @@
 #define STORE_BATCH_MS 100
 #define STORE_DEFAULT_RING 32768
 #define STORE_CKPT_MS 100
+/* 4096 frames of 16 KiB: 64 MiB of WAL, journal_size_limit's figure (store.c). */
+#define STORE_WAL_MAX_FRAMES 4096
 /* While rows keep coming faster than they commit, the writer would hold the write
  * lock back to back and starve every other writer (another process creating a run, a
  * status update): so every STORE_YIELD_EVERY batches it leaves the lock free for
@@ -57,9 +67,13 @@ struct store_writer {
     sqlite3 *ckpt_db;
     pthread_t ckpt_thread;
     bool ckpt_running;
-    bool ckpt_stop; /* under ckpt_lock */
+    /* Under ckpt_lock: stop, the writer's commits so far, and the checkpoints done;
+     * ckpt_done is signalled on ckpt_idle. */
+    bool ckpt_stop;
+    uint64_t ckpt_commits, ckpt_done;
     pthread_mutex_t ckpt_lock;
-    pthread_cond_t ckpt_wake;
+    pthread_cond_t ckpt_wake, ckpt_idle;
+    int wal_frames; /* writer-owned: the WAL's length after the last commit */
 
     sample_t *ring;
     size_t mask;
@@ -153,6 +167,96 @@ static int block_write(store_writer_t *w)
     return rc;
 }
 
+/* ---- the checkpointer --------------------------------------------------------- */
+
+/* Errors are ignored (a busy database, a full disk): the writer reports its own
+ * failures, and an unfinished checkpoint only leaves the WAL longer. */
+static void *checkpoint_main(void *arg)
+{
+    store_writer_t *w = arg;
+    pthread_mutex_lock(&w->ckpt_lock);
+    uint64_t seen = w->ckpt_commits;
+    bool stop = false;
+    for (;;) {
+        pthread_mutex_unlock(&w->ckpt_lock);
+        sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+        pthread_mutex_lock(&w->ckpt_lock);
+        w->ckpt_done = seen;
+        pthread_cond_broadcast(&w->ckpt_idle);
+        if (stop)
+            break;
+        /* The next commit, the stop (then one last pass), or every STORE_CKPT_MS for
+         * what the store's other connections commit. */
+        struct timespec until;
+        clock_gettime(CLOCK_MONOTONIC, &until);
+        until.tv_nsec += STORE_CKPT_MS * 1000000L;
+        until.tv_sec += until.tv_nsec / 1000000000L;
+        until.tv_nsec %= 1000000000L;
+        while (!w->ckpt_stop && w->ckpt_commits == seen &&
+               pthread_cond_timedwait(&w->ckpt_wake, &w->ckpt_lock, &until) == 0)
+            ;
+        stop = w->ckpt_stop;
+        seen = w->ckpt_commits;
+    }
+    pthread_mutex_unlock(&w->ckpt_lock);
+    return NULL;
+}
+
+/* Called by the writer after each commit. */
+static void checkpoint_notify(store_writer_t *w)
+{
+    if (!w->ckpt_running)
+        return;
+    pthread_mutex_lock(&w->ckpt_lock);
+    w->ckpt_commits++;
+    pthread_cond_signal(&w->ckpt_wake);
+    pthread_mutex_unlock(&w->ckpt_lock);
+}
+
+/* Waits until a checkpoint that began after the writer's last commit is done. */
+static void checkpoint_catch_up(store_writer_t *w)
+{
+    if (!w->ckpt_running)
+        return;
+    pthread_mutex_lock(&w->ckpt_lock);
+    while (w->ckpt_done < w->ckpt_commits)
+        pthread_cond_wait(&w->ckpt_idle, &w->ckpt_lock);
+    pthread_mutex_unlock(&w->ckpt_lock);
+}
+
+/* The WAL's length after each commit on the writer's connection. Installing it also
+ * turns that connection's auto-checkpoint off (they share SQLite's WAL hook). */
+static int wal_length_hook(void *arg, sqlite3 *db, const char *name, int n_frames)
+{
+    (void)db;
+    (void)name;
+    ((store_writer_t *)arg)->wal_frames = n_frames;
+    return SQLITE_OK;
+}
+
+static void checkpointer_start(store_writer_t *w, const store_t *st)
+{
+    char ignored[128];
+    if (store_connect(store_path(st), st->max_pages, &w->ckpt_db, ignored, sizeof ignored))
+        return; /* without it, the store's other connections checkpoint as usual */
+    w->ckpt_running = pthread_create(&w->ckpt_thread, NULL, checkpoint_main, w) == 0;
+    if (w->ckpt_running)
+        sqlite3_wal_hook(w->db, wal_length_hook, w);
+}
+
+/* After the writer's last commit: the last pass runs before the thread ends. */
+static void checkpointer_stop(store_writer_t *w)
+{
+    if (w->ckpt_running) {
+        pthread_mutex_lock(&w->ckpt_lock);
+        w->ckpt_stop = true;
+        pthread_cond_signal(&w->ckpt_wake);
+        pthread_mutex_unlock(&w->ckpt_lock);
+        pthread_join(w->ckpt_thread, NULL);
+        w->ckpt_running = false;
+    }
+}
+
 /* ---- the writer thread -------------------------------------------------------- */
 
 static void writer_stop_on(store_writer_t *w, int rc, const char *what)
@@ -213,6 +317,7 @@ static int commit_batch(store_writer_t *w, bool final)
     atomic_store_explicit(&w->committed, w->seq, memory_order_release);
     w->batches++;
     w->txn_rows = 0;
+    checkpoint_notify(w);
     return SQLITE_DONE;
 }
 
@@ -235,6 +340,10 @@ static void *writer_main(void *arg)
         size_t head = atomic_load_explicit(&w->head, memory_order_acquire);
         bool stopping = atomic_load_explicit(&w->stop, memory_order_acquire);
         if (head != tail && !in_txn) {
+            if (w->wal_frames > STORE_WAL_MAX_FRAMES) {
+                checkpoint_catch_up(w); /* then this batch starts the WAL over */
+                w->wal_frames = 0;
+            }
             int rc = sqlite3_exec(w->db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
             if (rc != SQLITE_OK) {
                 writer_stop_on(w, rc, "begin batch");
@@ -276,55 +385,6 @@ static void *writer_main(void *arg)
     clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
     w->cpu_s = cpu.tv_sec + cpu.tv_nsec * 1e-9;
     return NULL;
-}
-
-/* The checkpointer: errors are ignored (a busy database, a full disk): the writer
- * reports its own failures, and an unfinished checkpoint only leaves the WAL longer. */
-static void *checkpoint_main(void *arg)
-{
-    store_writer_t *w = arg;
-    /* First what earlier runs left in the WAL (closing keeps it, store.c), while this
-     * run is starting: then the end of this run finds only its own rows there. */
-    sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
-    pthread_mutex_lock(&w->ckpt_lock);
-    while (!w->ckpt_stop) {
-        struct timespec until;
-        clock_gettime(CLOCK_REALTIME, &until);
-        until.tv_nsec += STORE_CKPT_MS * 1000000L;
-        until.tv_sec += until.tv_nsec / 1000000000L;
-        until.tv_nsec %= 1000000000L;
-        /* Woken at once by finish, so stopping never waits out a period. */
-        if (pthread_cond_timedwait(&w->ckpt_wake, &w->ckpt_lock, &until) == 0 || w->ckpt_stop)
-            continue;
-        pthread_mutex_unlock(&w->ckpt_lock);
-        sqlite3_wal_checkpoint_v2(w->ckpt_db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
-        pthread_mutex_lock(&w->ckpt_lock);
-    }
-    pthread_mutex_unlock(&w->ckpt_lock);
-    return NULL;
-}
-
-static void checkpointer_start(store_writer_t *w, const store_t *st)
-{
-    char ignored[128];
-    if (store_connect(store_path(st), st->max_pages, &w->ckpt_db, ignored, sizeof ignored))
-        return; /* without it, the store's other connections checkpoint as usual */
-    sqlite3_exec(w->db, "PRAGMA wal_autocheckpoint = 0", NULL, NULL, NULL);
-    w->ckpt_running = pthread_create(&w->ckpt_thread, NULL, checkpoint_main, w) == 0;
-    if (!w->ckpt_running)
-        sqlite3_exec(w->db, "PRAGMA wal_autocheckpoint = 1000", NULL, NULL, NULL);
-}
-
-static void checkpointer_stop(store_writer_t *w)
-{
-    if (w->ckpt_running) {
-        pthread_mutex_lock(&w->ckpt_lock);
-        w->ckpt_stop = true;
-        pthread_cond_signal(&w->ckpt_wake);
-        pthread_mutex_unlock(&w->ckpt_lock);
-        pthread_join(w->ckpt_thread, NULL);
-        w->ckpt_running = false;
-    }
 }
 
 /* ---- the public calls --------------------------------------------------------- */
@@ -369,6 +429,7 @@ static void writer_free(store_writer_t *w)
     sqlite3_close(w->ckpt_db);
     pthread_mutex_destroy(&w->ckpt_lock);
     pthread_cond_destroy(&w->ckpt_wake);
+    pthread_cond_destroy(&w->ckpt_idle);
     free(w->ring);
     free(w);
 }
@@ -412,7 +473,12 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     w->path = store_path(st);
     w->mask = cap - 1;
     pthread_mutex_init(&w->ckpt_lock, NULL);
-    pthread_cond_init(&w->ckpt_wake, NULL);
+    pthread_condattr_t ca;
+    pthread_condattr_init(&ca);
+    pthread_condattr_setclock(&ca, CLOCK_MONOTONIC);
+    pthread_cond_init(&w->ckpt_wake, &ca);
+    pthread_condattr_destroy(&ca);
+    pthread_cond_init(&w->ckpt_idle, NULL);
     atomic_init(&w->progress_bits, UINT64_MAX);
     int rc = store_connect(store_path(st), st->max_pages, &w->db, err, errlen);
     if (!rc)
