@@ -60,7 +60,8 @@ typedef struct block_acc {
 
 struct store_writer {
     int64_t exp_id;
-    const char *path; /* the store's, for the ballast file */
+    const char *path; /* the store's: the ballast file, the checkpointer's connection */
+    int64_t max_pages;
     sqlite3 *db;
     sqlite3_stmt *ins, *blk, *upd;
     pthread_t thread;
@@ -174,7 +175,18 @@ static int block_write(store_writer_t *w)
 static void *checkpoint_main(void *arg)
 {
     store_writer_t *w = arg;
+    char ignored[128];
+    /* Its own connection, opened here rather than in store_writer_start: that is
+     * a schema parse less before the run's first row. */
+    int rc = store_connect(w->path, w->max_pages, &w->ckpt_db, ignored, sizeof ignored);
     pthread_mutex_lock(&w->ckpt_lock);
+    if (rc != STORE_OK) {
+        /* No checkpoints this run: the store's other connections auto-checkpoint. */
+        w->ckpt_done = UINT64_MAX;
+        pthread_cond_broadcast(&w->ckpt_idle);
+        pthread_mutex_unlock(&w->ckpt_lock);
+        return NULL;
+    }
     uint64_t seen = w->ckpt_commits;
     bool stop = false;
     for (;;) {
@@ -234,11 +246,8 @@ static int wal_length_hook(void *arg, sqlite3 *db, const char *name, int n_frame
     return SQLITE_OK;
 }
 
-static void checkpointer_start(store_writer_t *w, const store_t *st)
+static void checkpointer_start(store_writer_t *w)
 {
-    char ignored[128];
-    if (store_connect(store_path(st), st->max_pages, &w->ckpt_db, ignored, sizeof ignored))
-        return; /* without it, the store's other connections checkpoint as usual */
     w->ckpt_running = pthread_create(&w->ckpt_thread, NULL, checkpoint_main, w) == 0;
     if (w->ckpt_running)
         sqlite3_wal_hook(w->db, wal_length_hook, w);
@@ -471,6 +480,7 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     }
     w->exp_id = experiment_id;
     w->path = store_path(st);
+    w->max_pages = st->max_pages;
     w->mask = cap - 1;
     pthread_mutex_init(&w->ckpt_lock, NULL);
     pthread_condattr_t ca;
@@ -488,7 +498,7 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
     if (!rc) {
         atomic_init(&w->committed, w->seq);
         block_reset(&w->blk_acc, (int64_t)w->seq);
-        checkpointer_start(w, st);
+        checkpointer_start(w);
         if (pthread_create(&w->thread, NULL, writer_main, w) != 0)
             rc = store_fail(err, errlen, STORE_ERR, "cannot start the writer thread");
     }
