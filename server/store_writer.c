@@ -423,9 +423,12 @@ static int prepare_all(store_writer_t *w, char *err, size_t errlen)
         (rc = sqlite3_prepare_v2(w->db, blk, -1, &w->blk, NULL)) != SQLITE_OK ||
         (rc = sqlite3_prepare_v2(w->db, upd, -1, &w->upd, NULL)) != SQLITE_OK)
         return store_sqlite_fail(w->db, rc, "prepare writer", err, errlen);
-    /* Appends touch only the right edge of the b-tree: a small cache is enough, and
-     * a large one costs page faults on fresh memory for every new page. */
-    sqlite3_exec(w->db, "PRAGMA cache_size = -2048", NULL, NULL, NULL);
+    /* Appends touch only the right edge of the b-tree: a batch of STORE_BATCH_ROWS
+     * rows dirties about 27 pages of 16 KiB, and 64 pages hold that with room to
+     * spare. A larger cache costs page faults on fresh memory for every new page and
+     * no longer fits the core's L2: 2 MiB made a 60 s sim 4-6 ms slower than 1 MiB
+     * (tests/bench/RESULTS.exp.md). */
+    sqlite3_exec(w->db, "PRAGMA cache_size = -1024", NULL, NULL, NULL);
     return STORE_OK;
 }
 
