@@ -22,7 +22,9 @@
  * would still grow the WAL for its whole length; when a commit leaves more than
  * STORE_WAL_MAX_FRAMES frames, the writer waits for the checkpointer to catch up
  * before its next batch, which then restarts the WAL (rows wait in the ring
- * meanwhile: a real-time run's ring holds two minutes at 250 Hz).
+ * meanwhile: a real-time run's ring holds two minutes at 250 Hz). A reader that
+ * keeps an older snapshot open (another process) holds the checkpoint back, and the
+ * WAL then grows until it lets go; nothing waits on it but that wait per batch.
  *
  * SQLITE_FULL or an I/O error rolls the batch back and stops the writer; earlier
  * batches stay committed and pushes report the error, so the run can end `aborted`
