@@ -53,7 +53,8 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: hilbench serve [--listen HOST:PORT] [--db FILE] [--board SPEC]...\n"
                "                      [--token-file FILE] [--web DIR]\n"
-               "  --listen      address and port (default 127.0.0.1:8080; [::1]:PORT for IPv6)\n"
+               "  --listen      address and port (default 127.0.0.1:8080; [::1]:PORT for IPv6;\n"
+               "                any address but 127.0.0.1 needs --token-file)\n"
                "  --db          the SQLite store (default var/hilbench.db)\n"
                "  --board       a board this bench drives besides `none` (virtual,\n"
                "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable\n"
@@ -85,6 +86,8 @@ static int parse_listen(const char *text, serve_opts_t *o)
         memcpy(o->host, text, n);
     }
     o->host[n] = '\0';
+    if (n == 0)
+        return -1; /* ":8080" names no address */
     char *end;
     long port = strtol(colon + 1, &end, 10);
     if (!colon[1] || *end || port < 1 || port > 65535)
@@ -124,6 +127,11 @@ static int parse_opts(int argc, char **argv, serve_opts_t *o)
                 fprintf(stderr, "hilbench serve: at most %d --board options\n", API_MAX_BOARDS);
                 return -1;
             }
+            for (int i = 0; i < o->api.n_boards; i++)
+                if (!strcmp(o->api.boards[i], optarg)) {
+                    fprintf(stderr, "hilbench serve: --board %s given twice\n", optarg);
+                    return -1;
+                }
             o->api.boards[o->api.n_boards++] = optarg;
             break;
         case 'h': usage(stdout); exit(0);

@@ -399,6 +399,13 @@ async function rawRequests() {
     { encoding: 'utf8', timeout: 10000 });
   check(second.status === 1 && /cannot listen/.test(second.stderr), 'a second serve on a port in use exits 1 saying so',
     { status: second.status, stderr: second.stderr.slice(-200) });
+  for (const [what, args, re] of [
+    ['a --listen with no address', ['--listen', `:${srv.port}`], /--listen wants/],
+    ['the same --board twice', ['--board', 'virtual', '--board', 'virtual'], /given twice/],
+  ]) {
+    const r = spawnSync(BIN, ['serve', ...args, '--db', path.join(dir2, 'db')], { encoding: 'utf8', timeout: 10000 });
+    check(r.status === 2 && re.test(r.stderr), `serve refuses ${what} (exit 2)`, { status: r.status, stderr: r.stderr.slice(-200) });
+  }
   fs.rmSync(dir2, { recursive: true, force: true });
 }
 
