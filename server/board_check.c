@@ -145,6 +145,11 @@ int board_check_main(int argc, char **argv)
         return 2;
     }
     const char *spec = argv[1];
+    if (!strcmp(spec, "none")) {
+        fprintf(stderr, "hilbench: board none is the flight code built into hilbench: there "
+                        "is no link to check (check virtual, serial:/dev/PATH or tcp:HOST:PORT)\n");
+        return 2;
+    }
     bool is_virtual;
     link_spec_t ls;
     link_error_t e;
