@@ -316,6 +316,7 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
 /* ---- real time --------------------------------------------------------------------- */
 
 #define LIVE_RING 2048
+#define PROGRESS_NONE UINT64_MAX /* not a double the run reports (a NaN pattern) */
 
 typedef struct live_ring {
     sample_t rows[LIVE_RING];
@@ -330,6 +331,7 @@ typedef struct rt_job {
     FILE *csv;
     exp_status_t status;
     atomic_bool finished;
+    atomic_uint_fast64_t progress_bits; /* the newest progress, PROGRESS_NONE when passed on */
     bool fifo, locked;
     char sched_note[160];
 } rt_job_t;
@@ -347,11 +349,24 @@ static void rt_on_sample(void *ctx, const sample_t *s)
     atomic_store_explicit(&r->head, head + 1, memory_order_release);
 }
 
+/* The caller's progress hook may write to a terminal: the stepping thread only stores
+ * the figure, the calling thread passes it on (drain_live). */
 static void rt_progress(void *ctx, double p)
 {
     rt_job_t *j = ctx;
-    if (j->user_hooks.on_progress)
-        j->user_hooks.on_progress(j->user_hooks.ctx, p);
+    uint64_t bits;
+    memcpy(&bits, &p, sizeof bits);
+    atomic_store_explicit(&j->progress_bits, bits, memory_order_relaxed);
+}
+
+static void pass_progress(rt_job_t *j)
+{
+    uint64_t bits = atomic_exchange_explicit(&j->progress_bits, PROGRESS_NONE, memory_order_relaxed);
+    if (bits == PROGRESS_NONE || !j->user_hooks.on_progress)
+        return;
+    double p;
+    memcpy(&p, &bits, sizeof p);
+    j->user_hooks.on_progress(j->user_hooks.ctx, p);
 }
 
 /* The calling thread's share: the rows' I/O. */
@@ -559,7 +574,8 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
 {
     static live_ring_t ring_zero;
     live_ring_t *ring = malloc(sizeof *ring);
-    rt_job_t j = { .h = h, .ring = ring, .user_hooks = h->rc.hooks, .csv = h->rc.csv };
+    rt_job_t j = { .h = h, .ring = ring, .user_hooks = h->rc.hooks, .csv = h->rc.csv,
+                  .progress_bits = PROGRESS_NONE };
     if (!ring) {
         snprintf(h->reason, sizeof h->reason, "out of memory");
         return EXP_ABORTED;
@@ -567,7 +583,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
     *ring = ring_zero;
     begin_loop(h);
     h->rc.hooks.on_sample = rt_on_sample;
-    h->rc.hooks.on_progress = rt_progress; /* non-blocking by contract: called directly */
+    h->rc.hooks.on_progress = rt_progress;
     h->rc.hooks.ctx = &j;
     h->rc.csv = NULL;
     j.locked = h->mem_locked;
@@ -578,10 +594,12 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
     } else {
         while (!atomic_load(&j.finished)) {
             drain_live(&j);
+            pass_progress(&j);
             usleep(5000);
         }
         pthread_join(t, NULL);
         drain_live(&j);
+        pass_progress(&j);
     }
     if (j.sched_note[0] || !j.locked)
         fprintf(stderr, "hilbench: %s%s%s\n", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",

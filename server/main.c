@@ -186,9 +186,14 @@ static int parse_run_options(int argc, char **argv, run_options_t *o)
 static void progress_bar(void *ctx, double progress01)
 {
     (void)ctx;
+    static int shown = -1; /* redraw only when the figure changes */
+    int percent = (int)(progress01 * 100 + 0.5);
+    if (percent == shown && progress01 < 1.0)
+        return;
+    shown = percent;
     int width = 40, filled = (int)(progress01 * width + 0.5);
     fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
-            width - filled, "", (int)(progress01 * 100 + 0.5));
+            width - filled, "", percent);
     if (progress01 >= 1.0)
         fputc('\n', stderr);
 }

@@ -12,7 +12,11 @@
 #include "version.h"
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
-#define PROGRESS_STEP 0.01
+/* Progress goes out every 0.1 % of the run, and at least four times a second of run
+ * time (a real-time run's second is the wall's): an hour-long run's bar moves every
+ * 0.25 s, not every 36 s, and a fast run's hooks are called at most ~1000 times. */
+#define PROGRESS_PARTS 1000
+#define PROGRESS_PER_RUN_S 4.0
 /* A run that is not real time waits for room in the writer's ring, so a small one
  * (1.6 MB: 16 s at 250 Hz) is enough and costs fewer page faults than the default. */
 #define RUN_SIM_RING_ROWS 4096
@@ -147,7 +151,11 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
     rc->id = sinks ? sinks->id : 0;
     if (rc->store && rc->id == 0 && create_row(rc, err, errlen) != 0)
         return -1;
-    rc->last_progress = -1.0;
+    long every = rc->n_steps / PROGRESS_PARTS;
+    long quarter = lround(rc->rate_hz / PROGRESS_PER_RUN_S);
+    if (quarter < every)
+        every = quarter;
+    rc->progress_every = every < 1 ? 1 : every;
     return 0;
 }
 
@@ -302,10 +310,10 @@ static void push_row(run_ctx_t *rc)
 
 static void report_progress(run_ctx_t *rc)
 {
-    double progress = rc->n_steps ? (double)(rc->step + 1) / (double)rc->n_steps : 1.0;
-    if (progress - rc->last_progress < PROGRESS_STEP && progress < 1.0)
+    long done = rc->step + 1;
+    if (done % rc->progress_every != 0 && done < rc->n_steps)
         return;
-    rc->last_progress = progress;
+    double progress = rc->n_steps ? (double)done / (double)rc->n_steps : 1.0;
     if (rc->writer)
         store_writer_progress(rc->writer, progress);
     if (rc->hooks.on_progress)

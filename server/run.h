@@ -72,7 +72,7 @@ typedef struct run_ctx {
     char sink_error[256];      /* first sink failure (disk full, CSV write error) */
 
     struct timespec wall0;
-    double last_progress;
+    long progress_every;       /* steps between progress reports */
 } run_ctx_t;
 
 /* Load the airframe, place the plant as the scenario starts, create the sensors, and

@@ -12,6 +12,7 @@
 typedef struct watch {
     long samples;
     double last_t, last_progress;
+    long progress_calls;
     bool ordered, progress_monotonic;
     long stop_at;
     atomic_bool stop;
@@ -35,6 +36,7 @@ static void on_progress(void *ctx, double p)
     watch_t *w = ctx;
     if (p < w->last_progress) w->progress_monotonic = false;
     w->last_progress = p;
+    w->progress_calls++;
 }
 
 static int run(const char *scenario, double duration_s, double rate_hz, watch_t *w,
@@ -82,6 +84,18 @@ int main(void)
     double alt = 0.5 * (k * (2 * w1 * w1 + 2 * w0 * w0) / m - g) * t * t;
     CHECK(fabs(o.last.alt_m - alt) <= 1e-9 * alt, "fig4 altitude %.17g vs %.17g", o.last.alt_m, alt);
 
+    /* progress every 0.1 % of a run, and at least four times a second of run time */
+    CHECK(w.progress_calls == 500, "2 s at 250 Hz: progress every step (500 calls, got %ld)",
+          w.progress_calls);
+    static watch_t md, lg;
+    rc = run("hover", 100.0, 250, &md, &res, err, sizeof err);
+    CHECK(rc == 0 && md.progress_calls == 1000 && md.last_progress == 1.0,
+          "100 s at 250 Hz: 1000 progress reports, one per 0.1 %% (%ld), the last 1",
+          md.progress_calls);
+    rc = run("hover", 400.0, 250, &lg, &res, err, sizeof err);
+    CHECK(rc == 0 && lg.progress_calls >= 1580 && lg.progress_calls <= 1601,
+          "400 s at 250 Hz: about four progress reports a second of run (%ld)",
+          lg.progress_calls);
     static watch_t s;
     s.stop_at = 100;
     rc = run("hover", 60.0, 250, &s, &res, err, sizeof err);
