@@ -17,6 +17,7 @@
 #include <limits.h>
 #include <math.h>
 #include <poll.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -112,6 +113,7 @@ int hil_setup_frame(hil_run_t *h)
     int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
                   : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? hil_retry_ms(h) : 100;
     int64_t sent = now_ns(), deadline = sent + (int64_t)wait_ms * 1000000;
+    int64_t give_up = sent + (int64_t)HIL_RETRY_MS * 1000000;
     int resends = 0;
     hil_board_side_mark(&h->board);
     for (;;) {
@@ -121,15 +123,19 @@ int hil_setup_frame(hil_run_t *h)
         /* lockstep: done when answered, or with the side channel when the board went
          * idle after it (answered or not: the next input then finds it idle) */
         bool idle = side && hil_board_side_done(&h->board);
-        bool resend = !h->realtime && h->s.have_answer && resends < HIL_SETUP_RESENDS;
+        /* lockstep: an unanswered frame (lost on the link, or its answer) is resent
+         * when the board went idle without answering (up to HIL_SETUP_RESENDS times)
+         * or, without the side channel, every hil_retry_ms until HIL_RETRY_MS have
+         * passed, so that a lossy link still gives the board nearly every set-up
+         * frame, one after another: its estimator settles on the priming as on board
+         * none, and its arming check finds the frames it wants. Giving up only after
+         * HIL_RETRY_MS keeps a slow answer (a loaded machine) from changing how many
+         * frames the set-up takes. */
+        bool resend = !h->realtime && h->s.have_answer &&
+                      (side ? resends < HIL_SETUP_RESENDS : now_ns() < give_up);
         if (!h->realtime && (answered || (idle && !resend)))
             return 0;
         int left = ms_until(deadline);
-        /* lockstep: an unanswered frame (lost on the link, or its answer) is resent, up
-         * to HIL_SETUP_RESENDS times, when the board went idle or the wait ran out, so
-         * that a lossy link still gives the board nearly every set-up frame, one after
-         * another: its estimator settles on the priming as on board none, and its
-         * arming check finds the frames it wants */
         if (resend && (side ? idle : left == 0)) {
             resends++;
             if (hil_send_sensor(&h->s, &h->rest, t) != 0) {
@@ -354,6 +360,20 @@ static int sync_gains(hil_run_t *h)
  * models, so the noise the run then sees is the same as `none`'s. */
 static int first_setpoint(hil_run_t *h);
 
+_Static_assert(sizeof(sensor_frame_t) == offsetof(sensor_frame_t, acc_ms2) + 18 * sizeof(double),
+               "sensor_frame_t: doubles from acc_ms2 on");
+
+/* sum += f / n, field by field (the time is not summed: the sum keeps f's). */
+static void frame_add(sensor_frame_t *sum, const sensor_frame_t *f, long n)
+{
+    double *d = &sum->acc_ms2[0];
+    const double *x = &f->acc_ms2[0];
+    size_t count = (sizeof *f - offsetof(sensor_frame_t, acc_ms2)) / sizeof(double);
+    for (size_t i = 0; i < count; i++)
+        d[i] += x[i] / (double)n;
+    sum->time_us = f->time_us;
+}
+
 /* Also sends the first setpoint at every sixth of the way through: MAVLink confirms
  * no setpoint, and a copy lost on a corrupted link (47 and 61 bytes: 38 and 46 % of
  * them at 1 % of bytes corrupted) would leave the board without its target. In the priming, not after it, so that the frames
@@ -366,6 +386,7 @@ static int prime(hil_run_t *h)
     if (env)
         prime_s = strtod(env, NULL);
     long frames = lround(prime_s * 1e6 / h->setup_dt_us);
+    sensor_frame_t mean = { 0 };
     int r = 0;
     for (long i = 0; i < frames && r == 0; i++) {
         sensors_synth(h->rc.sensors, &h->rc.plant, &h->rest);
@@ -376,13 +397,15 @@ static int prime(hil_run_t *h)
             snprintf(h->reason, sizeof h->reason, "stopped");
             r = -1;
         }
+        frame_add(&mean, &h->rest, frames);
     }
-    /* The frames up to arming (the calibration, the arm exchange) repeat the last primed
-     * one rather than going back to the noise-free rest: board `none` calibrates its
-     * level and arms on the sensor model's frames, accelerometer bias and all, and
-     * frames without it taught the board other trims (0.4 deg apart) and another
-     * altitude reference. Repeating one sample draws no more noise, so the steps'
-     * noise stays `none`'s. */
+    /* The frames up to arming (the calibration, the arm exchange) carry the mean of the
+     * primed ones: board `none` calibrates its level and arms on the sensor model's
+     * frames, biases and all, and noise-free frames taught the board other trims (0.4
+     * deg apart); one primed frame repeated pulled its attitude by that frame's noise
+     * (0.005 rad). The mean draws no more noise, so the steps' noise stays `none`'s. */
+    if (r == 0 && frames > 0)
+        h->rest = mean;
     return r;
 }
 

@@ -193,20 +193,18 @@ check "board check bad spec exits 2" [ $? -eq 2 ]
 
 # 1 % of the bytes corrupted both ways (half the 72-byte sensor frames lost): the
 # set-up (parameter list and sets, level calibration, arming) retries with backoff and
-# the lockstep run completes and flies (within 20 cm of 1 m: the 1 s priming used
-# here leaves the estimator less settled than 10 s), on every seed tried. (The peer's clock is the
+# the lockstep run completes and hovers, on every seed tried. (The peer's clock is the
 # frames' time, so lockstep retries never trip its failsafe; the virtual board's
-# MCU clock does: see test_hil_virtual.sh.) Seed 2 is left out: with the 1 s priming
-# used here its hover sags 0.4 m with no corruption at all (the estimator not settled).
+# MCU clock does: see test_hil_virtual.sh.)
 export HILBENCH_PRIME_S=1
-for seed in 1 3 7; do
+for seed in 1 2 3; do
   start_peer
   id=$(HILBENCH_LINK_CORRUPT=0.01 run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3 --seed $seed)
   check "1 % corrupted, seed $seed: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
   check "1 % corrupted, seed $seed: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 50
   dev=$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "alt_m") c = i; next }
     { d = $c - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
-  check "1 % corrupted, seed $seed: hovers within 20 cm of 1 m ($dev m)" le "$dev" 0.20
+  check "1 % corrupted, seed $seed: hovers within 15 cm of 1 m ($dev m)" le "$dev" 0.15
   echo "1 % corrupted (tcp peer), seed $seed: $(field "$DB" "$id" status); crc_errors $(metric "$DB" "$id" crc_errors), sensor_retries $(metric "$DB" "$id" sensor_retries), max off 1 m $dev m"
 done
 unset HILBENCH_PRIME_S

@@ -152,7 +152,7 @@ done
 id=$(HILBENCH_LINK_CORRUPT=0.01 run --board virtual --scenario hover --lockstep --duration 3 --seed 7 --set FS_TIMEOUT_MS=500)
 check "1 % corrupted, FS_TIMEOUT_MS=500: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
 dev=$(col "$DB" "$id" alt_m | awk '{ d = $1 - 1.0; if (d < 0) d = -d; if (d > m) m = d } END { print m + 0 }')
-check "1 % corrupted, FS_TIMEOUT_MS=500: hovers within 20 cm of 1 m ($dev m)" le "$dev" 0.20
+check "1 % corrupted, FS_TIMEOUT_MS=500: hovers within 10 cm of 1 m ($dev m)" le "$dev" 0.10
 check "1 % corrupted, FS_TIMEOUT_MS=500: CRC errors counted" gt "$(metric "$DB" "$id" crc_errors)" 50
 echo "1 % corrupted, FS_TIMEOUT_MS=500: $(field "$DB" "$id" status), max off 1 m $dev m; $("$HB" show "$id" --db "$DB" | grep -E 'crc_errors|sensor_retries' | tr -s ' ' | tr '\n' ';')"
 
