@@ -171,10 +171,14 @@ static ssize_t sse_read(void *cls, uint64_t pos, char *out, size_t max)
     stream_t *s = cls;
     if (s->off == s->len) {
         s->off = s->len = 0;
-        if (s->done || g_stopping)
+        if (s->done)
             return MHD_CONTENT_READER_END_OF_STREAM;
         double t = now_s();
-        if (t - s->last_emit_s >= 0.045) {
+        if (g_stopping) { /* say so, so that the page does not report a lost stream */
+            emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
+                                     "aborted", "reason", "stopped: the server shut down"));
+            s->done = true;
+        } else if (t - s->last_emit_s >= 0.045) {
             if (s->live)
                 build_from_live(s);
             else

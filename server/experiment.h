@@ -139,6 +139,8 @@ typedef struct experiment_hooks {
     void (*on_sample)(void *ctx, const sample_t *s);
     void *ctx;
     atomic_bool *stop; /* set by anyone to stop the run (status `aborted`, "stopped") */
+    /* read once stop is set: why, when it was not a user's stop (NULL or "": "stopped") */
+    const char *stop_reason;
 } experiment_hooks_t;
 
 /* Fill defaults and check everything that can be checked without opening a board:

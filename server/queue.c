@@ -35,6 +35,7 @@ struct live {
     char reason[256];        /* g_mu */
     bool ended;              /* g_mu */
     atomic_bool stop;
+    char stop_reason[96];    /* written before stop is set; "" is a user's stop */
     _Atomic uint64_t progress_bits;
     int stride, counter;     /* stepping thread only */
     int col[LIVE_NFIELDS];   /* sample column of each live field */
@@ -210,7 +211,8 @@ static void finish_locked(live_t *l, const char *status, const char *reason)
 static void run_one(live_t *l)
 {
     experiment_hooks_t hooks = {.on_progress = hook_progress, .on_sample = hook_sample,
-                                .ctx = l, .stop = &l->stop};
+                                .ctx = l, .stop = &l->stop,
+                                .stop_reason = l->stop_reason};
     char err[256] = "";
     bk_execute(l->id, &l->req, &hooks, err, sizeof err);
     /* The store has the final word on how it ended. */
@@ -414,8 +416,11 @@ void queue_shutdown(void)
     g_shutting_down = true;
     live_t *left = NULL;
     for (runner_t *r = g_runners; r; r = r->next) {
-        if (r->current)
+        if (r->current) {
+            snprintf(r->current->stop_reason, sizeof r->current->stop_reason,
+                     "stopped: the server shut down");
             atomic_store(&r->current->stop, true);
+        }
         while (r->head) {
             live_t *l = r->head;
             r->head = l->next;

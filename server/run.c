@@ -202,7 +202,8 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
         return true;
     }
     if (rc->hooks.stop && atomic_load(rc->hooks.stop)) {
-        snprintf(reason, len, "stopped");
+        const char *why = rc->hooks.stop_reason;
+        snprintf(reason, len, "%s", why && why[0] ? why : "stopped");
         return true;
     }
     return false;

@@ -174,7 +174,7 @@ async function queueing() {
   const stop = await post(`/api/experiments/${a.json.id}/stop`, {});
   check(stop.status === 202, 'POST stop on a running run is 202', stop.status);
   const aEnd = await waitFinal(srv.base, a.json.id, 20000);
-  check(aEnd.status === 'aborted', 'the stopped run ends aborted', aEnd);
+  check(aEnd.status === 'aborted' && aEnd.reason === 'stopped', 'the stopped run ends aborted, reason "stopped"', aEnd);
   const bEnd = await waitFinal(srv.base, b.json.id, 60000);
   check(bEnd.status === 'done', 'then the queued one runs to done', bEnd);
   check(Date.parse(bEnd.started_at) >= Date.parse(aEnd.finished_at) - 1000,
@@ -202,12 +202,12 @@ async function queueing() {
   return a.json.id;
 }
 
-async function liveStream() {
-  const a = await post('/api/experiments', LONG);
-  const id = a.json.id;
+// Listen to /live: returns the events array (filled as they come) and a promise that
+// is true when the server ends the stream, false on an error or after ms.
+function listenLive(base, id, ms) {
   const events = [];
   const done = new Promise(resolve => {
-    const u = new URL(srv.base);
+    const u = new URL(base);
     const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
       events.contentType = res.headers['content-type'];
       let buf = '';
@@ -224,8 +224,15 @@ async function liveStream() {
       res.on('end', () => resolve(true));
     });
     req.on('error', () => resolve(false));
-    setTimeout(() => { req.destroy(); resolve(false); }, 20000);
+    setTimeout(() => { req.destroy(); resolve(false); }, ms);
   });
+  return { events, done };
+}
+
+async function liveStream() {
+  const a = await post('/api/experiments', LONG);
+  const id = a.json.id;
+  const { events, done } = listenLive(srv.base, id, 20000);
   await sleep(1500);
   await post(`/api/experiments/${id}/stop`, {});
   const ended = await done;
@@ -485,8 +492,14 @@ async function shutdown() {
   const b = await post('/api/experiments', SHORT);
   await sleep(300);
   check(vRunning, 'the virtual board run is going before the shutdown', { post: v.json, now: (await get(`/api/experiments/${v.json.id}`)).json.status, boards: (await get('/api/boards')).json, log: srv.log().slice(-600) });
+  const live = listenLive(srv.base, v.json.id, 15000);
+  await sleep(300);
   const t0 = Date.now();
   const r = await srv.stop('SIGTERM');
+  const liveEnded = await live.done;
+  const end = live.events.find(e => e.ev === 'end');
+  check(liveEnded && end && /server shut down/.test(end.data.reason),
+    'a live stream open at shutdown ends with an end event that says so', { liveEnded, end, kinds: live.events.map(e => e.ev) });
   check(r.code === 0, 'SIGTERM: the server exits 0', r);
   check(Date.now() - t0 < 10000, 'and promptly', Date.now() - t0);
   check(/shutting down/.test(srv.log()) && /stopped/.test(srv.log()), 'it says so on stderr', srv.log().slice(-800));
@@ -494,8 +507,10 @@ async function shutdown() {
   const ev = (await request(again.base, { path: `/api/experiments/${v.json.id}` })).json;
   const ea = (await request(again.base, { path: `/api/experiments/${a.json.id}` })).json;
   const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
-  check(ev.status === 'aborted' && ev.samples > 0, 'the virtual run was stopped with its rows kept', { status: ev.status, samples: ev.samples, reason: ev.reason });
-  check(ea.status === 'aborted' && ea.samples > 0, 'the run on none was stopped with its rows kept', { status: ea.status, samples: ea.samples });
+  check(ev.status === 'aborted' && ev.samples > 0 && /server shut down/.test(ev.reason || ''),
+    'the virtual run was stopped with its rows kept, and says the server shut down', { status: ev.status, samples: ev.samples, reason: ev.reason });
+  check(ea.status === 'aborted' && ea.samples > 0 && /server shut down/.test(ea.reason || ''),
+    'the run on none was stopped with its rows kept, and says why', { status: ea.status, samples: ea.samples, reason: ea.reason });
   check(eb.status === 'aborted' && /server stopped/.test(eb.reason || ''), 'the queued run was aborted: the server stopped before it started', { status: eb.status, reason: eb.reason });
   await again.stop();
 }
