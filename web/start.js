@@ -36,7 +36,7 @@ export async function startView(main) {
   const mode = h('select', { id: 'mode', name: 'mode' },
     h('option', { value: 'lockstep', title: 'deterministic: the plant waits for each answer' }, 'lockstep'),
     h('option', { value: 'realtime' }, 'real time'));
-  const seed = h('input', { id: 'seed', type: 'number', min: '0', step: '1', value: '1', name: 'seed' });
+  const seed = h('input', { id: 'seed', type: 'number', min: '0', max: String(Number.MAX_SAFE_INTEGER), step: '1', value: '1', name: 'seed' });
   const desc = h('p', { class: 'desc' });
   const params = h('div', { class: 'form' });
   const propsOff = h('input', { type: 'checkbox', id: 'props-off' });
@@ -84,7 +84,14 @@ export async function startView(main) {
     if (airframeSel.value) req.airframe = airframeSel.value;
     if (duration.value !== '') req.duration_s = Number(duration.value);
     if (rate.value !== '') req.rate_hz = Number(rate.value);
-    if (seed.value !== '') req.seed = Number(seed.value);
+    if (seed.value !== '') {
+      // The page's numbers are doubles: a larger seed would be sent rounded.
+      if (!/^\d+$/.test(seed.value) || BigInt(seed.value) > BigInt(Number.MAX_SAFE_INTEGER)) {
+        errors.append(errorBox(new Error(`The seed is a whole number from 0 to ${Number.MAX_SAFE_INTEGER} here (the command line takes up to 2^63 - 1).`)));
+        return;
+      }
+      req.seed = Number(seed.value);
+    }
     const changed = {};
     for (const input of params.querySelectorAll('input[data-param]')) {
       if (input.value !== '' && Number(input.value) !== Number(input.dataset.default)) {

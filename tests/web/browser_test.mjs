@@ -61,6 +61,16 @@ async function run(srv, browser) {
   }
   await page.selectOption('#board', 'none');
   check(!(await page.isVisible('#props-off')), 'board none needs no confirmation');
+  {
+    const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    await page.fill('#seed', '9007199254740993'); // 2^53 + 1: a double would round it
+    await page.click('#start');
+    await page.waitForSelector('#start-form .alert.error');
+    const text = await page.textContent('#start-form .alert.error');
+    const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(after === before && /seed/i.test(text), 'a seed the page cannot send exactly is refused with a message', text);
+    await page.fill('#seed', '1');
+  }
   await page.fill('#duration', '60');
   await shot(page, 'start.png');
   await page.click('#start');
