@@ -53,7 +53,10 @@ export async function liveView(main, id) {
   function setStatus(st, place) {
     status = st;
     statusEl.replaceChildren(badge(st));
-    placeEl.textContent = st === 'queued' && place > 0 ? `${ordinal(place)} in line on ${run.board}` : '';
+    // A board spends seconds on its set-up (heartbeat, parameters, level calibration,
+    // arming) before the first row: say so rather than show a bar stuck at 0 %.
+    placeEl.textContent = st === 'queued' && place > 0 ? `${ordinal(place)} in line on ${run.board}`
+      : st === 'running' && !cols.t_s.length && run.board !== 'none' ? 'setting up the board…' : '';
     stopBtn.textContent = st === 'queued' ? 'Cancel' : 'Stop';
     stopBtn.hidden = st !== 'queued' && st !== 'running';
   }
@@ -83,6 +86,7 @@ export async function liveView(main, id) {
       for (const v of src) dst.push(v);
       if (dst.length > MAX_LIVE_POINTS) dst.splice(0, dst.length - MAX_LIVE_POINTS);
     }
+    if (placeEl.textContent.startsWith('setting up') && cols.t_s.length) placeEl.textContent = '';
     redraw();
   });
   es.addEventListener('end', async ev => {

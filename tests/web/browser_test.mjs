@@ -34,6 +34,10 @@ async function run(srv, browser) {
   // A run on the virtual board boots meanwhile; its page is looked at near the end.
   const virt = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'step-pitch', board: 'virtual', duration_s: 3 } });
+  await page.goto(`${srv.base}/#/live/${virt.json.id}`);
+  const setUp = await page.waitForFunction(() => /setting up the board/.test(document.querySelector('#live-place')?.textContent || ''),
+    null, { timeout: 5000 }).then(() => true, () => false);
+  check(setUp, 'while a board sets up, the live view says so', await page.textContent('#live-place').catch(() => null));
 
   // A run to compare with, made through the API.
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
