@@ -17,6 +17,7 @@
 #include <time.h>
 
 #include "hil.h"
+#include "hil_stats.h"
 #include "run.h"
 #include "sil.h"
 
@@ -250,8 +251,9 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
 }
 
 /* Real time on board `none` (a run to watch live): sleep to step n's absolute release
- * time, counted from the first step, so lateness never accumulates. */
-static void pace(const run_ctx_t *rc, const struct timespec *t0)
+ * time, counted from the first step, so lateness never accumulates. Returns the
+ * release in ns of CLOCK_MONOTONIC. */
+static int64_t pace(const run_ctx_t *rc, const struct timespec *t0)
 {
     double at_s = (double)rc->step * rc->step_dt_s;
     struct timespec due = *t0;
@@ -263,7 +265,31 @@ static void pace(const run_ctx_t *rc, const struct timespec *t0)
     }
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &due, NULL) == EINTR)
         if (rc->hooks.stop && atomic_load(rc->hooks.stop))
-            return;
+            break;
+    return (int64_t)due.tv_sec * 1000000000 + due.tv_nsec;
+}
+
+static int64_t mono_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+/* Real time on `none` is timed as a board run is (DESIGN.md): jitter is the wake-up
+ * lateness against the release, a deadline miss a step whose work ended after the
+ * next release. It runs on the calling thread at ordinary priority, and says so. */
+typedef struct pace_stats {
+    hil_hist_t jitter_us;
+    uint64_t deadline_misses;
+} pace_stats_t;
+
+static void pace_stats_json(pace_stats_t *ps, json_t *obj)
+{
+    json_object_set_new(obj, "jitter_p99_us", json_real(hil_hist_quantile(&ps->jitter_us, 0.99)));
+    json_object_set_new(obj, "deadline_misses", json_integer((json_int_t)ps->deadline_misses));
+    json_object_set_new(obj, "sched_fifo", json_false());
+    json_object_set_new(obj, "mlockall", json_false());
 }
 
 /* The board `none` step loop. */
@@ -273,12 +299,18 @@ static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reas
     double pwm[AIRFRAME_MOTORS];
     struct timespec t0;
     clock_gettime(CLOCK_MONOTONIC, &t0);
+    pace_stats_t ps = {0};
+    bool timed = rc->realtime && hil_hist_init(&ps.jitter_us, 20000, 1.0) == 0;
     while (!run_done(rc)) {
-        if (rc->realtime)
-            pace(rc, &t0);
+        int64_t release = 0;
+        if (rc->realtime) {
+            release = pace(rc, &t0);
+            if (timed)
+                hil_hist_add(&ps.jitter_us, (double)(mono_ns() - release) / 1000.0);
+        }
         if (run_stop_requested(rc, reason, len)) {
             *status = EXP_ABORTED;
-            return;
+            break;
         }
         run_sense(rc);
         run_targets(rc);
@@ -292,9 +324,15 @@ static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reas
         }
         run_record(rc);
         run_advance(rc);
+        if (timed && mono_ns() > release + (int64_t)llround(rc->step_dt_s * 1e9))
+            ps.deadline_misses++;
+    }
+    if (timed) {
+        pace_stats_json(&ps, rc->extra_metrics);
+        hil_hist_free(&ps.jitter_us);
     }
     /* A sink that failed on the last row. */
-    if (run_stop_requested(rc, reason, len) && rc->sink_error[0])
+    if (*status != EXP_ABORTED && run_stop_requested(rc, reason, len) && rc->sink_error[0])
         *status = EXP_ABORTED;
 }
 

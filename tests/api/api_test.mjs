@@ -175,6 +175,8 @@ async function queueing() {
   check(stop.status === 202, 'POST stop on a running run is 202', stop.status);
   const aEnd = await waitFinal(srv.base, a.json.id, 20000);
   check(aEnd.status === 'aborted' && aEnd.reason === 'stopped', 'the stopped run ends aborted, reason "stopped"', aEnd);
+  check(Number.isFinite(aEnd.metrics?.jitter_p99_us) && Number.isInteger(aEnd.metrics?.deadline_misses) &&
+    aEnd.metrics.sched_fifo === false, 'a real-time run on none records its jitter and deadline misses', aEnd.metrics);
   const bEnd = await waitFinal(srv.base, b.json.id, 60000);
   check(bEnd.status === 'done', 'then the queued one runs to done', bEnd);
   check(Date.parse(bEnd.started_at) >= Date.parse(aEnd.finished_at) - 1000,
