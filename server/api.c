@@ -269,6 +269,18 @@ static enum MHD_Result list_experiments(const http_req_t *req)
     return http_send_json(req->conn, 200, out);
 }
 
+/* No body, or a JSON object with nothing in it (what the page sends). */
+static bool empty_body(const http_req_t *req)
+{
+    if (!req->body || req->body_len == 0)
+        return true;
+    json_error_t e;
+    json_t *j = json_loadb(req->body, req->body_len, JSON_REJECT_DUPLICATES, &e);
+    bool empty = j && json_is_object(j) && json_object_size(j) == 0;
+    json_decref(j);
+    return empty;
+}
+
 bool api_fetch_experiment(const http_req_t *req, int64_t id, json_t **j, enum MHD_Result *ret)
 {
     char err[256];
@@ -493,6 +505,9 @@ static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
         return http_send_error(req->conn, 404, "no experiment '%.40s'", rest);
     const char *sub = slash ? slash + 1 : "";
     bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
+    if (!get && !empty_body(req))
+        return http_send_error(req->conn, 400, "%s takes no fields: send no body or {}",
+                               *sub ? "POST /api/experiments/ID/stop" : "DELETE /api/experiments/ID");
     if (!*sub) {
         if (get)
             return get_experiment(req, id);

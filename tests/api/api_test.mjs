@@ -351,6 +351,14 @@ async function badInputs() {
     const r = await get(p);
     check(r.status === 404 && r.json?.error, `GET ${p} is 404`, r.status);
   }
+  for (const [what, method, p, body] of [
+    ['stop with a malformed body', 'POST', '/api/experiments/1/stop', '{garbage'],
+    ['stop with a field', 'POST', '/api/experiments/1/stop', '{"force":true}'],
+    ['DELETE with a body', 'DELETE', '/api/experiments/1', '{"x":1}'],
+  ]) {
+    const r = await request(srv.base, { method, path: p, body, headers: { 'Content-Type': 'application/json' } });
+    check(r.status === 400 && /takes no fields/.test(r.json?.error || ''), `${what}: 400`, [r.status, r.json]);
+  }
   const stopUnknown = await post('/api/experiments/999999/stop', {});
   check(stopUnknown.status === 404, 'stop of an unknown id is 404');
   const delUnknown = await del('/api/experiments/999999');
