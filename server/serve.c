@@ -154,10 +154,14 @@ static char *read_token(const char *path)
                 strerror(errno));
         return NULL;
     }
+    /* A token others can read guards nothing: refuse it, as ssh refuses such keys. */
     struct stat st;
-    if (fstat(fileno(f), &st) == 0 && (st.st_mode & 077))
-        fprintf(stderr, "hilbench serve: warning: %s is readable by others (chmod 600 it)\n",
-                path);
+    if (fstat(fileno(f), &st) != 0 || !S_ISREG(st.st_mode) || (st.st_mode & 077)) {
+        fprintf(stderr, "hilbench serve: the token file %s must be a file only its owner can "
+                        "read (chmod 600 %s)\n", path, path);
+        fclose(f);
+        return NULL;
+    }
     char line[512] = "";
     if (!fgets(line, sizeof line, f))
         line[0] = '\0';

@@ -445,7 +445,12 @@ async function tokenRules() {
   check(noToken.status === 2 && /token-file/.test(noToken.stderr), 'another address without --token-file is refused', noToken.stderr);
   const tokenFile = path.join(srv.dir, 'token');
   const token = 'k7Qd9f2LxP0aZs8WmR4tYv6B';
-  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o644 });
+  fs.chmodSync(tokenFile, 0o644);
+  const loose = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(loose.status !== 0 && /chmod 600/.test(loose.stderr), 'a token file others can read is refused', loose.stderr);
+  fs.chmodSync(tokenFile, 0o600);
   const t = await startServer({ host: '127.0.0.2', dir: srv.dir, args: ['--token-file', tokenFile] });
   const tpost = (headers) => request(t.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify(SHORT),
     headers: { 'Content-Type': 'application/json', ...headers } });
