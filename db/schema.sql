@@ -1,7 +1,8 @@
--- db/schema.sql — the hilbench store, schema version 1.
+-- db/schema.sql — the hilbench store, schema version 2.
 --
 -- Embedded into the binary at build time (mk/store.mk), applied by store_open to a new
--- file; later versions add migrations (db/migrations/) and bump user_version. Times
+-- file; an older store is brought up to date by the migrations in
+-- server/store_migrations.c (version 1 -> 2: experiment ids are never reused). Times
 -- are unix seconds (UTC, REAL); JSON columns hold objects as text and can be queried
 -- with json_extract (see db/queries.sql). The samples table has one REAL column per
 -- sample_t column, in server/sample.h's order (tests/unit/test_store_schema.c checks
@@ -9,9 +10,11 @@
 --
 -- store_open sets page_size 16384 and WAL before this runs.
 
--- One run: what was asked for, what became of it, and what produced it.
+-- One run: what was asked for, what became of it, and what produced it. AUTOINCREMENT:
+-- the id of a deleted run (even the newest) is never given to another, so a bookmark
+-- or a downloaded file never points at a different run.
 CREATE TABLE experiments (
-    id          INTEGER PRIMARY KEY,
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
     scenario    TEXT    NOT NULL,
     airframe    TEXT    NOT NULL,
     board       TEXT    NOT NULL,
@@ -136,4 +139,4 @@ CREATE TABLE events (
 CREATE INDEX events_by_experiment ON events (experiment_id, id);
 
 PRAGMA application_id = 1212763202;  -- 'HILB'
-PRAGMA user_version = 1;
+PRAGMA user_version = 2;

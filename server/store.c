@@ -19,10 +19,6 @@
 #include <time.h>
 #include <unistd.h>
 
-/* Migrations from version N to N+1, applied in order at open. None yet: schema.sql is
- * version 1. A change adds db/migrations/00N_name.sql, its text here, and bumps
- * STORE_SCHEMA_VERSION and the user_version line in schema.sql. */
-static const char *const store_migrations[STORE_SCHEMA_VERSION] = {NULL};
 
 int store_fail(char *err, size_t errlen, int code, const char *fmt, ...)
 {

@@ -47,7 +47,7 @@ enum {
     STORE_DISK_FULL = -6,  /* SQLITE_FULL or SQLITE_IOERR: the writer stopped */
 };
 
-#define STORE_SCHEMA_VERSION 1
+#define STORE_SCHEMA_VERSION 2
 #define STORE_DEFAULT_DB "var/hilbench.db"
 
 typedef enum {

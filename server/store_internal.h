@@ -50,6 +50,8 @@ void store_reserve_release(const char *db_path);
 
 /* Schema text embedded from db/schema.sql (store_schema.c). */
 extern const char store_schema_sql[];
+/* store_migrations[v]: SQL taking a store from version v to v + 1 (index 0 unused). */
+extern const char *const store_migrations[STORE_SCHEMA_VERSION];
 
 int store_fail(char *err, size_t errlen, int code, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
