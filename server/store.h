@@ -154,6 +154,7 @@ typedef struct store_list_query {
     char status[128];   /* "" = any; one status or a comma-separated list */
     char board[256];    /* "" = any */
     double since, until; /* created_at window, unix seconds; NaN = unbounded */
+    bool until_exclusive; /* until is the start of the day after a date-only until */
     int n_metrics;
     store_metric_filter_t metrics[STORE_MAX_METRIC_FILTERS];
     /* A column (id, scenario, airframe, board, mode, status, rate_hz, duration_s,
@@ -167,8 +168,8 @@ typedef struct store_list_query {
 
 void store_list_query_init(store_list_query_t *q);
 /* Sets one filter from a key and its text value, as the HTTP query string and the
- * CLI give them: scenario, status, board, since, until (unix seconds or ISO-8601
- * date/time, UTC), sort, order (asc|desc), limit, offset, min_NAME, max_NAME (metric
+ * CLI give them: scenario, status, board, since, until (store_parse_time's forms; a
+ * date alone is its whole day, so since=D&until=D is day D), sort, order (asc|desc), limit, offset, min_NAME, max_NAME (metric
  * thresholds, e.g. max_overshoot_pct=10). STORE_BAD_INPUT for an unknown key or value. */
 int store_list_query_set(store_list_query_t *q, const char *key, const char *value,
                          char *err, size_t errlen);
@@ -177,8 +178,11 @@ int store_list_query_set(store_list_query_t *q, const char *key, const char *val
 int store_experiment_list(store_t *st, const store_list_query_t *q, json_t **items_out,
                           int64_t *total_out, char *err, size_t errlen);
 
-/* "2026-12-13", "2026-12-13T01:30:00Z", "2026-12-13 01:30:00" (UTC) or unix seconds. */
-int store_parse_time(const char *text, double *unix_s_out);
+/* Unix seconds (plain decimal) or a UTC date/time: YYYY-MM-DD, YYYY-MM-DDTHH:MM,
+ * YYYY-MM-DDTHH:MM:SS, YYYY-MM-DDTHH:MM:SS.fff, a space for the T, an optional Z;
+ * every field within its calendar (no 2026-02-30). *date_only_out (may be NULL) says
+ * it was a date without a time. STORE_BAD_INPUT otherwise. */
+int store_parse_time(const char *text, double *unix_s_out, bool *date_only_out);
 
 /* ---- writing samples ---------------------------------------------------------- */
 

@@ -76,32 +76,112 @@ static int parse_number(const char *text, double *out)
     return decimal_parse(text, out) == DECIMAL_OK ? STORE_OK : STORE_BAD_INPUT;
 }
 
-int store_parse_time(const char *text, double *unix_s_out)
+/* Reads exactly n digits at *p into *out and advances *p. */
+static bool take_digits(const char **p, int n, int *out)
 {
-    if (parse_number(text, unix_s_out) == STORE_OK)
-        return STORE_OK;
-    static const char *const formats[] = {"%Y-%m-%dT%H:%M:%S", "%Y-%m-%d %H:%M:%S",
-                                          "%Y-%m-%dT%H:%M", "%Y-%m-%d", NULL};
-    for (int i = 0; text && formats[i]; i++) {
-        struct tm tm;
-        memset(&tm, 0, sizeof tm);
-        const char *end = strptime(text, formats[i], &tm);
-        if (!end)
-            continue;
-        double frac = 0;
-        if (*end == '.') {
-            char *fend;
-            frac = strtod(end, &fend);
-            end = fend;
+    int v = 0;
+    for (int i = 0; i < n; i++) {
+        if ((*p)[i] < '0' || (*p)[i] > '9')
+            return false;
+        v = v * 10 + ((*p)[i] - '0');
+    }
+    *p += n;
+    *out = v;
+    return true;
+}
+
+static bool take_char(const char **p, char c)
+{
+    if (**p != c)
+        return false;
+    (*p)++;
+    return true;
+}
+
+static int days_in_month(int year, int month)
+{
+    static const int days[12] = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+    bool leap = (year % 4 == 0 && year % 100 != 0) || year % 400 == 0;
+    return month == 2 && leap ? 29 : days[month - 1];
+}
+
+/* YYYY-MM-DD[(T| )HH:MM[:SS[.digits]]][Z], every field in range for its calendar
+ * (2026-02-30 and 2026-13-01 are refused, not rolled over), UTC. */
+static int parse_iso(const char *text, double *unix_s_out, bool *date_only)
+{
+    const char *p = text;
+    int y, mo, d, h = 0, mi = 0, sec = 0;
+    double frac = 0;
+    if (!take_digits(&p, 4, &y) || !take_char(&p, '-') || !take_digits(&p, 2, &mo) ||
+        !take_char(&p, '-') || !take_digits(&p, 2, &d))
+        return STORE_BAD_INPUT;
+    if (y < 1 || mo < 1 || mo > 12 || d < 1 || d > days_in_month(y, mo))
+        return STORE_BAD_INPUT;
+    *date_only = *p == '\0';
+    if (*p == 'T' || *p == ' ') {
+        p++;
+        if (!take_digits(&p, 2, &h) || !take_char(&p, ':') || !take_digits(&p, 2, &mi))
+            return STORE_BAD_INPUT;
+        if (take_char(&p, ':')) {
+            if (!take_digits(&p, 2, &sec))
+                return STORE_BAD_INPUT;
+            if (take_char(&p, '.')) {
+                double scale = 0.1;
+                if (*p < '0' || *p > '9')
+                    return STORE_BAD_INPUT;
+                for (; *p >= '0' && *p <= '9'; p++, scale *= 0.1)
+                    frac += (*p - '0') * scale;
+            }
         }
-        if (*end == 'Z')
-            end++;
-        if (*end)
-            continue;
-        *unix_s_out = (double)timegm(&tm) + frac;
+        if (h > 23 || mi > 59 || sec > 59)
+            return STORE_BAD_INPUT;
+        take_char(&p, 'Z');
+    }
+    if (*p)
+        return STORE_BAD_INPUT;
+    struct tm tm = {.tm_year = y - 1900, .tm_mon = mo - 1, .tm_mday = d, .tm_hour = h,
+                    .tm_min = mi, .tm_sec = sec};
+    *unix_s_out = (double)timegm(&tm) + frac;
+    return STORE_OK;
+}
+
+int store_parse_time(const char *text, double *unix_s_out, bool *date_only_out)
+{
+    bool date_only = false;
+    if (!text)
+        return STORE_BAD_INPUT;
+    if (parse_number(text, unix_s_out) != STORE_OK &&
+        parse_iso(text, unix_s_out, &date_only) != STORE_OK)
+        return STORE_BAD_INPUT;
+    if (date_only_out)
+        *date_only_out = date_only;
+    return STORE_OK;
+}
+
+/* since and until bound created_at, both inclusive. A date alone means its whole day:
+ * since=D from D's first instant, until=D up to (not including) the next day's. */
+static int set_time_bound(store_list_query_t *q, const char *key, const char *value,
+                          char *err, size_t errlen)
+{
+    bool is_since = key[0] == 's', date_only = false;
+    double t;
+    if (!*value) {
+        *(is_since ? &q->since : &q->until) = NAN;
+        q->until_exclusive = is_since ? q->until_exclusive : false;
         return STORE_OK;
     }
-    return STORE_BAD_INPUT;
+    if (store_parse_time(value, &t, &date_only))
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "%s: '%.40s' is not a valid date or time; use YYYY-MM-DD, "
+                          "YYYY-MM-DDTHH:MM[:SS[.fff]][Z] (UTC; a space for the T is "
+                          "fine) or unix seconds", key, value);
+    if (is_since) {
+        q->since = t;
+    } else {
+        q->until = date_only ? t + 86400.0 : t;
+        q->until_exclusive = date_only;
+    }
+    return STORE_OK;
 }
 
 static int copy_field(char *dst, size_t len, const char *key, const char *value,
@@ -185,18 +265,8 @@ int store_list_query_set(store_list_query_t *q, const char *key, const char *val
         int rc = copy_field(q->status, sizeof q->status, key, value, err, errlen);
         return rc ? rc : check_status_list(value, err, errlen);
     }
-    if (strcmp(key, "since") == 0 || strcmp(key, "until") == 0) {
-        double *dst = key[0] == 's' ? &q->since : &q->until;
-        if (!*value) {
-            *dst = NAN;
-            return STORE_OK;
-        }
-        if (store_parse_time(value, dst))
-            return store_fail(err, errlen, STORE_BAD_INPUT,
-                              "%s needs a date (2026-12-13, 2026-12-13T01:30:00Z) or "
-                              "unix seconds, not '%s'", key, value);
-        return STORE_OK;
-    }
+    if (strcmp(key, "since") == 0 || strcmp(key, "until") == 0)
+        return set_time_bound(q, key, value, err, errlen);
     if (strcmp(key, "sort") == 0) {
         const char *name = strncmp(value, "metrics.", 8) == 0 ? value + 8 : value;
         if (!is_sort_column(value) && !is_metric_name(name))
@@ -285,7 +355,7 @@ static void add_where(query_t *b, const store_list_query_t *q, char paths[][96],
         add_num(b, q->since);
     }
     if (!isnan(q->until)) {
-        add_sql(b, " AND created_at <= ?");
+        add_sql(b, q->until_exclusive ? " AND created_at < ?" : " AND created_at <= ?");
         add_num(b, q->until);
     }
     for (int i = 0; i < q->n_metrics; i++) {
