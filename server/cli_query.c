@@ -14,17 +14,15 @@
 #include "experiment.h"
 #include "store.h"
 
-/* Opens the store named by --db without creating it; a missing file is reported as
- * missing (status CLI_BAD_INPUT) unless allow_missing (then *out = NULL, CLI_OK). */
-static int open_store(const char *path, bool allow_missing, store_t **out)
+/* Opens the store named by --db without creating it: a query on a path with no store
+ * is bad input (one line, exit 2), never an empty answer from a store made for it. */
+static int open_store(const char *path, store_t **out)
 {
     char err[256];
     *out = NULL;
     int st = store_open_flags(out, path, STORE_OPEN_NOCREATE, err, sizeof err);
-    if (st == STORE_NOT_FOUND && allow_missing)
-        return CLI_OK;
     if (st == STORE_NOT_FOUND)
-        return cli_bad("no database at %s", path);
+        return cli_bad("no database at %s (sim, run and serve create one; see --db)", path);
     if (st < 0)
         return cli_bad("%s", err);
     return CLI_OK;
@@ -113,18 +111,20 @@ int cli_list(int argc, char **argv)
     if (rc != CLI_OK)
         return rc;
     store_t *st;
-    if ((rc = open_store(db, true, &st)) != CLI_OK)
+    if ((rc = open_store(db, &st)) != CLI_OK)
         return rc;
-    json_t *items = json_array();
+    json_t *items = NULL;
     int64_t total = 0;
     char err[256];
-    if (st && store_experiment_list(st, &q, &items, &total, err, sizeof err) < 0) {
+    if (store_experiment_list(st, &q, &items, &total, err, sizeof err) < 0) {
         store_close(st);
-        json_decref(items);
         return cli_bad("%s", err);
     }
     if (as_json) {
-        json_t *out = json_pack("{s:O, s:I}", "items", items, "total", (json_int_t)total);
+        /* The shape of GET /api/experiments. */
+        json_t *out = json_pack("{s:O, s:I, s:I, s:I}", "experiments", items, "total",
+                                (json_int_t)total, "limit", (json_int_t)q.limit, "offset",
+                                (json_int_t)q.offset);
         json_dumpf(out, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
         fputc('\n', stdout);
         json_decref(out);
@@ -136,8 +136,7 @@ int cli_list(int argc, char **argv)
         json_array_foreach(items, i, e) print_list_row(e);
     }
     json_decref(items);
-    if (st)
-        store_close(st);
+    store_close(st);
     return CLI_OK;
 }
 
@@ -215,7 +214,7 @@ static void print_events(const json_t *events)
 static void print_experiment(const json_t *e)
 {
     static const char *const fields[] = {"id", "scenario", "airframe", "board", "mode",
-                                         "rate_hz", "duration_s", "seed", "status",
+                                         "props_off", "rate_hz", "duration_s", "seed", "status",
                                          "reason", "progress", "samples", "created_at",
                                          "started_at", "finished_at", NULL};
     for (int i = 0; fields[i]; i++) {
@@ -253,7 +252,7 @@ int cli_show(int argc, char **argv)
     if (rc != CLI_OK)
         return rc;
     store_t *st;
-    if ((rc = open_store(db, false, &st)) != CLI_OK)
+    if ((rc = open_store(db, &st)) != CLI_OK)
         return rc;
     json_t *e = NULL;
     char err[256];
@@ -295,7 +294,7 @@ int cli_export(int argc, char **argv)
     if (rc != CLI_OK)
         return rc;
     store_t *st;
-    if ((rc = open_store(db, false, &st)) != CLI_OK)
+    if ((rc = open_store(db, &st)) != CLI_OK)
         return rc;
     char err[256];
     json_t *e = NULL;

@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# test_cli_query.sh — the query commands (list, show, export) on a path with no store
+# print one line and exit 2, creating nothing (while sim does create its store);
+# `list --json` has the shape of GET /api/experiments; `show` text shows board, mode
+# and the props_off confirmation; list's --since/--until take a date as its whole day
+# and refuse dates that do not exist, naming the field.
+. "$(dirname "$0")/lib.sh"
+
+# No store at the path: one clear line, exit 2, nothing created (not even the directory).
+mkdir "$T/empty"
+for cmd in "list" "list --json" "show 1" "show 1 --json" "export 1" "export 1 --format json"; do
+  # shellcheck disable=SC2086
+  "$HB" $cmd --db "$T/none/such.db" >"$T/out" 2>"$T/err"
+  rc=$?
+  check "$cmd on a missing store exits 2 (got $rc)" [ "$rc" -eq 2 ]
+  check "$cmd: one line on stderr" [ "$(wc -l <"$T/err")" -eq 1 ]
+  check "$cmd: it says there is no database" grep -q "no database at $T/none/such.db" "$T/err"
+  check "$cmd: nothing on stdout" [ ! -s "$T/out" ]
+  check "$cmd: nothing created" [ ! -e "$T/none" ]
+  "$HB" $cmd --db "$T/empty/missing.db" >/dev/null 2>&1
+  check "$cmd: no file made beside a missing store ($(ls -A "$T/empty"))" [ -z "$(ls -A "$T/empty")" ]
+done
+
+DB=$T/runs.db
+id=$("$HB" sim --scenario paper-fig4 --duration 0.2 --db "$DB" 2>/dev/null)
+check "sim still creates its store ($id)" [ -s "$DB" ] && [ -n "$id" ]
+pid=$("$HB" run --board none --scenario paper-fig4 --duration 0.2 --props-off --db "$DB" 2>/dev/null)
+check "a run with --props-off ($pid)" [ -n "$pid" ]
+
+# list --json: {"experiments": [...], "total", "limit", "offset"}, as the API.
+"$HB" list --json --db "$DB" --limit 1 --offset 1 >"$T/list.json"
+check "list --json has the API's shape" node -e '
+  const j = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8"));
+  const keys = Object.keys(j).sort().join(",");
+  if (keys !== "experiments,limit,offset,total") throw new Error("keys " + keys);
+  if (!Array.isArray(j.experiments) || j.experiments.length !== 1) throw new Error("experiments");
+  if (j.total !== 2 || j.limit !== 1 || j.offset !== 1) throw new Error(JSON.stringify(j));
+  if (j.experiments[0].id !== Number(process.argv[2])) throw new Error("not the older run");
+' "$T/list.json" "$id"
+
+# show text: the board, the mode and whether the propellers were confirmed off.
+check "show text has props_off true for the --props-off run" [ "$(field "$DB" "$pid" props_off)" = true ]
+check "show text has props_off false for the sim run" [ "$(field "$DB" "$id" props_off)" = false ]
+check "show text has the board" [ "$(field "$DB" "$pid" board)" = none ]
+check "show text has the mode" [ "$(field "$DB" "$pid" mode)" = lockstep ]
+
+# Dates: today as both since and until lists today's runs.
+today=$(date -u +%Y-%m-%d)
+n=$("$HB" list --db "$DB" --since "$today" --until "$today" | awk 'NR > 1' | wc -l)
+# A run made just before midnight UTC is yesterday's: then the window holds fewer.
+check "since=until=today lists today's runs ($n)" [ "$n" -eq 2 ] || [ "$(date -u +%Y-%m-%d)" != "$today" ]
+n=$("$HB" list --db "$DB" --until 2000-01-01 | awk 'NR > 1' | wc -l)
+check "until in the past lists nothing ($n)" [ "$n" -eq 0 ]
+for d in 2026-02-30 2026-13-01 2026-12-13T24:00 2026-12-1; do
+  for key in since until; do
+    "$HB" list --db "$DB" --$key "$d" >"$T/out" 2>"$T/err"
+    rc=$?
+    check "--$key $d exits 2 (got $rc)" [ "$rc" -eq 2 ] && [ ! -s "$T/out" ]
+    check "--$key $d: the message names the field and the forms" \
+      grep -q "^hilbench: $key: '$d' is not a valid date.*YYYY-MM-DD.*unix seconds" "$T/err"
+  done
+done
+summary
