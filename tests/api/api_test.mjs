@@ -143,6 +143,25 @@ async function listing(doneId) {
   check(inj.status === 200 && inj.json.total === 0, 'SQL-looking filter value matches nothing', inj.json?.total);
   const page = await get(`/api/experiments?limit=1&offset=0`);
   check(page.json.experiments.length === 1 && page.json.total >= 1, 'paging');
+  // A date alone is its whole day: since=until=the day a run was made lists it.
+  const day = (await get(`/api/experiments/${doneId}`)).json.created_at.slice(0, 10);
+  const sameDay = await get(`/api/experiments?since=${day}&until=${day}&limit=1000`);
+  check(sameDay.status === 200 && sameDay.json.experiments.some(x => x.id === doneId),
+    `since=until=${day} lists the run made that day`, sameDay.json?.total);
+  for (const q of ['since=2026-02-30', 'until=2026-13-01', 'until=2026-12-13T24:00', 'since=2026-12-1']) {
+    const r = await get(`/api/experiments?${q}`);
+    const field = q.split('=')[0];
+    check(r.status === 400 && r.json?.error?.startsWith(`${field}:`) && /YYYY-MM-DD/.test(r.json.error),
+      `list ?${q} is 400 naming ${field} and the accepted forms`, [r.status, r.json?.error]);
+  }
+  // The newest run deleted: the next one gets a new id, never the deleted one's.
+  const newest = await post('/api/experiments', SHORT);
+  await waitFinal(srv.base, newest.json.id, 60000);
+  const gone = await del(`/api/experiments/${newest.json.id}`);
+  const next = await post('/api/experiments', SHORT);
+  check(newest.status === 201 && gone.status === 200 && next.status === 201 && next.json.id > newest.json.id,
+    'an id is never reused after the newest run is deleted', [newest.json?.id, gone.status, next.json?.id]);
+  await waitFinal(srv.base, next.json.id, 60000);
   return doneId;
 }
 
