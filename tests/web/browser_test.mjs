@@ -34,6 +34,10 @@ async function run(srv, browser) {
   // A run on the virtual board boots meanwhile; its page is looked at near the end.
   const virt = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'step-pitch', board: 'virtual', duration_s: 3 } });
+  await page.goto(`${srv.base}/#/live/${virt.json.id}`);
+  const setUp = await page.waitForFunction(() => /setting up the board/.test(document.querySelector('#live-place')?.textContent || ''),
+    null, { timeout: 5000 }).then(() => true, () => false);
+  check(setUp, 'while a board sets up, the live view says so', await page.textContent('#live-place').catch(() => null));
 
   // A run to compare with, made through the API.
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
@@ -61,6 +65,16 @@ async function run(srv, browser) {
   }
   await page.selectOption('#board', 'none');
   check(!(await page.isVisible('#props-off')), 'board none needs no confirmation');
+  {
+    const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    await page.fill('#seed', '9007199254740993'); // 2^53 + 1: a double would round it
+    await page.click('#start');
+    await page.waitForSelector('#start-form .alert.error');
+    const text = await page.textContent('#start-form .alert.error');
+    const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(after === before && /seed/i.test(text), 'a seed the page cannot send exactly is refused with a message', text);
+    await page.fill('#seed', '1');
+  }
   await page.fill('#duration', '60');
   await shot(page, 'start.png');
   await page.click('#start');
