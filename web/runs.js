@@ -119,7 +119,6 @@ export async function runsView(main) {
     errors.replaceChildren();
     const q = { sort: state.sort, order: state.order, limit: PAGE, offset: state.offset };
     for (const k of ['scenario', 'status', 'board', 'since', 'until']) if (f[k]) q[k] = f[k];
-    if (f.until) q.until = `${f.until}T23:59:59Z`;
     if (f.metric && f.min !== '' && f.min !== undefined) q[`min_${f.metric}`] = f.min;
     if (f.metric && f.max !== '' && f.max !== undefined) q[`max_${f.metric}`] = f.max;
     try { render(await api.list(q)); } catch (err) { errors.replaceChildren(errorBox(err)); }
