@@ -143,6 +143,25 @@ async function listing(doneId) {
   check(inj.status === 200 && inj.json.total === 0, 'SQL-looking filter value matches nothing', inj.json?.total);
   const page = await get(`/api/experiments?limit=1&offset=0`);
   check(page.json.experiments.length === 1 && page.json.total >= 1, 'paging');
+  // A date alone is its whole day: since=until=the day a run was made lists it.
+  const day = (await get(`/api/experiments/${doneId}`)).json.created_at.slice(0, 10);
+  const sameDay = await get(`/api/experiments?since=${day}&until=${day}&limit=1000`);
+  check(sameDay.status === 200 && sameDay.json.experiments.some(x => x.id === doneId),
+    `since=until=${day} lists the run made that day`, sameDay.json?.total);
+  for (const q of ['since=2026-02-30', 'until=2026-13-01', 'until=2026-12-13T24:00', 'since=2026-12-1']) {
+    const r = await get(`/api/experiments?${q}`);
+    const field = q.split('=')[0];
+    check(r.status === 400 && r.json?.error?.startsWith(`${field}:`) && /YYYY-MM-DD/.test(r.json.error),
+      `list ?${q} is 400 naming ${field} and the accepted forms`, [r.status, r.json?.error]);
+  }
+  // The newest run deleted: the next one gets a new id, never the deleted one's.
+  const newest = await post('/api/experiments', SHORT);
+  await waitFinal(srv.base, newest.json.id, 60000);
+  const gone = await del(`/api/experiments/${newest.json.id}`);
+  const next = await post('/api/experiments', SHORT);
+  check(newest.status === 201 && gone.status === 200 && next.status === 201 && next.json.id > newest.json.id,
+    'an id is never reused after the newest run is deleted', [newest.json?.id, gone.status, next.json?.id]);
+  await waitFinal(srv.base, next.json.id, 60000);
   return doneId;
 }
 
@@ -174,7 +193,9 @@ async function queueing() {
   const stop = await post(`/api/experiments/${a.json.id}/stop`, {});
   check(stop.status === 202, 'POST stop on a running run is 202', stop.status);
   const aEnd = await waitFinal(srv.base, a.json.id, 20000);
-  check(aEnd.status === 'aborted', 'the stopped run ends aborted', aEnd);
+  check(aEnd.status === 'aborted' && aEnd.reason === 'stopped', 'the stopped run ends aborted, reason "stopped"', aEnd);
+  check(Number.isFinite(aEnd.metrics?.jitter_p99_us) && Number.isInteger(aEnd.metrics?.deadline_misses) &&
+    aEnd.metrics.sched_fifo === false, 'a real-time run on none records its jitter and deadline misses', aEnd.metrics);
   const bEnd = await waitFinal(srv.base, b.json.id, 60000);
   check(bEnd.status === 'done', 'then the queued one runs to done', bEnd);
   check(Date.parse(bEnd.started_at) >= Date.parse(aEnd.finished_at) - 1000,
@@ -202,12 +223,12 @@ async function queueing() {
   return a.json.id;
 }
 
-async function liveStream() {
-  const a = await post('/api/experiments', LONG);
-  const id = a.json.id;
+// Listen to /live: returns the events array (filled as they come) and a promise that
+// is true when the server ends the stream, false on an error or after ms.
+function listenLive(base, id, ms) {
   const events = [];
   const done = new Promise(resolve => {
-    const u = new URL(srv.base);
+    const u = new URL(base);
     const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
       events.contentType = res.headers['content-type'];
       let buf = '';
@@ -224,8 +245,15 @@ async function liveStream() {
       res.on('end', () => resolve(true));
     });
     req.on('error', () => resolve(false));
-    setTimeout(() => { req.destroy(); resolve(false); }, 20000);
+    setTimeout(() => { req.destroy(); resolve(false); }, ms);
   });
+  return { events, done };
+}
+
+async function liveStream() {
+  const a = await post('/api/experiments', LONG);
+  const id = a.json.id;
+  const { events, done } = listenLive(srv.base, id, 20000);
   await sleep(1500);
   await post(`/api/experiments/${id}/stop`, {});
   const ended = await done;
@@ -342,6 +370,14 @@ async function badInputs() {
     const r = await get(p);
     check(r.status === 404 && r.json?.error, `GET ${p} is 404`, r.status);
   }
+  for (const [what, method, p, body] of [
+    ['stop with a malformed body', 'POST', '/api/experiments/1/stop', '{garbage'],
+    ['stop with a field', 'POST', '/api/experiments/1/stop', '{"force":true}'],
+    ['DELETE with a body', 'DELETE', '/api/experiments/1', '{"x":1}'],
+  ]) {
+    const r = await request(srv.base, { method, path: p, body, headers: { 'Content-Type': 'application/json' } });
+    check(r.status === 400 && /takes no fields/.test(r.json?.error || ''), `${what}: 400`, [r.status, r.json]);
+  }
   const stopUnknown = await post('/api/experiments/999999/stop', {});
   check(stopUnknown.status === 404, 'stop of an unknown id is 404');
   const delUnknown = await del('/api/experiments/999999');
@@ -428,7 +464,12 @@ async function tokenRules() {
   check(noToken.status === 2 && /token-file/.test(noToken.stderr), 'another address without --token-file is refused', noToken.stderr);
   const tokenFile = path.join(srv.dir, 'token');
   const token = 'k7Qd9f2LxP0aZs8WmR4tYv6B';
-  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o644 });
+  fs.chmodSync(tokenFile, 0o644);
+  const loose = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(loose.status !== 0 && /chmod 600/.test(loose.stderr), 'a token file others can read is refused', loose.stderr);
+  fs.chmodSync(tokenFile, 0o600);
   const t = await startServer({ host: '127.0.0.2', dir: srv.dir, args: ['--token-file', tokenFile] });
   const tpost = (headers) => request(t.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify(SHORT),
     headers: { 'Content-Type': 'application/json', ...headers } });
@@ -485,8 +526,14 @@ async function shutdown() {
   const b = await post('/api/experiments', SHORT);
   await sleep(300);
   check(vRunning, 'the virtual board run is going before the shutdown', { post: v.json, now: (await get(`/api/experiments/${v.json.id}`)).json.status, boards: (await get('/api/boards')).json, log: srv.log().slice(-600) });
+  const live = listenLive(srv.base, v.json.id, 15000);
+  await sleep(300);
   const t0 = Date.now();
   const r = await srv.stop('SIGTERM');
+  const liveEnded = await live.done;
+  const end = live.events.find(e => e.ev === 'end');
+  check(liveEnded && end && /server shut down/.test(end.data.reason),
+    'a live stream open at shutdown ends with an end event that says so', { liveEnded, end, kinds: live.events.map(e => e.ev) });
   check(r.code === 0, 'SIGTERM: the server exits 0', r);
   check(Date.now() - t0 < 10000, 'and promptly', Date.now() - t0);
   check(/shutting down/.test(srv.log()) && /stopped/.test(srv.log()), 'it says so on stderr', srv.log().slice(-800));
@@ -494,8 +541,10 @@ async function shutdown() {
   const ev = (await request(again.base, { path: `/api/experiments/${v.json.id}` })).json;
   const ea = (await request(again.base, { path: `/api/experiments/${a.json.id}` })).json;
   const eb = (await request(again.base, { path: `/api/experiments/${b.json.id}` })).json;
-  check(ev.status === 'aborted' && ev.samples > 0, 'the virtual run was stopped with its rows kept', { status: ev.status, samples: ev.samples, reason: ev.reason });
-  check(ea.status === 'aborted' && ea.samples > 0, 'the run on none was stopped with its rows kept', { status: ea.status, samples: ea.samples });
+  check(ev.status === 'aborted' && ev.samples > 0 && /server shut down/.test(ev.reason || ''),
+    'the virtual run was stopped with its rows kept, and says the server shut down', { status: ev.status, samples: ev.samples, reason: ev.reason });
+  check(ea.status === 'aborted' && ea.samples > 0 && /server shut down/.test(ea.reason || ''),
+    'the run on none was stopped with its rows kept, and says why', { status: ea.status, samples: ea.samples, reason: ea.reason });
   check(eb.status === 'aborted' && /server stopped/.test(eb.reason || ''), 'the queued run was aborted: the server stopped before it started', { status: eb.status, reason: eb.reason });
   await again.stop();
 }
