@@ -178,8 +178,8 @@ static int setup_until_n(hil_run_t *h, setup_cond_t cond, const void *arg, long 
     for (long n = 0; !cond(h, arg); n++) {
         if (now_ns() >= deadline || n >= max_frames)
             return 0;
-        if (!h->winding_down && h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
-            snprintf(h->reason, sizeof h->reason, "stopped");
+        if (!h->winding_down && run_stop_flagged(&h->rc)) {
+            run_stop_requested(&h->rc, h->reason, sizeof h->reason); /* its words */
             return -1;
         }
         char why[256];
@@ -393,8 +393,8 @@ static int prime(hil_run_t *h)
         if (i > 0 && i % (frames / 6 > 0 ? frames / 6 : 1) == 0 && i < frames)
             r = first_setpoint(h);
         r = r == 0 ? hil_setup_frame(h) : r;
-        if (h->rc.hooks.stop && atomic_load(h->rc.hooks.stop)) {
-            snprintf(h->reason, sizeof h->reason, "stopped");
+        if (run_stop_flagged(&h->rc)) {
+            run_stop_requested(&h->rc, h->reason, sizeof h->reason);
             r = -1;
         }
         frame_add(&mean, &h->rest, frames);
@@ -780,8 +780,14 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
             wind_down(h, armed);
         store_board_messages(h);
         int64_t id = h->rc.id;
-        run_close(&h->rc, h->reason);
+        bool stopped = run_stop_flagged(&h->rc);
+        if (stopped)
+            run_close_stopped(&h->rc, h->reason);
+        else
+            run_close(&h->rc, h->reason);
         rcode = fail_result(result, id, h->reason);
+        if (stopped)
+            result->status = EXP_ABORTED;
     } else {
         h->step_base = h->frame_index;
         watch_idle(h);

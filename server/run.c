@@ -401,7 +401,12 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
     return status == EXP_DONE ? 0 : -1;
 }
 
-void run_close(run_ctx_t *rc, const char *reason)
+bool run_stop_flagged(const run_ctx_t *rc)
+{
+    return rc->hooks.stop && atomic_load(rc->hooks.stop);
+}
+
+static void close_as(run_ctx_t *rc, store_status_t status, const char *reason)
 {
     if (rc->writer) {
         store_writer_finish(rc->writer, NULL, NULL, 0);
@@ -409,8 +414,9 @@ void run_close(run_ctx_t *rc, const char *reason)
     }
     if (rc->store && rc->id) {
         char err[256];
-        store_experiment_set_status(rc->store, rc->id, STORE_FAILED,
-                                    reason ? reason : "failed", err, sizeof err);
+        store_experiment_set_status(rc->store, rc->id, status,
+                                    reason ? reason : store_status_name(status), err,
+                                    sizeof err);
         rc->id = 0;
     }
     sensors_free(rc->sensors);
@@ -419,4 +425,11 @@ void run_close(run_ctx_t *rc, const char *reason)
     json_decref(rc->gain_overrides);
     json_decref(rc->extra_metrics);
     rc->provenance = rc->gain_overrides = rc->extra_metrics = NULL;
+}
+
+void run_close(run_ctx_t *rc, const char *reason) { close_as(rc, STORE_FAILED, reason); }
+
+void run_close_stopped(run_ctx_t *rc, const char *reason)
+{
+    close_as(rc, STORE_ABORTED, reason);
 }

@@ -111,5 +111,10 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
 /* Free everything (after run_finish, or instead of it when run_start was never
  * reached: a row created by run_open is then marked failed with reason). */
 void run_close(run_ctx_t *rc, const char *reason);
+/* The same, for a run stopped before its first step: its row ends `aborted` (it did not
+ * fail to start: someone stopped it, or the server shut down). */
+void run_close_stopped(run_ctx_t *rc, const char *reason);
+/* Was the run asked to stop (the stop flag, not a sink error)? */
+bool run_stop_flagged(const run_ctx_t *rc);
 
 #endif

@@ -453,6 +453,14 @@ async function virtualRun() {
   }
   check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
   check(e.metrics && e.metrics.frames_received > 0, 'with link metrics', e.metrics);
+  // Stopped while its board sets up: aborted (someone stopped it), not failed.
+  const s = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 5 });
+  for (let i = 0; i < 100 && (await get(`/api/experiments/${s.json.id}`)).json.place !== 0; i++) await sleep(50);
+  await sleep(500);
+  const stop = await post(`/api/experiments/${s.json.id}/stop`, {});
+  const se = await waitFinal(srv.base, s.json.id, 30000);
+  check(stop.status === 202 && se.status === 'aborted' && se.reason === 'stopped' && !se.started_at,
+    'a run stopped during its board set-up ends aborted, "stopped"', { stop: stop.status, status: se.status, reason: se.reason, started_at: se.started_at });
 }
 
 async function tokenRules() {
