@@ -115,7 +115,7 @@ static json_t *board_json(const char *spec, const char *kind, const char *descri
     int waiting = 0;
     queue_board_load(spec, &running, &waiting);
     return json_pack("{s:s,s:s,s:s,s:b,s:o,s:i}", "spec", spec, "kind", kind, "description",
-                     description, "props_off_required", is_serial_spec(spec), "running",
+                     description, "props_off_required", experiment_board_is_real(spec), "running",
                      running ? json_integer(running) : json_null(), "waiting", waiting);
 }
 
@@ -190,7 +190,7 @@ static enum MHD_Result post_experiment(const http_req_t *req)
         return http_send_error(req->conn, 400,
                                "unknown board '%.200s' (GET /api/boards lists this bench's)",
                                er.board);
-    if (serial && !er.props_off)
+    if (experiment_board_is_real(er.board) && !er.props_off)
         return http_send_error(req->conn, 400, "board %.200s is a real board: confirm that "
                                                "the propellers are off (\"props_off\": true)",
                                er.board);

@@ -117,6 +117,11 @@ static void normalize_gain_keys(experiment_request_t *req, const scenario_t *sc)
     req->n_params = kept;
 }
 
+bool experiment_board_is_real(const char *board)
+{
+    return !strncmp(board, "serial:", 7) || !strncmp(board, "tcp:", 4);
+}
+
 static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *err,
                          size_t errlen)
 {
@@ -229,9 +234,10 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
         hil_board_spec_check(req->board, err, errlen) != 0)
         return -1;
     /* A real board drives real motors: the user must say the propellers are off. */
-    if (strncmp(req->board, "serial:", 7) == 0 && !req->props_off) {
-        snprintf(err, errlen, "a run on a serial board needs --props-off (confirm that the "
-                              "propellers are off)");
+    if (experiment_board_is_real(req->board) && !req->props_off) {
+        snprintf(err, errlen, "a run on a %s board needs --props-off (confirm that the "
+                              "propellers are off)",
+                 strncmp(req->board, "tcp:", 4) ? "serial" : "tcp (a real board behind a bridge)");
         return -1;
     }
     if (check_numbers(req, sc, err, errlen) != 0)

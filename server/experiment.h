@@ -143,6 +143,11 @@ typedef struct experiment_hooks {
     const char *stop_reason;
 } experiment_hooks_t;
 
+/* A board with real motors behind it: serial:, and tcp: (a serial bridge such as
+ * esp-link or ser2net, or a ground station's forward). A run on one needs the user's
+ * "propellers are off". */
+bool experiment_board_is_real(const char *board);
+
 /* Fill defaults and check everything that can be checked without opening a board:
  * scenario, airframe (loadable), parameter keys (scenario parameters or flight
  * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that a

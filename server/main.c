@@ -32,7 +32,7 @@ static const char usage_text[] =
     "  run --board SPEC --scenario NAME [same options as sim] [--lockstep|--realtime]\n"
     "      [--props-off]\n"
     "                 run a scenario on a board: virtual, serial:/dev/PATH[@BAUD],\n"
-    "                 tcp:HOST:PORT or none; a serial board needs --props-off\n"
+    "                 tcp:HOST:PORT or none; a serial or tcp board needs --props-off\n"
     "\n"
     "Stored runs (every command takes --db FILE, default var/hilbench.db):\n"
     "  list [--json] [--scenario S] [--status S] [--board B] [--since T] [--until T]\n"

@@ -65,6 +65,7 @@ bad "no command"
 bad "run without board"       run --scenario hover --db @FRESH@
 bad "unparsable board"        run --board bogus:xx --scenario hover --db @FRESH@
 bad "serial board without --props-off" run --board serial:/dev/ttyACM0 --scenario hover --db @FRESH@
+bad "tcp board without --props-off" run --board tcp:127.0.0.1:9 --scenario hover --db @FRESH@
 bad "--lockstep and --realtime together" run --board none --scenario hover --lockstep --realtime --db @FRESH@
 bad "board check none"       board check none
 bad "show without id"         show --db @DB@

@@ -30,7 +30,7 @@ for sig in INT TERM; do
 done
 check "integrity_check ok" [ "$(sqlite3 "$DB" 'PRAGMA integrity_check')" = ok ]
 
-"$HB" run --board tcp:127.0.0.1:9 --scenario hover --db "$DB" >"$T/out" 2>"$T/err"
+"$HB" run --board tcp:127.0.0.1:9 --props-off --scenario hover --db "$DB" >"$T/out" 2>"$T/err"
 rc=$?
 check "run on a board that cannot be driven exits non-zero ($rc)" [ "$rc" -ne 0 ]
 check "and says why: $(head -c 120 "$T/err")" grep -q '127.0.0.1:9' "$T/err"

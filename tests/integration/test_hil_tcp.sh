@@ -11,7 +11,8 @@
 
 DB=$T/hil.db
 not() { ! "$@"; }
-run() { "$HB" run --db "$DB" "$@" 2>"$T/err"; }
+# The peer stands in for a real board behind a bridge, which needs --props-off.
+run() { "$HB" run --db "$DB" --props-off "$@" 2>"$T/err"; }
 
 # A clean lockstep step-roll: the reference.
 start_peer
@@ -100,7 +101,7 @@ check "motor-step: the rotor held from_us before the step" \
 # Stopped from outside (SIGINT, as the page's Stop does through the same flag): the
 # run is aborted with "stopped", its rows so far kept, and the board disarmed.
 export HIL_PEER_DEBUG=1; start_peer; unset HIL_PEER_DEBUG
-"$HB" run --db "$DB" --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime \
+"$HB" run --db "$DB" --props-off --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime \
   --duration 60 >"$T/stop.out" 2>"$T/stop.err" &
 hb=$!
 CHILDREN+=($hb)
@@ -158,11 +159,11 @@ for spec in "tcp:127.0.0.1" "tcp:host:99999" "serial:dev/ttyACM0" "serial:/dev/t
   check "spec '$spec' exits 2" [ $? -eq 2 ]
   check "spec '$spec' says why in one line" [ "$(wc -l <"$T/err")" -eq 1 ]
 done
-"$HB" run --db "$DB" --board "tcp:127.0.0.1:1" --scenario hover --rate 15 >"$T/out" 2>"$T/err"
+"$HB" run --db "$DB" --props-off --board "tcp:127.0.0.1:1" --scenario hover --rate 15 >"$T/out" 2>"$T/err"
 check "closed loop below the failsafe's rate on a board exits 2" [ $? -eq 2 ]
 check "below the failsafe's rate: says why" grep -q "too low for a closed-loop scenario" "$T/err"
 check "bad specs stored nothing" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
-id=$(run --board serial:/dev/ttyACM-hilbench-missing --props-off --scenario hover)
+id=$(run --board serial:/dev/ttyACM-hilbench-missing --scenario hover)
 check "missing device exits 1" [ $? -eq 1 ]
 check "missing device: failed" eq "$(field "$DB" "$id" status)" failed
 check "missing device: reason" grep -q "no such device" <<<"$(reason "$DB" "$id")"
