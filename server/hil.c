@@ -163,7 +163,9 @@ int hil_wait_io(hil_run_t *h, int timeout_ms)
     int n = h->board.side_fd >= 0 ? 2 : 1;
     if (poll(p, (nfds_t)n, timeout_ms) > 0 && n == 2 && p[1].revents)
         hil_board_side_read(&h->board);
-    return hil_pump(&h->s, 0) < 0 ? -1 : 0;
+    int r = hil_pump(&h->s, 0) < 0 ? -1 : 0;
+    hil_store_messages(h);
+    return r;
 }
 
 typedef bool (*setup_cond_t)(const hil_run_t *h, const void *arg);
@@ -617,15 +619,25 @@ static void wind_down(hil_run_t *h, bool armed)
     snprintf(h->reason, sizeof h->reason, "%s", keep);
 }
 
-/* After the run, on the calling thread: the board's messages become events. */
+void hil_store_messages(hil_run_t *h)
+{
+    if (!h->rc.store || !h->rc.id)
+        return;
+    size_t n = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
+    char err[128];
+    for (; h->messages_stored < n; h->messages_stored++) {
+        const hil_message_t *m = &h->s.messages[h->messages_stored];
+        store_event_add(h->rc.store, h->rc.id, m->t_s, "board", m->text, err, sizeof err);
+    }
+}
+
+/* At the end: the messages not stored yet, and how many did not fit. */
 static void store_board_messages(hil_run_t *h)
 {
     if (!h->rc.store || !h->rc.id)
         return;
+    hil_store_messages(h);
     char err[128];
-    for (size_t i = 0; i < h->s.n_messages; i++)
-        store_event_add(h->rc.store, h->rc.id, h->s.messages[i].t_s, "board",
-                        h->s.messages[i].text, err, sizeof err);
     if (h->s.messages_dropped) {
         char note[96];
         snprintf(note, sizeof note, "%llu more board messages not kept (only the first %d are)",

@@ -39,6 +39,7 @@ typedef struct hil_run {
     hil_stats_t st;
     bool realtime;
     bool mem_locked;         /* real time: mlockall held for the run (hil_rt_lock) */
+    size_t messages_stored;  /* board messages already written as events */
     double dt_us;            /* a step */
     double setup_dt_us;      /* a set-up frame: dt_us, or shorter at low run rates */
 
@@ -91,6 +92,11 @@ exp_status_t hil_realtime_loop(hil_run_t *h);
  * first step would come close to the board's 100 ms failsafe. Unlock after the run. */
 void hil_rt_lock(hil_run_t *h);
 void hil_rt_unlock(hil_run_t *h);
+
+/* The board's messages that came since the last call become the run's events, stamped
+ * as they arrive and kept if this process dies (calling thread only: it writes the
+ * store). */
+void hil_store_messages(hil_run_t *h);
 
 /* Set h->reason from the link's last error (and the child's fate); marks it dead. */
 void hil_link_lost(hil_run_t *h);

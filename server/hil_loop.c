@@ -607,6 +607,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         while (!atomic_load(&j.finished)) {
             drain_live(&j);
             pass_progress(&j);
+            hil_store_messages(h);
             usleep(5000);
         }
         pthread_join(t, NULL);

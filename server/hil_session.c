@@ -132,11 +132,13 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     }
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
-    if (s->n_messages < HIL_MAX_MESSAGES) {
-        hil_message_t *msg = &s->messages[s->n_messages++];
+    size_t n = atomic_load_explicit(&s->n_messages, memory_order_relaxed);
+    if (n < HIL_MAX_MESSAGES) {
+        hil_message_t *msg = &s->messages[n];
         memcpy(msg->text, s->last_text, sizeof msg->text);
         msg->severity = m.severity;
         msg->t_s = s->clock_t_s;
+        atomic_store_explicit(&s->n_messages, n + 1, memory_order_release);
     } else {
         s->messages_dropped++;
     }

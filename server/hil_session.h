@@ -12,6 +12,7 @@
 #define HILBENCH_HIL_SESSION_H
 
 #include <jansson.h>
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -96,9 +97,10 @@ struct hil_session {
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
     /* STATUSTEXTs so far, for the run's events: a fixed array, since they may arrive
-     * on the real-time thread, which must not allocate (stored after the run) */
+     * on the real-time thread, which must not allocate. The count is published after
+     * the entry is written, so the calling thread can store them as they come. */
     hil_message_t messages[HIL_MAX_MESSAGES];
-    size_t n_messages;
+    _Atomic size_t n_messages;
     uint64_t messages_dropped;      /* beyond HIL_MAX_MESSAGES */
     double clock_t_s;               /* the run's time, set by the step loops (NaN in
                                        set-up): when each message came, for its event */

@@ -129,6 +129,23 @@ echo "killed board: noticed and aborted in $dt s; reason: $(reason "$DB" "$id")"
 id=$(run --board virtual --scenario hover --lockstep --duration 1)
 check "after a killed board the next run works" eq "$(field "$DB" "$id" status)" done
 
+# Kill the server itself mid-run: the board's messages so far were stored as they came.
+"$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 60 >"$T/kill9.out" 2>"$T/kill9.err" &
+hb=$!
+CHILDREN+=($hb)
+for _ in $(seq 600); do
+  "$HB" list --db "$DB" --status running | grep -q virtual && break
+  sleep 0.1
+done
+sleep 0.5
+kill -9 "$hb" 2>/dev/null
+wait "$hb" 2>/dev/null
+kid=$("$HB" list --db "$DB" --json | python3 -c 'import json,sys; print(max(e["id"] for e in json.load(sys.stdin)["experiments"]))')
+ev=$("$HB" show "$kid" --db "$DB" --json)
+check "server killed mid-run: marked interrupted" eq "$(field "$DB" "$kid" status)" interrupted
+check "server killed mid-run: the board's build id and arming kept as events" \
+  python3 -c 'import json,sys; e=[x["message"] for x in json.load(sys.stdin)["events"] if x["kind"]=="board"]; sys.exit(0 if any(m.startswith("hilbench-fw") for m in e) and any(m.startswith("armed") for m in e) else 1)' <<<"$ev"
+
 # Corrupted bytes between server and board.
 id=$(HILBENCH_LINK_CORRUPT=0.001 run --board virtual --scenario hover --lockstep --duration 3)
 check "0.1 % corrupted: done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
