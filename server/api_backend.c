@@ -171,6 +171,11 @@ int bk_get(int64_t id, json_t **out, char *err, size_t errlen)
     return map_rc(store_experiment_get(g_store, id, out, err, errlen));
 }
 
+int bk_events(int64_t id, json_t **out, char *err, size_t errlen)
+{
+    return map_rc(store_experiment_events(g_store, id, out, err, errlen));
+}
+
 int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen)
 {
     json_t *items = NULL;

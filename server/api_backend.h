@@ -39,6 +39,9 @@ int bk_finish_unstarted(int64_t id, const char *status, const char *reason);
 /* The experiment object (same as `hilbench show ID --json`); 1 = no such id. */
 int bk_get(int64_t id, json_t **out, char *err, size_t errlen);
 
+/* The run's events so far, [{"at","t_s","kind","message"}] in order. */
+int bk_events(int64_t id, json_t **out, char *err, size_t errlen);
+
 /* The list, {"experiments":[...],"total":N,"limit":L,"offset":O}. */
 int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen);
 

@@ -34,7 +34,8 @@ typedef struct stream {
     int place;
     double progress;
     bool done;
-    double last_emit_s, last_poll_s;
+    double last_emit_s, last_poll_s, last_events_s;
+    size_t events_seen;      /* of the run's stored events */
     char *buf;
     size_t len, off, cap;
     bool suspended;          /* g_mu */
@@ -108,6 +109,27 @@ static void emit_rows(stream_t *s)
     pthread_mutex_unlock(&rows_mu);
 }
 
+/* The board's messages (and warnings) stored since the last look, once a second:
+ * "message" events {t_s, kind, message, at}. Status changes have their own event. */
+static void emit_messages(stream_t *s, double t)
+{
+    if (t - s->last_events_s < 1.0)
+        return;
+    s->last_events_s = t;
+    json_t *events = NULL;
+    char err[128];
+    if (bk_events(s->id, &events, err, sizeof err))
+        return;
+    size_t n = json_array_size(events);
+    for (; s->events_seen < n; s->events_seen++) {
+        json_t *e = json_array_get(events, s->events_seen);
+        const char *kind = json_string_value(json_object_get(e, "kind"));
+        if (kind && strcmp(kind, "status"))
+            emit(s, "message", json_incref(e));
+    }
+    json_decref(events);
+}
+
 static void build_from_live(stream_t *s)
 {
     live_snapshot_t snap;
@@ -124,6 +146,7 @@ static void build_from_live(stream_t *s)
         emit(s, "progress", json_pack("{s:f}", "progress", p));
     }
     emit_rows(s);
+    emit_messages(s, snap.ended ? INFINITY : now_s()); /* at the end, whatever is left */
     if (snap.ended) {
         emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
                                  snap.status, "reason", snap.reason));

@@ -32,13 +32,14 @@ export async function liveView(main, id) {
   const pct = h('span', { class: 'pct', id: 'live-pct' }, '0 %');
   const stopBtn = h('button', { class: 'btn danger', id: 'stop' }, 'Stop');
   const notes = h('div', { 'aria-live': 'polite' });
+  const messages = h('ul', { class: 'messages', id: 'live-messages', hidden: true });
   const plotsEl = h('div', { class: 'grid plots' });
   main.append(
     h('div', { class: 'titlebar' }, h('h1', {}, `Run #${run.id}`), statusEl,
       h('span', { class: 'muted' }, `${run.scenario} · ${run.board} · ${run.airframe}`),
       h('span', { class: 'spacer' }), placeEl, stopBtn),
     h('div', { class: 'card' }, h('div', { class: 'progress-row' },
-      h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), notes),
+      h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), notes, messages),
     plotsEl);
 
   const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
@@ -77,6 +78,13 @@ export async function liveView(main, id) {
   const es = new EventSource(api.liveUrl(run.id));
   es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place); });
   es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
+  // What the board said (armed, failsafe, its build) as it said it.
+  es.addEventListener('message', ev => {
+    const d = JSON.parse(ev.data);
+    const when = Number.isFinite(d.t_s) ? `t = ${d.t_s.toFixed(2)} s` : 'set-up';
+    messages.hidden = false;
+    messages.append(h('li', { class: d.kind === 'warning' ? 'warn' : '' }, h('span', { class: 'muted' }, `${when} · ${d.kind}: `), d.message));
+  });
   es.addEventListener('samples', ev => {
     const d = JSON.parse(ev.data);
     for (const f of runFields) {

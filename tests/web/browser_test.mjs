@@ -38,6 +38,11 @@ async function run(srv, browser) {
   const setUp = await page.waitForFunction(() => /setting up the board/.test(document.querySelector('#live-place')?.textContent || ''),
     null, { timeout: 5000 }).then(() => true, () => false);
   check(setUp, 'while a board sets up, the live view says so', await page.textContent('#live-place').catch(() => null));
+  const said = await page.waitForFunction(() => /hilbench-fw/.test(document.querySelector('#live-messages')?.textContent || ''),
+    null, { timeout: 30000 }).then(() => true, () => false);
+  check(said, 'the board\'s messages (its build id) appear in the live view as they come',
+    await page.textContent('#live-messages').catch(() => null));
+  await shot(page, 'live-virtual-setup.png');
 
   // A run to compare with, made through the API.
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
