@@ -102,16 +102,23 @@ done
 check "real time: latency above the byte-time floor (p50 >= 9 ms)" ge "$(metric "$DB" "$id" latency_p50_ms)" 9
 echo "real time 100 Hz: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
 
+# start_running NAME ARGS...: a run on the virtual board in the background (its output
+# in $T/NAME.out/.err), back once the store says it is running (up to 60 s of set-up
+# on a loaded machine); hb is its pid.
+start_running() {
+  local name=$1; shift
+  "$HB" run --db "$DB" --board virtual --scenario hover "$@" >"$T/$name.out" 2>"$T/$name.err" &
+  hb=$!
+  CHILDREN+=($hb)
+  for _ in $(seq 600); do
+    "$HB" list --db "$DB" --status running | grep -q virtual && break
+    sleep 0.1
+  done
+}
+
 # Kill the virtual board in the middle of a run.
-"$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 60 >"$T/kill.out" 2>"$T/kill.err" &
-hb=$!
-CHILDREN+=($hb)
-vb=""
-for _ in $(seq 600); do # up to 60 s for the set-up on a loaded machine
-  vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
-  [ -n "$vb" ] && "$HB" list --db "$DB" --status running | grep -q virtual && break
-  sleep 0.1
-done
+start_running kill --lockstep --duration 60
+vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
 sleep 1
 kill -9 "$vb" 2>/dev/null
 t0=$(date +%s.%N)
@@ -130,13 +137,7 @@ id=$(run --board virtual --scenario hover --lockstep --duration 1)
 check "after a killed board the next run works" eq "$(field "$DB" "$id" status)" done
 
 # Kill the server itself mid-run: the board's messages so far were stored as they came.
-"$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 60 >"$T/kill9.out" 2>"$T/kill9.err" &
-hb=$!
-CHILDREN+=($hb)
-for _ in $(seq 600); do
-  "$HB" list --db "$DB" --status running | grep -q virtual && break
-  sleep 0.1
-done
+start_running kill9 --lockstep --duration 60
 sleep 0.5
 kill -9 "$hb" 2>/dev/null
 wait "$hb" 2>/dev/null
@@ -182,13 +183,7 @@ check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
 # sensor-timeout failsafe disarms it, and the run must end aborted with the board's
 # reason and its rows, not done with half of them at idle PWM. (The real-time run
 # above, with no stall, stays done.)
-"$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 8 >"$T/stop.out" 2>"$T/stop.err" &
-hb=$!
-CHILDREN+=($hb)
-for _ in $(seq 600); do
-  "$HB" list --db "$DB" --status running | grep -q virtual && break
-  sleep 0.1
-done
+start_running stop --realtime --duration 8
 sleep 3
 kill -STOP "$hb"; sleep 0.3; kill -CONT "$hb"
 wait "$hb"
