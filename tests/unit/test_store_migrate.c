@@ -6,6 +6,7 @@
  * the one a new store gets; the next id follows the highest one any table has seen. */
 #include "check.h"
 #include "store.h"
+#include "test_sqlite.h"
 
 #include <sqlite3.h>
 #include <stdlib.h>
@@ -19,16 +20,6 @@ static char err[256];
 
 #define V1_EXPERIMENTS 4
 #define V1_ROWS_PER_RUN 50000
-
-static long long query_int(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *s;
-    long long v = -1;
-    if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) == SQLITE_OK && sqlite3_step(s) == SQLITE_ROW)
-        v = sqlite3_column_int64(s, 0);
-    sqlite3_finalize(s);
-    return v;
-}
 
 /* Every row of a query as one string of quoted values (malloc'd). */
 static char *query_dump(sqlite3 *db, const char *sql)

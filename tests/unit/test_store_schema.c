@@ -3,6 +3,7 @@
  * a store whose samples table lacks a sample.h column is refused with a clear line. */
 #include "check.h"
 #include "store.h"
+#include "test_sqlite.h"
 
 #include <sqlite3.h>
 #include <stdlib.h>
@@ -28,16 +29,6 @@ static char *read_file(const char *path)
         buf[n] = '\0';
     fclose(f);
     return buf;
-}
-
-static long long query_int(sqlite3 *db, const char *sql)
-{
-    sqlite3_stmt *s;
-    long long v = -1;
-    if (sqlite3_prepare_v2(db, sql, -1, &s, NULL) == SQLITE_OK && sqlite3_step(s) == SQLITE_ROW)
-        v = sqlite3_column_int64(s, 0);
-    sqlite3_finalize(s);
-    return v;
 }
 
 static void test_file_matches_sample_h(void)
