@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # test_hil_virtual.sh — the HIL runner on the virtual board (firmware_shim.elf on
 # simavr behind a pty), issue 5's tests: hover in lockstep holds altitude; step-roll
-# gives metrics within 10 % of board none (the same flight code on the host) and an
+# gives metrics within 10 % of board none (the same flight code on the host; with
+# noise off every metric, with noise on all but the noise-dominated overshoot) and an
 # altitude trace within 2 cm RMS of it; two lockstep runs with the same seed store
 # identical rows; a real-time run at 100 Hz completes with jitter, held steps and
 # latency recorded; killing the board mid-run aborts the run within 2 s with its rows
@@ -24,6 +25,18 @@ within_pct() { awk -v a="$1" -v b="$2" -v p="$3" 'BEGIN {
   d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b; exit !(a != "" && b != "" && d <= p / 100 * m) }'; }
 
 # Step-roll against board none: same flight code, host build vs AVR build on simavr.
+# Noise off first: every metric, overshoot too, within 10 % of none's. (They agree to
+# 0.3 %; what is left is the AVR's float library and the link's whole-µs PWM.)
+id_nq=$("$HB" sim --db "$DB" --scenario step-roll --rate 100 --no-noise 2>/dev/null)
+id_vq=$(run --board virtual --scenario step-roll --lockstep --no-noise)
+check "noise-free step-roll on virtual done ($(cat "$T/err"))" eq "$(field "$DB" "$id_vq" status)" done
+for m in rise_time_s settling_time_s rms_error overshoot_pct; do
+  a=$(metric "$DB" "$id_vq" $m) b=$(metric "$DB" "$id_nq" $m)
+  check "noise-free step-roll $m within 10 % of none ($a vs $b)" within_pct "$a" "$b" 10
+done
+check "noise-free step-roll overshoots at all (so the comparison means something: $(metric "$DB" "$id_nq" overshoot_pct) %)" \
+  gt "$(metric "$DB" "$id_nq" overshoot_pct)" 0.1
+# With the sensor noise on (the default), the same seed on both.
 id_none=$("$HB" sim --db "$DB" --scenario step-roll --rate 100 2>/dev/null)
 id_v=$(run --board virtual --scenario step-roll --lockstep)
 check "step-roll on virtual done ($(cat "$T/err"))" eq "$(field "$DB" "$id_v" status)" done
@@ -31,8 +44,10 @@ for m in rise_time_s settling_time_s rms_error; do
   a=$(metric "$DB" "$id_v" $m) b=$(metric "$DB" "$id_none" $m)
   check "step-roll $m within 10 % of none ($a vs $b)" within_pct "$a" "$b" 10
 done
-# The overshoot of a well-damped step is a fraction of a percent, where 10 % of it is
-# below the noise: within 10 %, or within 1 percentage point (0.1 deg of a 10 deg step).
+# With noise on, the overshoot of this well-damped step is the noise's: on none alone
+# it is 0.34, 0.23 and 1.77 % for seeds 1, 2, 3, and the board's level calibration
+# (on the primed frames' mean, 0.02 deg from none's on the last frame) moves it by
+# 0.1 point. So: within 10 %, or within 1 point (0.1 deg of a 10 deg step).
 a=$(metric "$DB" "$id_v" overshoot_pct) b=$(metric "$DB" "$id_none" overshoot_pct)
 check "step-roll overshoot within 10 % or 1 point of none ($a vs $b)" \
   awk -v a="$a" -v b="$b" 'BEGIN { d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b
