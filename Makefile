@@ -51,10 +51,17 @@ deps: | $(BUILD)
 	scripts/deps.sh
 	@touch $(DEPS_STAMP)
 
-$(DEPS_STAMP): scripts/deps.sh package-lock.json
+# The stamp is redone when what it vouches for may have gone: a package installed or
+# removed since (dpkg's status file changes), or node_modules deleted or older than
+# the lock file. deps.sh itself only checks when all is there.
+NPM_STAMP := node_modules/.package-lock.json
+$(DEPS_STAMP): scripts/deps.sh package-lock.json $(wildcard /var/lib/dpkg/status) $(NPM_STAMP)
 	@mkdir -p $(@D)
 	scripts/deps.sh
 	@touch $@
+
+$(NPM_STAMP): package-lock.json
+	scripts/deps.sh
 
 $(BUILD):
 	@mkdir -p $@
