@@ -342,7 +342,7 @@ static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reas
         *status = EXP_ABORTED;
 }
 
-static int fail(experiment_result_t *result, int64_t id, const char *why)
+int experiment_result_failed(experiment_result_t *result, int64_t id, const char *why)
 {
     memset(result, 0, sizeof *result);
     result->id = id;
@@ -360,7 +360,7 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
     if (run_open(&rc, req, sinks, err, sizeof err) != 0) {
         int64_t id = rc.id;
         run_close(&rc, err);
-        return fail(result, id, err);
+        return experiment_result_failed(result, id, err);
     }
     sil_t *sil = NULL;
     if (rc.sc->closed_loop) {
@@ -372,7 +372,7 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
         if (!sil) {
             int64_t id = rc.id;
             run_close(&rc, err);
-            return fail(result, id, err);
+            return experiment_result_failed(result, id, err);
         }
         run_set_provenance(&rc, "gains", sil_gains_json(sil));
     }
@@ -381,7 +381,7 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
         int64_t id = rc.id;
         sil_free(sil);
         run_close(&rc, err);
-        return fail(result, id, err);
+        return experiment_result_failed(result, id, err);
     }
     exp_status_t status = EXP_DONE;
     char reason[256] = "";

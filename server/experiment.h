@@ -179,6 +179,10 @@ typedef struct experiment_result {
 
 const char *exp_status_name(exp_status_t st); /* "done", "aborted", "failed" */
 
+/* Fill result as a run that could not start (failed, with why); returns -1, what the
+ * executors return for it. */
+int experiment_result_failed(experiment_result_t *result, int64_t id, const char *why);
+
 /* Run a validated request to its end: board `none` here, every other board through
  * hil_execute(). Returns 0 when the run finished (`done`), -1 otherwise (result says
  * why; rows up to the end are kept). */

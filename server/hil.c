@@ -661,15 +661,6 @@ static void link_metrics(hil_run_t *h)
         json_object_set_new(o, "link_bytes_corrupted", json_integer((json_int_t)c.bytes_corrupted));
 }
 
-static int fail_result(experiment_result_t *result, int64_t id, const char *why)
-{
-    memset(result, 0, sizeof *result);
-    result->id = id;
-    result->status = EXP_FAILED;
-    snprintf(result->reason, sizeof result->reason, "%s", why);
-    return -1;
-}
-
 /* The run's first setpoint goes out before arming: the frames between arming and the
  * first step then already fly it (the altitude hold computes its thrust on every
  * second frame; without this a first step that falls between would hold the idle
@@ -762,14 +753,14 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     char err[256];
     if (!h || hil_stats_init(&h->st) != 0) {
         free(h);
-        return fail_result(result, 0, "out of memory");
+        return experiment_result_failed(result, 0, "out of memory");
     }
     if (run_open(&h->rc, req, sinks, err, sizeof err) != 0) {
         int64_t id = h->rc.id;
         run_close(&h->rc, err);
         hil_stats_free(&h->st);
         free(h);
-        return fail_result(result, id, err);
+        return experiment_result_failed(result, id, err);
     }
     h->realtime = req->mode == EXP_MODE_REALTIME;
     h->rc.realtime = h->realtime;
@@ -797,7 +788,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
             run_close_stopped(&h->rc, h->reason);
         else
             run_close(&h->rc, h->reason);
-        rcode = fail_result(result, id, h->reason);
+        rcode = experiment_result_failed(result, id, h->reason);
         if (stopped)
             result->status = EXP_ABORTED;
     } else {
