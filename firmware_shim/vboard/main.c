@@ -13,7 +13,19 @@
  *                         idle and is fed from a slice boundary, so a run depends on
  *                         the byte stream alone, and a pause on the host side is no
  *                         pause on the board (its 100 ms failsafe never trips on it).
+ *
+ * Every argument is checked before anything starts (options.c, firmware_file.c). Exit
+ * codes (enum in options.h):
+ *   0   SIGTERM, `quit` on the side channel, or the --link-fd peer closed the socket
+ *   1   a resource failed at start (the pty, the --link symlink, memory)
+ *   3   the firmware crashed or stopped; the reason is on stderr and in the `exit` event
+ *   64  a bad argument (unknown option, a number out of range, a descriptor that is not
+ *       open or not of the right kind, --fast with --realtime, --link with --link-fd) or
+ *       a firmware that is not an AVR ELF (missing, not ELF, another machine, an object
+ *       file, no code, another MCU); one line on stderr, nothing started
  */
+#include "firmware_file.h"
+#include "options.h"
 #include "pwm_meter.h"
 #include "side_channel.h"
 #include "uart_bridge.h"
@@ -22,6 +34,7 @@
 #include <simavr/sim_elf.h>
 #include <simavr/sim_time.h>
 #include <simavr/avr_ioport.h>
+#include <simavr/avr_uart.h>
 
 #include <errno.h>
 #include <poll.h>
@@ -37,15 +50,6 @@
 #define SLICE_US 1000u
 #define BOOT_US 100000u /* --fast runs this long at start: boot, first heartbeat */
 #define PAINT_BYTE 0xC5 /* firmware_shim/avr/stack_paint.c fills free SRAM with it */
-
-typedef struct options {
-    const char *elf_path;
-    const char *link_path;
-    int link_fd; /* -1: a pty */
-    int side_fd;
-    bool fast, marks, die_with_parent, radio;
-    uint32_t budget_us, tx_tail_us, gather_us;
-} options_t;
 
 typedef struct vboard {
     options_t opt;
@@ -64,56 +68,6 @@ typedef struct vboard {
 static volatile sig_atomic_t got_signal;
 
 static void on_signal(int sig) { got_signal = sig; }
-
-static void usage(FILE *to)
-{
-    fputs("usage: hilbench-vboard [--realtime | --fast] [--link PATH | --link-fd N] [--side-fd N]\n"
-          "                       [--budget-us N] [--tx-tail-us N] [--gather-us N] [--marks]\n"
-          "                       [--radio] [--die-with-parent] FIRMWARE.elf\n"
-          "Runs the firmware on a simulated ATmega2560 at 16 MHz; UART0 is a pty whose\n"
-          "path is the first line on stdout (--link-fd N: UART0 is the connected stream\n"
-          "socket N instead, and that line is `fd N`). --radio holds the USB-sense pin PA1 high, as\n"
-          "on a 3DR radio (the firmware then runs 57600 unless built with BAUD=).\n"
-          "Side channel (--side-fd, one line each):\n"
-          "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"
-          "          idle CYCLE | mark CYCLE VALUE | exit CYCLE REASON\n"
-          "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
-          "          mem? -> mem FREE_BYTES | run USEC (--fast) | peek ADDR -> peek ADDR B0 B1 |\n"
-          "          quit\n",
-          to);
-}
-
-static int parse_options(int argc, char **argv, options_t *o)
-{
-    *o = (options_t){.link_fd = -1, .side_fd = -1, .budget_us = 6000, .tx_tail_us = 2000, .gather_us = 500};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        bool has_value = i + 1 < argc;
-        if (strcmp(a, "--fast") == 0) o->fast = true;
-        else if (strcmp(a, "--realtime") == 0) o->fast = false;
-        else if (strcmp(a, "--marks") == 0) o->marks = true;
-        else if (strcmp(a, "--die-with-parent") == 0) o->die_with_parent = true;
-        else if (strcmp(a, "--radio") == 0) o->radio = true;
-        else if (strcmp(a, "--link") == 0 && has_value) o->link_path = argv[++i];
-        else if (strcmp(a, "--side-fd") == 0 && has_value) o->side_fd = atoi(argv[++i]);
-        else if (strcmp(a, "--link-fd") == 0 && has_value) o->link_fd = atoi(argv[++i]);
-        else if (strcmp(a, "--budget-us") == 0 && has_value) o->budget_us = (uint32_t)atol(argv[++i]);
-        else if (strcmp(a, "--tx-tail-us") == 0 && has_value) o->tx_tail_us = (uint32_t)atol(argv[++i]);
-        else if (strcmp(a, "--gather-us") == 0 && has_value) o->gather_us = (uint32_t)atol(argv[++i]);
-        else if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) { usage(stdout); exit(0); }
-        else if (a[0] != '-' && !o->elf_path) o->elf_path = a;
-        else { fprintf(stderr, "vboard: bad argument '%s'\n", a); return -1; }
-    }
-    if (!o->elf_path) {
-        fprintf(stderr, "vboard: no firmware ELF given\n");
-        return -1;
-    }
-    if (o->link_path && o->link_fd >= 0) {
-        fprintf(stderr, "vboard: --link names a pty, --link-fd replaces it: give one\n");
-        return -1;
-    }
-    return 0;
-}
 
 static avr_cycle_count_t on_slice(avr_t *avr, avr_cycle_count_t when, void *param)
 {
@@ -134,6 +88,15 @@ static void on_mark(struct avr_irq_t *irq, uint32_t value, void *param)
     side_printf(vb->side, "mark %llu %u", (unsigned long long)vb->avr->cycle, value & 0xff);
 }
 
+/* --tx-events: the cycle at which the firmware wrote each byte to UDR0 (it is on the
+ * wire one byte time later), so that tests can time answers in simulated time. */
+static void on_tx_byte(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    vboard_t *vb = param;
+    side_printf(vb->side, "tx %llu %u", (unsigned long long)vb->avr->cycle, value & 0xff);
+}
+
 /* simavr logs to stdout by default; stdout carries only the pty path here. */
 static void log_to_stderr(avr_t *avr, const int level, const char *fmt, va_list ap)
 {
@@ -142,27 +105,16 @@ static void log_to_stderr(avr_t *avr, const int level, const char *fmt, va_list 
     vfprintf(stderr, fmt, ap);
 }
 
-static avr_t *load_avr(const char *path)
+static avr_t *load_avr(elf_firmware_t *fw)
 {
-    avr_global_logger_set(log_to_stderr);
-    elf_firmware_t fw;
-    memset(&fw, 0, sizeof fw);
-    if (elf_read_firmware(path, &fw) != 0) {
-        fprintf(stderr, "vboard: cannot read firmware ELF '%s'\n", path);
-        return NULL;
-    }
-    if (!fw.mmcu[0])
-        snprintf(fw.mmcu, sizeof fw.mmcu, "atmega2560");
-    if (!fw.frequency)
-        fw.frequency = 16000000;
-    avr_t *avr = avr_make_mcu_by_name(fw.mmcu);
+    avr_t *avr = avr_make_mcu_by_name(fw->mmcu);
     if (!avr) {
-        fprintf(stderr, "vboard: simavr does not know MCU '%s'\n", fw.mmcu);
+        fprintf(stderr, "vboard: simavr does not know MCU '%s'\n", fw->mmcu);
         return NULL;
     }
     avr_init(avr);
     avr->log = LOG_ERROR; /* its warnings are noise here (OCR writes at reset) */
-    avr_load_firmware(avr, &fw);
+    avr_load_firmware(avr, fw);
     return avr;
 }
 
@@ -190,8 +142,15 @@ static void do_command(vboard_t *vb, const char *cmd)
         side_printf(vb->side, "time %llu", now);
     } else if (strcmp(cmd, "mem?") == 0) {
         side_printf(vb->side, "mem %u", longest_paint_run(avr));
-    } else if (strncmp(cmd, "run ", 4) == 0 && vb->opt.fast) {
-        vb->run_until = avr->cycle + avr_usec_to_cycles(avr, (uint32_t)atol(cmd + 4));
+    } else if (strncmp(cmd, "run ", 4) == 0) {
+        char *end = NULL;
+        unsigned long us = cmd[4] >= '0' && cmd[4] <= '9' ? strtoul(cmd + 4, &end, 10) : 0;
+        if (!vb->opt.fast)
+            side_printf(vb->side, "error run is for --fast (in --realtime time runs by itself)");
+        else if (!end || *end || us > 600000000ul)
+            side_printf(vb->side, "error run wants microseconds 0..600000000, not '%s'", cmd + 4);
+        else
+            vb->run_until = avr->cycle + avr_usec_to_cycles(avr, (uint32_t)us);
     } else if (strncmp(cmd, "peek ", 5) == 0) {
         unsigned long a = strtoul(cmd + 5, NULL, 0);
         if (a + 1 <= avr->ramend)
@@ -315,9 +274,9 @@ static bool realtime_step(vboard_t *vb, uint64_t *start_ns)
     return true;
 }
 
-static int setup(vboard_t *vb, char *pty_path, size_t len)
+static int setup(vboard_t *vb, elf_firmware_t *fw, char *pty_path, size_t len)
 {
-    vb->avr = load_avr(vb->opt.elf_path);
+    vb->avr = load_avr(fw);
     if (!vb->avr)
         return -1;
     if (vb->opt.link_fd >= 0) {
@@ -338,6 +297,9 @@ static int setup(vboard_t *vb, char *pty_path, size_t len)
     if (vb->opt.marks)
         avr_irq_register_notify(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('K'),
                                               IOPORT_IRQ_REG_PORT), on_mark, vb);
+    if (vb->opt.tx_events)
+        avr_irq_register_notify(avr_io_getirq(vb->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
+                                on_tx_byte, vb);
     avr_cycle_timer_register_usec(vb->avr, SLICE_US, on_slice, vb);
     if (vb->opt.link_path) {
         unlink(vb->opt.link_path); /* a stale link from an earlier run */
@@ -352,10 +314,15 @@ static int setup(vboard_t *vb, char *pty_path, size_t len)
 int main(int argc, char **argv)
 {
     vboard_t vb = {0};
-    if (parse_options(argc, argv, &vb.opt) < 0) {
-        usage(stderr);
-        return 64;
+    int parsed = options_parse(argc, argv, &vb.opt);
+    if (parsed == 1) {
+        options_usage(stdout);
+        return VB_EXIT_OK;
     }
+    avr_global_logger_set(log_to_stderr);
+    elf_firmware_t fw;
+    if (parsed < 0 || firmware_file_read(vb.opt.elf_path, &fw) < 0)
+        return VB_EXIT_USAGE;
     if (vb.opt.die_with_parent)
         prctl(PR_SET_PDEATHSIG, SIGTERM);
     struct sigaction sa = {.sa_handler = on_signal};
@@ -364,8 +331,8 @@ int main(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
 
     char pty_path[256];
-    if (setup(&vb, pty_path, sizeof pty_path) < 0)
-        return 1;
+    if (setup(&vb, &fw, pty_path, sizeof pty_path) < 0)
+        return VB_EXIT_SETUP;
     printf("%s\n", pty_path);
     fflush(stdout);
     side_printf(vb.side, "ready %llu %s", (unsigned long long)vb.avr->cycle,
@@ -374,11 +341,11 @@ int main(int argc, char **argv)
     vb.budget_end = avr_usec_to_cycles(vb.avr, BOOT_US);
 
     uint64_t start_ns = wall_ns();
-    int rc = 0;
+    int rc = VB_EXIT_OK;
     while (!got_signal && !vb.quit) {
         bool alive = vb.opt.fast ? fast_step(&vb) : realtime_step(&vb, &start_ns);
         if (!alive) {
-            rc = 3;
+            rc = VB_EXIT_FIRMWARE;
             break;
         }
         if (uart_bridge_host_gone(vb.uart)) {

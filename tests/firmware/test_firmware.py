@@ -15,7 +15,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from vb import BYTE_CYCLES, PROFILE_ELF, ROOT, Results, VBoard, frame_v1  # noqa: E402
+from vb import BYTE_CYCLES, ELF, PROFILE_ELF, ROOT, VBOARD, Results, VBoard, frame_v1  # noqa: E402
 
 R = Results()
 T0 = 5_000_000_000  # sensor times above 2^32, so the echo's truncation is exercised
@@ -476,7 +476,11 @@ def test_vboard_process():
     p = subprocess.run([VBOARD, os.path.join(tmp, 'missing.elf')], capture_output=True, text=True, timeout=20)
     R.check(p.returncode != 0 and 'cannot read firmware' in p.stderr, 'vboard: a missing ELF is a clear error')
     p = subprocess.run([VBOARD, '--bogus', ELF], capture_output=True, text=True, timeout=20)
-    R.check(p.returncode == 64 and 'usage' in p.stderr, 'vboard: a bad option prints the usage')
+    R.check(p.returncode == 64 and p.stderr.count('\n') == 1 and "'--bogus'" in p.stderr and '--help' in p.stderr,
+            'vboard: a bad option is one line naming it and --help (%s)' % p.stderr.strip())
+    p = subprocess.run([VBOARD, '--help'], capture_output=True, text=True, timeout=20)
+    R.check(p.returncode == 0 and p.stdout.startswith('usage:') and 'Exit: 0' in p.stdout,
+            'vboard: --help prints the usage with the exit codes')
     flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
     hexfile = os.path.join(ROOT, 'build', 'firmware_shim.hex')
     p = subprocess.run([flash, os.path.join(tmp, 'ttyACM9'), hexfile], capture_output=True, text=True)
@@ -488,6 +492,132 @@ def test_vboard_process():
     os.close(master)
     os.close(slave)
     os.rmdir(tmp)
+
+
+def run_vboard(args, pass_fds=(), timeout=20):
+    """Runs the vboard to completion; returns (exit code, stdout, stderr)."""
+    try:
+        p = subprocess.run([VBOARD] + args, capture_output=True, text=True, timeout=timeout,
+                           pass_fds=pass_fds, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired as e:
+        return None, e.stdout or '', e.stderr or ''
+    return p.returncode, p.stdout, p.stderr
+
+
+def refused(what, args, phrase, pass_fds=()):
+    """A bad argument: exit 64, exactly one line on stderr that says what is wrong,
+    nothing on stdout (no pty path: nothing was started)."""
+    rc, out, err = run_vboard(args, pass_fds)
+    lines = err.splitlines()
+    R.check(rc == 64 and len(lines) == 1 and lines[0].startswith('vboard: ') and phrase in lines[0]
+            and out == '', 'args: %s is refused (exit %s, %r%s)'
+            % (what, rc, err.strip()[:110], ', stdout %r' % out[:40] if out else ''))
+
+
+def avr_build(tmp, name, source, *flags, mcu='atmega2560'):
+    src = os.path.join(tmp, name + '.c')
+    with open(src, 'w') as f:
+        f.write(source)
+    out = os.path.join(tmp, name)
+    subprocess.run(['avr-gcc', '-mmcu=' + mcu, '-Os', *flags, src, '-o', out], check=True)
+    return out
+
+
+def test_vboard_args():
+    """Every bad argument is one clear line and exit 64 before anything starts; the
+    firmware must be an AVR ELF executable with code, for the ATmega2560."""
+    import socket
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-args-')
+    try:
+        for opt in ('--link-fd', '--side-fd', '--budget-us', '--tx-tail-us', '--gather-us'):
+            refused('%s abc' % opt, [opt, 'abc', ELF], '%s wants a whole number' % opt)
+        for bad in ('0', '-5', '12x', '999', '50001', '1e4', ' 6000', '99999999999999999999999'):
+            refused('--budget-us %r' % bad, ['--fast', '--budget-us', bad, ELF], "--budget-us wants a whole number in 1000..50000, not '%s'" % bad)
+        refused('--tx-tail-us 0', ['--fast', '--tx-tail-us', '0', ELF], 'in 1000..50000')
+        refused('--gather-us 100001', ['--fast', '--gather-us', '100001', ELF], 'in 0..100000')
+        refused('--budget-us without a value', ['--fast', ELF, '--budget-us'], '--budget-us needs a value')
+        refused('--link with an empty path', ['--link', '', ELF], '--link needs a value')
+        refused('--side-fd 99 (closed)', ['--side-fd', '99', ELF], '--side-fd 99 is not an open file descriptor')
+        refused('--link-fd 99 (closed)', ['--link-fd', '99', ELF], '--link-fd 99 is not an open file descriptor')
+        r, w = os.pipe()
+        refused('--side-fd on a read-only pipe end', ['--side-fd', str(r), ELF], 'is open read-only', pass_fds=[r])
+        refused('--link-fd on a pipe', ['--link-fd', str(w), ELF], 'not a connected stream socket', pass_fds=[w])
+        os.close(r)
+        os.close(w)
+        listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        listener.bind(os.path.join(tmp, 'sock'))
+        listener.listen(1)
+        refused('--link-fd on a listening, unconnected socket', ['--link-fd', str(listener.fileno()), ELF],
+                'not a connected stream socket', pass_fds=[listener.fileno()])
+        listener.close()
+        udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        refused('--link-fd on a datagram socket', ['--link-fd', str(udp.fileno()), ELF],
+                'not a connected stream socket', pass_fds=[udp.fileno()])
+        udp.close()
+        a, b = socket.socketpair()
+        refused('--side-fd the same as --link-fd', ['--link-fd', str(b.fileno()), '--side-fd', str(b.fileno()), ELF],
+                'both %d' % b.fileno(), pass_fds=[b.fileno()])
+        a.close()
+        b.close()
+        refused('--fast --realtime', ['--fast', '--realtime', ELF], '--fast and --realtime exclude each other')
+        refused('--realtime --fast', ['--realtime', '--fast', ELF], '--fast and --realtime exclude each other')
+        refused('two ELFs', [ELF, ELF], 'one firmware ELF only')
+        refused('no ELF', ['--fast'], 'no firmware ELF given')
+        refused('an unknown option', ['--budget', '6000', ELF], "unknown option '--budget'")
+        refused('--link in a missing directory', ['--link', os.path.join(tmp, 'no', 'board'), ELF],
+                'cannot make --link')
+        # the firmware file
+        refused('a missing firmware', [os.path.join(tmp, 'missing.elf')], 'cannot read firmware')
+        refused('a directory as firmware', [tmp], 'cannot read firmware')
+        refused('a text file (/etc/passwd)', ['/etc/passwd'], "'/etc/passwd' is not an AVR ELF firmware: not an ELF file")
+        empty = os.path.join(tmp, 'empty.elf')
+        open(empty, 'wb').close()
+        refused('an empty file', [empty], 'not an AVR ELF firmware: not an ELF file')
+        refused('a host ELF (%s)' % sys.executable, [os.path.realpath(sys.executable)],
+                'not an AVR ELF firmware: an ELF file, but not 32-bit')
+        with open(ELF, 'rb') as f:
+            elf = f.read()
+        arm = os.path.join(tmp, 'arm.elf')
+        with open(arm, 'wb') as f:
+            f.write(elf[:18] + struct.pack('<H', 40) + elf[20:])  # e_machine EM_ARM
+        refused('a 32-bit ELF for another machine', [arm], 'for machine 40, not EM_AVR (83)')
+        cut = os.path.join(tmp, 'cut.elf')
+        with open(cut, 'wb') as f:
+            f.write(elf[:3000])
+        refused('an AVR ELF cut short', [cut], 'not an AVR ELF firmware: an AVR ELF cut short')
+        head = os.path.join(tmp, 'head.elf')
+        with open(head, 'wb') as f:
+            f.write(elf[:30])
+        refused('an ELF cut short in its header', [head], 'cut short in its header')
+        obj = avr_build(tmp, 'obj.o', 'int f(int x) { return x + 1; }\n', '-c')
+        refused('an AVR object file', [obj], 'not a linked executable')
+        nocode = os.path.join(tmp, 'nocode.elf')
+        subprocess.run(['avr-objcopy', '-R', '.text', '-R', '.data', ELF, nocode], check=True,
+                       stderr=subprocess.DEVNULL)
+        refused('an AVR ELF without code', [nocode], 'it has no code')
+        m328 = avr_build(tmp, 'm328.elf', '#include <avr/avr_mcu_section.h>\n'
+                         'AVR_MCU(16000000, "atmega328p");\nint main(void) { for (;;) {} }\n',
+                         '-I/usr/include/simavr', mcu='atmega328p')
+        refused('an ELF built for the atmega328p', [m328], 'is built for atmega328p')
+        # and good values are taken, not silently replaced: a longer budget keeps the
+        # board busy longer after one frame (~15 ms at the default 6000 us)
+        spans = {}
+        for budget in ('6000', '30000'):
+            with VBoard(extra=['--budget-us', budget, '--tx-tail-us', '2000', '--gather-us', '0']) as vb:
+                vb.wait_idle()
+                vb.send(vb.enc.hil_sensor(T0))
+                idle = [int(e[1]) for e in vb.events if e[0] == 'idle'][-1]
+                spans[budget] = (idle - vb.last_busy_cycle()) / 16000
+                R.check(len(answers(vb)) == 1, 'args: --budget-us %s is accepted and the board answers' % budget)
+        # 30000: busy for the frame's 72 bytes (6.7 ms) plus the 30 ms budget, to the 1 ms
+        # slice; 6000: the answer's bytes and the 2 ms tail after them outlast the budget
+        want_ms = 72 * BYTE_CYCLES / 16000 + 30
+        R.check(abs(spans['30000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 10,
+                'args: --budget-us 30000 keeps the board busy for the frame + 30 ms (%.1f ms, want %.1f; '
+                '%.1f ms at 6000)' % (spans['30000'], want_ms, spans['6000']))
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
 
 
 def baud_of(vb):
@@ -697,7 +827,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'failsafe_gap': test_failsafe_gap,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
-         'vboard': test_vboard_process,
+         'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'alt_target': test_alt_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
          'size': test_size}
