@@ -15,7 +15,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from vb import BYTE_CYCLES, ELF, PROFILE_ELF, ROOT, VBOARD, Results, VBoard, frame_v1  # noqa: E402
+from vb import BYTE_CYCLES, ELF, PROFILE_ELF, ROOT, VBOARD, Encoder, Results, VBoard, frame_v1  # noqa: E402
 
 R = Results()
 T0 = 5_000_000_000  # sensor times above 2^32, so the echo's truncation is exercised
@@ -395,6 +395,143 @@ def test_bad_input():
         R.check(vb.proc.poll() is None, 'bad input: the vboard and the firmware are still running')
 
 
+# The answer-delay bound under bad input (AVR cycles, from tests/bench/RESULTS.firmware.md).
+# From the last byte of a HIL_SENSOR frame to its answer in the TX ring: decode 3,910 +
+# flight_step at most 40,000 (the issue's budget; 36,386 measured) + flight_tick and the
+# PWM hand-off 1,532 + encode and queue 5,740 + dispatch 3,510 = 54,692, plus the UART
+# ISRs that keep arriving meanwhile (~40 cycles per 1,496-cycle byte time, 2.7 %):
+# 56,200. Ahead of the answer in the ring there may be one HEARTBEAT (17 bytes) that
+# board_poll queued just before; the answer itself is 29 bytes, on the wire at 1,496
+# cycles a byte. Garbage costs the main loop 134 cycles a byte (parse) and never runs
+# during flight_step, so it adds nothing to the bound: what the bound tests is exactly
+# that garbage does not delay the control step.
+ANSWER_WORK_CYCLES = 56_200
+FIRST_BYTE_BOUND = ANSWER_WORK_CYCLES + 17 * BYTE_CYCLES          # 81,632 = 5.1 ms
+LAST_BYTE_BOUND = FIRST_BYTE_BOUND + 29 * BYTE_CYCLES             # 125,016 = 7.8 ms
+
+
+def no_magic(rng, n):
+    """n random bytes that cannot start a frame (a garbage burst that ends in a false
+    0xFE or 0xFD swallows the real frame behind it in any MAVLink parser, ArduPilot's
+    too: that is lost link, not a stall, and test_bad_input covers it)."""
+    return bytes(rng.choice(NON_MAGIC) for _ in range(n))
+
+
+NON_MAGIC = [b for b in range(256) if b not in (0xFE, 0xFD)]
+
+
+def unknown_frame(rng, msgid, payload_len):
+    """A frame of an id the parser does not know, its CRC free of magic bytes. (The
+    parser cannot check an unknown id, so it hunts for a magic from the byte after the
+    id on: a CRC byte 0xFE/0xFD right before a real frame is a false start that eats
+    that frame's header, and the frame is lost: a limit of the codec's resynchronisation
+    in firmware_shim/mavlink/mavlink_parse.c, not of the board's rate, that would lose
+    about 1 frame in 64 of those behind an unknown one here.)"""
+    while True:
+        f = frame_v1(msgid, no_magic(rng, payload_len), crc_extra=0)
+        if f[-1] not in (0xFE, 0xFD) and f[-2] not in (0xFE, 0xFD):
+            return f
+
+
+def bad_crc(frame):
+    f = bytearray(frame)
+    f[-1] ^= 0x5A
+    if f[-1] in (0xFE, 0xFD):
+        f[-1] ^= 0x01
+    return bytes(f)
+
+
+def rate_run(what, n_frames, period_bytes, garbage):
+    """Arms, then sends n_frames HIL_SENSOR frames one every period_bytes byte times of
+    the link, the gaps filled by garbage(i, gap_bytes), as one continuous stream over a
+    socket link (--fast feeds it byte after byte at the baud rate, so the k-th byte has
+    arrived at busy + (k + 1) * BYTE_CYCLES). --tx-events gives the cycle of every byte
+    the board sent. Checks every frame's answer against the bound."""
+    with VBoard(socket_link=True, extra=['--tx-events']) as vb:
+        vb.wait_idle()
+        if not R.check(arm_with_stream(vb, T0), '%s: arms' % what):
+            return
+        vb.send(vb.enc.attitude_target(0.55, q=(0.9990482, 0.0436194, 0.0, 0.0)))
+        vb.take()
+        stream, frame_end, t = b'', {}, T0 + 10 * STEP_US
+        period_us = round(period_bytes * BYTE_CYCLES / 16)
+        for i in range(n_frames):
+            frame = vb.enc.hil_sensor(t + i * period_us, gyro=(0.02 * (i % 4), -0.01 * (i % 3), 0.0))
+            stream += frame
+            frame_end[(t + i * period_us) & 0xFFFFFFFF] = len(stream)
+            gap = garbage(i, period_bytes - len(frame))
+            assert len(gap) == period_bytes - len(frame)
+            stream += gap
+        spans_before = len([e for e in vb.events if e[0] == 'busy'])
+        vb.send(stream)
+        busy = [int(e[1]) for e in vb.events if e[0] == 'busy']
+        tx = [int(e[1]) for e in vb.events if e[0] == 'tx']
+        R.check(len(busy) == spans_before + 1 and len(tx) == len(vb.rx),
+                '%s: the stream (%d bytes, %d frames at %.1f Hz) went in as one busy span, every byte '
+                'out timed (%d of %d)' % (what, len(stream), n_frames, 16e6 / (period_bytes * BYTE_CYCLES),
+                                          len(tx), len(vb.rx)))
+        start = busy[-1]
+        first, last, seen = [], [], {}
+        for a, b, (name, m) in vb.parser.spans:
+            if name == 'SERVO_OUTPUT_RAW' and m['time_usec'] in frame_end and a < len(tx):
+                end_cycle = start + frame_end[m['time_usec']] * BYTE_CYCLES
+                seen[m['time_usec']] = seen.get(m['time_usec'], 0) + 1
+                first.append(tx[a] - end_cycle)
+                last.append(tx[b - 1] + BYTE_CYCLES - end_cycle)
+        missed = sum(1 for k in frame_end if k not in seen)
+        late = sum(1 for d in last if d > LAST_BYTE_BOUND)
+        twice = sum(1 for v in seen.values() if v > 1)
+        ms = lambda c: c / 16000  # noqa: E731
+        R.check(missed + late <= 1 and twice == 0,
+                '%s: every frame answered once, within %.2f ms of its last byte (missed %d, late %d, '
+                'twice %d of %d)' % (what, ms(LAST_BYTE_BOUND), missed, late, twice, n_frames))
+        if first:
+            srt = sorted(last)
+            R.check(sorted(first)[-2 if len(first) > 1 else -1] <= FIRST_BYTE_BOUND,
+                    '%s: answers start within %.2f ms (median %.2f, max %.2f ms); on the wire by median '
+                    '%.2f, max %.2f ms' % (what, ms(FIRST_BYTE_BOUND), ms(sorted(first)[len(first) // 2]),
+                                           ms(max(first)), ms(srt[len(srt) // 2]), ms(srt[-1])))
+        outs = [servo4(d) for n, d in vb.take('SERVO_OUTPUT_RAW')]
+        R.check(outs and min(outs[-1]) > 1000 and not any(x.startswith('failsafe') for x in vb.texts()),
+                '%s: still armed at the end, no failsafe (%s %s)' % (what, outs[-1:], vb.texts()[-2:]))
+        return first, last
+
+
+def test_bad_input_rate():
+    """Issue 4: garbage, bad CRCs, unknown messages and floods never stall the board and
+    the control step keeps its rate: a 100 Hz HIL_SENSOR stream with every gap between
+    frames filled with bad input (the link saturated), a 50 Hz stream drowned in the
+    heaviest garbage for the parser, and the link limit (frames back to back) with none;
+    each frame is answered once, within the bound above (ANSWER_WORK_CYCLES)."""
+    rng = random.Random(11)
+    enc = Encoder()
+    unknown_ids = (5, 99, 150, 200, 254)
+
+    def mixed(i, n):  # 35 bytes a gap at 100 Hz: four kinds of bad input in turn
+        kind = i % 4
+        if kind == 0:
+            return no_magic(rng, n)
+        if kind == 1:  # two HEARTBEATs with a bad CRC (17 + 17) and one garbage byte
+            return bad_crc(enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3)) * 2 + no_magic(rng, n - 34)
+        if kind == 2:  # a frame of an id the board does not know, good CRC for its extra
+            return unknown_frame(rng, unknown_ids[i % 5], n - 8)
+        # an oversized v2 header (FD FF: 255 bytes claimed) cut by garbage
+        return b'\xFD\xFF\x00\x00\x01\x01\x01\x6b\x00\x00' + no_magic(rng, n - 10)
+
+    def heavy(i, n):  # 142 bytes a gap at 50 Hz
+        parts = [bad_crc(enc.hil_sensor(T0 + i)),                     # 72: parsed whole, then refused
+                 enc.msg('ATTITUDE', i, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0),  # 36: good, but not for the board
+                 b'\xFE' * 12,                                         # false starts back to back
+                 bytes(10)]                                            # (flushes the last one)
+        body = b''.join(parts)
+        return body + no_magic(rng, n - len(body))
+
+    period_100hz = 107  # byte times: 107 * 1496 cycles = 10.0 ms
+    rate_run('rate, 100 Hz + bad input filling the link', 200, period_100hz, mixed)
+    rate_run('rate, 50 Hz + heavy garbage filling the link', 100, 214, heavy)
+    rate_run('rate, frames back to back (the link limit)', 300, 72, lambda i, n: b'')
+
+
 def test_ram():
     with VBoard() as vb:
         vb.wait_idle()
@@ -616,6 +753,20 @@ def test_vboard_args():
         R.check(abs(spans['30000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 10,
                 'args: --budget-us 30000 keeps the board busy for the frame + 30 ms (%.1f ms, want %.1f; '
                 '%.1f ms at 6000)' % (spans['30000'], want_ms, spans['6000']))
+        # side-channel commands are checked too: `run` wants a whole number of microseconds
+        with VBoard() as vb:
+            vb.wait_idle()
+            errors = []
+            for bad in ('run abc', 'run -5', 'run 10x'):
+                n = len(vb.events)
+                vb.side.send(bad.encode() + b'\n')
+                deadline = time.time() + 10
+                while not any(e and e[0] == 'error' for e in vb.events[n:]) and time.time() < deadline:
+                    vb.pump(0.05)
+                errors += [' '.join(e) for e in vb.events[n:] if e and e[0] == 'error']
+            R.check(len(errors) == 3 and all('run wants microseconds' in e for e in errors),
+                    'args: `run` with a bad number is an error event, not `run 0` (%s)' % errors[:1])
+            R.check(vb.state == 'idle', 'args: and the board stays idle')
     finally:
         subprocess.run(['rm', '-rf', tmp])
 
@@ -826,7 +977,7 @@ def test_level_refused():
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap,
          'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
-         'realtime': test_realtime, 'bad_input': test_bad_input, 'ram': test_ram,
+         'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'alt_target': test_alt_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,

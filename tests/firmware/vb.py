@@ -99,6 +99,12 @@ class Parser:
     def __init__(self):
         self.buf = b''
         self.bad = 0
+        self.start = 0     # offset in the whole stream of self.buf[0]
+        self.spans = []    # (first byte, end, (name, dict)) in the whole stream, every message
+
+    def _drop(self, n):
+        self.buf = self.buf[n:]
+        self.start += n
 
     def feed(self, data):
         self.buf += data
@@ -107,11 +113,11 @@ class Parser:
             i = self.buf.find(b'\xFE')
             if i < 0:
                 self.bad += len(self.buf)
-                self.buf = b''
+                self._drop(len(self.buf))
                 return out
             if i:
                 self.bad += i
-                self.buf = self.buf[i:]
+                self._drop(i)
             if len(self.buf) < 8 or len(self.buf) < 8 + self.buf[1]:
                 return out
             n = self.buf[1]
@@ -120,10 +126,11 @@ class Parser:
             crc = struct.unpack('<H', frame[6 + n:8 + n])[0]
             if info and crc == crc_x25(frame[1:6 + n] + bytes([info[2]])):
                 out.append(decode(msgid, frame[6:6 + n]))
-                self.buf = self.buf[8 + n:]
+                self.spans.append((self.start, self.start + 8 + n, out[-1]))
+                self._drop(8 + n)
             else:
                 self.bad += 1
-                self.buf = self.buf[1:]
+                self._drop(1)
 
 
 def decode(msgid, payload):
@@ -142,19 +149,35 @@ def decode(msgid, payload):
 class VBoard:
     """One hilbench-vboard child. Use as a context manager: it is always stopped."""
 
-    def __init__(self, elf=ELF, fast=True, marks=False, extra=()):
+    def __init__(self, elf=ELF, fast=True, marks=False, extra=(), socket_link=False):
+        """socket_link: UART0 on a socketpair (--link-fd) instead of the pty. A socket
+        takes a long stream in one write (a pty about 4 KB), so in --fast the board is
+        fed all of it in one busy span, byte after byte at the baud rate."""
         self.side, child = socket.socketpair()
+        pass_fds = [child.fileno()]
+        link_args, self.link = [], None
+        if socket_link:
+            self.link, theirs = socket.socketpair()
+            pass_fds.append(theirs.fileno())
+            link_args = ['--link-fd', str(theirs.fileno())]
         args = [VBOARD, '--fast' if fast else '--realtime', '--side-fd', str(child.fileno()),
-                '--die-with-parent'] + (['--marks'] if marks else []) + list(extra) + [elf]
-        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, pass_fds=[child.fileno()])
+                '--die-with-parent'] + link_args + (['--marks'] if marks else []) + list(extra) + [elf]
+        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, pass_fds=pass_fds)
         child.close()
+        if socket_link:
+            theirs.close()
         self.fast = fast
         self.pty_path = self.proc.stdout.readline().decode().strip()
-        if not self.pty_path.startswith('/dev/'):
+        if socket_link and self.pty_path.startswith('fd '):
+            self.link.setblocking(False)
+            self.fd = os.dup(self.link.fileno())
+            self.link.close()
+        elif self.pty_path.startswith('/dev/'):
+            self.fd = os.open(self.pty_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+            tty.setraw(self.fd, termios.TCSANOW)  # TCSAFLUSH would drop the boot messages
+        else:
             self.close()
             raise RuntimeError('vboard printed no pty path')
-        self.fd = os.open(self.pty_path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-        tty.setraw(self.fd, termios.TCSANOW)  # TCSAFLUSH would drop the boot messages
         self.side_buf = b''
         self.events = []      # every side-channel line, split
         self.rx = b''         # every byte the firmware sent
