@@ -101,6 +101,10 @@ static const char *value_of(int argc, char **argv, int *i)
         fail("%s needs a value", argv[*i]);
         return NULL;
     }
+    if (strncmp(argv[*i + 1], "--", 2) == 0) { /* `--link --fast`: the value was left out */
+        fail("%s needs a value, not the option '%s'", argv[*i], argv[*i + 1]);
+        return NULL;
+    }
     return argv[++*i];
 }
 

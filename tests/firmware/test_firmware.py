@@ -447,7 +447,10 @@ def rate_run(what, n_frames, period_bytes, garbage):
     socket link (--fast feeds it byte after byte at the baud rate, so the k-th byte has
     arrived at busy + (k + 1) * BYTE_CYCLES). --tx-events gives the cycle of every byte
     the board sent. Checks every frame's answer against the bound."""
-    with VBoard(socket_link=True, extra=['--tx-events']) as vb:
+    # --gather-us 20000: the stream is one write; should the kernel hand it over in
+    # pieces, a stalled writer still has 20 ms of wall time to finish before the board
+    # starts (it costs 20 ms of wall time per send)
+    with VBoard(socket_link=True, extra=['--tx-events', '--gather-us', '20000']) as vb:
         vb.wait_idle()
         if not R.check(arm_with_stream(vb, T0), '%s: arms' % what):
             return
@@ -675,6 +678,8 @@ def test_vboard_args():
         refused('--gather-us 100001', ['--fast', '--gather-us', '100001', ELF], 'in 0..100000')
         refused('--budget-us without a value', ['--fast', ELF, '--budget-us'], '--budget-us needs a value')
         refused('--link with an empty path', ['--link', '', ELF], '--link needs a value')
+        refused('--link followed by another option', ['--link', '--fast', ELF],
+                "--link needs a value, not the option '--fast'")
         refused('--side-fd 99 (closed)', ['--side-fd', '99', ELF], '--side-fd 99 is not an open file descriptor')
         refused('--link-fd 99 (closed)', ['--link-fd', '99', ELF], '--link-fd 99 is not an open file descriptor')
         r, w = os.pipe()
