@@ -22,7 +22,7 @@ AVR_CFLAGS := -mmcu=atmega2560 -DF_CPU=16000000UL -Os -std=c99 $(WARN) \
               $(if $(BAUD),-DHIL_BAUD=$(BAUD)UL)
 # Only board.c reads the build id, so only it is rebuilt when the commit changes.
 FW_ID_FLAGS := -DHIL_BUILD_ID='"$(FW_BUILD_ID)"'
-AVR_LDFLAGS := -mmcu=atmega2560 -Wl,--gc-sections
+AVR_LDFLAGS := -mmcu=atmega2560 -Wl,--gc-sections -mrelax
 AVR_LIBS   := -lm
 
 FW_SRCS := $(wildcard firmware_shim/avr/*.c) $(SHARED_SRCS)

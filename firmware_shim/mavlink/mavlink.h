@@ -193,6 +193,9 @@ typedef struct mavlink_parser {
     uint8_t crc_extra;
     uint8_t full_len;
     uint8_t crc_lo;
+    uint8_t rescan;    /* set when a refused header's bytes are to be scanned again */
+    uint8_t hdr_n;
+    uint8_t hdr[9];    /* the header bytes after the magic (v2: len .. msgid), as read */
 } mavlink_parser_t;
 
 void mavlink_parser_init(mavlink_parser_t *p);

@@ -10,7 +10,13 @@
  * short by a board reset, then a good frame, is the common case). So an unknown id is
  * counted and the parser goes back to hunting for a magic at once; the rest of such a
  * frame counts as garbage, and any false start inside it still has to pass the
- * length and CRC checks. Everything dropped is counted in p->stats. */
+ * length and CRC checks. A candidate refused in its header (unknown id, length,
+ * flags) gives back the header bytes it took after its magic, which are scanned
+ * again: a false magic (say the last CRC byte of a frame of an unknown id) right
+ * before a real frame would otherwise swallow that frame's header. Those are at most
+ * 9 bytes, too few to hold a whole frame (the shortest, v1 PARAM_REQUEST_LIST, is
+ * 10 bytes from its magic on), so the rescan never completes one. Everything dropped
+ * is counted in p->stats. */
 #include "mavlink.h"
 #include "mavlink_crc_step.h"
 
@@ -47,6 +53,7 @@ static void start_frame(mavlink_parser_t *p, uint8_t byte)
         p->frame.compat_flags = 0;
         p->frame.msgid = 0;
         p->crc = MAVLINK_CRC_INIT;
+        p->hdr_n = 0;
         p->state = ST_LEN;
     } else {
         p->stats.garbage_bytes++;
@@ -63,19 +70,30 @@ static void reject(mavlink_parser_t *p, uint32_t *counter, uint8_t byte)
         start_frame(p, byte);
 }
 
+enum { RESCAN_PENDING = 1, RESCAN_ACTIVE = 2 };
+
+/* A candidate refused in its header: the bytes it took after its magic (p->hdr) are
+ * scanned again (mavlink_parse_byte does it, see rescan). */
+static void reject_header(mavlink_parser_t *p, uint32_t *counter)
+{
+    (*counter)++;
+    p->state = ST_IDLE;
+    p->rescan |= RESCAN_PENDING;
+}
+
 /* The id is complete: look it up and check the length against what the spec allows
  * (v1: base..full; v2: up to full, shorter payloads being truncated zeros). */
-static void header_done(mavlink_parser_t *p, uint8_t byte)
+static void header_done(mavlink_parser_t *p)
 {
     mavlink_msg_info_t info;
     mavlink_frame_t *f = &p->frame;
     if (!mavlink_msg_info(f->msgid, &info)) {
-        reject(p, &p->stats.unknown_ids, byte);
+        reject_header(p, &p->stats.unknown_ids);
         return;
     }
     bool ok = f->len <= info.full_len && (f->version == 2 || f->len >= info.base_len);
     if (!ok) {
-        reject(p, &p->stats.bad_frames, byte);
+        reject_header(p, &p->stats.bad_frames);
         return;
     }
     p->crc_extra = info.crc_extra;
@@ -144,8 +162,10 @@ __attribute__((noinline))
 static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_frame_t *f = &p->frame;
-    if (p->state != ST_IDLE && p->state < ST_CRC1)
+    if (p->state != ST_IDLE && p->state < ST_CRC1) {
         p->crc = mavlink_crc_step(p->crc, byte);
+        p->hdr[p->hdr_n++] = byte; /* the header states: at most 9 bytes */
+    }
     switch (p->state) {
     case ST_IDLE:
         start_frame(p, byte);
@@ -157,7 +177,7 @@ static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
     case ST_INCOMPAT:
         f->incompat_flags = byte;
         if (byte & (uint8_t)~MAVLINK_INCOMPAT_SIGNED)
-            reject(p, &p->stats.bad_frames, byte); /* the spec: drop unknown flags */
+            reject_header(p, &p->stats.bad_frames); /* the spec: drop unknown flags */
         else
             p->state = ST_COMPAT;
         break;
@@ -180,7 +200,7 @@ static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
     case ST_MSGID0:
         f->msgid = byte;
         if (f->version == 1)
-            header_done(p, byte);
+            header_done(p);
         else
             p->state = ST_MSGID1;
         break;
@@ -190,7 +210,7 @@ static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
         break;
     case ST_MSGID2:
         f->msgid |= (uint32_t)byte << 16;
-        header_done(p, byte);
+        header_done(p);
         break;
     case ST_CRC1:
         p->crc_lo = byte;
@@ -209,10 +229,39 @@ static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
     return NULL;
 }
 
+/* The bytes a refused header took after its magic, again; a candidate refused among
+ * them gives back its own, from the byte after its magic (each such magic lies
+ * further on, so this ends). RESCAN_ACTIVE keeps mavlink_parse_byte from starting
+ * another rescan inside this one. Out of line, like parse_other, for the payload
+ * bytes' sake. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void rescan(mavlink_parser_t *p)
+{
+    uint8_t buf[sizeof p->hdr];
+    uint8_t n = p->hdr_n, start = 0;
+    memcpy(buf, p->hdr, n);
+    for (uint8_t i = 0; i < n;) {
+        p->rescan = RESCAN_ACTIVE;
+        if (p->state == ST_IDLE)
+            start = i;
+        (void)mavlink_parse_byte(p, buf[i++]);
+        if (p->rescan & RESCAN_PENDING)
+            i = (uint8_t)(start + 1);
+    }
+    p->rescan = 0;
+}
+
 const mavlink_frame_t *mavlink_parse_byte(mavlink_parser_t *p, uint8_t byte)
 {
-    if (p->state != ST_PAYLOAD)
-        return parse_other(p, byte);
+    const mavlink_frame_t *done = NULL;
+    if (p->state != ST_PAYLOAD) {
+        done = parse_other(p, byte);
+        if (p->rescan == RESCAN_PENDING)
+            rescan(p);
+        return done;
+    }
     p->crc = mavlink_crc_step(p->crc, byte);
     p->frame.payload[p->idx] = byte;
     if (++p->idx == p->frame.len)
