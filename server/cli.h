@@ -8,10 +8,15 @@
 
 #include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
+
+#include "store.h"
 
 #define CLI_OK 0
 #define CLI_FAILED 1
 #define CLI_BAD_INPUT 2
+/* Not an exit status: a command printed its --help; main() exits 0. */
+#define CLI_HELP 3
 
 /* Prints "hilbench: <message>" on stderr; returns CLI_BAD_INPUT. */
 int cli_bad(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
@@ -24,8 +29,23 @@ bool cli_parse_u64(const char *text, uint64_t *out);
 
 /* Option matching: argv[*i] is "--name" (value in argv[*i + 1], *i advanced) or
  * "--name=value". Returns 1 and *value when it matches, 0 when it is another option,
- * -1 when the value is missing (message printed). */
+ * -1 when the value is missing or empty (message printed): no option of hilbench
+ * takes an empty value, and taking one for "the default" would hide a typo such as
+ * --airframe "$AF" with AF unset. */
 int cli_opt_value(int argc, char **argv, int *i, const char *name, const char **value);
+
+/* True for "--help" and "-h". */
+bool cli_is_help(const char *arg);
+/* Prints the usage of every command (hilbench --help) on f. */
+void cli_usage_all(FILE *f);
+/* Prints COMMAND's usage lines on stdout; returns CLI_HELP. */
+int cli_help(const char *command);
+
+/* Opens what sim/run write to: the store at db (unless no_db) and the CSV output (NULL,
+ * "-" for stdout, or a path). On failure (bad input, CLI_BAD_INPUT, one line printed)
+ * nothing is left behind: every file and directory this call created is removed, and
+ * an existing CSV file is truncated only once the store is open. */
+int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FILE **out);
 
 int cli_list(int argc, char **argv);
 int cli_show(int argc, char **argv);

@@ -66,6 +66,7 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
     for (int i = 1; i < argc; i++) {
         const char *v;
         int m;
+        if (cli_is_help(argv[i])) return cli_help("list");
         if (strcmp(argv[i], "--json") == 0) { *as_json = true; continue; }
         if ((m = cli_opt_value(argc, argv, &i, "--db", db)) != 0) {
             if (m < 0) return CLI_BAD_INPUT;
@@ -148,6 +149,8 @@ static int id_and_db(int argc, char **argv, const char *cmd, int64_t *id, const 
 {
     bool have_id = false;
     for (int i = 1; i < argc; i++) {
+        if (cli_is_help(argv[i]))
+            return cli_help(cmd);
         int m = cli_opt_value(argc, argv, &i, "--db", db);
         if (m < 0) return CLI_BAD_INPUT;
         if (m > 0) continue;
@@ -337,6 +340,8 @@ int cli_scenarios(int argc, char **argv)
 {
     bool as_json = false;
     for (int i = 1; i < argc; i++) {
+        if (cli_is_help(argv[i]))
+            return cli_help("scenarios");
         if (strcmp(argv[i], "--json") == 0)
             as_json = true;
         else
@@ -360,6 +365,9 @@ int cli_scenarios(int argc, char **argv)
 
 int cli_airframe(int argc, char **argv)
 {
+    for (int i = 1; i < argc && i < 3; i++)
+        if (cli_is_help(argv[i]))
+            return cli_help("airframe");
     if (argc < 2 || strcmp(argv[1], "show") != 0)
         return cli_bad("usage: hilbench airframe show NAME|FILE");
     if (argc != 3)

@@ -52,14 +52,22 @@ int cli_opt_value(int argc, char **argv, int *i, const char *name, const char **
         return 0;
     if (arg[n] == '=') {
         *value = arg + n + 1;
-        return 1;
-    }
-    if (arg[n] != '\0')
+    } else if (arg[n] != '\0') {
         return 0;
-    if (*i + 1 >= argc) {
+    } else if (*i + 1 >= argc) {
         cli_bad("option %s needs a value", name);
         return -1;
+    } else {
+        *value = argv[++*i];
     }
-    *value = argv[++*i];
+    if (!**value) {
+        cli_bad("option %s needs a value, got an empty one", name);
+        return -1;
+    }
     return 1;
+}
+
+bool cli_is_help(const char *arg)
+{
+    return strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0;
 }

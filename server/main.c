@@ -5,7 +5,6 @@
  *
  * sim/run read like their contract: parse, validate (bad input: one line, exit 2,
  * nothing written), open the sinks (store, CSV), execute, report. */
-#include <errno.h>
 #include <inttypes.h>
 #include <signal.h>
 #include <stdio.h>
@@ -19,42 +18,6 @@
 #include "serve.h"
 #include "store.h"
 #include "version.h"
-
-static const char usage_text[] =
-    "usage: hilbench COMMAND [OPTIONS]\n"
-    "\n"
-    "Experiments:\n"
-    "  sim --scenario NAME [--airframe NAME|FILE] [--duration S] [--rate HZ]\n"
-    "      [--seed N] [--set KEY=VALUE]... [--no-noise] [--db FILE | --no-db]\n"
-    "      [--csv FILE|-]\n"
-    "                 run a scenario on board none (the flight code on this host),\n"
-    "                 faster than real time; prints the experiment id\n"
-    "  run --board SPEC --scenario NAME [same options as sim] [--lockstep|--realtime]\n"
-    "      [--props-off]\n"
-    "                 run a scenario on a board: virtual, serial:/dev/PATH[@BAUD],\n"
-    "                 tcp:HOST:PORT or none; a serial or tcp board needs --props-off\n"
-    "\n"
-    "Stored runs (every command takes --db FILE, default var/hilbench.db):\n"
-    "  list [--json] [--scenario S] [--status S] [--board B] [--since T] [--until T]\n"
-    "       [--filter min_METRIC=X|max_METRIC=X]... [--sort KEY] [--order asc|desc]\n"
-    "       [--limit N] [--offset N]\n"
-    "  show ID [--json]\n"
-    "  export ID [--format csv|json]\n"
-    "\n"
-    "Reference:\n"
-    "  scenarios [--json]     scenarios with their parameters, defaults and units\n"
-    "  airframe show NAME|FILE\n"
-    "  board check SPEC       probe a board: heartbeat, firmware, link rate\n"
-    "\n"
-    "Daemon:\n"
-    "  serve [--listen HOST:PORT] [--db FILE] [--board SPEC] [--token-file FILE]\n"
-    "\n"
-    "  --help, --version\n"
-    "\n"
-    "--set KEY=VALUE sets a scenario parameter or, on closed-loop scenarios, a flight\n"
-    "gain. --csv - writes only the samples as CSV to stdout. --rate is control steps\n"
-    "per second (default 250 for sim, 100 for a board); physics takes ceil(1000/rate)\n"
-    "substeps per step. Exit status: 0 done, 1 the run did not finish, 2 bad input.\n";
 
 static atomic_bool stop_requested;
 
@@ -164,6 +127,8 @@ static int parse_run_options(int argc, char **argv, run_options_t *o)
                                          "--rate", "--seed", "--set", "--db", "--csv", NULL};
     const char *cmd = o->is_run ? "run" : "sim";
     for (int i = 1; i < argc; i++) {
+        if (cli_is_help(argv[i]))
+            return cli_help(cmd);
         int r = parse_flag(o, argv[i]);
         for (int k = 0; r < 0 && valued[k]; k++) {
             const char *v;
@@ -198,47 +163,6 @@ static void progress_bar(void *ctx, double progress01)
         fputc('\n', stderr);
 }
 
-/* Removes a database file this process created (with its WAL and shared memory). */
-static void remove_new_db(const char *path)
-{
-    char side[4096];
-    unlink(path);
-    snprintf(side, sizeof side, "%s-wal", path);
-    unlink(side);
-    snprintf(side, sizeof side, "%s-shm", path);
-    unlink(side);
-}
-
-/* Opens the store and the CSV output; on failure nothing has been written (a database
- * file created here is removed again; the CSV file is opened last, so an existing one
- * is only truncated once everything else is in place). */
-static int open_sinks(run_options_t *o, store_t **st, FILE **csv)
-{
-    char err[256];
-    const char *db = o->db ? o->db : STORE_DEFAULT_DB;
-    bool db_existed = access(db, F_OK) == 0;
-    *st = NULL;
-    *csv = NULL;
-    if (!o->no_db && store_open(st, db, err, sizeof err) < 0)
-        return cli_bad("%s", err);
-    if (o->csv && strcmp(o->csv, "-") == 0) {
-        *csv = stdout;
-    } else if (o->csv) {
-        *csv = fopen(o->csv, "w");
-        if (!*csv) {
-            int e = errno;
-            if (*st) {
-                store_close(*st);
-                *st = NULL;
-                if (!db_existed)
-                    remove_new_db(db);
-            }
-            return cli_bad("cannot write %s: %s", o->csv, strerror(e));
-        }
-    }
-    return CLI_OK;
-}
-
 static void report(const run_options_t *o, const experiment_result_t *res)
 {
     double sim_s = (double)res->steps / o->req.rate_hz;
@@ -268,7 +192,8 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
         return cli_bad("%s", err);
     store_t *st;
     FILE *csv;
-    if ((rc = open_sinks(&o, &st, &csv)) != CLI_OK)
+    if ((rc = cli_open_sinks(o.db ? o.db : STORE_DEFAULT_DB, o.no_db, o.csv, &st, &csv)) !=
+        CLI_OK)
         return rc;
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
@@ -289,20 +214,22 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
 
 static int cmd_board(int argc, char **argv)
 {
+    if ((argc > 1 && cli_is_help(argv[1])) || (argc > 2 && cli_is_help(argv[2])))
+        return cli_help("board");
     if (argc < 2 || strcmp(argv[1], "check") != 0)
         return cli_bad("usage: hilbench board check SPEC");
     return board_check_main(argc - 1, argv + 1);
 }
 
-int main(int argc, char **argv)
+static int dispatch(int argc, char **argv)
 {
     if (argc < 2)
         return cli_bad("no command given (see hilbench --help)");
     const char *cmd = argv[1];
     int sub_argc = argc - 1;
     char **sub_argv = argv + 1;
-    if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0)
-        return fputs(usage_text, stdout), CLI_OK;
+    if (cli_is_help(cmd) || strcmp(cmd, "help") == 0)
+        return argc > 2 ? cli_help(argv[2]) : (cli_usage_all(stdout), CLI_OK);
     if (strcmp(cmd, "--version") == 0)
         return printf("hilbench %s\n", hilbench_version()), CLI_OK;
     if (strcmp(cmd, "sim") == 0) return cmd_experiment(sub_argc, sub_argv, false);
@@ -315,4 +242,10 @@ int main(int argc, char **argv)
     if (strcmp(cmd, "board") == 0) return cmd_board(sub_argc, sub_argv);
     if (strcmp(cmd, "serve") == 0) return serve_main(sub_argc, sub_argv);
     return cli_bad("unknown command '%s' (see hilbench --help)", cmd);
+}
+
+int main(int argc, char **argv)
+{
+    int rc = dispatch(argc, argv);
+    return rc == CLI_HELP ? CLI_OK : rc;
 }

@@ -14,7 +14,6 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <getopt.h>
 #include <libgen.h>
 #include <limits.h>
 #include <signal.h>
@@ -26,6 +25,7 @@
 
 #include "api.h"
 #include "api_backend.h"
+#include "cli.h"
 #include "hil.h"
 #include "http.h"
 #include "queue.h"
@@ -96,53 +96,61 @@ static int parse_listen(const char *text, serve_opts_t *o)
     return 0;
 }
 
+static int add_board(serve_opts_t *o, const char *spec)
+{
+    if (!strcmp(spec, "none"))
+        return CLI_OK;
+    if (o->api.n_boards == API_MAX_BOARDS)
+        return cli_bad("serve takes at most %d --board options", API_MAX_BOARDS);
+    for (int i = 0; i < o->api.n_boards; i++)
+        if (!strcmp(o->api.boards[i], spec))
+            return cli_bad("--board %s given twice", spec);
+    o->api.boards[o->api.n_boards++] = spec;
+    return CLI_OK;
+}
+
+/* One option with a value; CLI_OK, CLI_BAD_INPUT, or 1 when argv[*i] is not one. */
+static int parse_valued(int argc, char **argv, int *i, serve_opts_t *o)
+{
+    const char *v;
+    int m;
+    if ((m = cli_opt_value(argc, argv, i, "--listen", &v)) != 0) {
+        if (m < 0) return CLI_BAD_INPUT;
+        if (parse_listen(v, o))
+            return cli_bad("--listen wants HOST:PORT or [V6]:PORT, not '%s'", v);
+        return CLI_OK;
+    }
+    if ((m = cli_opt_value(argc, argv, i, "--board", &v)) != 0)
+        return m < 0 ? CLI_BAD_INPUT : add_board(o, v);
+    static const char *const names[] = {"--db", "--token-file", "--web", NULL};
+    const char **slots[] = {&o->db, &o->token_file, &o->web_dir};
+    for (int k = 0; names[k]; k++)
+        if ((m = cli_opt_value(argc, argv, i, names[k], slots[k])) != 0)
+            return m < 0 ? CLI_BAD_INPUT : CLI_OK;
+    return 1;
+}
+
+/* The other commands' rules: one line and exit 2 for anything unknown, --help on
+ * stdout. */
 static int parse_opts(int argc, char **argv, serve_opts_t *o)
 {
-    static const struct option longopts[] = {
-        {"listen", required_argument, NULL, 'l'}, {"db", required_argument, NULL, 'd'},
-        {"board", required_argument, NULL, 'b'},  {"token-file", required_argument, NULL, 't'},
-        {"web", required_argument, NULL, 'w'},    {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0}};
     snprintf(o->host, sizeof o->host, "127.0.0.1");
     o->port = 8080;
     o->db = STORE_DEFAULT_DB;
-    int c;
-    optind = 1;
-    while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
-        switch (c) {
-        case 'l':
-            if (parse_listen(optarg, o)) {
-                fprintf(stderr, "hilbench serve: --listen wants HOST:PORT or [V6]:PORT, "
-                                "not '%s'\n", optarg);
-                return -1;
-            }
-            break;
-        case 'd': o->db = optarg; break;
-        case 't': o->token_file = optarg; break;
-        case 'w': o->web_dir = optarg; break;
-        case 'b':
-            if (!strcmp(optarg, "none"))
-                break;
-            if (o->api.n_boards == API_MAX_BOARDS) {
-                fprintf(stderr, "hilbench serve: at most %d --board options\n", API_MAX_BOARDS);
-                return -1;
-            }
-            for (int i = 0; i < o->api.n_boards; i++)
-                if (!strcmp(o->api.boards[i], optarg)) {
-                    fprintf(stderr, "hilbench serve: --board %s given twice\n", optarg);
-                    return -1;
-                }
-            o->api.boards[o->api.n_boards++] = optarg;
-            break;
-        case 'h': usage(stdout); exit(0);
-        default: usage(stderr); return -1;
+    for (int i = 1; i < argc; i++) {
+        if (cli_is_help(argv[i])) {
+            usage(stdout);
+            return CLI_HELP;
         }
+        int r = parse_valued(argc, argv, &i, o);
+        if (r == 1 && argv[i][0] == '-')
+            return cli_bad("unknown option '%s' for serve (see hilbench --help)", argv[i]);
+        if (r == 1)
+            return cli_bad("serve takes no argument '%s' (see hilbench serve --help)", argv[i]);
+        if (r != CLI_OK)
+            return r;
     }
-    if (optind < argc) {
-        fprintf(stderr, "hilbench serve: unexpected argument '%s'\n", argv[optind]);
-        return -1;
-    }
-    return 0;
+    return CLI_OK;
 }
 
 /* The token: the file's first line, trimmed; at least 16 characters. */
@@ -225,8 +233,11 @@ static void wait_for_signal(void)
 int serve_main(int argc, char **argv)
 {
     serve_opts_t o = {0};
-    if (parse_opts(argc, argv, &o))
-        return 2;
+    int bad = parse_opts(argc, argv, &o);
+    if (bad == CLI_HELP)
+        return CLI_OK;
+    if (bad != CLI_OK)
+        return bad;
     bool default_addr = !strcmp(o.host, "127.0.0.1");
     if (!default_addr && !o.token_file) {
         fprintf(stderr, "hilbench serve: listening on %s (not 127.0.0.1) needs --token-file: "
@@ -246,9 +257,10 @@ int serve_main(int argc, char **argv)
 
     char err[512];
     if (bk_open(o.db, err, sizeof err)) {
-        fprintf(stderr, "hilbench serve: %s\n", err);
+        /* As for sim: a --db that cannot be a store (not a database, another program's,
+         * a newer schema, an unusable path) is bad input, refused before listening. */
         free(token);
-        return 1;
+        return cli_bad("%s", err);
     }
     int recovered = store_recovered_count(bk_store());
     if (recovered)

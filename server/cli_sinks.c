@@ -1,0 +1,139 @@
+/* cli_sinks.c — opening what sim and run write to (the store, the CSV output) so that
+ * bad input leaves nothing behind.
+ *
+ * The CSV file is opened first, without truncating it, so an unwritable path fails
+ * before the store creates anything. Every path the store may create (missing parent
+ * directories, the database, its -wal, -shm, -journal and -reserve files) is noted
+ * before opening if it does not exist yet; on failure exactly those are removed,
+ * deepest first. An existing CSV file is truncated only once both are open. */
+#include "cli.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#define MAX_NEW_PATHS 64
+
+typedef struct new_paths {
+    char *path[MAX_NEW_PATHS];
+    bool is_dir[MAX_NEW_PATHS];
+    int n;
+} new_paths_t;
+
+static void note_if_missing(new_paths_t *np, const char *path, bool is_dir)
+{
+    struct stat sb;
+    if (np->n == MAX_NEW_PATHS || lstat(path, &sb) == 0 || errno != ENOENT)
+        return;
+    if ((np->path[np->n] = strdup(path)))
+        np->is_dir[np->n++] = is_dir;
+}
+
+/* The parent directories of path that do not exist (outermost first), then the files
+ * a store at path can create. */
+static void note_store_paths(new_paths_t *np, const char *path)
+{
+    char *dir = strdup(path);
+    if (!dir)
+        return;
+    char *slash = strrchr(dir, '/');
+    if (slash && slash != dir) {
+        *slash = '\0';
+        for (char *p = dir + 1; *p; p++) {
+            if (*p != '/')
+                continue;
+            *p = '\0';
+            note_if_missing(np, dir, true);
+            *p = '/';
+        }
+        note_if_missing(np, dir, true);
+    }
+    free(dir);
+    static const char *const suffixes[] = {"", "-wal", "-shm", "-journal", "-reserve", NULL};
+    for (int i = 0; suffixes[i]; i++) {
+        char side[4096];
+        if (snprintf(side, sizeof side, "%s%s", path, suffixes[i]) < (int)sizeof side)
+            note_if_missing(np, side, false);
+    }
+}
+
+/* Removes what was noted and now exists, files before the directories holding them. */
+static void remove_new(new_paths_t *np)
+{
+    for (int i = np->n - 1; i >= 0; i--)
+        if (!np->is_dir[i])
+            unlink(np->path[i]);
+    for (int i = np->n - 1; i >= 0; i--)
+        if (np->is_dir[i])
+            rmdir(np->path[i]); /* fails, as it should, if someone else put a file there */
+}
+
+static void free_new(new_paths_t *np)
+{
+    for (int i = 0; i < np->n; i++)
+        free(np->path[i]);
+    np->n = 0;
+}
+
+/* Opens path for writing without truncating it: an existing file keeps its contents
+ * until the run is sure to start. */
+static int open_csv_file(const char *path, new_paths_t *np, int *fd)
+{
+    note_if_missing(np, path, false);
+    *fd = open(path, O_WRONLY | O_CREAT | O_CLOEXEC, 0666);
+    if (*fd < 0)
+        return cli_bad("cannot write %s: %s", path, strerror(errno));
+    struct stat sb;
+    if (fstat(*fd, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        close(*fd);
+        *fd = -1;
+        return cli_bad("cannot write %s: it is a directory", path);
+    }
+    return CLI_OK;
+}
+
+/* Empties a regular file (a FIFO or a device has nothing to truncate) and wraps it. */
+static FILE *start_csv_file(int fd, const char *path)
+{
+    struct stat sb;
+    if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && ftruncate(fd, 0) != 0) {
+        cli_bad("cannot write %s: %s", path, strerror(errno));
+        return NULL;
+    }
+    FILE *f = fdopen(fd, "w");
+    if (!f)
+        cli_bad("cannot write %s: %s", path, strerror(errno));
+    return f;
+}
+
+int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FILE **out)
+{
+    new_paths_t np = {.n = 0};
+    bool csv_file = csv && strcmp(csv, "-") != 0;
+    int fd = -1, rc = CLI_OK;
+    char err[256];
+    *st = NULL;
+    *out = csv && !csv_file ? stdout : NULL;
+    if (csv_file)
+        rc = open_csv_file(csv, &np, &fd);
+    if (rc == CLI_OK && !no_db) {
+        note_store_paths(&np, db);
+        if (store_open(st, db, err, sizeof err) < 0)
+            rc = cli_bad("%s", err);
+    }
+    if (rc == CLI_OK && csv_file && !(*out = start_csv_file(fd, csv)))
+        rc = CLI_BAD_INPUT;
+    if (rc != CLI_OK) {
+        if (fd >= 0 && !*out)
+            close(fd);
+        store_close(*st);
+        *st = NULL;
+        *out = NULL;
+        remove_new(&np);
+    }
+    free_new(&np);
+    return rc;
+}
