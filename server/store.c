@@ -7,6 +7,7 @@
  * The samples table is checked against sample.h's column list on every open, so a
  * changed vocabulary without a migration is a clear error, not a crash later. */
 #include "store_internal.h"
+#include "store_vfs.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -427,6 +428,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
     }
     pthread_mutex_init(&st->lock, NULL);
     pthread_mutex_init(&st->pool_lock, NULL);
+    store_vfs_install_from_env(); /* HILBENCH_STORE_IOERR_AFTER, for tests */
     const char *env_pages = getenv("HILBENCH_STORE_MAX_PAGES");
     if (env_pages && *env_pages)
         st->max_pages = strtoll(env_pages, NULL, 10);

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # test_cli_bad_input.sh — every kind of bad input on the command line exits 2 with
-# exactly one line on stderr, nothing on stdout, and writes nothing: no database
-# created, no experiment row added to an existing one, no CSV file, a file that is not
-# a database left byte-for-byte as it was.
+# exactly one line on stderr, nothing on stdout, and writes nothing: no file or
+# directory appears anywhere in the test's directory (where each command runs, so
+# relative paths and the default var/hilbench.db land there too) and none changes
+# size, no experiment row is added to an existing store, a file that is not a
+# database is left byte-for-byte as it was.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/existing.db
@@ -10,6 +12,11 @@ DB=$T/existing.db
 rows_before=$("$HB" list --db "$DB" | wc -l)
 printf 'this is not a database, just text\n%.0s' {1..200} >"$T/notadb"
 cp "$T/notadb" "$T/notadb.orig"
+# The command's own output goes outside the directory that is compared.
+IO=$(mktemp -d "${TMPDIR:-/tmp}/hilbench-cli-io.XXXXXX")
+trap 'cleanup; rm -rf "$IO"' EXIT
+# Every path under $T with its type and size.
+listing() { (cd "$T" && find . -printf '%p %y %s\n' | LC_ALL=C sort); }
 
 bad() {
   local what=$1; shift
@@ -21,13 +28,18 @@ bad() {
     args[$i]=${args[$i]//@DB@/$DB}
     args[$i]=${args[$i]//@NOTADB@/$T/notadb}
   done
-  "$HB" "${args[@]}" >"$T/out" 2>"$T/err"
+  listing >"$IO/before"
+  (cd "$T" && exec timeout 20 "$HB" "${args[@]}") >"$IO/out" 2>"$IO/err"
   local rc=$? lines
-  lines=$(wc -l <"$T/err")
+  listing >"$IO/after"
+  lines=$(wc -l <"$IO/err")
   if [ "$rc" -ne 2 ]; then fail "$what: exit $rc, want 2"; return; fi
-  if [ "$lines" -ne 1 ]; then fail "$what: $lines lines on stderr"; cat "$T/err"; return; fi
-  if [ -s "$T/out" ]; then fail "$what: wrote to stdout"; return; fi
-  if [ -e "$fresh" ] || [ -e "$csvf" ]; then fail "$what: created a file"; return; fi
+  if [ "$lines" -ne 1 ]; then fail "$what: $lines lines on stderr"; cat "$IO/err"; return; fi
+  if [ -s "$IO/out" ]; then fail "$what: wrote to stdout"; return; fi
+  if ! cmp -s "$IO/before" "$IO/after"; then
+    fail "$what: changed the directory: $(diff "$IO/before" "$IO/after" | grep '^[<>]' | tr '\n' ' ')"
+    return
+  fi
   ok
 }
 
@@ -56,7 +68,31 @@ bad "unknown flag"            sim --scenario hover --bogus --db @FRESH@
 bad "flag of run on sim"      sim --scenario hover --realtime --db @FRESH@
 bad "missing value"           sim --scenario hover --db @FRESH@ --duration
 bad "db and no-db"            sim --scenario hover --no-db --db @FRESH@
+bad "empty airframe"          sim --scenario hover --airframe '' --db @FRESH@
+bad "empty airframe (=)"      sim --scenario hover --airframe= --db @FRESH@
+bad "empty scenario"          sim --scenario '' --db @FRESH@
+bad "empty duration"          sim --scenario hover --duration '' --db @FRESH@
+bad "empty rate"              sim --scenario hover --rate '' --db @FRESH@
+bad "empty seed"              sim --scenario hover --seed '' --db @FRESH@
+bad "empty --set"             sim --scenario hover --set '' --db @FRESH@
+bad "empty db"                sim --scenario paper-fig4 --db '' --csv @CSV@
+bad "empty csv"               sim --scenario paper-fig4 --db @FRESH@ --csv ''
+bad "empty board"             run --board '' --scenario hover --db @FRESH@
+bad "empty board (=)"         run --board= --scenario hover --db @FRESH@
+bad "empty airframe on run"   run --board none --scenario hover --airframe '' --db @FRESH@
+bad "list empty scenario"     list --scenario '' --db @DB@
+bad "list empty db"           list --db ''
+bad "show empty db"           show 1 --db ''
+bad "export empty format"     export 1 --format '' --db @DB@
+bad "airframe show empty"     airframe show ''
+bad "board check empty"       board check ''
 bad "csv file cannot be written" sim --scenario paper-fig4 --db @FRESH@ --csv /nonexistent/dir/out.csv
+bad "csv unwritable, db in a new directory" sim --scenario paper-fig4 --db n/x.db --csv /nonexistent/x.csv
+bad "csv unwritable, default db"  sim --scenario paper-fig4 --csv /nonexistent/x.csv
+bad "csv is a directory"      sim --scenario paper-fig4 --db n2/x.db --csv .
+bad "db in a new directory, not a database csv" sim --scenario paper-fig4 --db @NOTADB@ --csv new/dir.csv
+bad "not a database, new csv" sim --scenario paper-fig4 --db @NOTADB@ --csv made.csv
+bad "db is a directory"       sim --scenario paper-fig4 --db . --csv made.csv
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
@@ -116,7 +152,33 @@ bad "list hex since"           list --since 0x10 --db @DB@
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 
+# serve: bad input is refused like the other commands' (one line, exit 2), before it
+# opens a store or listens (timeout: a serve that starts anyway is a failure, not a
+# hang).
+serve_bad() { local what=$1; shift; bad "serve: $what" serve --listen 127.0.0.1:1 "$@"; }
+bad "serve: unknown option"   serve --bogus --db @FRESH@
+bad "serve: unknown option (=)" serve --bogus=1 --db @FRESH@
+serve_bad "an argument"       stray --db @FRESH@
+serve_bad "not a database"    --db @NOTADB@
+serve_bad "db is a directory" --db .
+serve_bad "empty db"          --db ''
+serve_bad "missing --db value" --db
+serve_bad "empty board"       --db @FRESH@ --board ''
+serve_bad "bad board"         --db @FRESH@ --board bogus:xx
+serve_bad "board twice"       --db @FRESH@ --board virtual --board virtual
+serve_bad "empty token file"  --db @FRESH@ --token-file ''
+serve_bad "missing token file" --db @FRESH@ --token-file /nonexistent/token
+bad "serve: bad listen"       serve --listen nowhere --db @FRESH@
+bad "serve: empty listen"     serve --listen '' --db @FRESH@
+bad "serve: port 0"           serve --listen 127.0.0.1:0 --db @FRESH@
+bad "serve: other address without token" serve --listen 127.0.0.2:1 --db @FRESH@
+"$HB" serve --bogus >"$IO/out" 2>"$IO/err"
+check "serve --bogus says what and where" \
+  grep -qx "hilbench: unknown option '--bogus' for serve (see hilbench --help)" "$IO/err"
+
 check "not-a-database file untouched" cmp -s "$T/notadb" "$T/notadb.orig"
+check "nothing beside it either (no -wal, -shm, -reserve)" \
+  [ -z "$(cd "$T" && ls -A | grep '^notadb-')" ]
 rows_after=$("$HB" list --db "$DB" | wc -l)
 check "no experiment added ($rows_before -> $rows_after rows)" [ "$rows_before" = "$rows_after" ]
 summary

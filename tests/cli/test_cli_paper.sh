@@ -12,7 +12,7 @@ num() { # the value of "key": {"value": N ...} or "key": N in the airframe JSON
     head -n 1 | grep -o '[-0-9.e+]*$'
 }
 m=$(num mass_kg) g=$(num g_ms2) k=$(num k_thrust) ky=$(num k_yaw) ix=$(num ixx_kgm2) iy=$(num iyy_kgm2) iz=$(num izz_kgm2)
-check "paper airframe numbers read ($m $g $k $ky $ix $iy $iz)" [ -n "$m" ] && [ -n "$k" ] && [ -n "$iz" ]
+for v in m g k ky ix iy iz; do check "paper airframe number $v read (${!v})" [ -n "${!v}" ]; done
 
 cols() { head -n 1 "$1" | tr , '\n' | grep -n "^$2\$" | cut -d: -f1; }
 

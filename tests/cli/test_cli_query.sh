@@ -23,7 +23,8 @@ done
 
 DB=$T/runs.db
 id=$("$HB" sim --scenario paper-fig4 --duration 0.2 --db "$DB" 2>/dev/null)
-check "sim still creates its store ($id)" [ -s "$DB" ] && [ -n "$id" ]
+check "sim still creates its store" [ -s "$DB" ]
+check "and prints the run's id ($id)" [ -n "$id" ]
 pid=$("$HB" run --board none --scenario paper-fig4 --duration 0.2 --props-off --db "$DB" 2>/dev/null)
 check "a run with --props-off ($pid)" [ -n "$pid" ]
 
@@ -47,15 +48,19 @@ check "show text has the mode" [ "$(field "$DB" "$pid" mode)" = lockstep ]
 # Dates: today as both since and until lists today's runs.
 today=$(date -u +%Y-%m-%d)
 n=$("$HB" list --db "$DB" --since "$today" --until "$today" | awk 'NR > 1' | wc -l)
-# A run made just before midnight UTC is yesterday's: then the window holds fewer.
-check "since=until=today lists today's runs ($n)" [ "$n" -eq 2 ] || [ "$(date -u +%Y-%m-%d)" != "$today" ]
+# Runs made just before midnight UTC are yesterday's: then the window holds fewer,
+# and the count is checked only when the day did not change meanwhile.
+if [ "$(date -u +%Y-%m-%d)" = "$today" ]; then
+  check "since=until=today lists today's runs ($n)" [ "$n" -eq 2 ]
+fi
 n=$("$HB" list --db "$DB" --until 2000-01-01 | awk 'NR > 1' | wc -l)
 check "until in the past lists nothing ($n)" [ "$n" -eq 0 ]
 for d in 2026-02-30 2026-13-01 2026-12-13T24:00 2026-12-1; do
   for key in since until; do
     "$HB" list --db "$DB" --$key "$d" >"$T/out" 2>"$T/err"
     rc=$?
-    check "--$key $d exits 2 (got $rc)" [ "$rc" -eq 2 ] && [ ! -s "$T/out" ]
+    check "--$key $d exits 2 (got $rc)" [ "$rc" -eq 2 ]
+    check "--$key $d: nothing on stdout" [ ! -s "$T/out" ]
     check "--$key $d: the message names the field and the forms" \
       grep -q "^hilbench: $key: '$d' is not a valid date.*YYYY-MM-DD.*unix seconds" "$T/err"
   done

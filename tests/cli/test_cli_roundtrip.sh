@@ -81,6 +81,7 @@ check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
 t0=$(date +%s%N)
 rid=$("$HB" run --board none --realtime --scenario hover --duration 0.5 --db "$DB" 2>/dev/null)
 ms=$(( ($(date +%s%N) - t0) / 1000000 ))
-check "run --board none --realtime takes the run's duration ($ms ms)" [ "$ms" -ge 450 ] && [ "$ms" -le 1500 ]
+check "run --board none --realtime takes at least the run's duration ($ms ms)" [ "$ms" -ge 450 ]
+check "and not much more ($ms ms <= 1500)" [ "$ms" -le 1500 ]
 check "and is stored as realtime" [ "$(field "$DB" "$rid" mode)" = realtime ]
 summary

@@ -17,7 +17,8 @@ run() { "$HB" run --db "$DB" --props-off "$@" 2>"$T/err"; }
 # A clean lockstep step-roll: the reference.
 start_peer
 id_ref=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
-check "clean run exits 0 ($(cat "$T/err"))" [ $? -eq 0 ]
+rc=$? # (before the check: the $(cat) in its message would reset $?)
+check "clean run exits 0 ($(cat "$T/err"))" [ "$rc" -eq 0 ]
 check "clean run done" eq "$(field "$DB" "$id_ref" status)" done
 check "300 samples" eq "$(field "$DB" "$id_ref" samples)" 300
 check "no frame lost" eq "$(metric "$DB" "$id_ref" frames_lost)" 0
