@@ -30,6 +30,8 @@ static sqlite3_vfs g_vfs;
 static long long g_limit_bytes;
 static atomic_llong g_wal_bytes;
 static atomic_bool g_fired;
+static pthread_mutex_t g_install_lock = PTHREAD_MUTEX_INITIALIZER;
+static bool g_installed;
 
 #define REAL(f) (((fault_file_t *)(f))->real)
 #define RM(f) (REAL(f)->pMethods)
@@ -136,6 +138,7 @@ static int v_open(sqlite3_vfs *vfs, const char *name, sqlite3_file *f, int flags
     return rc;
 }
 
+/* Called under g_install_lock. */
 static void install(void)
 {
     const char *env = getenv("HILBENCH_STORE_IOERR_AFTER");
@@ -149,11 +152,16 @@ static void install(void)
     g_vfs.zName = "hilbench-faults";
     g_vfs.szOsFile = (int)sizeof(fault_file_t) + g_real->szOsFile;
     g_vfs.xOpen = v_open;
-    sqlite3_vfs_register(&g_vfs, 1);
+    if (sqlite3_vfs_register(&g_vfs, 1) == SQLITE_OK)
+        g_installed = true;
 }
 
+/* The variable is read at every open until it is found (not just at the first), so
+ * a test program can set it before the store it means. */
 void store_vfs_install_from_env(void)
 {
-    static pthread_once_t once = PTHREAD_ONCE_INIT;
-    pthread_once(&once, install);
+    pthread_mutex_lock(&g_install_lock);
+    if (!g_installed)
+        install();
+    pthread_mutex_unlock(&g_install_lock);
 }

@@ -3,9 +3,10 @@
 #define HILBENCH_STORE_VFS_H
 
 /* With HILBENCH_STORE_IOERR_AFTER=BYTES in the environment, installs (once per
- * process) a default VFS under which the one write-ahead-log write that takes the
- * bytes written to WAL files past BYTES fails with SQLITE_IOERR_WRITE: a transient
- * I/O error, for tests. Without the variable it does nothing. */
+ * process, at the first call that finds it set) a default VFS under which the one
+ * write-ahead-log write that takes the bytes written to WAL files past BYTES fails
+ * with SQLITE_IOERR_WRITE: a transient I/O error, for tests. Without the variable it
+ * does nothing. */
 void store_vfs_install_from_env(void);
 
 #endif

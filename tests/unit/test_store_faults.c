@@ -7,6 +7,9 @@
  * - a full disk: a 2 MiB tmpfs when this test may mount one (root), else
  *   PRAGMA max_page_count; the writer stops with "disk full", committed rows stay,
  *   the run ends aborted, the store reopens intact;
+ * - an I/O error (HILBENCH_STORE_IOERR_AFTER: one WAL write fails, store_vfs.c): the
+ *   writer stops with "I/O error", committed rows stay, the run ends aborted, the
+ *   store reopens intact;
  * - files that are not a hilbench store: refused with one line and left untouched. */
 #include "check.h"
 #include "store.h"
@@ -563,6 +566,56 @@ out:
         printf("umount %s: %s\n", mnt, strerror(errno));
 }
 
+/* ---- an I/O error ---------------------------------------------------------------- */
+
+/* Last of all: the fault VFS, once installed, stays the process's default (it fails one
+ * write only, then passes everything through). */
+static void test_io_error(void)
+{
+    char path[160];
+    path_in(path, sizeof path, dir, "ioerr.db");
+    setenv("HILBENCH_STORE_IOERR_AFTER", "2000000", 1);
+    store_t *st;
+    CHECK(store_open(&st, path, err, sizeof err) == 0, "open: %s", err);
+    if (!st)
+        return;
+    int64_t id = new_run(st, "none");
+    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
+    store_writer_t *w;
+    CHECK(store_writer_start(st, id, 0, &w, err, sizeof err) == 0, "writer: %s", err);
+    sample_t s;
+    int rc = STORE_OK;
+    int64_t i;
+    for (i = 0; i < 100000 && (rc == STORE_OK || rc == STORE_QUEUE_FULL); i++) {
+        row(&s, i);
+        rc = store_writer_push_wait(w, &s);
+    }
+    char why[256] = "";
+    CHECK(rc == STORE_DISK_FULL, "push reports the I/O error (rc %d after %lld rows)", rc,
+          (long long)i);
+    store_writer_stats_t stats;
+    rc = store_writer_finish(w, &stats, why, sizeof why);
+    CHECK(rc == STORE_DISK_FULL && strstr(why, "I/O error") != NULL, "finish: %s", why);
+    CHECK(stats.committed > 0 && stats.committed < (uint64_t)i, "committed %llu of %lld",
+          (unsigned long long)stats.committed, (long long)i);
+    rc = store_experiment_set_status(st, id, STORE_ABORTED, why, err, sizeof err);
+    CHECK(rc == 0, "run ends aborted after the I/O error: %s", err);
+    store_close(st);
+
+    char ic[64] = "";
+    CHECK(integrity(path, ic, sizeof ic) == 0 && strcmp(ic, "ok") == 0, "integrity: %s", ic);
+    CHECK(store_open(&st, path, err, sizeof err) == 0, "reopen: %s", err);
+    if (st) {
+        int64_t bad;
+        int64_t n = verify_rows(st, id, &bad);
+        CHECK(n == (int64_t)stats.committed && bad == 0,
+              "committed rows kept: %lld of %llu, %lld bad", (long long)n,
+              (unsigned long long)stats.committed, (long long)bad);
+        CHECK(strcmp(status_of(st, id), "aborted") == 0, "aborted: %s", status_of(st, id));
+        store_close(st);
+    }
+}
+
 /* ---- not a hilbench store --------------------------------------------------------- */
 
 static void check_refused(const char *path, const char *what, const char *expect)
@@ -652,6 +705,7 @@ int main(void)
     test_no_starvation();
     test_full_disk(true);
     test_full_disk(false);
+    test_io_error();
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
     if (system(cmd) != 0)

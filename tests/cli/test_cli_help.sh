@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# test_cli_help.sh — `hilbench COMMAND --help` (and -h) prints that command's usage on
+# stdout, nothing on stderr, and exits 0, without touching a store; `hilbench --help`
+# still prints every command's.
+. "$(dirname "$0")/lib.sh"
+
+# COMMAND [ARGS...]: the words a usage line of that command starts with.
+help_ok() {
+  local want=$1; shift
+  (cd "$T" && exec timeout 10 "$HB" "$@") >"$T/out" 2>"$T/err"
+  local rc=$?
+  check "$*: exits 0 (got $rc: $(head -c 200 "$T/err"))" [ "$rc" -eq 0 ]
+  check "$*: nothing on stderr" [ ! -s "$T/err" ]
+  check "$*: the usage of $want ($(head -n 1 "$T/out"))" grep -q "^usage: hilbench $want" "$T/out"
+}
+
+for cmd in sim run list show export scenarios airframe board serve; do
+  help_ok "$cmd" "$cmd" --help
+  help_ok "$cmd" "$cmd" -h
+done
+# --help wherever an option may stand, and after a subcommand.
+help_ok sim sim --scenario hover --help
+help_ok run run --board virtual --help
+help_ok list list --json --help
+help_ok show show 3 --help
+help_ok export export 3 --format json --help
+help_ok airframe airframe show --help
+help_ok board board check --help
+help_ok serve serve --listen 127.0.0.1:1 --help
+help_ok "sim" help sim
+check "sim --help names its options" grep -q -- "--scenario NAME" <(cd "$T" && "$HB" sim --help)
+(cd "$T" && "$HB" run --help) >"$T/run.help"
+check "run --help names --board" grep -q -- "--board SPEC" "$T/run.help"
+check "and --props-off" grep -q -- "--props-off" "$T/run.help"
+check "serve --help describes --token-file" grep -q -- "--token-file" <(cd "$T" && "$HB" serve --help)
+check "no store made by any --help" [ ! -e "$T/var" ]
+
+"$HB" --help >"$T/out" 2>"$T/err"
+check "hilbench --help exits 0" [ $? -eq 0 ]
+for cmd in sim run list show export scenarios airframe board serve; do
+  check "hilbench --help lists $cmd" grep -qE "^  $cmd( |$)" "$T/out"
+done
+# A value that happens to be --help is still a value, where an option takes one.
+"$HB" sim --scenario hover --db --help --no-db >"$T/out" 2>"$T/err"
+check "--db --help --no-db is the --db/--no-db conflict, not help (exit $?)" \
+  grep -q "exclude each other" "$T/err"
+summary
