@@ -437,7 +437,10 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
         store_close(st);
         return rc;
     }
-    reserve_make(st->path);
+    /* The ballast is for a store that runs are written to: a query (list, show,
+     * export, which open with NOCREATE) leaves the directory as it found it. */
+    if (!(flags & STORE_OPEN_NOCREATE))
+        reserve_make(st->path);
     *out = st;
     return STORE_OK;
 }

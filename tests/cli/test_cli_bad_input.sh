@@ -10,6 +10,9 @@
 DB=$T/existing.db
 "$HB" sim --scenario paper-fig6 --duration 0.1 --db "$DB" >/dev/null 2>&1
 rows_before=$("$HB" list --db "$DB" | wc -l)
+# Without its ballast file, which a query must not create either (only sim, run and
+# serve make it).
+rm -f "$DB-reserve"
 printf 'this is not a database, just text\n%.0s' {1..200} >"$T/notadb"
 cp "$T/notadb" "$T/notadb.orig"
 # The command's own output goes outside the directory that is compared.
