@@ -109,6 +109,15 @@ static FILE *start_csv_file(int fd, const char *path)
     return f;
 }
 
+/* The CSV file and the database would be one file (the same name, a link): the
+ * truncation would destroy the store. */
+static bool same_file(int fd, const char *path)
+{
+    struct stat a, b;
+    return fstat(fd, &a) == 0 && stat(path, &b) == 0 && a.st_dev == b.st_dev &&
+           a.st_ino == b.st_ino;
+}
+
 int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FILE **out)
 {
     new_paths_t np = {.n = 0};
@@ -119,6 +128,8 @@ int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FI
     *out = csv && !csv_file ? stdout : NULL;
     if (csv_file)
         rc = open_csv_file(csv, &np, &fd);
+    if (rc == CLI_OK && csv_file && !no_db && same_file(fd, db))
+        rc = cli_bad("--csv %s is the store itself (--db %s): name another file", csv, db);
     if (rc == CLI_OK && !no_db) {
         note_store_paths(&np, db);
         if (store_open(st, db, err, sizeof err) < 0)

@@ -96,6 +96,8 @@ bad "csv is a directory"      sim --scenario paper-fig4 --db n2/x.db --csv .
 bad "db in a new directory, not a database csv" sim --scenario paper-fig4 --db @NOTADB@ --csv new/dir.csv
 bad "not a database, new csv" sim --scenario paper-fig4 --db @NOTADB@ --csv made.csv
 bad "db is a directory"       sim --scenario paper-fig4 --db . --csv made.csv
+bad "csv is the store"        sim --scenario paper-fig4 --db @DB@ --csv @DB@
+bad "csv is a new store"      sim --scenario paper-fig4 --db same.db --csv ./same.db
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
