@@ -450,12 +450,15 @@ static int hil_command(hil_run_t *h, uint16_t command, const float param[7], con
     uint64_t texts_before = h->s.texts;
     /* resent when unanswered (the command or its ACK lost), and when "temporarily
      * rejected" (a corrupted link can leave the board a frame short of its arming
-     * check): then after more frames of the stream, more each time */
+     * check): then after more frames of the stream, more each time, and each resend
+     * behind a burst, unanswered or not: frames answered one at a time in --fast give
+     * the board's clock more than 100 ms per few frames that got through, and an
+     * unanswered arm without a burst was mostly refused the next time (1 % of bytes
+     * corrupted failed the set-up in 2 of 16 runs) */
     for (int attempt = 0; attempt < HIL_COMMAND_ATTEMPTS; attempt++) {
         ack_wait_t w = { command, h->s.acks };
         hil_hold(&h->s);
-        bool rejected = r == 1; /* the last attempt was answered, "temporarily rejected" */
-        if ((rejected && burst_frames(h) != 0) ||
+        if ((attempt > 0 && burst_frames(h) != 0) ||
             hil_send_command(&h->s, command, param, h->confirmation++) != 0) {
             hil_link_lost(h);
             return -1;
