@@ -179,6 +179,13 @@ static enum MHD_Result send_text(const http_req_t *req, const char *text)
 
 /* ---- experiments ----------------------------------------------------------------- */
 
+static enum MHD_Result queue_full(const http_req_t *req, const char *board)
+{
+    return http_send_error(req->conn, 429, "the queue of board %.200s is full: %d runs "
+                                           "already wait; try again when one has run, or "
+                                           "cancel one", board, QUEUE_MAX_WAITING);
+}
+
 static enum MHD_Result post_experiment(const http_req_t *req)
 {
     experiment_request_t er;
@@ -196,11 +203,22 @@ static enum MHD_Result post_experiment(const http_req_t *req)
                                er.board);
     if (bk_validate(&er, err, sizeof err))
         return http_send_error(req->conn, 400, "%s", err);
+    int64_t running = 0;
+    int waiting = 0;
+    queue_board_load(er.board, &running, &waiting);
+    if (waiting >= QUEUE_MAX_WAITING)
+        return queue_full(req, er.board);
     int64_t id = 0;
     if (bk_create(&er, &id, err, sizeof err))
         return http_send_error(req->conn, 503, "could not store the experiment now (%s); "
                                                "try again", err);
-    if (queue_submit(id, &er, err, sizeof err)) {
+    int qrc = queue_submit(id, &er, err, sizeof err);
+    if (qrc == QUEUE_FULL) { /* filled up meanwhile: the row goes again */
+        bk_finish_unstarted(id, "failed", err);
+        bk_delete(id, err, sizeof err);
+        return queue_full(req, er.board);
+    }
+    if (qrc) {
         bk_finish_unstarted(id, "failed", err);
         return http_send_error(req->conn, 503, "%s", err);
     }
@@ -433,6 +451,84 @@ static bool run_is_final(int64_t id)
     return st != STORE_QUEUED && st != STORE_RUNNING;
 }
 
+/* How many values (points times fields, t_s included) a request would get: every
+ * row unless max_points is smaller. A running run is counted at the rows it will have. */
+static int count_fields(const char *fields)
+{
+    if (!fields || !*fields)
+        return SAMPLE_NCOLS;
+    bool seen[SAMPLE_NCOLS] = {false};
+    int n = 1;
+    seen[0] = true; /* t_s always comes with them */
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", fields);
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ", ", &save); t; t = strtok_r(NULL, ", ", &save)) {
+        int c = sample_column_index(t);
+        if (c < 0 || !seen[c]) /* an unknown name is refused by the store */
+            n++;
+        if (c >= 0)
+            seen[c] = true;
+    }
+    return n;
+}
+
+typedef struct samples_job {
+    int64_t id, max_points;
+    char *fields;
+    char key[600];
+    bool cacheable;
+} samples_job_t;
+
+static void samples_job_free(void *arg)
+{
+    samples_job_t *j = arg;
+    free(j->fields);
+    free(j);
+}
+
+static void samples_work(void *arg, http_answer_t *out)
+{
+    samples_job_t *j = arg;
+    json_t *o = NULL;
+    char err[256];
+    int rc = bk_samples(j->id, j->fields, j->max_points, &o, err, sizeof err);
+    if (rc == 1)
+        return http_answer_error(out, 404, "no experiment %lld", (long long)j->id);
+    if (rc == 2)
+        return http_answer_error(out, 400, "%s", err);
+    if (rc)
+        return http_answer_error(out, 500, "%s", err);
+    char *text = json_dumps(o, JSON_COMPACT | JSON_REAL_PRECISION(10));
+    json_decref(o);
+    if (!text)
+        return http_answer_error(out, 500, "could not encode the samples");
+    out->status = 200;
+    out->len = strlen(text);
+    out->body = text;
+    if (j->cacheable && out->len <= API_SAMPLES_CACHE_MAX_BYTES) {
+        char *copy = malloc(out->len + 1);
+        if (copy) {
+            memcpy(copy, text, out->len + 1);
+            samples_cache_put(j->id, j->key, copy, out->len);
+        }
+    }
+}
+
+/* The run's rows, and for a run not yet ended the rows it is planned to have. */
+static int64_t rows_bound(const json_t *e)
+{
+    int64_t rows = json_integer_value(json_object_get(e, "samples"));
+    const char *st = json_string_value(json_object_get(e, "status"));
+    if (!status_is_final(st)) {
+        double planned = json_number_value(json_object_get(e, "duration_s")) *
+                         json_number_value(json_object_get(e, "rate_hz"));
+        if (planned > (double)rows)
+            rows = planned < 1e12 ? (int64_t)planned + 1 : INT64_MAX / 2;
+    }
+    return rows;
+}
+
 static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
 {
     const char *fields = http_arg(req, "fields");
@@ -442,37 +538,53 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
         char *end;
         errno = 0;
         long long v = strtoll(mp, &end, 10);
-        if (!*mp || *end || errno || v < 0 || v > 10000000)
+        if (!*mp || *end || errno || v < 0 || v > API_SAMPLES_MAX_POINTS)
             return http_send_error(req->conn, 400, "max_points must be a whole number from "
-                                                   "0 (every row) to 10000000");
+                                                   "2 to %d, or 0 (every row, for a run of "
+                                                   "up to %d rows); samples.csv and "
+                                                   "export.json have every row of any run",
+                                   API_SAMPLES_MAX_POINTS, API_SAMPLES_MAX_POINTS);
         max_points = v;
     }
+    if (fields && strlen(fields) >= 1000)
+        return http_send_error(req->conn, 400, "the field list is too long");
     char key[600];
     bool cacheable = (!fields || strlen(fields) < 500) && run_is_final(id);
     snprintf(key, sizeof key, "%lld|%.500s", (long long)max_points, fields ? fields : "*");
     enum MHD_Result ret;
     if (cacheable && samples_cache_send(req->conn, id, key, &ret))
         return ret;
-    json_t *out = NULL;
-    char err[256];
-    int rc = bk_samples(id, fields, max_points, &out, err, sizeof err);
-    if (rc == 1)
-        return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
-    if (rc == 2)
-        return http_send_error(req->conn, 400, "%s", err);
-    if (rc)
-        return http_send_error(req->conn, 500, "%s", err);
-    char *text = json_dumps(out, JSON_COMPACT | JSON_REAL_PRECISION(10));
-    json_decref(out);
-    if (!text)
-        return http_send_error(req->conn, 500, "could not encode the samples");
-    size_t len = strlen(text);
-    ret = http_send(req->conn, 200, "application/json", text, len, true);
-    if (cacheable)
-        samples_cache_put(id, key, text, len);
-    else
-        free(text);
-    return ret;
+    json_t *e;
+    if (!api_fetch_experiment(req, id, &e, &ret))
+        return ret;
+    int64_t rows = rows_bound(e);
+    json_decref(e);
+    int nf = count_fields(fields);
+    int64_t points = max_points > 0 && max_points < rows ? max_points : rows;
+    if (max_points == 0 && rows > API_SAMPLES_MAX_POINTS)
+        return http_send_error(req->conn, 400, "run %lld has %lld rows: every row "
+                               "(max_points=0) is answered for runs of up to %d rows; ask "
+                               "for max_points of at most %d, or download samples.csv or "
+                               "export.json, which stream every row",
+                               (long long)id, (long long)rows, API_SAMPLES_MAX_POINTS,
+                               API_SAMPLES_MAX_POINTS);
+    if (points * nf > API_SAMPLES_MAX_VALUES)
+        return http_send_error(req->conn, 400, "%lld points of %d fields is more than the "
+                               "%d values one samples answer holds: ask for fewer fields or "
+                               "points (max_points=%lld), or download samples.csv or "
+                               "export.json, which stream every row",
+                               (long long)points, nf, API_SAMPLES_MAX_VALUES,
+                               (long long)(API_SAMPLES_MAX_VALUES / nf));
+    samples_job_t *j = calloc(1, sizeof *j);
+    if (!j || (fields && !(j->fields = strdup(fields)))) {
+        free(j);
+        return http_send_error(req->conn, 503, "out of memory");
+    }
+    j->id = id;
+    j->max_points = max_points;
+    j->cacheable = cacheable;
+    snprintf(j->key, sizeof j->key, "%s", key);
+    return http_defer(req, samples_work, j, samples_job_free);
 }
 
 /* ---- routing --------------------------------------------------------------------- */

@@ -16,6 +16,15 @@
 
 #define API_MAX_BOARDS 8
 #define API_JSON_MAX_DEPTH 8
+/* GET .../samples builds its answer in memory: max_points at most this (0, every row,
+ * only for runs of at most this many rows), and at most API_SAMPLES_MAX_VALUES values
+ * (points x fields, t_s included) in one answer. Whole runs stream from samples.csv
+ * and export.json. Answers up to API_SAMPLES_CACHE_MAX_BYTES are kept for reuse. */
+#define API_SAMPLES_MAX_POINTS 100000
+#define API_SAMPLES_MAX_VALUES 2000000
+#define API_SAMPLES_CACHE_MAX_BYTES (4 * 1024 * 1024)
+/* Downloads (samples.csv, export.json) being written at once; more get 503. */
+#define API_EXPORTS_MAX 4
 
 typedef struct api_config {
     const char *boards[API_MAX_BOARDS]; /* configured besides `none` (e.g. "virtual") */

@@ -7,7 +7,15 @@
  * runs: the Host header must name this server (this is what defeats DNS rebinding),
  * and a request that changes something must also carry a matching Origin if any,
  * Content-Type: application/json (which a foreign page cannot send without a CORS
- * preflight, and we answer no preflight), and the bearer token when one is set. */
+ * preflight, and we answer no preflight), and the bearer token when one is set.
+ *
+ * Nothing slow runs on the daemon's threads: a request whose answer takes long to
+ * build (a large samples answer) is handed to a small pool of job threads with its
+ * connection suspended (http_defer), and downloads are fed by their own threads
+ * (api_export.c), so /api/health and a Stop are answered at once whatever else is
+ * being served. Over-long query strings and headers are refused here as JSON; only
+ * what does not fit MHD's per-connection memory, or a Content-Length it cannot parse,
+ * gets MHD's own HTML error page (it has no hook for those). */
 #include "http.h"
 
 #include <arpa/inet.h>
@@ -18,6 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <pthread.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -28,12 +37,33 @@
 static struct MHD_Daemon *g_daemon;
 static http_config_t g_cfg;
 
+typedef struct http_job http_job_t;
+
 typedef struct conn_ctx {
     char *body;
     size_t len, cap;
     bool too_big;
     bool answered;
+    http_job_t *job; /* deferred: its answer is sent when the connection resumes */
 } conn_ctx_t;
+
+struct http_job {
+    struct MHD_Connection *conn;
+    http_work_fn work;
+    void *arg;
+    void (*free_arg)(void *);
+    http_answer_t answer;
+    bool done;
+    http_job_t *next;
+};
+
+static pthread_mutex_t g_job_mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t g_job_cv = PTHREAD_COND_INITIALIZER;
+static http_job_t *g_job_head, *g_job_tail;
+static int g_job_waiting;
+static bool g_job_stop;
+static pthread_t g_job_threads[HTTP_JOB_THREADS];
+static int g_job_nthreads;
 
 static const char CSP[] =
     "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data: blob:; "
@@ -62,6 +92,8 @@ enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char 
     http_add_common_headers(r);
     if (status == 401)
         MHD_add_response_header(r, "WWW-Authenticate", "Bearer");
+    if (status == 503 || status == 429)
+        MHD_add_response_header(r, "Retry-After", "5");
     enum MHD_Result ret = MHD_queue_response(c, status, r);
     MHD_destroy_response(r);
     return ret;
@@ -104,6 +136,132 @@ enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const
 const char *http_arg(const http_req_t *req, const char *key)
 {
     return MHD_lookup_connection_value(req->conn, MHD_GET_ARGUMENT_KIND, key);
+}
+
+/* ---- deferred work ------------------------------------------------------------- */
+
+void http_answer_error(http_answer_t *out, unsigned status, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    json_t *j = json_pack("{s:s}", "error", msg);
+    free(out->body);
+    out->status = status;
+    out->body = j ? json_dumps(j, JSON_COMPACT) : NULL;
+    out->len = out->body ? strlen(out->body) : 0;
+    json_decref(j);
+}
+
+static void *job_main(void *arg)
+{
+    (void)arg;
+    if (setpriority(PRIO_PROCESS, (id_t)gettid(), HTTP_THREAD_NICE)) { /* best effort */ }
+    pthread_mutex_lock(&g_job_mu);
+    for (;;) {
+        while (!g_job_head && !g_job_stop)
+            pthread_cond_wait(&g_job_cv, &g_job_mu);
+        if (!g_job_head)
+            break; /* stopping, and nothing left to do */
+        http_job_t *j = g_job_head;
+        g_job_head = j->next;
+        if (!g_job_head)
+            g_job_tail = NULL;
+        g_job_waiting--;
+        pthread_mutex_unlock(&g_job_mu);
+        j->work(j->arg, &j->answer);
+        if (j->free_arg)
+            j->free_arg(j->arg);
+        if (!j->answer.body)
+            http_answer_error(&j->answer, 500, "could not build the answer");
+        struct MHD_Connection *conn = j->conn;
+        pthread_mutex_lock(&g_job_mu);
+        j->done = true;
+        pthread_mutex_unlock(&g_job_mu);
+        MHD_resume_connection(conn);
+        pthread_mutex_lock(&g_job_mu);
+    }
+    pthread_mutex_unlock(&g_job_mu);
+    return NULL;
+}
+
+enum MHD_Result http_defer(const http_req_t *req, http_work_fn work, void *arg,
+                           void (*free_arg)(void *))
+{
+    conn_ctx_t *cx = req->ctx;
+    pthread_mutex_lock(&g_job_mu);
+    bool full = g_job_waiting >= HTTP_JOB_QUEUE || g_job_stop || !g_job_nthreads;
+    pthread_mutex_unlock(&g_job_mu);
+    http_job_t *j = full ? NULL : calloc(1, sizeof *j);
+    if (!j) {
+        if (free_arg)
+            free_arg(arg);
+        return http_send_error(req->conn, 503, "the server is busy with %d large requests; "
+                                               "try again shortly", HTTP_JOB_QUEUE);
+    }
+    *j = (http_job_t){.conn = req->conn, .work = work, .arg = arg, .free_arg = free_arg};
+    cx->job = j;
+    /* Suspended before the job can finish and resume it. */
+    MHD_suspend_connection(req->conn);
+    pthread_mutex_lock(&g_job_mu);
+    if (g_job_tail)
+        g_job_tail->next = j;
+    else
+        g_job_head = j;
+    g_job_tail = j;
+    g_job_waiting++;
+    pthread_cond_signal(&g_job_cv);
+    pthread_mutex_unlock(&g_job_mu);
+    return MHD_YES;
+}
+
+static enum MHD_Result job_send(struct MHD_Connection *c, conn_ctx_t *cx)
+{
+    http_job_t *j = cx->job;
+    cx->job = NULL;
+    struct MHD_Response *r = MHD_create_response_from_buffer(
+        j->answer.len, j->answer.body, MHD_RESPMEM_MUST_FREE);
+    if (!r) {
+        free(j->answer.body);
+        free(j);
+        return MHD_NO;
+    }
+    MHD_add_response_header(r, "Content-Type", "application/json");
+    MHD_add_response_header(r, "Cache-Control", "no-store");
+    http_add_common_headers(r);
+    if (j->answer.status == 503)
+        MHD_add_response_header(r, "Retry-After", "5");
+    enum MHD_Result ret = MHD_queue_response(c, j->answer.status, r);
+    MHD_destroy_response(r);
+    free(j);
+    return ret;
+}
+
+static int jobs_start(void)
+{
+    g_job_stop = false;
+    g_job_nthreads = 0;
+    for (int i = 0; i < HTTP_JOB_THREADS; i++) {
+        if (pthread_create(&g_job_threads[i], NULL, job_main, NULL))
+            break;
+        g_job_nthreads++;
+    }
+    return g_job_nthreads ? 0 : -1;
+}
+
+/* The jobs left are run to their end (each is bounded), so every suspended
+ * connection has been resumed before the daemon stops. */
+static void jobs_stop(void)
+{
+    pthread_mutex_lock(&g_job_mu);
+    g_job_stop = true;
+    pthread_cond_broadcast(&g_job_cv);
+    pthread_mutex_unlock(&g_job_mu);
+    for (int i = 0; i < g_job_nthreads; i++)
+        pthread_join(g_job_threads[i], NULL);
+    g_job_nthreads = 0;
 }
 
 /* ---- pure checks ---------------------------------------------------------------- */
@@ -327,6 +485,35 @@ static bool check_rules(struct MHD_Connection *c, const char *method, enum MHD_R
     return true;
 }
 
+static enum MHD_Result add_size(void *cls, enum MHD_ValueKind kind, const char *key,
+                                const char *value)
+{
+    (void)kind;
+    size_t *n = cls;
+    *n += strlen(key) + (value ? strlen(value) : 0) + 4;
+    return MHD_YES;
+}
+
+/* Query strings and headers within bounds a sane client keeps (MHD has let through
+ * anything that fits HTTP_CONN_MEMORY). */
+static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
+{
+    size_t query = 0, headers = 0;
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_size, &query);
+    if (query > HTTP_QUERY_LIMIT) {
+        *ret = http_send_error(c, 414, "the query string is longer than %d bytes",
+                               HTTP_QUERY_LIMIT);
+        return false;
+    }
+    MHD_get_connection_values(c, MHD_HEADER_KIND, add_size, &headers);
+    if (headers > HTTP_HEADERS_LIMIT) {
+        *ret = http_send_error(c, 431, "the request headers are larger than %d bytes",
+                               HTTP_HEADERS_LIMIT);
+        return false;
+    }
+    return true;
+}
+
 static bool body_append(conn_ctx_t *cx, const char *data, size_t n)
 {
     if (cx->len + n > HTTP_BODY_LIMIT)
@@ -380,6 +567,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         *upload_size = 0;
         return MHD_YES;
     }
+    if (cx->job)
+        return job_send(c, cx); /* resumed: the job is done */
     if (cx->answered)
         return MHD_YES;
     cx->answered = true;
@@ -388,11 +577,11 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
                                HTTP_BODY_LIMIT);
 
     enum MHD_Result refused;
-    if (!check_rules(c, method, &refused))
+    if (!check_sizes(c, &refused) || !check_rules(c, method, &refused))
         return refused;
 
     http_req_t req = {.conn = c, .method = method, .url = url, .body = cx->body,
-                      .body_len = cx->len};
+                      .body_len = cx->len, .ctx = cx};
     if (!strncmp(url, "/api/", 5) || !strcmp(url, "/api"))
         return api_handle(&req);
     if (strcmp(method, "GET") && strcmp(method, "HEAD"))
@@ -408,6 +597,10 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     (void)toe;
     conn_ctx_t *cx = *con_cls;
     if (cx) {
+        if (cx->job) { /* done (jobs_stop ran them all) but never sent */
+            free(cx->job->answer.body);
+            free(cx->job);
+        }
         free(cx->body);
         free(cx);
         *con_cls = NULL;
@@ -451,6 +644,11 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                  gai_strerror(rc));
         return -1;
     }
+    if (jobs_start()) {
+        freeaddrinfo(ai);
+        snprintf(err, errlen, "cannot start the HTTP job threads");
+        return -1;
+    }
     long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
     unsigned pool = ncpu < 2 ? 2 : ncpu > 8 ? 8 : (unsigned)ncpu;
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME |
@@ -462,11 +660,13 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                                 MHD_OPTION_THREAD_POOL_SIZE, pool,
                                 MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
                                 MHD_OPTION_CONNECTION_LIMIT, (unsigned)512,
+                                MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
                                 MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,
                                 MHD_OPTION_END);
     freeaddrinfo(ai);
     if (!g_daemon) {
+        jobs_stop();
         snprintf(err, errlen, "cannot listen on %s port %u (in use, or not an address of "
                               "this machine)", cfg->host, cfg->port);
         return -1;
@@ -476,6 +676,7 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
 
 void http_stop(void)
 {
+    jobs_stop();
     if (g_daemon) {
         MHD_stop_daemon(g_daemon);
         g_daemon = NULL;

@@ -18,6 +18,15 @@
 #include <microhttpd.h>
 
 #define HTTP_BODY_LIMIT (64 * 1024) /* bytes; larger bodies get 413 */
+/* The decoded query string (keys and values) and the request headers: longer ones
+ * get 414 / 431 as JSON. MHD itself refuses what does not fit its per-connection
+ * memory (HTTP_CONN_MEMORY), with its own HTML page. */
+#define HTTP_QUERY_LIMIT (8 * 1024)
+#define HTTP_HEADERS_LIMIT (16 * 1024)
+#define HTTP_CONN_MEMORY (256 * 1024)
+/* Deferred work (http_defer): threads, and jobs that may wait for one (then 503). */
+#define HTTP_JOB_THREADS 2
+#define HTTP_JOB_QUEUE 8
 
 typedef struct http_config {
     char host[256];          /* listen address as given ("127.0.0.1", "::1", "0.0.0.0") */
@@ -34,7 +43,16 @@ typedef struct http_req {
     const char *url;   /* decoded path, no query */
     char *body;        /* NUL-terminated, body_len bytes; NULL when empty */
     size_t body_len;
+    void *ctx;         /* http.c's per-connection state */
 } http_req_t;
+
+/* What a deferred job answers: a status and a JSON body (malloc'd; http.c frees it). */
+typedef struct http_answer {
+    unsigned status;
+    char *body;
+    size_t len;
+} http_answer_t;
+typedef void (*http_work_fn)(void *arg, http_answer_t *out);
 
 /* Start and stop the daemon. http_start returns 0 or -1 with a reason in err. */
 int http_start(const http_config_t *cfg, char *err, size_t errlen);
@@ -49,6 +67,15 @@ enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, j
                                     int digits);
 enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status,
                                 const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* Run work(arg) on one of HTTP_JOB_THREADS threads and send what it answers, so that
+ * a slow request (a large samples answer) never holds an HTTP thread: the connection
+ * is suspended meanwhile. free_arg(arg) is called after work. When HTTP_JOB_QUEUE jobs
+ * already wait, the answer is 503 with Retry-After. */
+enum MHD_Result http_defer(const http_req_t *req, http_work_fn work, void *arg,
+                           void (*free_arg)(void *));
+/* An {"error"} answer for a job. */
+void http_answer_error(http_answer_t *out, unsigned status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 /* Add the headers every response carries (CSP, nosniff, frame and referrer rules). */
 void http_add_common_headers(struct MHD_Response *r);

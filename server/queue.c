@@ -329,6 +329,15 @@ int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t 
         free(l);
         return -1;
     }
+    int waiting = 0;
+    for (live_t *w = r->head; w; w = w->next)
+        waiting++;
+    if (waiting >= QUEUE_MAX_WAITING) {
+        snprintf(err, errlen, "board %s already has %d runs waiting", r->board, waiting);
+        pthread_mutex_unlock(&g_mu);
+        free(l);
+        return QUEUE_FULL;
+    }
     l->runner = r;
     l->refs = 1; /* the line's */
     if (r->tail)

@@ -51,7 +51,13 @@ int queue_start(void);
 /* Stop the running experiments, mark the queued ones, join the runners. */
 void queue_shutdown(void);
 
-/* Put a created experiment in its board's line (the runner is created on first use). */
+/* Runs that may wait in one board's line, the running one not counted: a bench is
+ * shared, and a line of 86,400 s runs would hold its board for weeks. */
+#define QUEUE_MAX_WAITING 20
+
+/* Put a created experiment in its board's line (the runner is created on first use).
+ * 0, -1 with err, or QUEUE_FULL when QUEUE_MAX_WAITING runs already wait there. */
+#define QUEUE_FULL (-2)
 int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t errlen);
 
 /* -1 not queued or running, 0 running, N >= 1 place in line. */
