@@ -684,4 +684,5 @@ int api_init(const api_config_t *cfg)
 void api_shutdown(void)
 {
     api_live_stop();
+    api_export_stop();
 }

@@ -47,6 +47,8 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id);
 
 /* api_export.c: "csv" or "json" download of a whole run. */
 enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *format);
+/* Cut every download short so that no connection stays parked (at shutdown). */
+void api_export_stop(void);
 
 /* The stored experiment id into *j (the caller frees it): true; or false with the
  * 404 (no such experiment) or 500 answer already sent, its result in *ret. */

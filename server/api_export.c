@@ -1,40 +1,248 @@
 /* api_export.c — whole-run downloads: samples.csv and export.json, streamed.
  *
  * A one-hour run is hundreds of megabytes of CSV, so nothing is built in memory: a
- * short-lived thread writes the store's export into a pipe and MHD sends what comes
- * out of the other end. If the browser goes away the writer gets EPIPE (SIGPIPE is
- * ignored by the daemon), the store call fails, and the thread ends. */
-#include <fcntl.h>
+ * short-lived thread writes the store's export into a bounded buffer and MHD sends
+ * what it holds. No HTTP thread ever waits for the writer: when the buffer is empty
+ * the connection is suspended and the writer resumes it once it has put more in;
+ * when the buffer is full the writer waits for the connection to take some.
+ *
+ * The writer is started by the first read of the body, so a HEAD (whose body is never
+ * read) or a client gone before the headers were sent costs no export. When the
+ * connection ends for any reason (done, the client went away, a timeout) the buffer
+ * is marked closed: the writer's next write fails, the store's row loop stops at that
+ * row, and the thread ends. At most API_EXPORTS_MAX downloads are in flight; more get
+ * 503 with Retry-After. */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <unistd.h>
 
 #include "api.h"
 #include "api_backend.h"
 
+#define EXPORT_BUF_BYTES (256 * 1024)
+#define EXPORT_BLOCK_BYTES (64 * 1024)
+
 typedef struct export_job {
     int64_t id;
-    int fd;
     bool json;
+    struct MHD_Connection *conn;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;       /* the writer waits for room */
+    char *buf;               /* a ring of EXPORT_BUF_BYTES */
+    size_t head, used;       /* mu */
+    bool started;            /* the writer thread runs (or ran) */
+    bool writer_done, writer_failed, closed, suspended; /* mu */
+    int refs;                /* mu: the response's, the writer's */
+    struct export_job *next; /* g_count_mu: in flight */
 } export_job_t;
+
+static pthread_mutex_t g_count_mu = PTHREAD_MUTEX_INITIALIZER;
+static int g_exports; /* downloads in flight */
+static export_job_t *g_jobs;
+static bool g_stopping;
+
+static void job_unref(export_job_t *j)
+{
+    pthread_mutex_lock(&j->mu);
+    bool last = --j->refs == 0;
+    pthread_mutex_unlock(&j->mu);
+    if (!last)
+        return;
+    pthread_mutex_lock(&g_count_mu);
+    for (export_job_t **p = &g_jobs; *p; p = &(*p)->next)
+        if (*p == j) {
+            *p = j->next;
+            break;
+        }
+    g_exports--;
+    pthread_mutex_unlock(&g_count_mu);
+    pthread_mutex_destroy(&j->mu);
+    pthread_cond_destroy(&j->cv);
+    free(j->buf);
+    free(j);
+}
+
+/* Resume the connection if it parked itself waiting for data (with mu held). */
+static void wake_reader_locked(export_job_t *j)
+{
+    if (j->suspended) {
+        j->suspended = false;
+        MHD_resume_connection(j->conn);
+    }
+}
+
+/* The writer's stream: copies into the ring, waiting while it is full; fails once the
+ * connection is gone, which is what stops the export. */
+static ssize_t cookie_write(void *cookie, const char *data, size_t n)
+{
+    export_job_t *j = cookie;
+    size_t done = 0;
+    pthread_mutex_lock(&j->mu);
+    while (done < n && !j->closed) {
+        while (j->used == EXPORT_BUF_BYTES && !j->closed)
+            pthread_cond_wait(&j->cv, &j->mu);
+        if (j->closed)
+            break;
+        size_t tail = (j->head + j->used) % EXPORT_BUF_BYTES;
+        size_t room = EXPORT_BUF_BYTES - j->used;
+        size_t chunk = EXPORT_BUF_BYTES - tail < room ? EXPORT_BUF_BYTES - tail : room;
+        if (chunk > n - done)
+            chunk = n - done;
+        memcpy(j->buf + tail, data + done, chunk);
+        j->used += chunk;
+        done += chunk;
+        wake_reader_locked(j);
+    }
+    bool closed = j->closed;
+    pthread_mutex_unlock(&j->mu);
+    return closed ? -1 : (ssize_t)done;
+}
 
 static void *export_main(void *arg)
 {
-    export_job_t *job = arg;
-    FILE *f = fdopen(job->fd, "w");
+    export_job_t *j = arg;
+    cookie_io_functions_t io = {.write = cookie_write};
+    FILE *f = fopencookie(j, "w", io);
+    int rc = -1;
     if (f) {
+        setvbuf(f, NULL, _IOFBF, 16 * 1024);
         char err[256];
-        if (job->json)
-            store_samples_write_json(bk_store(), job->id, f, err, sizeof err);
-        else
-            store_samples_write_csv(bk_store(), job->id, f, err, sizeof err);
-        fclose(f);
-    } else {
-        close(job->fd);
+        rc = j->json ? store_samples_write_json(bk_store(), j->id, f, err, sizeof err)
+                     : store_samples_write_csv(bk_store(), j->id, f, err, sizeof err);
+        if (fclose(f))
+            rc = -1;
     }
-    free(job);
+    pthread_mutex_lock(&j->mu);
+    j->writer_done = true;
+    j->writer_failed = rc != 0;
+    wake_reader_locked(j);
+    pthread_mutex_unlock(&j->mu);
+    job_unref(j);
     return NULL;
+}
+
+static bool start_writer(export_job_t *j)
+{
+    pthread_t th;
+    pthread_mutex_lock(&j->mu);
+    j->refs++;
+    pthread_mutex_unlock(&j->mu);
+    if (pthread_create(&th, NULL, export_main, j)) {
+        pthread_mutex_lock(&j->mu);
+        j->refs--;
+        pthread_mutex_unlock(&j->mu);
+        return false;
+    }
+    pthread_detach(th);
+    return true;
+}
+
+static ssize_t export_read(void *cls, uint64_t pos, char *out, size_t max)
+{
+    (void)pos;
+    export_job_t *j = cls;
+    if (!j->started) {
+        j->started = true;
+        if (!start_writer(j))
+            return MHD_CONTENT_READER_END_WITH_ERROR;
+    }
+    pthread_mutex_lock(&j->mu);
+    if (j->used == 0) {
+        ssize_t r = 0;
+        if (j->writer_done)
+            r = j->writer_failed ? MHD_CONTENT_READER_END_WITH_ERROR
+                                 : MHD_CONTENT_READER_END_OF_STREAM;
+        else {
+            j->suspended = true;
+            MHD_suspend_connection(j->conn);
+        }
+        pthread_mutex_unlock(&j->mu);
+        return r;
+    }
+    size_t n = 0;
+    while (n < max && j->used) {
+        size_t chunk = EXPORT_BUF_BYTES - j->head < j->used ? EXPORT_BUF_BYTES - j->head
+                                                            : j->used;
+        if (chunk > max - n)
+            chunk = max - n;
+        memcpy(out + n, j->buf + j->head, chunk);
+        j->head = (j->head + chunk) % EXPORT_BUF_BYTES;
+        j->used -= chunk;
+        n += chunk;
+    }
+    pthread_cond_signal(&j->cv);
+    pthread_mutex_unlock(&j->mu);
+    return (ssize_t)n;
+}
+
+static void export_free(void *cls)
+{
+    export_job_t *j = cls;
+    pthread_mutex_lock(&j->mu);
+    j->closed = true;
+    pthread_cond_signal(&j->cv);
+    pthread_mutex_unlock(&j->mu);
+    job_unref(j);
+}
+
+static ssize_t head_read(void *cls, uint64_t pos, char *out, size_t max)
+{
+    (void)cls, (void)pos, (void)out, (void)max;
+    return MHD_CONTENT_READER_END_OF_STREAM;
+}
+
+static export_job_t *job_new(int64_t id, bool json, struct MHD_Connection *conn)
+{
+    pthread_mutex_lock(&g_count_mu);
+    bool room = g_exports < API_EXPORTS_MAX && !g_stopping;
+    if (room)
+        g_exports++;
+    pthread_mutex_unlock(&g_count_mu);
+    if (!room)
+        return NULL;
+    export_job_t *j = calloc(1, sizeof *j);
+    char *buf = j ? malloc(EXPORT_BUF_BYTES) : NULL;
+    if (!buf) {
+        free(j);
+        pthread_mutex_lock(&g_count_mu);
+        g_exports--;
+        pthread_mutex_unlock(&g_count_mu);
+        return NULL;
+    }
+    *j = (export_job_t){.id = id, .json = json, .conn = conn, .buf = buf, .refs = 1};
+    pthread_mutex_init(&j->mu, NULL);
+    pthread_cond_init(&j->cv, NULL);
+    pthread_mutex_lock(&g_count_mu);
+    j->next = g_jobs;
+    g_jobs = j;
+    pthread_mutex_unlock(&g_count_mu);
+    return j;
+}
+
+/* Before the daemon stops (it cannot stop with a parked connection): every download
+ * is cut short, its writer ends, and the writer's end resumes its connection. */
+void api_export_stop(void)
+{
+    for (int i = 0; i < 200; i++) {
+        bool parked = false;
+        pthread_mutex_lock(&g_count_mu);
+        g_stopping = true;
+        for (export_job_t *j = g_jobs; j; j = j->next) {
+            pthread_mutex_lock(&j->mu);
+            j->closed = true;
+            pthread_cond_signal(&j->cv);
+            if (j->suspended && (!j->started || j->writer_done))
+                wake_reader_locked(j);
+            parked |= j->suspended;
+            pthread_mutex_unlock(&j->mu);
+        }
+        pthread_mutex_unlock(&g_count_mu);
+        if (!parked)
+            return;
+        usleep(10 * 1000);
+    }
 }
 
 enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *format)
@@ -46,30 +254,23 @@ enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *
         return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
     if (rc < 0)
         return http_send_error(req->conn, 500, "%s", err);
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC))
-        return http_send_error(req->conn, 503, "cannot start the export now");
-    export_job_t *job = malloc(sizeof *job);
-    pthread_t th;
     bool json = format[0] == 'j';
-    if (job) {
-        *job = (export_job_t){.id = id, .fd = fds[1], .json = json};
-        if (pthread_create(&th, NULL, export_main, job)) {
-            free(job);
-            job = NULL;
-        }
+    bool head = !strcmp(req->method, "HEAD");
+    struct MHD_Response *r;
+    if (head) {
+        r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 1024, head_read, NULL, NULL);
+    } else {
+        export_job_t *j = job_new(id, json, req->conn);
+        if (!j)
+            return http_send_error(req->conn, 503, "%d downloads are being written now; "
+                                                   "try again shortly", API_EXPORTS_MAX);
+        r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, EXPORT_BLOCK_BYTES,
+                                              export_read, j, export_free);
+        if (!r)
+            export_free(j);
     }
-    if (!job) {
-        close(fds[0]);
-        close(fds[1]);
-        return http_send_error(req->conn, 503, "cannot start the export now");
-    }
-    pthread_detach(th);
-    struct MHD_Response *r = MHD_create_response_from_pipe(fds[0]);
-    if (!r) {
-        close(fds[0]);
+    if (!r)
         return MHD_NO;
-    }
     char disp[96];
     snprintf(disp, sizeof disp, "attachment; filename=\"hilbench-%lld.%s\"", (long long)id,
              json ? "json" : "csv");

@@ -18,6 +18,7 @@
 
 #define LIST_DEFAULT_LIMIT 50
 #define LIST_MAX_LIMIT 1000
+#define LIST_MAX_STATUSES 8 /* distinct statuses in a status filter (there are six) */
 
 static const char *const sort_columns[] = {
     "id", "scenario", "airframe", "board", "mode", "status", "rate_hz", "duration_s",
@@ -198,13 +199,18 @@ static int check_status_list(const char *value, char *err, size_t errlen)
     char buf[128];
     snprintf(buf, sizeof buf, "%s", value);
     char *save = NULL;
-    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+    int n = 0;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save), n++) {
         store_status_t s;
         if (store_status_parse(tok, &s))
             return store_fail(err, errlen, STORE_BAD_INPUT,
                               "unknown status '%s' (queued, running, done, aborted, "
                               "failed, interrupted)", tok);
     }
+    if (n == 0)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "status needs one or more of queued, running, done, aborted, "
+                          "failed, interrupted (comma-separated)");
     return STORE_OK;
 }
 
@@ -263,7 +269,7 @@ int store_list_query_set(store_list_query_t *q, const char *key, const char *val
         return copy_field(q->board, sizeof q->board, key, value, err, errlen);
     if (strcmp(key, "status") == 0) {
         int rc = copy_field(q->status, sizeof q->status, key, value, err, errlen);
-        return rc ? rc : check_status_list(value, err, errlen);
+        return rc || !value[0] ? rc : check_status_list(value, err, errlen);
     }
     if (strcmp(key, "since") == 0 || strcmp(key, "until") == 0)
         return set_time_bound(q, key, value, err, errlen);
@@ -342,11 +348,19 @@ static void add_where(query_t *b, const store_list_query_t *q, char paths[][96],
         snprintf(buf, sizeof buf, "%s", q->status);
         char *save = NULL;
         int n = 0;
-        for (char *t = strtok_r(buf, ",", &save); t && n < 8;
-             t = strtok_r(NULL, ",", &save), n++) {
+        /* Each status once: check_status_list let only the six names through, so
+         * the distinct ones always fit. */
+        for (char *t = strtok_r(buf, ",", &save); t && n < LIST_MAX_STATUSES;
+             t = strtok_r(NULL, ",", &save)) {
+            bool again = false;
+            for (int i = 0; i < n; i++)
+                again |= strcmp(statuses[i], t) == 0;
+            if (again)
+                continue;
             snprintf(statuses[n], 16, "%s", t);
             add_sql(b, n ? ", ?" : "?");
             add_text(b, statuses[n]);
+            n++;
         }
         add_sql(b, ")");
     }
@@ -448,7 +462,7 @@ int store_experiment_list(store_t *st, const store_list_query_t *q, json_t **ite
             return unknown_metric(q->metrics[i].name, err, errlen);
 
     query_t where = {0};
-    char paths[STORE_MAX_METRIC_FILTERS][96], statuses[8][16], sort_path[96];
+    char paths[STORE_MAX_METRIC_FILTERS][96], statuses[LIST_MAX_STATUSES][16], sort_path[96];
     add_where(&where, q, paths, statuses);
     query_t b = where;
     b.len = 0;

@@ -3,7 +3,9 @@
  * A cursor has its own read-only connection and one read transaction, so an export of
  * a long run sees one consistent snapshot and never holds the store's lock (the HTTP
  * server keeps answering while a CSV streams). Numbers are written with %.17g, which
- * round-trips every double; NaN (NULL in the table) is an empty CSV field or JSON null. */
+ * round-trips every double; NaN (NULL in the table) is an empty CSV field or JSON null.
+ * The exports look at the stream's error flag after every row, so a download whose
+ * reader went away stops there instead of reading the rest of the run. */
 #include "store_internal.h"
 
 #include <math.h>
@@ -159,14 +161,15 @@ int store_samples_write_csv(store_t *st, int64_t id, FILE *out, char *err,
     store_csv_header(line, sizeof line);
     fputs(line, out);
     sample_t s;
-    while ((rc = store_samples_next(c, &s, err, errlen)) == 1) {
+    /* A write error (the reader went away) ends the export at that row. */
+    while (!ferror(out) && (rc = store_samples_next(c, &s, err, errlen)) == 1) {
         store_csv_row(&s, line, sizeof line);
         fputs(line, out);
     }
     store_samples_close(c);
     if (rc < 0)
         return rc;
-    if (ferror(out))
+    if (ferror(out) || fflush(out))
         return store_fail(err, errlen, STORE_ERR, "write error on the CSV output");
     return STORE_OK;
 }
@@ -194,7 +197,7 @@ int store_samples_write_json(store_t *st, int64_t id, FILE *out, char *err,
     char line[ROW_TEXT_MAX];
     sample_t s;
     long long n = 0;
-    while ((rc = store_samples_next(c, &s, err, errlen)) == 1) {
+    while (!ferror(out) && (rc = store_samples_next(c, &s, err, errlen)) == 1) {
         format_row(&s, line, sizeof line, "null");
         fprintf(out, "%s\n[%s]", n++ ? "," : "", line);
     }
@@ -202,7 +205,7 @@ int store_samples_write_json(store_t *st, int64_t id, FILE *out, char *err,
     fputs("]}\n", out);
     if (rc < 0)
         return rc;
-    if (ferror(out))
+    if (ferror(out) || fflush(out))
         return store_fail(err, errlen, STORE_ERR, "write error on the JSON output");
     return STORE_OK;
 }
