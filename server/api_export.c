@@ -6,8 +6,8 @@
  * the connection is suspended and the writer resumes it once it has put more in;
  * when the buffer is full the writer waits for the connection to take some.
  *
- * The writer is started by the first read of the body, so a HEAD (whose body is never
- * read) or a client gone before the headers were sent costs no export. When the
+ * The writer is started by the first read of the body, so a client gone before the
+ * headers were sent costs no export, and a HEAD is answered without one. When the
  * connection ends for any reason (done, the client went away, a timeout) the buffer
  * is marked closed: the writer's next write fails, the store's row loop stops at that
  * row, and the thread ends. At most API_EXPORTS_MAX downloads are in flight; more get
@@ -187,12 +187,6 @@ static void export_free(void *cls)
     job_unref(j);
 }
 
-static ssize_t head_read(void *cls, uint64_t pos, char *out, size_t max)
-{
-    (void)cls, (void)pos, (void)out, (void)max;
-    return MHD_CONTENT_READER_END_OF_STREAM;
-}
-
 static export_job_t *job_new(int64_t id, bool json, struct MHD_Connection *conn)
 {
     pthread_mutex_lock(&g_count_mu);
@@ -258,7 +252,11 @@ enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *
     bool head = !strcmp(req->method, "HEAD");
     struct MHD_Response *r;
     if (head) {
-        r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 1024, head_read, NULL, NULL);
+        /* The headers only, and no export. Not a response of unknown length: MHD
+         * 0.9.75 answers a HEAD of one chunked and sends the last chunk after it (it
+         * even calls the reader), which a client reads as a broken next response. So
+         * a HEAD says Content-Length: 0; the length is known only by writing it. */
+        r = MHD_create_response_from_buffer(0, (void *)"", MHD_RESPMEM_PERSISTENT);
     } else {
         export_job_t *j = job_new(id, json, req->conn);
         if (!j)

@@ -8,7 +8,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import http from 'node:http';
 import net from 'node:net';
-import { spawnSync } from 'node:child_process';
+import { spawn, spawnSync } from 'node:child_process';
 import { BIN, ROOT, check, summary, request, startServer, waitFinal, sleep, freePort } from './lib.mjs';
 
 // LONG paces to the wall clock (real time on none): a run that lasts until stopped,
@@ -426,6 +426,25 @@ async function rawRequests() {
     const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
     check(status === 0 || (status >= 400 && status < 500), `${what}: answered ${status || 'by closing'}`);
   }
+  // Refused by the server itself, as JSON with the security headers: MHD lets a
+  // request this long through (its connection memory is larger), the handler refuses it.
+  const parse = out => {
+    const head = out.split('\r\n\r\n')[0];
+    const body = out.slice(head.length + 4);
+    let json = null;
+    try { json = JSON.parse(body.includes('{') ? body.slice(body.indexOf('{'), body.lastIndexOf('}') + 1) : body); } catch { /* not JSON */ }
+    return { status: Number((/^HTTP\/1\.\d (\d{3})/.exec(head) || [])[1] || 0), head, json };
+  };
+  for (const [what, bytes, want] of [
+    ['a 100 KB query string', `GET /api/experiments?scenario=${'x'.repeat(100000)} HTTP/1.1\r\nHost: ${new URL(srv.base).host}\r\nConnection: close\r\n\r\n`, 414],
+    ['100 KB of headers', `GET /api/health HTTP/1.1\r\nHost: ${new URL(srv.base).host}\r\nX-Big: ${'a'.repeat(100000)}\r\nConnection: close\r\n\r\n`, 431],
+  ]) {
+    const r = parse(await raw(bytes));
+    check(r.status === want && r.json?.error && /application\/json/i.test(r.head) && /Content-Security-Policy/i.test(r.head) &&
+      /X-Content-Type-Options: nosniff/i.test(r.head), `${what}: ${want} as JSON with CSP and nosniff`, [r.status, r.json, r.head.slice(0, 200)]);
+  }
+  const sane = await get(`/api/experiments?${'limit=5&'.repeat(700)}order=asc`);
+  check(sane.status === 200 && sane.json.limit === 5, 'a long but sane query string (5.6 KB) is answered', sane.status);
   const h = await get('/api/health');
   check(h.status === 200, 'the server lives on after raw garbage');
   // A second server on the same port must not start and share it (SO_REUSEPORT would
@@ -447,10 +466,6 @@ async function rawRequests() {
 
 async function virtualRun() {
   const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
-  if (e.status === 'failed' && /not (supported|built|available)|stub|no hil/i.test(e.reason || '')) {
-    console.log(`SKIP virtual run: the HIL runner in this build says: ${e.reason}`);
-    return;
-  }
   check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
   check(e.metrics && e.metrics.frames_received > 0, 'with link metrics', e.metrics);
   // Stopped while its board sets up: aborted (someone stopped it), not failed.
@@ -461,6 +476,198 @@ async function virtualRun() {
   const se = await waitFinal(srv.base, s.json.id, 30000);
   check(stop.status === 202 && se.status === 'aborted' && se.reason === 'stopped' && !se.started_at,
     'a run stopped during its board set-up ends aborted, "stopped"', { stop: stop.status, status: se.status, reason: se.reason, started_at: se.started_at });
+}
+
+
+// The server's threads and CPU time so far (Linux /proc).
+function procStat(pid) {
+  const tasks = fs.readdirSync(`/proc/${pid}/task`).length;
+  const f = fs.readFileSync(`/proc/${pid}/stat`, 'utf8').split(') ')[1].split(' ');
+  return { tasks, cpuTicks: Number(f[11]) + Number(f[12]) };  // utime + stime
+}
+
+// GET a download and read it: {status, bytes, ms}; abortAfter: destroy after that
+// many bytes; pause: keep the connection open without reading until resolve() is called.
+function download(p, { method = 'GET', abortAfter = 0, pause = false } = {}) {
+  const u = new URL(srv.base);
+  let req, res0;
+  const done = new Promise(resolve => {
+    const t0 = Date.now();
+    let bytes = 0, status = 0;
+    req = http.request({ host: u.hostname, port: u.port, path: p, method }, res => {
+      status = res.statusCode;
+      res0 = res;
+      if (pause) { res.pause(); resolve({ status, bytes, ms: Date.now() - t0, headers: res.headers }); return; }
+      res.on('data', d => {
+        bytes += d.length;
+        if (abortAfter && bytes >= abortAfter) { req.destroy(); resolve({ status, bytes, ms: Date.now() - t0, aborted: true }); }
+      });
+      res.on('end', () => resolve({ status, bytes, ms: Date.now() - t0, headers: res.headers }));
+      res.on('error', () => resolve({ status, bytes, ms: Date.now() - t0, aborted: true }));
+    });
+    req.on('error', () => resolve({ status, bytes, ms: Date.now() - t0, aborted: true }));
+    req.end();
+  });
+  return { done, close: () => { req.destroy(); if (res0) res0.destroy(); } };
+}
+
+async function healthLatency(n) {
+  let worst = 0;
+  for (let i = 0; i < n; i++) {
+    const t0 = Date.now();
+    const h = await get('/api/health');
+    worst = Math.max(worst, h.status === 200 ? Date.now() - t0 : 99999);
+    await sleep(100);
+  }
+  return worst;
+}
+
+// A run of 600,000 rows: the samples endpoint's bounds, the server staying
+// responsive while large answers and downloads are served, and downloads that stop
+// when their client is gone.
+async function heavyRequests() {
+  const r = await post('/api/experiments', { scenario: 'paper-fig4', board: 'none', duration_s: 60, rate_hz: 10000 });
+  const big = await waitFinal(srv.base, r.json.id, 60000);
+  check(big.status === 'done' && big.samples === 600000, 'a 600,000-row run to work with', { status: big?.status, samples: big?.samples });
+  const id = r.json.id;
+  const S = q => get(`/api/experiments/${id}/samples?${q}`);
+  const every = await S('max_points=0');
+  check(every.status === 400 && /100000 rows/.test(every.json?.error || '') && /samples\.csv/.test(every.json.error),
+    'every row (max_points=0) of a 600,000-row run: 400 pointing to samples.csv', [every.status, every.json]);
+  const tooMany = await S('max_points=100001&fields=alt_m');
+  check(tooMany.status === 400 && /100000/.test(tooMany.json?.error || ''), 'max_points above 100,000: 400', [tooMany.status, tooMany.json]);
+  const tooWide = await S('max_points=100000');
+  check(tooWide.status === 400 && /2000000 values/.test(tooWide.json?.error || '') && /max_points=\d+/.test(tooWide.json.error),
+    '100,000 points of every field (over 2,000,000 values): 400 saying what fits', [tooWide.status, tooWide.json]);
+  const narrow = await S('max_points=100000&fields=alt_m');
+  check(narrow.status === 200 && narrow.json.points <= 100000 && narrow.json.points > 90000 && narrow.json.downsampled === true,
+    '100,000 points of one field: 200', [narrow.status, narrow.json?.points]);
+  const small = await get(`/api/experiments/${id}/samples?max_points=0&fields=alt_m`);
+  check(small.status === 400, 'every row is refused whatever the fields', small.status);
+
+  // Two large samples answers and two whole downloads at once: /api/health stays prompt.
+  const pid = srv.proc.pid;
+  const heavy = [S('max_points=40000'), S('max_points=40000&fields=alt_m,roll_rad,pitch_rad,yaw_rad,pwm1_us,pwm2_us,pwm3_us,pwm4_us,rpm1,rpm2,rpm3,rpm4,x_m,y_m,z_m,vx_ms,vy_ms,vz_ms,p_rads,q_rads,r_rads,acc_x_ms2,acc_y_ms2,acc_z_ms2,gyro_x_rads,gyro_y_rads,gyro_z_rads,mag_x_ga,mag_y_ga,mag_z_ga,baro_hpa,baro_alt_m,sp_roll_rad,sp_pitch_rad,sp_yaw_rad,sp_alt_m,est_roll_rad,est_pitch_rad,est_yaw_rad,est_alt_m')];
+  const dl = [download(`/api/experiments/${id}/samples.csv`), download(`/api/experiments/${id}/export.json`)];
+  await sleep(200);
+  const worst = await healthLatency(8);
+  const hs = await Promise.all(heavy);
+  const ds = await Promise.all(dl.map(d => d.done));
+  check(hs.every(h => h.status === 200 && h.json.points > 30000), 'the two large samples answers arrive', hs.map(h => [h.status, h.json?.points]));
+  check(ds.every(d => d.status === 200 && d.bytes > 50e6), 'the two whole downloads arrive', ds.map(d => [d.status, d.bytes]));
+  check(worst < 1000, '/api/health answers within 1 s while they are served', worst + ' ms');
+  const csvDone = await download(`/api/experiments/${id}/samples.csv`, { abortAfter: 1 }).done;
+  check(csvDone.status === 200, 'a download after them starts', csvDone);
+
+  // At most four downloads at once: a fifth is 503 with Retry-After.
+  await sleep(300);
+  const base0 = procStat(pid);
+  const held = [];
+  for (let i = 0; i < 4; i++) { const d = download(`/api/experiments/${id}/samples.csv`, { pause: true }); held.push(d); await d.done; }
+  const fifth = await get(`/api/experiments/${id}/samples.csv`);
+  check(fifth.status === 503 && fifth.json?.error && fifth.headers['retry-after'], 'a fifth download at once: 503 JSON with Retry-After',
+    [fifth.status, fifth.json, fifth.headers['retry-after']]);
+  for (const d of held) d.close();
+
+  // HEAD runs no export; aborted downloads stop: the threads go and the CPU rests.
+  const threadsBack = async () => {
+    for (let i = 0; i < 40; i++) { if (procStat(pid).tasks <= base0.tasks) return true; await sleep(100); }
+    return false;
+  };
+  check(await threadsBack(), 'the held downloads\' threads end once their clients are gone', [procStat(pid).tasks, base0.tasks]);
+  for (let i = 0; i < 5; i++) {
+    const h = await download(`/api/experiments/${id}/samples.csv`, { method: 'HEAD' }).done;
+    if (i === 0) check(h.status === 200 && !h.aborted && /text\/csv/.test(h.headers?.['content-type']) && /attachment/.test(h.headers['content-disposition']),
+      'HEAD samples.csv: 200 with the download\'s headers', h);
+  }
+  const afterHead = procStat(pid);
+  check(afterHead.tasks <= base0.tasks, 'HEAD started no export thread', [afterHead.tasks, base0.tasks]);
+  for (let i = 0; i < 5; i++) await download(`/api/experiments/${id}/samples.csv`, { abortAfter: 1 }).done;
+  for (let i = 0; i < 5; i++) await download(`/api/experiments/${id}/export.json`, { abortAfter: 100000 }).done;
+  check(await threadsBack(), 'ten aborted downloads: their threads end within 4 s', [procStat(pid).tasks, base0.tasks]);
+  const c0 = procStat(pid).cpuTicks;
+  await sleep(1000);
+  const c1 = procStat(pid).cpuTicks;
+  check(c1 - c0 < 20, 'and the server is idle after them (CPU ticks in 1 s)', c1 - c0);
+  const del1 = await del(`/api/experiments/${id}`);
+  check(del1.status === 200, 'the big run deleted', del1.status);
+}
+
+async function statusFilter() {
+  const one = await get('/api/experiments?status=aborted,done');
+  const many = await get(`/api/experiments?status=${'aborted,'.repeat(8)}done`);
+  check(one.status === 200 && one.json.total >= 1 && many.status === 200 && many.json.total === one.json.total,
+    'a status filter naming a status many times counts each once (nothing after the 8th dropped)', [one.json?.total, many.status, many.json?.total]);
+  const all = await get('/api/experiments?status=queued,running,done,aborted,failed,interrupted,done,done,aborted');
+  const every = await get('/api/experiments');
+  check(all.status === 200 && all.json.total === every.json.total, 'all six statuses, some twice, list every run', [all.json?.total, every.json?.total]);
+  const empty = await get('/api/experiments?status=,');
+  check(empty.status === 400 && /status needs/.test(empty.json?.error || ''), 'a status filter of commas only: 400', [empty.status, empty.json]);
+}
+
+async function queueLimit() {
+  const a = await post('/api/experiments', LONG);
+  for (let i = 0; i < 100; i++) {
+    if ((await get(`/api/experiments/${a.json.id}`)).json.place === 0) break;
+    await sleep(50);
+  }
+  const waiting = [];
+  for (let i = 0; i < 20; i++) waiting.push(await post('/api/experiments', SHORT));
+  check(waiting.every((w, i) => w.status === 201 && w.json.place === i + 1), '20 runs wait behind a running one',
+    waiting.map(w => w.json?.place));
+  const before = await total();
+  const full = await post('/api/experiments', SHORT);
+  check(full.status === 429 && /queue of board none is full/.test(full.json?.error || '') && full.headers['retry-after'],
+    'the 21st waiting run: 429, the board\'s queue is full', [full.status, full.json]);
+  check(await total() === before, 'nothing stored for the refused run');
+  const virt = await post('/api/experiments', { ...SHORT, board: 'virtual', duration_s: 0.5 });
+  check(virt.status === 201, 'another board\'s line is not full', virt.status);
+  for (const w of waiting) await post(`/api/experiments/${w.json.id}/stop`, {});
+  const again = await post('/api/experiments', SHORT);
+  check(again.status === 201 && again.json.place === 1, 'once they are cancelled a run may wait again', again.json);
+  await post(`/api/experiments/${again.json.id}/stop`, {});
+  await post(`/api/experiments/${a.json.id}/stop`, {});
+  await waitFinal(srv.base, a.json.id, 20000);
+  await waitFinal(srv.base, virt.json.id, 120000);
+}
+
+// A board that needs the propellers-off confirmation, served by the test peer over
+// tcp: (build/tests/hil_peer), on a server of its own.
+async function propsOff() {
+  const peerBin = path.join(ROOT, 'build/tests/hil_peer');
+  if (!check(fs.existsSync(peerBin), 'build/tests/hil_peer exists (make build/tests/hil_peer)')) return;
+  const peer = spawn(peerBin, [], { stdio: ['ignore', 'pipe', 'ignore'] });
+  const port = await new Promise(resolve => {
+    let out = '';
+    peer.stdout.on('data', d => { out += d; if (/\n/.test(out)) resolve(Number(out.trim().split('\n')[0])); });
+    setTimeout(() => resolve(0), 5000);
+  });
+  const board = `tcp:127.0.0.1:${port}`;
+  let t = null;
+  try {
+    t = await startServer({ dir: srv.dir, args: ['--board', board] });
+    const tp = body => request(t.base, { method: 'POST', path: '/api/experiments', body });
+    const b = (await request(t.base, { path: '/api/boards' })).json.boards.find(x => x.spec === board);
+    check(b && b.kind === 'tcp' && b.props_off_required === true, `${board} is listed, needing the confirmation`, b);
+    const n0 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+    const run = { scenario: 'hover', board, duration_s: 1, mode: 'lockstep' };
+    const without = await tp(run);
+    check(without.status === 400 && /propellers/.test(without.json?.error || ''), 'a tcp: board without props_off: 400', [without.status, without.json]);
+    const falseOne = await tp({ ...run, props_off: false });
+    check(falseOne.status === 400, 'props_off: false: 400', falseOne.status);
+    const n1 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(n1 === n0, 'nothing stored for them', [n0, n1]);
+    const ok = await tp({ ...run, props_off: true });
+    check(ok.status === 201, 'with props_off: true: 201', [ok.status, ok.json]);
+    const e = await waitFinal(t.base, ok.json.id, 60000);
+    check(e.status === 'done' && e.samples > 0, 'the run on the peer reaches done', { status: e.status, reason: e.reason, samples: e.samples });
+    check(e.props_off === true && e.board === board, 'GET /api/experiments/ID shows props_off: true', { props_off: e.props_off, board: e.board });
+    const listed = (await request(t.base, { path: `/api/experiments?board=${encodeURIComponent(board)}` })).json.experiments[0];
+    check(listed?.props_off === true, 'and so does the list', listed?.props_off);
+  } finally {
+    if (t) await t.stop();
+    peer.kill('SIGKILL');
+  }
 }
 
 async function tokenRules() {
@@ -564,19 +771,24 @@ async function main() {
     console.log(`FAIL server start: ${err.message}`);
     return summary();
   }
-  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, liveStream, badInputs, rawRequests, tokenRules];
+  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
+    liveStream, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
   let doneId = null, stoppedId = null;
+  // API_STEPS=a,b runs only those steps (while working on one); the default is all.
+  const only = process.env.API_STEPS ? process.env.API_STEPS.split(',') : null;
   try {
-    for (const step of steps) {
+    for (const step of steps.filter(x => !only || only.includes(x.name))) {
       console.log(`# ${step.name}`);
       const v = await step(doneId);
       if (step === fullRunOnNone) doneId = v;
       if (step === queueing) stoppedId = v;
     }
-    console.log('# deleting');
-    await deleting(stoppedId);
-    console.log('# shutdown');
-    await shutdown();
+    if (!only) {
+      console.log('# deleting');
+      await deleting(stoppedId);
+      console.log('# shutdown');
+      await shutdown();
+    }
   } catch (err) {
     check(false, 'no exception', err.stack);
     console.log(srv.log().slice(-2000));
