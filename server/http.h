@@ -23,7 +23,7 @@
  * memory (HTTP_CONN_MEMORY), with its own HTML page. */
 #define HTTP_QUERY_LIMIT (8 * 1024)
 #define HTTP_HEADERS_LIMIT (16 * 1024)
-#define HTTP_CONN_MEMORY (256 * 1024)
+#define HTTP_CONN_MEMORY (128 * 1024) /* MHD zeroes it per request: 32 KB (its default) is ~2-4 us/request cheaper */
 /* Deferred work (http_defer): threads, and jobs that may wait for one (then 503). */
 #define HTTP_JOB_THREADS 2
 #define HTTP_JOB_QUEUE 8

@@ -419,6 +419,7 @@ async function rawRequests() {
     ['no Host on HTTP/1.1', 'GET /api/health HTTP/1.1\r\n\r\n'],
     ['huge header', `GET /api/health HTTP/1.1\r\nHost: x\r\nX-Big: ${'a'.repeat(100000)}\r\n\r\n`],
     ['bad Content-Length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n'],
+    ['a Content-Length beyond 64 bits', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: 99999999999999999999\r\n\r\n'],
     ['body shorter than its length', 'POST /api/experiments HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{"a":'],
   ];
   for (const [what, bytes] of cases) {
