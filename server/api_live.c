@@ -265,6 +265,20 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
     json_decref(j);
     if (g_stopping)
         return http_send_error(req->conn, 503, "the server is shutting down");
+    if (!strcmp(req->method, "HEAD")) {
+        /* The headers only: a stream of unknown length would be sent chunked, and MHD
+         * 0.9.75 reads and sends its body even for a HEAD (see api_export.c). */
+        struct MHD_Response *h = MHD_create_response_from_buffer(0, (void *)"",
+                                                                 MHD_RESPMEM_PERSISTENT);
+        if (!h)
+            return MHD_NO;
+        MHD_add_response_header(h, "Content-Type", "text/event-stream");
+        MHD_add_response_header(h, "Cache-Control", "no-store");
+        http_add_common_headers(h);
+        ret = MHD_queue_response(req->conn, 200, h);
+        MHD_destroy_response(h);
+        return ret;
+    }
     stream_t *s = calloc(1, sizeof *s);
     if (!s)
         return MHD_NO;

@@ -271,6 +271,14 @@ async function liveStream() {
   check(end.ev === 'end' && end.data.status === 'aborted', 'the last event is end (aborted)', end);
   const after = await get(`/api/experiments/${id}/live`);
   check(after.status === 200 && /event: end/.test(after.text), 'live on a finished run answers its end at once');
+  // A HEAD has no body (none after the headers: a keep-alive client would read it as
+  // a broken next response).
+  for (const p of [`/api/experiments/${id}/live`, `/api/experiments/${id}/samples.csv`, `/api/experiments/${id}/export.json`]) {
+    const out = await raw(`HEAD ${p} HTTP/1.1\r\nHost: ${new URL(srv.base).host}\r\nConnection: close\r\n\r\n`);
+    const end = out.indexOf('\r\n\r\n');
+    check(/^HTTP\/1\.1 200/.test(out) && end > 0 && out.length === end + 4, `HEAD ${p.split('/').pop()}: 200, headers only`,
+      JSON.stringify(out.slice(end, end + 60)));
+  }
   const unknown = await get('/api/experiments/987654/live');
   check(unknown.status === 404, 'live on an unknown id is 404');
   return id;
