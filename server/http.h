@@ -1,7 +1,8 @@
 /* http.h — the bench's HTTP front door on libmicrohttpd.
  *
  * http.c owns the daemon (epoll, a small thread pool, suspend/resume for the live
- * streams), reads request bodies up to a limit, applies the rules every request must
+ * streams and downloads, job threads for slow answers), reads request bodies up to a
+ * limit, applies the rules every request must
  * pass (Host and Origin naming this server, JSON content type and bearer token on
  * mutating requests) and hands the request to the API router or the static file
  * server. Nothing here knows about experiments: handlers see an http_req_t and answer
@@ -23,7 +24,9 @@
  * memory (HTTP_CONN_MEMORY), with its own HTML page. */
 #define HTTP_QUERY_LIMIT (8 * 1024)
 #define HTTP_HEADERS_LIMIT (16 * 1024)
-#define HTTP_CONN_MEMORY (128 * 1024) /* MHD zeroes it per request: 32 KB (its default) is ~2-4 us/request cheaper */
+/* Enough for a 100 KB request line; MHD clears it for each request, so 256 KB cost
+ * about 4 us a request more than its default 32 KB, and 128 KB about 2-3. */
+#define HTTP_CONN_MEMORY (128 * 1024)
 /* Deferred work (http_defer): threads, and jobs that may wait for one (then 503). */
 #define HTTP_JOB_THREADS 2
 #define HTTP_JOB_QUEUE 8
