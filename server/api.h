@@ -16,6 +16,15 @@
 
 #define API_MAX_BOARDS 8
 #define API_JSON_MAX_DEPTH 8
+/* GET .../samples builds its answer in memory: max_points at most this (0, every row,
+ * only for runs of at most this many rows), and at most API_SAMPLES_MAX_VALUES values
+ * (points x fields, t_s included) in one answer. Whole runs stream from samples.csv
+ * and export.json. Answers up to API_SAMPLES_CACHE_MAX_BYTES are kept for reuse. */
+#define API_SAMPLES_MAX_POINTS 100000
+#define API_SAMPLES_MAX_VALUES 2000000
+#define API_SAMPLES_CACHE_MAX_BYTES (4 * 1024 * 1024)
+/* Downloads (samples.csv, export.json) being written at once; more get 503. */
+#define API_EXPORTS_MAX 4
 
 typedef struct api_config {
     const char *boards[API_MAX_BOARDS]; /* configured besides `none` (e.g. "virtual") */
@@ -38,6 +47,8 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id);
 
 /* api_export.c: "csv" or "json" download of a whole run. */
 enum MHD_Result api_export_serve(const http_req_t *req, int64_t id, const char *format);
+/* Cut every download short so that no connection stays parked (at shutdown). */
+void api_export_stop(void);
 
 /* The stored experiment id into *j (the caller frees it): true; or false with the
  * 404 (no such experiment) or 500 answer already sent, its result in *ret. */
