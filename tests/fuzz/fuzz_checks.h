@@ -77,13 +77,19 @@ static bool fuzz_check_input(const uint8_t *data, size_t size)
         }
     }
     EXPECT(p.stats.frames == delivered);
-    /* every byte is garbage or in a candidate, and a candidate shares at most its last
-     * byte with the next one (the parser restarts on a magic there): so the spans less
-     * one add up to at most the input. A checked frame spans >= 8 bytes, an unknown id
-     * >= 6 (the parser stops after its header). */
+    /* A byte is skipped as garbage at most once (a header refused is scanned again
+     * from the byte after its magic, and only bytes it took). A candidate that got as
+     * far as its CRC spans >= 8 bytes and shares at most its last byte with the next
+     * one (the parser restarts on a magic there), so those spans less one add up to at
+     * most the input. Every candidate, refused in its header or not, starts at its own
+     * magic byte of the input: rescans only ever move forward. */
     EXPECT(p.stats.garbage_bytes <= size);
-    EXPECT((uint64_t)7 * (delivered + p.stats.crc_errors + p.stats.signed_frames) +
-               (uint64_t)5 * p.stats.unknown_ids <= size);
+    EXPECT((uint64_t)7 * (delivered + p.stats.crc_errors + p.stats.signed_frames) <= size);
+    uint64_t magics = 0;
+    for (size_t i = 0; i < size; i++)
+        magics += data[i] == MAVLINK_V1_MAGIC || data[i] == MAVLINK_V2_MAGIC;
+    EXPECT((uint64_t)delivered + p.stats.crc_errors + p.stats.signed_frames +
+               p.stats.unknown_ids + p.stats.bad_frames <= magics);
 
     /* the unpacker on raw bytes, every message, every length up to the input's */
     msg_buf_t msg;

@@ -306,7 +306,9 @@ static void test_stream(void)
     CHECK(p.stats.unknown_ids == 1, "unknown ids %u", p.stats.unknown_ids);
     CHECK(p.stats.signed_frames == 1, "signed %u", p.stats.signed_frames);
     CHECK(p.stats.seq_lost == 1 + 7, "seq lost %u", p.stats.seq_lost);
-    CHECK(p.stats.garbage_bytes == 37 + 2 + 40 + 2, "garbage %u", p.stats.garbage_bytes);
+    /* the 37; the stray's 5 header bytes (refused, scanned again) and its 2 left; the
+     * unknown id's 5 header bytes (likewise), its 40 payload bytes and 2 CRC bytes */
+    CHECK(p.stats.garbage_bytes == 37 + 5 + 2 + 5 + 40 + 2, "garbage %u", p.stats.garbage_bytes);
     CHECK(p.stats.bad_frames == 1, "stray candidate rejected: %u", p.stats.bad_frames);
 
     /* senders tracked separately; a fifth is untracked */
