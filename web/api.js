@@ -3,7 +3,10 @@
 // back as {"error": "..."} and are thrown as Error with that text. A bench shared
 // beyond loopback (`serve --token-file`) answers 401 to a change without its bearer
 // token: the page then asks for the token once and keeps it for this tab only
-// (sessionStorage), so it is never written to disk by the page.
+// (sessionStorage), so it is never written to disk by the page. A request that gets no
+// answer at all tells the header's indicator (health.js).
+
+import { noteUnreachable } from './health.js';
 
 const TOKEN_KEY = 'hilbench.token';
 
@@ -16,7 +19,13 @@ async function call(method, path, body, retried = false) {
     const token = sessionStorage.getItem(TOKEN_KEY);
     if (token) opts.headers.Authorization = `Bearer ${token}`;
   }
-  const res = await fetch(path, opts);
+  let res;
+  try {
+    res = await fetch(path, opts);
+  } catch (err) {
+    noteUnreachable();
+    throw new Error(`the bench's server cannot be reached (${err.message})`);
+  }
   if (res.status === 401 && method !== 'GET' && !retried) {
     const token = window.prompt('This bench needs its access token to start, stop or delete runs:');
     if (token) {

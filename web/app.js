@@ -1,7 +1,7 @@
 // app.js — the page's router: the URL hash names a view (#/start, #/live/ID, #/runs,
 // #/run/ID, #/compare/1,2), which is drawn into <main>. A view may return a cleanup
 // function (close a live stream, drop charts) that runs before the next view.
-import { api } from './api.js';
+import { startHealth } from './health.js';
 import { h, errorBox } from './util.js';
 import { startView } from './start.js';
 import { liveView } from './live.js';
@@ -30,19 +30,6 @@ async function route() {
   }
 }
 
-async function health() {
-  const el = document.getElementById('health');
-  try {
-    const hl = await api.health();
-    el.textContent = `server ${hl.version}`;
-    el.classList.remove('down');
-  } catch {
-    el.textContent = 'server unreachable';
-    el.classList.add('down');
-  }
-}
-
 window.addEventListener('hashchange', route);
 route();
-health();
-setInterval(health, 15000);
+startHealth();

@@ -1,11 +1,16 @@
 // live.js — the Live view: one run as it happens (progress bar, plots fed by the
 // server-sent events, Stop or Cancel, its place in line while queued), or, without an
-// id, the runs now queued or running on this bench.
+// id, the runs now queued or running on this bench. When the stream breaks (the server
+// died or restarted, the network dropped) the browser retries by itself: the view says
+// it is reconnecting meanwhile, and once the stream is back it reads the run again, so
+// a run that ended in between shows its final state.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, errorBox, ordinal, fmtTime } from './util.js';
+import { h, badge, errorBox, ordinal, fmtTime, eventItem } from './util.js';
+import { noteUnreachable } from './health.js';
 import { RunPlots, runFields } from './plots.js';
 
 const MAX_LIVE_POINTS = 20000;
+const FINAL = new Set(['done', 'aborted', 'failed', 'interrupted']);
 
 async function liveList(main) {
   const res = await api.list({ status: 'queued,running', sort: 'id', order: 'asc', limit: 100 });
@@ -32,14 +37,15 @@ export async function liveView(main, id) {
   const pct = h('span', { class: 'pct', id: 'live-pct' }, '0 %');
   const stopBtn = h('button', { class: 'btn danger', id: 'stop' }, 'Stop');
   const notes = h('div', { 'aria-live': 'polite' });
-  const messages = h('ul', { class: 'messages', id: 'live-messages', hidden: true });
+  const messages = h('ul', { class: 'events', id: 'live-messages', hidden: true });
+  const conn = h('div', { class: 'alert warn conn', id: 'live-conn', role: 'status', hidden: true });
   const plotsEl = h('div', { class: 'grid plots' });
   main.append(
     h('div', { class: 'titlebar' }, h('h1', {}, `Run #${run.id}`), statusEl,
       h('span', { class: 'muted' }, `${run.scenario} · ${run.board} · ${run.airframe}`),
       h('span', { class: 'spacer' }), placeEl, stopBtn),
     h('div', { class: 'card' }, h('div', { class: 'progress-row' },
-      h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), notes, messages),
+      h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), conn, notes, messages),
     plotsEl);
 
   const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
@@ -75,32 +81,18 @@ export async function liveView(main, id) {
     stopBtn.disabled = false;
   });
 
+  const seenMessages = new Set();
+  let lost = false;
+  const showConn = text => { conn.textContent = text || ''; conn.hidden = !text; };
+
   const es = new EventSource(api.liveUrl(run.id));
-  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place); });
-  es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
-  // What the board said (armed, failsafe, its build) as it said it.
-  es.addEventListener('message', ev => {
-    const d = JSON.parse(ev.data);
-    const when = Number.isFinite(d.t_s) ? `t = ${d.t_s.toFixed(2)} s` : 'set-up';
-    messages.hidden = false;
-    messages.append(h('li', { class: d.kind === 'warning' ? 'warn' : '' }, h('span', { class: 'muted' }, `${when} · ${d.kind}: `), d.message));
-  });
-  es.addEventListener('samples', ev => {
-    const d = JSON.parse(ev.data);
-    for (const f of runFields) {
-      const src = d.columns[f];
-      if (!src) continue;
-      const dst = cols[f];
-      for (const v of src) dst.push(v);
-      if (dst.length > MAX_LIVE_POINTS) dst.splice(0, dst.length - MAX_LIVE_POINTS);
-    }
-    if (placeEl.textContent.startsWith('setting up') && cols.t_s.length) placeEl.textContent = '';
-    redraw();
-  });
-  es.addEventListener('end', async ev => {
+
+  // The run's end, from the stream's `end` event or from reading the run again.
+  async function finish(d) {
+    if (ended) return;
     ended = true;
     es.close();
-    const d = JSON.parse(ev.data);
+    showConn('');
     setStatus(d.status, -1);
     if (d.status === 'done') setProgress(1);
     notes.replaceChildren(h('p', {}, d.reason ? `Ended: ${d.reason}. ` : 'Finished. ',
@@ -109,9 +101,70 @@ export async function liveView(main, id) {
       const full = await api.samples(run.id, runFields, 2000);
       plots.draw(full.columns);
     } catch (err) { notes.append(errorBox(err)); }
+  }
+
+  // After a break: what the store says now (the run may have ended meanwhile).
+  async function reread(gaveUp) {
+    try {
+      const cur = await api.get(run.id);
+      if (FINAL.has(cur.status)) return finish(cur);
+      setStatus(cur.status, cur.place);
+      setProgress(cur.progress);
+    } catch (err) {
+      if (!gaveUp) return;
+    }
+    if (gaveUp && !ended) {
+      showConn('');
+      notes.replaceChildren(errorBox(new Error('Lost the live stream; reload the page to try again.')));
+    }
+  }
+
+  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place); });
+  es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
+  // What the board said (armed, failsafe, its build) as it said it; a stream opened
+  // again after a break sends them all again.
+  es.addEventListener('message', ev => {
+    const d = JSON.parse(ev.data);
+    const key = `${d.at}|${d.kind}|${d.message}`;
+    if (seenMessages.has(key)) return;
+    seenMessages.add(key);
+    messages.hidden = false;
+    messages.append(eventItem(d));
   });
+  es.addEventListener('samples', ev => {
+    const d = JSON.parse(ev.data);
+    // Rows this view has already (a stream opened again may repeat some) are skipped.
+    const t = d.columns.t_s || [];
+    const last = cols.t_s.length ? cols.t_s[cols.t_s.length - 1] : -Infinity;
+    let from = 0;
+    while (from < t.length && !(t[from] > last)) from++;
+    if (t.length && from === t.length) return;
+    for (const f of runFields) {
+      const src = d.columns[f];
+      if (!src) continue;
+      const dst = cols[f];
+      for (let i = from; i < src.length; i++) dst.push(src[i]);
+      if (dst.length > MAX_LIVE_POINTS) dst.splice(0, dst.length - MAX_LIVE_POINTS);
+    }
+    if (placeEl.textContent.startsWith('setting up') && cols.t_s.length) placeEl.textContent = '';
+    redraw();
+  });
+  es.addEventListener('end', ev => finish(JSON.parse(ev.data)));
+  es.onopen = () => {
+    if (!lost) return;
+    lost = false;
+    showConn('');
+    reread(false);
+  };
   es.onerror = () => {
-    if (!ended && es.readyState === EventSource.CLOSED) notes.replaceChildren(errorBox(new Error('lost the live stream')));
+    if (ended) return;
+    noteUnreachable();
+    if (es.readyState === EventSource.CONNECTING) {
+      lost = true;
+      showConn('Reconnecting to the server… the live stream broke; the page keeps trying.');
+    } else {
+      reread(true);
+    }
   };
   return () => { es.close(); plots.destroy(); };
 }

@@ -1,7 +1,8 @@
 // run.js — one run's page: what it was (scenario, board, airframe, mode, rate, seed,
-// times), its parameters, provenance and metrics, its plots, and CSV / JSON downloads.
+// times), its parameters, provenance and metrics, its events (the board's messages,
+// warnings, status changes with their reasons), its plots, and CSV / JSON downloads.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, fmtNum, fmtTime, metricLabel, metricOrder, confirmDialog, errorBox } from './util.js';
+import { h, badge, fmtNum, fmtTime, metricLabel, metricOrder, confirmDialog, errorBox, eventList } from './util.js';
 import { RunPlots, runFields } from './plots.js';
 import { forgetRun } from './runs.js';
 
@@ -40,6 +41,10 @@ export async function runView(main, id) {
   const paramsEl = params.length ? kv(params.map(([k, v]) => [k, fmtNum(v, 6)]))
     : h('p', { class: 'muted' }, 'Scenario defaults.');
   const prov = run.provenance || {};
+  const events = run.events || [];
+  const eventsEl = h('div', { class: 'card', id: 'events' },
+    h('h2', {}, 'Events ', h('span', { class: 'muted' }, `(${events.length})`)),
+    events.length ? eventList(events, 'run-events') : h('p', { class: 'muted' }, 'No events stored.'));
 
   const plotsEl = h('div', { class: 'grid plots' });
   main.append(
@@ -58,6 +63,7 @@ export async function runView(main, id) {
         h('div', { class: 'card' }, h('h2', {}, 'Parameters'), paramsEl),
         h('div', { class: 'card' }, h('details', {}, h('summary', {}, 'Provenance'),
           h('pre', {}, JSON.stringify(prov, null, 2)))))),
+    eventsEl,
     plotsEl);
 
   const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);

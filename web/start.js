@@ -1,7 +1,10 @@
 // start.js — the Start view: pick a scenario (its parameters and defaults come from
 // /api/scenarios), a board, an airframe, duration, rate, mode and seed, and start the
-// run. A real (serial) board needs the "propellers are off" confirmation, which the
-// run records (props_off).
+// run. A real board (serial or tcp: the server says which in props_off_required) needs
+// the "propellers are off" confirmation, which the run records (props_off); the page
+// sends what the student ticked and shows the server's answer, so the server's rule is
+// the one that holds. "Other board…" takes a typed spec (serial:PATH@BAUD, or a tcp:
+// board the bench was started with) for what the list does not show.
 import { api, loadCatalogue } from './api.js';
 import { h, errorBox } from './util.js';
 
@@ -22,14 +25,24 @@ function paramInputs(sc) {
   });
 }
 
+const OTHER = '__other__';
+
+// The server's own rule (experiment_board_is_real) for a spec it did not list.
+const typedIsReal = spec => /^(serial|tcp):/.test(spec.trim());
+
 export async function startView(main) {
   const [{ scenarios, airframes }, boards] = await Promise.all([loadCatalogue(), api.boards()]);
   const scenarioSel = h('select', { id: 'scenario', name: 'scenario' },
     scenarios.map(s => h('option', { value: s.name }, s.name)));
   const boardSel = h('select', { id: 'board', name: 'board' }, boards.map(b => {
     const load = b.running ? ` — busy, ${b.waiting} waiting` : '';
-    return h('option', { value: b.spec, 'data-kind': b.kind }, `${b.spec}${load}`);
-  }));
+    return h('option', { value: b.spec, 'data-kind': b.kind,
+      'data-props-off': b.props_off_required ? 'required' : undefined }, `${b.spec}${load}`);
+  }), h('option', { value: OTHER, 'data-kind': 'other' }, 'other board (tcp:HOST:PORT or serial:PATH)…'));
+  const boardSpec = h('input', { type: 'text', id: 'board-spec', name: 'board_spec',
+    placeholder: 'serial:/dev/ttyACM0@115200', autocomplete: 'off', spellcheck: 'false' });
+  const specField = field('Board spec', boardSpec,
+    'a serial port of this machine (any baud), or a tcp: board this bench was started with (serve --board)');
   const airframeSel = h('select', { id: 'airframe', name: 'airframe' });
   const duration = h('input', { id: 'duration', type: 'number', min: '0.1', step: 'any', name: 'duration_s' });
   const rate = h('input', { id: 'rate', type: 'number', min: '1', step: 'any', name: 'rate_hz' });
@@ -56,20 +69,24 @@ export async function startView(main) {
     params.replaceChildren(...paramInputs(sc));
     if (!sc.params || !sc.params.length) params.append(h('p', { class: 'muted' }, 'This scenario has no parameters.'));
   }
+  const boardValue = () => boardSel.value === OTHER ? boardSpec.value.trim() : boardSel.value;
   function onBoard() {
-    const kind = boardSel.selectedOptions[0]?.dataset.kind;
-    propsBox.hidden = kind !== 'serial';
-    rate.placeholder = boardSel.value === 'none' ? '250 (default)' : '100 (default)';
-    mode.value = boardSel.value === 'none' ? 'lockstep' : mode.value;
+    const opt = boardSel.selectedOptions[0];
+    const other = boardSel.value === OTHER;
+    specField.hidden = !other;
+    propsBox.hidden = other ? !typedIsReal(boardSpec.value) : opt?.dataset.propsOff !== 'required';
+    rate.placeholder = boardValue() === 'none' ? '250 (default)' : '100 (default)';
+    mode.value = boardValue() === 'none' ? 'lockstep' : mode.value;
   }
   scenarioSel.addEventListener('change', onScenario);
   boardSel.addEventListener('change', onBoard);
+  boardSpec.addEventListener('input', onBoard);
   onScenario();
   onBoard();
 
   const form = h('form', { class: 'card', id: 'start-form', novalidate: true },
     h('div', { class: 'form' },
-      field('Scenario', scenarioSel), field('Board', boardSel), field('Airframe', airframeSel),
+      field('Scenario', scenarioSel), field('Board', boardSel), specField, field('Airframe', airframeSel),
       field('Duration (s)', duration), field('Rate (steps/s)', rate), field('Mode', mode),
       field('Seed', seed)),
     desc,
@@ -80,7 +97,12 @@ export async function startView(main) {
   form.addEventListener('submit', async ev => {
     ev.preventDefault();
     errors.replaceChildren();
-    const req = { scenario: scenarioSel.value, board: boardSel.value, mode: mode.value };
+    const board = boardValue();
+    if (!board) {
+      errors.append(errorBox(new Error('Type the board spec, e.g. serial:/dev/ttyACM0 or tcp:127.0.0.1:5760.')));
+      return;
+    }
+    const req = { scenario: scenarioSel.value, board, mode: mode.value };
     if (airframeSel.value) req.airframe = airframeSel.value;
     if (duration.value !== '') req.duration_s = Number(duration.value);
     if (rate.value !== '') req.rate_hz = Number(rate.value);
@@ -99,13 +121,8 @@ export async function startView(main) {
       }
     }
     if (Object.keys(changed).length) req.params = changed;
-    if (!propsBox.hidden) {
-      if (!propsOff.checked) {
-        errors.append(errorBox(new Error('Confirm that the propellers are off first.')));
-        return;
-      }
-      req.props_off = true;
-    }
+    // Not ticked is sent as false: the server refuses the run and says why.
+    if (!propsBox.hidden) req.props_off = propsOff.checked;
     startBtn.disabled = true;
     try {
       const res = await api.start(req);

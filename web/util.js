@@ -88,3 +88,23 @@ export function motorLabel(airframe, n) {
   const m = airframe && airframe.motors && airframe.motors.find(x => x.n === n);
   return m ? `M${n} ${m.position} (${m.spin.toUpperCase()})` : `M${n}`;
 }
+
+// When a stored event happened: its run time (t = 1.25 s) when it has one, else the
+// clock time it was stored at (status changes, set-up), in the student's time zone.
+export function eventWhen(ev) {
+  if (Number.isFinite(ev.t_s)) return `t = ${ev.t_s.toFixed(2)} s`;
+  const d = new Date(ev.at);
+  return Number.isNaN(d.getTime()) ? 'set-up' : d.toLocaleTimeString(undefined, { hour12: false });
+}
+
+// A run's events {at, t_s, kind, message} as a compact list: time, kind, message.
+export function eventItem(ev) {
+  const kind = ev.kind || 'event';
+  return h('li', { class: kind, 'data-kind': kind, title: ev.at || undefined },
+    h('span', { class: 'when' }, eventWhen(ev)), h('span', { class: 'kind' }, kind),
+    h('span', { class: 'msg' }, ev.message || ''));
+}
+
+export function eventList(events, id) {
+  return h('ul', { class: 'events', id }, events.map(eventItem));
+}
