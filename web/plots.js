@@ -82,6 +82,21 @@ function si(v) {
   return String(+v.toFixed(3));
 }
 
+// uPlot's own y range, but never narrower than a ten-thousandth of the values' size
+// (and 1e-6): at a run's start a series can differ from its constant setpoint by 1e-8
+// (altitude 1 m), and uPlot's tick loop cannot step through so narrow a range around
+// 1 (it threw "Invalid array length" and left the chart blank).
+function yRange(u, min, max) {
+  if (min == null || max == null || !Number.isFinite(min) || !Number.isFinite(max)) return [min, max];
+  const need = Math.max(Math.abs(min), Math.abs(max)) * 1e-4 || 1e-6;
+  if (max - min < need) {
+    const mid = (min + max) / 2;
+    min = mid - need / 2;
+    max = mid + need / 2;
+  }
+  return uPlot.rangeNum(min, max, 0.1, true);
+}
+
 function axisFor(label, side = 3, scale) {
   return { label, side, scale, labelSize: 18, size: 56, stroke: 'currentColor',
     grid: { stroke: 'rgba(128,128,128,.15)' }, ticks: { stroke: 'rgba(128,128,128,.3)' } };
@@ -117,10 +132,10 @@ export class Chart {
     if (this.u) this.u.destroy();
     this.body.replaceChildren();
     this.sig = sig;
-    const scales = { x: { time: false } };
+    const scales = { x: { time: false }, y: { range: yRange } };
     const axes = [axisFor('t (s)', 2, 'x'), axisFor(this.units[0], 3, 'y')];
     if (defs.some(d => d.scale === 'hz')) {
-      scales.hz = {};
+      scales.hz = { range: yRange };
       axes.push({ ...axisFor(this.units[1], 1, 'hz'), size: 64, grid: { show: false },
         values: (u, ticks) => ticks.map(si) });
     }

@@ -57,13 +57,12 @@ export async function runView(main, id) {
       del),
     errors,
     h('div', { class: 'grid two' },
-      h('div', { class: 'card' }, h('h2', {}, 'Run'), summary),
+      h('div', {}, h('div', { class: 'card' }, h('h2', {}, 'Run'), summary), eventsEl),
       h('div', {},
         h('div', { class: 'card', id: 'metrics' }, h('h2', {}, 'Metrics'), metricsEl),
         h('div', { class: 'card' }, h('h2', {}, 'Parameters'), paramsEl),
         h('div', { class: 'card' }, h('details', {}, h('summary', {}, 'Provenance'),
           h('pre', {}, JSON.stringify(prov, null, 2)))))),
-    eventsEl,
     plotsEl);
 
   const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);

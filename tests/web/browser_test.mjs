@@ -2,13 +2,19 @@
 // playwright-core (never a downloaded browser), against a server this test starts.
 // Load the page, start a run, watch the progress reach 100 %, see the plots drawn,
 // find the run in the table, open it, download its CSV and check the header, compare
-// two runs; the same on a phone-sized screen. No console error (a CSP violation shows
-// up as one) may occur. Screenshots of each view go to tests/artifacts/.
+// two runs; the same on a phone-sized screen. A tcp: board (build/tests/hil_peer, the
+// test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
+// shows the server's refusal; ticked, the stored run has props_off. A run's page lists
+// its stored events. The server killed under a live view: the page says it is
+// reconnecting, and recovers with the run's final state once the server is back; on a
+// phone the header says the server is unreachable. No console error (a CSP violation
+// shows up as one) may occur. Screenshots of each view go to tests/artifacts/.
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
+import { spawn } from 'node:child_process';
 import { chromium } from 'playwright-core';
-import { ROOT, check, summary, request, startServer, waitFinal } from '../api/lib.mjs';
+import { ROOT, BIN, check, summary, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 
 const ART = path.join(ROOT, 'tests/artifacts');
 fs.mkdirSync(ART, { recursive: true });
@@ -25,11 +31,64 @@ async function plotInk(page, scope) {
   }));
 }
 
-async function run(srv, browser) {
+// The test's MAVLink board behind tcp:127.0.0.1:PORT (it serves one connection).
+async function startPeer() {
+  const proc = spawn(path.join(ROOT, 'build/tests/hil_peer'), [], { stdio: ['ignore', 'pipe', 'ignore'] });
+  let out = '';
+  proc.stdout.on('data', d => { out += d; });
+  for (let i = 0; i < 100 && !/\n/.test(out) && proc.exitCode === null; i++) await sleep(20);
+  const port = parseInt(out, 10);
+  if (!(port > 0)) { proc.kill('SIGKILL'); throw new Error(`hil_peer gave no port (${out})`); }
+  return { port, stop: () => { if (proc.exitCode === null && proc.signalCode === null) proc.kill('SIGKILL'); } };
+}
+
+// The same server again (port, store, boards) after it died, as an operator restarts it.
+async function restartServer(old, args) {
+  for (let attempt = 0; attempt < 40; attempt++) {
+    const proc = spawn(BIN, ['serve', '--listen', `127.0.0.1:${old.port}`, '--db', path.join(old.dir, 'hilbench.db'), ...args],
+      { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'] });
+    let log = '';
+    proc.stdout.on('data', d => { log += d; });
+    proc.stderr.on('data', d => { log += d; });
+    const exited = new Promise(r => proc.on('exit', (code, sig) => r({ code, sig })));
+    for (let i = 0; i < 100 && proc.exitCode === null; i++) {
+      try {
+        if ((await request(old.base, { path: '/api/health' })).status === 200) {
+          return { ...old, proc, exited, log: () => log,
+            async stop(signal = 'SIGTERM') {
+              if (proc.exitCode !== null || proc.signalCode !== null) return { code: proc.exitCode };
+              proc.kill(signal);
+              const t = setTimeout(() => proc.kill('SIGKILL'), 10000);
+              const r = await exited;
+              clearTimeout(t);
+              return r;
+            } };
+        }
+      } catch { /* not yet */ }
+      await sleep(50);
+    }
+    proc.kill('SIGKILL');
+    await exited;
+    if (!/cannot listen/.test(log)) throw new Error(`server did not restart:\n${log}`);
+    await sleep(250); // the old socket may linger a moment
+  }
+  throw new Error(`port ${old.port} stayed taken`);
+}
+
+const eventsOf = (page, sel) => page.$$eval(`${sel} li`, lis => lis.map(li => ({
+  kind: li.dataset.kind, when: li.querySelector('.when')?.textContent, message: li.querySelector('.msg')?.textContent })));
+
+async function run(ctx, browser) {
+  const srv = ctx.srv;
   const page = await browser.newPage();
   const problems = [];
-  page.on('console', m => { if (m.type() === 'error') problems.push(m.text()); });
-  page.on('pageerror', e => problems.push(String(e)));
+  page.on('console', m => {
+    // The runs the test has the server refuse on purpose answer 400.
+    if (m.type() !== 'error') return;
+    if (/status of 400/.test(m.text()) && m.location().url === `${srv.base}/api/experiments`) return;
+    problems.push(m.text());
+  });
+  page.on('pageerror', e => problems.push(e.stack || String(e)));
 
   // A run on the virtual board boots meanwhile; its page is looked at near the end.
   const virt = await request(srv.base, { method: 'POST', path: '/api/experiments',
@@ -49,6 +108,56 @@ async function run(srv, browser) {
     body: { scenario: 'step-roll', board: 'none', duration_s: 4, params: { step_deg: 5 } } });
   await waitFinal(srv.base, other.json.id, 60000);
 
+  // A tcp: board (the test's peer): the server requires props_off for it.
+  const boards = (await request(srv.base, { path: '/api/boards' })).json.boards;
+  const tcp = boards.find(b => b.kind === 'tcp');
+  check(tcp && tcp.props_off_required === true, 'the server lists the tcp board as needing props_off', boards);
+  await page.goto(`${srv.base}/#/start`);
+  await page.waitForSelector(`#board option[value="${tcp.spec}"]`, { state: 'attached' });
+  await page.selectOption('#scenario', 'hover');
+  await page.selectOption('#board', tcp.spec);
+  check(await page.isVisible('#props-off'), 'a tcp board asks for the propellers-off confirmation');
+  await page.fill('#duration', '2');
+  let tcpId = 0;
+  {
+    const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    await page.click('#start');
+    await page.waitForSelector('#start-form .alert.error');
+    const text = await page.textContent('#start-form .alert.error');
+    const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(after === before && /real board/.test(text) && /propellers are off/.test(text) && text.includes(tcp.spec),
+      'unticked, the run is refused and the server\'s message is shown', text);
+    await shot(page, 'start-tcp-refused.png');
+    await page.check('#props-off');
+    await page.click('#start');
+    await page.waitForURL(/#\/live\/\d+/, { timeout: 10000 });
+    tcpId = Number(page.url().match(/#\/live\/(\d+)/)[1]);
+    const e = (await request(srv.base, { path: `/api/experiments/${tcpId}` })).json;
+    check(e.board === tcp.spec && e.props_off === true, 'ticked, the run on the tcp board starts and records props_off: true',
+      { board: e.board, props_off: e.props_off });
+  }
+  // A typed spec: the box follows the spec; a tcp: board the bench was not started
+  // with is refused with the server's words.
+  await page.goto(`${srv.base}/#/start`);
+  await page.waitForSelector('#board option[value="__other__"]', { state: 'attached' });
+  check(!(await page.isVisible('#board-spec')), 'the spec field is hidden until "other board" is picked');
+  await page.selectOption('#board', '__other__');
+  check(await page.isVisible('#board-spec'), '"other board" shows a spec field');
+  await page.fill('#board-spec', 'virtual');
+  check(!(await page.isVisible('#props-off')), 'a typed "virtual" needs no confirmation');
+  await page.fill('#board-spec', 'tcp:127.0.0.1:1');
+  check(await page.isVisible('#props-off'), 'a typed tcp: spec asks for the confirmation');
+  {
+    const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    await page.check('#props-off');
+    await page.click('#start');
+    await page.waitForSelector('#start-form .alert.error');
+    const text = await page.textContent('#start-form .alert.error');
+    const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(after === before && /unknown board 'tcp:127.0.0.1:1'/.test(text), 'a tcp: spec the bench does not drive is refused, with why', text);
+  }
+
+  await page.goto('about:blank'); // the same hash again would not draw the view anew
   await page.goto(`${srv.base}/#/start`);
   await page.waitForSelector('#scenario option[value="step-roll"]', { state: 'attached' });
   check(await page.title() === 'hilbench', 'page loads');
@@ -185,8 +294,35 @@ async function run(srv, browser) {
   await page.click('#stop');
   await page.waitForSelector('#open-run', { timeout: 20000 });
   check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
+  {
+    await page.goto(`${srv.base}/#/run/${long.json.id}`);
+    await page.waitForSelector('#events');
+    const shown = await eventsOf(page, '#run-events');
+    const stored = (await request(srv.base, { path: `/api/experiments/${long.json.id}` })).json;
+    check(stored.events.length > 0 && shown.length === stored.events.length,
+      'the aborted run\'s page lists every stored event', { shown: shown.length, stored: stored.events.length });
+    check(shown.some(e => e.kind === 'status' && /^aborted: /.test(e.message) && e.message.includes(stored.reason)),
+      'its reason is there as a status event', shown);
+    check(shown.every(e => e.when && e.kind), 'each event has its time and kind', shown);
+  }
 
-  // The virtual board's run: link latency is drawn too.
+  // The tcp board's run: its page shows what the board said and how the run went.
+  const te = await waitFinal(srv.base, tcpId, 60000);
+  check(te.status === 'done', 'the run on the tcp board finishes', `${te.status} ${te.reason}`);
+  await page.goto(`${srv.base}/#/run/${tcpId}`);
+  await page.waitForSelector('#run-events');
+  {
+    const shown = await eventsOf(page, '#run-events');
+    check(shown.some(e => e.kind === 'board' && /hilbench-peer/.test(e.message)), 'the tcp run\'s page shows the board\'s messages', shown);
+    check(shown.some(e => e.kind === 'status' && e.message === 'running') && shown.some(e => e.kind === 'status' && e.message === 'done'),
+      'and its status changes', shown);
+    check((await page.textContent('#view')).includes('confirmed'), 'the run page says the propellers-off confirmation was given');
+    const box = await page.$eval('#run-events', el => ({ h: el.clientHeight, overflow: getComputedStyle(el).overflowY }));
+    check(box.overflow === 'auto' && box.h <= 14 * 15 + 2, 'the event list is compact and scrolls', box);
+    await shot(page, 'run-events.png');
+  }
+
+  // The virtual board's run: link latency is drawn too, and the board's messages listed.
   const ve = await waitFinal(srv.base, virt.json.id, 120000);
   if (ve.status === 'done') {
     await page.goto(`${srv.base}/#/run/${virt.json.id}`);
@@ -194,6 +330,8 @@ async function run(srv, browser) {
     await page.waitForTimeout(300);
     const inkV = await plotInk(page, '#view');
     check(inkV.length >= 5 && inkV.every(n => n > 200), 'virtual board run: every plot drawn, link latency included', inkV);
+    const shown = await eventsOf(page, '#run-events');
+    check(shown.some(e => e.kind === 'board' && /hilbench-fw/.test(e.message)), 'virtual board run: the board\'s messages listed', shown);
     await shot(page, 'run-virtual.png');
   } else {
     console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
@@ -208,7 +346,90 @@ async function run(srv, browser) {
     check(overflow <= 1, `${name}: nothing wider than the phone`, overflow);
     await shot(page, name);
   }
+  // Series a hair off a constant (a run's first rows: altitude 1 m against its 1 m
+  // setpoint) still plot: uPlot's tick loop threw on so narrow a range around 1.
+  const narrow = await page.evaluate(async () => {
+    const { Chart } = await import('/plots.js');
+    const bad = [];
+    for (const [a, b] of [[1, 1], [1, 1 + 7e-9], [1, 1 + 3e-7], [1500, 1500], [0, 0], [0, 1e-9], [4690.841004, 4690.841004]]) {
+      let err = null;
+      const onErr = e => { err = String(e.message || e); };
+      window.addEventListener('error', onErr);
+      const div = document.createElement('div');
+      div.style.width = '360px';
+      document.body.append(div);
+      const c = new Chart(div, 'probe', [{ label: 'alt', color: '#000' }, { label: 'sp', color: '#888' }], ['m']);
+      try { c.draw([0, 0.004], [[a, b], [a, a]]); } catch (e) { err = String(e); }
+      await new Promise(r => setTimeout(r, 50));
+      window.removeEventListener('error', onErr);
+      if (err || div.querySelectorAll('canvas').length !== 1) bad.push({ a, b, err });
+      c.destroy();
+      div.remove();
+    }
+    return bad;
+  });
+  check(narrow.length === 0, 'nearly constant series plot without an error', narrow);
+  check(await page.isVisible('#health .dot') && !(await page.isVisible('#health .label')),
+    'on a phone the server indicator is a dot while the server answers');
   check(problems.length === 0, 'no console errors (CSP included)', problems);
+
+  // From here the server goes away on purpose: failed requests are logged as errors.
+  problems.length = 0;
+  const pageErrors = [];
+  page.on('pageerror', e => pageErrors.push(e.stack || String(e)));
+
+  // The server dies under a live view: reconnecting; back again: the final state.
+  await page.setViewportSize({ width: 1280, height: 900 });
+  const doomed = await request(srv.base, { method: 'POST', path: '/api/experiments',
+    body: { scenario: 'hover', board: 'none', duration_s: 86400, mode: 'realtime' } });
+  await page.goto(`${srv.base}/#/live/${doomed.json.id}`);
+  const flowing = await page.waitForFunction(() => /running/.test(document.querySelector('#live-status')?.textContent || '') &&
+    document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 }).then(() => true, () => false);
+  check(flowing, 'a long run watched live', await page.evaluate(() => ({ status: document.querySelector('#live-status')?.textContent,
+    canvases: document.querySelectorAll('.plot canvas').length, view: document.querySelector('#view')?.textContent.slice(0, 300) })));
+  await page.waitForTimeout(800);
+  check(!(await page.isVisible('#live-conn')), 'no connection note while the stream flows');
+  await ctx.srv.stop('SIGKILL');
+  const reconnecting = await page.waitForFunction(() => {
+    const el = document.querySelector('#live-conn');
+    return el && !el.hidden && /reconnecting/i.test(el.textContent);
+  }, null, { timeout: 10000 }).then(() => true, () => false);
+  check(reconnecting, 'the server killed: the live view says it is reconnecting', await page.textContent('#live-conn'));
+  const downSeen = await page.waitForSelector('#health.down', { timeout: 8000 }).then(() => true, () => false);
+  check(downSeen && /unreachable/.test(await page.textContent('#health')), 'and the header says the server is unreachable');
+  check(!(await page.isVisible('#open-run')), 'the run is not shown as ended while the server is away');
+  await shot(page, 'live-reconnecting.png');
+  ctx.srv = await restartServer(ctx.srv, ctx.args);
+  const recovered = await page.waitForFunction(() => {
+    const el = document.querySelector('#live-conn');
+    return el && el.hidden && document.querySelector('#open-run') &&
+      /interrupted/.test(document.querySelector('#live-status')?.textContent || '');
+  }, null, { timeout: 30000 }).then(() => true, () => false);
+  const after = (await request(ctx.srv.base, { path: `/api/experiments/${doomed.json.id}` })).json;
+  check(recovered && after.status === 'interrupted', 'the server back: the page drops the note and shows the run\'s final state',
+    { status: await page.textContent('#live-status'), stored: after.status, note: await page.textContent('#live-conn') });
+  check(/Ended: /.test(await page.textContent('#view')) && !(await page.isVisible('#stop')), 'with its reason and no Stop button');
+  const upAgain = await page.waitForSelector('#health:not(.down)', { timeout: 15000 }).then(() => true, () => false);
+  check(upAgain, 'the header says the server answers again');
+  await shot(page, 'live-recovered.png');
+
+  // A phone, the server stopped: the header says so, compactly, within the viewport.
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.goto(`${ctx.srv.base}/#/runs`);
+  await page.waitForSelector('#runs-table');
+  await page.waitForSelector('#health:not(.down) .dot');
+  await ctx.srv.stop();
+  const t0 = Date.now();
+  const phoneDown = await page.waitForSelector('#health.down', { timeout: 15000 }).then(() => true, () => false);
+  const took = Date.now() - t0;
+  const box = await page.$eval('#health', el => { const r = el.getBoundingClientRect(); return { x: r.x, y: r.y, w: r.width, h: r.height }; });
+  check(phoneDown && await page.isVisible('#health .label') && /server unreachable/.test(await page.textContent('#health')),
+    `phone, server stopped: "server unreachable" shows without any tap (after ${took} ms)`);
+  check(box.w > 0 && box.x >= 0 && box.x + box.w <= 390 && box.y >= 0 && box.y + box.h <= 844, 'inside the phone\'s screen', box);
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+  check(overflow <= 1, 'phone, server down: nothing wider than the phone', overflow);
+  await shot(page, 'phone-server-down.png');
+  check(pageErrors.length === 0, 'no script errors while the server was away', pageErrors);
   await page.close();
 }
 
@@ -244,23 +465,27 @@ async function tokenPrompt(browser) {
 
 async function main() {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-chromium-'));
-  let srv = null, browser = null;
+  const ctx = { srv: null, args: [] };
+  let browser = null, peer = null;
   try {
-    srv = await startServer({ args: ['--board', 'virtual'] });
+    peer = await startPeer();
+    ctx.args = ['--board', 'virtual', '--board', `tcp:127.0.0.1:${peer.port}`];
+    ctx.srv = await startServer({ args: ctx.args });
     browser = await chromium.launchPersistentContext(userDataDir, {
       executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
       viewport: { width: 1280, height: 900 },
       args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
         '--disable-component-update', '--disable-sync', '--no-first-run'],
     });
-    await run(srv, browser);
+    await run(ctx, browser);
     await tokenPrompt(browser);
   } catch (err) {
     check(false, 'no exception', err.stack);
-    if (srv) console.log(srv.log().slice(-1500));
+    if (ctx.srv) console.log(ctx.srv.log().slice(-1500));
   } finally {
     if (browser) await browser.close().catch(() => {});
-    if (srv) { await srv.stop(); fs.rmSync(srv.dir, { recursive: true, force: true }); }
+    if (ctx.srv) { await ctx.srv.stop(); fs.rmSync(ctx.srv.dir, { recursive: true, force: true }); }
+    if (peer) peer.stop();
     fs.rmSync(userDataDir, { recursive: true, force: true });
   }
   return summary();
