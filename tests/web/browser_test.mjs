@@ -33,7 +33,9 @@ async function plotInk(page, scope) {
 
 // The test's MAVLink board behind tcp:127.0.0.1:PORT (it serves one connection).
 async function startPeer() {
-  const proc = spawn(path.join(ROOT, 'build/tests/hil_peer'), [], { stdio: ['ignore', 'pipe', 'ignore'] });
+  const bin = path.join(ROOT, 'build/tests/hil_peer');
+  if (!fs.existsSync(bin)) throw new Error(`${bin} is missing: make build/tests/hil_peer`);
+  const proc = spawn(bin, [], { stdio: ['ignore', 'pipe', 'ignore'] });
   let out = '';
   proc.stdout.on('data', d => { out += d; });
   for (let i = 0; i < 100 && !/\n/.test(out) && proc.exitCode === null; i++) await sleep(20);
@@ -394,7 +396,8 @@ async function run(ctx, browser) {
     const el = document.querySelector('#live-conn');
     return el && !el.hidden && /reconnecting/i.test(el.textContent);
   }, null, { timeout: 10000 }).then(() => true, () => false);
-  check(reconnecting, 'the server killed: the live view says it is reconnecting', await page.textContent('#live-conn'));
+  check(reconnecting, 'the server killed: the live view says it is reconnecting',
+    await page.textContent('#live-conn', { timeout: 1000 }).catch(() => null));
   const downSeen = await page.waitForSelector('#health.down', { timeout: 8000 }).then(() => true, () => false);
   check(downSeen && /unreachable/.test(await page.textContent('#health')), 'and the header says the server is unreachable');
   check(!(await page.isVisible('#open-run')), 'the run is not shown as ended while the server is away');
@@ -407,7 +410,8 @@ async function run(ctx, browser) {
   }, null, { timeout: 30000 }).then(() => true, () => false);
   const after = (await request(ctx.srv.base, { path: `/api/experiments/${doomed.json.id}` })).json;
   check(recovered && after.status === 'interrupted', 'the server back: the page drops the note and shows the run\'s final state',
-    { status: await page.textContent('#live-status'), stored: after.status, note: await page.textContent('#live-conn') });
+    { status: await page.textContent('#live-status'), stored: after.status,
+      note: await page.textContent('#live-conn', { timeout: 1000 }).catch(() => null) });
   check(/Ended: /.test(await page.textContent('#view')) && !(await page.isVisible('#stop')), 'with its reason and no Stop button');
   const upAgain = await page.waitForSelector('#health:not(.down)', { timeout: 15000 }).then(() => true, () => false);
   check(upAgain, 'the header says the server answers again');
