@@ -70,7 +70,10 @@ export async function startView(main) {
     if (!sc.params || !sc.params.length) params.append(h('p', { class: 'muted' }, 'This scenario has no parameters.'));
   }
   const boardValue = () => boardSel.value === OTHER ? boardSpec.value.trim() : boardSel.value;
+  let confirmedFor = null;
   function onBoard() {
+    // A confirmation is for the board it was given on: another board asks again.
+    if (boardValue() !== confirmedFor) propsOff.checked = false;
     const opt = boardSel.selectedOptions[0];
     const other = boardSel.value === OTHER;
     specField.hidden = !other;
@@ -81,6 +84,7 @@ export async function startView(main) {
   scenarioSel.addEventListener('change', onScenario);
   boardSel.addEventListener('change', onBoard);
   boardSpec.addEventListener('input', onBoard);
+  propsOff.addEventListener('change', () => { confirmedFor = propsOff.checked ? boardValue() : null; });
   onScenario();
   onBoard();
 

@@ -131,6 +131,10 @@ async function run(ctx, browser) {
       'unticked, the run is refused and the server\'s message is shown', text);
     await shot(page, 'start-tcp-refused.png');
     await page.check('#props-off');
+    await page.selectOption('#board', 'none');
+    await page.selectOption('#board', tcp.spec);
+    check(!(await page.isChecked('#props-off')), 'a confirmation given and the board changed: it is asked again');
+    await page.check('#props-off');
     await page.click('#start');
     await page.waitForURL(/#\/live\/\d+/, { timeout: 10000 });
     tcpId = Number(page.url().match(/#\/live\/(\d+)/)[1]);
