@@ -27,5 +27,5 @@ BENCH_CMDS += tests/bench/bench_http.sh
 .PHONY: test-api test-web
 test-api: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
 	tests/run-tests tests/api/run.sh
-test-web: $(BUILD)/hilbench $(WEB_VENDOR_FILES)
+test-web: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
 	tests/run-tests tests/web/run.sh
