@@ -411,25 +411,26 @@ LAST_BYTE_BOUND = FIRST_BYTE_BOUND + 29 * BYTE_CYCLES             # 125,016 = 7.
 
 
 def no_magic(rng, n):
-    """n random bytes that cannot start a frame (a garbage burst that ends in a false
-    0xFE or 0xFD swallows the real frame behind it in any MAVLink parser, ArduPilot's
-    too: that is lost link, not a stall, and test_bad_input covers it)."""
+    """n random bytes that cannot start a frame (garbage with a false 0xFE or 0xFD
+    inside can start a candidate whose header happens to pass, which then takes the
+    real frame behind it into its payload: lost link, not a stall, and test_bad_input
+    covers it)."""
     return bytes(rng.choice(NON_MAGIC) for _ in range(n))
 
 
 NON_MAGIC = [b for b in range(256) if b not in (0xFE, 0xFD)]
 
 
-def unknown_frame(rng, msgid, payload_len):
-    """A frame of an id the parser does not know, its CRC free of magic bytes. (The
-    parser cannot check an unknown id, so it hunts for a magic from the byte after the
-    id on: a CRC byte 0xFE/0xFD right before a real frame is a false start that eats
-    that frame's header, and the frame is lost: a limit of the codec's resynchronisation
-    in firmware_shim/mavlink/mavlink_parse.c, not of the board's rate, that would lose
-    about 1 frame in 64 of those behind an unknown one here.)"""
+def unknown_frame(rng, msgid, payload_len, end_in_magic):
+    """A frame of an id the parser does not know, its payload free of magic bytes and
+    its last CRC byte a magic (0xFE/0xFD) or not, as asked. The parser cannot check an
+    unknown id, so it hunts for a magic from the byte after the id on: a last CRC byte
+    0xFE/0xFD right before a real frame is a false start that takes the real frame's
+    header bytes; refused there, it gives them back to be scanned again
+    (mavlink_parse.c), so the real frame behind it must still be answered."""
     while True:
         f = frame_v1(msgid, no_magic(rng, payload_len), crc_extra=0)
-        if f[-1] not in (0xFE, 0xFD) and f[-2] not in (0xFE, 0xFD):
+        if f[-2] not in (0xFE, 0xFD) and (f[-1] in (0xFE, 0xFD)) == end_in_magic:
             return f
 
 
@@ -516,8 +517,9 @@ def test_bad_input_rate():
             return no_magic(rng, n)
         if kind == 1:  # two HEARTBEATs with a bad CRC (17 + 17) and one garbage byte
             return bad_crc(enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3)) * 2 + no_magic(rng, n - 34)
-        if kind == 2:  # a frame of an id the board does not know, good CRC for its extra
-            return unknown_frame(rng, unknown_ids[i % 5], n - 8)
+        if kind == 2:  # a frame of an id the board does not know, good CRC for its extra;
+            # every other one ends in a magic, right before the next sensor frame
+            return unknown_frame(rng, unknown_ids[i % 5], n - 8, end_in_magic=i % 8 == 2)
         # an oversized v2 header (FD FF: 255 bytes claimed) cut by garbage
         return b'\xFD\xFF\x00\x00\x01\x01\x01\x6b\x00\x00' + no_magic(rng, n - 10)
 
