@@ -15,6 +15,11 @@ LINK_HIL_TESTS := $(sort $(wildcard tests/integration/test_hil_*.sh))
 TEST_DEPS += $(BUILD)/hilbench $(BUILD)/tests/hil_peer
 TEST_CMDS += $(LINK_HIL_TESTS)
 
+# The machine's own real-time floor (the stepping thread's wake-up, bare), then the
 # HIL benchmarks on the virtual board (BENCH_HIL_SECONDS=10 for a quick look).
-BENCH_DEPS += $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
-BENCH_CMDS += tests/bench/bench_hil.sh
+$(BUILD)/bench/bench_timer: tests/bench/bench_timer.c | $(DEPS_STAMP)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) $< -lpthread -o $@
+
+BENCH_DEPS += $(BUILD)/bench/bench_timer $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
+BENCH_CMDS += $(BUILD)/bench/bench_timer tests/bench/bench_hil.sh
