@@ -97,8 +97,22 @@ function yRange(u, min, max) {
   return uPlot.rangeNum(min, max, 0.1, true);
 }
 
+// The decimals a tick step needs (0.0005 -> 4, 2.5 -> 1, 50 -> 0): uPlot's own labels
+// stop at 3, so a narrow range around 1 m read "1.002, 1.002, 1.001, 1.001".
+function stepDecimals(incr) {
+  if (!(incr > 0) || !Number.isFinite(incr)) return 3;
+  const [mant, exp] = (+incr.toPrecision(6)).toExponential().split('e');
+  const frac = mant.includes('.') ? mant.split('.')[1].length : 0;
+  return Math.min(10, Math.max(0, frac - Number(exp)));
+}
+
+function tickLabels(u, ticks, axisIdx, space, incr) {
+  const d = stepDecimals(incr);
+  return ticks.map(v => (v == null ? '' : Math.abs(v) >= 1e4 ? si(v) : v.toFixed(d)));
+}
+
 function axisFor(label, side = 3, scale) {
-  return { label, side, scale, labelSize: 18, size: 56, stroke: 'currentColor',
+  return { label, side, scale, labelSize: 18, size: 56, stroke: 'currentColor', values: tickLabels,
     grid: { stroke: 'rgba(128,128,128,.15)' }, ticks: { stroke: 'rgba(128,128,128,.3)' } };
 }
 
