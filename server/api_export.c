@@ -143,11 +143,14 @@ static ssize_t export_read(void *cls, uint64_t pos, char *out, size_t max)
 {
     (void)pos;
     export_job_t *j = cls;
-    if (!j->started) {
-        j->started = true;
-        if (!start_writer(j))
-            return MHD_CONTENT_READER_END_WITH_ERROR;
-    }
+    /* started and closed are read by api_export_stop under mu. A download cut short by
+     * the shutdown before its first read starts no writer: the store is about to go. */
+    pthread_mutex_lock(&j->mu);
+    bool start = !j->started && !j->closed, refused = !j->started && j->closed;
+    j->started = j->started || start;
+    pthread_mutex_unlock(&j->mu);
+    if (refused || (start && !start_writer(j)))
+        return MHD_CONTENT_READER_END_WITH_ERROR;
     pthread_mutex_lock(&j->mu);
     if (j->used == 0) {
         ssize_t r = 0;
@@ -215,25 +218,29 @@ static export_job_t *job_new(int64_t id, bool json, struct MHD_Connection *conn)
     return j;
 }
 
-/* Before the daemon stops (it cannot stop with a parked connection): every download
- * is cut short, its writer ends, and the writer's end resumes its connection. */
+/* Before the daemon stops (it cannot stop with a parked connection) and before the
+ * store closes (the writers are detached threads reading it): every download is cut
+ * short, and this waits until no writer is still in the store and no connection is
+ * parked. A writer whose writes all fail ends within a row, so the bound (10 s) is
+ * only there against a wedged disk. */
 void api_export_stop(void)
 {
-    for (int i = 0; i < 200; i++) {
-        bool parked = false;
+    for (int i = 0; i < 1000; i++) {
+        bool busy = false;
         pthread_mutex_lock(&g_count_mu);
         g_stopping = true;
         for (export_job_t *j = g_jobs; j; j = j->next) {
             pthread_mutex_lock(&j->mu);
             j->closed = true;
             pthread_cond_signal(&j->cv);
-            if (j->suspended && (!j->started || j->writer_done))
+            bool writing = j->started && !j->writer_done;
+            if (j->suspended && !writing)
                 wake_reader_locked(j);
-            parked |= j->suspended;
+            busy |= j->suspended || writing;
             pthread_mutex_unlock(&j->mu);
         }
         pthread_mutex_unlock(&g_count_mu);
-        if (!parked)
+        if (!busy)
             return;
         usleep(10 * 1000);
     }

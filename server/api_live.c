@@ -12,6 +12,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -45,7 +46,8 @@ typedef struct stream {
 static pthread_mutex_t g_mu = PTHREAD_MUTEX_INITIALIZER;
 static stream_t *g_streams;
 static pthread_t g_ticker;
-static volatile bool g_ticker_run, g_stopping;
+/* Read by the HTTP threads and the ticker while the main thread shuts down. */
+static atomic_bool g_ticker_run, g_stopping;
 
 static double now_s(void)
 {
@@ -330,4 +332,13 @@ void api_live_stop(void)
     }
     g_ticker_run = false;
     pthread_join(g_ticker, NULL);
+    /* A stream that parked itself after the ticker's last pass is resumed here: it
+     * sees g_stopping, ends, and never parks again. */
+    pthread_mutex_lock(&g_mu);
+    for (stream_t *s = g_streams; s; s = s->next)
+        if (s->suspended) {
+            s->suspended = false;
+            MHD_resume_connection(s->conn);
+        }
+    pthread_mutex_unlock(&g_mu);
 }

@@ -191,11 +191,15 @@ enum MHD_Result http_defer(const http_req_t *req, http_work_fn work, void *arg,
                            void (*free_arg)(void *))
 {
     conn_ctx_t *cx = req->ctx;
+    http_job_t *j = calloc(1, sizeof *j);
+    /* The check and the enqueue are one step: a job queued after jobs_stop saw an
+     * empty queue would never run, and its connection would stay parked, which
+     * MHD_stop_daemon does not survive. */
     pthread_mutex_lock(&g_job_mu);
     bool full = g_job_waiting >= HTTP_JOB_QUEUE || g_job_stop || !g_job_nthreads;
-    pthread_mutex_unlock(&g_job_mu);
-    http_job_t *j = full ? NULL : calloc(1, sizeof *j);
-    if (!j) {
+    if (!j || full) {
+        pthread_mutex_unlock(&g_job_mu);
+        free(j);
         if (free_arg)
             free_arg(arg);
         return http_send_error(req->conn, 503, "the server is busy with %d large requests; "
@@ -205,7 +209,6 @@ enum MHD_Result http_defer(const http_req_t *req, http_work_fn work, void *arg,
     cx->job = j;
     /* Suspended before the job can finish and resume it. */
     MHD_suspend_connection(req->conn);
-    pthread_mutex_lock(&g_job_mu);
     if (g_job_tail)
         g_job_tail->next = j;
     else
@@ -261,7 +264,9 @@ static void jobs_stop(void)
     pthread_mutex_unlock(&g_job_mu);
     for (int i = 0; i < g_job_nthreads; i++)
         pthread_join(g_job_threads[i], NULL);
+    pthread_mutex_lock(&g_job_mu); /* http_defer reads it under the lock */
     g_job_nthreads = 0;
+    pthread_mutex_unlock(&g_job_mu);
 }
 
 /* ---- pure checks ---------------------------------------------------------------- */
