@@ -326,7 +326,7 @@ int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t 
         if (g_shutting_down)
             snprintf(err, errlen, "the server is shutting down");
         pthread_mutex_unlock(&g_mu);
-        free(l);
+        live_unref_locked(l); /* not shared yet */
         return -1;
     }
     int waiting = 0;
@@ -335,7 +335,7 @@ int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t 
     if (waiting >= QUEUE_MAX_WAITING) {
         snprintf(err, errlen, "board %s already has %d runs waiting", r->board, waiting);
         pthread_mutex_unlock(&g_mu);
-        free(l);
+        live_unref_locked(l); /* not shared yet */
         return QUEUE_FULL;
     }
     l->runner = r;
@@ -425,7 +425,9 @@ void queue_shutdown(void)
     g_shutting_down = true;
     live_t *left = NULL;
     for (runner_t *r = g_runners; r; r = r->next) {
-        if (r->current) {
+        /* The stepping thread reads stop_reason once it sees stop: a run a user
+         * already stopped keeps its reason, and its string is not written under it. */
+        if (r->current && !atomic_load(&r->current->stop)) {
             snprintf(r->current->stop_reason, sizeof r->current->stop_reason,
                      "stopped: the server shut down");
             atomic_store(&r->current->stop, true);
