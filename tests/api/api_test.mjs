@@ -739,6 +739,12 @@ async function shutdown() {
   // A run on the virtual board, one on none, and one waiting behind it; then SIGTERM.
   // (The run on none starts once the virtual one is under way: a none run writes rows
   // as fast as it can, and a board starting meanwhile can find the store locked.)
+  // Also downloads of a 100,000-row run held unread, so that their writer threads are
+  // mid-export when the store closes (they must be awaited first: under ASan, see
+  // mk/sanitize.mk, a writer left in a closed store is a use after free).
+  const big = await post('/api/experiments', { scenario: 'paper-fig4', board: 'none', duration_s: 10, rate_hz: 10000 });
+  const bigDone = await waitFinal(srv.base, big.json.id, 60000);
+  check(bigDone?.status === 'done' && bigDone.samples === 100000, 'a 100,000-row run to download at shutdown', bigDone);
   const v = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 600 });
   let vRunning = false;
   for (let i = 0; i < 600 && !vRunning; i++) {
@@ -751,9 +757,14 @@ async function shutdown() {
   await sleep(300);
   check(vRunning, 'the virtual board run is going before the shutdown', { post: v.json, now: (await get(`/api/experiments/${v.json.id}`)).json.status, boards: (await get('/api/boards')).json, log: srv.log().slice(-600) });
   const live = listenLive(srv.base, v.json.id, 15000);
+  const held = [download(`/api/experiments/${big.json.id}/samples.csv`, { pause: true }),
+    download(`/api/experiments/${big.json.id}/export.json`, { pause: true })];
+  const heldStarted = await Promise.all(held.map(d => d.done));
   await sleep(300);
   const t0 = Date.now();
   const r = await srv.stop('SIGTERM');
+  check(heldStarted.every(d => d.status === 200), 'two downloads held unread at the shutdown', heldStarted.map(d => d.status));
+  for (const d of held) d.close();
   const liveEnded = await live.done;
   const end = live.events.find(e => e.ev === 'end');
   check(liveEnded && end && /server shut down/.test(end.data.reason),
@@ -770,6 +781,8 @@ async function shutdown() {
   check(ea.status === 'aborted' && ea.samples > 0 && /server shut down/.test(ea.reason || ''),
     'the run on none was stopped with its rows kept, and says why', { status: ea.status, samples: ea.samples, reason: ea.reason });
   check(eb.status === 'aborted' && /server stopped/.test(eb.reason || ''), 'the queued run was aborted: the server stopped before it started', { status: eb.status, reason: eb.reason });
+  const eBig = (await request(again.base, { path: `/api/experiments/${big.json.id}` })).json;
+  check(eBig.status === 'done' && eBig.samples === 100000, 'the run downloaded at the shutdown is intact', { status: eBig.status, samples: eBig.samples });
   await again.stop();
 }
 
