@@ -242,18 +242,24 @@ static void sse_free(void *cls)
     free(s);
 }
 
+/* Every stream parked for want of news gets another look. */
+static void resume_parked(void)
+{
+    pthread_mutex_lock(&g_mu);
+    for (stream_t *s = g_streams; s; s = s->next)
+        if (s->suspended) {
+            s->suspended = false;
+            MHD_resume_connection(s->conn);
+        }
+    pthread_mutex_unlock(&g_mu);
+}
+
 static void *ticker_main(void *arg)
 {
     (void)arg;
     while (g_ticker_run) {
         usleep(LIVE_TICK_MS * 1000);
-        pthread_mutex_lock(&g_mu);
-        for (stream_t *s = g_streams; s; s = s->next)
-            if (s->suspended) {
-                s->suspended = false;
-                MHD_resume_connection(s->conn);
-            }
-        pthread_mutex_unlock(&g_mu);
+        resume_parked();
     }
     return NULL;
 }
@@ -334,11 +340,5 @@ void api_live_stop(void)
     pthread_join(g_ticker, NULL);
     /* A stream that parked itself after the ticker's last pass is resumed here: it
      * sees g_stopping, ends, and never parks again. */
-    pthread_mutex_lock(&g_mu);
-    for (stream_t *s = g_streams; s; s = s->next)
-        if (s->suspended) {
-            s->suspended = false;
-            MHD_resume_connection(s->conn);
-        }
-    pthread_mutex_unlock(&g_mu);
+    resume_parked();
 }

@@ -116,17 +116,24 @@ enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, j
     return ret;
 }
 
-enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const char *fmt,
-                                ...)
+/* {"error": the message}, as text to free; NULL when out of memory. */
+static char *error_text(const char *fmt, va_list ap)
 {
     char msg[512];
-    va_list ap;
-    va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
     json_t *j = json_pack("{s:s}", "error", msg);
     char *text = j ? json_dumps(j, JSON_COMPACT) : NULL;
     json_decref(j);
+    return text;
+}
+
+enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const char *fmt,
+                                ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *text = error_text(fmt, ap);
+    va_end(ap);
     const char *body = text ? text : "{\"error\":\"internal error\"}";
     enum MHD_Result ret = http_send(c, status, "application/json", body, strlen(body), true);
     free(text);
@@ -142,17 +149,13 @@ const char *http_arg(const http_req_t *req, const char *key)
 
 void http_answer_error(http_answer_t *out, unsigned status, const char *fmt, ...)
 {
-    char msg[512];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    json_t *j = json_pack("{s:s}", "error", msg);
     free(out->body);
     out->status = status;
-    out->body = j ? json_dumps(j, JSON_COMPACT) : NULL;
+    out->body = error_text(fmt, ap);
     out->len = out->body ? strlen(out->body) : 0;
-    json_decref(j);
+    va_end(ap);
 }
 
 static void *job_main(void *arg)

@@ -495,6 +495,24 @@ static void test_no_starvation(void)
 
 /* try_mount: a real small filesystem if permitted; otherwise (and always once more)
  * the page-count cap, which gives SQLite the same SQLITE_FULL. */
+/* Runs id and pushes rows 0.. until the writer refuses one or max_rows are in: the
+ * last push's result; *w the writer (to finish), *n_out the rows tried. */
+static int write_until_error(store_t *st, int64_t id, int64_t max_rows, store_writer_t **w,
+                             int64_t *n_out)
+{
+    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
+    CHECK(store_writer_start(st, id, 0, w, err, sizeof err) == 0, "writer: %s", err);
+    sample_t s;
+    int rc = STORE_OK;
+    int64_t i;
+    for (i = 0; i < max_rows && (rc == STORE_OK || rc == STORE_QUEUE_FULL); i++) {
+        row(&s, i);
+        rc = store_writer_push_wait(*w, &s);
+    }
+    *n_out = i;
+    return rc;
+}
+
 static void test_full_disk(bool try_mount)
 {
     char mnt[128], path[160];
@@ -518,16 +536,9 @@ static void test_full_disk(bool try_mount)
     if (!mounted)
         store_limit_pages(st, 64);
     int64_t id = new_run(st, "none");
-    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
     store_writer_t *w;
-    CHECK(store_writer_start(st, id, 0, &w, err, sizeof err) == 0, "writer: %s", err);
-    sample_t s;
-    int rc = STORE_OK;
     int64_t i;
-    for (i = 0; i < 400000 && (rc == STORE_OK || rc == STORE_QUEUE_FULL); i++) {
-        row(&s, i);
-        rc = store_writer_push_wait(w, &s);
-    }
+    int rc = write_until_error(st, id, 400000, &w, &i);
     char why[256] = "";
     CHECK(rc == STORE_DISK_FULL, "push reports the full disk (rc %d after %lld rows)", rc,
           (long long)i);
@@ -580,16 +591,9 @@ static void test_io_error(void)
     if (!st)
         return;
     int64_t id = new_run(st, "none");
-    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
     store_writer_t *w;
-    CHECK(store_writer_start(st, id, 0, &w, err, sizeof err) == 0, "writer: %s", err);
-    sample_t s;
-    int rc = STORE_OK;
     int64_t i;
-    for (i = 0; i < 100000 && (rc == STORE_OK || rc == STORE_QUEUE_FULL); i++) {
-        row(&s, i);
-        rc = store_writer_push_wait(w, &s);
-    }
+    int rc = write_until_error(st, id, 100000, &w, &i);
     char why[256] = "";
     CHECK(rc == STORE_DISK_FULL, "push reports the I/O error (rc %d after %lld rows)", rc,
           (long long)i);
