@@ -264,6 +264,18 @@ static void *ticker_main(void *arg)
     return NULL;
 }
 
+
+/* 200 with the event stream's headers; r is released. */
+static enum MHD_Result queue_sse(struct MHD_Connection *conn, struct MHD_Response *r)
+{
+    MHD_add_response_header(r, "Content-Type", "text/event-stream");
+    MHD_add_response_header(r, "Cache-Control", "no-store");
+    http_add_common_headers(r);
+    enum MHD_Result ret = MHD_queue_response(conn, 200, r);
+    MHD_destroy_response(r);
+    return ret;
+}
+
 enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
 {
     json_t *j;
@@ -278,14 +290,7 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
          * 0.9.75 reads and sends its body even for a HEAD (see api_export.c). */
         struct MHD_Response *h = MHD_create_response_from_buffer(0, (void *)"",
                                                                  MHD_RESPMEM_PERSISTENT);
-        if (!h)
-            return MHD_NO;
-        MHD_add_response_header(h, "Content-Type", "text/event-stream");
-        MHD_add_response_header(h, "Cache-Control", "no-store");
-        http_add_common_headers(h);
-        ret = MHD_queue_response(req->conn, 200, h);
-        MHD_destroy_response(h);
-        return ret;
+        return h ? queue_sse(req->conn, h) : MHD_NO;
     }
     stream_t *s = calloc(1, sizeof *s);
     if (!s)
@@ -307,12 +312,7 @@ enum MHD_Result api_live_serve(const http_req_t *req, int64_t id)
     s->next = g_streams;
     g_streams = s;
     pthread_mutex_unlock(&g_mu);
-    MHD_add_response_header(r, "Content-Type", "text/event-stream");
-    MHD_add_response_header(r, "Cache-Control", "no-store");
-    http_add_common_headers(r);
-    ret = MHD_queue_response(req->conn, 200, r);
-    MHD_destroy_response(r);
-    return ret;
+    return queue_sse(req->conn, r);
 }
 
 int api_live_start(void)

@@ -495,6 +495,23 @@ static void test_no_starvation(void)
 
 /* try_mount: a real small filesystem if permitted; otherwise (and always once more)
  * the page-count cap, which gives SQLite the same SQLITE_FULL. */
+/* After a fault: the store passes integrity_check, holds exactly the committed rows
+ * of id, intact, and id is aborted. True with the reopened store in *st (to close). */
+static bool reopen_kept_aborted(const char *path, int64_t id, uint64_t committed, store_t **st)
+{
+    char ic[64] = "";
+    CHECK(integrity(path, ic, sizeof ic) == 0 && strcmp(ic, "ok") == 0, "integrity: %s", ic);
+    CHECK(store_open(st, path, err, sizeof err) == 0, "reopen: %s", err);
+    if (!*st)
+        return false;
+    int64_t bad;
+    int64_t n = verify_rows(*st, id, &bad);
+    CHECK(n == (int64_t)committed && bad == 0, "committed rows kept: %lld of %llu, %lld bad",
+          (long long)n, (unsigned long long)committed, (long long)bad);
+    CHECK(strcmp(status_of(*st, id), "aborted") == 0, "aborted: %s", status_of(*st, id));
+    return true;
+}
+
 /* Runs id and pushes rows 0.. until the writer refuses one or max_rows are in: the
  * last push's result; *w the writer (to finish), *n_out the rows tried. */
 static int write_until_error(store_t *st, int64_t id, int64_t max_rows, store_writer_t **w,
@@ -554,17 +571,7 @@ static void test_full_disk(bool try_mount)
     rc = store_experiment_set_status(st, id, STORE_ABORTED, "disk full", err, sizeof err);
     CHECK(rc == 0, "run ends aborted even on the full disk: %s", err);
     store_close(st);
-
-    char ic[64] = "";
-    CHECK(integrity(path, ic, sizeof ic) == 0 && strcmp(ic, "ok") == 0, "integrity: %s", ic);
-    CHECK(store_open(&st, path, err, sizeof err) == 0, "reopen: %s", err);
-    if (st) {
-        int64_t bad;
-        int64_t n = verify_rows(st, id, &bad);
-        CHECK(n == (int64_t)stats.committed && bad == 0,
-              "committed rows kept: %lld of %llu, %lld bad", (long long)n,
-              (unsigned long long)stats.committed, (long long)bad);
-        CHECK(strcmp(status_of(st, id), "aborted") == 0, "aborted: %s", status_of(st, id));
+    if (reopen_kept_aborted(path, id, stats.committed, &st)) {
         json_t *o;
         store_experiment_get(st, id, &o, err, sizeof err);
         const char *reason = json_string_value(json_object_get(o, "reason"));
@@ -605,17 +612,7 @@ static void test_io_error(void)
     rc = store_experiment_set_status(st, id, STORE_ABORTED, why, err, sizeof err);
     CHECK(rc == 0, "run ends aborted after the I/O error: %s", err);
     store_close(st);
-
-    char ic[64] = "";
-    CHECK(integrity(path, ic, sizeof ic) == 0 && strcmp(ic, "ok") == 0, "integrity: %s", ic);
-    CHECK(store_open(&st, path, err, sizeof err) == 0, "reopen: %s", err);
-    if (st) {
-        int64_t bad;
-        int64_t n = verify_rows(st, id, &bad);
-        CHECK(n == (int64_t)stats.committed && bad == 0,
-              "committed rows kept: %lld of %llu, %lld bad", (long long)n,
-              (unsigned long long)stats.committed, (long long)bad);
-        CHECK(strcmp(status_of(st, id), "aborted") == 0, "aborted: %s", status_of(st, id));
+    if (reopen_kept_aborted(path, id, stats.committed, &st)) {
         store_close(st);
     }
 }
