@@ -128,7 +128,9 @@ static int place_locked(const live_t *l)
         return -1;
     if (l->runner->current == l)
         return 0;
-    int n = 1;
+    /* On an idle board the head of the line is starting (its runner has only not
+     * taken it yet): place 0, as it is a moment later, and the rest count from 1. */
+    int n = l->runner->current ? 1 : 0;
     for (const live_t *w = l->runner->head; w; w = w->next, n++)
         if (w == l)
             return n;

@@ -167,6 +167,8 @@ async function listing(doneId) {
 
 async function queueing() {
   const a = await post('/api/experiments', LONG);
+  check(a.json.status === 'running' && a.json.place === 0,
+    'a start on an idle board answers running, place 0 (not in line behind nothing)', a.json);
   for (let i = 0; i < 100; i++) {  // its runner picks it up
     if ((await get(`/api/experiments/${a.json.id}`)).json.place === 0) break;
     await sleep(50);
