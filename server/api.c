@@ -11,6 +11,7 @@
 #include <ctype.h>
 #include <errno.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +31,16 @@ static struct timespec g_started;
 static struct { int64_t id; char *text; } g_cache[CACHE_SLOTS];
 static pthread_rwlock_t g_cache_lock = PTHREAD_RWLOCK_INITIALIZER;
 
+/* Counts deletions. A reader takes it before it reads the store and caches what it
+ * read only if no deletion came in between: otherwise a GET that read a run just
+ * before its DELETE committed would put the deleted run back in the cache. */
+static atomic_uint_fast64_t g_deletions;
+
+static uint64_t cache_generation(void)
+{
+    return atomic_load(&g_deletions);
+}
+
 static bool cache_send(struct MHD_Connection *c, int64_t id, enum MHD_Result *ret)
 {
     bool hit = false;
@@ -44,12 +55,17 @@ static bool cache_send(struct MHD_Connection *c, int64_t id, enum MHD_Result *re
     return hit;
 }
 
-static void cache_put(int64_t id, const char *text)
+static void cache_put(int64_t id, const char *text, uint64_t read_generation)
 {
     char *copy = strdup(text);
     if (!copy)
         return;
     pthread_rwlock_wrlock(&g_cache_lock);
+    if (cache_generation() != read_generation) {
+        pthread_rwlock_unlock(&g_cache_lock);
+        free(copy);
+        return;
+    }
     unsigned slot = (unsigned)((uint64_t)id % CACHE_SLOTS);
     free(g_cache[slot].text);
     g_cache[slot].id = id;
@@ -60,6 +76,7 @@ static void cache_put(int64_t id, const char *text)
 static void cache_drop(int64_t id)
 {
     pthread_rwlock_wrlock(&g_cache_lock);
+    atomic_fetch_add(&g_deletions, 1);
     unsigned slot = (unsigned)((uint64_t)id % CACHE_SLOTS);
     if (g_cache[slot].id == id) {
         free(g_cache[slot].text);
@@ -316,6 +333,7 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
     enum MHD_Result ret;
     if (cache_send(req->conn, id, &ret))
         return ret;
+    uint64_t generation = cache_generation();
     json_t *j;
     if (!api_fetch_experiment(req, id, &j, &ret))
         return ret;
@@ -337,7 +355,7 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
     } else if (status_is_final(st)) {
         char *text = json_dumps(j, JSON_COMPACT);
         if (text) {
-            cache_put(id, text);
+            cache_put(id, text, generation);
             free(text);
         }
     }
@@ -375,14 +393,16 @@ static enum MHD_Result delete_experiment(const http_req_t *req, int64_t id)
                                (long long)id, place == 0 ? "running" : "queued");
     char err[256];
     int rc = bk_delete(id, err, sizeof err);
+    if (rc == 0 || rc == 1) { /* gone from the store: gone from the caches too */
+        cache_drop(id);
+        samples_cache_drop(id);
+    }
     if (rc == 1)
         return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
     if (rc == 3)
         return http_send_error(req->conn, 409, "%s", err);
     if (rc)
         return http_send_error(req->conn, 500, "%s", err);
-    cache_drop(id);
-    samples_cache_drop(id);
     return http_send_json(req->conn, 200, json_pack("{s:I}", "deleted", (json_int_t)id));
 }
 
@@ -414,9 +434,15 @@ static bool samples_cache_send(struct MHD_Connection *c, int64_t id, const char 
     return hit;
 }
 
-static void samples_cache_put(int64_t id, const char *key, char *text, size_t len)
+static void samples_cache_put(int64_t id, const char *key, char *text, size_t len,
+                              uint64_t read_generation)
 {
     pthread_mutex_lock(&g_scache_lock);
+    if (cache_generation() != read_generation) {
+        pthread_mutex_unlock(&g_scache_lock);
+        free(text);
+        return;
+    }
     int victim = 0;
     for (int i = 1; i < SAMPLES_CACHE_SLOTS; i++)
         if (g_scache[i].used < g_scache[victim].used)
@@ -433,6 +459,7 @@ static void samples_cache_put(int64_t id, const char *key, char *text, size_t le
 static void samples_cache_drop(int64_t id)
 {
     pthread_mutex_lock(&g_scache_lock);
+    atomic_fetch_add(&g_deletions, 1);
     for (int i = 0; i < SAMPLES_CACHE_SLOTS; i++)
         if (g_scache[i].id == id) {
             free(g_scache[i].text);
@@ -478,6 +505,7 @@ typedef struct samples_job {
     char *fields;
     char key[600];
     bool cacheable;
+    uint64_t generation; /* cache_generation() before the store was read */
 } samples_job_t;
 
 static void samples_job_free(void *arg)
@@ -510,7 +538,7 @@ static void samples_work(void *arg, http_answer_t *out)
         char *copy = malloc(out->len + 1);
         if (copy) {
             memcpy(copy, text, out->len + 1);
-            samples_cache_put(j->id, j->key, copy, out->len);
+            samples_cache_put(j->id, j->key, copy, out->len, j->generation);
         }
     }
 }
@@ -549,6 +577,7 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
     if (fields && strlen(fields) >= 1000)
         return http_send_error(req->conn, 400, "the field list is too long");
     char key[600];
+    uint64_t generation = cache_generation();
     bool cacheable = (!fields || strlen(fields) < 500) && run_is_final(id);
     snprintf(key, sizeof key, "%lld|%.500s", (long long)max_points, fields ? fields : "*");
     enum MHD_Result ret;
@@ -583,6 +612,7 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
     j->id = id;
     j->max_points = max_points;
     j->cacheable = cacheable;
+    j->generation = generation;
     snprintf(j->key, sizeof j->key, "%s", key);
     return http_defer(req, samples_work, j, samples_job_free);
 }

@@ -339,19 +339,26 @@ void link_set_corruption(link_t *l, double rate, uint64_t seed)
 }
 
 /* Flip one random bit in each byte chosen with probability rate. */
-static void corrupt(link_t *l, uint8_t *b, size_t n, uint64_t *rng)
+/* Flips one random bit in each byte chosen at the link's corruption rate; marks the
+ * bytes it flipped in hit[] (when given) and returns how many it flipped. */
+static size_t corrupt(link_t *l, uint8_t *b, size_t n, uint64_t *rng, uint8_t *hit)
 {
     double rate = atomic_load(&l->corrupt_rate);
+    size_t flipped = 0;
     if (rate <= 0)
-        return;
+        return 0;
     uint64_t threshold = rate >= 1 ? UINT64_MAX : (uint64_t)(rate * 18446744073709551616.0);
     for (size_t i = 0; i < n; i++) {
         uint64_t r = splitmix64(rng);
-        if (r < threshold) {
+        bool flip = r < threshold;
+        if (flip) {
             b[i] ^= (uint8_t)(1u << (r & 7));
-            atomic_fetch_add(&l->bytes_corrupted, 1);
+            flipped++;
         }
+        if (hit)
+            hit[i] = flip;
     }
+    return flipped;
 }
 
 link_counters_t link_counters(link_t *l)
@@ -372,7 +379,7 @@ ssize_t link_read(link_t *l, void *buf, size_t cap, int timeout_ms)
         return 0;
     ssize_t n = l->ops->read_some(l, buf, cap, timeout_ms);
     if (n > 0) {
-        corrupt(l, buf, (size_t)n, &l->rng_read);
+        atomic_fetch_add(&l->bytes_corrupted, corrupt(l, buf, (size_t)n, &l->rng_read, NULL));
         atomic_fetch_add(&l->bytes_read, (uint64_t)n);
     }
     return n;
@@ -387,16 +394,24 @@ ssize_t link_write(link_t *l, const void *buf, size_t len, int timeout_ms)
     int64_t deadline = deadline_after(timeout_ms);
     const uint8_t *p = buf;
     size_t done = 0;
-    uint8_t chunk[512];
+    /* Corruption works on a copy (the caller's buffer stays as it was), one chunk at a
+     * time; a chunk written only in part is finished as it was corrupted, and only the
+     * flipped bytes that went out are counted. */
+    uint8_t chunk[512], hit[512];
+    size_t chunk_len = 0, chunk_sent = 0;
     bool corrupting = atomic_load(&l->corrupt_rate) > 0;
     while (done < len) {
         size_t want = len - done;
         const uint8_t *src = p + done;
-        if (corrupting) { /* corrupt a copy: the caller's buffer stays as it was */
-            want = want < sizeof chunk ? want : sizeof chunk;
-            memcpy(chunk, src, want);
-            corrupt(l, chunk, want, &l->rng_write);
-            src = chunk;
+        if (corrupting) {
+            if (chunk_sent == chunk_len) {
+                chunk_len = want < sizeof chunk ? want : sizeof chunk;
+                chunk_sent = 0;
+                memcpy(chunk, src, chunk_len);
+                corrupt(l, chunk, chunk_len, &l->rng_write, hit);
+            }
+            src = chunk + chunk_sent;
+            want = chunk_len - chunk_sent;
         }
         ssize_t n = l->ops->write_some(l, src, want, link_ms_left(deadline));
         if (n < 0)
@@ -409,6 +424,13 @@ ssize_t link_write(link_t *l, const void *buf, size_t len, int timeout_ms)
                 return (ssize_t)done;
             }
             continue;
+        }
+        if (corrupting) {
+            size_t flipped = 0;
+            for (size_t i = chunk_sent; i < chunk_sent + (size_t)n; i++)
+                flipped += hit[i];
+            atomic_fetch_add(&l->bytes_corrupted, flipped);
+            chunk_sent += (size_t)n;
         }
         done += (size_t)n;
         atomic_fetch_add(&l->bytes_written, (uint64_t)n);

@@ -297,6 +297,33 @@ async function deleting(id) {
   check(!l.json.experiments.some(x => x.id === id), 'gone from the list');
 }
 
+// GETs racing a DELETE of the same finished run: once the DELETE has answered, the
+// run is gone for good, from the object cache and the samples cache alike.
+async function deleteRace() {
+  const ids = [];
+  for (let i = 0; i < 40; i++) {
+    const r = await post('/api/experiments', { ...SHORT, duration_s: 0.2 });
+    check(r.status === 201, `race run ${i} created`, r.status);
+    if (r.status === 201) ids.push(r.json.id);
+    if (i % 10 === 9) // stay under the board's queue limit
+      for (const id of ids.slice(-10)) await waitFinal(srv.base, id, 20000);
+  }
+  let stale = 0, staleSamples = 0;
+  for (const id of ids) {
+    const gets = [0, 1, 2, 3].map(() => get(`/api/experiments/${id}`));
+    const samples = [0, 1].map(() => get(`/api/experiments/${id}/samples?max_points=50`));
+    const deleting = del(`/api/experiments/${id}`);
+    const later = [0, 1, 2, 3].map(() => get(`/api/experiments/${id}`));
+    const d = await deleting;
+    await Promise.all([...gets, ...samples, ...later]);
+    check(d.status === 200, `race run ${id} deleted`, d.status);
+    if ((await get(`/api/experiments/${id}`)).status !== 404) stale++;
+    if ((await get(`/api/experiments/${id}/samples?max_points=50`)).status !== 404) staleSamples++;
+  }
+  check(stale === 0, `no deleted run still served after its DELETE (${stale} of ${ids.length})`);
+  check(staleSamples === 0, `no deleted run's samples still served (${staleSamples} of ${ids.length})`);
+}
+
 async function badInputs() {
   const before = await total();
   const big = JSON.stringify({ scenario: 'hover', pad: 'x'.repeat(70 * 1024) });
@@ -796,7 +823,7 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
-    liveStream, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
+    liveStream, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
   let doneId = null, stoppedId = null;
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.
   const only = process.env.API_STEPS ? process.env.API_STEPS.split(',') : null;

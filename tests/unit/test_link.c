@@ -161,6 +161,55 @@ static void test_corruption(void)
     link_close(b);
 }
 
+typedef struct drain_job {
+    link_t *l;
+    uint8_t *got;
+    size_t want, moved;
+} drain_job_t;
+
+static void *drain(void *arg)
+{
+    drain_job_t *d = arg;
+    for (int idle = 0; d->moved < d->want && idle < 200;) {
+        ssize_t n = link_read(d->l, d->got + d->moved, 37, 10);
+        idle = n > 0 ? 0 : idle + 1;
+        d->moved += n > 0 ? (size_t)n : 0;
+    }
+    return NULL;
+}
+
+/* Through a 64-byte FIFO every write is partial: the count must still be the bytes
+ * that arrived changed, each flipped once. */
+static void test_corruption_partial_writes(void)
+{
+    link_t *a, *b;
+    CHECK(link_pipe_pair(64, &a, &b) == 0, "pipe pair");
+    enum { N = 100000 };
+    static uint8_t sent[N], got[N];
+    for (int i = 0; i < N; i++)
+        sent[i] = stream_byte(9, (uint64_t)i);
+    drain_job_t d = { b, got, N, 0 };
+    pthread_t t;
+    pthread_create(&t, NULL, drain, &d);
+    link_set_corruption(a, 0.01, 7);
+    CHECK(link_write(a, sent, N, 5000) == N, "write through a small FIFO");
+    pthread_join(t, NULL);
+    CHECK(d.moved == N, "read %zu of %d", d.moved, N);
+    int differ = 0, multi_bit = 0;
+    for (int i = 0; i < N; i++) {
+        uint8_t x = sent[i] ^ got[i];
+        differ += x != 0;
+        multi_bit += x && (x & (x - 1));
+    }
+    uint64_t counted = link_counters(a).bytes_corrupted;
+    CHECK((uint64_t)differ == counted, "partial writes: differ %d, counted %llu", differ,
+          (unsigned long long)counted);
+    CHECK(multi_bit == 0, "%d bytes flipped more than once", multi_bit);
+    CHECK(differ > 800 && differ < 1200, "1 %% of %d bytes: %d corrupted", N, differ);
+    link_close(a);
+    link_close(b);
+}
+
 static void test_port_list(void)
 {
     link_port_info_t ports[32];
@@ -180,6 +229,7 @@ int main(void)
     test_pipe_stream(7, 300, 200000);     /* every write and read partial */
     test_pipe_edges();
     test_corruption();
+    test_corruption_partial_writes();
     test_port_list();
     CHECK(strcmp(link_err_name(LINK_ERR_UNPLUGGED), "device unplugged") == 0, "names");
     return check_summary();
