@@ -82,7 +82,8 @@ static void reject_header(mavlink_parser_t *p, uint32_t *counter)
 }
 
 /* The id is complete: look it up and check the length against what the spec allows
- * (v1: base..full; v2: up to full, shorter payloads being truncated zeros). */
+ * (v1: the base length, or the full one as node-mavlink sends it, nothing between;
+ * v2: up to full, shorter payloads being truncated zeros). */
 static void header_done(mavlink_parser_t *p)
 {
     mavlink_msg_info_t info;
@@ -91,7 +92,8 @@ static void header_done(mavlink_parser_t *p)
         reject_header(p, &p->stats.unknown_ids);
         return;
     }
-    bool ok = f->len <= info.full_len && (f->version == 2 || f->len >= info.base_len);
+    bool ok = f->version == 2 ? f->len <= info.full_len
+                              : f->len == info.base_len || f->len == info.full_len;
     if (!ok) {
         reject_header(p, &p->stats.bad_frames);
         return;
@@ -141,6 +143,9 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
         reject(p, &p->stats.crc_errors, byte);
         return NULL;
     }
+    /* A good CRC: the frame arrived, signed or not, so its sequence number counts
+     * (a skipped signed frame is not a lost one). */
+    track_sequence(p);
     if (is_signed) { /* signing is not used: consume the signature, drop the frame */
         p->stats.signed_frames++;
         p->idx = MAVLINK_SIGNATURE_LEN;
@@ -149,7 +154,6 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
     }
     memset(f->payload + f->len, 0, (size_t)(p->full_len - f->len));
     p->stats.frames++;
-    track_sequence(p);
     p->state = ST_IDLE;
     return f;
 }

@@ -252,6 +252,10 @@ async function main() {
       check(ourLen === c.m.base_len, `${what}: our v1 length ${ourLen} is the base length ${c.m.base_len}`);
       if (hasExt && nodeLen !== c.m.base_len) {
         deviation(`v1ext ${c.m.name}`, `node-mavlink v1 ${c.m.name} carries extension fields: ${nodeLen} bytes of payload where the spec sends ${c.m.base_len}`);
+        // the base fields are laid out alike: our payload is the start of node's
+        const ours = c.ourFrame.subarray(6, 6 + ourLen), nodes = c.nodeFrame.subarray(6, 6 + c.m.base_len);
+        check(ours.equals(nodes) && c.ourFrame.subarray(2, 6).equals(c.nodeFrame.subarray(2, 6)),
+              `${what}: our v1 header and payload are node's first ${c.m.base_len} payload bytes (ours ${ours.toString('hex')} node ${nodes.toString('hex')})`);
       } else {
         check(c.ourFrame.equals(c.nodeFrame), `${what}: bytes identical (ours ${c.ourFrame.toString('hex')} node ${c.nodeFrame.toString('hex')})`);
       }

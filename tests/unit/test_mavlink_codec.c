@@ -212,6 +212,19 @@ static void test_lengths_and_flags(void)
     mavlink_parser_init(&p);
     CHECK(feed(&p, frame, n, &f, 1) == 0 && p.stats.bad_frames == 1, "63-byte v1 rejected");
 
+    /* v1 between the base and the full length, or beyond the full: not allowed */
+    mavlink_header_t h1s = {1, 0, 0, 0, 1, 1, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW};
+    memset(payload, 0, sizeof payload);
+    n = mavlink_frame_raw(frame, &h1s, payload, 25, 222);
+    mavlink_parser_init(&p);
+    CHECK(feed(&p, frame, n, &f, 1) == 0 && p.stats.bad_frames == 1, "25-byte v1 SERVO_OUTPUT_RAW");
+    n = mavlink_frame_raw(frame, &h1s, payload, 38, 222);
+    mavlink_parser_init(&p);
+    CHECK(feed(&p, frame, n, &f, 1) == 0 && p.stats.bad_frames == 1, "38-byte v1 SERVO_OUTPUT_RAW");
+    n = mavlink_frame_raw(frame, &h1s, payload, 37, 222);
+    mavlink_parser_init(&p);
+    CHECK(feed(&p, frame, n, &f, 1) == 1, "37-byte (full) v1 SERVO_OUTPUT_RAW accepted");
+
     /* v2 longer than the full length: not allowed */
     mavlink_header_t h2 = {2, 0, 0, 0, 1, 1, MAVLINK_MSG_ID_HEARTBEAT};
     n = mavlink_frame_raw(frame, &h2, payload, 10, 50);
@@ -305,7 +318,8 @@ static void test_stream(void)
     CHECK(p.stats.frames == 3, "frames %u", p.stats.frames);
     CHECK(p.stats.unknown_ids == 1, "unknown ids %u", p.stats.unknown_ids);
     CHECK(p.stats.signed_frames == 1, "signed %u", p.stats.signed_frames);
-    CHECK(p.stats.seq_lost == 1 + 7, "seq lost %u", p.stats.seq_lost);
+    /* the signed frame (seq 11) was skipped, not lost: only the 7 count */
+    CHECK(p.stats.seq_lost == 7, "seq lost %u", p.stats.seq_lost);
     /* the 37; the stray's 5 header bytes (refused, scanned again) and its 2 left; the
      * unknown id's 5 header bytes (likewise), its 40 payload bytes and 2 CRC bytes */
     CHECK(p.stats.garbage_bytes == 37 + 5 + 2 + 5 + 40 + 2, "garbage %u", p.stats.garbage_bytes);

@@ -5,7 +5,9 @@
  * with a different value or inserting a random byte. The parser must never crash,
  * must deliver only frames that were sent (a corrupted candidate passes the 16-bit CRC
  * about once in 65,536 tries: those false accepts are counted and bounded), and must
- * recover nearly every frame the corruption did not touch. The figures are printed:
+ * recover nearly every frame the corruption did not touch. Each genuine frame must come
+ * once and in the order sent (a frame delivered twice, or a stale one, fails). The
+ * figures are printed:
  * frames sent, left intact, recovered, false accepts, and the parser's counters. */
 #include <stdlib.h>
 #include <string.h>
@@ -32,24 +34,50 @@ static uint64_t fnv(const uint8_t *p, size_t n)
     return h;
 }
 
-static int cmp_u64(const void *a, const void *b)
+typedef struct {
+    uint64_t hash; /* of the frame's bytes */
+    int index;     /* its place in the stream */
+} sent_frame_t;
+
+static int cmp_hash(const void *a, const void *b)
 {
-    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    uint64_t x = ((const sent_frame_t *)a)->hash, y = ((const sent_frame_t *)b)->hash;
     return x < y ? -1 : x > y;
+}
+
+/* Sorted by hash, then by place: frames with a short payload are sent more than once
+ * byte for byte, so one hash can stand for several places. */
+static int cmp_hash_index(const void *a, const void *b)
+{
+    const sent_frame_t *x = a, *y = b;
+    int c = cmp_hash(a, b);
+    return c ? c : (x->index > y->index) - (x->index < y->index);
+}
+
+/* The first place after `after` that sent these bytes, or -1. */
+static int next_place(const sent_frame_t *sorted, const sent_frame_t *hit, int after)
+{
+    uint64_t hash = hit->hash;
+    while (hit > sorted && hit[-1].hash == hash)
+        hit--;
+    for (; hit < sorted + N_FRAMES && hit->hash == hash; hit++)
+        if (hit->index > after)
+            return hit->index;
+    return -1;
 }
 
 typedef struct {
     uint8_t *bytes;
     size_t len;
-    size_t *frame_start; /* offset of each frame in the clean stream */
-    uint64_t *hashes;    /* sorted hashes of the frames' bytes */
+    size_t *frame_start;  /* offset of each frame in the clean stream */
+    sent_frame_t *hashes; /* sorted by hash */
 } stream_t;
 
 static void make_stream(stream_t *s)
 {
     s->bytes = malloc((size_t)N_FRAMES * MAVLINK_MAX_FRAME_LEN);
     s->frame_start = malloc(sizeof(size_t) * (N_FRAMES + 1));
-    s->hashes = malloc(sizeof(uint64_t) * N_FRAMES);
+    s->hashes = malloc(sizeof(sent_frame_t) * N_FRAMES);
     s->len = 0;
     mavlink_sender_t tx[2] = {{1, 1, 1, 0}, {2, 1, 2, 0}}; /* own sequences */
     for (int i = 0; i < N_FRAMES; i++) {
@@ -63,11 +91,11 @@ static void make_stream(stream_t *s)
         uint8_t *out = s->bytes + s->len;
         size_t n = mavlink_encode(&tx[rnd() % 2], info.msgid, msg.b, out);
         s->frame_start[i] = s->len;
-        s->hashes[i] = fnv(out, n);
+        s->hashes[i] = (sent_frame_t){ fnv(out, n), i };
         s->len += n;
     }
     s->frame_start[N_FRAMES] = s->len;
-    qsort(s->hashes, N_FRAMES, sizeof(uint64_t), cmp_u64);
+    qsort(s->hashes, N_FRAMES, sizeof(sent_frame_t), cmp_hash_index);
 }
 
 /* Corrupts the clean stream at rate_ppm; marks which frames were touched. */
@@ -106,7 +134,8 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
 
     static mavlink_parser_t p;
     mavlink_parser_init(&p);
-    unsigned genuine = 0, false_accepts = 0;
+    unsigned genuine = 0, false_accepts = 0, out_of_order = 0;
+    int last_index = -1;
     for (size_t i = 0; i < n; i++) {
         const mavlink_frame_t *f = mavlink_parse_byte(&p, bad[i]);
         if (!f)
@@ -117,11 +146,18 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
                               f->sysid,   f->compid,         f->msgid};
         uint8_t frame[MAVLINK_MAX_FRAME_LEN];
         size_t len = mavlink_frame_raw(frame, &h, f->payload, f->len, info.crc_extra);
-        uint64_t hash = fnv(frame, len);
-        if (bsearch(&hash, s->hashes, N_FRAMES, sizeof(uint64_t), cmp_u64))
-            genuine++;
-        else
+        sent_frame_t key = { fnv(frame, len), 0 };
+        const sent_frame_t *hit = bsearch(&key, s->hashes, N_FRAMES, sizeof key, cmp_hash);
+        if (!hit) {
             false_accepts++;
+            continue;
+        }
+        genuine++;
+        int place = next_place(s->hashes, hit, last_index);
+        if (place < 0)
+            out_of_order++; /* twice, or after a later one */
+        else
+            last_index = place;
     }
     const mavlink_stats_t *st = &p.stats;
     double pct = rate_ppm / 10000.0;
@@ -138,7 +174,8 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
           "%u false accepts at %.1f%% (expected about %.2f)", false_accepts, pct, expected_false);
     CHECK(genuine >= min_recovered_of_intact * intact,
           "recovered %u of %u intact frames at %.1f%%", genuine, intact, pct);
-    CHECK(genuine <= (unsigned)N_FRAMES, "no frame twice");
+    CHECK(out_of_order == 0, "%u frames delivered twice or out of order at %.1f%%",
+          out_of_order, pct);
     free(bad);
     free(touched);
 }
