@@ -235,9 +235,12 @@ static enum MHD_Result post_experiment(const http_req_t *req)
         bk_delete(id, err, sizeof err);
         return queue_full(req, er.board);
     }
-    if (qrc) {
-        bk_finish_unstarted(id, "failed", err);
-        return http_send_error(req->conn, 503, "%s", err);
+    if (qrc) { /* shutting down, or out of threads: refused, so nothing is kept */
+        char why[512];
+        snprintf(why, sizeof why, "%s", err);
+        bk_finish_unstarted(id, "failed", why);
+        bk_delete(id, err, sizeof err);
+        return http_send_error(req->conn, 503, "%s", why);
     }
     int place = queue_place(id);
     json_t *j = json_pack("{s:I,s:s,s:s,s:i}", "id", (json_int_t)id, "status",

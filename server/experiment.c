@@ -217,7 +217,7 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
 {
     const scenario_t *sc = scenario_find(req->scenario);
     if (!sc) {
-        snprintf(err, errlen, "unknown scenario '%s' (see: hilbench scenarios)", req->scenario);
+        snprintf(err, errlen, "unknown scenario '%s' (`hilbench scenarios` and GET /api/scenarios list them)", req->scenario);
         return -1;
     }
     if (!req->airframe[0])

@@ -276,10 +276,14 @@ static void jobs_stop(void)
 
 bool http_token_ok(const char *expected, const char *authorization)
 {
-    static const char prefix[] = "Bearer ";
-    if (!expected || !authorization || strncmp(authorization, prefix, sizeof prefix - 1))
+    /* The scheme name is case-insensitive (RFC 9110, 11.1), then one or more spaces. */
+    static const char scheme[] = "Bearer";
+    if (!expected || !authorization || strncasecmp(authorization, scheme, sizeof scheme - 1) ||
+        authorization[sizeof scheme - 1] != ' ')
         return false;
-    const char *given = authorization + sizeof prefix - 1;
+    const char *given = authorization + sizeof scheme - 1;
+    while (*given == ' ')
+        given++;
     size_t n_exp = strlen(expected), n_given = strlen(given);
     /* Every byte of the expected token is compared whatever the given one holds, so
      * the time taken says nothing about how much of it matched. */

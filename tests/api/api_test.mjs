@@ -17,6 +17,30 @@ const LONG = { scenario: 'hover', board: 'none', duration_s: 86400, rate_hz: 250
 const SHORT = { scenario: 'paper-fig4', board: 'none', duration_s: 1 };
 
 let srv;
+// JSON text with keys sorted at every level: equal objects give equal text.
+const canonical = v => JSON.stringify(v, (k, x) => x && typeof x === 'object' && !Array.isArray(x)
+  ? Object.fromEntries(Object.keys(x).sort().map(key => [key, x[key]])) : x);
+
+// Min/max downsampling: a bucket gives two points, at its first and last row's time,
+// holding its minimum and its maximum. So every time shown is a row's, every value shown
+// is a value of a row near it, and every row lies within the extremes shown for its
+// bucket, so within the points on either side of it.
+function checkBucketExtremes(tFull, vFull, tDown, vDown, name) {
+  const at = new Map(tFull.map((t, i) => [t, i]));
+  check(tDown.every(t => at.has(t)), `every downsampled ${name} time is a row's time`);
+  const foreign = tDown.filter((t, j) => {
+    const from = at.get(tDown[Math.max(0, j - 1)]), to = at.get(tDown[Math.min(tDown.length - 1, j + 1)]);
+    return !vFull.slice(from, to + 1).includes(vDown[j]);
+  }).length;
+  check(foreign === 0, `every downsampled ${name} value is a row's value within its bucket (${foreign} not)`);
+  let outside = 0, j = 0;
+  for (let i = 0; i < tFull.length; i++) {
+    while (j + 1 < tDown.length && tDown[j + 1] <= tFull[i]) j++;
+    const near = vDown.slice(Math.max(0, j - 2), j + 4);
+    if (vFull[i] < Math.min(...near) || vFull[i] > Math.max(...near)) outside++;
+  }
+  check(outside === 0, `every ${name} row lies within its bucket's extremes (${outside} of ${tFull.length} outside)`);
+}
 const get = p => request(srv.base, { path: p });
 const post = (p, body, headers) => request(srv.base, { method: 'POST', path: p, body, headers });
 const del = p => request(srv.base, { method: 'DELETE', path: p, headers: { 'Content-Type': 'application/json' } });
@@ -85,13 +109,11 @@ async function fullRunOnNone() {
   const again = await get(`/api/experiments/${id}`);
   check(JSON.stringify(again.json) === JSON.stringify(e), 'GET of a finished run answers the same object twice');
   const cli = spawnSync(BIN, ['show', String(id), '--json', '--db', path.join(srv.dir, 'hilbench.db')], { cwd: ROOT, encoding: 'utf8' });
-  if (cli.status === 0) {
-    let same = false;
-    try { const c = JSON.parse(cli.stdout); same = c.id === e.id && c.status === e.status && JSON.stringify(c.metrics) === JSON.stringify(e.metrics); } catch { /* not JSON */ }
-    check(same, '`hilbench show ID --json` and GET /api/experiments/ID agree', cli.stdout.slice(0, 200));
-  } else {
-    console.log(`note: hilbench show --json not usable here (${(cli.stderr || '').trim().slice(0, 120)})`);
-  }
+  check(cli.status === 0, '`hilbench show ID --json` reads the store the server writes', (cli.stderr || '').slice(0, 200));
+  let shown = null;
+  try { shown = JSON.parse(cli.stdout); } catch { /* checked below */ }
+  check(shown && canonical(shown) === canonical(e), '`hilbench show ID --json` and GET /api/experiments/ID give the same object',
+    cli.stdout.slice(0, 200));
 
   const s = await get(`/api/experiments/${id}/samples?fields=t_s,alt_m,yaw_rad&max_points=50`);
   check(s.status === 200 && s.json.columns && Array.isArray(s.json.columns.t_s) && Array.isArray(s.json.columns.alt_m),
@@ -102,6 +124,16 @@ async function fullRunOnNone() {
   const altFull = full.json.columns.alt_m, altDown = s.json.columns.alt_m;
   check(Math.max(...altDown) === Math.max(...altFull) && Math.min(...altDown) === Math.min(...altFull),
     'downsampling keeps the extremes');
+  checkBucketExtremes(full.json.columns.t_s, altFull, s.json.columns.t_s, altDown, 'alt_m');
+  // a noisy column over 5,000 rows: plain decimation would lose most spikes
+  const noisy = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 20 });
+  const ne = await waitFinal(srv.base, noisy.json.id, 60000);
+  check(ne.status === 'done', 'a 20 s hover with sensor noise', ne.status);
+  const nf = await get(`/api/experiments/${noisy.json.id}/samples?fields=acc_z_ms2&max_points=0`);
+  const nd = await get(`/api/experiments/${noisy.json.id}/samples?fields=acc_z_ms2&max_points=200`);
+  check(nd.json.columns.t_s.length <= 200 && nd.json.columns.t_s.length >= 100,
+    'max_points=200 of 5,000 rows gives 100 to 200 points', nd.json.columns.t_s.length);
+  checkBucketExtremes(nf.json.columns.t_s, nf.json.columns.acc_z_ms2, nd.json.columns.t_s, nd.json.columns.acc_z_ms2, 'acc_z_ms2');
   const bad = await get(`/api/experiments/${id}/samples?fields=nope`);
   check(bad.status === 400 && bad.json.error, 'unknown sample field is 400', bad.json);
   const badmp = await get(`/api/experiments/${id}/samples?max_points=-4`);
@@ -398,6 +430,15 @@ async function badInputs() {
     headers: { 'Content-Type': 'application/json; charset=utf-8', Origin: srv.base } });
   check(own.status === 201, 'own Origin and a charset are accepted', own.status);
   if (own.json?.id) await waitFinal(srv.base, own.json.id, 30000);
+  // stop and DELETE obey the same rules: the finished run stays
+  if (own.json?.id) {
+    for (const [method, p] of [['POST', `/api/experiments/${own.json.id}/stop`], ['DELETE', `/api/experiments/${own.json.id}`]])
+      for (const [what, headers, want] of hdr.filter(([w]) => /Host|Origin/.test(w))) {
+        const r = await request(srv.base, { method, path: p, headers });
+        check(r.status === want && r.json?.error, `${method} ${p.replace(/\d+/, 'ID')} with a ${what}: ${want}`, [r.status, r.json]);
+      }
+    check((await get(`/api/experiments/${own.json.id}`)).status === 200, 'the run refused deletion is still there');
+  }
   const foreignGet = await request(srv.base, { path: '/api/health', headers: { Host: 'rebind.example:80' } });
   check(foreignGet.status === 403, 'a GET with a foreign Host (DNS rebinding) is 403', foreignGet.status);
 

@@ -56,6 +56,12 @@ static void test_token(void)
 {
     const char *tok = "0123456789abcdef0123";
     CHECK(http_token_ok(tok, "Bearer 0123456789abcdef0123"), "right token");
+    CHECK(http_token_ok(tok, "bearer 0123456789abcdef0123") &&
+              http_token_ok(tok, "BEARER  0123456789abcdef0123"),
+          "the scheme name is case-insensitive, then one or more spaces");
+    CHECK(!http_token_ok(tok, "Bearer0123456789abcdef0123") &&
+              !http_token_ok(tok, "Basic 0123456789abcdef0123"),
+          "no space, or another scheme");
     CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef012"), "short");
     CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef01234"), "long");
     CHECK(!http_token_ok(tok, "Bearer 0123456789abcdef0124"), "one byte off");
