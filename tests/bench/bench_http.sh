@@ -3,7 +3,7 @@
 #   GET /api/health, GET /api/experiments/ID (requests/s, wrk -t2 -c32),
 #   GET /api/experiments/ID/samples?max_points=2000 on a 900,000-row run (median ms
 #   through HTTP, curl), and — once the HIL runner has a real-time mode — the jitter
-#   p99 of a real-time run while wrk loads the API.
+#   p99 of a real-time run while wrk loads the API with a mix of requests.
 # Starts its own server on a free port with a temporary store; cleans up on exit.
 # BENCH_WRK_S (default 5) sets each wrk run's length.
 set -u
@@ -62,7 +62,10 @@ echo "samples?max_points=~2000, page's 19 fields: $(median_ms "$base/api/experim
 echo "samples?max_points=~2000, all 49 fields:    $(median_ms "$base/api/experiments/$big/samples?x=1") uncached; $(cached_ms "$base/api/experiments/$big/samples?x=1") cached"
 
 # Real-time jitter under API load: a real-time run on the virtual board while wrk
-# hammers GET /api/experiments/ID.
+# loads the API with what a class watching it asks for, in turn: health, a finished
+# run (cached), the list, the running run (read fresh), its samples so far (read from
+# the store), and the hour-long run's samples at a new max_points each time (uncached:
+# a ~40 ms SQLite scan per request, the heaviest read there is).
 kill $pid 2>/dev/null; wait $pid 2>/dev/null
 build/hilbench serve --listen 127.0.0.1:$port --db "$dir/db" --board virtual >"$dir/log" 2>&1 &
 pid=$!
@@ -70,7 +73,8 @@ for i in $(seq 50); do curl -sf "$base/api/health" >/dev/null && break; sleep 0.
 rt0=$(post '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":10}')
 st0=$(wait_done "$rt0")
 m0=$(curl -sf "$base/api/experiments/$rt0")
-echo "real-time run (virtual, 10 s) without load: jitter p99 $(echo "$m0" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2) us, deadline misses $(echo "$m0" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2) ($st0)"
+reason() { echo "$1" | grep -o '"reason":"[^"]*"' | head -1 | sed 's/"reason":/: /'; }
+echo "real-time run (virtual, 10 s) without load: jitter p99 $(echo "$m0" | grep -o '"jitter_p99_us":[0-9.eE+-]*' | cut -d: -f2) us, deadline misses $(echo "$m0" | grep -o '"deadline_misses":[0-9]*' | cut -d: -f2) ($st0$(reason "$m0"))"
 # BENCH_JITTER_RUNS (default 3) loaded runs; each line, then the median of their p99s.
 metric() { echo "$1" | grep -o "\"$2\":[0-9.eE+-]*" | cut -d: -f2; }
 jits=
@@ -79,16 +83,28 @@ for n in $(seq "${BENCH_JITTER_RUNS:-3}"); do
   for i in $(seq 200); do
     curl -sf "$base/api/experiments/$rt" | grep -q '"started_at":"' && break; sleep 0.1
   done
-  wrk -t2 -c32 -d25s "$base/api/experiments/$small" >"$dir/wrk-rt" 2>&1
+  cat >"$dir/mix.lua" <<LUA
+local paths = { "/api/health", "/api/experiments/$small", "/api/experiments?limit=50&sort=id&order=desc",
+  "/api/experiments/$rt", "/api/experiments/$rt/samples?max_points=500" }
+local i = 0
+request = function()
+  i = i + 1
+  if i % 6 == 0 then
+    return wrk.format("GET", "/api/experiments/$big/samples?fields=$fields&max_points=" .. (1000 + i % 997))
+  end
+  return wrk.format("GET", paths[i % 6])
+end
+LUA
+  wrk -t2 -c32 -d25s -s "$dir/mix.lua" "$base" >"$dir/wrk-rt" 2>&1
   st=$(wait_done "$rt")
   m=$(curl -sf "$base/api/experiments/$rt")
   jit=$(metric "$m" jitter_p99_us)
   load=$(awk '/Requests\/sec/ {print $2}' "$dir/wrk-rt")
   if [ -n "$jit" ]; then
     jits="$jits $jit"
-    echo "real-time run (virtual, 20 s) under $load req/s of wrk: jitter p99 $jit us, deadline misses $(metric "$m" deadline_misses), held steps $(metric "$m" held_steps), frames lost $(metric "$m" frames_lost) ($st)"
+    echo "real-time run (virtual, 20 s) under $load req/s of wrk: jitter p99 $jit us, deadline misses $(metric "$m" deadline_misses), held steps $(metric "$m" held_steps), frames lost $(metric "$m" frames_lost) ($st$(reason "$m"))"
   else
     echo "real-time run under wrk load: no jitter_p99_us reported ($st: $(echo "$m" | grep -o '"reason":[^,]*'))"
   fi
 done
-[ -n "$jits" ] && echo "jitter p99 under wrk load, median of $(echo $jits | wc -w) runs: $(echo $jits | tr ' ' '\n' | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}') us"
+[ -n "$jits" ] && echo "jitter p99 under wrk load (mixed API requests), median of $(echo $jits | wc -w) runs: $(echo $jits | tr ' ' '\n' | sort -g | awk '{a[NR]=$1} END {printf "%s us (worst run %s us)", a[int((NR+1)/2)], a[NR]}')"
