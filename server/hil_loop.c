@@ -180,6 +180,11 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
 {
     run_ctx_t *rc = &h->rc;
     double off[HIL_MAX_MOTORS] = { 1000, 1000, 1000, 1000 };
+    /* A held step keeps the newest answer applied to a run frame, not whatever was
+     * parsed last (a late answer to an older frame, or one that matched none); before
+     * the first, the at-rest answer of the set-up. */
+    if (!a && h->best_step >= 0)
+        a = &h->best;
     const double *pwm = a ? a->pwm_us : h->s.have_answer ? h->s.last.pwm_us : off;
     if (rc->sc->closed_loop || rc->open.kind == EXP_OPEN_PWM_US)
         run_command_pwm(rc, pwm);
@@ -301,8 +306,10 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
     begin_loop(h);
     exp_status_t status = EXP_DONE;
     while (!run_done(rc)) {
-        if (run_stop_requested(rc, h->reason, sizeof h->reason))
-            return EXP_ABORTED;
+        if (run_stop_requested(rc, h->reason, sizeof h->reason)) {
+            status = EXP_ABORTED;
+            break;
+        }
         long k = rc->step;
         if (sense_and_send(h, k) != 0) {
             status = EXP_ABORTED;

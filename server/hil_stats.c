@@ -92,11 +92,6 @@ void hil_stats_sent(hil_stats_t *st, long step, int64_t now_ns)
 
 double hil_stats_answer(hil_stats_t *st, long step, int64_t rx_ns)
 {
-    st->frames_received++;
-    double now_s = (double)rx_ns * 1e-9;
-    if (isnan(st->first_answer_s))
-        st->first_answer_s = now_s;
-    st->last_answer_s = now_s;
     int slot = step >= 0 ? (int)(step % HIL_RING) : 0;
     if (step < 0 || st->sent_step[slot] != step) {
         st->answers_unmatched++;
@@ -106,6 +101,14 @@ double hil_stats_answer(hil_stats_t *st, long step, int64_t rx_ns)
         st->answers_duplicate++;
         return NAN;
     }
+    /* received: the first answer to each frame sent, so that received + lost = the
+     * frames the run sent (a copy resent is a retry) and the link rate is the rate of
+     * frames answered */
+    st->frames_received++;
+    double now_s = (double)rx_ns * 1e-9;
+    if (isnan(st->first_answer_s))
+        st->first_answer_s = now_s;
+    st->last_answer_s = now_s;
     st->answered[slot] = true;
     double ms = (double)(rx_ns - st->sent_ns[slot]) * 1e-6;
     hil_hist_add(&st->latency_ms, ms);

@@ -52,12 +52,23 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --durati
 check "trims set: calibration skipped" eq "$(metric "$DB" "$id" level_calibration)" '"skipped:'
 check "trims set: kept" eq "$(metric "$DB" "$id" AHRS_TRIM_X)" 0.01
 
+# Every frame a run sent is answered or lost, once: received + lost = sent - retries,
+# whatever the peer does with its answers (duplicates and strays are counted apart).
+accounting() {
+  local what=$1 id=$2 sent recv lost retries
+  sent=$(metric "$DB" "$id" frames_sent); recv=$(metric "$DB" "$id" frames_received)
+  lost=$(metric "$DB" "$id" frames_lost); retries=$(metric "$DB" "$id" sensor_retries)
+  check "$what: received $recv + lost $lost = sent $sent - retries $retries" \
+    [ "$((recv + lost))" -eq "$((sent - retries))" ]
+}
 # The same run with each kind of answer trouble: identical rows, the trouble counted.
 same_rows() {
   local what=$1 id=$2
   rows_sans_wall "$DB" "$id" >"$T/got.csv"
   check "$what: done" eq "$(field "$DB" "$id" status)" done
   check "$what: rows identical to the clean run" cmp -s "$T/ref.csv" "$T/got.csv"
+  check "$what: 300 frames answered" eq "$(metric "$DB" "$id" frames_received)" 300
+  accounting "$what" "$id"
 }
 start_peer --dup-every 7
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)

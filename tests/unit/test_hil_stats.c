@@ -54,7 +54,9 @@ static void test_matching(void)
           (unsigned long long)st.answers_unmatched);
     CHECK_NEAR(hil_stats_answer(&st, 9, t + 96000000), 1.0, 1e-9, "latency from the retry");
     CHECK(hil_stats_is_answered(&st, 3) && !hil_stats_is_answered(&st, 4), "answered flags");
-    CHECK(st.frames_received == 5, "received %llu", (unsigned long long)st.frames_received);
+    /* received: the first answers to frames sent (3 and 9), not the duplicate, the
+     * unmatched or the one to a frame never sent */
+    CHECK(st.frames_received == 2, "received %llu", (unsigned long long)st.frames_received);
     /* of frames 0..9 all but 3 and 9 are unanswered; frames up to HIL_RING + 4 push
      * 0..4 out of the ring (0, 1, 2, 4 unanswered: lost) */
     for (long k = 10; k < HIL_RING + 5; k++)
@@ -63,6 +65,9 @@ static void test_matching(void)
     hil_stats_close(&st); /* and 5..8 and every later one are never answered */
     CHECK(st.frames_lost == 4 + 4 + (uint64_t)(HIL_RING + 5 - 10),
           "lost at the end: %llu", (unsigned long long)st.frames_lost);
+    CHECK(st.frames_received + st.frames_lost == (uint64_t)(HIL_RING + 5) &&
+              st.frames_sent - st.retries == (uint64_t)(HIL_RING + 5),
+          "every frame the run sent is received or lost, once");
     json_t *o = json_object();
     hil_stats_to_json(&st, true, o);
     CHECK(json_integer_value(json_object_get(o, "frames_lost")) == (json_int_t)st.frames_lost,
