@@ -607,7 +607,20 @@ static void corruption_hook(hil_run_t *h)
     }
 }
 
-/* Disarm and stop the stream, on every way out once the board answered. */
+/* A motor test was sent (open loop): the board drives a motor until the test's
+ * timeout unless it is disarmed, which ends the test. */
+static bool motor_test_sent(const hil_run_t *h)
+{
+    for (int m = 0; m < HIL_MAX_MOTORS; m++)
+        if (h->test_pwm[m] != 0 && h->test_pwm[m] != 1000)
+            return true;
+    return false;
+}
+
+/* Disarm and stop the stream, on every way out once the board answered: a board that
+ * was armed or given a motor test is disarmed until it says so; one that went silent
+ * is sent the disarm once, without waiting seconds more for an answer that is not
+ * coming (its own sensor-timeout failsafe stops it too). */
 static void wind_down(hil_run_t *h, bool armed)
 {
     if (h->link_dead)
@@ -616,8 +629,13 @@ static void wind_down(hil_run_t *h, bool armed)
     snprintf(keep, sizeof keep, "%s", h->reason);
     h->realtime = false;    /* answered frames from here on */
     h->winding_down = true; /* a stopped run still disarms */
-    if (armed || h->s.armed)
+    bool spinning = armed || h->s.armed || motor_test_sent(h);
+    if (spinning && h->board_silent) {
+        float p[7] = { 0 };
+        hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++);
+    } else if (spinning) {
         arm(h, false);
+    }
     hil_flush(&h->s);
     snprintf(h->reason, sizeof h->reason, "%s", keep);
 }

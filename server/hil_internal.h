@@ -63,6 +63,7 @@ typedef struct hil_run {
     uint64_t disarms_at_start; /* the session's disarm count as the steps began */
 
     bool link_dead;
+    bool board_silent;       /* the run ended for want of answers: do not wait for more */
     bool winding_down;       /* disarming after the run: the stop flag no longer stops */
     char reason[256];
 } hil_run_t;

@@ -278,6 +278,7 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
                 return EXP_ABORTED;
             }
             if (now - t0 >= silent_ns) {
+                h->board_silent = true;
                 snprintf(h->reason, sizeof h->reason,
                          "board silent: no answer to the sensor frame of t = %.3f s for %.0f s",
                          run_time_s(&h->rc), (double)silent_ns * 1e-9);
@@ -519,9 +520,11 @@ static exp_status_t rt_steps(hil_run_t *h)
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why))
                 snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
-            else
+            else {
+                h->board_silent = true;
                 snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
                          HIL_SILENT_MS / 1000);
+            }
             return EXP_ABORTED;
         }
     }
