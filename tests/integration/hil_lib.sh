@@ -25,3 +25,49 @@ rows_sans_wall() {
     NR == 1 { for (i = 1; i <= NF; i++) if ($i == "latency_ms" || $i == "wall_s") skip[i] = 1 }
     { out = ""; for (i = 1; i <= NF; i++) if (!skip[i]) out = out $i ","; print out }'
 }
+
+# ---- the peer's message log (HIL_PEER_LOG, see hil_peer.c) -------------------------
+
+# stream_report LOG RATE_HZ: what the server streamed, in frame time, as "name value"
+# lines: span_s (first to last sensor frame), sensors (distinct frames), gps, gps_off
+# (GPS gaps other than 0.1 s of frame time or other than RATE/10 sensor frames),
+# gps_max_gap_s, gps_unmatched (GPS whose time is no sensor frame's), hb (heartbeats),
+# hb_off (heartbeat gaps outside 1 s +-10 ms) and hb_max_gap_s; a heartbeat's time is
+# the newest sensor frame's before it (the set-up sends it before its frame, a step
+# after).
+stream_report() {
+  awk -v rate="$2" '
+    $1 == "rx" && $2 == 107 && $3 != last { s[ns++] = $3; last = $3; is_s[$3] = 1 }
+    $1 == "rx" && $2 == 113 { g[ng++] = $3 }
+    $1 == "rx" && $2 == 0 { nh++; if (ns) h[nt++] = last }
+    END {
+      per = rate / 10; j = 0
+      for (i = 0; i < ng; i++) {
+        if (!(g[i] in is_s)) gu++
+        while (j < ns && s[j] <= g[i]) j++
+        idx[i] = j # sensor frames up to this GPS
+        if (!i) continue
+        d = g[i] - g[i - 1]; if (d > gm) gm = d
+        if (d != 100000 || idx[i] - idx[i - 1] != per) go++
+      }
+      for (i = 1; i < nt; i++) { d = h[i] - h[i - 1]; if (d > hm) hm = d; if (d < 990000 || d > 1010000) ho++ }
+      printf "span_s %.3f\nsensors %d\ngps %d\ngps_off %d\ngps_max_gap_s %.3f\ngps_unmatched %d\nhb %d\nhb_off %d\nhb_max_gap_s %.3f\n",
+        ns ? (s[ns - 1] - s[0]) / 1e6 : 0, ns, ng, go, gm / 1e6, gu, nh, ho, hm / 1e6 }' "$1"
+}
+report_value() { awk -v k="$2" '$1 == k { print $2 }' <<<"$1"; }
+
+# teardown_report LOG: where the run ended, as "name value" lines (line numbers in the
+# log; 0 when absent): disarm (the last disarm command), ack (the disarm's ACK after
+# it), last_sensor, sensors_after_ack (distinct sensor frames after the ACK),
+# last_motor_test, answers_after_ack (answers sent after it) and
+# spinning_after_ack (of those, answers with a motor above 1000 us).
+teardown_report() {
+  awk '
+    $1 == "rx" && $2 == 76 && $3 == 400 && $4 == 0 { disarm = NR; ack = 0; after = 0; ans = 0; spin = 0 }
+    $1 == "tx" && $2 == 77 && $3 == 400 && disarm && !ack { ack = NR }
+    $1 == "rx" && $2 == 76 && $3 == 209 { motor = NR }
+    $1 == "rx" && $2 == 107 { last = NR; if (ack && $3 != t) after++; t = $3 }
+    $1 == "tx" && $2 == 36 && ack { ans++; if ($4 > 1000 || $5 > 1000 || $6 > 1000 || $7 > 1000) spin++ }
+    END { printf "disarm %d\nack %d\nlast_sensor %d\nsensors_after_ack %d\nlast_motor_test %d\nanswers_after_ack %d\nspinning_after_ack %d\n",
+      disarm, ack, last, after, motor, ans, spin }' "$1"
+}

@@ -18,7 +18,15 @@
  *   --no-calibrate     answers the level calibration (241) UNSUPPORTED, as older firmware
  *   --from N           the answer faults above start at the Nth sensor frame
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
- * command gave.
+ * command gave. With HIL_PEER_LOG=FILE it writes one line per message received, in
+ * the order it handled them, and one per answer and COMMAND_ACK it sent, for the tests to check
+ * what the server sent when:
+ *   rx 107 TIME_USEC          HIL_SENSOR (a retry repeats the time)
+ *   rx 113 TIME_USEC          HIL_GPS
+ *   rx 76 COMMAND PARAM1      COMMAND_LONG (400 0 is the disarm, 209 N a motor test)
+ *   rx MSGID                  anything else (0 is a HEARTBEAT)
+ *   tx 36 ECHO PWM1 .. PWM4   SERVO_OUTPUT_RAW (the answers, duplicates and all)
+ *   tx 77 COMMAND RESULT      COMMAND_ACK
  * Prints the port on stdout, serves one connection, exits when it closes. */
 #include <arpa/inet.h>
 #include <math.h>
@@ -50,12 +58,19 @@ typedef struct peer {
     bool said_build;
 } peer_t;
 
+static FILE *msg_log; /* HIL_PEER_LOG, or NULL */
+
 static void send_msg(peer_t *p, uint32_t id, const void *msg)
 {
     uint8_t buf[MAVLINK_MAX_FRAME_LEN];
     size_t n = mavlink_encode(&p->tx, id, msg, buf);
     if (n && write(p->fd, buf, n) != (ssize_t)n)
         exit(0); /* the server went away */
+    if (msg_log && id == MAVLINK_MSG_ID_SERVO_OUTPUT_RAW) {
+        const mavlink_servo_output_raw_t *a = msg;
+        fprintf(msg_log, "tx 36 %lu %u %u %u %u\n", (unsigned long)a->time_usec, a->servo1_raw,
+                a->servo2_raw, a->servo3_raw, a->servo4_raw);
+    }
 }
 
 static void send_text(peer_t *p, uint8_t severity, const char *text)
@@ -163,6 +178,8 @@ static void ack(peer_t *p, uint16_t command, uint8_t result)
 {
     mavlink_command_ack_t a = { .command = command, .result = result };
     send_msg(p, MAVLINK_MSG_ID_COMMAND_ACK, &a);
+    if (msg_log)
+        fprintf(msg_log, "tx 77 %u %u\n", command, result);
 }
 
 static void on_command(peer_t *p, const mavlink_command_long_t *c)
@@ -207,8 +224,32 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
     }
 }
 
+/* Written before the message is handled, so that what it makes the peer send (an
+ * ACK) follows it in the log. */
+static void log_frame(const mavlink_frame_t *fr)
+{
+    if (!msg_log)
+        return;
+    if (fr->msgid == MAVLINK_MSG_ID_HIL_SENSOR) {
+        mavlink_hil_sensor_t m;
+        if (mavlink_decode_hil_sensor(fr, &m))
+            fprintf(msg_log, "rx 107 %llu\n", (unsigned long long)m.time_usec);
+    } else if (fr->msgid == MAVLINK_MSG_ID_HIL_GPS) {
+        mavlink_hil_gps_t m;
+        if (mavlink_decode_hil_gps(fr, &m))
+            fprintf(msg_log, "rx 113 %llu\n", (unsigned long long)m.time_usec);
+    } else if (fr->msgid == MAVLINK_MSG_ID_COMMAND_LONG) {
+        mavlink_command_long_t c;
+        if (mavlink_decode_command_long(fr, &c))
+            fprintf(msg_log, "rx 76 %u %g\n", c.command, (double)c.param1);
+    } else {
+        fprintf(msg_log, "rx %u\n", (unsigned)fr->msgid);
+    }
+}
+
 static void on_frame(peer_t *p, const mavlink_frame_t *fr)
 {
+    log_frame(fr);
     switch (fr->msgid) {
     case MAVLINK_MSG_ID_HIL_SENSOR: {
         mavlink_hil_sensor_t m;
@@ -296,6 +337,13 @@ int main(int argc, char **argv)
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);
+    const char *log_path = getenv("HIL_PEER_LOG");
+    if (log_path && !(msg_log = fopen(log_path, "w"))) {
+        perror("hil_peer: HIL_PEER_LOG");
+        return 1;
+    }
+    if (msg_log)
+        setvbuf(msg_log, NULL, _IOLBF, 0); /* whole lines even if the peer is killed */
 
     int ls = socket(AF_INET, SOCK_STREAM, 0);
     struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };

@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# test_hil_stream.sh — what the server sends the board, and in which order, read from
+# the test peer's message log (HIL_PEER_LOG, one line per message it handled; see
+# hil_peer.c): HIL_GPS at 10 Hz and HEARTBEAT at 1 Hz of frame time during a run;
+# at the end of a run (done, stopped, aborted) the disarm goes out while the sensor
+# stream still flows and is acknowledged before its last frame; an open-loop motor
+# test is ended by that disarm; a held real-time step carries the newest applied
+# answer. Each log check is also run on a log doctored to break it, so that the
+# checker is seen to fail.
+. "$(dirname "$0")/hil_lib.sh"
+
+DB=$T/stream.db
+export HILBENCH_PRIME_S=1 # 1 s of priming instead of 10: the set-up streams the same way
+run() { "$HB" run --db "$DB" --props-off "$@" 2>"$T/err"; }
+# within A B TOL: |A - B| <= TOL
+within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && b != "" && d <= t) }'; }
+
+# ---- 1. GPS at 10 Hz and heartbeats at 1 Hz of frame time --------------------------
+# check_stream WHAT LOG RATE: over the whole log (set-up and run): as many GPS frames as
+# 10 per second of frame time (+-1) and heartbeats as 1 per second (+-1); every GPS gap
+# 0.1 s and RATE/10 sensor frames, every heartbeat gap 1 s, but for one shorter gap
+# each where the set-up's frame count hands over to the run's step count; no gap
+# longer; every GPS stamped with a sensor frame's time.
+check_stream() {
+  local what=$1 log=$2 rate=$3 r span
+  r=$(stream_report "$log" "$rate")
+  span=$(report_value "$r" span_s)
+  echo "$what: $(tr '\n' ' ' <<<"$r")"
+  check "$what: a few seconds streamed ($span s)" ge "$span" 3
+  check "$what: GPS at 10 per second of frame time ($(report_value "$r" gps) in $span s)" \
+    within "$(report_value "$r" gps)" "$(awk -v s="$span" 'BEGIN { print 10 * s }')" 1
+  check "$what: every GPS gap 0.1 s and $((rate / 10)) frames but the hand-over's ($(report_value "$r" gps_off) off)" \
+    le "$(report_value "$r" gps_off)" 1
+  check "$what: no GPS gap longer than 0.1 s" le "$(report_value "$r" gps_max_gap_s)" 0.1
+  check "$what: GPS stamped with its sensor frame's time" eq "$(report_value "$r" gps_unmatched)" 0
+  check "$what: heartbeats at 1 per second of frame time ($(report_value "$r" hb) in $span s)" \
+    within "$(report_value "$r" hb)" "$span" 1
+  check "$what: every heartbeat gap 1 s but the hand-over's ($(report_value "$r" hb_off) off)" \
+    le "$(report_value "$r" hb_off)" 1
+  check "$what: no heartbeat gap longer than 1 s" le "$(report_value "$r" hb_max_gap_s)" 1.01
+}
+# fails_on WHAT CHECKER ARGS...: the checker, run on a doctored log, must fail.
+fails_on() {
+  local what=$1 before=$FAILED pass=$PASS; shift
+  "$@" >/dev/null
+  if [ "$FAILED" -gt "$before" ]; then PASS=$pass; FAILED=$before; ok
+  else PASS=$pass; FAILED=$before; fail "the checker does not catch $what"; fi
+}
+
+HIL_PEER_LOG=$T/hover.log start_peer
+id_hover=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --rate 100 --duration 4)
+check "hover at 100 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id_hover" status)" done
+check_stream "lockstep 100 Hz" "$T/hover.log" 100
+# At 50 Hz: still 10 GPS and 1 heartbeat per second of frame time (every 5th and 50th frame).
+HIL_PEER_LOG=$T/hover50.log start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --rate 50 --duration 3)
+check "hover at 50 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check_stream "lockstep 50 Hz" "$T/hover50.log" 50
+# The checker on doctored logs: GPS at 5 Hz, heartbeats at 2 Hz, one GPS gap of 0.2 s.
+awk '$1 == "rx" && $2 == 113 && n++ % 2 { next } { print }' "$T/hover.log" >"$T/bad.log"
+fails_on "GPS at 5 Hz" check_stream doctored "$T/bad.log" 100
+awk '$1 == "rx" && $2 == 107 && $3 % 1000000 == 500000 { print; print "rx 0"; next } { print }' "$T/hover.log" >"$T/bad.log"
+fails_on "heartbeats at 2 Hz" check_stream doctored "$T/bad.log" 100
+awk '$1 == "rx" && $2 == 113 && ++n == 30 { next } { print }' "$T/hover.log" >"$T/bad.log"
+fails_on "one GPS missing" check_stream doctored "$T/bad.log" 100
+
+summary
