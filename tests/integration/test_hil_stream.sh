@@ -64,4 +64,76 @@ fails_on "heartbeats at 2 Hz" check_stream doctored "$T/bad.log" 100
 awk '$1 == "rx" && $2 == 113 && ++n == 30 { next } { print }' "$T/hover.log" >"$T/bad.log"
 fails_on "one GPS missing" check_stream doctored "$T/bad.log" 100
 
+# ---- 2. teardown: the disarm goes out, and is answered, while the stream still flows --
+# check_teardown WHAT LOG: the run's last disarm command is in the log, its ACK follows
+# it, and sensor frames follow the ACK (the stream stopped only after the board said
+# it was disarmed).
+check_teardown() {
+  local what=$1 log=$2 r
+  r=$(teardown_report "$log")
+  echo "$what: $(tr '\n' ' ' <<<"$r")"
+  check "$what: the board was sent the disarm" gt "$(report_value "$r" disarm)" 0
+  check "$what: the disarm was acknowledged" gt "$(report_value "$r" ack)" "$(report_value "$r" disarm)"
+  check "$what: the ACK came before the last sensor frame" \
+    gt "$(report_value "$r" last_sensor)" "$(report_value "$r" ack)"
+  check "$what: sensor frames after the ACK ($(report_value "$r" sensors_after_ack))" \
+    ge "$(report_value "$r" sensors_after_ack)" 1
+}
+# stop_run NAME AFTER_S ARGS...: a run in the background, stopped with SIGINT (as the
+# page's Stop) AFTER_S after the store says it is running; its exit status in
+# $stop_rc, its id in $stop_id.
+stop_run() {
+  local name=$1 after=$2; shift 2
+  "$HB" run --db "$DB" --props-off "$@" >"$T/$name.out" 2>"$T/$name.err" &
+  local hb=$!
+  CHILDREN+=($hb)
+  for _ in $(seq 200); do "$HB" list --db "$DB" --status running | grep -q tcp && break; sleep 0.05; done
+  sleep "$after"
+  kill -INT "$hb"
+  wait "$hb"
+  stop_rc=$?
+  stop_id=$(tail -n 1 "$T/$name.out")
+}
+# check_aborted WHAT ID REASON: exit 1 and status aborted with that reason.
+check_aborted() {
+  check "$1: aborted" eq "$(field "$DB" "$2" status)" aborted
+  check "$1: reason '$3' ($(reason "$DB" "$2"))" grep -q "$3" <<<"$(reason "$DB" "$2")"
+}
+
+check_teardown "done, lockstep" "$T/hover.log"
+HIL_PEER_LOG=$T/rt.log start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 2)
+check "real-time hover done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check_teardown "done, real time" "$T/rt.log"
+
+HIL_PEER_LOG=$T/stop_rt.log start_peer
+stop_run stop_rt 1 --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 60
+check "stopped, real time: exit 1" [ "$stop_rc" -eq 1 ]
+check_aborted "stopped, real time" "$stop_id" stopped
+check_teardown "stopped, real time" "$T/stop_rt.log"
+HIL_PEER_LOG=$T/stop_ls.log start_peer
+stop_run stop_ls 0.3 --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 600
+check "stopped, lockstep: exit 1" [ "$stop_rc" -eq 1 ]
+check_aborted "stopped, lockstep" "$stop_id" stopped
+check_teardown "stopped, lockstep" "$T/stop_ls.log"
+
+# Aborted: the board fails safe (it says so), or disarms silently (the server sees it
+# in the answers); the server disarms it all the same, then stops the stream.
+HIL_PEER_LOG=$T/fs.log start_peer --failsafe-after 250
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "failed safe: exit 1" [ $? -eq 1 ]
+check_aborted "failed safe" "$id" "the board failed safe"
+check_teardown "aborted (failed safe), lockstep" "$T/fs.log"
+HIL_PEER_LOG=$T/da.log start_peer --disarm-after 250
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 3)
+check_aborted "disarmed itself, real time" "$id" "the board disarmed itself"
+check_teardown "aborted (disarmed itself), real time" "$T/da.log"
+# The checker on doctored logs: the stream stops at the disarm; no ACK.
+awk '{ print } $1 == "tx" && $2 == 77 && $3 == 400 { exit }' "$T/hover.log" >"$T/bad.log"
+fails_on "a stream that stops at the disarm's ACK" check_teardown doctored "$T/bad.log"
+grep -v "^tx 77 400" "$T/hover.log" >"$T/bad.log"
+fails_on "an unacknowledged disarm" check_teardown doctored "$T/bad.log"
+grep -v "^rx 76 400 0" "$T/stop_rt.log" >"$T/bad.log"
+fails_on "no disarm" check_teardown doctored "$T/bad.log"
+
 summary
