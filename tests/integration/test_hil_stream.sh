@@ -136,4 +136,36 @@ fails_on "an unacknowledged disarm" check_teardown doctored "$T/bad.log"
 grep -v "^rx 76 400 0" "$T/stop_rt.log" >"$T/bad.log"
 fails_on "no disarm" check_teardown doctored "$T/bad.log"
 
+# ---- 3. open loop: a motor test is ended by the disarm at the end ------------------
+# check_motor_end WHAT LOG: motor tests were sent and a motor spun; the disarm came
+# after the last motor test, was acknowledged while the stream still flowed, and every
+# answer after it has all motors at 1000 us or below.
+check_motor_end() {
+  local what=$1 log=$2 r
+  r=$(teardown_report "$log")
+  check "$what: motor tests sent" gt "$(report_value "$r" last_motor_test)" 0
+  check "$what: a motor spun before the end" grep -q "^tx 36 [0-9]* 1600 " "$log"
+  check "$what: the disarm after the last motor test" \
+    gt "$(report_value "$r" disarm)" "$(report_value "$r" last_motor_test)"
+  check_teardown "$what" "$log"
+  check "$what: answered after the disarm ($(report_value "$r" answers_after_ack))" \
+    ge "$(report_value "$r" answers_after_ack)" 1
+  check "$what: no motor spinning after the disarm" eq "$(report_value "$r" spinning_after_ack)" 0
+}
+HIL_PEER_LOG=$T/motor.log start_peer
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime)
+check "motor-step done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check_motor_end "motor-step done" "$T/motor.log"
+HIL_PEER_LOG=$T/motor_stop.log start_peer
+stop_run motor_stop 1 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime --duration 30
+check_aborted "motor-step stopped" "$stop_id" stopped
+check_motor_end "motor-step stopped" "$T/motor_stop.log"
+HIL_PEER_LOG=$T/motor_ls.log start_peer
+stop_run motor_ls 0.3 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --lockstep --duration 600
+check_aborted "motor-step stopped, lockstep" "$stop_id" stopped
+check_motor_end "motor-step stopped, lockstep" "$T/motor_ls.log"
+# The checker on a doctored log: no disarm after the motor test.
+grep -v "^rx 76 400 0" "$T/motor.log" >"$T/bad.log"
+fails_on "a motor test never ended" check_motor_end doctored "$T/bad.log"
+
 summary
