@@ -168,4 +168,45 @@ check_motor_end "motor-step stopped, lockstep" "$T/motor_ls.log"
 grep -v "^rx 76 400 0" "$T/motor.log" >"$T/bad.log"
 fails_on "a motor test never ended" check_motor_end doctored "$T/bad.log"
 
+# ---- 4. real time: a held step carries the newest applied answer ---------------------
+# With --late-every 2 every even answer comes after the next one, so every even step
+# is held right after a step that got two answers (its own, then the late older one):
+# the held step must keep the newer, the one the step before applied, not the last
+# parsed. held_report ID: "held N", "held_changed N" (held rows whose pwm1..4 differ
+# from the row before), "fresh_changed N" (answered rows that differ: so that the
+# comparison means something), "rows N".
+held_report() {
+  "$HB" export "$1" --db "$DB" --format csv | awk -F, '
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    { p = $c["pwm1_us"] " " $c["pwm2_us"] " " $c["pwm3_us"] " " $c["pwm4_us"]; rows++
+      if (rows > 1 && $c["held"] == 1) { held++; if (p != prev) hc++ }
+      else if (rows > 1 && p != prev) fc++
+      prev = p }
+    END { printf "held %d\nheld_changed %d\nfresh_changed %d\nrows %d\n", held, hc, fc, rows }'
+}
+accounting() {
+  local what=$1 id=$2 sent recv lost retries
+  sent=$(metric "$DB" "$id" frames_sent); recv=$(metric "$DB" "$id" frames_received)
+  lost=$(metric "$DB" "$id" frames_lost); retries=$(metric "$DB" "$id" sensor_retries)
+  check "$what: received $recv + lost $lost = sent $sent - retries $retries" \
+    [ "$((recv + lost))" -eq "$((sent - retries))" ]
+}
+for every in 2 5; do
+  what="real time, --late-every $every"
+  start_peer --late-every $every
+  id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --rate 100 --duration 3)
+  check "$what: done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+  r=$(held_report "$id")
+  echo "$what: $(tr '\n' ' ' <<<"$r")held_steps $(metric "$DB" "$id" held_steps)"
+  check "$what: 300 rows" eq "$(report_value "$r" rows)" 300
+  check "$what: held rows as held_steps says" eq "$(report_value "$r" held)" "$(metric "$DB" "$id" held_steps)"
+  check "$what: about one row in $every held ($(report_value "$r" held))" \
+    ge "$(report_value "$r" held)" $((300 / every * 8 / 10))
+  check "$what: every held row keeps the row before's PWM ($(report_value "$r" held_changed) do not)" \
+    eq "$(report_value "$r" held_changed)" 0
+  check "$what: the PWM moves on answered rows ($(report_value "$r" fresh_changed))" \
+    ge "$(report_value "$r" fresh_changed)" 20
+  accounting "$what" "$id"
+done
+
 summary
