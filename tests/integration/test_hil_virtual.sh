@@ -52,6 +52,47 @@ a=$(metric "$DB" "$id_v" overshoot_pct) b=$(metric "$DB" "$id_none" overshoot_pc
 check "step-roll overshoot within 10 % or 1 point of none ($a vs $b)" \
   awk -v a="$a" -v b="$b" 'BEGIN { d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b
     exit !(a != "" && b != "" && (d <= 0.1 * m || d <= 1.0)) }'
+# The steady-state error (the mean roll error over the last second) is near zero on
+# both (0.002 to 0.02 deg), so 10 % of it means nothing: it must agree within 0.05 deg,
+# 0.5 % of the 10 deg step and 4 times the difference measured (0.013 deg noise-free,
+# 0.010 deg with noise, from the AVR's float library and the link's whole-us PWM). A
+# roll setpoint 1 % too large on the link moves it by 0.1 deg (and rms_error by 0.5 %).
+for pair in "noise-free $id_vq $id_nq" "noisy $id_v $id_none"; do
+  read -r what v n <<<"$pair"
+  a=$(metric "$DB" "$v" steady_state_error) b=$(metric "$DB" "$n" steady_state_error)
+  check "$what step-roll steady_state_error within 0.05 deg of none's ($a vs $b rad)" \
+    awk -v a="$a" -v b="$b" 'BEGIN { d = (a - b) * 57.29578; if (d < 0) d = -d; exit !(a != "" && b != "" && d <= 0.05) }'
+done
+# The board's own attitude estimate (ATTITUDE at 25 Hz, each row carrying the newest)
+# against the truth: RMS per axis, in degrees, over the rows that carry one, and how
+# many rows differ from the truth at all (an estimate, not the truth copied).
+att_rms() {
+  "$HB" export "$1" --db "$DB" --format csv | awk -F, '
+    function wrap(d) { while (d > 3.14159265) d -= 6.28318531; while (d < -3.14159265) d += 6.28318531; return d }
+    NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+    $c["est_roll_rad"] != "" { n++
+      r = wrap($c["est_roll_rad"] - $c["roll_rad"]); p = wrap($c["est_pitch_rad"] - $c["pitch_rad"])
+      y = wrap($c["est_yaw_rad"] - $c["yaw_rad"]); sr += r * r; sp += p * p; sy += y * y
+      if (r != 0 || p != 0 || y != 0) diff++ }
+    END { k = 57.29578; if (!n) { print "0 99 99 99 0"; exit }
+      printf "%d %.4f %.4f %.4f %d\n", n, k * sqrt(sr / n), k * sqrt(sp / n), k * sqrt(sy / n), diff }'
+}
+# Bounds, from the runs measured here (RMS roll/pitch/yaw in deg): noise-free
+# 0.22/0.001/0.02, with noise 0.22/0.06/0.45. The roll figure is mostly the
+# estimate's age during the step (up to 40 ms at 50 deg/s: 1.8 deg at worst; board none,
+# fresh every step, has 0.05); the noisy yaw is the compass noise (none's: 0.41). So:
+# roll 0.5 deg in both; pitch and yaw 0.1 deg noise-free, 0.5 and 1 deg with noise.
+# (A level trim 0.5 deg off, --set AHRS_TRIM_X=0.0087, gives 0.62 deg in roll.)
+for spec in "noise-free $id_vq 0.5 0.1 0.1" "noisy $id_v 0.5 0.5 1.0"; do
+  read -r what v br bp by <<<"$spec"
+  read -r n er ep ey diff < <(att_rms "$v")
+  check "$what: the board's attitude estimate in $n of 400 rows" ge "$n" 390
+  check "$what: est_roll_rad RMS error $er deg <= $br" le "$er" "$br"
+  check "$what: est_pitch_rad RMS error $ep deg <= $bp" le "$ep" "$bp"
+  check "$what: est_yaw_rad RMS error $ey deg <= $by" le "$ey" "$by"
+  check "$what: the estimate is the board's, not the truth ($diff of $n rows differ)" ge "$diff" $((n * 9 / 10))
+  echo "$what step-roll on virtual: attitude estimate RMS error roll $er, pitch $ep, yaw $ey deg ($n rows)"
+done
 paste -d, <(col "$DB" "$id_v" alt_m) <(col "$DB" "$id_none" alt_m) >"$T/alt.csv"
 rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s / n) : 1e9 }' "$T/alt.csv")
 check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
