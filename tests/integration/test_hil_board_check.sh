@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# test_hil_board_check.sh — `hilbench board check` (and `run`) on a serial port that
+# cannot be had, in the words a student sees: a port another hilbench has open, one
+# another program holds with an exclusive flock, one held with TIOCEXCL (as a ground
+# station does; root ignores it, so the check runs as nobody when the test is root),
+# and one the user may not open (mode 000; as nobody when root). Each says what is
+# wrong (port busy / permission denied) and what to do (close the other program / the
+# dialout group), exits 1, and a run on it is a failed run with that reason. A silent
+# port says no firmware is answering. The ports are pseudo-terminals made by socat.
+. "$(dirname "$0")/hil_lib.sh"
+
+DB=$T/check.db
+# a pty pair: $T/ttyA is the port under test (its other end, ttyB, is silent)
+socat pty,raw,echo=0,link="$T/ttyA" pty,raw,echo=0,link="$T/ttyB" 2>"$T/socat.err" &
+CHILDREN+=($!)
+for _ in $(seq 100); do [ -e "$T/ttyA" ] && break; sleep 0.02; done
+PTY=$(readlink -f "$T/ttyA")
+check "a pty for the test ($PTY)" [ -c "$PTY" ]
+
+# as_user CMD...: CMD as a user without root's overrides (nobody when root).
+if [ "$(id -u)" -eq 0 ]; then
+  as_user() { setpriv --reuid=65534 --regid=65534 --clear-groups -- "$@"; }
+else
+  as_user() { "$@"; }
+fi
+# hold MODE: a process holding the port (MODE flock: an exclusive flock; excl:
+# TIOCEXCL), until killed; its pid in $holder.
+hold() {
+  python3 -c '
+import fcntl, os, sys, termios, time
+fd = os.open(sys.argv[2], os.O_RDWR | os.O_NOCTTY)
+if sys.argv[1] == "flock": fcntl.flock(fd, fcntl.LOCK_EX)
+else: fcntl.ioctl(fd, termios.TIOCEXCL)
+print("held", flush=True)
+time.sleep(60)' "$1" "$PTY" >"$T/hold.out" &
+  holder=$!
+  CHILDREN+=($holder)
+  for _ in $(seq 200); do grep -q held "$T/hold.out" 2>/dev/null && break; sleep 0.02; done
+}
+release() { kill "$holder" 2>/dev/null; wait "$holder" 2>/dev/null; }
+# says_busy WHAT FILE: the busy message and its hint
+says_busy() {
+  check "$1: says the port is busy" grep -q "port busy: .* is open in another program" "$2"
+  check "$1: says what to do" grep -q "what to do: close the other program that has the port open" "$2"
+}
+
+# Another hilbench has it: the first waits for a heartbeat that never comes.
+"$HB" board check "serial:$T/ttyA" >"$T/first.out" 2>&1 &
+first=$!
+CHILDREN+=($first)
+# (its stdout is a file, so buffered: wait for its flock on the port instead)
+for _ in $(seq 100); do flock -n "$PTY" true || break; sleep 0.02; done
+"$HB" board check "serial:$T/ttyA" >"$T/out" 2>&1
+check "held by another hilbench: exits 1" [ $? -eq 1 ]
+says_busy "held by another hilbench" "$T/out"
+check "held by another hilbench: names it among the suspects" grep -q "another hilbench" "$T/out"
+wait "$first"
+check "a silent port: exits 1" [ $? -eq 1 ]
+check "a silent port: no firmware answering" grep -q "no heartbeat within .* no firmware is answering" "$T/first.out"
+check "a silent port: says to flash the firmware" grep -q "Flash firmware_shim" "$T/first.out"
+check "a silent port: board NOT OK" grep -q "board NOT OK" "$T/first.out"
+
+# An exclusive flock by another program (what a second hilbench meets, even as root).
+hold flock
+"$HB" board check "serial:$T/ttyA" >"$T/out" 2>&1
+check "flock held: exits 1" [ $? -eq 1 ]
+says_busy "flock held" "$T/out"
+id=$("$HB" run --db "$DB" --props-off --board "serial:$T/ttyA" --scenario hover 2>"$T/err")
+check "flock held: run exits 1" [ $? -eq 1 ]
+check "flock held: a failed run" eq "$(field "$DB" "$id" status)" failed
+check "flock held: its reason says busy ($(reason "$DB" "$id"))" grep -q "port busy" <<<"$(reason "$DB" "$id")"
+release
+# Once released, the port opens again (a silent one: no heartbeat, but opened).
+timeout 10 "$HB" board check "serial:$T/ttyA" >"$T/out" 2>&1
+check "released: the port opens" grep -q "opened (pty)" "$T/out"
+
+# TIOCEXCL (a ground station's claim), met by a user who is not root.
+chmod 666 "$PTY"
+hold excl
+as_user "$HB" board check "serial:$PTY" >"$T/out" 2>&1
+check "TIOCEXCL held: exits 1" [ $? -eq 1 ]
+says_busy "TIOCEXCL held" "$T/out"
+release
+
+# Permission denied: the port's mode 000 (a user outside dialout meets the same).
+chmod 000 "$PTY"
+as_user "$HB" board check "serial:$PTY" >"$T/out" 2>&1
+check "mode 000: exits 1" [ $? -eq 1 ]
+check "mode 000: says permission denied" grep -q "permission denied opening $PTY" "$T/out"
+check "mode 000: the dialout command" grep -q "sudo usermod -aG dialout \$USER" "$T/out"
+check "mode 000: what to do" grep -q "what to do: add your user to the dialout group, then log out and in" "$T/out"
+chmod 711 "$T" # for nobody to reach its own directory in it
+mkdir -m 777 "$T/nobody"
+id=$(as_user "$HB" run --db "$T/nobody/db" --props-off --board "serial:$PTY" --scenario hover 2>"$T/err")
+check "mode 000: run exits 1" [ $? -eq 1 ]
+check "mode 000: a failed run" eq "$(field "$T/nobody/db" "$id" status)" failed
+check "mode 000: its reason says permission denied" grep -q "permission denied" <<<"$(reason "$T/nobody/db" "$id")"
+chmod 620 "$PTY"
+
+summary
