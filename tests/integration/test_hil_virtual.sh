@@ -2,14 +2,18 @@
 # test_hil_virtual.sh — the HIL runner on the virtual board (firmware_shim.elf on
 # simavr behind a pty), issue 5's tests: hover in lockstep holds altitude; step-roll
 # gives metrics within 10 % of board none (the same flight code on the host; with
-# noise off every metric, with noise on all but the noise-dominated overshoot) and an
-# altitude trace within 2 cm RMS of it; two lockstep runs with the same seed store
-# identical rows; a real-time run at 100 Hz completes with jitter, held steps and
-# latency recorded; killing the board mid-run aborts the run within 2 s with its rows
-# kept, and the next run works; 0.1 % corrupted bytes complete with the CRC errors
-# counted (1 % is reported); a 300 ms stall of this process (SIGSTOP) mid-run in real
-# time trips the board's failsafe and aborts the run with its reason. Runs other than the comparison with none prime the
-# board for 1 s instead of 10 (HILBENCH_PRIME_S) to keep the test short.
+# noise off every metric, with noise on all but the noise-dominated overshoot), a
+# steady-state error within 0.05 deg of none's, an altitude trace within 2 cm RMS of
+# it, and the board's own attitude estimate within measured RMS bounds of the truth;
+# two lockstep runs with the same seed store identical rows; a real-time run at 100 Hz
+# for 10 s has 1000 rows, its link rate within 2 % of 100 Hz, its latency between the
+# link's byte-time floor and two periods, few held steps or lost frames, and its
+# jitter and misses recorded; killing the board mid-run aborts the run within 2 s with
+# its rows kept, and the next run works; 0.1 % corrupted bytes complete with the CRC
+# errors counted (1 % is reported); a 300 ms stall of this process (SIGSTOP) mid-run
+# in real time trips the board's failsafe and aborts the run with its reason. Runs
+# other than the comparison with none prime the board for 1 s instead of 10
+# (HILBENCH_PRIME_S) to keep the test short.
 . "$(dirname "$0")/hil_lib.sh"
 
 for f in build/hilbench-vboard build/firmware_shim.elf; do
@@ -148,15 +152,48 @@ check "virtual at 15 Hz: refused (exit 2)" [ $? -eq 2 ]
 check "virtual at 15 Hz: says why" grep -q "failsafe" "$T/err"
 check "virtual at 15 Hz: nothing stored" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 
-# Real time at 100 Hz.
-id=$(run --board virtual --scenario hover --realtime --rate 100 --duration 3)
+# Real time at 100 Hz for 10 s: facts that do not depend on the machine's speed.
+# - one row and one sensor frame per step: 1000; every frame answered or lost once;
+# - link_rate_hz (answers per wall second) within 2 % of 100: the steps are released
+#   on the clock, and each is answered;
+# - latency_p50_ms at least the link's byte-time floor: HIL_SENSOR 72 B + SERVO_OUTPUT_RAW
+#   29 B = 101 B, x 10 bits / 115200 = 8.77 ms (DESIGN.md's budget), and on simavr's
+#   UART (11 bits a byte, 93.9 us) 9.48 ms, which the vboard cannot beat; and below one
+#   period plus one more (20 ms): at 100 Hz the answers are pipelined (measured p50
+#   13.1-13.6 ms: the bytes and the AVR's flight step), but an answer later than the
+#   release after next would make every applied answer two steps old;
+# - held_steps + frames_lost at most 5 % of the steps (measured: 1 of 1000; a held step
+#   is an answer that missed its step, as a wake-up late on a loaded machine can make
+#   it; a link that loses or delays answers as a rule gives hundreds);
+# - jitter_p99_us and deadline_misses present and finite numbers (the p99 below one
+#   period: measured 6 to 500 us).
+finite() { awk -v v="$1" 'BEGIN { exit !(v ~ /^-?[0-9]+(\.[0-9]+)?([eE][-+]?[0-9]+)?$/) }'; }
+id=$(run --board virtual --scenario hover --realtime --rate 100 --duration 10)
 check "real time 100 Hz done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
-check "real time: 300 rows" eq "$(field "$DB" "$id" samples)" 300
-for m in jitter_p99_us held_steps latency_p50_ms latency_p99_ms deadline_misses frames_lost link_rate_hz; do
-  check "real time: $m recorded" ge "$(metric "$DB" "$id" $m)" 0
-done
-check "real time: latency above the byte-time floor (p50 >= 9 ms)" ge "$(metric "$DB" "$id" latency_p50_ms)" 9
-echo "real time 100 Hz: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
+check "real time: 1000 rows for 10 s" eq "$(field "$DB" "$id" samples)" 1000
+check "real time: 1000 rows exported" eq "$(col "$DB" "$id" t_s | wc -l)" 1000
+check "real time: 1000 sensor frames sent" eq "$(metric "$DB" "$id" frames_sent)" 1000
+sent=$(metric "$DB" "$id" frames_sent) recv=$(metric "$DB" "$id" frames_received)
+lost=$(metric "$DB" "$id" frames_lost) retries=$(metric "$DB" "$id" sensor_retries)
+check "real time: received $recv + lost $lost = sent $sent - retries $retries" \
+  [ "$((recv + lost))" -eq "$((sent - retries))" ]
+rate=$(metric "$DB" "$id" link_rate_hz)
+check "real time: link_rate_hz within 2 % of 100 ($rate)" within_pct "$rate" 100 2
+p50=$(metric "$DB" "$id" latency_p50_ms) p99=$(metric "$DB" "$id" latency_p99_ms)
+check "real time: latency_p50_ms at least the byte-time floor at 115200, 8.77 ms ($p50)" ge "$p50" 8.77
+check "real time: latency_p50_ms at least simavr's UART floor, 9.48 ms ($p50)" ge "$p50" 9.48
+check "real time: latency_p50_ms below one period plus one, 20 ms ($p50)" le "$p50" 20
+check "real time: latency_p99_ms at least p50 ($p99)" ge "$p99" "$p50"
+held=$(metric "$DB" "$id" held_steps)
+check "real time: held_steps $held + frames_lost $lost at most 5 % of 1000" le "$((held + lost))" 50
+n_held=$(col "$DB" "$id" held | awk '$1 == 1 { n++ } END { print n + 0 }')
+check "real time: held rows as held_steps says ($n_held)" eq "$n_held" "$held"
+jit=$(metric "$DB" "$id" jitter_p99_us) miss=$(metric "$DB" "$id" deadline_misses)
+check "real time: jitter_p99_us a finite number ($jit)" finite "$jit"
+check "real time: jitter_p99_us at least 0 and below one period" \
+  awk -v j="$jit" 'BEGIN { exit !(j != "" && j >= 0 && j < 10000) }'
+check "real time: deadline_misses a whole number ($miss)" grep -qxE '[0-9]+' <<<"$miss"
+echo "real time 100 Hz, 10 s: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p50|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
 
 # start_running NAME ARGS...: a run on the virtual board in the background (its output
 # in $T/NAME.out/.err), back once the store says it is running (up to 60 s of set-up
