@@ -68,6 +68,14 @@ static const char *hint_for(link_err_t kind, link_kind_t link)
 static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, uint64_t *t_us)
 {
     int64_t end = now_ns() + (int64_t)allowance_s * 1000000000;
+    /* a serial board has just been reset by the port's opening: listen first, and
+     * stream only to one still silent (HIL_BOOT_QUIET_S) */
+    int64_t quiet_end = now_ns() + (int64_t)HIL_BOOT_QUIET_S * 1000000000;
+    while (b->is_serial && !s->have_heartbeat && now_ns() < quiet_end) {
+        char why[256];
+        if (!hil_board_alive(b, why, sizeof why) || hil_pump(s, 50) < 0)
+            return false;
+    }
     int64_t next_hb = 0, next_frame = 0;
     sensor_frame_t f;
     rest_frame(&f);

@@ -214,10 +214,35 @@ static bool have_heartbeat(const hil_run_t *h, const void *arg)
     return h->s.have_heartbeat;
 }
 
+/* Only listen, up to quiet_ms, for the board's first heartbeat: 1 heard, 0 not,
+ * -1 link lost or stopped. */
+static int listen_for_heartbeat(hil_run_t *h, int quiet_ms)
+{
+    int64_t end = now_ns() + (int64_t)quiet_ms * 1000000;
+    while (!h->s.have_heartbeat && now_ns() < end) {
+        if (run_stop_flagged(&h->rc)) {
+            run_stop_requested(&h->rc, h->reason, sizeof h->reason);
+            return -1;
+        }
+        char why[256];
+        if (!hil_board_alive(&h->board, why, sizeof why)) {
+            snprintf(h->reason, sizeof h->reason, "%.250s", why);
+            return -1;
+        }
+        if (hil_wait_io(h, 50) < 0)
+            return -1;
+    }
+    return h->s.have_heartbeat;
+}
+
 static int wait_heartbeat(hil_run_t *h)
 {
     int allowance_s = h->board.is_serial ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
-    int r = setup_until(h, have_heartbeat, NULL, allowance_s * 1000);
+    int64_t t0 = now_ns();
+    if (h->board.is_serial && listen_for_heartbeat(h, HIL_BOOT_QUIET_S * 1000) < 0)
+        return -1;
+    int left_ms = allowance_s * 1000 - (int)((now_ns() - t0) / 1000000);
+    int r = setup_until(h, have_heartbeat, NULL, left_ms > 0 ? left_ms : 0);
     if (r == 0) {
         const char *hint = h->board.is_virtual
                                ? "the firmware in the virtual board is not answering"

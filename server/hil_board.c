@@ -236,7 +236,9 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
         hil_board_forget(b);
         return -1;
     }
-    b->is_serial = link_kind(b->link) == LINK_KIND_SERIAL;
+    /* a serial: spec, a pty included (a bridge to a board, a vboard in --realtime):
+     * treated as a board that the open may just have reset */
+    b->is_serial = !b->is_virtual && ls.kind == LINK_KIND_SERIAL;
     b->baud = ls.baud;
     return 0;
 }

@@ -18,7 +18,7 @@
 typedef struct hil_board {
     char spec[256];
     bool is_virtual;
-    bool is_serial;       /* a real serial port: opening resets the board */
+    bool is_serial;       /* a serial: board (a pty too): opening may reset it */
     int baud;             /* serial: the spec's rate (the link's byte budget) */
     link_t *link;
     pid_t child;          /* the vboard, 0 when none */
@@ -52,5 +52,11 @@ static inline bool hil_board_side_done(const hil_board_t *b) { return b->side_fd
 void hil_board_close(hil_board_t *b);
 /* ...until this removes it. */
 void hil_board_forget(hil_board_t *b);
+
+/* A serial board is only listened to for up to this long after the port opens: the
+ * USB open resets it, and a stk500v2 bootloader that hears bytes while it waits for a
+ * programmer can stay in the bootloader. firmware_shim sends its first heartbeat as it
+ * starts; a board still silent then is sent the stream for the rest of the allowance. */
+#define HIL_BOOT_QUIET_S 4
 
 #endif
