@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -570,10 +571,31 @@ static int start_rt_thread(rt_job_t *j, pthread_t *t)
 static pthread_mutex_t mem_lock_mu = PTHREAD_MUTEX_INITIALIZER;
 static int mem_lock_users;
 
+/* Whether locking all memory, future mappings included, leaves room to allocate: with
+ * CAP_IPC_LOCK (bit 14 of CapEff) or no RLIMIT_MEMLOCK. Without either, mlockall can
+ * succeed while the process is small, and then every allocation past the limit (8 MiB
+ * for an ordinary user) fails: the run would die of "out of memory". */
+static bool may_lock_all(void)
+{
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 && rl.rlim_cur == RLIM_INFINITY)
+        return true;
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f)
+        return false;
+    char line[256];
+    unsigned long long cap_eff = 0;
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "CapEff: %llx", &cap_eff) == 1)
+            break;
+    fclose(f);
+    return (cap_eff >> 14) & 1; /* CAP_IPC_LOCK */
+}
+
 void hil_rt_lock(hil_run_t *h)
 {
     pthread_mutex_lock(&mem_lock_mu);
-    if (mem_lock_users > 0 || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    if (mem_lock_users > 0 || (may_lock_all() && mlockall(MCL_CURRENT | MCL_FUTURE) == 0)) {
         mem_lock_users++;
         h->mem_locked = true;
     }
@@ -625,9 +647,16 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         pass_progress(&j);
     }
     h->s.no_alloc = false;
-    if (j.sched_note[0] || !j.locked)
-        fprintf(stderr, "hilbench: %s%s%s\n", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
-                j.locked ? "" : "mlockall not permitted: memory may page");
+    if (j.sched_note[0] || !j.locked) {
+        /* said on stderr and kept with the run: its jitter figures depend on it */
+        char note[256];
+        snprintf(note, sizeof note, "%s%s%s", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
+                 j.locked ? "" : "mlockall not permitted: memory may page");
+        fprintf(stderr, "hilbench: %s\n", note);
+        char err[128];
+        if (h->rc.store && h->rc.id)
+            store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
+    }
     h->rc.hooks = j.user_hooks;
     h->rc.csv = j.csv;
     h->s.on_answer = NULL;

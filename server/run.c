@@ -182,7 +182,19 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
         }
     }
     clock_gettime(CLOCK_MONOTONIC, &rc->wall0);
+    const char *limit = getenv("HILBENCH_RUN_TIMEOUT_S");
+    double limit_s = limit ? strtod(limit, NULL) : 0;
+    rc->wall_limit_s = limit_s > 0 ? limit_s
+                                   : RUN_WALL_LIMIT_BASE_S +
+                                         RUN_WALL_LIMIT_FACTOR * (double)rc->n_steps * rc->step_dt_s;
     return 0;
+}
+
+static double wall_elapsed_s(const run_ctx_t *rc)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)(now.tv_sec - rc->wall0.tv_sec) + (double)(now.tv_nsec - rc->wall0.tv_nsec) * 1e-9;
 }
 
 double run_time_s(const run_ctx_t *rc)
@@ -204,6 +216,13 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
     if (rc->hooks.stop && atomic_load(rc->hooks.stop)) {
         const char *why = rc->hooks.stop_reason;
         snprintf(reason, len, "%s", why && why[0] ? why : "stopped");
+        return true;
+    }
+    /* looked at every 64 steps: a clock read per step would cost a fast sim 10 % */
+    if (rc->wall_limit_s > 0 && (rc->step & 63) == 0 && wall_elapsed_s(rc) > rc->wall_limit_s) {
+        snprintf(reason, len, "timeout: the run took more than %.0f s of wall time (at t = %.3f s "
+                              "of %.3f s simulated)",
+                 rc->wall_limit_s, run_time_s(rc), (double)rc->n_steps * rc->step_dt_s);
         return true;
     }
     return false;

@@ -72,6 +72,8 @@ typedef struct run_ctx {
     char sink_error[256];      /* first sink failure (disk full, CSV write error) */
 
     struct timespec wall0;
+    double wall_limit_s;       /* from run_start: a run that takes longer is aborted
+                                  ("timeout"); 0 before it starts */
     long progress_every;       /* steps between progress reports */
 } run_ctx_t;
 
@@ -93,7 +95,12 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */
-/* The stop flag was set, or a sink failed (disk full): reason filled. */
+/* The stop flag was set, a sink failed (disk full), or the run has taken longer than
+ * its wall-clock limit (RUN_WALL_LIMIT_BASE_S + RUN_WALL_LIMIT_FACTOR x its duration,
+ * or HILBENCH_RUN_TIMEOUT_S seconds when that is set: a hung board or a link that
+ * makes every step a retry): reason filled. */
+#define RUN_WALL_LIMIT_BASE_S 60.0
+#define RUN_WALL_LIMIT_FACTOR 10.0
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
 
 void run_sense(run_ctx_t *rc);
