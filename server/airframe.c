@@ -383,3 +383,50 @@ double airframe_hover_rads(const airframe_t *af)
 {
     return sqrt(af->mass_kg * af->g_ms2 / (4.0 * af->k_thrust));
 }
+
+/* ArduCopter's quad X outputs in order: quadrant (signs of x and y, FRD) and spin. */
+static const struct {
+    int sx, sy, spin;
+    const char *where;
+} quadx_outputs[AIRFRAME_MOTORS] = {
+    {+1, +1, +1, "front-right"}, {-1, -1, +1, "rear-left"},
+    {+1, -1, -1, "front-left"},  {-1, +1, -1, "rear-right"},
+};
+
+static int sign_of(double v) { return v > 0 ? 1 : v < 0 ? -1 : 0; }
+
+static const char *spin_name(int spin) { return spin > 0 ? "ccw" : "cw"; }
+
+int airframe_quadx_map(const airframe_t *af, int motor_of_output[AIRFRAME_MOTORS], char *err,
+                       size_t errlen)
+{
+    for (int o = 0; o < AIRFRAME_MOTORS; o++) {
+        int found = -1;
+        for (int m = 0; m < AIRFRAME_MOTORS; m++) {
+            if (sign_of(af->motor[m].x_m) != quadx_outputs[o].sx ||
+                sign_of(af->motor[m].y_m) != quadx_outputs[o].sy)
+                continue;
+            if (found >= 0)
+                return fail(err, errlen, "airframe %s is not a quad X: motors %d and %d are both "
+                                         "%s of the centre (the flight code drives ArduCopter's "
+                                         "quad X, one motor in each quadrant)",
+                            af->name, found + 1, m + 1, quadx_outputs[o].where);
+            found = m;
+        }
+        if (found < 0)
+            return fail(err, errlen, "airframe %s is not a quad X: no motor %s of the centre "
+                                     "(x_m %s 0, y_m %s 0) for ArduCopter output %d (the flight "
+                                     "code drives a quad X; a motor on an axis, as in a plus "
+                                     "frame, has no output)",
+                        af->name, quadx_outputs[o].where, quadx_outputs[o].sx > 0 ? ">" : "<",
+                        quadx_outputs[o].sy > 0 ? ">" : "<", o + 1);
+        if (af->motor[found].spin != quadx_outputs[o].spin)
+            return fail(err, errlen, "airframe %s: motor %d (%s) spins %s, but ArduCopter's "
+                                     "quad X output %d there spins %s",
+                        af->name, found + 1, quadx_outputs[o].where,
+                        spin_name(af->motor[found].spin), o + 1,
+                        spin_name(quadx_outputs[o].spin));
+        motor_of_output[o] = found;
+    }
+    return 0;
+}

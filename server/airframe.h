@@ -88,4 +88,14 @@ double airframe_hover_rads(const airframe_t *af);
  * scenarios that know a speed). */
 double airframe_rads_to_pwm(const airframe_t *af, double rads);
 
+/* The flight code's outputs (and a board's PWM channels) are ArduCopter quad X: output
+ * 1 front-right CCW, 2 rear-left CCW, 3 front-left CW, 4 rear-right CW. The airframe
+ * numbers its motors its own way; motor_of_output[o] (0-based) is the airframe motor
+ * that output o drives: the one in output o's quadrant (signs of x_m and y_m) with
+ * its spin. Returns 0, or -1 with one line saying why the airframe is not such a quad
+ * X (a motor on an axis, as in a plus frame; two in one quadrant; a spin that does
+ * not match). */
+int airframe_quadx_map(const airframe_t *af, int motor_of_output[AIRFRAME_MOTORS], char *err,
+                       size_t errlen);
+
 #endif

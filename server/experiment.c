@@ -213,6 +213,33 @@ static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc,
     return -1;
 }
 
+/* The scenario's parameters as the run will use them: defaults, then the request's. */
+static void resolve_values(const experiment_request_t *req, const scenario_t *sc,
+                           scenario_values_t *sv)
+{
+    sv->sc = sc;
+    for (int i = 0; sc->params[i].key; i++)
+        sv->value[i] = sc->params[i].default_value;
+    for (int i = 0; i < req->n_params; i++) {
+        int k = scenario_param_index(sc, req->params[i].key);
+        if (k >= 0)
+            sv->value[k] = req->params[i].value;
+    }
+}
+
+/* A run that feeds quad X outputs to the motors needs an airframe they map onto. */
+static int check_output_map(const experiment_request_t *req, const scenario_values_t *sv,
+                            const airframe_t *af, char *err, size_t errlen)
+{
+    int map[AIRFRAME_MOTORS];
+    if (!scenario_drives_outputs(sv, af, req->board) ||
+        airframe_quadx_map(af, map, err, errlen) == 0)
+        return 0;
+    size_t n = strlen(err);
+    snprintf(err + n, errlen - n, "; scenario %s cannot fly it", sv->sc->name);
+    return -1;
+}
+
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
 {
     const scenario_t *sc = scenario_find(req->scenario);
@@ -252,6 +279,10 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
             return -1;
     normalize_gain_keys(req, sc);
     if (check_times(req, sc, err, errlen) != 0 || check_arm_rate(req, sc, err, errlen) != 0)
+        return -1;
+    scenario_values_t sv;
+    resolve_values(req, sc, &sv);
+    if (check_output_map(req, &sv, &af, err, errlen) != 0)
         return -1;
     return 0;
 }
@@ -322,7 +353,7 @@ static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reas
         run_targets(rc);
         if (sil) {
             sil_step(sil, &rc->frame, &rc->sp, pwm, &rc->sample);
-            run_command_pwm(rc, pwm);
+            run_command_outputs(rc, pwm);
         } else if (rc->open.kind == EXP_OPEN_PWM_US) {
             run_command_pwm(rc, rc->open.value);
         } else {

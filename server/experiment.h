@@ -105,6 +105,12 @@ int scenario_param_index(const scenario_t *sc, const char *key);
 /* Value of a parameter by key (the key must exist: a typo is a programming error and
  * aborts). */
 double scenario_value(const scenario_values_t *v, const char *key);
+/* Does the run feed quad X outputs (the flight code's, or a board's PWM channels in
+ * ArduCopter order) to the airframe's motors? Closed loop always; open loop on PWM
+ * (motor-step) on a board, whose motor tests and answers are by output. Such a run
+ * needs the airframe's quad X map (airframe_quadx_map). */
+bool scenario_drives_outputs(const scenario_values_t *v, const airframe_t *af,
+                             const char *board);
 /* {"name", "description", "default_airframe", "closed_loop", "default_duration_s",
  *  "params": [{"key", "default", "unit", "description", "min", "max", "integer"}]}
  * (for `hilbench scenarios --json` and GET /api/scenarios); caller owns it. */

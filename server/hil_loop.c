@@ -141,9 +141,10 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
         for (int m = 0; m < HIL_MAX_MOTORS; m++) {
             if (rc->open.value[m] == h->test_pwm[m])
                 continue;
-            /* MAV_CMD_DO_MOTOR_TEST: instance, throttle type PWM, value, timeout, count */
-            float p[7] = { (float)(m + 1), 1.0f, (float)rc->open.value[m], (float)left_s,
-                           1.0f, 0, 0 };
+            /* MAV_CMD_DO_MOTOR_TEST: instance, throttle type PWM, value, timeout, count;
+             * the board tests by output, the one that drives airframe motor m */
+            float p[7] = { (float)(rc->output_of_motor[m] + 1), 1.0f, (float)rc->open.value[m],
+                           (float)left_s, 1.0f, 0, 0 };
             if (hil_send_command(&h->s, HIL_MAV_CMD_MOTOR_TEST, p, 0) != 0)
                 return -1;
             h->test_pwm[m] = rc->open.value[m];
@@ -182,7 +183,7 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
     double off[HIL_MAX_MOTORS] = { 1000, 1000, 1000, 1000 };
     const double *pwm = a ? a->pwm_us : h->s.have_answer ? h->s.last.pwm_us : off;
     if (rc->sc->closed_loop || rc->open.kind == EXP_OPEN_PWM_US)
-        run_command_pwm(rc, pwm);
+        run_command_outputs(rc, pwm); /* channels are quad X outputs */
     else
         run_command_rotor(rc, rc->open.value); /* open loop on rotor speeds: the board
                                                   only answers, for the link figures */

@@ -55,6 +55,20 @@ static void resolve_params(run_ctx_t *rc)
     }
 }
 
+/* Which airframe motor each quad X output drives: identity unless the run drives
+ * outputs, then by position and spin (a run that cannot be mapped does not start). */
+static int resolve_output_map(run_ctx_t *rc, char *err, size_t errlen)
+{
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        rc->motor_of_output[o] = o;
+    if (scenario_drives_outputs(&rc->sv, &rc->af, rc->req.board) &&
+        airframe_quadx_map(&rc->af, rc->motor_of_output, err, errlen) != 0)
+        return -1;
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        rc->output_of_motor[rc->motor_of_output[o]] = o;
+    return 0;
+}
+
 static json_t *requested_params_json(const experiment_request_t *req)
 {
     json_t *o = json_object();
@@ -85,6 +99,10 @@ static void build_provenance(run_ctx_t *rc)
     json_object_set_new(p, "scenario_params", scenario_params_json(&rc->sv));
     json_object_set_new(p, "physics_substeps", json_integer(rc->substeps));
     json_object_set_new(p, "physics_dt_s", json_real(rc->phys_dt_s));
+    json_t *map = json_array();
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        json_array_append_new(map, json_integer(rc->motor_of_output[o] + 1));
+    json_object_set_new(p, "motor_of_output", map);
     json_object_set_new(p, "gains", json_null());
     rc->provenance = p;
 }
@@ -123,6 +141,9 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
         rc->substeps = 1;
     rc->phys_dt_s = rc->step_dt_s / rc->substeps;
     rc->n_steps = lround(req->duration_s * rc->rate_hz);
+
+    if (resolve_output_map(rc, err, errlen) != 0)
+        return -1;
 
     plant_init(&rc->plant, &rc->af);
     rc->sc->initial(&rc->sv, &rc->plant);
@@ -278,6 +299,14 @@ void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS])
         rc->pwm_us[m] = pwm_us[m];
         rc->cmd_rads[m] = airframe_pwm_to_rads(&rc->af, pwm_us[m]);
     }
+}
+
+void run_command_outputs(run_ctx_t *rc, const double out_pwm_us[AIRFRAME_MOTORS])
+{
+    double pwm_us[AIRFRAME_MOTORS];
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        pwm_us[rc->motor_of_output[o]] = out_pwm_us[o];
+    run_command_pwm(rc, pwm_us);
 }
 
 void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS])

@@ -9,8 +9,11 @@
  *     run_sense(rc);                    truth -> sensor frame; sample row started
  *     run_targets(rc);                  scenario setpoint (closed loop) or commands
  *     ... controller: flight_step on the host, or the board over the link ...
- *     run_command_pwm(rc, pwm_us);      ESC curve -> rotor commands (or
- *                                       run_command_rotor for rotor speeds)
+ *     run_command_outputs(rc, pwm_us);  quad X outputs -> the airframe's motors,
+ *                                       ESC curve -> rotor commands (or
+ *                                       run_command_pwm for pulse widths by
+ *                                       airframe motor, run_command_rotor for
+ *                                       rotor speeds)
  *     run_record(rc);                   the sample row -> store, CSV, hooks, metrics
  *     run_advance(rc);                  physics substeps to the next step
  *
@@ -51,6 +54,10 @@ typedef struct run_ctx {
     exp_open_loop_t open;      /* open loop: the commands at the current step */
     double cmd_rads[AIRFRAME_MOTORS]; /* rotor commands held over the next step */
     double pwm_us[AIRFRAME_MOTORS];   /* NaN when commanded as rotor speeds */
+    /* quad X output o (ArduCopter order, 0-based) drives airframe motor
+     * motor_of_output[o], and output_of_motor is its inverse (airframe_quadx_map);
+     * identity when the run drives no outputs */
+    int motor_of_output[AIRFRAME_MOTORS], output_of_motor[AIRFRAME_MOTORS];
 
     double rate_hz, step_dt_s, phys_dt_s;
     int substeps;              /* ceil(1000 / rate_hz) */
@@ -99,6 +106,9 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
 void run_sense(run_ctx_t *rc);
 void run_targets(run_ctx_t *rc);
 void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS]);
+/* Pulse widths by quad X output (the flight code's, a board's channels) to the
+ * airframe's motors through motor_of_output, then as run_command_pwm. */
+void run_command_outputs(run_ctx_t *rc, const double out_pwm_us[AIRFRAME_MOTORS]);
 void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS]);
 void run_record(run_ctx_t *rc);
 void run_advance(run_ctx_t *rc);

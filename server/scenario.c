@@ -65,3 +65,15 @@ json_t *scenario_to_json(const scenario_t *sc)
                      "closed_loop", sc->closed_loop, "default_duration_s",
                      sc->default_duration_s, "params", params);
 }
+
+bool scenario_drives_outputs(const scenario_values_t *v, const airframe_t *af,
+                             const char *board)
+{
+    if (v->sc->closed_loop)
+        return true;
+    if (strcmp(board, "none") == 0)
+        return false;
+    exp_open_loop_t open;
+    v->sc->open_loop(v, af, 0.0, &open);
+    return open.kind == EXP_OPEN_PWM_US;
+}

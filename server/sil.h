@@ -42,7 +42,8 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
             char *err, size_t errlen);
 /* The gains as used: {name: value}. Caller owns the reference. */
 json_t *sil_gains_json(const sil_t *s);
-/* One flight_step: motor pulse widths out, the estimate into the sample's est_*. */
+/* One flight_step: pulse widths out by quad X output (ArduCopter order, not the
+ * airframe's: run_command_outputs maps them), the estimate into the sample's est_*. */
 void sil_step(sil_t *s, const sensor_frame_t *frame, const exp_setpoint_t *sp,
               double pwm_us[AIRFRAME_MOTORS], sample_t *row);
 void sil_free(sil_t *s);

@@ -30,6 +30,7 @@ bad() {
     args[$i]=${args[$i]//@CSV@/$csvf}
     args[$i]=${args[$i]//@DB@/$DB}
     args[$i]=${args[$i]//@NOTADB@/$T/notadb}
+    args[$i]=${args[$i]//@T@/$T}
   done
   listing >"$IO/before"
   (cd "$T" && exec timeout 20 "$HB" "${args[@]}") >"$IO/out" 2>"$IO/err"
@@ -154,6 +155,22 @@ bad "list hex metric bound"    list --filter max_rms_error=0x1 --db @DB@
 bad "list inf metric bound"    list --filter max_rms_error=inf --db @DB@
 bad "list hex limit"           list --limit 0x5 --db @DB@
 bad "list hex since"           list --since 0x10 --db @DB@
+# x525 edited by a Python statement on `a` (the airframe's JSON), written to $T/NAME.json
+# (before the listings, so it is part of the directory that must not change).
+edited_airframe() {
+  "$HB" airframe show x525 | python3 -c '
+import json, sys
+a = json.load(sys.stdin)
+exec(sys.argv[1])
+json.dump(a, sys.stdout)' "$2" >"$T/$1.json"
+}
+edited_airframe plus 'for m, (x, y) in zip(a["motors"], [(0.3, 0), (-0.3, 0), (0, -0.3), (0, 0.3)]): m["x_m"]["value"], m["y_m"]["value"] = x, y'
+edited_airframe spins 'a["motors"][0]["spin"], a["motors"][2]["spin"] = "cw", "ccw"'
+bad "closed loop on a plus frame" sim --scenario step-roll --airframe @T@/plus.json --db @DB@ --csv @CSV@
+bad "hover on a plus frame"   sim --scenario hover --airframe @T@/plus.json --db @FRESH@
+bad "closed loop with spins not quad X" sim --scenario step-yaw --airframe @T@/spins.json --db @DB@
+check "the plus frame's error says why" sh -c "'$HB' sim --scenario hover --airframe '$T/plus.json' --no-db 2>&1 | grep -q 'not a quad X'"
+check "open loop on a plus frame still runs" sh -c "'$HB' sim --scenario paper-fig4 --airframe '$T/plus.json' --duration 0.1 --no-db >/dev/null 2>&1"
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 

@@ -25,14 +25,15 @@ for seed in $SEEDS; do
   check "hover seed $seed holds altitude: rms $rms m <= 0.05" le "$rms" 0.05
 done
 
-# step_noise_off SCENARIO DURATION MAX_OVERSHOOT MAX_SETTLING
+# step_noise_off SCENARIO DURATION MAX_OVERSHOOT MAX_SETTLING [SIM OPTIONS...]
 step_noise_off() {
-  local id os ts
-  id=$(sim --scenario "$1" --no-noise --duration "$2")
-  show "$1 noise off" "$id"
+  local id os ts sc=$1 dur=$2 max_os=$3 max_ts=$4
+  shift 4
+  id=$(sim --scenario "$sc" --no-noise --duration "$dur" "$@")
+  show "$sc noise off $*" "$id"
   os=$(metric "$DB" "$id" overshoot_pct) ts=$(metric "$DB" "$id" settling_time_s)
-  check "$1 noise off: overshoot $os % <= $3" le "$os" "$3"
-  check "$1 noise off: settling $ts s <= $4" le "$ts" "$4"
+  check "$sc noise off $*: overshoot $os % <= $max_os" le "$os" "$max_os"
+  check "$sc noise off $*: settling $ts s <= $max_ts" le "$ts" "$max_ts"
 }
 # step_noise_on SCENARIO DURATION MAX_ABS_SSE (in the variable's unit)
 step_noise_on() {
@@ -47,6 +48,8 @@ step_noise_on() {
 
 for axis in roll pitch; do
   step_noise_off step-$axis 4 15 1.5
+  # paper numbers its motors its own way: flown through the quad X map, the same bounds
+  step_noise_off step-$axis 4 15 1.5 --airframe paper
   step_noise_on step-$axis 4 0.0087266   # 0.5 deg
 done
 step_noise_off step-yaw 6 20 3
