@@ -269,6 +269,9 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     }
     if (check_numbers(req, sc, err, errlen) != 0)
         return -1;
+    /* the physics step is known now: can RK4 integrate the airframe at it? */
+    if (plant_check_step(&af, plant_physics_dt_s(req->rate_hz), err, errlen) != 0)
+        return -1;
     if (req->seed > EXP_SEED_MAX) {
         snprintf(err, errlen, "seed %" PRIu64 " out of range (0 to %" PRIu64 ")", req->seed,
                  EXP_SEED_MAX);

@@ -18,6 +18,7 @@
 #include "plant.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 enum { S_POS = 0, S_VEL = 3, S_Q = 6, S_W = 10, S_ROT = 13, S_N = 17 };
@@ -270,4 +271,79 @@ void plant_step(plant_t *p, const double cmd_rads[AIRFRAME_MOTORS], double dt_s)
     p->t_s += dt_s;
     p->steps++;
     update_specific_force(p);
+}
+
+int plant_substeps(double rate_hz)
+{
+    int n = (int)ceil(1000.0 / rate_hz - 1e-9);
+    return n < 1 ? 1 : n;
+}
+
+double plant_physics_dt_s(double rate_hz)
+{
+    return 1.0 / rate_hz / plant_substeps(rate_hz);
+}
+
+static int too_stiff(char *err, size_t errlen, const char *what, double rate, double dt_s,
+                     const char *fix)
+{
+    snprintf(err, errlen, "%s gives a decay rate of %g 1/s, too fast for RK4 at the physics "
+                          "step of %g s (at most %g / dt = %g 1/s): %s",
+             what, rate, dt_s, PLANT_RK4_MAX_RATE_DT, PLANT_RK4_MAX_RATE_DT / dt_s, fix);
+    return -1;
+}
+
+int plant_check_step(const airframe_t *af, double dt_s, char *err, size_t errlen)
+{
+    char what[160], fix[160];
+    double bound = PLANT_RK4_MAX_RATE_DT / dt_s;
+    if (af->motor_tau_s > 0 && 1.0 / af->motor_tau_s > bound) {
+        snprintf(what, sizeof what, "airframe %s: motor_tau_s = %g s", af->name, af->motor_tau_s);
+        snprintf(fix, sizeof fix, "use motor_tau_s >= %g s, or 0 for no lag",
+                 dt_s / PLANT_RK4_MAX_RATE_DT);
+        return too_stiff(err, errlen, what, 1.0 / af->motor_tau_s, dt_s, fix);
+    }
+    double i_min = fmin(af->ixx_kgm2, fmin(af->iyy_kgm2, af->izz_kgm2));
+    if (af->drag_rot_nms / i_min > bound) {
+        snprintf(what, sizeof what, "airframe %s: drag_rot_nms = %g N m s over the smallest "
+                                    "inertia %g kg m^2",
+                 af->name, af->drag_rot_nms, i_min);
+        snprintf(fix, sizeof fix, "use drag_rot_nms <= %g N m s for this inertia", bound * i_min);
+        return too_stiff(err, errlen, what, af->drag_rot_nms / i_min, dt_s, fix);
+    }
+    if (af->drag_lin_nsm / af->mass_kg > bound) {
+        snprintf(what, sizeof what, "airframe %s: drag_lin_nsm = %g N s/m over the mass %g kg",
+                 af->name, af->drag_lin_nsm, af->mass_kg);
+        snprintf(fix, sizeof fix, "use drag_lin_nsm <= %g N s/m for this mass",
+                 bound * af->mass_kg);
+        return too_stiff(err, errlen, what, af->drag_lin_nsm / af->mass_kg, dt_s, fix);
+    }
+    return 0;
+}
+
+static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+int plant_check_state(const plant_t *p, double dt_s, char *why, size_t len)
+{
+    const double *x = (const double *)&p->s;
+    for (int i = 0; i < S_N; i++) {
+        if (!isfinite(x[i])) {
+            snprintf(why, len, "the plant diverged at t = %g s: its state is not finite", p->t_s);
+            return -1;
+        }
+    }
+    const struct { const char *what, *unit; double value, max; } lim[] = {
+        {"distance", "m", norm3(p->s.pos_m), PLANT_MAX_POS_M},
+        {"speed", "m/s", norm3(p->s.vel_ms), PLANT_MAX_VEL_MS},
+        {"turn per physics step", "rad", norm3(p->s.omega_rads) * dt_s, PLANT_MAX_TURN_RAD},
+    };
+    for (size_t i = 0; i < sizeof lim / sizeof lim[0]; i++) {
+        if (lim[i].value > lim[i].max) {
+            snprintf(why, len, "the plant diverged at t = %g s: %s %g %s, more than %g "
+                               "(not a flight any more)",
+                     p->t_s, lim[i].what, lim[i].value, lim[i].unit, lim[i].max);
+            return -1;
+        }
+    }
+    return 0;
 }

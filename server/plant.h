@@ -70,6 +70,28 @@ void plant_set_euler(plant_t *p, double roll_rad, double pitch_rad, double yaw_r
  * command that is NaN or <= 0 stops the rotor. dt_s <= 0 or NaN does nothing. */
 void plant_step(plant_t *p, const double cmd_rads[AIRFRAME_MOTORS], double dt_s);
 
+/* Physics substeps per control step at rate_hz (DESIGN.md: ceil(1000 / rate), at
+ * least 1), and so the physics step: 1 / (rate_hz * substeps), at most 1 ms. */
+int plant_substeps(double rate_hz);
+double plant_physics_dt_s(double rate_hz);
+
+/* Can fixed-step RK4 at dt_s integrate this airframe? Its linear decays (the motor
+ * lag 1/motor_tau_s, rotational drag over the smallest inertia, linear drag over the
+ * mass) must each satisfy rate * dt_s <= PLANT_RK4_MAX_RATE_DT (RK4 is stable on a
+ * decay up to 2.785; the margin keeps it well damped). 0, or -1 with one line naming
+ * the field, its value and the bound at this step. */
+#define PLANT_RK4_MAX_RATE_DT 2.5
+int plant_check_step(const airframe_t *af, double dt_s, char *err, size_t errlen);
+
+/* Is the state still a flight? Every value finite, within PLANT_MAX_POS_M and
+ * PLANT_MAX_VEL_MS, and the body turning less than PLANT_MAX_TURN_RAD per physics
+ * step of dt_s (beyond that the quaternion's RK4 no longer resolves the rotation).
+ * 0, or -1 with one line saying what diverged, at what value. */
+#define PLANT_MAX_POS_M 1e9
+#define PLANT_MAX_VEL_MS 1e6
+#define PLANT_MAX_TURN_RAD 1.0
+int plant_check_state(const plant_t *p, double dt_s, char *why, size_t len);
+
 /* ZYX Euler angles for reporting (roll, pitch in [-pi/2, pi/2], yaw in (-pi, pi]). */
 void plant_euler(const plant_t *p, double *roll_rad, double *pitch_rad, double *yaw_rad);
 

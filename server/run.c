@@ -136,10 +136,10 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
     resolve_params(rc);
     rc->rate_hz = req->rate_hz;
     rc->step_dt_s = 1.0 / rc->rate_hz;
-    rc->substeps = (int)ceil(1000.0 / rc->rate_hz - 1e-9);
-    if (rc->substeps < 1)
-        rc->substeps = 1;
+    rc->substeps = plant_substeps(rc->rate_hz);
     rc->phys_dt_s = rc->step_dt_s / rc->substeps;
+    if (plant_check_step(&rc->af, rc->phys_dt_s, err, errlen) != 0)
+        return -1;
     rc->n_steps = lround(req->duration_s * rc->rate_hz);
 
     if (resolve_output_map(rc, err, errlen) != 0)
@@ -218,8 +218,8 @@ bool run_done(const run_ctx_t *rc)
 
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
 {
-    if (rc->sink_error[0]) {
-        snprintf(reason, len, "%s", rc->sink_error);
+    if (rc->sink_error[0] || rc->fault[0]) {
+        snprintf(reason, len, "%s", rc->sink_error[0] ? rc->sink_error : rc->fault);
         return true;
     }
     if (rc->hooks.stop && atomic_load(rc->hooks.stop)) {
@@ -365,11 +365,17 @@ void run_record(run_ctx_t *rc)
     report_progress(rc);
 }
 
+/* A diverged plant ends the run (aborted, at the next stop check): the rows up to it
+ * stay, and the diverged state is never recorded. run_finish stores a "plant" event
+ * at the time it happened (after the writer is done: the step never waits on it). */
 void run_advance(run_ctx_t *rc)
 {
     for (int i = 0; i < rc->substeps; i++)
         plant_step(&rc->plant, rc->cmd_rads, rc->phys_dt_s);
     rc->step++;
+    if (!rc->fault[0] &&
+        plant_check_state(&rc->plant, rc->phys_dt_s, rc->fault, sizeof rc->fault) != 0)
+        rc->fault_t_s = run_time_s(rc);
 }
 
 static json_t *final_metrics(run_ctx_t *rc, double wall_s)
@@ -403,6 +409,10 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
 {
     char why[256];
     snprintf(why, sizeof why, "%s", reason ? reason : "");
+    if (status == EXP_DONE && rc->fault[0]) { /* diverged on the last step */
+        status = EXP_ABORTED;
+        snprintf(why, sizeof why, "%s", rc->fault);
+    }
     finish_writer(rc, &status, why, sizeof why);
     double wall_s = wall_since(&rc->wall0); /* a run is over when its rows are committed */
     if (rc->csv && fflush(rc->csv) == EOF && status == EXP_DONE) {
@@ -411,6 +421,8 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
     }
     if (rc->store) {
         char err[256];
+        if (rc->fault[0])
+            store_event_add(rc->store, rc->id, rc->fault_t_s, "plant", rc->fault, err, sizeof err);
         json_t *metrics = final_metrics(rc, wall_s);
         store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err);
         store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);

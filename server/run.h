@@ -60,7 +60,7 @@ typedef struct run_ctx {
     int motor_of_output[AIRFRAME_MOTORS], output_of_motor[AIRFRAME_MOTORS];
 
     double rate_hz, step_dt_s, phys_dt_s;
-    int substeps;              /* ceil(1000 / rate_hz) */
+    int substeps;              /* plant_substeps: ceil(1000 / rate_hz) */
     long step, n_steps;        /* current step index; steps in the run */
     bool realtime;             /* rows are pushed without waiting (may drop) */
 
@@ -77,12 +77,15 @@ typedef struct run_ctx {
     experiment_hooks_t hooks;
     long rows_dropped;         /* rows the writer refused (real time only) */
     char sink_error[256];      /* first sink failure (disk full, CSV write error) */
+    char fault[256];           /* the plant diverged (run_advance): the run ends aborted */
+    double fault_t_s;          /* when */
 
     struct timespec wall0;
     long progress_every;       /* steps between progress reports */
 } run_ctx_t;
 
-/* Load the airframe, place the plant as the scenario starts, create the sensors, and
+/* Load the airframe (refused when RK4 cannot integrate it at the physics step:
+ * plant_check_step), place the plant as the scenario starts, create the sensors, and
  * build the provenance (gains: run_set_provenance "gains"). If sinks->store is set
  * and sinks->id is 0 the experiment row is created (queued); an existing id is
  * reused. Returns 0, or -1 with a reason. */
@@ -100,7 +103,8 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */
-/* The stop flag was set, or a sink failed (disk full): reason filled. */
+/* The stop flag was set, a sink failed (disk full) or the plant diverged: reason
+ * filled. */
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
 
 void run_sense(run_ctx_t *rc);

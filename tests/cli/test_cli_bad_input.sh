@@ -169,6 +169,15 @@ edited_airframe spins 'a["motors"][0]["spin"], a["motors"][2]["spin"] = "cw", "c
 bad "closed loop on a plus frame" sim --scenario step-roll --airframe @T@/plus.json --db @DB@ --csv @CSV@
 bad "hover on a plus frame"   sim --scenario hover --airframe @T@/plus.json --db @FRESH@
 bad "closed loop with spins not quad X" sim --scenario step-yaw --airframe @T@/spins.json --db @DB@
+# airframes RK4 cannot integrate at the physics step (1 ms at 250 Hz)
+edited_airframe fastmotor 'a["motor_tau_s"]["value"] = 1e-9'
+edited_airframe stiffdrag 'a["drag_rot_nms"]["value"] = 1e3; a["ixx_kgm2"]["value"] = a["iyy_kgm2"]["value"] = a["izz_kgm2"]["value"] = 1e-7'
+edited_airframe lindrag 'a["drag_lin_nsm"]["value"] = 1e3; a["mass_kg"]["value"] = 0.01'
+bad "motor lag too short for RK4" sim --scenario hover --airframe @T@/fastmotor.json --db @DB@ --csv @CSV@
+bad "rotational drag too stiff"  sim --scenario hover --airframe @T@/stiffdrag.json --db @DB@
+bad "linear drag too stiff"      sim --scenario motor-step --airframe @T@/lindrag.json --db @FRESH@
+bad "motor lag too short on a board" run --board virtual --scenario hover --airframe @T@/fastmotor.json --db @DB@
+check "the stiff airframe's error names the field and the bound" sh -c "'$HB' sim --scenario hover --airframe '$T/fastmotor.json' --no-db 2>&1 | grep -q 'motor_tau_s = 1e-09 s.*motor_tau_s >= 0.0004 s'"
 check "the plus frame's error says why" sh -c "'$HB' sim --scenario hover --airframe '$T/plus.json' --no-db 2>&1 | grep -q 'not a quad X'"
 check "open loop on a plus frame still runs" sh -c "'$HB' sim --scenario paper-fig4 --airframe '$T/plus.json' --duration 0.1 --no-db >/dev/null 2>&1"
 bad "unknown airframe (show)" airframe show nope
