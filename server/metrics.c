@@ -11,6 +11,30 @@ void metrics_begin(metrics_acc_t *m, const exp_metric_def_t *def, double end_s)
 {
     *m = (metrics_acc_t){.def = *def, .end_s = end_s, .t10 = NAN, .t90 = NAN,
                          .peak = -INFINITY, .enter_t = NAN, .first_t_after = NAN};
+    m->angle = def->column == sample_column_index("yaw_rad") ||
+               def->column == sample_column_index("roll_rad");
+}
+
+/* An angle difference in [-pi, pi]. */
+static double wrap_pi(double a)
+{
+    return remainder(a, 2.0 * M_PI);
+}
+
+/* An angle followed across its wrap: each sample is taken the short way from the last. */
+static double unwrap(metrics_acc_t *m, double y)
+{
+    if (m->have_angle)
+        y = m->angle_prev + wrap_pi(y - m->angle_prev);
+    m->angle_prev = y;
+    m->have_angle = true;
+    return y;
+}
+
+/* y's offset from a target: wrapped to +-pi on an angle. */
+static double offset(const metrics_acc_t *m, double y, double target)
+{
+    return m->angle ? wrap_pi(y - target) : y - target;
 }
 
 static double target_at(const exp_metric_def_t *d, double t_s)
@@ -59,7 +83,7 @@ static void add_step_response(metrics_acc_t *m, double t, double y)
     double excursion = (y - d->to) * sign;
     if (excursion > m->peak)
         m->peak = excursion;
-    bool inside = fabs(y - d->to) <= SETTLE_BAND * fabs(step);
+    bool inside = fabs(offset(m, y, d->to)) <= SETTLE_BAND * fabs(step);
     if (!inside)
         m->enter_t = NAN;
     else if (isnan(m->enter_t))
@@ -78,13 +102,15 @@ void metrics_add(metrics_acc_t *m, const sample_t *s)
     double y = ((const double *)s)[d->column];
     if (isnan(y))
         return;
+    if (m->angle)
+        y = unwrap(m, y);
     if (d->has_step && t < d->step_time_s && t >= d->step_time_s - BASELINE_WINDOW_S) {
         m->pre_sum += y;
         m->pre_n++;
     }
     if (d->has_step && t >= d->step_time_s)
         add_step_response(m, t, y);
-    double err = target_at(d, t) - y;
+    double err = -offset(m, y, target_at(d, t));
     if (t >= d->window_start_s) {
         m->sq_sum += err * err;
         m->sq_n++;

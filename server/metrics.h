@@ -14,7 +14,12 @@
  *                      `to` to the end of the run (NaN: never settled);
  *   steady_state_error mean of r - y over the last second of the run (signed);
  *   rms_error          RMS of r - y from window_start_s to the end.
- * Without a step (hover) only the last two apply. Everything is online and O(1) per
+ * Without a step (hover) only the last two apply. On an angle that wraps at +-pi
+ * (yaw_rad, roll_rad) y is followed continuously across the wrap (a 180 deg yaw step
+ * that ends at -179.9 deg is at 180.1 deg), r - y is the angle difference wrapped to
+ * +-pi, and the settling band is measured the same way; so a step that ends the
+ * other way round (-180 deg for +180) still settles with no error, though its rise
+ * time, which follows the step's direction, is then NaN. Everything is online and O(1) per
  * sample, so a long run costs no memory. wall_s and the link metrics are set by the
  * run itself. A value that does not apply is NaN and is left out of the JSON. */
 #ifndef HILBENCH_METRICS_H
@@ -40,6 +45,9 @@ typedef struct metrics_acc {
     double first_t_after;     /* time of the first sample after the step */
     double pre_sum; long pre_n; /* y over the baseline window before the step */
     bool based;               /* from/to moved to the measured baseline */
+    bool angle;               /* the column wraps at +-pi (yaw_rad, roll_rad) */
+    bool have_angle;
+    double angle_prev;        /* the last y, unwrapped */
     double sq_sum; long sq_n;
     double ss_sum; long ss_n;
 } metrics_acc_t;

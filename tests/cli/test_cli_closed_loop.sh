@@ -54,6 +54,14 @@ for axis in roll pitch; do
 done
 step_noise_off step-yaw 6 20 3
 step_noise_on step-yaw 6 0.017453         # 1 deg
+# Yaw wraps at +-180 deg: the metrics follow it across (the yaw rate limit makes a
+# half turn take longer: settling within 3 s), and the error is the wrapped difference.
+for deg in 180 170; do
+  step_noise_off step-yaw 6 15 3 --set step_deg=$deg
+  id=$(sim --scenario step-yaw --no-noise --duration 6 --set step_deg=$deg)
+  sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
+  check "step-yaw $deg deg noise off: |sse| $sse <= 0.5 deg" le "$sse" 0.0087266
+done
 step_noise_off step-alt 8 20 4
 step_noise_on step-alt 8 0.05
 

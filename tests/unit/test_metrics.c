@@ -1,7 +1,10 @@
 /* test_metrics.c — the step-response metrics on traces with known answers: a
  * first-order response (rise time tau*ln 9, no overshoot, settling tau*ln 50), a
  * damped second-order one (overshoot exp(-zeta*pi/sqrt(1-zeta^2))), a step down, a
- * response that never settles, and hover's error-only metrics. */
+ * response that never settles, and hover's error-only metrics; and on yaw, which
+ * wraps at +-180 deg, steps of 180 and 170 deg (the response reported wrapped, as
+ * plant_euler does) give the metrics of the same response unwrapped, and a 180 deg
+ * step that ends the other way round (-180) settles with no error. */
 #include "check.h"
 #include "metrics.h"
 
@@ -9,6 +12,11 @@
 #include <string.h>
 
 #define DT 0.0001
+
+static double yaw_scale; /* the yaw traces: a second-order step of this size */
+static double yaw_unwrapped(double t);
+static metrics_t run_column(const exp_metric_def_t *def, double end_s, double (*y)(double t),
+                            bool wrapped);
 
 static metrics_t run_trace(const exp_metric_def_t *def, double end_s, double (*y)(double t))
 {
@@ -42,8 +50,72 @@ static double offset_first_order(double t) { return 0.3 + first_order(t); }
 static double never_settles(double t) { return t < t_step ? 0.0 : 1.0 + 0.5 * sin(20 * t); }
 static double hover_wobble(double t) { return 1.0 + 0.03 * sin(2 * M_PI * t) + (t > 9 ? 0.01 : 0.0); }
 
+static double yaw_unwrapped(double t) { return yaw_scale * second_order(t); }
+
+/* y(t) into def's column, reported in (-pi, pi] if wrapped. */
+static metrics_t run_column(const exp_metric_def_t *def, double end_s, double (*y)(double t),
+                            bool wrapped)
+{
+    metrics_acc_t acc;
+    metrics_begin(&acc, def, end_s);
+    sample_t s;
+    sample_clear(&s);
+    long n = lround(end_s / DT);
+    for (long i = 0; i < n; i++) {
+        s.t_s = i * DT;
+        double v = y(s.t_s);
+        ((double *)&s)[def->column] = wrapped ? atan2(sin(v), cos(v)) : v;
+        metrics_add(&acc, &s);
+    }
+    metrics_t m;
+    metrics_result(&acc, &m);
+    return m;
+}
+
+/* A yaw step of step_deg (second order, 16 % overshoot: a 180 deg step peaks at
+ * 209 deg, reported as -151) against the same trace on a column that does not wrap. */
+static void check_yaw_step(double step_deg)
+{
+    yaw_scale = step_deg * M_PI / 180.0;
+    exp_metric_def_t yaw = {.active = true, .has_step = true,
+                            .column = sample_column_index("yaw_rad"), .step_time_s = t_step,
+                            .window_start_s = t_step, .from = 0, .to = yaw_scale};
+    exp_metric_def_t plain = yaw;
+    plain.column = sample_column_index("alt_m");
+    metrics_t w = run_column(&yaw, 3.0, yaw_unwrapped, true);
+    metrics_t u = run_column(&plain, 3.0, yaw_unwrapped, false);
+    char what[64];
+    snprintf(what, sizeof what, "yaw %g deg: overshoot", step_deg);
+    CHECK_NEAR(w.overshoot_pct, u.overshoot_pct, 1e-6, what);
+    CHECK_NEAR(w.overshoot_pct, 100.0 * exp(-zeta * M_PI / sqrt(1 - zeta * zeta)), 0.01, what);
+    snprintf(what, sizeof what, "yaw %g deg: settling time", step_deg);
+    CHECK_NEAR(w.settling_time_s, u.settling_time_s, 1e-9, what);
+    snprintf(what, sizeof what, "yaw %g deg: rise time", step_deg);
+    CHECK_NEAR(w.rise_time_s, u.rise_time_s, 1e-9, what);
+    snprintf(what, sizeof what, "yaw %g deg: steady-state error", step_deg);
+    CHECK_NEAR(w.steady_state_error, u.steady_state_error, 1e-9, what);
+    CHECK(fabs(w.steady_state_error) < 0.01, "yaw %g deg: steady-state error %g near 0",
+          step_deg, w.steady_state_error);
+    snprintf(what, sizeof what, "yaw %g deg: rms error", step_deg);
+    CHECK_NEAR(w.rms_error, u.rms_error, 1e-9, what);
+}
+
+static double yaw_other_way(double t) { return t < t_step ? 0.0 : -M_PI * (1.0 - exp(-(t - t_step) / tau)); }
+
 int main(void)
 {
+    check_yaw_step(180);
+    check_yaw_step(170);
+    check_yaw_step(-170);
+    exp_metric_def_t half_turn = {.active = true, .has_step = true,
+                                  .column = sample_column_index("yaw_rad"),
+                                  .step_time_s = t_step, .window_start_s = t_step, .from = 0,
+                                  .to = M_PI};
+    metrics_t h = run_column(&half_turn, 4.0, yaw_other_way, true);
+    CHECK(fabs(h.steady_state_error) < 0.01, "180 deg step ended at -180: sse %g", h.steady_state_error);
+    CHECK(h.settling_time_s > 0.7 && h.settling_time_s < 0.9,
+          "180 deg step ended at -180: settles in about tau ln 50 = 0.78 s (%g)", h.settling_time_s);
+
     exp_metric_def_t def = {.active = true, .has_step = true,
                             .column = sample_column_index("roll_rad"),
                             .step_time_s = t_step, .window_start_s = t_step, .from = 0, .to = 2};
