@@ -154,17 +154,28 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
     return 0;
 }
 
-/* A step or settling time set at or past the end leaves nothing to measure: refuse
- * it. A default one past the end of a short run (a 2 s hover, settle_s 5) is a run
- * without those metrics, which smoke tests and quick looks rely on. */
-static int check_times(const experiment_request_t *req, const scenario_t *sc, char *err,
-                       size_t errlen)
+/* A step at or past the end leaves nothing to measure: refuse it, default or set. A
+ * settling time the request sets likewise; a default one past the end of a short run
+ * (a 2 s hover, settle_s 5) is a run without those metrics, which smoke tests and
+ * quick looks rely on. */
+static int check_times(const experiment_request_t *req, const scenario_values_t *sv,
+                       char *err, size_t errlen)
 {
+    const scenario_t *sc = sv->sc;
+    int k = scenario_param_index(sc, "step_time_s");
+    if (k >= 0 && sv->value[k] >= req->duration_s) {
+        bool set = false;
+        for (int i = 0; i < req->n_params; i++)
+            set |= strcmp(req->params[i].key, "step_time_s") == 0;
+        snprintf(err, errlen, "step_time_s=%g s%s is not before the end of the %g s run "
+                              "(use a smaller step_time_s or a longer duration)",
+                 sv->value[k], set ? "" : " (the default)", req->duration_s);
+        return -1;
+    }
     for (int i = 0; i < req->n_params; i++) {
         const char *key = req->params[i].key;
-        if (strcmp(key, "step_time_s") != 0 && strcmp(key, "settle_s") != 0)
-            continue;
-        if (scenario_param_index(sc, key) >= 0 && req->params[i].value >= req->duration_s) {
+        if (strcmp(key, "settle_s") == 0 && scenario_param_index(sc, key) >= 0 &&
+            req->params[i].value >= req->duration_s) {
             snprintf(err, errlen, "parameter %s=%g s is not before the end of the %g s run "
                                   "(use a smaller %s or a longer duration)",
                      key, req->params[i].value, req->duration_s, key);
@@ -281,11 +292,12 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
         if (check_param(sc, req->params[i].key, req->params[i].value, err, errlen) != 0)
             return -1;
     normalize_gain_keys(req, sc);
-    if (check_times(req, sc, err, errlen) != 0 || check_arm_rate(req, sc, err, errlen) != 0)
-        return -1;
     scenario_values_t sv;
     resolve_values(req, sc, &sv);
-    if (check_output_map(req, &sv, &af, err, errlen) != 0)
+    if (check_times(req, &sv, err, errlen) != 0 ||
+        (sc->check && sc->check(&sv, &af, err, errlen) != 0) ||
+        check_arm_rate(req, sc, err, errlen) != 0 ||
+        check_output_map(req, &sv, &af, err, errlen) != 0)
         return -1;
     return 0;
 }

@@ -96,6 +96,10 @@ struct scenario {
                       exp_open_loop_t *out);
     /* Which variable the control metrics are defined on. */
     void (*metric)(const scenario_values_t *v, const airframe_t *af, exp_metric_def_t *out);
+    /* Optional: refuse values each within its range that together make no run (a
+     * step of zero, a target below the lowest hover altitude). 0, or -1 with a
+     * one-line reason. */
+    int (*check)(const scenario_values_t *v, const airframe_t *af, char *err, size_t errlen);
 };
 
 extern const scenario_t *const scenario_table[]; /* NULL-terminated */
@@ -156,10 +160,13 @@ bool experiment_board_is_real(const char *board);
 
 /* Fill defaults and check everything that can be checked without opening a board:
  * scenario, airframe (loadable), parameter keys (scenario parameters or flight
- * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that a
- * step or settle time the request sets falls inside the run; and, for a closed-loop scenario on board
- * `none`, that the rate gives the flight code enough frames to arm (sil.h). Returns
- * 0, or -1 with a one-line reason a user can act on. */
+ * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that the
+ * step time (default or set) and a settle time the request sets fall inside the run;
+ * the scenario's own check of its values (scenario_t.check); that RK4 can integrate
+ * the airframe at the physics step (plant_check_step); for a run that feeds quad X
+ * outputs to the motors, that the airframe is a quad X (airframe_quadx_map); and, for
+ * a closed-loop scenario on board `none`, that the rate gives the flight code enough
+ * frames to arm (sil.h). Returns 0, or -1 with a one-line reason a user can act on. */
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen);
 
 /* Where a run's rows go. Any may be NULL/absent. */

@@ -8,6 +8,7 @@
 #include "experiment.h"
 
 #include <math.h>
+#include <stdio.h>
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
 
@@ -57,6 +58,21 @@ static void motor_metric(const scenario_values_t *v, const airframe_t *af,
     };
 }
 
+/* A step between two pulse widths the ESC turns into the same speed (both below
+ * esc_min_us, both above esc_max_us, or equal) has no response to measure. */
+static int motor_check(const scenario_values_t *v, const airframe_t *af, char *err,
+                       size_t errlen)
+{
+    double from_us = scenario_value(v, "from_us"), to_us = scenario_value(v, "to_us");
+    double from_rads = airframe_pwm_to_rads(af, from_us), to_rads = airframe_pwm_to_rads(af, to_us);
+    if (from_rads != to_rads)
+        return 0;
+    snprintf(err, errlen, "from_us=%g to to_us=%g is no step: the ESC of airframe %s gives "
+                          "both %g rpm (its range is %g to %g us)",
+             from_us, to_us, af->name, from_rads * RADS_TO_RPM, af->esc_min_us, af->esc_max_us);
+    return -1;
+}
+
 static const scenario_param_t motor_params[] = {
     {"motor", 1, "", "which motor steps (1-4, the airframe's numbering)", 1, 4, true},
     {"from_us", 1300, "us", "pulse width before the step", 800, 2200, false},
@@ -71,5 +87,5 @@ const scenario_t scenario_motor_step = {
     .description = "One motor's PWM step from from_us to to_us at step_time_s (rotor speed response)",
     .default_airframe = "x525", .closed_loop = false, .default_duration_s = 2.0,
     .params = motor_params, .initial = motor_initial, .open_loop = motor_open_loop,
-    .metric = motor_metric,
+    .metric = motor_metric, .check = motor_check,
 };

@@ -9,6 +9,7 @@
 #include "experiment.h"
 
 #include <math.h>
+#include <stdio.h>
 
 #define DEG_TO_RAD (M_PI / 180.0)
 
@@ -84,15 +85,49 @@ static void step_metric(const scenario_values_t *v, const airframe_t *af,
     out->to = from + step_size(v, axis);
 }
 
+/* The lowest altitude a closed-loop run hovers at (alt_m's minimum): a step-alt
+ * target below it would fly into the ground (or below where it stands). */
+#define STEP_MIN_ALT_M 0.2
+
+/* A step of zero has no response to measure; a step-alt target must stay above the
+ * lowest hover altitude. */
+static int step_check(const scenario_values_t *v, const airframe_t *af, char *err,
+                      size_t errlen)
+{
+    (void)af;
+    step_axis_t axis = axis_of(v->sc);
+    if (axis == AXIS_NONE)
+        return 0;
+    const char *key = axis == AXIS_ALT ? "step_m" : "step_deg";
+    if (scenario_value(v, key) == 0.0) {
+        snprintf(err, errlen, "%s=0: a step of zero leaves no response to measure (give "
+                              "%s a nonzero value, or run hover)",
+                 key, key);
+        return -1;
+    }
+    if (axis != AXIS_ALT)
+        return 0;
+    double target_m = scenario_value(v, "alt_m") + scenario_value(v, "step_m");
+    if (target_m < STEP_MIN_ALT_M - 1e-9) { /* 1 - 0.8 is 0.19999999999999996 */
+        snprintf(err, errlen, "the step-alt target alt_m + step_m = %g + %g = %g m is below "
+                              "%g m, the lowest altitude a run hovers at (raise alt_m or "
+                              "shorten the step down)",
+                 scenario_value(v, "alt_m"), scenario_value(v, "step_m"), target_m,
+                 STEP_MIN_ALT_M);
+        return -1;
+    }
+    return 0;
+}
+
 static const scenario_param_t hover_params[] = {
-    {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", 0.2, 100, false},
+    {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", STEP_MIN_ALT_M, 100, false},
     {"settle_s", 5.0, "s", "errors are measured from this time on", 0, 86400, false},
     {0},
 };
 
 #define ANGLE_STEP_PARAMS(deg, limit)                                                     \
     {                                                                              \
-        {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", 0.2, 100, false},     \
+        {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", STEP_MIN_ALT_M, 100, false},     \
         {"step_deg", deg, "deg", "step size", -limit, limit, false},                                     \
         {"step_time_s", 1.0, "s", "time of the step", 0, 86400, false},                             \
         {0},                                                              \
@@ -102,7 +137,7 @@ static const scenario_param_t roll_params[] = ANGLE_STEP_PARAMS(10.0, 45.0);
 static const scenario_param_t pitch_params[] = ANGLE_STEP_PARAMS(10.0, 45.0);
 static const scenario_param_t yaw_params[] = ANGLE_STEP_PARAMS(30.0, 180.0);
 static const scenario_param_t alt_params[] = {
-    {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", 0.2, 100, false},
+    {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", STEP_MIN_ALT_M, 100, false},
     {"step_m", 0.5, "m", "altitude step (up is positive)", -10, 10, false},
     {"step_time_s", 1.0, "s", "time of the step", 0, 86400, false},
     {0},
@@ -113,6 +148,7 @@ static const scenario_param_t alt_params[] = {
         .name = nm, .description = desc, .default_airframe = "x525",               \
         .closed_loop = true, .default_duration_s = dur, .params = prm,             \
         .initial = hover_initial, .setpoint = step_setpoint, .metric = step_metric, \
+        .check = step_check,                                                       \
     }
 
 CLOSED_LOOP(scenario_hover, "hover", "Hold altitude alt_m, level, yaw 0", 20.0, hover_params);

@@ -134,6 +134,17 @@ bad "step after the end"      sim --scenario step-roll --set step_time_s=100 --d
 bad "step at the end"         sim --scenario step-roll --set step_time_s=4 --db @DB@
 bad "step at the end of a shorter run" sim --scenario step-alt --duration 0.5 --set step_time_s=0.5 --db @DB@
 bad "motor step after the end" sim --scenario motor-step --set step_time_s=2 --duration 1 --db @DB@
+bad "default step time after a short run" sim --scenario step-roll --duration 0.5 --db @DB@ --csv @CSV@
+bad "default motor step time after a short run" sim --scenario motor-step --duration 0.2 --db @FRESH@
+check "the default step time's error names both" sh -c "'$HB' sim --scenario step-roll --duration 0.5 --no-db 2>&1 | grep -q 'step_time_s=1 s (the default) is not before the end of the 0.5 s run'"
+bad "zero roll step"          sim --scenario step-roll --set step_deg=0 --db @DB@
+bad "zero yaw step"           sim --scenario step-yaw --set step_deg=0 --db @FRESH@
+bad "zero altitude step"      sim --scenario step-alt --set step_m=0 --db @DB@
+bad "motor step with no change" sim --scenario motor-step --set to_us=1300 --db @DB@
+bad "motor step below the ESC range" sim --scenario motor-step --set from_us=900 --set to_us=1000 --db @FRESH@
+bad "step-alt target below the ground" sim --scenario step-alt --set step_m=-5 --db @DB@ --csv @CSV@
+bad "step-alt target below 0.2 m" sim --scenario step-alt --set alt_m=0.5 --set step_m=-0.4 --db @DB@
+check "the step-alt error names the target" sh -c "'$HB' sim --scenario step-alt --set step_m=-5 --no-db 2>&1 | grep -q 'target alt_m + step_m = 1 + -5 = -4 m is below 0.2 m'"
 bad "settle after the end"    sim --scenario hover --set settle_s=100 --db @DB@ --csv @CSV@
 bad "hex --set value"         sim --scenario paper-fig4 --set rpm1=0x10 --db @DB@ --csv @CSV@
 bad "hex float --set value"   sim --scenario paper-fig4 --set rpm1=0x1p4 --db @FRESH@

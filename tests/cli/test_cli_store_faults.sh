@@ -51,7 +51,7 @@ fault_run() {
   check "$name: list works after it" sh -c "'$HB' list --db '$db' | awk '\$1 == $id && \$5 == \"aborted\"' | grep -q ."
   check "$name: show of the run before works" eq "$(json_field "$db" 1 status)" done
   local next
-  next=$("$HB" sim --scenario step-roll --duration 1 --db "$db" 2>/dev/null)
+  next=$("$HB" sim --scenario step-roll --duration 2 --db "$db" 2>/dev/null)
   check "$name: the next sim on the store is done" eq "$(json_field "$db" "$next" status)" done
   check "$name: integrity_check still ok" eq "$(integrity "$db")" ok
 }
