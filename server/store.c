@@ -345,6 +345,19 @@ static int check_samples_columns(sqlite3 *db, char *err, size_t errlen)
     return rc;
 }
 
+/* A 0-byte file is an empty database to SQLite, which would write a schema into it;
+ * but with no write-ahead log beside it (where a new store's first pages could be) it
+ * holds no store, and a query must not make one there. */
+static bool holds_no_store(const char *path, const struct stat *sb)
+{
+    if (sb->st_size != 0)
+        return false;
+    char wal[4096];
+    struct stat wb;
+    snprintf(wal, sizeof wal, "%s-wal", path);
+    return stat(wal, &wb) != 0 || wb.st_size == 0;
+}
+
 static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
 {
     struct stat sb;
@@ -352,6 +365,8 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
         if (!S_ISREG(sb.st_mode))
             return store_fail(err, errlen, STORE_BAD_INPUT,
                               "%s is not a database (not a regular file)", st->path);
+        if ((flags & STORE_OPEN_NOCREATE) && holds_no_store(st->path, &sb))
+            return store_fail(err, errlen, STORE_NOT_FOUND, "%s is empty", st->path);
     } else if (flags & STORE_OPEN_NOCREATE) {
         return store_fail(err, errlen, STORE_NOT_FOUND, "%s does not exist", st->path);
     } else {

@@ -66,7 +66,9 @@ int store_status_parse(const char *name, store_status_t *out);
 
 /* ---- opening ------------------------------------------------------------------ */
 
-enum { STORE_OPEN_NOCREATE = 1 }; /* refuse (STORE_NOT_FOUND) if the file is missing */
+/* NOCREATE: refuse (STORE_NOT_FOUND) if the file is missing, or empty (0 bytes, no
+ * write-ahead log): nothing is written either way. */
+enum { STORE_OPEN_NOCREATE = 1 };
 
 /* Opens (creating the file and its directory if needed) and prepares the store. */
 int store_open(store_t **out, const char *path, char *err, size_t errlen);

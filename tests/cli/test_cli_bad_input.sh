@@ -15,6 +15,7 @@ rows_before=$("$HB" list --db "$DB" | wc -l)
 rm -f "$DB-reserve"
 printf 'this is not a database, just text\n%.0s' {1..200} >"$T/notadb"
 cp "$T/notadb" "$T/notadb.orig"
+: >"$T/empty.db" # 0 bytes: a query must not turn it into a store
 # The command's own output goes outside the directory that is compared.
 IO=$(mktemp -d "${TMPDIR:-/tmp}/hilbench-cli-io.XXXXXX")
 trap 'cleanup; rm -rf "$IO"' EXIT
@@ -102,6 +103,11 @@ bad "csv is a new store"      sim --scenario paper-fig4 --db same.db --csv ./sam
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
+bad "empty file (list)"       list --db @T@/empty.db
+bad "empty file (show)"       show 1 --db @T@/empty.db
+bad "empty file (export)"     export 1 --db @T@/empty.db
+check "an empty file is no database" sh -c "'$HB' list --db '$T/empty.db' 2>&1 | grep -qx 'hilbench: no database at $T/empty.db (sim, run and serve create one; see --db)'"
+check "and stays empty, alone" sh -c "[ ! -s '$T/empty.db' ] && [ -z \"\$(cd '$T' && ls -A | grep '^empty.db-')\" ]"
 bad "unknown command"         fly --db @FRESH@
 bad "no command"
 bad "run without board"       run --scenario hover --db @FRESH@
