@@ -2,14 +2,25 @@
 # test_cli_closed_loop.sh — the closed-loop scenarios as a user runs them
 # (`hilbench sim`, board none, default gains), judged by the metrics the run stores
 # (metrics.h: a step's response is its change from the 0.5 s before the step).
-# "noise on" runs use seeds 1-3, all of which must pass.
+# "noise on" runs use seeds 1-3, all of which must pass. The bounds are those of
+# tests/unit/test_flight_closed_loop.c (the flight code on the same plant), one set:
 #   hover 20 s, noise on:          rms_error (alt, after 5 s) <= 0.05 m
 #   step-roll 10 deg, noise off:   overshoot <= 15 %, settling (2 %) <= 1.5 s
 #   step-roll 10 deg, noise on:    |steady_state_error| <= 0.5 deg
 #   step-pitch 10 deg:             the same bounds as roll
-#   step-yaw 30 deg, noise off:    overshoot <= 20 %, settling <= 3 s; noise on |sse| <= 1 deg
-#   step-alt +0.5 m, noise off:    overshoot <= 20 %, settling <= 4 s; noise on |sse| <= 5 cm
+#   step-yaw 30 deg, noise off:    overshoot <= 15 %, settling (2 %) <= 1.5 s
+#   step-yaw 30 deg, noise on:     |sse| <= 1 deg; settles into +-1 deg within 1 s
+#   step-alt +0.5 m, noise off:    overshoot <= 15 %, settling (2 %) <= 3 s
+#   step-alt +0.5 m, noise on:     |sse| <= 5 cm; settles into +-5 cm within 2.5 s
 #   motor-step 1300 -> 1600 us:    rise time within 20 % of tau ln 9 (first-order motor)
+# With noise on, a 2 % band (0.6 deg, 1 cm) is inside the sensors' own error (the
+# magnetometer's hard-iron residual bends the heading by up to ~1 deg; the barometer's
+# noise and bias move the altitude by centimetres), so the stored settling_time_s is
+# often absent there; the noise-on settling checks use the steady-state tolerance as
+# the band instead, computed from the exported samples. Measured (seeds 1-6): yaw
+# 0.57-0.58 s, alt 1.12-1.60 s; noise off: roll 0.33 s, yaw 0.90 s, alt 2.09 s.
+# Also: paper (its own motor numbering, through the quad X map) meets roll's and
+# pitch's bounds, and yaw steps of 180 and 170 deg (across the wrap) settle.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/cl.db
@@ -46,14 +57,35 @@ step_noise_on() {
   done
 }
 
+# settle_noise_on SCENARIO DURATION COLUMN STEP BAND MAX_S: with noise on, for each
+# seed, the time after the step (at 1 s) from which COLUMN stays within BAND of its
+# target (the mean over the 0.5 s before the step plus STEP), from the exported rows.
+settle_noise_on() {
+  local id seed ts
+  for seed in $SEEDS; do
+    id=$(sim --scenario "$1" --duration "$2" --seed "$seed")
+    ts=$("$HB" export "$id" --db "$DB" | python3 -c '
+import csv, sys
+col, step, band = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+rows = [(float(r["t_s"]), float(r[col])) for r in csv.DictReader(sys.stdin)]
+pre = [y for t, y in rows if 0.5 <= t < 1.0]
+to = sum(pre) / len(pre) + step
+out = [t for t, y in rows if t >= 1.0 and abs(y - to) > band]
+print("%.3f" % ((out[-1] + rows[1][0] - 1.0) if out else 0.0))' "$3" "$4" "$5")
+    echo "  $1 seed $seed: into +-$5 after $ts s"
+    check "$1 noise on, seed $seed: settles into +-$5 within $ts s <= $6" le "$ts" "$6"
+  done
+}
+
 for axis in roll pitch; do
   step_noise_off step-$axis 4 15 1.5
   # paper numbers its motors its own way: flown through the quad X map, the same bounds
   step_noise_off step-$axis 4 15 1.5 --airframe paper
   step_noise_on step-$axis 4 0.0087266   # 0.5 deg
 done
-step_noise_off step-yaw 6 20 3
+step_noise_off step-yaw 6 15 1.5
 step_noise_on step-yaw 6 0.017453         # 1 deg
+settle_noise_on step-yaw 6 yaw_rad 0.52359878 0.017453 1.0   # 30 deg into +-1 deg
 # Yaw wraps at +-180 deg: the metrics follow it across (the yaw rate limit makes a
 # half turn take longer: settling within 3 s), and the error is the wrapped difference.
 for deg in 180 170; do
@@ -62,8 +94,9 @@ for deg in 180 170; do
   sse=$(abs "$(metric "$DB" "$id" steady_state_error)")
   check "step-yaw $deg deg noise off: |sse| $sse <= 0.5 deg" le "$sse" 0.0087266
 done
-step_noise_off step-alt 8 20 4
+step_noise_off step-alt 8 15 3
 step_noise_on step-alt 8 0.05
+settle_noise_on step-alt 8 alt_m 0.5 0.05 2.5                # 0.5 m into +-5 cm
 
 tau=$("$HB" airframe show x525 | tr -d '\n ' | grep -o '"motor_tau_s":{"value":[-0-9.e+]*' | grep -o '[-0-9.e+]*$')
 id=$(sim --scenario motor-step --rate 1000)
