@@ -29,6 +29,7 @@ void experiment_request_init(experiment_request_t *req)
     memset(req, 0, sizeof *req);
     snprintf(req->board, sizeof req->board, "none");
     req->duration_s = NAN;
+    req->duration_asked_s = NAN;
     req->rate_hz = NAN;
     req->seed = 1;
     req->mode = EXP_MODE_LOCKSTEP;
@@ -74,8 +75,9 @@ static int check_param(const scenario_t *sc, const char *key, double value, char
         const scenario_param_t *p = &sc->params[i];
         if (!isfinite(value) || value < p->min || value > p->max ||
             (p->integer && value != floor(value))) {
-            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g %s)", key, value,
-                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit);
+            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g%s%s)", key, value,
+                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit[0] ? " " : "",
+                     p->unit);
             return -1;
         }
         return 0;
@@ -146,11 +148,20 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
                  req->duration_s, req->rate_hz, req->duration_s * req->rate_hz, EXP_STEPS_MAX);
         return -1;
     }
-    if (lround(req->duration_s * req->rate_hz) < 1) {
+    long steps = lround(req->duration_s * req->rate_hz);
+    if (steps < 1) {
         snprintf(err, errlen, "duration %g s is shorter than one step at %g Hz",
                  req->duration_s, req->rate_hz);
         return -1;
     }
+    /* A run is a whole number of steps: the duration stored is the one that runs
+     * (0.01 s at 250 Hz runs 3 steps, 0.012 s), and the one asked for is kept apart
+     * for the run to say so (run_start's "note" event). */
+    if (isnan(req->duration_asked_s))
+        req->duration_asked_s = req->duration_s;
+    double ran_s = (double)steps / req->rate_hz;
+    if (fabs(ran_s - req->duration_s) > 1e-9 * req->duration_s)
+        req->duration_s = ran_s;
     return 0;
 }
 

@@ -124,7 +124,10 @@ typedef struct experiment_request {
     char scenario[64];
     char airframe[256];   /* "" = the scenario's default */
     char board[256];      /* "none", "virtual", "serial:...", "tcp:..." */
-    double duration_s;    /* NaN = the scenario's default; else > 0 */
+    double duration_s;    /* NaN = the scenario's default; else > 0 (after validation:
+                             a whole number of steps, what runs) */
+    double duration_asked_s; /* set by validation: the duration as asked (before it was
+                                made a whole number of steps) */
     double rate_hz;       /* NaN = 250 for none, 100 for a board */
     uint64_t seed;
     exp_mode_t mode;

@@ -6,6 +6,7 @@
 #include "run.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -150,6 +151,7 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
     for (int m = 0; m < AIRFRAME_MOTORS; m++) {
         rc->cmd_rads[m] = rc->plant.s.rotor_rads[m];
         rc->pwm_us[m] = NAN;
+        rc->rpm_memo_rads[m] = NAN;
     }
     sensors_default_config(&rc->sensors_cfg);
     rc->sensors_cfg.noise = req->noise;
@@ -185,8 +187,22 @@ void run_set_provenance(run_ctx_t *rc, const char *key, json_t *value)
     json_object_set_new(rc->provenance, key, value ? value : json_null());
 }
 
+/* The duration asked for was not a whole number of steps: say what ran instead. */
+static void note_duration(run_ctx_t *rc)
+{
+    double asked = rc->req.duration_asked_s;
+    if (!rc->store || isnan(asked) || asked == rc->req.duration_s)
+        return;
+    char note[200], err[256];
+    snprintf(note, sizeof note, "duration %g s is not a whole number of steps at %g Hz: "
+                                "ran %ld steps, %g s",
+             asked, rc->rate_hz, rc->n_steps, rc->req.duration_s);
+    store_event_add(rc->store, rc->id, NAN, "note", note, err, sizeof err);
+}
+
 int run_start(run_ctx_t *rc, char *err, size_t errlen)
 {
+    note_duration(rc);
     if (rc->store) {
         if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
             store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
@@ -230,6 +246,36 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
     return false;
 }
 
+/* rad/s back to rpm is not exact (3000 rpm came back as 3000.0000000000005). A rotor at
+ * its command shows the shortest rpm that converts to its speed the way commands are
+ * converted (PLANT_RADS_PER_RPM), which is the value as given; found once per command
+ * (memo), since a rotor with lag is at its command only when it has settled, and then
+ * it stays there. Any other speed is converted plainly. */
+static double shortest_rpm(double rads)
+{
+    double rpm = rads * RADS_TO_RPM;
+    for (int digits = 1; digits <= 16; digits++) {
+        char text[40];
+        snprintf(text, sizeof text, "%.*g", digits, rpm);
+        double v = strtod(text, NULL);
+        if (v * PLANT_RADS_PER_RPM == rads)
+            return v;
+    }
+    return rpm;
+}
+
+static double row_rpm(run_ctx_t *rc, int m)
+{
+    double w = rc->plant.s.rotor_rads[m];
+    if (w != rc->plant.cmd_rads[m])
+        return w * RADS_TO_RPM;
+    if (w != rc->rpm_memo_rads[m]) {
+        rc->rpm_memo_rads[m] = w;
+        rc->rpm_memo[m] = shortest_rpm(w);
+    }
+    return rc->rpm_memo[m];
+}
+
 static void fill_truth(run_ctx_t *rc)
 {
     sample_t *s = &rc->sample;
@@ -246,10 +292,10 @@ static void fill_truth(run_ctx_t *rc)
     s->p_rads = st->omega_rads[0];
     s->q_rads = st->omega_rads[1];
     s->r_rads = st->omega_rads[2];
-    s->rpm1 = st->rotor_rads[0] * RADS_TO_RPM;
-    s->rpm2 = st->rotor_rads[1] * RADS_TO_RPM;
-    s->rpm3 = st->rotor_rads[2] * RADS_TO_RPM;
-    s->rpm4 = st->rotor_rads[3] * RADS_TO_RPM;
+    s->rpm1 = row_rpm(rc, 0);
+    s->rpm2 = row_rpm(rc, 1);
+    s->rpm3 = row_rpm(rc, 2);
+    s->rpm4 = row_rpm(rc, 3);
 }
 
 static void fill_sensors(run_ctx_t *rc)

@@ -54,6 +54,7 @@ typedef struct run_ctx {
     exp_open_loop_t open;      /* open loop: the commands at the current step */
     double cmd_rads[AIRFRAME_MOTORS]; /* rotor commands held over the next step */
     double pwm_us[AIRFRAME_MOTORS];   /* NaN when commanded as rotor speeds */
+    double rpm_memo_rads[AIRFRAME_MOTORS], rpm_memo[AIRFRAME_MOTORS]; /* run.c's row_rpm */
     /* quad X output o (ArduCopter order, 0-based) drives airframe motor
      * motor_of_output[o], and output_of_motor is its inverse (airframe_quadx_map);
      * identity when the run drives no outputs */

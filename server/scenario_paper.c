@@ -10,13 +10,11 @@
 
 #include <math.h>
 
-#define RPM_TO_RADS (2.0 * M_PI / 60.0)
-
 static void paper_commands(const scenario_values_t *v, double out_rads[AIRFRAME_MOTORS])
 {
     static const char *const keys[AIRFRAME_MOTORS] = {"rpm1", "rpm2", "rpm3", "rpm4"};
     for (int m = 0; m < AIRFRAME_MOTORS; m++)
-        out_rads[m] = scenario_value(v, keys[m]) * RPM_TO_RADS;
+        out_rads[m] = scenario_value(v, keys[m]) * PLANT_RADS_PER_RPM;
 }
 
 static void paper_initial(const scenario_values_t *v, plant_t *p)

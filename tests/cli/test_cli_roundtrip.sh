@@ -46,7 +46,8 @@ cut -d, -f"$wall" --complement "$T/motor-export.csv" >"$T/a"
 cut -d, -f"$wall" --complement "$T/motor.csv" >"$T/b"
 check "motor-step: streamed CSV equals the exported one" cmp -s "$T/a" "$T/b"
 check "motor-step: no -0 in the streamed CSV" sh -c "! grep -qE '(^|,)-0(,|\$)' '$T/motor.csv'"
-check "motor-step: alt_m is 0 on the ground" awk -F, 'NR > 1 && $5 != "0" { exit 1 } END { exit NR < 2 }' "$T/motor.csv"
+# (awk's END runs after an exit in the main rule and its exit wins: keep a flag)
+check "motor-step: alt_m is 0 on the ground" awk -F, 'NR > 1 && $5 != "0" { bad = 1 } END { exit bad || NR < 2 }' "$T/motor.csv"
 
 "$HB" export "$id" --format json --db "$DB" >"$T/export.json"
 check "export json has rows" grep -q '"rows"' "$T/export.json"
@@ -74,6 +75,19 @@ check "step-roll with the step just before the end runs" "$HB" sim --scenario st
 check "--set rpm1=1e-320 (a subnormal) is accepted" "$HB" sim --scenario paper-fig4 --duration 0.1 --set rpm1=1e-320 --no-db 2>/dev/null
 sid=$("$HB" sim --scenario paper-fig4 --duration 0.1 --seed 9223372036854775807 --db "$T/seed.db" 2>/dev/null)
 check "seed INT64_MAX is stored as itself" [ "$(field "$T/seed.db" "$sid" seed | head -n 1)" = 9223372036854775807 ]
+# A speed given in rpm is stored as given: rpm1=3000 goes to rad/s and back, which alone
+# gives 3000.0000000000005.
+rid=$("$HB" sim --scenario paper-fig4 --duration 0.1 --set rpm1=3000 --set rpm3=1999.9 --db "$T/rpm.db" 2>/dev/null)
+"$HB" export "$rid" --db "$T/rpm.db" >"$T/rpm.csv"
+check "rpm1=3000 and rpm3=1999.9 are in every row as given" \
+  awk -F, 'NR > 1 && ($15 + 0 != 3000 || $16 + 0 != 2010 || $17 + 0 != 1999.9) { bad = 1 }
+    END { exit bad || NR < 2 }' "$T/rpm.csv"
+# A duration that is not a whole number of steps: what ran is stored, and a note says so.
+did=$("$HB" sim --scenario paper-fig4 --duration 0.01 --db "$T/dur.db" 2>/dev/null)
+check "--duration 0.01 at 250 Hz: 3 steps stored as 0.012 s" \
+  sh -c "[ \"\$('$HB' show $did --db '$T/dur.db' --json | python3 -c 'import json, sys; d = json.load(sys.stdin); print(d[\"duration_s\"], d[\"samples\"])')\" = '0.012 3' ]"
+check "and a note says what was asked" sh -c "'$HB' show $did --db '$T/dur.db' --json | grep -q 'duration 0.01 s is not a whole number of steps at 250 Hz: ran 3 steps, 0.012 s'"
+check "the motor range message ends cleanly" sh -c "'$HB' sim --scenario motor-step --set motor=7 --no-db 2>&1 | grep -qx 'hilbench: parameter motor=7 out of range (a whole number, 1 to 4)'"
 check "list sorts and filters on a link metric name" "$HB" list --db "$DB" --sort frames_lost --filter max_latency_p99_ms=5 >/dev/null
 check "--no-db stores nothing" [ "$("$HB" list --db "$DB" | wc -l)" -eq 2 ]
 

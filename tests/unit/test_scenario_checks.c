@@ -5,7 +5,10 @@
  *     default step_time_s 1; motor-step --duration 0.2 with 0.5);
  *   a step of zero (step_deg=0, step_m=0, motor-step from_us and to_us that the ESC
  *     turns into the same speed);
- *   a step-alt target below 0.2 m, the lowest hover altitude. */
+ *   a step-alt target below 0.2 m, the lowest hover altitude.
+ * And a duration that is not a whole number of steps becomes the one that runs (the
+ * one asked for kept in duration_asked_s); a parameter's range message has no stray
+ * blank when it has no unit. */
 #include "check.h"
 
 #include <stdarg.h>
@@ -73,5 +76,27 @@ int main(void)
     REFUSED("below 0.2 m", "step-alt", NAN, "alt_m", 0.5, "step_m", -0.31);
     ACCEPTED("step-alt", NAN, "step_m", -0.8); /* 1 - 0.8: 0.2 m, in floating point 0.19999999999999996 */
     ACCEPTED("step-alt", NAN, "alt_m", 5.0, "step_m", -4.5);
+    /* durations: a whole number of steps */
+    const struct { double asked, rate, runs; } durs[] = {
+        {0.01, 250, 0.012}, {0.1, 250, 0.1}, {4, 250, 4}, {1, 150.016, 150 / 150.016},
+        {0.5, 333, 167 / 333.0} /* 166.5 steps: rounded up */, {1e-3, 1000, 1e-3},
+    };
+    for (size_t i = 0; i < sizeof durs / sizeof durs[0]; i++) {
+        experiment_request_t req;
+        experiment_request_init(&req);
+        snprintf(req.scenario, sizeof req.scenario, "paper-fig4");
+        req.duration_s = durs[i].asked;
+        req.rate_hz = durs[i].rate;
+        char err[300] = "";
+        CHECK(experiment_validate(&req, err, sizeof err) == 0, "%g s at %g Hz valid: %s",
+              durs[i].asked, durs[i].rate, err);
+        CHECK(req.duration_s == durs[i].runs && req.duration_asked_s == durs[i].asked,
+              "%g s at %g Hz runs %.17g s (want %.17g), asked %g", durs[i].asked, durs[i].rate,
+              req.duration_s, durs[i].runs, req.duration_asked_s);
+    }
+    char e[300];
+    REFUSED("(a whole number, 1 to 4)", "motor-step", NAN, "motor", 7.0);
+    validate(e, sizeof e, "motor-step", NAN, "motor", 7.0, (const char *)NULL);
+    CHECK(e[strlen(e) - 1] == ')' && !strstr(e, " )"), "no blank before ')': %s", e);
     return check_summary();
 }
