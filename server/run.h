@@ -9,8 +9,11 @@
  *     run_sense(rc);                    truth -> sensor frame; sample row started
  *     run_targets(rc);                  scenario setpoint (closed loop) or commands
  *     ... controller: flight_step on the host, or the board over the link ...
- *     run_command_pwm(rc, pwm_us);      ESC curve -> rotor commands (or
- *                                       run_command_rotor for rotor speeds)
+ *     run_command_outputs(rc, pwm_us);  quad X outputs -> the airframe's motors,
+ *                                       ESC curve -> rotor commands (or
+ *                                       run_command_pwm for pulse widths by
+ *                                       airframe motor, run_command_rotor for
+ *                                       rotor speeds)
  *     run_record(rc);                   the sample row -> store, CSV, hooks, metrics
  *     run_advance(rc);                  physics substeps to the next step
  *
@@ -51,9 +54,14 @@ typedef struct run_ctx {
     exp_open_loop_t open;      /* open loop: the commands at the current step */
     double cmd_rads[AIRFRAME_MOTORS]; /* rotor commands held over the next step */
     double pwm_us[AIRFRAME_MOTORS];   /* NaN when commanded as rotor speeds */
+    double rpm_memo_rads[AIRFRAME_MOTORS], rpm_memo[AIRFRAME_MOTORS]; /* run.c's row_rpm */
+    /* quad X output o (ArduCopter order, 0-based) drives airframe motor
+     * motor_of_output[o], and output_of_motor is its inverse (airframe_quadx_map);
+     * identity when the run drives no outputs */
+    int motor_of_output[AIRFRAME_MOTORS], output_of_motor[AIRFRAME_MOTORS];
 
     double rate_hz, step_dt_s, phys_dt_s;
-    int substeps;              /* ceil(1000 / rate_hz) */
+    int substeps;              /* plant_substeps: ceil(1000 / rate_hz) */
     long step, n_steps;        /* current step index; steps in the run */
     bool realtime;             /* rows are pushed without waiting (may drop) */
 
@@ -70,6 +78,8 @@ typedef struct run_ctx {
     experiment_hooks_t hooks;
     long rows_dropped;         /* rows the writer refused (real time only) */
     char sink_error[256];      /* first sink failure (disk full, CSV write error) */
+    char fault[256];           /* the plant diverged (run_advance): the run ends aborted */
+    double fault_t_s;          /* when */
 
     struct timespec wall0;
     double wall_limit_s;       /* from run_start: a run that takes longer is aborted
@@ -77,7 +87,8 @@ typedef struct run_ctx {
     long progress_every;       /* steps between progress reports */
 } run_ctx_t;
 
-/* Load the airframe, place the plant as the scenario starts, create the sensors, and
+/* Load the airframe (refused when RK4 cannot integrate it at the physics step:
+ * plant_check_step), place the plant as the scenario starts, create the sensors, and
  * build the provenance (gains: run_set_provenance "gains"). If sinks->store is set
  * and sinks->id is 0 the experiment row is created (queued); an existing id is
  * reused. Returns 0, or -1 with a reason. */
@@ -95,10 +106,10 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */
-/* The stop flag was set, a sink failed (disk full), or the run has taken longer than
- * its wall-clock limit (RUN_WALL_LIMIT_BASE_S + RUN_WALL_LIMIT_FACTOR x its duration,
- * or HILBENCH_RUN_TIMEOUT_S seconds when that is set: a hung board or a link that
- * makes every step a retry): reason filled. */
+/* The stop flag was set, a sink failed (disk full), the plant diverged, or the run has
+ * taken longer than its wall-clock limit (RUN_WALL_LIMIT_BASE_S + RUN_WALL_LIMIT_FACTOR
+ * x its duration, or HILBENCH_RUN_TIMEOUT_S seconds when that is set: a hung board or a
+ * link that makes every step a retry): reason filled. */
 #define RUN_WALL_LIMIT_BASE_S 60.0
 #define RUN_WALL_LIMIT_FACTOR 10.0
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
@@ -106,6 +117,9 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
 void run_sense(run_ctx_t *rc);
 void run_targets(run_ctx_t *rc);
 void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS]);
+/* Pulse widths by quad X output (the flight code's, a board's channels) to the
+ * airframe's motors through motor_of_output, then as run_command_pwm. */
+void run_command_outputs(run_ctx_t *rc, const double out_pwm_us[AIRFRAME_MOTORS]);
 void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS]);
 void run_record(run_ctx_t *rc);
 void run_advance(run_ctx_t *rc);

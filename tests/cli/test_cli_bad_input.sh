@@ -15,6 +15,7 @@ rows_before=$("$HB" list --db "$DB" | wc -l)
 rm -f "$DB-reserve"
 printf 'this is not a database, just text\n%.0s' {1..200} >"$T/notadb"
 cp "$T/notadb" "$T/notadb.orig"
+: >"$T/empty.db" # 0 bytes: a query must not turn it into a store
 # The command's own output goes outside the directory that is compared.
 IO=$(mktemp -d "${TMPDIR:-/tmp}/hilbench-cli-io.XXXXXX")
 trap 'cleanup; rm -rf "$IO"' EXIT
@@ -30,6 +31,7 @@ bad() {
     args[$i]=${args[$i]//@CSV@/$csvf}
     args[$i]=${args[$i]//@DB@/$DB}
     args[$i]=${args[$i]//@NOTADB@/$T/notadb}
+    args[$i]=${args[$i]//@T@/$T}
   done
   listing >"$IO/before"
   (cd "$T" && exec timeout 20 "$HB" "${args[@]}") >"$IO/out" 2>"$IO/err"
@@ -101,6 +103,11 @@ bad "csv is a new store"      sim --scenario paper-fig4 --db same.db --csv ./sam
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
+bad "empty file (list)"       list --db @T@/empty.db
+bad "empty file (show)"       show 1 --db @T@/empty.db
+bad "empty file (export)"     export 1 --db @T@/empty.db
+check "an empty file is no database" sh -c "'$HB' list --db '$T/empty.db' 2>&1 | grep -qx 'hilbench: no database at $T/empty.db (sim, run and serve create one; see --db)'"
+check "and stays empty, alone" sh -c "[ ! -s '$T/empty.db' ] && [ -z \"\$(cd '$T' && ls -A | grep '^empty.db-')\" ]"
 bad "unknown command"         fly --db @FRESH@
 bad "no command"
 bad "run without board"       run --scenario hover --db @FRESH@
@@ -133,6 +140,17 @@ bad "step after the end"      sim --scenario step-roll --set step_time_s=100 --d
 bad "step at the end"         sim --scenario step-roll --set step_time_s=4 --db @DB@
 bad "step at the end of a shorter run" sim --scenario step-alt --duration 0.5 --set step_time_s=0.5 --db @DB@
 bad "motor step after the end" sim --scenario motor-step --set step_time_s=2 --duration 1 --db @DB@
+bad "default step time after a short run" sim --scenario step-roll --duration 0.5 --db @DB@ --csv @CSV@
+bad "default motor step time after a short run" sim --scenario motor-step --duration 0.2 --db @FRESH@
+check "the default step time's error names both" sh -c "'$HB' sim --scenario step-roll --duration 0.5 --no-db 2>&1 | grep -q 'step_time_s=1 s (the default) is not before the end of the 0.5 s run'"
+bad "zero roll step"          sim --scenario step-roll --set step_deg=0 --db @DB@
+bad "zero yaw step"           sim --scenario step-yaw --set step_deg=0 --db @FRESH@
+bad "zero altitude step"      sim --scenario step-alt --set step_m=0 --db @DB@
+bad "motor step with no change" sim --scenario motor-step --set to_us=1300 --db @DB@
+bad "motor step below the ESC range" sim --scenario motor-step --set from_us=900 --set to_us=1000 --db @FRESH@
+bad "step-alt target below the ground" sim --scenario step-alt --set step_m=-5 --db @DB@ --csv @CSV@
+bad "step-alt target below 0.2 m" sim --scenario step-alt --set alt_m=0.5 --set step_m=-0.4 --db @DB@
+check "the step-alt error names the target" sh -c "'$HB' sim --scenario step-alt --set step_m=-5 --no-db 2>&1 | grep -q 'target alt_m + step_m = 1 + -5 = -4 m is below 0.2 m'"
 bad "settle after the end"    sim --scenario hover --set settle_s=100 --db @DB@ --csv @CSV@
 bad "hex --set value"         sim --scenario paper-fig4 --set rpm1=0x10 --db @DB@ --csv @CSV@
 bad "hex float --set value"   sim --scenario paper-fig4 --set rpm1=0x1p4 --db @FRESH@
@@ -154,6 +172,31 @@ bad "list hex metric bound"    list --filter max_rms_error=0x1 --db @DB@
 bad "list inf metric bound"    list --filter max_rms_error=inf --db @DB@
 bad "list hex limit"           list --limit 0x5 --db @DB@
 bad "list hex since"           list --since 0x10 --db @DB@
+# x525 edited by a Python statement on `a` (the airframe's JSON), written to $T/NAME.json
+# (before the listings, so it is part of the directory that must not change).
+edited_airframe() {
+  "$HB" airframe show x525 | python3 -c '
+import json, sys
+a = json.load(sys.stdin)
+exec(sys.argv[1])
+json.dump(a, sys.stdout)' "$2" >"$T/$1.json"
+}
+edited_airframe plus 'for m, (x, y) in zip(a["motors"], [(0.3, 0), (-0.3, 0), (0, -0.3), (0, 0.3)]): m["x_m"]["value"], m["y_m"]["value"] = x, y'
+edited_airframe spins 'a["motors"][0]["spin"], a["motors"][2]["spin"] = "cw", "ccw"'
+bad "closed loop on a plus frame" sim --scenario step-roll --airframe @T@/plus.json --db @DB@ --csv @CSV@
+bad "hover on a plus frame"   sim --scenario hover --airframe @T@/plus.json --db @FRESH@
+bad "closed loop with spins not quad X" sim --scenario step-yaw --airframe @T@/spins.json --db @DB@
+# airframes RK4 cannot integrate at the physics step (1 ms at 250 Hz)
+edited_airframe fastmotor 'a["motor_tau_s"]["value"] = 1e-9'
+edited_airframe stiffdrag 'a["drag_rot_nms"]["value"] = 1e3; a["ixx_kgm2"]["value"] = a["iyy_kgm2"]["value"] = a["izz_kgm2"]["value"] = 1e-7'
+edited_airframe lindrag 'a["drag_lin_nsm"]["value"] = 1e3; a["mass_kg"]["value"] = 0.01'
+bad "motor lag too short for RK4" sim --scenario hover --airframe @T@/fastmotor.json --db @DB@ --csv @CSV@
+bad "rotational drag too stiff"  sim --scenario hover --airframe @T@/stiffdrag.json --db @DB@
+bad "linear drag too stiff"      sim --scenario motor-step --airframe @T@/lindrag.json --db @FRESH@
+bad "motor lag too short on a board" run --board virtual --scenario hover --airframe @T@/fastmotor.json --db @DB@
+check "the stiff airframe's error names the field and the bound" sh -c "'$HB' sim --scenario hover --airframe '$T/fastmotor.json' --no-db 2>&1 | grep -q 'motor_tau_s = 1e-09 s.*motor_tau_s >= 0.0004 s'"
+check "the plus frame's error says why" sh -c "'$HB' sim --scenario hover --airframe '$T/plus.json' --no-db 2>&1 | grep -q 'not a quad X'"
+check "open loop on a plus frame still runs" sh -c "'$HB' sim --scenario paper-fig4 --airframe '$T/plus.json' --duration 0.1 --no-db >/dev/null 2>&1"
 bad "unknown airframe (show)" airframe show nope
 bad "scenarios bad flag"      scenarios --all
 
