@@ -8,9 +8,6 @@
 #include <simavr/avr_ioport.h>
 #include <stdlib.h>
 
-#define PERIOD_CYCLES (4082u * 8u) /* ICR 4081 + 1 ticks of 8 cycles: 490 Hz */
-#define RUNT_CYCLES (PERIOD_CYCLES * 95u / 100u)
-#define MIN_CYCLES 16u /* one microsecond: anything shorter is not a pulse */
 #define CHANGE_CYCLES 8u
 
 typedef struct pin_hook {
@@ -41,10 +38,6 @@ static void on_edge(struct avr_irq_t *irq, uint32_t value, void *param)
     uint32_t width = (uint32_t)(m->avr->cycle - c->rise_cycle);
     avr_cycle_count_t rise = c->rise_cycle;
     c->rise_cycle = 0;
-    if (width < MIN_CYCLES || width > RUNT_CYCLES) {
-        c->runts++;
-        return;
-    }
     c->pulses++;
     c->width_cycles = width;
     c->last_rise_cycle = rise;

@@ -2,8 +2,10 @@
  *
  * Listens to the pin IRQs of the four APM 2.6 motor outputs (CH1 PB6, CH2 PB5,
  * CH3 PH5, CH4 PH4) and times each high pulse from its rising to its falling edge in
- * CPU cycles. A pulse longer than 95 % of the 490 Hz period is a runt of a missed
- * compare match (simavr does not double-buffer OCR) and is ignored. */
+ * CPU cycles. Every pulse counts, from one timer tick to more than a whole period:
+ * nothing is filtered, so a glitch on the pins (a stretched or a runt pulse) shows as
+ * the width it is (a width near the 2,041 µs period is a real width: ESCs take up to
+ * 2,000 µs). */
 #ifndef PWM_METER_H
 #define PWM_METER_H
 
@@ -18,7 +20,7 @@ typedef struct pwm_channel {
     avr_cycle_count_t last_rise_cycle; /* of the last accepted pulse */
     uint32_t width_cycles;             /* of the last accepted pulse, 0 if none */
     uint32_t reported_cycles;          /* width last reported as a change */
-    uint64_t pulses, runts;
+    uint64_t pulses;
 } pwm_channel_t;
 
 typedef struct pwm_meter pwm_meter_t;

@@ -151,6 +151,52 @@ def test_armed():
         R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')
 
 
+def pins_follow(vb, t, n, what, gyro_amp=0.3):
+    """Streams n frames from sensor time t, checking after each that every pin carries
+    what the answer said, within 1 us; returns the answers' widths."""
+    mismatch, seen = [], []
+    for i in range(n):
+        gyro = (gyro_amp * ((i % 7) - 3) / 3, -gyro_amp * ((i % 5) - 2) / 3, 0.1 * ((i % 3) - 1))
+        vb.send(vb.enc.hil_sensor(t + i * STEP_US, gyro=gyro))
+        want = servo4(answers(vb)[-1])
+        pins = vb.pwm_now()
+        seen.append(want)
+        if not near(pins, want, 1.0):
+            mismatch.append((want, pins))
+    R.check(not mismatch, '%s: every pin matches SERVO_OUTPUT_RAW within 1 us (%s)' % (what, mismatch[:2]))
+    return seen
+
+
+def test_pwm_ceiling():
+    """Widths up to the 2000 us ceiling reach the pins and are measured there: a motor
+    test at 1950 and at 2000 us, and armed outputs at full thrust with MOT_PWM_MAX and
+    MOT_PWM_CEIL 2000, the pins matching every answer within 1 us."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 2000.0))
+        t = T0 + 10 * STEP_US
+        for motor, width in ((1, 1950), (2, 2000)):
+            vb.take()
+            vb.send(vb.enc.command(209, motor, 1, width, 0.3))
+            acks = [d['result'] for n, d in vb.take('COMMAND_ACK')]
+            stream(vb, 5, t)
+            t += 5 * STEP_US
+            pins = vb.pwm_now()
+            want = [width if i == motor - 1 else 1000 for i in range(4)]
+            R.check(acks == [0] and near(pins, want), 'pwm ceiling: a motor test at %d us is on pin %d (%s, ack %s)'
+                    % (width, motor, pins, acks))
+            stream(vb, 35, t)  # past the test's 0.3 s
+            t += 35 * STEP_US
+        vb.send(vb.enc.param_set('MOT_PWM_MAX', 2000.0))
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        vb.send(vb.enc.attitude_target(1.0))
+        seen = pins_follow(vb, t, 30, 'pwm ceiling, armed at full thrust')
+        top = max(max(w) for w in seen)
+        R.check(1990 <= top <= 2000, 'pwm ceiling: the answers reach the 2000 us ceiling (max %d)' % top)
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -983,7 +1029,7 @@ def test_level_refused():
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap,
-         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'alt_target': test_alt_target,
