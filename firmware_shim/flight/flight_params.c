@@ -62,9 +62,12 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     /* outputs; the hover thrust is the x525's: (491 - 105) / (785 - 105) rad/s, its
      * hover speed on its linear ESC curve (airframes/x525.json) */
     P("MOT_THST_HOVER", thst_hover, 0.57f, 0.05f, 0.9f),
+    /* the pulse ranges end at 2000 us, the usual ESC maximum: the board's 490 Hz
+     * outputs could carry up to 2040 us, but no answer may report a width its pins do
+     * not carry (firmware_shim/avr/board_sensor.c) */
     P("MOT_PWM_MIN", pwm_min, 1100.0f, 1000.0f, 1500.0f),
-    P("MOT_PWM_MAX", pwm_max, 1900.0f, 1500.0f, 2200.0f),
-    P("MOT_PWM_CEIL", pwm_ceil, 1900.0f, 1000.0f, 2200.0f),
+    P("MOT_PWM_MAX", pwm_max, 1900.0f, 1500.0f, 2000.0f),
+    P("MOT_PWM_CEIL", pwm_ceil, 1900.0f, 1000.0f, 2000.0f),
     /* supervision */
     P("FS_TIMEOUT_MS", fs_timeout_ms, 100.0f, 20.0f, 5000.0f),
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),

@@ -195,6 +195,21 @@ def test_pwm_ceiling():
         seen = pins_follow(vb, t, 30, 'pwm ceiling, armed at full thrust')
         top = max(max(w) for w in seen)
         R.check(1990 <= top <= 2000, 'pwm ceiling: the answers reach the 2000 us ceiling (max %d)' % top)
+        # no range ends above what the pins carry: 2100 is refused with a STATUSTEXT,
+        # and the answers stay at 2000 us, on the pins too
+        for name in ('MOT_PWM_MAX', 'MOT_PWM_CEIL'):
+            vb.take()
+            vb.send(vb.enc.param_set(name, 2100.0))
+            echo = [d for n, d in vb.take('PARAM_VALUE')]
+            R.check(echo and echo[0]['param_id'] == name and echo[0]['param_value'] == 2000.0
+                    and any(x.startswith('bad parameter') and name in x for x in vb.texts()),
+                    'pwm ceiling: %s 2100 is refused with a STATUSTEXT, 2000 kept (%s %s)'
+                    % (name, [d['param_value'] for d in echo], vb.texts()))
+        t += 30 * STEP_US
+        seen = pins_follow(vb, t, 20, 'pwm ceiling, after the refused sets')
+        pins = vb.pwm_now()
+        R.check(max(max(w) for w in seen) <= 2000 and max(pins) <= 2000.5,
+                'pwm ceiling: no answer and no pin above 2000 us (max %d, pins %s)' % (max(max(w) for w in seen), pins))
 
 
 def test_failsafe():
