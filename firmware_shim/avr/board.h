@@ -3,8 +3,8 @@
  *
  * Sensor frames are the clock of the flight code: each new HIL_SENSOR runs one
  * flight_step and is answered with one SERVO_OUTPUT_RAW; a frame with the time_usec
- * of the last one is answered again from the last result, without stepping (a
- * lockstep retry). The MCU clock only drives what must happen without frames: the
+ * of the last one is answered again, without stepping (a lockstep retry), with the
+ * outputs as they are now; only a new time counts as a live stream. The MCU clock only drives what must happen without frames: the
  * heartbeat, the failsafe, the end of a motor test. */
 #ifndef BOARD_H
 #define BOARD_H
@@ -22,7 +22,6 @@ typedef struct board {
     mavlink_parser_t parser;
     bool have_frame;               /* a sensor frame has been answered */
     uint64_t last_frame_time_us;
-    uint16_t answer_pwm_us[FLIGHT_MOTORS]; /* what the last answer said */
     uint32_t last_attitude_frame_us;
     bool alt_pending;              /* the altitude estimate is due after that ATTITUDE */
     uint32_t last_heartbeat_ms;

@@ -1,7 +1,8 @@
 /* board_sensor.c — HIL_SENSOR in, one flight_step, SERVO_OUTPUT_RAW out.
  *
  * The output is written to the timers before the answer is queued, so the answer
- * never reports a width the pins will not carry. ATTITUDE follows about every 40 ms of
+ * never reports a width the pins will not carry; a repeated frame (same time_usec) is
+ * answered the same way, with the outputs as they are now. ATTITUDE follows about every 40 ms of
  * sensor time (25 Hz) rather than of MCU time, so a lockstep run sends the same
  * messages however fast the host drives it; the altitude estimate (LOCAL_POSITION_NED)
  * at the same rate, half a period later. */
@@ -62,6 +63,17 @@ static void maybe_send_estimate(board_t *b, uint32_t frame_us)
     }
 }
 
+/* The answer reports the outputs as the timers carry them now (written first), and
+ * then what the board did by itself is said (board_report_event). */
+static void answer(board_t *b, uint32_t echo, flight_event_t ev)
+{
+    board_apply_outputs(b);
+    PROF_SET(PROF_ENCODE);
+    mav_send_servo_output_raw(echo, b->out.pwm_us);
+    PROF_SET(PROF_LINK);
+    board_report_event(b, ev);
+}
+
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_hil_sensor_t m;
@@ -72,11 +84,11 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
         return;
     uint32_t echo = (uint32_t)m.time_usec;
     if (b->have_frame && m.time_usec == b->last_frame_time_us) {
+        /* A retry: no second flight_step, and no sign of a live stream either (a server
+         * stuck resending one frame must not hold off the failsafe). Answered with the
+         * outputs of now, which a disarm or the failsafe may have changed since. */
         b->repeated_frames++;
-        flight_note_frame(&b->flight); /* the server is there, resending: not a lost stream */
-        PROF_SET(PROF_ENCODE);
-        mav_send_servo_output_raw(echo, b->answer_pwm_us);
-        PROF_SET(PROF_LINK);
+        answer(b, echo, flight_tick(&b->flight, clock_us(), &b->out));
         return;
     }
     flight_sensors_t s;
@@ -85,16 +97,9 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
     flight_step(&b->flight, &s, &b->setpoint, &b->out);
     PROF_SET(PROF_STAGE_BASE + 4);
     flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
-    board_apply_outputs(b);
-    PROF_SET(PROF_LINK);
     b->sensor_frames++;
     b->have_frame = true;
     b->last_frame_time_us = m.time_usec;
-    for (uint8_t i = 0; i < FLIGHT_MOTORS; i++)
-        b->answer_pwm_us[i] = b->out.pwm_us[i];
-    PROF_SET(PROF_ENCODE);
-    mav_send_servo_output_raw(echo, b->answer_pwm_us);
-    PROF_SET(PROF_LINK);
-    board_report_event(b, ev);
+    answer(b, echo, ev);
     maybe_send_estimate(b, echo);
 }

@@ -238,6 +238,66 @@ def test_failsafe():
         R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
 
 
+def test_repeat_after_disarm():
+    """A repeated frame is answered with what the pins carry now, not with the widths
+    of the answer it repeats: after a disarm, and after the failsafe."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        before = servo4(answers(vb)[-1])
+        vb.send(vb.enc.arm(False))
+        vb.take()
+        vb.send(vb.enc.hil_sensor(last))
+        got = answers(vb)
+        R.check(min(before) > 1000 and got and servo4(got[-1]) == [1000] * 4 and near(vb.pwm_now(), [1000] * 4),
+                'repeat: after a disarm the repeat says 1000 us, as the pins (armed %s, repeat %s)'
+                % (before, [servo4(d) for d in got]))
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        before = servo4(answers(vb)[-1])
+        vb.command('run 200000')  # the stream stops: the failsafe fires
+        vb.take()
+        vb.send(vb.enc.hil_sensor(last))
+        got = answers(vb)
+        R.check(min(before) > 1000 and got and servo4(got[-1]) == [1000] * 4 and near(vb.pwm_now(), [1000] * 4),
+                'repeat: after the failsafe the repeat says 1000 us, as the pins (armed %s, repeat %s)'
+                % (before, [servo4(d) for d in got]))
+
+
+def test_repeat_failsafe():
+    """A server that keeps resending one frame is not a live sensor stream: only a
+    frame with a new time keeps the failsafe off, so 200 repeats of the last frame
+    trip it FS_TIMEOUT_MS after that frame, as silence would."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        frame = vb.enc.hil_sensor(last)
+        for _ in range(200):
+            vb.send(frame)
+        got = [servo4(d) for d in answers(vb)]
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        R.check(len(got) == 200 and any(t.startswith('failsafe') for t in vb.texts()),
+                'repeat failsafe: 200 repeats of one frame, each answered (%d), trip the failsafe (%s)'
+                % (len(got), vb.texts()))
+        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+                'repeat failsafe: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+        R.check(got and got[-1] == [1000] * 4, 'repeat failsafe: and the later repeats say so (%s)' % got[-1:])
+
+
 def test_failsafe_gap():
     """Frames keep coming but their own time jumps past FS_TIMEOUT_MS (frames lost on
     the link): the flight code fails safe by itself, and the board says so at once in a
@@ -1043,7 +1103,8 @@ def test_level_refused():
 
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
-         'failsafe_gap': test_failsafe_gap,
+         'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
+         'repeat_failsafe': test_repeat_failsafe,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
