@@ -2,10 +2,16 @@
  *
  * CH1 OC1B/PB6, CH2 OC1A/PB5, CH3 OC4C/PH5, CH4 OC4B/PH4. Timers 1 and 4 run fast
  * PWM mode 14 (ICR as TOP) at clk/8, so a tick is 0.5 µs, ICR = 4081 gives 490 Hz, and
- * a pulse of w µs is OCR = 2w - 1. New widths are copied into the OCRs from the
- * Timer1 overflow interrupt, at the start of a period: the hardware double-buffers
- * OCR in this mode anyway, simavr does not, and a mid-period write there could miss a
- * compare match and stretch one pulse over a whole period. */
+ * a pulse of w µs is OCR = 2w - 1. A new width is written straight into the OCR from
+ * the control step. In mode 14 the chip double-buffers OCR and copies it into the
+ * compare unit at BOTTOM (ATmega2560 datasheet, Table 17-2), so the write never cuts
+ * or stretches a pulse, and the first pulse that carries it starts at the next BOTTOM,
+ * 0 to 2.04 ms after the write. (Copying from the overflow interrupt, as an earlier
+ * version did, is always late on the chip: TOV is set at TOP and the buffer is copied
+ * at BOTTOM one tick, 8 cycles, later, before the interrupt can get to the write, so
+ * the width waited a whole extra period, 2.04 to 4.08 ms from the control step.)
+ * simavr 1.6 has no OCR buffer; the virtual board adds the chip's
+ * (firmware_shim/vboard/ocr_buffer.h). */
 #ifndef PWM_H
 #define PWM_H
 

@@ -25,6 +25,7 @@
  *       file, no code, another MCU); one line on stderr, nothing started
  */
 #include "firmware_file.h"
+#include "ocr_buffer.h"
 #include "options.h"
 #include "pwm_meter.h"
 #include "side_channel.h"
@@ -56,6 +57,7 @@ typedef struct vboard {
     avr_t *avr;
     uart_bridge_t *uart;
     pwm_meter_t *pwm;
+    ocr_buffer_t *ocr;
     side_channel_t *side;
     volatile int slice_done;
     bool running;                 /* --fast: spending simulated time */
@@ -79,6 +81,17 @@ static void on_pwm_change(void *ctx, int ch, avr_cycle_count_t rise, uint32_t wi
 {
     vboard_t *vb = ctx;
     side_printf(vb->side, "pwm %llu %d %.4f", (unsigned long long)rise, ch + 1, width / 16.0);
+}
+
+/* --marks: each OCR write of a motor channel (CH1 OC1B, CH2 OC1A, CH3 OC4C, CH4 OC4B),
+ * at the cycle the firmware committed it, for the OCR-to-pulse benchmark. */
+static void on_ocr_write(void *ctx, char timer, int comp, uint16_t value, avr_cycle_count_t cycle)
+{
+    vboard_t *vb = ctx;
+    static const int ch_of[2][3] = {{2, 1, 0}, {0, 4, 3}}; /* [timer 1, 4][A, B, C] */
+    int ch = ch_of[timer == '4'][comp];
+    if (vb->opt.marks && ch)
+        side_printf(vb->side, "ocr %llu %d %u", (unsigned long long)cycle, ch, value);
 }
 
 static void on_mark(struct avr_irq_t *irq, uint32_t value, void *param)
@@ -291,6 +304,11 @@ static int setup(vboard_t *vb, elf_firmware_t *fw, char *pty_path, size_t len)
     vb->pwm = pwm_meter_attach(vb->avr, on_pwm_change, vb);
     if (!vb->pwm)
         return -1;
+    vb->ocr = ocr_buffer_attach(vb->avr, on_ocr_write, vb);
+    if (!vb->ocr) {
+        fprintf(stderr, "vboard: cannot buffer the OCRs of Timers 1 and 4 (not simavr 1.6's timer?)\n");
+        return -1;
+    }
     /* PA1 low (the default of an undriven input here) is USB; high is the radio. */
     if (vb->opt.radio)
         avr_raise_irq(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), 1);
@@ -366,5 +384,6 @@ int main(int argc, char **argv)
         unlink(vb.opt.link_path);
     uart_bridge_close(vb.uart);
     pwm_meter_free(vb.pwm);
+    ocr_buffer_free(vb.ocr);
     return rc;
 }

@@ -5,7 +5,8 @@
  * CPU cycles. Every pulse counts, from one timer tick to more than a whole period:
  * nothing is filtered, so a glitch on the pins (a stretched or a runt pulse) shows as
  * the width it is (a width near the 2,041 µs period is a real width: ESCs take up to
- * 2,000 µs). */
+ * 2,000 µs). The OCR double buffer that the vboard adds to simavr (ocr_buffer.h) is
+ * what keeps the simulated pins free of such glitches, as the chip's own does. */
 #ifndef PWM_METER_H
 #define PWM_METER_H
 

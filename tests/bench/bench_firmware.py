@@ -10,7 +10,8 @@ between them. Interrupt handlers mark themselves (region 3) and are counted apar
   2. flight_step and its stages per sensor frame, armed, in a closed hover-ish stream
   3. parse/decode/encode per HIL_SENSOR frame, and the CPU share of the link work
      (UART ISRs + MAVLink) at the 157 Hz link limit
-  4. OCR write to pulse on the pins
+  4. OCR register write to the first pulse that carries it, on the pins (the vboard
+     models the chip's OCR double buffer: firmware_shim/vboard/ocr_buffer.h)
   5. how much faster than real time the vboard runs in --fast lockstep
 """
 import os
@@ -87,8 +88,7 @@ def bench_cycles():
             g = 0.05 * ((i % 9) - 4) / 4
             vb.send(enc.hil_sensor(t, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
             t += dt
-        pwm_marks = [(int(e[1]), int(e[2]) - 40) for e in vb.events[n0:]
-                     if e[0] == 'mark' and int(e[2]) >= 40]
+        pwm_marks = [(int(e[1]), int(e[2]) - 1) for e in vb.events[n0:] if e[0] == 'ocr']
         pwm_ev = vb.pwm_events(int(vb.events[n0][1]) if vb.events[n0][0] != 'mark' else 0)
         frames = [fold(f) for f in per_frame_regions(vb.events[n0:])][1:-1]
         answers = len([m for m in vb.msgs if m[0] == 'SERVO_OUTPUT_RAW'])
@@ -96,9 +96,10 @@ def bench_cycles():
 
 
 def ocr_delays(pwm_marks, pwm_ev):
-    """For each width handed to a channel's timer, cycles until the rising edge of the
-    first pulse that carries it. A write overtaken by the next one on the same channel
-    before any pulse changed never reached the pin and is left out."""
+    """For each OCR register write (the vboard's `ocr` events, at the cycle the firmware
+    committed the 16-bit value), cycles until the rising edge of the first pulse that
+    carries it. A write overtaken by the next one on the same channel before any pulse
+    changed never reached the pin and is left out."""
     delays = []
     for ch in range(4):
         writes = [c for c, k in pwm_marks if k == ch]
@@ -169,7 +170,7 @@ def main():
 
     d = ocr_delays(pwm_marks, pwm_ev)
     if d:
-        print('\nOCR write -> rising edge of the pulse carrying it: median %.0f us, min %.0f, max %.0f us'
+        print('\nOCR register write -> rising edge of the pulse carrying it: median %.0f us, min %.0f, max %.0f us'
               ' (%d writes; period 2041 us)' % (med(d) / 16, min(d) / 16, max(d) / 16, len(d)))
     sim, wall, cpu, n, raw_wall, raw_cpu = bench_fast_speed()
     print('\n--fast lockstep: %d frames, %.2f s simulated in %.2f s wall: %.1fx real time, %.0f frames/s'

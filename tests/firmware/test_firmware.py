@@ -212,6 +212,52 @@ def test_pwm_ceiling():
                 'pwm ceiling: no answer and no pin above 2000 us (max %d, pins %s)' % (max(max(w) for w in seen), pins))
 
 
+PERIOD_CYCLES = 4082 * 8  # 490 Hz: ICR 4081 + 1 ticks of 8 cycles
+
+
+def test_ocr_timing():
+    """A new width reaches the pins at the next period start (BOTTOM), as the chip's
+    OCR double buffer has it: the first pulse carrying it starts within one period of
+    the control step that wrote it (the profile ELF marks the hand-off, the vboard's
+    --marks reports each OCR register write), and no pulse on any pin is cut or
+    stretched (every measured width is one that was written)."""
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        n0 = len(vb.events)
+        t = T0 + 10 * STEP_US
+        for i in range(60):  # 7 ms between frames: the writes fall at every phase of the period
+            gyro = (0.3 * ((i % 7) - 3) / 3, -0.2 * ((i % 5) - 2) / 2, 0.1 * ((i % 3) - 1))
+            vb.send(vb.enc.hil_sensor(t + i * 7000, gyro=gyro))
+        ev = vb.events[n0:]
+        hand = [(int(e[1]), int(e[2]) - 39) for e in ev if e[0] == 'mark' and 40 <= int(e[2]) < 44]
+        regs = [(int(e[1]), int(e[2]), (int(e[3]) + 1) / 2) for e in ev if e[0] == 'ocr']
+        pulses = [(int(e[1]), int(e[2]), float(e[3])) for e in ev if e[0] == 'pwm']
+        late, wrong, from_hand = [], [], []
+        for c, ch, w in regs:
+            nxt = [(r, pw) for r, pch, pw in pulses if pch == ch and r > c]
+            if not nxt or nxt[0][0] - c > PERIOD_CYCLES + 16:
+                late.append((c, ch, w, nxt[:1]))
+            elif abs(nxt[0][1] - w) > 0.5:
+                wrong.append((ch, w, nxt[0][1]))
+        for c, ch in hand:
+            nxt = [r for r, pch, pw in pulses if pch == ch and r > c]
+            if nxt:
+                from_hand.append(nxt[0] - c)
+        written = {ch: {1000.0} | {w for c, k, w in regs if k == ch} for ch in range(1, 5)}
+        glitches = [(r, ch, w) for r, ch, w in pulses if min(abs(w - x) for x in written[ch]) > 0.5]
+        R.check(len(regs) > 100 and len(hand) == len(regs),
+                'ocr timing: %d OCR writes, each from a control-step hand-off (%d)' % (len(regs), len(hand)))
+        R.check(not late and not wrong, 'ocr timing: each write is on its pin within one period, the first '
+                'pulse after it carrying it (late %s, wrong %s)' % (late[:2], wrong[:2]))
+        R.check(from_hand and max(from_hand) <= PERIOD_CYCLES + 16 * 20,
+                'ocr timing: control step to pin at most one period (max %.0f us, period 2041 us)'
+                % (max(from_hand) / 16 if from_hand else -1))
+        R.check(not glitches, 'ocr timing: no cut or stretched pulse on any pin (%d pulses, %s)'
+                % (len(pulses), glitches[:3]))
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -1105,7 +1151,8 @@ def test_level_refused():
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
          'repeat_failsafe': test_repeat_failsafe,
-         'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
+         'ocr_timing': test_ocr_timing, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'alt_target': test_alt_target,
