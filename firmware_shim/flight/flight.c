@@ -44,18 +44,53 @@ static float step_dt(flight_t *f, uint64_t time_us)
     return (float)(gap_us > DT_MAX_US ? DT_MAX_US : gap_us) * 1e-6f;
 }
 
-void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
-                 flight_output_t *out)
+/* The first frame initialises the estimator from its own sensors (libm's atan2, sin
+ * and cos: 27,000 AVR cycles), and with the controller and mixer after it that frame
+ * cost 39,996 cycles, the most of any and 4 under the 40,000 budget. A first frame is
+ * always disarmed, and a disarmed controller's result is seen by nothing but an arming
+ * before the next frame (until that frame, the outputs show the last mix; arming
+ * resets the controller's state). So its controller and mixer run later: at the start
+ * of the next frame, before that frame's estimate (so on the first frame's estimate,
+ * with the setpoint and dt it had), or in flight_arm() if that comes first. The same
+ * operations on the same values in the same order, one frame later. */
+static void run_control(flight_t *f, const flight_setpoint_t *sp, float dt_s)
 {
     flight_command_t cmd;
-
-    FLIGHT_STAGE_HOOK(0);
-    float dt_s = step_dt(f, s->time_us);
-    flight_estimate(f, s, dt_s, &f->est);
     FLIGHT_STAGE_HOOK(1);
     flight_control(f, &f->est, sp, dt_s, &cmd);
     FLIGHT_STAGE_HOOK(2);
     flight_mix(&f->params, &cmd, &f->motors);
+}
+
+void flight_run_deferred(flight_t *f)
+{
+    flight_deferred_t *d = &f->deferred;
+    if (!d->pending)
+        return;
+    d->pending = false;
+    run_control(f, &d->sp, d->dt_s);
+}
+
+/* Through a pointer to the sub-struct: see flight_internal.h on avr-gcc and offsets. */
+static void defer_control(flight_deferred_t *d, const flight_setpoint_t *sp, float dt_s)
+{
+    d->pending = true;
+    d->dt_s = dt_s;
+    d->sp = *sp;
+}
+
+void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
+                 flight_output_t *out)
+{
+    flight_run_deferred(f);
+    FLIGHT_STAGE_HOOK(0);
+    bool first = !f->ahrs.initialised;
+    float dt_s = step_dt(f, s->time_us);
+    flight_estimate(f, s, dt_s, &f->est);
+    if (first && !f->sup.armed)
+        defer_control(&f->deferred, sp, dt_s);
+    else
+        run_control(f, sp, dt_s);
     FLIGHT_STAGE_HOOK(3);
     if (f->sup.rx_pending < 255)
         f->sup.rx_pending++;

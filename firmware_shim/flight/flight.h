@@ -204,6 +204,14 @@ typedef struct flight_supervisor {
     uint32_t test_start_us, test_duration_us;
 } flight_supervisor_t;
 
+/* The first frame's controller and mixer run, put off to the next frame or to
+ * arming, whichever comes first (flight.c says why). */
+typedef struct flight_deferred {
+    bool pending;
+    float dt_s;
+    flight_setpoint_t sp;
+} flight_deferred_t;
+
 struct flight {
     flight_params_t params;
     flight_ahrs_t ahrs;
@@ -214,6 +222,7 @@ struct flight {
     bool have_time;
     flight_estimate_t est;   /* the last step's, for flight_tick's output */
     flight_motors_t motors;  /* the last step's mixer output */
+    flight_deferred_t deferred;
 };
 typedef struct flight flight_t;
 

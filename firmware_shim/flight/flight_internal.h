@@ -14,6 +14,9 @@
  * failsafe timeout (frames lost on the link) fails safe too. */
 void flight_supervise_gap(flight_t *f, uint32_t gap_us);
 
+/* The first frame's controller and mixer, if they are still to run (flight.c). */
+void flight_run_deferred(flight_t *f);
+
 /* Arming: the altitude here is the new zero (flight_estimator.c). */
 void flight_altest_zero(flight_altest_t *e);
 

@@ -122,6 +122,7 @@ static void reset_control(flight_t *f)
 flight_result_t flight_arm(flight_t *f, uint32_t now_us)
 {
     flight_supervisor_t *s = &f->sup;
+    flight_run_deferred(f); /* the mix the outputs show until the next frame */
     if (s->armed)
         return FLIGHT_OK;
     if (s->test_motor)

@@ -7,7 +7,9 @@ vboard (--marks) reports each write with its cycle, and this script adds up the 
 between them. Interrupt handlers mark themselves (region 3) and are counted apart.
 
   1. flash and data+bss of build/firmware_shim.elf (avr-size)
-  2. flight_step and its stages per sensor frame, armed, in a closed hover-ish stream
+  2. flight_step per sensor frame over every frame from the first (the estimator's
+     initialisation) and its stages on armed frames; over the 40,000-cycle budget (or
+     flash or SRAM over theirs) the script exits 1
   3. parse/decode/encode per HIL_SENSOR frame, and the CPU share of the link work
      (UART ISRs + MAVLink) at the 157 Hz link limit
   4. OCR register write to the first pulse that carries it, on the pins (the vboard
@@ -44,9 +46,11 @@ def sizes():
 
 
 def per_frame_regions(events):
-    """Splits the mark stream at each flight_step entry; sums cycles per region."""
-    frames, cur, acc = [], None, None
-    prev_cycle, region, isr_stack = None, 0, []
+    """Splits the mark stream at each flight_step entry; sums cycles per region. The
+    last frame runs to the end of the stream (its flight stages are whole; its link
+    and idle time are not, so link figures leave it out)."""
+    frames, acc = [], None
+    prev_cycle, region = None, 0
     for e in events:
         if e[0] != 'mark':
             continue
@@ -58,6 +62,8 @@ def per_frame_regions(events):
                 frames.append(acc)
             acc = {}
         region, prev_cycle = value, cycle
+    if acc is not None:
+        frames.append(acc)
     return frames
 
 
@@ -73,11 +79,14 @@ def fold(regions):
 
 
 def bench_cycles():
+    """Every frame from the first: 12 disarmed (the first initialises the estimator),
+    then arming and 200 armed frames with a 1 degree roll target."""
     with VBoard(elf=PROFILE_ELF, marks=True) as vb:
         vb.wait_idle()
         enc = vb.enc
         dt = 1_000_000 // LINK_HZ
         t = T0
+        n_boot = len(vb.events)
         for _ in range(12):
             vb.send(enc.hil_sensor(t))
             t += dt
@@ -90,9 +99,10 @@ def bench_cycles():
             t += dt
         pwm_marks = [(int(e[1]), int(e[2]) - 1) for e in vb.events[n0:] if e[0] == 'ocr']
         pwm_ev = vb.pwm_events(int(vb.events[n0][1]) if vb.events[n0][0] != 'mark' else 0)
-        frames = [fold(f) for f in per_frame_regions(vb.events[n0:])][1:-1]
+        every = [fold(f) for f in per_frame_regions(vb.events[n_boot:])]
+        armed = [fold(f) for f in per_frame_regions(vb.events[n0:])][1:-1]
         answers = len([m for m in vb.msgs if m[0] == 'SERVO_OUTPUT_RAW'])
-    return frames, pwm_marks, pwm_ev, answers
+    return every, armed, pwm_marks, pwm_ev, answers
 
 
 def ocr_delays(pwm_marks, pwm_ev):
@@ -146,15 +156,25 @@ def main():
     print('flash (.text + .data)   %6d B  of 32768 budget  %s' % (flash, 'ok' if flash <= 32768 else 'OVER'))
     print('SRAM  (.data + .bss)    %6d B  of  4096 budget  %s' % (ram, 'ok' if ram <= 4096 else 'OVER'))
 
-    frames, pwm_marks, pwm_ev, answers = bench_cycles()
+    every, frames, pwm_marks, pwm_ev, answers = bench_cycles()
     stages = ['estimator', 'controller', 'mixer', 'supervisor']
+    over = flash > 32768 or ram > 4096
+    step_all = [sum(f.get(s, 0) for s in stages) for f in every]
+    worst = max(range(len(step_all)), key=lambda i: step_all[i])
+    print('\nflight_step over every frame, the first included (%d: 12 disarmed, 200 armed), AVR cycles:'
+          % len(step_all))
+    print('  %-22s %7.0f / %7d   (the max at frame %d)   budget 40000: %s'
+          % ('flight_step total', med(step_all), step_all[worst], worst + 1,
+             'ok' if step_all[worst] <= 40000 else 'OVER'))
+    print('  %-22s %7d   (%s)' % ('first frame', step_all[0],
+                                  ', '.join('%s %d' % (s, every[0].get(s, 0)) for s in stages)))
+    over = over or step_all[worst] > 40000
     step = [sum(f.get(s, 0) for s in stages) for f in frames]
     print('\nflight_step, armed, %d frames at %d Hz sensor time (AVR cycles, median / max):' % (len(frames), LINK_HZ))
     for s in stages + ['tick']:
         xs = [f.get(s, 0) for f in frames]
         print('  %-22s %7.0f / %7d' % (s + (' (dt + AHRS + alt)' if s == 'estimator' else ''), med(xs), max(xs)))
-    print('  %-22s %7.0f / %7d   budget 40000: %s' % ('flight_step total', med(step), max(step),
-                                                     'ok' if max(step) <= 40000 else 'OVER'))
+    print('  %-22s %7.0f / %7d' % ('flight_step total', med(step), max(step)))
     print('  = %.2f ms median, %.2f ms max at 16 MHz' % (med(step) / 16000, max(step) / 16000))
 
     link = ['parse', 'decode', 'encode', 'dispatch', 'isr']
@@ -180,7 +200,10 @@ def main():
     print('--fast run 2 s, idle firmware: %.1fx real time wall, %.1fx per CPU second'
           % (2.0 / raw_wall, 2.0 / max(raw_cpu, 0.01)))
     print('answers in the cycle run: %d' % answers)
+    if over:
+        print('OVER BUDGET (flash, SRAM or flight_step cycles): failing')
+    return 1 if over else 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -258,6 +258,47 @@ def test_ocr_timing():
                 % (len(pulses), glitches[:3]))
 
 
+def flight_step_cycles(events):
+    """AVR cycles of each flight_step in the profile ELF's marks: from its entry (mark 1)
+    to its end hook (mark 24), less the interrupt handlers (mark 3) inside."""
+    out, start, isr, isr_at, prev = [], None, 0, None, None
+    for e in events:
+        if e[0] != 'mark':
+            continue
+        c, v = int(e[1]), int(e[2])
+        if isr_at is not None:
+            isr += c - isr_at
+            isr_at = None
+        if v == 3:
+            isr_at = c
+        elif v == 1 and prev != 3:
+            start, isr = c, 0
+        elif v == 24 and start is not None:
+            out.append(c - start - isr)
+            start = None
+        prev = v
+    return out
+
+
+def test_step_budget():
+    """Issue 4's budget of 40,000 AVR cycles a flight_step holds on every frame, the
+    first (the estimator's initialisation) and the disarmed ones included, with 5 %
+    to spare (38,000): the float routines' cost depends on the values."""
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        n0 = len(vb.events)
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.55, q=(0.9996573, 0.0174524, 0.0, 0.0)))
+        for i in range(40):
+            g = 0.05 * ((i % 9) - 4) / 4
+            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * 6369, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
+        steps = flight_step_cycles(vb.events[n0:])
+        R.check(len(steps) == 50, 'step budget: every frame measured (%d of 50)' % len(steps))
+        worst = max(range(len(steps)), key=lambda i: steps[i]) if steps else 0
+        R.check(steps and max(steps) <= 38000, 'step budget: every flight_step within 38,000 cycles (first frame %d, '
+                'max %d at frame %d)' % (steps[0] if steps else -1, max(steps) if steps else -1, worst + 1))
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -1152,7 +1193,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
          'repeat_failsafe': test_repeat_failsafe,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
-         'ocr_timing': test_ocr_timing, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'alt_target': test_alt_target,
