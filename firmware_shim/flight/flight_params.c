@@ -69,7 +69,10 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("MOT_PWM_MAX", pwm_max, 1900.0f, 1500.0f, 2000.0f),
     P("MOT_PWM_CEIL", pwm_ceil, 1900.0f, 1000.0f, 2000.0f),
     /* supervision */
-    P("FS_TIMEOUT_MS", fs_timeout_ms, 100.0f, 20.0f, 5000.0f),
+    /* no shorter than 100 ms: on the virtual board in --fast every separate write of
+     * the server costs simulated time (firmware_shim/vboard/options.c), and a lockstep
+     * step that sends a few commands besides its sensor frame must not fail safe */
+    P("FS_TIMEOUT_MS", fs_timeout_ms, 100.0f, 100.0f, 5000.0f),
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),
     /* estimator */
     P("AHRS_KP", ahrs_kp, 0.05f, 0.0f, 20.0f),

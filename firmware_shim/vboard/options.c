@@ -3,9 +3,15 @@
  * Numbers are parsed whole (strtoul with nothing left over, no sign), so `abc`, `12x`
  * or `-1` are errors instead of atoi's silent 0. The ranges keep --fast meaningful:
  * each budget is at least one 1 ms slice (the granularity the board runs in) and at
- * most 50 ms, so that the budget and the tail after it stay under the firmware's
- * default 100 ms failsafe timeout and a pause on the host side never becomes one on
- * the board. Descriptors are checked for what the vboard will do with them. */
+ * most 20 ms. In --fast each separate host write costs simulated time: its bytes
+ * (93.5 us each), then the budget after the last of them and the tail after the
+ * board's last answer byte, to the next 1 ms slice. With the defaults (6 and 2 ms) a
+ * sensor frame's span ends ~6 ms after the frame is stepped, a 50-byte command costs
+ * ~12 ms and the next frame ~10 ms to its step, so a lockstep step may carry six such
+ * writes besides its frame and stay inside the firmware's shortest failsafe timeout
+ * (FS_TIMEOUT_MS >= 100 ms, firmware_shim/flight/flight_params.c); at the 20 ms maxima
+ * a frame and one command still fit. A pause on the host side is never one on the
+ * board. Descriptors are checked for what the vboard will do with them. */
 #include "options.h"
 
 #include <errno.h>
@@ -18,7 +24,7 @@
 #include <unistd.h>
 
 #define BUDGET_MIN_US 1000ul
-#define BUDGET_MAX_US 50000ul
+#define BUDGET_MAX_US 20000ul
 #define GATHER_MAX_US 100000ul
 
 void options_usage(FILE *to)
@@ -32,7 +38,7 @@ void options_usage(FILE *to)
           "on a 3DR radio (the firmware then runs 57600 unless built with BAUD=).\n"
           "--fast: the board runs only while there is input, then --budget-us (default 6000)\n"
           "after the last byte in and --tx-tail-us (default 2000) after the last byte out, each\n"
-          "1000..50000; --gather-us (default 500, 0..100000) is how long it waits on the wall\n"
+          "1000..20000; --gather-us (default 500, 0..100000) is how long it waits on the wall\n"
           "clock for the rest of a burst the host writes in pieces.\n"
           "Side channel (--side-fd, one line each):\n"
           "  events: ready CYCLE MODE | pwm RISE_CYCLE CH WIDTH_US | busy CYCLE |\n"

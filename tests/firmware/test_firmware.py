@@ -385,6 +385,88 @@ def test_repeat_failsafe():
         R.check(got and got[-1] == [1000] * 4, 'repeat failsafe: and the later repeats say so (%s)' % got[-1:])
 
 
+def set_param(vb, name, value):
+    """PARAM_SET; returns (the value now in force, the STATUSTEXTs it caused)."""
+    vb.take()
+    vb.send(vb.enc.param_set(name, value))
+    echo = [d['param_value'] for n, d in vb.take('PARAM_VALUE')]
+    return (echo[0] if echo else None), vb.texts()
+
+
+def test_fs_timeout():
+    """FS_TIMEOUT_MS: a timeout the link accepts is one that --fast can keep. In --fast
+    every separate host write costs simulated time (its bytes, then the 6 ms budget
+    and the 2 ms tail), so a lockstep step that also arms and sends setpoints, a
+    parameter, a heartbeat and a GPS frame, each on its own write, spends ~70 ms
+    between two sensor frames with no host pause at all: the shortest timeout accepted
+    must still never trip then. A longer timeout takes effect: the pins fall when it
+    ends, in --fast's own simulated silence and in --realtime."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        kept, texts = set_param(vb, 'FS_TIMEOUT_MS', 30.0)
+        shortest = kept if kept is not None else 30.0
+        R.check(kept == 100.0 and any(x.startswith('bad parameter') and 'FS_TIMEOUT_MS' in x for x in texts),
+                'fs timeout: 30 ms is refused, 100 kept (%s %s)' % (kept, texts))
+        t = T0 + 10 * STEP_US
+        for i in range(20):  # every step: a frame, then five other writes, each on its own
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US))
+            vb.send(vb.enc.arm(True))
+            vb.send(vb.enc.attitude_target(0.5 + 0.01 * (i % 3), q=(0.9990482, 0.0436194, 0.0, 0.0)))
+            vb.send(vb.enc.param_set('ATC_RAT_RLL_P', 0.05))
+            vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))
+            vb.send(vb.enc.hil_gps(t + i * STEP_US))
+        outs = [servo4(d) for d in answers(vb)]
+        R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts())
+                and outs and min(outs[-1]) > 1000,
+                'fs timeout: at FS_TIMEOUT_MS=%g, --fast with five writes between frames never fails safe '
+                '(%s %s)' % (shortest, outs[-1:], [x for x in vb.texts() if not x.startswith('bad')][-2:]))
+    # a longer timeout takes effect: --fast, the board's own silence (`run`)
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 5, T0)
+        kept, texts = set_param(vb, 'FS_TIMEOUT_MS', 300.0)
+        arm_with_stream(vb, T0 + 5 * STEP_US)
+        vb.send(vb.enc.attitude_target(0.5))
+        stream(vb, 5, T0 + 15 * STEP_US)
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.command('run 1000000')
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        R.check(kept == 300.0 and delay_ms is not None and 295 <= delay_ms <= 310,
+                'fs timeout: FS_TIMEOUT_MS=300 (%s): the pins fall 300 ms after the last frame (%s ms)'
+                % (kept, None if delay_ms is None else round(delay_ms, 1)))
+    # and in --realtime, on the wall clock
+    with VBoard(fast=False) as vb:
+        deadline = time.time() + 5
+        while not any(m[0] == 'HEARTBEAT' for m in vb.msgs) and time.time() < deadline:
+            vb.pump(0.05)
+        t = T0
+        os.write(vb.fd, vb.enc.param_set('FS_TIMEOUT_MS', 400.0))
+        for i in range(30):
+            os.write(vb.fd, vb.enc.hil_sensor(t + i * STEP_US))
+            if i == 15:
+                os.write(vb.fd, vb.enc.arm(True) + vb.enc.attitude_target(0.5))
+            time.sleep(0.01)
+            vb.pump(0)
+        stopped = time.time()
+        while time.time() < stopped + 0.25:
+            vb.pump(0.05)
+        early = [x for x in vb.texts() if x.startswith('failsafe')]
+        pins_mid = vb.pwm_now()
+        while time.time() < stopped + 3 and not any(x.startswith('failsafe') for x in vb.texts()):
+            vb.pump(0.05)
+        fired = time.time() - stopped
+        R.check('armed' in vb.texts() and not early and min(pins_mid) > 1000,
+                '--realtime: FS_TIMEOUT_MS=400 holds the outputs 250 ms after the stream stopped (%s %s)'
+                % (pins_mid, vb.texts()[-3:]))
+        R.check(any(x.startswith('failsafe') for x in vb.texts()) and near(vb.pwm_now(), [1000] * 4),
+                '--realtime: and fails safe after it (%.2f s of wall time)' % fired)
+
+
 def test_failsafe_gap():
     """Frames keep coming but their own time jumps past FS_TIMEOUT_MS (frames lost on
     the link): the flight code fails safe by itself, and the board says so at once in a
@@ -882,9 +964,9 @@ def test_vboard_args():
     try:
         for opt in ('--link-fd', '--side-fd', '--budget-us', '--tx-tail-us', '--gather-us'):
             refused('%s abc' % opt, [opt, 'abc', ELF], '%s wants a whole number' % opt)
-        for bad in ('0', '-5', '12x', '999', '50001', '1e4', ' 6000', '99999999999999999999999'):
-            refused('--budget-us %r' % bad, ['--fast', '--budget-us', bad, ELF], "--budget-us wants a whole number in 1000..50000, not '%s'" % bad)
-        refused('--tx-tail-us 0', ['--fast', '--tx-tail-us', '0', ELF], 'in 1000..50000')
+        for bad in ('0', '-5', '12x', '999', '20001', '1e4', ' 6000', '99999999999999999999999'):
+            refused('--budget-us %r' % bad, ['--fast', '--budget-us', bad, ELF], "--budget-us wants a whole number in 1000..20000, not '%s'" % bad)
+        refused('--tx-tail-us 0', ['--fast', '--tx-tail-us', '0', ELF], 'in 1000..20000')
         refused('--gather-us 100001', ['--fast', '--gather-us', '100001', ELF], 'in 0..100000')
         refused('--budget-us without a value', ['--fast', ELF, '--budget-us'], '--budget-us needs a value')
         refused('--link with an empty path', ['--link', '', ELF], '--link needs a value')
@@ -955,19 +1037,19 @@ def test_vboard_args():
         # and good values are taken, not silently replaced: a longer budget keeps the
         # board busy longer after one frame (~15 ms at the default 6000 us)
         spans = {}
-        for budget in ('6000', '30000'):
+        for budget in ('6000', '20000'):
             with VBoard(extra=['--budget-us', budget, '--tx-tail-us', '2000', '--gather-us', '0']) as vb:
                 vb.wait_idle()
                 vb.send(vb.enc.hil_sensor(T0))
                 idle = [int(e[1]) for e in vb.events if e[0] == 'idle'][-1]
                 spans[budget] = (idle - vb.last_busy_cycle()) / 16000
                 R.check(len(answers(vb)) == 1, 'args: --budget-us %s is accepted and the board answers' % budget)
-        # 30000: busy for the frame's 72 bytes (6.7 ms) plus the 30 ms budget, to the 1 ms
+        # 20000: busy for the frame's 72 bytes (6.7 ms) plus the 20 ms budget, to the 1 ms
         # slice; 6000: the answer's bytes and the 2 ms tail after them outlast the budget
-        want_ms = 72 * BYTE_CYCLES / 16000 + 30
-        R.check(abs(spans['30000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 10,
-                'args: --budget-us 30000 keeps the board busy for the frame + 30 ms (%.1f ms, want %.1f; '
-                '%.1f ms at 6000)' % (spans['30000'], want_ms, spans['6000']))
+        want_ms = 72 * BYTE_CYCLES / 16000 + 20
+        R.check(abs(spans['20000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 5,
+                'args: --budget-us 20000 keeps the board busy for the frame + 20 ms (%.1f ms, want %.1f; '
+                '%.1f ms at 6000)' % (spans['20000'], want_ms, spans['6000']))
         # side-channel commands are checked too: `run` wants a whole number of microseconds
         with VBoard() as vb:
             vb.wait_idle()
@@ -1191,7 +1273,7 @@ def test_level_refused():
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
-         'repeat_failsafe': test_repeat_failsafe,
+         'repeat_failsafe': test_repeat_failsafe, 'fs_timeout': test_fs_timeout,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
          'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
