@@ -43,6 +43,7 @@ int main(void)
     sei();
     board_init(&board);
     for (;;) {
+        uart0_check_usb();
         parse_input();
         PROF_SET(PROF_POLL);
         board_poll(&board);

@@ -16,29 +16,57 @@ static uint32_t baud_nominal;
 #error "the ring indices are uint8_t and wrap at 256"
 #endif
 
+#ifndef HIL_BAUD
+static uint8_t usb_sense; /* PINA & PA1 as last seen: 0 USB, else the radio */
+#endif
+
 static uint32_t choose_baud(void)
 {
 #ifdef HIL_BAUD
     return HIL_BAUD;
 #else
     DDRA &= (uint8_t)~_BV(PA1);   /* input, no pull-up, as ArduPilot's APM2 HAL */
-    return (PINA & _BV(PA1)) ? 57600u : 115200u;
+    usb_sense = PINA & _BV(PA1);
+    return usb_sense ? 57600u : 115200u;
 #endif
+}
+
+/* (Re)starts USART0 at baud_nominal with empty rings: bytes queued for the other
+ * rate would arrive as garbage at this one. */
+static void start(void)
+{
+    /* Arduino's rounding with U2X: 115200 -> 16, 57600 -> 34, 500000 -> 3. */
+    uint16_t ubrr = (uint16_t)((F_CPU / 4u / baud_nominal - 1u) / 2u);
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        UCSR0B = 0;
+        rx_head = rx_tail = tx_head = tx_tail = 0;
+        /* U2X and the frame format before UBRR, and UBRR0L last: simavr computes its
+         * byte time when UBRR0L is written and would otherwise time every byte without
+         * U2X, at half the speed. The chip does not care about the order. */
+        UCSR0A = _BV(U2X0);
+        UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
+        UBRR0H = (uint8_t)(ubrr >> 8);
+        UBRR0L = (uint8_t)ubrr;
+        UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
+    }
 }
 
 void uart0_init(void)
 {
     baud_nominal = choose_baud();
-    /* Arduino's rounding with U2X: 115200 -> 16, 57600 -> 34, 500000 -> 3. */
-    uint16_t ubrr = (uint16_t)((F_CPU / 4u / baud_nominal - 1u) / 2u);
-    /* U2X and the frame format before UBRR, and UBRR0L last: simavr computes its byte
-     * time when UBRR0L is written and would otherwise time every byte without U2X,
-     * at half the speed. The chip does not care about the order. */
-    UCSR0A = _BV(U2X0);
-    UCSR0C = _BV(UCSZ01) | _BV(UCSZ00); /* 8N1 */
-    UBRR0H = (uint8_t)(ubrr >> 8);
-    UBRR0L = (uint8_t)ubrr;
-    UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
+    start();
+}
+
+void uart0_check_usb(void)
+{
+#ifndef HIL_BAUD
+    uint8_t now = PINA & _BV(PA1);
+    if (now == usb_sense)
+        return;
+    usb_sense = now;
+    baud_nominal = now ? 57600u : 115200u;
+    start();
+#endif
 }
 
 uint32_t uart0_baud(void) { return baud_nominal; }

@@ -2,9 +2,11 @@
  *
  * Interrupt driven with ring buffers so that the main loop never waits on the wire:
  * the RX ISR stores each byte, the UDRE ISR sends the next one. The baud rate is
- * HIL_BAUD if the build sets it (make firmware BAUD=...), otherwise chosen at boot
- * like ArduPilot does: PA1 low means USB is connected (115200), high means the radio
- * (57600). Baud rates use U2X: UBRR 16 at 16 MHz is really 117,647 baud. */
+ * HIL_BAUD if the build sets it (make firmware BAUD=...), otherwise chosen like
+ * ArduPilot does (check_usb_mux): PA1 low means USB is connected (115200), high means
+ * the radio (57600), read at boot and again on every pass of the main loop
+ * (uart0_check_usb), so that plugging or pulling the USB cable switches the rate.
+ * Baud rates use U2X: UBRR 16 at 16 MHz is really 117,647 baud. */
 #ifndef UART0_H
 #define UART0_H
 
@@ -15,7 +17,10 @@
 #define UART0_TX_BYTES 256
 
 void uart0_init(void);
-uint32_t uart0_baud(void);     /* the nominal rate chosen at init */
+uint32_t uart0_baud(void);     /* the nominal rate in use */
+/* Re-reads the USB sense pin; on a change, restarts USART0 at the other rate (what was
+ * queued either way is dropped). Costs a pin read when nothing changed. */
+void uart0_check_usb(void);
 int uart0_read(void);          /* next received byte, or -1 */
 uint8_t uart0_tx_free(void);   /* bytes that can be queued without waiting */
 /* Queues len bytes; if they do not fit, queues none and returns false, so a frame is

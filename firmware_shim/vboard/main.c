@@ -168,6 +168,10 @@ static void do_command(vboard_t *vb, const char *cmd)
         unsigned long a = strtoul(cmd + 5, NULL, 0);
         if (a + 1 <= avr->ramend)
             side_printf(vb->side, "peek 0x%lx %u %u", a, avr->data[a], avr->data[a + 1]);
+    } else if (strcmp(cmd, "pa1 0") == 0 || strcmp(cmd, "pa1 1") == 0) {
+        /* the USB-sense pin: 0 USB connected, 1 a telemetry radio (--radio at start) */
+        avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), cmd[4] == '1');
+        side_printf(vb->side, "pa1 %llu %c", now, cmd[4]);
     } else if (strcmp(cmd, "quit") == 0) {
         vb->quit = true;
         vb->exit_reason = "quit";

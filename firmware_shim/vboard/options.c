@@ -47,7 +47,7 @@ void options_usage(FILE *to)
           "          exit CYCLE REASON\n"
           "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
           "          mem? -> mem FREE_BYTES | run USEC (--fast) | peek ADDR -> peek ADDR B0 B1 |\n"
-          "          quit\n"
+          "          pa1 0|1 -> pa1 CYCLE LEVEL (the USB-sense pin: 0 USB, 1 radio) | quit\n"
           "Exit: 0 SIGTERM, quit or the --link-fd peer closed; 1 a resource failed at start;\n"
           "3 the firmware crashed or stopped; 64 a bad argument or not an AVR ELF firmware.\n",
           to);

@@ -1097,6 +1097,43 @@ def test_radio():
                 % ((idle - busy) / 16000))
 
 
+def byte_cycles_one_frame(vb, t):
+    """Answers one frame; returns (answers, the board's byte time in cycles: the median
+    gap between the bytes it sent, from --tx-events)."""
+    n0 = len(vb.events)
+    vb.send(vb.enc.hil_sensor(t))
+    tx = [int(e[1]) for e in vb.events[n0:] if e[0] == 'tx']
+    gaps = sorted(b - a for a, b in zip(tx, tx[1:]))
+    return len(answers(vb)), gaps[len(gaps) // 2] if gaps else None
+
+
+def test_usb_switch():
+    """The USB-sense pin is watched all along, as ArduCopter's check_usb_mux does:
+    pulling the cable (PA1 high, driven by the vboard's `pa1 1`) switches UART0 to
+    57600 at runtime, plugging it back (`pa1 0`) to 115200, and the link answers at
+    each rate (a build with BAUD= keeps its fixed rate)."""
+    with VBoard(extra=['--tx-events']) as vb:
+        vb.wait_idle()
+        usb = baud_of(vb)
+        n, usb_b = byte_cycles_one_frame(vb, T0)
+        vb.command('pa1 1', 'pa1')
+        vb.command('run 20000')
+        radio = baud_of(vb)
+        n2, radio_b = byte_cycles_one_frame(vb, T0 + STEP_US)
+        vb.command('pa1 0', 'pa1')
+        vb.command('run 20000')
+        back = baud_of(vb)
+        n3, back_b = byte_cycles_one_frame(vb, T0 + 2 * STEP_US)
+        fixed = usb != 115200
+        R.check(fixed or (usb, radio, back) == (115200, 57600, 115200),
+                'usb switch: 115200 on USB, 57600 once PA1 goes high, 115200 again when it goes low (%s %s %s)'
+                % (usb, radio, back))
+        R.check(n == n2 == n3 == 1, 'usb switch: the link answers at each rate (%d %d %d)' % (n, n2, n3))
+        # simavr times a byte as 11 bits: (UBRR + 1) * 8 * 11 cycles, UBRR 16 or 34
+        R.check(fixed or (usb_b, radio_b, back_b) == (1496, 3080, 1496),
+                'usb switch: the bytes go out at the new rate (%s, %s, %s cycles a byte)' % (usb_b, radio_b, back_b))
+
+
 def test_alt_target():
     """SET_POSITION_TARGET_LOCAL_NED turns altitude hold on: a target above asks for more
     thrust than one below, and the collective of SET_ATTITUDE_TARGET no longer passes
@@ -1278,7 +1315,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
-         'radio': test_radio, 'alt_target': test_alt_target,
+         'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
          'size': test_size}
 
