@@ -87,12 +87,19 @@ FORCE:
 -include $(shell find $(BUILD)/avr $(BUILD)/avr-profile -name '*.d' 2>/dev/null)
 
 # Tests under the virtual board (Python 3 standard library only).
-$(BUILD)/tests/firmware_crash.elf: tests/firmware/crash_fw.c
+# Firmwares that end on purpose: a stop (sleep, interrupts off), a write past SRAM, a
+# jump past the code.
+CRASH_ELFS := $(BUILD)/tests/firmware_crash.elf $(BUILD)/tests/firmware_crash_write.elf \
+              $(BUILD)/tests/firmware_crash_jump.elf
+$(BUILD)/tests/firmware_crash.elf: CRASH_FLAG :=
+$(BUILD)/tests/firmware_crash_write.elf: CRASH_FLAG := -DCRASH_WRITE
+$(BUILD)/tests/firmware_crash_jump.elf: CRASH_FLAG := -DCRASH_JUMP
+$(CRASH_ELFS): tests/firmware/crash_fw.c
 	@mkdir -p $(@D)
-	$(AVR_CC) -mmcu=atmega2560 -DF_CPU=16000000UL -Os $(WARN) $< -o $@
+	$(AVR_CC) -mmcu=atmega2560 -DF_CPU=16000000UL -Os $(WARN) $(CRASH_FLAG) $< -o $@
 
 TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard \
-             $(BUILD)/firmware_shim.hex $(BUILD)/tests/firmware_crash.elf
+             $(BUILD)/firmware_shim.hex $(CRASH_ELFS)
 TEST_CMDS += tests/firmware/test_firmware.py
 
 BENCH_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard

@@ -18,7 +18,8 @@
  * codes (enum in options.h):
  *   0   SIGTERM, `quit` on the side channel, or the --link-fd peer closed the socket
  *   1   a resource failed at start (the pty, the --link symlink, memory)
- *   3   the firmware crashed or stopped; the reason is on stderr and in the `exit` event
+ *   3   the firmware crashed or stopped; the reason (with simavr's own message for a
+ *       crash, e.g. an invalid write address) is on stderr and in the `exit` event
  *   64  a bad argument (unknown option, a number out of range, a descriptor that is not
  *       open or not of the right kind, --fast with --realtime, --link with --link-fd) or
  *       a firmware that is not an AVR ELF (missing, not ELF, another machine, an object
@@ -110,12 +111,41 @@ static void on_tx_byte(struct avr_irq_t *irq, uint32_t value, void *param)
     side_printf(vb->side, "tx %llu %u", (unsigned long long)vb->avr->cycle, value & 0xff);
 }
 
+/* simavr's last error message in the current slice: the cause of a crash (simavr
+ * says it, e.g. "CORE: *** Invalid write address ... out of ram", then crashes). */
+static char sim_cause[200];
+
+/* Keeps line as the cause: colour codes and the trailing newline removed, and not the
+ * generic "avr_sadly_crashed" that follows every crash. */
+static void keep_cause(const char *line)
+{
+    char clean[sizeof sim_cause];
+    size_t n = 0;
+    for (const char *c = line; *c && n + 1 < sizeof clean; c++) {
+        if (*c == '\033') {
+            while (*c && *c != 'm')
+                c++;
+            if (!*c)
+                break;
+        } else if (*c != '\n' && *c != '\r') {
+            clean[n++] = *c;
+        }
+    }
+    clean[n] = '\0';
+    if (n && strcmp(clean, "avr_sadly_crashed") != 0)
+        memcpy(sim_cause, clean, n + 1);
+}
+
 /* simavr logs to stdout by default; stdout carries only the pty path here. */
 static void log_to_stderr(avr_t *avr, const int level, const char *fmt, va_list ap)
 {
     if (level > (avr ? avr->log : LOG_ERROR))
         return;
-    vfprintf(stderr, fmt, ap);
+    char line[512];
+    vsnprintf(line, sizeof line, fmt, ap);
+    fputs(line, stderr);
+    if (level <= LOG_ERROR)
+        keep_cause(line);
 }
 
 static avr_t *load_avr(elf_firmware_t *fw)
@@ -192,6 +222,7 @@ static void read_commands(vboard_t *vb)
 static bool run_slice(vboard_t *vb)
 {
     vb->slice_done = 0;
+    sim_cause[0] = '\0';
     while (!vb->slice_done) {
         int state = avr_run(vb->avr);
         if (state == cpu_Crashed) {
@@ -377,8 +408,16 @@ int main(int argc, char **argv)
     }
     if (got_signal)
         vb.exit_reason = "signal";
-    char reason[160];
-    snprintf(reason, sizeof reason, "%s (pc 0x%05x)", vb.exit_reason, (unsigned)vb.avr->pc);
+    /* simavr 1.6 says why it crashed a firmware, except when the program counter ran
+     * past the end of flash: that one it stops without a word. */
+    if (rc == VB_EXIT_FIRMWARE && !sim_cause[0] && vb.avr->state == cpu_Crashed)
+        snprintf(sim_cause, sizeof sim_cause,
+                 "no message from simavr (in 1.6 only a program counter past the end of flash "
+                 "crashes silently)");
+    char reason[400];
+    bool cause = rc == VB_EXIT_FIRMWARE && sim_cause[0];
+    snprintf(reason, sizeof reason, "%s%s%s (pc 0x%05x)", vb.exit_reason, cause ? ": " : "",
+             cause ? sim_cause : "", (unsigned)vb.avr->pc);
     side_printf(vb.side, "exit %llu %s", (unsigned long long)vb.avr->cycle, reason);
     if (rc)
         fprintf(stderr, "vboard: %s at cycle %llu\n", reason, (unsigned long long)vb.avr->cycle);

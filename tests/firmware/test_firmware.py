@@ -848,6 +848,34 @@ def test_ram():
                 'ram: MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES repeats the build id')
 
 
+def crash_run(elf):
+    """Runs a firmware that dies under --fast with a side channel; returns (exit code,
+    stderr, the exit event's line)."""
+    import socket
+    ours, theirs = socket.socketpair()
+    p = subprocess.Popen([VBOARD, '--fast', '--side-fd', str(theirs.fileno()), elf], pass_fds=[theirs.fileno()],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    theirs.close()
+    try:
+        _, err = p.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        _, err = p.communicate()
+    ours.settimeout(1.0)
+    side = b''
+    try:
+        while True:
+            chunk = ours.recv(65536)
+            if not chunk:
+                break
+            side += chunk
+    except socket.timeout:
+        pass
+    ours.close()
+    exits = [line for line in side.decode(errors='replace').splitlines() if line.startswith('exit ')]
+    return p.returncode, err, exits[-1] if exits else None
+
+
 def test_vboard_process():
     """The vboard as a process: --link, --link-fd, SIGTERM, a dead firmware, a bad ELF."""
     import signal
@@ -900,11 +928,13 @@ def test_vboard_process():
     p = subprocess.run([VBOARD, '--link-fd', '0', ELF], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=20)
     R.check(p.returncode != 0 and 'not a connected stream socket' in p.stderr,
             'vboard: --link-fd on something that is not a socket is a clear error (%s)' % p.stderr.strip()[-70:])
-    crash_elf = os.path.join(ROOT, 'build', 'tests', 'firmware_crash.elf')
-    p = subprocess.run([VBOARD, '--fast', crash_elf], capture_output=True, text=True, timeout=20)
-    R.check(p.returncode == 3 and 'firmware stopped' in p.stderr,
-            'vboard: a firmware that stops ends the vboard with the reason (exit %d: %s)'
-            % (p.returncode, p.stderr.strip()[-80:]))
+    for name, phrase in (('firmware_crash.elf', 'firmware stopped (sleep with interrupts off'),
+                         ('firmware_crash_write.elf', 'firmware crashed: CORE: *** Invalid write address'),
+                         ('firmware_crash_jump.elf', 'firmware crashed: no message from simavr')):
+        rc, err, exit_ev = crash_run(os.path.join(ROOT, 'build', 'tests', name))
+        R.check(rc == 3 and phrase in err and exit_ev and phrase in exit_ev,
+                'vboard: %s ends the vboard, exit 3, the reason on stderr and in the exit event '
+                '(exit %s: %r; event %r)' % (name, rc, err.strip()[-90:], (exit_ev or '')[-90:]))
     p = subprocess.run([VBOARD, os.path.join(tmp, 'missing.elf')], capture_output=True, text=True, timeout=20)
     R.check(p.returncode != 0 and 'cannot read firmware' in p.stderr, 'vboard: a missing ELF is a clear error')
     p = subprocess.run([VBOARD, '--bogus', ELF], capture_output=True, text=True, timeout=20)
