@@ -621,15 +621,22 @@ def test_fast():
 def test_realtime():
     with VBoard(fast=False) as vb:
         start = time.time()
-        while time.time() - start < 2.2:
+        while time.time() - start < 0.3:
             vb.pump(0.05)
+        c0, w0 = vb.cycle(), time.time()
+        while time.time() - w0 < 3.0:
+            vb.pump(0.05)
+        c1, w1 = vb.cycle(), time.time()
         wall = time.time() - start
-        sim = vb.cycle() / 16e6
+        sim = c1 / 16e6
+        rate = (c1 - c0) / 16e6 / (w1 - w0)
         hb = vb.take('HEARTBEAT')
-        # Paced, it never runs ahead of the wall clock; on a loaded machine (2 cores shared
-        # by many builds) it may fall behind, and then it does not race to catch up.
-        R.check(sim <= wall + 0.05 and sim >= 0.5 * wall, '--realtime: simulated time follows '
-                'the wall clock (%.2f s vs %.2f s)' % (sim, wall))
+        # Paced, it never runs ahead of the wall clock (by more than the 1 ms slice and
+        # the query's own latency); it may fall behind on a loaded machine, but not by
+        # a fifth over 3 s (simavr runs this firmware at several times real time).
+        R.check(sim <= wall + 0.05 and 0.8 <= rate <= 1.05, '--realtime: simulated time follows '
+                'the wall clock (%.3f simulated s per wall s over %.1f s; %.2f s vs %.2f s in all)'
+                % (rate, w1 - w0, sim, wall))
         R.check(int(sim - 0.02) + 1 <= len(hb) <= int(sim) + 1, '--realtime: a heartbeat a simulated second (%d in %.1f s)'
                 % (len(hb), sim))
         times = [T0 + i * STEP_US for i in range(20)]
@@ -680,7 +687,9 @@ def test_bad_input():
         vb.take()
         vb.send(flood)
         got = answers(vb)
-        R.check(len(got) >= 140, 'bad input: a flood of 150 frames is answered (%d answers)' % len(got))
+        want = [(t - 150 * STEP_US + (i + 1) * STEP_US) & 0xFFFFFFFF for i in range(150)]
+        R.check([d['time_usec'] for d in got] == want,
+                'bad input: a flood of 150 frames is answered, each once and in order (%d answers)' % len(got))
         still_answers('the flood')
         R.check(vb.proc.poll() is None, 'bad input: the vboard and the firmware are still running')
 
@@ -1164,6 +1173,44 @@ def test_usb_switch():
                 'usb switch: the bytes go out at the new rate (%s, %s, %s cycles a byte)' % (usb_b, radio_b, back_b))
 
 
+def split(w):
+    """(left - right, front - rear) of the four outputs, in us: M1 front-right,
+    M2 rear-left, M3 front-left, M4 rear-right."""
+    return (w[1] + w[2] - w[0] - w[3]) / 2, (w[0] + w[2] - w[1] - w[3]) / 2
+
+
+def test_attitude_target():
+    """The attitude part of SET_ATTITUDE_TARGET: a roll target right side down speeds
+    the left motors, left side down the right ones, a nose-up pitch target the front
+    ones, and a level target leaves the split alone (COMPASS_DEC 0 so that the heading
+    the magnetometer gives is the target's yaw of 0; the sensors stay level, so the
+    first answers after the target say which way the controller pushes)."""
+    def first_split(roll_deg, pitch_deg):
+        r, p = math.radians(roll_deg) / 2, math.radians(pitch_deg) / 2
+        q = (math.cos(r) * math.cos(p), math.sin(r) * math.cos(p), math.cos(r) * math.sin(p), -math.sin(r) * math.sin(p))
+        with VBoard() as vb:
+            vb.wait_idle()
+            stream(vb, 3, T0)
+            vb.send(vb.enc.param_set('COMPASS_DEC', 0.0))
+            arm_with_stream(vb, T0 + 3 * STEP_US)
+            vb.send(vb.enc.attitude_target(0.5, q=q))
+            stream(vb, 4, T0 + 13 * STEP_US)
+            got = [split(servo4(d)) for d in answers(vb)]
+            return [sum(x[k] for x in got[:3]) / 3 for k in (0, 1)]
+    level = first_split(0, 0)
+    right_down, left_down, nose_up = first_split(10, 0), first_split(-10, 0), first_split(0, 10)
+    R.check(abs(level[0]) < 5 and abs(level[1]) < 5, 'attitude target: level, the split stays even '
+            '(left-right %.1f, front-rear %.1f us)' % tuple(level))
+    R.check(right_down[0] > 50 and abs(right_down[1]) < 10,
+            'attitude target: roll +10 deg speeds the left motors (left-right %+.1f us, front-rear %+.1f)'
+            % tuple(right_down))
+    R.check(left_down[0] < -50 and abs(left_down[0] + right_down[0]) < 5,
+            'attitude target: roll -10 deg the right ones, as much (left-right %+.1f us)' % left_down[0])
+    R.check(nose_up[1] > 50 and abs(nose_up[0]) < 10,
+            'attitude target: pitch +10 deg speeds the front motors (front-rear %+.1f us, left-right %+.1f)'
+            % (nose_up[1], nose_up[0]))
+
+
 def test_alt_target():
     """SET_POSITION_TARGET_LOCAL_NED turns altitude hold on: a target above asks for more
     thrust than one below, and the collective of SET_ATTITUDE_TARGET no longer passes
@@ -1346,6 +1393,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
+         'attitude_target': test_attitude_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
          'size': test_size}
 
