@@ -40,7 +40,7 @@ export function runGroups(airframe) {
       series: motors.map(n => ({ field: `rpm${n}`, label: motorLabel(airframe, n), color: palette[n - 1] })),
     },
     {
-      id: 'link', title: 'Link latency and step rate', unit: 'latency (ms)', unit2: 'steps per wall-clock second', series: [
+      id: 'link', title: 'Link latency and step rate', unit: 'latency (ms)', unit2: 'steps/s (wall clock)', series: [
         { field: 'latency_ms', label: 'latency (ms)', color: palette[4] },
         { field: 'link_rate_hz', label: 'steps/s (wall clock)', color: palette[5], scale: 'hz' },
       ],

@@ -2,7 +2,10 @@
 // playwright-core (never a downloaded browser), against a server this test starts.
 // Load the page, start a run, watch the progress reach 100 %, see the plots drawn,
 // find the run in the table, open it, download its CSV and check the header, compare
-// two runs; the same on a phone-sized screen. A tcp: board (build/tests/hil_peer, the
+// two runs. Every view (start, live while a run goes on, past runs, a run, compare) on
+// a laptop (1366x768) and a phone (390x844): nothing wider than the screen, every plot
+// inside its card and filling it; a screenshot of each (VIEW-laptop.png, VIEW-phone.png).
+// A tcp: board (build/tests/hil_peer, the
 // test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
@@ -75,6 +78,47 @@ async function restartServer(old, args) {
     await sleep(250); // the old socket may linger a moment
   }
   throw new Error(`port ${old.port} stayed taken`);
+}
+
+// How a view sits in the viewport: how far the document is wider than the window, and
+// for each plot card whether it, its uPlot and its canvas fit inside (and the chart
+// fills most of its card, so it is not drawn at a fixed size that merely happens to fit).
+async function layoutOf(page) {
+  return page.evaluate(() => {
+    const vw = window.innerWidth;
+    const plots = [...document.querySelectorAll('#view .plot')].map(card => {
+      const c = card.getBoundingClientRect();
+      const body = card.querySelector('.plot-body');
+      const u = card.querySelector('.uplot')?.getBoundingClientRect();
+      const cv = card.querySelector('canvas')?.getBoundingClientRect();
+      const bodyW = body ? body.clientWidth : 0;
+      const cardFits = c.left >= -0.5 && c.right <= vw + 0.5 && card.scrollWidth <= card.clientWidth + 1;
+      return { title: card.dataset.plot, card: [Math.round(c.left), Math.round(c.right)], drawn: !!u,
+        fits: cardFits && (!u || (!!cv && u.left >= c.left - 0.5 && u.right <= c.right + 0.5 && cv.right <= c.right + 0.5)),
+        fills: !u || (bodyW > 0 && u.width >= 0.8 * bodyW), uplot: u && Math.round(u.width), body: bodyW };
+    });
+    return { overflow: document.documentElement.scrollWidth - vw, plots };
+  });
+}
+
+// Each view (start, live, past runs, a run, compare) at one viewport: nothing wider
+// than the screen, every plot inside it; a screenshot of each as VIEW-SUFFIX.png.
+async function checkViews(page, base, size, suffix, views) {
+  await page.setViewportSize(size);
+  for (const v of views) {
+    await page.goto(`${base}/${v.hash}`);
+    await page.waitForFunction(([sel, n]) => document.querySelectorAll(sel).length >= n, [v.ready, v.count || 1], { timeout: 15000 });
+    await page.waitForTimeout(400); // the charts' ResizeObserver settles
+    const lay = await layoutOf(page);
+    check(lay.overflow <= 1, `${v.name} at ${size.width}x${size.height}: nothing wider than the screen`, lay.overflow);
+    if (v.plots) {
+      const bad = lay.plots.filter(p => !p.fits || !p.fills);
+      const drawn = lay.plots.filter(p => p.drawn).length;
+      check(drawn >= v.plots && bad.length === 0,
+        `${v.name} at ${size.width}x${size.height}: its ${drawn} plots fit the width`, bad.length ? bad : lay.plots);
+    }
+    await shot(page, `${v.name}-${suffix}.png`);
+  }
 }
 
 const eventsOf = (page, sel) => page.$$eval(`${sel} li`, lis => lis.map(li => ({
@@ -262,18 +306,6 @@ async function run(ctx, browser) {
   check(series === 3, 'two runs overlaid (x + 2 series)', series);
   await shot(page, 'compare.png');
 
-  // Delete asks first: cancel keeps the run, OK deletes it.
-  await page.goto(`${srv.base}/#/run/${other.json.id}`);
-  await page.waitForSelector('#delete-run');
-  await page.click('#delete-run');
-  await page.click('#confirm button[value=cancel]');
-  await page.waitForTimeout(200);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 200, 'cancelled delete keeps the run');
-  await page.click('#delete-run');
-  await page.click('#confirm-ok');
-  await page.waitForURL(/#\/runs/);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 404, 'confirmed delete removes it');
-
   // A long run watched live, a second one queued behind it: its place shows, Cancel
   // cancels it, Stop stops the first.
   const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
@@ -297,6 +329,23 @@ async function run(ctx, browser) {
   check(inkRunning.filter(n => n > 200).length >= 3, 'plots grow while the run goes on', inkRunning);
   check((await page.textContent('#live-status')).includes('running'), 'status shows running');
   await shot(page, 'live-running.png');
+
+  // Every view on a laptop and on a phone, the live one while this run goes on.
+  await waitFinal(srv.base, virt.json.id, 120000); // compared too, for its link latency
+  const views = [
+    { name: 'start', hash: '#/start', ready: '#start' },
+    { name: 'live', hash: `#/live/${long.json.id}`, ready: '#view .plot canvas', count: 5, plots: 5 },
+    { name: 'runs', hash: '#/runs', ready: '#runs-table tbody tr' },
+    { name: 'run', hash: `#/run/${id}`, ready: '#view .plot canvas', count: 5, plots: 5 },
+    { name: 'compare', hash: `#/compare/${id},${other.json.id},${virt.json.id}`, ready: '#compare-plots .plot canvas', count: 7, plots: 7 },
+  ];
+  await checkViews(page, srv.base, { width: 1366, height: 768 }, 'laptop', views);
+  await checkViews(page, srv.base, { width: 390, height: 844 }, 'phone', views);
+  await page.setViewportSize({ width: 1280, height: 900 });
+  check((await request(srv.base, { path: `/api/experiments/${long.json.id}` })).json.status === 'running',
+    'the live run was still running while its view was looked at');
+  await page.goto(`${srv.base}/#/live/${long.json.id}`);
+  await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
   await page.click('#stop');
   await page.waitForSelector('#open-run', { timeout: 20000 });
   check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
@@ -343,15 +392,22 @@ async function run(ctx, browser) {
     console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
   }
 
+  // Delete asks first: cancel keeps the run, OK deletes it.
+  await page.goto(`${srv.base}/#/run/${other.json.id}`);
+  await page.waitForSelector('#delete-run');
+  await page.click('#delete-run');
+  await page.click('#confirm button[value=cancel]');
+  await page.waitForTimeout(200);
+  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 200, 'cancelled delete keeps the run');
+  await page.click('#delete-run');
+  await page.click('#confirm-ok');
+  await page.waitForURL(/#\/runs/);
+  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 404, 'confirmed delete removes it');
+
   // A phone.
   await page.setViewportSize({ width: 390, height: 844 });
-  for (const [hash, name] of [['#/start', 'start-phone.png'], [`#/run/${id}`, 'run-phone.png'], ['#/runs', 'runs-phone.png']]) {
-    await page.goto(`${srv.base}/${hash}`);
-    await page.waitForTimeout(700);
-    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
-    check(overflow <= 1, `${name}: nothing wider than the phone`, overflow);
-    await shot(page, name);
-  }
+  await page.goto(`${srv.base}/#/runs`);
+  await page.waitForSelector('#runs-table');
   // Series a hair off a constant (a run's first rows: altitude 1 m against its 1 m
   // setpoint) still plot: uPlot's tick loop threw on so narrow a range around 1.
   const narrow = await page.evaluate(async () => {
