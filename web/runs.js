@@ -1,11 +1,21 @@
 // runs.js — Past runs: a table of experiments with filters (scenario, status, board,
 // dates, a metric threshold), sorting by any column, paging, delete (after asking), and
-// a selection to compare.
+// a selection to compare. The From / Until dates are days in the student's time zone:
+// they go to the server as that day's first and last instants, since the server reads
+// a bare date as a UTC day.
 import { api, loadCatalogue } from './api.js';
 import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel } from './util.js';
 
-const PAGE = 25;
-const state = { filters: {}, sort: 'id', order: 'desc', offset: 0, selected: new Set() };
+const PAGE_SIZES = [10, 25, 50, 100];
+const state = { filters: {}, sort: 'id', order: 'desc', offset: 0, limit: 25, selected: new Set() };
+
+// 'YYYY-MM-DD' (a local day) -> the ISO instant it starts at, or (end) its last millisecond.
+function dayBound(date, end) {
+  const t = new Date(`${date}T00:00`); // no offset: local time
+  if (Number.isNaN(t.getTime())) return date; // let the server say what is wrong with it
+  if (end) t.setDate(t.getDate() + 1);
+  return new Date(t.getTime() - (end ? 1 : 0)).toISOString();
+}
 
 // A run deleted elsewhere (its own page) leaves the compare selection too.
 export function forgetRun(id) { state.selected.delete(Number(id)); }
@@ -47,6 +57,9 @@ export async function runsView(main) {
   const errors = h('div');
   const tableEl = h('div', { class: 'table-wrap' });
   const pager = h('div', { class: 'pager' });
+  const pageSize = h('select', { id: 'page-size', 'aria-label': 'runs per page' },
+    PAGE_SIZES.map(n => h('option', { value: n, selected: n === state.limit }, `${n} per page`)));
+  pageSize.addEventListener('change', () => { state.limit = Number(pageSize.value); state.offset = 0; load(); });
   const compareBtn = h('button', { class: 'btn primary', id: 'compare-selected', disabled: true }, 'Compare selected');
 
   const readFilters = () => {
@@ -62,7 +75,13 @@ export async function runsView(main) {
     h('div', { class: 'actions' }, h('button', { class: 'btn', type: 'submit' }, 'Apply filters'),
       h('button', { class: 'btn', type: 'reset' }, 'Clear')));
   filterForm.addEventListener('submit', ev => { ev.preventDefault(); readFilters(); });
-  filterForm.addEventListener('reset', () => { setTimeout(readFilters, 0); });
+  // Clear empties every filter: a form reset would go back to the filters the view was
+  // drawn with (its controls' initial values), not to none.
+  filterForm.addEventListener('reset', ev => {
+    ev.preventDefault();
+    for (const el of [scenarioSel, statusSel, board, since, until, metricSel, mmin, mmax]) el.value = '';
+    readFilters();
+  });
   for (const el of [scenarioSel, statusSel, metricSel]) el.addEventListener('change', readFilters);
 
   compareBtn.addEventListener('click', () => {
@@ -107,18 +126,20 @@ export async function runsView(main) {
       ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
       : h('p', { class: 'muted' }, 'No runs match these filters.'));
     const from = res.total ? state.offset + 1 : 0, to = state.offset + res.experiments.length;
-    const prev = h('button', { class: 'btn small', disabled: state.offset === 0 }, '‹ Previous');
-    const next = h('button', { class: 'btn small', disabled: to >= res.total }, 'Next ›');
-    prev.addEventListener('click', () => { state.offset = Math.max(0, state.offset - PAGE); load(); });
-    next.addEventListener('click', () => { state.offset += PAGE; load(); });
-    pager.replaceChildren(h('span', { class: 'muted' }, `${from}–${to} of ${res.total}`), prev, next);
+    const prev = h('button', { class: 'btn small', id: 'runs-prev', disabled: state.offset === 0 }, '‹ Previous');
+    const next = h('button', { class: 'btn small', id: 'runs-next', disabled: to >= res.total }, 'Next ›');
+    prev.addEventListener('click', () => { state.offset = Math.max(0, state.offset - state.limit); load(); });
+    next.addEventListener('click', () => { state.offset += state.limit; load(); });
+    pager.replaceChildren(h('span', { class: 'muted', id: 'runs-range' }, `${from}–${to} of ${res.total}`), pageSize, prev, next);
     updateCompare();
   }
 
   async function load() {
     errors.replaceChildren();
-    const q = { sort: state.sort, order: state.order, limit: PAGE, offset: state.offset };
-    for (const k of ['scenario', 'status', 'board', 'since', 'until']) if (f[k]) q[k] = f[k];
+    const q = { sort: state.sort, order: state.order, limit: state.limit, offset: state.offset };
+    for (const k of ['scenario', 'status', 'board']) if (f[k]) q[k] = f[k];
+    if (f.since) q.since = dayBound(f.since, false);
+    if (f.until) q.until = dayBound(f.until, true);
     if (f.metric && f.min !== '' && f.min !== undefined) q[`min_${f.metric}`] = f.min;
     if (f.metric && f.max !== '' && f.max !== undefined) q[`max_${f.metric}`] = f.max;
     try { render(await api.list(q)); } catch (err) { errors.replaceChildren(errorBox(err)); }

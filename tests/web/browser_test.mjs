@@ -5,7 +5,10 @@
 // two runs. Every view (start, live while a run goes on, past runs, a run, compare) on
 // a laptop (1366x768) and a phone (390x844): nothing wider than the screen, every plot
 // inside its card and filling it; a screenshot of each (VIEW-laptop.png, VIEW-phone.png).
-// A tcp: board (build/tests/hil_peer, the
+// Past runs: Clear, the status, board, date-range (the student's days, in a time zone
+// off UTC's date) and metric-threshold filters, a sort both ways, ten per page with
+// Next and Previous; each time the rows shown are those the API answers for the page's
+// query and those expected from all stored runs. A tcp: board (build/tests/hil_peer, the
 // test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
@@ -121,6 +124,50 @@ async function checkViews(page, base, size, suffix, views) {
   }
 }
 
+// The runs table's rows (their ids, in order) once it is drawn from the list request
+// `action` makes the page send; with that request's query string.
+async function listAfter(page, action) {
+  const [resp] = await Promise.all([
+    page.waitForResponse(r => /\/api\/experiments\?/.test(r.url()) && r.request().method() === 'GET', { timeout: 10000 }),
+    action()]);
+  const ids = (await resp.json()).experiments.map(e => e.id);
+  await page.waitForFunction(want => JSON.stringify([...document.querySelectorAll('#runs-table tbody tr')]
+    .map(tr => Number(tr.dataset.id))) === want, JSON.stringify(ids), { timeout: 3000 }).catch(() => {});
+  const rows = await page.$$eval('#runs-table tbody tr', trs => trs.map(tr => Number(tr.dataset.id)));
+  const u = new URL(resp.url());
+  return { rows, query: u.searchParams, search: u.search };
+}
+
+// The server's order for a list: by the column (or metric), runs without it last,
+// ties by id in the same direction.
+function sortRuns(runs, key, order) {
+  const dir = order === 'asc' ? 1 : -1;
+  const val = e => (key in e ? e[key] : e.metrics?.[key]) ?? null;
+  return [...runs].sort((a, b) => {
+    const va = val(a), vb = val(b);
+    if ((va === null) !== (vb === null)) return va === null ? 1 : -1;
+    if (va !== null && va !== vb) return (va < vb ? -1 : 1) * dir;
+    return (a.id - b.id) * dir;
+  });
+}
+
+// A filter, sort or page used on the past-runs page: the rows shown are the ones the
+// API answers for the query the page sent, and the ones expected from every stored run
+// (`want` picks them; sorted as `sort`, or as the page's query says).
+async function checkList(page, base, what, action, { want, sort, offset = 0, limit, params = {} }) {
+  const got = await listAfter(page, action);
+  const api = (await request(base, { path: `/api/experiments${got.search}` })).json.experiments.map(e => e.id);
+  const all = (await request(base, { path: '/api/experiments?limit=1000' })).json.experiments;
+  const [key, order] = sort || [got.query.get('sort'), got.query.get('order')];
+  const lim = limit || Number(got.query.get('limit'));
+  const expected = sortRuns(all.filter(want), key, order).slice(offset, offset + lim).map(e => e.id);
+  const sent = Object.entries(params).every(([k, v]) => got.query.get(k) === String(v));
+  check(sent && same(got.rows, api) && same(got.rows, expected), what,
+    { sent: got.search, shown: got.rows, api, expected });
+  return got.rows;
+}
+const same = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
+
 const eventsOf = (page, sel) => page.$$eval(`${sel} li`, lis => lis.map(li => ({
   kind: li.dataset.kind, when: li.querySelector('.when')?.textContent, message: li.querySelector('.msg')?.textContent })));
 
@@ -153,6 +200,12 @@ async function run(ctx, browser) {
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'step-roll', board: 'none', duration_s: 4, params: { step_deg: 5 } } });
   await waitFinal(srv.base, other.json.id, 60000);
+  // Short runs on board none, enough for two pages of the past-runs table.
+  const shorts = [];
+  for (let i = 0; i < 8; i++) {
+    shorts.push((await request(srv.base, { method: 'POST', path: '/api/experiments',
+      body: { scenario: 'paper-fig4', board: 'none', duration_s: 0.2 + 0.1 * i, params: { rpm1: 2000 + 5 * i } } })).json.id);
+  }
 
   // A tcp: board (the test's peer): the server requires props_off for it.
   const boards = (await request(srv.base, { path: '/api/boards' })).json.boards;
@@ -392,6 +445,90 @@ async function run(ctx, browser) {
     console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
   }
 
+  // Past runs: each filter, a sort both ways and the pager, against what is stored.
+  for (const sid of shorts) await waitFinal(srv.base, sid, 30000);
+  {
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector('#runs-table tbody tr');
+    const L = (what, action, opts) => checkList(page, srv.base, what, action, opts);
+    await L('Clear shows every run', () => page.click('#filters button[type=reset]'), { want: () => true });
+    const aborted = await L('filter by status (aborted)', () => page.selectOption('#flt-status', 'aborted'),
+      { want: e => e.status === 'aborted', params: { status: 'aborted' } });
+    check(aborted.includes(long.json.id) && aborted.includes(queued.json.id), 'the stopped and the cancelled run are the aborted ones', aborted);
+    await L('status any again', () => page.selectOption('#flt-status', ''), { want: () => true });
+    const byBoard = async spec => {
+      await page.fill('#flt-board', spec);
+      return L(`filter by board (${spec})`, () => page.click('#filters button[type=submit]'),
+        { want: e => e.board === spec, params: { board: spec } });
+    };
+    check(same(await byBoard('virtual'), [virt.json.id]), 'board virtual: its one run');
+    check(same(await byBoard(tcp.spec), [tcpId]), 'board tcp: its one run');
+    await page.fill('#flt-board', '');
+
+    // Dates are the student's days (the browser runs in a zone whose date is not UTC's).
+    const localDate = (iso, addDays = 0) => page.evaluate(([t, n]) => {
+      const d = new Date(t); d.setDate(d.getDate() + n);
+      return `${d.getFullYear()}-${String(d.getMonth() + 1).padStart(2, '0')}-${String(d.getDate()).padStart(2, '0')}`;
+    }, [iso, addDays]);
+    const all = (await request(srv.base, { path: '/api/experiments?limit=1000' })).json.experiments;
+    const dayOf = new Map();
+    for (const e of all) dayOf.set(e.id, await localDate(e.created_at));
+    const today = await localDate(all[0].created_at);
+    const utcToday = all[0].created_at.slice(0, 10);
+    const byDates = async (since, until, want, what) => {
+      await page.fill('#flt-since', since);
+      await page.fill('#flt-until', until);
+      return L(what, () => page.click('#filters button[type=submit]'), { want });
+    };
+    const onDay = await byDates(today, today, e => dayOf.get(e.id) === today, `date range ${today} to ${today} (local; UTC says ${utcToday})`);
+    check(onDay.length >= 10, 'the runs made today are in that range', onDay.length);
+    check((await byDates(await localDate(all[0].created_at, 1), '', e => dayOf.get(e.id) > today, 'from tomorrow: none')).length === 0,
+      'nothing is from tomorrow');
+    await byDates('', await localDate(all[0].created_at, -1), e => dayOf.get(e.id) < today, 'until yesterday: none of today\'s');
+    await page.fill('#flt-until', '');
+
+    // A metric threshold between the stored values, at least then at most.
+    const rms = [...new Set(all.map(e => e.metrics?.rms_error).filter(v => typeof v === 'number'))].sort((a, b) => a - b);
+    check(rms.length >= 3, 'runs with an rms error to filter on', rms);
+    const th = (rms[Math.floor(rms.length / 2) - 1] + rms[Math.floor(rms.length / 2)]) / 2;
+    await L('metric picked, no bound yet: every run', () => page.selectOption('#flt-metric', 'rms_error'), { want: () => true });
+    await page.fill('#flt-min', String(th));
+    const atLeast = await L(`rms error at least ${th}`, () => page.click('#filters button[type=submit]'),
+      { want: e => e.metrics?.rms_error >= th, params: { min_rms_error: th } });
+    await page.fill('#flt-min', '');
+    await page.fill('#flt-max', String(th));
+    const atMost = await L(`rms error at most ${th}`, () => page.click('#filters button[type=submit]'),
+      { want: e => e.metrics?.rms_error <= th, params: { max_rms_error: th } });
+    check(atLeast.length > 0 && atMost.length > 0, 'the threshold splits the runs', { atLeast, atMost });
+    await page.fill('#flt-max', '');
+    await page.selectOption('#flt-metric', '');
+
+    // Board none: sorted by duration both ways, then paged by ten.
+    await page.fill('#flt-board', 'none');
+    const none = e => e.board === 'none';
+    await L('filter by board (none)', () => page.click('#filters button[type=submit]'), { want: none, params: { board: 'none' } });
+    await L('sort by duration, ascending', () => page.click('#runs-table th[data-sort="duration_s"]'),
+      { want: none, sort: ['duration_s', 'asc'], params: { sort: 'duration_s', order: 'asc' } });
+    await L('sort by duration again: descending', () => page.click('#runs-table th[data-sort="duration_s"]'),
+      { want: none, sort: ['duration_s', 'desc'], params: { sort: 'duration_s', order: 'desc' } });
+    const nNone = all.filter(none).length;
+    check(nNone > 10, 'more runs on board none than one page of ten', nNone);
+    const first = await L('ten per page: the first ten', () => page.selectOption('#page-size', '10'),
+      { want: none, sort: ['duration_s', 'desc'], limit: 10, params: { limit: 10, offset: 0 } });
+    check(await page.isDisabled('#runs-prev') && !(await page.isDisabled('#runs-next')), 'on the first page: Next, no Previous');
+    await L('Next: the rest', () => page.click('#runs-next'),
+      { want: none, sort: ['duration_s', 'desc'], offset: 10, limit: 10, params: { limit: 10, offset: 10 } });
+    check((await page.textContent('#runs-range')) === `11–${nNone} of ${nNone}` && await page.isDisabled('#runs-next') &&
+      !(await page.isDisabled('#runs-prev')), 'the last page says where it is; no Next', await page.textContent('#runs-range'));
+    await shot(page, 'runs-page2.png');
+    const back = await L('Previous: the first ten again', () => page.click('#runs-prev'),
+      { want: none, sort: ['duration_s', 'desc'], limit: 10, params: { limit: 10, offset: 0 } });
+    check(same(back, first), 'the same first page', { first, back });
+    await listAfter(page, () => page.selectOption('#page-size', '25'));
+    await page.fill('#flt-board', '');
+    await listAfter(page, () => page.click('#filters button[type=submit]'));
+  }
+
   // Delete asks first: cancel keeps the run, OK deletes it.
   await page.goto(`${srv.base}/#/run/${other.json.id}`);
   await page.waitForSelector('#delete-run');
@@ -535,8 +672,11 @@ async function main() {
     peer = await startPeer();
     ctx.args = ['--board', 'virtual', '--board', `tcp:127.0.0.1:${peer.port}`];
     ctx.srv = await startServer({ args: ctx.args });
+    // A time zone whose date differs from UTC's now, so that the past-runs date filter
+    // is shown to take the student's days (UTC-12 before 11:00 UTC, UTC+14 after).
+    const timezoneId = new Date().getUTCHours() < 11 ? 'Etc/GMT+12' : 'Etc/GMT-14';
     browser = await chromium.launchPersistentContext(userDataDir, {
-      executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
+      executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true, timezoneId,
       viewport: { width: 1280, height: 900 },
       args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
         '--disable-component-update', '--disable-sync', '--no-first-run'],
