@@ -432,17 +432,18 @@ async function run(ctx, browser) {
 
   // The virtual board's run: link latency is drawn too, and the board's messages listed.
   const ve = await waitFinal(srv.base, virt.json.id, 120000);
-  if (ve.status === 'done') {
+  check(ve.status === 'done', 'the run on the virtual board completes', `${ve.status} ${ve.reason}`);
+  {
     await page.goto(`${srv.base}/#/run/${virt.json.id}`);
-    await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5, null, { timeout: 15000 });
+    await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5, null, { timeout: 15000 }).catch(() => {});
     await page.waitForTimeout(300);
+    check(await page.$eval('#view .titlebar .badge', b => b.dataset.status).catch(() => null) === 'done',
+      'virtual board run: its page says done');
     const inkV = await plotInk(page, '#view');
     check(inkV.length >= 5 && inkV.every(n => n > 200), 'virtual board run: every plot drawn, link latency included', inkV);
     const shown = await eventsOf(page, '#run-events');
     check(shown.some(e => e.kind === 'board' && /hilbench-fw/.test(e.message)), 'virtual board run: the board\'s messages listed', shown);
     await shot(page, 'run-virtual.png');
-  } else {
-    console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
   }
 
   // Past runs: each filter, a sort both ways and the pager, against what is stored.
