@@ -8,7 +8,9 @@
 // Past runs: Clear, the status, board, date-range (the student's days, in a time zone
 // off UTC's date) and metric-threshold filters, a sort both ways, ten per page with
 // Next and Previous; each time the rows shown are those the API answers for the page's
-// query and those expected from all stored runs. A tcp: board (build/tests/hil_peer, the
+// query and those expected from all stored runs. Delete, from the table and from a
+// run's page, opens a modal dialog naming the run: Cancel keeps it (table and API), OK
+// removes it from the table and the API answers 404. A tcp: board (build/tests/hil_peer, the
 // test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
@@ -502,7 +504,7 @@ async function run(ctx, browser) {
       { want: e => e.metrics?.rms_error <= th, params: { max_rms_error: th } });
     check(atLeast.length > 0 && atMost.length > 0, 'the threshold splits the runs', { atLeast, atMost });
     await page.fill('#flt-max', '');
-    await page.selectOption('#flt-metric', '');
+    await listAfter(page, () => page.selectOption('#flt-metric', '')); // its own request, before the next
 
     // Board none: sorted by duration both ways, then paged by ten.
     await page.fill('#flt-board', 'none');
@@ -530,17 +532,50 @@ async function run(ctx, browser) {
     await listAfter(page, () => page.click('#filters button[type=submit]'));
   }
 
-  // Delete asks first: cancel keeps the run, OK deletes it.
-  await page.goto(`${srv.base}/#/run/${other.json.id}`);
-  await page.waitForSelector('#delete-run');
-  await page.click('#delete-run');
-  await page.click('#confirm button[value=cancel]');
-  await page.waitForTimeout(200);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 200, 'cancelled delete keeps the run');
-  await page.click('#delete-run');
-  await page.click('#confirm-ok');
-  await page.waitForURL(/#\/runs/);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 404, 'confirmed delete removes it');
+  // Delete asks first, in a modal dialog naming the run: Cancel keeps the run (in the
+  // table and the API), OK removes it from both. From the table, then from a run's page.
+  const dialogState = () => page.$eval('#confirm', d => ({ open: d.open, modal: d.matches(':modal'),
+    text: d.querySelector('#confirm-text').textContent }));
+  const status = async rid => (await request(srv.base, { path: `/api/experiments/${rid}` })).status;
+  const answer = async button => { if ((await dialogState()).open) await page.click(button); };
+  const inList = async rid => (await request(srv.base, { path: '/api/experiments?limit=1000' })).json.experiments.some(e => e.id === rid);
+  {
+    const rid = shorts[0];
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector(`#runs-table tr[data-id="${rid}"]`);
+    await page.click(`#runs-table tr[data-id="${rid}"] button.danger`);
+    const asked = await dialogState();
+    check(asked.open && asked.modal && asked.text.includes(`#${rid}`) && /cannot be undone/.test(asked.text),
+      'Delete in the table asks first, in a modal dialog naming the run', asked);
+    await shot(page, 'delete-confirm.png');
+    await answer('#confirm button[value=cancel]');
+    await page.waitForTimeout(300);
+    check(!(await dialogState()).open && await page.$(`#runs-table tr[data-id="${rid}"]`) !== null &&
+      await status(rid) === 200 && await inList(rid), 'Cancel: the dialog closes, the run stays in the table and the API');
+    if (await page.$(`#runs-table tr[data-id="${rid}"]`)) await page.click(`#runs-table tr[data-id="${rid}"] button.danger`);
+    check((await dialogState()).open, 'Delete again asks again');
+    await answer('#confirm-ok');
+    const gone = await page.waitForSelector(`#runs-table tr[data-id="${rid}"]`, { state: 'detached', timeout: 5000 }).then(() => true, () => false);
+    check(gone && await page.$('#runs-table tbody tr') !== null, 'OK: the run leaves the table (the others stay)');
+    check(await status(rid) === 404 && !(await inList(rid)), 'and the API answers 404 for it', await status(rid));
+  }
+  {
+    const rid = other.json.id;
+    await page.goto(`${srv.base}/#/run/${rid}`);
+    await page.waitForSelector('#delete-run');
+    await page.click('#delete-run');
+    const asked = await dialogState();
+    check(asked.open && asked.modal && asked.text.includes(`#${rid}`), 'Delete on a run\'s page asks first', asked);
+    await answer('#confirm button[value=cancel]');
+    await page.waitForTimeout(300);
+    check(await status(rid) === 200 && /#\/run\//.test(page.url()), 'cancelled: the run is kept, its page stays');
+    if (await page.$('#delete-run')) await page.click('#delete-run');
+    await answer('#confirm-ok');
+    await page.waitForURL(/#\/runs/);
+    await page.waitForSelector('#runs-table tbody tr');
+    check(await page.$(`#runs-table tr[data-id="${rid}"]`) === null && await status(rid) === 404,
+      'confirmed: back at the table, which no longer lists it; the API answers 404', await status(rid));
+  }
 
   // A phone.
   await page.setViewportSize({ width: 390, height: 844 });
