@@ -96,6 +96,10 @@ struct scenario {
                       exp_open_loop_t *out);
     /* Which variable the control metrics are defined on. */
     void (*metric)(const scenario_values_t *v, const airframe_t *af, exp_metric_def_t *out);
+    /* Optional: refuse values each within its range that together make no run (a
+     * step of zero, a target below the lowest hover altitude). 0, or -1 with a
+     * one-line reason. */
+    int (*check)(const scenario_values_t *v, const airframe_t *af, char *err, size_t errlen);
 };
 
 extern const scenario_t *const scenario_table[]; /* NULL-terminated */
@@ -105,6 +109,12 @@ int scenario_param_index(const scenario_t *sc, const char *key);
 /* Value of a parameter by key (the key must exist: a typo is a programming error and
  * aborts). */
 double scenario_value(const scenario_values_t *v, const char *key);
+/* Does the run feed quad X outputs (the flight code's, or a board's PWM channels in
+ * ArduCopter order) to the airframe's motors? Closed loop always; open loop on PWM
+ * (motor-step) on a board, whose motor tests and answers are by output. Such a run
+ * needs the airframe's quad X map (airframe_quadx_map). */
+bool scenario_drives_outputs(const scenario_values_t *v, const airframe_t *af,
+                             const char *board);
 /* {"name", "description", "default_airframe", "closed_loop", "default_duration_s",
  *  "params": [{"key", "default", "unit", "description", "min", "max", "integer"}]}
  * (for `hilbench scenarios --json` and GET /api/scenarios); caller owns it. */
@@ -114,7 +124,10 @@ typedef struct experiment_request {
     char scenario[64];
     char airframe[256];   /* "" = the scenario's default */
     char board[256];      /* "none", "virtual", "serial:...", "tcp:..." */
-    double duration_s;    /* NaN = the scenario's default; else > 0 */
+    double duration_s;    /* NaN = the scenario's default; else > 0 (after validation:
+                             a whole number of steps, what runs) */
+    double duration_asked_s; /* set by validation: the duration as asked (before it was
+                                made a whole number of steps) */
     double rate_hz;       /* NaN = 250 for none, 100 for a board */
     uint64_t seed;
     exp_mode_t mode;
@@ -150,10 +163,13 @@ bool experiment_board_is_real(const char *board);
 
 /* Fill defaults and check everything that can be checked without opening a board:
  * scenario, airframe (loadable), parameter keys (scenario parameters or flight
- * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that a
- * step or settle time the request sets falls inside the run; and, for a closed-loop scenario on board
- * `none`, that the rate gives the flight code enough frames to arm (sil.h). Returns
- * 0, or -1 with a one-line reason a user can act on. */
+ * gains), duration, rate, seed (at most EXP_SEED_MAX), board spec syntax; that the
+ * step time (default or set) and a settle time the request sets fall inside the run;
+ * the scenario's own check of its values (scenario_t.check); that RK4 can integrate
+ * the airframe at the physics step (plant_check_step); for a run that feeds quad X
+ * outputs to the motors, that the airframe is a quad X (airframe_quadx_map); and, for
+ * a closed-loop scenario on board `none`, that the rate gives the flight code enough
+ * frames to arm (sil.h). Returns 0, or -1 with a one-line reason a user can act on. */
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen);
 
 /* Where a run's rows go. Any may be NULL/absent. */

@@ -18,13 +18,15 @@
  * codes (enum in options.h):
  *   0   SIGTERM, `quit` on the side channel, or the --link-fd peer closed the socket
  *   1   a resource failed at start (the pty, the --link symlink, memory)
- *   3   the firmware crashed or stopped; the reason is on stderr and in the `exit` event
+ *   3   the firmware crashed or stopped; the reason (with simavr's own message for a
+ *       crash, e.g. an invalid write address) is on stderr and in the `exit` event
  *   64  a bad argument (unknown option, a number out of range, a descriptor that is not
  *       open or not of the right kind, --fast with --realtime, --link with --link-fd) or
  *       a firmware that is not an AVR ELF (missing, not ELF, another machine, an object
  *       file, no code, another MCU); one line on stderr, nothing started
  */
 #include "firmware_file.h"
+#include "ocr_buffer.h"
 #include "options.h"
 #include "pwm_meter.h"
 #include "side_channel.h"
@@ -56,6 +58,7 @@ typedef struct vboard {
     avr_t *avr;
     uart_bridge_t *uart;
     pwm_meter_t *pwm;
+    ocr_buffer_t *ocr;
     side_channel_t *side;
     volatile int slice_done;
     bool running;                 /* --fast: spending simulated time */
@@ -81,6 +84,17 @@ static void on_pwm_change(void *ctx, int ch, avr_cycle_count_t rise, uint32_t wi
     side_printf(vb->side, "pwm %llu %d %.4f", (unsigned long long)rise, ch + 1, width / 16.0);
 }
 
+/* --marks: each OCR write of a motor channel (CH1 OC1B, CH2 OC1A, CH3 OC4C, CH4 OC4B),
+ * at the cycle the firmware committed it, for the OCR-to-pulse benchmark. */
+static void on_ocr_write(void *ctx, char timer, int comp, uint16_t value, avr_cycle_count_t cycle)
+{
+    vboard_t *vb = ctx;
+    static const int ch_of[2][3] = {{2, 1, 0}, {0, 4, 3}}; /* [timer 1, 4][A, B, C] */
+    int ch = ch_of[timer == '4'][comp];
+    if (vb->opt.marks && ch)
+        side_printf(vb->side, "ocr %llu %d %u", (unsigned long long)cycle, ch, value);
+}
+
 static void on_mark(struct avr_irq_t *irq, uint32_t value, void *param)
 {
     (void)irq;
@@ -97,12 +111,41 @@ static void on_tx_byte(struct avr_irq_t *irq, uint32_t value, void *param)
     side_printf(vb->side, "tx %llu %u", (unsigned long long)vb->avr->cycle, value & 0xff);
 }
 
+/* simavr's last error message in the current slice: the cause of a crash (simavr
+ * says it, e.g. "CORE: *** Invalid write address ... out of ram", then crashes). */
+static char sim_cause[200];
+
+/* Keeps line as the cause: colour codes and the trailing newline removed, and not the
+ * generic "avr_sadly_crashed" that follows every crash. */
+static void keep_cause(const char *line)
+{
+    char clean[sizeof sim_cause];
+    size_t n = 0;
+    for (const char *c = line; *c && n + 1 < sizeof clean; c++) {
+        if (*c == '\033') {
+            while (*c && *c != 'm')
+                c++;
+            if (!*c)
+                break;
+        } else if (*c != '\n' && *c != '\r') {
+            clean[n++] = *c;
+        }
+    }
+    clean[n] = '\0';
+    if (n && strcmp(clean, "avr_sadly_crashed") != 0)
+        memcpy(sim_cause, clean, n + 1);
+}
+
 /* simavr logs to stdout by default; stdout carries only the pty path here. */
 static void log_to_stderr(avr_t *avr, const int level, const char *fmt, va_list ap)
 {
     if (level > (avr ? avr->log : LOG_ERROR))
         return;
-    vfprintf(stderr, fmt, ap);
+    char line[512];
+    vsnprintf(line, sizeof line, fmt, ap);
+    fputs(line, stderr);
+    if (level <= LOG_ERROR)
+        keep_cause(line);
 }
 
 static avr_t *load_avr(elf_firmware_t *fw)
@@ -155,6 +198,10 @@ static void do_command(vboard_t *vb, const char *cmd)
         unsigned long a = strtoul(cmd + 5, NULL, 0);
         if (a + 1 <= avr->ramend)
             side_printf(vb->side, "peek 0x%lx %u %u", a, avr->data[a], avr->data[a + 1]);
+    } else if (strcmp(cmd, "pa1 0") == 0 || strcmp(cmd, "pa1 1") == 0) {
+        /* the USB-sense pin: 0 USB connected, 1 a telemetry radio (--radio at start) */
+        avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), cmd[4] == '1');
+        side_printf(vb->side, "pa1 %llu %c", now, cmd[4]);
     } else if (strcmp(cmd, "quit") == 0) {
         vb->quit = true;
         vb->exit_reason = "quit";
@@ -175,6 +222,7 @@ static void read_commands(vboard_t *vb)
 static bool run_slice(vboard_t *vb)
 {
     vb->slice_done = 0;
+    sim_cause[0] = '\0';
     while (!vb->slice_done) {
         int state = avr_run(vb->avr);
         if (state == cpu_Crashed) {
@@ -291,6 +339,11 @@ static int setup(vboard_t *vb, elf_firmware_t *fw, char *pty_path, size_t len)
     vb->pwm = pwm_meter_attach(vb->avr, on_pwm_change, vb);
     if (!vb->pwm)
         return -1;
+    vb->ocr = ocr_buffer_attach(vb->avr, on_ocr_write, vb);
+    if (!vb->ocr) {
+        fprintf(stderr, "vboard: cannot buffer the OCRs of Timers 1 and 4 (not simavr 1.6's timer?)\n");
+        return -1;
+    }
     /* PA1 low (the default of an undriven input here) is USB; high is the radio. */
     if (vb->opt.radio)
         avr_raise_irq(avr_io_getirq(vb->avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), 1);
@@ -355,8 +408,16 @@ int main(int argc, char **argv)
     }
     if (got_signal)
         vb.exit_reason = "signal";
-    char reason[160];
-    snprintf(reason, sizeof reason, "%s (pc 0x%05x)", vb.exit_reason, (unsigned)vb.avr->pc);
+    /* simavr 1.6 says why it crashed a firmware, except when the program counter ran
+     * past the end of flash: that one it stops without a word. */
+    if (rc == VB_EXIT_FIRMWARE && !sim_cause[0] && vb.avr->state == cpu_Crashed)
+        snprintf(sim_cause, sizeof sim_cause,
+                 "no message from simavr (in 1.6 only a program counter past the end of flash "
+                 "crashes silently)");
+    char reason[400];
+    bool cause = rc == VB_EXIT_FIRMWARE && sim_cause[0];
+    snprintf(reason, sizeof reason, "%s%s%s (pc 0x%05x)", vb.exit_reason, cause ? ": " : "",
+             cause ? sim_cause : "", (unsigned)vb.avr->pc);
     side_printf(vb.side, "exit %llu %s", (unsigned long long)vb.avr->cycle, reason);
     if (rc)
         fprintf(stderr, "vboard: %s at cycle %llu\n", reason, (unsigned long long)vb.avr->cycle);
@@ -366,5 +427,6 @@ int main(int argc, char **argv)
         unlink(vb.opt.link_path);
     uart_bridge_close(vb.uart);
     pwm_meter_free(vb.pwm);
+    ocr_buffer_free(vb.ocr);
     return rc;
 }

@@ -151,6 +151,154 @@ def test_armed():
         R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')
 
 
+def pins_follow(vb, t, n, what, gyro_amp=0.3):
+    """Streams n frames from sensor time t, checking after each that every pin carries
+    what the answer said, within 1 us; returns the answers' widths."""
+    mismatch, seen = [], []
+    for i in range(n):
+        gyro = (gyro_amp * ((i % 7) - 3) / 3, -gyro_amp * ((i % 5) - 2) / 3, 0.1 * ((i % 3) - 1))
+        vb.send(vb.enc.hil_sensor(t + i * STEP_US, gyro=gyro))
+        want = servo4(answers(vb)[-1])
+        pins = vb.pwm_now()
+        seen.append(want)
+        if not near(pins, want, 1.0):
+            mismatch.append((want, pins))
+    R.check(not mismatch, '%s: every pin matches SERVO_OUTPUT_RAW within 1 us (%s)' % (what, mismatch[:2]))
+    return seen
+
+
+def test_pwm_ceiling():
+    """Widths up to the 2000 us ceiling reach the pins and are measured there: a motor
+    test at 1950 and at 2000 us, and armed outputs at full thrust with MOT_PWM_MAX and
+    MOT_PWM_CEIL 2000, the pins matching every answer within 1 us."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 2000.0))
+        t = T0 + 10 * STEP_US
+        for motor, width in ((1, 1950), (2, 2000)):
+            vb.take()
+            vb.send(vb.enc.command(209, motor, 1, width, 0.3))
+            acks = [d['result'] for n, d in vb.take('COMMAND_ACK')]
+            stream(vb, 5, t)
+            t += 5 * STEP_US
+            pins = vb.pwm_now()
+            want = [width if i == motor - 1 else 1000 for i in range(4)]
+            R.check(acks == [0] and near(pins, want), 'pwm ceiling: a motor test at %d us is on pin %d (%s, ack %s)'
+                    % (width, motor, pins, acks))
+            stream(vb, 35, t)  # past the test's 0.3 s
+            t += 35 * STEP_US
+        vb.send(vb.enc.param_set('MOT_PWM_MAX', 2000.0))
+        vb.take()
+        vb.send(vb.enc.arm(True))
+        vb.send(vb.enc.attitude_target(1.0))
+        seen = pins_follow(vb, t, 30, 'pwm ceiling, armed at full thrust')
+        top = max(max(w) for w in seen)
+        R.check(1990 <= top <= 2000, 'pwm ceiling: the answers reach the 2000 us ceiling (max %d)' % top)
+        # no range ends above what the pins carry: 2100 is refused with a STATUSTEXT,
+        # and the answers stay at 2000 us, on the pins too
+        for name in ('MOT_PWM_MAX', 'MOT_PWM_CEIL'):
+            vb.take()
+            vb.send(vb.enc.param_set(name, 2100.0))
+            echo = [d for n, d in vb.take('PARAM_VALUE')]
+            R.check(echo and echo[0]['param_id'] == name and echo[0]['param_value'] == 2000.0
+                    and any(x.startswith('bad parameter') and name in x for x in vb.texts()),
+                    'pwm ceiling: %s 2100 is refused with a STATUSTEXT, 2000 kept (%s %s)'
+                    % (name, [d['param_value'] for d in echo], vb.texts()))
+        t += 30 * STEP_US
+        seen = pins_follow(vb, t, 20, 'pwm ceiling, after the refused sets')
+        pins = vb.pwm_now()
+        R.check(max(max(w) for w in seen) <= 2000 and max(pins) <= 2000.5,
+                'pwm ceiling: no answer and no pin above 2000 us (max %d, pins %s)' % (max(max(w) for w in seen), pins))
+
+
+PERIOD_CYCLES = 4082 * 8  # 490 Hz: ICR 4081 + 1 ticks of 8 cycles
+
+
+def test_ocr_timing():
+    """A new width reaches the pins at the next period start (BOTTOM), as the chip's
+    OCR double buffer has it: the first pulse carrying it starts within one period of
+    the control step that wrote it (the profile ELF marks the hand-off, the vboard's
+    --marks reports each OCR register write), and no pulse on any pin is cut or
+    stretched (every measured width is one that was written)."""
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        n0 = len(vb.events)
+        t = T0 + 10 * STEP_US
+        for i in range(60):  # 7 ms between frames: the writes fall at every phase of the period
+            gyro = (0.3 * ((i % 7) - 3) / 3, -0.2 * ((i % 5) - 2) / 2, 0.1 * ((i % 3) - 1))
+            vb.send(vb.enc.hil_sensor(t + i * 7000, gyro=gyro))
+        ev = vb.events[n0:]
+        hand = [(int(e[1]), int(e[2]) - 39) for e in ev if e[0] == 'mark' and 40 <= int(e[2]) < 44]
+        regs = [(int(e[1]), int(e[2]), (int(e[3]) + 1) / 2) for e in ev if e[0] == 'ocr']
+        pulses = [(int(e[1]), int(e[2]), float(e[3])) for e in ev if e[0] == 'pwm']
+        late, wrong, from_hand = [], [], []
+        for c, ch, w in regs:
+            nxt = [(r, pw) for r, pch, pw in pulses if pch == ch and r > c]
+            if not nxt or nxt[0][0] - c > PERIOD_CYCLES + 16:
+                late.append((c, ch, w, nxt[:1]))
+            elif abs(nxt[0][1] - w) > 0.5:
+                wrong.append((ch, w, nxt[0][1]))
+        for c, ch in hand:
+            nxt = [r for r, pch, pw in pulses if pch == ch and r > c]
+            if nxt:
+                from_hand.append(nxt[0] - c)
+        written = {ch: {1000.0} | {w for c, k, w in regs if k == ch} for ch in range(1, 5)}
+        glitches = [(r, ch, w) for r, ch, w in pulses if min(abs(w - x) for x in written[ch]) > 0.5]
+        R.check(len(regs) > 100 and len(hand) == len(regs),
+                'ocr timing: %d OCR writes, each from a control-step hand-off (%d)' % (len(regs), len(hand)))
+        R.check(not late and not wrong, 'ocr timing: each write is on its pin within one period, the first '
+                'pulse after it carrying it (late %s, wrong %s)' % (late[:2], wrong[:2]))
+        R.check(from_hand and max(from_hand) <= PERIOD_CYCLES + 16 * 20,
+                'ocr timing: control step to pin at most one period (max %.0f us, period 2041 us)'
+                % (max(from_hand) / 16 if from_hand else -1))
+        R.check(not glitches, 'ocr timing: no cut or stretched pulse on any pin (%d pulses, %s)'
+                % (len(pulses), glitches[:3]))
+
+
+def flight_step_cycles(events):
+    """AVR cycles of each flight_step in the profile ELF's marks: from its entry (mark 1)
+    to its end hook (mark 24), less the interrupt handlers (mark 3) inside."""
+    out, start, isr, isr_at, prev = [], None, 0, None, None
+    for e in events:
+        if e[0] != 'mark':
+            continue
+        c, v = int(e[1]), int(e[2])
+        if isr_at is not None:
+            isr += c - isr_at
+            isr_at = None
+        if v == 3:
+            isr_at = c
+        elif v == 1 and prev != 3:
+            start, isr = c, 0
+        elif v == 24 and start is not None:
+            out.append(c - start - isr)
+            start = None
+        prev = v
+    return out
+
+
+def test_step_budget():
+    """Issue 4's budget of 40,000 AVR cycles a flight_step holds on every frame, the
+    first (the estimator's initialisation) and the disarmed ones included, with 5 %
+    to spare (38,000): the float routines' cost depends on the values."""
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        n0 = len(vb.events)
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.55, q=(0.9996573, 0.0174524, 0.0, 0.0)))
+        for i in range(40):
+            g = 0.05 * ((i % 9) - 4) / 4
+            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * 6369, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
+        steps = flight_step_cycles(vb.events[n0:])
+        R.check(len(steps) == 50, 'step budget: every frame measured (%d of 50)' % len(steps))
+        worst = max(range(len(steps)), key=lambda i: steps[i]) if steps else 0
+        R.check(steps and max(steps) <= 38000, 'step budget: every flight_step within 38,000 cycles (first frame %d, '
+                'max %d at frame %d)' % (steps[0] if steps else -1, max(steps) if steps else -1, worst + 1))
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -175,6 +323,148 @@ def test_failsafe():
         R.check(hb and not hb[-1]['base_mode'] & 128, 'failsafe: HEARTBEAT says disarmed')
         stream(vb, 3, T0 + 100 * STEP_US)
         R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
+
+
+def test_repeat_after_disarm():
+    """A repeated frame is answered with what the pins carry now, not with the widths
+    of the answer it repeats: after a disarm, and after the failsafe."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        before = servo4(answers(vb)[-1])
+        vb.send(vb.enc.arm(False))
+        vb.take()
+        vb.send(vb.enc.hil_sensor(last))
+        got = answers(vb)
+        R.check(min(before) > 1000 and got and servo4(got[-1]) == [1000] * 4 and near(vb.pwm_now(), [1000] * 4),
+                'repeat: after a disarm the repeat says 1000 us, as the pins (armed %s, repeat %s)'
+                % (before, [servo4(d) for d in got]))
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.6))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        before = servo4(answers(vb)[-1])
+        vb.command('run 200000')  # the stream stops: the failsafe fires
+        vb.take()
+        vb.send(vb.enc.hil_sensor(last))
+        got = answers(vb)
+        R.check(min(before) > 1000 and got and servo4(got[-1]) == [1000] * 4 and near(vb.pwm_now(), [1000] * 4),
+                'repeat: after the failsafe the repeat says 1000 us, as the pins (armed %s, repeat %s)'
+                % (before, [servo4(d) for d in got]))
+
+
+def test_repeat_failsafe():
+    """A server that keeps resending one frame is not a live sensor stream: only a
+    frame with a new time keeps the failsafe off, so 200 repeats of the last frame
+    trip it FS_TIMEOUT_MS after that frame, as silence would."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        frame = vb.enc.hil_sensor(last)
+        for _ in range(200):
+            vb.send(frame)
+        got = [servo4(d) for d in answers(vb)]
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        R.check(len(got) == 200 and any(t.startswith('failsafe') for t in vb.texts()),
+                'repeat failsafe: 200 repeats of one frame, each answered (%d), trip the failsafe (%s)'
+                % (len(got), vb.texts()))
+        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+                'repeat failsafe: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+        R.check(got and got[-1] == [1000] * 4, 'repeat failsafe: and the later repeats say so (%s)' % got[-1:])
+
+
+def set_param(vb, name, value):
+    """PARAM_SET; returns (the value now in force, the STATUSTEXTs it caused)."""
+    vb.take()
+    vb.send(vb.enc.param_set(name, value))
+    echo = [d['param_value'] for n, d in vb.take('PARAM_VALUE')]
+    return (echo[0] if echo else None), vb.texts()
+
+
+def test_fs_timeout():
+    """FS_TIMEOUT_MS: a timeout the link accepts is one that --fast can keep. In --fast
+    every separate host write costs simulated time (its bytes, then the 6 ms budget
+    and the 2 ms tail), so a lockstep step that also arms and sends setpoints, a
+    parameter, a heartbeat and a GPS frame, each on its own write, spends ~70 ms
+    between two sensor frames with no host pause at all: the shortest timeout accepted
+    must still never trip then. A longer timeout takes effect: the pins fall when it
+    ends, in --fast's own simulated silence and in --realtime."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        kept, texts = set_param(vb, 'FS_TIMEOUT_MS', 30.0)
+        shortest = kept if kept is not None else 30.0
+        R.check(kept == 100.0 and any(x.startswith('bad parameter') and 'FS_TIMEOUT_MS' in x for x in texts),
+                'fs timeout: 30 ms is refused, 100 kept (%s %s)' % (kept, texts))
+        t = T0 + 10 * STEP_US
+        for i in range(20):  # every step: a frame, then five other writes, each on its own
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US))
+            vb.send(vb.enc.arm(True))
+            vb.send(vb.enc.attitude_target(0.5 + 0.01 * (i % 3), q=(0.9990482, 0.0436194, 0.0, 0.0)))
+            vb.send(vb.enc.param_set('ATC_RAT_RLL_P', 0.05))
+            vb.send(vb.enc.msg('HEARTBEAT', 0, 6, 8, 0, 0, 3))
+            vb.send(vb.enc.hil_gps(t + i * STEP_US))
+        outs = [servo4(d) for d in answers(vb)]
+        R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts())
+                and outs and min(outs[-1]) > 1000,
+                'fs timeout: at FS_TIMEOUT_MS=%g, --fast with five writes between frames never fails safe '
+                '(%s %s)' % (shortest, outs[-1:], [x for x in vb.texts() if not x.startswith('bad')][-2:]))
+    # a longer timeout takes effect: --fast, the board's own silence (`run`)
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 5, T0)
+        kept, texts = set_param(vb, 'FS_TIMEOUT_MS', 300.0)
+        arm_with_stream(vb, T0 + 5 * STEP_US)
+        vb.send(vb.enc.attitude_target(0.5))
+        stream(vb, 5, T0 + 15 * STEP_US)
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.command('run 1000000')
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        R.check(kept == 300.0 and delay_ms is not None and 295 <= delay_ms <= 310,
+                'fs timeout: FS_TIMEOUT_MS=300 (%s): the pins fall 300 ms after the last frame (%s ms)'
+                % (kept, None if delay_ms is None else round(delay_ms, 1)))
+    # and in --realtime, on the wall clock
+    with VBoard(fast=False) as vb:
+        deadline = time.time() + 5
+        while not any(m[0] == 'HEARTBEAT' for m in vb.msgs) and time.time() < deadline:
+            vb.pump(0.05)
+        t = T0
+        os.write(vb.fd, vb.enc.param_set('FS_TIMEOUT_MS', 400.0))
+        for i in range(30):
+            os.write(vb.fd, vb.enc.hil_sensor(t + i * STEP_US))
+            if i == 15:
+                os.write(vb.fd, vb.enc.arm(True) + vb.enc.attitude_target(0.5))
+            time.sleep(0.01)
+            vb.pump(0)
+        stopped = time.time()
+        while time.time() < stopped + 0.25:
+            vb.pump(0.05)
+        early = [x for x in vb.texts() if x.startswith('failsafe')]
+        pins_mid = vb.pwm_now()
+        while time.time() < stopped + 3 and not any(x.startswith('failsafe') for x in vb.texts()):
+            vb.pump(0.05)
+        fired = time.time() - stopped
+        R.check('armed' in vb.texts() and not early and min(pins_mid) > 1000,
+                '--realtime: FS_TIMEOUT_MS=400 holds the outputs 250 ms after the stream stopped (%s %s)'
+                % (pins_mid, vb.texts()[-3:]))
+        R.check(any(x.startswith('failsafe') for x in vb.texts()) and near(vb.pwm_now(), [1000] * 4),
+                '--realtime: and fails safe after it (%.2f s of wall time)' % fired)
 
 
 def test_failsafe_gap():
@@ -331,15 +621,22 @@ def test_fast():
 def test_realtime():
     with VBoard(fast=False) as vb:
         start = time.time()
-        while time.time() - start < 2.2:
+        while time.time() - start < 0.3:
             vb.pump(0.05)
+        c0, w0 = vb.cycle(), time.time()
+        while time.time() - w0 < 3.0:
+            vb.pump(0.05)
+        c1, w1 = vb.cycle(), time.time()
         wall = time.time() - start
-        sim = vb.cycle() / 16e6
+        sim = c1 / 16e6
+        rate = (c1 - c0) / 16e6 / (w1 - w0)
         hb = vb.take('HEARTBEAT')
-        # Paced, it never runs ahead of the wall clock; on a loaded machine (2 cores shared
-        # by many builds) it may fall behind, and then it does not race to catch up.
-        R.check(sim <= wall + 0.05 and sim >= 0.5 * wall, '--realtime: simulated time follows '
-                'the wall clock (%.2f s vs %.2f s)' % (sim, wall))
+        # Paced, it never runs ahead of the wall clock (by more than the 1 ms slice and
+        # the query's own latency); it may fall behind on a loaded machine, but not by
+        # a fifth over 3 s (simavr runs this firmware at several times real time).
+        R.check(sim <= wall + 0.05 and 0.8 <= rate <= 1.05, '--realtime: simulated time follows '
+                'the wall clock (%.3f simulated s per wall s over %.1f s; %.2f s vs %.2f s in all)'
+                % (rate, w1 - w0, sim, wall))
         R.check(int(sim - 0.02) + 1 <= len(hb) <= int(sim) + 1, '--realtime: a heartbeat a simulated second (%d in %.1f s)'
                 % (len(hb), sim))
         times = [T0 + i * STEP_US for i in range(20)]
@@ -390,7 +687,9 @@ def test_bad_input():
         vb.take()
         vb.send(flood)
         got = answers(vb)
-        R.check(len(got) >= 140, 'bad input: a flood of 150 frames is answered (%d answers)' % len(got))
+        want = [(t - 150 * STEP_US + (i + 1) * STEP_US) & 0xFFFFFFFF for i in range(150)]
+        R.check([d['time_usec'] for d in got] == want,
+                'bad input: a flood of 150 frames is answered, each once and in order (%d answers)' % len(got))
         still_answers('the flood')
         R.check(vb.proc.poll() is None, 'bad input: the vboard and the firmware are still running')
 
@@ -558,6 +857,34 @@ def test_ram():
                 'ram: MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES repeats the build id')
 
 
+def crash_run(elf):
+    """Runs a firmware that dies under --fast with a side channel; returns (exit code,
+    stderr, the exit event's line)."""
+    import socket
+    ours, theirs = socket.socketpair()
+    p = subprocess.Popen([VBOARD, '--fast', '--side-fd', str(theirs.fileno()), elf], pass_fds=[theirs.fileno()],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    theirs.close()
+    try:
+        _, err = p.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        _, err = p.communicate()
+    ours.settimeout(1.0)
+    side = b''
+    try:
+        while True:
+            chunk = ours.recv(65536)
+            if not chunk:
+                break
+            side += chunk
+    except socket.timeout:
+        pass
+    ours.close()
+    exits = [line for line in side.decode(errors='replace').splitlines() if line.startswith('exit ')]
+    return p.returncode, err, exits[-1] if exits else None
+
+
 def test_vboard_process():
     """The vboard as a process: --link, --link-fd, SIGTERM, a dead firmware, a bad ELF."""
     import signal
@@ -610,11 +937,13 @@ def test_vboard_process():
     p = subprocess.run([VBOARD, '--link-fd', '0', ELF], stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=20)
     R.check(p.returncode != 0 and 'not a connected stream socket' in p.stderr,
             'vboard: --link-fd on something that is not a socket is a clear error (%s)' % p.stderr.strip()[-70:])
-    crash_elf = os.path.join(ROOT, 'build', 'tests', 'firmware_crash.elf')
-    p = subprocess.run([VBOARD, '--fast', crash_elf], capture_output=True, text=True, timeout=20)
-    R.check(p.returncode == 3 and 'firmware stopped' in p.stderr,
-            'vboard: a firmware that stops ends the vboard with the reason (exit %d: %s)'
-            % (p.returncode, p.stderr.strip()[-80:]))
+    for name, phrase in (('firmware_crash.elf', 'firmware stopped (sleep with interrupts off'),
+                         ('firmware_crash_write.elf', 'firmware crashed: CORE: *** Invalid write address'),
+                         ('firmware_crash_jump.elf', 'firmware crashed: no message from simavr')):
+        rc, err, exit_ev = crash_run(os.path.join(ROOT, 'build', 'tests', name))
+        R.check(rc == 3 and phrase in err and exit_ev and phrase in exit_ev,
+                'vboard: %s ends the vboard, exit 3, the reason on stderr and in the exit event '
+                '(exit %s: %r; event %r)' % (name, rc, err.strip()[-90:], (exit_ev or '')[-90:]))
     p = subprocess.run([VBOARD, os.path.join(tmp, 'missing.elf')], capture_output=True, text=True, timeout=20)
     R.check(p.returncode != 0 and 'cannot read firmware' in p.stderr, 'vboard: a missing ELF is a clear error')
     p = subprocess.run([VBOARD, '--bogus', ELF], capture_output=True, text=True, timeout=20)
@@ -674,9 +1003,9 @@ def test_vboard_args():
     try:
         for opt in ('--link-fd', '--side-fd', '--budget-us', '--tx-tail-us', '--gather-us'):
             refused('%s abc' % opt, [opt, 'abc', ELF], '%s wants a whole number' % opt)
-        for bad in ('0', '-5', '12x', '999', '50001', '1e4', ' 6000', '99999999999999999999999'):
-            refused('--budget-us %r' % bad, ['--fast', '--budget-us', bad, ELF], "--budget-us wants a whole number in 1000..50000, not '%s'" % bad)
-        refused('--tx-tail-us 0', ['--fast', '--tx-tail-us', '0', ELF], 'in 1000..50000')
+        for bad in ('0', '-5', '12x', '999', '20001', '1e4', ' 6000', '99999999999999999999999'):
+            refused('--budget-us %r' % bad, ['--fast', '--budget-us', bad, ELF], "--budget-us wants a whole number in 1000..20000, not '%s'" % bad)
+        refused('--tx-tail-us 0', ['--fast', '--tx-tail-us', '0', ELF], 'in 1000..20000')
         refused('--gather-us 100001', ['--fast', '--gather-us', '100001', ELF], 'in 0..100000')
         refused('--budget-us without a value', ['--fast', ELF, '--budget-us'], '--budget-us needs a value')
         refused('--link with an empty path', ['--link', '', ELF], '--link needs a value')
@@ -747,19 +1076,19 @@ def test_vboard_args():
         # and good values are taken, not silently replaced: a longer budget keeps the
         # board busy longer after one frame (~15 ms at the default 6000 us)
         spans = {}
-        for budget in ('6000', '30000'):
+        for budget in ('6000', '20000'):
             with VBoard(extra=['--budget-us', budget, '--tx-tail-us', '2000', '--gather-us', '0']) as vb:
                 vb.wait_idle()
                 vb.send(vb.enc.hil_sensor(T0))
                 idle = [int(e[1]) for e in vb.events if e[0] == 'idle'][-1]
                 spans[budget] = (idle - vb.last_busy_cycle()) / 16000
                 R.check(len(answers(vb)) == 1, 'args: --budget-us %s is accepted and the board answers' % budget)
-        # 30000: busy for the frame's 72 bytes (6.7 ms) plus the 30 ms budget, to the 1 ms
+        # 20000: busy for the frame's 72 bytes (6.7 ms) plus the 20 ms budget, to the 1 ms
         # slice; 6000: the answer's bytes and the 2 ms tail after them outlast the budget
-        want_ms = 72 * BYTE_CYCLES / 16000 + 30
-        R.check(abs(spans['30000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 10,
-                'args: --budget-us 30000 keeps the board busy for the frame + 30 ms (%.1f ms, want %.1f; '
-                '%.1f ms at 6000)' % (spans['30000'], want_ms, spans['6000']))
+        want_ms = 72 * BYTE_CYCLES / 16000 + 20
+        R.check(abs(spans['20000'] - want_ms) <= 1.5 and spans['6000'] < want_ms - 5,
+                'args: --budget-us 20000 keeps the board busy for the frame + 20 ms (%.1f ms, want %.1f; '
+                '%.1f ms at 6000)' % (spans['20000'], want_ms, spans['6000']))
         # side-channel commands are checked too: `run` wants a whole number of microseconds
         with VBoard() as vb:
             vb.wait_idle()
@@ -805,6 +1134,81 @@ def test_radio():
         # ~28 ms; at 115200 it is ~15 ms
         R.check(want != 57600 or idle - busy > 16 * 22000, 'radio: bytes are timed at 57600 (%.1f ms busy)'
                 % ((idle - busy) / 16000))
+
+
+def byte_cycles_one_frame(vb, t):
+    """Answers one frame; returns (answers, the board's byte time in cycles: the median
+    gap between the bytes it sent, from --tx-events)."""
+    n0 = len(vb.events)
+    vb.send(vb.enc.hil_sensor(t))
+    tx = [int(e[1]) for e in vb.events[n0:] if e[0] == 'tx']
+    gaps = sorted(b - a for a, b in zip(tx, tx[1:]))
+    return len(answers(vb)), gaps[len(gaps) // 2] if gaps else None
+
+
+def test_usb_switch():
+    """The USB-sense pin is watched all along, as ArduCopter's check_usb_mux does:
+    pulling the cable (PA1 high, driven by the vboard's `pa1 1`) switches UART0 to
+    57600 at runtime, plugging it back (`pa1 0`) to 115200, and the link answers at
+    each rate (a build with BAUD= keeps its fixed rate)."""
+    with VBoard(extra=['--tx-events']) as vb:
+        vb.wait_idle()
+        usb = baud_of(vb)
+        n, usb_b = byte_cycles_one_frame(vb, T0)
+        vb.command('pa1 1', 'pa1')
+        vb.command('run 20000')
+        radio = baud_of(vb)
+        n2, radio_b = byte_cycles_one_frame(vb, T0 + STEP_US)
+        vb.command('pa1 0', 'pa1')
+        vb.command('run 20000')
+        back = baud_of(vb)
+        n3, back_b = byte_cycles_one_frame(vb, T0 + 2 * STEP_US)
+        fixed = usb != 115200
+        R.check(fixed or (usb, radio, back) == (115200, 57600, 115200),
+                'usb switch: 115200 on USB, 57600 once PA1 goes high, 115200 again when it goes low (%s %s %s)'
+                % (usb, radio, back))
+        R.check(n == n2 == n3 == 1, 'usb switch: the link answers at each rate (%d %d %d)' % (n, n2, n3))
+        # simavr times a byte as 11 bits: (UBRR + 1) * 8 * 11 cycles, UBRR 16 or 34
+        R.check(fixed or (usb_b, radio_b, back_b) == (1496, 3080, 1496),
+                'usb switch: the bytes go out at the new rate (%s, %s, %s cycles a byte)' % (usb_b, radio_b, back_b))
+
+
+def split(w):
+    """(left - right, front - rear) of the four outputs, in us: M1 front-right,
+    M2 rear-left, M3 front-left, M4 rear-right."""
+    return (w[1] + w[2] - w[0] - w[3]) / 2, (w[0] + w[2] - w[1] - w[3]) / 2
+
+
+def test_attitude_target():
+    """The attitude part of SET_ATTITUDE_TARGET: a roll target right side down speeds
+    the left motors, left side down the right ones, a nose-up pitch target the front
+    ones, and a level target leaves the split alone (COMPASS_DEC 0 so that the heading
+    the magnetometer gives is the target's yaw of 0; the sensors stay level, so the
+    first answers after the target say which way the controller pushes)."""
+    def first_split(roll_deg, pitch_deg):
+        r, p = math.radians(roll_deg) / 2, math.radians(pitch_deg) / 2
+        q = (math.cos(r) * math.cos(p), math.sin(r) * math.cos(p), math.cos(r) * math.sin(p), -math.sin(r) * math.sin(p))
+        with VBoard() as vb:
+            vb.wait_idle()
+            stream(vb, 3, T0)
+            vb.send(vb.enc.param_set('COMPASS_DEC', 0.0))
+            arm_with_stream(vb, T0 + 3 * STEP_US)
+            vb.send(vb.enc.attitude_target(0.5, q=q))
+            stream(vb, 4, T0 + 13 * STEP_US)
+            got = [split(servo4(d)) for d in answers(vb)]
+            return [sum(x[k] for x in got[:3]) / 3 for k in (0, 1)]
+    level = first_split(0, 0)
+    right_down, left_down, nose_up = first_split(10, 0), first_split(-10, 0), first_split(0, 10)
+    R.check(abs(level[0]) < 5 and abs(level[1]) < 5, 'attitude target: level, the split stays even '
+            '(left-right %.1f, front-rear %.1f us)' % tuple(level))
+    R.check(right_down[0] > 50 and abs(right_down[1]) < 10,
+            'attitude target: roll +10 deg speeds the left motors (left-right %+.1f us, front-rear %+.1f)'
+            % tuple(right_down))
+    R.check(left_down[0] < -50 and abs(left_down[0] + right_down[0]) < 5,
+            'attitude target: roll -10 deg the right ones, as much (left-right %+.1f us)' % left_down[0])
+    R.check(nose_up[1] > 50 and abs(nose_up[0]) < 10,
+            'attitude target: pitch +10 deg speeds the front motors (front-rear %+.1f us, left-right %+.1f)'
+            % (nose_up[1], nose_up[0]))
 
 
 def test_alt_target():
@@ -982,11 +1386,14 @@ def test_level_refused():
 
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
-         'failsafe_gap': test_failsafe_gap,
-         'arm_refused': test_arm_refused, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
+         'repeat_failsafe': test_repeat_failsafe, 'fs_timeout': test_fs_timeout,
+         'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
+         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
-         'radio': test_radio, 'alt_target': test_alt_target,
+         'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
+         'attitude_target': test_attitude_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
          'size': test_size}
 

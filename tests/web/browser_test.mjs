@@ -2,7 +2,15 @@
 // playwright-core (never a downloaded browser), against a server this test starts.
 // Load the page, start a run, watch the progress reach 100 %, see the plots drawn,
 // find the run in the table, open it, download its CSV and check the header, compare
-// two runs; the same on a phone-sized screen. A tcp: board (build/tests/hil_peer, the
+// two runs. Every view (start, live while a run goes on, past runs, a run, compare) on
+// a laptop (1366x768) and a phone (390x844): nothing wider than the screen, every plot
+// inside its card and filling it; a screenshot of each (VIEW-laptop.png, VIEW-phone.png).
+// Past runs: Clear, the status, board, date-range (the student's days, in a time zone
+// off UTC's date) and metric-threshold filters, a sort both ways, ten per page with
+// Next and Previous; each time the rows shown are those the API answers for the page's
+// query and those expected from all stored runs. Delete, from the table and from a
+// run's page, opens a modal dialog naming the run: Cancel keeps it (table and API), OK
+// removes it from the table and the API answers 404. A tcp: board (build/tests/hil_peer, the
 // test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
@@ -77,6 +85,91 @@ async function restartServer(old, args) {
   throw new Error(`port ${old.port} stayed taken`);
 }
 
+// How a view sits in the viewport: how far the document is wider than the window, and
+// for each plot card whether it, its uPlot and its canvas fit inside (and the chart
+// fills most of its card, so it is not drawn at a fixed size that merely happens to fit).
+async function layoutOf(page) {
+  return page.evaluate(() => {
+    const vw = window.innerWidth;
+    const plots = [...document.querySelectorAll('#view .plot')].map(card => {
+      const c = card.getBoundingClientRect();
+      const body = card.querySelector('.plot-body');
+      const u = card.querySelector('.uplot')?.getBoundingClientRect();
+      const cv = card.querySelector('canvas')?.getBoundingClientRect();
+      const bodyW = body ? body.clientWidth : 0;
+      const cardFits = c.left >= -0.5 && c.right <= vw + 0.5 && card.scrollWidth <= card.clientWidth + 1;
+      return { title: card.dataset.plot, card: [Math.round(c.left), Math.round(c.right)], drawn: !!u,
+        fits: cardFits && (!u || (!!cv && u.left >= c.left - 0.5 && u.right <= c.right + 0.5 && cv.right <= c.right + 0.5)),
+        fills: !u || (bodyW > 0 && u.width >= 0.8 * bodyW), uplot: u && Math.round(u.width), body: bodyW };
+    });
+    return { overflow: document.documentElement.scrollWidth - vw, plots };
+  });
+}
+
+// Each view (start, live, past runs, a run, compare) at one viewport: nothing wider
+// than the screen, every plot inside it; a screenshot of each as VIEW-SUFFIX.png.
+async function checkViews(page, base, size, suffix, views) {
+  await page.setViewportSize(size);
+  for (const v of views) {
+    await page.goto(`${base}/${v.hash}`);
+    await page.waitForFunction(([sel, n]) => document.querySelectorAll(sel).length >= n, [v.ready, v.count || 1], { timeout: 15000 });
+    await page.waitForTimeout(400); // the charts' ResizeObserver settles
+    const lay = await layoutOf(page);
+    check(lay.overflow <= 1, `${v.name} at ${size.width}x${size.height}: nothing wider than the screen`, lay.overflow);
+    if (v.plots) {
+      const bad = lay.plots.filter(p => !p.fits || !p.fills);
+      const drawn = lay.plots.filter(p => p.drawn).length;
+      check(drawn >= v.plots && bad.length === 0,
+        `${v.name} at ${size.width}x${size.height}: its ${drawn} plots fit the width`, bad.length ? bad : lay.plots);
+    }
+    await shot(page, `${v.name}-${suffix}.png`);
+  }
+}
+
+// The runs table's rows (their ids, in order) once it is drawn from the list request
+// `action` makes the page send; with that request's query string.
+async function listAfter(page, action) {
+  const [resp] = await Promise.all([
+    page.waitForResponse(r => /\/api\/experiments\?/.test(r.url()) && r.request().method() === 'GET', { timeout: 10000 }),
+    action()]);
+  const ids = (await resp.json()).experiments.map(e => e.id);
+  await page.waitForFunction(want => JSON.stringify([...document.querySelectorAll('#runs-table tbody tr')]
+    .map(tr => Number(tr.dataset.id))) === want, JSON.stringify(ids), { timeout: 3000 }).catch(() => {});
+  const rows = await page.$$eval('#runs-table tbody tr', trs => trs.map(tr => Number(tr.dataset.id)));
+  const u = new URL(resp.url());
+  return { rows, query: u.searchParams, search: u.search };
+}
+
+// The server's order for a list: by the column (or metric), runs without it last,
+// ties by id in the same direction.
+function sortRuns(runs, key, order) {
+  const dir = order === 'asc' ? 1 : -1;
+  const val = e => (key in e ? e[key] : e.metrics?.[key]) ?? null;
+  return [...runs].sort((a, b) => {
+    const va = val(a), vb = val(b);
+    if ((va === null) !== (vb === null)) return va === null ? 1 : -1;
+    if (va !== null && va !== vb) return (va < vb ? -1 : 1) * dir;
+    return (a.id - b.id) * dir;
+  });
+}
+
+// A filter, sort or page used on the past-runs page: the rows shown are the ones the
+// API answers for the query the page sent, and the ones expected from every stored run
+// (`want` picks them; sorted as `sort`, or as the page's query says).
+async function checkList(page, base, what, action, { want, sort, offset = 0, limit, params = {} }) {
+  const got = await listAfter(page, action);
+  const api = (await request(base, { path: `/api/experiments${got.search}` })).json.experiments.map(e => e.id);
+  const all = (await request(base, { path: '/api/experiments?limit=1000' })).json.experiments;
+  const [key, order] = sort || [got.query.get('sort'), got.query.get('order')];
+  const lim = limit || Number(got.query.get('limit'));
+  const expected = sortRuns(all.filter(want), key, order).slice(offset, offset + lim).map(e => e.id);
+  const sent = Object.entries(params).every(([k, v]) => got.query.get(k) === String(v));
+  check(sent && same(got.rows, api) && same(got.rows, expected), what,
+    { sent: got.search, shown: got.rows, api, expected });
+  return got.rows;
+}
+const same = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
+
 const eventsOf = (page, sel) => page.$$eval(`${sel} li`, lis => lis.map(li => ({
   kind: li.dataset.kind, when: li.querySelector('.when')?.textContent, message: li.querySelector('.msg')?.textContent })));
 
@@ -109,6 +202,12 @@ async function run(ctx, browser) {
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'step-roll', board: 'none', duration_s: 4, params: { step_deg: 5 } } });
   await waitFinal(srv.base, other.json.id, 60000);
+  // Short runs on board none, enough for two pages of the past-runs table.
+  const shorts = [];
+  for (let i = 0; i < 8; i++) {
+    shorts.push((await request(srv.base, { method: 'POST', path: '/api/experiments',
+      body: { scenario: 'paper-fig4', board: 'none', duration_s: 0.2 + 0.1 * i, params: { rpm1: 2000 + 5 * i } } })).json.id);
+  }
 
   // A tcp: board (the test's peer): the server requires props_off for it.
   const boards = (await request(srv.base, { path: '/api/boards' })).json.boards;
@@ -262,18 +361,6 @@ async function run(ctx, browser) {
   check(series === 3, 'two runs overlaid (x + 2 series)', series);
   await shot(page, 'compare.png');
 
-  // Delete asks first: cancel keeps the run, OK deletes it.
-  await page.goto(`${srv.base}/#/run/${other.json.id}`);
-  await page.waitForSelector('#delete-run');
-  await page.click('#delete-run');
-  await page.click('#confirm button[value=cancel]');
-  await page.waitForTimeout(200);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 200, 'cancelled delete keeps the run');
-  await page.click('#delete-run');
-  await page.click('#confirm-ok');
-  await page.waitForURL(/#\/runs/);
-  check((await request(srv.base, { path: `/api/experiments/${other.json.id}` })).status === 404, 'confirmed delete removes it');
-
   // A long run watched live, a second one queued behind it: its place shows, Cancel
   // cancels it, Stop stops the first.
   const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
@@ -297,6 +384,23 @@ async function run(ctx, browser) {
   check(inkRunning.filter(n => n > 200).length >= 3, 'plots grow while the run goes on', inkRunning);
   check((await page.textContent('#live-status')).includes('running'), 'status shows running');
   await shot(page, 'live-running.png');
+
+  // Every view on a laptop and on a phone, the live one while this run goes on.
+  await waitFinal(srv.base, virt.json.id, 120000); // compared too, for its link latency
+  const views = [
+    { name: 'start', hash: '#/start', ready: '#start' },
+    { name: 'live', hash: `#/live/${long.json.id}`, ready: '#view .plot canvas', count: 5, plots: 5 },
+    { name: 'runs', hash: '#/runs', ready: '#runs-table tbody tr' },
+    { name: 'run', hash: `#/run/${id}`, ready: '#view .plot canvas', count: 5, plots: 5 },
+    { name: 'compare', hash: `#/compare/${id},${other.json.id},${virt.json.id}`, ready: '#compare-plots .plot canvas', count: 7, plots: 7 },
+  ];
+  await checkViews(page, srv.base, { width: 1366, height: 768 }, 'laptop', views);
+  await checkViews(page, srv.base, { width: 390, height: 844 }, 'phone', views);
+  await page.setViewportSize({ width: 1280, height: 900 });
+  check((await request(srv.base, { path: `/api/experiments/${long.json.id}` })).json.status === 'running',
+    'the live run was still running while its view was looked at');
+  await page.goto(`${srv.base}/#/live/${long.json.id}`);
+  await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
   await page.click('#stop');
   await page.waitForSelector('#open-run', { timeout: 20000 });
   check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
@@ -330,28 +434,153 @@ async function run(ctx, browser) {
 
   // The virtual board's run: link latency is drawn too, and the board's messages listed.
   const ve = await waitFinal(srv.base, virt.json.id, 120000);
-  if (ve.status === 'done') {
+  check(ve.status === 'done', 'the run on the virtual board completes', `${ve.status} ${ve.reason}`);
+  {
     await page.goto(`${srv.base}/#/run/${virt.json.id}`);
-    await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5, null, { timeout: 15000 });
+    await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 5, null, { timeout: 15000 }).catch(() => {});
     await page.waitForTimeout(300);
+    check(await page.$eval('#view .titlebar .badge', b => b.dataset.status).catch(() => null) === 'done',
+      'virtual board run: its page says done');
     const inkV = await plotInk(page, '#view');
     check(inkV.length >= 5 && inkV.every(n => n > 200), 'virtual board run: every plot drawn, link latency included', inkV);
     const shown = await eventsOf(page, '#run-events');
     check(shown.some(e => e.kind === 'board' && /hilbench-fw/.test(e.message)), 'virtual board run: the board\'s messages listed', shown);
     await shot(page, 'run-virtual.png');
-  } else {
-    console.log(`note: the virtual board run ended ${ve.status} (${ve.reason}); its page is not checked`);
+  }
+
+  // Past runs: each filter, a sort both ways and the pager, against what is stored.
+  for (const sid of shorts) await waitFinal(srv.base, sid, 30000);
+  {
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector('#runs-table tbody tr');
+    const L = (what, action, opts) => checkList(page, srv.base, what, action, opts);
+    await L('Clear shows every run', () => page.click('#filters button[type=reset]'), { want: () => true });
+    const aborted = await L('filter by status (aborted)', () => page.selectOption('#flt-status', 'aborted'),
+      { want: e => e.status === 'aborted', params: { status: 'aborted' } });
+    check(aborted.includes(long.json.id) && aborted.includes(queued.json.id), 'the stopped and the cancelled run are the aborted ones', aborted);
+    await L('status any again', () => page.selectOption('#flt-status', ''), { want: () => true });
+    const byBoard = async spec => {
+      await page.fill('#flt-board', spec);
+      return L(`filter by board (${spec})`, () => page.click('#filters button[type=submit]'),
+        { want: e => e.board === spec, params: { board: spec } });
+    };
+    check(same(await byBoard('virtual'), [virt.json.id]), 'board virtual: its one run');
+    check(same(await byBoard(tcp.spec), [tcpId]), 'board tcp: its one run');
+    await page.fill('#flt-board', '');
+
+    // Dates are the student's days (the browser runs in a zone whose date is not UTC's).
+    const localDate = (iso, addDays = 0) => page.evaluate(([t, n]) => {
+      const d = new Date(t); d.setDate(d.getDate() + n);
+      return `${d.getFullYear()}-${String(d.getMonth() + 1).padStart(2, '0')}-${String(d.getDate()).padStart(2, '0')}`;
+    }, [iso, addDays]);
+    const all = (await request(srv.base, { path: '/api/experiments?limit=1000' })).json.experiments;
+    const dayOf = new Map();
+    for (const e of all) dayOf.set(e.id, await localDate(e.created_at));
+    const today = await localDate(all[0].created_at);
+    const utcToday = all[0].created_at.slice(0, 10);
+    const byDates = async (since, until, want, what) => {
+      await page.fill('#flt-since', since);
+      await page.fill('#flt-until', until);
+      return L(what, () => page.click('#filters button[type=submit]'), { want });
+    };
+    const onDay = await byDates(today, today, e => dayOf.get(e.id) === today, `date range ${today} to ${today} (local; UTC says ${utcToday})`);
+    check(onDay.length >= 10, 'the runs made today are in that range', onDay.length);
+    check((await byDates(await localDate(all[0].created_at, 1), '', e => dayOf.get(e.id) > today, 'from tomorrow: none')).length === 0,
+      'nothing is from tomorrow');
+    await byDates('', await localDate(all[0].created_at, -1), e => dayOf.get(e.id) < today, 'until yesterday: none of today\'s');
+    await page.fill('#flt-until', '');
+
+    // A metric threshold between the stored values, at least then at most.
+    const rms = [...new Set(all.map(e => e.metrics?.rms_error).filter(v => typeof v === 'number'))].sort((a, b) => a - b);
+    check(rms.length >= 3, 'runs with an rms error to filter on', rms);
+    const th = (rms[Math.floor(rms.length / 2) - 1] + rms[Math.floor(rms.length / 2)]) / 2;
+    await L('metric picked, no bound yet: every run', () => page.selectOption('#flt-metric', 'rms_error'), { want: () => true });
+    await page.fill('#flt-min', String(th));
+    const atLeast = await L(`rms error at least ${th}`, () => page.click('#filters button[type=submit]'),
+      { want: e => e.metrics?.rms_error >= th, params: { min_rms_error: th } });
+    await page.fill('#flt-min', '');
+    await page.fill('#flt-max', String(th));
+    const atMost = await L(`rms error at most ${th}`, () => page.click('#filters button[type=submit]'),
+      { want: e => e.metrics?.rms_error <= th, params: { max_rms_error: th } });
+    check(atLeast.length > 0 && atMost.length > 0, 'the threshold splits the runs', { atLeast, atMost });
+    await page.fill('#flt-max', '');
+    await listAfter(page, () => page.selectOption('#flt-metric', '')); // its own request, before the next
+
+    // Board none: sorted by duration both ways, then paged by ten.
+    await page.fill('#flt-board', 'none');
+    const none = e => e.board === 'none';
+    await L('filter by board (none)', () => page.click('#filters button[type=submit]'), { want: none, params: { board: 'none' } });
+    await L('sort by duration, ascending', () => page.click('#runs-table th[data-sort="duration_s"]'),
+      { want: none, sort: ['duration_s', 'asc'], params: { sort: 'duration_s', order: 'asc' } });
+    await L('sort by duration again: descending', () => page.click('#runs-table th[data-sort="duration_s"]'),
+      { want: none, sort: ['duration_s', 'desc'], params: { sort: 'duration_s', order: 'desc' } });
+    const nNone = all.filter(none).length;
+    check(nNone > 10, 'more runs on board none than one page of ten', nNone);
+    const first = await L('ten per page: the first ten', () => page.selectOption('#page-size', '10'),
+      { want: none, sort: ['duration_s', 'desc'], limit: 10, params: { limit: 10, offset: 0 } });
+    check(await page.isDisabled('#runs-prev') && !(await page.isDisabled('#runs-next')), 'on the first page: Next, no Previous');
+    await L('Next: the rest', () => page.click('#runs-next'),
+      { want: none, sort: ['duration_s', 'desc'], offset: 10, limit: 10, params: { limit: 10, offset: 10 } });
+    check((await page.textContent('#runs-range')) === `11–${nNone} of ${nNone}` && await page.isDisabled('#runs-next') &&
+      !(await page.isDisabled('#runs-prev')), 'the last page says where it is; no Next', await page.textContent('#runs-range'));
+    await shot(page, 'runs-page2.png');
+    const back = await L('Previous: the first ten again', () => page.click('#runs-prev'),
+      { want: none, sort: ['duration_s', 'desc'], limit: 10, params: { limit: 10, offset: 0 } });
+    check(same(back, first), 'the same first page', { first, back });
+    await listAfter(page, () => page.selectOption('#page-size', '25'));
+    await page.fill('#flt-board', '');
+    await listAfter(page, () => page.click('#filters button[type=submit]'));
+  }
+
+  // Delete asks first, in a modal dialog naming the run: Cancel keeps the run (in the
+  // table and the API), OK removes it from both. From the table, then from a run's page.
+  const dialogState = () => page.$eval('#confirm', d => ({ open: d.open, modal: d.matches(':modal'),
+    text: d.querySelector('#confirm-text').textContent }));
+  const status = async rid => (await request(srv.base, { path: `/api/experiments/${rid}` })).status;
+  const answer = async button => { if ((await dialogState()).open) await page.click(button); };
+  const inList = async rid => (await request(srv.base, { path: '/api/experiments?limit=1000' })).json.experiments.some(e => e.id === rid);
+  {
+    const rid = shorts[0];
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector(`#runs-table tr[data-id="${rid}"]`);
+    await page.click(`#runs-table tr[data-id="${rid}"] button.danger`);
+    const asked = await dialogState();
+    check(asked.open && asked.modal && asked.text.includes(`#${rid}`) && /cannot be undone/.test(asked.text),
+      'Delete in the table asks first, in a modal dialog naming the run', asked);
+    await shot(page, 'delete-confirm.png');
+    await answer('#confirm button[value=cancel]');
+    await page.waitForTimeout(300);
+    check(!(await dialogState()).open && await page.$(`#runs-table tr[data-id="${rid}"]`) !== null &&
+      await status(rid) === 200 && await inList(rid), 'Cancel: the dialog closes, the run stays in the table and the API');
+    if (await page.$(`#runs-table tr[data-id="${rid}"]`)) await page.click(`#runs-table tr[data-id="${rid}"] button.danger`);
+    check((await dialogState()).open, 'Delete again asks again');
+    await answer('#confirm-ok');
+    const gone = await page.waitForSelector(`#runs-table tr[data-id="${rid}"]`, { state: 'detached', timeout: 5000 }).then(() => true, () => false);
+    check(gone && await page.$('#runs-table tbody tr') !== null, 'OK: the run leaves the table (the others stay)');
+    check(await status(rid) === 404 && !(await inList(rid)), 'and the API answers 404 for it', await status(rid));
+  }
+  {
+    const rid = other.json.id;
+    await page.goto(`${srv.base}/#/run/${rid}`);
+    await page.waitForSelector('#delete-run');
+    await page.click('#delete-run');
+    const asked = await dialogState();
+    check(asked.open && asked.modal && asked.text.includes(`#${rid}`), 'Delete on a run\'s page asks first', asked);
+    await answer('#confirm button[value=cancel]');
+    await page.waitForTimeout(300);
+    check(await status(rid) === 200 && /#\/run\//.test(page.url()), 'cancelled: the run is kept, its page stays');
+    if (await page.$('#delete-run')) await page.click('#delete-run');
+    await answer('#confirm-ok');
+    await page.waitForURL(/#\/runs/);
+    await page.waitForSelector('#runs-table tbody tr');
+    check(await page.$(`#runs-table tr[data-id="${rid}"]`) === null && await status(rid) === 404,
+      'confirmed: back at the table, which no longer lists it; the API answers 404', await status(rid));
   }
 
   // A phone.
   await page.setViewportSize({ width: 390, height: 844 });
-  for (const [hash, name] of [['#/start', 'start-phone.png'], [`#/run/${id}`, 'run-phone.png'], ['#/runs', 'runs-phone.png']]) {
-    await page.goto(`${srv.base}/${hash}`);
-    await page.waitForTimeout(700);
-    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
-    check(overflow <= 1, `${name}: nothing wider than the phone`, overflow);
-    await shot(page, name);
-  }
+  await page.goto(`${srv.base}/#/runs`);
+  await page.waitForSelector('#runs-table');
   // Series a hair off a constant (a run's first rows: altitude 1 m against its 1 m
   // setpoint) still plot: uPlot's tick loop threw on so narrow a range around 1.
   const narrow = await page.evaluate(async () => {
@@ -479,8 +708,11 @@ async function main() {
     peer = await startPeer();
     ctx.args = ['--board', 'virtual', '--board', `tcp:127.0.0.1:${peer.port}`];
     ctx.srv = await startServer({ args: ctx.args });
+    // A time zone whose date differs from UTC's now, so that the past-runs date filter
+    // is shown to take the student's days (UTC-12 before 11:00 UTC, UTC+14 after).
+    const timezoneId = new Date().getUTCHours() < 11 ? 'Etc/GMT+12' : 'Etc/GMT-14';
     browser = await chromium.launchPersistentContext(userDataDir, {
-      executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true,
+      executablePath: '/usr/bin/chromium', headless: true, acceptDownloads: true, timezoneId,
       viewport: { width: 1280, height: 900 },
       args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
         '--disable-component-update', '--disable-sync', '--no-first-run'],
