@@ -102,9 +102,10 @@ check_aborted() {
 
 check_teardown "done, lockstep" "$T/hover.log"
 HIL_PEER_LOG=$T/rt.log start_peer
-id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 2)
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 3)
 check "real-time hover done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
 check_teardown "done, real time" "$T/rt.log"
+check_stream "real time 100 Hz" "$T/rt.log" 100
 
 HIL_PEER_LOG=$T/stop_rt.log start_peer
 stop_run stop_rt 1 --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 60
