@@ -34,7 +34,8 @@ rows_sans_wall() {
 # gps_max_gap_s, gps_unmatched (GPS whose time is no sensor frame's), hb (heartbeats),
 # hb_off (heartbeat gaps outside 1 s +-10 ms) and hb_max_gap_s; a heartbeat's time is
 # the newest sensor frame's before it (the set-up sends it before its frame, a step
-# after).
+# after); frame_gaps_off (consecutive sensor frames further apart in frame time than
+# one period, 1/RATE: set-up and run alike when RATE >= 50) and frame_gap_max_s.
 stream_report() {
   awk -v rate="$2" '
     $1 == "rx" && $2 == 107 && $3 != last { s[ns++] = $3; last = $3; is_s[$3] = 1 }
@@ -51,8 +52,10 @@ stream_report() {
         if (d != 100000 || idx[i] - idx[i - 1] != per) go++
       }
       for (i = 1; i < nt; i++) { d = h[i] - h[i - 1]; if (d > hm) hm = d; if (d < 990000 || d > 1010000) ho++ }
-      printf "span_s %.3f\nsensors %d\ngps %d\ngps_off %d\ngps_max_gap_s %.3f\ngps_unmatched %d\nhb %d\nhb_off %d\nhb_max_gap_s %.3f\n",
-        ns ? (s[ns - 1] - s[0]) / 1e6 : 0, ns, ng, go, gm / 1e6, gu, nh, ho, hm / 1e6 }' "$1"
+      period = 1e6 / rate
+      for (i = 1; i < ns; i++) { d = s[i] - s[i - 1]; if (d > fm) fm = d; if (d != period) fo++ }
+      printf "span_s %.3f\nsensors %d\ngps %d\ngps_off %d\ngps_max_gap_s %.3f\ngps_unmatched %d\nhb %d\nhb_off %d\nhb_max_gap_s %.3f\nframe_gaps_off %d\nframe_gap_max_s %.3f\n",
+        ns ? (s[ns - 1] - s[0]) / 1e6 : 0, ns, ng, go, gm / 1e6, gu, nh, ho, hm / 1e6, fo, fm / 1e6 }' "$1"
 }
 report_value() { awk -v k="$2" '$1 == k { print $2 }' <<<"$1"; }
 

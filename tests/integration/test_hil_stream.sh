@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # test_hil_stream.sh — what the server sends the board, and in which order, read from
 # the test peer's message log (HIL_PEER_LOG, one line per message it handled; see
-# hil_peer.c): HIL_GPS at 10 Hz and HEARTBEAT at 1 Hz of frame time during a run;
+# hil_peer.c): HIL_GPS at 10 Hz and HEARTBEAT at 1 Hz of frame time during a run
+# (lockstep at 100 and 50 Hz, real time at 100 Hz), sensor frames one period apart;
 # at the end of a run (done, stopped, aborted) the disarm goes out while the sensor
 # stream still flows and is acknowledged before its last frame; an open-loop motor
 # test is ended by that disarm; a held real-time step carries the newest applied
@@ -16,11 +17,12 @@ run() { "$HB" run --db "$DB" --props-off "$@" 2>"$T/err"; }
 within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(a != "" && b != "" && d <= t) }'; }
 
 # ---- 1. GPS at 10 Hz and heartbeats at 1 Hz of frame time --------------------------
-# check_stream WHAT LOG RATE: over the whole log (set-up and run): as many GPS frames as
-# 10 per second of frame time (+-1) and heartbeats as 1 per second (+-1); every GPS gap
-# 0.1 s and RATE/10 sensor frames, every heartbeat gap 1 s, but for one shorter gap
-# each where the set-up's frame count hands over to the run's step count; no gap
-# longer; every GPS stamped with a sensor frame's time.
+# check_stream WHAT LOG RATE: over the whole log (set-up, run and wind-down): as many
+# GPS frames as 10 per second of frame time (+-1) and heartbeats as 1 per second
+# (+-1); every GPS gap 0.1 s and RATE/10 sensor frames, every heartbeat gap 1 s, but
+# for up to two shorter gaps each where the set-up's frame count hands over to the
+# run's step count and back for the wind-down; no gap longer; every GPS stamped with a
+# sensor frame's time; and the sensor frames one period apart throughout.
 check_stream() {
   local what=$1 log=$2 rate=$3 r span
   r=$(stream_report "$log" "$rate")
@@ -29,15 +31,24 @@ check_stream() {
   check "$what: a few seconds streamed ($span s)" ge "$span" 3
   check "$what: GPS at 10 per second of frame time ($(report_value "$r" gps) in $span s)" \
     within "$(report_value "$r" gps)" "$(awk -v s="$span" 'BEGIN { print 10 * s }')" 1
-  check "$what: every GPS gap 0.1 s and $((rate / 10)) frames but the hand-over's ($(report_value "$r" gps_off) off)" \
-    le "$(report_value "$r" gps_off)" 1
-  check "$what: no GPS gap longer than 0.1 s" le "$(report_value "$r" gps_max_gap_s)" 0.1
+  check "$what: every GPS gap 0.1 s and $((rate / 10)) frames but at the hand-overs ($(report_value "$r" gps_off) off)" \
+    le "$(report_value "$r" gps_off)" 2
+  check "$what: no GPS gap longer than 0.1 s ($(report_value "$r" gps_max_gap_s) s; 0.11 from the SERVER BUG below)" \
+    le "$(report_value "$r" gps_max_gap_s)" 0.1
   check "$what: GPS stamped with its sensor frame's time" eq "$(report_value "$r" gps_unmatched)" 0
   check "$what: heartbeats at 1 per second of frame time ($(report_value "$r" hb) in $span s)" \
     within "$(report_value "$r" hb)" "$span" 1
-  check "$what: every heartbeat gap 1 s but the hand-over's ($(report_value "$r" hb_off) off)" \
-    le "$(report_value "$r" hb_off)" 1
-  check "$what: no heartbeat gap longer than 1 s" le "$(report_value "$r" hb_max_gap_s)" 1.01
+  check "$what: every heartbeat gap 1 s but at the hand-overs ($(report_value "$r" hb_off) off)" \
+    le "$(report_value "$r" hb_off)" 2
+  check "$what: no heartbeat gap longer than 1 s ($(report_value "$r" hb_max_gap_s) s)" \
+    le "$(report_value "$r" hb_max_gap_s)" 1.01
+  # SERVER BUG (reported to the lead, open): after a run that ran all its steps the
+  # wind-down's first frame skips one frame time (hil.c: frame_index = step_base +
+  # rc.step + 1, with rc.step already one past the last step sent), so the board sees
+  # two periods between frames (100 ms at 20 Hz: its failsafe's timeout); the GPS
+  # check above can fail with it (a 0.11 s gap at 100 Hz).
+  check "$what: sensor frames one period apart in frame time ($(report_value "$r" frame_gaps_off) gaps off, longest $(report_value "$r" frame_gap_max_s) s) [SERVER BUG if it fails: wind-down skips a frame time]" \
+    eq "$(report_value "$r" frame_gaps_off)" 0
 }
 # fails_on WHAT CHECKER ARGS...: the checker, run on a doctored log, must fail.
 fails_on() {
