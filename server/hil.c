@@ -843,7 +843,9 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         exp_status_t status = h->realtime ? hil_realtime_loop(h) : hil_lockstep_loop(h);
         /* the rest frames after the run carry the last state the board saw */
         h->rest = h->rc.frame;
-        h->frame_index = h->step_base + h->rc.step + 1;
+        /* the next frame time after the newest frame sent (rc.step may already be the
+         * next step, never sent: skipping its time would show the board a gap) */
+        h->frame_index = h->step_base + h->st.newest_step + 1;
         bool was_rt = h->realtime;
         wind_down(h, armed);
         h->realtime = was_rt;
