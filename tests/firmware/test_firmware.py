@@ -230,8 +230,19 @@ def test_ocr_timing():
         for i in range(60):  # 7 ms between frames: the writes fall at every phase of the period
             gyro = (0.3 * ((i % 7) - 3) / 3, -0.2 * ((i % 5) - 2) / 2, 0.1 * ((i % 3) - 1))
             vb.send(vb.enc.hil_sensor(t + i * 7000, gyro=gyro))
+        # and big steps at any phase: motor tests of 1900 us ending (back to 1000 us) by
+        # the board's own clock, mid-period; unbuffered, most of these would stretch
+        # the pulse in progress over the whole period
+        vb.send(vb.enc.arm(False))
+        t += 60 * 7000
+        for k in range(12):
+            vb.send(vb.enc.command(209, k % 4 + 1, 1, 1900, 0.03 + 0.0037 * k))
+            stream(vb, 6, t)
+            t += 6 * STEP_US
         ev = vb.events[n0:]
-        hand = [(int(e[1]), int(e[2]) - 39) for e in ev if e[0] == 'mark' and 40 <= int(e[2]) < 44]
+        marks = [(int(e[1]), int(e[2])) for e in ev if e[0] == 'mark']
+        # a hand-off mark, not its restore after an interrupt handler (mark 3) returned
+        hand = [(c, v - 39) for (c, v), (_, before) in zip(marks[1:], marks) if 40 <= v < 44 and before != 3]
         regs = [(int(e[1]), int(e[2]), (int(e[3]) + 1) / 2) for e in ev if e[0] == 'ocr']
         pulses = [(int(e[1]), int(e[2]), float(e[3])) for e in ev if e[0] == 'pwm']
         late, wrong, from_hand = [], [], []
@@ -247,7 +258,7 @@ def test_ocr_timing():
                 from_hand.append(nxt[0] - c)
         written = {ch: {1000.0} | {w for c, k, w in regs if k == ch} for ch in range(1, 5)}
         glitches = [(r, ch, w) for r, ch, w in pulses if min(abs(w - x) for x in written[ch]) > 0.5]
-        R.check(len(regs) > 100 and len(hand) == len(regs),
+        R.check(len(regs) > 120 and len(hand) == len(regs),
                 'ocr timing: %d OCR writes, each from a control-step hand-off (%d)' % (len(regs), len(hand)))
         R.check(not late and not wrong, 'ocr timing: each write is on its pin within one period, the first '
                 'pulse after it carrying it (late %s, wrong %s)' % (late[:2], wrong[:2]))
