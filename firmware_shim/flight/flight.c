@@ -46,13 +46,14 @@ static float step_dt(flight_t *f, uint64_t time_us)
 
 /* The first frame initialises the estimator from its own sensors (libm's atan2, sin
  * and cos: 27,000 AVR cycles), and with the controller and mixer after it that frame
- * cost 39,996 cycles, the most of any and 4 under the 40,000 budget. A first frame is
+ * cost 39,995 cycles, the most of any and 5 under the 40,000 budget. A first frame is
  * always disarmed, and a disarmed controller's result is seen by nothing but an arming
  * before the next frame (until that frame, the outputs show the last mix; arming
  * resets the controller's state). So its controller and mixer run later: at the start
  * of the next frame, before that frame's estimate (so on the first frame's estimate,
- * with the setpoint and dt it had), or in flight_arm() if that comes first. The same
- * operations on the same values in the same order, one frame later. */
+ * with the setpoint and dt it had), or in flight_arm() or before a parameter changes,
+ * if either comes first. The same operations on the same values in the same order,
+ * one frame later. */
 static void run_control(flight_t *f, const flight_setpoint_t *sp, float dt_s)
 {
     flight_command_t cmd;

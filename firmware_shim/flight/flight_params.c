@@ -8,6 +8,7 @@
  * (tests/unit/test_flight_closed_loop.c). On the AVR the table lives in flash: at ~30
  * bytes an entry it would otherwise take a fifth of the 4 KB data budget. */
 #include "flight.h"
+#include "flight_internal.h"
 
 #include <float.h>
 #include <stddef.h>
@@ -167,6 +168,7 @@ flight_param_result_t flight_param_set(flight_t *f, int index, float value)
     *field_of(&trial, e.offset) = value;
     if (!limits_consistent(&trial))
         return FLIGHT_PARAM_INCONSISTENT;
+    flight_run_deferred(f); /* the first frame's control, on the gains it had (flight.c) */
     f->params = trial;
     return FLIGHT_PARAM_OK;
 }
