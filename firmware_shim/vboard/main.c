@@ -408,12 +408,12 @@ int main(int argc, char **argv)
     }
     if (got_signal)
         vb.exit_reason = "signal";
-    /* simavr 1.6 says why it crashed a firmware, except when the program counter ran
-     * past the end of flash: that one it stops without a word. */
+    /* simavr 1.6 mostly says why it crashed a firmware (an invalid write address, say),
+     * but a program counter run past the end of flash it stops without a word. */
     if (rc == VB_EXIT_FIRMWARE && !sim_cause[0] && vb.avr->state == cpu_Crashed)
         snprintf(sim_cause, sizeof sim_cause,
-                 "no message from simavr (in 1.6 only a program counter past the end of flash "
-                 "crashes silently)");
+                 "no message from simavr (a program counter past the end of flash, for one, "
+                 "stops it silently)");
     char reason[400];
     bool cause = rc == VB_EXIT_FIRMWARE && sim_cause[0];
     snprintf(reason, sizeof reason, "%s%s%s (pc 0x%05x)", vb.exit_reason, cause ? ": " : "",
