@@ -10,7 +10,11 @@
 // Next and Previous; each time the rows shown are those the API answers for the page's
 // query and those expected from all stored runs. Delete, from the table and from a
 // run's page, opens a modal dialog naming the run: Cancel keeps it (table and API), OK
-// removes it from the table and the API answers 404. A tcp: board (build/tests/hil_peer, the
+// removes it from the table and the API answers 404. Live, on the virtual board and on
+// board none: the plots of attitude against setpoint, altitude, motor PWM and speed,
+// link rate (and latency, with a link) each hold points in every series (read from the
+// uPlot instances) while the run goes on, and more a moment later; Stop ends the run
+// as aborted with its reason shown. A tcp: board (build/tests/hil_peer, the
 // test's MAVLink board) asks for the propellers-off confirmation: unticked, the page
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
@@ -170,6 +174,65 @@ async function checkList(page, base, what, action, { want, sort, offset = 0, lim
 }
 const same = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
 
+// The charts as drawn, read from their uPlot instances: the page's own plots.js module
+// (the same instance the views use) gets its Chart.draw wrapped to note each chart.
+async function hookCharts(page) {
+  await page.evaluate(async () => {
+    const { Chart } = await import('/plots.js');
+    if (Chart.prototype.drawUnhooked) return;
+    Chart.prototype.drawUnhooked = Chart.prototype.draw;
+    Chart.prototype.draw = function (x, ys) {
+      this.drawUnhooked(x, ys);
+      (window.hilCharts ||= new Set()).add(this);
+    };
+  });
+}
+const chartData = page => page.evaluate(() => [...(window.hilCharts || [])].filter(c => c.card.isConnected).map(c => ({
+  title: c.card.dataset.plot, x: c.u ? c.u.data[0].length : 0,
+  series: c.u ? c.u.series.slice(1).map((s, i) => ({ label: s.label,
+    points: c.u.data[i + 1].filter(v => v !== null && v !== undefined && Number.isFinite(v)).length })) : [] })));
+
+// The live plots the issue names, each with its series (link latency only on a board
+// with a link).
+const livePlots = latency => [
+  { title: /^Attitude vs setpoint/, series: ['roll', 'roll setpoint', 'pitch', 'pitch setpoint', 'yaw', 'yaw setpoint'] },
+  { title: /^Altitude$/, series: ['altitude', 'setpoint'] },
+  { title: /^Motor PWM$/, series: [/^M1 /, /^M2 /, /^M3 /, /^M4 /] },
+  { title: /^Motor speed$/, series: [/^M1 /, /^M2 /, /^M3 /, /^M4 /] },
+  { title: /^Link latency and step rate$/, series: [...(latency ? ['latency (ms)'] : []), 'steps/s (wall clock)'] },
+];
+// What is missing from the drawn charts: a plot, a series, or points (at least min).
+function missingPlots(charts, spec, min) {
+  const bad = [];
+  for (const p of spec) {
+    const c = charts.find(ch => p.title.test(ch.title));
+    if (!c) { bad.push(`no plot ${p.title}`); continue; }
+    for (const want of p.series) {
+      const s = c.series.find(x => (typeof want === 'string' ? x.label === want : want.test(x.label)));
+      if (!s || s.points < min) bad.push(`${c.title}: ${want} ${s ? `${s.points} points` : 'missing'}`);
+    }
+  }
+  return bad;
+}
+
+// While a run goes on: every named plot drawn with data, and more of it a moment later.
+async function checkLivePlots(page, base, rid, latency, what) {
+  const spec = livePlots(latency);
+  const until = Date.now() + 30000;
+  let a = [];
+  while (Date.now() < until && missingPlots(a = await chartData(page), spec, 5).length) await page.waitForTimeout(100);
+  const runningA = (await request(base, { path: `/api/experiments/${rid}` })).json.status;
+  await page.waitForTimeout(700);
+  const b = await chartData(page);
+  const runningB = (await request(base, { path: `/api/experiments/${rid}` })).json.status;
+  const bad = missingPlots(a, spec, 5);
+  check(bad.length === 0 && runningA === 'running', `${what}: every plot drawn with data while the run goes on`,
+    { bad, status: runningA, plots: a.map(c => `${c.title}: ${c.series.map(s => `${s.label}=${s.points}`).join(', ')}`) });
+  const grew = spec.every(p => (b.find(c => p.title.test(c.title))?.x || 0) > (a.find(c => p.title.test(c.title))?.x || 0));
+  check(grew && runningB === 'running', `${what}: the plots grow as samples come`,
+    { before: a.map(c => c.x), after: b.map(c => c.x), status: runningB });
+}
+
 const eventsOf = (page, sel) => page.$$eval(`${sel} li`, lis => lis.map(li => ({
   kind: li.dataset.kind, when: li.querySelector('.when')?.textContent, message: li.querySelector('.msg')?.textContent })));
 
@@ -187,8 +250,9 @@ async function run(ctx, browser) {
 
   // A run on the virtual board boots meanwhile; its page is looked at near the end.
   const virt = await request(srv.base, { method: 'POST', path: '/api/experiments',
-    body: { scenario: 'step-pitch', board: 'virtual', duration_s: 3 } });
+    body: { scenario: 'step-pitch', board: 'virtual', duration_s: 8 } });
   await page.goto(`${srv.base}/#/live/${virt.json.id}`);
+  await hookCharts(page);
   const setUp = await page.waitForFunction(() => /setting up the board/.test(document.querySelector('#live-place')?.textContent || ''),
     null, { timeout: 5000 }).then(() => true, () => false);
   check(setUp, 'while a board sets up, the live view says so', await page.textContent('#live-place').catch(() => null));
@@ -197,6 +261,8 @@ async function run(ctx, browser) {
   check(said, 'the board\'s messages (its build id) appear in the live view as they come',
     await page.textContent('#live-messages').catch(() => null));
   await shot(page, 'live-virtual-setup.png');
+  await checkLivePlots(page, srv.base, virt.json.id, true, 'live, virtual board');
+  await shot(page, 'live-virtual.png');
 
   // A run to compare with, made through the API.
   const other = await request(srv.base, { method: 'POST', path: '/api/experiments',
@@ -379,7 +445,8 @@ async function run(ctx, browser) {
   await page.goto(`${srv.base}/#/live/${long.json.id}`);
   await page.waitForFunction(() => parseInt(document.querySelector('#live-pct')?.textContent || '0', 10) >= 0 &&
     document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
-  await page.waitForTimeout(1500);
+  await hookCharts(page); // this page may be a new document (charts drawn already note themselves at their next draw)
+  await checkLivePlots(page, srv.base, long.json.id, false, 'live, board none');
   const inkRunning = await plotInk(page, '#view');
   check(inkRunning.filter(n => n > 200).length >= 3, 'plots grow while the run goes on', inkRunning);
   check((await page.textContent('#live-status')).includes('running'), 'status shows running');
@@ -403,7 +470,14 @@ async function run(ctx, browser) {
   await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
   await page.click('#stop');
   await page.waitForSelector('#open-run', { timeout: 20000 });
-  check((await page.textContent('#live-status')).includes('aborted'), 'Stop stops the run (aborted)');
+  {
+    const stored = (await request(srv.base, { path: `/api/experiments/${long.json.id}` })).json;
+    const notes = await page.textContent('#view .card');
+    check(stored.status === 'aborted' && (await page.textContent('#live-status')).includes('aborted'),
+      'Stop ends the run as aborted (stored and shown)', stored.status);
+    check(!!stored.reason && notes.includes(`Ended: ${stored.reason}.`) && !(await page.isVisible('#stop')),
+      'the live view shows why it ended, and no Stop button', { reason: stored.reason, notes });
+  }
   {
     await page.goto(`${srv.base}/#/run/${long.json.id}`);
     await page.waitForSelector('#events');
