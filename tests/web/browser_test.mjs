@@ -552,6 +552,7 @@ async function run(ctx, browser) {
     for (const e of all) dayOf.set(e.id, await localDate(e.created_at));
     const today = await localDate(all[0].created_at);
     const utcToday = all[0].created_at.slice(0, 10);
+    check(today !== utcToday, 'the browser\'s date is not UTC\'s (so a UTC-day filter would be caught)', { today, utcToday });
     const byDates = async (since, until, want, what) => {
       await page.fill('#flt-since', since);
       await page.fill('#flt-until', until);
