@@ -384,8 +384,8 @@ async function run(ctx, browser) {
   await shot(page, 'live.png');
 
   await page.goto(`${srv.base}/#/runs`);
-  await page.waitForSelector(`#runs-table tr[data-id="${id}"]`);
-  check(true, 'the run is in the table');
+  check(await page.waitForSelector(`#runs-table tr[data-id="${id}"]`, { timeout: 10000 }).then(() => true, () => false),
+    'the run is in the table');
   await page.click('#runs-table th[data-sort="id"]');
   await page.waitForTimeout(300);
   const firstAsc = await page.$eval('#runs-table tbody tr', tr => Number(tr.dataset.id));
@@ -440,8 +440,10 @@ async function run(ctx, browser) {
   check((await page.textContent('#stop')) === 'Cancel', 'a queued run offers Cancel');
   await shot(page, 'queued.png');
   await page.click('#stop');
-  await page.waitForFunction(() => /aborted/.test(document.querySelector('#live-status')?.textContent || ''));
-  check(true, 'Cancel ends the queued run (aborted)');
+  const cancelled = await page.waitForFunction(() => /aborted/.test(document.querySelector('#live-status')?.textContent || ''),
+    null, { timeout: 10000 }).then(() => true, () => false);
+  check(cancelled && (await request(srv.base, { path: `/api/experiments/${queued.json.id}` })).json.status === 'aborted',
+    'Cancel ends the queued run (aborted, shown and stored)');
   await page.goto(`${srv.base}/#/live/${long.json.id}`);
   await page.waitForFunction(() => parseInt(document.querySelector('#live-pct')?.textContent || '0', 10) >= 0 &&
     document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
