@@ -29,6 +29,7 @@ void experiment_request_init(experiment_request_t *req)
     memset(req, 0, sizeof *req);
     snprintf(req->board, sizeof req->board, "none");
     req->duration_s = NAN;
+    req->duration_asked_s = NAN;
     req->rate_hz = NAN;
     req->seed = 1;
     req->mode = EXP_MODE_LOCKSTEP;
@@ -74,8 +75,9 @@ static int check_param(const scenario_t *sc, const char *key, double value, char
         const scenario_param_t *p = &sc->params[i];
         if (!isfinite(value) || value < p->min || value > p->max ||
             (p->integer && value != floor(value))) {
-            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g %s)", key, value,
-                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit);
+            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g%s%s)", key, value,
+                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit[0] ? " " : "",
+                     p->unit);
             return -1;
         }
         return 0;
@@ -146,25 +148,45 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
                  req->duration_s, req->rate_hz, req->duration_s * req->rate_hz, EXP_STEPS_MAX);
         return -1;
     }
-    if (lround(req->duration_s * req->rate_hz) < 1) {
+    long steps = lround(req->duration_s * req->rate_hz);
+    if (steps < 1) {
         snprintf(err, errlen, "duration %g s is shorter than one step at %g Hz",
                  req->duration_s, req->rate_hz);
         return -1;
     }
+    /* A run is a whole number of steps: the duration stored is the one that runs
+     * (0.01 s at 250 Hz runs 3 steps, 0.012 s), and the one asked for is kept apart
+     * for the run to say so (run_start's "note" event). */
+    if (isnan(req->duration_asked_s))
+        req->duration_asked_s = req->duration_s;
+    double ran_s = (double)steps / req->rate_hz;
+    if (fabs(ran_s - req->duration_s) > 1e-9 * req->duration_s)
+        req->duration_s = ran_s;
     return 0;
 }
 
-/* A step or settling time set at or past the end leaves nothing to measure: refuse
- * it. A default one past the end of a short run (a 2 s hover, settle_s 5) is a run
- * without those metrics, which smoke tests and quick looks rely on. */
-static int check_times(const experiment_request_t *req, const scenario_t *sc, char *err,
-                       size_t errlen)
+/* A step at or past the end leaves nothing to measure: refuse it, default or set. A
+ * settling time the request sets likewise; a default one past the end of a short run
+ * (a 2 s hover, settle_s 5) is a run without those metrics, which smoke tests and
+ * quick looks rely on. */
+static int check_times(const experiment_request_t *req, const scenario_values_t *sv,
+                       char *err, size_t errlen)
 {
+    const scenario_t *sc = sv->sc;
+    int k = scenario_param_index(sc, "step_time_s");
+    if (k >= 0 && sv->value[k] >= req->duration_s) {
+        bool set = false;
+        for (int i = 0; i < req->n_params; i++)
+            set |= strcmp(req->params[i].key, "step_time_s") == 0;
+        snprintf(err, errlen, "step_time_s=%g s%s is not before the end of the %g s run "
+                              "(use a smaller step_time_s or a longer duration)",
+                 sv->value[k], set ? "" : " (the default)", req->duration_s);
+        return -1;
+    }
     for (int i = 0; i < req->n_params; i++) {
         const char *key = req->params[i].key;
-        if (strcmp(key, "step_time_s") != 0 && strcmp(key, "settle_s") != 0)
-            continue;
-        if (scenario_param_index(sc, key) >= 0 && req->params[i].value >= req->duration_s) {
+        if (strcmp(key, "settle_s") == 0 && scenario_param_index(sc, key) >= 0 &&
+            req->params[i].value >= req->duration_s) {
             snprintf(err, errlen, "parameter %s=%g s is not before the end of the %g s run "
                                   "(use a smaller %s or a longer duration)",
                      key, req->params[i].value, req->duration_s, key);
@@ -213,6 +235,33 @@ static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc,
     return -1;
 }
 
+/* The scenario's parameters as the run will use them: defaults, then the request's. */
+static void resolve_values(const experiment_request_t *req, const scenario_t *sc,
+                           scenario_values_t *sv)
+{
+    sv->sc = sc;
+    for (int i = 0; sc->params[i].key; i++)
+        sv->value[i] = sc->params[i].default_value;
+    for (int i = 0; i < req->n_params; i++) {
+        int k = scenario_param_index(sc, req->params[i].key);
+        if (k >= 0)
+            sv->value[k] = req->params[i].value;
+    }
+}
+
+/* A run that feeds quad X outputs to the motors needs an airframe they map onto. */
+static int check_output_map(const experiment_request_t *req, const scenario_values_t *sv,
+                            const airframe_t *af, char *err, size_t errlen)
+{
+    int map[AIRFRAME_MOTORS];
+    if (!scenario_drives_outputs(sv, af, req->board) ||
+        airframe_quadx_map(af, map, err, errlen) == 0)
+        return 0;
+    size_t n = strlen(err);
+    snprintf(err + n, errlen - n, "; scenario %s cannot fly it", sv->sc->name);
+    return -1;
+}
+
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
 {
     const scenario_t *sc = scenario_find(req->scenario);
@@ -242,6 +291,9 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     }
     if (check_numbers(req, sc, err, errlen) != 0)
         return -1;
+    /* the physics step is known now: can RK4 integrate the airframe at it? */
+    if (plant_check_step(&af, plant_physics_dt_s(req->rate_hz), err, errlen) != 0)
+        return -1;
     if (req->seed > EXP_SEED_MAX) {
         snprintf(err, errlen, "seed %" PRIu64 " out of range (0 to %" PRIu64 ")", req->seed,
                  EXP_SEED_MAX);
@@ -251,7 +303,12 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
         if (check_param(sc, req->params[i].key, req->params[i].value, err, errlen) != 0)
             return -1;
     normalize_gain_keys(req, sc);
-    if (check_times(req, sc, err, errlen) != 0 || check_arm_rate(req, sc, err, errlen) != 0)
+    scenario_values_t sv;
+    resolve_values(req, sc, &sv);
+    if (check_times(req, &sv, err, errlen) != 0 ||
+        (sc->check && sc->check(&sv, &af, err, errlen) != 0) ||
+        check_arm_rate(req, sc, err, errlen) != 0 ||
+        check_output_map(req, &sv, &af, err, errlen) != 0)
         return -1;
     return 0;
 }
@@ -322,7 +379,7 @@ static void sim_loop(run_ctx_t *rc, sil_t *sil, exp_status_t *status, char *reas
         run_targets(rc);
         if (sil) {
             sil_step(sil, &rc->frame, &rc->sp, pwm, &rc->sample);
-            run_command_pwm(rc, pwm);
+            run_command_outputs(rc, pwm);
         } else if (rc->open.kind == EXP_OPEN_PWM_US) {
             run_command_pwm(rc, rc->open.value);
         } else {

@@ -214,10 +214,35 @@ static bool have_heartbeat(const hil_run_t *h, const void *arg)
     return h->s.have_heartbeat;
 }
 
+/* Only listen, up to quiet_ms, for the board's first heartbeat: 1 heard, 0 not,
+ * -1 link lost or stopped. */
+static int listen_for_heartbeat(hil_run_t *h, int quiet_ms)
+{
+    int64_t end = now_ns() + (int64_t)quiet_ms * 1000000;
+    while (!h->s.have_heartbeat && now_ns() < end) {
+        if (run_stop_flagged(&h->rc)) {
+            run_stop_requested(&h->rc, h->reason, sizeof h->reason);
+            return -1;
+        }
+        char why[256];
+        if (!hil_board_alive(&h->board, why, sizeof why)) {
+            snprintf(h->reason, sizeof h->reason, "%.250s", why);
+            return -1;
+        }
+        if (hil_wait_io(h, 50) < 0)
+            return -1;
+    }
+    return h->s.have_heartbeat;
+}
+
 static int wait_heartbeat(hil_run_t *h)
 {
     int allowance_s = h->board.is_serial ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
-    int r = setup_until(h, have_heartbeat, NULL, allowance_s * 1000);
+    int64_t t0 = now_ns();
+    if (h->board.is_serial && listen_for_heartbeat(h, HIL_BOOT_QUIET_S * 1000) < 0)
+        return -1;
+    int left_ms = allowance_s * 1000 - (int)((now_ns() - t0) / 1000000);
+    int r = setup_until(h, have_heartbeat, NULL, left_ms > 0 ? left_ms : 0);
     if (r == 0) {
         const char *hint = h->board.is_virtual
                                ? "the firmware in the virtual board is not answering"
@@ -607,7 +632,20 @@ static void corruption_hook(hil_run_t *h)
     }
 }
 
-/* Disarm and stop the stream, on every way out once the board answered. */
+/* A motor test was sent (open loop): the board drives a motor until the test's
+ * timeout unless it is disarmed, which ends the test. */
+static bool motor_test_sent(const hil_run_t *h)
+{
+    for (int m = 0; m < HIL_MAX_MOTORS; m++)
+        if (h->test_pwm[m] != 0 && h->test_pwm[m] != 1000)
+            return true;
+    return false;
+}
+
+/* Disarm and stop the stream, on every way out once the board answered: a board that
+ * was armed or given a motor test is disarmed until it says so; one that went silent
+ * is sent the disarm once, without waiting seconds more for an answer that is not
+ * coming (its own sensor-timeout failsafe stops it too). */
 static void wind_down(hil_run_t *h, bool armed)
 {
     if (h->link_dead)
@@ -616,8 +654,13 @@ static void wind_down(hil_run_t *h, bool armed)
     snprintf(keep, sizeof keep, "%s", h->reason);
     h->realtime = false;    /* answered frames from here on */
     h->winding_down = true; /* a stopped run still disarms */
-    if (armed || h->s.armed)
+    bool spinning = armed || h->s.armed || motor_test_sent(h);
+    if (spinning && h->board_silent) {
+        float p[7] = { 0 };
+        hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++);
+    } else if (spinning) {
         arm(h, false);
+    }
     hil_flush(&h->s);
     snprintf(h->reason, sizeof h->reason, "%s", keep);
 }

@@ -6,6 +6,7 @@
 #include "run.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -55,6 +56,20 @@ static void resolve_params(run_ctx_t *rc)
     }
 }
 
+/* Which airframe motor each quad X output drives: identity unless the run drives
+ * outputs, then by position and spin (a run that cannot be mapped does not start). */
+static int resolve_output_map(run_ctx_t *rc, char *err, size_t errlen)
+{
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        rc->motor_of_output[o] = o;
+    if (scenario_drives_outputs(&rc->sv, &rc->af, rc->req.board) &&
+        airframe_quadx_map(&rc->af, rc->motor_of_output, err, errlen) != 0)
+        return -1;
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        rc->output_of_motor[rc->motor_of_output[o]] = o;
+    return 0;
+}
+
 static json_t *requested_params_json(const experiment_request_t *req)
 {
     json_t *o = json_object();
@@ -85,6 +100,10 @@ static void build_provenance(run_ctx_t *rc)
     json_object_set_new(p, "scenario_params", scenario_params_json(&rc->sv));
     json_object_set_new(p, "physics_substeps", json_integer(rc->substeps));
     json_object_set_new(p, "physics_dt_s", json_real(rc->phys_dt_s));
+    json_t *map = json_array();
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        json_array_append_new(map, json_integer(rc->motor_of_output[o] + 1));
+    json_object_set_new(p, "motor_of_output", map);
     json_object_set_new(p, "gains", json_null());
     rc->provenance = p;
 }
@@ -118,17 +137,21 @@ int run_open(run_ctx_t *rc, const experiment_request_t *req, const experiment_si
     resolve_params(rc);
     rc->rate_hz = req->rate_hz;
     rc->step_dt_s = 1.0 / rc->rate_hz;
-    rc->substeps = (int)ceil(1000.0 / rc->rate_hz - 1e-9);
-    if (rc->substeps < 1)
-        rc->substeps = 1;
+    rc->substeps = plant_substeps(rc->rate_hz);
     rc->phys_dt_s = rc->step_dt_s / rc->substeps;
+    if (plant_check_step(&rc->af, rc->phys_dt_s, err, errlen) != 0)
+        return -1;
     rc->n_steps = lround(req->duration_s * rc->rate_hz);
+
+    if (resolve_output_map(rc, err, errlen) != 0)
+        return -1;
 
     plant_init(&rc->plant, &rc->af);
     rc->sc->initial(&rc->sv, &rc->plant);
     for (int m = 0; m < AIRFRAME_MOTORS; m++) {
         rc->cmd_rads[m] = rc->plant.s.rotor_rads[m];
         rc->pwm_us[m] = NAN;
+        rc->rpm_memo_rads[m] = NAN;
     }
     sensors_default_config(&rc->sensors_cfg);
     rc->sensors_cfg.noise = req->noise;
@@ -164,8 +187,22 @@ void run_set_provenance(run_ctx_t *rc, const char *key, json_t *value)
     json_object_set_new(rc->provenance, key, value ? value : json_null());
 }
 
+/* The duration asked for was not a whole number of steps: say what ran instead. */
+static void note_duration(run_ctx_t *rc)
+{
+    double asked = rc->req.duration_asked_s;
+    if (!rc->store || isnan(asked) || asked == rc->req.duration_s)
+        return;
+    char note[200], err[256];
+    snprintf(note, sizeof note, "duration %g s is not a whole number of steps at %g Hz: "
+                                "ran %ld steps, %g s",
+             asked, rc->rate_hz, rc->n_steps, rc->req.duration_s);
+    store_event_add(rc->store, rc->id, NAN, "note", note, err, sizeof err);
+}
+
 int run_start(run_ctx_t *rc, char *err, size_t errlen)
 {
+    note_duration(rc);
     if (rc->store) {
         if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
             store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
@@ -182,7 +219,19 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
         }
     }
     clock_gettime(CLOCK_MONOTONIC, &rc->wall0);
+    const char *limit = getenv("HILBENCH_RUN_TIMEOUT_S");
+    double limit_s = limit ? strtod(limit, NULL) : 0;
+    rc->wall_limit_s = limit_s > 0 ? limit_s
+                                   : RUN_WALL_LIMIT_BASE_S +
+                                         RUN_WALL_LIMIT_FACTOR * (double)rc->n_steps * rc->step_dt_s;
     return 0;
+}
+
+static double wall_elapsed_s(const run_ctx_t *rc)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)(now.tv_sec - rc->wall0.tv_sec) + (double)(now.tv_nsec - rc->wall0.tv_nsec) * 1e-9;
 }
 
 double run_time_s(const run_ctx_t *rc)
@@ -197,8 +246,8 @@ bool run_done(const run_ctx_t *rc)
 
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
 {
-    if (rc->sink_error[0]) {
-        snprintf(reason, len, "%s", rc->sink_error);
+    if (rc->sink_error[0] || rc->fault[0]) {
+        snprintf(reason, len, "%s", rc->sink_error[0] ? rc->sink_error : rc->fault);
         return true;
     }
     if (rc->hooks.stop && atomic_load(rc->hooks.stop)) {
@@ -206,7 +255,44 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
         snprintf(reason, len, "%s", why && why[0] ? why : "stopped");
         return true;
     }
+    /* looked at every 64 steps: a clock read per step would cost a fast sim 10 % */
+    if (rc->wall_limit_s > 0 && (rc->step & 63) == 0 && wall_elapsed_s(rc) > rc->wall_limit_s) {
+        snprintf(reason, len, "timeout: the run took more than %.0f s of wall time (at t = %.3f s "
+                              "of %.3f s simulated)",
+                 rc->wall_limit_s, run_time_s(rc), (double)rc->n_steps * rc->step_dt_s);
+        return true;
+    }
     return false;
+}
+
+/* rad/s back to rpm is not exact (3000 rpm came back as 3000.0000000000005). A rotor at
+ * its command shows the shortest rpm that converts to its speed the way commands are
+ * converted (PLANT_RADS_PER_RPM), which is the value as given; found once per command
+ * (memo), since a rotor with lag is at its command only when it has settled, and then
+ * it stays there. Any other speed is converted plainly. */
+static double shortest_rpm(double rads)
+{
+    double rpm = rads * RADS_TO_RPM;
+    for (int digits = 1; digits <= 16; digits++) {
+        char text[40];
+        snprintf(text, sizeof text, "%.*g", digits, rpm);
+        double v = strtod(text, NULL);
+        if (v * PLANT_RADS_PER_RPM == rads)
+            return v;
+    }
+    return rpm;
+}
+
+static double row_rpm(run_ctx_t *rc, int m)
+{
+    double w = rc->plant.s.rotor_rads[m];
+    if (w != rc->plant.cmd_rads[m])
+        return w * RADS_TO_RPM;
+    if (w != rc->rpm_memo_rads[m]) {
+        rc->rpm_memo_rads[m] = w;
+        rc->rpm_memo[m] = shortest_rpm(w);
+    }
+    return rc->rpm_memo[m];
 }
 
 static void fill_truth(run_ctx_t *rc)
@@ -225,10 +311,10 @@ static void fill_truth(run_ctx_t *rc)
     s->p_rads = st->omega_rads[0];
     s->q_rads = st->omega_rads[1];
     s->r_rads = st->omega_rads[2];
-    s->rpm1 = st->rotor_rads[0] * RADS_TO_RPM;
-    s->rpm2 = st->rotor_rads[1] * RADS_TO_RPM;
-    s->rpm3 = st->rotor_rads[2] * RADS_TO_RPM;
-    s->rpm4 = st->rotor_rads[3] * RADS_TO_RPM;
+    s->rpm1 = row_rpm(rc, 0);
+    s->rpm2 = row_rpm(rc, 1);
+    s->rpm3 = row_rpm(rc, 2);
+    s->rpm4 = row_rpm(rc, 3);
 }
 
 static void fill_sensors(run_ctx_t *rc)
@@ -278,6 +364,14 @@ void run_command_pwm(run_ctx_t *rc, const double pwm_us[AIRFRAME_MOTORS])
         rc->pwm_us[m] = pwm_us[m];
         rc->cmd_rads[m] = airframe_pwm_to_rads(&rc->af, pwm_us[m]);
     }
+}
+
+void run_command_outputs(run_ctx_t *rc, const double out_pwm_us[AIRFRAME_MOTORS])
+{
+    double pwm_us[AIRFRAME_MOTORS];
+    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+        pwm_us[rc->motor_of_output[o]] = out_pwm_us[o];
+    run_command_pwm(rc, pwm_us);
 }
 
 void run_command_rotor(run_ctx_t *rc, const double rads[AIRFRAME_MOTORS])
@@ -336,11 +430,17 @@ void run_record(run_ctx_t *rc)
     report_progress(rc);
 }
 
+/* A diverged plant ends the run (aborted, at the next stop check): the rows up to it
+ * stay, and the diverged state is never recorded. run_finish stores a "plant" event
+ * at the time it happened (after the writer is done: the step never waits on it). */
 void run_advance(run_ctx_t *rc)
 {
     for (int i = 0; i < rc->substeps; i++)
         plant_step(&rc->plant, rc->cmd_rads, rc->phys_dt_s);
     rc->step++;
+    if (!rc->fault[0] &&
+        plant_check_state(&rc->plant, rc->phys_dt_s, rc->fault, sizeof rc->fault) != 0)
+        rc->fault_t_s = run_time_s(rc);
 }
 
 static json_t *final_metrics(run_ctx_t *rc, double wall_s)
@@ -374,6 +474,10 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
 {
     char why[256];
     snprintf(why, sizeof why, "%s", reason ? reason : "");
+    if (status == EXP_DONE && rc->fault[0]) { /* diverged on the last step */
+        status = EXP_ABORTED;
+        snprintf(why, sizeof why, "%s", rc->fault);
+    }
     finish_writer(rc, &status, why, sizeof why);
     double wall_s = wall_since(&rc->wall0); /* a run is over when its rows are committed */
     if (rc->csv && fflush(rc->csv) == EOF && status == EXP_DONE) {
@@ -382,6 +486,8 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
     }
     if (rc->store) {
         char err[256];
+        if (rc->fault[0])
+            store_event_add(rc->store, rc->id, rc->fault_t_s, "plant", rc->fault, err, sizeof err);
         json_t *metrics = final_metrics(rc, wall_s);
         store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err);
         store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
