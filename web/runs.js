@@ -102,6 +102,12 @@ export async function runsView(main) {
   }
 
   function render(res) {
+    // The last rows of the last page deleted (here or elsewhere): show the page before.
+    if (!res.experiments.length && state.offset > 0 && res.total > 0) {
+      state.offset = Math.floor((res.total - 1) / state.limit) * state.limit;
+      load();
+      return;
+    }
     const head = h('tr', {}, h('th', {}, ''), columns.map(c => {
       const th = h('th', { class: `sortable${c.num ? ' num' : ''}${state.sort === c.sort ? ' sorted' : ''}${state.sort === c.sort && state.order === 'asc' ? ' asc' : ''}`,
         'data-sort': c.sort, title: `sort by ${c.label}` }, c.label);

@@ -637,6 +637,25 @@ async function run(ctx, browser) {
     check(await status(rid) === 404 && !(await inList(rid)), 'and the API answers 404 for it', await status(rid));
   }
   {
+    // The last row of the last page deleted: the page before is shown, not an empty one.
+    await page.fill('#flt-board', 'none');
+    await listAfter(page, () => page.click('#filters button[type=submit]'));
+    await listAfter(page, () => page.selectOption('#page-size', '10'));
+    const all = (await request(srv.base, { path: '/api/experiments?board=none&limit=1000&sort=id&order=desc' })).json.experiments;
+    const idAsc = () => page.$eval('#runs-table th[data-sort="id"]', th => th.classList.contains('sorted') && th.classList.contains('asc'));
+    for (let i = 0; i < 2 && !(await idAsc()); i++) await listAfter(page, () => page.click('#runs-table th[data-sort="id"]'));
+    const rows = (await listAfter(page, () => page.click('#runs-next'))).rows;
+    const rid = rows[rows.length - 1];
+    check(all.length === 11 && rows.length === 1 && rid === all[0].id, 'ten per page, by id: the last page holds one run', { rows, total: all.length });
+    await page.click(`#runs-table tr[data-id="${rid}"] button.danger`);
+    const after = await listAfter(page, () => answer('#confirm-ok'));
+    await page.waitForFunction(() => document.querySelectorAll('#runs-table tbody tr').length > 0, null, { timeout: 3000 }).catch(() => {});
+    const shown = await page.$$eval('#runs-table tbody tr', trs => trs.map(tr => Number(tr.dataset.id)));
+    check(await status(rid) === 404 && same(shown, all.slice(1).map(e => e.id).reverse()) &&
+      (await page.textContent('#runs-range')) === '1–10 of 10',
+      'its one run deleted: the first page is shown again', { shown, range: await page.textContent('#runs-range'), first: after.rows });
+  }
+  {
     const rid = other.json.id;
     await page.goto(`${srv.base}/#/run/${rid}`);
     await page.waitForSelector('#delete-run');
