@@ -62,8 +62,8 @@ static int resolve_output_map(run_ctx_t *rc, char *err, size_t errlen)
 {
     for (int o = 0; o < AIRFRAME_MOTORS; o++)
         rc->motor_of_output[o] = o;
-    if (scenario_drives_outputs(&rc->sv, &rc->af, rc->req.board) &&
-        airframe_quadx_map(&rc->af, rc->motor_of_output, err, errlen) != 0)
+    rc->drives_outputs = scenario_drives_outputs(&rc->sv, &rc->af, rc->req.board);
+    if (rc->drives_outputs && airframe_quadx_map(&rc->af, rc->motor_of_output, err, errlen) != 0)
         return -1;
     for (int o = 0; o < AIRFRAME_MOTORS; o++)
         rc->output_of_motor[rc->motor_of_output[o]] = o;
@@ -100,8 +100,9 @@ static void build_provenance(run_ctx_t *rc)
     json_object_set_new(p, "scenario_params", scenario_params_json(&rc->sv));
     json_object_set_new(p, "physics_substeps", json_integer(rc->substeps));
     json_object_set_new(p, "physics_dt_s", json_real(rc->phys_dt_s));
-    json_t *map = json_array();
-    for (int o = 0; o < AIRFRAME_MOTORS; o++)
+    /* quad X output o+1 drives airframe motor map[o]; null when no outputs are used */
+    json_t *map = rc->drives_outputs ? json_array() : json_null();
+    for (int o = 0; rc->drives_outputs && o < AIRFRAME_MOTORS; o++)
         json_array_append_new(map, json_integer(rc->motor_of_output[o] + 1));
     json_object_set_new(p, "motor_of_output", map);
     json_object_set_new(p, "gains", json_null());

@@ -59,6 +59,7 @@ typedef struct run_ctx {
      * motor_of_output[o], and output_of_motor is its inverse (airframe_quadx_map);
      * identity when the run drives no outputs */
     int motor_of_output[AIRFRAME_MOTORS], output_of_motor[AIRFRAME_MOTORS];
+    bool drives_outputs;       /* scenario_drives_outputs: the map is in use */
 
     double rate_hz, step_dt_s, phys_dt_s;
     int substeps;              /* plant_substeps: ceil(1000 / rate_hz) */
