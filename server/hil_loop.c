@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -181,6 +182,11 @@ static void apply(hil_run_t *h, const hil_answer_t *a, bool held, double latency
 {
     run_ctx_t *rc = &h->rc;
     double off[HIL_MAX_MOTORS] = { 1000, 1000, 1000, 1000 };
+    /* A held step keeps the newest answer applied to a run frame, not whatever was
+     * parsed last (a late answer to an older frame, or one that matched none); before
+     * the first, the at-rest answer of the set-up. */
+    if (!a && h->best_step >= 0)
+        a = &h->best;
     const double *pwm = a ? a->pwm_us : h->s.have_answer ? h->s.last.pwm_us : off;
     if (rc->sc->closed_loop || rc->open.kind == EXP_OPEN_PWM_US)
         run_command_outputs(rc, pwm); /* channels are quad X outputs */
@@ -274,6 +280,7 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
                 return EXP_ABORTED;
             }
             if (now - t0 >= silent_ns) {
+                h->board_silent = true;
                 snprintf(h->reason, sizeof h->reason,
                          "board silent: no answer to the sensor frame of t = %.3f s for %.0f s",
                          run_time_s(&h->rc), (double)silent_ns * 1e-9);
@@ -302,8 +309,10 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
     begin_loop(h);
     exp_status_t status = EXP_DONE;
     while (!run_done(rc)) {
-        if (run_stop_requested(rc, h->reason, sizeof h->reason))
-            return EXP_ABORTED;
+        if (run_stop_requested(rc, h->reason, sizeof h->reason)) {
+            status = EXP_ABORTED;
+            break;
+        }
         long k = rc->step;
         if (sense_and_send(h, k) != 0) {
             status = EXP_ABORTED;
@@ -513,9 +522,11 @@ static exp_status_t rt_steps(hil_run_t *h)
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why))
                 snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
-            else
+            else {
+                h->board_silent = true;
                 snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
                          HIL_SILENT_MS / 1000);
+            }
             return EXP_ABORTED;
         }
     }
@@ -561,10 +572,31 @@ static int start_rt_thread(rt_job_t *j, pthread_t *t)
 static pthread_mutex_t mem_lock_mu = PTHREAD_MUTEX_INITIALIZER;
 static int mem_lock_users;
 
+/* Whether locking all memory, future mappings included, leaves room to allocate: with
+ * CAP_IPC_LOCK (bit 14 of CapEff) or no RLIMIT_MEMLOCK. Without either, mlockall can
+ * succeed while the process is small, and then every allocation past the limit (8 MiB
+ * for an ordinary user) fails: the run would die of "out of memory". */
+static bool may_lock_all(void)
+{
+    struct rlimit rl;
+    if (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 && rl.rlim_cur == RLIM_INFINITY)
+        return true;
+    FILE *f = fopen("/proc/self/status", "r");
+    if (!f)
+        return false;
+    char line[256];
+    unsigned long long cap_eff = 0;
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "CapEff: %llx", &cap_eff) == 1)
+            break;
+    fclose(f);
+    return (cap_eff >> 14) & 1; /* CAP_IPC_LOCK */
+}
+
 void hil_rt_lock(hil_run_t *h)
 {
     pthread_mutex_lock(&mem_lock_mu);
-    if (mem_lock_users > 0 || mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    if (mem_lock_users > 0 || (may_lock_all() && mlockall(MCL_CURRENT | MCL_FUTURE) == 0)) {
         mem_lock_users++;
         h->mem_locked = true;
     }
@@ -616,9 +648,16 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         pass_progress(&j);
     }
     h->s.no_alloc = false;
-    if (j.sched_note[0] || !j.locked)
-        fprintf(stderr, "hilbench: %s%s%s\n", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
-                j.locked ? "" : "mlockall not permitted: memory may page");
+    if (j.sched_note[0] || !j.locked) {
+        /* said on stderr and kept with the run: its jitter figures depend on it */
+        char note[256];
+        snprintf(note, sizeof note, "%s%s%s", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
+                 j.locked ? "" : "mlockall not permitted: memory may page");
+        fprintf(stderr, "hilbench: %s\n", note);
+        char err[128];
+        if (h->rc.store && h->rc.id)
+            store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
+    }
     h->rc.hooks = j.user_hooks;
     h->rc.csv = j.csv;
     h->s.on_answer = NULL;
