@@ -407,22 +407,19 @@ int airframe_quadx_map(const airframe_t *af, int motor_of_output[AIRFRAME_MOTORS
                 sign_of(af->motor[m].y_m) != quadx_outputs[o].sy)
                 continue;
             if (found >= 0)
-                return fail(err, errlen, "airframe %s is not a quad X: motors %d and %d are both "
-                                         "%s of the centre (the flight code drives ArduCopter's "
-                                         "quad X, one motor in each quadrant)",
+                return fail(err, errlen, "airframe %s is not a quad X: motors %d and %d are "
+                                         "both %s",
                             af->name, found + 1, m + 1, quadx_outputs[o].where);
             found = m;
         }
         if (found < 0)
-            return fail(err, errlen, "airframe %s is not a quad X: no motor %s of the centre "
-                                     "(x_m %s 0, y_m %s 0) for ArduCopter output %d (the flight "
-                                     "code drives a quad X; a motor on an axis, as in a plus "
-                                     "frame, has no output)",
+            return fail(err, errlen, "airframe %s is not a quad X: no motor %s (x_m %s 0, "
+                                     "y_m %s 0) for output %d (a plus frame's are on the axes)",
                         af->name, quadx_outputs[o].where, quadx_outputs[o].sx > 0 ? ">" : "<",
                         quadx_outputs[o].sy > 0 ? ">" : "<", o + 1);
         if (af->motor[found].spin != quadx_outputs[o].spin)
-            return fail(err, errlen, "airframe %s: motor %d (%s) spins %s, but ArduCopter's "
-                                     "quad X output %d there spins %s",
+            return fail(err, errlen, "airframe %s is not a quad X: motor %d (%s) spins %s, "
+                                     "output %d there %s",
                         af->name, found + 1, quadx_outputs[o].where,
                         spin_name(af->motor[found].spin), o + 1,
                         spin_name(quadx_outputs[o].spin));

@@ -258,8 +258,18 @@ static int check_output_map(const experiment_request_t *req, const scenario_valu
         airframe_quadx_map(af, map, err, errlen) == 0)
         return 0;
     size_t n = strlen(err);
-    snprintf(err + n, errlen - n, "; scenario %s cannot fly it", sv->sc->name);
+    snprintf(err + n, errlen - n, ": %s flies ArduCopter's quad X", sv->sc->name);
     return -1;
+}
+
+/* The airframe's errors name it by its "name"; a file's may say another (an edited
+ * copy of x525 is still "x525"): say which file. */
+static void name_airframe_file(const experiment_request_t *req, const airframe_t *af,
+                               char *err, size_t errlen)
+{
+    size_t n = strlen(err);
+    if (strcmp(req->airframe, af->name) != 0 && n < errlen)
+        snprintf(err + n, errlen - n, " (airframe file %s)", req->airframe);
 }
 
 int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
@@ -292,8 +302,10 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     if (check_numbers(req, sc, err, errlen) != 0)
         return -1;
     /* the physics step is known now: can RK4 integrate the airframe at it? */
-    if (plant_check_step(&af, plant_physics_dt_s(req->rate_hz), err, errlen) != 0)
+    if (plant_check_step(&af, plant_physics_dt_s(req->rate_hz), err, errlen) != 0) {
+        name_airframe_file(req, &af, err, errlen);
         return -1;
+    }
     if (req->seed > EXP_SEED_MAX) {
         snprintf(err, errlen, "seed %" PRIu64 " out of range (0 to %" PRIu64 ")", req->seed,
                  EXP_SEED_MAX);
@@ -307,9 +319,12 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
     resolve_values(req, sc, &sv);
     if (check_times(req, &sv, err, errlen) != 0 ||
         (sc->check && sc->check(&sv, &af, err, errlen) != 0) ||
-        check_arm_rate(req, sc, err, errlen) != 0 ||
-        check_output_map(req, &sv, &af, err, errlen) != 0)
+        check_arm_rate(req, sc, err, errlen) != 0)
         return -1;
+    if (check_output_map(req, &sv, &af, err, errlen) != 0) {
+        name_airframe_file(req, &af, err, errlen);
+        return -1;
+    }
     return 0;
 }
 

@@ -284,39 +284,36 @@ double plant_physics_dt_s(double rate_hz)
     return 1.0 / rate_hz / plant_substeps(rate_hz);
 }
 
-static int too_stiff(char *err, size_t errlen, const char *what, double rate, double dt_s,
-                     const char *fix)
+static int too_stiff(char *err, size_t errlen, const char *what, double dt_s, const char *fix)
 {
-    snprintf(err, errlen, "%s gives a decay rate of %g 1/s, too fast for RK4 at the physics "
-                          "step of %g s (at most %g / dt = %g 1/s): %s",
-             what, rate, dt_s, PLANT_RK4_MAX_RATE_DT, PLANT_RK4_MAX_RATE_DT / dt_s, fix);
+    snprintf(err, errlen, "%s is too stiff for RK4 at the physics step of %g s (decay rate "
+                          "x step must be at most %g): %s",
+             what, dt_s, PLANT_RK4_MAX_RATE_DT, fix);
     return -1;
 }
 
 int plant_check_step(const airframe_t *af, double dt_s, char *err, size_t errlen)
 {
-    char what[160], fix[160];
+    char what[200], fix[100];
     double bound = PLANT_RK4_MAX_RATE_DT / dt_s;
     if (af->motor_tau_s > 0 && 1.0 / af->motor_tau_s > bound) {
         snprintf(what, sizeof what, "airframe %s: motor_tau_s = %g s", af->name, af->motor_tau_s);
         snprintf(fix, sizeof fix, "use motor_tau_s >= %g s, or 0 for no lag",
                  dt_s / PLANT_RK4_MAX_RATE_DT);
-        return too_stiff(err, errlen, what, 1.0 / af->motor_tau_s, dt_s, fix);
+        return too_stiff(err, errlen, what, dt_s, fix);
     }
     double i_min = fmin(af->ixx_kgm2, fmin(af->iyy_kgm2, af->izz_kgm2));
     if (af->drag_rot_nms / i_min > bound) {
-        snprintf(what, sizeof what, "airframe %s: drag_rot_nms = %g N m s over the smallest "
-                                    "inertia %g kg m^2",
+        snprintf(what, sizeof what, "airframe %s: drag_rot_nms = %g N m s over inertia %g kg m^2",
                  af->name, af->drag_rot_nms, i_min);
-        snprintf(fix, sizeof fix, "use drag_rot_nms <= %g N m s for this inertia", bound * i_min);
-        return too_stiff(err, errlen, what, af->drag_rot_nms / i_min, dt_s, fix);
+        snprintf(fix, sizeof fix, "use drag_rot_nms <= %g N m s", bound * i_min);
+        return too_stiff(err, errlen, what, dt_s, fix);
     }
     if (af->drag_lin_nsm / af->mass_kg > bound) {
-        snprintf(what, sizeof what, "airframe %s: drag_lin_nsm = %g N s/m over the mass %g kg",
+        snprintf(what, sizeof what, "airframe %s: drag_lin_nsm = %g N s/m over mass %g kg",
                  af->name, af->drag_lin_nsm, af->mass_kg);
-        snprintf(fix, sizeof fix, "use drag_lin_nsm <= %g N s/m for this mass",
-                 bound * af->mass_kg);
-        return too_stiff(err, errlen, what, af->drag_lin_nsm / af->mass_kg, dt_s, fix);
+        snprintf(fix, sizeof fix, "use drag_lin_nsm <= %g N s/m", bound * af->mass_kg);
+        return too_stiff(err, errlen, what, dt_s, fix);
     }
     return 0;
 }
