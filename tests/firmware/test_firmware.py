@@ -697,7 +697,13 @@ def test_bad_input():
         t += 150 * STEP_US
         vb.take()
         vb.send(flood)
+        # send() returns at the board's next idle, which on a loaded machine can come
+        # between two pieces the pty split the flood into: the rest is answered after
         got = answers(vb)
+        end = time.time() + 10
+        while len(got) < 150 and time.time() < end:
+            vb.pump(0.05)
+            got += answers(vb)
         want = [(t - 150 * STEP_US + (i + 1) * STEP_US) & 0xFFFFFFFF for i in range(150)]
         R.check([d['time_usec'] for d in got] == want,
                 'bad input: a flood of 150 frames is answered, each once and in order (%d answers)' % len(got))
