@@ -75,10 +75,10 @@ static int motor_check(const scenario_values_t *v, const airframe_t *af, char *e
 
 static const scenario_param_t motor_params[] = {
     {"motor", 1, "", "which motor steps (1-4, the airframe's numbering)", 1, 4, true},
-    {"from_us", 1300, "us", "pulse width before the step", 800, 2200, false},
-    {"to_us", 1600, "us", "pulse width after the step", 800, 2200, false},
+    {"from_us", 1300, "us", "pulse width before the step", 800, 2000, false},
+    {"to_us", 1600, "us", "pulse width after the step", 800, 2000, false},
     {"step_time_s", 0.5, "s", "time of the step", 0, 86400, false},
-    {"others_us", 1000, "us", "pulse width of the other motors (1000: stopped)", 800, 2200, false},
+    {"others_us", 1000, "us", "pulse width of the other motors (1000: stopped)", 800, 2000, false},
     {0},
 };
 

@@ -389,6 +389,10 @@ async function badInputs() {
     ['airframe as a server path', { scenario: 'hover', airframe: '/etc/hostname' }],
     ['airframe as a relative .json', { scenario: 'hover', airframe: 'airframes/x525.json' }],
     ['more rows than a run may have', { scenario: 'paper-fig4', duration_s: 86400, rate_hz: 10000 }],
+    ['a step-alt target below the ground', { scenario: 'step-alt', params: { step_m: -5 } }],
+    ['a zero roll step', { scenario: 'step-roll', params: { step_deg: 0 } }],
+    ['a run that ends before its (default) step time', { scenario: 'step-roll', duration_s: 0.5 }],
+    ['a motor-step wider than the pins carry', { scenario: 'motor-step', params: { to_us: 2100 } }],
     ['deeply nested JSON', deep, {}],
     ['oversized body', big, {}],
   ];

@@ -132,9 +132,14 @@ static void answer(peer_t *p, mavlink_servo_output_raw_t a)
 static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
 {
     uint32_t now = (uint32_t)m->time_usec;
-    if (m->time_usec == p->last_time_us) { /* a retry: the same answer again */
-        flight_note_frame(&p->f);
-        send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &p->last_answer);
+    if (m->time_usec == p->last_time_us) {
+        /* a retry: answered again without a flight step, with the outputs as they are
+         * now (all off once disarmed), and, as firmware_shim, not a sign of a live
+         * stream: only a frame with a new time is */
+        mavlink_servo_output_raw_t again = p->last_answer;
+        if (!p->f.sup.armed && !p->f.sup.test_motor)
+            again.servo1_raw = again.servo2_raw = again.servo3_raw = again.servo4_raw = 1000;
+        send_msg(p, MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &again);
         return;
     }
     p->last_time_us = m->time_usec;
