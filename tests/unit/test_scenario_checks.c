@@ -66,7 +66,7 @@ int main(void)
     REFUSED("step_m=0: a step of zero", "step-alt", NAN, "step_m", 0.0);
     REFUSED("is no step: the ESC of airframe x525 gives both", "motor-step", NAN, "to_us", 1300.0);
     REFUSED("both 0 rpm", "motor-step", NAN, "from_us", 900.0, "to_us", 1050.0);
-    REFUSED("both 7500 rpm", "motor-step", NAN, "from_us", 1950.0, "to_us", 2100.0);
+    REFUSED("both 7500 rpm", "motor-step", NAN, "from_us", 1950.0, "to_us", 2000.0);
     ACCEPTED("step-roll", NAN, "step_deg", -0.5);
     ACCEPTED("motor-step", NAN, "from_us", 1000.0, "to_us", 1600.0);
 
