@@ -287,7 +287,9 @@ static double shortest_rpm(double rads)
 static double row_rpm(run_ctx_t *rc, int m)
 {
     double w = rc->plant.s.rotor_rads[m];
-    if (w != rc->plant.cmd_rads[m])
+    /* only a speed given in rpm (open loop on rotor speeds) has a value "as given": one
+     * from the ESC curve changes every step and would cost the search each time */
+    if (w != rc->plant.cmd_rads[m] || !isnan(rc->pwm_us[m]))
         return w * RADS_TO_RPM;
     if (w != rc->rpm_memo_rads[m]) {
         rc->rpm_memo_rads[m] = w;
