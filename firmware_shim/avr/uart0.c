@@ -1,8 +1,6 @@
 /* uart0.c — interrupt-driven USART0 (see uart0.h). */
 #include "uart0.h"
 
-#include "clock.h"
-
 #include <avr/interrupt.h>
 #include <avr/io.h>
 
@@ -59,19 +57,9 @@ void uart0_init(void)
     start();
 }
 
-/* Every 10 ms, not every main-loop pass: a cable is not pulled faster, and on simavr
- * each PINA read runs the port's callbacks (the virtual board at 3.7x real time
- * instead of 6x when read on every pass). */
-#define USB_CHECK_MS 10u
-
 void uart0_check_usb(void)
 {
 #ifndef HIL_BAUD
-    static uint32_t last_check_ms;
-    uint32_t now_ms = clock_ms();
-    if (now_ms - last_check_ms < USB_CHECK_MS)
-        return;
-    last_check_ms = now_ms;
     uint8_t now = PINA & _BV(PA1);
     if (now == usb_sense)
         return;
