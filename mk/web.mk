@@ -24,8 +24,11 @@ TEST_CMDS += tests/api/run.sh tests/web/run.sh
 BENCH_DEPS += $(BUILD)/hilbench $(WEB_VENDOR_FILES)
 BENCH_CMDS += tests/bench/bench_http.sh
 
-.PHONY: test-api test-web
+.PHONY: test-api test-web test-web-late
 test-api: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
 	tests/run-tests tests/api/run.sh
 test-web: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
 	tests/run-tests tests/web/run.sh
+# A live view opened 100 s into a run (slow: not part of make test).
+test-web-late: $(BUILD)/hilbench $(WEB_VENDOR_FILES)
+	tests/run-tests tests/web/late_live.mjs

@@ -87,6 +87,23 @@ export async function liveView(main, id) {
 
   const es = new EventSource(api.liveUrl(run.id));
 
+  // A view opened late in a long run: the rows so far from the store (downsampled)
+  // go beneath what the stream brings, since its ring holds only the last minute or so.
+  if (status === 'running') {
+    api.samples(run.id, runFields, 2000).then(past => {
+      const t = past.columns.t_s || [];
+      const first = cols.t_s.length ? cols.t_s[0] : Infinity;
+      let n = 0;
+      while (n < t.length && t[n] < first) n++;
+      if (ended || !n) return;
+      for (const f of runFields) {
+        const src = past.columns[f];
+        cols[f].unshift(...(src ? src.slice(0, n) : new Array(n).fill(null)));
+      }
+      redraw();
+    }).catch(() => { /* the stream still shows the rest */ });
+  }
+
   // The run's end, from the stream's `end` event or from reading the run again.
   async function finish(d) {
     if (ended) return;
