@@ -272,6 +272,19 @@ static void jobs_stop(void)
     pthread_mutex_unlock(&g_job_mu);
 }
 
+/* libmicrohttpd's own messages, on stderr as before, but without the one a client
+ * closing a stream gives (a page leaving a live view, a cut download): that is how
+ * streams end, not a fault worth a line each time. */
+static void mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    (void)cls;
+    char line[512];
+    vsnprintf(line, sizeof line, fmt, ap);
+    if (strstr(line, "socket is no longer available for sending"))
+        return;
+    fputs(line, stderr);
+}
+
 /* ---- pure checks ---------------------------------------------------------------- */
 
 bool http_token_ok(const char *expected, const char *authorization)
@@ -668,6 +681,7 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
     if (ai->ai_family == AF_INET6)
         flags |= MHD_USE_IPv6;
     g_daemon = MHD_start_daemon(flags, cfg->port, NULL, NULL, on_request, NULL,
+                                MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
                                 MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                                 MHD_OPTION_THREAD_POOL_SIZE, pool,
                                 MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,

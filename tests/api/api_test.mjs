@@ -315,6 +315,14 @@ async function liveStream() {
   }
   const unknown = await get('/api/experiments/987654/live');
   check(unknown.status === 404, 'live on an unknown id is 404');
+  // a page leaving a live view closes its stream: an ordinary end, not a logged fault
+  const b = await post('/api/experiments', LONG);
+  const early = listenLive(srv.base, b.json.id, 1000);
+  check((await early.done) === false && early.events.length > 0, 'a client closes a live stream after a second');
+  await sleep(800);
+  check(!/no longer available for sending/.test(srv.log()), 'the server logs nothing when a client closes a live stream');
+  await post(`/api/experiments/${b.json.id}/stop`, {});
+  await waitFinal(srv.base, b.json.id, 20000);
   return id;
 }
 
