@@ -229,8 +229,10 @@ static int listen_for_heartbeat(hil_run_t *h, int quiet_ms)
             snprintf(h->reason, sizeof h->reason, "%.250s", why);
             return -1;
         }
-        if (hil_wait_io(h, 50) < 0)
+        if (hil_wait_io(h, 50) < 0) {
+            hil_link_lost(h);
             return -1;
+        }
     }
     return h->s.have_heartbeat;
 }
@@ -636,10 +638,7 @@ static void corruption_hook(hil_run_t *h)
  * timeout unless it is disarmed, which ends the test. */
 static bool motor_test_sent(const hil_run_t *h)
 {
-    for (int m = 0; m < HIL_MAX_MOTORS; m++)
-        if (h->test_pwm[m] != 0 && h->test_pwm[m] != 1000)
-            return true;
-    return false;
+    return h->motor_test_sent; /* even one to 1000 us: the test holds until its timeout */
 }
 
 /* Disarm and stop the stream, on every way out once the board answered: a board that

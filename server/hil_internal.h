@@ -58,6 +58,7 @@ typedef struct hil_run {
     exp_setpoint_t sp_last;
     long sp_sent_step;
     double test_pwm[HIL_MAX_MOTORS]; /* open-loop PWM: the motor tests sent */
+    bool motor_test_sent;            /* any MAV_CMD_DO_MOTOR_TEST went out */
     uint8_t confirmation;
 
     uint64_t disarms_at_start; /* the session's disarm count as the steps began */

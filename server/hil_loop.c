@@ -146,6 +146,7 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
              * the board tests by output, the one that drives airframe motor m */
             float p[7] = { (float)(rc->output_of_motor[m] + 1), 1.0f, (float)rc->open.value[m],
                            (float)left_s, 1.0f, 0, 0 };
+            h->motor_test_sent = true; /* before: a send that fails half way counts */
             if (hil_send_command(&h->s, HIL_MAV_CMD_MOTOR_TEST, p, 0) != 0)
                 return -1;
             h->test_pwm[m] = rc->open.value[m];
@@ -578,8 +579,9 @@ static int mem_lock_users;
  * for an ordinary user) fails: the run would die of "out of memory". */
 static bool may_lock_all(void)
 {
-    struct rlimit rl;
-    if (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 && rl.rlim_cur == RLIM_INFINITY)
+    struct rlimit rl; /* unlimited, or at least 1 GiB: more than the daemon maps */
+    if (getrlimit(RLIMIT_MEMLOCK, &rl) == 0 &&
+        (rl.rlim_cur == RLIM_INFINITY || rl.rlim_cur >= ((rlim_t)1 << 30)))
         return true;
     FILE *f = fopen("/proc/self/status", "r");
     if (!f)

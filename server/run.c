@@ -222,9 +222,13 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
     clock_gettime(CLOCK_MONOTONIC, &rc->wall0);
     const char *limit = getenv("HILBENCH_RUN_TIMEOUT_S");
     double limit_s = limit ? strtod(limit, NULL) : 0;
+    /* lockstep takes as long per step as the board's exchange (9 ms at 115200, more
+     * with retries), whatever the step's simulated length: allowed RUN_WALL_LIMIT_STEP_S
+     * a step on top */
     rc->wall_limit_s = limit_s > 0 ? limit_s
                                    : RUN_WALL_LIMIT_BASE_S +
-                                         RUN_WALL_LIMIT_FACTOR * (double)rc->n_steps * rc->step_dt_s;
+                                         RUN_WALL_LIMIT_FACTOR * (double)rc->n_steps * rc->step_dt_s +
+                                         (rc->realtime ? 0.0 : RUN_WALL_LIMIT_STEP_S * (double)rc->n_steps);
     return 0;
 }
 
@@ -257,7 +261,8 @@ bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len)
         return true;
     }
     /* looked at every 64 steps: a clock read per step would cost a fast sim 10 % */
-    if (rc->wall_limit_s > 0 && (rc->step & 63) == 0 && wall_elapsed_s(rc) > rc->wall_limit_s) {
+    if (rc->wall_limit_s > 0 && !run_done(rc) && (rc->step & 63) == 0 &&
+        wall_elapsed_s(rc) > rc->wall_limit_s) {
         snprintf(reason, len, "timeout: the run took more than %.0f s of wall time (at t = %.3f s "
                               "of %.3f s simulated)",
                  rc->wall_limit_s, run_time_s(rc), (double)rc->n_steps * rc->step_dt_s);

@@ -107,12 +107,14 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */
-/* The stop flag was set, a sink failed (disk full), the plant diverged, or the run has
- * taken longer than its wall-clock limit (RUN_WALL_LIMIT_BASE_S + RUN_WALL_LIMIT_FACTOR
- * x its duration, or HILBENCH_RUN_TIMEOUT_S seconds when that is set: a hung board or a
- * link that makes every step a retry): reason filled. */
+/* The stop flag was set, a sink failed (disk full), the plant diverged, or the run,
+ * not yet done, has taken longer than its wall-clock limit (RUN_WALL_LIMIT_BASE_S +
+ * RUN_WALL_LIMIT_FACTOR x its duration, + RUN_WALL_LIMIT_STEP_S a step when not real
+ * time; HILBENCH_RUN_TIMEOUT_S seconds when that is set): a hung board, or a link that
+ * makes every step a retry. Reason filled. */
 #define RUN_WALL_LIMIT_BASE_S 60.0
 #define RUN_WALL_LIMIT_FACTOR 10.0
+#define RUN_WALL_LIMIT_STEP_S 0.1
 bool run_stop_requested(const run_ctx_t *rc, char *reason, size_t len);
 
 void run_sense(run_ctx_t *rc);

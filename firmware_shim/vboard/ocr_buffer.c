@@ -30,6 +30,9 @@ typedef struct timer_buf {
     struct ocr_buffer *owner;
     avr_timer_t *timer;
     uint8_t temp; /* the TEMP byte: the high byte of the next 16-bit write */
+    /* at_bottom is due: one per timer, since simavr keys its cycle timers by callback
+     * and parameter, and registering again would move a due commit a period later */
+    bool scheduled;
     comp_buf_t comp[AVR_TIMER_COMP_COUNT];
 } timer_buf_t;
 
@@ -86,7 +89,8 @@ static avr_cycle_count_t at_bottom(avr_t *avr, avr_cycle_count_t when, void *par
             waiting = true; /* written after this BOTTOM: the next one */
         }
     }
-    return waiting && buffered(tb->timer) ? next_bottom(tb->timer) + 1 : 0;
+    tb->scheduled = waiting && buffered(tb->timer);
+    return tb->scheduled ? next_bottom(tb->timer) + 1 : 0;
 }
 
 static void write_high(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
@@ -110,8 +114,9 @@ static void write_low(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
     }
     c->value = value;
     c->written = avr->cycle;
-    if (!c->pending) {
-        c->pending = true;
+    c->pending = true;
+    if (!tb->scheduled) {
+        tb->scheduled = true;
         avr_cycle_timer_register(avr, next_bottom(tb->timer) + 1 - avr->cycle, at_bottom, tb);
     }
 }

@@ -30,7 +30,10 @@ static void on_edge(struct avr_irq_t *irq, uint32_t value, void *param)
     pwm_meter_t *m = h->meter;
     pwm_channel_t *c = &m->ch[h->channel];
     if (value) {
-        c->rise_cycle = m->avr->cycle;
+        /* the first rise of a pulse: a commit of the OCR buffer reconfigures simavr's
+         * timer, which raises the pin again a few cycles into a pulse already high */
+        if (c->rise_cycle == 0)
+            c->rise_cycle = m->avr->cycle;
         return;
     }
     if (c->rise_cycle == 0)

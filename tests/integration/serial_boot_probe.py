@@ -3,7 +3,8 @@
 
 Holds the master side of a pseudo-terminal, starts the command given (with {PTY}
 replaced by the slave's path, as the serial: board), and records when bytes arrive
-from it. With --heartbeat-at S it sends one MAVLink v1 HEARTBEAT (as firmware_shim's
+from it. --close-at S closes the pty S seconds in, as a board unplugged. With
+--heartbeat-at S it sends one MAVLink v1 HEARTBEAT (as firmware_shim's
 first) S seconds after the start. Prints one line of JSON: the times (s after the
 start) of the first byte and of the heartbeat, the bytes received, and the command's
 exit status and output."""
@@ -38,6 +39,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--heartbeat-at", type=float, default=None)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--close-at", type=float, default=None,
+                    help="close the pty (the board unplugged) this long after the start")
     ap.add_argument("cmd", nargs=argparse.REMAINDER)
     a = ap.parse_args()
     master, slave = pty.openpty()
@@ -50,8 +53,16 @@ def main():
     first_byte = hb_sent = None
     first_bytes = ""
     received = 0
+    closed = False
     while time.monotonic() - t0 < a.seconds and proc.poll() is None:
         now = time.monotonic() - t0
+        if a.close_at is not None and not closed and now >= a.close_at:
+            os.close(master)
+            os.close(slave)
+            closed = True
+        if closed:
+            time.sleep(0.02)
+            continue
         if a.heartbeat_at is not None and hb_sent is None and now >= a.heartbeat_at:
             os.write(master, heartbeat_v1(0))
             hb_sent = now
@@ -71,8 +82,9 @@ def main():
     print(json.dumps({"first_byte_s": first_byte, "heartbeat_s": hb_sent,
                       "bytes": received, "first_bytes": first_bytes, "status": proc.returncode,
                       "output": out.decode(errors="replace")}))
-    os.close(master)
-    os.close(slave)
+    if not closed:
+        os.close(master)
+        os.close(slave)
     return 0
 
 

@@ -27,4 +27,12 @@ check "heartbeat at 1 s: nothing sent before it (first byte at ${first:-never} s
   awk -v f="$first" 'BEGIN { exit !(f != "" && f >= 1.0) }'
 check "heartbeat at 1 s: the stream starts right after it (first byte at $first s)" \
   awk -v f="$first" 'BEGIN { exit !(f != "" && f < 1.8) }'
+# unplugged while it is listened to: a failed run whose reason says so
+$PROBE --seconds 10 --close-at 1.0 -- "$HB" run --db "$T/boot.db" --props-off \
+  --board "serial:{PTY}" --scenario hover --duration 1 >"$T/gone.json"
+id=$(field_of output <"$T/gone.json" | grep -E "^[0-9]+$" | tail -n 1)
+why=$("$HB" show "$id" --db "$T/boot.db" --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["reason"])')
+check "unplugged before its heartbeat: failed" eq "$(field "$T/boot.db" "$id" status)" failed
+check "unplugged before its heartbeat: the reason names the device ($why)" \
+  grep -qE "unplugged|closed|hung up|no longer" <<<"$why"
 summary

@@ -110,6 +110,13 @@ done
 check "motor-step: the rotor held from_us before the step" \
   eq "$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "pwm1_us") c = i; next } NR == 11 { print $c }')" 1300
 
+# A motor test whose last command is 1000 us still holds the board's test until its
+# timeout (arming is refused meanwhile): the run's end disarms, which ends it.
+export HIL_PEER_DEBUG=1; start_peer; unset HIL_PEER_DEBUG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --set to_us=1000)
+check "motor-step down to 1000 us: done" eq "$(field "$DB" "$id" status)" done
+check "motor-step down to 1000 us: the board disarmed at the end" grep -q disarmed "$PEER_LOG"
+
 # Stopped from outside (SIGINT, as the page's Stop does through the same flag): the
 # run is aborted with "stopped", its rows so far kept, and the board disarmed.
 export HIL_PEER_DEBUG=1; start_peer; unset HIL_PEER_DEBUG

@@ -15,7 +15,7 @@ check "real time past its limit: exits 1 ($(cat "$T/err"))" [ "$rc" -eq 1 ]
 check "real time past its limit: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "real time past its limit: reason says timeout" grep -q "^timeout: the run took more than 1 s" <(reason "$DB" "$id")
 n=$(field "$DB" "$id" samples)
-check "real time past its limit: the rows of about 1 s kept ($n)" [ "$n" -ge 90 ] && [ "$n" -le 200 ]
+check "real time past its limit: the rows of about 1 s kept ($n)" test "$n" -ge 90 -a "$n" -le 200
 check "real time past its limit: the reason is an event" grep -q "timeout" <("$HB" show "$id" --db "$DB")
 
 id=$(HILBENCH_RUN_TIMEOUT_S=0.01 "$HB" sim --db "$DB" --scenario hover --duration 3600 2>"$T/err")
