@@ -1131,6 +1131,12 @@ def baud_of(vb):
     return int(texts[0].split('baud ')[1].split(',')[0]) if texts else None
 
 
+# A firmware built with a fixed rate (make firmware BAUD=N) keeps it whatever PA1 says;
+# the tests run on the default build unless FW_FIXED_BAUD=N says otherwise (the rate
+# seen at boot must not decide it: a firmware that ignored PA1 would pass).
+FIXED_BAUD = int(os.environ['FW_FIXED_BAUD']) if os.environ.get('FW_FIXED_BAUD') else None
+
+
 def test_radio():
     """PA1 high (a telemetry radio instead of USB): 57600 baud, as ArduPilot does,
     unless the build fixed the rate (make firmware BAUD=...)."""
@@ -1140,7 +1146,8 @@ def test_radio():
     with VBoard(extra=['--radio']) as vb:
         vb.wait_idle()
         radio = baud_of(vb)
-        want = 57600 if usb == 115200 else usb
+        R.check(usb == (FIXED_BAUD or 115200), 'radio: the board reports 115200 baud on USB (%s)' % usb)
+        want = FIXED_BAUD or 57600
         R.check(radio == want, 'radio: PA1 high selects %s baud (USB %s, radio %s)' % (want, usb, radio))
         vb.send(vb.enc.hil_sensor(T0))
         got = answers(vb)
@@ -1180,8 +1187,8 @@ def test_usb_switch():
         vb.command('run 20000')
         back = baud_of(vb)
         n3, back_b = byte_cycles_one_frame(vb, T0 + 2 * STEP_US)
-        fixed = usb != 115200
-        R.check(fixed or (usb, radio, back) == (115200, 57600, 115200),
+        fixed = FIXED_BAUD is not None
+        R.check((usb, radio, back) == ((FIXED_BAUD,) * 3 if fixed else (115200, 57600, 115200)),
                 'usb switch: 115200 on USB, 57600 once PA1 goes high, 115200 again when it goes low (%s %s %s)'
                 % (usb, radio, back))
         R.check(n == n2 == n3 == 1, 'usb switch: the link answers at each rate (%d %d %d)' % (n, n2, n3))
