@@ -74,3 +74,14 @@ teardown_report() {
     END { printf "disarm %d\nack %d\nlast_sensor %d\nsensors_after_ack %d\nlast_motor_test %d\nanswers_after_ack %d\nspinning_after_ack %d\n",
       disarm, ack, last, after, motor, ans, spin }' "$1"
 }
+
+# accounting WHAT ID (reads $DB): every frame a run sent is answered or lost, once:
+# received + lost = sent - retries, whatever the board does with its answers
+# (duplicates and strays are counted apart).
+accounting() {
+  local what=$1 id=$2 sent recv lost retries
+  sent=$(metric "$DB" "$id" frames_sent); recv=$(metric "$DB" "$id" frames_received)
+  lost=$(metric "$DB" "$id" frames_lost); retries=$(metric "$DB" "$id" sensor_retries)
+  check "$what: received $recv + lost $lost = sent $sent - retries $retries" \
+    [ "$((recv + lost))" -eq "$((sent - retries))" ]
+}

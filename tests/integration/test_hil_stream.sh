@@ -196,13 +196,6 @@ held_report() {
       prev = p }
     END { printf "held %d\nheld_changed %d\nfresh_changed %d\nrows %d\n", held, hc, fc, rows }'
 }
-accounting() {
-  local what=$1 id=$2 sent recv lost retries
-  sent=$(metric "$DB" "$id" frames_sent); recv=$(metric "$DB" "$id" frames_received)
-  lost=$(metric "$DB" "$id" frames_lost); retries=$(metric "$DB" "$id" sensor_retries)
-  check "$what: received $recv + lost $lost = sent $sent - retries $retries" \
-    [ "$((recv + lost))" -eq "$((sent - retries))" ]
-}
 for every in 2 5; do
   what="real time, --late-every $every"
   start_peer --late-every $every

@@ -52,15 +52,6 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --durati
 check "trims set: calibration skipped" eq "$(metric "$DB" "$id" level_calibration)" '"skipped:'
 check "trims set: kept" eq "$(metric "$DB" "$id" AHRS_TRIM_X)" 0.01
 
-# Every frame a run sent is answered or lost, once: received + lost = sent - retries,
-# whatever the peer does with its answers (duplicates and strays are counted apart).
-accounting() {
-  local what=$1 id=$2 sent recv lost retries
-  sent=$(metric "$DB" "$id" frames_sent); recv=$(metric "$DB" "$id" frames_received)
-  lost=$(metric "$DB" "$id" frames_lost); retries=$(metric "$DB" "$id" sensor_retries)
-  check "$what: received $recv + lost $lost = sent $sent - retries $retries" \
-    [ "$((recv + lost))" -eq "$((sent - retries))" ]
-}
 # The same run with each kind of answer trouble: identical rows, the trouble counted.
 same_rows() {
   local what=$1 id=$2
