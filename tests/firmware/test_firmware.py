@@ -336,15 +336,21 @@ def test_failsafe():
         R.check(near(vb.pwm_now(), [1000] * 4), 'failsafe: the stream coming back does not re-arm')
 
 
+def armed_and_rolling(vb):
+    """Arms with a stream, asks for a roll and streams on: (the last frame's time, the
+    widths of its answer), the motors then well above 1000 us."""
+    vb.wait_idle()
+    arm_with_stream(vb, T0)
+    vb.send(vb.enc.attitude_target(0.6))
+    last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+    return last, servo4(answers(vb)[-1])
+
+
 def test_repeat_after_disarm():
     """A repeated frame is answered with what the pins carry now, not with the widths
     of the answer it repeats: after a disarm, and after the failsafe."""
     with VBoard() as vb:
-        vb.wait_idle()
-        arm_with_stream(vb, T0)
-        vb.send(vb.enc.attitude_target(0.6))
-        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
-        before = servo4(answers(vb)[-1])
+        last, before = armed_and_rolling(vb)
         vb.send(vb.enc.arm(False))
         vb.take()
         vb.send(vb.enc.hil_sensor(last))
@@ -353,11 +359,7 @@ def test_repeat_after_disarm():
                 'repeat: after a disarm the repeat says 1000 us, as the pins (armed %s, repeat %s)'
                 % (before, [servo4(d) for d in got]))
     with VBoard() as vb:
-        vb.wait_idle()
-        arm_with_stream(vb, T0)
-        vb.send(vb.enc.attitude_target(0.6))
-        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
-        before = servo4(answers(vb)[-1])
+        last, before = armed_and_rolling(vb)
         vb.command('run 200000')  # the stream stops: the failsafe fires
         vb.take()
         vb.send(vb.enc.hil_sensor(last))

@@ -18,21 +18,10 @@ static double yaw_unwrapped(double t);
 static metrics_t run_column(const exp_metric_def_t *def, double end_s, double (*y)(double t),
                             bool wrapped);
 
+/* y(t) into def's column (roll_rad in these traces), as recorded. */
 static metrics_t run_trace(const exp_metric_def_t *def, double end_s, double (*y)(double t))
 {
-    metrics_acc_t acc;
-    metrics_begin(&acc, def, end_s);
-    sample_t s;
-    sample_clear(&s);
-    long n = lround(end_s / DT);
-    for (long i = 0; i < n; i++) {
-        s.t_s = i * DT;
-        s.roll_rad = y(s.t_s);
-        metrics_add(&acc, &s);
-    }
-    metrics_t m;
-    metrics_result(&acc, &m);
-    return m;
+    return run_column(def, end_s, y, false);
 }
 
 static const double tau = 0.2, t_step = 1.0;
