@@ -1,7 +1,8 @@
 /* board_check.c — `hilbench board check SPEC`: is there a working board at SPEC?
  *
  * Opens the board (for `virtual`, starts the vboard), waits for its heartbeat with
- * the bootloader's allowance, reads its build id and MAVLink version, then measures
+ * the bootloader's allowance, reads its build id (asking for it when the board does
+ * not say it unasked) and MAVLink version, then measures
  * the link: sensor frames at rest sent one at a time, each waiting for its answer,
  * for about a second (the lockstep rate and the answer latency). What is wrong is
  * said in words a student can act on; exit 0 when the board answers, 1 when it does
@@ -95,11 +96,21 @@ static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, ui
         if (!hil_board_alive(b, why, sizeof why) || hil_pump(s, 5) < 0)
             return false;
     }
-    /* the build id follows the first heartbeat */
-    int64_t text_end = now_ns() + 500000000;
-    while (s->have_heartbeat && !s->build_id[0] && now_ns() < text_end)
-        if (hil_pump(s, 50) < 0)
-            return false;
+    /* the build id follows the first heartbeat after a reset; a board that did not
+     * reset as the port opened (a tcp bridge, a board already running) said it long
+     * ago: ask (MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, which firmware_shim answers
+     * with its build text), as the run's set-up does, a few times on a lossy link */
+    for (int ask = 0; s->have_heartbeat && !s->build_id[0] && ask < 4; ask++) {
+        if (ask > 0) {
+            float p[7] = { 1, 0, 0, 0, 0, 0, 0 };
+            if (hil_send_command(s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0)
+                return false;
+        }
+        int64_t text_end = now_ns() + 500000000;
+        while (!s->build_id[0] && now_ns() < text_end)
+            if (hil_pump(s, 50) < 0)
+                return false;
+    }
     return s->have_heartbeat;
 }
 
@@ -183,6 +194,15 @@ int board_check_main(int argc, char **argv)
         link_error_t le = link_last_error(b.link);
         if (!hil_board_alive(&b, why, sizeof why) || le.kind != LINK_OK)
             printf("  no heartbeat: %s\n", why[0] ? why : le.msg);
+        else if (ls.kind == LINK_KIND_TCP)
+            printf("  no heartbeat within %d s: the bridge accepted the connection but no "
+                   "firmware is answering through it. Check that the bridge (ser2net, socat, "
+                   "esp-link) is connected to the board's port at the firmware's baud rate "
+                   "(115200 on USB, 57600 on a radio) and that firmware_shim is flashed; a "
+                   "bridge that opens the port only when a client connects resets the board "
+                   "(~2 s in its bootloader): try again, or keep the port open on the bridge "
+                   "(ser2net: no DTR/hangup on connect).\n",
+                   allowance_s);
         else
             printf("  no heartbeat within %d s: no firmware is answering. Flash firmware_shim "
                    "(make flash PORT=...), check the baud rate (the firmware runs 115200 on "

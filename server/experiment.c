@@ -240,6 +240,7 @@ static void resolve_values(const experiment_request_t *req, const scenario_t *sc
                            scenario_values_t *sv)
 {
     sv->sc = sc;
+    sv->board = req->board;
     for (int i = 0; sc->params[i].key; i++)
         sv->value[i] = sc->params[i].default_value;
     for (int i = 0; i < req->n_params; i++) {

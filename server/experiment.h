@@ -78,6 +78,7 @@ typedef struct scenario scenario_t;
 typedef struct scenario_values {
     const scenario_t *sc;
     double value[EXP_MAX_PARAMS]; /* in sc->params order */
+    const char *board;            /* the run's board spec, for the check hook; NULL: none */
 } scenario_values_t;
 
 struct scenario {

@@ -91,15 +91,69 @@ static void note_answer_ms(hil_run_t *h, double ms)
     h->answer_ms = isnan(h->answer_ms) ? ms : 0.9 * h->answer_ms + 0.1 * ms;
 }
 
+double hil_link_bytes_per_s(const hil_run_t *h)
+{
+    link_kind_t kind = link_kind(h->board.link);
+    if (kind == LINK_KIND_TCP || kind == LINK_KIND_PIPE)
+        return 1e9;
+    double baud = h->s.board_baud > 0 ? (double)h->s.board_baud
+                  : h->board.is_virtual ? LINK_DEFAULT_BAUD : h->board.baud;
+    return h->board.is_virtual ? baud / 11.0 : baud / 10.0;
+}
+
+bool hil_gps_due(hil_run_t *h, uint64_t t_us)
+{
+    long slot = (long)(t_us / 100000);
+    if (slot == h->gps_slot)
+        return false;
+    h->gps_slot = slot;
+    return true;
+}
+
+/* Set-up: a board that answered nothing for HIL_SILENT_MS since its heartbeat is
+ * silent (a frozen process, a bridge that lost its board); a set-up past its
+ * allowance has stalled. Either fails the run: 0 while neither, -1 with h->reason.
+ * Not after the run: the disarm's own attempts are bounded, and it keeps the reason. */
+static int setup_alive(hil_run_t *h)
+{
+    int64_t now = now_ns();
+    if (h->s.answers != h->setup_answers || !h->setup_heard_ns) {
+        h->setup_answers = h->s.answers;
+        h->setup_heard_ns = now;
+    }
+    if (h->winding_down || !h->s.have_heartbeat)
+        return 0;
+    if (h->setup_deadline_ns && now > h->setup_deadline_ns && h->step_base == LONG_MAX) {
+        snprintf(h->reason, sizeof h->reason,
+                 "the set-up took too long (%.0f s, %.60s): the board answers, but too slowly",
+                 (double)(now - h->setup_deadline_ns) * 1e-9 + h->setup_limit_s,
+                 h->stage[0] ? h->stage : "setting up");
+        return -1;
+    }
+    if (now - h->setup_heard_ns < (int64_t)HIL_SILENT_MS * 1000000)
+        return 0;
+    char why[256];
+    if (!hil_board_alive(&h->board, why, sizeof why)) {
+        snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+        return -1;
+    }
+    h->board_silent = true;
+    snprintf(h->reason, sizeof h->reason,
+             "board silent during set-up (%.60s): no answer to a sensor frame for %d s",
+             h->stage[0] ? h->stage : "setting up", HIL_SILENT_MS / 1000);
+    return -1;
+}
+
 int hil_setup_frame(hil_run_t *h)
 {
+    if (setup_alive(h) != 0)
+        return -1;
     long g = h->frame_index++;
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(1e6 / h->setup_dt_us) > 0 ? lround(1e6 / h->setup_dt_us) : 1;
-    long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
     hil_hold(&h->s); /* with any command sent just before: one burst */
     if ((g % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
-        (g % per_gps == 0 && hil_send_gps(&h->s, &h->rest, t) != 0) ||
+        (hil_gps_due(h, t) && hil_send_gps(&h->s, &h->rest, t) != 0) ||
         hil_send_sensor(&h->s, &h->rest, t) != 0 || hil_flush(&h->s) != 0) {
         hil_link_lost(h);
         return -1;
@@ -135,6 +189,8 @@ int hil_setup_frame(hil_run_t *h)
                       (side ? resends < HIL_SETUP_RESENDS : now_ns() < give_up);
         if (!h->realtime && (answered || (idle && !resend)))
             return 0;
+        if (setup_alive(h) != 0)
+            return -1;
         int left = ms_until(deadline);
         if (resend && (side ? idle : left == 0)) {
             resends++;
@@ -149,7 +205,11 @@ int hil_setup_frame(hil_run_t *h)
         }
         if (left == 0)
             return 0;
-        if (hil_wait_io(h, left) < 0) {
+        /* wake for the silence check too (a frozen vboard never goes idle) */
+        int silent_left = h->s.have_heartbeat && !h->winding_down
+                              ? ms_until(h->setup_heard_ns + (int64_t)HIL_SILENT_MS * 1000000)
+                              : left;
+        if (hil_wait_io(h, left < silent_left + 1 ? left : silent_left + 1) < 0) {
             hil_link_lost(h);
             return -1;
         }
@@ -251,8 +311,10 @@ static int wait_heartbeat(hil_run_t *h)
                            : h->board.is_serial
                                ? "is firmware_shim flashed on it (make flash PORT=...) and "
                                  "is it the right port and baud rate?"
-                               : "is the peer a MAVLink board?";
-        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.80s within %d s: %.120s",
+                               : "is the bridge connected to a board running firmware_shim "
+                                 "at its baud rate? (a bridge that opens the port on "
+                                 "connect resets the board: try again)";
+        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %.180s",
                  h->rc.req.board, allowance_s, hint);
         return -1;
     }
@@ -408,12 +470,16 @@ static void frame_add(sensor_frame_t *sum, const sensor_frame_t *f, long n)
  * them at 1 % of bytes corrupted) would leave the board without its target. In the priming, not after it, so that the frames
  * before arming stay as many, and as noisy, as board `none` sees (quiet extra frames
  * there moved the board's altitude estimate by centimetres). */
+static double prime_seconds(const hil_run_t *h)
+{
+    const char *env = getenv("HILBENCH_PRIME_S");
+    double prime_s = env ? strtod(env, NULL) : h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
+    return prime_s > 0 ? prime_s : 0;
+}
+
 static int prime(hil_run_t *h)
 {
-    double prime_s = h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
-    const char *env = getenv("HILBENCH_PRIME_S");
-    if (env)
-        prime_s = strtod(env, NULL);
+    double prime_s = prime_seconds(h);
     long frames = lround(prime_s * 1e6 / h->setup_dt_us);
     sensor_frame_t mean = { 0 };
     int r = 0;
@@ -752,10 +818,51 @@ static void watch_idle(hil_run_t *h)
     h->s.idle_below_us = h->rc.sc->closed_loop && min_us > 1000.0 ? min_us : 0;
 }
 
+/* What the set-up does now: in its failure messages and, when stderr is a terminal
+ * (`run` shows nothing else until the progress bar), said there. */
+static void stage(hil_run_t *h, const char *what)
+{
+    snprintf(h->stage, sizeof h->stage, "%s", what);
+    if (isatty(STDERR_FILENO))
+        fprintf(stderr, "hilbench: setting up the board (%s): %s...\n", h->rc.req.board, what);
+}
+
+/* Before the steps: the link's byte rate (the board's own baud when it said it), and in
+ * real time a warning when the run's frames need more than it carries: the steps
+ * whose frame would queue are then not sent (hil_loop.c), so the figures stay honest,
+ * but the run is not the one asked for. */
+#define HIL_GPS_FRAME_BYTES 44
+#define HIL_HEARTBEAT_FRAME_BYTES 17
+
+static void link_budget(hil_run_t *h)
+{
+    h->link_Bps = hil_link_bytes_per_s(h);
+    double extra = 10.0 * HIL_GPS_FRAME_BYTES + HIL_HEARTBEAT_FRAME_BYTES;
+    double need = h->rc.rate_hz * HIL_SENSOR_FRAME_BYTES + extra;
+    json_object_set_new(h->rc.extra_metrics, "link_capacity_hz",
+                        json_real(floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES)));
+    if (!h->realtime || need <= h->link_Bps)
+        return;
+    char note[320];
+    snprintf(note, sizeof note,
+             "real time at %g Hz needs about %.0f B/s to the board, more than the link's "
+             "%.0f B/s (at most about %.0f sensor frames a second): a step whose frame would "
+             "wait behind unsent bytes is not sent (a held step and a deadline miss, counted "
+             "in frames_skipped); use --rate %.0f or less",
+             h->rc.rate_hz, need, h->link_Bps, floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES),
+             floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES));
+    fprintf(stderr, "hilbench: %s\n", note);
+    warn_event(h, note);
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
     link_error_t e;
+    h->setup_limit_s = HIL_SETUP_MAX_S + 3.0 * prime_seconds(h);
+    h->setup_deadline_ns = now_ns() + (int64_t)(h->setup_limit_s * 1e9);
+    stage(h, h->board.is_virtual || !strcmp(h->rc.req.board, "virtual")
+                 ? "starting the virtual board" : "opening the link");
     if (hil_board_open(&h->board, h->rc.req.board, !h->realtime, &e) != 0) {
         snprintf(h->reason, sizeof h->reason, "%s", e.msg);
         return -1;
@@ -763,15 +870,19 @@ static int set_up(hil_run_t *h, bool *armed)
     hil_session_init(&h->s, h->board.link);
     corruption_hook(h);
     rest_from_plant(h);
+    stage(h, h->board.is_serial ? "waiting for its heartbeat (a board the port reset boots in ~2 s)"
+                                : "waiting for its heartbeat");
     if (wait_heartbeat(h) != 0)
         return -1;
     run_set_provenance(&h->rc, "firmware_build",
                        h->s.build_id[0] ? json_string(h->s.build_id) : json_null());
     run_set_provenance(&h->rc, "mavlink_version", json_integer(h->s.version));
     run_set_provenance(&h->rc, "board_link", json_string(link_kind_name(link_kind(h->board.link))));
+    stage(h, "reading and setting its gains");
     if (sync_gains(h) != 0)
         return -1;
     if (!h->rc.sc->closed_loop) {
+        stage(h, "streaming sensor frames before the motor test");
         /* open loop: no estimator to settle, but the board takes a motor test only
          * with a sensor stream coming in (ARM_MIN_FRAMES in 100 ms) */
         for (int i = 0; i < 50; i++)
@@ -779,10 +890,18 @@ static int set_up(hil_run_t *h, bool *armed)
                 return -1;
     } else {
         h->alt_ref_m = plant_alt_m(&h->rc.plant); /* at rest from here to arming */
-        if (prime(h) != 0 || calibrate_level(h) != 0)
+        char priming[64];
+        snprintf(priming, sizeof priming, "priming its estimator at rest for %.3g s of frames",
+                 prime_seconds(h));
+        stage(h, priming);
+        if (prime(h) != 0)
+            return -1;
+        stage(h, "calibrating its level");
+        if (calibrate_level(h) != 0)
             return -1;
         if (first_setpoint(h) != 0)
             return -1;
+        stage(h, "arming");
         int r = arm(h, true);
         *armed = r >= 0; /* even an unanswered arm may have armed it */
         if (r != 0)
@@ -816,6 +935,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     h->setup_dt_us = h->rc.rate_hz >= HIL_SETUP_MIN_HZ ? h->dt_us : 1e6 / HIL_SETUP_MIN_HZ;
     h->step_base = LONG_MAX; /* until the loop starts */
     h->answer_ms = NAN;
+    h->gps_slot = -1;
     h->best_step = -1;
     bool armed = false;
     int rcode;
@@ -839,6 +959,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     } else {
         h->step_base = h->frame_index;
         watch_idle(h);
+        link_budget(h);
         exp_status_t status = h->realtime ? hil_realtime_loop(h) : hil_lockstep_loop(h);
         /* the rest frames after the run carry the last state the board saw */
         h->rest = h->rc.frame;

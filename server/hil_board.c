@@ -6,8 +6,9 @@
  * the firmware's 100 ms sensor failsafe to trip in a real-time run. simavr's UART
  * still paces the bytes at the baud rate, so the link budget is the same.
  * The child gets --die-with-parent so a server that dies does not leave simulated
- * boards behind, and its stderr goes to a temporary file: when it fails to start,
- * or dies during a run, its last line is the reason a user sees. */
+ * boards behind, runs in its own process group (a Ctrl-C is hilbench's: it stops the
+ * run and disarms), and its stderr goes to an unlinked temporary file: when it fails
+ * to start, or dies during a run, its last line is the reason a user sees. */
 #include "hil_board.h"
 
 #include <errno.h>
@@ -20,6 +21,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -63,20 +65,39 @@ static int find_program(const char *env, const char *name, char *out, size_t len
     return access(out, R_OK) == 0 ? 0 : -1;
 }
 
-/* The last non-empty line of the child's stderr, for messages. */
+/* The last non-empty line of the child's stderr, for messages (its last 4 KiB). */
 static void child_last_line(const hil_board_t *b, char *out, size_t len)
 {
     out[0] = '\0';
-    FILE *f = b->child_log[0] ? fopen(b->child_log, "r") : NULL;
-    if (!f)
+    if (!b->has_log)
         return;
-    char line[256];
-    while (fgets(line, sizeof line, f)) {
-        line[strcspn(line, "\n")] = '\0';
+    struct stat st;
+    char buf[4097];
+    if (fstat(b->child_log_fd, &st) != 0)
+        return;
+    off_t from = st.st_size > 4096 ? st.st_size - 4096 : 0;
+    ssize_t n = pread(b->child_log_fd, buf, sizeof buf - 1, from);
+    if (n <= 0)
+        return;
+    buf[n] = '\0';
+    for (char *line = strtok(buf, "\n"); line; line = strtok(NULL, "\n"))
         if (line[0])
             snprintf(out, len, "%s", line);
-    }
-    fclose(f);
+}
+
+/* A temporary file for the child's stderr, unlinked at once: 0, or -1. */
+static int open_child_log(hil_board_t *b)
+{
+    const char *dir = getenv("TMPDIR");
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/hilbench-vboard-XXXXXX", dir && *dir ? dir : "/tmp");
+    int fd = mkostemp(path, O_CLOEXEC);
+    if (fd < 0)
+        return -1;
+    unlink(path);
+    b->child_log_fd = fd;
+    b->has_log = true;
+    return 0;
 }
 
 /* Read the first stdout line (`fd 4`, or a pty's path) within the start-up allowance:
@@ -149,8 +170,7 @@ static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *
         err->kind = LINK_ERR_NO_DEVICE;
         return -1;
     }
-    snprintf(b->child_log, sizeof b->child_log, "/tmp/hilbench-vboard-XXXXXX");
-    int logfd = mkstemp(b->child_log);
+    int logfd = open_child_log(b) == 0 ? b->child_log_fd : -1;
     int out[2] = { -1, -1 }, side[2] = { -1, -1 }, link[2] = { -1, -1 };
     if (fast && socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, side) != 0)
         side[0] = side[1] = -1;
@@ -159,14 +179,21 @@ static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *
         snprintf(err->msg, sizeof err->msg, "cannot start the virtual board: %s",
                  strerror(errno));
         err->kind = LINK_ERR_IO;
-        int fds[] = { logfd, out[0], out[1], side[0], side[1] };
+        int fds[] = { out[0], out[1], side[0], side[1] };
         for (size_t i = 0; i < sizeof fds / sizeof fds[0]; i++)
             if (fds[i] >= 0)
                 close(fds[i]);
         return -1;
     }
+    pid_t parent = getpid();
     pid_t pid = fork();
     if (pid == 0) {
+        /* its own process group (a terminal's SIGINT is hilbench's to handle), and
+         * dead with hilbench even before the vboard sets its own PDEATHSIG */
+        setpgid(0, 0);
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent)
+            _exit(127);
         /* A real-time run needs the simulated AVR to keep up with the wall clock on a
          * busy machine: SCHED_FIFO where permitted, below the server's step thread. It
          * paces itself by sleeping, so it takes only what the AVR's time needs. */
@@ -179,7 +206,6 @@ static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *
         exec_vboard(vboard, elf, fast, link[1], side[1]);
     }
     close(out[1]);
-    close(logfd);
     close(link[1]);
     if (side[1] >= 0) {
         close(side[1]);
@@ -216,6 +242,7 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
 {
     memset(b, 0, sizeof *b);
     b->side_fd = -1;
+    b->child_log_fd = -1;
     snprintf(b->spec, sizeof b->spec, "%s", spec);
     link_spec_t ls;
     if (hil_board_spec_parse(spec, &b->is_virtual, &ls, err) != 0)
@@ -328,7 +355,8 @@ void hil_board_close(hil_board_t *b)
 
 void hil_board_forget(hil_board_t *b)
 {
-    if (b->child_log[0])
-        unlink(b->child_log);
-    b->child_log[0] = '\0';
+    if (b->has_log)
+        close(b->child_log_fd);
+    b->has_log = false;
+    b->child_log_fd = -1;
 }

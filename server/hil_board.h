@@ -5,7 +5,10 @@
  * The programs are found next to the running executable (or its parent directory,
  * for test binaries under build/tests), or where HILBENCH_VBOARD and
  * HILBENCH_FIRMWARE_ELF say. `serial:` and `tcp:` open the link directly. Closing
- * stops the child (SIGTERM, then SIGKILL after a second) and reaps it. */
+ * stops the child (SIGTERM, then SIGKILL after a second) and reaps it. The child runs
+ * in its own process group: a terminal's Ctrl-C goes to hilbench, which stops the run
+ * and disarms the board, not to the board first; it still dies with hilbench
+ * (PR_SET_PDEATHSIG, set before its exec and again by the vboard). */
 #ifndef HILBENCH_HIL_BOARD_H
 #define HILBENCH_HIL_BOARD_H
 
@@ -22,7 +25,11 @@ typedef struct hil_board {
     int baud;             /* serial: the spec's rate (the link's byte budget) */
     link_t *link;
     pid_t child;          /* the vboard, 0 when none */
-    char child_log[512];  /* the vboard's stderr file (kept for the error message) */
+    /* the vboard's stderr: a temporary file unlinked as soon as it is made (in $TMPDIR,
+     * else /tmp), so that nothing is left however this process ends; read through
+     * this descriptor for the error message */
+    bool has_log;
+    int child_log_fd;
     /* --fast vboard: its side channel says when it goes busy (took input) and idle
      * (done with it, answers flushed): lockstep resends a frame only when the board
      * went busy and idle again after it without answering, never on a wall-clock guess */
@@ -50,7 +57,7 @@ static inline bool hil_board_side_done(const hil_board_t *b) { return b->side_fd
 
 /* Close the link, stop and reap the child. The child's log stays for messages... */
 void hil_board_close(hil_board_t *b);
-/* ...until this removes it. */
+/* ...until this closes it. */
 void hil_board_forget(hil_board_t *b);
 
 /* A serial board is only listened to for up to this long after the port opens: the

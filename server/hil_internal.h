@@ -30,7 +30,10 @@
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
 #define HIL_SETUP_MIN_HZ 50.0         /* set-up frames at least this often (arming check) */
+#define HIL_MOTOR_TEST_MAX_S 600.0    /* the longest motor test firmware_shim runs */
 #define HIL_IDLE_ANSWERS 3            /* answers in a row below MOT_PWM_MIN: it disarmed */
+#define HIL_SETUP_MAX_S 60.0          /* set-up's wall time beyond its priming (and 3 x
+                                         the priming): a board this slow is not working */
 
 typedef struct hil_run {
     run_ctx_t rc;
@@ -59,9 +62,30 @@ typedef struct hil_run {
     long sp_sent_step;
     double test_pwm[HIL_MAX_MOTORS]; /* open-loop PWM: the motor tests sent */
     bool motor_test_sent;            /* any MAV_CMD_DO_MOTOR_TEST went out */
+    int test_motor;                  /* the motor of the newest test, -1: none */
+    double test_sent_s;              /* the run time it went out at */
+    uint64_t acks_seen;              /* COMMAND_ACKs looked at by the step loop */
     uint8_t confirmation;
 
     uint64_t disarms_at_start; /* the session's disarm count as the steps began */
+
+    /* set-up: when the board last answered a sensor frame (0: not since its heartbeat),
+     * and the wall-clock end of the set-up's allowance */
+    uint64_t setup_answers;
+    int64_t setup_heard_ns;
+    int64_t setup_deadline_ns;
+    double setup_limit_s;
+    char stage[96];          /* what the set-up is doing, for its messages */
+    long gps_slot;           /* the 0.1 s slot of frame time the last HIL_GPS went in */
+    bool step_gps;           /* the step being sent carries HIL_GPS */
+
+    /* real time: the link's unsent bytes as modelled (its byte rate drains them, each
+     * answer bounds them by what was written after the frame it answers) */
+    double link_Bps;         /* the link's bytes per second (1e9: not the limit) */
+    double queued_bytes;
+    int64_t queued_at_ns;
+    uint64_t bytes_after[256]; /* link bytes written once step k's frames were, k % 256 */
+    uint64_t frames_skipped; /* steps whose frame was not sent: the link still busy */
 
     bool link_dead;
     bool board_silent;       /* the run ended for want of answers: do not wait for more */
@@ -70,6 +94,16 @@ typedef struct hil_run {
 } hil_run_t;
 
 uint64_t hil_frame_time_us(const hil_run_t *h, long g);
+
+/* Does the frame of time t_us carry HIL_GPS? When it is the first in a new 0.1 s slot
+ * of frame time (10 Hz at any rate that divides into it, and 5-10 Hz at the others:
+ * a divisor in steps gave 12.5 Hz at 25 Hz). Updates h->gps_slot when it does. */
+bool hil_gps_due(hil_run_t *h, uint64_t t_us);
+
+/* The link's bytes per second towards the board: simavr's UART times a byte as 11
+ * bits, a real port as 10 (8N1); tcp is not the limit. The board's own baud when it
+ * said it (firmware_shim's boot text: a virtual board built with BAUD=500000). */
+double hil_link_bytes_per_s(const hil_run_t *h);
 
 /* Lockstep without the vboard's side channel: how long to wait for an answer before
  * resending the frame: four times the answers' running mean, within HIL_RETRY_MIN_MS

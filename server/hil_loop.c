@@ -91,16 +91,6 @@ static bool same_setpoint(const exp_setpoint_t *a, const exp_setpoint_t *b)
            same_value(a->thrust, b->thrust) && a->alt_hold == b->alt_hold;
 }
 
-/* The link's bytes per second, for the refresh's budget: simavr's UART times a byte
- * as 11 bits; a real port as 10 (8N1); tcp is not the limit. */
-static double link_bytes_per_s(const hil_run_t *h)
-{
-    link_kind_t kind = link_kind(h->board.link);
-    if (kind == LINK_KIND_TCP || kind == LINK_KIND_PIPE)
-        return 1e9;
-    return h->board.is_virtual ? LINK_DEFAULT_BAUD / 11.0 : h->board.baud / 10.0;
-}
-
 /* Setpoints (closed loop) or motor tests (open-loop PWM) for this step. A change goes
  * before the step's sensor frame (the board flies it from this step on, as board
  * none does). An unchanged setpoint is refreshed once a second (one of its two
@@ -117,12 +107,11 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
         int parts = HIL_SP_BOTH;
         if (refresh_pass) {
             long per_s = lround(rc->rate_hz) > 0 ? lround(rc->rate_hz) : 1;
-            long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
             long phase = (k - h->sp_sent_step) % per_s;
-            double budget = link_bytes_per_s(h) / rc->rate_hz;
+            double budget = h->link_Bps / rc->rate_hz;
             parts = phase == per_s / 2 ? HIL_SP_ATTITUDE
                     : phase == per_s / 2 + 1 && sp->alt_hold ? HIL_SP_POSITION : 0;
-            if (changed || !parts || k % per_gps == 0 || k == h->sp_sent_step ||
+            if (changed || !parts || h->step_gps || k == h->sp_sent_step ||
                 HIL_SENSOR_FRAME_BYTES + (parts == HIL_SP_ATTITUDE ? 47 : 61) > budget)
                 return 0;
         } else if (!changed) {
@@ -138,9 +127,15 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
             h->sp_sent_step = k;
         }
     } else if (rc->open.kind == EXP_OPEN_PWM_US && !refresh_pass) {
+        /* the board's motor test lasts at most HIL_MOTOR_TEST_MAX_S: a longer run
+         * renews the running test halfway through each */
+        double run_s = (double)k * rc->step_dt_s;
         double left_s = (double)(rc->n_steps - k) * rc->step_dt_s + 2.0;
+        if (left_s > HIL_MOTOR_TEST_MAX_S)
+            left_s = HIL_MOTOR_TEST_MAX_S;
         for (int m = 0; m < HIL_MAX_MOTORS; m++) {
-            if (rc->open.value[m] == h->test_pwm[m])
+            bool renew = h->test_motor == m && run_s - h->test_sent_s >= HIL_MOTOR_TEST_MAX_S / 2;
+            if (rc->open.value[m] == h->test_pwm[m] && !renew)
                 continue;
             /* MAV_CMD_DO_MOTOR_TEST: instance, throttle type PWM, value, timeout, count;
              * the board tests by output, the one that drives airframe motor m */
@@ -150,6 +145,8 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
             if (hil_send_command(&h->s, HIL_MAV_CMD_MOTOR_TEST, p, 0) != 0)
                 return -1;
             h->test_pwm[m] = rc->open.value[m];
+            h->test_motor = m;
+            h->test_sent_s = run_s;
         }
     }
     return 0;
@@ -160,7 +157,7 @@ static int send_step(hil_run_t *h, long k, bool retry)
     long g = h->step_base + k;
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
-    long per_gps = per_s / 10 > 0 ? per_s / 10 : 1;
+    h->step_gps = !retry && hil_gps_due(h, t);
     /* the step's frames in one burst, the sensor frame as early as it can be: what
      * changed first, then the frame, then what only needs to arrive before the next */
     hil_hold(&h->s);
@@ -170,7 +167,7 @@ static int send_step(hil_run_t *h, long k, bool retry)
         return -1;
     if (!retry && (step_commands(h, t, true) != 0 ||
                    (k % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
-                   (k % per_gps == 0 && hil_send_gps(&h->s, &h->rc.frame, t) != 0)))
+                   (h->step_gps && hil_send_gps(&h->s, &h->rc.frame, t) != 0)))
         return -1;
     if (hil_flush(&h->s) != 0)
         return -1;
@@ -210,6 +207,8 @@ static void begin_loop(hil_run_t *h)
 {
     for (int m = 0; m < HIL_MAX_MOTORS; m++)
         h->test_pwm[m] = 1000; /* what the board drives unless told otherwise */
+    h->test_motor = -1;
+    h->acks_seen = h->s.acks;
     h->s.on_answer = on_answer;
     h->s.on_answer_ctx = h;
     h->s.failsafe = false; /* only what the board says from the first step on */
@@ -243,6 +242,26 @@ static bool board_gave_up(hil_run_t *h)
     return true;
 }
 
+/* An open-loop run on a board is its motor tests: one the board refused (a pulse
+ * outside 1000..MOT_PWM_CEIL, a motor it does not have) means the run records a motor
+ * that never moved. True, with h->reason, when an ACK since the last call refused one
+ * (the only commands a run sends while it steps). Read-only on the session. */
+static bool motor_test_refused(hil_run_t *h)
+{
+    if (h->s.acks == h->acks_seen)
+        return false;
+    h->acks_seen = h->s.acks;
+    if (h->s.ack_command != HIL_MAV_CMD_MOTOR_TEST || h->s.ack_result == 0)
+        return false;
+    static const char *const names[] = { "accepted", "temporarily rejected", "denied",
+                                         "unsupported", "failed" };
+    int r = h->s.ack_result;
+    snprintf(h->reason, sizeof h->reason, "the board refused the motor test: %s%s%.60s%s",
+             r < 5 ? names[r] : "refused", h->s.texts ? " (it said: " : "",
+             h->s.texts ? h->s.last_text : "", h->s.texts ? ")" : "");
+    return true;
+}
+
 /* ---- lockstep ---------------------------------------------------------------------- */
 
 /* The first half of every step, in both loops: the sensors and setpoints of step k
@@ -260,6 +279,28 @@ static int sense_and_send(hil_run_t *h, long k)
     return 0;
 }
 
+/* Silent for HIL_SILENT_MS since the step's frame went out: its answer never came, or
+ * (the vboard's side channel) it came but the board never finished the step. */
+static exp_status_t silent(hil_run_t *h, long k)
+{
+    char why[256];
+    if (!hil_board_alive(&h->board, why, sizeof why)) {
+        snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+        return EXP_ABORTED;
+    }
+    h->board_silent = true;
+    if (h->best_step < k)
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent: no answer to the sensor frame of t = %.3f s for %d s",
+                 run_time_s(&h->rc), HIL_SILENT_MS / 1000);
+    else
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent: the virtual board answered the sensor frame of t = %.3f s "
+                 "but did not finish its step for %d s (its simulator stopped or hung)",
+                 run_time_s(&h->rc), HIL_SILENT_MS / 1000);
+    return EXP_ABORTED;
+}
+
 static exp_status_t wait_answer(hil_run_t *h, long k)
 {
     /* With the vboard's side channel a frame is resent when the board went idle
@@ -267,24 +308,19 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
      * not depend on how fast this machine is. Without one, after hil_retry_ms. */
     bool side = h->board.side_fd >= 0;
     int64_t retry_ns = (int64_t)(side ? HIL_SIDE_SAFETY_MS : hil_retry_ms(h)) * 1000000;
-    int64_t silent_ns = (int64_t)(side ? 2 * HIL_SIDE_SAFETY_MS : HIL_SILENT_MS) * 1000000;
+    int64_t silent_ns = (int64_t)HIL_SILENT_MS * 1000000;
     int64_t t0 = now_ns(), retry_at = t0 + retry_ns;
     hil_board_side_mark(&h->board);
     /* done when answered and, with the side channel, the board has gone idle after it
      * (the next frame then finds it idle, as --fast takes input only then) */
     while (h->best_step < k || (side && !hil_board_side_done(&h->board))) {
         int64_t now = now_ns();
+        if (now - t0 >= silent_ns)
+            return silent(h, k);
         if (now >= retry_at || (hil_board_side_done(&h->board) && h->best_step < k)) {
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why)) {
                 snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
-                return EXP_ABORTED;
-            }
-            if (now - t0 >= silent_ns) {
-                h->board_silent = true;
-                snprintf(h->reason, sizeof h->reason,
-                         "board silent: no answer to the sensor frame of t = %.3f s for %.0f s",
-                         run_time_s(&h->rc), (double)silent_ns * 1e-9);
                 return EXP_ABORTED;
             }
             if (send_step(h, k, true) != 0) {
@@ -295,7 +331,8 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
             retry_at = now + retry_ns;
             continue;
         }
-        int left = (int)((retry_at - now + 999999) / 1000000);
+        int64_t until = retry_at < t0 + silent_ns ? retry_at : t0 + silent_ns;
+        int left = (int)((until - now + 999999) / 1000000);
         if (hil_wait_io(h, left) < 0) {
             hil_link_lost(h);
             return EXP_ABORTED;
@@ -322,6 +359,8 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
         status = wait_answer(h, k);
         if (status == EXP_DONE && board_gave_up(h))
             status = EXP_ABORTED;
+        else if (status == EXP_DONE && motor_test_refused(h))
+            status = EXP_FAILED;
         if (status != EXP_DONE)
             break;
         apply(h, &h->best, false, h->best_latency_ms);
@@ -471,11 +510,45 @@ static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
     }
 }
 
+/* Real time: would this step's frame queue behind more than about a frame of bytes
+ * still unsent on the link? The model drains what was written at the link's byte rate
+ * (a conservative figure: simavr's 11 bits a byte), and an answer bounds it by what
+ * was written after the frame it answers (the board has read that far). A rate above
+ * the link's capacity then skips frames, each a held step and a deadline miss, instead
+ * of queueing them until the latency is seconds. */
+#define HIL_BACKLOG_BYTES (1.5 * HIL_SENSOR_FRAME_BYTES)
+
+static bool link_backlogged(hil_run_t *h, int64_t now)
+{
+    if (h->link_Bps >= 1e8)
+        return false;
+    double q = h->queued_bytes - (double)(now - h->queued_at_ns) * 1e-9 * h->link_Bps;
+    long newest = h->st.newest_step;
+    if (h->best_step >= 0 && h->best_step > newest - 256) {
+        double after = (double)(link_counters(h->board.link).bytes_written -
+                                h->bytes_after[h->best_step % 256]);
+        if (after < q)
+            q = after;
+    }
+    h->queued_bytes = q > 0 ? q : 0;
+    h->queued_at_ns = now;
+    return h->queued_bytes > HIL_BACKLOG_BYTES;
+}
+
+static void link_wrote(hil_run_t *h, long k, uint64_t before)
+{
+    uint64_t after = link_counters(h->board.link).bytes_written;
+    h->queued_bytes += (double)(after - before);
+    h->bytes_after[k % 256] = after;
+}
+
 static exp_status_t rt_steps(hil_run_t *h)
 {
     run_ctx_t *rc = &h->rc;
     int64_t period = llround(1e9 / rc->rate_hz);
     int64_t release = now_ns() + period;
+    h->queued_bytes = 0;
+    h->queued_at_ns = now_ns();
     long applied = h->best_step;
     int64_t last_answer_ns = now_ns();
     uint64_t answers_seen = h->s.answers;
@@ -499,11 +572,24 @@ static exp_status_t rt_steps(hil_run_t *h)
         }
         if (board_gave_up(h))
             return EXP_ABORTED;
+        if (motor_test_refused(h))
+            return EXP_FAILED;
         long k = rc->step;
-        if (sense_and_send(h, k) != 0)
+        bool skip = link_backlogged(h, now_ns());
+        uint64_t before = link_counters(h->board.link).bytes_written;
+        if (skip) {
+            h->s.clock_t_s = (double)k * rc->step_dt_s;
+            run_sense(rc);
+            run_targets(rc);
+            h->frames_skipped++;
+            h->st.deadline_misses++;
+        } else if (sense_and_send(h, k) != 0) {
             return EXP_ABORTED;
+        } else {
+            link_wrote(h, k, before);
+        }
         bool fresh = h->best_step > applied;
-        bool held = !fresh && k > 0;
+        bool held = (!fresh && k > 0) || skip;
         apply(h, fresh ? &h->best : NULL, held, fresh ? h->best_latency_ms : NAN);
         h->st.held_steps += held;
         applied = h->best_step;
@@ -616,6 +702,21 @@ void hil_rt_unlock(hil_run_t *h)
     h->mem_locked = false;
 }
 
+/* Said on stderr and kept with the run as the real-time thread starts: the jitter
+ * figures depend on it, and a user watching a long run should know at once. */
+static void sched_warning(hil_run_t *h, const rt_job_t *j)
+{
+    if (!j->sched_note[0] && j->locked)
+        return;
+    char note[256];
+    snprintf(note, sizeof note, "%s%s%s", j->sched_note, j->sched_note[0] && !j->locked ? "; " : "",
+             j->locked ? "" : "mlockall not permitted: memory may page");
+    fprintf(stderr, "hilbench: %s\n", note);
+    char err[128];
+    if (h->rc.store && h->rc.id)
+        store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
+}
+
 exp_status_t hil_realtime_loop(hil_run_t *h)
 {
     static live_ring_t ring_zero;
@@ -639,6 +740,7 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         snprintf(h->reason, sizeof h->reason, "cannot start the real-time thread");
         j.status = EXP_ABORTED;
     } else {
+        sched_warning(h, &j); /* as the steps begin, not after they end */
         while (!atomic_load(&j.finished)) {
             drain_live(&j);
             pass_progress(&j);
@@ -650,22 +752,13 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
         pass_progress(&j);
     }
     h->s.no_alloc = false;
-    if (j.sched_note[0] || !j.locked) {
-        /* said on stderr and kept with the run: its jitter figures depend on it */
-        char note[256];
-        snprintf(note, sizeof note, "%s%s%s", j.sched_note, j.sched_note[0] && !j.locked ? "; " : "",
-                 j.locked ? "" : "mlockall not permitted: memory may page");
-        fprintf(stderr, "hilbench: %s\n", note);
-        char err[128];
-        if (h->rc.store && h->rc.id)
-            store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
-    }
     h->rc.hooks = j.user_hooks;
     h->rc.csv = j.csv;
     h->s.on_answer = NULL;
     hil_stats_close(&h->st);
     json_t *o = h->rc.extra_metrics;
     json_object_set_new(o, "sched_fifo", json_boolean(j.fifo));
+    json_object_set_new(o, "frames_skipped", json_integer((json_int_t)h->frames_skipped));
     json_object_set_new(o, "mlockall", json_boolean(j.locked));
     if (atomic_load(&ring->dropped))
         json_object_set_new(o, "live_rows_dropped", json_integer((json_int_t)atomic_load(&ring->dropped)));

@@ -130,6 +130,10 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
         s->disarm_said = true;
         snprintf(s->disarm_text, sizeof s->disarm_text, "%s", s->last_text);
     }
+    const char *baud = strstr(s->last_text, "baud ");
+    long said_baud;
+    if (baud && sscanf(baud + 5, "%ld", &said_baud) == 1 && said_baud >= 300)
+        s->board_baud = said_baud;
     if (!s->build_id[0] && names_build(s->last_text))
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
     size_t n = atomic_load_explicit(&s->n_messages, memory_order_relaxed);

@@ -96,6 +96,7 @@ struct hil_session {
     char last_text[51];             /* newest STATUSTEXT */
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
+    long board_baud;                /* its UART rate as it said it ("..., baud N, ..."), 0 */
     /* STATUSTEXTs so far, for the run's events: a fixed array, since they may arrive
      * on the real-time thread, which must not allocate. The count is published after
      * the entry is written, so the calling thread can store them as they come. */

@@ -4,11 +4,15 @@
  * speed the ESC curve gives for it), the others at others_us, and at step_time_s the
  * chosen motor jumps to to_us. The control metrics are those of that rotor's speed
  * (rpmN) against the ESC curve's steady speeds at from_us and to_us. On the real
- * board this is MAV_CMD_DO_MOTOR_TEST with the propellers off. */
+ * board this is MAV_CMD_DO_MOTOR_TEST with the propellers off, which limits the values
+ * a board run may ask for (board_can_test). */
 #include "experiment.h"
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
+
+#include "flight/flight.h"
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
 
@@ -58,11 +62,44 @@ static void motor_metric(const scenario_values_t *v, const airframe_t *af,
     };
 }
 
+/* On a board the run is the firmware's motor test (MAV_CMD_DO_MOTOR_TEST), which drives
+ * one output at a time, the others off, and only pulses in 1000..MOT_PWM_CEIL (the
+ * flight code's table default: an open-loop run sets no gains): values outside that
+ * would record a motor the board never drove. 0, or -1 with the reason. */
+static int board_can_test(const scenario_values_t *v, char *err, size_t errlen)
+{
+    if (!v->board || !strcmp(v->board, "none"))
+        return 0;
+    flight_param_info_t info;
+    int i = flight_param_find("MOT_PWM_CEIL");
+    double ceil_us = i >= 0 && flight_param_info(i, &info) ? info.def : 1900.0;
+    if (scenario_value(v, "others_us") != 1000.0) {
+        snprintf(err, errlen, "others_us=%g cannot run on board %s: its motor test drives one "
+                              "motor at a time, the others stopped (others_us=1000; other "
+                              "values only on board none)",
+                 scenario_value(v, "others_us"), v->board);
+        return -1;
+    }
+    static const char *const keys[] = { "from_us", "to_us" };
+    for (int k = 0; k < 2; k++) {
+        double us = scenario_value(v, keys[k]);
+        if (us < 1000.0 || us > ceil_us) {
+            snprintf(err, errlen, "%s=%g cannot run on board %s: its motor test takes pulses "
+                                  "from 1000 to %g us (MOT_PWM_CEIL); wider only on board none",
+                     keys[k], us, v->board, ceil_us);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 /* A step between two pulse widths the ESC turns into the same speed (both below
  * esc_min_us, both above esc_max_us, or equal) has no response to measure. */
 static int motor_check(const scenario_values_t *v, const airframe_t *af, char *err,
                        size_t errlen)
 {
+    if (board_can_test(v, err, errlen) != 0)
+        return -1;
     double from_us = scenario_value(v, "from_us"), to_us = scenario_value(v, "to_us");
     double from_rads = airframe_pwm_to_rads(af, from_us), to_rads = airframe_pwm_to_rads(af, to_us);
     if (from_rads != to_rads)

@@ -17,6 +17,14 @@
  *   --v2               speaks MAVLink v2
  *   --no-calibrate     answers the level calibration (241) UNSUPPORTED, as older firmware
  *   --from N           the answer faults above start at the Nth sensor frame
+ *   --freeze-after N   from the Nth sensor frame on, sends nothing at all (as a frozen
+ *                      board or a bridge that lost its board), but keeps reading
+ *   --build-when-asked says its build id only when asked (command 520), not after its
+ *                      first heartbeat (a board that did not reset when the port opened)
+ *   --clamp-param NAME keeps half the value a PARAM_SET of NAME asks for (and says so
+ *                      in its PARAM_VALUE), as a board clamping to its range
+ *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
+ * A motor test lasts at most 600 s (as firmware_shim clamps it).
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
  * command gave. With HIL_PEER_LOG=FILE it writes one line per message received, in
  * the order it handled them, and one per answer and COMMAND_ACK it sent, for the tests to check
@@ -46,7 +54,9 @@ typedef struct peer {
     mavlink_sender_t tx;
     flight_t f;
     flight_setpoint_t sp;
-    bool no_heartbeat, refuse_arm, no_calibrate;
+    bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked;
+    long freeze_after;
+    const char *clamp_param, *ignore_param;
     long late_every, dup_every, wrong_every, die_after, faults_from;
     long disarm_after, failsafe_after;
     long frames;                 /* distinct sensor frames */
@@ -62,6 +72,8 @@ static FILE *msg_log; /* HIL_PEER_LOG, or NULL */
 
 static void send_msg(peer_t *p, uint32_t id, const void *msg)
 {
+    if (p->freeze_after && p->frames >= p->freeze_after)
+        return; /* frozen: not a byte more */
     uint8_t buf[MAVLINK_MAX_FRAME_LEN];
     size_t n = mavlink_encode(&p->tx, id, msg, buf);
     if (n && write(p->fd, buf, n) != (ssize_t)n)
@@ -88,7 +100,7 @@ static void heartbeat(peer_t *p)
                                .base_mode = (uint8_t)(32 /* HIL */ | (p->f.sup.armed ? 128 : 0)),
                                .system_status = 3, .mavlink_version = 3 };
     send_msg(p, MAVLINK_MSG_ID_HEARTBEAT, &hb);
-    if (!p->said_build) {
+    if (!p->said_build && !p->build_when_asked) {
         send_text(p, 6, "hilbench-peer 1.0 build test");
         p->said_build = true;
     }
@@ -206,8 +218,9 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
             fprintf(stderr, "disarmed\n");
         ack(p, 400, 0);
     } else if (c->command == 209) {
+        float secs = c->param4 > 600.0f ? 600.0f : c->param4;
         flight_result_t r = flight_motor_test(&p->f, (uint8_t)c->param1, (uint16_t)c->param3,
-                                              (uint32_t)(c->param4 * 1000), now);
+                                              (uint32_t)(secs * 1000), now);
         if (getenv("HIL_PEER_DEBUG")) fprintf(stderr, "motor test %d %d %d -> %s\n", (int)c->param1, (int)c->param3, (int)(c->param4 * 1000), flight_result_str(r));
         ack(p, 209, r == FLIGHT_OK ? 0 : 4);
     } else if (c->command == 241 && !p->no_calibrate && c->param5 == 2.0f) {
@@ -278,6 +291,10 @@ static void on_frame(peer_t *p, const mavlink_frame_t *fr)
             break;
         char name[17] = { 0 };
         memcpy(name, m.param_id, 16);
+        if (p->ignore_param && strcmp(name, p->ignore_param) == 0)
+            break;
+        if (p->clamp_param && strcmp(name, p->clamp_param) == 0)
+            m.param_value *= 0.5f;
         if (flight_param_set_by_name(&p->f, name, m.param_value) != FLIGHT_PARAM_OK)
             send_text(p, 4, "bad parameter");
         int idx = flight_param_find(name);
@@ -318,6 +335,14 @@ static long opt_long(int argc, char **argv, const char *name)
     return 0;
 }
 
+static const char *opt_str(int argc, char **argv, const char *name)
+{
+    for (int i = 1; i + 1 < argc; i++)
+        if (strcmp(argv[i], name) == 0)
+            return argv[i + 1];
+    return NULL;
+}
+
 static bool opt_flag(int argc, char **argv, const char *name)
 {
     for (int i = 1; i < argc; i++)
@@ -339,6 +364,10 @@ int main(int argc, char **argv)
     p.faults_from = opt_long(argc, argv, "--from");
     p.disarm_after = opt_long(argc, argv, "--disarm-after");
     p.failsafe_after = opt_long(argc, argv, "--failsafe-after");
+    p.freeze_after = opt_long(argc, argv, "--freeze-after");
+    p.build_when_asked = opt_flag(argc, argv, "--build-when-asked");
+    p.clamp_param = opt_str(argc, argv, "--clamp-param");
+    p.ignore_param = opt_str(argc, argv, "--ignore-param");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);
