@@ -151,6 +151,7 @@ int hil_setup_frame(hil_run_t *h)
     long g = h->frame_index++;
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(1e6 / h->setup_dt_us) > 0 ? lround(1e6 / h->setup_dt_us) : 1;
+    uint64_t bytes_before = link_counters(h->board.link).bytes_written;
     hil_hold(&h->s); /* with any command sent just before: one burst */
     if ((g % per_s == 0 && hil_send_heartbeat(&h->s) != 0) ||
         (hil_gps_due(h, t) && hil_send_gps(&h->s, &h->rest, t) != 0) ||
@@ -163,8 +164,17 @@ int hil_setup_frame(hil_run_t *h)
      * that a slow run still passes the board's arming check (ARM_MIN_FRAMES in 100 ms
      * of its own clock); the frames' times still advance by one step each */
     int period_ms = (int)ceil(h->setup_dt_us / 1000.0);
+    /* ...and in real time no faster than the link carries the burst: a run above the
+     * link's capacity would otherwise start with a backlog of a second of frames,
+     * which the steps (that only keep it from growing) never drain */
+    int link_ms = (int)ceil((double)(link_counters(h->board.link).bytes_written - bytes_before) *
+                            1000.0 / hil_link_bytes_per_s(h));
+    if (period_ms > 10)
+        period_ms = 10;
+    if (link_ms > period_ms)
+        period_ms = link_ms;
     bool side = h->board.side_fd >= 0;
-    int wait_ms = h->realtime ? (period_ms < 10 ? period_ms : 10)
+    int wait_ms = h->realtime ? period_ms
                   : side ? HIL_SIDE_SAFETY_MS : h->s.have_answer ? hil_retry_ms(h) : 100;
     int64_t sent = now_ns(), deadline = sent + (int64_t)wait_ms * 1000000;
     int64_t give_up = sent + (int64_t)HIL_RETRY_MS * 1000000;
@@ -720,7 +730,7 @@ static void wind_down(hil_run_t *h, bool armed)
     h->realtime = false;    /* answered frames from here on */
     h->winding_down = true; /* a stopped run still disarms */
     bool spinning = armed || h->s.armed || motor_test_sent(h);
-    if (spinning && h->board_silent) {
+    if (h->board_silent) { /* armed or not (it may have armed unheard): one disarm */
         float p[7] = { 0 };
         hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++);
     } else if (spinning) {
@@ -839,8 +849,9 @@ static void link_budget(hil_run_t *h)
     h->link_Bps = hil_link_bytes_per_s(h);
     double extra = 10.0 * HIL_GPS_FRAME_BYTES + HIL_HEARTBEAT_FRAME_BYTES;
     double need = h->rc.rate_hz * HIL_SENSOR_FRAME_BYTES + extra;
-    json_object_set_new(h->rc.extra_metrics, "link_capacity_hz",
-                        json_real(floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES)));
+    if (h->link_Bps < 1e8) /* not tcp */
+        json_object_set_new(h->rc.extra_metrics, "link_capacity_hz",
+                            json_real(floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES)));
     if (!h->realtime || need <= h->link_Bps)
         return;
     char note[320];

@@ -338,6 +338,7 @@ void hil_board_close(hil_board_t *b)
     }
     if (b->child > 0) {
         kill(b->child, SIGTERM);
+        kill(b->child, SIGCONT); /* a stopped board (SIGSTOP, a debugger) takes it too */
         for (int i = 0; i < 100; i++) { /* up to 1 s, then no more waiting */
             if (waitpid(b->child, NULL, WNOHANG) != 0) {
                 b->child = 0;

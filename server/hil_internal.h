@@ -65,6 +65,7 @@ typedef struct hil_run {
     int test_motor;                  /* the motor of the newest test, -1: none */
     double test_sent_s;              /* the run time it went out at */
     uint64_t acks_seen;              /* COMMAND_ACKs looked at by the step loop */
+    uint64_t texts_at_test;          /* the board's STATUSTEXTs as the newest test went out */
     uint8_t confirmation;
 
     uint64_t disarms_at_start; /* the session's disarm count as the steps began */

@@ -142,6 +142,7 @@ static int step_commands(hil_run_t *h, uint64_t t_us, bool refresh_pass)
             float p[7] = { (float)(rc->output_of_motor[m] + 1), 1.0f, (float)rc->open.value[m],
                            (float)left_s, 1.0f, 0, 0 };
             h->motor_test_sent = true; /* before: a send that fails half way counts */
+            h->texts_at_test = h->s.texts;
             if (hil_send_command(&h->s, HIL_MAV_CMD_MOTOR_TEST, p, 0) != 0)
                 return -1;
             h->test_pwm[m] = rc->open.value[m];
@@ -256,9 +257,10 @@ static bool motor_test_refused(hil_run_t *h)
     static const char *const names[] = { "accepted", "temporarily rejected", "denied",
                                          "unsupported", "failed" };
     int r = h->s.ack_result;
+    bool said = h->s.texts > h->texts_at_test; /* since the newest test went out */
     snprintf(h->reason, sizeof h->reason, "the board refused the motor test: %s%s%.60s%s",
-             r < 5 ? names[r] : "refused", h->s.texts ? " (it said: " : "",
-             h->s.texts ? h->s.last_text : "", h->s.texts ? ")" : "");
+             r < 5 ? names[r] : "refused", said ? " (it said: " : "",
+             said ? h->s.last_text : "", said ? ")" : "");
     return true;
 }
 

@@ -24,6 +24,7 @@
  *   --clamp-param NAME keeps half the value a PARAM_SET of NAME asks for (and says so
  *                      in its PARAM_VALUE), as a board clamping to its range
  *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
+ *   --refuse-motor-test answers every motor test DENIED, with a STATUSTEXT
  * A motor test lasts at most 600 s (as firmware_shim clamps it).
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
  * command gave. With HIL_PEER_LOG=FILE it writes one line per message received, in
@@ -54,7 +55,7 @@ typedef struct peer {
     mavlink_sender_t tx;
     flight_t f;
     flight_setpoint_t sp;
-    bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked;
+    bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
     long freeze_after;
     const char *clamp_param, *ignore_param;
     long late_every, dup_every, wrong_every, die_after, faults_from;
@@ -217,6 +218,9 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
         if (getenv("HIL_PEER_DEBUG"))
             fprintf(stderr, "disarmed\n");
         ack(p, 400, 0);
+    } else if (c->command == 209 && p->refuse_motor_test) {
+        send_text(p, 4, "motor test refused: peer told to");
+        ack(p, 209, 2 /* MAV_RESULT_DENIED */);
     } else if (c->command == 209) {
         float secs = c->param4 > 600.0f ? 600.0f : c->param4;
         flight_result_t r = flight_motor_test(&p->f, (uint8_t)c->param1, (uint16_t)c->param3,
@@ -366,6 +370,7 @@ int main(int argc, char **argv)
     p.failsafe_after = opt_long(argc, argv, "--failsafe-after");
     p.freeze_after = opt_long(argc, argv, "--freeze-after");
     p.build_when_asked = opt_flag(argc, argv, "--build-when-asked");
+    p.refuse_motor_test = opt_flag(argc, argv, "--refuse-motor-test");
     p.clamp_param = opt_str(argc, argv, "--clamp-param");
     p.ignore_param = opt_str(argc, argv, "--ignore-param");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
