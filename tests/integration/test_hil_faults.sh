@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# test_hil_faults.sh — the HIL runner's set-up and board faults against the test peer
+# (tcp:): a board that stops answering during the set-up fails the run within seconds
+# ("board silent during set-up"), lockstep and real time, and is sent a disarm; a
+# parameter the board clamps or ignores fails the run with the read-back's words;
+# `board check` asks a board for its build id when it does not say it unasked; the
+# "no heartbeat" advice for a tcp board speaks of the bridge; a real-time run
+# without SCHED_FIFO/mlockall says so as its thread starts, not at the end; motor-step
+# values a board's motor test cannot do are refused before anything is stored, a
+# motor test the board refuses fails the run with its reason, and a run longer than
+# the firmware's 600 s motor test keeps its motor running; HIL_GPS goes at 10 Hz at
+# a rate that 10 does not divide (25 Hz); `run` on a terminal says what the set-up
+# is doing.
+. "$(dirname "$0")/hil_lib.sh"
+
+DB=$T/faults.db
+run() { "$HB" run --db "$DB" --props-off "$@" 2>"$T/err"; }
+now_ms() { date +%s%3N; }
+not_grep() { ! grep -q "$1" "$2"; }
+events() { "$HB" show "$1" --db "$DB" | sed -n '/^events:/,$p'; }
+
+# ---- a board that goes silent during the set-up ------------------------------------
+# Frozen after 300 frames, in the middle of the 10 s priming (1000 frames): without
+# the check each unanswered frame waited its 250 ms and the next went out (minutes).
+export HIL_PEER_LOG=$T/freeze.log
+start_peer --freeze-after 300
+unset HIL_PEER_LOG
+t0=$(now_ms)
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 2)
+rc=$? dt=$(($(now_ms) - t0))
+check "frozen in set-up (lockstep): exits 1" [ "$rc" -eq 1 ]
+check "frozen in set-up (lockstep): failed" eq "$(field "$DB" "$id" status)" failed
+check "frozen in set-up (lockstep): the reason ($(reason "$DB" "$id"))" \
+  grep -q "^board silent during set-up (priming its estimator.*): no answer to a sensor frame for 2 s" <<<"$(reason "$DB" "$id")"
+check "frozen in set-up (lockstep): over within 5 s (${dt} ms)" le "$dt" 5000
+frozen_at=$(awk '$1 == "rx" && $2 == 107 { n++ } n == 300 { print NR; exit }' "$T/freeze.log")
+check "frozen in set-up: a disarm sent after the board froze" \
+  awk -v from="$frozen_at" 'NR > from && $1 == "rx" && $2 == 76 && $3 == 400 && $4 == 0 { f = 1 } END { exit !f }' "$T/freeze.log"
+
+# Real time, a long priming (300 s): silent is noticed just as soon.
+start_peer --freeze-after 100
+t0=$(now_ms)
+id=$(HILBENCH_PRIME_S=300 run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 2)
+dt=$(($(now_ms) - t0))
+check "frozen in set-up (real time): failed" eq "$(field "$DB" "$id" status)" failed
+check "frozen in set-up (real time): board silent" grep -q "^board silent during set-up" <<<"$(reason "$DB" "$id")"
+check "frozen in set-up (real time): over within 5 s (${dt} ms)" le "$dt" 5000
+
+# Frozen while the gains are set (the list and the first PARAM_SET come at frames 1, 2).
+start_peer --freeze-after 2
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 2)
+check "frozen while its gains are set: board silent, and says when ($(reason "$DB" "$id"))" \
+  grep -q "^board silent during set-up (reading and setting its gains)" <<<"$(reason "$DB" "$id")"
+
+# ---- the parameter read-back ---------------------------------------------------------
+export HILBENCH_PRIME_S=1
+start_peer --clamp-param ATC_RAT_RLL_P
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
+check "a clamped gain: exits 1" [ $? -eq 1 ]
+check "a clamped gain: failed" eq "$(field "$DB" "$id" status)" failed
+check "a clamped gain: the reason names both values ($(reason "$DB" "$id"))" \
+  grep -q "^the board kept ATC_RAT_RLL_P = 0.1, not 0.2 as asked" <<<"$(reason "$DB" "$id")"
+start_peer --ignore-param ATC_RAT_RLL_P
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
+check "an ignored gain: failed" eq "$(field "$DB" "$id" status)" failed
+check "an ignored gain: not confirmed ($(reason "$DB" "$id"))" \
+  grep -q "^the board did not confirm ATC_RAT_RLL_P = 0.2" <<<"$(reason "$DB" "$id")"
+start_peer --clamp-param ATC_RAT_PIT_P
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
+check "a clamp on a gain the run leaves alone: done" eq "$(field "$DB" "$id" status)" done
+unset HILBENCH_PRIME_S
+
+# ---- board check asks for the build id -----------------------------------------------
+start_peer --build-when-asked
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out"
+check "board check on a board that says its build only when asked: OK" grep -q "board OK" "$T/out"
+check "board check asked for the build id ($(grep build "$T/out"))" \
+  grep -q "firmware build: hilbench-peer 1.0 build test" "$T/out"
+
+# ---- no heartbeat through a tcp bridge: advice about the bridge ----------------------
+start_peer --no-heartbeat
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out"
+check "board check, no heartbeat over tcp: speaks of the bridge" grep -q "the bridge accepted the connection" "$T/out"
+check "board check, no heartbeat over tcp: the reset on connect" grep -q "resets the board" "$T/out"
+start_peer --no-heartbeat
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "run, no heartbeat over tcp: the reason speaks of the bridge" grep -q "is the bridge connected to a board" <<<"$(reason "$DB" "$id")"
+
+# ---- motor-step on a board -------------------------------------------------------------
+before=$("$HB" list --db "$DB" | wc -l)
+for bad in others_us=1200 from_us=900 to_us=1950; do
+  "$HB" run --db "$DB" --props-off --board "tcp:127.0.0.1:1" --scenario motor-step --set "$bad" >/dev/null 2>"$T/err"
+  check "motor-step $bad on a board: exits 2" [ $? -eq 2 ]
+  check "motor-step $bad on a board: says why ($(cat "$T/err"))" grep -q "cannot run on board tcp:127.0.0.1:1" "$T/err"
+done
+check "motor-step refused values stored nothing" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
+"$HB" sim --db "$DB" --scenario motor-step --set others_us=1200 >/dev/null 2>&1
+check "motor-step others_us=1200 on board none: still runs" [ $? -eq 0 ]
+start_peer --refuse-motor-test
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step)
+check "a refused motor test: exits 1" [ $? -eq 1 ]
+check "a refused motor test: failed" eq "$(field "$DB" "$id" status)" failed
+check "a refused motor test: the board's reason ($(reason "$DB" "$id"))" \
+  grep -q "^the board refused the motor test: denied (it said: motor test refused: peer told to)" <<<"$(reason "$DB" "$id")"
+# 700 s at 50 Hz (lockstep, ~2 s here): the test (at most 600 s on the board) is
+# renewed, so the motor still runs at to_us at the end.
+export HIL_PEER_LOG=$T/motor.log
+start_peer
+unset HIL_PEER_LOG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --rate 50 --duration 700 --set step_time_s=50)
+check "700 s motor-step: done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
+late=$("$HB" export "$id" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) { if ($i == "pwm1_us") c = i; if ($i == "t_s") t = i }; next }
+  $t + 0 > 660 && $c != 1600 { n++ } END { print n + 0 }')
+check "700 s motor-step: the motor still at to_us after 660 s ($late rows not)" eq "$late" 0
+check "700 s motor-step: the test renewed" ge "$(grep -c '^rx 76 209' "$T/motor.log")" 3
+
+# ---- HIL_GPS at 10 Hz at 25 Hz ---------------------------------------------------------
+export HIL_PEER_LOG=$T/gps.log
+start_peer
+unset HIL_PEER_LOG
+id=$(HILBENCH_PRIME_S=1 run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --rate 25 --duration 4)
+check "25 Hz run done" eq "$(field "$DB" "$id" status)" done
+# GPS per second of frame time over the last 4 s of frames (the run's steps)
+gps_hz=$(awk '$1 == "rx" && $2 == 107 { last = $3 } $1 == "rx" && $2 == 113 { g[n++] = $3 }
+  END { from = last - 4e6; for (i = 0; i < n; i++) if (g[i] > from && g[i] <= last) c++; print c / 4 }' "$T/gps.log")
+check "25 Hz: HIL_GPS at 10 Hz of frame time ($gps_hz Hz; a divisor in steps gave 12.5)" \
+  awk -v g="$gps_hz" 'BEGIN { exit !(g >= 9.5 && g <= 10.5) }'
+
+# ---- what a terminal sees ------------------------------------------------------------
+start_peer
+HILBENCH_PRIME_S=1 script -qec "'$HB' run --db '$DB' --props-off --board tcp:127.0.0.1:$PEER_PORT --scenario hover --lockstep --duration 1" \
+  /dev/null >"$T/tty.out" 2>&1
+check "run on a terminal: says it sets up the board" grep -q "setting up the board (tcp:127.0.0.1:$PEER_PORT): waiting for its heartbeat" "$T/tty.out"
+check "run on a terminal: and the priming" grep -q "setting up the board .*: priming its estimator" "$T/tty.out"
+check "run not on a terminal: quiet" not_grep "setting up" "$T/err"
+
+# ---- SCHED_FIFO / mlockall not permitted: said as the thread starts -------------------
+start_peer
+capsh --drop=cap_sys_nice,cap_ipc_lock -- -c "HILBENCH_PRIME_S=1 exec '$HB' run --db '$DB' --props-off \
+  --board tcp:127.0.0.1:$PEER_PORT --scenario hover --realtime --rate 100 --duration 30" \
+  >"$T/rt.out" 2>"$T/rt.err" &
+hb=$!
+CHILDREN+=($hb)
+for _ in $(seq 100); do "$HB" list --db "$DB" --status running | grep -q tcp && break; sleep 0.1; done
+sleep 1
+rid=$("$HB" list --db "$DB" --status running | awk '/tcp/ { print $1; exit }')
+check "not permitted: said on stderr while the run is running" grep -q "SCHED_FIFO not permitted" "$T/rt.err"
+check "not permitted: the warning stored while it runs" grep -q "warning.*SCHED_FIFO not permitted" <(events "$rid")
+kill -INT "$hb"
+wait "$hb"
+check "not permitted: said once" eq "$(grep -c "SCHED_FIFO not permitted" "$T/rt.err")" 1
+
+summary

@@ -1,0 +1,129 @@
+#!/usr/bin/env bash
+# test_hil_vboard_faults.sh — the virtual board's faults and the run's process
+# hygiene: a vboard frozen (SIGSTOP) during the set-up fails the run within seconds
+# (it used to wait 5 s per frame), and one frozen mid-run in lockstep aborts it
+# within ~3 s (it used to take 10) with "board silent"; a Ctrl-C to the terminal's
+# process group stops the run ("stopped", the board disarmed, rows kept), since the
+# vboard has its own process group and does not die first; a SIGKILLed hilbench
+# takes its vboard with it and leaves no log file behind (the log is unlinked at once,
+# in $TMPDIR); a real-time rate above the link's capacity is warned about and its
+# latency stays bounded (frames that would queue are skipped and counted).
+. "$(dirname "$0")/hil_lib.sh"
+
+for f in build/hilbench-vboard build/firmware_shim.elf; do
+  [ -e "$f" ] || { echo "missing $f (run make)"; echo "0 passed, 1 failed"; exit 1; }
+done
+DB=$T/vfaults.db
+now_ms() { date +%s%3N; }
+# vboard_of PID: the vboard child of hilbench PID, once the run is running (or set-up
+# has begun, with "setup"); sets VB.
+vboard_of() {
+  VB=""
+  for _ in $(seq 150); do
+    VB=$(pgrep -P "$1" -f hilbench-vboard | head -n 1)
+    if [ -n "$VB" ]; then
+      [ "${2:-}" = setup ] && break
+      "$HB" list --db "$DB" --status running | grep -q virtual && break
+    fi
+    sleep 0.1
+  done
+}
+gone() { ! kill -0 "$1" 2>/dev/null; }
+
+# ---- frozen during the set-up (lockstep, a 300 s priming: ~30 s of frames) ---------
+HILBENCH_PRIME_S=300 "$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 2 \
+  >"$T/out" 2>"$T/err" &
+hb=$!
+CHILDREN+=($hb)
+vboard_of "$hb" setup
+CHILDREN+=($VB)
+sleep 2
+kill -STOP "$VB"
+t0=$(now_ms)
+wait "$hb"
+rc=$? dt=$(($(now_ms) - t0))
+id=$(tail -n 1 "$T/out")
+check "vboard frozen in set-up: exits 1" [ "$rc" -eq 1 ]
+check "vboard frozen in set-up: failed" eq "$(field "$DB" "$id" status)" failed
+check "vboard frozen in set-up: board silent ($(reason "$DB" "$id"))" grep -q "^board silent during set-up" <<<"$(reason "$DB" "$id")"
+check "vboard frozen in set-up: over within 4 s of the freeze (${dt} ms)" le "$dt" 4000
+check "vboard frozen in set-up: the frozen vboard reaped" gone "$VB"
+
+# ---- frozen mid-run (lockstep) ----------------------------------------------------------
+HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 600 \
+  >"$T/out" 2>"$T/err" &
+hb=$!
+CHILDREN+=($hb)
+vboard_of "$hb"
+CHILDREN+=($VB)
+sleep 1
+kill -STOP "$VB"
+t0=$(now_ms)
+wait "$hb"
+rc=$? dt=$(($(now_ms) - t0))
+id=$(tail -n 1 "$T/out")
+check "vboard frozen mid-run: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "vboard frozen mid-run: board silent ($(reason "$DB" "$id"))" \
+  grep -q "^board silent: \(no answer to the sensor frame of t = .* for 2 s\|the virtual board answered the sensor frame of t = .* but did not finish its step for 2 s\)" <<<"$(reason "$DB" "$id")"
+check "vboard frozen mid-run: over within 3.5 s (${dt} ms; was 10 s)" le "$dt" 3500
+check "vboard frozen mid-run: rows kept" gt "$(field "$DB" "$id" samples)" 50
+check "vboard frozen mid-run: the frozen vboard reaped" gone "$VB"
+
+# ---- Ctrl-C: SIGINT to the whole process group -----------------------------------------
+HILBENCH_PRIME_S=1 setsid "$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 60 \
+  >"$T/out" 2>"$T/err" &
+sid=$!
+CHILDREN+=($sid)
+hb=""
+for _ in $(seq 50); do
+  hb=$(pgrep -f "hilbench run --db $DB --board virtual --scenario hover --realtime" | head -n 1)
+  [ -n "$hb" ] && break
+  sleep 0.1
+done
+vboard_of "$hb"
+CHILDREN+=($VB)
+check "the vboard has a process group of its own" \
+  [ "$(ps -o pgid= -p "$VB" | tr -d ' ')" != "$(ps -o pgid= -p "$hb" | tr -d ' ')" ]
+sleep 1.5
+kill -INT -- "-$(ps -o pgid= -p "$hb" | tr -d ' ')"
+for _ in $(seq 100); do gone "$hb" && break; sleep 0.1; done
+id=$(tail -n 1 "$T/out")
+check "Ctrl-C: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "Ctrl-C: the reason is stopped ($(reason "$DB" "$id"))" eq "$(reason "$DB" "$id")" stopped
+check "Ctrl-C: the board disarmed (its message kept)" grep -q "board *disarmed" <("$HB" show "$id" --db "$DB")
+check "Ctrl-C: rows kept" gt "$(field "$DB" "$id" samples)" 50
+check "Ctrl-C: no vboard left behind" gone "$VB"
+
+# ---- hilbench SIGKILLed: its vboard dies, no log file is left ------------------------
+mkdir "$T/tmp"
+HILBENCH_PRIME_S=1 TMPDIR=$T/tmp "$HB" run --db "$DB" --board virtual --scenario hover --realtime \
+  --duration 60 >/dev/null 2>&1 &
+hb=$!
+CHILDREN+=($hb)
+vboard_of "$hb"
+CHILDREN+=($VB)
+log=$(readlink "/proc/$VB/fd/2")
+check "the vboard's log is in \$TMPDIR, unlinked ($log)" grep -q "^$T/tmp/hilbench-vboard-.* (deleted)$" <<<"$log"
+kill -9 "$hb"
+wait "$hb" 2>/dev/null
+for _ in $(seq 30); do gone "$VB" && break; sleep 0.1; done
+check "hilbench SIGKILLed: its vboard dies with it" gone "$VB"
+check "hilbench SIGKILLed: no log file left" [ -z "$(ls -A "$T/tmp")" ]
+
+# ---- a real-time rate above the link's capacity ----------------------------------------
+id=$(HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --realtime --rate 200 \
+  --duration 3 2>"$T/err")
+check "200 Hz (above the ~139 frames/s of 115200 baud): done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "200 Hz: warned on stderr" grep -q "real time at 200 Hz needs about .* more than the link's" "$T/err"
+check "200 Hz: the warning stored" grep -q "warning *real time at 200 Hz needs" <("$HB" show "$id" --db "$DB")
+p99=$(metric "$DB" "$id" latency_p99_ms)
+check "200 Hz: the latency stays bounded (p99 $p99 ms; it grew to a second)" le "$p99" 60
+check "200 Hz: the skipped frames counted" gt "$(metric "$DB" "$id" frames_skipped)" 100
+check "200 Hz: and as held steps and deadline misses" ge "$(metric "$DB" "$id" deadline_misses)" "$(metric "$DB" "$id" frames_skipped)"
+id=$(HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --realtime --rate 100 \
+  --duration 2 2>"$T/err")
+check "100 Hz: done" eq "$(field "$DB" "$id" status)" done
+check "100 Hz: no warning" [ "$(grep -c "needs about" "$T/err")" -eq 0 ]
+check "100 Hz: nothing skipped" eq "$(metric "$DB" "$id" frames_skipped)" 0
+
+summary
