@@ -10,8 +10,12 @@
  * Anything that fails before the loop starts is a `failed` run; anything during it
  * is `aborted`; either way the reason is stored and the rows so far are kept. The
  * plant, sensors, scenario and recording are the run context's (run.h), the same
- * pieces board `none` uses. Test hook: HILBENCH_LINK_CORRUPT=RATE flips a bit in that
- * fraction of the bytes crossing the link, both ways. */
+ * pieces board `none` uses. The set-up fails when the board answers nothing for
+ * HIL_SILENT_MS ("board silent during set-up"), or takes longer than HIL_SETUP_MAX_S
+ * plus three times its priming plus 30 ms a primed frame (three round trips of a
+ * frame at 115200 baud: a lockstep priming at 1000 Hz is 10,000 of them). Test hooks: HILBENCH_LINK_CORRUPT=RATE flips a bit in
+ * that fraction of the bytes crossing the link, both ways; HILBENCH_SETUP_MAX_S sets
+ * the set-up's limit. */
 #include "hil_internal.h"
 
 #include <limits.h>
@@ -125,8 +129,8 @@ static int setup_alive(hil_run_t *h)
         return 0;
     if (h->setup_deadline_ns && now > h->setup_deadline_ns && h->step_base == LONG_MAX) {
         snprintf(h->reason, sizeof h->reason,
-                 "the set-up took too long (%.0f s, %.60s): the board answers, but too slowly",
-                 (double)(now - h->setup_deadline_ns) * 1e-9 + h->setup_limit_s,
+                 "the set-up took more than %.0f s (%.60s): the board answers, but too slowly",
+                 h->setup_limit_s,
                  h->stage[0] ? h->stage : "setting up");
         return -1;
     }
@@ -870,7 +874,10 @@ static void link_budget(hil_run_t *h)
 static int set_up(hil_run_t *h, bool *armed)
 {
     link_error_t e;
-    h->setup_limit_s = HIL_SETUP_MAX_S + 3.0 * prime_seconds(h);
+    const char *limit = getenv("HILBENCH_SETUP_MAX_S"); /* test hook */
+    h->setup_limit_s = limit && strtod(limit, NULL) > 0 ? strtod(limit, NULL)
+                                                         : HIL_SETUP_MAX_S + 3.0 * prime_seconds(h) +
+                                                               0.03 * prime_seconds(h) * 1e6 / h->setup_dt_us;
     h->setup_deadline_ns = now_ns() + (int64_t)(h->setup_limit_s * 1e9);
     stage(h, h->board.is_virtual || !strcmp(h->rc.req.board, "virtual")
                  ? "starting the virtual board" : "opening the link");

@@ -32,8 +32,8 @@
 #define HIL_SETUP_MIN_HZ 50.0         /* set-up frames at least this often (arming check) */
 #define HIL_MOTOR_TEST_MAX_S 600.0    /* the longest motor test firmware_shim runs */
 #define HIL_IDLE_ANSWERS 3            /* answers in a row below MOT_PWM_MIN: it disarmed */
-#define HIL_SETUP_MAX_S 60.0          /* set-up's wall time beyond its priming (and 3 x
-                                         the priming): a board this slow is not working */
+#define HIL_SETUP_MAX_S 60.0          /* set-up's wall time beyond its priming's allowance
+                                         (hil.c): a board this slow is not working */
 
 typedef struct hil_run {
     run_ctx_t rc;

@@ -25,6 +25,7 @@
  *                      in its PARAM_VALUE), as a board clamping to its range
  *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
  *   --refuse-motor-test answers every motor test DENIED, with a STATUSTEXT
+ *   --answer-delay-ms N waits N ms before each answer (a board that is slow, not silent)
  * A motor test lasts at most 600 s (as firmware_shim clamps it).
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
  * command gave. With HIL_PEER_LOG=FILE it writes one line per message received, in
@@ -56,7 +57,7 @@ typedef struct peer {
     flight_t f;
     flight_setpoint_t sp;
     bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
-    long freeze_after;
+    long freeze_after, answer_delay_ms;
     const char *clamp_param, *ignore_param;
     long late_every, dup_every, wrong_every, die_after, faults_from;
     long disarm_after, failsafe_after;
@@ -126,6 +127,8 @@ static bool fault(const peer_t *p, long every)
 
 static void answer(peer_t *p, mavlink_servo_output_raw_t a)
 {
+    if (p->answer_delay_ms)
+        usleep((useconds_t)p->answer_delay_ms * 1000);
     if (fault(p, p->late_every) && !p->have_held) {
         p->held = a; /* goes out after the next answer */
         p->have_held = true;
@@ -369,6 +372,7 @@ int main(int argc, char **argv)
     p.disarm_after = opt_long(argc, argv, "--disarm-after");
     p.failsafe_after = opt_long(argc, argv, "--failsafe-after");
     p.freeze_after = opt_long(argc, argv, "--freeze-after");
+    p.answer_delay_ms = opt_long(argc, argv, "--answer-delay-ms");
     p.build_when_asked = opt_flag(argc, argv, "--build-when-asked");
     p.refuse_motor_test = opt_flag(argc, argv, "--refuse-motor-test");
     p.clamp_param = opt_str(argc, argv, "--clamp-param");

@@ -52,6 +52,17 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --durati
 check "frozen while its gains are set: board silent, and says when ($(reason "$DB" "$id"))" \
   grep -q "^board silent during set-up (reading and setting its gains)" <<<"$(reason "$DB" "$id")"
 
+# A board that answers, but slowly (20 ms a frame: the 10 s priming would take 20 s):
+# the set-up's wall-time limit (HILBENCH_SETUP_MAX_S for the test; by default 60 s
+# plus three times the priming) fails it.
+start_peer --answer-delay-ms 20
+t0=$(now_ms)
+id=$(HILBENCH_SETUP_MAX_S=2 run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 2)
+dt=$(($(now_ms) - t0))
+check "a slow set-up: failed" eq "$(field "$DB" "$id" status)" failed
+check "a slow set-up: the reason ($(reason "$DB" "$id"))" grep -q "^the set-up took more than 2 s (priming" <<<"$(reason "$DB" "$id")"
+check "a slow set-up: over within 4 s (${dt} ms)" le "$dt" 4000
+
 # ---- the parameter read-back ---------------------------------------------------------
 export HILBENCH_PRIME_S=1
 start_peer --clamp-param ATC_RAT_RLL_P
