@@ -7,9 +7,13 @@
  *
  * Lockstep waits for the answer to this step's own frame (resending the same frame,
  * which the board answers again without a second flight step, every 250 ms; silent
- * for 2 s is an abort). Real time releases steps at absolute times (clock_nanosleep
+ * for 2 s is an abort, the vboard's side channel or not). An open-loop run on a board
+ * fails when the board refuses one of its motor tests. Real time releases steps at absolute times (clock_nanosleep
  * on CLOCK_MONOTONIC), applies the newest answer that has arrived, and holds the
- * previous values when none came since the last step (a held step). Jitter is the
+ * previous values when none came since the last step (a held step); a step whose
+ * frame would wait behind more than about a frame of unsent bytes (a rate above the
+ * link's capacity) is not sent at all: held, a deadline miss, and in frames_skipped,
+ * so that the latency stays that of the link and not of a growing queue. Jitter is the
  * wake-up lateness; a deadline miss is a step whose work ended after the next
  * release; after a stall longer than a period the missed releases are skipped (each a
  * miss), not run back to back. A closed-loop run ends aborted when the board fails

@@ -94,6 +94,27 @@ check "Ctrl-C: the board disarmed (its message kept)" grep -q "board *disarmed" 
 check "Ctrl-C: rows kept" gt "$(field "$DB" "$id" samples)" 50
 check "Ctrl-C: no vboard left behind" gone "$VB"
 
+# The same for `serve --board virtual` (a terminal's Ctrl-C to the server).
+PORT=$((20000 + RANDOM % 20000))
+HILBENCH_PRIME_S=1 setsid "$HB" serve --listen "127.0.0.1:$PORT" --db "$T/serve.db" --board virtual \
+  >"$T/serve.out" 2>"$T/serve.err" &
+CHILDREN+=($!)
+for _ in $(seq 50); do curl -s "http://127.0.0.1:$PORT/api/scenarios" >/dev/null && break; sleep 0.1; done
+curl -s -X POST -H 'Content-Type: application/json' \
+  -d '{"scenario":"hover","board":"virtual","mode":"realtime","duration_s":60}' \
+  "http://127.0.0.1:$PORT/api/experiments" >"$T/post.json"
+srv=$(pgrep -f "hilbench serve --listen 127.0.0.1:$PORT" | head -n 1)
+for _ in $(seq 100); do "$HB" list --db "$T/serve.db" --status running 2>/dev/null | grep -q virtual && break; sleep 0.1; done
+VB=$(pgrep -P "$srv" -f hilbench-vboard | head -n 1)
+CHILDREN+=($VB)
+sleep 1.5
+kill -INT -- "-$(ps -o pgid= -p "$srv" | tr -d ' ')"
+for _ in $(seq 100); do gone "$srv" && break; sleep 0.1; done
+check "serve, Ctrl-C: the run aborted as stopped ($(reason "$T/serve.db" 1))" \
+  grep -q "^stopped" <<<"$(reason "$T/serve.db" 1)"
+check "serve, Ctrl-C: the board disarmed" grep -q "board *disarmed" <("$HB" show 1 --db "$T/serve.db")
+check "serve, Ctrl-C: no vboard left behind" gone "$VB"
+
 # ---- hilbench SIGKILLed: its vboard dies, no log file is left ------------------------
 mkdir "$T/tmp"
 HILBENCH_PRIME_S=1 TMPDIR=$T/tmp "$HB" run --db "$DB" --board virtual --scenario hover --realtime \
