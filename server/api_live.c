@@ -22,6 +22,7 @@
 #include "api.h"
 #include "api_backend.h"
 #include "queue.h"
+#include "utf8.h"
 
 #define LIVE_MAX_ROWS_PER_EVENT 200
 #define LIVE_TICK_MS 50
@@ -150,8 +151,11 @@ static void build_from_live(stream_t *s)
     emit_rows(s);
     emit_messages(s, snap.ended ? INFINITY : now_s()); /* at the end, whatever is left */
     if (snap.ended) {
+        /* The reason was copied into a fixed buffer and may end inside a character. */
+        char reason[4 * sizeof snap.reason];
+        utf8_clean(snap.reason, strlen(snap.reason), reason, sizeof reason);
         emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
-                                 snap.status, "reason", snap.reason));
+                                 snap.status, "reason", reason));
         s->done = true;
     }
 }

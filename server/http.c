@@ -31,6 +31,7 @@
 #include <unistd.h>
 
 #include "api.h"
+#include "utf8.h"
 
 #define HTTP_THREAD_NICE 10
 
@@ -116,12 +117,17 @@ enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, j
     return ret;
 }
 
-/* {"error": the message}, as text to free; NULL when out of memory. */
+/* {"error": the message}, as text to free; NULL when out of memory. The message
+ * quotes what the client sent, which need not be UTF-8 (a %ff in a query, a byte in a
+ * header), and may have been cut inside a character: jansson takes neither, so the
+ * bad bytes are spelled \xNN first. A refusal must never turn into a 500 or lose the
+ * words that say what was wrong. */
 static char *error_text(const char *fmt, va_list ap)
 {
-    char msg[512];
+    char msg[512], clean[4 * sizeof msg];
     vsnprintf(msg, sizeof msg, fmt, ap);
-    json_t *j = json_pack("{s:s}", "error", msg);
+    utf8_clean(msg, strlen(msg), clean, sizeof clean);
+    json_t *j = json_pack("{s:s}", "error", clean);
     char *text = j ? json_dumps(j, JSON_COMPACT) : NULL;
     json_decref(j);
     return text;
@@ -134,7 +140,7 @@ enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const
     va_start(ap, fmt);
     char *text = error_text(fmt, ap);
     va_end(ap);
-    const char *body = text ? text : "{\"error\":\"internal error\"}";
+    const char *body = text ? text : "{\"error\":\"out of memory while building the message\"}";
     enum MHD_Result ret = http_send(c, status, "application/json", body, strlen(body), true);
     free(text);
     return ret;
@@ -154,6 +160,8 @@ void http_answer_error(http_answer_t *out, unsigned status, const char *fmt, ...
     free(out->body);
     out->status = status;
     out->body = error_text(fmt, ap);
+    if (!out->body) /* out of memory: the status still says what kind of refusal */
+        out->body = strdup("{\"error\":\"out of memory while building the message\"}");
     out->len = out->body ? strlen(out->body) : 0;
     va_end(ap);
 }

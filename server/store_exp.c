@@ -5,6 +5,7 @@
  * cached prepared statement. Every status change is also an event, so a run's history
  * (queued, running, aborted: "link lost") can be read back in order. */
 #include "store_internal.h"
+#include "utf8.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -299,6 +300,24 @@ int store_experiment_set_provenance(store_t *st, int64_t id, const json_t *prove
     return set_json(st, SQL_PROVENANCE, id, provenance, "provenance", err, errlen);
 }
 
+/* A text column as a JSON string. What a board said is stored as it came, and a
+ * STATUSTEXT cut at its 50 bytes can end inside a character: jansson refuses such
+ * text (json_string is NULL and the key would silently go), so bad bytes are spelled
+ * \xNN (utf8.h). */
+static json_t *text_json(sqlite3_stmt *s, int col)
+{
+    const char *t = (const char *)sqlite3_column_text(s, col);
+    size_t n = (size_t)sqlite3_column_bytes(s, col);
+    if (!t)
+        return json_string("");
+    if (utf8_valid(t, n) && !memchr(t, 0, n))
+        return json_stringn(t, n);
+    char *clean = utf8_clean_dup(t);
+    json_t *j = clean ? json_string(clean) : json_string("");
+    free(clean);
+    return j;
+}
+
 static const char SQL_EVENTS[] =
     "SELECT at, t_s, kind, message FROM events WHERE experiment_id = ?1 ORDER BY id";
 
@@ -322,9 +341,8 @@ int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
             json_object_set_new(ev, "t_s", sqlite3_column_type(s, 1) == SQLITE_NULL
                                                ? json_null()
                                                : json_real(sqlite3_column_double(s, 1)));
-            json_object_set_new(ev, "kind", json_string((const char *)sqlite3_column_text(s, 2)));
-            json_object_set_new(ev, "message",
-                                json_string((const char *)sqlite3_column_text(s, 3)));
+            json_object_set_new(ev, "kind", text_json(s, 2));
+            json_object_set_new(ev, "message", text_json(s, 3));
             json_array_append_new(arr, ev);
         }
         sqlite3_reset(s);
@@ -343,8 +361,7 @@ int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
 
 static json_t *text_or_null(sqlite3_stmt *s, int col)
 {
-    const unsigned char *t = sqlite3_column_text(s, col);
-    return t ? json_string((const char *)t) : json_null();
+    return sqlite3_column_text(s, col) ? text_json(s, col) : json_null();
 }
 
 static json_t *time_or_null(sqlite3_stmt *s, int col)

@@ -326,6 +326,31 @@ async function liveStream() {
   return id;
 }
 
+// A stored board message that is not UTF-8 (a STATUSTEXT cut at its 50 bytes inside a
+// character; put in the store here with the sqlite3 shell): the run's object and the
+// live `message` event carry it, its bad byte spelled \xNN, instead of dropping it.
+async function badEventText() {
+  const a = await post('/api/experiments', LONG);
+  const id = a.json.id;
+  for (let i = 0; i < 100 && !((await get(`/api/experiments/${id}`)).json.samples > 0); i++) await sleep(50);
+  const sql = `.timeout 5000\nINSERT INTO events (experiment_id, at, t_s, kind, message) VALUES (${id}, ` +
+    `CAST(strftime('%s','now') AS REAL), 0.5, 'board', CAST(X'626F617264207361797320C3' AS TEXT));\n`;
+  const ins = spawnSync('sqlite3', [path.join(srv.dir, 'hilbench.db')], { input: sql, encoding: 'utf8', timeout: 10000 });
+  check(ins.status === 0, 'a board message cut inside a character stored (sqlite3)', ins.stderr);
+  const { events, done } = listenLive(srv.base, id, 20000);
+  for (let i = 0; i < 40 && !events.some(e => e.ev === 'message'); i++) await sleep(100);
+  const running = (await get(`/api/experiments/${id}`)).json;
+  await post(`/api/experiments/${id}/stop`, {});
+  await done;
+  const msg = events.find(e => e.ev === 'message');
+  check(msg && msg.data.message === 'board says \\xC3' && msg.data.kind === 'board', 'the live stream sends it as a message event, \\xC3 for the cut byte',
+    events.filter(e => e.ev === 'message'));
+  const ev = ev0 => (ev0?.events || []).find(e => e.kind === 'board');
+  check(ev(running)?.message === 'board says \\xC3', 'GET /api/experiments/ID of the running run has its message', ev(running));
+  const final = await waitFinal(srv.base, id, 20000);
+  check(final.status === 'aborted' && ev(final)?.message === 'board says \\xC3', 'and so does the finished run', ev(final));
+}
+
 async function deleting(id) {
   const d = await del(`/api/experiments/${id}`);
   check(d.status === 200 && d.json.deleted === id, 'DELETE a finished run', d.json);
@@ -468,6 +493,39 @@ async function badInputs() {
     const r = await request(srv.base, { method, path: p, body, headers: { 'Content-Type': 'application/json' } });
     check(r.status === 400 && /takes no fields/.test(r.json?.error || ''), `${what}: 400`, [r.status, r.json]);
   }
+  // Bytes that are not UTF-8 (and a key cut inside a character): 4xx whose error names
+  // what was wrong, with the bad bytes spelled \xNN (jansson takes no other text).
+  const anyId = (await get('/api/experiments?limit=1')).json.experiments[0]?.id ?? 1;
+  for (const [what, p, want, re] of [
+    ['fields=%ff', `/api/experiments/${anyId}/samples?fields=%ff`, 400, /unknown field '\\xFF'/],
+    ['fields=alt_m,%c3%28', `/api/experiments/${anyId}/samples?fields=alt_m,%c3%28`, 400, /unknown field '\\xC3\('/],
+    ['sort=%ff', '/api/experiments?sort=%ff', 400, /sort by '\\xFF'/],
+    ['min_%ff=1', '/api/experiments?min_%ff=1', 400, /metric '\\xFF'/],
+    ['status=%ff', '/api/experiments?status=%ff', 400, /status '\\xFF'/],
+    ['limit=%ff', '/api/experiments?limit=%ff', 400, /limit .*'\\xFF'/],
+    ['since=%ff', '/api/experiments?since=%ff', 400, /since: '\\xFF'/],
+    ['/api/experiments/%ff', '/api/experiments/%ff', 404, /no experiment '\\xFF'/],
+    ['/api/%ff', '/api/%ff', 404, /no such endpoint: \/api\/\\xFF/],
+    ['a query of invalid UTF-8 %c0%af', '/api/experiments?scenario=%c0%af', 200, null],
+  ]) {
+    const r = await get(p);
+    check(r.status === want && (re ? re.test(r.json?.error || '') : r.json && !r.json.error), `GET ${what}: ${want}${re ? ' naming it' : ''}`,
+      [r.status, r.json ?? r.text.slice(0, 120)]);
+  }
+  {
+    const out = await raw(`POST /api/experiments HTTP/1.1\r\nHost: ${new URL(srv.base).host}\r\nOrigin: http://\xff\r\n` +
+      'Content-Type: application/json\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}', 'latin1');
+    const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
+    let json = null;
+    try { json = JSON.parse(out.slice(out.indexOf('\r\n\r\n') + 4)); } catch { /* checked below */ }
+    check(status === 403 && /Origin http:\/\/\\xFF/.test(json?.error || ''), 'an Origin that is not UTF-8: 403 naming it', [status, json, out.slice(0, 80)]);
+  }
+  {
+    // an unknown field whose quoted name (64 bytes at most) is cut inside a character
+    const r = await post('/api/experiments', { scenario: 'hover', ['k'.repeat(63) + 'é']: 1 });
+    check(r.status === 400 && /unknown field 'k{63}\\xC3'/.test(r.json?.error || ''), 'a field name cut inside a character in the message: 400 naming it',
+      [r.status, r.json]);
+  }
   const stopUnknown = await post('/api/experiments/999999/stop', {});
   check(stopUnknown.status === 404, 'stop of an unknown id is 404');
   const delUnknown = await del('/api/experiments/999999');
@@ -490,7 +548,7 @@ async function virtualStart() {
 }
 
 // Raw bytes that are not proper HTTP: the server answers 4xx or closes, and lives on.
-function raw(bytes) {
+function raw(bytes, encoding = 'utf8') {
   return new Promise(resolve => {
     const u = new URL(srv.base);
     const sock = net.connect({ host: u.hostname, port: Number(u.port) });
@@ -499,7 +557,7 @@ function raw(bytes) {
     sock.on('error', () => resolve(out));
     sock.on('close', () => resolve(out));
     sock.setTimeout(3000, () => sock.destroy());
-    sock.write(bytes, () => sock.end());
+    sock.write(bytes, encoding, () => sock.end());
   });
 }
 
@@ -876,7 +934,7 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
-    liveStream, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
+    liveStream, badEventText, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
   let doneId = null, stoppedId = null;
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.
   const only = process.env.API_STEPS ? process.env.API_STEPS.split(',') : null;
