@@ -22,7 +22,7 @@
 #include "version.h"
 
 static api_config_t g_cfg;
-static char *g_scenarios_text, *g_airframes_text;
+static char *g_scenarios_text, *g_airframes_text, *g_gains_text;
 static struct timespec g_started;
 
 /* ---- cache of finished experiments ---------------------------------------------- */
@@ -685,6 +685,8 @@ enum MHD_Result api_handle(const http_req_t *req)
         return get ? send_text(req, g_scenarios_text) : not_allowed(req);
     if (!strcmp(p, "airframes"))
         return get ? send_text(req, g_airframes_text) : not_allowed(req);
+    if (!strcmp(p, "gains"))
+        return get ? send_text(req, g_gains_text) : not_allowed(req);
     if (!strcmp(p, "boards"))
         return get ? get_boards(req) : not_allowed(req);
     if (!strcmp(p, "experiments")) {
@@ -705,11 +707,14 @@ int api_init(const api_config_t *cfg)
     clock_gettime(CLOCK_MONOTONIC, &g_started);
     json_t *s = json_pack("{s:o}", "scenarios", bk_scenarios());
     json_t *a = json_pack("{s:o}", "airframes", bk_airframes());
+    json_t *g = json_pack("{s:o}", "gains", api_gains_json());
     g_scenarios_text = json_dumps(s, JSON_COMPACT | JSON_REAL_PRECISION(12));
     g_airframes_text = json_dumps(a, JSON_COMPACT | JSON_REAL_PRECISION(12));
+    g_gains_text = json_dumps(g, JSON_COMPACT | JSON_REAL_PRECISION(12));
     json_decref(s);
     json_decref(a);
-    if (!g_scenarios_text || !g_airframes_text)
+    json_decref(g);
+    if (!g_scenarios_text || !g_airframes_text || !g_gains_text)
         return -1;
     return api_live_start();
 }

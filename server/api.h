@@ -54,6 +54,10 @@ void api_export_stop(void);
  * 404 (no such experiment) or 500 answer already sent, its result in *ret. */
 bool api_fetch_experiment(const http_req_t *req, int64_t id, json_t **j, enum MHD_Result *ret);
 
+/* api_gains.c: the flight gains [{key, default, min, max, unit, description, group}]
+ * (caller owns the reference). */
+json_t *api_gains_json(void);
+
 /* Is board a spec this bench may run on (none, configured, a serial port found)? */
 bool api_board_allowed(const char *board, bool *is_serial);
 

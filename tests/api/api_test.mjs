@@ -62,6 +62,25 @@ async function catalogue() {
     'scenario params carry key, default, unit', hover.params);
   check(typeof hover.default_duration_s === 'number' && typeof hover.default_airframe === 'string', 'scenario defaults');
 
+  // The flight gains (the flight code's parameter table), for the page's Start form.
+  const g = await get('/api/gains');
+  const gains = g.json?.gains || [];
+  check(g.status === 200 && gains.length >= 30 && gains.every(x => typeof x.key === 'string' && typeof x.unit === 'string' &&
+    typeof x.description === 'string' && typeof x.group === 'string' && [x.default, x.min, x.max].every(Number.isFinite) &&
+    x.min <= x.default && x.default <= x.max), 'GET /api/gains: key, default, min, max, unit, description, group', gains.slice(0, 2));
+  const rllP = gains.find(x => x.key === 'ATC_RAT_RLL_P');
+  check(rllP && rllP.default === 0.05 && rllP.min === 0 && rllP.max === 1 && rllP.unit === 'per rad/s', 'ATC_RAT_RLL_P as the flight table has it', rllP);
+  check(gains.find(x => x.key === 'MOT_THST_HOVER')?.default_from === 'airframe', 'MOT_THST_HOVER says its default comes from the airframe');
+  check(gains.filter(x => x.unit === '' && !/units|0 to 1/.test(x.description)).length === 0, 'every gain has a unit or says what it is measured in',
+    gains.filter(x => x.unit === '').map(x => x.key));
+  // Its bounds are the ones a run is checked against: the max is taken, just above it is not.
+  const atMax = await post('/api/experiments', { scenario: 'hover', duration_s: 0.2, params: { ATC_RAT_RLL_P: rllP?.max } });
+  const aboveMax = await post('/api/experiments', { scenario: 'hover', duration_s: 0.2, params: { ATC_RAT_RLL_P: (rllP?.max ?? 1) * 1.01 } });
+  check(atMax.status === 201 && aboveMax.status === 400 && /ATC_RAT_RLL_P/.test(aboveMax.json?.error || ''),
+    'a gain at its listed max is taken, just above it refused naming it', [atMax.status, aboveMax.status, aboveMax.json]);
+  if (atMax.json?.id) await waitFinal(srv.base, atMax.json.id, 30000);
+  check((await post('/api/gains', {})).status === 405, 'POST /api/gains is 405');
+
   const b = await get('/api/boards');
   const specs = (b.json?.boards || []).map(x => x.spec);
   check(b.status === 200 && specs.includes('none') && specs.includes('virtual'), 'GET /api/boards lists none and virtual', specs);
@@ -324,6 +343,76 @@ async function liveStream() {
   await post(`/api/experiments/${b.json.id}/stop`, {});
   await waitFinal(srv.base, b.json.id, 20000);
   return id;
+}
+
+// One address may hold at most PER_IP_LIMIT connections (server/http.h): idle
+// sockets beyond it are closed by the server at once, so one host cannot take every
+// slot. Every loopback client shares 127.0.0.1, so here the limit itself is shown:
+// sockets past it are closed, a request then finds no room, and once the idle ones
+// go the server answers again at once (a Stop included).
+const PER_IP_LIMIT = 64;
+async function connectionLimit() {
+  const u = new URL(srv.base);
+  const run = await post('/api/experiments', LONG);
+  const opened = [];
+  for (let i = 0; i < PER_IP_LIMIT + 16; i++) {
+    const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+    const s = { sock, closed: false, data: false };
+    sock.on('data', () => { s.data = true; });
+    sock.on('error', () => {});
+    sock.on('close', () => { s.closed = true; });
+    opened.push(s);
+  }
+  await sleep(1500);
+  const closed = opened.filter(s => s.closed).length, held = opened.length - closed;
+  // (the test's own keep-alive sockets from before may hold a few of the slots)
+  check(held <= PER_IP_LIMIT && held >= PER_IP_LIMIT - 8 && closed >= 16 && opened.every(s => !s.data),
+    `${opened.length} idle sockets from one address: at most ${PER_IP_LIMIT} held, the rest closed at once without an answer`, { held, closed });
+  const blocked = await raw(`GET /api/health HTTP/1.1\r\nHost: ${u.host}\r\nConnection: close\r\n\r\n`);
+  check(blocked === '', 'with the limit held, a request on a new connection from that address finds no room (closed unanswered)', blocked.slice(0, 80));
+  const t0 = Date.now();
+  for (const s of opened) s.sock.destroy();
+  await sleep(100);
+  const h = await get('/api/health');
+  const stop = await post(`/api/experiments/${run.json.id}/stop`, {});
+  check(h.status === 200 && stop.status === 202 && Date.now() - t0 < 2000, 'once they are closed: /api/health and a Stop answer at once',
+    { health: h.status, stop: stop.status, ms: Date.now() - t0 });
+  check((await waitFinal(srv.base, run.json.id, 20000)).status === 'aborted', 'and the run stops');
+}
+
+// An idle connection is closed by the server after HTTP_IDLE_TIMEOUT_S (15 s), so idle
+// sockets hold their slots for seconds, not a minute. Opened at the start, checked at
+// the end of the test (which takes longer than that).
+function idleProbe() {
+  const u = new URL(srv.base);
+  const t0 = Date.now();
+  const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+  sock.on('error', () => {});
+  let closedAfter = null;
+  sock.on('close', () => { closedAfter = Date.now() - t0; });
+  return () => { sock.destroy(); return closedAfter; };
+}
+
+// Progress as the run goes: a 4 s real-time run on none sends progress events that
+// rise (the first is 0, the last 1), several of them strictly between, and a GET in the
+// middle of it answers a progress strictly between 0 and 1.
+async function liveProgress() {
+  const a = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 4, mode: 'realtime' });
+  const id = a.json.id;
+  const { events, done } = listenLive(srv.base, id, 20000);
+  await sleep(2000);
+  const mid = (await get(`/api/experiments/${id}`)).json;
+  check(mid.status === 'running' && mid.progress > 0 && mid.progress < 1, 'a GET 2 s into a 4 s real-time run: 0 < progress < 1',
+    { status: mid.status, progress: mid.progress });
+  check(await done, 'its live stream ends with the run');
+  const ps = events.filter(e => e.ev === 'progress').map(e => e.data.progress);
+  const rising = ps.every((p, i) => i === 0 || p > ps[i - 1]);
+  const between = ps.filter(p => p > 0 && p < 1);
+  check(rising && between.length >= 10 && ps[ps.length - 1] === 1, 'live progress events rise through the run to 1',
+    { n: ps.length, between: between.length, first: ps.slice(0, 3), last: ps.slice(-3) });
+  const spread = between.length ? between[between.length - 1] - between[0] : 0;
+  check(spread > 0.5, 'and span most of it', spread);
+  check((await waitFinal(srv.base, id, 10000)).status === 'done', 'the run is done');
 }
 
 // A stored board message that is not UTF-8 (a STATUSTEXT cut at its 50 bytes inside a
@@ -934,8 +1023,9 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
-    liveStream, badEventText, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
+    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
   let doneId = null, stoppedId = null;
+  const idleClosed = idleProbe();
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.
   const only = process.env.API_STEPS ? process.env.API_STEPS.split(',') : null;
   try {
@@ -946,6 +1036,8 @@ async function main() {
       if (step === queueing) stoppedId = v;
     }
     if (!only) {
+      const ms = idleClosed();
+      check(ms !== null && ms >= 12000 && ms <= 30000, 'an idle connection is closed by the server after about 15 s', ms);
       console.log('# deleting');
       await deleting(stoppedId);
       console.log('# shutdown');
