@@ -527,8 +527,56 @@ static enum MHD_Result add_size(void *cls, enum MHD_ValueKind kind, const char *
     return MHD_YES;
 }
 
+#define QUERY_MAX_KEYS 256
+
+typedef struct query_keys {
+    const char *key[QUERY_MAX_KEYS];
+    int n;
+    bool too_many;
+} query_keys_t;
+
+static enum MHD_Result add_key(void *cls, enum MHD_ValueKind kind, const char *key,
+                               const char *value)
+{
+    (void)kind;
+    (void)value;
+    query_keys_t *k = cls;
+    if (k->n == QUERY_MAX_KEYS) {
+        k->too_many = true;
+        return MHD_NO;
+    }
+    k->key[k->n++] = key;
+    return MHD_YES;
+}
+
+static int key_cmp(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+/* A key given twice (?scenario=a&scenario=b) is refused: a handler reads one of them,
+ * and which one would be a guess the client did not make. */
+static bool check_query_keys(struct MHD_Connection *c, enum MHD_Result *ret)
+{
+    query_keys_t k = {.n = 0};
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_key, &k);
+    if (k.too_many) {
+        *ret = http_send_error(c, 400, "the query string has more than %d arguments",
+                               QUERY_MAX_KEYS);
+        return false;
+    }
+    qsort(k.key, (size_t)k.n, sizeof k.key[0], key_cmp);
+    for (int i = 1; i < k.n; i++)
+        if (!strcmp(k.key[i], k.key[i - 1])) {
+            *ret = http_send_error(c, 400, "the query argument '%.100s' is given more than "
+                                           "once: give it once", k.key[i]);
+            return false;
+        }
+    return true;
+}
+
 /* Query strings and headers within bounds a sane client keeps (MHD has let through
- * anything that fits HTTP_CONN_MEMORY). */
+ * anything that fits HTTP_CONN_MEMORY), and no query key twice. */
 static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
 {
     size_t query = 0, headers = 0;
@@ -538,6 +586,8 @@ static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
                                HTTP_QUERY_LIMIT);
         return false;
     }
+    if (query && !check_query_keys(c, ret))
+        return false;
     MHD_get_connection_values(c, MHD_HEADER_KIND, add_size, &headers);
     if (headers > HTTP_HEADERS_LIMIT) {
         *ret = http_send_error(c, 431, "the request headers are larger than %d bytes",

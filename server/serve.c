@@ -6,7 +6,7 @@
  *   2. open the store, which marks `interrupted` the runs a dead process left behind;
  *   3. the run queues (one runner thread per board, created on its first run);
  *   4. the HTTP server;
- *   5. wait for SIGINT or SIGTERM (the handler only writes a byte to a pipe);
+ *   5. wait for SIGINT, SIGTERM or SIGHUP (the handler only writes a byte to a pipe);
  *   6. shut down: close the live streams, stop the HTTP server, stop each running
  *      experiment (its runner disarms the board and commits its rows; it ends
  *      `aborted`), end runs still queued `aborted`, close the store. */
@@ -60,7 +60,8 @@ static void usage(FILE *f)
                "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable\n"
                "  --token-file  a file holding the bearer token that requests which change\n"
                "                something must carry; required for any address but 127.0.0.1\n"
-               "  --web         the page's directory (default: web/ next to build/)\n");
+               "  --web         the page's directory, holding index.html (default: web/ next\n"
+               "                to build/, else ./web)\n");
 }
 
 static int parse_listen(const char *text, serve_opts_t *o)
@@ -191,24 +192,47 @@ static bool is_loopback(const char *host)
     return !strncmp(host, "127.", 4) || !strcmp(host, "::1") || !strcmp(host, "localhost");
 }
 
-/* web/ and the uPlot files, found next to the binary (build/hilbench -> ./web). */
-static void find_dirs(const char *web_opt, char *web, char *vendor, size_t cap)
+/* A directory holding the page (its index.html). */
+static bool is_page_dir(const char *dir)
+{
+    char index[PATH_MAX];
+    struct stat st;
+    if (stat(dir, &st) || !S_ISDIR(st.st_mode))
+        return false;
+    snprintf(index, sizeof index, "%s/index.html", dir);
+    return stat(index, &st) == 0 && S_ISREG(st.st_mode);
+}
+
+/* web/ and the uPlot files, found next to the binary (build/hilbench -> ./web), or the
+ * --web DIR given, which must hold the page: a typo there would otherwise serve 404s
+ * to every student. 0, or CLI_BAD_INPUT with the reason on stderr. */
+static int find_dirs(const char *web_opt, char *web, char *vendor, size_t cap)
 {
     char exe[PATH_MAX];
     ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     exe[n > 0 ? n : 0] = '\0';
     char *dir = n > 0 ? dirname(exe) : ".";
     struct stat st;
-    if (web_opt)
+    if (web_opt) {
+        if (!is_page_dir(web_opt))
+            return cli_bad("--web %s: not a directory holding the page (no %s/index.html)",
+                           web_opt, web_opt);
         snprintf(web, cap, "%s", web_opt);
-    else {
+    } else {
         snprintf(web, cap, "%s/../web", dir);
-        if (stat(web, &st) || !S_ISDIR(st.st_mode))
-            snprintf(web, cap, "web");
+        if (!is_page_dir(web))
+            snprintf(web, cap, "web"); /* an installed binary run from the source tree */
+        if (!is_page_dir(web))
+            return cli_bad("cannot find the page: neither %s/../web nor ./web holds "
+                           "index.html (give --web DIR)", dir);
     }
+    char real[PATH_MAX];
+    if (realpath(web, real))
+        snprintf(web, cap, "%s", real);
     snprintf(vendor, cap, "%s/web-vendor", dir);
     if (stat(vendor, &st) || !S_ISDIR(st.st_mode))
         snprintf(vendor, cap, "%s/../node_modules/uplot/dist", dir);
+    return CLI_OK;
 }
 
 static int install_signals(void)
@@ -219,6 +243,9 @@ static int install_signals(void)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
+    /* The terminal it ran in closed (an ssh session gone): the same clean stop, so a
+     * running board is disarmed and its run ends `aborted`, not killed mid-flight. */
+    sigaction(SIGHUP, &sa, NULL);
     signal(SIGPIPE, SIG_IGN); /* a browser that goes away mid-download is not fatal */
     return 0;
 }
@@ -255,6 +282,12 @@ int serve_main(int argc, char **argv)
     if (o.token_file && !token)
         return 2;
 
+    char web[PATH_MAX], vendor[PATH_MAX];
+    if (find_dirs(o.web_dir, web, vendor, sizeof web) != CLI_OK) {
+        free(token);
+        return CLI_BAD_INPUT;
+    }
+
     char err[512];
     if (bk_open(o.db, err, sizeof err)) {
         /* As for sim: a --db that cannot be a store (not a database, another program's,
@@ -266,8 +299,6 @@ int serve_main(int argc, char **argv)
     if (recovered)
         fprintf(stderr, "hilbench serve: marked %d unfinished run(s) interrupted\n", recovered);
 
-    char web[PATH_MAX], vendor[PATH_MAX];
-    find_dirs(o.web_dir, web, vendor, sizeof web);
     http_config_t hc = {.port = o.port, .web_dir = web, .vendor_dir = vendor,
                         .token = token, .loopback = is_loopback(o.host)};
     snprintf(hc.host, sizeof hc.host, "%s", o.host);
@@ -287,6 +318,7 @@ int serve_main(int argc, char **argv)
     for (int i = 0; i < o.api.n_boards; i++)
         fprintf(stderr, ", %s", o.api.boards[i]);
     fprintf(stderr, "%s)\n", token ? "; token required" : "");
+    fprintf(stderr, "hilbench serve: the page from %s\n", web);
 
     wait_for_signal();
     fprintf(stderr, "hilbench serve: shutting down\n");

@@ -48,6 +48,7 @@ export const api = {
   scenarios: () => call('GET', '/api/scenarios').then(d => d.scenarios),
   boards: () => call('GET', '/api/boards').then(d => d.boards),
   airframes: () => call('GET', '/api/airframes').then(d => d.airframes),
+  gains: () => call('GET', '/api/gains').then(d => d.gains),
   start: req => call('POST', '/api/experiments', req),
   list: params => call('GET', '/api/experiments?' + new URLSearchParams(params)),
   get: id => call('GET', `/api/experiments/${id}`),

@@ -7,24 +7,48 @@
 import { api, loadCatalogue } from './api.js';
 import { h, badge, errorBox, ordinal, fmtTime, eventItem } from './util.js';
 import { noteUnreachable } from './health.js';
-import { RunPlots, runFields } from './plots.js';
+import { RunPlots, runFields, showsStepRate } from './plots.js';
 
 const MAX_LIVE_POINTS = 20000;
 const FINAL = new Set(['done', 'aborted', 'failed', 'interrupted']);
 
+// The runs now queued or running, read again every LIST_POLL_MS while the list is
+// shown (runs start, move up the line and end meanwhile); a failed read keeps the last
+// list and says so.
+const LIST_POLL_MS = 2500;
 async function liveList(main) {
-  const res = await api.list({ status: 'queued,running', sort: 'id', order: 'asc', limit: 100 });
-  const rows = res.experiments.map(e => h('tr', {},
-    h('td', {}, h('a', { href: `#/live/${e.id}` }, `#${e.id}`)), h('td', {}, e.scenario),
-    h('td', {}, e.board), h('td', {}, badge(e.status)),
-    h('td', {}, e.status === 'queued' && e.place ? `${ordinal(e.place)} in line` : ''),
-    h('td', {}, fmtTime(e.created_at))));
-  main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Live')),
-    h('div', { class: 'card' }, rows.length
+  const card = h('div', { class: 'card', id: 'live-list' });
+  const note = h('div', { 'aria-live': 'polite' });
+  main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Live'),
+    h('span', { class: 'muted' }, 'updated every few seconds')), note, card);
+  const draw = res => {
+    const rows = res.experiments.map(e => h('tr', { 'data-id': e.id },
+      h('td', {}, h('a', { href: `#/live/${e.id}` }, `#${e.id}`)), h('td', {}, e.scenario),
+      h('td', {}, e.board), h('td', {}, badge(e.status)),
+      h('td', {}, e.status === 'queued' && e.place ? `${ordinal(e.place)} in line` : ''),
+      h('td', {}, fmtTime(e.created_at))));
+    card.replaceChildren(rows.length
       ? h('div', { class: 'table-wrap' }, h('table', {},
         h('thead', {}, h('tr', {}, ['run', 'scenario', 'board', 'status', 'place', 'created'].map(t => h('th', {}, t)))),
         h('tbody', {}, rows)))
-      : h('p', { class: 'muted' }, 'Nothing is running. ', h('a', { href: '#/start' }, 'Start a run.'))));
+      : h('p', { class: 'muted' }, 'Nothing is running. ', h('a', { href: '#/start' }, 'Start a run.')));
+  };
+  const read = () => api.list({ status: 'queued,running', sort: 'id', order: 'asc', limit: 100 });
+  draw(await read());
+  let stopped = false, timer = null;
+  const poll = async () => {
+    try {
+      const res = await read();
+      if (stopped) return;
+      note.replaceChildren();
+      draw(res);
+    } catch (err) {
+      if (!stopped) note.replaceChildren(errorBox(err));
+    }
+    if (!stopped) timer = setTimeout(poll, LIST_POLL_MS);
+  };
+  timer = setTimeout(poll, LIST_POLL_MS);
+  return () => { stopped = true; clearTimeout(timer); };
 }
 
 export async function liveView(main, id) {
@@ -48,7 +72,7 @@ export async function liveView(main, id) {
       h('div', { class: 'progress', role: 'progressbar', 'aria-label': 'progress' }, bar), pct), conn, notes, messages),
     plotsEl);
 
-  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
+  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250, { stepRate: showsStepRate(run) });
   const cols = Object.fromEntries(runFields.map(f => [f, []]));
   let status = run.status, ended = false, pending = false;
 

@@ -11,8 +11,16 @@ export const palette = ['#1f5fae', '#d1495b', '#2a9d5c', '#e09f1f', '#7b4bb7', '
 const deg = v => (v === null || v === undefined ? null : v * 180 / Math.PI);
 const same = v => (v === undefined ? null : v);
 
+// A lockstep run on board none steps as fast as the host can: its steps per wall-clock
+// second say nothing about the run (and there is no link, so no latency either), so
+// that plot is left out for it.
+export function showsStepRate(run) {
+  return !(run.board === 'none' && run.mode === 'lockstep');
+}
+
 // Each group is one chart; each series takes a field and an optional transform.
-export function runGroups(airframe) {
+// stepRate false: no link latency / step rate chart.
+export function runGroups(airframe, { stepRate = true } = {}) {
   const motors = [1, 2, 3, 4];
   return [
     {
@@ -45,7 +53,7 @@ export function runGroups(airframe) {
         { field: 'link_rate_hz', label: 'steps/s (wall clock)', color: palette[5], scale: 'hz' },
       ],
     },
-  ];
+  ].filter(g => stepRate || g.id !== 'link');
 }
 
 export const runFields = ['t_s', 'roll_rad', 'pitch_rad', 'yaw_rad', 'sp_roll_rad', 'sp_pitch_rad',
@@ -172,9 +180,9 @@ export class Chart {
 
 // The run plots, fed columnar data.
 export class RunPlots {
-  constructor(container, airframe, rateHz) {
+  constructor(container, airframe, rateHz, options = {}) {
     this.rateHz = rateHz;
-    this.groups = runGroups(airframe);
+    this.groups = runGroups(airframe, options);
     this.charts = this.groups.map(g => new Chart(container, g.title, g.series, [g.unit, g.unit2]));
   }
 

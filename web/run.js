@@ -3,7 +3,7 @@
 // warnings, status changes with their reasons), its plots, and CSV / JSON downloads.
 import { api, loadCatalogue } from './api.js';
 import { h, badge, fmtNum, fmtTime, metricLabel, metricOrder, confirmDialog, errorBox, eventList } from './util.js';
-import { RunPlots, runFields } from './plots.js';
+import { RunPlots, runFields, showsStepRate } from './plots.js';
 import { forgetRun } from './runs.js';
 
 function kv(rows) {
@@ -65,7 +65,7 @@ export async function runView(main, id) {
           h('pre', {}, JSON.stringify(prov, null, 2)))))),
     plotsEl);
 
-  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250);
+  const plots = new RunPlots(plotsEl, airframe, run.rate_hz || 250, { stepRate: showsStepRate(run) });
   try {
     const res = await api.samples(run.id, runFields, 2000);
     plots.draw(res.columns);

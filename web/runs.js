@@ -1,5 +1,5 @@
 // runs.js — Past runs: a table of experiments with filters (scenario, status, board,
-// dates, a metric threshold), sorting by any column, paging, delete (after asking), and
+// dates, a metric threshold), sorting by any column (by mouse or keyboard), paging, delete (after asking), and
 // a selection to compare. The From / Until dates are days in the student's time zone:
 // they go to the server as that day's first and last instants, since the server reads
 // a bare date as a UTC day.
@@ -92,6 +92,8 @@ export async function runsView(main) {
     compareBtn.textContent = `Compare selected (${state.selected.size})`;
   };
 
+  let focusSort = null; // the header sorted from the keyboard: focused again once drawn
+
   async function remove(e) {
     if (!(await confirmDialog(`Delete run #${e.id} (${e.scenario}) and all its samples? This cannot be undone.`, 'Delete'))) return;
     try {
@@ -108,14 +110,26 @@ export async function runsView(main) {
       load();
       return;
     }
+    // Sortable headers work from the keyboard too: each is a tab stop, Enter or Space
+    // sorts, aria-sort says the order, and the focus stays on it once the table is
+    // drawn anew.
     const head = h('tr', {}, h('th', {}, ''), columns.map(c => {
-      const th = h('th', { class: `sortable${c.num ? ' num' : ''}${state.sort === c.sort ? ' sorted' : ''}${state.sort === c.sort && state.order === 'asc' ? ' asc' : ''}`,
-        'data-sort': c.sort, title: `sort by ${c.label}` }, c.label);
-      th.addEventListener('click', () => {
+      const sorted = state.sort === c.sort;
+      const th = h('th', { class: `sortable${c.num ? ' num' : ''}${sorted ? ' sorted' : ''}${sorted && state.order === 'asc' ? ' asc' : ''}`,
+        'data-sort': c.sort, title: `sort by ${c.label}`, tabindex: '0', scope: 'col',
+        'aria-sort': sorted ? (state.order === 'asc' ? 'ascending' : 'descending') : 'none' }, c.label);
+      const sort = () => {
         if (state.sort === c.sort) state.order = state.order === 'asc' ? 'desc' : 'asc';
         else { state.sort = c.sort; state.order = c.num ? 'asc' : 'desc'; }
         state.offset = 0;
         load();
+      };
+      th.addEventListener('click', sort);
+      th.addEventListener('keydown', ev => {
+        if (ev.key !== 'Enter' && ev.key !== ' ') return;
+        ev.preventDefault(); // Space would scroll the page
+        focusSort = c.sort;
+        sort();
       });
       return th;
     }), h('th', {}, ''));
@@ -131,6 +145,10 @@ export async function runsView(main) {
     tableEl.replaceChildren(res.experiments.length
       ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
       : h('p', { class: 'muted' }, 'No runs match these filters.'));
+    if (focusSort) {
+      tableEl.querySelector(`th[data-sort="${focusSort}"]`)?.focus();
+      focusSort = null;
+    }
     const from = res.total ? state.offset + 1 : 0, to = state.offset + res.experiments.length;
     const prev = h('button', { class: 'btn small', id: 'runs-prev', disabled: state.offset === 0 }, '‹ Previous');
     const next = h('button', { class: 'btn small', id: 'runs-next', disabled: to >= res.total }, 'Next ›');

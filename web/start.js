@@ -1,6 +1,7 @@
 // start.js — the Start view: pick a scenario (its parameters and defaults come from
-// /api/scenarios), a board, an airframe, duration, rate, mode and seed, and start the
-// run. A real board (serial or tcp: the server says which in props_off_required) needs
+// /api/scenarios), a board, an airframe, duration, rate, mode, seed and sensor noise,
+// for a closed-loop scenario the flight gains (/api/gains, in a section that opens),
+// and start the run. A real board (serial or tcp: the server says which in props_off_required) needs
 // the "propellers are off" confirmation, which the run records (props_off); the page
 // sends what the student ticked and shows the server's answer, so the server's rule is
 // the one that holds. "Other board…" takes a typed spec (serial:PATH@BAUD, or a tcp:
@@ -25,13 +26,32 @@ function paramInputs(sc) {
   });
 }
 
+// The flight gains (GET /api/gains), grouped as the server groups them. Empty means
+// the default: only gains the student changed are sent, so a run's params say what was
+// tuned. Two defaults come from the run itself (the airframe's hover thrust, the
+// simulated field's declination): those start empty and say so.
+function gainInputs(gains) {
+  const groups = new Map();
+  for (const g of gains) {
+    if (!groups.has(g.group)) groups.set(g.group, []);
+    const derived = g.default_from ? `from the ${g.default_from === 'airframe' ? 'airframe' : 'sensor model'}` : null;
+    const input = h('input', { type: 'number', step: 'any', name: g.key, min: g.min, max: g.max,
+      value: derived ? '' : g.default, placeholder: derived || undefined,
+      'data-gain': g.key, 'data-default': derived ? '' : g.default });
+    const unit = g.unit ? ` (${g.unit})` : '';
+    groups.get(g.group).push(field(`${g.key}${unit}`, input, `${g.description}; ${g.min} to ${g.max}`));
+  }
+  return [...groups].map(([name, fields]) => h('fieldset', { class: 'gain-group' },
+    h('legend', {}, name), h('div', { class: 'form' }, fields)));
+}
+
 const OTHER = '__other__';
 
 // The server's own rule (experiment_board_is_real) for a spec it did not list.
 const typedIsReal = spec => /^(serial|tcp):/.test(spec.trim());
 
 export async function startView(main) {
-  const [{ scenarios, airframes }, boards] = await Promise.all([loadCatalogue(), api.boards()]);
+  const [{ scenarios, airframes }, boards, gains] = await Promise.all([loadCatalogue(), api.boards(), api.gains()]);
   const scenarioSel = h('select', { id: 'scenario', name: 'scenario' },
     scenarios.map(s => h('option', { value: s.name }, s.name)));
   const boardSel = h('select', { id: 'board', name: 'board' }, boards.map(b => {
@@ -52,6 +72,17 @@ export async function startView(main) {
   const seed = h('input', { id: 'seed', type: 'number', min: '0', max: String(Number.MAX_SAFE_INTEGER), step: '1', value: '1', name: 'seed' });
   const desc = h('p', { class: 'desc' });
   const params = h('div', { class: 'form' });
+  const gainsReset = h('button', { class: 'btn small', type: 'button', id: 'gains-reset' }, 'Back to the defaults');
+  const gainsBox = h('details', { class: 'gains', id: 'gains' },
+    h('summary', {}, 'Flight gains'),
+    h('p', { class: 'muted' }, 'The flight code\'s gains for this run (the board is sent them before it arms). Leave a gain as it is for its default.'),
+    gainInputs(gains), h('div', { class: 'actions' }, gainsReset));
+  gainsReset.addEventListener('click', () => {
+    for (const input of gainsBox.querySelectorAll('input[data-gain]')) input.value = input.dataset.default;
+  });
+  const noise = h('input', { type: 'checkbox', id: 'noise', checked: true });
+  const noiseBox = h('label', { class: 'check', title: 'sensor noise and bias in the simulated IMU, compass and barometer' },
+    noise, 'Sensor noise');
   const propsOff = h('input', { type: 'checkbox', id: 'props-off' });
   const propsBox = h('div', { class: 'alert warn', hidden: true },
     h('p', {}, 'This is a real board: its motors will spin. Take the propellers off before you start.'),
@@ -68,6 +99,8 @@ export async function startView(main) {
       airframes.map(a => h('option', { value: a.name }, a.name)));
     params.replaceChildren(...paramInputs(sc));
     if (!sc.params || !sc.params.length) params.append(h('p', { class: 'muted' }, 'This scenario has no parameters.'));
+    // Gains matter only where the flight code flies (a motor test drives the outputs).
+    gainsBox.hidden = !sc.closed_loop;
   }
   const boardValue = () => boardSel.value === OTHER ? boardSpec.value.trim() : boardSel.value;
   let confirmedFor = null;
@@ -92,9 +125,10 @@ export async function startView(main) {
     h('div', { class: 'form' },
       field('Scenario', scenarioSel), field('Board', boardSel), specField, field('Airframe', airframeSel),
       field('Duration (s)', duration), field('Rate (steps/s)', rate), field('Mode', mode),
-      field('Seed', seed)),
+      field('Seed', seed), h('div', { class: 'field' }, h('span', { class: 'label' }, 'Sensors'), noiseBox)),
     desc,
     h('div', { class: 'params' }, h('h2', {}, 'Scenario parameters'), params),
+    gainsBox,
     propsBox, errors,
     h('div', { class: 'actions' }, startBtn));
 
@@ -124,7 +158,15 @@ export async function startView(main) {
         changed[input.dataset.param] = Number(input.value);
       }
     }
+    if (!gainsBox.hidden) {
+      for (const input of gainsBox.querySelectorAll('input[data-gain]')) {
+        if (input.value !== '' && (input.dataset.default === '' || Number(input.value) !== Number(input.dataset.default))) {
+          changed[input.dataset.gain] = Number(input.value);
+        }
+      }
+    }
     if (Object.keys(changed).length) req.params = changed;
+    req.noise = noise.checked;
     // Not ticked is sent as false: the server refuses the run and says why.
     if (!propsBox.hidden) req.props_off = propsOff.checked;
     startBtn.disabled = true;

@@ -480,6 +480,7 @@ async function deleteRace() {
 
 async function badInputs() {
   const before = await total();
+  const anyId = (await get('/api/experiments?limit=1')).json.experiments[0]?.id ?? 1;
   const big = JSON.stringify({ scenario: 'hover', pad: 'x'.repeat(70 * 1024) });
   let deep = '{"scenario":"hover","params":' + '{"a":'.repeat(40) + '1' + '}'.repeat(40) + '}';
   const cases = [
@@ -563,8 +564,25 @@ async function badInputs() {
         const r = await request(srv.base, { method, path: p, headers });
         check(r.status === want && r.json?.error, `${method} ${p.replace(/\d+/, 'ID')} with a ${what}: ${want}`, [r.status, r.json]);
       }
+    // ... and need Content-Type: application/json too (a form or a bare request from
+    // another page cannot stop or delete a run)
+    for (const [method, p] of [['POST', `/api/experiments/${own.json.id}/stop`], ['DELETE', `/api/experiments/${own.json.id}`]])
+      for (const [what, headers, want] of hdr.filter(([w]) => /text\/plain|without content type|form/.test(w))) {
+        const r = await request(srv.base, { method, path: p, headers });
+        check(r.status === want && /Content-Type: application\/json/.test(r.json?.error || ''),
+          `${method} ${p.replace(/\d+/, 'ID')} ${what.replace('POST ', '')}: ${want}`, [r.status, r.json]);
+      }
     check((await get(`/api/experiments/${own.json.id}`)).status === 200, 'the run refused deletion is still there');
   }
+  // A query key given twice: 400 naming it (a handler would read one of them).
+  for (const p of ['/api/experiments?scenario=hover&scenario=step-roll', '/api/experiments?limit=5&order=asc&limit=6',
+    `/api/experiments/${anyId}/samples?fields=alt_m&max_points=10&fields=roll_rad`, '/api/health?x=1&x=1']) {
+    const r = await get(p);
+    const key = /[?&](\w+)=.*[?&]\1=/.exec(p)[1];
+    check(r.status === 400 && r.json?.error.includes(`'${key}' is given more than once`), `GET ${p}: 400 naming '${key}'`, [r.status, r.json]);
+  }
+  const distinct = await get('/api/experiments?scenario=hover&status=done&limit=5');
+  check(distinct.status === 200, 'distinct keys are fine', distinct.status);
   const foreignGet = await request(srv.base, { path: '/api/health', headers: { Host: 'rebind.example:80' } });
   check(foreignGet.status === 403, 'a GET with a foreign Host (DNS rebinding) is 403', foreignGet.status);
 
@@ -584,7 +602,6 @@ async function badInputs() {
   }
   // Bytes that are not UTF-8 (and a key cut inside a character): 4xx whose error names
   // what was wrong, with the bad bytes spelled \xNN (jansson takes no other text).
-  const anyId = (await get('/api/experiments?limit=1')).json.experiments[0]?.id ?? 1;
   for (const [what, p, want, re] of [
     ['fields=%ff', `/api/experiments/${anyId}/samples?fields=%ff`, 400, /unknown field '\\xFF'/],
     ['fields=alt_m,%c3%28', `/api/experiments/${anyId}/samples?fields=alt_m,%c3%28`, 400, /unknown field '\\xC3\('/],
@@ -681,8 +698,10 @@ async function rawRequests() {
     check(r.status === want && r.json?.error && /application\/json/i.test(r.head) && /Content-Security-Policy/i.test(r.head) &&
       /X-Content-Type-Options: nosniff/i.test(r.head), `${what}: ${want} as JSON with CSP and nosniff`, [r.status, r.json, r.head.slice(0, 200)]);
   }
-  const sane = await get(`/api/experiments?${'limit=5&'.repeat(700)}order=asc`);
-  check(sane.status === 200 && sane.json.limit === 5, 'a long but sane query string (5.6 KB) is answered', sane.status);
+  const sane = await get(`/api/health?pad=${'x'.repeat(5600)}`);
+  check(sane.status === 200 && sane.json.ok === true, 'a long but sane query string (5.6 KB) is answered', sane.status);
+  const many = await get(`/api/experiments?${Array.from({ length: 300 }, (_, i) => `k${i}=1`).join('&')}`);
+  check(many.status === 400 && /more than 256 arguments/.test(many.json?.error || ''), 'a query of 300 arguments: 400', [many.status, many.json]);
   const h = await get('/api/health');
   check(h.status === 200, 'the server lives on after raw garbage');
   // A second server on the same port must not start and share it (SO_REUSEPORT would
@@ -695,11 +714,17 @@ async function rawRequests() {
   for (const [what, args, re] of [
     ['a --listen with no address', ['--listen', `:${srv.port}`], /--listen wants/],
     ['the same --board twice', ['--board', 'virtual', '--board', 'virtual'], /given twice/],
+    // (on the port in use: a server that took the --web would fail to listen, exit 1)
+    ['a --web that does not exist', ['--listen', `127.0.0.1:${srv.port}`, '--web', path.join(dir2, 'nonexistent')],
+      /--web .*nonexistent: not a directory holding the page/],
+    ['a --web without the page', ['--listen', `127.0.0.1:${srv.port}`, '--web', dir2], /no .*index\.html/],
   ]) {
     const r = spawnSync(BIN, ['serve', ...args, '--db', path.join(dir2, 'db')], { encoding: 'utf8', timeout: 10000 });
     check(r.status === 2 && re.test(r.stderr), `serve refuses ${what} (exit 2)`, { status: r.status, stderr: r.stderr.slice(-200) });
   }
   fs.rmSync(dir2, { recursive: true, force: true });
+  check(srv.log().includes(`hilbench serve: the page from ${path.join(ROOT, 'web')}`), 'at startup the server says which page directory it serves',
+    srv.log().slice(0, 400));
 }
 
 async function virtualRun() {
@@ -964,6 +989,30 @@ async function tokenRules() {
   }
 }
 
+// SIGHUP (the terminal the server ran in went away) stops it as SIGTERM does: the
+// running run is stopped with its rows kept and ends aborted, saying why.
+async function hangup() {
+  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-hup-'));
+  const t = await startServer({ dir });
+  try {
+    const r = await request(t.base, { method: 'POST', path: '/api/experiments', body: LONG });
+    let e = null;
+    for (let i = 0; i < 100 && !(e?.samples > 0); i++) { e = (await request(t.base, { path: `/api/experiments/${r.json.id}` })).json; await sleep(50); }
+    const t0 = Date.now();
+    const end = await t.stop('SIGHUP');
+    check(end.code === 0 && Date.now() - t0 < 10000 && /shutting down/.test(t.log()), 'SIGHUP: the server stops cleanly (exit 0, promptly)',
+      { end, ms: Date.now() - t0, log: t.log().slice(-300) });
+    const again = await startServer({ dir });
+    const after = (await request(again.base, { path: `/api/experiments/${r.json.id}` })).json;
+    await again.stop();
+    check(after.status === 'aborted' && after.samples > 0 && /server shut down/.test(after.reason || ''),
+      'its running run ended aborted with its rows, saying the server shut down', { status: after.status, samples: after.samples, reason: after.reason });
+  } finally {
+    await t.stop('SIGKILL');
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+}
+
 async function shutdown() {
   // A run on the virtual board, one on none, and one waiting behind it; then SIGTERM.
   // (The run on none starts once the virtual one is under way: a none run writes rows
@@ -1023,7 +1072,7 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
-    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
+    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules, hangup];
   let doneId = null, stoppedId = null;
   const idleClosed = idleProbe();
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.
