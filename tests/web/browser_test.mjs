@@ -244,7 +244,7 @@ async function run(ctx, browser) {
     // The runs the test has the server refuse on purpose answer 400.
     if (m.type() !== 'error') return;
     if (/status of 400/.test(m.text()) && m.location().url === `${srv.base}/api/experiments`) return;
-    problems.push(m.text());
+    problems.push(`${m.text()} (${m.location().url})`);
   });
   page.on('pageerror', e => problems.push(e.stack || String(e)));
 
@@ -328,6 +328,61 @@ async function run(ctx, browser) {
     check(after === before && /unknown board 'tcp:127.0.0.1:1'/.test(text), 'a tcp: spec the bench does not drive is refused, with why', text);
   }
 
+  // Flight gains and sensor noise from the Start form: a closed-loop scenario shows
+  // the gains (from /api/gains, with their defaults and ranges); one set and noise off
+  // reach the stored run (its params and the gains it flew with). A motor test has none.
+  {
+    await page.goto('about:blank');
+    await page.goto(`${srv.base}/#/start`);
+    await page.waitForSelector('#scenario option[value="hover"]', { state: 'attached' });
+    await page.selectOption('#scenario', 'motor-step');
+    check(!(await page.isVisible('#gains')), 'a motor test shows no flight gains');
+    await page.selectOption('#scenario', 'hover');
+    await page.selectOption('#board', 'none');
+    const listed = (await request(srv.base, { path: '/api/gains' })).json.gains;
+    check(await page.isVisible('#gains') && !(await page.isVisible('input[data-gain="ATC_RAT_RLL_P"]')),
+      'a closed-loop scenario offers the flight gains, folded away');
+    await page.click('#gains summary');
+    const shown = await page.$$eval('input[data-gain]', els => els.map(e => ({ key: e.dataset.gain, value: e.value, min: e.min, max: e.max })));
+    const rll = shown.find(g => g.key === 'ATC_RAT_RLL_P');
+    check(shown.length === listed.length && rll && Number(rll.value) === 0.05 && rll.min === '0' && rll.max === '1',
+      'opened: every gain with its default and range', { shown: shown.length, listed: listed.length, rll });
+    await shot(page, 'start-gains.png');
+    await page.fill('input[data-gain="ATC_RAT_RLL_P"]', '0.06');
+    check(await page.isChecked('#noise'), 'sensor noise is on by default');
+    await page.uncheck('#noise');
+    await page.fill('#duration', '1');
+    await page.click('#start');
+    await page.waitForURL(/#\/live\/\d+/, { timeout: 10000 });
+    const gid = Number(page.url().match(/#\/live\/(\d+)/)[1]);
+    const e = await waitFinal(srv.base, gid, 30000);
+    check(e.status === 'done' && JSON.stringify(e.params) === '{"ATC_RAT_RLL_P":0.06}' && e.provenance?.gains?.ATC_RAT_RLL_P === 0.06 &&
+      e.provenance?.gains?.ATC_RAT_PIT_P === 0.05 && e.provenance?.sensor_noise === false,
+      'the gain set on the page and noise off are what the run stored and flew with',
+      { status: e.status, params: e.params, rll: e.provenance?.gains?.ATC_RAT_RLL_P, noise: e.provenance?.sensor_noise });
+    // (deleted again, once its live view has read it: the past-runs checks below count
+    // the runs on none)
+    await page.waitForSelector('#open-run', { timeout: 20000 });
+    await page.waitForLoadState('networkidle');
+    await page.goto('about:blank');
+    await request(srv.base, { method: 'DELETE', path: `/api/experiments/${gid}`, headers: { 'Content-Type': 'application/json' } });
+  }
+  // The Live list reads the runs again while it is shown: one started meanwhile appears,
+  // and goes once it has ended, without a reload.
+  {
+    await page.goto(`${srv.base}/#/live`);
+    await page.waitForSelector('#live-list');
+    const r = await request(srv.base, { method: 'POST', path: '/api/experiments',
+      body: { scenario: 'hover', board: 'none', duration_s: 86400, mode: 'realtime' } });
+    const appeared = await page.waitForSelector(`#live-list tr[data-id="${r.json.id}"]`, { timeout: 8000 }).then(() => true, () => false);
+    check(appeared, 'the Live list shows a run started after it was opened (it polls)');
+    await request(srv.base, { method: 'POST', path: `/api/experiments/${r.json.id}/stop`, headers: { 'Content-Type': 'application/json' } });
+    await waitFinal(srv.base, r.json.id, 20000);
+    const went = await page.waitForSelector(`#live-list tr[data-id="${r.json.id}"]`, { state: 'detached', timeout: 8000 }).then(() => true, () => false);
+    check(went, 'and drops it once it has ended');
+    await request(srv.base, { method: 'DELETE', path: `/api/experiments/${r.json.id}`, headers: { 'Content-Type': 'application/json' } });
+  }
+
   await page.goto('about:blank'); // the same hash again would not draw the view anew
   await page.goto(`${srv.base}/#/start`);
   await page.waitForSelector('#scenario option[value="step-roll"]', { state: 'attached' });
@@ -360,22 +415,28 @@ async function run(ctx, browser) {
     check(after === before && /seed/i.test(text), 'a seed the page cannot send exactly is refused with a message', text);
     await page.fill('#seed', '1');
   }
-  await page.fill('#duration', '60');
+  // A run that lasts 4 s of wall clock (real time on none), so the bar is watched moving
+  // while it goes, not only set to 100 % at its end.
+  await page.fill('#duration', '4');
+  await page.selectOption('#mode', 'realtime');
   await shot(page, 'start.png');
   await page.click('#start');
   await page.waitForURL(/#\/live\/\d+/, { timeout: 10000 });
   const id = Number(page.url().match(/#\/live\/(\d+)/)[1]);
   check(id > 0, 'Start leads to the live view', page.url());
 
-  const seen = new Set();
-  const until = Date.now() + 60000;
+  const seen = [];
+  const until = Date.now() + 30000;
   while (Date.now() < until) {
-    const pct = await page.textContent('#live-pct');
-    seen.add(pct);
-    if (pct === '100 %') break;
+    const pct = await page.textContent('#live-pct').catch(() => null);
+    const v = pct === null ? NaN : parseInt(pct, 10);
+    if (Number.isFinite(v) && seen[seen.length - 1] !== v) seen.push(v);
+    if (v === 100) break;
     await page.waitForTimeout(40);
   }
-  check(seen.has('100 %'), 'progress reaches 100 %', [...seen]);
+  const mid = seen.filter(v => v > 0 && v < 100);
+  check(mid.length >= 3 && seen.every((v, i) => i === 0 || v >= seen[i - 1]) && seen[seen.length - 1] === 100,
+    'the progress bar moves through the run (values strictly between 0 and 100 %, never back) and reaches 100 %', seen);
   await page.waitForSelector('#open-run', { timeout: 20000 });
   check((await page.textContent('#live-status')).includes('done'), 'status shows done');
   await page.waitForTimeout(400);
@@ -426,6 +487,19 @@ async function run(ctx, browser) {
   const series = await page.$eval('#compare-plots .plot', p => p.querySelectorAll('.u-legend .u-series').length);
   check(series === 3, 'two runs overlaid (x + 2 series)', series);
   await shot(page, 'compare.png');
+
+  // The steps/s (wall clock) plot says something only where the wall clock paces the
+  // run: a lockstep run on none has none of it; a real-time one on none keeps it.
+  {
+    const titles = async rid => {
+      await page.goto(`${srv.base}/#/run/${rid}`);
+      await page.waitForFunction(() => document.querySelectorAll('.plot canvas').length >= 4, null, { timeout: 15000 });
+      return page.$$eval('#view .plot', cards => cards.map(c => c.dataset.plot));
+    };
+    const lock = await titles(other.json.id), rt = await titles(id);
+    check(!lock.some(t => /step rate/.test(t)) && lock.length === 4, 'a lockstep run on none: no step-rate plot', lock);
+    check(rt.some(t => /step rate/.test(t)), 'a real-time run on none: the step-rate plot', rt);
+  }
 
   // A long run watched live, a second one queued behind it: its place shows, Cancel
   // cancels it, Stop stops the first.
@@ -671,6 +745,26 @@ async function run(ctx, browser) {
     await page.waitForSelector('#runs-table tbody tr');
     check(await page.$(`#runs-table tr[data-id="${rid}"]`) === null && await status(rid) === 404,
       'confirmed: back at the table, which no longer lists it; the API answers 404', await status(rid));
+  }
+
+  // The sortable headers from the keyboard: a tab stop each, Enter or Space sorts,
+  // aria-sort says how, and the focus stays on the header.
+  {
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector('#runs-table th[data-sort="id"]');
+    const tabbable = await page.$$eval('#runs-table th.sortable', ths => ths.every(th => th.tabIndex === 0));
+    check(tabbable, 'every sortable header is a tab stop');
+    const ariaOf = () => page.$$eval('#runs-table th.sortable', ths => Object.fromEntries(ths.map(th => [th.dataset.sort, th.getAttribute('aria-sort')])));
+    for (const [key, press] of [['id', 'Enter'], ['id', 'Enter'], ['scenario', ' ']]) {
+      await page.focus(`#runs-table th[data-sort="${key}"]`);
+      const got = await listAfter(page, () => page.keyboard.press(press));
+      const aria = await ariaOf();
+      const focused = await page.evaluate(() => document.activeElement?.dataset?.sort);
+      const want = got.query.get('order') === 'asc' ? 'ascending' : 'descending';
+      check(got.query.get('sort') === key && aria[key] === want && Object.entries(aria).every(([k, v]) => k === key || v === 'none') &&
+        focused === key, `${press === ' ' ? 'Space' : press} on the ${key} header sorts by it (aria-sort ${want}), focus kept`,
+        { sort: got.query.get('sort'), order: got.query.get('order'), aria, focused });
+    }
   }
 
   // A phone.
