@@ -422,9 +422,16 @@ async function badEventText() {
   const a = await post('/api/experiments', LONG);
   const id = a.json.id;
   for (let i = 0; i < 100 && !((await get(`/api/experiments/${id}`)).json.samples > 0); i++) await sleep(50);
-  const sql = `.timeout 5000\nINSERT INTO events (experiment_id, at, t_s, kind, message) VALUES (${id}, ` +
-    `CAST(strftime('%s','now') AS REAL), 0.5, 'board', CAST(X'626F617264207361797320C3' AS TEXT));\n`;
-  const ins = spawnSync('sqlite3', [path.join(srv.dir, 'hilbench.db')], { input: sql, encoding: 'utf8', timeout: 10000 });
+  // BEGIN IMMEDIATE takes the write lock first, waiting for the run's sample writer
+  // (an INSERT on its own would start as a reader and get SQLITE_BUSY at once if the
+  // writer committed meanwhile).
+  const sql = `.timeout 5000\nBEGIN IMMEDIATE;\nINSERT INTO events (experiment_id, at, t_s, kind, message) VALUES (${id}, ` +
+    `CAST(strftime('%s','now') AS REAL), 0.5, 'board', CAST(X'626F617264207361797320C3' AS TEXT));\nCOMMIT;\n`;
+  let ins = null;
+  for (let i = 0; i < 5 && ins?.status !== 0; i++) {
+    ins = spawnSync('sqlite3', ['-bail', path.join(srv.dir, 'hilbench.db')], { input: sql, encoding: 'utf8', timeout: 10000 });
+    if (ins.status !== 0) await sleep(200);
+  }
   check(ins.status === 0, 'a board message cut inside a character stored (sqlite3)', ins.stderr);
   const { events, done } = listenLive(srv.base, id, 20000);
   for (let i = 0; i < 40 && !events.some(e => e.ev === 'message'); i++) await sleep(100);
