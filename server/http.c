@@ -13,7 +13,9 @@
  * build (a large samples answer) is handed to a small pool of job threads with its
  * connection suspended (http_defer), and downloads are fed by their own threads
  * (api_export.c), so /api/health and a Stop are answered at once whatever else is
- * being served. Over-long query strings and headers are refused here as JSON; only
+ * being served. One address holds at most HTTP_PER_IP_LIMIT connections and an idle
+ * one is closed after HTTP_IDLE_TIMEOUT_S (http.h). A query key given twice is
+ * refused. Over-long query strings and headers are refused here as JSON; only
  * what does not fit MHD's per-connection memory, or a Content-Length it cannot parse,
  * gets MHD's own HTML error page (it has no hook for those). */
 #include "http.h"
