@@ -109,13 +109,31 @@ static FILE *start_csv_file(int fd, const char *path)
     return f;
 }
 
-/* The CSV file and the database would be one file (the same name, a link): the
- * truncation would destroy the store. */
-static bool same_file(int fd, const char *path)
+/* The CSV file would be the store or one of the files beside it (the same name, a
+ * link): truncating and writing it would destroy stored runs. The CSV file exists by
+ * now (open_csv_file creates it), so a name that does not exist yet as a side file
+ * (no -journal in WAL mode, a -reserve released) is caught too: it is the CSV file
+ * itself under another spelling, with the same device and inode. NULL if none. */
+static const char *store_file_named(int fd, const char *db)
 {
+    static const struct { const char *suffix, *what; } files[] = {
+        {"", "the store itself"},
+        {"-wal", "the store's write-ahead log"},
+        {"-shm", "the store's shared-memory index"},
+        {"-journal", "the store's rollback journal"},
+        {"-reserve", "the store's reserve (ballast) file"},
+    };
     struct stat a, b;
-    return fstat(fd, &a) == 0 && stat(path, &b) == 0 && a.st_dev == b.st_dev &&
-           a.st_ino == b.st_ino;
+    if (fstat(fd, &a) != 0)
+        return NULL;
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char side[4096];
+        if (snprintf(side, sizeof side, "%s%s", db, files[i].suffix) >= (int)sizeof side)
+            continue;
+        if (stat(side, &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino)
+            return files[i].what;
+    }
+    return NULL;
 }
 
 int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FILE **out)
@@ -128,8 +146,9 @@ int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FI
     *out = csv && !csv_file ? stdout : NULL;
     if (csv_file)
         rc = open_csv_file(csv, &np, &fd);
-    if (rc == CLI_OK && csv_file && !no_db && same_file(fd, db))
-        rc = cli_bad("--csv %s is the store itself (--db %s): name another file", csv, db);
+    const char *clash = rc == CLI_OK && csv_file && !no_db ? store_file_named(fd, db) : NULL;
+    if (clash)
+        rc = cli_bad("--csv %s is %s (--db %s): name another file", csv, clash, db);
     if (rc == CLI_OK && !no_db) {
         note_store_paths(&np, db);
         if (store_open(st, db, err, sizeof err) < 0)

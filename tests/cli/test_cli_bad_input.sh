@@ -101,6 +101,28 @@ bad "db is a directory"       sim --scenario paper-fig4 --db . --csv made.csv
 bad "csv is the store"        sim --scenario paper-fig4 --db @DB@ --csv @DB@
 bad "csv is a new store"      sim --scenario paper-fig4 --db same.db --csv ./same.db
 bad "not a database (sim)"    sim --scenario paper-fig4 --db @NOTADB@ --csv @CSV@
+# The files beside the store: writing the CSV into its WAL lost the last run's status
+# and metrics. Three runs in a store of their own (which keeps its ballast file), each
+# side file refused while it exists, and by its name before it exists (no -journal in
+# WAL mode; the -reserve taken away); the runs read back the same after.
+SIDE=$T/side/a.db
+mkdir -p "$T/side"
+for i in 1 2 3; do "$HB" sim --scenario step-roll --db "$SIDE" >/dev/null 2>&1; done
+side_runs() { for i in 1 2 3; do "$HB" show "$i" --db "$SIDE" --json; done; }
+side_runs >"$IO/side.before"
+for f in wal shm reserve journal; do
+  [ "$f" = journal ] || check "the store's -$f file is there to refuse" [ -e "$SIDE-$f" ]
+  bad "csv is the store's -$f" sim --scenario hover --duration 1 --csv @T@/side/a.db-$f --db @T@/side/a.db
+done
+bad "csv is the store's -wal, by a relative name" sim --scenario hover --duration 1 --csv side/./a.db-wal --db @T@/side/a.db
+mv "$SIDE-reserve" "$IO/reserve"
+bad "csv is the store's -reserve, not made yet" sim --scenario hover --duration 1 --csv @T@/side/a.db-reserve --db @T@/side/a.db
+bad "csv is a new store's -wal" sim --scenario hover --duration 1 --csv @T@/side/b.db-wal --db @T@/side/b.db
+mv "$IO/reserve" "$SIDE-reserve"
+side_runs >"$IO/side.after"
+check "the three runs are intact after (status, metrics, samples)" cmp -s "$IO/side.before" "$IO/side.after"
+check "and all done, with metrics" [ "$(grep -c '"status": "done"' "$IO/side.after")" -eq 3 ]
+check "run 3 has its metrics" grep -q '"rms_error' <("$HB" show 3 --db "$SIDE" --json)
 bad "not a database (list)"   list --db @NOTADB@
 bad "not a database (show)"   show 1 --db @NOTADB@
 bad "empty file (list)"       list --db @T@/empty.db
