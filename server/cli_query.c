@@ -25,6 +25,8 @@ static int open_store(const char *path, store_t **out)
         return cli_bad("no database at %s (sim, run and serve create one; see --db)", path);
     if (st < 0)
         return cli_bad("%s", err);
+    if (store_open_warning(*out))
+        fprintf(stderr, "hilbench: warning: %s\n", store_open_warning(*out));
     return CLI_OK;
 }
 

@@ -153,6 +153,8 @@ int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FI
         note_store_paths(&np, db);
         if (store_open(st, db, err, sizeof err) < 0)
             rc = cli_bad("%s", err);
+        else if (store_open_warning(*st))
+            fprintf(stderr, "hilbench: warning: %s\n", store_open_warning(*st));
     }
     if (rc == CLI_OK && csv_file && !(*out = start_csv_file(fd, csv)))
         rc = CLI_BAD_INPUT;

@@ -451,6 +451,18 @@ void run_advance(run_ctx_t *rc)
         rc->fault_t_s = run_time_s(rc);
 }
 
+/* The run's last word in the store. The store retries it on a full disk (see
+ * store_experiment_set_status); if even that fails the row stays queued or running
+ * until this process is gone and the next open marks it interrupted, and the
+ * process's log says so. */
+static void store_final_status(run_ctx_t *rc, store_status_t status, const char *reason)
+{
+    char err[256];
+    if (store_experiment_set_status(rc->store, rc->id, status, reason, err, sizeof err) < 0)
+        fprintf(stderr, "hilbench: experiment %lld: cannot store its end (%s): %s\n",
+                (long long)rc->id, store_status_name(status), err);
+}
+
 static json_t *final_metrics(run_ctx_t *rc, double wall_s)
 {
     metrics_t m;
@@ -499,8 +511,7 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
         json_t *metrics = final_metrics(rc, wall_s);
         store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err);
         store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
-        store_experiment_set_status(rc->store, rc->id, store_status_of(status),
-                                    why[0] ? why : NULL, err, sizeof err);
+        store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
         json_decref(metrics);
     }
     if (result) {
@@ -527,10 +538,7 @@ static void close_as(run_ctx_t *rc, store_status_t status, const char *reason)
         rc->writer = NULL;
     }
     if (rc->store && rc->id) {
-        char err[256];
-        store_experiment_set_status(rc->store, rc->id, status,
-                                    reason ? reason : store_status_name(status), err,
-                                    sizeof err);
+        store_final_status(rc, status, reason ? reason : store_status_name(status));
         rc->id = 0;
     }
     sensors_free(rc->sensors);

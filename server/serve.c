@@ -262,6 +262,8 @@ int serve_main(int argc, char **argv)
         free(token);
         return cli_bad("%s", err);
     }
+    if (store_open_warning(bk_store()))
+        fprintf(stderr, "hilbench serve: warning: %s\n", store_open_warning(bk_store()));
     int recovered = store_recovered_count(bk_store());
     if (recovered)
         fprintf(stderr, "hilbench serve: marked %d unfinished run(s) interrupted\n", recovered);

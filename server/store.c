@@ -394,7 +394,15 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
         (rc = bring_schema_up_to_date(st->db, version, err, errlen)) ||
         (rc = check_samples_columns(st->db, err, errlen)))
         return rc;
-    return store_mark_interrupted(st, err, errlen);
+    /* Marking is a write: on a full disk it fails, and a store that cannot be read
+     * because it cannot be written would hide every run it holds (list, show, export
+     * and serve must still open). The runs stay as they are until an open that can
+     * write marks them. */
+    char why[256];
+    if (store_mark_interrupted(st, why, sizeof why) != STORE_OK)
+        snprintf(st->warning, sizeof st->warning,
+                 "runs whose process died are not marked interrupted yet: %s", why);
+    return STORE_OK;
 }
 
 /* The ballast file: STORE_RESERVE_BYTES kept beside the database while there is room,
@@ -405,22 +413,21 @@ static void reserve_path(const char *db_path, char *out, size_t len)
     snprintf(out, len, "%s-reserve", db_path);
 }
 
-static void reserve_make(const char *db_path)
+int store_reserve_make(const char *db_path)
 {
     char path[4096];
     reserve_path(db_path, path, sizeof path);
     struct stat sb;
     if (stat(path, &sb) == 0 && sb.st_size >= STORE_RESERVE_BYTES)
-        return;
+        return 0;
     int fd = open(path, O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
     if (fd < 0)
-        return;
-    if (posix_fallocate(fd, 0, STORE_RESERVE_BYTES) != 0) {
-        close(fd);
-        unlink(path); /* no room for it: nothing to release later either */
-        return;
-    }
+        return errno;
+    int rc = posix_fallocate(fd, 0, STORE_RESERVE_BYTES);
     close(fd);
+    if (rc != 0)
+        unlink(path); /* no room for it: nothing to release later either */
+    return rc;
 }
 
 void store_reserve_release(const char *db_path)
@@ -455,7 +462,7 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
     /* The ballast is for a store that runs are written to: a query (list, show,
      * export, which open with NOCREATE) leaves the directory as it found it. */
     if (!(flags & STORE_OPEN_NOCREATE))
-        reserve_make(st->path);
+        store_reserve_make(st->path); /* no room: a run's creation says so */
     *out = st;
     return STORE_OK;
 }
@@ -483,6 +490,11 @@ void store_close(store_t *st)
 int store_recovered_count(const store_t *st)
 {
     return st->recovered;
+}
+
+const char *store_open_warning(const store_t *st)
+{
+    return st->warning[0] ? st->warning : NULL;
 }
 
 const char *store_path(const store_t *st)

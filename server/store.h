@@ -77,6 +77,9 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
 void store_close(store_t *st);
 /* How many experiments this open marked `interrupted`. */
 int store_recovered_count(const store_t *st);
+/* What opening could not do but did not stop it (the disk is full, so runs whose
+ * process died could not be marked interrupted), as one line; NULL if nothing. */
+const char *store_open_warning(const store_t *st);
 const char *store_path(const store_t *st);
 /* Caps the file at max_pages pages of 16 KiB on this and every later connection
  * (writers, cursors): a small disk for tests (also HILBENCH_STORE_MAX_PAGES). */
@@ -97,15 +100,18 @@ typedef struct store_experiment_spec {
     const json_t *params; /* object of the run's --set values (as requested) */
 } store_experiment_spec_t;
 
-/* Creates an experiment with status `queued`, owned by this process. */
+/* Creates an experiment with status `queued`, owned by this process. STORE_DISK_FULL
+ * when the disk has no room for the store's ballast (the space that ends a run). */
 int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
                             int64_t *id_out, char *err, size_t errlen);
 
 /* Moves an experiment to a status. running stamps started_at and takes ownership
  * (this process), and only a queued run can start: STORE_BUSY otherwise (e.g. it was
  * cancelled meanwhile), so a runner can claim a run safely. done/aborted/failed/
- * interrupted stamp finished_at. reason (may be NULL) is stored on the row and as a
- * "status" event. */
+ * interrupted stamp finished_at; aborted sets progress to the rows kept of the steps
+ * planned. reason (may be NULL) is stored on the row and as a "status" event. On a
+ * full disk an end (not queued, running) is tried again once, after releasing the
+ * ballast and a checkpoint. */
 int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,

@@ -6,6 +6,7 @@
  * (queued, running, aborted: "link lost") can be read back in order. */
 #include "store_internal.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +70,13 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
     if (strcmp(mode, "lockstep") != 0 && strcmp(mode, "realtime") != 0)
         return store_fail(err, errlen, STORE_BAD_INPUT,
                           "mode must be lockstep or realtime, not %s", mode);
+    /* A run starts only with its ballast in place: on a disk already full, the write
+     * that ends it could fail, and it would stay queued or running. */
+    int full = store_reserve_make(st->path);
+    if (full == ENOSPC || full == EDQUOT)
+        return store_fail(err, errlen, STORE_DISK_FULL,
+                          "disk full: no room for a new run (the store keeps %d KiB free "
+                          "to end its runs)", STORE_RESERVE_BYTES / 1024);
     char *params = NULL;
     int rc = json_object_text(spec->params, "params", &params, err, errlen);
     if (rc)
@@ -194,7 +202,9 @@ static const char SQL_SET_RUNNING[] =
 static const char SQL_SET_QUEUED[] =
     "UPDATE experiments SET status = 'queued', reason = ?2 WHERE id = ?1";
 static const char SQL_SET_FINAL[] =
-    "UPDATE experiments SET status = ?4, reason = ?2, finished_at = ?3 WHERE id = ?1";
+    "UPDATE experiments SET status = ?4, reason = ?2, finished_at = ?3, "
+    "progress = CASE WHEN ?4 = 'aborted' THEN " STORE_SQL_KEPT_PROGRESS
+    " ELSE progress END WHERE id = ?1";
 
 typedef struct { const char *reason; store_status_t status; } status_arg_t;
 
@@ -212,12 +222,10 @@ static void bind_status(sqlite3_stmt *s, const void *arg)
         sqlite3_bind_text(s, 4, store_status_name(a->status), -1, SQLITE_STATIC);
 }
 
-int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
-                                const char *reason, char *err, size_t errlen)
+static int set_status_once(store_t *st, int64_t id, store_status_t status,
+                           const char *reason, char *err, size_t errlen)
 {
     const char *name = store_status_name(status);
-    if (!name)
-        return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
     const char *sql = status == STORE_RUNNING  ? SQL_SET_RUNNING
                       : status == STORE_QUEUED ? SQL_SET_QUEUED
                                                : SQL_SET_FINAL;
@@ -241,6 +249,35 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
     if (rc)
         sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
     pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+/* The WAL frames already copied into the database are written over by the next
+ * transaction, in space the WAL file already has: a checkpoint makes room for a small
+ * write on a disk with none left. */
+static void make_room(store_t *st)
+{
+    store_reserve_release(st->path);
+    pthread_mutex_lock(&st->lock);
+    sqlite3_wal_checkpoint_v2(st->db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+    pthread_mutex_unlock(&st->lock);
+}
+
+/* A run's end (done, aborted, failed, interrupted) is the write that must not be lost
+ * to a full disk: a run left queued or running by a live process that has ended looks
+ * alive to everyone until that process is gone. So on a full disk the ballast goes
+ * (the writer releases it only when it met the full disk itself), a checkpoint makes
+ * room in the WAL, and the write is tried once more. */
+int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
+                                const char *reason, char *err, size_t errlen)
+{
+    if (!store_status_name(status))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
+    int rc = set_status_once(st, id, status, reason, err, errlen);
+    if (rc == STORE_DISK_FULL && status != STORE_QUEUED && status != STORE_RUNNING) {
+        make_room(st);
+        rc = set_status_once(st, id, status, reason, err, errlen);
+    }
     return rc;
 }
 

@@ -26,6 +26,7 @@ struct store {
     pthread_mutex_t lock;
     char *path;
     int recovered;
+    char warning[320]; /* what opening could not do ("" if nothing) */
     int64_t max_pages; /* 0 = no limit (a test's stand-in for a small disk) */
     struct { const char *sql; sqlite3_stmt *stmt; } cache[STORE_STMT_CACHE];
     /* Idle reader connections, reused by columns and cursors (own lock). */
@@ -45,6 +46,9 @@ void store_owner_self(store_owner_t *out);
 /* True if the process described is still the one running (same pid, start, boot). */
 bool store_owner_alive(const store_owner_t *o);
 
+/* Makes the ballast beside the database if it is not there: 0, or the errno
+ * (ENOSPC: the disk is full). */
+int store_reserve_make(const char *db_path);
 /* Frees the ballast beside the database (after a full disk). */
 void store_reserve_release(const char *db_path);
 
@@ -79,6 +83,13 @@ json_t *store_time_json(double unix_s);
 int store_lookup_status(store_t *st, int64_t id, store_status_t *out, char *err,
                         size_t errlen);
 int store_mark_interrupted(store_t *st, char *err, size_t errlen);
+
+/* SQL: a run's progress as the rows it kept of the steps it planned (one row a step),
+ * for a run that ended early (aborted, interrupted): what was stored last is the
+ * progress reported while it ran, ahead of the rows committed when it stopped. */
+#define STORE_SQL_KEPT_PROGRESS                                                    \
+    "CASE WHEN round(duration_s * rate_hz) >= 1 "                                  \
+    "THEN min(1.0, n_samples / round(duration_s * rate_hz)) ELSE progress END"
 
 /* The experiment columns store_row_json reads, in its order. */
 #define STORE_EXP_COLUMNS                                                          \

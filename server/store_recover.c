@@ -13,8 +13,8 @@ static const char SQL_ACTIVE[] =
     "SELECT id, owner_pid, owner_start, owner_boot FROM experiments "
     "WHERE status IN ('queued', 'running')";
 static const char SQL_MARK[] =
-    "UPDATE experiments SET status = 'interrupted', reason = ?2, finished_at = ?3 "
-    "WHERE id = ?1 AND status IN ('queued', 'running')";
+    "UPDATE experiments SET status = 'interrupted', reason = ?2, finished_at = ?3, "
+    "progress = " STORE_SQL_KEPT_PROGRESS " WHERE id = ?1 AND status IN ('queued', 'running')";
 static const char SQL_EVENT[] =
     "INSERT INTO events (experiment_id, at, t_s, kind, message) "
     "VALUES (?1, ?2, NULL, 'status', ?3)";
@@ -71,15 +71,18 @@ int store_mark_interrupted(store_t *st, char *err, size_t errlen)
     sqlite3_reset(s);
     if (n == 0)
         return STORE_OK;
+    int recovered_before = st->recovered;
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
     for (int i = 0; i < n && !rc; i++) {
         char reason[160];
         snprintf(reason, sizeof reason, "owner process %lld is gone", (long long)pids[i]);
         rc = mark_one(st, dead[i], reason, err, errlen);
     }
+    if (!rc)
+        rc = store_exec(st->db, "COMMIT", err, errlen);
     if (rc) {
         sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
-        return rc;
+        st->recovered = recovered_before; /* none of them was marked after all */
     }
-    return store_exec(st->db, "COMMIT", err, errlen);
+    return rc;
 }

@@ -112,7 +112,9 @@ static void test_experiment_round_trip(store_t *st)
     CHECK(strcmp(json_string_value(json_object_get(o, "reason")), "link lost") == 0, "reason");
     CHECK(json_is_string(json_object_get(o, "started_at")), "started_at");
     CHECK(json_is_string(json_object_get(o, "finished_at")), "finished_at");
-    CHECK(json_real_value(json_object_get(o, "progress")) == 0.5, "progress kept");
+    /* An aborted run's progress is the rows it kept of the steps it planned (none). */
+    CHECK(json_real_value(json_object_get(o, "progress")) == 0.0,
+          "progress of the rows kept: %g", json_real_value(json_object_get(o, "progress")));
     CHECK(json_equal(json_object_get(o, "metrics"), m), "metrics round trip");
     CHECK(json_equal(json_object_get(o, "provenance"), p), "provenance round trip");
     json_decref(o);

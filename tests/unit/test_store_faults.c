@@ -7,6 +7,8 @@
  * - a full disk: a 2 MiB tmpfs when this test may mount one (root), else
  *   PRAGMA max_page_count; the writer stops with "disk full", committed rows stay,
  *   the run ends aborted, the store reopens intact;
+ * - a disk that stays full (a tmpfs, root): a run's end is still stored, a new run is
+ *   refused before it has a row, the store opens to read;
  * - an I/O error (HILBENCH_STORE_IOERR_AFTER: one WAL write fails, store_vfs.c): the
  *   writer stops with "I/O error", committed rows stay, the run ends aborted, the
  *   store reopens intact;
@@ -35,13 +37,32 @@ static void path_in(char *out, size_t len, const char *base, const char *name)
     snprintf(out, len, "%s/%s", base, name);
 }
 
-static int64_t new_run(store_t *st, const char *board)
+#define RUN_STEPS 15000 /* new_run's 60 s at 250 Hz */
+#define LONG_RUN_STEPS 900000 /* new_run_s(3600) */
+
+static int64_t new_run_s(store_t *st, const char *board, double duration_s)
 {
     store_experiment_spec_t spec = {.scenario = "hover", .airframe = "x525", .board = board,
-                                    .mode = "realtime", .rate_hz = 250, .duration_s = 60};
+                                    .mode = "realtime", .rate_hz = 250,
+                                    .duration_s = duration_s};
     int64_t id = -1;
     CHECK(store_experiment_create(st, &spec, &id, err, sizeof err) == 0, "create: %s", err);
     return id;
+}
+
+static int64_t new_run(store_t *st, const char *board)
+{
+    return new_run_s(st, board, 60);
+}
+
+static double progress_of(store_t *st, int64_t id)
+{
+    json_t *o = NULL;
+    if (store_experiment_get(st, id, &o, err, sizeof err))
+        return -1;
+    double p = json_real_value(json_object_get(o, "progress"));
+    json_decref(o);
+    return p;
 }
 
 static void row(sample_t *s, int64_t i)
@@ -110,7 +131,7 @@ static void child_writer(const char *path, int fd)
     store_t *st;
     if (store_open(&st, path, err, sizeof err))
         _exit(3);
-    int64_t id = new_run(st, "none");
+    int64_t id = new_run_s(st, "none", 3600);
     store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
     store_writer_t *w;
     if (store_writer_start(st, id, 0, &w, err, sizeof err))
@@ -122,6 +143,8 @@ static void child_writer(const char *path, int fd)
     for (int64_t i = 0;; i++) {
         row(&s, i);
         store_writer_push_wait(w, &s);
+        /* as a run reports it: the steps pushed, ahead of the rows committed */
+        store_writer_progress(w, (double)(i + 1) / LONG_RUN_STEPS);
         uint64_t c = store_writer_committed(w);
         if (c != reported) {
             reported = c;
@@ -180,6 +203,9 @@ static void test_kill9(void)
     store_experiment_get(st, id, &o, err, sizeof err);
     CHECK(json_integer_value(json_object_get(o, "samples")) == n,
           "row count agrees with the rows (%lld)", (long long)n);
+    CHECK(json_real_value(json_object_get(o, "progress")) == (double)n / LONG_RUN_STEPS,
+          "progress is the rows kept of the steps planned: %.9g, want %.9g",
+          json_real_value(json_object_get(o, "progress")), (double)n / LONG_RUN_STEPS);
     CHECK(strstr(json_string_value(json_object_get(o, "reason")), "gone") != NULL,
           "reason: %s", json_string_value(json_object_get(o, "reason")));
     json_decref(o);
@@ -509,6 +535,9 @@ static bool reopen_kept_aborted(const char *path, int64_t id, uint64_t committed
     CHECK(n == (int64_t)committed && bad == 0, "committed rows kept: %lld of %llu, %lld bad",
           (long long)n, (unsigned long long)committed, (long long)bad);
     CHECK(strcmp(status_of(*st, id), "aborted") == 0, "aborted: %s", status_of(*st, id));
+    CHECK(progress_of(*st, id) == (double)committed / RUN_STEPS,
+          "progress is the rows kept of the steps planned: %.9g, want %.9g",
+          progress_of(*st, id), (double)committed / RUN_STEPS);
     return true;
 }
 
@@ -525,6 +554,7 @@ static int write_until_error(store_t *st, int64_t id, int64_t max_rows, store_wr
     for (i = 0; i < max_rows && (rc == STORE_OK || rc == STORE_QUEUE_FULL); i++) {
         row(&s, i);
         rc = store_writer_push_wait(*w, &s);
+        store_writer_progress(*w, (double)(i + 1) / RUN_STEPS); /* ahead of the commits */
     }
     *n_out = i;
     return rc;
@@ -581,6 +611,84 @@ static void test_full_disk(bool try_mount)
     }
 out:
     if (mounted && umount2(mnt, MNT_DETACH) != 0)
+        printf("umount %s: %s\n", mnt, strerror(errno));
+}
+
+/* Writes zeros to path until the disk refuses: the disk stays full for what follows. */
+static void fill_disk(const char *path)
+{
+    FILE *f = fopen(path, "wb");
+    if (!f)
+        return;
+    static char block[4096];
+    while (fwrite(block, 1, sizeof block, f) == sizeof block)
+        ;
+    fclose(f);
+    f = fopen(path, "ab"); /* the last partial block, a byte at a time */
+    while (f && fputc(0, f) != EOF && fflush(f) == 0)
+        ;
+    if (f)
+        fclose(f);
+}
+
+/* A disk that fills up and stays full, on a real small filesystem (root only): the
+ * end of a run still gets stored (the store releases its ballast and tries again), a
+ * new run is refused before it has a row (no ballast to end it with), and the store
+ * still opens to read. */
+static void test_still_full_disk(void)
+{
+    char mnt[128], path[160], filler[160], reserve[200];
+    path_in(mnt, sizeof mnt, dir, "stays-full");
+    mkdir(mnt, 0755);
+    if (mount("tmpfs", mnt, "tmpfs", 0, "size=2m") != 0) {
+        printf("still-full disk: cannot mount a tmpfs (%s): not tested\n", strerror(errno));
+        return;
+    }
+    path_in(path, sizeof path, mnt, "full.db");
+    path_in(filler, sizeof filler, mnt, "filler");
+    snprintf(reserve, sizeof reserve, "%s-reserve", path);
+    store_t *st;
+    CHECK(store_open(&st, path, err, sizeof err) == 0, "open: %s", err);
+    if (!st)
+        goto out;
+    int64_t id = new_run(st, "none");
+    store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err);
+    /* A reader's snapshot keeps the WAL from starting over: the next write needs new
+     * room on the disk, and there is none. */
+    sqlite3 *reader;
+    sqlite3_open_v2(path, &reader, SQLITE_OPEN_READONLY, NULL);
+    sqlite3_exec(reader, "BEGIN; SELECT count(*) FROM experiments", NULL, NULL, NULL);
+    fill_disk(filler);
+    CHECK(access(reserve, F_OK) == 0, "the ballast is there before the end");
+    int rc = store_experiment_set_status(st, id, STORE_ABORTED, "disk full", err, sizeof err);
+    CHECK(rc == 0, "the run's end is stored on the full disk: %s", err);
+    CHECK(strcmp(status_of(st, id), "aborted") == 0, "aborted: %s", status_of(st, id));
+    CHECK(access(reserve, F_OK) != 0, "the ballast was released for it");
+    sqlite3_exec(reader, "COMMIT", NULL, NULL, NULL);
+    sqlite3_close(reader);
+    fill_disk(filler); /* what the ballast gave back is taken too */
+    int64_t id2 = -1;
+    store_experiment_spec_t spec = {.scenario = "hover", .airframe = "x525", .board = "none",
+                                    .mode = "lockstep", .rate_hz = 250, .duration_s = 60};
+    rc = store_experiment_create(st, &spec, &id2, err, sizeof err);
+    CHECK(rc == STORE_DISK_FULL && strstr(err, "disk full"), "a new run is refused: %d %s",
+          rc, err);
+    json_t *list = NULL;
+    store_list_query_t all;
+    store_list_query_init(&all);
+    int64_t total = -1;
+    CHECK(store_experiment_list(st, &all, &list, &total, err, sizeof err) == 0 && total == 1,
+          "and has no row (%lld rows)", (long long)total);
+    json_decref(list);
+    store_close(st);
+    CHECK(store_open_flags(&st, path, STORE_OPEN_NOCREATE, err, sizeof err) == 0,
+          "the full store opens to read: %s", err);
+    if (st) {
+        CHECK(strcmp(status_of(st, id), "aborted") == 0, "reads back aborted");
+        store_close(st);
+    }
+out:
+    if (umount2(mnt, MNT_DETACH) != 0)
         printf("umount %s: %s\n", mnt, strerror(errno));
 }
 
@@ -706,6 +814,7 @@ int main(void)
     test_no_starvation();
     test_full_disk(true);
     test_full_disk(false);
+    test_still_full_disk();
     test_io_error();
     char cmd[128];
     snprintf(cmd, sizeof cmd, "rm -rf %s", dir);
