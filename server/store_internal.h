@@ -45,6 +45,9 @@ typedef struct store_owner {
 void store_owner_self(store_owner_t *out);
 /* True if the process described is still the one running (same pid, start, boot). */
 bool store_owner_alive(const store_owner_t *o);
+/* Where /proc is read from (NULL: /proc again): a test's stand-in for a /proc that
+ * hides processes or shows other start times. */
+void store_owner_set_proc_root(const char *dir);
 
 /* Makes the ballast beside the database if it is not there: 0, or the errno
  * (ENOSPC: the disk is full). */

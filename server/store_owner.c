@@ -3,7 +3,8 @@
  * A pid alone is not an identity: pids are reused, and after a reboot every pid is
  * new. A run's owner is recorded as pid + start time (clock ticks after boot, field 22
  * of /proc/PID/stat) + the kernel's boot id, and it is alive only if all three still
- * match. A process we may not signal (EPERM) exists; its start time decides. A zombie
+ * match. A process we may not signal (EPERM) exists; its start time decides, and if
+ * that cannot be read (hidepid) the process counts as alive. A zombie
  * (died, not yet reaped by its parent) still answers kill(pid, 0) but will never touch
  * its runs again, so it counts as gone: a daemon restarted by hand a second after a
  * crash must not see its old runs as still running. */
@@ -18,11 +19,18 @@
 
 #define OWNER_DEAD (-2)
 
+static const char *g_proc = "/proc";
+
+void store_owner_set_proc_root(const char *dir)
+{
+    g_proc = dir ? dir : "/proc";
+}
+
 /* Field 22 of /proc/PID/stat (start time), -1 if unreadable, OWNER_DEAD for a zombie. */
 static int64_t start_ticks_of(int64_t pid)
 {
-    char path[64], buf[1024];
-    snprintf(path, sizeof path, "/proc/%lld/stat", (long long)pid);
+    char path[4200], buf[1024];
+    snprintf(path, sizeof path, "%s/%lld/stat", g_proc, (long long)pid);
     FILE *f = fopen(path, "r");
     if (!f)
         return -1;
@@ -52,7 +60,9 @@ static int64_t start_ticks_of(int64_t pid)
 static void read_boot_id(char *out, size_t len)
 {
     out[0] = '\0';
-    FILE *f = fopen("/proc/sys/kernel/random/boot_id", "r");
+    char path[4200];
+    snprintf(path, sizeof path, "%s/sys/kernel/random/boot_id", g_proc);
+    FILE *f = fopen(path, "r");
     if (!f)
         return;
     if (fgets(out, (int)len, f))
@@ -80,7 +90,10 @@ bool store_owner_alive(const store_owner_t *o)
     int64_t now_ticks = start_ticks_of(o->pid);
     if (now_ticks == OWNER_DEAD)
         return false;
-    if (o->start_ticks < 0)
-        return true; /* no start time recorded: the pid is all we can go by */
+    /* No start time recorded, or the process exists but its start time cannot be read
+     * (/proc mounted with hidepid hides other users' processes): the pid is all we
+     * can go by, and a run must never be taken from a live owner. */
+    if (o->start_ticks < 0 || now_ticks < 0)
+        return true;
     return now_ticks == o->start_ticks;
 }
