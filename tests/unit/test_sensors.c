@@ -1,7 +1,10 @@
 /* test_sensors.c — synthetic sensors at rest and in motion, with noise off (exact
- * truth) and on (mean and spread within bounds, reproducible from the seed). */
+ * truth; the accelerometer in tilted flight and tilted on the ground against the
+ * specific force written out from the airframe's numbers) and on (mean and spread
+ * within bounds, reproducible from the seed). */
 #include "check.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "airframe.h"
@@ -69,6 +72,89 @@ static void test_exact_in_motion(void)
     CHECK_NEAR((f.lat_deg - cfg.home_lat_deg) * 110740.0, 111.0, 0.5, "latitude offset");
     CHECK_NEAR((f.lon_deg - cfg.home_lon_deg) * 105650.0, -222.0, 1.0, "longitude offset");
     CHECK(f.time_us == 12345679, "time rounds to the microsecond (%llu)", (unsigned long long)f.time_us);
+    sensors_free(s);
+}
+
+/* Body-to-earth (NED) rotation from roll, pitch, yaw: Rz(yaw) Ry(pitch) Rx(roll),
+ * written out here rather than taken from the plant's quaternion. */
+static void euler_to_r(double roll, double pitch, double yaw, double r[3][3])
+{
+    const double cr = cos(roll), sr = sin(roll), cp = cos(pitch), sp = sin(pitch);
+    const double cy = cos(yaw), sy = sin(yaw);
+    r[0][0] = cy * cp, r[0][1] = cy * sp * sr - sy * cr, r[0][2] = cy * sp * cr + sy * sr;
+    r[1][0] = sy * cp, r[1][1] = sy * sp * sr + cy * cr, r[1][2] = sy * sp * cr - cy * sr;
+    r[2][0] = -sp, r[2][1] = cp * sr, r[2][2] = cp * cr;
+}
+
+/* acc = R^T (thrust + drag) / m, from the airframe's numbers: thrust k sum(w^2) along
+ * the body's up axis (R times (0, 0, -T) in the earth frame), linear drag -c v on the
+ * earth-frame velocity. On the ground the reaction holds the vehicle against gravity:
+ * -g along the earth's down axis, seen in the body. */
+static void expected_acc(const double r[3][3], const double v[3], const double w[4],
+                         bool on_ground, double out[3])
+{
+    double f_ned[3];
+    if (on_ground) {
+        f_ned[0] = f_ned[1] = 0.0;
+        f_ned[2] = -x525.g_ms2;
+    } else {
+        const double thrust_n = x525.k_thrust * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
+        for (int i = 0; i < 3; i++)
+            f_ned[i] = (r[i][2] * -thrust_n - x525.drag_lin_nsm * v[i]) / x525.mass_kg;
+    }
+    for (int i = 0; i < 3; i++)
+        out[i] = r[0][i] * f_ned[0] + r[1][i] * f_ned[1] + r[2][i] * f_ned[2];
+}
+
+/* The accelerometer in tilted, moving flight and tilted on the ground, noise off,
+ * against the formula above (not against the plant's own specific force). */
+static void test_acc_formula(void)
+{
+    static const struct { double roll, pitch, yaw, v[3], w[4]; } flights[] = {
+        {0.3, -0.2, 1.1, {4.0, -2.5, 1.5}, {420, 480, 450, 510}},
+        {-0.6, 0.45, -2.4, {-3.0, 6.0, -2.0}, {600, 380, 520, 440}},
+        {0.1, 0.7, 2.9, {1.0, 1.0, 0.0}, {500, 500, 500, 500}},
+    };
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    cfg.noise = false;
+    sensors_t *s = sensors_new(&cfg);
+    CHECK(x525.drag_lin_nsm > 0.0, "x525 has linear drag (%g N s/m)", x525.drag_lin_nsm);
+    for (size_t k = 0; k < sizeof flights / sizeof flights[0]; k++) {
+        plant_t p;
+        plant_init(&p, &x525);
+        p.s.pos_m[2] = -20.0; /* in the air */
+        memcpy(p.s.vel_ms, flights[k].v, sizeof p.s.vel_ms);
+        plant_set_euler(&p, flights[k].roll, flights[k].pitch, flights[k].yaw);
+        plant_set_rotors(&p, flights[k].w);
+        double r[3][3], want[3];
+        euler_to_r(flights[k].roll, flights[k].pitch, flights[k].yaw, r);
+        expected_acc(r, flights[k].v, p.s.rotor_rads, false, want);
+        sensor_frame_t f;
+        sensors_synth(s, &p, &f);
+        CHECK(!p.on_ground, "flight %zu is in the air", k);
+        for (int i = 0; i < 3; i++) {
+            char what[80];
+            snprintf(what, sizeof what, "flight %zu: acc[%d] is R^T(thrust + drag)/m", k, i);
+            CHECK_NEAR(f.acc_ms2[i], want[i], 1e-12, what);
+        }
+    }
+    /* Tilted on the ground, rotors stopped. */
+    plant_t p;
+    plant_init(&p, &x525);
+    const double roll = 0.25, pitch = -0.15, yaw = 2.2, v0[3] = {0, 0, 0}, w0[4] = {0, 0, 0, 0};
+    plant_set_euler(&p, roll, pitch, yaw);
+    double r[3][3], want[3];
+    euler_to_r(roll, pitch, yaw, r);
+    expected_acc(r, v0, w0, true, want);
+    sensor_frame_t f;
+    sensors_synth(s, &p, &f);
+    CHECK(p.on_ground, "the tilted vehicle rests on the ground");
+    for (int i = 0; i < 3; i++) {
+        char what[80];
+        snprintf(what, sizeof what, "on the ground: acc[%d] is R^T (0, 0, -g)", i);
+        CHECK_NEAR(f.acc_ms2[i], want[i], 1e-12, what);
+    }
     sensors_free(s);
 }
 
@@ -147,6 +233,7 @@ int main(void)
     }
     test_exact_at_rest();
     test_exact_in_motion();
+    test_acc_formula();
     test_noise();
     return check_summary();
 }
