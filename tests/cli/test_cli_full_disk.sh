@@ -4,10 +4,10 @@
 #   the store's fault hook: the marking's first WAL write fails): list, show, export
 #   and serve still open, warn that the dead run is not marked, and show it as it was;
 #   the next open that can write marks it `interrupted` with the progress of its rows;
-# - a real disk that fills up and stays full (a 3 MiB tmpfs; root only): a run ends
-#   `aborted` ("disk full") with the progress of its rows, later sims on the still-full
-#   disk exit 1 and leave no run queued or running, and list, show, export and serve
-#   all still work.
+# - a real disk that fills up and stays full (a 3 MiB tmpfs, where this may mount
+#   one): a run ends `aborted` ("disk full") with the progress of its rows, later sims
+#   on the still-full disk exit 1 and leave no run queued or running, and list, show,
+#   export and serve all still work.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/k.db
@@ -66,13 +66,12 @@ check "its progress is its rows over its steps" progress_ok 1
 # ---- a disk that is full and stays full ----
 M=$T/m
 mkdir -p "$M"
-if [ "$(id -u)" != 0 ]; then
-  echo "not root: cannot mount a small tmpfs, the real full disk is not tested"
+# (as test_store_faults: without the right to mount, the part above still stands)
+if ! mount -t tmpfs -o size=3m tmpfs "$M" 2>"$T/err"; then
+  echo "cannot mount a 3 MiB tmpfs ($(cat "$T/err")): the real full disk is not tested"
   summary
   exit
 fi
-check "a 3 MiB tmpfs mounts" mount -t tmpfs -o size=3m tmpfs "$M"
-mountpoint -q "$M" || { summary; exit; }
 trap 'stop_children; umount -l "$M"; cleanup' EXIT
 DB=$M/f.db
 id=$("$HB" sim --scenario hover --duration 300 --db "$DB" 2>"$T/err")
