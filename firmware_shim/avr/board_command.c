@@ -44,7 +44,10 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         board_text(MAV_SEVERITY_NOTICE, PSTR("armed"), NULL);
 }
 
-/* param1 motor 1..4, param2 throttle type, param3 throttle, param4 duration s. */
+/* param1 motor 1..4, param2 throttle type, param3 throttle, param4 duration s. Values
+ * that fit no integer become ones the flight code refuses with the right reason (a
+ * NaN or out-of-range motor is motor 0, a pulse is 0 us); the duration is clamped to
+ * 0..4000 s, the longest the flight code holds, as a server asks for a whole run. */
 static void motor_test(board_t *b, const mavlink_command_long_t *c)
 {
     float pwm = c->param3;
@@ -52,16 +55,17 @@ static void motor_test(board_t *b, const mavlink_command_long_t *c)
         pwm = b->flight.params.pwm_min + (b->flight.params.pwm_max - b->flight.params.pwm_min) * c->param3 / 100.0f;
     else if ((int)c->param2 != MOTOR_TEST_THROTTLE_PWM)
         pwm = -1.0f; /* pilot pass-through and the rest mean nothing on a bench */
-    float motor = c->param1, secs = c->param4;
-    flight_result_t r = FLIGHT_ERR_BAD_PWM;
-    if (pwm >= 0.0f && pwm < 65535.0f && secs >= 0.0f && secs <= 600.0f && motor >= 0.0f && motor < 256.0f)
-        r = flight_motor_test(&b->flight, (uint8_t)motor, (uint16_t)(pwm + 0.5f),
-                              (uint32_t)(secs * 1000.0f + 0.5f), clock_us());
+    float secs = c->param4;
+    secs = secs > 4000.0f ? 4000.0f : secs >= 0.0f ? secs : 0.0f;
+    uint8_t motor = c->param1 >= 0.0f && c->param1 < 256.0f ? (uint8_t)c->param1 : 0;
+    uint16_t pwm_us = pwm >= 0.0f && pwm < 65535.0f ? (uint16_t)(pwm + 0.5f) : 0;
+    flight_result_t r = flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us());
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
-        board_text(MAV_SEVERITY_WARNING, PSTR("motor test refused: "), flight_result_str(r));
-    flight_tick(&b->flight, clock_us(), &b->out);
+        board_text(MAV_SEVERITY_WARNING, PSTR("motor test: "), flight_result_str(r));
+    flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
     board_apply_outputs(b);
+    board_report_event(b, ev); /* a test of 0 s is done at once */
 }
 
 void board_on_command(board_t *b, const mavlink_frame_t *frame)

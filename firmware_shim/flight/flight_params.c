@@ -189,10 +189,12 @@ const char *flight_param_result_str(flight_param_result_t r)
     switch (r) {
     case FLIGHT_PARAM_OK: return "ok";
     case FLIGHT_PARAM_UNKNOWN: return "unknown parameter";
-    case FLIGHT_PARAM_NOT_FINITE: return "value is not a finite number";
+    /* the board says "bad parameter NAME reason" in a 50-character STATUSTEXT: a
+     * reason fits beside the longest name (15) */
+    case FLIGHT_PARAM_NOT_FINITE: return "not a finite number";
     case FLIGHT_PARAM_OUT_OF_RANGE: return "value out of range";
     case FLIGHT_PARAM_INCONSISTENT:
-        return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
+        return "needs CEIL>=MIN<MAX"; /* only of MOT_PWM_MIN/MAX/CEIL (12) */
     }
     return "?";
 }

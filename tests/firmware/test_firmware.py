@@ -369,6 +369,68 @@ def test_repeat_after_disarm():
                 % (before, [servo4(d) for d in got]))
 
 
+def test_nonfinite():
+    """A HIL_SENSOR frame with a NaN or an infinity among its values is answered with the
+    outputs as they are, without a flight_step (one NaN in the estimator would stay
+    there for good): after a few, the good frames that follow are flown as before. And
+    such frames are no live stream: only bad ones trip the failsafe, as silence would."""
+    nan, inf = float('nan'), float('inf')
+    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(nan, 0.0, 0.0)), dict(acc=(inf, 0.0, -9.8)),
+                  dict(mag=(0.21, -inf, 0.42)), dict(alt_m=nan), dict(pressure_hpa=inf)]
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'non-finite: arms')
+        vb.send(vb.enc.attitude_target(0.55))
+        t = T0 + 10 * STEP_US
+        pins_follow(vb, t, 5, 'non-finite, before')
+        t += 5 * STEP_US
+        before = vb.pwm_now()
+        got, pins = [], []
+        for i, kw in enumerate(bad_frames):
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US, **kw))
+            got += answers(vb)
+            pins.append(vb.pwm_now())
+        t += len(bad_frames) * STEP_US
+        R.check([d['time_usec'] for d in got] == [(t - (len(bad_frames) - i) * STEP_US) & 0xFFFFFFFF
+                                                  for i in range(len(bad_frames))]
+                and all(near(p, servo4(d), 1.0) and near(p, before, 1.0) for p, d in zip(pins, got)),
+                'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
+                % ([servo4(d) for d in got[:2]], before))
+        vb.take()
+        seen = pins_follow(vb, t, 30, 'non-finite, after')
+        atts = [d for n, d in vb.take('ATTITUDE')]
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(atts and all(math.isfinite(d[k]) for d in atts for k in ('roll', 'pitch', 'yaw', 'rollspeed')),
+                'non-finite: the estimate stays finite afterwards (%s)'
+                % [(round(d['roll'], 4), round(d['rollspeed'], 4)) for d in atts[-2:]])
+        R.check(len({tuple(w) for w in seen}) > 10 and all(1100 <= x <= 1900 for w in seen for x in w),
+                'non-finite: and the outputs follow the flight code again (%d distinct, last %s)'
+                % (len({tuple(w) for w in seen}), seen[-1:]))
+        R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts())
+                and all(d['base_mode'] & 128 for d in hb), 'non-finite: still armed (%s)' % vb.texts())
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        t = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        for i in range(30):  # new times, every one with a NaN
+            vb.send(vb.enc.hil_sensor(t + (i + 1) * STEP_US, **bad_frames[i % len(bad_frames)]))
+        got = [servo4(d) for d in answers(vb)]
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        R.check(len(got) == 30 and any(x.startswith('failsafe') for x in vb.texts()),
+                'non-finite failsafe: 30 bad frames, each answered (%d), trip the failsafe (%s)'
+                % (len(got), vb.texts()))
+        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+                'non-finite failsafe: the pins fall to 1000 us 100 ms after the last good frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+
+
 def test_repeat_failsafe():
     """A server that keeps resending one frame is not a live sensor stream: only a
     frame with a new time keeps the failsafe off, so 200 repeats of the last frame
@@ -604,6 +666,95 @@ def test_motor_test():
         vb.send(vb.enc.command(209, 7, 1, 1300, 0.5))
         acks = [d for n, d in vb.take('COMMAND_ACK')]
         R.check(acks and acks[0]['result'] == 2, 'motor test: motor 7 is DENIED')
+
+
+def motor_cmd(vb, *params):
+    """MAV_CMD_DO_MOTOR_TEST (209); returns (ack results, STATUSTEXTs)."""
+    vb.take()
+    vb.send(vb.enc.command(209, *params))
+    return [d['result'] for n, d in vb.take('COMMAND_ACK')], vb.texts()
+
+
+def test_texts():
+    """Every refusal's STATUSTEXT is whole (shorter than the 50-character field, so a
+    reader sees it end) and names the real problem: a NaN or far-out motor number is a
+    bad motor, not a bad pulse; the limits' consistency rule is in the text."""
+    nan = float('nan')
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        cases = [((nan, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((300.0, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((-1.0, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((7, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((2, 1, 2500, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
+                 ((2, 1, nan, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
+                 ((2, 1, 1e9, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL')]
+        for params, result, text in cases:
+            acks, texts = motor_cmd(vb, *params)
+            R.check(acks == [result] and texts == [text] and len(text) < 50,
+                    'texts: motor test %s: ack %d, %r (%s %s)' % (params, result, text, acks, texts))
+        vb.take()
+        for name, value, text in (('MOT_PWM_CEIL', 1050.0, 'bad parameter MOT_PWM_CEIL needs CEIL>=MIN<MAX'),
+                                  ('MOT_PWM_MAX', 1500.0, None),
+                                  ('MOT_PWM_MIN', 1500.0, 'bad parameter MOT_PWM_MIN needs CEIL>=MIN<MAX'),
+                                  ('ATC_RATE_RP_MAX', nan, 'bad parameter ATC_RATE_RP_MAX not a finite number'),
+                                  ('ATC_RATE_RP_MAX', 99.0, 'bad parameter ATC_RATE_RP_MAX value out of range')):
+            kept, texts = set_param(vb, name, value)
+            if text is None:  # a good one, for the next
+                R.check(kept == value and not texts, 'texts: PARAM_SET %s %s taken' % (name, value))
+                continue
+            R.check(texts == [text] and len(text) < 50 and kept is not None and kept != value,
+                    'texts: PARAM_SET %s %s: %r, kept %s (%s)' % (name, value, text, kept, texts))
+        R.check(arm_with_stream(vb, T0 + 10 * STEP_US), 'texts: arms')
+        acks, texts = motor_cmd(vb, 2, 1, 1300, 1.0)
+        R.check(acks == [1] and texts == ['motor test: armed'], 'texts: armed, the motor test is '
+                'TEMPORARILY_REJECTED: %s %s' % (acks, texts))
+
+
+def test_motor_duration():
+    """A motor test longer than 600 s (a server asks for the whole run) is taken, its
+    duration clamped to the flight code's 4000 s, not refused as a bad pulse; it runs
+    until the disarm that ends it. A NaN or negative duration is 0 s: it ends at once."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        t = T0 + 10 * STEP_US
+        for secs in (700.0, 1e9):
+            acks, texts = motor_cmd(vb, 3, 1, 1400, secs)
+            stream(vb, 120, t)  # 1.2 s
+            t += 120 * STEP_US
+            pins = vb.pwm_now()
+            R.check(acks == [0] and not texts and near(pins, [1000, 1000, 1400, 1000]),
+                    'motor duration: %g s is accepted and output 3 runs (%s %s %s)' % (secs, acks, texts, pins))
+            vb.take()
+            vb.send(vb.enc.arm(False))
+            stream(vb, 3, t)
+            t += 3 * STEP_US
+            R.check(near(vb.pwm_now(), [1000] * 4), 'motor duration: a disarm ends it')
+        for secs in (float('nan'), -5.0):
+            acks, texts = motor_cmd(vb, 3, 1, 1400, secs)
+            stream(vb, 3, t)
+            t += 3 * STEP_US
+            R.check(acks == [0] and near(vb.pwm_now(), [1000] * 4) and 'motor test done' in texts + vb.texts(),
+                    'motor duration: %g s is a test of 0 s (%s %s)' % (secs, acks, vb.texts()))
+
+
+def test_param_target():
+    """PARAM_SET for another system is not ours: no change, no answer; for system 0
+    (broadcast) or 1 it is taken."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        got = {}
+        for target, value in ((2, 0.07), (0, 0.08), (1, 0.09)):
+            vb.take()
+            vb.send(vb.enc.msg('PARAM_SET', value, target, 1, b'ATC_RAT_RLL_P', 9))
+            echo = [d['param_value'] for n, d in vb.take('PARAM_VALUE')]
+            got[target] = echo
+        table = param_table(vb)
+        R.check(got[2] == [] and abs(got[0][0] - 0.08) < 1e-7 and abs(got[1][0] - 0.09) < 1e-7
+                and abs(table['ATC_RAT_RLL_P'] - 0.09) < 1e-7,
+                'param target: system 2 ignored, 0 and 1 taken (%s, now %s)' % (got, table.get('ATC_RAT_RLL_P')))
 
 
 def lockstep_run(pauses):
@@ -1413,9 +1564,10 @@ def test_level_refused():
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
-         'repeat_failsafe': test_repeat_failsafe, 'fs_timeout': test_fs_timeout,
+         'repeat_failsafe': test_repeat_failsafe, 'nonfinite': test_nonfinite, 'fs_timeout': test_fs_timeout,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
-         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'texts': test_texts,
+         'motor_duration': test_motor_duration, 'param_target': test_param_target, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
          'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
