@@ -46,12 +46,16 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/prctl.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
 #define SLICE_US 1000u
 #define BOOT_US 100000u /* --fast runs this long at start: boot, first heartbeat */
 #define PAINT_BYTE 0xC5 /* firmware_shim/avr/stack_paint.c fills free SRAM with it */
+/* `pwm?` says 0 for a pin with no rising edge in two 490 Hz periods (ICR 4081 + 1 ticks
+ * of 8 cycles each): an ESC sees no signal there, whatever the last pulse was. */
+#define PWM_STALE_CYCLES (2u * 4082u * 8u)
 
 typedef struct vboard {
     options_t opt;
@@ -172,6 +176,30 @@ static unsigned longest_paint_run(const avr_t *avr)
     return best;
 }
 
+/* The width a pin carries now, in µs: its last pulse's, or 0 once pulses stopped. */
+static double pwm_width_now_us(const vboard_t *vb, int ch)
+{
+    const pwm_channel_t *c = pwm_meter_channel(vb->pwm, ch);
+    avr_cycle_count_t last_rise = c->rise_cycle ? c->rise_cycle : c->last_rise_cycle;
+    if (!c->pulses || vb->avr->cycle - last_rise > PWM_STALE_CYCLES)
+        return 0.0;
+    return c->width_cycles / 16.0;
+}
+
+/* peek ADDR: two bytes of the data space; ADDR a whole number (0x for hex) such that
+ * both bytes are in it (0..RAMEND-1), or an error line. */
+static void do_peek(vboard_t *vb, const char *arg)
+{
+    avr_t *avr = vb->avr;
+    char *end = NULL;
+    errno = 0;
+    unsigned long a = arg[0] >= '0' && arg[0] <= '9' ? strtoul(arg, &end, 0) : 0;
+    if (!end || *end || errno == ERANGE || a >= avr->ramend)
+        side_printf(vb->side, "error peek wants an address 0..0x%x, not '%s'", avr->ramend - 1, arg);
+    else
+        side_printf(vb->side, "peek 0x%lx %u %u", a, avr->data[a], avr->data[a + 1]);
+}
+
 static void do_command(vboard_t *vb, const char *cmd)
 {
     avr_t *avr = vb->avr;
@@ -179,7 +207,7 @@ static void do_command(vboard_t *vb, const char *cmd)
     if (strcmp(cmd, "pwm?") == 0) {
         double w[PWM_CHANNELS];
         for (int i = 0; i < PWM_CHANNELS; i++)
-            w[i] = pwm_meter_channel(vb->pwm, i)->width_cycles / 16.0;
+            w[i] = pwm_width_now_us(vb, i);
         side_printf(vb->side, "pwmnow %llu %.4f %.4f %.4f %.4f", now, w[0], w[1], w[2], w[3]);
     } else if (strcmp(cmd, "time?") == 0) {
         side_printf(vb->side, "time %llu", now);
@@ -195,9 +223,7 @@ static void do_command(vboard_t *vb, const char *cmd)
         else
             vb->run_until = avr->cycle + avr_usec_to_cycles(avr, (uint32_t)us);
     } else if (strncmp(cmd, "peek ", 5) == 0) {
-        unsigned long a = strtoul(cmd + 5, NULL, 0);
-        if (a + 1 <= avr->ramend)
-            side_printf(vb->side, "peek 0x%lx %u %u", a, avr->data[a], avr->data[a + 1]);
+        do_peek(vb, cmd + 5);
     } else if (strcmp(cmd, "pa1 0") == 0 || strcmp(cmd, "pa1 1") == 0) {
         /* the USB-sense pin: 0 USB connected, 1 a telemetry radio (--radio at start) */
         avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('A'), IOPORT_IRQ_PIN1), cmd[4] == '1');
@@ -355,13 +381,31 @@ static int setup(vboard_t *vb, elf_firmware_t *fw, char *pty_path, size_t len)
                                 on_tx_byte, vb);
     avr_cycle_timer_register_usec(vb->avr, SLICE_US, on_slice, vb);
     if (vb->opt.link_path) {
-        unlink(vb->opt.link_path); /* a stale link from an earlier run */
+        /* A stale link from an earlier run; anything else there options.c refused. */
+        struct stat st;
+        if (lstat(vb->opt.link_path, &st) == 0 && S_ISLNK(st.st_mode))
+            unlink(vb->opt.link_path);
         if (symlink(pty_path, vb->opt.link_path) < 0) {
             fprintf(stderr, "vboard: cannot link %s: %s\n", vb->opt.link_path, strerror(errno));
             return -1;
         }
     }
     return 0;
+}
+
+/* At exit the --link path goes only if it is still our link: another vboard may have
+ * taken the path over meanwhile, or someone put a file there. */
+static void remove_link(const vboard_t *vb, const char *pty_path)
+{
+    if (!vb->opt.link_path)
+        return;
+    char target[256];
+    ssize_t n = readlink(vb->opt.link_path, target, sizeof target - 1);
+    if (n < 0)
+        return;
+    target[n] = '\0';
+    if (strcmp(target, pty_path) == 0)
+        unlink(vb->opt.link_path);
 }
 
 int main(int argc, char **argv)
@@ -423,8 +467,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "vboard: %s at cycle %llu\n", reason, (unsigned long long)vb.avr->cycle);
     uart_bridge_flush_host(vb.uart);
     side_close(vb.side);
-    if (vb.opt.link_path)
-        unlink(vb.opt.link_path);
+    remove_link(&vb, pty_path);
     uart_bridge_close(vb.uart);
     pwm_meter_free(vb.pwm);
     ocr_buffer_free(vb.ocr);

@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define BUDGET_MIN_US 1000ul
@@ -45,8 +46,10 @@ void options_usage(FILE *to)
           "          idle CYCLE | mark CYCLE VALUE (--marks) | ocr CYCLE CH OCR (--marks) |\n"
           "          tx CYCLE BYTE (--tx-events) |\n"
           "          exit CYCLE REASON\n"
-          "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 | time? -> time CYCLE |\n"
-          "          mem? -> mem FREE_BYTES | run USEC (--fast) | peek ADDR -> peek ADDR B0 B1 |\n"
+          "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 (0: no pulse in two periods) |\n"
+          "          time? -> time CYCLE |\n"
+          "          mem? -> mem FREE_BYTES | run USEC (--fast) |\n"
+          "          peek ADDR (0..RAMEND-1) -> peek ADDR B0 B1 or error ... |\n"
           "          pa1 0|1 -> pa1 CYCLE LEVEL (the USB-sense pin: 0 USB, 1 radio) | quit\n"
           "Exit: 0 SIGTERM, quit or the --link-fd peer closed; 1 a resource failed at start;\n"
           "3 the firmware crashed or stopped; 64 a bad argument or not an AVR ELF firmware.\n",
@@ -198,9 +201,16 @@ static int check_side_fd(int fd, int link_fd)
     return 0;
 }
 
-/* The directory the --link symlink goes in must exist and be writable. */
+/* The directory the --link symlink goes in must exist and be writable, and whatever
+ * is at the path already must be a symlink (a stale one from an earlier run, which
+ * setup replaces): a file or a directory there is someone's, never removed. */
 static int check_link_path(const char *path)
 {
+    struct stat st;
+    if (lstat(path, &st) == 0 && !S_ISLNK(st.st_mode)) {
+        return fail("--link %s exists and is not a symlink: not replacing it (remove it or "
+                    "give another path)", path);
+    }
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", path);
     char *slash = strrchr(dir, '/');

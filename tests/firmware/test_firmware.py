@@ -1277,6 +1277,107 @@ def test_vboard_args():
         subprocess.run(['rm', '-rf', tmp])
 
 
+def test_vboard_link():
+    """--link PATH replaces only a stale symlink: a file or a directory at PATH is
+    someone's, refused (exit 64) and left as it was; at exit the vboard removes PATH
+    only while it still points at its own pty."""
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-link-')
+    try:
+        path = os.path.join(tmp, 'board')
+        with open(path, 'w') as f:
+            f.write('precious\n')
+        refused('--link on a regular file', ['--link', path, ELF], 'exists and is not a symlink')
+        with open(path) as f:
+            R.check(f.read() == 'precious\n', 'link: and the file is still there, untouched')
+        os.unlink(path)
+        os.mkdir(path)
+        refused('--link on a directory', ['--link', path, ELF], 'exists and is not a symlink')
+        R.check(os.path.isdir(path), 'link: and the directory is still there')
+        os.rmdir(path)
+        os.symlink(os.path.join(tmp, 'gone'), path)  # stale, from an earlier run
+        with VBoard(extra=['--link', path]) as vb:
+            vb.wait_idle()
+            R.check(os.path.realpath(path) == vb.pty_path, 'link: a stale symlink is replaced by one to the pty')
+        R.check(not os.path.lexists(path), 'link: which goes at exit')
+        for what in ('another symlink', 'a file'):
+            with VBoard(extra=['--link', path]) as vb:
+                vb.wait_idle()
+                os.unlink(path)  # someone took the path over while it ran
+                if what == 'a file':
+                    with open(path, 'w') as f:
+                        f.write('mine\n')
+                else:
+                    os.symlink('/dev/null', path)
+            R.check(os.path.lexists(path) and (os.path.isfile(path) or os.readlink(path) == '/dev/null'),
+                    'link: at exit %s put at the path meanwhile is left alone' % what)
+            os.unlink(path)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+
+
+# Timer 1 on OC1A (CH2, PB5) as the firmware sets it up, 1500 us, for 150 ms; then the
+# timer stops and the pin is held low.
+PWM_STOP_FW = r"""
+#include <avr/io.h>
+#include <util/delay.h>
+int main(void)
+{
+    DDRB |= _BV(PB5);
+    ICR1 = 4081;
+    OCR1A = 2999;
+    TCCR1A = _BV(COM1A1) | _BV(WGM11);
+    TCCR1B = _BV(WGM13) | _BV(WGM12) | _BV(CS11);
+    for (int i = 0; i < 15; i++)
+        _delay_ms(10);
+    TCCR1B = 0;
+    TCCR1A = 0;
+    PORTB &= ~_BV(PB5);
+    for (;;) {
+    }
+}
+"""
+
+
+def side_error(vb, line):
+    """Sends a side-channel command; returns its reply or error lines (joined)."""
+    n = len(vb.events)
+    vb.side.send(line.encode() + b'\n')
+    deadline = time.time() + 5
+    while not any(e and e[0] in ('error', 'peek') for e in vb.events[n:]) and time.time() < deadline:
+        vb.pump(0.05)
+    return [' '.join(e) for e in vb.events[n:] if e and e[0] in ('error', 'peek')]
+
+
+def test_side_channel():
+    """`pwm?` is what an ESC sees now: a width while pulses come, 0 once they have stopped
+    for two periods. `peek ADDR` answers every address: two bytes inside the data space,
+    an error line outside it or for what is not a number."""
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-side-')
+    try:
+        elf = avr_build(tmp, 'pwm_stop.elf', PWM_STOP_FW, '-DF_CPU=16000000UL')
+        with VBoard(elf=elf) as vb:
+            vb.wait_idle()  # the first 100 ms: pulses on CH2
+            running = vb.pwm_now()
+            vb.command('run 100000')  # to 200 ms: stopped at 150
+            stopped = vb.pwm_now()
+        R.check(near(running, [0, 1500, 0, 0]), 'side channel: pwm? reads 1500 us on CH2 while it pulses (%s)' % running)
+        R.check(stopped == [0, 0, 0, 0], 'side channel: and 0 once the timer stopped (%s)' % stopped)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+    with VBoard() as vb:
+        vb.wait_idle()
+        good = [side_error(vb, 'peek ' + a) for a in ('0x200', '0x21fe', '8190')]
+        R.check(all(len(g) == 1 and g[0].startswith('peek 0x') and len(g[0].split()) == 4 for g in good),
+                'side channel: peek inside the data space answers two bytes (%s)' % good)
+        bad = {a: side_error(vb, 'peek ' + a) for a in ('-1', '0x21ff', '0x2200', '99999', 'abc', '0x200x',
+                                                       '99999999999999999999999')}
+        R.check(all(len(v) == 1 and v[0].startswith('error peek wants an address 0..0x21fe') for v in bad.values()),
+                'side channel: peek outside it or not a number is an error line (%s)' % bad)
+        R.check(vb.proc.poll() is None and near(vb.pwm_now(), [1000] * 4), 'side channel: and the board runs on')
+
+
 def baud_of(vb):
     vb.take()
     vb.send(vb.enc.command(520))
@@ -1570,6 +1671,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'motor_duration': test_motor_duration, 'param_target': test_param_target, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
+         'link': test_vboard_link, 'side_channel': test_side_channel,
          'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
          'attitude_target': test_attitude_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
