@@ -7,7 +7,9 @@
 # build/hilbench-vboard: libsimavr host program that runs the ELF behind a pty.
 #
 #   make firmware [BAUD=500000]   fixed baud rate instead of the USB-sense choice
-#   make flash PORT=/dev/ttyACM0  avrdude over the stk500v2 bootloader
+#   make flash PORT=/dev/ttyACM0 [BAUD=500000]  avrdude over the stk500v2 bootloader;
+#                                 it builds for the BAUD it is given (none: USB-sense)
+#                                 and says which rate the flashed hex speaks
 
 AVR_CC     := avr-gcc
 AVR_OBJCOPY := avr-objcopy
@@ -42,10 +44,14 @@ VBOARD_CFLAGS := $(HOST_CFLAGS) $(shell pkg-config --cflags simavr 2>/dev/null)
 ALL_TARGETS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex \
                $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
 
-# Rebuild the AVR objects when the flags (baud, build id) change.
+# Rebuild the AVR objects when the flags (baud, build id) change, and say so: a
+# `make flash` without the BAUD of the last `make firmware BAUD=N` rebuilds for the
+# default rate.
+FW_BAUD_SAYS := $(if $(BAUD),BAUD=$(BAUD),the default rate (115200 USB, 57600 radio; no BAUD given))
 $(FW_FLAGS_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
-	@echo '$(AVR_CFLAGS)' | cmp -s - $@ || echo '$(AVR_CFLAGS)' > $@
+	@echo '$(AVR_CFLAGS)' | cmp -s - $@ || { [ ! -f $@ ] || echo 'firmware: build flags changed: rebuilding for $(FW_BAUD_SAYS)'; \
+	  echo '$(AVR_CFLAGS)' > $@; }
 
 $(FW_ID_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
@@ -69,8 +75,10 @@ $(BUILD)/firmware_shim.elf: $(FW_OBJS)
 $(BUILD)/firmware_shim_profile.elf: $(FW_PROFILE_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ $(AVR_LIBS) -o $@
 
+# firmware_shim.hex.baud: the link rate the hex speaks, for flash.sh to say.
 $(BUILD)/firmware_shim.hex: $(BUILD)/firmware_shim.elf
 	$(AVR_OBJCOPY) -O ihex -R .eeprom $< $@
+	@echo '$(if $(BAUD),$(BAUD),usb-sense)' > $@.baud
 
 $(BUILD)/hilbench-vboard: $(VBOARD_SRCS) $(wildcard firmware_shim/vboard/*.h) | $(DEPS_STAMP)
 	@mkdir -p $(@D)

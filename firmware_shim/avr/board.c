@@ -162,8 +162,10 @@ void board_poll(board_t *b)
     board_report_event(b, ev);
     uint32_t now_ms = clock_ms();
     if ((uint32_t)(now_ms - b->last_heartbeat_ms) >= HEARTBEAT_PERIOD_MS &&
-        mav_send_heartbeat(b->out.armed, b->out.failsafe))
+        mav_send_heartbeat(b->out.armed, b->out.failsafe)) {
         b->last_heartbeat_ms += HEARTBEAT_PERIOD_MS * ((now_ms - b->last_heartbeat_ms) / HEARTBEAT_PERIOD_MS);
+        b->bad_frame_said = false;
+    }
     if (b->build_text_pending)
         send_build_text(b);
     send_next_param(b);

@@ -30,6 +30,7 @@ typedef struct board {
     bool failsafe_reported;        /* STATUSTEXT sent for the latched failsafe */
     bool was_armed;                /* armed when last reported (see board_report_event) */
     bool gcs_seen;                 /* a server heartbeat has come in */
+    bool bad_frame_said;           /* a non-finite sensor frame was said since the last heartbeat */
     uint32_t last_gcs_heartbeat_ms;
     uint32_t sensor_frames, repeated_frames, gps_frames;
 } board_t;

@@ -11,10 +11,12 @@
 #include "board.h"
 #include "board_internal.h"
 
+#include <avr/pgmspace.h>
 #include <stddef.h>
 #include <string.h>
 
 #include "clock.h"
+#include "mav_consts.h"
 #include "mav_out.h"
 #include "profile.h"
 #include "pwm.h"
@@ -96,13 +98,17 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
         return;
     uint32_t echo = (uint32_t)m.time_usec;
     flight_sensors_t s;
-    if (!to_sensors(&m, &s) || (b->have_frame && m.time_usec == b->last_frame_time_us)) {
+    bool finite = to_sensors(&m, &s);
+    if (!finite || (b->have_frame && m.time_usec == b->last_frame_time_us)) {
         /* A retry, or a frame with a non-finite value: no flight_step, and no sign of a
          * live stream either (a server stuck resending one frame, or sending only bad
          * ones, must not hold off the failsafe). Answered with the outputs of now,
-         * which a disarm or the failsafe may have changed since. */
+         * which a disarm or the failsafe may have changed since. A bad frame is said
+         * at most once a heartbeat (board_poll clears the flag), after the answer. */
         b->repeated_frames++;
         answer(b, echo, flight_tick(&b->flight, clock_us(), &b->out));
+        if (!finite && !b->bad_frame_said)
+            b->bad_frame_said = board_text(MAV_SEVERITY_WARNING, PSTR("bad sensor frame: NaN or Inf, not flown"), NULL);
         return;
     }
     PROF_SET(PROF_FLIGHT);

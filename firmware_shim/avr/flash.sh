@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
 # flash.sh PORT HEX — writes firmware_shim to a real APM 2.6 through its stk500v2
 # bootloader (the same way Mission Planner and ArduPilot's Makefiles do), after
-# checking that the port exists and that no other program (a ground station, the
-# bench itself) holds it, since either would make avrdude fail with a vaguer message.
+# checking that the port exists, is a serial device we may open and that none of our
+# own programs (a ground station, the bench itself) holds it, since each would make
+# avrdude fail with a vaguer message. fuser sees only the caller's processes without
+# root, so when avrdude fails anyway the hint names the other causes.
+#
+# It says which link rate the firmware in HEX speaks (HEX.baud, written by
+# mk/firmware.mk next to the hex): `make flash` rebuilds for the BAUD it is given, so
+# a `make firmware BAUD=500000` is flashed as such only by `make flash BAUD=500000`.
 set -u
 port=${1:-}
 hex=${2:-}
@@ -13,11 +19,15 @@ if [ ! -e "$port" ]; then
   echo "flash: port $port does not exist (is the APM 2.6 plugged in? see 'ls /dev/ttyACM*')" >&2
   exit 2
 fi
-if [ ! -c "$port" ]; then
-  echo "flash: $port is not a serial device" >&2; exit 2
+# A character device, and a tty: every tty driver (ttyACM, ttyUSB, ttyS) is in
+# /sys/class/tty; pseudo-terminals (/dev/pts/N) are not, and are ttys too.
+real=$(readlink -f -- "$port")
+if [ ! -c "$real" ] || { [ ! -e "/sys/class/tty/${real##*/}" ] && [[ $real != /dev/pts/* ]]; }; then
+  echo "flash: $port is not a serial device (the APM 2.6 is /dev/ttyACM0 or similar)" >&2; exit 2
 fi
 if [ ! -r "$port" ] || [ ! -w "$port" ]; then
-  echo "flash: no permission on $port (add yourself to group 'dialout')" >&2; exit 2
+  echo "flash: $port: not permitted to open it (add yourself to group 'dialout' and log in again)" >&2
+  exit 2
 fi
 if command -v fuser >/dev/null 2>&1 && fuser -s "$port" 2>/dev/null; then
   echo "flash: $port is busy: in use by PID(s)$(fuser "$port" 2>/dev/null);" \
@@ -27,5 +37,19 @@ fi
 if [ ! -f "$hex" ]; then
   echo "flash: $hex not found (run make firmware)" >&2; exit 2
 fi
+baud=$(cat "$hex.baud" 2>/dev/null || echo unknown)
+case $baud in
+  usb-sense) echo "flash: $hex speaks 115200 baud on USB, 57600 on a telemetry radio" \
+                  "(for a fixed rate: make flash PORT=$port BAUD=N)" ;;
+  unknown) echo "flash: $hex: its link rate is not known (no $hex.baud; build it with make firmware)" ;;
+  *) echo "flash: $hex speaks a fixed $baud baud (built with BAUD=$baud)" ;;
+esac
 # Opening the port toggles DTR, which resets the board into its bootloader.
-exec avrdude -p atmega2560 -c wiring -P "$port" -b 115200 -D -U "flash:w:$hex:i"
+avrdude -p atmega2560 -c wiring -P "$port" -b 115200 -D -U "flash:w:$hex:i"
+rc=$?
+if [ "$rc" -ne 0 ]; then
+  echo "flash: avrdude failed (exit $rc). Another program may hold $port (ModemManager," \
+       "a ground station) that fuser cannot see without root: check 'sudo fuser -v $port'." \
+       "Or the board is not in its bootloader: unplug and replug the USB cable, then flash again." >&2
+fi
+exit "$rc"

@@ -396,6 +396,9 @@ def test_nonfinite():
                 and all(near(p, servo4(d), 1.0) and near(p, before, 1.0) for p, d in zip(pins, got)),
                 'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
                 % ([servo4(d) for d in got[:2]], before))
+        said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
+        R.check(said == ['bad sensor frame: NaN or Inf, not flown'],
+                'non-finite: a STATUSTEXT says so, once for the six (%s)' % vb.texts())
         vb.take()
         seen = pins_follow(vb, t, 30, 'non-finite, after')
         atts = [d for n, d in vb.take('ATTITUDE')]
@@ -408,6 +411,11 @@ def test_nonfinite():
                 % (len({tuple(w) for w in seen}), seen[-1:]))
         R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts())
                 and all(d['base_mode'] & 128 for d in hb), 'non-finite: still armed (%s)' % vb.texts())
+        t = stream(vb, 110, t + 30 * STEP_US)[-1]  # 1.1 s: a heartbeat has gone out since
+        vb.take()
+        vb.send(vb.enc.hil_sensor(t + STEP_US, gyro=(nan, 0.0, 0.0)))
+        R.check(vb.texts() == ['bad sensor frame: NaN or Inf, not flown'],
+                'non-finite: after a heartbeat, the next bad frame is said again (%s)' % vb.texts())
     with VBoard() as vb:
         vb.wait_idle()
         arm_with_stream(vb, T0)
@@ -423,6 +431,8 @@ def test_nonfinite():
             if abs(w - 1000) <= 0.5 and ch not in falls:
                 falls[ch] = rise
         delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
+        R.check(len(said) == 1, 'non-finite failsafe: the bad frames are said once (%s)' % said)
         R.check(len(got) == 30 and any(x.startswith('failsafe') for x in vb.texts()),
                 'non-finite failsafe: 30 bad frames, each answered (%d), trip the failsafe (%s)'
                 % (len(got), vb.texts()))
@@ -1378,6 +1388,82 @@ def test_side_channel():
         R.check(vb.proc.poll() is None and near(vb.pwm_now(), [1000] * 4), 'side channel: and the board runs on')
 
 
+FAKE_AVRDUDE = """#!/bin/sh
+echo "$@" > "$FAKE_ARGS"
+exit "$FAKE_RC"
+"""
+
+
+def test_flash():
+    """firmware_shim/avr/flash.sh refuses what is not a serial port it may open, each
+    with its own message, before avrdude runs; says which link rate the hex speaks
+    (HEX.baud from mk/firmware.mk); and when avrdude fails, its exit code comes back
+    with a hint at what fuser cannot see (ModemManager, another user's ground station)
+    and at the bootloader. avrdude itself is a stand-in here (a real one waits 30 s on
+    a pty that never answers)."""
+    import tempfile
+    flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
+    hexfile = os.path.join(ROOT, 'build', 'firmware_shim.hex')
+    tmp = tempfile.mkdtemp(prefix='hilbench-flash-')
+    try:
+        def run(port, hexpath=hexfile, rc=1, prefix=()):
+            env = dict(os.environ, PATH=os.path.join(tmp, 'bin') + ':' + os.environ['PATH'],
+                       FAKE_ARGS=os.path.join(tmp, 'args'), FAKE_RC=str(rc))
+            if os.path.exists(env['FAKE_ARGS']):
+                os.unlink(env['FAKE_ARGS'])
+            p = subprocess.run(list(prefix) + [flash, port, hexpath], capture_output=True, text=True, env=env,
+                               timeout=30)
+            ran = os.path.exists(env['FAKE_ARGS'])
+            return p.returncode, p.stdout, p.stderr, ran
+        os.mkdir(os.path.join(tmp, 'bin'))
+        with open(os.path.join(tmp, 'bin', 'avrdude'), 'w') as f:
+            f.write(FAKE_AVRDUDE)
+        os.chmod(os.path.join(tmp, 'bin', 'avrdude'), 0o755)
+        plain = os.path.join(tmp, 'plain')
+        open(plain, 'w').close()
+        for port in ('/dev/null', plain):
+            rc, out, err, ran = run(port)
+            R.check(rc == 2 and 'not a serial device' in err and not ran,
+                    'flash: %s is not a serial device (exit %s: %s)' % (port, rc, err.strip()))
+        master, slave = os.openpty()
+        name = os.ttyname(slave)
+        os.close(slave)  # free: nobody holds the slave side
+        if os.geteuid() == 0:  # root opens anything: ask as nobody (the pty is root's, 0620)
+            rc, out, err, ran = run(name, prefix=('setpriv', '--reuid=65534', '--regid=65534', '--clear-groups'))
+        else:
+            os.chmod(name, 0)
+            rc, out, err, ran = run(name)
+            os.chmod(name, 0o620)
+        R.check(rc == 2 and 'not permitted' in err and 'dialout' in err and not ran,
+                'flash: a port it may not open says not permitted (exit %s: %s)' % (rc, err.strip()))
+        hexcopy = os.path.join(tmp, 'fw.hex')
+        with open(hexfile) as f, open(hexcopy, 'w') as g:
+            g.write(f.read())
+        with open(hexcopy + '.baud', 'w') as f:
+            f.write('500000\n')
+        rc, out, err, ran = run(name, hexcopy, rc=1)
+        with open(os.path.join(tmp, 'args')) as f:
+            args = f.read().split()
+        R.check(rc == 1 and ran and 'sudo fuser -v %s' % name in err and 'ModemManager' in err
+                and 'bootloader' in err, 'flash: avrdude failing gives its exit code and the hint (exit %s: %s)'
+                % (rc, err.strip()[:160]))
+        R.check(args[args.index('-P') + 1] == name and args[args.index('-b') + 1] == '115200' and '-D' in args
+                and 'flash:w:%s:i' % hexcopy in args, 'flash: avrdude gets the port, 115200, -D and the hex (%s)'
+                % ' '.join(args))
+        R.check('fixed 500000 baud' in out, 'flash: it says the hex speaks a fixed 500000 baud (%s)' % out.strip())
+        with open(hexcopy + '.baud', 'w') as f:
+            f.write('usb-sense\n')
+        rc, out, err, ran = run(name, hexcopy, rc=0)
+        R.check(rc == 0 and ran and not err and '115200 baud on USB, 57600 on a telemetry radio' in out
+                and 'BAUD=N' in out, 'flash: a good flash, no hint; the USB-sense build says so (%s)' % out.strip())
+        os.unlink(hexcopy + '.baud')
+        rc, out, err, ran = run(name, hexcopy, rc=0)
+        R.check(rc == 0 and 'not known' in out, 'flash: no .baud file: the rate is not known (%s)' % out.strip())
+        os.close(master)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+
+
 def baud_of(vb):
     vb.take()
     vb.send(vb.enc.command(520))
@@ -1671,7 +1757,7 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'motor_duration': test_motor_duration, 'param_target': test_param_target, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
-         'link': test_vboard_link, 'side_channel': test_side_channel,
+         'link': test_vboard_link, 'side_channel': test_side_channel, 'flash': test_flash,
          'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
          'attitude_target': test_attitude_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
