@@ -24,7 +24,7 @@ static uint8_t ack_result(flight_result_t r)
 
 static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
 {
-    if (c->param1 < 0.5f) {
+    if (!(c->param1 >= 0.5f)) { /* 0 disarms, and so does a NaN: never arm on one */
         bool was_armed = b->flight.sup.armed;
         flight_disarm(&b->flight);
         flight_tick(&b->flight, clock_us(), &b->out);

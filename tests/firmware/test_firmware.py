@@ -720,6 +720,16 @@ def test_texts():
         acks, texts = motor_cmd(vb, 2, 1, 1300, 1.0)
         R.check(acks == [1] and texts == ['motor test: armed'], 'texts: armed, the motor test is '
                 'TEMPORARILY_REJECTED: %s %s' % (acks, texts))
+        vb.take()
+        vb.send(vb.enc.command(400, nan))
+        stream(vb, 2, T0 + 20 * STEP_US)
+        R.check('disarmed' in vb.texts() and near(vb.pwm_now(), [1000] * 4),
+                'texts: ARM_DISARM with param1 NaN disarms, never arms (%s)' % vb.texts())
+        vb.take()
+        vb.send(vb.enc.command(400, nan))
+        stream(vb, 2, T0 + 22 * STEP_US)
+        R.check('armed' not in vb.texts() and near(vb.pwm_now(), [1000] * 4),
+                'texts: and disarmed it stays so (%s)' % vb.texts())
 
 
 def test_motor_duration():
