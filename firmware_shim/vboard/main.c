@@ -21,7 +21,8 @@
  *   3   the firmware crashed or stopped; the reason (with simavr's own message for a
  *       crash, e.g. an invalid write address) is on stderr and in the `exit` event
  *   64  a bad argument (unknown option, a number out of range, a descriptor that is not
- *       open or not of the right kind, --fast with --realtime, --link with --link-fd) or
+ *       open or not of the right kind, --fast with --realtime, --link with --link-fd, a
+ *       --link PATH that exists and is not a symlink) or
  *       a firmware that is not an AVR ELF (missing, not ELF, another machine, an object
  *       file, no code, another MCU); one line on stderr, nothing started
  */
