@@ -18,9 +18,15 @@
  * which framing the peer speaks. The parser accepts what the spec allows: v1 payloads
  * from the base length up to the length with extensions, v2 payloads up to the length
  * with extensions (shorter ones, even empty ones as node-mavlink sends, are
- * zero-extended). It skips unknown message ids (hunting for the next magic right
- * after their header, since their length cannot be verified) and signed v2 frames
- * (CRC checked, the 13 signature bytes consumed but not verified), and counts
+ * zero-extended). A v2 payload longer than that (extensions newer than our table) is
+ * refused as a bad frame, on purpose: a length byte damaged upwards would otherwise
+ * take the parser through up to 255 bytes, and the frames behind it with them (tried:
+ * test_mavlink_corrupt then recovered 67, 478 and 161 frames fewer at 0.1, 1 and
+ * 10 %; the sender and sequence of such a header are intact, so no plausibility check
+ * helps), while every message here is at its current common.xml length. It skips unknown message ids (whole,
+ * when the header names a tracked sender in sequence; else hunting for the next magic
+ * right after the header, see mavlink_parse.c) and signed v2 frames (CRC checked, the
+ * 13 signature bytes consumed but not verified), and counts
  * everything it drops in parser.stats. */
 #ifndef MAVLINK_H
 #define MAVLINK_H
@@ -167,9 +173,16 @@ typedef struct mavlink_stats {
     uint32_t frames;        /* good frames delivered */
     uint32_t crc_errors;    /* known id, allowed length, checksum wrong */
     uint32_t bad_frames;    /* length not allowed for the id, or unknown incompat flags */
-    uint32_t unknown_ids;   /* headers naming ids not in the table (skipped, see parse.c) */
+    uint32_t unknown_ids;   /* headers naming ids not in the table (skipped, see parse.c;
+                               a candidate inside a skipped frame counts nowhere) */
     uint32_t signed_frames; /* signed v2 frames, skipped (with their signature) */
-    uint32_t seq_lost;      /* frames missing by sequence number, over tracked senders */
+    uint32_t seq_lost;      /* frames missing by sequence number, over tracked senders:
+                               per frame, (seq - last - 1) mod 256 if below 128; 128 to
+                               255 (seq equal to the last, or up to 127 behind it)
+                               counts none: a duplicate, a late frame or the sender
+                               restarting its count (a restart from beyond 127 cannot
+                               be told from a gap and counts as one). Frames of unknown
+                               ids skipped whole count as arrived. */
     uint32_t garbage_bytes; /* bytes outside any frame while hunting for a magic,
                                including the rest of a frame with an unknown id */
     uint32_t untracked;     /* good frames from senders beyond MAVLINK_MAX_SENDERS */
@@ -194,6 +207,8 @@ typedef struct mavlink_parser {
     uint8_t full_len;
     uint8_t crc_lo;
     uint8_t rescan;    /* set when a refused header's bytes are to be scanned again */
+    uint16_t skip;     /* 1 + bytes of a frame of an unknown id still to come, or 0 */
+    uint16_t skip_mark; /* skip after the candidate's magic: not 0 if inside one */
     uint8_t hdr_n;
     uint8_t hdr[9];    /* the header bytes after the magic (v2: len .. msgid), as read */
 } mavlink_parser_t;

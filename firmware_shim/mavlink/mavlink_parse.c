@@ -5,13 +5,18 @@
  * them), checks lengths as soon as the id is known, and after any rejection starts
  * again at the current byte if that byte is a magic, so it resynchronises after
  * garbage without buffering it. A frame of an unknown id cannot be checked (its
- * CRC_EXTRA is unknown), so its length byte cannot be trusted either: skipping that
- * many bytes after a false magic would swallow the real frames behind it (a frame cut
- * short by a board reset, then a good frame, is the common case). So an unknown id is
- * counted and the parser goes back to hunting for a magic at once; the rest of such a
- * frame counts as garbage, and any false start inside it still has to pass the
- * length and CRC checks. A candidate refused in its header (unknown id, length,
- * flags) gives back the header bytes it took after its magic, which are scanned
+ * CRC_EXTRA is unknown), so its header is believed only when it names a sender whose
+ * sequence is tracked and the next sequence number or one of the few after it (a
+ * false magic in garbage matches that about once in millions): then its sequence
+ * number counts and, for its length, CRC and signature, the parser skips: it still
+ * hunts for a magic (those bytes count as garbage), but a candidate found there
+ * passes its header only if its sender is tracked (so a real frame behind an unknown
+ * header with a damaged length, or behind a frame cut short by a board reset, is not
+ * lost); one refused there is part of the skipped frame, not counted. Any other
+ * unknown id is counted and the parser hunts for a magic at once, the rest of that
+ * frame counting as garbage.
+ * A candidate refused in its header (unknown id, length, flags) outside a skip gives
+ * back the header bytes it took after its magic, which are scanned
  * again: a false magic (say the last CRC byte of a frame of an unknown id) right
  * before a real frame would otherwise swallow that frame's header. Those are at most
  * 9 bytes, too few to hold a whole frame (the shortest, v1 PARAM_REQUEST_LIST, is
@@ -39,6 +44,15 @@ enum {
     ST_SIGNATURE
 };
 
+/* Adds n to a counter; one copy of the 32-bit add, which is long on the AVR. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void count(uint32_t *counter, uint8_t n)
+{
+    *counter += n;
+}
+
 void mavlink_parser_init(mavlink_parser_t *p)
 {
     memset(p, 0, sizeof(*p));
@@ -51,12 +65,12 @@ static void start_frame(mavlink_parser_t *p, uint8_t byte)
         p->frame.version = byte == MAVLINK_V1_MAGIC ? 1 : 2;
         p->frame.incompat_flags = 0;
         p->frame.compat_flags = 0;
-        p->frame.msgid = 0;
         p->crc = MAVLINK_CRC_INIT;
         p->hdr_n = 0;
+        p->skip_mark = p->skip;
         p->state = ST_LEN;
     } else {
-        p->stats.garbage_bytes++;
+        count(&p->stats.garbage_bytes, 1);
         p->state = ST_IDLE;
     }
 }
@@ -64,7 +78,7 @@ static void start_frame(mavlink_parser_t *p, uint8_t byte)
 /* A rejected candidate: the byte that condemned it may itself start a frame. */
 static void reject(mavlink_parser_t *p, uint32_t *counter, uint8_t byte)
 {
-    (*counter)++;
+    count(counter, 1);
     p->state = ST_IDLE;
     if (byte == MAVLINK_V1_MAGIC || byte == MAVLINK_V2_MAGIC)
         start_frame(p, byte);
@@ -73,64 +87,117 @@ static void reject(mavlink_parser_t *p, uint32_t *counter, uint8_t byte)
 enum { RESCAN_PENDING = 1, RESCAN_ACTIVE = 2 };
 
 /* A candidate refused in its header: the bytes it took after its magic (p->hdr) are
- * scanned again (mavlink_parse_byte does it, see rescan). */
+ * scanned again (mavlink_parse_byte does it, see rescan), the skip as it stood after
+ * the magic. A candidate whose magic lay inside a skipped frame was part of it: not
+ * counted. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static void reject_header(mavlink_parser_t *p, uint32_t *counter)
 {
-    (*counter)++;
     p->state = ST_IDLE;
+    if (!p->skip_mark)
+        count(counter, 1);
+    p->skip = p->skip_mark;
     p->rescan |= RESCAN_PENDING;
+}
+
+/* The slot tracking the frame's sender, else the first free one (slots are taken in
+ * order and never given back, so no used one comes after it), else NULL. */
+static mavlink_seq_track_t *sender_slot(mavlink_parser_t *p)
+{
+    const mavlink_frame_t *f = &p->frame;
+    for (mavlink_seq_track_t *t = p->senders; t < p->senders + MAVLINK_MAX_SENDERS; t++)
+        if (!t->used || (t->sysid == f->sysid && t->compid == f->compid))
+            return t;
+    return NULL;
+}
+
+/* Frames missing, mod 256, between the sender's last sequence number and this one. */
+static uint8_t seq_gap(const mavlink_parser_t *p, const mavlink_seq_track_t *t)
+{
+    return (uint8_t)(p->frame.seq - t->last_seq - 1);
+}
+
+/* Counts the frame's sequence number on its sender's slot t (see mavlink.h for how a
+ * gap counts: 0..127 lost, 128..255 a duplicate, a late frame or a restart). */
+static void count_sequence(mavlink_parser_t *p, mavlink_seq_track_t *t)
+{
+    const mavlink_frame_t *f = &p->frame;
+    if (!t) {
+        count(&p->stats.untracked, 1);
+        return;
+    }
+    if (t->used) {
+        uint8_t gap = seq_gap(p, t);
+        if (!(gap & 0x80)) {
+            count(&t->lost, gap);
+            count(&p->stats.seq_lost, gap);
+        }
+    } else {
+        t->used = 1;
+        t->sysid = f->sysid;
+        t->compid = f->compid;
+    }
+    t->last_seq = f->seq;
+}
+
+/* A header of an unknown id is taken for a real frame, to be skipped, when it names a
+ * tracked sender and a sequence number at most this far past that sender's last. */
+#define UNKNOWN_SKIP_MAX_GAP 3
+
+/* A header of an unknown id: skip the frame (its length, CRC and signature) and count
+ * its sequence number if it is in sequence for a tracked sender; false if not. */
+static bool start_skip(mavlink_parser_t *p)
+{
+    const mavlink_frame_t *f = &p->frame;
+    mavlink_seq_track_t *t = sender_slot(p);
+    if (!t || !t->used || seq_gap(p, t) > UNKNOWN_SKIP_MAX_GAP)
+        return false;
+    count_sequence(p, t);
+    /* + 1: a byte is inside the skip while p->skip is not 0 after its own decrement */
+    p->skip = (uint16_t)(f->len + MAVLINK_CRC_LEN + 1 +
+                         (f->incompat_flags ? MAVLINK_SIGNATURE_LEN : 0));
+    p->state = ST_IDLE;
+    return true;
+}
+
+static bool sender_tracked(mavlink_parser_t *p)
+{
+    const mavlink_seq_track_t *t = sender_slot(p);
+    return t && t->used;
 }
 
 /* The id is complete: look it up and check the length against what the spec allows
  * (v1: the base length, or the full one as node-mavlink sends it, nothing between;
- * v2: up to full, shorter payloads being truncated zeros). */
+ * v2: up to full, shorter payloads being truncated zeros). An unknown id in sequence
+ * starts a skip. Inside a skipped frame only a tracked sender's header may start a
+ * frame; one refused there is part of the skipped frame: not counted, its bytes not
+ * scanned again. */
 static void header_done(mavlink_parser_t *p)
 {
     mavlink_msg_info_t info;
     mavlink_frame_t *f = &p->frame;
+    uint32_t *refused = &p->stats.unknown_ids;
     if (!mavlink_msg_info(f->msgid, &info)) {
-        reject_header(p, &p->stats.unknown_ids);
-        return;
-    }
-    bool ok = f->version == 2 ? f->len <= info.full_len
-                              : f->len == info.base_len || f->len == info.full_len;
-    if (!ok) {
-        reject_header(p, &p->stats.bad_frames);
-        return;
-    }
-    p->crc_extra = info.crc_extra;
-    p->full_len = info.full_len;
-    p->idx = 0;
-    p->state = f->len ? ST_PAYLOAD : ST_CRC1;
-}
-
-static void track_sequence(mavlink_parser_t *p)
-{
-    const mavlink_frame_t *f = &p->frame;
-    mavlink_seq_track_t *free_slot = NULL;
-    for (uint8_t i = 0; i < MAVLINK_MAX_SENDERS; i++) {
-        mavlink_seq_track_t *t = &p->senders[i];
-        if (!t->used) {
-            if (!free_slot)
-                free_slot = t;
-            continue;
+        if (start_skip(p)) {
+            count(refused, 1);
+            return;
         }
-        if (t->sysid == f->sysid && t->compid == f->compid) {
-            uint8_t gap = (uint8_t)(f->seq - t->last_seq - 1);
-            t->lost += gap;
-            p->stats.seq_lost += gap;
-            t->last_seq = f->seq;
+    } else {
+        refused = &p->stats.bad_frames;
+        bool ok = f->version == 2 ? f->len <= info.full_len
+                                  : f->len == info.base_len || f->len == info.full_len;
+        if (ok && (!p->skip_mark || sender_tracked(p))) {
+            p->skip = 0;
+            p->crc_extra = info.crc_extra;
+            p->full_len = info.full_len;
+            p->idx = 0;
+            p->state = f->len ? ST_PAYLOAD : ST_CRC1;
             return;
         }
     }
-    if (!free_slot) {
-        p->stats.untracked++;
-        return;
-    }
-    free_slot->used = 1;
-    free_slot->sysid = f->sysid;
-    free_slot->compid = f->compid;
-    free_slot->last_seq = f->seq;
+    reject_header(p, refused);
 }
 
 /* The second CRC byte: decide the frame's fate. */
@@ -145,15 +212,15 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
     }
     /* A good CRC: the frame arrived, signed or not, so its sequence number counts
      * (a skipped signed frame is not a lost one). */
-    track_sequence(p);
+    count_sequence(p, sender_slot(p));
     if (is_signed) { /* signing is not used: consume the signature, drop the frame */
-        p->stats.signed_frames++;
+        count(&p->stats.signed_frames, 1);
         p->idx = MAVLINK_SIGNATURE_LEN;
         p->state = ST_SIGNATURE;
         return NULL;
     }
     memset(f->payload + f->len, 0, (size_t)(p->full_len - f->len));
-    p->stats.frames++;
+    count(&p->stats.frames, 1);
     p->state = ST_IDLE;
     return f;
 }
@@ -166,6 +233,8 @@ __attribute__((noinline))
 static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
 {
     mavlink_frame_t *f = &p->frame;
+    if (p->skip)
+        p->skip--;
     if (p->state != ST_IDLE && p->state < ST_CRC1) {
         p->crc = mavlink_crc_step(p->crc, byte);
         p->hdr[p->hdr_n++] = byte; /* the header states: at most 9 bytes */
@@ -209,11 +278,10 @@ static const mavlink_frame_t *parse_other(mavlink_parser_t *p, uint8_t byte)
             p->state = ST_MSGID1;
         break;
     case ST_MSGID1:
-        f->msgid |= (uint32_t)byte << 8;
         p->state = ST_MSGID2;
         break;
-    case ST_MSGID2:
-        f->msgid |= (uint32_t)byte << 16;
+    case ST_MSGID2: /* the id's first two bytes are in p->hdr */
+        f->msgid = (uint32_t)byte << 16 | (uint16_t)((uint16_t)p->hdr[7] << 8 | p->hdr[6]);
         header_done(p);
         break;
     case ST_CRC1:
