@@ -197,9 +197,8 @@ typedef struct mavlink_seq_track {
 } mavlink_seq_track_t;
 
 typedef struct mavlink_parser {
-    mavlink_frame_t frame;
-    mavlink_stats_t stats;
-    mavlink_seq_track_t senders[MAVLINK_MAX_SENDERS];
+    /* the state first: on the AVR, fields within 64 bytes of the start are reached
+     * with a displacement, which keeps the parser small */
     uint16_t crc;
     uint8_t state;
     uint8_t idx;       /* payload bytes read, or signature bytes still to skip */
@@ -211,6 +210,9 @@ typedef struct mavlink_parser {
     uint16_t skip_mark; /* skip after the candidate's magic: not 0 if inside one */
     uint8_t hdr_n;
     uint8_t hdr[9];    /* the header bytes after the magic (v2: len .. msgid), as read */
+    mavlink_frame_t frame;
+    mavlink_stats_t stats;
+    mavlink_seq_track_t senders[MAVLINK_MAX_SENDERS];
 } mavlink_parser_t;
 
 void mavlink_parser_init(mavlink_parser_t *p);
