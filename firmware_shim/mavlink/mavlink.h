@@ -182,7 +182,10 @@ typedef struct mavlink_stats {
                                counts none: a duplicate, a late frame or the sender
                                restarting its count (a restart from beyond 127 cannot
                                be told from a gap and counts as one). Frames of unknown
-                               ids skipped whole count as arrived. */
+                               ids skipped whole count as arrived, and so does a frame
+                               whose id byte was damaged into an unknown one: on a noisy
+                               link the loss lies between seq_lost and seq_lost +
+                               unknown_ids. */
     uint32_t garbage_bytes; /* bytes outside any frame while hunting for a magic,
                                including the rest of a frame with an unknown id */
     uint32_t untracked;     /* good frames from senders beyond MAVLINK_MAX_SENDERS */

@@ -6,9 +6,11 @@
  * must deliver only frames that were sent (a corrupted candidate passes the 16-bit CRC
  * about once in 65,536 tries: those false accepts are counted and bounded), and must
  * recover nearly every frame the corruption did not touch. Each genuine frame must come
- * once and in the order sent (a frame delivered twice, or a stale one, fails). The
- * figures are printed:
- * frames sent, left intact, recovered, false accepts, and the parser's counters. */
+ * once and in the order sent (a frame delivered twice, or a stale one, fails), and the
+ * sequence accounting must agree with the frames really missing (within what the
+ * parser cannot see, explained at the check). The figures are printed: frames sent,
+ * left intact, recovered, false accepts, the parser's counters, and the sequence
+ * accounting next to the frames really missing. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -71,6 +73,10 @@ typedef struct {
     size_t len;
     size_t *frame_start;  /* offset of each frame in the clean stream */
     sent_frame_t *hashes; /* sorted by hash */
+    uint8_t *sender;      /* of each frame: 0 or 1 */
+    uint8_t *seq;         /* its sequence number */
+    int *nth;             /* its place among its sender's frames */
+    int sent[2];          /* frames of each sender */
 } stream_t;
 
 static void make_stream(stream_t *s)
@@ -78,6 +84,10 @@ static void make_stream(stream_t *s)
     s->bytes = malloc((size_t)N_FRAMES * MAVLINK_MAX_FRAME_LEN);
     s->frame_start = malloc(sizeof(size_t) * (N_FRAMES + 1));
     s->hashes = malloc(sizeof(sent_frame_t) * N_FRAMES);
+    s->sender = malloc(N_FRAMES);
+    s->seq = malloc(N_FRAMES);
+    s->nth = malloc(sizeof(int) * N_FRAMES);
+    s->sent[0] = s->sent[1] = 0;
     s->len = 0;
     mavlink_sender_t tx[2] = {{1, 1, 1, 0}, {2, 1, 2, 0}}; /* own sequences */
     for (int i = 0; i < N_FRAMES; i++) {
@@ -89,13 +99,41 @@ static void make_stream(stream_t *s)
             payload[k] = (uint8_t)rnd();
         mavlink_unpack_payload(info.msgid, payload, info.full_len, msg.b);
         uint8_t *out = s->bytes + s->len;
-        size_t n = mavlink_encode(&tx[rnd() % 2], info.msgid, msg.b, out);
+        int k = (int)(rnd() % 2);
+        s->sender[i] = (uint8_t)k;
+        s->seq[i] = tx[k].seq;
+        s->nth[i] = s->sent[k]++;
+        size_t n = mavlink_encode(&tx[k], info.msgid, msg.b, out);
         s->frame_start[i] = s->len;
         s->hashes[i] = (sent_frame_t){ fnv(out, n), i };
         s->len += n;
     }
     s->frame_start[N_FRAMES] = s->len;
     qsort(s->hashes, N_FRAMES, sizeof(sent_frame_t), cmp_hash_index);
+}
+
+/* The parser's sequence accounting replayed on the frames it delivered (a gap of
+ * 128 or more counts none, see mavlink.h), and the frames really missing. */
+typedef struct {
+    int have[2], last_place[2];
+    uint32_t counted;  /* by the parser's rule, from delivered frame to delivered frame */
+    uint32_t between;  /* frames really missing between delivered ones */
+    uint32_t wrapped;  /* gaps of 128 or more (counted as none) */
+} gap_model_t;
+
+static void model_frame(gap_model_t *m, const stream_t *s, int place)
+{
+    int k = s->sender[place];
+    if (m->have[k]) {
+        int last = m->last_place[k];
+        uint8_t gap = (uint8_t)(s->seq[place] - s->seq[last] - 1);
+        int real = s->nth[place] - s->nth[last] - 1;
+        m->counted += gap < 128 ? gap : 0;
+        m->between += (uint32_t)real;
+        m->wrapped += real >= 128;
+    }
+    m->have[k] = 1;
+    m->last_place[k] = place;
 }
 
 /* Corrupts the clean stream at rate_ppm; marks which frames were touched. */
@@ -136,6 +174,7 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
     mavlink_parser_init(&p);
     unsigned genuine = 0, false_accepts = 0, out_of_order = 0;
     int last_index = -1;
+    gap_model_t model = {0};
     for (size_t i = 0; i < n; i++) {
         const mavlink_frame_t *f = mavlink_parse_byte(&p, bad[i]);
         if (!f)
@@ -154,10 +193,12 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
         }
         genuine++;
         int place = next_place(s->hashes, hit, last_index);
-        if (place < 0)
+        if (place < 0) {
             out_of_order++; /* twice, or after a later one */
-        else
+        } else {
             last_index = place;
+            model_frame(&model, s, place);
+        }
     }
     const mavlink_stats_t *st = &p.stats;
     double pct = rate_ppm / 10000.0;
@@ -167,7 +208,23 @@ static void run_rate(const stream_t *s, uint32_t rate_ppm, double min_recovered_
            pct, N_FRAMES, s->len, intact, genuine, 100.0 * genuine / intact,
            100.0 * genuine / N_FRAMES, false_accepts, st->crc_errors, st->bad_frames,
            st->unknown_ids, st->seq_lost, st->garbage_bytes);
+    printf("  seq: parser %u, its rule on the delivered frames %u, really missing between "
+           "them %u (%u gaps of 128+), sent - recovered %u\n", st->seq_lost, model.counted,
+           model.between, model.wrapped, N_FRAMES - genuine);
     CHECK(st->frames == genuine + false_accepts, "frames counted at %.1f%%", pct);
+    /* seq_lost is not sent - recovered: frames lost before a sender's first delivered
+     * frame or after its last are not seen; a gap of 128 or more counts as a restart;
+     * and a frame whose id byte was damaged into an unknown id, the rest of its header
+     * intact, is skipped as an arrived frame of an unknown id (each such shortens the
+     * count by one). Where no gap reaches 128 that is all of it: */
+    if (model.wrapped == 0 && false_accepts == 0) {
+        CHECK(st->seq_lost <= model.between && st->seq_lost + st->unknown_ids >= model.between,
+              "seq_lost %u within [%u - %u unknown ids, %u] at %.1f%%", st->seq_lost,
+              model.between, st->unknown_ids, model.between, pct);
+        CHECK(N_FRAMES - genuine - model.between <= 8,
+              "sent - recovered %u: %u lost between delivered frames, the rest at the ends",
+              N_FRAMES - genuine, model.between);
+    }
     /* a false accept needs a corrupted candidate to pass the CRC: ~1 in 65,536 */
     double expected_false = (st->crc_errors + false_accepts) / 65536.0;
     CHECK(false_accepts <= 3 + 10 * expected_false,
