@@ -3,7 +3,8 @@
 # The codec sources (firmware_shim/mavlink/*.c) are built into libhilbench.a by the
 # top-level Makefile; its unit tests (tests/unit/test_mavlink*.c) are found by name.
 #
-#   make fuzz [FUZZ_TIME=600]   long libFuzzer run (make test runs it for ~20 s)
+#   make fuzz [FUZZ_TIME=600]   long libFuzzer run
+#   make test [FUZZ_BRIEF_S=20] the brief run make test does (tests/fuzz/run-fuzz.sh)
 
 CODEC_SRCS    := $(wildcard firmware_shim/mavlink/*.c)
 CODEC_HDRS    := $(wildcard firmware_shim/mavlink/*.h)
@@ -53,6 +54,7 @@ $(BUILD)/avr/codec_probe_base.elf: tests/bench/bench_mavlink_avr_main.c
 
 TEST_DEPS  += $(BUILD)/mavlink-interop $(BUILD)/fuzz/fuzz_mavlink $(BUILD)/fuzz/seed/.stamp
 TEST_CMDS  += tests/interop/mavlink_interop.test.js tests/fuzz/run-fuzz.sh
+test: export FUZZ_BRIEF_S := $(FUZZ_BRIEF_S)
 BENCH_DEPS += $(BUILD)/bench/bench_mavlink $(BUILD)/avr/codec_probe.elf \
               $(BUILD)/avr/codec_probe_base.elf
 BENCH_CMDS += $(BUILD)/bench/bench_mavlink tests/bench/bench_mavlink_avr.sh

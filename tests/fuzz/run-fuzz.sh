@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# run-fuzz.sh — runs the codec's libFuzzer target for FUZZ_TIME seconds (default 20,
-# as `make test` does; `make fuzz` runs it long) from the generated seed corpus and
+# run-fuzz.sh — runs the codec's libFuzzer target for FUZZ_TIME seconds (`make fuzz`
+# sets it, 600 by default), else FUZZ_BRIEF_S (`make test` sets it, 20 by default in
+# mk/codec.mk), else 20, from the generated seed corpus and
 # the kept regression inputs. Crashing inputs land in build/fuzz/crashes/; keep them
 # under tests/fuzz/regressions/ once fixed (test_mavlink_regressions replays them).
 # Prints "fuzz: N passed, N failed" last.
 set -u
 cd "$(dirname "$0")/../.."
-time_s=${FUZZ_TIME:-20}
+time_s=${FUZZ_TIME:-${FUZZ_BRIEF_S:-20}}
 bin=build/fuzz/fuzz_mavlink
 corpus=build/fuzz/corpus
 mkdir -p "$corpus" build/fuzz/crashes
