@@ -193,6 +193,15 @@ function checkTable(info) {
   }
 }
 
+// A v2 frame with its payload replaced and its CRC recomputed by node-mavlink.
+function v2WithPayload(frame, payload, crcExtra) {
+  const head = Buffer.from(frame.subarray(0, 10));
+  head[1] = payload.length;
+  const out = Buffer.concat([head, payload, Buffer.alloc(2)]);
+  out.writeUInt16LE(mavlink.x25crc(out, 1, 2, crcExtra), out.length - 2);
+  return out;
+}
+
 async function main() {
   const [info] = runHelper([{ op: 'info' }]);
   checkTable(info);
@@ -262,7 +271,14 @@ async function main() {
     } else {
       check(ourLen >= 1, `${what}: our v2 payload keeps its first byte`);
       if (nodeLen === 0) {
-        check(ourLen === 1 && c.ourFrame[10] === 0, `${what}: our all-zero v2 payload is one zero byte`);
+        // the whole frame, both ways: ours is node's with the one zero byte the spec
+        // keeps, and node's is ours without it, each CRC recomputed by node-mavlink
+        const spec = v2WithPayload(c.nodeFrame, Buffer.from([0]), c.m.crc_extra);
+        const back = v2WithPayload(c.ourFrame, Buffer.alloc(0), c.m.crc_extra);
+        check(ourLen === 1 && c.ourFrame[10] === 0 && c.ourFrame.equals(spec),
+              `${what}: our all-zero v2 frame is node's with one zero byte (ours ${c.ourFrame.toString('hex')} spec ${spec.toString('hex')})`);
+        check(back.equals(c.nodeFrame),
+              `${what}: node's empty v2 frame is ours without its zero byte (node ${c.nodeFrame.toString('hex')} from ours ${back.toString('hex')})`);
         deviation(`v2empty ${c.m.name}`, `node-mavlink v2 ${c.m.name} all-zero payload truncated to 0 bytes, the spec keeps the first byte`);
       } else {
         check(c.ourFrame.equals(c.nodeFrame), `${what}: bytes identical (ours ${c.ourFrame.toString('hex')} node ${c.nodeFrame.toString('hex')})`);
