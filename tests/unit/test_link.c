@@ -8,9 +8,13 @@
 #include "check.h"
 #include "test_link_stream.h"
 
+#include <dirent.h>
+#include <limits.h>
 #include <poll.h>
 #include <stdlib.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 static void test_good_specs(void)
 {
@@ -210,15 +214,78 @@ static void test_corruption_partial_writes(void)
     link_close(b);
 }
 
+static bool read_sys(const char *dir, const char *file, char *out, size_t cap)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/%s", dir, file);
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return false;
+    bool ok = fgets(out, (int)cap, f) != NULL;
+    fclose(f);
+    return ok;
+}
+
+/* Whether libserialport must list /dev/<tty>: a real serial device in sysfs (a
+ * `device` link; not a UART placeholder of type 0, PORT_UNKNOWN) with its /dev node.
+ * For the serial8250 driver libserialport opens the port to probe it, so there it
+ * counts only if this user may open it (on kernels that put the serial-base "port"
+ * driver in between it does not probe). */
+static bool must_be_listed(const char *tty)
+{
+    char dir[300], dev[PATH_MAX], link[300], buf[64];
+    snprintf(dir, sizeof dir, "/sys/class/tty/%s", tty);
+    snprintf(dev, sizeof dev, "%s/device", dir);
+    snprintf(link, sizeof link, "/dev/%s", tty);
+    struct stat st;
+    if (stat(dev, &st) != 0 || stat(link, &st) != 0 || !S_ISCHR(st.st_mode))
+        return false;
+    if (read_sys(dir, "type", buf, sizeof buf) && atoi(buf) == 0)
+        return false;
+    char drv[PATH_MAX];
+    snprintf(dev, sizeof dev, "%s/device/driver", dir);
+    ssize_t n = readlink(dev, drv, sizeof drv - 1);
+    drv[n > 0 ? n : 0] = '\0';
+    const char *base = strrchr(drv, '/');
+    if (base && strcmp(base + 1, "serial8250") == 0 && access(link, R_OK | W_OK) != 0)
+        return false;
+    return true;
+}
+
+/* The list against sysfs: every port listed is a tty with a device behind it, and
+ * every real serial device this machine shows is listed (this one has /dev/ttyS0, a
+ * 16550A, so the check is not empty here; on a machine without any it still holds). */
 static void test_port_list(void)
 {
     link_port_info_t ports[32];
     link_error_t e;
     int n = link_list_ports(ports, 32, &e);
-    CHECK(n >= 0, "list ports: %s", e.msg);
-    for (int i = 0; i < n && i < 32; i++)
-        CHECK(ports[i].name[0] == '/', "port %d name \"%s\"", i, ports[i].name);
-    printf("serial ports visible: %d\n", n);
+    CHECK(n >= 0 && n <= 32, "list ports: %d (%s)", n, n < 0 ? e.msg : "");
+    for (int i = 0; i < n && i < 32; i++) {
+        char dev[PATH_MAX];
+        struct stat st;
+        const char *tty = strncmp(ports[i].name, "/dev/", 5) == 0 ? ports[i].name + 5 : "";
+        snprintf(dev, sizeof dev, "/sys/class/tty/%s/device", tty);
+        CHECK(*tty && stat(dev, &st) == 0, "port %d \"%s\" is a tty with a device in sysfs", i,
+              ports[i].name);
+    }
+    int required = 0, missing = 0;
+    DIR *d = opendir("/sys/class/tty");
+    for (struct dirent *t; d && (t = readdir(d)) != NULL;) {
+        if (t->d_name[0] == '.' || !must_be_listed(t->d_name))
+            continue;
+        required++;
+        bool found = false;
+        for (int i = 0; i < n && i < 32; i++)
+            found |= strncmp(ports[i].name, "/dev/", 5) == 0 &&
+                     strcmp(ports[i].name + 5, t->d_name) == 0;
+        CHECK(found, "/dev/%s (a serial device in sysfs) listed", t->d_name);
+        missing += !found;
+    }
+    if (d)
+        closedir(d);
+    printf("serial ports visible: %d; %d real serial devices in sysfs, %d of them missing\n", n,
+           required, missing);
 }
 
 int main(void)
