@@ -5,7 +5,10 @@
  *           it (8N1, no flow control, default 115200 baud), with TIOCEXCL and a flock
  *           so a second user sees "port busy";
  *   pty     the same spec when PATH is a pseudo-terminal (the virtual board, socat):
- *           libserialport refuses ptys, so plain termios in raw mode is used;
+ *           libserialport refuses ptys, so plain termios in raw mode is used.
+ *           Either way BAUD is set exactly (any rate from 50 to 4,000,000: one without
+ *           a B<rate> constant through termios2); a port that will not take it is an
+ *           error naming the rate, never a silent fallback;
  *   tcp     `tcp:HOST:PORT` (`tcp:[::1]:PORT` for an IPv6 literal), via getaddrinfo;
  *   pipe    an in-memory pair of thread-safe byte FIFOs, for tests and for putting
  *           host-built flight code behind the real codec;

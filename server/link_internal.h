@@ -55,6 +55,9 @@ link_t *link_alloc(link_kind_t kind, const char *spec_text);
 
 /* Backends: open into l (l->spec already set). 0, or -1 with *err filled. */
 int link_serial_open(link_t *l, link_error_t *err);
+/* Sets fd to exactly baud with termios2 (link_baud.c); -1 with errno if the driver
+ * will not take it. */
+int link_set_custom_baud(int fd, int baud);
 int link_tcp_open(link_t *l, int connect_timeout_ms, link_error_t *err);
 
 /* Milliseconds left until deadline_ns (CLOCK_MONOTONIC); -1 passes through "forever". */

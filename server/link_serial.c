@@ -3,7 +3,8 @@
  *
  * libserialport opens and configures a real port (8N1, no flow control) but refuses
  * ptys (it looks the name up under /sys and needs TIOCMGET), so a pty — the virtual
- * board, socat — is opened with plain termios in raw mode. Either way the bytes then
+ * board, socat — is opened with plain termios in raw mode (a rate without a B<rate>
+ * constant through termios2, link_baud.c; a pty takes any). Either way the bytes then
  * move through the shared fd code in link.c, so "unplugged" means the same on both.
  * A port is claimed with TIOCEXCL and an exclusive flock: TIOCEXCL stops other
  * programs (but not root), the flock stops a second hilbench even as root. */
@@ -75,7 +76,28 @@ static speed_t termios_speed(int baud)
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (table[i].baud == baud)
             return table[i].code;
-    return B115200; /* a pty ignores the rate; a real port goes through libserialport */
+    return B0; /* none: link_set_custom_baud sets it */
+}
+
+/* The rate for a termios port: a standard one in tio, any other on the fd itself. */
+static int set_termios_baud(int fd, struct termios *tio, int baud, const char *path,
+                            link_error_t *err)
+{
+    speed_t code = termios_speed(baud);
+    if (code != B0) {
+        cfsetispeed(tio, code);
+        cfsetospeed(tio, code);
+    }
+    if (tcsetattr(fd, TCSANOW, tio) != 0) {
+        open_error(err, path, errno);
+        return -1;
+    }
+    if (code == B0 && link_set_custom_baud(fd, baud) != 0) {
+        link_set_error(NULL, err, LINK_ERR_IO, "cannot set %s to %d baud: %s (standard rates "
+                       "work everywhere: 57600, 115200, 500000, ...)", path, baud, strerror(errno));
+        return -1;
+    }
+    return 0;
 }
 
 static int open_termios(link_t *l, link_error_t *err)
@@ -102,12 +124,8 @@ static int open_termios(link_t *l, link_error_t *err)
     tio.c_iflag &= ~(IXON | IXOFF | IXANY);
     tio.c_cc[VMIN] = 0;
     tio.c_cc[VTIME] = 0;
-    cfsetispeed(&tio, termios_speed(l->spec.baud));
-    cfsetospeed(&tio, termios_speed(l->spec.baud));
-    if (tcsetattr(fd, TCSANOW, &tio) != 0) {
-        int e = errno;
+    if (set_termios_baud(fd, &tio, l->spec.baud, path, err) != 0) {
         close(fd);
-        open_error(err, path, e);
         return -1;
     }
     tcflush(fd, TCIOFLUSH);
