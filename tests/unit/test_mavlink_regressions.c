@@ -2,7 +2,7 @@
  *
  * Every file under tests/fuzz/regressions/ (inputs that once crashed or that probe a
  * corner: runs of magics, a signed 255-byte frame of an unknown id, truncated
- * headers, an empty v2 payload) must pass fuzz_check_input(), the same expectations
+ * headers, an empty v2 payload, frames of an unknown id in sequence full of magics) must pass fuzz_check_input(), the same expectations
  * the libFuzzer target enforces, here in the plain unit-test build. A few of them also
  * have a known outcome, checked below. Run from the repository root. */
 #include <dirent.h>
@@ -61,6 +61,10 @@ int main(void)
     n = read_file(REGRESSIONS "/truncated_header", buf, sizeof(buf));
     CHECK(frames_in(buf, n, &p) == 1 && p.stats.unknown_ids == 1,
           "frame right after a truncated one delivered");
+    n = read_file(REGRESSIONS "/unknown_in_sequence", buf, sizeof(buf));
+    CHECK(frames_in(buf, n, &p) == 4 && p.stats.unknown_ids == 2 && p.stats.seq_lost == 0 &&
+              p.stats.bad_frames == 0,
+          "unknown frames full of magics, in sequence, skipped whole (v1, v2)");
     n = read_file(REGRESSIONS "/magic_run", buf, sizeof(buf));
     CHECK(frames_in(buf, n, &p) == 0, "no frame from magics alone");
     return check_summary();
