@@ -14,13 +14,13 @@
  * header with a damaged length, or behind a frame cut short by a board reset, is not
  * lost); one refused there is part of the skipped frame, not counted. Any other
  * unknown id is counted and the parser hunts for a magic at once, the rest of that
- * frame counting as garbage.
- * A candidate refused in its header (unknown id, length, flags) outside a skip gives
- * back the header bytes it took after its magic, which are scanned
- * again: a false magic (say the last CRC byte of a frame of an unknown id) right
- * before a real frame would otherwise swallow that frame's header. Those are at most
- * 9 bytes, too few to hold a whole frame (the shortest, v1 PARAM_REQUEST_LIST, is
- * 10 bytes from its magic on), so the rescan never completes one. Everything dropped
+ * frame counting as garbage. A candidate refused in its header (unknown id, length,
+ * flags, or an untracked sender inside a skip) gives back the header bytes it took
+ * after its magic, which are scanned again, the skip wound back to where it stood: a
+ * false magic (say the last CRC byte of a frame of an unknown id) right before a real
+ * frame would otherwise swallow that frame's header. Those are at most 9 bytes, too
+ * few to hold a whole frame (the shortest, v1 PARAM_REQUEST_LIST, is 10 bytes from its
+ * magic on), so the rescan never completes one. Everything dropped
  * is counted in p->stats. */
 #include "mavlink.h"
 #include "mavlink_crc_step.h"
@@ -120,7 +120,7 @@ static uint8_t seq_gap(const mavlink_parser_t *p, const mavlink_seq_track_t *t)
 }
 
 /* Counts the frame's sequence number on its sender's slot t (see mavlink.h for how a
- * gap counts: 0..127 lost, 128..255 a duplicate, a late frame or a restart). */
+ * gap counts: 0..127 lost, 128..255 a duplicate or a restart, counted from). */
 static void count_sequence(mavlink_parser_t *p, mavlink_seq_track_t *t)
 {
     const mavlink_frame_t *f = &p->frame;
@@ -172,8 +172,7 @@ static bool sender_tracked(mavlink_parser_t *p)
  * (v1: the base length, or the full one as node-mavlink sends it, nothing between;
  * v2: up to full, shorter payloads being truncated zeros). An unknown id in sequence
  * starts a skip. Inside a skipped frame only a tracked sender's header may start a
- * frame; one refused there is part of the skipped frame: not counted, its bytes not
- * scanned again. */
+ * frame; one refused there is part of the skipped frame and not counted. */
 static void header_done(mavlink_parser_t *p)
 {
     mavlink_msg_info_t info;
