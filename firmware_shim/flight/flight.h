@@ -120,9 +120,10 @@ typedef struct flight_params {
     float pwm_ceil;         /* MOT_PWM_CEIL: no armed output above this (bench), µs */
     float fs_timeout_ms;    /* FS_TIMEOUT_MS: no sensor frame this long -> failsafe */
     float arm_min_frames;   /* ARM_MIN_FRAMES: frames needed in the last 100 ms to arm */
-    float ahrs_kp;          /* AHRS_KP: accelerometer correction in flight (near level
-                               only), 1/s */
-    float ahrs_ki;          /* AHRS_KI: gyro bias learning in flight, 1/s^2 */
+    float ahrs_kp;          /* AHRS_KP: accelerometer correction in flight (near level,
+                               or tilted once the tilt has settled), 1/s */
+    float ahrs_ki;          /* AHRS_KI: gyro bias learning in flight (when AHRS_KP
+                               applies), 1/s^2; the default about AHRS_KP^2/4: critically damped */
     float ahrs_kp_gnd;      /* AHRS_KP_GND: accelerometer correction disarmed, 1/s */
     float ahrs_gcal_s;      /* AHRS_GCAL_S: disarmed and still, the gyro bias is the
                                gyro's running mean over up to this long, s; 0 = off */
@@ -162,6 +163,8 @@ typedef struct flight_ahrs {
     uint8_t slot;        /* frame counter: which slow work this frame does */
     float yaw_rad;       /* exact on slot 1, carried by the yaw rate in between */
     float dec_rad, dec_cos, dec_sin; /* COMPASS_DEC and its cos/sin, as last computed */
+    float settle_cos;    /* the tilt's cosine when it last moved, and for how long it */
+    float settle_s;      /* has stayed there, s */
     bool dec_ok;
     bool initialised;    /* set from the first frame's accelerometer and magnetometer */
 } flight_ahrs_t;

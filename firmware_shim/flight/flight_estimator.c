@@ -14,11 +14,15 @@
  * calibration every flight controller does at rest; not while the gyro says it is
  * moving). In flight a multirotor's accelerometer mostly measures its own thrust axis:
  * a tilted vehicle accelerates sideways and feels no sideways force but drag, so the
- * accelerometer says "level" whenever it is tilted. So in flight the gyro carries the
- * attitude and the accelerometer only bounds the drift, weakly (AHRS_KP) and only near
- * level (within 5 deg), where that error is small; an in-flight bias integrator
- * (AHRS_KI) is there but off by default. The magnetometer, which no acceleration
- * disturbs, keeps its gain throughout.
+ * accelerometer says "level" whenever it is tilted, until drag has grown to balance the
+ * thrust's sideways part (a few seconds; x525: m/drag 5.6 s) and the vehicle flies at
+ * a steady speed, when it measures gravity again. So in flight the gyro carries the
+ * attitude and the accelerometer bounds its drift, weakly (AHRS_KP), when the tilt has
+ * settled: near level (within ~4 deg, where the error is small) or held for SETTLE_S
+ * (tilt_settled); an integrator (AHRS_KI) learns what is left of the gyro's bias then.
+ * Without them a held tilt is the gyro's alone, and the rest calibration's residual
+ * bias (its noise over 10 s, 1e-4 to 2.5e-4 rad/s) turns it by 0.3 to 0.9 deg a
+ * minute. The magnetometer, which no acceleration disturbs, keeps its gain throughout.
  *
  * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
@@ -53,7 +57,8 @@
 #define GYRO_BIAS_MAX_RADS 0.2f
 #define SLOT_ACC 0u
 #define SLOT_NORM 1u
-#define TILT_GATE_COS 0.99619f /* cos 5 deg */
+#define SETTLE_DCOS 0.003f     /* 1 deg at 10 deg of tilt, 4.4 deg from level */
+#define SETTLE_S 20.0f         /* several drag time constants (x525: 5.6 s) */
 #define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
 
@@ -104,17 +109,7 @@ static void ahrs_init(flight_ahrs_t *a, const flight_params_t *p, const flight_s
     float yaw = flight_wrap_pi(p->compass_dec - heading);
     q_from_euler(roll, pitch, yaw, a->q);
     dcm_from_q(a->q, a->dcm);
-    for (int i = 0; i < 3; i++) {
-        a->gyro_bias[i] = a->corr_rads[i] = 0.0f;
-        a->acc_corr_rads[i] = a->mag_corr_rads[i] = 0.0f;
-    }
-    a->acc_dt_s = a->mag_dt_s = 0.0f;
-    for (int i = 0; i < 3; i++)
-        a->acc_sum[i] = a->gyro_sum[i] = 0.0f;
-    a->sum_n = 0;
-    a->gcal_n = 0;
-    a->slot = 0;
-    a->initialised = true;
+    a->initialised = true; /* the rest is as flight_init left it: zero */
 }
 
 /* The specific force turned by the level trim (small angles: f + trim x f), so that
@@ -195,6 +190,21 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
         a->gyro_bias[i] += alpha * (avg[i] - a->gyro_bias[i]);
 }
 
+/* Whether the accelerometer measures gravity now: when the tilt (its cosine, DCM
+ * R22) has stayed within SETTLE_DCOS for SETTLE_S, so that drag has ended the sideways
+ * acceleration a change of tilt starts. The cosine is flat near level: within ~4 deg
+ * of level, where that acceleration is small anyway, the tilt is always settled. */
+static bool tilt_settled(flight_ahrs_t *a)
+{
+    float c = a->dcm[R22];
+    if (flight_absf(c - a->settle_cos) > SETTLE_DCOS) {
+        a->settle_cos = c;
+        a->settle_s = 0.0f;
+    }
+    a->settle_s += a->acc_dt_s;
+    return a->settle_s >= SETTLE_S;
+}
+
 /* Slot 0: the accelerometer's pull on roll and pitch (from the mean over the frames
  * since the last slot 0), and on the ground the gyro calibration. */
 static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on_ground)
@@ -205,6 +215,7 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
         mean[i] = a->acc_sum[i] * inv_n;
     apply_trim(p, mean, trimmed);
     acc_error(trimmed, a->dcm, ea);
+    bool settled = tilt_settled(a);
     float kp = p->ahrs_kp_gnd;
     if (on_ground) {
         if (p->ahrs_gcal_s > 0.0f && a->sum_n) {
@@ -212,9 +223,11 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
                 mean[i] = a->gyro_sum[i] * inv_n;
             gyro_calibrate(a, p, mean);
         }
-    } else {
-        kp = a->dcm[R22] > TILT_GATE_COS ? p->ahrs_kp : 0.0f;
+    } else if (settled) {
+        kp = p->ahrs_kp;
         learn_bias(a, ea, p->ahrs_ki * a->acc_dt_s);
+    } else {
+        kp = 0.0f;
     }
     for (int i = 0; i < 3; i++) {
         a->acc_corr_rads[i] = kp * ea[i];
@@ -397,11 +410,7 @@ void flight_estimate(flight_t *f, const flight_sensors_t *s, float dt_s,
     est->alt_dt_s = 0.0f;
     if (!e->initialised) {
         e->ref_m = s->baro_alt_m;
-        e->alt_m = e->climb_ms = e->acc_bias_ms2 = e->pending_dt_s = e->baro_sum_m = 0.0f;
-        e->acc_sum[0] = e->acc_sum[1] = e->acc_sum[2] = 0.0f;
-        e->baro_n = 0;
-        e->cal_n = 0;
-        e->initialised = true;
+        e->initialised = true; /* the rest is as flight_init left it: zero */
     } else {
         e->pending_dt_s += dt_s;
         e->baro_sum_m += s->baro_alt_m - e->ref_m;

@@ -77,7 +77,7 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),
     /* estimator */
     P("AHRS_KP", ahrs_kp, 0.05f, 0.0f, 20.0f),
-    P("AHRS_KI", ahrs_ki, 0.0f, 0.0f, 5.0f),
+    P("AHRS_KI", ahrs_ki, 0.0006f, 0.0f, 5.0f),
     P("AHRS_KP_GND", ahrs_kp_gnd, 2.0f, 0.0f, 20.0f),
     P("AHRS_GCAL_S", ahrs_gcal_s, 10.0f, 0.0f, 600.0f),
     P("AHRS_MAG_KP", ahrs_mag_kp, 1.0f, 0.0f, 10.0f),
