@@ -18,11 +18,12 @@
  * thrust's sideways part (a few seconds; x525: m/drag 5.6 s) and the vehicle flies at
  * a steady speed, when it measures gravity again. So in flight the gyro carries the
  * attitude and the accelerometer bounds its drift, weakly (AHRS_KP), when the tilt has
- * settled: near level (within ~4 deg, where the error is small) or held for SETTLE_S
- * (tilt_settled); an integrator (AHRS_KI) learns what is left of the gyro's bias then.
- * Without them a held tilt is the gyro's alone, and the rest calibration's residual
- * bias (its noise over 10 s, 1e-4 to 2.5e-4 rad/s) turns it by 0.3 to 0.9 deg a
- * minute. The magnetometer, which no acceleration disturbs, keeps its gain throughout.
+ * settled: near level (within ~4 deg, where the error is small), or held for SETTLE_S
+ * and agreeing with the estimate to 4 deg (tilt_settled: a vehicle without drag never
+ * stops accelerating); an integrator (AHRS_KI) learns what is left of the gyro's bias
+ * then. Without them a held tilt is the gyro's alone, and the rest calibration's
+ * residual bias (its noise over 10 s, 1e-4 to 2.5e-4 rad/s) turns it by 0.3 to 0.9 deg
+ * a minute. The magnetometer, which no acceleration disturbs, keeps its gain throughout.
  *
  * Cost matters on the AVR (a float operation ~150 cycles with the call, a divide or
  * sqrt ~500, libm's atan2 ~3,000; 40,000 cycles a step in all). So the filter is
@@ -59,6 +60,8 @@
 #define SLOT_NORM 1u
 #define SETTLE_DCOS 0.003f     /* 1 deg at 10 deg of tilt, 4.4 deg from level */
 #define SETTLE_S 20.0f         /* several drag time constants (x525: 5.6 s) */
+#define TILT_GATE_COS 0.99619f /* cos 5 deg */
+#define ACC_AGREE 0.07f        /* 4 deg */
 #define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
 
@@ -193,8 +196,13 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
 /* Whether the accelerometer measures gravity now: when the tilt (its cosine, DCM
  * R22) has stayed within SETTLE_DCOS for SETTLE_S, so that drag has ended the sideways
  * acceleration a change of tilt starts. The cosine is flat near level: within ~4 deg
- * of level, where that acceleration is small anyway, the tilt is always settled. */
-static bool tilt_settled(flight_ahrs_t *a)
+ * of level, where that acceleration is small anyway, the tilt is always settled.
+ * Beyond TILT_GATE_COS the accelerometer must also agree with the estimate, to
+ * ACC_AGREE in roll and pitch together: without drag (the `paper` airframe), or while
+ * turning about the vertical when tilted, the vehicle keeps accelerating and its
+ * accelerometer keeps reading "less tilted". (Near level an error beyond it must still
+ * be corrected: nothing else would.) */
+static bool tilt_settled(flight_ahrs_t *a, const float ea[3])
 {
     float c = a->dcm[R22];
     if (flight_absf(c - a->settle_cos) > SETTLE_DCOS) {
@@ -202,6 +210,8 @@ static bool tilt_settled(flight_ahrs_t *a)
         a->settle_s = 0.0f;
     }
     a->settle_s += a->acc_dt_s;
+    if (c < TILT_GATE_COS && flight_absf(ea[0]) + flight_absf(ea[1]) > ACC_AGREE)
+        return false;
     return a->settle_s >= SETTLE_S;
 }
 
@@ -215,7 +225,7 @@ static void ahrs_correct_acc(flight_ahrs_t *a, const flight_params_t *p, bool on
         mean[i] = a->acc_sum[i] * inv_n;
     apply_trim(p, mean, trimmed);
     acc_error(trimmed, a->dcm, ea);
-    bool settled = tilt_settled(a);
+    bool settled = tilt_settled(a, ea);
     float kp = p->ahrs_kp_gnd;
     if (on_ground) {
         if (p->ahrs_gcal_s > 0.0f && a->sum_n) {

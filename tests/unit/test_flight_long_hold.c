@@ -14,7 +14,8 @@
  *   hover, 3600 s: the same bounds
  *   step-yaw 30 deg and step-alt +0.5 m, 600 s: the attitude bounds, the heading
  *       within 2 deg (the magnetometer's hard-iron residual bends it by ~1 deg), the
- *       altitude within 5 cm of its setpoint over the last 60 s */
+ *       altitude within 5 cm of its setpoint over the last 60 s
+ *   step-roll 10 deg on `paper` (no drag), 120 s: |estimate - truth| <= 3 deg */
 #include "check.h"
 #include "experiment.h"
 
@@ -53,11 +54,13 @@ static void on_sample(void *ctx, const sample_t *s)
     }
 }
 
-static bool hold(const char *scenario, double duration_s, uint64_t seed, hold_t *h)
+static bool hold(const char *scenario, const char *airframe, double duration_s, uint64_t seed,
+                 hold_t *h)
 {
     experiment_request_t req;
     experiment_request_init(&req);
     snprintf(req.scenario, sizeof req.scenario, "%s", scenario);
+    snprintf(req.airframe, sizeof req.airframe, "%s", airframe);
     req.duration_s = duration_s;
     req.seed = seed;
     char err[256] = "";
@@ -86,7 +89,7 @@ static bool hold(const char *scenario, double duration_s, uint64_t seed, hold_t 
 
 static void check_attitude(const char *scenario, double duration_s, uint64_t seed, hold_t *h)
 {
-    if (!hold(scenario, duration_s, seed, h)) {
+    if (!hold(scenario, "", duration_s, seed, h)) {
         CHECK(false, "%s seed %llu: samples", scenario, (unsigned long long)seed);
         return;
     }
@@ -107,5 +110,15 @@ int main(void)
     CHECK(h.sum_yaw <= 2.0 * DEG, "step-yaw 600 s: heading within %.3f <= 2 deg", h.sum_yaw / DEG);
     check_attitude("step-alt", 600, 1, &h);
     CHECK(h.sum_alt <= 0.05, "step-alt 600 s: altitude within %.4f <= 0.05 m", h.sum_alt);
+
+    /* paper has no drag: tilted, it accelerates for ever and its accelerometer never
+     * measures the tilt, so the accelerometer must not be trusted there (the gyro's
+     * drift alone, ~1e-4 rad/s: under 3 deg in 120 s; trusted, the estimate runs to
+     * the accelerometer's "level" and the vehicle's tilt away, ~48 deg by 120 s) */
+    if (hold("step-roll", "paper", 120, 1, &h))
+        CHECK(h.max_est_err <= 3.0 * DEG, "paper step-roll 120 s: |estimate - truth| %.3f <= 3 deg",
+              h.max_est_err / DEG);
+    else
+        CHECK(false, "paper step-roll: samples");
     return check_summary();
 }
