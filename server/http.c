@@ -13,7 +13,9 @@
  * build (a large samples answer) is handed to a small pool of job threads with its
  * connection suspended (http_defer), and downloads are fed by their own threads
  * (api_export.c), so /api/health and a Stop are answered at once whatever else is
- * being served. Over-long query strings and headers are refused here as JSON; only
+ * being served. One address holds at most HTTP_PER_IP_LIMIT connections and an idle
+ * one is closed after HTTP_IDLE_TIMEOUT_S (http.h). A query key given twice is
+ * refused. Over-long query strings and headers are refused here as JSON; only
  * what does not fit MHD's per-connection memory, or a Content-Length it cannot parse,
  * gets MHD's own HTML error page (it has no hook for those). */
 #include "http.h"
@@ -31,6 +33,7 @@
 #include <unistd.h>
 
 #include "api.h"
+#include "utf8.h"
 
 #define HTTP_THREAD_NICE 10
 
@@ -116,12 +119,17 @@ enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, j
     return ret;
 }
 
-/* {"error": the message}, as text to free; NULL when out of memory. */
+/* {"error": the message}, as text to free; NULL when out of memory. The message
+ * quotes what the client sent, which need not be UTF-8 (a %ff in a query, a byte in a
+ * header), and may have been cut inside a character: jansson takes neither, so the
+ * bad bytes are spelled \xNN first. A refusal must never turn into a 500 or lose the
+ * words that say what was wrong. */
 static char *error_text(const char *fmt, va_list ap)
 {
-    char msg[512];
+    char msg[512], clean[4 * sizeof msg];
     vsnprintf(msg, sizeof msg, fmt, ap);
-    json_t *j = json_pack("{s:s}", "error", msg);
+    utf8_clean(msg, strlen(msg), clean, sizeof clean);
+    json_t *j = json_pack("{s:s}", "error", clean);
     char *text = j ? json_dumps(j, JSON_COMPACT) : NULL;
     json_decref(j);
     return text;
@@ -134,7 +142,7 @@ enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const
     va_start(ap, fmt);
     char *text = error_text(fmt, ap);
     va_end(ap);
-    const char *body = text ? text : "{\"error\":\"internal error\"}";
+    const char *body = text ? text : "{\"error\":\"out of memory while building the message\"}";
     enum MHD_Result ret = http_send(c, status, "application/json", body, strlen(body), true);
     free(text);
     return ret;
@@ -154,6 +162,8 @@ void http_answer_error(http_answer_t *out, unsigned status, const char *fmt, ...
     free(out->body);
     out->status = status;
     out->body = error_text(fmt, ap);
+    if (!out->body) /* out of memory: the status still says what kind of refusal */
+        out->body = strdup("{\"error\":\"out of memory while building the message\"}");
     out->len = out->body ? strlen(out->body) : 0;
     va_end(ap);
 }
@@ -519,8 +529,56 @@ static enum MHD_Result add_size(void *cls, enum MHD_ValueKind kind, const char *
     return MHD_YES;
 }
 
+#define QUERY_MAX_KEYS 256
+
+typedef struct query_keys {
+    const char *key[QUERY_MAX_KEYS];
+    int n;
+    bool too_many;
+} query_keys_t;
+
+static enum MHD_Result add_key(void *cls, enum MHD_ValueKind kind, const char *key,
+                               const char *value)
+{
+    (void)kind;
+    (void)value;
+    query_keys_t *k = cls;
+    if (k->n == QUERY_MAX_KEYS) {
+        k->too_many = true;
+        return MHD_NO;
+    }
+    k->key[k->n++] = key;
+    return MHD_YES;
+}
+
+static int key_cmp(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+/* A key given twice (?scenario=a&scenario=b) is refused: a handler reads one of them,
+ * and which one would be a guess the client did not make. */
+static bool check_query_keys(struct MHD_Connection *c, enum MHD_Result *ret)
+{
+    query_keys_t k = {.n = 0};
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_key, &k);
+    if (k.too_many) {
+        *ret = http_send_error(c, 400, "the query string has more than %d arguments",
+                               QUERY_MAX_KEYS);
+        return false;
+    }
+    qsort(k.key, (size_t)k.n, sizeof k.key[0], key_cmp);
+    for (int i = 1; i < k.n; i++)
+        if (!strcmp(k.key[i], k.key[i - 1])) {
+            *ret = http_send_error(c, 400, "the query argument '%.100s' is given more than "
+                                           "once: give it once", k.key[i]);
+            return false;
+        }
+    return true;
+}
+
 /* Query strings and headers within bounds a sane client keeps (MHD has let through
- * anything that fits HTTP_CONN_MEMORY). */
+ * anything that fits HTTP_CONN_MEMORY), and no query key twice. */
 static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
 {
     size_t query = 0, headers = 0;
@@ -530,6 +588,8 @@ static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
                                HTTP_QUERY_LIMIT);
         return false;
     }
+    if (query && !check_query_keys(c, ret))
+        return false;
     MHD_get_connection_values(c, MHD_HEADER_KIND, add_size, &headers);
     if (headers > HTTP_HEADERS_LIMIT) {
         *ret = http_send_error(c, 431, "the request headers are larger than %d bytes",
@@ -684,8 +744,9 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                                 MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
                                 MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                                 MHD_OPTION_THREAD_POOL_SIZE, pool,
-                                MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
-                                MHD_OPTION_CONNECTION_LIMIT, (unsigned)512,
+                                MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)HTTP_IDLE_TIMEOUT_S,
+                                MHD_OPTION_CONNECTION_LIMIT, (unsigned)HTTP_CONNECTION_LIMIT,
+                                MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)HTTP_PER_IP_LIMIT,
                                 MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
                                 MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,

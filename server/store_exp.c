@@ -5,7 +5,9 @@
  * cached prepared statement. Every status change is also an event, so a run's history
  * (queued, running, aborted: "link lost") can be read back in order. */
 #include "store_internal.h"
+#include "utf8.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -69,6 +71,13 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
     if (strcmp(mode, "lockstep") != 0 && strcmp(mode, "realtime") != 0)
         return store_fail(err, errlen, STORE_BAD_INPUT,
                           "mode must be lockstep or realtime, not %s", mode);
+    /* A run starts only with its ballast in place: on a disk already full, the write
+     * that ends it could fail, and it would stay queued or running. */
+    int full = store_reserve_make(st->path);
+    if (full == ENOSPC || full == EDQUOT)
+        return store_fail(err, errlen, STORE_DISK_FULL,
+                          "disk full: no room for a new run (the store keeps %d KiB free "
+                          "to end its runs)", STORE_RESERVE_BYTES / 1024);
     char *params = NULL;
     int rc = json_object_text(spec->params, "params", &params, err, errlen);
     if (rc)
@@ -194,7 +203,9 @@ static const char SQL_SET_RUNNING[] =
 static const char SQL_SET_QUEUED[] =
     "UPDATE experiments SET status = 'queued', reason = ?2 WHERE id = ?1";
 static const char SQL_SET_FINAL[] =
-    "UPDATE experiments SET status = ?4, reason = ?2, finished_at = ?3 WHERE id = ?1";
+    "UPDATE experiments SET status = ?4, reason = ?2, finished_at = ?3, "
+    "progress = CASE WHEN ?4 = 'aborted' THEN " STORE_SQL_KEPT_PROGRESS
+    " ELSE progress END WHERE id = ?1";
 
 typedef struct { const char *reason; store_status_t status; } status_arg_t;
 
@@ -212,12 +223,10 @@ static void bind_status(sqlite3_stmt *s, const void *arg)
         sqlite3_bind_text(s, 4, store_status_name(a->status), -1, SQLITE_STATIC);
 }
 
-int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
-                                const char *reason, char *err, size_t errlen)
+static int set_status_once(store_t *st, int64_t id, store_status_t status,
+                           const char *reason, char *err, size_t errlen)
 {
     const char *name = store_status_name(status);
-    if (!name)
-        return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
     const char *sql = status == STORE_RUNNING  ? SQL_SET_RUNNING
                       : status == STORE_QUEUED ? SQL_SET_QUEUED
                                                : SQL_SET_FINAL;
@@ -241,6 +250,35 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
     if (rc)
         sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
     pthread_mutex_unlock(&st->lock);
+    return rc;
+}
+
+/* The WAL frames already copied into the database are written over by the next
+ * transaction, in space the WAL file already has: a checkpoint makes room for a small
+ * write on a disk with none left. */
+static void make_room(store_t *st)
+{
+    store_reserve_release(st->path);
+    pthread_mutex_lock(&st->lock);
+    sqlite3_wal_checkpoint_v2(st->db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
+    pthread_mutex_unlock(&st->lock);
+}
+
+/* A run's end (done, aborted, failed, interrupted) is the write that must not be lost
+ * to a full disk: a run left queued or running by a live process that has ended looks
+ * alive to everyone until that process is gone. So on a full disk the ballast goes
+ * (the writer releases it only when it met the full disk itself), a checkpoint makes
+ * room in the WAL, and the write is tried once more. */
+int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
+                                const char *reason, char *err, size_t errlen)
+{
+    if (!store_status_name(status))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
+    int rc = set_status_once(st, id, status, reason, err, errlen);
+    if (rc == STORE_DISK_FULL && status != STORE_QUEUED && status != STORE_RUNNING) {
+        make_room(st);
+        rc = set_status_once(st, id, status, reason, err, errlen);
+    }
     return rc;
 }
 
@@ -299,6 +337,24 @@ int store_experiment_set_provenance(store_t *st, int64_t id, const json_t *prove
     return set_json(st, SQL_PROVENANCE, id, provenance, "provenance", err, errlen);
 }
 
+/* A text column as a JSON string. What a board said is stored as it came, and a
+ * STATUSTEXT cut at its 50 bytes can end inside a character: jansson refuses such
+ * text (json_string is NULL and the key would silently go), so bad bytes are spelled
+ * \xNN (utf8.h). */
+static json_t *text_json(sqlite3_stmt *s, int col)
+{
+    const char *t = (const char *)sqlite3_column_text(s, col);
+    size_t n = (size_t)sqlite3_column_bytes(s, col);
+    if (!t)
+        return json_string("");
+    if (utf8_valid(t, n) && !memchr(t, 0, n))
+        return json_stringn(t, n);
+    char *clean = utf8_clean_dup(t);
+    json_t *j = clean ? json_string(clean) : json_string("");
+    free(clean);
+    return j;
+}
+
 static const char SQL_EVENTS[] =
     "SELECT at, t_s, kind, message FROM events WHERE experiment_id = ?1 ORDER BY id";
 
@@ -322,9 +378,8 @@ int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
             json_object_set_new(ev, "t_s", sqlite3_column_type(s, 1) == SQLITE_NULL
                                                ? json_null()
                                                : json_real(sqlite3_column_double(s, 1)));
-            json_object_set_new(ev, "kind", json_string((const char *)sqlite3_column_text(s, 2)));
-            json_object_set_new(ev, "message",
-                                json_string((const char *)sqlite3_column_text(s, 3)));
+            json_object_set_new(ev, "kind", text_json(s, 2));
+            json_object_set_new(ev, "message", text_json(s, 3));
             json_array_append_new(arr, ev);
         }
         sqlite3_reset(s);
@@ -343,8 +398,7 @@ int store_experiment_events(store_t *st, int64_t id, json_t **out, char *err,
 
 static json_t *text_or_null(sqlite3_stmt *s, int col)
 {
-    const unsigned char *t = sqlite3_column_text(s, col);
-    return t ? json_string((const char *)t) : json_null();
+    return sqlite3_column_text(s, col) ? text_json(s, col) : json_null();
 }
 
 static json_t *time_or_null(sqlite3_stmt *s, int col)

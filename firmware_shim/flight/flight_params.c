@@ -77,7 +77,7 @@ static const param_entry_t param_table[] FLIGHT_ROM = {
     P("ARM_MIN_FRAMES", arm_min_frames, 5.0f, 1.0f, (float)FLIGHT_RX_HISTORY),
     /* estimator */
     P("AHRS_KP", ahrs_kp, 0.05f, 0.0f, 20.0f),
-    P("AHRS_KI", ahrs_ki, 0.0f, 0.0f, 5.0f),
+    P("AHRS_KI", ahrs_ki, 0.0006f, 0.0f, 5.0f),
     P("AHRS_KP_GND", ahrs_kp_gnd, 2.0f, 0.0f, 20.0f),
     P("AHRS_GCAL_S", ahrs_gcal_s, 10.0f, 0.0f, 600.0f),
     P("AHRS_MAG_KP", ahrs_mag_kp, 1.0f, 0.0f, 10.0f),
@@ -189,10 +189,12 @@ const char *flight_param_result_str(flight_param_result_t r)
     switch (r) {
     case FLIGHT_PARAM_OK: return "ok";
     case FLIGHT_PARAM_UNKNOWN: return "unknown parameter";
-    case FLIGHT_PARAM_NOT_FINITE: return "value is not a finite number";
+    /* the board says "bad parameter NAME reason" in a 50-character STATUSTEXT: a
+     * reason fits beside the longest name (15) */
+    case FLIGHT_PARAM_NOT_FINITE: return "not a finite number";
     case FLIGHT_PARAM_OUT_OF_RANGE: return "value out of range";
     case FLIGHT_PARAM_INCONSISTENT:
-        return "needs MOT_PWM_MIN < MOT_PWM_MAX and MOT_PWM_CEIL >= MOT_PWM_MIN";
+        return "needs CEIL>=MIN<MAX"; /* only of MOT_PWM_MIN/MAX/CEIL (12) */
     }
     return "?";
 }

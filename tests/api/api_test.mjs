@@ -62,6 +62,25 @@ async function catalogue() {
     'scenario params carry key, default, unit', hover.params);
   check(typeof hover.default_duration_s === 'number' && typeof hover.default_airframe === 'string', 'scenario defaults');
 
+  // The flight gains (the flight code's parameter table), for the page's Start form.
+  const g = await get('/api/gains');
+  const gains = g.json?.gains || [];
+  check(g.status === 200 && gains.length >= 30 && gains.every(x => typeof x.key === 'string' && typeof x.unit === 'string' &&
+    typeof x.description === 'string' && typeof x.group === 'string' && [x.default, x.min, x.max].every(Number.isFinite) &&
+    x.min <= x.default && x.default <= x.max), 'GET /api/gains: key, default, min, max, unit, description, group', gains.slice(0, 2));
+  const rllP = gains.find(x => x.key === 'ATC_RAT_RLL_P');
+  check(rllP && rllP.default === 0.05 && rllP.min === 0 && rllP.max === 1 && rllP.unit === 'per rad/s', 'ATC_RAT_RLL_P as the flight table has it', rllP);
+  check(gains.find(x => x.key === 'MOT_THST_HOVER')?.default_from === 'airframe', 'MOT_THST_HOVER says its default comes from the airframe');
+  check(gains.filter(x => x.unit === '' && !/units|0 to 1/.test(x.description)).length === 0, 'every gain has a unit or says what it is measured in',
+    gains.filter(x => x.unit === '').map(x => x.key));
+  // Its bounds are the ones a run is checked against: the max is taken, just above it is not.
+  const atMax = await post('/api/experiments', { scenario: 'hover', duration_s: 0.2, params: { ATC_RAT_RLL_P: rllP?.max } });
+  const aboveMax = await post('/api/experiments', { scenario: 'hover', duration_s: 0.2, params: { ATC_RAT_RLL_P: (rllP?.max ?? 1) * 1.01 } });
+  check(atMax.status === 201 && aboveMax.status === 400 && /ATC_RAT_RLL_P/.test(aboveMax.json?.error || ''),
+    'a gain at its listed max is taken, just above it refused naming it', [atMax.status, aboveMax.status, aboveMax.json]);
+  if (atMax.json?.id) await waitFinal(srv.base, atMax.json.id, 30000);
+  check((await post('/api/gains', {})).status === 405, 'POST /api/gains is 405');
+
   const b = await get('/api/boards');
   const specs = (b.json?.boards || []).map(x => x.spec);
   check(b.status === 200 && specs.includes('none') && specs.includes('virtual'), 'GET /api/boards lists none and virtual', specs);
@@ -326,6 +345,108 @@ async function liveStream() {
   return id;
 }
 
+// One address may hold at most PER_IP_LIMIT connections (server/http.h): idle
+// sockets beyond it are closed by the server at once, so one host cannot take every
+// slot. Every loopback client shares 127.0.0.1, so here the limit itself is shown:
+// sockets past it are closed, a request then finds no room, and once the idle ones
+// go the server answers again at once (a Stop included).
+const PER_IP_LIMIT = 64;
+async function connectionLimit() {
+  const u = new URL(srv.base);
+  const run = await post('/api/experiments', LONG);
+  const opened = [];
+  for (let i = 0; i < PER_IP_LIMIT + 16; i++) {
+    const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+    const s = { sock, closed: false, data: false };
+    sock.on('data', () => { s.data = true; });
+    sock.on('error', () => {});
+    sock.on('close', () => { s.closed = true; });
+    opened.push(s);
+  }
+  await sleep(1500);
+  const closed = opened.filter(s => s.closed).length, held = opened.length - closed;
+  // (the test's own keep-alive sockets from before may hold a few of the slots)
+  check(held <= PER_IP_LIMIT && held >= PER_IP_LIMIT - 8 && closed >= 16 && opened.every(s => !s.data),
+    `${opened.length} idle sockets from one address: at most ${PER_IP_LIMIT} held, the rest closed at once without an answer`, { held, closed });
+  const blocked = await raw(`GET /api/health HTTP/1.1\r\nHost: ${u.host}\r\nConnection: close\r\n\r\n`);
+  check(blocked === '', 'with the limit held, a request on a new connection from that address finds no room (closed unanswered)', blocked.slice(0, 80));
+  const t0 = Date.now();
+  for (const s of opened) s.sock.destroy();
+  await sleep(100);
+  const h = await get('/api/health');
+  const stop = await post(`/api/experiments/${run.json.id}/stop`, {});
+  check(h.status === 200 && stop.status === 202 && Date.now() - t0 < 2000, 'once they are closed: /api/health and a Stop answer at once',
+    { health: h.status, stop: stop.status, ms: Date.now() - t0 });
+  check((await waitFinal(srv.base, run.json.id, 20000)).status === 'aborted', 'and the run stops');
+}
+
+// An idle connection is closed by the server after HTTP_IDLE_TIMEOUT_S (15 s), so idle
+// sockets hold their slots for seconds, not a minute. Opened at the start, checked at
+// the end of the test (which takes longer than that).
+function idleProbe() {
+  const u = new URL(srv.base);
+  const t0 = Date.now();
+  const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+  sock.on('error', () => {});
+  let closedAfter = null;
+  sock.on('close', () => { closedAfter = Date.now() - t0; });
+  return () => { sock.destroy(); return closedAfter; };
+}
+
+// Progress as the run goes: a 4 s real-time run on none sends progress events that
+// rise (the first is 0, the last 1), several of them strictly between, and a GET in the
+// middle of it answers a progress strictly between 0 and 1.
+async function liveProgress() {
+  const a = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 4, mode: 'realtime' });
+  const id = a.json.id;
+  const { events, done } = listenLive(srv.base, id, 20000);
+  await sleep(2000);
+  const mid = (await get(`/api/experiments/${id}`)).json;
+  check(mid.status === 'running' && mid.progress > 0 && mid.progress < 1, 'a GET 2 s into a 4 s real-time run: 0 < progress < 1',
+    { status: mid.status, progress: mid.progress });
+  check(await done, 'its live stream ends with the run');
+  const ps = events.filter(e => e.ev === 'progress').map(e => e.data.progress);
+  const rising = ps.every((p, i) => i === 0 || p > ps[i - 1]);
+  const between = ps.filter(p => p > 0 && p < 1);
+  check(rising && between.length >= 10 && ps[ps.length - 1] === 1, 'live progress events rise through the run to 1',
+    { n: ps.length, between: between.length, first: ps.slice(0, 3), last: ps.slice(-3) });
+  const spread = between.length ? between[between.length - 1] - between[0] : 0;
+  check(spread > 0.5, 'and span most of it', spread);
+  check((await waitFinal(srv.base, id, 10000)).status === 'done', 'the run is done');
+}
+
+// A stored board message that is not UTF-8 (a STATUSTEXT cut at its 50 bytes inside a
+// character; put in the store here with the sqlite3 shell): the run's object and the
+// live `message` event carry it, its bad byte spelled \xNN, instead of dropping it.
+async function badEventText() {
+  const a = await post('/api/experiments', LONG);
+  const id = a.json.id;
+  for (let i = 0; i < 100 && !((await get(`/api/experiments/${id}`)).json.samples > 0); i++) await sleep(50);
+  // BEGIN IMMEDIATE takes the write lock first, waiting for the run's sample writer
+  // (an INSERT on its own would start as a reader and get SQLITE_BUSY at once if the
+  // writer committed meanwhile).
+  const sql = `.timeout 5000\nBEGIN IMMEDIATE;\nINSERT INTO events (experiment_id, at, t_s, kind, message) VALUES (${id}, ` +
+    `CAST(strftime('%s','now') AS REAL), 0.5, 'board', CAST(X'626F617264207361797320C3' AS TEXT));\nCOMMIT;\n`;
+  let ins = null;
+  for (let i = 0; i < 5 && ins?.status !== 0; i++) {
+    ins = spawnSync('sqlite3', ['-bail', path.join(srv.dir, 'hilbench.db')], { input: sql, encoding: 'utf8', timeout: 10000 });
+    if (ins.status !== 0) await sleep(200);
+  }
+  check(ins.status === 0, 'a board message cut inside a character stored (sqlite3)', ins.stderr);
+  const { events, done } = listenLive(srv.base, id, 20000);
+  for (let i = 0; i < 40 && !events.some(e => e.ev === 'message'); i++) await sleep(100);
+  const running = (await get(`/api/experiments/${id}`)).json;
+  await post(`/api/experiments/${id}/stop`, {});
+  await done;
+  const msg = events.find(e => e.ev === 'message');
+  check(msg && msg.data.message === 'board says \\xC3' && msg.data.kind === 'board', 'the live stream sends it as a message event, \\xC3 for the cut byte',
+    events.filter(e => e.ev === 'message'));
+  const ev = ev0 => (ev0?.events || []).find(e => e.kind === 'board');
+  check(ev(running)?.message === 'board says \\xC3', 'GET /api/experiments/ID of the running run has its message', ev(running));
+  const final = await waitFinal(srv.base, id, 20000);
+  check(final.status === 'aborted' && ev(final)?.message === 'board says \\xC3', 'and so does the finished run', ev(final));
+}
+
 async function deleting(id) {
   const d = await del(`/api/experiments/${id}`);
   check(d.status === 200 && d.json.deleted === id, 'DELETE a finished run', d.json);
@@ -366,6 +487,7 @@ async function deleteRace() {
 
 async function badInputs() {
   const before = await total();
+  const anyId = (await get('/api/experiments?limit=1')).json.experiments[0]?.id ?? 1;
   const big = JSON.stringify({ scenario: 'hover', pad: 'x'.repeat(70 * 1024) });
   let deep = '{"scenario":"hover","params":' + '{"a":'.repeat(40) + '1' + '}'.repeat(40) + '}';
   const cases = [
@@ -449,8 +571,25 @@ async function badInputs() {
         const r = await request(srv.base, { method, path: p, headers });
         check(r.status === want && r.json?.error, `${method} ${p.replace(/\d+/, 'ID')} with a ${what}: ${want}`, [r.status, r.json]);
       }
+    // ... and need Content-Type: application/json too (a form or a bare request from
+    // another page cannot stop or delete a run)
+    for (const [method, p] of [['POST', `/api/experiments/${own.json.id}/stop`], ['DELETE', `/api/experiments/${own.json.id}`]])
+      for (const [what, headers, want] of hdr.filter(([w]) => /text\/plain|without content type|form/.test(w))) {
+        const r = await request(srv.base, { method, path: p, headers });
+        check(r.status === want && /Content-Type: application\/json/.test(r.json?.error || ''),
+          `${method} ${p.replace(/\d+/, 'ID')} ${what.replace('POST ', '')}: ${want}`, [r.status, r.json]);
+      }
     check((await get(`/api/experiments/${own.json.id}`)).status === 200, 'the run refused deletion is still there');
   }
+  // A query key given twice: 400 naming it (a handler would read one of them).
+  for (const p of ['/api/experiments?scenario=hover&scenario=step-roll', '/api/experiments?limit=5&order=asc&limit=6',
+    `/api/experiments/${anyId}/samples?fields=alt_m&max_points=10&fields=roll_rad`, '/api/health?x=1&x=1']) {
+    const r = await get(p);
+    const key = /[?&](\w+)=.*[?&]\1=/.exec(p)[1];
+    check(r.status === 400 && r.json?.error.includes(`'${key}' is given more than once`), `GET ${p}: 400 naming '${key}'`, [r.status, r.json]);
+  }
+  const distinct = await get('/api/experiments?scenario=hover&status=done&limit=5');
+  check(distinct.status === 200, 'distinct keys are fine', distinct.status);
   const foreignGet = await request(srv.base, { path: '/api/health', headers: { Host: 'rebind.example:80' } });
   check(foreignGet.status === 403, 'a GET with a foreign Host (DNS rebinding) is 403', foreignGet.status);
 
@@ -467,6 +606,38 @@ async function badInputs() {
   ]) {
     const r = await request(srv.base, { method, path: p, body, headers: { 'Content-Type': 'application/json' } });
     check(r.status === 400 && /takes no fields/.test(r.json?.error || ''), `${what}: 400`, [r.status, r.json]);
+  }
+  // Bytes that are not UTF-8 (and a key cut inside a character): 4xx whose error names
+  // what was wrong, with the bad bytes spelled \xNN (jansson takes no other text).
+  for (const [what, p, want, re] of [
+    ['fields=%ff', `/api/experiments/${anyId}/samples?fields=%ff`, 400, /unknown field '\\xFF'/],
+    ['fields=alt_m,%c3%28', `/api/experiments/${anyId}/samples?fields=alt_m,%c3%28`, 400, /unknown field '\\xC3\('/],
+    ['sort=%ff', '/api/experiments?sort=%ff', 400, /sort by '\\xFF'/],
+    ['min_%ff=1', '/api/experiments?min_%ff=1', 400, /metric '\\xFF'/],
+    ['status=%ff', '/api/experiments?status=%ff', 400, /status '\\xFF'/],
+    ['limit=%ff', '/api/experiments?limit=%ff', 400, /limit .*'\\xFF'/],
+    ['since=%ff', '/api/experiments?since=%ff', 400, /since: '\\xFF'/],
+    ['/api/experiments/%ff', '/api/experiments/%ff', 404, /no experiment '\\xFF'/],
+    ['/api/%ff', '/api/%ff', 404, /no such endpoint: \/api\/\\xFF/],
+    ['a query of invalid UTF-8 %c0%af', '/api/experiments?scenario=%c0%af', 200, null],
+  ]) {
+    const r = await get(p);
+    check(r.status === want && (re ? re.test(r.json?.error || '') : r.json && !r.json.error), `GET ${what}: ${want}${re ? ' naming it' : ''}`,
+      [r.status, r.json ?? r.text.slice(0, 120)]);
+  }
+  {
+    const out = await raw(`POST /api/experiments HTTP/1.1\r\nHost: ${new URL(srv.base).host}\r\nOrigin: http://\xff\r\n` +
+      'Content-Type: application/json\r\nContent-Length: 2\r\nConnection: close\r\n\r\n{}', 'latin1');
+    const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
+    let json = null;
+    try { json = JSON.parse(out.slice(out.indexOf('\r\n\r\n') + 4)); } catch { /* checked below */ }
+    check(status === 403 && /Origin http:\/\/\\xFF/.test(json?.error || ''), 'an Origin that is not UTF-8: 403 naming it', [status, json, out.slice(0, 80)]);
+  }
+  {
+    // an unknown field whose quoted name (64 bytes at most) is cut inside a character
+    const r = await post('/api/experiments', { scenario: 'hover', ['k'.repeat(63) + 'é']: 1 });
+    check(r.status === 400 && /unknown field 'k{63}\\xC3'/.test(r.json?.error || ''), 'a field name cut inside a character in the message: 400 naming it',
+      [r.status, r.json]);
   }
   const stopUnknown = await post('/api/experiments/999999/stop', {});
   check(stopUnknown.status === 404, 'stop of an unknown id is 404');
@@ -490,7 +661,7 @@ async function virtualStart() {
 }
 
 // Raw bytes that are not proper HTTP: the server answers 4xx or closes, and lives on.
-function raw(bytes) {
+function raw(bytes, encoding = 'utf8') {
   return new Promise(resolve => {
     const u = new URL(srv.base);
     const sock = net.connect({ host: u.hostname, port: Number(u.port) });
@@ -499,7 +670,7 @@ function raw(bytes) {
     sock.on('error', () => resolve(out));
     sock.on('close', () => resolve(out));
     sock.setTimeout(3000, () => sock.destroy());
-    sock.write(bytes, () => sock.end());
+    sock.write(bytes, encoding, () => sock.end());
   });
 }
 
@@ -534,8 +705,10 @@ async function rawRequests() {
     check(r.status === want && r.json?.error && /application\/json/i.test(r.head) && /Content-Security-Policy/i.test(r.head) &&
       /X-Content-Type-Options: nosniff/i.test(r.head), `${what}: ${want} as JSON with CSP and nosniff`, [r.status, r.json, r.head.slice(0, 200)]);
   }
-  const sane = await get(`/api/experiments?${'limit=5&'.repeat(700)}order=asc`);
-  check(sane.status === 200 && sane.json.limit === 5, 'a long but sane query string (5.6 KB) is answered', sane.status);
+  const sane = await get(`/api/health?pad=${'x'.repeat(5600)}`);
+  check(sane.status === 200 && sane.json.ok === true, 'a long but sane query string (5.6 KB) is answered', sane.status);
+  const many = await get(`/api/experiments?${Array.from({ length: 300 }, (_, i) => `k${i}=1`).join('&')}`);
+  check(many.status === 400 && /more than 256 arguments/.test(many.json?.error || ''), 'a query of 300 arguments: 400', [many.status, many.json]);
   const h = await get('/api/health');
   check(h.status === 200, 'the server lives on after raw garbage');
   // A second server on the same port must not start and share it (SO_REUSEPORT would
@@ -548,11 +721,17 @@ async function rawRequests() {
   for (const [what, args, re] of [
     ['a --listen with no address', ['--listen', `:${srv.port}`], /--listen wants/],
     ['the same --board twice', ['--board', 'virtual', '--board', 'virtual'], /given twice/],
+    // (on the port in use: a server that took the --web would fail to listen, exit 1)
+    ['a --web that does not exist', ['--listen', `127.0.0.1:${srv.port}`, '--web', path.join(dir2, 'nonexistent')],
+      /--web .*nonexistent: not a directory holding the page/],
+    ['a --web without the page', ['--listen', `127.0.0.1:${srv.port}`, '--web', dir2], /no .*index\.html/],
   ]) {
     const r = spawnSync(BIN, ['serve', ...args, '--db', path.join(dir2, 'db')], { encoding: 'utf8', timeout: 10000 });
     check(r.status === 2 && re.test(r.stderr), `serve refuses ${what} (exit 2)`, { status: r.status, stderr: r.stderr.slice(-200) });
   }
   fs.rmSync(dir2, { recursive: true, force: true });
+  check(srv.log().includes(`hilbench serve: the page from ${path.join(ROOT, 'web')}`), 'at startup the server says which page directory it serves',
+    srv.log().slice(0, 400));
 }
 
 async function virtualRun() {
@@ -817,6 +996,30 @@ async function tokenRules() {
   }
 }
 
+// SIGHUP (the terminal the server ran in went away) stops it as SIGTERM does: the
+// running run is stopped with its rows kept and ends aborted, saying why.
+async function hangup() {
+  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-hup-'));
+  const t = await startServer({ dir });
+  try {
+    const r = await request(t.base, { method: 'POST', path: '/api/experiments', body: LONG });
+    let e = null;
+    for (let i = 0; i < 100 && !(e?.samples > 0); i++) { e = (await request(t.base, { path: `/api/experiments/${r.json.id}` })).json; await sleep(50); }
+    const t0 = Date.now();
+    const end = await t.stop('SIGHUP');
+    check(end.code === 0 && Date.now() - t0 < 10000 && /shutting down/.test(t.log()), 'SIGHUP: the server stops cleanly (exit 0, promptly)',
+      { end, ms: Date.now() - t0, log: t.log().slice(-300) });
+    const again = await startServer({ dir });
+    const after = (await request(again.base, { path: `/api/experiments/${r.json.id}` })).json;
+    await again.stop();
+    check(after.status === 'aborted' && after.samples > 0 && /server shut down/.test(after.reason || ''),
+      'its running run ended aborted with its rows, saying the server shut down', { status: after.status, samples: after.samples, reason: after.reason });
+  } finally {
+    await t.stop('SIGKILL');
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+}
+
 async function shutdown() {
   // A run on the virtual board, one on none, and one waiting behind it; then SIGTERM.
   // (The run on none starts once the virtual one is under way: a none run writes rows
@@ -876,8 +1079,9 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
-    liveStream, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules];
+    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules, hangup];
   let doneId = null, stoppedId = null;
+  const idleClosed = idleProbe();
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.
   const only = process.env.API_STEPS ? process.env.API_STEPS.split(',') : null;
   try {
@@ -888,6 +1092,8 @@ async function main() {
       if (step === queueing) stoppedId = v;
     }
     if (!only) {
+      const ms = idleClosed();
+      check(ms !== null && ms >= 12000 && ms <= 30000, 'an idle connection is closed by the server after about 15 s', ms);
       console.log('# deleting');
       await deleting(stoppedId);
       console.log('# shutdown');

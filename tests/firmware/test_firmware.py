@@ -369,6 +369,78 @@ def test_repeat_after_disarm():
                 % (before, [servo4(d) for d in got]))
 
 
+def test_nonfinite():
+    """A HIL_SENSOR frame with a NaN or an infinity among its values is answered with the
+    outputs as they are, without a flight_step (one NaN in the estimator would stay
+    there for good): after a few, the good frames that follow are flown as before. And
+    such frames are no live stream: only bad ones trip the failsafe, as silence would."""
+    nan, inf = float('nan'), float('inf')
+    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(nan, 0.0, 0.0)), dict(acc=(inf, 0.0, -9.8)),
+                  dict(mag=(0.21, -inf, 0.42)), dict(alt_m=nan), dict(pressure_hpa=inf)]
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'non-finite: arms')
+        vb.send(vb.enc.attitude_target(0.55))
+        t = T0 + 10 * STEP_US
+        pins_follow(vb, t, 5, 'non-finite, before')
+        t += 5 * STEP_US
+        before = vb.pwm_now()
+        got, pins = [], []
+        for i, kw in enumerate(bad_frames):
+            vb.send(vb.enc.hil_sensor(t + i * STEP_US, **kw))
+            got += answers(vb)
+            pins.append(vb.pwm_now())
+        t += len(bad_frames) * STEP_US
+        R.check([d['time_usec'] for d in got] == [(t - (len(bad_frames) - i) * STEP_US) & 0xFFFFFFFF
+                                                  for i in range(len(bad_frames))]
+                and all(near(p, servo4(d), 1.0) and near(p, before, 1.0) for p, d in zip(pins, got)),
+                'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
+                % ([servo4(d) for d in got[:2]], before))
+        said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
+        R.check(said == ['bad sensor frame: NaN or Inf, not flown'],
+                'non-finite: a STATUSTEXT says so, once for the six (%s)' % vb.texts())
+        vb.take()
+        seen = pins_follow(vb, t, 30, 'non-finite, after')
+        atts = [d for n, d in vb.take('ATTITUDE')]
+        hb = [d for n, d in vb.take('HEARTBEAT')]
+        R.check(atts and all(math.isfinite(d[k]) for d in atts for k in ('roll', 'pitch', 'yaw', 'rollspeed')),
+                'non-finite: the estimate stays finite afterwards (%s)'
+                % [(round(d['roll'], 4), round(d['rollspeed'], 4)) for d in atts[-2:]])
+        R.check(len({tuple(w) for w in seen}) > 10 and all(1100 <= x <= 1900 for w in seen for x in w),
+                'non-finite: and the outputs follow the flight code again (%d distinct, last %s)'
+                % (len({tuple(w) for w in seen}), seen[-1:]))
+        R.check(not any(x.startswith('failsafe') or x.startswith('disarmed') for x in vb.texts())
+                and all(d['base_mode'] & 128 for d in hb), 'non-finite: still armed (%s)' % vb.texts())
+        t = stream(vb, 110, t + 30 * STEP_US)[-1]  # 1.1 s: a heartbeat has gone out since
+        vb.take()
+        vb.send(vb.enc.hil_sensor(t + STEP_US, gyro=(nan, 0.0, 0.0)))
+        R.check(vb.texts() == ['bad sensor frame: NaN or Inf, not flown'],
+                'non-finite: after a heartbeat, the next bad frame is said again (%s)' % vb.texts())
+    with VBoard() as vb:
+        vb.wait_idle()
+        arm_with_stream(vb, T0)
+        vb.send(vb.enc.attitude_target(0.5))
+        t = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        vb.take()
+        for i in range(30):  # new times, every one with a NaN
+            vb.send(vb.enc.hil_sensor(t + (i + 1) * STEP_US, **bad_frames[i % len(bad_frames)]))
+        got = [servo4(d) for d in answers(vb)]
+        falls = {}
+        for rise, ch, w in vb.pwm_events(last_end):
+            if abs(w - 1000) <= 0.5 and ch not in falls:
+                falls[ch] = rise
+        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
+        R.check(len(said) == 1, 'non-finite failsafe: the bad frames are said once (%s)' % said)
+        R.check(len(got) == 30 and any(x.startswith('failsafe') for x in vb.texts()),
+                'non-finite failsafe: 30 bad frames, each answered (%d), trip the failsafe (%s)'
+                % (len(got), vb.texts()))
+        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+                'non-finite failsafe: the pins fall to 1000 us 100 ms after the last good frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+
+
 def test_repeat_failsafe():
     """A server that keeps resending one frame is not a live sensor stream: only a
     frame with a new time keeps the failsafe off, so 200 repeats of the last frame
@@ -604,6 +676,105 @@ def test_motor_test():
         vb.send(vb.enc.command(209, 7, 1, 1300, 0.5))
         acks = [d for n, d in vb.take('COMMAND_ACK')]
         R.check(acks and acks[0]['result'] == 2, 'motor test: motor 7 is DENIED')
+
+
+def motor_cmd(vb, *params):
+    """MAV_CMD_DO_MOTOR_TEST (209); returns (ack results, STATUSTEXTs)."""
+    vb.take()
+    vb.send(vb.enc.command(209, *params))
+    return [d['result'] for n, d in vb.take('COMMAND_ACK')], vb.texts()
+
+
+def test_texts():
+    """Every refusal's STATUSTEXT is whole (shorter than the 50-character field, so a
+    reader sees it end) and names the real problem: a NaN or far-out motor number is a
+    bad motor, not a bad pulse; the limits' consistency rule is in the text."""
+    nan = float('nan')
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        cases = [((nan, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((300.0, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((-1.0, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((7, 1, 1300, 1.0), 2, 'motor test: motor must be 1..4'),
+                 ((2, 1, 2500, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
+                 ((2, 1, nan, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
+                 ((2, 1, 1e9, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL')]
+        for params, result, text in cases:
+            acks, texts = motor_cmd(vb, *params)
+            R.check(acks == [result] and texts == [text] and len(text) < 50,
+                    'texts: motor test %s: ack %d, %r (%s %s)' % (params, result, text, acks, texts))
+        vb.take()
+        for name, value, text in (('MOT_PWM_CEIL', 1050.0, 'bad parameter MOT_PWM_CEIL needs CEIL>=MIN<MAX'),
+                                  ('MOT_PWM_MAX', 1500.0, None),
+                                  ('MOT_PWM_MIN', 1500.0, 'bad parameter MOT_PWM_MIN needs CEIL>=MIN<MAX'),
+                                  ('ATC_RATE_RP_MAX', nan, 'bad parameter ATC_RATE_RP_MAX not a finite number'),
+                                  ('ATC_RATE_RP_MAX', 99.0, 'bad parameter ATC_RATE_RP_MAX value out of range')):
+            kept, texts = set_param(vb, name, value)
+            if text is None:  # a good one, for the next
+                R.check(kept == value and not texts, 'texts: PARAM_SET %s %s taken' % (name, value))
+                continue
+            R.check(texts == [text] and len(text) < 50 and kept is not None and kept != value,
+                    'texts: PARAM_SET %s %s: %r, kept %s (%s)' % (name, value, text, kept, texts))
+        R.check(arm_with_stream(vb, T0 + 10 * STEP_US), 'texts: arms')
+        acks, texts = motor_cmd(vb, 2, 1, 1300, 1.0)
+        R.check(acks == [1] and texts == ['motor test: armed'], 'texts: armed, the motor test is '
+                'TEMPORARILY_REJECTED: %s %s' % (acks, texts))
+        vb.take()
+        vb.send(vb.enc.command(400, nan))
+        stream(vb, 2, T0 + 20 * STEP_US)
+        R.check('disarmed' in vb.texts() and near(vb.pwm_now(), [1000] * 4),
+                'texts: ARM_DISARM with param1 NaN disarms, never arms (%s)' % vb.texts())
+        vb.take()
+        vb.send(vb.enc.command(400, nan))
+        stream(vb, 2, T0 + 22 * STEP_US)
+        R.check('armed' not in vb.texts() and near(vb.pwm_now(), [1000] * 4),
+                'texts: and disarmed it stays so (%s)' % vb.texts())
+
+
+def test_motor_duration():
+    """A motor test longer than 600 s (a server asks for the whole run) is taken, its
+    duration clamped to the flight code's 4000 s, not refused as a bad pulse; it runs
+    until the disarm that ends it. A NaN or negative duration is 0 s: it ends at once."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        stream(vb, 10, T0)
+        t = T0 + 10 * STEP_US
+        for secs in (700.0, 1e9):
+            acks, texts = motor_cmd(vb, 3, 1, 1400, secs)
+            stream(vb, 120, t)  # 1.2 s
+            t += 120 * STEP_US
+            pins = vb.pwm_now()
+            R.check(acks == [0] and not texts and near(pins, [1000, 1000, 1400, 1000]),
+                    'motor duration: %g s is accepted and output 3 runs (%s %s %s)' % (secs, acks, texts, pins))
+            vb.take()
+            vb.send(vb.enc.arm(False))
+            stream(vb, 3, t)
+            t += 3 * STEP_US
+            R.check(near(vb.pwm_now(), [1000] * 4), 'motor duration: a disarm ends it')
+        for secs in (float('nan'), -5.0):
+            acks, texts = motor_cmd(vb, 3, 1, 1400, secs)
+            stream(vb, 3, t)
+            t += 3 * STEP_US
+            R.check(acks == [0] and near(vb.pwm_now(), [1000] * 4) and 'motor test done' in texts + vb.texts(),
+                    'motor duration: %g s is a test of 0 s (%s %s)' % (secs, acks, vb.texts()))
+
+
+def test_param_target():
+    """PARAM_SET for another system is not ours: no change, no answer; for system 0
+    (broadcast) or 1 it is taken."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        got = {}
+        for target, value in ((2, 0.07), (0, 0.08), (1, 0.09)):
+            vb.take()
+            vb.send(vb.enc.msg('PARAM_SET', value, target, 1, b'ATC_RAT_RLL_P', 9))
+            echo = [d['param_value'] for n, d in vb.take('PARAM_VALUE')]
+            got[target] = echo
+        table = param_table(vb)
+        R.check(got[2] == [] and abs(got[0][0] - 0.08) < 1e-7 and abs(got[1][0] - 0.09) < 1e-7
+                and abs(table['ATC_RAT_RLL_P'] - 0.09) < 1e-7,
+                'param target: system 2 ignored, 0 and 1 taken (%s, now %s)' % (got, table.get('ATC_RAT_RLL_P')))
 
 
 def lockstep_run(pauses):
@@ -1126,6 +1297,183 @@ def test_vboard_args():
         subprocess.run(['rm', '-rf', tmp])
 
 
+def test_vboard_link():
+    """--link PATH replaces only a stale symlink: a file or a directory at PATH is
+    someone's, refused (exit 64) and left as it was; at exit the vboard removes PATH
+    only while it still points at its own pty."""
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-link-')
+    try:
+        path = os.path.join(tmp, 'board')
+        with open(path, 'w') as f:
+            f.write('precious\n')
+        refused('--link on a regular file', ['--link', path, ELF], 'exists and is not a symlink')
+        with open(path) as f:
+            R.check(f.read() == 'precious\n', 'link: and the file is still there, untouched')
+        os.unlink(path)
+        os.mkdir(path)
+        refused('--link on a directory', ['--link', path, ELF], 'exists and is not a symlink')
+        R.check(os.path.isdir(path), 'link: and the directory is still there')
+        os.rmdir(path)
+        os.symlink(os.path.join(tmp, 'gone'), path)  # stale, from an earlier run
+        with VBoard(extra=['--link', path]) as vb:
+            vb.wait_idle()
+            R.check(os.path.realpath(path) == vb.pty_path, 'link: a stale symlink is replaced by one to the pty')
+        R.check(not os.path.lexists(path), 'link: which goes at exit')
+        for what in ('another symlink', 'a file'):
+            with VBoard(extra=['--link', path]) as vb:
+                vb.wait_idle()
+                os.unlink(path)  # someone took the path over while it ran
+                if what == 'a file':
+                    with open(path, 'w') as f:
+                        f.write('mine\n')
+                else:
+                    os.symlink('/dev/null', path)
+            R.check(os.path.lexists(path) and (os.path.isfile(path) or os.readlink(path) == '/dev/null'),
+                    'link: at exit %s put at the path meanwhile is left alone' % what)
+            os.unlink(path)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+
+
+# Timer 1 on OC1A (CH2, PB5) as the firmware sets it up, 1500 us, for 150 ms; then the
+# timer stops and the pin is held low.
+PWM_STOP_FW = r"""
+#include <avr/io.h>
+#include <util/delay.h>
+int main(void)
+{
+    DDRB |= _BV(PB5);
+    ICR1 = 4081;
+    OCR1A = 2999;
+    TCCR1A = _BV(COM1A1) | _BV(WGM11);
+    TCCR1B = _BV(WGM13) | _BV(WGM12) | _BV(CS11);
+    for (int i = 0; i < 15; i++)
+        _delay_ms(10);
+    TCCR1B = 0;
+    TCCR1A = 0;
+    PORTB &= ~_BV(PB5);
+    for (;;) {
+    }
+}
+"""
+
+
+def side_error(vb, line):
+    """Sends a side-channel command; returns its reply or error lines (joined)."""
+    n = len(vb.events)
+    vb.side.send(line.encode() + b'\n')
+    deadline = time.time() + 5
+    while not any(e and e[0] in ('error', 'peek') for e in vb.events[n:]) and time.time() < deadline:
+        vb.pump(0.05)
+    return [' '.join(e) for e in vb.events[n:] if e and e[0] in ('error', 'peek')]
+
+
+def test_side_channel():
+    """`pwm?` is what an ESC sees now: a width while pulses come, 0 once they have stopped
+    for two periods. `peek ADDR` answers every address: two bytes inside the data space,
+    an error line outside it or for what is not a number."""
+    import tempfile
+    tmp = tempfile.mkdtemp(prefix='hilbench-vboard-side-')
+    try:
+        elf = avr_build(tmp, 'pwm_stop.elf', PWM_STOP_FW, '-DF_CPU=16000000UL')
+        with VBoard(elf=elf) as vb:
+            vb.wait_idle()  # the first 100 ms: pulses on CH2
+            running = vb.pwm_now()
+            vb.command('run 100000')  # to 200 ms: stopped at 150
+            stopped = vb.pwm_now()
+        R.check(near(running, [0, 1500, 0, 0]), 'side channel: pwm? reads 1500 us on CH2 while it pulses (%s)' % running)
+        R.check(stopped == [0, 0, 0, 0], 'side channel: and 0 once the timer stopped (%s)' % stopped)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+    with VBoard() as vb:
+        vb.wait_idle()
+        good = [side_error(vb, 'peek ' + a) for a in ('0x200', '0x21fe', '8190')]
+        R.check(all(len(g) == 1 and g[0].startswith('peek 0x') and len(g[0].split()) == 4 for g in good),
+                'side channel: peek inside the data space answers two bytes (%s)' % good)
+        bad = {a: side_error(vb, 'peek ' + a) for a in ('-1', '0x21ff', '0x2200', '99999', 'abc', '0x200x',
+                                                       '99999999999999999999999')}
+        R.check(all(len(v) == 1 and v[0].startswith('error peek wants an address 0..0x21fe') for v in bad.values()),
+                'side channel: peek outside it or not a number is an error line (%s)' % bad)
+        R.check(vb.proc.poll() is None and near(vb.pwm_now(), [1000] * 4), 'side channel: and the board runs on')
+
+
+FAKE_AVRDUDE = """#!/bin/sh
+echo "$@" > "$FAKE_ARGS"
+exit "$FAKE_RC"
+"""
+
+
+def test_flash():
+    """firmware_shim/avr/flash.sh refuses what is not a serial port it may open, each
+    with its own message, before avrdude runs; says which link rate the hex speaks
+    (HEX.baud from mk/firmware.mk); and when avrdude fails, its exit code comes back
+    with a hint at what fuser cannot see (ModemManager, another user's ground station)
+    and at the bootloader. avrdude itself is a stand-in here (a real one waits 30 s on
+    a pty that never answers)."""
+    import tempfile
+    flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
+    hexfile = os.path.join(ROOT, 'build', 'firmware_shim.hex')
+    tmp = tempfile.mkdtemp(prefix='hilbench-flash-')
+    try:
+        def run(port, hexpath=hexfile, rc=1, prefix=()):
+            env = dict(os.environ, PATH=os.path.join(tmp, 'bin') + ':' + os.environ['PATH'],
+                       FAKE_ARGS=os.path.join(tmp, 'args'), FAKE_RC=str(rc))
+            if os.path.exists(env['FAKE_ARGS']):
+                os.unlink(env['FAKE_ARGS'])
+            p = subprocess.run(list(prefix) + [flash, port, hexpath], capture_output=True, text=True, env=env,
+                               timeout=30)
+            ran = os.path.exists(env['FAKE_ARGS'])
+            return p.returncode, p.stdout, p.stderr, ran
+        os.mkdir(os.path.join(tmp, 'bin'))
+        with open(os.path.join(tmp, 'bin', 'avrdude'), 'w') as f:
+            f.write(FAKE_AVRDUDE)
+        os.chmod(os.path.join(tmp, 'bin', 'avrdude'), 0o755)
+        plain = os.path.join(tmp, 'plain')
+        open(plain, 'w').close()
+        for port in ('/dev/null', plain):
+            rc, out, err, ran = run(port)
+            R.check(rc == 2 and 'not a serial device' in err and not ran,
+                    'flash: %s is not a serial device (exit %s: %s)' % (port, rc, err.strip()))
+        master, slave = os.openpty()
+        name = os.ttyname(slave)
+        os.close(slave)  # free: nobody holds the slave side
+        if os.geteuid() == 0:  # root opens anything: ask as nobody (the pty is root's, 0620)
+            rc, out, err, ran = run(name, prefix=('setpriv', '--reuid=65534', '--regid=65534', '--clear-groups'))
+        else:
+            os.chmod(name, 0)
+            rc, out, err, ran = run(name)
+            os.chmod(name, 0o620)
+        R.check(rc == 2 and 'not permitted' in err and 'dialout' in err and not ran,
+                'flash: a port it may not open says not permitted (exit %s: %s)' % (rc, err.strip()))
+        hexcopy = os.path.join(tmp, 'fw.hex')
+        with open(hexfile) as f, open(hexcopy, 'w') as g:
+            g.write(f.read())
+        with open(hexcopy + '.baud', 'w') as f:
+            f.write('500000\n')
+        rc, out, err, ran = run(name, hexcopy, rc=1)
+        with open(os.path.join(tmp, 'args')) as f:
+            args = f.read().split()
+        R.check(rc == 1 and ran and 'sudo fuser -v %s' % name in err and 'ModemManager' in err
+                and 'bootloader' in err, 'flash: avrdude failing gives its exit code and the hint (exit %s: %s)'
+                % (rc, err.strip()[:160]))
+        R.check(args[args.index('-P') + 1] == name and args[args.index('-b') + 1] == '115200' and '-D' in args
+                and 'flash:w:%s:i' % hexcopy in args, 'flash: avrdude gets the port, 115200, -D and the hex (%s)'
+                % ' '.join(args))
+        R.check('fixed 500000 baud' in out, 'flash: it says the hex speaks a fixed 500000 baud (%s)' % out.strip())
+        with open(hexcopy + '.baud', 'w') as f:
+            f.write('usb-sense\n')
+        rc, out, err, ran = run(name, hexcopy, rc=0)
+        R.check(rc == 0 and ran and not err and '115200 baud on USB, 57600 on a telemetry radio' in out
+                and 'BAUD=N' in out, 'flash: a good flash, no hint; the USB-sense build says so (%s)' % out.strip())
+        os.unlink(hexcopy + '.baud')
+        rc, out, err, ran = run(name, hexcopy, rc=0)
+        R.check(rc == 0 and 'not known' in out, 'flash: no .baud file: the rate is not known (%s)' % out.strip())
+        os.close(master)
+    finally:
+        subprocess.run(['rm', '-rf', tmp])
+
+
 def baud_of(vb):
     vb.take()
     vb.send(vb.enc.command(520))
@@ -1413,11 +1761,13 @@ def test_level_refused():
 
 CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
-         'repeat_failsafe': test_repeat_failsafe, 'fs_timeout': test_fs_timeout,
+         'repeat_failsafe': test_repeat_failsafe, 'nonfinite': test_nonfinite, 'fs_timeout': test_fs_timeout,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,
-         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'fast': test_fast,
+         'ocr_timing': test_ocr_timing, 'step_budget': test_step_budget, 'params': test_params, 'motor_test': test_motor_test, 'texts': test_texts,
+         'motor_duration': test_motor_duration, 'param_target': test_param_target, 'fast': test_fast,
          'realtime': test_realtime, 'bad_input': test_bad_input, 'bad_input_rate': test_bad_input_rate, 'ram': test_ram,
          'vboard': test_vboard_process, 'args': test_vboard_args,
+         'link': test_vboard_link, 'side_channel': test_side_channel, 'flash': test_flash,
          'radio': test_radio, 'usb_switch': test_usb_switch, 'alt_target': test_alt_target,
          'attitude_target': test_attitude_target,
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
