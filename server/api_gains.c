@@ -16,6 +16,8 @@
 
 #include "api.h"
 #include "flight/flight.h"
+#include "hil.h"
+#include "sil.h"
 
 static const struct gain_words {
     const char *name, *unit, *description;
@@ -81,18 +83,6 @@ static const char *group_for(const char *name)
     return "other";
 }
 
-/* The float as the shortest decimal that reads back as it (0.05f is 0.05). */
-static double shortest(float v)
-{
-    char text[32];
-    for (int digits = 6; digits <= 9; digits++) {
-        snprintf(text, sizeof text, "%.*g", digits, (double)v);
-        if (strtof(text, NULL) == v)
-            break;
-    }
-    return strtod(text, NULL);
-}
-
 json_t *api_gains_json(void)
 {
     json_t *a = json_array();
@@ -102,9 +92,12 @@ json_t *api_gains_json(void)
             continue;
         const struct gain_words *w = words_for(info.name);
         json_t *g = json_pack("{s:s,s:f,s:f,s:f,s:s,s:s,s:s}", "key", info.name, "default",
-                              shortest(info.def), "min", shortest(info.min), "max",
-                              shortest(info.max), "unit", w ? w->unit : "", "description",
+                              sil_float_shortest(info.def), "min", sil_float_shortest(info.min), "max",
+                              sil_float_shortest(info.max), "unit", w ? w->unit : "", "description",
                               w ? w->description : "", "group", group_for(info.name));
+        json_object_set_new(g, "integer", json_boolean(sil_param_integer(info.name)));
+        if (!strcmp(info.name, "ARM_MIN_FRAMES"))
+            json_object_set_new(g, "max_on_board", json_integer(HIL_ARM_MAX_FRAMES));
         if (!strcmp(info.name, "MOT_THST_HOVER"))
             json_object_set_new(g, "default_from", json_string("airframe"));
         else if (!strcmp(info.name, "COMPASS_DEC"))

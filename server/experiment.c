@@ -206,7 +206,8 @@ static double param_in_force(const experiment_request_t *req, const char *name)
 
 /* Board `none` streams frames at the run's rate in the flight code's own clock, and
  * it arms only with ARM_MIN_FRAMES of them in its 100 ms window. A board's set-up
- * frames go at 50 Hz or more whatever the rate (hil.c), so it arms; but in flight a
+ * frames go at 50 Hz or more whatever the rate, and its arm command behind a burst of
+ * HIL_ARM_MAX_FRAMES (hil.c), so it arms with at most that many; but in flight a
  * step must stay well inside the board's failsafe (FS_TIMEOUT_MS without a frame):
  * at most half of it, so that one late frame does not trip it. */
 static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc, char *err,
@@ -215,6 +216,15 @@ static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc,
     if (!sc->closed_loop)
         return 0;
     if (strcmp(req->board, "none") != 0) {
+        double frames = param_in_force(req, "ARM_MIN_FRAMES");
+        if (frames > HIL_ARM_MAX_FRAMES) {
+            snprintf(err, errlen, "ARM_MIN_FRAMES=%g is too many for a board: at most %d "
+                                  "frames reach it in the 100 ms before the arm command "
+                                  "(its 115200-baud link), so it would never arm (board "
+                                  "none takes up to the table's 16)",
+                     frames, HIL_ARM_MAX_FRAMES);
+            return -1;
+        }
         double fs_ms = param_in_force(req, "FS_TIMEOUT_MS");
         double min_hz = 2000.0 / fs_ms;
         if (req->rate_hz >= min_hz)

@@ -534,7 +534,7 @@ static const char *mav_result_name(int r)
 }
 
 #define HIL_COMMAND_ATTEMPTS 8
-#define HIL_BURST_FRAMES 14
+#define HIL_BURST_FRAMES HIL_ARM_MAX_FRAMES
 
 /* HIL_BURST_FRAMES at-rest sensor frames back to back, held to go out with what
  * follows (a command): the board's arming check wants ARM_MIN_FRAMES frames in its

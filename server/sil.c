@@ -10,10 +10,12 @@
 #include "sil.h"
 
 #include <ctype.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include "flight/flight.h"
 
@@ -48,12 +50,38 @@ int sil_param_check(const char *name, double value, int *known, char *err, size_
         snprintf(err, errlen, "unknown flight gain '%s'", name);
         return -1;
     }
-    if (!isfinite(value) || value < info.min || value > info.max) {
-        snprintf(err, errlen, "flight gain %s=%g out of range (%g to %g)", info.name, value,
-                 (double)info.min, (double)info.max);
+    /* the flight code keeps a float and checks the float (flight_param_set): 0.1 is
+     * below 0.1f as doubles, yet the gain it sets is 0.1f, the table's own minimum */
+    bool finite = isfinite(value) && fabs(value) <= FLT_MAX;
+    float f = finite ? (float)value : 0.0f;
+    if (!finite || f < info.min || f > info.max) {
+        snprintf(err, errlen, "flight gain %s=%g out of range (%.9g to %.9g)", info.name, value,
+                 sil_float_shortest(info.min), sil_float_shortest(info.max));
+        return -1;
+    }
+    if (sil_param_integer(info.name) && value != floor(value)) {
+        snprintf(err, errlen, "flight gain %s=%g is not a whole number (%.9g to %.9g)",
+                 info.name, value, sil_float_shortest(info.min), sil_float_shortest(info.max));
         return -1;
     }
     return 0;
+}
+
+bool sil_param_integer(const char *name)
+{
+    /* counted: 2.5 frames would act as 3 (the check compares a count with it) */
+    return strcasecmp(name, "ARM_MIN_FRAMES") == 0;
+}
+
+double sil_float_shortest(float v)
+{
+    char text[32];
+    for (int digits = 6; digits <= 9; digits++) {
+        snprintf(text, sizeof text, "%.*g", digits, (double)v);
+        if (strtof(text, NULL) == v)
+            break;
+    }
+    return strtod(text, NULL);
 }
 
 double sil_param_default(const char *name)

@@ -19,6 +19,12 @@ typedef struct sil sil_t;
  * says whether the name is a gain at all. */
 int sil_param_check(const char *name, double value, int *known, char *err, size_t errlen);
 
+/* Is the gain a count that takes whole numbers only (ARM_MIN_FRAMES)? */
+bool sil_param_integer(const char *name);
+/* The float as the shortest decimal that reads back as it (0.1f is 0.1): how a bound
+ * is shown, so that the number shown is accepted. */
+double sil_float_shortest(float v);
+
 /* A flight gain's default (case-insensitive name), NaN when there is no such gain. */
 double sil_param_default(const char *name);
 /* The lowest rate at which the frames sil_arm streams give the flight code the

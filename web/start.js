@@ -35,11 +35,13 @@ function gainInputs(gains) {
   for (const g of gains) {
     if (!groups.has(g.group)) groups.set(g.group, []);
     const derived = g.default_from ? `from the ${g.default_from === 'airframe' ? 'airframe' : 'sensor model'}` : null;
-    const input = h('input', { type: 'number', step: 'any', name: g.key, min: g.min, max: g.max,
+    const input = h('input', { type: 'number', step: g.integer ? 1 : 'any', name: g.key, min: g.min, max: g.max,
       value: derived ? '' : g.default, placeholder: derived || undefined,
       'data-gain': g.key, 'data-default': derived ? '' : g.default });
     const unit = g.unit ? ` (${g.unit})` : '';
-    groups.get(g.group).push(field(`${g.key}${unit}`, input, `${g.description}; ${g.min} to ${g.max}`));
+    const whole = g.integer ? 'a whole number, ' : '';
+    const board = g.max_on_board !== undefined ? ` (at most ${g.max_on_board} on a board)` : '';
+    groups.get(g.group).push(field(`${g.key}${unit}`, input, `${g.description}; ${whole}${g.min} to ${g.max}${board}`));
   }
   return [...groups].map(([name, fields]) => h('fieldset', { class: 'gain-group' },
     h('legend', {}, name), h('div', { class: 'form' }, fields)));

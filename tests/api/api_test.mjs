@@ -734,6 +734,48 @@ async function rawRequests() {
     srv.log().slice(0, 400));
 }
 
+// Every listed gain at its listed min, max and default is taken (the numbers are the
+// floats' shortest decimals, 0.1 for 0.1f, which a check on doubles refused), just
+// outside either bound refused naming it; a count gain says so and takes whole numbers.
+async function gainBounds() {
+  const gains = (await get('/api/gains')).json?.gains || [];
+  check(gains.length >= 30 && gains.every(x => typeof x.integer === 'boolean'), 'every gain says whether it is a whole number',
+    gains.filter(x => typeof x.integer !== 'boolean').map(x => x.key));
+  const frames = gains.find(x => x.key === 'ARM_MIN_FRAMES');
+  check(frames?.integer === true && frames.max_on_board === 14 && frames.max === 16, 'ARM_MIN_FRAMES: integer, 16 on none, 14 on a board', frames);
+  const half = Math.ceil(gains.length / 2); // a request takes at most 32 parameters
+  for (const which of ['min', 'max', 'default']) {
+    for (const part of [gains.slice(0, half), gains.slice(half)]) {
+      const params = Object.fromEntries(part.map(x => [x.key, x[which]]));
+      const r = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 0.2, params });
+      const e = r.json?.id ? await waitFinal(srv.base, r.json.id, 30000) : {};
+      check(r.status === 201 && e.status === 'done', `${part[0].key}..${part.at(-1).key} all at their listed ${which}: taken, and the run reaches done`,
+        { post: r.json, status: e.status, reason: e.reason });
+    }
+  }
+  const refusedOne = [];
+  for (const g of gains) {
+    const d = Math.max((g.max - g.min) * 1e-3, 1e-6);
+    for (const v of [g.min - d, g.max + d]) {
+      const r = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 0.2, params: { [g.key]: v } });
+      if (r.status !== 400 || !(r.json?.error || '').includes(g.key)) refusedOne.push([g.key, v, r.status, r.json]);
+    }
+  }
+  check(refusedOne.length === 0, 'each gain just outside either bound is refused naming it', refusedOne.slice(0, 4));
+  const frac = await post('/api/experiments', { scenario: 'hover', board: 'none', duration_s: 0.2, params: { ARM_MIN_FRAMES: 2.5 } });
+  check(frac.status === 400 && /ARM_MIN_FRAMES.*whole number/.test(frac.json?.error || ''), 'ARM_MIN_FRAMES 2.5 is refused: a whole number', frac.json);
+  // On a board the arm command goes behind a burst of max_on_board frames: that many
+  // arm (a lockstep run reaches done); more would never arm and are refused up front.
+  const onBoard = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 0.5, rate_hz: 100,
+    mode: 'lockstep', params: { ARM_MIN_FRAMES: frames?.max_on_board } });
+  const e = onBoard.json?.id ? await waitFinal(srv.base, onBoard.json.id, 120000) : {};
+  check(onBoard.status === 201 && e.status === 'done', 'ARM_MIN_FRAMES at its board max arms the virtual board', { post: onBoard.json, status: e.status, reason: e.reason });
+  for (const n of [15, 16]) {
+    const r = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 0.5, rate_hz: 100, mode: 'lockstep', params: { ARM_MIN_FRAMES: n } });
+    check(r.status === 400 && /ARM_MIN_FRAMES=\d+ is too many for a board/.test(r.json?.error || ''), `ARM_MIN_FRAMES ${n} on virtual is refused up front`, r.json);
+  }
+}
+
 async function virtualRun() {
   const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
   check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
@@ -1078,7 +1120,7 @@ async function main() {
     console.log(`FAIL server start: ${err.message}`);
     return summary();
   }
-  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, listing, queueing, queueLimit, statusFilter,
+  const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, gainBounds, listing, queueing, queueLimit, statusFilter,
     liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules, hangup];
   let doneId = null, stoppedId = null;
   const idleClosed = idleProbe();

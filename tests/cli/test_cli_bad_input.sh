@@ -56,6 +56,10 @@ bad "unknown parameter"       sim --scenario hover --set nope=1 --db @FRESH@ --c
 bad "parameter of another scenario" sim --scenario hover --set step_deg=5 --db @FRESH@
 bad "flight gain on open loop" sim --scenario paper-fig4 --set ATC_RAT_RLL_P=0.1 --db @FRESH@
 bad "flight gain out of range" sim --scenario hover --set ATC_RAT_RLL_P=99 --db @FRESH@
+bad "flight gain just below its min" sim --scenario hover --set ATC_RATE_RP_MAX=0.0999 --db @FRESH@
+bad "flight gain just above its max" sim --scenario hover --set MOT_THST_HOVER=0.901 --db @FRESH@
+bad "count gain not whole"    sim --scenario hover --set ARM_MIN_FRAMES=2.5 --db @FRESH@
+bad "ARM_MIN_FRAMES above a board's" run --board virtual --scenario hover --set ARM_MIN_FRAMES=15 --db @FRESH@
 bad "parameter out of range"  sim --scenario step-roll --set step_deg=100 --db @FRESH@
 bad "parameter not a number"  sim --scenario step-roll --set step_deg=ten --db @FRESH@
 bad "set without ="           sim --scenario step-roll --set step_deg --db @FRESH@
@@ -245,6 +249,15 @@ bad "serve: other address without token" serve --listen 127.0.0.2:1 --db @FRESH@
 "$HB" serve --bogus >"$IO/out" 2>"$IO/err"
 check "serve --bogus says what and where" \
   grep -qx "hilbench: unknown option '--bogus' for serve (see hilbench --help)" "$IO/err"
+
+# The gains' own bounds, as GET /api/gains lists them (the floats' shortest decimals),
+# are taken: 0.1 is below 0.1f as doubles, and the flight code checks the float.
+for kv in ATC_RATE_RP_MAX=0.1 ATC_RATE_Y_MAX=0.1 PSC_VELZ_MAX=0.1 INAV_TC_Z=0.2 \
+          MOT_THST_HOVER=0.05 MOT_THST_HOVER=0.9 ARM_MIN_FRAMES=16; do
+  "$HB" sim --scenario hover --duration 0.1 --no-db --set "$kv" >"$IO/out" 2>"$IO/err"
+  rc=$?
+  check "--set $kv (a listed bound) is taken: $(cat "$IO/err")" [ "$rc" -eq 0 ]
+done
 
 check "not-a-database file untouched" cmp -s "$T/notadb" "$T/notadb.orig"
 check "nothing beside it either (no -wal, -shm, -reserve)" \
