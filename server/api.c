@@ -249,11 +249,33 @@ static enum MHD_Result post_experiment(const http_req_t *req)
     return http_send_json(req->conn, 201, j);
 }
 
+#define LIST_MAX_ARGS 64 /* far more than the filters there are */
+
 typedef struct list_args {
     store_list_query_t q;
+    const char *given[LIST_MAX_ARGS]; /* each filter as the query spelled it */
+    char canonical[LIST_MAX_ARGS][96]; /* ...and as the store names it */
+    int n;
     char err[256];
     bool bad;
 } list_args_t;
+
+/* Two spellings of one filter (min_rms_error and metric.rms_error.min) are refused
+ * like one key given twice (http.c): the store would keep one of them, a guess. */
+static bool list_arg_again(list_args_t *a, const char *given, const char *canonical)
+{
+    for (int i = 0; i < a->n; i++)
+        if (!strcmp(a->canonical[i], canonical)) {
+            snprintf(a->err, sizeof a->err, "the query arguments '%.80s' and '%.80s' are "
+                     "the same filter: give one", a->given[i], given);
+            return true;
+        }
+    if (a->n < LIST_MAX_ARGS) {
+        a->given[a->n] = given;
+        snprintf(a->canonical[a->n++], sizeof a->canonical[0], "%s", canonical);
+    }
+    return false;
+}
 
 static enum MHD_Result list_arg(void *cls, enum MHD_ValueKind kind, const char *key,
                                 const char *value)
@@ -262,6 +284,9 @@ static enum MHD_Result list_arg(void *cls, enum MHD_ValueKind kind, const char *
     list_args_t *a = cls;
     if (a->bad)
         return MHD_NO;
+    if (!key[0])
+        return MHD_YES; /* ?a=1&&b=2: nothing between the two '&' (http.c skips it too) */
+    const char *given = key;
     char mapped[96];
     /* metric.NAME.min / metric.NAME.max are spelled min_NAME / max_NAME in the store. */
     size_t n = strlen(key);
@@ -269,6 +294,10 @@ static enum MHD_Result list_arg(void *cls, enum MHD_ValueKind kind, const char *
         (!strcmp(key + n - 4, ".min") || !strcmp(key + n - 4, ".max")) && n < 80) {
         snprintf(mapped, sizeof mapped, "%s_%.*s", key + n - 3, (int)(n - 11), key + 7);
         key = mapped;
+    }
+    if (list_arg_again(a, given, key)) {
+        a->bad = true;
+        return MHD_NO;
     }
     if (store_list_query_set(&a->q, key, value ? value : "", a->err, sizeof a->err) < 0) {
         a->bad = true;
@@ -279,7 +308,7 @@ static enum MHD_Result list_arg(void *cls, enum MHD_ValueKind kind, const char *
 
 static enum MHD_Result list_experiments(const http_req_t *req)
 {
-    list_args_t a = {.bad = false};
+    list_args_t a = {.n = 0, .bad = false};
     store_list_query_init(&a.q);
     MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, list_arg, &a);
     if (a.bad)

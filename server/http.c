@@ -543,6 +543,8 @@ static enum MHD_Result add_key(void *cls, enum MHD_ValueKind kind, const char *k
     (void)kind;
     (void)value;
     query_keys_t *k = cls;
+    if (!key[0]) /* ?a=1&&b=2: an empty piece, no argument (every handler skips it) */
+        return MHD_YES;
     if (k->n == QUERY_MAX_KEYS) {
         k->too_many = true;
         return MHD_NO;

@@ -588,6 +588,17 @@ async function badInputs() {
     const key = /[?&](\w+)=.*[?&]\1=/.exec(p)[1];
     check(r.status === 400 && r.json?.error.includes(`'${key}' is given more than once`), `GET ${p}: 400 naming '${key}'`, [r.status, r.json]);
   }
+  // Two spellings of one filter are one key given twice: 400 naming both.
+  for (const p of ['/api/experiments?min_rms_error=1&metric.rms_error.min=2', '/api/experiments?metric.rms_error.max=2&max_rms_error=1']) {
+    const r = await get(p);
+    const [a, b] = p.split('?')[1].split('&').map(x => x.split('=')[0]);
+    check(r.status === 400 && r.json?.error.includes(`'${a}'`) && r.json.error.includes(`'${b}'`), `GET ${p}: 400 naming both spellings`, [r.status, r.json]);
+  }
+  // An empty piece (?a&&b, a trailing &) is no argument at all.
+  for (const p of ['/api/experiments?scenario=hover&&status=done', '/api/experiments?limit=5&', '/api/health?&&']) {
+    const r = await get(p);
+    check(r.status === 200, `GET ${p}: 200, the empty piece ignored`, [r.status, r.json]);
+  }
   const distinct = await get('/api/experiments?scenario=hover&status=done&limit=5');
   check(distinct.status === 200, 'distinct keys are fine', distinct.status);
   const foreignGet = await request(srv.base, { path: '/api/health', headers: { Host: 'rebind.example:80' } });
