@@ -244,8 +244,12 @@ static int install_signals(void)
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     /* The terminal it ran in closed (an ssh session gone): the same clean stop, so a
-     * running board is disarmed and its run ends `aborted`, not killed mid-flight. */
-    sigaction(SIGHUP, &sa, NULL);
+     * running board is disarmed and its run ends `aborted`, not killed mid-flight.
+     * Unless it was started to outlive that terminal (nohup, or a parent that ignores
+     * SIGHUP for it): an ignored SIGHUP stays ignored. */
+    struct sigaction hup;
+    if (sigaction(SIGHUP, NULL, &hup) != 0 || hup.sa_handler != SIG_IGN)
+        sigaction(SIGHUP, &sa, NULL);
     signal(SIGPIPE, SIG_IGN); /* a browser that goes away mid-download is not fatal */
     return 0;
 }

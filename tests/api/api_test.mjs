@@ -1067,6 +1067,15 @@ async function hangup() {
     await again.stop();
     check(after.status === 'aborted' && after.samples > 0 && /server shut down/.test(after.reason || ''),
       'its running run ended aborted with its rows, saying the server shut down', { status: after.status, samples: after.samples, reason: after.reason });
+    // Started under nohup (SIGHUP ignored, to outlive its terminal): a SIGHUP is ignored.
+    const n = await startServer({ dir, wrap: ['nohup'] });
+    n.proc.kill('SIGHUP');
+    await sleep(1000);
+    const alive = n.proc.exitCode === null && n.proc.signalCode === null;
+    const h = alive ? await request(n.base, { path: '/api/health' }).catch(e => ({ status: String(e) })) : {};
+    const nend = await n.stop('SIGTERM');
+    check(alive && h.status === 200 && nend.code === 0, 'under nohup a SIGHUP leaves the server answering (SIGTERM still stops it)',
+      { alive, health: h.status, nend, log: n.log().slice(-300) });
   } finally {
     await t.stop('SIGKILL');
     fs.rmSync(dir, { recursive: true, force: true });
