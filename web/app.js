@@ -1,6 +1,7 @@
 // app.js — the page's router: the URL hash names a view (#/start, #/live/ID, #/runs,
 // #/run/ID, #/compare/1,2), which is drawn into <main>. A view may return a cleanup
-// function (close a live stream, drop charts) that runs before the next view.
+// function (close a live stream, stop a poll, drop charts) that runs before the next
+// view, or as soon as it resolves when the route changed while it loaded.
 import { startHealth } from './health.js';
 import { h, errorBox } from './util.js';
 import { startView } from './start.js';
@@ -10,24 +11,40 @@ import { runView } from './run.js';
 import { compareView } from './compare.js';
 
 const views = { start: startView, live: liveView, runs: runsView, run: runView, compare: compareView };
+// Each route is one generation: a view still loading when the user moved on (its data
+// came late) is cleaned up the moment it resolves and never drawn, so no poller or
+// live stream outlives its view and no view draws into another's page. Each view
+// draws into its own pane, which leaves the page when the route changes.
+let generation = 0;
 let cleanup = null;
 
+function runCleanup(fn) {
+  try { if (fn) fn(); } catch { /* the old view is gone anyway */ }
+}
+
 async function route() {
+  const gen = ++generation;
   const [name = 'start', arg = ''] = location.hash.replace(/^#\/?/, '').split('/');
   const view = views[name] ? name : 'start';
   for (const a of document.querySelectorAll('.top nav a')) {
     const v = a.dataset.view;
     a.classList.toggle('active', v === view || (v === 'runs' && view === 'run'));
   }
-  if (cleanup) { try { cleanup(); } catch { /* the old view is gone anyway */ } cleanup = null; }
+  runCleanup(cleanup);
+  cleanup = null;
   const main = document.getElementById('view');
-  main.replaceChildren();
+  const pane = h('div', { class: 'view-pane' });
+  main.replaceChildren(pane);
   main.dataset.view = view;
+  let done = null, failed = null;
   try {
-    cleanup = (await views[view](main, decodeURIComponent(arg))) || null;
+    done = (await views[view](pane, decodeURIComponent(arg))) || null;
   } catch (err) {
-    main.replaceChildren(h('h1', {}, 'Something went wrong'), errorBox(err));
+    failed = err;
   }
+  if (gen !== generation) { runCleanup(done); return; } // moved on meanwhile
+  cleanup = done;
+  if (failed) pane.replaceChildren(h('h1', {}, 'Something went wrong'), errorBox(failed));
 }
 
 window.addEventListener('hashchange', route);

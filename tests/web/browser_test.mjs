@@ -862,7 +862,61 @@ async function run(ctx, browser) {
 
 // A bench shared beyond loopback needs its token: the page asks for it on the first
 // change the server refuses with 401, keeps it for the tab, and the run starts.
-async function tokenPrompt(browser) {
+// Views switched quickly: a view that finished loading after the user left it is
+// cleaned up, not drawn. Its data is held back (page.route) so that each #/live and
+// #/live/ID is left while it loads; then on Past runs nothing of them goes on: no poll
+// of the live list over 6 s, no EventSource open, no live view's parts in the page.
+async function routeFlips(ctx, browser) {
+  const srv = ctx.srv;
+  const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
+    body: { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 120, rate_hz: 100 } });
+  const page = await browser.newPage();
+  try {
+    await page.addInitScript(() => {
+      const Orig = window.EventSource, made = [];
+      window.__eventSources = made;
+      window.EventSource = class extends Orig { constructor(...a) { super(...a); made.push(this); } };
+    });
+    const slow = async r => { await sleep(400); await r.continue().catch(() => {}); };
+    await page.route(u => /\/api\/experiments\?.*status=queued/.test(u.href), slow);
+    await page.route(u => u.pathname === `/api/experiments/${long.json.id}`, slow);
+    let listPolls = 0;
+    page.on('request', r => { if (/\/api\/experiments\?.*status=queued/.test(r.url())) listPolls++; });
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector('#view h1');
+    for (const target of ['#/live', `#/live/${long.json.id}`]) {
+      for (let i = 0; i < 5; i++) {
+        await page.evaluate(t => { location.hash = t; }, target);
+        await sleep(60);
+        await page.evaluate(() => { location.hash = '#/runs'; });
+        await sleep(60);
+      }
+    }
+    await sleep(1500); // every held-back answer has come by now
+    const before = listPolls;
+    await sleep(6000);
+    const open = await page.evaluate(() => window.__eventSources.filter(e => e.readyState !== 2).length);
+    const made = await page.evaluate(() => window.__eventSources.length);
+    const stray = await page.evaluate(() => ['#live-status', '#live-list', '#live-bar'].filter(q => document.querySelector(q)));
+    const title = await page.textContent('#view h1');
+    check(listPolls - before === 0, 'switched away from Live while it loaded: no poll of the live list goes on (6 s on Past runs)',
+      { polls: listPolls - before, total: listPolls });
+    check(made > 0 && open === 0, 'and no live stream is left open', { made, open });
+    check(stray.length === 0 && /Past runs/.test(title) && (await page.$$('#view h1')).length === 1,
+      'Past runs shows alone, nothing of the live views drawn in it', { stray, title });
+    // The router still works after that: Live draws, and its poll runs while shown.
+    await page.evaluate(() => { location.hash = '#/live'; });
+    await page.waitForSelector('#live-list', { timeout: 5000 });
+    const p0 = listPolls;
+    await sleep(3500);
+    check(listPolls > p0, 'Live shown: its list is polled', listPolls - p0);
+  } finally {
+    await page.close();
+    await request(srv.base, { method: 'POST', path: `/api/experiments/${long.json.id}/stop`, body: {} }).catch(() => {});
+  }
+}
+
+async function tokenPrompt(ctx, browser) {
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-web-token-'));
   const tokenFile = path.join(dir, 'token');
   const token = 'p3Lw8Zq1Vn5Ck2Rt7Hy4Md9S';
@@ -907,8 +961,10 @@ async function main() {
       args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking',
         '--disable-component-update', '--disable-sync', '--no-first-run'],
     });
-    await run(ctx, browser);
-    await tokenPrompt(browser);
+    // WEB_STEPS=routeFlips runs only that part (while working on it); the default is all.
+    const only = process.env.WEB_STEPS ? process.env.WEB_STEPS.split(',') : null;
+    for (const step of [run, routeFlips, tokenPrompt])
+      if (!only || only.includes(step.name)) await step(ctx, browser);
   } catch (err) {
     check(false, 'no exception', err.stack);
     if (ctx.srv) console.log(ctx.srv.log().slice(-1500));
