@@ -13,8 +13,8 @@
  * build (a large samples answer) is handed to a small pool of job threads with its
  * connection suspended (http_defer), and downloads are fed by their own threads
  * (api_export.c), so /api/health and a Stop are answered at once whatever else is
- * being served. One address holds at most HTTP_PER_IP_LIMIT connections and an idle
- * one is closed after HTTP_IDLE_TIMEOUT_S (http.h). A query key given twice is
+ * being served. One address but loopback holds at most HTTP_PER_IP_LIMIT connections
+ * (http_iplimit.c) and an idle one is closed after HTTP_IDLE_TIMEOUT_S (http.h). A query key given twice is
  * refused. Over-long query strings and headers are refused here as JSON; only
  * what does not fit MHD's per-connection memory, or a Content-Length it cannot parse,
  * gets MHD's own HTML error page (it has no hook for those). */
@@ -24,6 +24,7 @@
 #include <ctype.h>
 #include <netdb.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,6 +34,7 @@
 #include <unistd.h>
 
 #include "api.h"
+#include "http_iplimit.h"
 #include "utf8.h"
 
 #define HTTP_THREAD_NICE 10
@@ -718,8 +720,36 @@ static size_t unescape(void *cls, struct MHD_Connection *c, char *s)
     return (size_t)(out - s);
 }
 
+/* The per-address limit, loopback exempt (http_iplimit.h): MHD's own would count
+ * 127.0.0.1 too, which every local client shares. */
+static iplimit_t g_iplimit;
+
+static enum MHD_Result accept_policy(void *cls, const struct sockaddr *addr, socklen_t len)
+{
+    (void)cls;
+    return iplimit_admits(&g_iplimit, addr, len) ? MHD_YES : MHD_NO;
+}
+
+static void on_connection(void *cls, struct MHD_Connection *c, void **socket_context,
+                          enum MHD_ConnectionNotificationCode code)
+{
+    (void)cls;
+    if (code == MHD_CONNECTION_NOTIFY_STARTED) {
+        const union MHD_ConnectionInfo *ci =
+            MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+        const struct sockaddr *sa = ci ? ci->client_addr : NULL;
+        socklen_t len = !sa ? 0 : sa->sa_family == AF_INET6 ? sizeof(struct sockaddr_in6)
+                                                              : sizeof(struct sockaddr_in);
+        *socket_context = (void *)(intptr_t)iplimit_acquire(&g_iplimit, sa, len);
+    } else if (code == MHD_CONNECTION_NOTIFY_CLOSED) {
+        iplimit_release(&g_iplimit, (int)(intptr_t)*socket_context);
+        *socket_context = NULL;
+    }
+}
+
 int http_start(const http_config_t *cfg, char *err, size_t errlen)
 {
+    iplimit_init(&g_iplimit, HTTP_PER_IP_LIMIT);
     g_cfg = *cfg;
     struct addrinfo hints = {.ai_socktype = SOCK_STREAM, .ai_flags = AI_NUMERICHOST | AI_PASSIVE};
     struct addrinfo *ai = NULL;
@@ -742,13 +772,13 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                      MHD_USE_ERROR_LOG;
     if (ai->ai_family == AF_INET6)
         flags |= MHD_USE_IPv6;
-    g_daemon = MHD_start_daemon(flags, cfg->port, NULL, NULL, on_request, NULL,
+    g_daemon = MHD_start_daemon(flags, cfg->port, accept_policy, NULL, on_request, NULL,
                                 MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
                                 MHD_OPTION_SOCK_ADDR, ai->ai_addr,
                                 MHD_OPTION_THREAD_POOL_SIZE, pool,
                                 MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)HTTP_IDLE_TIMEOUT_S,
                                 MHD_OPTION_CONNECTION_LIMIT, (unsigned)HTTP_CONNECTION_LIMIT,
-                                MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)HTTP_PER_IP_LIMIT,
+                                MHD_OPTION_NOTIFY_CONNECTION, on_connection, NULL,
                                 MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
                                 MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,

@@ -27,11 +27,14 @@
 /* Enough for a 100 KB request line; MHD clears it for each request, so 256 KB cost
  * about 4 us a request more than its default 32 KB, and 128 KB about 2-3. */
 #define HTTP_CONN_MEMORY (128 * 1024)
-/* Connections: at most HTTP_PER_IP_LIMIT open from one address (MHD closes the next
- * one at once), HTTP_CONNECTION_LIMIT in all, and one idle for HTTP_IDLE_TIMEOUT_S is
- * closed (a live stream or a deferred answer is suspended meanwhile: not idle). The
- * per-address limit keeps one host from taking every slot; it is far above what a
- * browser opens (about 6, plus a live stream per tab) and the benchmark's wrk -c32. */
+/* Connections: at most HTTP_PER_IP_LIMIT open from one address other than loopback
+ * (the next one is closed at once), HTTP_CONNECTION_LIMIT in all, and one idle for
+ * HTTP_IDLE_TIMEOUT_S is closed (a live stream or a deferred answer is suspended
+ * meanwhile: not idle). The per-address limit keeps one host from taking every slot;
+ * it is far above what a browser opens (about 6, plus a live stream per tab) and the
+ * benchmark's wrk -c32. Loopback is exempt (http_iplimit.h): every local client is
+ * the same address there, so the limit would only cut the local page off. Clients
+ * behind one NAT share an address too, so a class behind one router shares the 64. */
 #define HTTP_PER_IP_LIMIT 64
 #define HTTP_CONNECTION_LIMIT 512
 #define HTTP_IDLE_TIMEOUT_S 15

@@ -5,6 +5,7 @@
 // never 5xx, nothing stored), the static files' rules, the token rules, and a clean
 // shutdown with a run going.
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import http from 'node:http';
 import net from 'node:net';
@@ -345,39 +346,83 @@ async function liveStream() {
   return id;
 }
 
-// One address may hold at most PER_IP_LIMIT connections (server/http.h): idle
-// sockets beyond it are closed by the server at once, so one host cannot take every
-// slot. Every loopback client shares 127.0.0.1, so here the limit itself is shown:
-// sockets past it are closed, a request then finds no room, and once the idle ones
-// go the server answers again at once (a Stop included).
+// One address other than loopback may hold at most PER_IP_LIMIT connections
+// (server/http.h): idle sockets beyond it are closed by the server at once, so one
+// host cannot take every slot. Loopback is exempt (every local client is 127.0.0.1
+// there; a local script holding 64 sockets must not cut the page off its Stop): it has
+// only the global limit. The per-address limit is shown on this machine's own
+// non-loopback address (a server listening there with a token; the peer then is that
+// address), when it has one.
 const PER_IP_LIMIT = 64;
-async function connectionLimit() {
-  const u = new URL(srv.base);
-  const run = await post('/api/experiments', LONG);
+function holdSockets(host, port, n) {
   const opened = [];
-  for (let i = 0; i < PER_IP_LIMIT + 16; i++) {
-    const sock = net.connect({ host: u.hostname, port: Number(u.port) });
+  for (let i = 0; i < n; i++) {
+    const sock = net.connect({ host, port });
     const s = { sock, closed: false, data: false };
     sock.on('data', () => { s.data = true; });
     sock.on('error', () => {});
     sock.on('close', () => { s.closed = true; });
     opened.push(s);
   }
+  return opened;
+}
+
+function rawTo(host, port, text) {
+  return new Promise(resolve => {
+    const sock = net.connect({ host, port }, () => sock.write(text));
+    let out = '';
+    sock.on('data', d => { out += d; });
+    sock.on('error', () => resolve(out));
+    sock.on('close', () => resolve(out));
+    setTimeout(() => { sock.destroy(); resolve(out); }, 3000);
+  });
+}
+
+function lanAddress() {
+  for (const list of Object.values(os.networkInterfaces()))
+    for (const a of list || []) if (a.family === 'IPv4' && !a.internal) return a.address;
+  return null;
+}
+
+async function connectionLimit() {
+  const u = new URL(srv.base);
+  const run = await post('/api/experiments', LONG);
+  const local = holdSockets(u.hostname, Number(u.port), PER_IP_LIMIT + 36);
   await sleep(1500);
-  const closed = opened.filter(s => s.closed).length, held = opened.length - closed;
-  // (the test's own keep-alive sockets from before may hold a few of the slots)
-  check(held <= PER_IP_LIMIT && held >= PER_IP_LIMIT - 8 && closed >= 16 && opened.every(s => !s.data),
-    `${opened.length} idle sockets from one address: at most ${PER_IP_LIMIT} held, the rest closed at once without an answer`, { held, closed });
-  const blocked = await raw(`GET /api/health HTTP/1.1\r\nHost: ${u.host}\r\nConnection: close\r\n\r\n`);
-  check(blocked === '', 'with the limit held, a request on a new connection from that address finds no room (closed unanswered)', blocked.slice(0, 80));
+  const closedLocal = local.filter(s => s.closed).length;
+  check(closedLocal === 0, `${local.length} idle loopback sockets: all held (loopback has no per-address limit)`, { closed: closedLocal });
   const t0 = Date.now();
-  for (const s of opened) s.sock.destroy();
-  await sleep(100);
-  const h = await get('/api/health');
+  const h = await rawTo(u.hostname, Number(u.port), `GET /api/health HTTP/1.1\r\nHost: ${u.host}\r\nConnection: close\r\n\r\n`);
   const stop = await post(`/api/experiments/${run.json.id}/stop`, {});
-  check(h.status === 200 && stop.status === 202 && Date.now() - t0 < 2000, 'once they are closed: /api/health and a Stop answer at once',
-    { health: h.status, stop: stop.status, ms: Date.now() - t0 });
+  check(/^HTTP\/1\.1 200/.test(h) && stop.status === 202 && Date.now() - t0 < 2000,
+    'with them held: /api/health on a new connection and a Stop answer at once', { health: h.slice(0, 40), stop: stop.status, ms: Date.now() - t0 });
   check((await waitFinal(srv.base, run.json.id, 20000)).status === 'aborted', 'and the run stops');
+  for (const s of local) s.sock.destroy();
+
+  const lan = lanAddress();
+  if (!lan) { console.log('# no non-loopback address here: the per-address limit is shown by tests/unit/test_web_iplimit'); return; }
+  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-lan-'));
+  const tokenFile = path.join(dir, 'token');
+  fs.writeFileSync(tokenFile, 'k7Qm2Vx9Lr4Tz8Bn5Hc3Wd6F\n', { mode: 0o600 });
+  const t = await startServer({ host: lan, dir, args: ['--token-file', tokenFile] });
+  try {
+    const opened = holdSockets(lan, t.port, PER_IP_LIMIT + 16);
+    await sleep(1500);
+    const closed = opened.filter(s => s.closed).length, held = opened.length - closed;
+    // (the start's keep-alive probe may hold a slot; the daemon's threads accept in
+    // parallel, so a few over the limit may slip in)
+    check(held >= PER_IP_LIMIT - 4 && held <= PER_IP_LIMIT + 8 && closed >= 8 && opened.every(s => !s.data),
+      `${opened.length} idle sockets from ${lan}: ${PER_IP_LIMIT} held, the rest closed at once without an answer`, { held, closed });
+    const blocked = await rawTo(lan, t.port, `GET /api/health HTTP/1.1\r\nHost: ${lan}:${t.port}\r\nConnection: close\r\n\r\n`);
+    check(blocked === '', `with the limit held, a request on a new connection from ${lan} finds no room (closed unanswered)`, blocked.slice(0, 80));
+    for (const s of opened) s.sock.destroy();
+    await sleep(200);
+    const again = await rawTo(lan, t.port, `GET /api/health HTTP/1.1\r\nHost: ${lan}:${t.port}\r\nConnection: close\r\n\r\n`);
+    check(/^HTTP\/1\.1 200/.test(again), 'once they are closed it answers again at once', again.slice(0, 80));
+  } finally {
+    await t.stop();
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
 }
 
 // An idle connection is closed by the server after HTTP_IDLE_TIMEOUT_S (15 s), so idle
