@@ -867,7 +867,7 @@ async function run(ctx, browser) {
 // #/live/ID is left while it loads; then on Past runs nothing of them goes on: no poll
 // of the live list over 6 s, no EventSource open, no live view's parts in the page.
 async function routeFlips(ctx, browser) {
-  const srv = ctx.srv;
+  const srv = await startServer({}); // its own: the main one is stopped by now
   const long = await request(srv.base, { method: 'POST', path: '/api/experiments',
     body: { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 120, rate_hz: 100 } });
   const page = await browser.newPage();
@@ -912,7 +912,8 @@ async function routeFlips(ctx, browser) {
     check(listPolls > p0, 'Live shown: its list is polled', listPolls - p0);
   } finally {
     await page.close();
-    await request(srv.base, { method: 'POST', path: `/api/experiments/${long.json.id}/stop`, body: {} }).catch(() => {});
+    await srv.stop();
+    fs.rmSync(srv.dir, { recursive: true, force: true });
   }
 }
 
