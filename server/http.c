@@ -749,7 +749,9 @@ static void on_connection(void *cls, struct MHD_Connection *c, void **socket_con
 
 int http_start(const http_config_t *cfg, char *err, size_t errlen)
 {
-    iplimit_init(&g_iplimit, HTTP_PER_IP_LIMIT);
+    /* HILBENCH_HTTP_LIMIT_LOOPBACK=1 (a test hook) counts loopback peers too. */
+    const char *limit_loopback = getenv("HILBENCH_HTTP_LIMIT_LOOPBACK");
+    iplimit_init(&g_iplimit, HTTP_PER_IP_LIMIT, !(limit_loopback && !strcmp(limit_loopback, "1")));
     g_cfg = *cfg;
     struct addrinfo hints = {.ai_socktype = SOCK_STREAM, .ai_flags = AI_NUMERICHOST | AI_PASSIVE};
     struct addrinfo *ai = NULL;

@@ -12,11 +12,12 @@
 #include <netinet/in.h>
 #include <string.h>
 
-void iplimit_init(iplimit_t *l, unsigned per_peer)
+void iplimit_init(iplimit_t *l, unsigned per_peer, bool exempt_loopback)
 {
     memset(l, 0, sizeof *l);
     pthread_mutex_init(&l->lock, NULL);
     l->per_peer = per_peer;
+    l->exempt_loopback = exempt_loopback;
 }
 
 /* The peer as 16 bytes (IPv4 mapped into IPv6), false when it is not IP. */
@@ -82,7 +83,7 @@ unsigned iplimit_held(iplimit_t *l, const struct sockaddr *sa, socklen_t len)
 bool iplimit_admits(iplimit_t *l, const struct sockaddr *sa, socklen_t len)
 {
     uint8_t key[16];
-    if (!key_of(sa, len, key) || key_is_loopback(key))
+    if (!key_of(sa, len, key) || (l->exempt_loopback && key_is_loopback(key)))
         return true;
     return iplimit_held(l, sa, len) < l->per_peer;
 }
@@ -90,7 +91,7 @@ bool iplimit_admits(iplimit_t *l, const struct sockaddr *sa, socklen_t len)
 int iplimit_acquire(iplimit_t *l, const struct sockaddr *sa, socklen_t len)
 {
     uint8_t key[16];
-    if (!key_of(sa, len, key) || key_is_loopback(key))
+    if (!key_of(sa, len, key) || (l->exempt_loopback && key_is_loopback(key)))
         return 0;
     pthread_mutex_lock(&l->lock);
     int i = slot_for(l, key, true);

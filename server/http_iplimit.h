@@ -5,7 +5,9 @@
  * address, loopback too: there every local client is the same 127.0.0.1, so it lowered
  * the loopback cap from the global limit to the per-address one and protected nothing
  * (a local script holding its sockets kept the student's page from reaching Stop).
- * Loopback (127.0.0.0/8, ::1, and ::ffff:127.x.y.z) is held only by the global limit. */
+ * Loopback (127.0.0.0/8, ::1, and ::ffff:127.x.y.z) is held only by the global limit
+ * (unless exempt_loopback is false: the tests' way to see the limit over loopback,
+ * since a test may not listen beyond it). */
 #ifndef HILBENCH_HTTP_IPLIMIT_H
 #define HILBENCH_HTTP_IPLIMIT_H
 
@@ -24,10 +26,11 @@ typedef struct iplimit_slot {
 typedef struct iplimit {
     pthread_mutex_t lock;
     unsigned per_peer;
+    bool exempt_loopback;
     iplimit_slot_t slot[IPLIMIT_SLOTS];
 } iplimit_t;
 
-void iplimit_init(iplimit_t *l, unsigned per_peer);
+void iplimit_init(iplimit_t *l, unsigned per_peer, bool exempt_loopback);
 /* 127.0.0.0/8, ::1 or ::ffff:127.0.0.0/104. */
 bool iplimit_is_loopback(const struct sockaddr *sa, socklen_t len);
 /* May a connection from sa be accepted now: loopback, or a peer holding fewer than

@@ -5,7 +5,6 @@
 // never 5xx, nothing stored), the static files' rules, the token rules, and a clean
 // shutdown with a run going.
 import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
 import http from 'node:http';
 import net from 'node:net';
@@ -378,12 +377,6 @@ function rawTo(host, port, text) {
   });
 }
 
-function lanAddress() {
-  for (const list of Object.values(os.networkInterfaces()))
-    for (const a of list || []) if (a.family === 'IPv4' && !a.internal) return a.address;
-  return null;
-}
-
 async function connectionLimit() {
   const u = new URL(srv.base);
   const run = await post('/api/experiments', LONG);
@@ -399,12 +392,11 @@ async function connectionLimit() {
   check((await waitFinal(srv.base, run.json.id, 20000)).status === 'aborted', 'and the run stops');
   for (const s of local) s.sock.destroy();
 
-  const lan = lanAddress();
-  if (!lan) { console.log('# no non-loopback address here: the per-address limit is shown by tests/unit/test_web_iplimit'); return; }
-  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-lan-'));
-  const tokenFile = path.join(dir, 'token');
-  fs.writeFileSync(tokenFile, 'k7Qm2Vx9Lr4Tz8Bn5Hc3Wd6F\n', { mode: 0o600 });
-  const t = await startServer({ host: lan, dir, args: ['--token-file', tokenFile] });
+  // The limit itself, on loopback (tests talk to loopback only): a second server with
+  // HILBENCH_HTTP_LIMIT_LOOPBACK=1 counts 127.0.0.1 as it counts any other peer.
+  const lan = '127.0.0.1';
+  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-limit-'));
+  const t = await startServer({ host: lan, dir, env: { HILBENCH_HTTP_LIMIT_LOOPBACK: '1' } });
   try {
     const opened = holdSockets(lan, t.port, PER_IP_LIMIT + 16);
     await sleep(1500);

@@ -60,14 +60,14 @@ export function freePort() {
 
 // Start `hilbench serve` and wait for /api/health. Returns {base, proc, dir, stop()}.
 // wrap: a command that execs the server (['nohup']: started with SIGHUP ignored).
-export async function startServer({ host = '127.0.0.1', args = [], dir, wrap = [] } = {}) {
+export async function startServer({ host = '127.0.0.1', args = [], dir, wrap = [], env = {} } = {}) {
   dir = dir || fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-web-'));
   for (let attempt = 0; attempt < 5; attempt++) {
     const port = freePort();
     const listen = host.includes(':') ? `[${host}]:${port}` : `${host}:${port}`;
     const argv = ['serve', '--listen', listen, '--db', path.join(dir, 'hilbench.db'), ...args];
     const proc = spawn(wrap.length ? wrap[0] : BIN, wrap.length ? [...wrap.slice(1), BIN, ...argv] : argv,
-      { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'] });
+      { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env } });
     let log = '';
     proc.stdout.on('data', d => { log += d; });
     proc.stderr.on('data', d => { log += d; });

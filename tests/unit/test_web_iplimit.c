@@ -28,7 +28,7 @@ static struct sockaddr_in6 v6(const char *text)
 int main(void)
 {
     static iplimit_t l;
-    iplimit_init(&l, 64);
+    iplimit_init(&l, 64, true);
     struct sockaddr_in lan = v4("192.0.2.7"), other = v4("198.51.100.1");
     struct sockaddr_in6 lan_mapped = v6("::ffff:192.0.2.7"), v6peer = v6("2001:db8::5");
     int tokens[64];
@@ -73,5 +73,14 @@ int main(void)
     iplimit_release(&l, 0);
     CHECK(iplimit_held(&l, SA(lan)) == 1, "after the releases the peer holds the one acquired since (%u)",
           iplimit_held(&l, SA(lan)));
+
+    /* Loopback counted (the test hook): 127.0.0.1 is held to 64 like any peer. */
+    static iplimit_t strict;
+    iplimit_init(&strict, 64, false);
+    struct sockaddr_in lo = v4("127.0.0.1");
+    for (int i = 0; i < 64; i++)
+        iplimit_acquire(&strict, SA(lo));
+    CHECK(!iplimit_admits(&strict, SA(lo)) && iplimit_held(&strict, SA(lo)) == 64,
+          "with loopback counted, the 65th from 127.0.0.1 is refused (%u held)", iplimit_held(&strict, SA(lo)));
     return check_summary();
 }
