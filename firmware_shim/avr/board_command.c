@@ -17,14 +17,16 @@ static uint8_t ack_result(flight_result_t r)
     switch (r) {
     case FLIGHT_OK: return MAV_RESULT_ACCEPTED;
     case FLIGHT_ERR_BAD_MOTOR:
-    case FLIGHT_ERR_BAD_PWM: return MAV_RESULT_DENIED;
+    case FLIGHT_ERR_BAD_PWM:
+    case FLIGHT_ERR_BAD_THROTTLE_TYPE:
+    case FLIGHT_ERR_BAD_ARG: return MAV_RESULT_DENIED;
     default: return MAV_RESULT_TEMPORARILY_REJECTED;
     }
 }
 
 static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
 {
-    if (!(c->param1 >= 0.5f)) { /* 0 disarms, and so does a NaN: never arm on one */
+    if (c->param1 == 0.0f) {
         bool was_armed = b->flight.sup.armed;
         flight_disarm(&b->flight);
         flight_tick(&b->flight, clock_us(), &b->out);
@@ -36,7 +38,8 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         return;
     }
     bool was_armed = b->flight.sup.armed;
-    flight_result_t r = flight_arm(&b->flight, clock_us());
+    flight_result_t r = c->param1 == 1.0f ? flight_arm(&b->flight, clock_us())
+                                          : FLIGHT_ERR_BAD_ARG; /* NaN, 0.5, 1e30 */
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
         board_text(MAV_SEVERITY_WARNING, PSTR("arming refused: "), flight_result_str(r));
@@ -44,22 +47,26 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         board_text(MAV_SEVERITY_NOTICE, PSTR("armed"), NULL);
 }
 
-/* param1 motor 1..4, param2 throttle type, param3 throttle, param4 duration s. Values
- * that fit no integer become ones the flight code refuses with the right reason (a
- * NaN or out-of-range motor is motor 0, a pulse is 0 us); the duration is clamped to
- * 0..4000 s, the longest the flight code holds, as a server asks for a whole run. */
+/* param1 motor 1..4, param2 throttle type (exactly 0, percent, or 1, PWM: pilot
+ * pass-through and the rest mean nothing on a bench), param3 throttle, param4 duration
+ * s. Values that fit no integer become ones the flight code refuses with the right
+ * reason (a NaN or out-of-range motor is motor 0, a pulse is 0 us); the duration is
+ * clamped to 0..4000 s, the longest the flight code holds, as a server asks for a
+ * whole run. */
 static void motor_test(board_t *b, const mavlink_command_long_t *c)
 {
     float pwm = c->param3;
-    if ((int)c->param2 == MOTOR_TEST_THROTTLE_PERCENT)
+    bool type_ok = c->param2 == (float)MOTOR_TEST_THROTTLE_PWM;
+    if (c->param2 == (float)MOTOR_TEST_THROTTLE_PERCENT) {
         pwm = b->flight.params.pwm_min + (b->flight.params.pwm_max - b->flight.params.pwm_min) * c->param3 / 100.0f;
-    else if ((int)c->param2 != MOTOR_TEST_THROTTLE_PWM)
-        pwm = -1.0f; /* pilot pass-through and the rest mean nothing on a bench */
+        type_ok = true;
+    }
     float secs = c->param4;
     secs = secs > 4000.0f ? 4000.0f : secs >= 0.0f ? secs : 0.0f;
     uint8_t motor = c->param1 >= 0.0f && c->param1 < 256.0f ? (uint8_t)c->param1 : 0;
     uint16_t pwm_us = pwm >= 0.0f && pwm < 65535.0f ? (uint16_t)(pwm + 0.5f) : 0;
-    flight_result_t r = flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us());
+    flight_result_t r = type_ok ? flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us())
+                                : FLIGHT_ERR_BAD_THROTTLE_TYPE;
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
         board_text(MAV_SEVERITY_WARNING, PSTR("motor test: "), flight_result_str(r));
@@ -68,12 +75,17 @@ static void motor_test(board_t *b, const mavlink_command_long_t *c)
     board_report_event(b, ev); /* a test of 0 s is done at once */
 }
 
+bool board_for_us(uint8_t target_system)
+{
+    return target_system == 0 || target_system == MAV_SYSID;
+}
+
 void board_on_command(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_command_long_t c;
     if (!mavlink_decode_command_long(frame, &c))
         return;
-    if (c.target_system != 0 && c.target_system != MAV_SYSID)
+    if (!board_for_us(c.target_system))
         return; /* for another vehicle */
     switch (c.command) {
     case MAV_CMD_COMPONENT_ARM_DISARM:

@@ -11,6 +11,8 @@ void board_on_param_set(board_t *b, const mavlink_frame_t *frame);
 void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame);
 void board_on_position_target(board_t *b, const mavlink_frame_t *frame);
 void board_apply_outputs(board_t *b);
+/* A message's target_system names this board: 0 (everyone) or MAV_SYSID. */
+bool board_for_us(uint8_t target_system);
 void board_report_event(board_t *b, flight_event_t ev);
 /* STATUSTEXT of a flash-resident prefix and an optional RAM suffix. */
 bool board_text(uint8_t severity, const char *prefix_P, const char *suffix); /* false: no room */

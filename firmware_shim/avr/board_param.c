@@ -17,7 +17,7 @@ void board_on_param_set(board_t *b, const mavlink_frame_t *frame)
     mavlink_param_set_t m;
     if (!mavlink_decode_param_set(frame, &m))
         return;
-    if (m.target_system != 0 && m.target_system != MAV_SYSID)
+    if (!board_for_us(m.target_system))
         return; /* for another vehicle */
     char name[FLIGHT_PARAM_NAME_LEN + 1];
     memcpy(name, m.param_id, FLIGHT_PARAM_NAME_LEN);

@@ -2,9 +2,10 @@
  *
  * The output is written to the timers before the answer is queued, so the answer
  * never reports a width the pins will not carry; a repeated frame (same time_usec) is
- * answered the same way, with the outputs as they are now, and so is a frame with a NaN
- * or an infinity among the values the flight code reads: one such value would stay in
- * the estimator's state for good. ATTITUDE follows about every 40 ms of
+ * answered the same way, with the outputs as they are now, and so is a frame with a NaN,
+ * an infinity or a value no real sensor reads (flight.h, FLIGHT_SENSOR_*) among the
+ * values the flight code reads: one such value would stay in the estimator's state for
+ * good. ATTITUDE follows about every 40 ms of
  * sensor time (25 Hz) rather than of MCU time, so a lockstep run sends the same
  * messages however fast the host drives it; the altitude estimate (LOCAL_POSITION_NED)
  * at the same rate, half a period later. */
@@ -29,22 +30,16 @@
 SAME_LAYOUT(hil_imu, offsetof(mavlink_hil_sensor_t, zmag) - offsetof(mavlink_hil_sensor_t, xacc) == 8 * sizeof(float));
 SAME_LAYOUT(flight_imu, offsetof(flight_sensors_t, mag_ga[2]) - offsetof(flight_sensors_t, acc_ms2[0]) == 8 * sizeof(float));
 
-SAME_LAYOUT(flight_floats, offsetof(flight_sensors_t, baro_alt_m) - offsetof(flight_sensors_t, acc_ms2[0]) == 10 * sizeof(float));
 
-/* False if any of the frame's values is NaN or infinite. The exponent bits are tested
- * rather than isfinite(), which avr-libc makes a call into its float library per
- * value; little-endian, so the exponent is the top 7 bits of byte 3 and bit 7 of 2. */
+/* False if any of the frame's values is NaN, infinite or beyond what a real sensor
+ * reads (flight_sensors_ok; flight_step checks it too, for board `none`). */
 static bool to_sensors(const mavlink_hil_sensor_t *m, flight_sensors_t *s)
 {
     s->time_us = m->time_usec;
     memcpy(s->acc_ms2, &m->xacc, 9 * sizeof(float));
     s->pressure_hpa = m->abs_pressure;
     s->baro_alt_m = m->pressure_alt;
-    const uint8_t *f = (const uint8_t *)s->acc_ms2;
-    for (uint8_t i = 0; i < 11; i++, f += sizeof(float))
-        if ((f[3] & 0x7f) == 0x7f && (f[2] & 0x80))
-            return false;
-    return true;
+    return flight_sensors_ok(s);
 }
 
 void board_apply_outputs(board_t *b)
@@ -98,17 +93,17 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
         return;
     uint32_t echo = (uint32_t)m.time_usec;
     flight_sensors_t s;
-    bool finite = to_sensors(&m, &s);
-    if (!finite || (b->have_frame && m.time_usec == b->last_frame_time_us)) {
-        /* A retry, or a frame with a non-finite value: no flight_step, and no sign of a
+    bool plausible = to_sensors(&m, &s);
+    if (!plausible || (b->have_frame && m.time_usec == b->last_frame_time_us)) {
+        /* A retry, or a frame with a bad value: no flight_step, and no sign of a
          * live stream either (a server stuck resending one frame, or sending only bad
          * ones, must not hold off the failsafe). Answered with the outputs of now,
          * which a disarm or the failsafe may have changed since. A bad frame is said
          * at most once a heartbeat (board_poll clears the flag), after the answer. */
         b->repeated_frames++;
         answer(b, echo, flight_tick(&b->flight, clock_us(), &b->out));
-        if (!finite && !b->bad_frame_said)
-            b->bad_frame_said = board_text(MAV_SEVERITY_WARNING, PSTR("bad sensor frame: NaN or Inf, not flown"), NULL);
+        if (!plausible && !b->bad_frame_said)
+            b->bad_frame_said = board_text(MAV_SEVERITY_WARNING, PSTR("bad sensor frame: NaN, Inf or out of range"), NULL);
         return;
     }
     PROF_SET(PROF_FLIGHT);

@@ -3,7 +3,8 @@
  * An attitude target sets roll, pitch and yaw from its quaternion and, unless masked,
  * the collective thrust (leaving altitude hold). A local-NED position target sets
  * the altitude (alt_m = -z) and turns altitude hold on. Non-finite values are ignored:
- * a setpoint must never become a NaN inside the controller. */
+ * a setpoint must never become a NaN inside the controller. Like PARAM_SET and
+ * COMMAND_LONG, one for another vehicle (target_system neither 0 nor ours) is ignored. */
 #include "board_internal.h"
 
 #include <math.h>
@@ -18,7 +19,7 @@ static bool finite4(const float q[4])
 void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_set_attitude_target_t m;
-    if (!mavlink_decode_set_attitude_target(frame, &m))
+    if (!mavlink_decode_set_attitude_target(frame, &m) || !board_for_us(m.target_system))
         return;
     flight_setpoint_t *sp = &b->setpoint;
     const float *q = m.q; /* w x y z, body to NED */
@@ -39,7 +40,7 @@ void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame)
 void board_on_position_target(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_set_position_target_local_ned_t m;
-    if (!mavlink_decode_set_position_target_local_ned(frame, &m))
+    if (!mavlink_decode_set_position_target_local_ned(frame, &m) || !board_for_us(m.target_system))
         return;
     if ((m.type_mask & POS_TARGET_IGNORE_Z) || !isfinite(m.z))
         return;

@@ -8,6 +8,7 @@
 #include "flight.h"
 #include "flight_internal.h"
 
+#include <stddef.h>
 #include <string.h>
 
 #ifndef FLIGHT_STAGE_HOOK
@@ -80,21 +81,44 @@ static void defer_control(flight_deferred_t *d, const flight_setpoint_t *sp, flo
     d->sp = *sp;
 }
 
+/* Per value (acc x3, gyro x3, mag x3, pressure, baro alt, in struct order): the
+ * largest biased exponent of a magnitude within the FLIGHT_SENSOR_* range (2^(e-126)
+ * bounds it; 255 is a NaN or an infinity), and, for the altitude, the largest below 0.
+ * Exponent bits rather than float compares: the AVR makes each compare a call. */
+static const uint8_t sensor_max_exp[11] = {134, 134, 134, 132, 132, 132, 130, 130, 130, 137, 141};
+#define ALT_MAX_NEG_EXP 136
+typedef char flight_sensor_floats[offsetof(flight_sensors_t, baro_alt_m) -
+                                  offsetof(flight_sensors_t, acc_ms2) == 10 * sizeof(float) ? 1 : -1];
+
+bool flight_sensors_ok(const flight_sensors_t *s)
+{
+    const uint8_t *p = (const uint8_t *)s + offsetof(flight_sensors_t, acc_ms2);
+    uint32_t u = 0;
+    for (uint8_t i = 0; i < 11; i++, p += sizeof(float)) {
+        memcpy(&u, p, sizeof u);
+        if ((uint8_t)(u >> 23) > sensor_max_exp[i])
+            return false;
+    }
+    return !((u >> 31) && (uint8_t)(u >> 23) > ALT_MAX_NEG_EXP); /* u: the altitude */
+}
+
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
                  flight_output_t *out)
 {
     flight_run_deferred(f);
     FLIGHT_STAGE_HOOK(0);
-    bool first = !f->ahrs.initialised;
-    float dt_s = step_dt(f, s->time_us);
-    flight_estimate(f, s, dt_s, &f->est);
-    if (first && !f->sup.armed)
-        defer_control(&f->deferred, sp, dt_s);
-    else
-        run_control(f, sp, dt_s);
+    if (flight_sensors_ok(s)) {
+        bool first = !f->ahrs.initialised;
+        float dt_s = step_dt(f, s->time_us);
+        flight_estimate(f, s, dt_s, &f->est);
+        if (first && !f->sup.armed)
+            defer_control(&f->deferred, sp, dt_s);
+        else
+            run_control(f, sp, dt_s);
+        if (f->sup.rx_pending < 255)
+            f->sup.rx_pending++;
+    }
     FLIGHT_STAGE_HOOK(3);
-    if (f->sup.rx_pending < 255)
-        f->sup.rx_pending++;
     flight_supervise(f, &f->motors, &f->est, out);
     FLIGHT_STAGE_HOOK(4);
 }

@@ -52,6 +52,20 @@ typedef struct flight_sensors {
     float baro_alt_m;    /* pressure altitude, up-positive, any datum */
 } flight_sensors_t;
 
+/* Beyond what a real sensor reads (the APM 2.6's MPU-6000 at +-2000 deg/s = 35 rad/s
+ * and +-16 g, the HMC5883L at +-8.1 G, a pressure altitude from below the Dead Sea to
+ * 30 km), with a margin up to the next power of two, which the exponent bits test
+ * cheaply: |acc| < 256 m/s^2, |gyro| < 64 rad/s, |mag| < 16 G, |pressure| < 2048 hPa,
+ * -1024 m < baro alt < 32768 m. A frame with a value beyond them, or a NaN or an
+ * infinity, is not flown: one such value (gyro 1e6 rad/s) would stay in the
+ * estimator's state for good. */
+#define FLIGHT_SENSOR_ACC_MAX_MS2 256.0f
+#define FLIGHT_SENSOR_GYRO_MAX_RADS 64.0f
+#define FLIGHT_SENSOR_MAG_MAX_GA 16.0f
+#define FLIGHT_SENSOR_PRESSURE_MAX_HPA 2048.0f
+#define FLIGHT_SENSOR_ALT_MIN_M (-1024.0f)
+#define FLIGHT_SENSOR_ALT_MAX_M 32768.0f
+
 typedef struct flight_setpoint {
     float roll_rad, pitch_rad, yaw_rad;
     float alt_m;       /* above the ground reference; used when alt_hold */
@@ -238,7 +252,9 @@ typedef enum flight_result {
     FLIGHT_ERR_MOTOR_TEST,     /* arming while a motor test runs */
     FLIGHT_ERR_ARMED,          /* a motor test or level calibration while armed */
     FLIGHT_ERR_BAD_MOTOR,      /* motor number outside 1..4 */
-    FLIGHT_ERR_BAD_PWM         /* test pulse outside [1000, MOT_PWM_CEIL] */
+    FLIGHT_ERR_BAD_PWM,        /* test pulse outside [1000, MOT_PWM_CEIL] */
+    FLIGHT_ERR_BAD_THROTTLE_TYPE, /* a motor test's throttle type neither percent nor PWM */
+    FLIGHT_ERR_BAD_ARG         /* ARM_DISARM's param1 neither exactly 1 nor 0 */
 } flight_result_t;
 
 typedef enum flight_event {
@@ -250,9 +266,14 @@ typedef enum flight_event {
 /* Defaults for every parameter, estimator and controller reset, disarmed. */
 void flight_init(flight_t *f);
 
+/* Every value of the frame finite and within the FLIGHT_SENSOR_* ranges. */
+bool flight_sensors_ok(const flight_sensors_t *s);
+
 /* One sensor frame through the pipeline. A frame whose time_us is not after the last
  * one integrates nothing (dt = 0); gaps are clamped to 100 ms, and a gap in time_us
- * longer than FS_TIMEOUT_MS while armed fails safe (frames lost on the link). */
+ * longer than FS_TIMEOUT_MS while armed fails safe (frames lost on the link). A frame
+ * that is not flight_sensors_ok() is not flown and does not count as received: out
+ * is the outputs as they were. */
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
                  flight_output_t *out);
 

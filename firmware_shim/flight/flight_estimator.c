@@ -196,7 +196,9 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
 /* Whether the accelerometer measures gravity now: when the tilt (its cosine, DCM
  * R22) has stayed within SETTLE_DCOS for SETTLE_S, so that drag has ended the sideways
  * acceleration a change of tilt starts. The cosine is flat near level: within ~4 deg
- * of level, where that acceleration is small anyway, the tilt is always settled.
+ * of level a change of tilt moves it less than SETTLE_DCOS, so there the settling
+ * time runs on from when the tilt last changed by that much (after a return from a
+ * tilt, SETTLE_S from the return), and small tilts count as settled then.
  * Beyond TILT_GATE_COS the accelerometer must also agree with the estimate, to
  * ACC_AGREE in roll and pitch together: without drag (the `paper` airframe), or while
  * turning about the vertical when tilted, the vehicle keeps accelerating and its

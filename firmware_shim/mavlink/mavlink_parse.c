@@ -9,13 +9,14 @@
  * sequence is tracked and the next sequence number or one of the few after it (a
  * false magic in garbage matches that about once in millions): then its sequence
  * number counts and, for its length, CRC and signature, the parser skips: it still
- * hunts for a magic (those bytes count as garbage), but a candidate found there
- * passes its header only if its sender is tracked (so a real frame behind an unknown
- * header with a damaged length, or behind a frame cut short by a board reset, is not
- * lost); one refused there is part of the skipped frame, not counted. Any other
+ * hunts for a magic (those bytes count as garbage), and a candidate of a known id
+ * found there, from any sender, is read and must pass its CRC like any other (so a
+ * real frame behind an unknown header with a damaged length, or behind a frame cut
+ * short by a board reset, is not lost, whether or not its sender is tracked yet); one
+ * refused in its header there is part of the skipped frame, not counted. Any other
  * unknown id is counted and the parser hunts for a magic at once, the rest of that
  * frame counting as garbage. A candidate refused in its header (unknown id, length,
- * flags, or an untracked sender inside a skip) gives back the header bytes it took
+ * flags) gives back the header bytes it took
  * after its magic, which are scanned again, the skip wound back to where it stood: a
  * false magic (say the last CRC byte of a frame of an unknown id) right before a real
  * frame would otherwise swallow that frame's header. Those are at most 9 bytes, too
@@ -78,7 +79,8 @@ static void start_frame(mavlink_parser_t *p, uint8_t byte)
 /* A rejected candidate: the byte that condemned it may itself start a frame. */
 static void reject(mavlink_parser_t *p, uint32_t *counter, uint8_t byte)
 {
-    count(counter, 1);
+    if (counter)
+        count(counter, 1);
     p->state = ST_IDLE;
     if (byte == MAVLINK_V1_MAGIC || byte == MAVLINK_V2_MAGIC)
         start_frame(p, byte);
@@ -171,8 +173,10 @@ static bool sender_tracked(mavlink_parser_t *p)
 /* The id is complete: look it up and check the length against what the spec allows
  * (v1: the base length, or the full one as node-mavlink sends it, nothing between;
  * v2: up to full, shorter payloads being truncated zeros). An unknown id in sequence
- * starts a skip. Inside a skipped frame only a tracked sender's header may start a
- * frame; one refused there is part of the skipped frame and not counted. */
+ * starts a skip. Inside a skipped frame a known id's header from any sender starts a
+ * frame, which its CRC then confirms or refuses (a new sender's frames behind an
+ * unknown frame cut short must arrive); one refused in its header there is part of
+ * the skipped frame and not counted. */
 static void header_done(mavlink_parser_t *p)
 {
     mavlink_msg_info_t info;
@@ -187,8 +191,14 @@ static void header_done(mavlink_parser_t *p)
         refused = &p->stats.bad_frames;
         bool ok = f->version == 2 ? f->len <= info.full_len
                                   : f->len == info.base_len || f->len == info.full_len;
-        if (ok && (!p->skip_mark || sender_tracked(p))) {
-            p->skip = 0;
+        /* inside a skip, an untracked sender's frame must end inside it too (a real one
+         * behind a cut frame does; a false start in a whole one would run on into the
+         * next real frame), and the skip goes on until its CRC has passed */
+        if (ok && p->skip_mark && !sender_tracked(p) && (uint16_t)(f->len + MAVLINK_CRC_LEN) >= p->skip)
+            ok = false;
+        if (ok) {
+            if (!p->skip_mark || sender_tracked(p))
+                p->skip = 0;
             p->crc_extra = info.crc_extra;
             p->full_len = info.full_len;
             p->idx = 0;
@@ -206,11 +216,16 @@ static const mavlink_frame_t *frame_done(mavlink_parser_t *p, uint8_t byte)
     bool is_signed = (f->incompat_flags & MAVLINK_INCOMPAT_SIGNED) != 0;
     uint16_t crc = mavlink_crc_step(p->crc, p->crc_extra);
     if (crc != (uint16_t)(p->crc_lo | ((uint16_t)byte << 8))) {
-        reject(p, &p->stats.crc_errors, byte);
+        /* one begun inside a skipped frame was (most likely) part of it: not counted,
+         * and the skip goes on (its payload bytes did not count it down) */
+        if (p->skip)
+            p->skip = (uint16_t)(p->skip - f->len);
+        reject(p, p->skip_mark ? NULL : &p->stats.crc_errors, byte);
         return NULL;
     }
     /* A good CRC: the frame arrived, signed or not, so its sequence number counts
-     * (a skipped signed frame is not a lost one). */
+     * (a skipped signed frame is not a lost one), and any skip is over. */
+    p->skip = 0;
     count_sequence(p, sender_slot(p));
     if (is_signed) { /* signing is not used: consume the signature, drop the frame */
         count(&p->stats.signed_frames, 1);

@@ -375,8 +375,10 @@ def test_nonfinite():
     there for good): after a few, the good frames that follow are flown as before. And
     such frames are no live stream: only bad ones trip the failsafe, as silence would."""
     nan, inf = float('nan'), float('inf')
-    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(nan, 0.0, 0.0)), dict(acc=(inf, 0.0, -9.8)),
-                  dict(mag=(0.21, -inf, 0.42)), dict(alt_m=nan), dict(pressure_hpa=inf)]
+    # finite but beyond any real sensor (gyro 1e6 rad/s, 3e38) broke the estimator for
+    # good just the same: NaN attitude, outputs frozen, or the pins at 1900/1100
+    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(1e6, 0.0, 0.0)), dict(acc=(3e38, 3e38, -9.8)),
+                  dict(mag=(3e38, 0.0, 0.42)), dict(alt_m=3e38), dict(pressure_hpa=inf)]
     with VBoard() as vb:
         vb.wait_idle()
         R.check(arm_with_stream(vb, T0), 'non-finite: arms')
@@ -397,7 +399,7 @@ def test_nonfinite():
                 'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
                 % ([servo4(d) for d in got[:2]], before))
         said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
-        R.check(said == ['bad sensor frame: NaN or Inf, not flown'],
+        R.check(said == ['bad sensor frame: NaN, Inf or out of range'],
                 'non-finite: a STATUSTEXT says so, once for the six (%s)' % vb.texts())
         vb.take()
         seen = pins_follow(vb, t, 30, 'non-finite, after')
@@ -414,7 +416,7 @@ def test_nonfinite():
         t = stream(vb, 110, t + 30 * STEP_US)[-1]  # 1.1 s: a heartbeat has gone out since
         vb.take()
         vb.send(vb.enc.hil_sensor(t + STEP_US, gyro=(nan, 0.0, 0.0)))
-        R.check(vb.texts() == ['bad sensor frame: NaN or Inf, not flown'],
+        R.check(vb.texts() == ['bad sensor frame: NaN, Inf or out of range'],
                 'non-finite: after a heartbeat, the next bad frame is said again (%s)' % vb.texts())
     with VBoard() as vb:
         vb.wait_idle()
@@ -700,6 +702,9 @@ def test_texts():
                  ((2, 1, 2500, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
                  ((2, 1, nan, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
                  ((2, 1, 1e9, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL')]
+        # the throttle type is exactly 0 (percent) or 1 (PWM): (int)NaN was UB and 0.7 PWM
+        cases += [((3, t, 30, 0.5), 2, 'motor test: throttle type must be 0 or 1')
+                  for t in (nan, 0.7, 65536.0, 1e10, -0.5, 2.0)]
         for params, result, text in cases:
             acks, texts = motor_cmd(vb, *params)
             R.check(acks == [result] and texts == [text] and len(text) < 50,
@@ -721,15 +726,20 @@ def test_texts():
         R.check(acks == [1] and texts == ['motor test: armed'], 'texts: armed, the motor test is '
                 'TEMPORARILY_REJECTED: %s %s' % (acks, texts))
         vb.take()
-        vb.send(vb.enc.command(400, nan))
+        vb.send(vb.enc.command(400, 0.0))
         stream(vb, 2, T0 + 20 * STEP_US)
         R.check('disarmed' in vb.texts() and near(vb.pwm_now(), [1000] * 4),
-                'texts: ARM_DISARM with param1 NaN disarms, never arms (%s)' % vb.texts())
-        vb.take()
-        vb.send(vb.enc.command(400, nan))
-        stream(vb, 2, T0 + 22 * STEP_US)
-        R.check('armed' not in vb.texts() and near(vb.pwm_now(), [1000] * 4),
-                'texts: and disarmed it stays so (%s)' % vb.texts())
+                'texts: ARM_DISARM 0 disarms (%s)' % vb.texts())
+        # only exactly 1 arms and exactly 0 disarms: anything else is DENIED
+        for i, v in enumerate((nan, float('inf'), 1e30, 0.5)):
+            vb.take()
+            vb.send(vb.enc.command(400, v))
+            stream(vb, 2, T0 + (22 + 2 * i) * STEP_US)
+            acks = [d['result'] for n, d in vb.take('COMMAND_ACK')]
+            texts = vb.texts()
+            R.check(acks == [2] and texts == ['arming refused: param1 must be 0 or 1']
+                    and near(vb.pwm_now(), [1000] * 4),
+                    'texts: ARM_DISARM param1 %r is DENIED and never arms (%s %s)' % (v, acks, texts))
 
 
 def test_motor_duration():

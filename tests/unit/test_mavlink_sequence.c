@@ -161,7 +161,7 @@ static void skipping_corners(void)
               "v%u: unknown frame from an untracked sender hunted through", v);
 
         /* inside a skipped frame, a false start naming an untracked sender with a
-         * valid-looking ATTITUDE header is refused and not counted */
+         * valid-looking ATTITUDE header is read, fails its CRC and is not counted */
         tx.seq = 90;
         n = attitude(&tx, b);
         size_t at = n;
@@ -176,6 +176,39 @@ static void skipping_corners(void)
         CHECK(nf > 0 && k == 2 && seqs[1] == 92 && p.stats.bad_frames == 0 &&
                   p.stats.crc_errors == 0 && p.stats.unknown_ids == 1 && p.stats.seq_lost == 0,
               "v%u: false start inside a skipped frame refused quietly (%d)", v, k);
+
+        /* P1: an unknown frame (len 255) from a tracked sender cut after 12 bytes, then
+         * a new sender's frames: all arrive (the skip would cover them) */
+        mavlink_sender_t a = {v, 1, 1, 0}, bb = {v, 2, 1, 0};
+        n = 0;
+        for (int i = 0; i < 3; i++)
+            n += attitude(&a, b + n);
+        unknown(&a, false, 255, b + n);
+        n += 12;
+        for (int i = 0; i < 10; i++)
+            n += attitude(&bb, b + n);
+        mavlink_parser_init(&p);
+        k = feed(&p, b, n, seqs, 8);
+        CHECK(k == 13 && p.stats.crc_errors == 0 && p.stats.seq_lost == 0,
+              "v%u P1: a new sender's 10 frames after a cut unknown frame: %d of 13 arrive", v, k);
+
+        /* P4: the same with every sender slot taken: an untracked sender's frames */
+        mavlink_parser_init(&p);
+        n = 0;
+        for (uint8_t id = 10; id < 10 + MAVLINK_MAX_SENDERS; id++) {
+            mavlink_sender_t x = {v, id, 1, 0};
+            n += attitude(&x, b + n);
+        }
+        mavlink_sender_t x = {v, 10, 1, 1};
+        unknown(&x, false, 255, b + n);
+        n += 12;
+        a.seq = 0;
+        for (int i = 0; i < 10; i++)
+            n += attitude(&a, b + n);
+        k = feed(&p, b, n, seqs, 8);
+        CHECK(k == MAVLINK_MAX_SENDERS + 10 && p.stats.untracked == 10,
+              "v%u P4: an untracked 5th sender's 10 frames after a cut unknown frame: %d of %d "
+              "arrive", v, k, MAVLINK_MAX_SENDERS + 10);
     }
 }
 
