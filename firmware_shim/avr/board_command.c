@@ -7,6 +7,7 @@
 #include "board_internal.h"
 
 #include <avr/pgmspace.h>
+#include <string.h>
 
 #include "clock.h"
 #include "mav_consts.h"
@@ -24,9 +25,19 @@ static uint8_t ack_result(flight_result_t r)
     }
 }
 
+/* 0 or 1 for exactly 0.0 (or -0.0) or 1.0, else -1 (a NaN, 0.5, 1e30): the integer
+ * arguments that COMMAND_LONG carries as floats are taken only when exact. */
+static int8_t zero_or_one(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u << 1) == 0 ? 0 : u == 0x3f800000ul ? 1 : -1;
+}
+
 static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
 {
-    if (c->param1 == 0.0f) {
+    int8_t arg = zero_or_one(c->param1);
+    if (arg == 0) {
         bool was_armed = b->flight.sup.armed;
         flight_disarm(&b->flight);
         flight_tick(&b->flight, clock_us(), &b->out);
@@ -38,8 +49,8 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         return;
     }
     bool was_armed = b->flight.sup.armed;
-    flight_result_t r = c->param1 == 1.0f ? flight_arm(&b->flight, clock_us())
-                                          : FLIGHT_ERR_BAD_ARG; /* NaN, 0.5, 1e30 */
+    flight_result_t r = arg == 1 ? flight_arm(&b->flight, clock_us())
+                                 : FLIGHT_ERR_BAD_ARG;
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
         board_text(MAV_SEVERITY_WARNING, PSTR("arming refused: "), flight_result_str(r));
@@ -56,16 +67,14 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
 static void motor_test(board_t *b, const mavlink_command_long_t *c)
 {
     float pwm = c->param3;
-    bool type_ok = c->param2 == (float)MOTOR_TEST_THROTTLE_PWM;
-    if (c->param2 == (float)MOTOR_TEST_THROTTLE_PERCENT) {
+    int8_t type = zero_or_one(c->param2); /* MOTOR_TEST_THROTTLE_PERCENT 0, _PWM 1 */
+    if (type == MOTOR_TEST_THROTTLE_PERCENT)
         pwm = b->flight.params.pwm_min + (b->flight.params.pwm_max - b->flight.params.pwm_min) * c->param3 / 100.0f;
-        type_ok = true;
-    }
     float secs = c->param4;
     secs = secs > 4000.0f ? 4000.0f : secs >= 0.0f ? secs : 0.0f;
     uint8_t motor = c->param1 >= 0.0f && c->param1 < 256.0f ? (uint8_t)c->param1 : 0;
     uint16_t pwm_us = pwm >= 0.0f && pwm < 65535.0f ? (uint16_t)(pwm + 0.5f) : 0;
-    flight_result_t r = type_ok ? flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us())
+    flight_result_t r = type >= 0 ? flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us())
                                 : FLIGHT_ERR_BAD_THROTTLE_TYPE;
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
@@ -73,11 +82,6 @@ static void motor_test(board_t *b, const mavlink_command_long_t *c)
     flight_event_t ev = flight_tick(&b->flight, clock_us(), &b->out);
     board_apply_outputs(b);
     board_report_event(b, ev); /* a test of 0 s is done at once */
-}
-
-bool board_for_us(uint8_t target_system)
-{
-    return target_system == 0 || target_system == MAV_SYSID;
 }
 
 void board_on_command(board_t *b, const mavlink_frame_t *frame)

@@ -3,6 +3,7 @@
 #define BOARD_INTERNAL_H
 
 #include "board.h"
+#include "mav_out.h"
 
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame);
 void board_on_command(board_t *b, const mavlink_frame_t *frame);
@@ -12,7 +13,10 @@ void board_on_attitude_target(board_t *b, const mavlink_frame_t *frame);
 void board_on_position_target(board_t *b, const mavlink_frame_t *frame);
 void board_apply_outputs(board_t *b);
 /* A message's target_system names this board: 0 (everyone) or MAV_SYSID. */
-bool board_for_us(uint8_t target_system);
+static inline bool board_for_us(uint8_t target_system)
+{
+    return target_system == 0 || target_system == MAV_SYSID;
+}
 void board_report_event(board_t *b, flight_event_t ev);
 /* STATUSTEXT of a flash-resident prefix and an optional RAM suffix. */
 bool board_text(uint8_t severity, const char *prefix_P, const char *suffix); /* false: no room */

@@ -177,8 +177,8 @@ const char *flight_result_str(flight_result_t r)
     case FLIGHT_ERR_ARMED: return "armed";
     case FLIGHT_ERR_BAD_MOTOR: return "motor must be 1..4";
     case FLIGHT_ERR_BAD_PWM: return "pulse outside 1000..MOT_PWM_CEIL";
-    case FLIGHT_ERR_BAD_THROTTLE_TYPE: return "throttle type must be 0 or 1";
-    case FLIGHT_ERR_BAD_ARG: return "param1 must be 0 or 1";
+    case FLIGHT_ERR_BAD_THROTTLE_TYPE: return "throttle type not 0 or 1";
+    case FLIGHT_ERR_BAD_ARG: return "param1 not 0 or 1";
     }
     return "?";
 }

@@ -194,11 +194,13 @@ static void header_done(mavlink_parser_t *p)
         /* inside a skip, an untracked sender's frame must end inside it too (a real one
          * behind a cut frame does; a false start in a whole one would run on into the
          * next real frame), and the skip goes on until its CRC has passed */
-        if (ok && p->skip_mark && !sender_tracked(p) && (uint16_t)(f->len + MAVLINK_CRC_LEN) >= p->skip)
-            ok = false;
-        if (ok) {
-            if (!p->skip_mark || sender_tracked(p))
+        if (ok && p->skip_mark) {
+            if (sender_tracked(p))
                 p->skip = 0;
+            else if ((uint16_t)(f->len + MAVLINK_CRC_LEN) >= p->skip)
+                ok = false;
+        }
+        if (ok) {
             p->crc_extra = info.crc_extra;
             p->full_len = info.full_len;
             p->idx = 0;

@@ -703,7 +703,7 @@ def test_texts():
                  ((2, 1, nan, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
                  ((2, 1, 1e9, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL')]
         # the throttle type is exactly 0 (percent) or 1 (PWM): (int)NaN was UB and 0.7 PWM
-        cases += [((3, t, 30, 0.5), 2, 'motor test: throttle type must be 0 or 1')
+        cases += [((3, t, 30, 0.5), 2, 'motor test: throttle type not 0 or 1')
                   for t in (nan, 0.7, 65536.0, 1e10, -0.5, 2.0)]
         for params, result, text in cases:
             acks, texts = motor_cmd(vb, *params)
@@ -737,7 +737,7 @@ def test_texts():
             stream(vb, 2, T0 + (22 + 2 * i) * STEP_US)
             acks = [d['result'] for n, d in vb.take('COMMAND_ACK')]
             texts = vb.texts()
-            R.check(acks == [2] and texts == ['arming refused: param1 must be 0 or 1']
+            R.check(acks == [2] and texts == ['arming refused: param1 not 0 or 1']
                     and near(vb.pwm_now(), [1000] * 4),
                     'texts: ARM_DISARM param1 %r is DENIED and never arms (%s %s)' % (v, acks, texts))
 
