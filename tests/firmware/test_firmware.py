@@ -1569,7 +1569,7 @@ def test_attitude_target():
     ones, and a level target leaves the split alone (COMPASS_DEC 0 so that the heading
     the magnetometer gives is the target's yaw of 0; the sensors stay level, so the
     first answers after the target say which way the controller pushes)."""
-    def first_split(roll_deg, pitch_deg):
+    def first_split(roll_deg, pitch_deg, target=1):
         r, p = math.radians(roll_deg) / 2, math.radians(pitch_deg) / 2
         q = (math.cos(r) * math.cos(p), math.sin(r) * math.cos(p), math.cos(r) * math.sin(p), -math.sin(r) * math.sin(p))
         with VBoard() as vb:
@@ -1577,7 +1577,9 @@ def test_attitude_target():
             stream(vb, 3, T0)
             vb.send(vb.enc.param_set('COMPASS_DEC', 0.0))
             arm_with_stream(vb, T0 + 3 * STEP_US)
-            vb.send(vb.enc.attitude_target(0.5, q=q))
+            if target != 1:  # the thrust from one for us, the attitude from the other
+                vb.send(vb.enc.attitude_target(0.5, mask=0x07 | 0x80))
+            vb.send(vb.enc.attitude_target(0.5, q=q, target=target))
             stream(vb, 4, T0 + 13 * STEP_US)
             got = [split(servo4(d)) for d in answers(vb)]
             return [sum(x[k] for x in got[:3]) / 3 for k in (0, 1)]
@@ -1593,6 +1595,10 @@ def test_attitude_target():
     R.check(nose_up[1] > 50 and abs(nose_up[0]) < 10,
             'attitude target: pitch +10 deg speeds the front motors (front-rear %+.1f us, left-right %+.1f)'
             % (nose_up[1], nose_up[0]))
+    other, everyone = first_split(10, 0, target=7), first_split(10, 0, target=0)
+    R.check(abs(other[0]) < 5 and abs(everyone[0] - right_down[0]) < 5,
+            'attitude target: one for system 7 is ignored, one for 0 taken (left-right %+.1f, %+.1f us)'
+            % (other[0], everyone[0]))
 
 
 def test_alt_target():
@@ -1600,14 +1606,14 @@ def test_alt_target():
     thrust than one below, and the collective of SET_ATTITUDE_TARGET no longer passes
     through. With the z bit masked it changes nothing. (The sensors here stand still, so
     only the first frames after the target say which way the controller pushes.)"""
-    def outputs(target_z, thrust=0.5, mask=0x0FF8):
+    def outputs(target_z, thrust=0.5, mask=0x0FF8, target=1):
         with VBoard() as vb:
             vb.wait_idle()
             arm_with_stream(vb, T0)
             vb.send(vb.enc.attitude_target(thrust))
             if target_z is not None:
                 vb.send(vb.enc.msg('SET_POSITION_TARGET_LOCAL_NED', 0, 0.0, 0.0, target_z, 0.0, 0.0, 0.0,
-                                   0.0, 0.0, 0.0, 0.0, 0.0, mask, 1, 1, 1))
+                                   0.0, 0.0, 0.0, 0.0, 0.0, mask, target, 1, 1))
             stream(vb, 8, T0 + 10 * STEP_US)
             got = answers(vb)
             return sum(sum(servo4(d)) / 4 for d in got[2:8]) / 6
@@ -1620,6 +1626,10 @@ def test_alt_target():
     masked, manual = outputs(-2.0, mask=0x0FFF), outputs(None)
     R.check(abs(masked - manual) < 1, 'alt target: with z masked it changes nothing (%.0f vs %.0f us)'
             % (masked, manual))
+    other, alone = outputs(-2.0, thrust=0.1, target=7), outputs(None, thrust=0.1)
+    R.check(abs(other - low) > 5 and abs(other - alone) < 1,
+            'alt target: one for system 7 is ignored (%.1f us: thrust 0.1 as without it, %.1f; '
+            'held, %.1f)' % (other, alone, low))
 
 
 def test_altitude():

@@ -89,8 +89,8 @@ class Encoder:
     def param_set(self, name, value):
         return self.msg('PARAM_SET', value, 1, 1, name.encode(), 9)
 
-    def attitude_target(self, thrust, q=(1.0, 0.0, 0.0, 0.0), mask=0x07):
-        return self.msg('SET_ATTITUDE_TARGET', 0, *q, 0.0, 0.0, 0.0, thrust, 1, 1, mask)
+    def attitude_target(self, thrust, q=(1.0, 0.0, 0.0, 0.0), mask=0x07, target=1):
+        return self.msg('SET_ATTITUDE_TARGET', 0, *q, 0.0, 0.0, 0.0, thrust, target, 1, mask)
 
 
 class Parser:

@@ -625,8 +625,49 @@ static void test_repeat_frame(void)
     CHECK(o1.est_roll_rad == o2.est_roll_rad, "repeat frame: same attitude");
 }
 
+/* A frame beyond what a real sensor reads (or NaN) is not flown by flight_step itself
+ * (board none has no board to refuse it): the estimate stays what it was, finite, and
+ * the next good frames fly on. Each bound is tried just inside and just outside. */
+static void test_sensor_ranges(void)
+{
+    static const struct {
+        int field, axis; /* 0 acc, 1 gyro, 2 mag, 3 pressure, 4 alt */
+        float value;
+        bool ok;
+    } cases[] = {
+        {1, 0, 1e6f, false}, {1, 0, 3e38f, false}, {1, 1, -64.0f, false}, {1, 2, 63.0f, true},
+        {0, 0, 3e38f, false}, {0, 2, -256.0f, false}, {0, 1, 250.0f, true},
+        {2, 0, 3e38f, false}, {2, 1, 16.0f, false}, {2, 2, -15.9f, true},
+        {3, 0, 2048.0f, false}, {3, 0, 1013.0f, true}, {3, 0, NAN, false},
+        {4, 0, 3e38f, false}, {4, 0, 32768.0f, false}, {4, 0, 32000.0f, true},
+        {4, 0, -1024.0f, false}, {4, 0, -1000.0f, true}, {4, 0, NAN, false}, {1, 0, INFINITY, false},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        flight_t f;
+        flight_output_t o;
+        truth_t t;
+        flight_sensors_t s;
+        flight_init(&f);
+        truth_init(&t, 0, 0, 0);
+        run(&f, &t, still, 50, &o);
+        truth_step(&t, still, DT_US * 1e-6, &s);
+        float *v[] = {s.acc_ms2, s.gyro_rads, s.mag_ga, &s.pressure_hpa, &s.baro_alt_m};
+        v[cases[i].field][cases[i].axis] = cases[i].value;
+        float roll_before = o.est_roll_rad;
+        CHECK(flight_sensors_ok(&s) == cases[i].ok, "sensor range case %zu (%g): ok %d", i,
+              (double)cases[i].value, cases[i].ok);
+        flight_step(&f, &s, &hold_level, &o);
+        if (!cases[i].ok)
+            CHECK(o.est_roll_rad == roll_before, "sensor range case %zu: not flown", i);
+        run(&f, &t, still, 50, &o);
+        CHECK(isfinite(o.est_roll_rad) && isfinite(o.est_pitch_rad) && fabs(o.est_roll_rad) < 0.05,
+              "sensor range case %zu: the estimate stays finite and level (%g)", i, (double)o.est_roll_rad);
+    }
+}
+
 int main(void)
 {
+    test_sensor_ranges();
     test_params();
     test_mixer();
     test_estimator();
