@@ -52,19 +52,22 @@ typedef struct flight_sensors {
     float baro_alt_m;    /* pressure altitude, up-positive, any datum */
 } flight_sensors_t;
 
-/* Beyond what a real sensor reads (the APM 2.6's MPU-6000 at +-2000 deg/s = 35 rad/s
- * and +-16 g, the HMC5883L at +-8.1 G, a pressure altitude from below the Dead Sea to
- * 30 km), with a margin up to the next power of two, which the exponent bits test
- * cheaply: |acc| < 256 m/s^2, |gyro| < 64 rad/s, |mag| < 16 G, |pressure| < 2048 hPa,
- * -1024 m < baro alt < 32768 m. A frame with a value beyond them, or a NaN or an
- * infinity, is not flown: one such value (gyro 1e6 rad/s) would stay in the
- * estimator's state for good. */
+/* Values no run of the plant sends and no sensor reads: a frame with one beyond them,
+ * or a NaN or an infinity, is not flown (one such value, a gyro of 1e6 rad/s or an
+ * acceleration of 3e38, would stay in the estimator's state for good). Powers of two,
+ * which the exponent bits test cheaply. The real parts read less (MPU-6000 +-35 rad/s
+ * and +-16 g, HMC5883L +-8.1 G), but the server's sensor model does not saturate, and
+ * its plant legitimately spins faster before it calls a run diverged (paper-fig4 runs
+ * open loop: its yaw rate grows 0.54 rad/s every second, 216 rad/s at 400 s; the plant
+ * stops at 1 rad per <= 1 ms physics step, ~1000 rad/s), so the gyro bound is above
+ * that; the accelerometer reads thrust (and drag) over mass, a few g; the ISA pressure
+ * the server computes has no real value above 44 km (a NaN there, refused anyway). */
 #define FLIGHT_SENSOR_ACC_MAX_MS2 256.0f
-#define FLIGHT_SENSOR_GYRO_MAX_RADS 64.0f
+#define FLIGHT_SENSOR_GYRO_MAX_RADS 2048.0f
 #define FLIGHT_SENSOR_MAG_MAX_GA 16.0f
 #define FLIGHT_SENSOR_PRESSURE_MAX_HPA 2048.0f
 #define FLIGHT_SENSOR_ALT_MIN_M (-1024.0f)
-#define FLIGHT_SENSOR_ALT_MAX_M 32768.0f
+#define FLIGHT_SENSOR_ALT_MAX_M 65536.0f
 
 typedef struct flight_setpoint {
     float roll_rad, pitch_rad, yaw_rad;
