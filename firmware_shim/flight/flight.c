@@ -90,16 +90,22 @@ static const uint8_t sensor_max_exp[11] = {134, 134, 134, 137, 137, 137, 130, 13
 typedef char flight_sensor_floats[offsetof(flight_sensors_t, baro_alt_m) -
                                   offsetof(flight_sensors_t, acc_ms2) == 10 * sizeof(float) ? 1 : -1];
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "flight_sensors_ok reads a float's exponent from its bytes, little-endian"
+#endif
+
+/* Byte by byte (a 32-bit shift by 23 is a loop on the AVR): the exponent is the low 7
+ * bits of byte 3 and the top bit of byte 2, the sign the top bit of byte 3. */
 bool flight_sensors_ok(const flight_sensors_t *s)
 {
     const uint8_t *p = (const uint8_t *)s + offsetof(flight_sensors_t, acc_ms2);
-    uint32_t u = 0;
+    uint8_t exp = 0;
     for (uint8_t i = 0; i < 11; i++, p += sizeof(float)) {
-        memcpy(&u, p, sizeof u);
-        if ((uint8_t)(u >> 23) > sensor_max_exp[i])
+        exp = (uint8_t)(p[3] << 1 | p[2] >> 7);
+        if (exp > sensor_max_exp[i])
             return false;
     }
-    return !((u >> 31) && (uint8_t)(u >> 23) > ALT_MAX_NEG_EXP); /* u: the altitude */
+    return !((p[-1] & 0x80) && exp > ALT_MAX_NEG_EXP); /* the altitude's */
 }
 
 void flight_step(flight_t *f, const flight_sensors_t *s, const flight_setpoint_t *sp,
