@@ -18,10 +18,9 @@
  * thrust's sideways part (a few seconds; x525: m/drag 5.6 s) and the vehicle flies at
  * a steady speed, when it measures gravity again. So in flight the gyro carries the
  * attitude and the accelerometer bounds its drift, weakly (AHRS_KP), when the tilt has
- * settled: near level (within ~4 deg, where the error is small), or held for SETTLE_S
- * and agreeing with the estimate to 4 deg (tilt_settled: a vehicle without drag never
- * stops accelerating); an integrator (AHRS_KI) learns what is left of the gyro's bias
- * then. Without them a held tilt is the gyro's alone, and the rest calibration's
+ * settled (held for SETTLE_S) and it agrees with the estimate to 2 deg (tilt_settled:
+ * a vehicle without drag never stops accelerating); an integrator (AHRS_KI) learns
+ * what is left of the gyro's bias then. Without them a held tilt is the gyro's alone, and the rest calibration's
  * residual bias (its noise over 10 s, 1e-4 to 2.5e-4 rad/s) turns it by 0.3 to 0.9 deg
  * a minute. The magnetometer, which no acceleration disturbs, keeps its gain throughout.
  *
@@ -60,8 +59,7 @@
 #define SLOT_NORM 1u
 #define SETTLE_DCOS 0.003f     /* 1 deg at 10 deg of tilt, 4.4 deg from level */
 #define SETTLE_S 20.0f         /* several drag time constants (x525: 5.6 s) */
-#define TILT_GATE_COS 0.99619f /* cos 5 deg */
-#define ACC_AGREE 0.07f        /* 4 deg */
+#define ACC_AGREE 0.035f       /* 2 deg: above the 4-frame mean's noise (~1 deg L1) */
 #define GCAL_STILL_RADS 0.1f    /* the gyro calibration's "still" */
 #define SLOT_MAG 2u
 
@@ -195,15 +193,17 @@ static void gyro_calibrate(flight_ahrs_t *a, const flight_params_t *p, const flo
 
 /* Whether the accelerometer measures gravity now: when the tilt (its cosine, DCM
  * R22) has stayed within SETTLE_DCOS for SETTLE_S, so that drag has ended the sideways
- * acceleration a change of tilt starts. The cosine is flat near level: within ~4 deg
- * of level a change of tilt moves it less than SETTLE_DCOS, so there the settling
- * time runs on from when the tilt last changed by that much (after a return from a
- * tilt, SETTLE_S from the return), and small tilts count as settled then.
- * Beyond TILT_GATE_COS the accelerometer must also agree with the estimate, to
- * ACC_AGREE in roll and pitch together: without drag (the `paper` airframe), or while
- * turning about the vertical when tilted, the vehicle keeps accelerating and its
- * accelerometer keeps reading "less tilted". (Near level an error beyond it must still
- * be corrected: nothing else would.) */
+ * acceleration a change of tilt starts, and the accelerometer agrees with the estimate
+ * to ACC_AGREE in roll and pitch together. The cosine is flat near level: within ~4 deg
+ * of level a change of tilt moves it less than SETTLE_DCOS, so there the settling time
+ * runs on from when the tilt last changed by that much (after a return from a tilt,
+ * SETTLE_S from the return, not at once). The agreement holds everywhere, level
+ * included: without drag (the `paper` airframe), or while turning about the vertical
+ * when tilted, the vehicle keeps accelerating and its accelerometer keeps reading
+ * "less tilted", so a tilt held beyond ACC_AGREE is flown on the gyro alone (paper, 3
+ * deg: the estimate was pulled to "level", the vehicle's tilt away, 25 deg in 120 s).
+ * The price: an estimate already off by more than ACC_AGREE in flight is not pulled
+ * back (on the ground AHRS_KP_GND always is); the gyro keeps it from growing. */
 static bool tilt_settled(flight_ahrs_t *a, const float ea[3])
 {
     float c = a->dcm[R22];
@@ -212,7 +212,7 @@ static bool tilt_settled(flight_ahrs_t *a, const float ea[3])
         a->settle_s = 0.0f;
     }
     a->settle_s += a->acc_dt_s;
-    if (c < TILT_GATE_COS && flight_absf(ea[0]) + flight_absf(ea[1]) > ACC_AGREE)
+    if (flight_absf(ea[0]) + flight_absf(ea[1]) > ACC_AGREE)
         return false;
     return a->settle_s >= SETTLE_S;
 }

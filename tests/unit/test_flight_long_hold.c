@@ -15,7 +15,9 @@
  *   step-yaw 30 deg and step-alt +0.5 m, 600 s: the attitude bounds, the heading
  *       within 2 deg (the magnetometer's hard-iron residual bends it by ~1 deg), the
  *       altitude within 5 cm of its setpoint over the last 60 s
- *   step-roll 10 deg on `paper` (no drag), 120 s: |estimate - truth| <= 3 deg */
+ *   step-roll 10 deg on `paper` (no drag), 120 s: |estimate - truth| <= 3 deg
+ *   step-roll 3 deg on `paper`, 120 s: the same (adea1ec: 16 deg; with AHRS_KI on and
+ *       the agreement check off within 5 deg of level, 25 deg) */
 #include "check.h"
 #include "experiment.h"
 
@@ -55,7 +57,7 @@ static void on_sample(void *ctx, const sample_t *s)
 }
 
 static bool hold(const char *scenario, const char *airframe, double duration_s, uint64_t seed,
-                 hold_t *h)
+                 hold_t *h, double step_deg)
 {
     experiment_request_t req;
     experiment_request_init(&req);
@@ -64,6 +66,10 @@ static bool hold(const char *scenario, const char *airframe, double duration_s, 
     req.duration_s = duration_s;
     req.seed = seed;
     char err[256] = "";
+    if (!isnan(step_deg) && experiment_request_set(&req, "step_deg", step_deg, err, sizeof err) != 0) {
+        printf("step_deg: %s\n", err);
+        return false;
+    }
     if (experiment_validate(&req, err, sizeof err) != 0) {
         printf("%s: %s\n", scenario, err);
         return false;
@@ -89,7 +95,7 @@ static bool hold(const char *scenario, const char *airframe, double duration_s, 
 
 static void check_attitude(const char *scenario, double duration_s, uint64_t seed, hold_t *h)
 {
-    if (!hold(scenario, "", duration_s, seed, h)) {
+    if (!hold(scenario, "", duration_s, seed, h, NAN)) {
         CHECK(false, "%s seed %llu: samples", scenario, (unsigned long long)seed);
         return;
     }
@@ -115,10 +121,18 @@ int main(void)
      * measures the tilt, so the accelerometer must not be trusted there (the gyro's
      * drift alone, ~1e-4 rad/s: under 3 deg in 120 s; trusted, the estimate runs to
      * the accelerometer's "level" and the vehicle's tilt away, ~48 deg by 120 s) */
-    if (hold("step-roll", "paper", 120, 1, &h))
+    if (hold("step-roll", "paper", 120, 1, &h, NAN))
         CHECK(h.max_est_err <= 3.0 * DEG, "paper step-roll 120 s: |estimate - truth| %.3f <= 3 deg",
               h.max_est_err / DEG);
     else
         CHECK(false, "paper step-roll: samples");
+    /* and near level too: a 3 deg hold read as "level" by the accelerometer disagrees
+     * with the estimate by 3 deg, beyond ACC_AGREE, so it is flown on the gyro alone
+     * (trusted there, the estimate ran to "level" and the tilt away: 25 deg by 120 s) */
+    if (hold("step-roll", "paper", 120, 1, &h, 3.0))
+        CHECK(h.max_est_err <= 3.0 * DEG, "paper step-roll 3 deg 120 s: |estimate - truth| %.3f "
+              "<= 3 deg", h.max_est_err / DEG);
+    else
+        CHECK(false, "paper step-roll 3 deg: samples");
     return check_summary();
 }
