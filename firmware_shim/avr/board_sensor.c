@@ -103,7 +103,7 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
         b->repeated_frames++;
         answer(b, echo, flight_tick(&b->flight, clock_us(), &b->out));
         if (!plausible && !b->bad_frame_said)
-            b->bad_frame_said = board_text(MAV_SEVERITY_WARNING, PSTR("bad sensor frame: NaN, Inf or out of range"), NULL);
+            b->bad_frame_said = board_text(MAV_SEVERITY_WARNING, PSTR("bad sensor frame: out of range"), NULL);
         return;
     }
     PROF_SET(PROF_FLIGHT);

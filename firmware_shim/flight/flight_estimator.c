@@ -271,13 +271,17 @@ static void ahrs_correct_mag(flight_ahrs_t *a, const flight_params_t *p, bool on
     sum_corrections(a);
 }
 
-/* Slot 1: |q| back to 1 (the norm drifts by O(dt^2) a frame). Exactly, not by one
- * Newton step (1.5 - |q|^2 / 2), which diverges once |q|^2 passes 3: four frames of
- * a fast spin (1000 rad/s for one 4 ms frame, a real rate in a run the plant has not
- * yet called diverged) would make q NaN for good. */
+/* Slot 1: |q| back to 1 by one Newton step (the norm drifts by O(dt^2) a frame), or,
+ * when |q|^2 has reached 2, exactly: the Newton step (1.5 - |q|^2 / 2) diverges once
+ * |q|^2 passes 3, as four frames of a fast spin make it (1000 rad/s for one 4 ms frame,
+ * a real rate in a run the plant has not yet called diverged), and q would be NaN for
+ * good. The exact one (a sqrt and a divide, ~1,800 cycles) only then. */
 static void ahrs_normalise(float q[4])
 {
-    float k = 1.0f / sqrtf(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    float n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    float k = 1.5f - 0.5f * n2;
+    if (!(k > 0.5f))
+        k = 1.0f / sqrtf(n2);
     for (int i = 0; i < 4; i++)
         q[i] *= k;
 }

@@ -399,7 +399,7 @@ def test_nonfinite():
                 'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
                 % ([servo4(d) for d in got[:2]], before))
         said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
-        R.check(said == ['bad sensor frame: NaN, Inf or out of range'],
+        R.check(said == ['bad sensor frame: out of range'],
                 'non-finite: a STATUSTEXT says so, once for the six (%s)' % vb.texts())
         vb.take()
         seen = pins_follow(vb, t, 30, 'non-finite, after')
@@ -416,7 +416,7 @@ def test_nonfinite():
         t = stream(vb, 110, t + 30 * STEP_US)[-1]  # 1.1 s: a heartbeat has gone out since
         vb.take()
         vb.send(vb.enc.hil_sensor(t + STEP_US, gyro=(nan, 0.0, 0.0)))
-        R.check(vb.texts() == ['bad sensor frame: NaN, Inf or out of range'],
+        R.check(vb.texts() == ['bad sensor frame: out of range'],
                 'non-finite: after a heartbeat, the next bad frame is said again (%s)' % vb.texts())
     with VBoard() as vb:
         vb.wait_idle()
