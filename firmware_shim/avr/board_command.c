@@ -7,6 +7,7 @@
 #include "board_internal.h"
 
 #include <avr/pgmspace.h>
+#include <string.h>
 
 #include "clock.h"
 #include "mav_consts.h"
@@ -17,14 +18,26 @@ static uint8_t ack_result(flight_result_t r)
     switch (r) {
     case FLIGHT_OK: return MAV_RESULT_ACCEPTED;
     case FLIGHT_ERR_BAD_MOTOR:
-    case FLIGHT_ERR_BAD_PWM: return MAV_RESULT_DENIED;
+    case FLIGHT_ERR_BAD_PWM:
+    case FLIGHT_ERR_BAD_THROTTLE_TYPE:
+    case FLIGHT_ERR_BAD_ARG: return MAV_RESULT_DENIED;
     default: return MAV_RESULT_TEMPORARILY_REJECTED;
     }
 }
 
+/* 0 or 1 for exactly 0.0 (or -0.0) or 1.0, else -1 (a NaN, 0.5, 1e30): the integer
+ * arguments that COMMAND_LONG carries as floats are taken only when exact. */
+static int8_t zero_or_one(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u << 1) == 0 ? 0 : u == 0x3f800000ul ? 1 : -1;
+}
+
 static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
 {
-    if (!(c->param1 >= 0.5f)) { /* 0 disarms, and so does a NaN: never arm on one */
+    int8_t arg = zero_or_one(c->param1);
+    if (arg == 0) {
         bool was_armed = b->flight.sup.armed;
         flight_disarm(&b->flight);
         flight_tick(&b->flight, clock_us(), &b->out);
@@ -36,7 +49,8 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         return;
     }
     bool was_armed = b->flight.sup.armed;
-    flight_result_t r = flight_arm(&b->flight, clock_us());
+    flight_result_t r = arg == 1 ? flight_arm(&b->flight, clock_us())
+                                 : FLIGHT_ERR_BAD_ARG;
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
         board_text(MAV_SEVERITY_WARNING, PSTR("arming refused: "), flight_result_str(r));
@@ -44,22 +58,24 @@ static void arm_disarm(board_t *b, const mavlink_command_long_t *c)
         board_text(MAV_SEVERITY_NOTICE, PSTR("armed"), NULL);
 }
 
-/* param1 motor 1..4, param2 throttle type, param3 throttle, param4 duration s. Values
- * that fit no integer become ones the flight code refuses with the right reason (a
- * NaN or out-of-range motor is motor 0, a pulse is 0 us); the duration is clamped to
- * 0..4000 s, the longest the flight code holds, as a server asks for a whole run. */
+/* param1 motor 1..4, param2 throttle type (exactly 0, percent, or 1, PWM: pilot
+ * pass-through and the rest mean nothing on a bench), param3 throttle, param4 duration
+ * s. Values that fit no integer become ones the flight code refuses with the right
+ * reason (a NaN or out-of-range motor is motor 0, a pulse is 0 us); the duration is
+ * clamped to 0..4000 s, the longest the flight code holds, as a server asks for a
+ * whole run. */
 static void motor_test(board_t *b, const mavlink_command_long_t *c)
 {
     float pwm = c->param3;
-    if ((int)c->param2 == MOTOR_TEST_THROTTLE_PERCENT)
+    int8_t type = zero_or_one(c->param2); /* MOTOR_TEST_THROTTLE_PERCENT 0, _PWM 1 */
+    if (type == MOTOR_TEST_THROTTLE_PERCENT)
         pwm = b->flight.params.pwm_min + (b->flight.params.pwm_max - b->flight.params.pwm_min) * c->param3 / 100.0f;
-    else if ((int)c->param2 != MOTOR_TEST_THROTTLE_PWM)
-        pwm = -1.0f; /* pilot pass-through and the rest mean nothing on a bench */
     float secs = c->param4;
     secs = secs > 4000.0f ? 4000.0f : secs >= 0.0f ? secs : 0.0f;
     uint8_t motor = c->param1 >= 0.0f && c->param1 < 256.0f ? (uint8_t)c->param1 : 0;
     uint16_t pwm_us = pwm >= 0.0f && pwm < 65535.0f ? (uint16_t)(pwm + 0.5f) : 0;
-    flight_result_t r = flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us());
+    flight_result_t r = type >= 0 ? flight_motor_test(&b->flight, motor, pwm_us, (uint32_t)(secs * 1000.0f + 0.5f), clock_us())
+                                : FLIGHT_ERR_BAD_THROTTLE_TYPE;
     mav_send_command_ack(c->command, ack_result(r));
     if (r != FLIGHT_OK)
         board_text(MAV_SEVERITY_WARNING, PSTR("motor test: "), flight_result_str(r));
@@ -73,7 +89,7 @@ void board_on_command(board_t *b, const mavlink_frame_t *frame)
     mavlink_command_long_t c;
     if (!mavlink_decode_command_long(frame, &c))
         return;
-    if (c.target_system != 0 && c.target_system != MAV_SYSID)
+    if (!board_for_us(c.target_system))
         return; /* for another vehicle */
     switch (c.command) {
     case MAV_CMD_COMPONENT_ARM_DISARM:

@@ -375,8 +375,10 @@ def test_nonfinite():
     there for good): after a few, the good frames that follow are flown as before. And
     such frames are no live stream: only bad ones trip the failsafe, as silence would."""
     nan, inf = float('nan'), float('inf')
-    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(nan, 0.0, 0.0)), dict(acc=(inf, 0.0, -9.8)),
-                  dict(mag=(0.21, -inf, 0.42)), dict(alt_m=nan), dict(pressure_hpa=inf)]
+    # finite but beyond any real sensor (gyro 1e6 rad/s, 3e38) broke the estimator for
+    # good just the same: NaN attitude, outputs frozen, or the pins at 1900/1100
+    bad_frames = [dict(gyro=(nan, 0.0, 0.0)), dict(gyro=(1e6, 0.0, 0.0)), dict(acc=(3e38, 3e38, -9.8)),
+                  dict(mag=(3e38, 0.0, 0.42)), dict(alt_m=3e38), dict(pressure_hpa=inf)]
     with VBoard() as vb:
         vb.wait_idle()
         R.check(arm_with_stream(vb, T0), 'non-finite: arms')
@@ -397,7 +399,7 @@ def test_nonfinite():
                 'non-finite: each bad frame is answered once with the outputs as they were (%s, pins %s)'
                 % ([servo4(d) for d in got[:2]], before))
         said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
-        R.check(said == ['bad sensor frame: NaN or Inf, not flown'],
+        R.check(said == ['bad sensor frame: out of range'],
                 'non-finite: a STATUSTEXT says so, once for the six (%s)' % vb.texts())
         vb.take()
         seen = pins_follow(vb, t, 30, 'non-finite, after')
@@ -414,7 +416,7 @@ def test_nonfinite():
         t = stream(vb, 110, t + 30 * STEP_US)[-1]  # 1.1 s: a heartbeat has gone out since
         vb.take()
         vb.send(vb.enc.hil_sensor(t + STEP_US, gyro=(nan, 0.0, 0.0)))
-        R.check(vb.texts() == ['bad sensor frame: NaN or Inf, not flown'],
+        R.check(vb.texts() == ['bad sensor frame: out of range'],
                 'non-finite: after a heartbeat, the next bad frame is said again (%s)' % vb.texts())
     with VBoard() as vb:
         vb.wait_idle()
@@ -700,6 +702,9 @@ def test_texts():
                  ((2, 1, 2500, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
                  ((2, 1, nan, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL'),
                  ((2, 1, 1e9, 1.0), 2, 'motor test: pulse outside 1000..MOT_PWM_CEIL')]
+        # the throttle type is exactly 0 (percent) or 1 (PWM): (int)NaN was UB and 0.7 PWM
+        cases += [((3, t, 30, 0.5), 2, 'motor test: throttle type not 0 or 1')
+                  for t in (nan, 0.7, 65536.0, 1e10, -0.5, 2.0)]
         for params, result, text in cases:
             acks, texts = motor_cmd(vb, *params)
             R.check(acks == [result] and texts == [text] and len(text) < 50,
@@ -721,15 +726,20 @@ def test_texts():
         R.check(acks == [1] and texts == ['motor test: armed'], 'texts: armed, the motor test is '
                 'TEMPORARILY_REJECTED: %s %s' % (acks, texts))
         vb.take()
-        vb.send(vb.enc.command(400, nan))
+        vb.send(vb.enc.command(400, 0.0))
         stream(vb, 2, T0 + 20 * STEP_US)
         R.check('disarmed' in vb.texts() and near(vb.pwm_now(), [1000] * 4),
-                'texts: ARM_DISARM with param1 NaN disarms, never arms (%s)' % vb.texts())
-        vb.take()
-        vb.send(vb.enc.command(400, nan))
-        stream(vb, 2, T0 + 22 * STEP_US)
-        R.check('armed' not in vb.texts() and near(vb.pwm_now(), [1000] * 4),
-                'texts: and disarmed it stays so (%s)' % vb.texts())
+                'texts: ARM_DISARM 0 disarms (%s)' % vb.texts())
+        # only exactly 1 arms and exactly 0 disarms: anything else is DENIED
+        for i, v in enumerate((nan, float('inf'), 1e30, 0.5)):
+            vb.take()
+            vb.send(vb.enc.command(400, v))
+            stream(vb, 2, T0 + (22 + 2 * i) * STEP_US)
+            acks = [d['result'] for n, d in vb.take('COMMAND_ACK')]
+            texts = vb.texts()
+            R.check(acks == [2] and texts == ['arming refused: param1 not 0 or 1']
+                    and near(vb.pwm_now(), [1000] * 4),
+                    'texts: ARM_DISARM param1 %r is DENIED and never arms (%s %s)' % (v, acks, texts))
 
 
 def test_motor_duration():
@@ -1559,7 +1569,7 @@ def test_attitude_target():
     ones, and a level target leaves the split alone (COMPASS_DEC 0 so that the heading
     the magnetometer gives is the target's yaw of 0; the sensors stay level, so the
     first answers after the target say which way the controller pushes)."""
-    def first_split(roll_deg, pitch_deg):
+    def first_split(roll_deg, pitch_deg, target=1):
         r, p = math.radians(roll_deg) / 2, math.radians(pitch_deg) / 2
         q = (math.cos(r) * math.cos(p), math.sin(r) * math.cos(p), math.cos(r) * math.sin(p), -math.sin(r) * math.sin(p))
         with VBoard() as vb:
@@ -1567,7 +1577,9 @@ def test_attitude_target():
             stream(vb, 3, T0)
             vb.send(vb.enc.param_set('COMPASS_DEC', 0.0))
             arm_with_stream(vb, T0 + 3 * STEP_US)
-            vb.send(vb.enc.attitude_target(0.5, q=q))
+            if target != 1:  # the thrust from one for us, the attitude from the other
+                vb.send(vb.enc.attitude_target(0.5, mask=0x07 | 0x80))
+            vb.send(vb.enc.attitude_target(0.5, q=q, target=target))
             stream(vb, 4, T0 + 13 * STEP_US)
             got = [split(servo4(d)) for d in answers(vb)]
             return [sum(x[k] for x in got[:3]) / 3 for k in (0, 1)]
@@ -1583,6 +1595,10 @@ def test_attitude_target():
     R.check(nose_up[1] > 50 and abs(nose_up[0]) < 10,
             'attitude target: pitch +10 deg speeds the front motors (front-rear %+.1f us, left-right %+.1f)'
             % (nose_up[1], nose_up[0]))
+    other, everyone = first_split(10, 0, target=7), first_split(10, 0, target=0)
+    R.check(abs(other[0]) < 5 and abs(everyone[0] - right_down[0]) < 5,
+            'attitude target: one for system 7 is ignored, one for 0 taken (left-right %+.1f, %+.1f us)'
+            % (other[0], everyone[0]))
 
 
 def test_alt_target():
@@ -1590,14 +1606,14 @@ def test_alt_target():
     thrust than one below, and the collective of SET_ATTITUDE_TARGET no longer passes
     through. With the z bit masked it changes nothing. (The sensors here stand still, so
     only the first frames after the target say which way the controller pushes.)"""
-    def outputs(target_z, thrust=0.5, mask=0x0FF8):
+    def outputs(target_z, thrust=0.5, mask=0x0FF8, target=1):
         with VBoard() as vb:
             vb.wait_idle()
             arm_with_stream(vb, T0)
             vb.send(vb.enc.attitude_target(thrust))
             if target_z is not None:
                 vb.send(vb.enc.msg('SET_POSITION_TARGET_LOCAL_NED', 0, 0.0, 0.0, target_z, 0.0, 0.0, 0.0,
-                                   0.0, 0.0, 0.0, 0.0, 0.0, mask, 1, 1, 1))
+                                   0.0, 0.0, 0.0, 0.0, 0.0, mask, target, 1, 1))
             stream(vb, 8, T0 + 10 * STEP_US)
             got = answers(vb)
             return sum(sum(servo4(d)) / 4 for d in got[2:8]) / 6
@@ -1610,6 +1626,10 @@ def test_alt_target():
     masked, manual = outputs(-2.0, mask=0x0FFF), outputs(None)
     R.check(abs(masked - manual) < 1, 'alt target: with z masked it changes nothing (%.0f vs %.0f us)'
             % (masked, manual))
+    other, alone = outputs(-2.0, thrust=0.1, target=7), outputs(None, thrust=0.1)
+    R.check(abs(other - low) > 5 and abs(other - alone) < 1,
+            'alt target: one for system 7 is ignored (%.1f us: thrust 0.1 as without it, %.1f; '
+            'held, %.1f)' % (other, alone, low))
 
 
 def test_altitude():
