@@ -226,7 +226,10 @@ static enum MHD_Result post_experiment(const http_req_t *req)
     if (waiting >= QUEUE_MAX_WAITING)
         return queue_full(req, er.board);
     int64_t id = 0;
-    if (bk_create(&er, &id, err, sizeof err))
+    int crc = bk_create(&er, &id, err, sizeof err);
+    if (crc == 2) /* waiting would not help: room must be made first */
+        return http_send_error(req->conn, 507, "%s", err);
+    if (crc)
         return http_send_error(req->conn, 503, "could not store the experiment now (%s); "
                                                "try again", err);
     int qrc = queue_submit(id, &er, err, sizeof err);
@@ -355,7 +358,8 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
                 json_object_set_new(j, "progress", json_real(s.progress));
             }
         }
-    } else if (status_is_final(st)) {
+    } else if (status_is_final(st) && !json_object_get(j, "stored_status")) {
+        /* (an end not stored yet is shown, not cached: the stored one may differ) */
         char *text = json_dumps(j, JSON_COMPACT);
         if (text) {
             cache_put(id, text, generation);
@@ -363,6 +367,39 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
         }
     }
     return http_send_json(req->conn, 200, j);
+}
+
+/* A row of this process that no queue holds (its runner is done with it) and the
+ * store still says queued or running: stopping it ends it, as `aborted` unless an end
+ * is already pending; the answer is that end (with its "not stored yet" if so). */
+static bool owned_here(int64_t id)
+{
+    bool mine = false;
+    char err[256];
+    return store_experiment_owned_here(bk_store(), id, &mine, err, sizeof err) == 0 && mine &&
+           queue_place(id) < 0;
+}
+
+static enum MHD_Result stop_unheld(const http_req_t *req, int64_t id, json_t *j)
+{
+    char status[16], reason[600];
+    if (!json_object_get(j, "stored_status"))
+        bk_finish_unstarted(id, "aborted", "stopped: no runner held it");
+    json_decref(j);
+    enum MHD_Result ret;
+    if (!api_fetch_experiment(req, id, &j, &ret))
+        return ret;
+    if (bk_pending_end(id, status, sizeof status, reason, sizeof reason) ||
+        status_is_final(json_string_value(json_object_get(j, "status")))) {
+        cache_drop(id);
+        ret = http_send_json(req->conn, 200, json_pack("{s:I,s:O?,s:O?}", "id", (json_int_t)id,
+                                                       "status", json_object_get(j, "status"),
+                                                       "reason", json_object_get(j, "reason")));
+    } else {
+        ret = http_send_error(req->conn, 500, "experiment %lld could not be ended", (long long)id);
+    }
+    json_decref(j);
+    return ret;
 }
 
 static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
@@ -381,6 +418,8 @@ static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
     if (!api_fetch_experiment(req, id, &j, &ret))
         return ret;
     const char *st = json_string_value(json_object_get(j, "status"));
+    if (json_object_get(j, "stored_status") || (st && !status_is_final(st) && owned_here(id)))
+        return stop_unheld(req, id, j);
     ret = http_send_error(req->conn, 409,
                                           "experiment %lld is not running here (status %s)",
                                           (long long)id, st ? st : "unknown");
@@ -404,6 +443,8 @@ static enum MHD_Result delete_experiment(const http_req_t *req, int64_t id)
         return http_send_error(req->conn, 404, "no experiment %lld", (long long)id);
     if (rc == 3)
         return http_send_error(req->conn, 409, "%s", err);
+    if (rc == 4)
+        return http_send_error(req->conn, 507, "%s", err);
     if (rc)
         return http_send_error(req->conn, 500, "%s", err);
     return http_send_json(req->conn, 200, json_pack("{s:I}", "deleted", (json_int_t)id));

@@ -2,12 +2,17 @@
  *
  * Holds the daemon's one store_t (shared by the HTTP threads and the runners: the
  * store serialises its calls, and sample cursors and writers have connections of
- * their own) and turns the catalogues (scenarios, airframes, serial ports) into JSON. */
+ * their own) and turns the catalogues (scenarios, airframes, serial ports) into JSON.
+ * It also keeps the ends the store could not take (pending ends): a run this process
+ * ran must never look queued or running once its runner is done with it. */
 #include "api_backend.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "airframe.h"
 #include "link.h"
@@ -24,8 +29,141 @@ int bk_open(const char *db_path, char *err, size_t errlen)
     return store_open(&g_store, db_path, err, errlen) < 0 ? -1 : 0;
 }
 
+/* ---- pending ends ------------------------------------------------------------------ */
+
+typedef struct pending {
+    int64_t id;
+    char status[16];
+    char reason[256]; /* as it is to be stored */
+    char why[160];    /* why the store refused it */
+    struct pending *next;
+} pending_t;
+
+static pthread_mutex_t g_pending_mu = PTHREAD_MUTEX_INITIALIZER;
+static pthread_mutex_t g_retry_mu = PTHREAD_MUTEX_INITIALIZER; /* one retry at a time */
+static pending_t *g_pending;
+static double g_retried_s;
+
+static double mono_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static void pending_put(int64_t id, const char *status, const char *reason, const char *why)
+{
+    pthread_mutex_lock(&g_pending_mu);
+    pending_t *p = g_pending;
+    while (p && p->id != id)
+        p = p->next;
+    if (!p && (p = calloc(1, sizeof *p))) {
+        p->id = id;
+        p->next = g_pending;
+        g_pending = p;
+    }
+    if (p) {
+        snprintf(p->status, sizeof p->status, "%s", status);
+        snprintf(p->reason, sizeof p->reason, "%s", reason ? reason : "");
+        snprintf(p->why, sizeof p->why, "%s", why);
+    }
+    pthread_mutex_unlock(&g_pending_mu);
+}
+
+static void pending_drop(int64_t id)
+{
+    pthread_mutex_lock(&g_pending_mu);
+    for (pending_t **pp = &g_pending; *pp; pp = &(*pp)->next)
+        if ((*pp)->id == id) {
+            pending_t *p = *pp;
+            *pp = p->next;
+            free(p);
+            break;
+        }
+    pthread_mutex_unlock(&g_pending_mu);
+}
+
+bool bk_pending_end(int64_t id, char *status, size_t statuslen, char *reason,
+                    size_t reasonlen)
+{
+    bool found = false;
+    pthread_mutex_lock(&g_pending_mu);
+    for (pending_t *p = g_pending; p; p = p->next)
+        if (p->id == id) {
+            snprintf(status, statuslen, "%s", p->status);
+            snprintf(reason, reasonlen, "%s%s(not stored yet: %s)", p->reason,
+                     p->reason[0] ? " " : "", p->why);
+            found = true;
+            break;
+        }
+    pthread_mutex_unlock(&g_pending_mu);
+    return found;
+}
+
+/* One pending end written again: true when the store has it (or the row is gone). */
+static bool store_pending(const pending_t *p)
+{
+    store_status_t st;
+    char err[256];
+    if (!g_store || store_status_parse(p->status, &st) < 0)
+        return false;
+    int rc = store_experiment_set_status(g_store, p->id, st, p->reason, err, sizeof err);
+    if (rc == STORE_OK || rc == STORE_NOT_FOUND) {
+        if (rc == STORE_OK)
+            fprintf(stderr, "hilbench serve: run %lld: its end (%s) is stored now\n",
+                    (long long)p->id, p->status);
+        return true;
+    }
+    pending_put(p->id, p->status, p->reason, err);
+    return false;
+}
+
+void bk_retry_pending(bool force)
+{
+    pthread_mutex_lock(&g_pending_mu);
+    bool any = g_pending != NULL;
+    pthread_mutex_unlock(&g_pending_mu);
+    if (!any)
+        return;
+    if (force)
+        pthread_mutex_lock(&g_retry_mu);
+    else if (pthread_mutex_trylock(&g_retry_mu))
+        return; /* another thread is at it */
+    double now = mono_s();
+    if (force || now - g_retried_s >= 1.0) {
+        g_retried_s = now;
+        /* copied out: the writes happen without holding the list */
+        pending_t copy[32];
+        int n = 0;
+        pthread_mutex_lock(&g_pending_mu);
+        for (pending_t *p = g_pending; p && n < 32; p = p->next)
+            copy[n++] = *p;
+        pthread_mutex_unlock(&g_pending_mu);
+        for (int i = 0; i < n; i++)
+            if (store_pending(&copy[i]))
+                pending_drop(copy[i].id);
+    }
+    pthread_mutex_unlock(&g_retry_mu);
+}
+
+/* The stored row still says queued or running: show the end this process holds. */
+static void overlay_pending(json_t *e)
+{
+    const char *st = json_string_value(json_object_get(e, "status"));
+    if (!st || (strcmp(st, "queued") && strcmp(st, "running")))
+        return;
+    char status[16], reason[600];
+    if (!bk_pending_end(json_integer_value(json_object_get(e, "id")), status, sizeof status,
+                        reason, sizeof reason))
+        return;
+    json_object_set_new(e, "stored_status", json_string(st)); /* before st is replaced */
+    json_object_set_new(e, "status", json_string(status));
+    json_object_set_new(e, "reason", json_string(reason));
+}
+
 void bk_close(void)
 {
+    bk_retry_pending(true); /* last chance; the next open marks it interrupted anyway */
     store_close(g_store);
     g_store = NULL;
 }
@@ -132,17 +270,20 @@ int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t er
             break;
     }
     json_decref(params);
-    return rc < 0 ? -1 : 0;
+    if (rc == STORE_OK)
+        bk_retry_pending(false); /* a write went through: there may be room for them */
+    return rc == STORE_DISK_FULL ? 2 : rc < 0 ? -1 : 0;
 }
 
 int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hooks_t *hooks,
-               char *err, size_t errlen)
+               char *status, size_t statuslen, char *err, size_t errlen)
 {
     experiment_sinks_t sinks = {.store = g_store, .id = id, .hooks = *hooks};
     experiment_result_t result;
     memset(&result, 0, sizeof result);
     int rc = experiment_execute(req, &sinks, &result);
     snprintf(err, errlen, "%s", result.reason);
+    snprintf(status, statuslen, "%s", exp_status_name(result.status));
     return rc;
 }
 
@@ -155,10 +296,16 @@ int bk_finish_unstarted(int64_t id, const char *status, const char *reason)
     int rc = STORE_ERR;
     for (int attempt = 0; attempt < 3 && rc < 0; attempt++) /* see bk_create */
         rc = store_experiment_set_status(g_store, id, st, reason, err, sizeof err);
-    if (rc < 0)
-        fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s\n", (long long)id,
-                status, err);
-    return rc < 0 ? -1 : 0;
+    if (rc == STORE_OK) {
+        pending_drop(id);
+        bk_retry_pending(false);
+        return 0;
+    }
+    fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s%s\n", (long long)id,
+            status, err, rc == STORE_NOT_FOUND ? "" : " (kept in memory, tried again later)");
+    if (rc != STORE_NOT_FOUND)
+        pending_put(id, status, reason, err);
+    return -1;
 }
 
 static int map_rc(int rc)
@@ -168,7 +315,11 @@ static int map_rc(int rc)
 
 int bk_get(int64_t id, json_t **out, char *err, size_t errlen)
 {
-    return map_rc(store_experiment_get(g_store, id, out, err, errlen));
+    bk_retry_pending(false);
+    int rc = map_rc(store_experiment_get(g_store, id, out, err, errlen));
+    if (rc == 0)
+        overlay_pending(*out);
+    return rc;
 }
 
 int bk_events(int64_t id, json_t **out, char *err, size_t errlen)
@@ -180,9 +331,14 @@ int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen)
 {
     json_t *items = NULL;
     int64_t total = 0;
+    bk_retry_pending(false);
     int rc = store_experiment_list(g_store, q, &items, &total, err, errlen);
     if (rc < 0)
         return map_rc(rc);
+    size_t i;
+    json_t *e;
+    json_array_foreach(items, i, e)
+        overlay_pending(e);
     *out = json_pack("{s:o,s:I,s:I,s:I}", "experiments", items, "total", (json_int_t)total,
                      "limit", (json_int_t)q->limit, "offset", (json_int_t)q->offset);
     return 0;
@@ -190,8 +346,20 @@ int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen)
 
 int bk_delete(int64_t id, char *err, size_t errlen)
 {
+    char status[16], reason[600];
+    if (bk_pending_end(id, status, sizeof status, reason, sizeof reason)) {
+        bk_retry_pending(true); /* its end goes first: the store deletes only ended runs */
+        if (bk_pending_end(id, status, sizeof status, reason, sizeof reason)) {
+            snprintf(err, errlen, "experiment %lld ended %s, but its end cannot be stored "
+                     "yet (%s): it can be deleted once there is room", (long long)id,
+                     status, reason);
+            return 4;
+        }
+    }
     int rc = store_experiment_delete(g_store, id, err, errlen);
-    return rc == STORE_BUSY ? 3 : map_rc(rc);
+    if (rc == STORE_OK)
+        pending_drop(id);
+    return rc == STORE_BUSY ? 3 : rc == STORE_DISK_FULL ? 4 : map_rc(rc);
 }
 
 int bk_samples(int64_t id, const char *fields, int64_t max_points, json_t **out,

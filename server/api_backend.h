@@ -27,14 +27,28 @@ json_t *bk_serial_ports(void); /* [{"spec","path","description"}] */
 
 /* Validate (fills defaults), then create the experiment row with status `queued`. */
 int bk_validate(experiment_request_t *req, char *err, size_t errlen);
+/* 0, -1 with err, or 2 when the disk is full (err: "disk full: no room for a new run"). */
 int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t errlen);
 
-/* Run a created experiment to its end on the calling thread. */
+/* Run a created experiment to its end on the calling thread; status gets how the
+ * runner saw it end ("done", "aborted", "failed"), whether or not the store took it. */
 int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hooks_t *hooks,
-               char *err, size_t errlen);
+               char *status, size_t statuslen, char *err, size_t errlen);
 
-/* Mark a run that never started (cancelled, or left queued at shutdown). */
+/* Store a run's end (a run that never started, cancelled, left queued at shutdown, or
+ * one whose runner could not store its own end). An end the store refuses (a full
+ * disk) is kept in memory as a pending end: bk_get and bk_list show it instead of the
+ * stored queued/running, with "(not stored yet: why)" after its reason, and it is
+ * written again by bk_retry_pending (on later reads and writes, and at bk_close). A
+ * restart marks such a row interrupted anyway (its owner is gone). */
 int bk_finish_unstarted(int64_t id, const char *status, const char *reason);
+
+/* Write the pending ends again (at most once a second unless force). */
+void bk_retry_pending(bool force);
+
+/* The pending end of id, as shown (reason with its "not stored yet"); false if none. */
+bool bk_pending_end(int64_t id, char *status, size_t statuslen, char *reason,
+                    size_t reasonlen);
 
 /* The experiment object (same as `hilbench show ID --json`); 1 = no such id. */
 int bk_get(int64_t id, json_t **out, char *err, size_t errlen);
@@ -45,7 +59,8 @@ int bk_events(int64_t id, json_t **out, char *err, size_t errlen);
 /* The list, {"experiments":[...],"total":N,"limit":L,"offset":O}. */
 int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen);
 
-/* 1 = no such id, 3 = queued or running (the store refuses those too). */
+/* 1 = no such id, 3 = queued or running (the store refuses those too), 4 = disk
+ * full (a pending end that still cannot be stored first, or the delete itself). */
 int bk_delete(int64_t id, char *err, size_t errlen);
 
 /* Columnar samples (store_samples_columns): fields comma-separated, NULL = all,

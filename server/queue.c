@@ -215,9 +215,10 @@ static void run_one(live_t *l)
     experiment_hooks_t hooks = {.on_progress = hook_progress, .on_sample = hook_sample,
                                 .ctx = l, .stop = &l->stop,
                                 .stop_reason = l->stop_reason};
-    char err[256] = "";
-    bk_execute(l->id, &l->req, &hooks, err, sizeof err);
-    /* The store has the final word on how it ended. */
+    char err[256] = "", ran[16] = "";
+    bk_execute(l->id, &l->req, &hooks, ran, sizeof ran, err, sizeof err);
+    /* The store has the final word on how it ended (or, when it could not take the
+     * end, the pending end bk_get shows in its place). */
     char status[16] = "failed", reason[256], gerr[128];
     snprintf(reason, sizeof reason, "%s", err);
     json_t *j = NULL;
@@ -230,12 +231,15 @@ static void run_one(live_t *l)
             snprintf(reason, sizeof reason, "%s", r);
         json_decref(j);
     }
-    /* A runner that gave up before touching the row (a board it cannot drive) leaves
-     * it queued or running: it failed, and says why. */
+    /* A runner that gave up before touching the row (a board it cannot drive), or one
+     * whose end the store refused (a full disk), leaves it queued or running: it ended
+     * as the runner saw it (failed if it never said), and the end is stored now, or
+     * kept as a pending end and shown as one. */
     if (!strcmp(status, "queued") || !strcmp(status, "running")) {
-        snprintf(status, sizeof status, "failed");
+        snprintf(status, sizeof status, "%s", ran[0] ? ran : "failed");
         snprintf(reason, sizeof reason, "%s", err[0] ? err : "the run ended without a status");
-        bk_finish_unstarted(l->id, status, reason);
+        if (bk_finish_unstarted(l->id, status, reason) < 0)
+            bk_pending_end(l->id, status, sizeof status, reason, sizeof reason);
     }
     fprintf(stderr, "hilbench serve: run %lld on %s: %s%s%s\n", (long long)l->id,
             l->req.board, status, reason[0] ? " — " : "", reason);

@@ -208,8 +208,13 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
         if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, errlen) < 0 ||
             store_experiment_set_status(rc->store, rc->id, STORE_RUNNING, NULL, err, errlen) < 0 ||
             store_writer_start(rc->store, rc->id, rc->realtime ? 0 : RUN_SIM_RING_ROWS, &rc->writer,
-                               err, errlen) < 0)
+                               err, errlen) < 0) {
+            /* not one step ran: it failed (could not start), and says why */
+            char why[256];
+            snprintf(why, sizeof why, "%s", err);
+            snprintf(err, errlen, "could not start: %s", why);
             return -1;
+        }
     }
     if (rc->csv) {
         char header[SAMPLE_NCOLS * 24];

@@ -116,6 +116,9 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
                                 char *err, size_t errlen);
+/* *mine = the row's owner is this process (pid, start time and boot all match). */
+int store_experiment_owned_here(store_t *st, int64_t id, bool *mine, char *err,
+                                size_t errlen);
 /* progress01 in [0, 1]. (A running writer also stores progress: store_writer_progress.) */
 int store_experiment_set_progress(store_t *st, int64_t id, double progress01,
                                   char *err, size_t errlen);

@@ -104,9 +104,49 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
         else
             rc = store_sqlite_fail(st->db, sr, "create experiment", err, errlen);
         sqlite3_reset(s);
+        /* the ballast was there but the row itself found no room: the same words */
+        if (rc == STORE_DISK_FULL) {
+            char why[200];
+            snprintf(why, sizeof why, "%s", err);
+            store_fail(err, errlen, STORE_DISK_FULL, "disk full: no room for a new run (%s)",
+                       why);
+        }
     }
     pthread_mutex_unlock(&st->lock);
     free(params);
+    return rc;
+}
+
+static const char SQL_OWNER[] =
+    "SELECT owner_pid, owner_start, owner_boot FROM experiments WHERE id = ?1";
+
+int store_experiment_owned_here(store_t *st, int64_t id, bool *mine, char *err,
+                                size_t errlen)
+{
+    store_owner_t me;
+    store_owner_self(&me);
+    *mine = false;
+    pthread_mutex_lock(&st->lock);
+    sqlite3_stmt *s = store_stmt(st, SQL_OWNER, err, errlen);
+    int rc = STORE_ERR;
+    if (s) {
+        sqlite3_bind_int64(s, 1, id);
+        int sr = sqlite3_step(s);
+        if (sr == SQLITE_ROW) {
+            const char *boot = (const char *)sqlite3_column_text(s, 2);
+            *mine = sqlite3_column_int64(s, 0) == me.pid &&
+                    (sqlite3_column_type(s, 1) == SQLITE_NULL ? me.start_ticks < 0
+                         : sqlite3_column_int64(s, 1) == me.start_ticks) &&
+                    !strcmp(boot ? boot : "", me.boot_id);
+            rc = STORE_OK;
+        } else if (sr == SQLITE_DONE) {
+            rc = store_fail(err, errlen, STORE_NOT_FOUND, "no experiment %lld", (long long)id);
+        } else {
+            rc = store_sqlite_fail(st->db, sr, "owner", err, errlen);
+        }
+        sqlite3_reset(s);
+    }
+    pthread_mutex_unlock(&st->lock);
     return rc;
 }
 
@@ -279,6 +319,11 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
         make_room(st);
         rc = set_status_once(st, id, status, reason, err, errlen);
     }
+    /* Several runs may end on one full disk: once an end is stored, the ballast is
+     * made again where room allows (room made by a checkpoint or by someone freeing
+     * space), so that the next run's end has its chance too. */
+    if (rc == STORE_OK && status != STORE_QUEUED && status != STORE_RUNNING)
+        store_reserve_make(st->path);
     return rc;
 }
 
