@@ -319,11 +319,6 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
         make_room(st);
         rc = set_status_once(st, id, status, reason, err, errlen);
     }
-    /* Several runs may end on one full disk: once an end is stored, the ballast is
-     * made again where room allows (room made by a checkpoint or by someone freeing
-     * space), so that the next run's end has its chance too. */
-    if (rc == STORE_OK && status != STORE_QUEUED && status != STORE_RUNNING)
-        store_reserve_make(st->path);
     return rc;
 }
 

@@ -56,7 +56,11 @@ jget() { # ID KEY: a field of GET /api/experiments/ID
   curl -s -m 5 "$URL/$1" | python3 -c "import json,sys; v=json.load(sys.stdin).get('$2'); print('' if v is None else v)"
 }
 final() { case "$(jget "$1" status)" in done|aborted|failed|interrupted) return 0;; esac; return 1; }
-wait_final() { for _ in $(seq 1 300); do final "$1" && return 0; sleep 0.1; done; return 1; }
+wait_final() { # ID: up to 30 s
+  local end=$((SECONDS + 30))
+  while [ $SECONDS -lt $end ]; do final "$1" && return 0; sleep 0.1; done
+  return 1
+}
 
 # ---- A. two boards as it comes ----
 mkdir -p "$M/a"
