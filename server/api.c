@@ -1,7 +1,8 @@
 /* api.c — routes /api/ requests and answers the catalogue and experiment endpoints.
  *
  * Every answer is JSON; every refusal is a 4xx with {"error"} that names what was
- * wrong (a 5xx only when the store itself fails). A finished experiment never changes
+ * wrong (a 5xx only when the store itself fails; 507 when the disk is full, where a
+ * retry cannot help until room is made). A finished experiment never changes
  * again, so its JSON text is cached (and dropped on delete): that keeps
  * GET /api/experiments/ID off SQLite for the common case of a page polling past runs.
  * Queued and running experiments are read fresh and carry their place in line and

@@ -101,7 +101,8 @@ typedef struct store_experiment_spec {
 } store_experiment_spec_t;
 
 /* Creates an experiment with status `queued`, owned by this process. STORE_DISK_FULL
- * when the disk has no room for the store's ballast (the space that ends a run). */
+ * ("disk full: no room for a new run (…)") when the disk has no room for the store's
+ * ballast (the space that ends a run) or for the row itself. */
 int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
                             int64_t *id_out, char *err, size_t errlen);
 

@@ -64,6 +64,7 @@ wait_final() { # ID: up to 30 s
 
 # ---- A. two boards as it comes ----
 mkdir -p "$M/a"
+dd if=/dev/zero of="$M/other" bs=64k count=16 >/dev/null 2>&1 # 1 MiB, freed later
 start_serve "$M/a/f.db"
 code=$(post '{"scenario":"hover","board":"virtual","duration_s":300}')
 check "A: the virtual run is accepted (got $code)" eq "$code" 201
@@ -75,10 +76,11 @@ check "A: aborted: disk full ($(jget 2 status): $(jget 2 reason))" \
 dd if=/dev/zero of="$M/filler" bs=4k >/dev/null 2>&1
 check "A: the virtual run ends too, as GET shows ($(jget 1 status): $(jget 1 reason))" wait_final 1
 check "A: and is not in line" eq "$(jget 1 place)" ""
-rm -f "$M/filler"
+rm -f "$M/filler" "$M/other"
 jget 1 status >/dev/null
 stop_serve
-check "A: with room again, after serve stops, no row is queued or running" eq "$(stuck)" 0
+check "A: with room again, after serve stops, no row is queued or running ($(q \
+  'SELECT id, status, reason FROM experiments' | tr '\n' ' '))" eq "$(stuck)" 0
 rm -rf "$M/a" # room for B
 
 # ---- B. the virtual run can store neither its start nor its end ----
