@@ -101,7 +101,8 @@ typedef struct store_experiment_spec {
 } store_experiment_spec_t;
 
 /* Creates an experiment with status `queued`, owned by this process. STORE_DISK_FULL
- * when the disk has no room for the store's ballast (the space that ends a run). */
+ * ("disk full: no room for a new run (…)") when the disk has no room for the store's
+ * ballast (the space that ends a run) or for the row itself. */
 int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
                             int64_t *id_out, char *err, size_t errlen);
 
@@ -116,6 +117,9 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
                                 char *err, size_t errlen);
+/* *mine = the row's owner is this process (pid, start time and boot all match). */
+int store_experiment_owned_here(store_t *st, int64_t id, bool *mine, char *err,
+                                size_t errlen);
 /* progress01 in [0, 1]. (A running writer also stores progress: store_writer_progress.) */
 int store_experiment_set_progress(store_t *st, int64_t id, double progress01,
                                   char *err, size_t errlen);
