@@ -593,15 +593,12 @@ static int hil_command(hil_run_t *h, uint16_t command, const float param[7], con
     return 0;
 }
 
-/* Arming moves the board's altitude zero to here: an estimate it sent before is on the
- * old zero, so the rows take only those that follow. */
+/* Arming moves the board's altitude zero to here: the session drops the estimate it
+ * had when the ACK arrives (hil_session.c), so the rows take only those that follow. */
 static int arm(hil_run_t *h, bool on)
 {
     float p[7] = { on ? 1.0f : 0.0f, 0, 0, 0, 0, 0, 0 };
-    int r = hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
-    if (on && r == 0)
-        h->s.have_alt = false;
-    return r;
+    return hil_command(h, HIL_MAV_CMD_ARM_DISARM, p, on ? "arm" : "disarm");
 }
 
 /* ---- the level calibration ----------------------------------------------------- */

@@ -179,6 +179,12 @@ static void dispatch(hil_session_t *s, const mavlink_frame_t *f)
             s->ack_command = m.command;
             s->ack_result = m.result;
             s->acks++;
+            /* Arming moves the board's altitude zero: an estimate before this ACK in
+             * the stream is on the old zero, one after it on the new. Dropping it here,
+             * in stream order, and not when the command returns, keeps a lockstep run's
+             * rows the same however the reads cut the bytes. */
+            if (m.command == HIL_MAV_CMD_ARM_DISARM && m.result == 0)
+                s->have_alt = false;
         }
         break;
     }
