@@ -29,7 +29,7 @@
     X(MHD_lookup_connection_value) X(MHD_create_response_from_buffer)               \
     X(MHD_create_response_from_callback) X(MHD_create_response_from_fd)             \
     X(MHD_create_response_from_pipe) X(MHD_add_response_header)                     \
-    X(MHD_destroy_response)
+    X(MHD_destroy_response) X(MHD_get_connection_info)
 
 static struct {
 #define MHD_LAZY_FIELD(name) __typeof__(name) *name;
@@ -112,6 +112,15 @@ int MHD_get_connection_values(struct MHD_Connection *connection, enum MHD_ValueK
 {
     return loaded() ? lib.MHD_get_connection_values(connection, kind, iterator, iterator_cls)
                     : 0;
+}
+
+/* Variadic in the header, but no connection info type of libmicrohttpd 0.9 reads an
+ * argument after info_type (the server asks only for the client address). */
+const union MHD_ConnectionInfo *MHD_get_connection_info(struct MHD_Connection *connection,
+                                                        enum MHD_ConnectionInfoType info_type,
+                                                        ...)
+{
+    return loaded() ? lib.MHD_get_connection_info(connection, info_type) : NULL;
 }
 
 const char *MHD_lookup_connection_value(struct MHD_Connection *connection,
