@@ -51,12 +51,14 @@ CHILDREN+=($first)
 # (its stdout is a file, so buffered: wait for its flock on the port instead)
 for _ in $(seq 500); do flock -n "$PTY" true || break; sleep 0.02; done
 "$HB" board check "serial:$T/ttyA" >"$T/out" 2>&1
+rc=$?
 grep -q "port busy" "$T/out" || { echo "second board check said:"; cat "$T/out"; }
-check "held by another hilbench: exits 1" [ $? -eq 1 ]
+check "held by another hilbench: exits 1 ($rc)" [ "$rc" -eq 1 ]
 says_busy "held by another hilbench" "$T/out"
 check "held by another hilbench: names it among the suspects" grep -q "another hilbench" "$T/out"
 wait "$first"
-check "a silent port: exits 1" [ $? -eq 1 ]
+rc=$?
+check "a silent port: exits 1 ($rc)" [ "$rc" -eq 1 ]
 grep -q "board NOT OK" "$T/first.out" || { echo "first board check said:"; cat "$T/first.out"; }
 check "a silent port: no firmware answering" grep -q "no heartbeat within .* no firmware is answering" "$T/first.out"
 check "a silent port: says to flash the firmware" grep -q "Flash firmware_shim" "$T/first.out"
