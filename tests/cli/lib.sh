@@ -3,3 +3,14 @@
 # finally `summary`.
 TEST_TAG=cli
 . "$(dirname "$0")/../lib.sh"
+
+# wait_serving PID OUT: true once `hilbench serve` (PID) has printed its http://
+# address to OUT; false when it exits first or has not after 5 s.
+wait_serving() {
+  for _ in $(seq 1 50); do
+    grep -q "http://" "$2" && return 0
+    kill -0 "$1" 2>/dev/null || return 1
+    sleep 0.1
+  done
+  grep -q "http://" "$2"
+}

@@ -30,11 +30,7 @@ serve_opens() {
   env ${2:+"$2"} "$HB" serve --listen "127.0.0.1:$port" --db "$DB" >"$T/serve.out" 2>&1 &
   pid=$!
   CHILDREN+=("$pid")
-  for _ in $(seq 1 50); do
-    grep -q "http://" "$T/serve.out" && break
-    kill -0 "$pid" 2>/dev/null || break
-    sleep 0.1
-  done
+  wait_serving "$pid" "$T/serve.out"
   check "serve opens the store $what ($(head -c 300 "$T/serve.out"))" grep -q "http://" "$T/serve.out"
   stop_children
 }

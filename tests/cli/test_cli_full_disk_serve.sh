@@ -33,10 +33,7 @@ start_serve() { # DB: serve --board virtual on it (a 2 s priming: a lockstep set
     >"$T/serve.out" 2>&1 &
   SERVE=$!
   CHILDREN+=("$SERVE")
-  for _ in $(seq 1 50); do
-    grep -q "http://" "$T/serve.out" && break
-    sleep 0.1
-  done
+  wait_serving "$SERVE" "$T/serve.out"
   check "serve starts ($(head -c 300 "$T/serve.out"))" grep -q "http://" "$T/serve.out"
 }
 stop_serve() {

@@ -23,12 +23,7 @@ for _ in 1 2 3 4 5; do
   "$HB" serve --listen "127.0.0.1:$port" --db "$T/a.db" >"$T/serve.out" 2>&1 &
   pid=$!
   CHILDREN+=("$pid")
-  for _ in $(seq 1 50); do
-    grep -q "http://" "$T/serve.out" && break
-    kill -0 "$pid" 2>/dev/null || break
-    sleep 0.1
-  done
-  kill -0 "$pid" 2>/dev/null && grep -q "http://" "$T/serve.out" && break
+  wait_serving "$pid" "$T/serve.out" && kill -0 "$pid" 2>/dev/null && break
   pid=""
 done
 check "serve starts ($(head -c 300 "$T/serve.out"))" [ -n "$pid" ]
