@@ -310,6 +310,17 @@ def test_step_budget():
                 'max %d at frame %d)' % (steps[0] if steps else -1, max(steps) if steps else -1, worst + 1))
 
 
+def all_pins_idle_ms(vb, since_cycle):
+    """Milliseconds of simulated time from since_cycle until the last of the four pins
+    first carries a 1000 us pulse (an ESC's view of the fall to idle); None unless all
+    four do."""
+    falls = {}
+    for rise, ch, w in vb.pwm_events(since_cycle):
+        if abs(w - 1000) <= 0.5 and ch not in falls:
+            falls[ch] = rise
+    return (max(falls.values()) - since_cycle) / 16000 if len(falls) == 4 else None
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -320,11 +331,7 @@ def test_failsafe():
         last_frame_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
         vb.take()
         vb.command('run 1200000')
-        falls = {}
-        for rise, ch, w in vb.pwm_events(last_frame_end):
-            if abs(w - 1000) <= 0.5 and ch not in falls:
-                falls[ch] = rise
-        delay_ms = (max(falls.values()) - last_frame_end) / 16000 if len(falls) == 4 else None
+        delay_ms = all_pins_idle_ms(vb, last_frame_end)
         R.check(delay_ms is not None and delay_ms <= 110,
                 'failsafe: all pins at 1000 us within 110 ms of the last frame (%s ms)'
                 % (None if delay_ms is None else round(delay_ms, 2)))
@@ -428,11 +435,7 @@ def test_nonfinite():
         for i in range(30):  # new times, every one with a NaN
             vb.send(vb.enc.hil_sensor(t + (i + 1) * STEP_US, **bad_frames[i % len(bad_frames)]))
         got = [servo4(d) for d in answers(vb)]
-        falls = {}
-        for rise, ch, w in vb.pwm_events(last_end):
-            if abs(w - 1000) <= 0.5 and ch not in falls:
-                falls[ch] = rise
-        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        delay_ms = all_pins_idle_ms(vb, last_end)
         said = [x for x in vb.texts() if x.startswith('bad sensor frame')]
         R.check(len(said) == 1, 'non-finite failsafe: the bad frames are said once (%s)' % said)
         R.check(len(got) == 30 and any(x.startswith('failsafe') for x in vb.texts()),
@@ -458,11 +461,7 @@ def test_repeat_failsafe():
         for _ in range(200):
             vb.send(frame)
         got = [servo4(d) for d in answers(vb)]
-        falls = {}
-        for rise, ch, w in vb.pwm_events(last_end):
-            if abs(w - 1000) <= 0.5 and ch not in falls:
-                falls[ch] = rise
-        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        delay_ms = all_pins_idle_ms(vb, last_end)
         R.check(len(got) == 200 and any(t.startswith('failsafe') for t in vb.texts()),
                 'repeat failsafe: 200 repeats of one frame, each answered (%d), trip the failsafe (%s)'
                 % (len(got), vb.texts()))
@@ -518,11 +517,7 @@ def test_fs_timeout():
         stream(vb, 5, T0 + 15 * STEP_US)
         last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
         vb.command('run 1000000')
-        falls = {}
-        for rise, ch, w in vb.pwm_events(last_end):
-            if abs(w - 1000) <= 0.5 and ch not in falls:
-                falls[ch] = rise
-        delay_ms = (max(falls.values()) - last_end) / 16000 if len(falls) == 4 else None
+        delay_ms = all_pins_idle_ms(vb, last_end)
         R.check(kept == 300.0 and delay_ms is not None and 295 <= delay_ms <= 310,
                 'fs timeout: FS_TIMEOUT_MS=300 (%s): the pins fall 300 ms after the last frame (%s ms)'
                 % (kept, None if delay_ms is None else round(delay_ms, 1)))
