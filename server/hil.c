@@ -238,7 +238,8 @@ int hil_wait_io(hil_run_t *h, int timeout_ms)
     if (poll(p, (nfds_t)n, timeout_ms) > 0 && n == 2 && p[1].revents)
         hil_board_side_read(&h->board);
     int r = hil_pump(&h->s, 0) < 0 ? -1 : 0;
-    hil_store_messages(h);
+    if (!h->messages_deferred)
+        hil_store_messages(h);
     return r;
 }
 
@@ -730,6 +731,9 @@ static void wind_down(hil_run_t *h, bool armed)
     snprintf(keep, sizeof keep, "%s", h->reason);
     h->realtime = false;    /* answered frames from here on */
     h->winding_down = true; /* a stopped run still disarms */
+    /* what is held was never sent, and should not be now: an arm command queued
+     * behind a burst when the stop came would go out after the last look at it */
+    hil_discard(&h->s);
     bool spinning = armed || h->s.armed || motor_test_sent(h);
     if (h->board_silent) { /* armed or not (it may have armed unheard): one disarm */
         float p[7] = { 0 };
@@ -834,6 +838,10 @@ static void watch_idle(hil_run_t *h)
 static void stage(hil_run_t *h, const char *what)
 {
     snprintf(h->stage, sizeof h->stage, "%s", what);
+    /* test hook: a stop that lands as this stage begins (the races around arming) */
+    const char *stop_at = getenv("HILBENCH_TEST_STOP_AT_STAGE");
+    if (stop_at && *stop_at && !strcmp(stop_at, what) && h->rc.hooks.stop)
+        atomic_store(h->rc.hooks.stop, true);
     if (isatty(STDERR_FILENO))
         fprintf(stderr, "hilbench: setting up the board (%s): %s...\n", h->rc.req.board, what);
 }
@@ -867,6 +875,25 @@ static void link_budget(hil_run_t *h)
     warn_event(h, note);
 }
 
+/* The run's row goes to running and its writer starts before the last stage of the
+ * set-up, not between it and the first step: these are disk writes (20-30 ms here,
+ * well over 100 ms on a busy disk), and an armed board whose sensor stream pauses for
+ * its failsafe timeout (FS_TIMEOUT_MS, 100 ms) disarms itself. The stream before
+ * arming has no such limit (the board counts the frames' own clock to arm). */
+static int begin_run(hil_run_t *h)
+{
+    watch_idle(h);
+    link_budget(h);
+    char err[256];
+    if (run_begin(&h->rc, err, sizeof err) != 0) {
+        snprintf(h->reason, sizeof h->reason, "%s", err);
+        return -1;
+    }
+    hil_store_messages(h);
+    h->messages_deferred = true; /* until the loop begins (the board's "armed" waits) */
+    return 0;
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -897,6 +924,8 @@ static int set_up(hil_run_t *h, bool *armed)
     if (sync_gains(h) != 0)
         return -1;
     if (!h->rc.sc->closed_loop) {
+        if (begin_run(h) != 0)
+            return -1;
         stage(h, "streaming sensor frames before the motor test");
         /* open loop: no estimator to settle, but the board takes a motor test only
          * with a sensor stream coming in (ARM_MIN_FRAMES in 100 ms) */
@@ -914,12 +943,20 @@ static int set_up(hil_run_t *h, bool *armed)
         stage(h, "calibrating its level");
         if (calibrate_level(h) != 0)
             return -1;
-        if (first_setpoint(h) != 0)
+        if (first_setpoint(h) != 0 || begin_run(h) != 0)
             return -1;
         stage(h, "arming");
-        int r = arm(h, true);
-        *armed = r >= 0; /* even an unanswered arm may have armed it */
-        if (r != 0)
+        /* the pause begin_run made may have emptied the board's 100 ms window of
+         * frames, when its clock is its own (a --fast virtual board's is not: its
+         * lockstep run stays the same byte stream, whatever the disk took) */
+        if ((h->realtime || !h->board.is_virtual) && burst_frames(h) != 0) {
+            hil_link_lost(h);
+            return -1;
+        }
+        /* from here on the board may be armed, whatever comes of the command (stopped
+         * before it went out, unanswered, its ACK still unread): every way out disarms */
+        *armed = true;
+        if (arm(h, true) != 0)
             return -1;
     }
     return drain(h);
@@ -956,9 +993,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
     int rcode;
     if (h->realtime)
         hil_rt_lock(h);
-    if (set_up(h, &armed) != 0 || run_start(&h->rc, err, sizeof err) != 0) {
-        if (!h->reason[0])
-            snprintf(h->reason, sizeof h->reason, "%s", err);
+    if (set_up(h, &armed) != 0) {
         if (h->board.link)
             wind_down(h, armed);
         store_board_messages(h);
@@ -972,9 +1007,9 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         if (stopped)
             result->status = EXP_ABORTED;
     } else {
+        run_clock_start(&h->rc);
         h->step_base = h->frame_index;
-        watch_idle(h);
-        link_budget(h);
+        h->messages_deferred = false;
         exp_status_t status = h->realtime ? hil_realtime_loop(h) : hil_lockstep_loop(h);
         /* the rest frames after the run carry the last state the board saw */
         h->rest = h->rc.frame;

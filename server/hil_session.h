@@ -136,6 +136,12 @@ int hil_pump(hil_session_t *s, int timeout_ms);
  * link failed). */
 static inline void hil_hold(hil_session_t *s) { s->hold = true; }
 int hil_flush(hil_session_t *s);
+/* Drop what is held, unsent, and stop holding. */
+static inline void hil_discard(hil_session_t *s)
+{
+    s->hold = false;
+    s->out_len = 0;
+}
 
 /* Senders: 0, or -1 when the link failed or the write missed its deadline. */
 int hil_send_heartbeat(hil_session_t *s);

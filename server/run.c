@@ -201,7 +201,7 @@ static void note_duration(run_ctx_t *rc)
     store_event_add(rc->store, rc->id, NAN, "note", note, err, sizeof err);
 }
 
-int run_start(run_ctx_t *rc, char *err, size_t errlen)
+int run_begin(run_ctx_t *rc, char *err, size_t errlen)
 {
     note_duration(rc);
     if (rc->store) {
@@ -224,6 +224,11 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
             return -1;
         }
     }
+    return 0;
+}
+
+void run_clock_start(run_ctx_t *rc)
+{
     clock_gettime(CLOCK_MONOTONIC, &rc->wall0);
     const char *limit = getenv("HILBENCH_RUN_TIMEOUT_S");
     double limit_s = limit ? strtod(limit, NULL) : 0;
@@ -234,6 +239,13 @@ int run_start(run_ctx_t *rc, char *err, size_t errlen)
                                    : RUN_WALL_LIMIT_BASE_S +
                                          RUN_WALL_LIMIT_FACTOR * (double)rc->n_steps * rc->step_dt_s +
                                          (rc->realtime ? 0.0 : RUN_WALL_LIMIT_STEP_S * (double)rc->n_steps);
+}
+
+int run_start(run_ctx_t *rc, char *err, size_t errlen)
+{
+    if (run_begin(rc, err, errlen) != 0)
+        return -1;
+    run_clock_start(rc);
     return 0;
 }
 

@@ -104,6 +104,11 @@ void run_set_provenance(run_ctx_t *rc, const char *key, json_t *value);
 /* Mark the row running, start the writer and the CSV header, start the wall clock.
  * Returns 0, or -1 with a reason (the row is then marked failed). */
 int run_start(run_ctx_t *rc, char *err, size_t errlen);
+/* run_start in its two halves, for a driver that must not pause between them: the
+ * disk writes (the row, its provenance, the writer; 20-30 ms, more on a busy disk) and
+ * the wall clock the run's limit and wall_s count from. */
+int run_begin(run_ctx_t *rc, char *err, size_t errlen);
+void run_clock_start(run_ctx_t *rc);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */

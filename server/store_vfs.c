@@ -10,14 +10,20 @@
  * store must turn into `aborted` ("I/O error"). Only WAL writes fail, because only
  * the committing connections write there (a checkpoint's writes to the database file
  * are retried by the next checkpoint and never fail a run). The same style as
- * HILBENCH_STORE_MAX_PAGES, the disk-full hook. */
+ * HILBENCH_STORE_MAX_PAGES, the disk-full hook.
+ *
+ * HILBENCH_STORE_SLOW_WRITE_MS makes every WAL write take that much longer: a busy
+ * disk, on which a commit in the wrong place (between a board's arming and the first
+ * step, when its sensor stream must not pause) shows as a failed run. */
 #include "store_vfs.h"
 
+#include <limits.h>
 #include <pthread.h>
 #include <sqlite3.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stdlib.h>
+#include <time.h>
 
 typedef struct fault_file {
     sqlite3_file base;  /* base.pMethods is fault_io */
@@ -30,6 +36,7 @@ static sqlite3_vfs g_vfs;
 static long long g_limit_bytes;
 static atomic_llong g_wal_bytes;
 static atomic_bool g_fired;
+static long g_slow_write_ms;
 static pthread_mutex_t g_install_lock = PTHREAD_MUTEX_INITIALIZER;
 static bool g_installed;
 
@@ -45,6 +52,10 @@ static int f_read(sqlite3_file *f, void *buf, int n, sqlite3_int64 off)
 
 static int f_write(sqlite3_file *f, const void *buf, int n, sqlite3_int64 off)
 {
+    if (((fault_file_t *)f)->is_wal && g_slow_write_ms > 0) {
+        struct timespec pause = { g_slow_write_ms / 1000, (g_slow_write_ms % 1000) * 1000000L };
+        nanosleep(&pause, NULL);
+    }
     if (((fault_file_t *)f)->is_wal && !atomic_load(&g_fired)) {
         long long total = atomic_fetch_add(&g_wal_bytes, n) + n;
         if (total > g_limit_bytes && !atomic_exchange(&g_fired, true))
@@ -142,11 +153,18 @@ static int v_open(sqlite3_vfs *vfs, const char *name, sqlite3_file *f, int flags
 static void install(void)
 {
     const char *env = getenv("HILBENCH_STORE_IOERR_AFTER");
+    const char *slow = getenv("HILBENCH_STORE_SLOW_WRITE_MS");
     char *end;
-    long long limit = env ? strtoll(env, &end, 10) : -1;
-    if (!env || !*env || *end || limit < 0 || !(g_real = sqlite3_vfs_find(NULL)))
+    long long limit = env && *env ? strtoll(env, &end, 10) : -1;
+    if (limit >= 0 && *end)
+        limit = -1;
+    long slow_ms = slow && *slow ? strtol(slow, &end, 10) : 0;
+    if (slow_ms < 0 || slow_ms > 10000 || *end)
+        slow_ms = 0;
+    if ((limit < 0 && slow_ms == 0) || !(g_real = sqlite3_vfs_find(NULL)))
         return;
-    g_limit_bytes = limit;
+    g_limit_bytes = limit < 0 ? LLONG_MAX : limit;
+    g_slow_write_ms = slow_ms;
     g_vfs = *g_real;
     g_vfs.pNext = NULL;
     g_vfs.zName = "hilbench-faults";

@@ -137,6 +137,25 @@ gps_hz=$(awk '$1 == "rx" && $2 == 107 { last = $3 } $1 == "rx" && $2 == 113 { g[
 check "25 Hz: HIL_GPS at 10 Hz of frame time ($gps_hz Hz; a divisor in steps gave 12.5)" \
   awk -v g="$gps_hz" 'BEGIN { exit !(g >= 9.5 && g <= 10.5) }'
 
+# ---- a stop as the arming begins -----------------------------------------------------
+# The arm command is held to go out with what follows when the stop comes: the
+# wind-down must not send it after all, and must disarm whatever the board made of
+# an arm (before the fix the held ARM went out last, with no disarm after it).
+for mode in lockstep realtime; do
+  export HIL_PEER_LOG=$T/stoparm.$mode.log
+  start_peer
+  unset HIL_PEER_LOG
+  id=$(HILBENCH_PRIME_S=1 HILBENCH_TEST_STOP_AT_STAGE=arming run --board "tcp:127.0.0.1:$PEER_PORT" \
+    --scenario hover --$mode --duration 2)
+  check "stopped as the arming begins ($mode): aborted" eq "$(field "$DB" "$id" status)" aborted
+  arms=$(grep -c '^rx 76 400 1' "$T/stoparm.$mode.log")
+  last_arm=$(awk '$1 == "rx" && $2 == 76 && $3 == 400 && $4 == 1 { n = NR } END { print n + 0 }' "$T/stoparm.$mode.log")
+  last_disarm=$(awk '$1 == "rx" && $2 == 76 && $3 == 400 && $4 == 0 { n = NR } END { print n + 0 }' "$T/stoparm.$mode.log")
+  check "stopped as the arming begins ($mode): the held arm never sent ($arms sent)" eq "$arms" 0
+  check "stopped as the arming begins ($mode): a disarm all the same (log line $last_disarm)" \
+    [ "$last_disarm" -gt "$last_arm" ]
+done
+
 # ---- what a terminal sees ------------------------------------------------------------
 start_peer
 HILBENCH_PRIME_S=1 script -qec "'$HB' run --db '$DB' --props-off --board tcp:127.0.0.1:$PEER_PORT --scenario hover --lockstep --duration 1" \

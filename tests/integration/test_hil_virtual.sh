@@ -25,6 +25,7 @@ col() { # col ID NAME: one column of the stored samples
   "$HB" export "$2" --db "$1" --format csv | awk -F, -v c="$3" '
     NR == 1 { for (i = 1; i <= NF; i++) if ($i == c) k = i; next } { print $k }'
 }
+lacks() { ! grep -q "$1" <<<"$2"; }
 within_pct() { awk -v a="$1" -v b="$2" -v p="$3" 'BEGIN {
   d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b; exit !(a != "" && b != "" && d <= p / 100 * m) }'; }
 
@@ -195,6 +196,16 @@ check "real time: jitter_p99_us at least 0 and below one period" \
 check "real time: deadline_misses a whole number ($miss)" grep -qxE '[0-9]+' <<<"$miss"
 echo "real time 100 Hz, 10 s: $("$HB" show "$id" --db "$DB" | grep -E 'jitter_p99|held_steps|latency_p50|latency_p99|deadline|frames_lost|link_rate' | tr -s ' ' | tr '\n' ';')"
 
+# A busy disk (every WAL write 40 ms late): a real-time run still starts and finishes.
+# The run's row, its provenance and the board's "armed" went to the store between the
+# arming and the first step, a pause in the sensor stream of hundreds of ms with this
+# disk: the board's 100 ms failsafe then disarmed it before step 0 (aborted, 0 rows,
+# as a loaded machine sometimes made it without the hook).
+id=$(HILBENCH_STORE_SLOW_WRITE_MS=40 run --board virtual --scenario hover --realtime --duration 2)
+check "slow disk, real time: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+check "slow disk, real time: 200 rows" eq "$(field "$DB" "$id" samples)" 200
+check "slow disk, real time: no failsafe" lacks "failsafe" "$("$HB" show "$id" --db "$DB")"
+
 # start_running NAME ARGS...: a run on the virtual board in the background (its output
 # in $T/NAME.out/.err), back once the store says it is running (up to 60 s of set-up
 # on a loaded machine); hb is its pid.
@@ -277,7 +288,12 @@ check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
 # reason and its rows, not done with half of them at idle PWM. (The real-time run
 # above, with no stall, stays done.)
 start_running stop --realtime --duration 8
-sleep 3
+# stalled once the steps are under way (rows stored), not during the set-up's end
+for _ in $(seq 100); do
+  "$HB" list --db "$DB" --status running | awk '/virtual/ && $7 > 50 { f = 1 } END { exit !f }' && break
+  sleep 0.1
+done
+sleep 1
 kill -STOP "$hb"; sleep 0.3; kill -CONT "$hb"
 wait "$hb"
 rc=$?
