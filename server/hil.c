@@ -544,9 +544,13 @@ static const char *mav_result_name(int r)
  * at the link's byte rate, 100 ms holds about 14. 0, or -1 when the link failed. */
 static int burst_frames(hil_run_t *h)
 {
-    for (int i = 0; i < HIL_BURST_FRAMES; i++)
-        if (hil_send_sensor(&h->s, &h->rest, hil_frame_time_us(h, h->frame_index++)) != 0)
+    for (int i = 0; i < HIL_BURST_FRAMES; i++) {
+        uint64_t t = hil_frame_time_us(h, h->frame_index++);
+        /* the stream's GPS at 10 Hz of frame time goes on through a burst */
+        if ((hil_gps_due(h, t) && hil_send_gps(&h->s, &h->rest, t) != 0) ||
+            hil_send_sensor(&h->s, &h->rest, t) != 0)
             return -1;
+    }
     return 0;
 }
 
