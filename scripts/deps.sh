@@ -34,6 +34,17 @@ if ((${#missing[@]})); then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
 
+# playwright-core (the browser tests) needs Node.js 20 or newer; Debian 12's own
+# nodejs is 18. The machines this bench is built for bring Node.js 20; elsewhere say
+# so now rather than as a browser test's failure at the end of `make test`.
+node_major=$(node -p 'process.versions.node.split(".")[0]' 2>/dev/null || echo 0)
+if [ "$node_major" -lt 20 ]; then
+  echo "deps: Node.js $(node --version 2>/dev/null || echo '(none)') is too old: the browser tests" \
+    "(playwright-core) need Node.js 20 or newer; install it (e.g. from NodeSource's" \
+    "Debian packages) and run make again" >&2
+  exit 1
+fi
+
 # npm ci only when node_modules is missing or older than the lock file.
 if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
   echo "deps: npm ci" >&2

@@ -305,9 +305,10 @@ int experiment_validate(experiment_request_t *req, char *err, size_t errlen)
         return -1;
     /* A real board drives real motors: the user must say the propellers are off. */
     if (experiment_board_is_real(req->board) && !req->props_off) {
-        snprintf(err, errlen, "a run on a %s board needs --props-off (confirm that the "
+        snprintf(err, errlen, "a run on %s needs --props-off (confirm that the "
                               "propellers are off)",
-                 strncmp(req->board, "tcp:", 4) ? "serial" : "tcp (a real board behind a bridge)");
+                 strncmp(req->board, "tcp:", 4) ? "a serial board"
+                                                : "a tcp: board (a real board behind a bridge)");
         return -1;
     }
     if (check_numbers(req, sc, err, errlen) != 0)
