@@ -1,8 +1,9 @@
 /* board_sensor.c — HIL_SENSOR in, one flight_step, SERVO_OUTPUT_RAW out.
  *
  * The output is written to the timers before the answer is queued, so the answer
- * never reports a width the pins will not carry; a repeated frame (same time_usec) is
- * answered the same way, with the outputs as they are now, and so is a frame with a NaN,
+ * never reports a width the pins will not carry; a repeated frame (same time_usec), and
+ * while armed an older one, is answered the same way, with the outputs as they are
+ * now, without a flight_step (see is_new), and so is a frame with a NaN,
  * an infinity or a value no real sensor reads (flight.h, FLIGHT_SENSOR_*) among the
  * values the flight code reads: one such value would stay in the estimator's state for
  * good. ATTITUDE follows about every 40 ms of
@@ -83,6 +84,17 @@ static void answer(board_t *b, uint32_t echo, flight_event_t ev)
     board_report_event(b, ev);
 }
 
+/* A frame is flown when it is after the last one flown (the low 32 bits, as the
+ * flight code's dt: a wrap every 71 minutes is a step forward), or, while disarmed,
+ * before it: a new run's frames start again at its first time (the server's at 1 s),
+ * a new time base for the flight code (dt 0 on that frame). Armed, an older frame is
+ * a late or replayed one, answered like a repeat. */
+static bool is_new(const board_t *b, uint64_t time_us)
+{
+    int32_t d = (int32_t)((uint32_t)time_us - (uint32_t)b->last_frame_time_us);
+    return !b->have_frame || d > 0 || (d < 0 && !b->flight.sup.armed);
+}
+
 void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
 {
     mavlink_hil_sensor_t m;
@@ -94,12 +106,13 @@ void board_on_hil_sensor(board_t *b, const mavlink_frame_t *frame)
     uint32_t echo = (uint32_t)m.time_usec;
     flight_sensors_t s;
     bool plausible = to_sensors(&m, &s);
-    if (!plausible || (b->have_frame && m.time_usec == b->last_frame_time_us)) {
-        /* A retry, or a frame with a bad value: no flight_step, and no sign of a
-         * live stream either (a server stuck resending one frame, or sending only bad
-         * ones, must not hold off the failsafe). Answered with the outputs of now,
-         * which a disarm or the failsafe may have changed since. A bad frame is said
-         * at most once a heartbeat (board_poll clears the flag), after the answer. */
+    if (!plausible || !is_new(b, m.time_usec)) {
+        /* A retry, an old frame or a frame with a bad value: no flight_step, and no
+         * sign of a live stream either (a server stuck resending one frame or two,
+         * or sending only bad ones, must not hold off the failsafe). Answered with the
+         * outputs of now, which a disarm or the failsafe may have changed since. A bad
+         * frame is said at most once a heartbeat (board_poll clears the flag), after
+         * the answer. */
         b->repeated_frames++;
         answer(b, echo, flight_tick(&b->flight, clock_us(), &b->out));
         if (!plausible && !b->bad_frame_said)

@@ -1788,6 +1788,77 @@ CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsaf
          'level': test_level, 'level_refused': test_level_refused, 'altitude': test_altitude,
          'size': test_size}
 
+
+# ---- frames back in time (fwmisc) ---------------------------------------------------
+
+def test_back_in_time_failsafe():
+    """Only a frame newer than the last keeps the failsafe off: armed, a server that
+    alternates two old times (T-10 ms, T, T-10 ms, ...) for 60 frames is no live stream,
+    each answered from the outputs as they are, and the pins fall to 1000 us
+    FS_TIMEOUT_MS after the last new frame, as silence would."""
+    with VBoard() as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'back in time: arms')
+        vb.send(vb.enc.attitude_target(0.5))
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        last_end = vb.last_busy_cycle() + 72 * BYTE_CYCLES
+        R.check(min(vb.pwm_now()) > 1050, 'back in time: armed pins above idle first')
+        vb.take()
+        for i in range(60):
+            vb.send(vb.enc.hil_sensor(last - STEP_US if i % 2 == 0 else last))
+        got = answers(vb)
+        delay_ms = all_pins_idle_ms(vb, last_end)
+        R.check(len(got) == 60 and any(t.startswith('failsafe') for t in vb.texts()),
+                'back in time: 60 alternating old frames, each answered (%d), trip the failsafe (%s)'
+                % (len(got), vb.texts()))
+        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+                'back in time: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
+                % (None if delay_ms is None else round(delay_ms, 2)))
+        R.check(got and servo4(got[-1]) == [1000] * 4, 'back in time: and the later answers say so (%s)'
+                % [servo4(d) for d in got[-1:]])
+
+
+def test_back_in_time_steps():
+    """Armed, a frame older than the last runs no flight_step (the profile ELF's flight
+    region is not entered); disarmed, a frame back in time starts a new time base (a
+    new run starts its frames at 1 s again, a short one may have ended just after):
+    it is flown, and the board arms on the new stream and flies it."""
+    with VBoard(elf=PROFILE_ELF, marks=True) as vb:
+        vb.wait_idle()
+        R.check(arm_with_stream(vb, T0), 'back in time, steps: arms')
+        last = stream(vb, 5, T0 + 10 * STEP_US)[-1]
+        n0 = flight_steps(vb)
+        for k in (1, 2, 5):
+            vb.send(vb.enc.hil_sensor(last - k * STEP_US))
+        n_old = flight_steps(vb) - n0
+        stream(vb, 3, last + STEP_US)
+        n_new = flight_steps(vb) - n0 - n_old
+        R.check((n_old, n_new) == (0, 3), 'back in time, steps: armed, 3 old frames run no flight_step, '
+                '3 new ones do (%d, %d)' % (n_old, n_new))
+        vb.send(vb.enc.arm(False))
+        vb.take()
+        n1 = flight_steps(vb)
+        stream(vb, 4, T0 + STEP_US)  # just after the start of the last stream
+        R.check(flight_steps(vb) - n1 == 4, 'back in time, steps: disarmed, a stream back in time is flown '
+                '(%d of 4 frames)' % (flight_steps(vb) - n1))
+    for what, t_new in (('1 s, as a new run', 1_000_000), ('50 ms back', T0 + 60 * STEP_US - 50_000)):
+        with VBoard() as vb:
+            vb.wait_idle()
+            arm_with_stream(vb, T0)
+            stream(vb, 50, T0 + 10 * STEP_US)
+            vb.send(vb.enc.arm(False))
+            vb.take()
+            R.check(arm_with_stream(vb, t_new), 'back in time, new base (%s): arms on the new stream' % what)
+            vb.send(vb.enc.attitude_target(0.6))
+            seen = pins_follow(vb, t_new + 10 * STEP_US, 20, 'back in time, new base (%s)' % what)
+            R.check(seen and all(1050 < x <= 1900 for w in seen for x in w)
+                    and not any(x.startswith('failsafe') for x in vb.texts()),
+                    'back in time, new base (%s): flown, no failsafe (%s, %s)' % (what, seen[-1:], vb.texts()))
+
+
+CASES.update({'back_in_time_failsafe': test_back_in_time_failsafe, 'back_in_time_steps': test_back_in_time_steps})
+
+
 if __name__ == '__main__':
     names = sys.argv[1:] or list(CASES)
     for name in names:
