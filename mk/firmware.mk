@@ -6,22 +6,34 @@
 # markers to PORTK for the cycle benchmarks (never flash it: it drives PORTK).
 # build/hilbench-vboard: libsimavr host program that runs the ELF behind a pty.
 #
-#   make firmware [BAUD=500000]   fixed baud rate instead of the USB-sense choice
-#   make flash PORT=/dev/ttyACM0 [BAUD=500000]  avrdude over the stk500v2 bootloader;
-#                                 it builds for the BAUD it is given (none: USB-sense)
-#                                 and says which rate the flashed hex speaks
+#   make firmware [USB_BAUD=115200] [RADIO_BAUD=57600]  the link rate on USB (PA1 low)
+#                                 and on a telemetry radio (PA1 high), as ArduPilot
+#   make firmware BAUD=500000     one fixed rate for both (PA1 is not read)
+#   make flash PORT=/dev/ttyACM0 [BAUD=N | USB_BAUD=N RADIO_BAUD=N]  avrdude over the
+#                                 stk500v2 bootloader; it builds for the rates it is
+#                                 given and says which the flashed hex speaks
+# A rate USART0 cannot make within 2.5 % at 16 MHz (921600, 230400, 300) stops the
+# build at once with the list of those it can (uart0.c).
 
 AVR_CC     := avr-gcc
 AVR_OBJCOPY := avr-objcopy
 AVR_SIZE   := avr-size
 BAUD       ?=
+USB_BAUD   ?= 115200
+RADIO_BAUD ?= 57600
+FW_USB_BAUD := $(or $(BAUD),$(USB_BAUD))
+FW_RADIO_BAUD := $(or $(BAUD),$(RADIO_BAUD))
 FW_VERSION := 0.1.0
-FW_COMMIT  := $(shell git rev-parse --short=10 HEAD 2>/dev/null || echo nogit)$(shell git diff --quiet HEAD -- firmware_shim 2>/dev/null || echo -dirty)
+# -dirty: any change to what the firmware is built from, new untracked files included.
+FW_COMMIT  := $(shell git rev-parse --short=10 HEAD 2>/dev/null || echo nogit)$(if $(shell git status --porcelain -- firmware_shim mk/firmware.mk 2>/dev/null),-dirty)
 FW_BUILD_ID := $(FW_VERSION)+$(FW_COMMIT)
 
 AVR_CFLAGS := -mmcu=atmega2560 -DF_CPU=16000000UL -Os -std=c99 $(WARN) \
               -ffunction-sections -fdata-sections -I. -Ifirmware_shim \
-              $(if $(BAUD),-DHIL_BAUD=$(BAUD)UL)
+              -DHIL_USB_BAUD=$(FW_USB_BAUD)UL -DHIL_RADIO_BAUD=$(FW_RADIO_BAUD)UL
+# What the flags stamp holds: fixed here, since board.o's own AVR_CFLAGS (with the build
+# id) would otherwise reach the stamp when board.o is the first to need it.
+FW_STAMP_FLAGS := $(AVR_CFLAGS)
 # Only board.c reads the build id, so only it is rebuilt when the commit changes.
 FW_ID_FLAGS := -DHIL_BUILD_ID='"$(FW_BUILD_ID)"'
 AVR_LDFLAGS := -mmcu=atmega2560 -Wl,--gc-sections -mrelax
@@ -44,14 +56,19 @@ VBOARD_CFLAGS := $(HOST_CFLAGS) $(shell pkg-config --cflags simavr 2>/dev/null)
 ALL_TARGETS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim.hex \
                $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
 
-# Rebuild the AVR objects when the flags (baud, build id) change, and say so: a
-# `make flash` without the BAUD of the last `make firmware BAUD=N` rebuilds for the
-# default rate.
-FW_BAUD_SAYS := $(if $(BAUD),BAUD=$(BAUD),the default rate (115200 USB, 57600 radio; no BAUD given))
+# Rebuild the AVR objects when the flags (baud rates) change, and say so: a `make flash`
+# without the BAUD of the last `make firmware BAUD=N` rebuilds for the default rates.
+# New flags are checked first (the rates: whole numbers, then uart0.c's own check,
+# preprocessor only), so a bad rate stops the build before anything compiles.
+FW_BAUD_SAYS := $(if $(filter $(FW_USB_BAUD),$(FW_RADIO_BAUD)),a fixed $(FW_USB_BAUD) baud,$(FW_USB_BAUD) baud on USB and $(FW_RADIO_BAUD) on a radio)
 $(FW_FLAGS_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
-	@echo '$(AVR_CFLAGS)' | cmp -s - $@ || { [ ! -f $@ ] || echo 'firmware: build flags changed: rebuilding for $(FW_BAUD_SAYS)'; \
-	  echo '$(AVR_CFLAGS)' > $@; }
+	@echo '$(FW_STAMP_FLAGS)' | cmp -s - $@ || { \
+	  echo '$(FW_USB_BAUD) $(FW_RADIO_BAUD)' | grep -Eqx '[0-9]+ [0-9]+' || \
+	    { echo 'firmware: BAUD, USB_BAUD and RADIO_BAUD are whole numbers of bits per second (got USB $(FW_USB_BAUD), radio $(FW_RADIO_BAUD))' >&2; exit 2; }; \
+	  $(AVR_CC) $(FW_STAMP_FLAGS) -E firmware_shim/avr/uart0.c -o /dev/null || exit 2; \
+	  [ ! -f $@ ] || echo 'firmware: build flags changed: rebuilding for $(FW_BAUD_SAYS)'; \
+	  echo '$(FW_STAMP_FLAGS)' > $@; }
 
 $(FW_ID_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
@@ -75,10 +92,11 @@ $(BUILD)/firmware_shim.elf: $(FW_OBJS)
 $(BUILD)/firmware_shim_profile.elf: $(FW_PROFILE_OBJS)
 	$(AVR_CC) $(AVR_LDFLAGS) $^ $(AVR_LIBS) -o $@
 
-# firmware_shim.hex.baud: the link rate the hex speaks, for flash.sh to say.
+# firmware_shim.hex.baud: the link rate the hex speaks, for flash.sh to say: N (one
+# fixed rate) or `usb-sense USB RADIO`.
 $(BUILD)/firmware_shim.hex: $(BUILD)/firmware_shim.elf
 	$(AVR_OBJCOPY) -O ihex -R .eeprom $< $@
-	@echo '$(if $(BAUD),$(BAUD),usb-sense)' > $@.baud
+	@echo '$(if $(filter $(FW_USB_BAUD),$(FW_RADIO_BAUD)),$(FW_USB_BAUD),usb-sense $(FW_USB_BAUD) $(FW_RADIO_BAUD))' > $@.baud
 
 $(BUILD)/hilbench-vboard: $(VBOARD_SRCS) $(wildcard firmware_shim/vboard/*.h) | $(DEPS_STAMP)
 	@mkdir -p $(@D)
@@ -106,9 +124,11 @@ $(CRASH_ELFS): tests/firmware/crash_fw.c
 	@mkdir -p $(@D)
 	$(AVR_CC) -mmcu=atmega2560 -DF_CPU=16000000UL -Os $(WARN) $(CRASH_FLAG) $< -o $@
 
+# The crash ELFs are built by `make` too: test_firmware.py runs after a plain make.
+ALL_TARGETS += $(CRASH_ELFS)
 TEST_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard \
              $(BUILD)/firmware_shim.hex $(CRASH_ELFS)
-TEST_CMDS += tests/firmware/test_firmware.py
+TEST_CMDS += tests/firmware/test_firmware.py tests/firmware/test_fw_build.sh
 
 BENCH_DEPS += $(BUILD)/firmware_shim.elf $(BUILD)/firmware_shim_profile.elf $(BUILD)/hilbench-vboard
 BENCH_CMDS += tests/bench/bench_firmware.py

@@ -7,8 +7,9 @@
 # root, so when avrdude fails anyway the hint names the other causes.
 #
 # It says which link rate the firmware in HEX speaks (HEX.baud, written by
-# mk/firmware.mk next to the hex): `make flash` rebuilds for the BAUD it is given, so
-# a `make firmware BAUD=500000` is flashed as such only by `make flash BAUD=500000`.
+# mk/firmware.mk next to the hex): `make flash` rebuilds for the rates it is given
+# (BAUD, USB_BAUD, RADIO_BAUD), so a `make firmware BAUD=500000` is flashed as such
+# only by `make flash BAUD=500000`.
 set -u
 port=${1:-}
 hex=${2:-}
@@ -37,11 +38,13 @@ fi
 if [ ! -f "$hex" ]; then
   echo "flash: $hex not found (run make firmware)" >&2; exit 2
 fi
-baud=$(cat "$hex.baud" 2>/dev/null || echo unknown)
+# HEX.baud: N (one fixed rate), `usb-sense USB RADIO`, or `usb-sense` alone (written
+# before the two rates were build options: ArduPilot's).
+read -r baud usb radio _ 2>/dev/null <"$hex.baud" || baud=${baud:-unknown}
 case $baud in
-  usb-sense) echo "flash: $hex speaks 115200 baud on USB, 57600 on a telemetry radio" \
-                  "(for a fixed rate: make flash PORT=$port BAUD=N)" ;;
-  unknown) echo "flash: $hex: its link rate is not known (no $hex.baud; build it with make firmware)" ;;
+  usb-sense) echo "flash: $hex speaks ${usb:-115200} baud on USB, ${radio:-57600} on a telemetry radio" \
+                  "(for a fixed rate: make flash PORT=$port BAUD=N; or USB_BAUD=N RADIO_BAUD=N)" ;;
+  ''|unknown) echo "flash: $hex: its link rate is not known (no $hex.baud; build it with make firmware)" ;;
   *) echo "flash: $hex speaks a fixed $baud baud (built with BAUD=$baud)" ;;
 esac
 # Opening the port toggles DTR, which resets the board into its bootloader.

@@ -7,36 +7,57 @@
 #include "profile.h"
 #include <util/atomic.h>
 
+/* The two link rates (make firmware USB_BAUD=N RADIO_BAUD=N, or BAUD=N for both):
+ * ArduPilot's unless the build says otherwise. */
+#ifndef HIL_USB_BAUD
+#define HIL_USB_BAUD 115200UL
+#endif
+#ifndef HIL_RADIO_BAUD
+#define HIL_RADIO_BAUD 57600UL
+#endif
+
+/* With U2X the USART runs F_CPU / (8 (UBRR + 1)), UBRR 12 bits, rounded as Arduino
+ * does (115200 -> 16, 57600 -> 34, 500000 -> 3). A rate is refused when UBRR does not
+ * fit or the real rate is more than 2.5 % off the one asked for: 115200 is really
+ * 117,647 (+2.1 %, as ArduPilot runs it; the USB bridge chip makes the same), 230400
+ * would be -3.5 %, 921600 really 1,000,000 (+8.5 %), 300 needs UBRR 6666. */
+#define UART0_UBRR(baud) ((F_CPU / 4u / (baud) - 1u) / 2u)
+#define UART0_CLOCKS(baud) (8u * (UART0_UBRR(baud) + 1u) * (baud)) /* F_CPU if exact */
+#define UART0_OFF(baud) \
+    (UART0_CLOCKS(baud) > F_CPU ? UART0_CLOCKS(baud) - F_CPU : F_CPU - UART0_CLOCKS(baud))
+#define UART0_BAUD_BAD(baud) \
+    ((baud) < 1u || (baud) > F_CPU / 8u || UART0_UBRR(baud) > 4095u || \
+     40u * UART0_OFF(baud) > UART0_CLOCKS(baud))
+#if UART0_BAUD_BAD(HIL_USB_BAUD)
+#error "USB_BAUD (or BAUD) is not a rate USART0 makes within 2.5 % at 16 MHz; \
+these are: 600 1200 2400 4800 9600 14400 19200 28800 38400 57600 76800 115200 \
+250000 500000 1000000 2000000 (not 300 230400 460800 921600)"
+#endif
+#if UART0_BAUD_BAD(HIL_RADIO_BAUD)
+#error "RADIO_BAUD (or BAUD) is not a rate USART0 makes within 2.5 % at 16 MHz; \
+these are: 600 1200 2400 4800 9600 14400 19200 28800 38400 57600 76800 115200 \
+250000 500000 1000000 2000000 (not 300 230400 460800 921600)"
+#endif
+
+/* One rate for both: PA1 is not read (a BAUD=N build), as nothing would change. */
+#define UART0_SENSE (HIL_USB_BAUD != HIL_RADIO_BAUD)
+
 static volatile uint8_t rx_buf[UART0_RX_BYTES], tx_buf[UART0_TX_BYTES];
 static volatile uint8_t rx_head, rx_tail, tx_head, tx_tail; /* 8 bits: 256-byte rings */
 static volatile uint16_t rx_overruns;
 static uint32_t baud_nominal;
+static uint8_t usb_sense; /* PINA & PA1 as last seen: 0 USB, else the radio */
 
 #if UART0_RX_BYTES != 256 || UART0_TX_BYTES != 256
 #error "the ring indices are uint8_t and wrap at 256"
 #endif
 
-#ifndef HIL_BAUD
-static uint8_t usb_sense; /* PINA & PA1 as last seen: 0 USB, else the radio */
-#endif
-
-static uint32_t choose_baud(void)
-{
-#ifdef HIL_BAUD
-    return HIL_BAUD;
-#else
-    DDRA &= (uint8_t)~_BV(PA1);   /* input, no pull-up, as ArduPilot's APM2 HAL */
-    usb_sense = PINA & _BV(PA1);
-    return usb_sense ? 57600u : 115200u;
-#endif
-}
-
-/* (Re)starts USART0 at baud_nominal with empty rings: bytes queued for the other
- * rate would arrive as garbage at this one. */
+/* (Re)starts USART0 at the rate for usb_sense with empty rings: bytes queued for the
+ * other rate would arrive as garbage at this one. */
 static void start(void)
 {
-    /* Arduino's rounding with U2X: 115200 -> 16, 57600 -> 34, 500000 -> 3. */
-    uint16_t ubrr = (uint16_t)((F_CPU / 4u / baud_nominal - 1u) / 2u);
+    uint16_t ubrr = usb_sense ? UART0_UBRR(HIL_RADIO_BAUD) : UART0_UBRR(HIL_USB_BAUD);
+    baud_nominal = usb_sense ? HIL_RADIO_BAUD : HIL_USB_BAUD;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         UCSR0B = 0;
         rx_head = rx_tail = tx_head = tx_tail = 0;
@@ -53,20 +74,22 @@ static void start(void)
 
 void uart0_init(void)
 {
-    baud_nominal = choose_baud();
+    if (UART0_SENSE) {
+        DDRA &= (uint8_t)~_BV(PA1); /* input, no pull-up, as ArduPilot's APM2 HAL */
+        usb_sense = PINA & _BV(PA1);
+    }
     start();
 }
 
 void uart0_check_usb(void)
 {
-#ifndef HIL_BAUD
+    if (!UART0_SENSE)
+        return;
     uint8_t now = PINA & _BV(PA1);
     if (now == usb_sense)
         return;
     usb_sense = now;
-    baud_nominal = now ? 57600u : 115200u;
     start();
-#endif
 }
 
 uint32_t uart0_baud(void) { return baud_nominal; }
