@@ -300,9 +300,9 @@ def test_step_budget():
         n0 = len(vb.events)
         arm_with_stream(vb, T0)
         vb.send(vb.enc.attitude_target(0.55, q=(0.9996573, 0.0174524, 0.0, 0.0)))
-        for i in range(40):
+        for i in range(40):  # after the arming stream's last frame: an older one is not flown
             g = 0.05 * ((i % 9) - 4) / 4
-            vb.send(vb.enc.hil_sensor(T0 + (10 + i) * 6369, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
+            vb.send(vb.enc.hil_sensor(T0 + 9 * STEP_US + (1 + i) * 6369, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
         steps = flight_step_cycles(vb.events[n0:])
         R.check(len(steps) == 50, 'step budget: every frame measured (%d of 50)' % len(steps))
         worst = max(range(len(steps)), key=lambda i: steps[i]) if steps else 0
