@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
@@ -218,6 +219,8 @@ link_t *link_alloc(link_kind_t kind, const char *spec_text)
         return NULL;
     l->kind = kind;
     l->fd = -1;
+    l->lock_fd = -1;
+    atomic_init(&l->released, false);
     snprintf(l->spec_text, sizeof l->spec_text, "%s", spec_text);
     pthread_mutex_init(&l->err_lock, NULL);
     atomic_init(&l->corrupt_rate, 0.0);
@@ -445,16 +448,47 @@ static bool is_socket(const link_t *l)
     return l->kind == LINK_KIND_TCP || l->kind == LINK_KIND_SOCKET;
 }
 
-/* The link is gone: a tty that hung up is unplugged, a socket is closed. */
+/* A tty that hung up is let go at once, so that a USB device (cdc_acm) unplugged and
+ * plugged back comes back under the same name instead of the next free one: the kernel
+ * keeps the old minor until its last open is closed. The fd is not closed but replaced
+ * (dup3) by the read end of a pipe without writers, because another thread may be in
+ * poll or write on it: a closed number could be reused by any file the process opens
+ * next. The placeholder polls as a hang-up, reads EOF and refuses writes (EBADF), so
+ * the link keeps reporting the unplug; reopen and close then close it like the device.
+ * Only the first thread to see the hang-up does this. */
+static void release_device(link_t *l)
+{
+    if (atomic_exchange(&l->released, true))
+        return;
+    ioctl(l->fd, TIOCNXCL); /* a tty that outlives the hang-up (a pty) is not left claimed */
+    int p[2];
+    if (pipe2(p, O_CLOEXEC | O_NONBLOCK) == 0) {
+        close(p[1]);
+        if (dup3(p[0], l->fd, O_CLOEXEC) < 0)
+            atomic_store(&l->released, false); /* still holding it: nothing else to do */
+        close(p[0]);
+    }
+    if (l->lock_fd >= 0) {
+        close(l->lock_fd);
+        l->lock_fd = -1;
+    }
+}
+
+/* The link is gone: a tty that hung up is unplugged (and let go), a socket is closed.
+ * Once let go, the first unplug error stands: the placeholder's EOF says nothing new. */
 static ssize_t fd_gone(link_t *l, int e)
 {
-    if (is_socket(l))
+    if (is_socket(l)) {
         link_set_error(l, NULL, LINK_ERR_CLOSED, "%s: the peer closed the connection%s%s",
                        l->spec_text, e ? ": " : "", e ? strerror(e) : "");
-    else
-        link_set_error(l, NULL, LINK_ERR_UNPLUGGED,
-                       "%s: device unplugged (or its other end closed)%s%s", l->spec_text,
-                       e ? ": " : "", e ? strerror(e) : "");
+        return -1;
+    }
+    if (atomic_load(&l->released))
+        return -1;
+    link_set_error(l, NULL, LINK_ERR_UNPLUGGED,
+                   "%s: device unplugged (or its other end closed)%s%s", l->spec_text,
+                   e ? ": " : "", e ? strerror(e) : "");
+    release_device(l);
     return -1;
 }
 
@@ -464,7 +498,7 @@ static bool gone_errno(int e)
            e == ENOTCONN || e == EBADF;
 }
 
-static ssize_t fd_read_some(link_t *l, void *buf, size_t cap, int timeout_ms)
+ssize_t link_fd_read_some(link_t *l, void *buf, size_t cap, int timeout_ms)
 {
     int64_t deadline = deadline_after(timeout_ms);
     for (;;) {
@@ -492,7 +526,7 @@ static ssize_t fd_read_some(link_t *l, void *buf, size_t cap, int timeout_ms)
     }
 }
 
-static ssize_t fd_write_some(link_t *l, const void *buf, size_t len, int timeout_ms)
+ssize_t link_fd_write_some(link_t *l, const void *buf, size_t len, int timeout_ms)
 {
     struct pollfd pfd = { .fd = l->fd, .events = POLLOUT };
     int r = poll(&pfd, 1, timeout_ms);
@@ -514,11 +548,16 @@ static ssize_t fd_write_some(link_t *l, const void *buf, size_t len, int timeout
     return -1;
 }
 
+/* A tty's TIOCEXCL (our claim) belongs to the tty, not to our fd: it stays set while
+ * anyone else keeps the tty open (the far side of a pty, a console), locking every
+ * later non-root opener out. So it is cleared before closing. */
 static void fd_close(link_t *l)
 {
+    if (l->fd >= 0 && !is_socket(l) && l->kind != LINK_KIND_PIPE)
+        ioctl(l->fd, TIOCNXCL);
     if (l->fd >= 0)
         close(l->fd);
     l->fd = -1;
 }
 
-const link_ops_t link_fd_ops = { fd_read_some, fd_write_some, fd_close };
+const link_ops_t link_fd_ops = { link_fd_read_some, link_fd_write_some, fd_close };

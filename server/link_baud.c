@@ -1,15 +1,24 @@
-/* link_baud.c — a serial rate that has no B<rate> constant, set through termios2.
+/* link_baud.c — serial rates through termios2: setting a rate that has no B<rate>
+ * constant, reading back what the driver took, and saving a port's settings.
  *
- * The termios backend (ptys, and ttys libserialport does not know) sets the usual
- * rates with cfsetspeed; any other rate a spec asks for (serial:PATH@123457) is set
- * exactly with Linux's TCSETS2 and BOTHER, the way libserialport does it for real
- * ports, instead of silently becoming some standard rate. Its own file because
- * <asm/termbits.h> and glibc's <termios.h> define the same names. */
+ * Both serial backends set the rate a spec asks for and then read it back with
+ * TCGETS2, because a driver that cannot make a rate does not fail the call: the
+ * kernel's serial core keeps the old rate (or 9600) and reports success, a USB
+ * adapter may round. Any rate other than the one asked for is an error naming both,
+ * never a silent fallback. A rate without a constant (serial:PATH@123457) is set with
+ * TCSETS2 and BOTHER, the way libserialport does it for real ports. The settings as
+ * found are saved before configuring, so that a refused open leaves the port as it
+ * was. Its own file because <asm/termbits.h> and glibc's <termios.h> define the same
+ * names. */
 #include <asm/termbits.h>
 #include <errno.h>
+#include <string.h>
 #include <sys/ioctl.h>
 
 #include "link_internal.h"
+
+_Static_assert(sizeof(struct termios2) <= sizeof(((link_tty_state_t *)0)->bytes),
+               "link_tty_state_t holds a struct termios2");
 
 int link_set_custom_baud(int fd, int baud)
 {
@@ -19,14 +28,47 @@ int link_set_custom_baud(int fd, int baud)
     tio.c_cflag &= ~(tcflag_t)(CBAUD | (CBAUD << IBSHIFT));
     tio.c_cflag |= BOTHER | (BOTHER << IBSHIFT);
     tio.c_ispeed = tio.c_ospeed = (speed_t)baud;
-    if (ioctl(fd, TCSETS2, &tio) != 0)
-        return -1;
-    /* a driver may round the rate or ignore BOTHER: read back what it took */
-    if (ioctl(fd, TCGETS2, &tio) != 0)
-        return -1;
-    if (tio.c_ospeed != (speed_t)baud) {
-        errno = EINVAL;
+    return ioctl(fd, TCSETS2, &tio);
+}
+
+int link_check_baud(int fd, int baud, const char *path, link_error_t *err)
+{
+    struct termios2 tio;
+    if (ioctl(fd, TCGETS2, &tio) != 0) {
+        link_set_error(NULL, err, LINK_ERR_IO, "cannot read back the baud rate of %s: %s", path,
+                       strerror(errno));
         return -1;
     }
-    return 0;
+    /* an input speed of 0 means "the same as the output" */
+    speed_t in = tio.c_ispeed ? tio.c_ispeed : tio.c_ospeed;
+    if (tio.c_ospeed == (speed_t)baud && in == (speed_t)baud)
+        return 0;
+    if (in == tio.c_ospeed)
+        link_set_error(NULL, err, LINK_ERR_IO,
+                       "%s cannot run at %d baud: the device took %u instead (a rate it "
+                       "cannot make; 115200 and 57600 work on any port)", path, baud,
+                       (unsigned)tio.c_ospeed);
+    else
+        link_set_error(NULL, err, LINK_ERR_IO,
+                       "%s cannot run at %d baud: the device took %u out, %u in (a rate it "
+                       "cannot make; 115200 and 57600 work on any port)", path, baud,
+                       (unsigned)tio.c_ospeed, (unsigned)in);
+    return -1;
+}
+
+void link_tty_save(int fd, link_tty_state_t *s)
+{
+    struct termios2 tio;
+    s->valid = ioctl(fd, TCGETS2, &tio) == 0;
+    if (s->valid)
+        memcpy(s->bytes, &tio, sizeof tio);
+}
+
+void link_tty_restore(int fd, const link_tty_state_t *s)
+{
+    struct termios2 tio;
+    if (!s->valid)
+        return;
+    memcpy(&tio, s->bytes, sizeof tio);
+    ioctl(fd, TCSETS2, &tio); /* best effort: the open is failing anyway */
 }

@@ -30,6 +30,8 @@ struct link {
     char spec_text[300];
     const link_ops_t *ops;
     int fd;                      /* device or socket; the pipe's eventfd */
+    int lock_fd;                 /* serial via libserialport: our claim on it, else -1 */
+    atomic_bool released;        /* a tty that hung up: the device is let go (fd_gone) */
     struct sp_port *sp;          /* serial via libserialport, else NULL */
     struct link_pipe_end *pipe;  /* pipe, else NULL */
 
@@ -41,6 +43,9 @@ struct link {
     atomic_uint_fast64_t bytes_read, bytes_written, bytes_corrupted;
 };
 
+/* The shared fd moves, and the table of them (serial adds its own close). */
+ssize_t link_fd_read_some(link_t *l, void *buf, size_t cap, int timeout_ms);
+ssize_t link_fd_write_some(link_t *l, const void *buf, size_t len, int timeout_ms);
 extern const link_ops_t link_fd_ops;
 
 /* Record an error on l (or only in *out when l is NULL); printf-style message. */
@@ -55,9 +60,20 @@ link_t *link_alloc(link_kind_t kind, const char *spec_text);
 
 /* Backends: open into l (l->spec already set). 0, or -1 with *err filled. */
 int link_serial_open(link_t *l, link_error_t *err);
-/* Sets fd to exactly baud with termios2 (link_baud.c); -1 with errno if the driver
- * will not take it. */
+/* Sets fd to baud with termios2 and BOTHER (link_baud.c), for a rate without a
+ * B<rate> constant; -1 with errno if the ioctl fails. */
 int link_set_custom_baud(int fd, int baud);
+/* Reads back what the driver took (TCGETS2): 0 if fd runs at baud both ways, else -1
+ * with *err naming the port as the user gave it, the rate asked and the rate taken. */
+int link_check_baud(int fd, int baud, const char *path, link_error_t *err);
+/* A port's whole settings, saved before configuring it so that a refused open leaves
+ * the port as it found it. */
+typedef struct link_tty_state {
+    bool valid;
+    unsigned char bytes[64]; /* a struct termios2 */
+} link_tty_state_t;
+void link_tty_save(int fd, link_tty_state_t *s);
+void link_tty_restore(int fd, const link_tty_state_t *s);
 int link_tcp_open(link_t *l, int connect_timeout_ms, link_error_t *err);
 
 /* Milliseconds left until deadline_ns (CLOCK_MONOTONIC); -1 passes through "forever". */

@@ -1,19 +1,30 @@
 /* link_serial.c — the serial backends: libserialport for real devices, termios for
  * pseudo-terminals, and the port list for the board picker.
  *
+ * A path is resolved first (realpath): users name a port by its stable symlink in
+ * /dev/serial/by-id/, which libserialport cannot look up and which is no pty; the kind
+ * comes from the device itself, errors name the path as the user gave it.
  * libserialport opens and configures a real port (8N1, no flow control) but refuses
  * ptys (it looks the name up under /sys and needs TIOCMGET), so a pty — the virtual
- * board, socat — is opened with plain termios in raw mode (a rate without a B<rate>
- * constant through termios2, link_baud.c; a pty takes any). Either way the bytes then
- * move through the shared fd code in link.c, so "unplugged" means the same on both.
- * A port is claimed with TIOCEXCL and an exclusive flock: TIOCEXCL stops other
- * programs (but not root), the flock stops a second hilbench even as root. */
+ * board, socat — is opened with plain termios in raw mode. Either way the rate is read
+ * back after setting it (link_baud.c), and the bytes then move through the shared fd
+ * code in link.c, so "unplugged" means the same on both.
+ * A port is claimed with an exclusive flock and TIOCEXCL: TIOCEXCL stops other
+ * programs (but not root), the flock stops a second hilbench even as root; both are
+ * let go on close (TIOCEXCL is the tty's, and outlives us while anyone else, a pty's
+ * master or a console, keeps the tty open). The claim
+ * comes before any configuration — sp_open itself rewrites the port's termios — so a
+ * refused second opener leaves the holder's port as it was; a port that will not take
+ * the rate is put back as it was found. */
 #include "link_internal.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <grp.h>
 #include <libserialport.h>
+#include <limits.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
 #include <sys/ioctl.h>
@@ -29,7 +40,40 @@ static bool is_pty_device(const char *path, const struct stat *st)
     return strncmp(path, "/dev/pts/", 9) == 0 || (maj >= 136 && maj <= 143);
 }
 
-static void open_error(link_error_t *err, const char *path, int e)
+/* Permission denied: the advice depends on the group that owns the device. A group
+ * that may read and write it is the one to join (dialout on most distributions, uucp
+ * on Arch); one that may not leaves only the owner, so the port wants a udev rule. */
+static void permission_error(link_error_t *err, const char *path, const char *real)
+{
+    struct stat st = { 0 };
+    char gname[64] = "";
+    if (real && stat(real, &st) == 0) {
+        struct group gr, *g = NULL;
+        char buf[1024];
+        if (getgrgid_r(st.st_gid, &gr, buf, sizeof buf, &g) == 0 && g)
+            snprintf(gname, sizeof gname, "%s", g->gr_name);
+        else
+            snprintf(gname, sizeof gname, "%u", (unsigned)st.st_gid);
+    }
+    if (!gname[0])
+        link_set_error(NULL, err, LINK_ERR_PERMISSION,
+                       "permission denied opening %s: add your user to the group that owns "
+                       "it (ls -l shows it; usually dialout) and log in again", path);
+    else if ((st.st_mode & 0060) == 0060)
+        link_set_error(NULL, err, LINK_ERR_PERMISSION,
+                       "permission denied opening %s: it belongs to the %s group: add your "
+                       "user to it (sudo usermod -aG %s $USER) and log in again", path, gname,
+                       gname);
+    else
+        link_set_error(NULL, err, LINK_ERR_PERMISSION,
+                       "permission denied opening %s (mode %03o, group %s: only its owner "
+                       "may): give it to the dialout group (a udev rule, or chgrp + chmod 660) "
+                       "and join it (sudo usermod -aG dialout $USER), then log in again", path,
+                       (unsigned)(st.st_mode & 0777), gname);
+}
+
+/* An error opening path (as the user gave it; real is what it resolved to, or NULL). */
+static void open_error(link_error_t *err, const char *path, const char *real, int e)
 {
     link_err_t kind = link_errno_open_kind(e);
     switch (kind) {
@@ -37,9 +81,7 @@ static void open_error(link_error_t *err, const char *path, int e)
         link_set_error(NULL, err, kind, "no such device: %s (is the board plugged in?)", path);
         break;
     case LINK_ERR_PERMISSION:
-        link_set_error(NULL, err, kind,
-                       "permission denied opening %s: add your user to the dialout group "
-                       "(sudo usermod -aG dialout $USER) and log in again", path);
+        permission_error(err, path, real);
         break;
     case LINK_ERR_BUSY:
         link_set_error(NULL, err, kind,
@@ -54,14 +96,13 @@ static void open_error(link_error_t *err, const char *path, int e)
     }
 }
 
-/* Claim the port for this link alone. */
-static int claim(int fd, const char *path, link_error_t *err)
+/* The exclusive flock that says "this port is ours". */
+static int lock_port(int fd, const char *path, const char *real, link_error_t *err)
 {
     if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
-        open_error(err, path, errno == EWOULDBLOCK ? EBUSY : errno);
+        open_error(err, path, real, errno == EWOULDBLOCK ? EBUSY : errno);
         return -1;
     }
-    ioctl(fd, TIOCEXCL); /* best effort: a pty master may not allow it */
     return 0;
 }
 
@@ -79,7 +120,8 @@ static speed_t termios_speed(int baud)
     return B0; /* none: link_set_custom_baud sets it */
 }
 
-/* The rate for a termios port: a standard one in tio, any other on the fd itself. */
+/* The rate for a termios port: a standard one in tio, any other on the fd itself; then
+ * read back, whichever way it was set. */
 static int set_termios_baud(int fd, struct termios *tio, int baud, const char *path,
                             link_error_t *err)
 {
@@ -89,7 +131,7 @@ static int set_termios_baud(int fd, struct termios *tio, int baud, const char *p
         cfsetospeed(tio, code);
     }
     if (tcsetattr(fd, TCSANOW, tio) != 0) {
-        open_error(err, path, errno);
+        open_error(err, path, NULL, errno);
         return -1;
     }
     if (code == B0 && link_set_custom_baud(fd, baud) != 0) {
@@ -97,27 +139,30 @@ static int set_termios_baud(int fd, struct termios *tio, int baud, const char *p
                        "work everywhere: 57600, 115200, 500000, ...)", path, baud, strerror(errno));
         return -1;
     }
-    return 0;
+    return link_check_baud(fd, baud, path, err);
 }
 
-static int open_termios(link_t *l, link_error_t *err)
+static int open_termios(link_t *l, const char *real, link_error_t *err)
 {
     const char *path = l->spec.path;
-    int fd = open(path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    int fd = open(real, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
-        open_error(err, path, errno);
+        open_error(err, path, real, errno);
         return -1;
     }
     struct termios tio;
     if (!isatty(fd) || tcgetattr(fd, &tio) != 0) {
         close(fd);
-        open_error(err, path, ENOTTY);
+        open_error(err, path, real, ENOTTY);
         return -1;
     }
-    if (claim(fd, path, err) != 0) {
+    if (lock_port(fd, path, real, err) != 0) {
         close(fd);
         return -1;
     }
+    ioctl(fd, TIOCEXCL); /* best effort: a pty master may not allow it */
+    link_tty_state_t found;
+    link_tty_save(fd, &found);
     cfmakeraw(&tio);
     tio.c_cflag |= CLOCAL | CREAD;
     tio.c_cflag &= ~(CSTOPB | PARENB | CRTSCTS);
@@ -125,6 +170,8 @@ static int open_termios(link_t *l, link_error_t *err)
     tio.c_cc[VMIN] = 0;
     tio.c_cc[VTIME] = 0;
     if (set_termios_baud(fd, &tio, l->spec.baud, path, err) != 0) {
+        link_tty_restore(fd, &found);
+        ioctl(fd, TIOCNXCL);
         close(fd);
         return -1;
     }
@@ -137,21 +184,21 @@ static int open_termios(link_t *l, link_error_t *err)
 
 static void sp_close_link(link_t *l)
 {
+    if (l->fd >= 0)
+        ioctl(l->fd, TIOCNXCL); /* see fd_close in link.c */
     if (l->sp) {
         sp_close(l->sp);
         sp_free_port(l->sp);
         l->sp = NULL;
     }
+    if (l->lock_fd >= 0)
+        close(l->lock_fd);
+    l->lock_fd = -1;
     l->fd = -1;
 }
 
-static const link_ops_t *serial_ops(void)
-{
-    static link_ops_t ops;
-    ops = link_fd_ops;
-    ops.close = sp_close_link;
-    return &ops;
-}
+/* One table for every libserialport link: opens in other threads read it, none writes. */
+static const link_ops_t serial_ops = { link_fd_read_some, link_fd_write_some, sp_close_link };
 
 static int configure(struct sp_port *sp, int baud)
 {
@@ -162,56 +209,86 @@ static int configure(struct sp_port *sp, int baud)
     return 0;
 }
 
-static int open_libserialport(link_t *l, struct sp_port *sp, link_error_t *err)
+/* Claim the port on an fd of our own, then let libserialport open and configure it:
+ * sp_open rewrites the port's termios (raw mode, HUPCL off), so it must not run on a
+ * port someone else holds. TIOCEXCL only after sp_open, which it would refuse. */
+static int open_libserialport(link_t *l, const char *real, struct sp_port *sp,
+                              link_error_t *err)
 {
     const char *path = l->spec.path;
-    if (sp_open(sp, SP_MODE_READ_WRITE) != SP_OK) {
-        int e = sp_last_error_code();
+    int lock_fd = open(real, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (lock_fd < 0) {
+        open_error(err, path, real, errno);
         sp_free_port(sp);
-        open_error(err, path, e ? e : EIO);
         return -1;
     }
-    if (configure(sp, l->spec.baud) != SP_OK) {
+    if (lock_port(lock_fd, path, real, err) != 0) {
+        close(lock_fd);
+        sp_free_port(sp);
+        return -1;
+    }
+    link_tty_state_t found;
+    link_tty_save(lock_fd, &found);
+    if (sp_open(sp, SP_MODE_READ_WRITE) != SP_OK) {
+        int e = sp_last_error_code();
+        open_error(err, path, real, e ? e : EIO);
+        link_tty_restore(lock_fd, &found);
+        close(lock_fd);
+        sp_free_port(sp);
+        return -1;
+    }
+    ioctl(lock_fd, TIOCEXCL); /* the tty's flag, whichever fd sets it */
+    int fd = -1;
+    sp_get_port_handle(sp, &fd);
+    if (configure(sp, l->spec.baud) != 0) {
         char *m = sp_last_error_message();
         link_set_error(NULL, err, LINK_ERR_IO, "cannot set %s to %d baud 8N1: %s", path,
                        l->spec.baud, m ? m : "unknown error");
         sp_free_error_message(m);
-        sp_close(sp);
-        sp_free_port(sp);
-        return -1;
+        fd = -1;
+    } else if (link_check_baud(fd, l->spec.baud, path, err) != 0) {
+        fd = -1;
     }
-    int fd = -1;
-    sp_get_port_handle(sp, &fd);
-    if (claim(fd, path, err) != 0) {
+    if (fd < 0) {
+        link_tty_restore(lock_fd, &found);
+        ioctl(lock_fd, TIOCNXCL);
         sp_close(sp);
         sp_free_port(sp);
+        close(lock_fd);
         return -1;
     }
     l->sp = sp;
     l->fd = fd;
+    l->lock_fd = lock_fd;
     l->kind = LINK_KIND_SERIAL;
-    l->ops = serial_ops();
+    l->ops = &serial_ops;
     return 0;
 }
 
 int link_serial_open(link_t *l, link_error_t *err)
 {
     const char *path = l->spec.path;
+    char real[PATH_MAX];
+    if (!realpath(path, real)) {
+        open_error(err, path, NULL, errno);
+        return -1;
+    }
     struct stat st;
-    if (stat(path, &st) != 0) {
-        open_error(err, path, errno);
+    if (stat(real, &st) != 0) {
+        open_error(err, path, NULL, errno);
         return -1;
     }
     if (!S_ISCHR(st.st_mode)) {
-        open_error(err, path, ENOTTY);
+        open_error(err, path, real, ENOTTY);
         return -1;
     }
-    if (is_pty_device(path, &st))
-        return open_termios(l, err);
+    atomic_store(&l->released, false);
+    if (is_pty_device(real, &st))
+        return open_termios(l, real, err);
     struct sp_port *sp = NULL;
-    if (sp_get_port_by_name(path, &sp) != SP_OK)
-        return open_termios(l, err); /* a tty libserialport does not know: try termios */
-    return open_libserialport(l, sp, err);
+    if (sp_get_port_by_name(real, &sp) != SP_OK)
+        return open_termios(l, real, err); /* a tty libserialport does not know: try termios */
+    return open_libserialport(l, real, sp, err);
 }
 
 int link_list_ports(link_port_info_t *out, int max, link_error_t *err)

@@ -12,6 +12,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -49,6 +50,13 @@ static int try_connect(const struct addrinfo *ai, int64_t deadline_ns, int *out)
     return 0;
 }
 
+/* HOST:PORT as a user writes it: an IPv6 literal in brackets ([::1]:5760). */
+static void host_port(const link_spec_t *s, char *out, size_t len)
+{
+    bool v6 = strchr(s->host, ':') != NULL;
+    snprintf(out, len, "%s%s%s:%s", v6 ? "[" : "", s->host, v6 ? "]" : "", s->port);
+}
+
 int link_tcp_open(link_t *l, int connect_timeout_ms, link_error_t *err)
 {
     const link_spec_t *s = &l->spec;
@@ -69,17 +77,17 @@ int link_tcp_open(link_t *l, int connect_timeout_ms, link_error_t *err)
     }
     freeaddrinfo(res);
     if (e != 0) {
+        char where[300];
+        host_port(s, where, sizeof where);
         if (e == ECONNREFUSED)
             link_set_error(NULL, err, LINK_ERR_REFUSED,
-                           "connection refused by %s:%s (is the bridge or peer running?)",
-                           s->host, s->port);
+                           "connection refused by %s (is the bridge or peer running?)", where);
         else if (e == ETIMEDOUT)
             link_set_error(NULL, err, LINK_ERR_TIMEOUT,
-                           "no answer from %s:%s within %d ms", s->host, s->port,
-                           connect_timeout_ms);
+                           "no answer from %s within %d ms", where, connect_timeout_ms);
         else
-            link_set_error(NULL, err, link_errno_open_kind(e), "cannot connect to %s:%s: %s",
-                           s->host, s->port, strerror(e));
+            link_set_error(NULL, err, link_errno_open_kind(e), "cannot connect to %s: %s", where,
+                           strerror(e));
         return -1;
     }
     l->fd = fd;

@@ -7,13 +7,18 @@
  * is "device unplugged" on read and on write; a device that comes back under the same
  * name (a symlink, as socat or udev make) is reopened. Paths that do not exist, that
  * are not ttys, a second opener (port busy) and, when run as root, an unprivileged
- * opener (permission denied) give the errors a user should see. */
+ * opener (permission denied, with advice for the group that owns the device) give the
+ * errors a user should see. An unplugged device is let go as soon as the unplug is
+ * seen, the error kept. */
 #include "check.h"
 #include "test_link_stream.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <grp.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <termios.h>
@@ -67,6 +72,14 @@ static void test_stream(void)
     CHECK(n >= 0 && n < (ssize_t)sizeof big && link_last_error(l).kind == LINK_ERR_TIMEOUT,
           "write into a full pty returned %zd (%s)", n, link_err_name(link_last_error(l).kind));
     link_close(l);
+    /* our claim goes with us: the pty lives on (its master is open), TIOCEXCL must not */
+    int s = open(name, O_RDWR | O_NOCTTY | O_NONBLOCK);
+    int excl = 1;
+    CHECK(s >= 0 && ioctl(s, TIOCGEXCL, &excl) == 0 && excl == 0,
+          "after close, %s is still exclusive (%d): a non-root opener would be refused", name,
+          excl);
+    if (s >= 0)
+        close(s);
     close(m);
 }
 
@@ -161,30 +174,125 @@ static void test_error_paths(void)
     CHECK(l == NULL && strstr(e.msg, "plugged in") != NULL, "hint: %s", e.msg);
 }
 
-/* As root every open succeeds; drop to nobody in a child to see the refusal. */
+/* Does this process have the device rdev open on any fd? */
+static bool holds_device(dev_t rdev)
+{
+    DIR *d = opendir("/proc/self/fd");
+    if (!d)
+        return false;
+    bool held = false;
+    struct dirent *de;
+    while ((de = readdir(d))) {
+        struct stat st;
+        if (de->d_name[0] != '.' && atoi(de->d_name) != dirfd(d) &&
+            fstatat(dirfd(d), de->d_name, &st, 0) == 0 && S_ISCHR(st.st_mode) &&
+            st.st_rdev == rdev)
+            held = true;
+    }
+    closedir(d);
+    return held;
+}
+
+/* Once the unplug is seen, the device is let go (a cdc_acm board that comes back gets
+ * its old name), and the link keeps saying why, on read, write and poll alike. */
+static void test_unplug_lets_go(void)
+{
+    char name[128];
+    int m = make_pty(name, sizeof name);
+    struct stat st;
+    CHECK(m >= 0 && stat(name, &st) == 0, "a pty");
+    link_error_t e;
+    link_t *l = open_spec("serial:%s", name, &e);
+    CHECK(l != NULL, "open: %s", e.msg);
+    if (!l)
+        return;
+    CHECK(holds_device(st.st_rdev), "an open link holds %s", name);
+    close(m);
+    uint8_t buf[8];
+    CHECK(link_read(l, buf, sizeof buf, 1000) == -1, "read after unplug");
+    link_error_t first = link_last_error(l);
+    CHECK(first.kind == LINK_ERR_UNPLUGGED, "unplugged: %s", first.msg);
+    CHECK(!holds_device(st.st_rdev), "an unplugged link still holds %s open", name);
+    struct pollfd p = { .fd = link_fd(l), .events = POLLIN };
+    CHECK(poll(&p, 1, 1000) == 1, "an unplugged link polls ready (fd %d, revents %#x)",
+          link_fd(l), (unsigned)p.revents);
+    CHECK(link_read(l, buf, sizeof buf, 100) == -1 && link_write(l, "x", 1, 100) == -1,
+          "read and write after the release fail");
+    link_error_t later = link_last_error(l);
+    CHECK(later.kind == LINK_ERR_UNPLUGGED && strcmp(later.msg, first.msg) == 0,
+          "the first error stands: %s, then %s", first.msg, later.msg);
+    link_close(l);
+}
+
+/* The message of an unprivileged open of the pty at (gid, mode): opened by nobody in a
+ * child, sent back through a pipe. */
+static void denied_message(const char *name, gid_t gid, mode_t mode, char *msg, size_t len)
+{
+    msg[0] = '\0';
+    if (chown(name, 0, gid) != 0 || chmod(name, mode) != 0)
+        return;
+    int fds[2];
+    if (pipe(fds) != 0)
+        return;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(fds[0]);
+        if (setgroups(0, NULL) != 0 || setgid(65534) != 0 || setuid(65534) != 0)
+            _exit(3);
+        link_error_t e;
+        link_t *l = open_spec("serial:%s", name, &e);
+        if (l)
+            _exit(4);
+        if (e.kind == LINK_ERR_PERMISSION && write(fds[1], e.msg, strlen(e.msg)) < 0)
+            _exit(5);
+        _exit(0);
+    }
+    close(fds[1]);
+    size_t got = 0;
+    ssize_t n;
+    while (got + 1 < len && (n = read(fds[0], msg + got, len - 1 - got)) > 0)
+        got += (size_t)n;
+    msg[got] = '\0';
+    close(fds[0]);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0, "unprivileged open: child exit %d",
+          WEXITSTATUS(status));
+}
+
+/* As root every open succeeds; drop to nobody in a child to see the refusal. The hint
+ * names the group that owns the device: join it when it may read and write (dialout,
+ * or whichever it is), else give the device to dialout. */
 static void test_permission(void)
 {
     if (geteuid() != 0) {
         printf("not root: permission case skipped (needs a device we cannot open)\n");
         return;
     }
-    char name[128];
+    char name[128], msg[600];
     int m = make_pty(name, sizeof name);
-    chmod(name, 0600);
-    pid_t pid = fork();
-    if (pid == 0) {
-        if (setgid(65534) != 0 || setuid(65534) != 0)
-            _exit(3);
-        link_error_t e;
-        link_t *l = open_spec("serial:%s", name, &e);
-        if (l)
-            _exit(4);
-        _exit(e.kind == LINK_ERR_PERMISSION && strstr(e.msg, "dialout") ? 0 : 5);
+    struct group *g = getgrnam("dialout");
+    if (g) {
+        denied_message(name, g->gr_gid, 0660, msg, sizeof msg);
+        CHECK(strstr(msg, name) && strstr(msg, "the dialout group") &&
+                  strstr(msg, "sudo usermod -aG dialout $USER"), "group dialout, 0660: %s", msg);
+    } else {
+        printf("no dialout group here: that case skipped\n");
     }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    CHECK(WIFEXITED(status) && WEXITSTATUS(status) == 0, "unprivileged open: child exit %d",
-          WEXITSTATUS(status));
+    /* another group that may open it: join that one */
+    gid_t other = 5;
+    struct group *og = getgrgid(other);
+    if (og && (!g || og->gr_gid != g->gr_gid)) {
+        char name5[64], join[100];
+        snprintf(name5, sizeof name5, "%s", og->gr_name);
+        snprintf(join, sizeof join, "sudo usermod -aG %s $USER", name5);
+        denied_message(name, other, 0660, msg, sizeof msg);
+        CHECK(strstr(msg, join) && !strstr(msg, "dialout"), "group %s, 0660: %s", name5, msg);
+        /* a group that may not: only the owner can, so hand it to dialout */
+        denied_message(name, other, 0600, msg, sizeof msg);
+        CHECK(strstr(msg, "mode 600") && strstr(msg, name5) &&
+                  strstr(msg, "sudo usermod -aG dialout $USER"), "group %s, 0600: %s", name5, msg);
+    }
     close(m);
 }
 
@@ -192,6 +300,7 @@ int main(void)
 {
     test_stream();
     test_busy_and_unplug();
+    test_unplug_lets_go();
     test_reopen();
     test_error_paths();
     test_permission();

@@ -2,7 +2,8 @@
  *
  * On 127.0.0.1 (and ::1 when the machine has IPv6 loopback): a stream crosses both
  * ways intact at full speed and in small pieces; the peer closing is "connection
- * closed" on read; a port nobody listens on is "connection refused". */
+ * closed" on read; a port nobody listens on is "connection refused", and errors
+ * write an IPv6 address in brackets, as a spec does. */
 #include "check.h"
 #include "test_link_stream.h"
 
@@ -87,6 +88,21 @@ static void test_family(int family, const char *host_fmt)
     l = link_open(spec, 2000, &e);
     CHECK(l == NULL && e.kind == LINK_ERR_REFUSED, "%s after close: %s (%s)", spec,
           link_err_name(e.kind), e.msg);
+    CHECK(strstr(e.msg, spec + 4) != NULL, "the error names %s as written: %s", spec + 4, e.msg);
+    link_close(l);
+}
+
+/* An IPv6 literal in an error is written as in a spec, in brackets, whatever the
+ * error (refused with IPv6 loopback, unreachable without). */
+static void test_v6_in_errors(void)
+{
+    link_error_t e;
+    link_t *l = link_open("tcp:[::1]:1", 500, &e);
+    CHECK(l == NULL && strstr(e.msg, "[::1]:1") != NULL, "tcp:[::1]:1: %s", l ? "opened" : e.msg);
+    link_close(l);
+    l = link_open("tcp:127.0.0.1:1", 500, &e);
+    CHECK(l == NULL && strstr(e.msg, " 127.0.0.1:1 ") != NULL, "tcp:127.0.0.1:1: %s",
+          l ? "opened" : e.msg);
     link_close(l);
 }
 
@@ -94,5 +110,6 @@ int main(void)
 {
     test_family(AF_INET, "tcp:127.0.0.1:%d");
     test_family(AF_INET6, "tcp:[::1]:%d");
+    test_v6_in_errors();
     return check_summary();
 }
