@@ -133,10 +133,25 @@ function fieldsFromJson(clazz, json) {
   return out;
 }
 
-function same(a, b) {
-  if (Array.isArray(a)) return Array.isArray(b) && a.length === b.length && a.every((x, i) => same(x, b[i]));
-  if (typeof a === 'number' && typeof b === 'number') return Object.is(Math.fround(a), Math.fround(b));
+// Equal as a field of base type t: a float through float32 (both sides hold one, so
+// NaN equals NaN and -0 is not 0), a double as it is, integers exactly: a uint32 of
+// 16777217 is not 16777216, which it would be through Math.fround.
+function same(t, a, b) {
+  if (Array.isArray(a)) return Array.isArray(b) && a.length === b.length && a.every((x, i) => same(t, x, b[i]));
+  if (t === 'float' && typeof a === 'number' && typeof b === 'number') return Object.is(Math.fround(a), Math.fround(b));
+  if (t === 'double' && typeof a === 'number' && typeof b === 'number') return Object.is(a, b);
   return a === b;
+}
+// The comparison itself, before it judges anything: a test of values that cannot tell
+// two 32-bit integers apart would pass codecs that round them.
+function checkComparator() {
+  check(!same('uint32_t', 16777217, 16777216), 'uint32 16777217 and 16777216 compare unequal');
+  check(!same('int32_t', -2147483647, -2147483648), 'int32 -2147483647 and -2147483648 compare unequal');
+  check(!same('uint32_t', [1, 4294967295], [1, 4294967294]), 'uint32 arrays differing in the last value compare unequal');
+  check(same('uint32_t', 4294967295, 4294967295) && same('int64_t', -5n, -5n), 'equal integers compare equal');
+  check(same('float', NaN, NaN) && !same('float', -0, 0), 'floats: NaN equals NaN, -0 is not 0');
+  check(same('float', 0.1, Math.fround(0.1)), 'a float compares through float32');
+  check(!same('double', 0.1, Math.fround(0.1)), 'a double compares exactly');
 }
 function show(x) { return JSON.stringify(x, (k, v) => (typeof v === 'bigint' ? v.toString() + 'n' : Number.isNaN(v) ? 'NaN' : v)); }
 
@@ -144,7 +159,7 @@ function compareValues(clazz, want, got, what, extZero) {
   for (const f of clazz.FIELDS) {
     let w = want[f.name];
     if (extZero && f.extension) w = Array.isArray(w) ? w.map(() => zeroOf(f)) : zeroOf(f);
-    check(got !== undefined && same(w, got[f.name]),
+    check(got !== undefined && same(baseType(f.type), w, got[f.name]),
       `${what}: ${f.source} sent ${show(w)} got ${show(got && got[f.name])}`);
   }
 }
@@ -203,6 +218,7 @@ function v2WithPayload(frame, payload, crcExtra) {
 }
 
 async function main() {
+  checkComparator();
   const [info] = runHelper([{ op: 'info' }]);
   checkTable(info);
 
