@@ -3,12 +3,15 @@
  * A link moves bytes; it knows nothing of MAVLink. Backends:
  *   serial  `serial:PATH[@BAUD]` on a real device: libserialport opens and configures
  *           it (8N1, no flow control, default 115200 baud), with TIOCEXCL and a flock
- *           so a second user sees "port busy";
+ *           so a second user sees "port busy" (taken before anything is configured:
+ *           a refused opener leaves the port as it was). PATH may be a symlink
+ *           (/dev/serial/by-id/...): the device it names decides the backend;
  *   pty     the same spec when PATH is a pseudo-terminal (the virtual board, socat):
  *           libserialport refuses ptys, so plain termios in raw mode is used.
  *           Either way BAUD is set exactly (any rate from 50 to 4,000,000: one without
- *           a B<rate> constant through termios2); a port that will not take it is an
- *           error naming the rate, never a silent fallback;
+ *           a B<rate> constant through termios2), read back after setting; a port that
+ *           will not take it is an error naming the rate asked and the rate the device
+ *           took, never a silent fallback, and the port is left as it was found;
  *   tcp     `tcp:HOST:PORT` (`tcp:[::1]:PORT` for an IPv6 literal), via getaddrinfo;
  *   pipe    an in-memory pair of thread-safe byte FIFOs, for tests and for putting
  *           host-built flight code behind the real codec;
@@ -35,12 +38,14 @@ typedef enum {
     LINK_OK = 0,
     LINK_ERR_BAD_SPEC,    /* the spec cannot be parsed */
     LINK_ERR_NO_DEVICE,   /* no such device (path missing, host unknown) */
-    LINK_ERR_PERMISSION,  /* permission denied (hint: the dialout group) */
+    LINK_ERR_PERMISSION,  /* permission denied (hint: the device's group, or dialout) */
     LINK_ERR_BUSY,        /* port busy: another program has it open */
     LINK_ERR_NOT_SERIAL,  /* the path exists but is not a serial device */
     LINK_ERR_REFUSED,     /* tcp: connection refused */
     LINK_ERR_TIMEOUT,     /* connect or write deadline passed */
-    LINK_ERR_UNPLUGGED,   /* the device went away during a run (EIO, ENXIO, hang-up) */
+    LINK_ERR_UNPLUGGED,   /* the device went away during a run (EIO, ENXIO, hang-up);
+                           * the link lets go of it at once, so it can come back under
+                           * the same name (link_reopen) */
     LINK_ERR_CLOSED,      /* the peer closed the connection (tcp, pipe) */
     LINK_ERR_IO,          /* anything else; the message says what */
 } link_err_t;
