@@ -36,10 +36,13 @@ static int watch_fd = -1;       /* our own open of the port, to read its setting
 static struct termios2 saved;   /* as we found it */
 static volatile sig_atomic_t saved_ok;
 
+/* As found: its settings, and not exclusive (a port found exclusive is skipped). */
 static void restore(void)
 {
-    if (saved_ok)
+    if (saved_ok) {
         ioctl(watch_fd, TCSETS2, &saved);
+        ioctl(watch_fd, TIOCNXCL);
+    }
 }
 
 static void on_signal(int sig)
