@@ -38,7 +38,7 @@ void options_usage(FILE *to)
           "socket N instead, and that line is `fd N`). --link PATH: a symlink to the pty there\n"
           "(only a symlink already at PATH is replaced; removed at exit while it is ours).\n"
           "--radio holds the USB-sense pin PA1 high, as on a 3DR radio (the firmware then runs\n"
-          "57600 unless built with BAUD=).\n"
+          "its RADIO_BAUD, 57600 unless built otherwise; a one-rate BAUD= build ignores PA1).\n"
           "--fast: the board runs only while there is input, then --budget-us (default 6000)\n"
           "after the last byte in and --tx-tail-us (default 2000) after the last byte out, each\n"
           "1000..20000; --gather-us (default 500, 0..100000) is how long it waits on the wall\n"
