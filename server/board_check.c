@@ -4,9 +4,10 @@
  * the bootloader's allowance, reads its build id (asking for it when the board does
  * not say it unasked) and MAVLink version, then measures
  * the link: sensor frames at rest sent one at a time, each waiting for its answer,
- * for about a second (the lockstep rate and the answer latency). What is wrong is
- * said in words a student can act on; exit 0 when the board answers, 1 when it does
- * not, 2 for a spec that cannot be parsed. The board stays disarmed throughout. */
+ * for about a second (a round-trip rate and the answer latency: not the capacity,
+ * which is said apart from the baud). What is wrong is said in words a student can
+ * act on; exit 0 when the board answers, 1 when it does not or says it is armed
+ * (no frames are streamed to an armed board), 2 for a spec that cannot be parsed. */
 #include "board_check.h"
 
 #include <math.h>
@@ -114,6 +115,36 @@ static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, ui
     return s->have_heartbeat;
 }
 
+/* What the link carries streamed, in sensor frames a second, as a run reckons it
+ * (hil.c's link_budget, the link_capacity_hz it stores): bytes a second less HIL_GPS
+ * at 10 Hz and a HEARTBEAT a second (457 B), over a 72-byte HIL_SENSOR. */
+#define CHECK_SENSOR_FRAME_BYTES 72.0
+#define CHECK_OTHER_BYTES_PER_S 457.0
+
+static double capacity_hz(double baud, double bits_per_byte)
+{
+    return floor((baud / bits_per_byte - CHECK_OTHER_BYTES_PER_S) / CHECK_SENSOR_FRAME_BYTES);
+}
+
+/* The capacity line: by the board's own baud when it said it, else the spec's (a
+ * virtual board at the firmware's default); simavr's UART times a byte as 11 bits, a
+ * real port as 10 (8N1). Over tcp without a baud the bridge's serial side is the
+ * limit, and only its usual rates can be named. */
+static void print_capacity(const hil_session_t *s, const link_spec_t *ls, bool is_virtual)
+{
+    if (ls->kind == LINK_KIND_TCP && s->board_baud <= 0) {
+        printf("  capacity: over tcp the limit is the bridge's serial link to the board: at "
+               "most about %.0f sensor frames per second streamed at 115200 baud 8N1, %.0f at "
+               "57600\n", capacity_hz(115200, 10), capacity_hz(57600, 10));
+        return;
+    }
+    double baud = s->board_baud > 0 ? (double)s->board_baud
+                  : is_virtual ? LINK_DEFAULT_BAUD : (double)ls->baud;
+    printf("  capacity: at %.0f baud (%s) the link carries at most about %.0f sensor frames "
+           "per second streamed\n", baud, is_virtual ? "simavr's UART timing, 11 bits a byte" : "8N1",
+           capacity_hz(baud, is_virtual ? 11 : 10));
+}
+
 typedef struct probe {
     hil_stats_t st;
     uint64_t t0_us;     /* time_usec of frame 0; frame k is t0 + 10 ms k */
@@ -213,30 +244,35 @@ int board_check_main(int argc, char **argv)
                s.board_compid, s.version, s.armed ? ", ARMED" : ", disarmed");
         printf("  firmware build: %s\n", s.build_id[0] ? s.build_id : "(not reported)");
         probe_t p;
-        if (hil_stats_init(&p.st) == 0) {
+        if (s.armed) {
+            /* sensor frames fly an armed board: its motors would answer them */
+            printf("  ARMED: the board says it is armed, and a stream of sensor frames would "
+                   "spin its motors; not measuring the link. Disarm it (from the ground "
+                   "station, or stop whatever armed it and wait for its failsafe) and check "
+                   "again.\n");
+        } else if (hil_stats_init(&p.st) == 0) {
             p.frames_answered = 0;
             measure(&s, &p, t_us);
             if (p.frames_answered == 0) {
                 printf("  link: the board sent a heartbeat but answered no HIL_SENSOR frame: "
                        "is it firmware_shim, and not ArduCopter?\n");
             } else {
-                printf("  link: %ld sensor frames answered in 1 s one at a time (%.0f Hz), "
+                printf("  link: %ld sensor frames answered in 1 s, each sent only once the "
+                       "last was answered (a round-trip rate, not the link's capacity), "
                        "latency p50 %.2f ms, p99 %.2f ms, %llu lost, %u CRC errors\n",
-                       p.frames_answered, (double)p.frames_answered,
-                       hil_hist_quantile(&p.st.latency_ms, 0.5),
+                       p.frames_answered, hil_hist_quantile(&p.st.latency_ms, 0.5),
                        hil_hist_quantile(&p.st.latency_ms, 0.99),
                        (unsigned long long)p.st.frames_lost, hil_rx_stats(&s)->crc_errors);
-                if (ls.kind == LINK_KIND_SERIAL && !is_virtual)
-                    printf("  at %d baud 8N1 the link carries at most about %.0f sensor frames "
-                           "per second\n", ls.baud, (ls.baud / 10.0 - 457) / 72.0);
+                print_capacity(&s, &ls, is_virtual);
                 status = 0;
             }
             hil_stats_free(&p.st);
         }
     }
+    bool armed = s.have_heartbeat && s.armed;
     hil_session_free(&s);
     hil_board_close(&b);
     hil_board_forget(&b);
-    printf("%s\n", status == 0 ? "board OK" : "board NOT OK");
+    printf("%s\n", status == 0 ? "board OK" : armed ? "board NOT OK: it is armed" : "board NOT OK");
     return status;
 }

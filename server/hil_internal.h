@@ -90,6 +90,7 @@ typedef struct hil_run {
     uint64_t bytes_after[256]; /* link bytes written once step k's frames were, k % 256 */
     uint64_t frames_skipped; /* steps whose frame was not sent: the link still busy */
 
+    long test_kill_step;     /* test hook: kill the vboard once this step is answered */
     bool link_dead;
     bool board_silent;       /* the run ended for want of answers: do not wait for more */
     bool winding_down;       /* disarming after the run: the stop flag no longer stops */

@@ -7,16 +7,18 @@
  *
  * Lockstep waits for the answer to this step's own frame (resending the same frame,
  * which the board answers again without a second flight step, every 250 ms; silent
- * for 2 s is an abort, the vboard's side channel or not). An open-loop run on a board
+ * for 2 s is an abort, the vboard's side channel or not; a step answered before the
+ * board died keeps its row). An open-loop run on a board
  * fails when the board refuses one of its motor tests. Real time releases steps at absolute times (clock_nanosleep
  * on CLOCK_MONOTONIC), applies the newest answer that has arrived, and holds the
  * previous values when none came since the last step (a held step); a step whose
  * frame would wait behind more than about a frame of unsent bytes (a rate above the
  * link's capacity) is not sent at all: held, a deadline miss, and in frames_skipped,
  * so that the latency stays that of the link and not of a growing queue. Jitter is the
- * wake-up lateness; a deadline miss is a step whose work ended after the next
- * release; after a stall longer than a period the missed releases are skipped (each a
- * miss), not run back to back. A closed-loop run ends aborted when the board fails
+ * wake-up lateness against the release as it was due (a stall counts in full); a
+ * deadline miss is a step whose work ended after the next release; after a stall
+ * longer than a period the missed releases are skipped (each a miss), not run back to
+ * back. A closed-loop run ends aborted when the board fails
  * safe or disarms by itself: its motors idle from then on. The real-time thread
  * touches only the plant, the link and the store's non-blocking queue: rows for the
  * live hooks and the CSV go through a ring to the calling thread, which does that
@@ -27,6 +29,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -220,6 +223,19 @@ static void begin_loop(hil_run_t *h)
     h->s.disarm_said = false;
     h->s.idle_answers = 0;
     h->disarms_at_start = h->s.disarms;
+    /* test hook (HILBENCH_TEST_KILL_BOARD_AT_STEP=N): the virtual board is killed as
+     * soon as a step from N on is answered but the board has not yet said it went
+     * idle, the moment a crash loses the most (test_hil_virtual.sh) */
+    const char *kill_at = getenv("HILBENCH_TEST_KILL_BOARD_AT_STEP");
+    h->test_kill_step = kill_at && *kill_at ? atol(kill_at) : -1;
+}
+
+static void test_kill_board(hil_run_t *h, long k)
+{
+    if (h->test_kill_step < 0 || k < h->test_kill_step || !h->board.child)
+        return;
+    kill(h->board.child, SIGKILL);
+    h->test_kill_step = -1;
 }
 
 /* A closed-loop run flies armed: a board that failed safe (its sensor-timeout
@@ -320,6 +336,8 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
     /* done when answered and, with the side channel, the board has gone idle after it
      * (the next frame then finds it idle, as --fast takes input only then) */
     while (h->best_step < k || (side && !hil_board_side_done(&h->board))) {
+        if (h->best_step >= k)
+            test_kill_board(h, k);
         int64_t now = now_ns();
         if (now - t0 >= silent_ns)
             return silent(h, k);
@@ -363,15 +381,20 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
             break;
         }
         status = wait_answer(h, k);
+        /* the answer came, and then the board died before its side channel said it
+         * had gone idle: the step was flown and answered, so its row is kept */
+        bool answered_then_lost = status != EXP_DONE && h->best_step >= k;
         if (status == EXP_DONE && board_gave_up(h))
             status = EXP_ABORTED;
         else if (status == EXP_DONE && motor_test_refused(h))
             status = EXP_FAILED;
-        if (status != EXP_DONE)
+        if (status != EXP_DONE && !answered_then_lost)
             break;
         apply(h, &h->best, false, h->best_latency_ms);
         run_record(rc);
         run_advance(rc);
+        if (status != EXP_DONE)
+            break;
     }
     h->s.on_answer = NULL; /* answers after the run are not the run's */
     hil_stats_close(&h->st);
@@ -562,6 +585,8 @@ static exp_status_t rt_steps(hil_run_t *h)
     while (!run_done(rc)) {
         sleep_until(&spin, release);
         int64_t woke = now_ns();
+        /* the lateness against the release as it was due: a stall is jitter in full */
+        hil_hist_add(&h->st.jitter_us, (double)(woke - release) / 1000.0);
         if (woke - release >= period) {
             /* the thread stalled past whole periods: those releases are gone (each a
              * deadline miss); resume at the latest, not with a burst of late steps */
@@ -569,7 +594,6 @@ static exp_status_t rt_steps(hil_run_t *h)
             release += missed * period;
             h->st.deadline_misses += (uint64_t)missed;
         }
-        hil_hist_add(&h->st.jitter_us, (double)(woke - release) / 1000.0);
         if (run_stop_requested(rc, h->reason, sizeof h->reason))
             return EXP_ABORTED;
         if (hil_pump(&h->s, 0) < 0) {

@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "board_check.h"
@@ -148,6 +149,8 @@ static int parse_run_options(int argc, char **argv, run_options_t *o)
     return CLI_OK;
 }
 
+static bool bar_drawn; /* the progress bar is on stderr's current line */
+
 static void progress_bar(void *ctx, double progress01)
 {
     (void)ctx;
@@ -159,15 +162,24 @@ static void progress_bar(void *ctx, double progress01)
     int width = 40, filled = (int)(progress01 * width + 0.5);
     fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################",
             width - filled, "", percent);
-    if (progress01 >= 1.0)
+    bar_drawn = progress01 < 1.0;
+    if (!bar_drawn)
         fputc('\n', stderr);
 }
 
-static void report(const run_options_t *o, const experiment_result_t *res)
+/* setup_wall_s: the whole execution's wall time, said for a run stopped during its
+ * set-up (its result has no steps and no step-loop wall time). */
+static void report(const run_options_t *o, const experiment_result_t *res, double setup_wall_s)
 {
     double sim_s = (double)res->steps / o->req.rate_hz;
+    if (bar_drawn) /* an abort mid-run: not on the bar's line */
+        fputc('\n', stderr);
     fprintf(stderr, "hilbench: %s %s", o->req.scenario, exp_status_name(res->status));
-    if (res->status != EXP_FAILED)
+    /* a run's result from before its first step (wall_s 0) */
+    bool in_setup = res->steps == 0 && res->wall_s == 0.0;
+    if (res->status != EXP_FAILED && in_setup)
+        fprintf(stderr, " during the set-up (after %.3f s wall)", setup_wall_s);
+    else if (res->status != EXP_FAILED)
         fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
                 res->wall_s);
     if (res->id)
@@ -203,12 +215,16 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
     if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     int ok = experiment_execute(&o.req, &sinks, &res);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double exec_wall_s = (double)(t1.tv_sec - t0.tv_sec) + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-9;
     if (csv && csv != stdout)
         fclose(csv);
     if (st)
         store_close(st);
-    report(&o, &res);
+    report(&o, &res, exec_wall_s);
     return ok == 0 ? CLI_OK : CLI_FAILED;
 }
 

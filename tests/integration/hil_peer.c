@@ -19,6 +19,8 @@
  *   --from N           the answer faults above start at the Nth sensor frame
  *   --freeze-after N   from the Nth sensor frame on, sends nothing at all (as a frozen
  *                      board or a bridge that lost its board), but keeps reading
+ *   --says-armed       its heartbeat says armed from the start (a board a ground
+ *                      station armed), whatever its flight code is
  *   --build-when-asked says its build id only when asked (command 520), not after its
  *                      first heartbeat (a board that did not reset when the port opened)
  *   --clamp-param NAME keeps half the value a PARAM_SET of NAME asks for (and says so
@@ -68,6 +70,7 @@ typedef struct peer {
     mavlink_servo_output_raw_t held;
     uint32_t next_heartbeat_us;
     bool said_build;
+    bool says_armed;
 } peer_t;
 
 static FILE *msg_log; /* HIL_PEER_LOG, or NULL */
@@ -99,7 +102,7 @@ static void heartbeat(peer_t *p)
     if (p->no_heartbeat)
         return;
     mavlink_heartbeat_t hb = { .type = 2 /* quadrotor */, .autopilot = 0,
-                               .base_mode = (uint8_t)(32 /* HIL */ | (p->f.sup.armed ? 128 : 0)),
+                               .base_mode = (uint8_t)(32 /* HIL */ | (p->f.sup.armed || p->says_armed ? 128 : 0)),
                                .system_status = 3, .mavlink_version = 3 };
     send_msg(p, MAVLINK_MSG_ID_HEARTBEAT, &hb);
     if (!p->said_build && !p->build_when_asked) {
@@ -374,6 +377,7 @@ int main(int argc, char **argv)
     p.freeze_after = opt_long(argc, argv, "--freeze-after");
     p.answer_delay_ms = opt_long(argc, argv, "--answer-delay-ms");
     p.build_when_asked = opt_flag(argc, argv, "--build-when-asked");
+    p.says_armed = opt_flag(argc, argv, "--says-armed");
     p.refuse_motor_test = opt_flag(argc, argv, "--refuse-motor-test");
     p.clamp_param = opt_str(argc, argv, "--clamp-param");
     p.ignore_param = opt_str(argc, argv, "--ignore-param");

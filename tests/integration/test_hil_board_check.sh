@@ -7,9 +7,13 @@
 # wrong (port busy / permission denied) and what to do (close the other program / the
 # dialout group), exits 1, and a run on it is a failed run with that reason. A silent
 # port says no firmware is answering. The ports are pseudo-terminals made by socat.
+# On the virtual board, the one-at-a-time figure is labelled a round-trip rate and the
+# link's capacity is said apart; a board whose heartbeat says armed is not streamed
+# to (the test peer, tcp:) and is not OK.
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/check.db
+not_grep() { ! grep -q "$1" "$2"; }
 # a pty pair: $T/ttyA is the port under test (its other end, ttyB, is silent)
 socat pty,raw,echo=0,link="$T/ttyA" pty,raw,echo=0,link="$T/ttyB" 2>"$T/socat.err" &
 CHILDREN+=($!)
@@ -100,5 +104,43 @@ check "mode 000: run exits 1" [ $? -eq 1 ]
 check "mode 000: a failed run" eq "$(field "$T/nobody/db" "$id" status)" failed
 check "mode 000: its reason says permission denied" grep -q "permission denied" <<<"$(reason "$T/nobody/db" "$id")"
 chmod 620 "$PTY"
+
+# What the link figures mean. One frame at a time is a round-trip rate (74 Hz on the
+# virtual board), not what the link carries streamed: that is said apart, for the
+# virtual board at simavr's UART timing (11 bits a byte), as a run reckons it
+# (link_capacity_hz): floor((115200 / 11 - 457) / 72) = 139.
+if [ -e build/hilbench-vboard ] && [ -e build/firmware_shim.elf ]; then
+  "$HB" board check virtual >"$T/out" 2>&1
+  check "virtual: exits 0" [ $? -eq 0 ]
+  check "virtual: the round trips are not the capacity" grep -q "sensor frames answered in 1 s, each sent only once the last was answered (a round-trip rate, not the link's capacity)" "$T/out"
+  cap=$(awk 'BEGIN { printf "%d", int((115200 / 11 - 457) / 72) }')
+  check "virtual: the capacity at simavr's UART timing, $cap frames a second" \
+    grep -q "capacity: at 115200 baud (simavr's UART timing, 11 bits a byte) the link carries at most about $cap sensor frames per second streamed" "$T/out"
+  rt=$(sed -n 's/.*link: \([0-9]*\) sensor frames answered.*/\1/p' "$T/out")
+  check "virtual: the round-trip rate ($rt) below the capacity" [ "${rt:-999}" -lt "$cap" ]
+else
+  check "the virtual board is built (make)" false
+fi
+
+# A board whose heartbeat says it is armed: no stream of frames that would fly it,
+# and not "board OK".
+export HIL_PEER_LOG=$T/armed.log
+start_peer --says-armed
+unset HIL_PEER_LOG
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "armed: exits 1" [ $? -eq 1 ]
+check "armed: says so" grep -q "ARMED: the board says it is armed" "$T/out"
+check "armed: says what to do" grep -q "Disarm it" "$T/out"
+check "armed: board NOT OK" grep -q "^board NOT OK: it is armed" "$T/out"
+check "armed: not board OK" not_grep "^board OK" "$T/out"
+frames=$(grep -c '^rx 107' "$T/armed.log")
+check "armed: the link not measured ($frames sensor frames, those before its heartbeat)" le "$frames" 10
+# the same peer disarmed is measured (thousands of frames over loopback)
+export HIL_PEER_LOG=$T/disarmed.log
+start_peer
+unset HIL_PEER_LOG
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "disarmed: board OK" grep -q "^board OK" "$T/out"
+check "disarmed: the link measured ($(grep -c '^rx 107' "$T/disarmed.log") frames)" ge "$(grep -c '^rx 107' "$T/disarmed.log")" 100
 
 summary

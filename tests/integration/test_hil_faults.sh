@@ -9,8 +9,9 @@
 # values a board's motor test cannot do are refused before anything is stored, a
 # motor test the board refuses fails the run with its reason, and a run longer than
 # the firmware's 600 s motor test keeps its motor running; HIL_GPS goes at 10 Hz at
-# a rate that 10 does not divide (25 Hz); `run` on a terminal says what the set-up
-# is doing.
+# a rate that 10 does not divide (25 Hz); a stop during the set-up says so (and its
+# wall time); `run` on a terminal says what the set-up is doing, and an abort mid-run
+# goes on a line of its own, not after the progress bar.
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/faults.db
@@ -154,6 +155,12 @@ for mode in lockstep realtime; do
   check "stopped as the arming begins ($mode): the held arm never sent ($arms sent)" eq "$arms" 0
   check "stopped as the arming begins ($mode): a disarm all the same (log line $last_disarm)" \
     [ "$last_disarm" -gt "$last_arm" ]
+  # no steps and no step-loop wall time: the set-up's wall time, not "in 0.000 s wall"
+  check "stopped as the arming begins ($mode): says so ($(cat "$T/err"))" \
+    grep -qE "^hilbench: hover aborted during the set-up \(after [0-9]+\.[0-9]{3} s wall\), experiment $id: stopped" "$T/err"
+  check "stopped as the arming begins ($mode): no 0.000 s wall" not_grep "in 0.000 s wall" "$T/err"
+  setup_s=$(sed -n 's/.*during the set-up (after \([0-9.]*\) s wall).*/\1/p' "$T/err")
+  check "stopped as the arming begins ($mode): the set-up took time ($setup_s s)" gt "$setup_s" 0
 done
 
 # ---- what a terminal sees ------------------------------------------------------------
@@ -163,6 +170,15 @@ HILBENCH_PRIME_S=1 script -qec "'$HB' run --db '$DB' --props-off --board tcp:127
 check "run on a terminal: says it sets up the board" grep -q "setting up the board (tcp:127.0.0.1:$PEER_PORT): waiting for its heartbeat" "$T/tty.out"
 check "run on a terminal: and the priming" grep -q "setting up the board .*: priming its estimator" "$T/tty.out"
 check "run not on a terminal: quiet" not_grep "setting up" "$T/err"
+# aborted mid-run (the peer dies after 100 frames of priming and 150 of the run): the
+# reason on a line of its own, not after the progress bar's figure
+start_peer --die-after 250
+HILBENCH_PRIME_S=1 script -qec "'$HB' run --db '$DB' --props-off --board tcp:127.0.0.1:$PEER_PORT --scenario hover --lockstep --duration 3" \
+  /dev/null >"$T/tty.out" 2>&1
+check "aborted on a terminal: the progress bar was drawn" grep -q '\] *[0-9]*%' "$T/tty.out"
+check "aborted on a terminal: the bar stopped short of 100 %" not_grep '100%' "$T/tty.out"
+check "aborted on a terminal: the reason on a line of its own" grep -q "^hilbench: hover aborted: .* link lost" "$T/tty.out"
+check "aborted on a terminal: not on the bar's line" not_grep "%hilbench" "$T/tty.out"
 
 # ---- SCHED_FIFO / mlockall not permitted: said as the thread starts -------------------
 start_peer

@@ -3,10 +3,14 @@
 # (build/tests/hil_peer: the host flight code behind tcp:), for the protocol's corner
 # cases: duplicated, late and wrong answers change nothing in lockstep (the rows are
 # identical to a clean run); a board that refuses to arm, or never sends a heartbeat,
-# is a failed run with the reason; a board that dies mid-run is an aborted run with its
-# rows kept, and so is one that fails safe or disarms by itself; real time records jitter, held steps and latency; MAVLink v2 is detected;
-# a spec that cannot be parsed is refused (exit 2, nothing stored) and a serial path
-# that does not exist is a failed run.
+# is a failed run with the reason; a board that dies mid-run is an aborted run with
+# every row it made kept (one per frame it answered), and one that fails safe or
+# disarms by itself is aborted with its rows kept; real time records jitter, held
+# steps and latency; MAVLink v2 is detected; `board check` tells its round-trip rate
+# from the link's capacity;
+# a spec that cannot be parsed is refused (exit 2, nothing stored), and so is a run
+# without --props-off (the flag is stored with the run); a serial path that does not
+# exist is a failed run.
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/hil.db
@@ -33,6 +37,18 @@ check "the trim in the gains too" ge "$(metric "$DB" "$id_ref" AHRS_TRIM_Y)" -0.
 n_est=$("$HB" export "$id_ref" --db "$DB" --format csv | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "est_alt_m") c = i; next } $c != "" { n++ } END { print n + 0 }')
 check "the board's altitude estimate recorded ($n_est of 300 rows)" ge "$n_est" 290
 rows_sans_wall "$DB" "$id_ref" >"$T/ref.csv"
+# The propellers-off confirmation is stored with the run; without it a run on a board
+# behind tcp: or on serial: is refused before anything is stored.
+check "--props-off stored: show --json says \"props_off\": true" \
+  python3 -c 'import json,sys; sys.exit(0 if json.load(sys.stdin)["props_off"] is True else 1)' \
+  <<<"$("$HB" show "$id_ref" --db "$DB" --json)"
+before=$("$HB" list --db "$DB" | wc -l)
+for spec in "tcp:127.0.0.1:$PEER_PORT" serial:/dev/ttyACM-hilbench-missing; do
+  "$HB" run --db "$DB" --board "$spec" --scenario hover >/dev/null 2>"$T/err"
+  check "$spec without --props-off: refused (exit 2)" [ $? -eq 2 ]
+  check "$spec without --props-off: says why" grep -q "needs --props-off" "$T/err"
+done
+check "without --props-off: nothing stored" eq "$("$HB" list --db "$DB" | wc -l)" "$before"
 
 # A low rate (set-up frames at 50 Hz, steps at 20 Hz): the board arms and flies it.
 start_peer
@@ -149,15 +165,28 @@ check "no heartbeat: reason" grep -q "no heartbeat" <<<"$(reason "$DB" "$id")"
 check "no heartbeat: gives up within 6 s" le $(($(date +%s) - start)) 6
 
 # A board that dies mid-run (after the 10 s priming and 1.5 s of the run): aborted,
-# rows kept, and the next run works.
+# every row kept, and the next run works. The peer answers 1150 distinct sensor frames
+# and closes on the next; the run's are those after the arm's ACK but the first (the
+# set-up frame sent with the arm command): each is a row, none more.
+export HIL_PEER_LOG=$T/die.log
 start_peer --die-after 1150
+unset HIL_PEER_LOG
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
 check "died: exit 1" [ $? -eq 1 ]
 check "died: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "died: reason link lost" grep -q "link lost" <<<"$(reason "$DB" "$id")"
 n=$(field "$DB" "$id" samples)
+answered=$(awk '$1 == "rx" && $2 == 107 && $3 != last { n++; last = $3 } END { print n - 1 }' "$T/die.log")
+expected=$(awk '$1 == "tx" && $2 == 77 && $3 == 400 && $4 == 0 { ack = NR; delete seen; k = 0 }
+  ack && $1 == "tx" && $2 == 36 && !($3 in seen) { seen[$3] = 1; k++ } END { print k - 1 }' "$T/die.log")
+steps=$(sed -n 's/^hilbench: hover aborted: \([0-9]*\) steps .*/\1/p' "$T/err")
+check "died: the peer answered 1150 frames ($answered)" eq "$answered" 1150
 check "died: rows kept ($n)" ge "$n" 100
 check "died: not all rows" le "$n" 299
+check "died: a row for every run frame the peer answered ($n rows, $expected answered)" eq "$n" "$expected"
+check "died: as many rows as the command line's steps ($steps)" eq "$n" "$steps"
+check "died: as many rows as frames received ($(metric "$DB" "$id" frames_received))" \
+  eq "$n" "$(metric "$DB" "$id" frames_received)"
 start_peer
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
 check "the next run works" eq "$(field "$DB" "$id" status)" done
@@ -188,6 +217,9 @@ check "board check OK exits 0" [ $? -eq 0 ]
 check "board check reports the build" grep -q "hilbench-peer 1.0 build test" "$T/out"
 check "board check reports the version" grep -q "MAVLink v1" "$T/out"
 check "board check measures the link" grep -q "sensor frames answered" "$T/out"
+check "board check: the round trips are not the capacity" grep -q "a round-trip rate, not the link's capacity" "$T/out"
+check "board check over tcp: the capacity is the bridge's serial side's" \
+  grep -q "capacity: over tcp the limit is the bridge's serial link to the board: at most about 153 sensor frames per second streamed at 115200 baud 8N1" "$T/out"
 "$HB" board check serial:/dev/null >"$T/out"
 check "board check /dev/null exits 1" [ $? -eq 1 ]
 check "board check /dev/null: not a serial device" grep -q "not a serial device" "$T/out"

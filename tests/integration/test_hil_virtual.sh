@@ -8,12 +8,14 @@
 # two lockstep runs with the same seed store identical rows; a real-time run at 100 Hz
 # for 10 s has 1000 rows, its link rate within 2 % of 100 Hz, its latency between the
 # link's byte-time floor and two periods, few held steps or lost frames, and its
-# jitter and misses recorded; killing the board mid-run aborts the run within 2 s with
-# its rows kept, and the next run works; 0.1 % corrupted bytes complete with the CRC
-# errors counted (1 % is reported); a 300 ms stall of this process (SIGSTOP) mid-run
-# in real time trips the board's failsafe and aborts the run with its reason. Runs
-# other than the comparison with none prime the board for 1 s instead of 10
-# (HILBENCH_PRIME_S) to keep the test short.
+# jitter and misses recorded; lockstep runs faster than real time (--fast); killing
+# the board mid-run aborts the run within 2 s with every row it made kept (one per
+# answered step, also when the board dies between its answer and going idle), and
+# the next run works; 0.1 % corrupted bytes complete with the CRC errors counted (1 %
+# is reported); a 300 ms stall of this process (SIGSTOP) mid-run in real time trips
+# the board's failsafe and aborts the run with its reason, the stall counted in full
+# as jitter. Runs other than the comparison with none prime the board for 1 s instead
+# of 10 (HILBENCH_PRIME_S) to keep the test short.
 . "$(dirname "$0")/hil_lib.sh"
 
 for f in build/hilbench-vboard build/firmware_shim.elf; do
@@ -136,6 +138,17 @@ rows_sans_wall "$DB" "$id_h1" >"$T/h1.csv"
 rows_sans_wall "$DB" "$id_h2" >"$T/h2.csv"
 check "determinism: same seed, identical rows" cmp -s "$T/h1.csv" "$T/h2.csv"
 check "determinism: 300 rows each" eq "$(wc -l <"$T/h2.csv")" 301
+# Lockstep on the virtual board runs the vboard in --fast, faster than real time: the
+# steps' wall time (wall_s, set-up excluded) under 0.8 of the time simulated. Measured
+# 0.35 (6 s simulated in 2.07 s wall); a vboard in real time (no --fast) cannot go
+# below the link's byte times, 101 B x 11 bits / 115200 a 10 ms step = 0.96 (measured
+# 1.42: 6 s in 8.49 s).
+for v in "$id_vq" "$id_v" "$id_h1" "$id_h2"; do
+  w=$(metric "$DB" "$v" wall_s) n=$(field "$DB" "$v" samples)
+  check "lockstep on virtual faster than real time: $n steps at 100 Hz in $w s wall (< 0.8 x $n / 100 s)" \
+    awk -v w="$w" -v n="$n" 'BEGIN { exit !(w != "" && n > 0 && w + 0 > 0 && w < 0.8 * n / 100) }'
+  echo "lockstep on virtual: $n steps in $w s wall"
+done
 
 # A low rate: the set-up frames go at 50 Hz, so the board arms; two runs agree.
 id_l1=$(run --board virtual --scenario hover --lockstep --rate 20 --duration 2 --seed 3)
@@ -235,8 +248,26 @@ check "killed board: run exits 1" [ "$rc" -eq 1 ]
 check "killed board: aborted within 2 s (${dt} s)" le "$dt" 2
 check "killed board: status aborted" eq "$(field "$DB" "$id" status)" aborted
 check "killed board: reason names the board" grep -q "virtual board" <<<"$(reason "$DB" "$id")"
-check "killed board: rows kept" gt "$(field "$DB" "$id" samples)" 0
+# every row the run made is stored (the writer's last batch too): as many as the steps
+# the command line reports, and one for every answered frame (a step whose answer came
+# is a row, whether or not the board then died before saying it went idle)
+steps=$(sed -n 's/^hilbench: hover aborted: \([0-9]*\) steps .*/\1/p' "$T/kill.err")
+n=$(field "$DB" "$id" samples)
+check "killed board: rows kept ($n)" gt "$n" 0
+check "killed board: every step's row stored ($n rows, $steps steps said)" eq "$n" "$steps"
+check "killed board: a row for every answered frame ($n rows, $(metric "$DB" "$id" frames_received) answered)" \
+  eq "$n" "$(metric "$DB" "$id" frames_received)"
 echo "killed board: noticed and aborted in $dt s; reason: $(reason "$DB" "$id")"
+# The same, deterministic: the board killed (test hook) as soon as step 50's answer has
+# come and before it says it went idle. Steps 0 to 50 were answered: 51 rows (the row
+# of step 50 was lost, 50 stored, before the fix).
+id=$(HILBENCH_TEST_KILL_BOARD_AT_STEP=50 run --board virtual --scenario hover --lockstep --duration 3)
+steps=$(sed -n 's/^hilbench: hover aborted: \([0-9]*\) steps .*/\1/p' "$T/err")
+check "killed after step 50's answer: aborted, link lost ($(reason "$DB" "$id"))" \
+  grep -q "^link lost: the virtual board was killed" <<<"$(reason "$DB" "$id")"
+check "killed after step 50's answer: 51 rows" eq "$(field "$DB" "$id" samples)" 51
+check "killed after step 50's answer: 51 frames answered" eq "$(metric "$DB" "$id" frames_received)" 51
+check "killed after step 50's answer: the command line says 51 steps ($steps)" eq "$steps" 51
 id=$(run --board virtual --scenario hover --lockstep --duration 1)
 check "after a killed board the next run works" eq "$(field "$DB" "$id" status)" done
 
@@ -307,6 +338,10 @@ check "stalled server: rows kept ($n)" gt "$n" 0
 check "stalled server: ended early ($n of 800 rows)" [ "${n:-800}" -lt 800 ]
 check "stalled server: missed releases counted ($(metric "$DB" "$id" deadline_misses))" \
   ge "$(metric "$DB" "$id" deadline_misses)" 20
-echo "stalled server: $n rows; deadline_misses $(metric "$DB" "$id" deadline_misses); reason: $(reason "$DB" "$id")"
+# the stall is jitter in full, against the release as it was due (it was taken after
+# the release had been moved past the stall: 300 ms at 100 Hz stored as < 10 ms)
+jmax=$(metric "$DB" "$id" jitter_max_us)
+check "stalled server: the stall in jitter_max_us ($jmax us >= 250000)" ge "$jmax" 250000
+echo "stalled server: $n rows; deadline_misses $(metric "$DB" "$id" deadline_misses); jitter_max_us $jmax; reason: $(reason "$DB" "$id")"
 
 summary
