@@ -139,16 +139,18 @@ rows_sans_wall "$DB" "$id_h2" >"$T/h2.csv"
 check "determinism: same seed, identical rows" cmp -s "$T/h1.csv" "$T/h2.csv"
 check "determinism: 300 rows each" eq "$(wc -l <"$T/h2.csv")" 301
 # Lockstep on the virtual board runs the vboard in --fast, faster than real time: the
-# steps' wall time (wall_s, set-up excluded) under 0.8 of the time simulated. Measured
-# 0.35 (6 s simulated in 2.07 s wall); a vboard in real time (no --fast) cannot go
-# below the link's byte times, 101 B x 11 bits / 115200 a 10 ms step = 0.96 (measured
-# 1.42: 6 s in 8.49 s).
-for v in "$id_vq" "$id_v" "$id_h1" "$id_h2"; do
-  w=$(metric "$DB" "$v" wall_s) n=$(field "$DB" "$v" samples)
-  check "lockstep on virtual faster than real time: $n steps at 100 Hz in $w s wall (< 0.8 x $n / 100 s)" \
-    awk -v w="$w" -v n="$n" 'BEGIN { exit !(w != "" && n > 0 && w + 0 > 0 && w < 0.8 * n / 100) }'
-  echo "lockstep on virtual: $n steps in $w s wall"
-done
+# steps' wall time (wall_s, set-up excluded) of the four lockstep runs so far (1400
+# steps at 100 Hz, 14 s simulated) under the time simulated. Measured 0.35 of it on an
+# idle machine, 0.80 to 0.87 at a load average of 7 on 2 cores; a vboard in real time
+# (no --fast) cannot go below the link's byte times and the AVR's flight step, 101 B x
+# 11 bits / 115200 plus ~3 ms in each 10 ms step, 1.26 of it (measured 1.42). Which
+# mode the vboard runs in is checked directly below (its command line).
+read -r w n < <(for v in "$id_vq" "$id_v" "$id_h1" "$id_h2"; do
+  echo "$(metric "$DB" "$v" wall_s) $(field "$DB" "$v" samples)"; done |
+  awk '{ w += $1; n += $2 } END { printf "%.3f %d\n", w, n }')
+check "lockstep on virtual faster than real time: $n steps at 100 Hz in $w s wall (< $n / 100 s)" \
+  awk -v w="$w" -v n="$n" 'BEGIN { exit !(n == 1400 && w > 0 && w < n / 100) }'
+echo "lockstep on virtual: $n steps (at 100 Hz) in $w s wall"
 
 # A low rate: the set-up frames go at 50 Hz, so the board arms; two runs agree.
 id_l1=$(run --board virtual --scenario hover --lockstep --rate 20 --duration 2 --seed 3)
@@ -236,6 +238,7 @@ start_running() {
 # Kill the virtual board in the middle of a run.
 start_running kill --lockstep --duration 60
 vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
+check "lockstep: the vboard runs --fast" grep -qx -- --fast < <(tr '\0' '\n' <"/proc/$vb/cmdline")
 sleep 1
 kill -9 "$vb" 2>/dev/null
 t0=$(date +%s.%N)
@@ -319,6 +322,8 @@ check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
 # reason and its rows, not done with half of them at idle PWM. (The real-time run
 # above, with no stall, stays done.)
 start_running stop --realtime --duration 8
+vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
+check "real time: the vboard runs --realtime" grep -qx -- --realtime < <(tr '\0' '\n' <"/proc/$vb/cmdline")
 # stalled once the steps are under way (rows stored), not during the set-up's end
 for _ in $(seq 100); do
   "$HB" list --db "$DB" --status running | awk '/virtual/ && $7 > 50 { f = 1 } END { exit !f }' && break
