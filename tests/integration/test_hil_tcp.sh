@@ -206,7 +206,10 @@ id=$(run --board serial:/dev/ttyACM-hilbench-missing --scenario hover)
 check "missing device exits 1" [ $? -eq 1 ]
 check "missing device: failed" eq "$(field "$DB" "$id" status)" failed
 check "missing device: reason" grep -q "no such device" <<<"$(reason "$DB" "$id")"
-id=$(run --board tcp:127.0.0.1:1 --scenario hover)
+# a port nothing listens on: one the kernel just handed out and took back (port 1 is
+# not safe: another test's server may be listening there)
+CLOSED=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1]); s.close()')
+id=$(run --board "tcp:127.0.0.1:$CLOSED" --scenario hover)
 check "refused connection: failed" eq "$(field "$DB" "$id" status)" failed
 check "refused connection: reason" grep -q "connection refused" <<<"$(reason "$DB" "$id")"
 
@@ -227,7 +230,7 @@ check "board check /dev/null: not a serial device" grep -q "not a serial device"
 check "board check unknown host exits 1" [ $? -eq 1 ]
 check "board check unknown host: tcp hint" grep -q "check the host name" "$T/out"
 check "board check unknown host: no serial hint" not grep -q "ttyACM" "$T/out"
-"$HB" board check tcp:127.0.0.1:1 >"$T/out"
+"$HB" board check "tcp:127.0.0.1:$CLOSED" >"$T/out"
 check "board check refused: nothing listens" grep -q "nothing listens on that port" "$T/out"
 "$HB" board check serial:/dev/ttyACM-hilbench-missing >"$T/out"
 check "board check missing serial: serial hint" grep -q "plug the board in" "$T/out"
