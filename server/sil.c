@@ -5,7 +5,8 @@
  * stream a real board gets), so its clock runs ahead of the plant's by the priming
  * time. MOT_THST_HOVER, which ArduCopter learns in flight, is set from the airframe
  * (the ESC pulse that carries the weight) unless the run sets it, and the level is
- * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. Its altitude is relative to where it was armed, as on a real board; this file
+ * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. GPS goes in at
+ * 10 Hz of frame time, as the HIL runner sends HIL_GPS (give_gps). Its altitude is relative to where it was armed, as on a real board; this file
  * adds that reference back so setpoints and estimates are in the world's altitude. */
 #include "sil.h"
 
@@ -29,7 +30,23 @@ struct sil {
     bool trim_set;            /* AHRS_TRIM_X/Y given: no level calibration */
     uint64_t clock_offset_us; /* flight time = plant time + this */
     double alt_ref_m;         /* world altitude at arming */
+    long gps_slot;            /* the 0.1 s slot the last GPS fix went in (give_gps) */
 };
+
+/* The GPS fix the HIL runner sends with a frame: the first frame in each 0.1 s slot
+ * (hil_gps_due) of the priming's frame time, then of the run's time (plant time, from
+ * step 0; hil_loop.c's send_step), the frame's own GPS in HIL_GPS's units, always a 3D
+ * fix (hil_send_gps), so board `none` flies on the GPS the virtual board gets. */
+#define SIL_GPS_PERIOD_US 100000u
+
+static void give_gps(sil_t *s, const sensor_frame_t *fr, uint64_t time_us)
+{
+    long slot = (long)(time_us / SIL_GPS_PERIOD_US);
+    if (slot == s->gps_slot)
+        return;
+    s->gps_slot = slot;
+    flight_gps(&s->f, (int16_t)lround(fr->vel_ned_ms[2] * 100.0), true);
+}
 
 static void upper_name(const char *name, char out[FLIGHT_PARAM_NAME_LEN + 1])
 {
@@ -141,6 +158,7 @@ sil_t *sil_new(const json_t *overrides, const airframe_t *af,
         return NULL;
     }
     flight_init(&s->f);
+    s->gps_slot = -1;
     if (sensors_cfg)
         flight_param_set_by_name(&s->f, "COMPASS_DEC", (float)declination_rad(sensors_cfg));
     const char *key;
@@ -214,6 +232,7 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         flight_sensors_t fs;
         sensors_synth(sensors, plant, &fr);
         to_flight_sensors(&fr, (uint64_t)i * step_us, &fs);
+        give_gps(s, &fr, fs.time_us); /* in the set-up, before the frame (hil_setup_frame) */
         flight_step(&s->f, &fs, &idle, &out);
         flight_tick(&s->f, (uint32_t)fs.time_us, &out);
     }
@@ -249,6 +268,7 @@ void sil_step(sil_t *s, const sensor_frame_t *frame, const exp_setpoint_t *sp,
     flight_output_t out;
     flight_step(&s->f, &fs, &fsp, &out);
     flight_tick(&s->f, (uint32_t)fs.time_us, &out);
+    give_gps(s, frame, frame->time_us); /* in a run's step, after the frame (send_step) */
     for (int m = 0; m < AIRFRAME_MOTORS; m++)
         pwm_us[m] = out.pwm_us[m];
     row->est_roll_rad = out.est_roll_rad;

@@ -77,6 +77,15 @@ static void board_on_gcs_heartbeat(board_t *b)
     b->last_gcs_heartbeat_ms = now_ms;
 }
 
+/* HIL_GPS: only its vertical speed (vd, cm/s down) is used, by the altitude filter;
+ * fix_type 3 and up (3D, DGPS, RTK) is a 3D fix. No answer of its own. */
+static void board_on_hil_gps(board_t *b, const mavlink_frame_t *frame)
+{
+    mavlink_hil_gps_t m;
+    if (mavlink_decode_hil_gps(frame, &m))
+        flight_gps(&b->flight, m.vd, m.fix_type >= 3);
+}
+
 void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
 {
     switch (frame->msgid) {
@@ -84,7 +93,7 @@ void board_handle_frame(board_t *b, const mavlink_frame_t *frame)
         board_on_hil_sensor(b, frame);
         break;
     case MAVLINK_MSG_ID_HIL_GPS:
-        b->gps_frames++; /* the flight code flies on the IMU and barometer alone */
+        board_on_hil_gps(b, frame);
         break;
     case MAVLINK_MSG_ID_COMMAND_LONG:
         board_on_command(b, frame);

@@ -32,7 +32,7 @@ typedef struct board {
     bool gcs_seen;                 /* a server heartbeat has come in */
     bool bad_frame_said;           /* a non-finite sensor frame was said since the last heartbeat */
     uint32_t last_gcs_heartbeat_ms;
-    uint32_t sensor_frames, repeated_frames, gps_frames;
+    uint32_t sensor_frames, repeated_frames;
 } board_t;
 
 void board_init(board_t *b);

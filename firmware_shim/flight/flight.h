@@ -197,6 +197,8 @@ typedef struct flight_altest {
     uint8_t baro_n;
     uint16_t cal_n;      /* samples in the on-ground accelerometer-bias mean */
     bool initialised;
+    bool gps_pending;    /* a GPS climb rate has come since the filter last ran */
+    float gps_pull_ms;   /* that climb rate (up-positive) times FLIGHT_GPS_CLIMB_GAIN */
 } flight_altest_t;
 
 typedef struct flight_pid {
@@ -289,6 +291,18 @@ flight_event_t flight_tick(flight_t *f, uint32_t now_us, flight_output_t *out);
  * last one, whose answer was lost): the stream is alive, and the next flight_tick()
  * counts it as a frame received, for the failsafe and the arming check. */
 void flight_note_frame(flight_t *f);
+
+/* A GPS fix (HIL_GPS, 10 Hz from the server): its vertical speed as HIL_GPS carries
+ * it (vd: NED, down-positive, cm/s; a whole number, so never a NaN), and whether the
+ * fix is 3D. The next run of the altitude filter in flight pulls its climb rate toward
+ * -vd by FLIGHT_GPS_CLIMB_GAIN and forgets the sample; on the ground it is dropped (the
+ * climb rate is zero there); a second fix before that run replaces the first. No 3D
+ * fix: ignored, nothing changes. Without GPS the code flies on the IMU and barometer
+ * alone, as before. */
+#ifndef FLIGHT_GPS_CLIMB_GAIN
+#define FLIGHT_GPS_CLIMB_GAIN 0.1f
+#endif
+void flight_gps(flight_t *f, int16_t vd_cms, bool fix3d);
 
 /* Arming resets the integrators and zeroes the altitude reference; refused (with the
  * reason) while the sensor stream is not coming in. Arming again is OK and changes

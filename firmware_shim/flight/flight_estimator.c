@@ -346,6 +346,8 @@ static void altest_ground(flight_altest_t *e, const flight_params_t *p, float ba
 static void altest_update(flight_altest_t *e, const flight_params_t *p, bool on_ground,
                           float baro_m, float acc_up, float dt)
 {
+    bool gps = e->gps_pending;
+    e->gps_pending = false;
     if (on_ground) {
         altest_ground(e, p, baro_m, acc_up, dt);
         return;
@@ -362,6 +364,21 @@ static void altest_update(flight_altest_t *e, const flight_params_t *p, bool on_
     float a = acc_up + e->acc_bias_ms2;
     e->alt_m += (e->climb_ms + 0.5f * a * dt + e->k1 * err) * dt;
     e->climb_ms += (a + e->k2 * err) * dt;
+    if (gps) /* climb += gain (gps - climb), the gain's share of gps already taken */
+        e->climb_ms = (1.0f - FLIGHT_GPS_CLIMB_GAIN) * e->climb_ms + e->gps_pull_ms;
+}
+
+/* Through the sub-struct: flight_internal.h's note on deep offsets. */
+static void altest_gps(flight_altest_t *e, int16_t vd_cms)
+{
+    e->gps_pull_ms = (-0.01f * FLIGHT_GPS_CLIMB_GAIN) * (float)vd_cms;
+    e->gps_pending = true;
+}
+
+void flight_gps(flight_t *f, int16_t vd_cms, bool fix3d)
+{
+    if (fix3d)
+        altest_gps(&f->alt, vd_cms);
 }
 
 flight_result_t flight_calibrate_level(flight_t *f)

@@ -38,6 +38,7 @@
 #include "plant.h"
 #include "sensors.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -67,9 +68,11 @@ typedef struct sim {
     uint16_t pwm_hist[MAX_DELAY + 1][AIRFRAME_MOTORS];
     long frame;
     bool calibrate_level; /* flight_calibrate_level() just before arming */
+    long gps_slot;        /* the 0.1 s of frame time the last GPS fix went in */
 } sim_t;
 
 static bool g_calibrate_level;
+static bool g_gps = true; /* HIL_GPS's climb rate into flight_gps, as board `none` */
 
 typedef enum noise { NOISE_OFF, NOISE_ON, NOISE_NO_BIAS } noise_t;
 
@@ -95,6 +98,7 @@ static int sim_init(sim_t *s, noise_t noise, uint64_t seed)
     s->sp.alt_hold = true;
     s->sp.alt_m = 1.0f;
     s->calibrate_level = g_calibrate_level;
+    s->gps_slot = -1;
     return s->sens ? 0 : -1;
 }
 
@@ -115,6 +119,12 @@ static void sim_frame(sim_t *s)
     fs.baro_alt_m = (float)fr.pressure_alt_m;
     flight_step(&s->f, &fs, &s->sp, &s->out);
     flight_tick(&s->f, (uint32_t)fr.time_us, &s->out);
+    /* GPS as board `none` and the HIL runner give it: the first frame in each 0.1 s of
+     * frame time, after that frame, vd in whole cm/s, a 3D fix */
+    long gps_slot = (long)(fr.time_us / 100000);
+    if (g_gps && gps_slot != s->gps_slot)
+        flight_gps(&s->f, (int16_t)lround(fr.vel_ned_ms[2] * 100.0), true);
+    s->gps_slot = gps_slot;
     if (!s->f.sup.armed && sim_t_s(s) >= T_ARM_S) {
         if (s->calibrate_level)
             flight_calibrate_level(&s->f);
@@ -249,12 +259,13 @@ static void test_hover(void)
             return;
         }
         sim_run_until(&s, T_ARM_S + 5.0);
-        double sum2 = 0, max_tilt = 0;
+        double sum2 = 0, climb2 = 0, max_tilt = 0;
         long n = 0;
         while (sim_t_s(&s) < T_ARM_S + 20.0) {
             sim_frame(&s);
-            double e = plant_alt_m(&s.p) - 1.0;
+            double e = plant_alt_m(&s.p) - 1.0, ec = s.out.est_climb_ms + s.p.s.vel_ms[2];
             sum2 += e * e;
+            climb2 += ec * ec;
             n++;
             double r, p, y;
             plant_euler(&s.p, &r, &p, &y);
@@ -262,8 +273,9 @@ static void test_hover(void)
             if (fabs(p) > max_tilt) max_tilt = fabs(p);
         }
         double rms = sqrt(sum2 / (double)n);
-        printf("hover seed %llu: alt RMS error %.4f m, max tilt %.3f deg, est alt %.3f m\n",
-               (unsigned long long)seed, rms, max_tilt / DEG, (double)s.out.est_alt_m);
+        printf("hover seed %llu: alt RMS error %.4f m, max tilt %.3f deg, est alt %.3f m, "
+               "est climb RMS error %.4f m/s\n", (unsigned long long)seed, rms, max_tilt / DEG,
+               (double)s.out.est_alt_m, sqrt(climb2 / (double)n));
         CHECK(rms <= 0.05, "hover seed %llu: RMS altitude error %.4f m <= 0.05",
               (unsigned long long)seed, rms);
         CHECK(max_tilt < 3 * DEG, "hover seed %llu: tilt %.2f deg stays small",
