@@ -107,6 +107,11 @@ double hil_link_bytes_per_s(const hil_run_t *h)
 
 bool hil_gps_due(hil_run_t *h, uint64_t t_us)
 {
+    /* from step 0 on (the wind-down too), slots of run time, step 0's frame their zero:
+     * board `none` takes its GPS by the same slots (sil.c), so both fly on the GPS of
+     * the same steps' frames */
+    if (h->step_base != LONG_MAX)
+        t_us -= hil_frame_time_us(h, h->step_base);
     long slot = (long)(t_us / 100000);
     if (slot == h->gps_slot)
         return false;

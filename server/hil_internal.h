@@ -100,7 +100,9 @@ uint64_t hil_frame_time_us(const hil_run_t *h, long g);
 
 /* Does the frame of time t_us carry HIL_GPS? When it is the first in a new 0.1 s slot
  * of frame time (10 Hz at any rate that divides into it, and 5-10 Hz at the others:
- * a divisor in steps gave 12.5 Hz at 25 Hz). Updates h->gps_slot when it does. */
+ * a divisor in steps gave 12.5 Hz at 25 Hz); from step 0 on the slots count from step
+ * 0's frame time, as board `none` has them (one shorter gap there). Updates
+ * h->gps_slot when it does. */
 bool hil_gps_due(hil_run_t *h, uint64_t t_us);
 
 /* The link's bytes per second towards the board: simavr's UART times a byte as 11

@@ -162,9 +162,7 @@ static int send_step(hil_run_t *h, long k, bool retry)
     long g = h->step_base + k;
     uint64_t t = hil_frame_time_us(h, g);
     long per_s = lround(h->rc.rate_hz) > 0 ? lround(h->rc.rate_hz) : 1;
-    /* GPS by 0.1 s slots of run time (from step 0's frame), as board `none` takes it
-     * (sil.c, give_gps): both then fly on the GPS of the same steps' frames */
-    h->step_gps = !retry && hil_gps_due(h, t - hil_frame_time_us(h, h->step_base));
+    h->step_gps = !retry && hil_gps_due(h, t);
     /* the step's frames in one burst, the sensor frame as early as it can be: what
      * changed first, then the frame, then what only needs to arrive before the next */
     hil_hold(&h->s);

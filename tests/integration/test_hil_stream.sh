@@ -18,7 +18,7 @@ within() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = 
 
 # ---- 1. GPS at 10 Hz and heartbeats at 1 Hz of frame time --------------------------
 # check_stream WHAT LOG RATE: over the whole log (set-up, run and wind-down): as many
-# GPS frames as 10 per second of frame time (+-1) and heartbeats as 1 per second
+# GPS frames as 10 per second of frame time (-1 to +2) and heartbeats as 1 per second
 # (+-1); every GPS gap 0.1 s and RATE/10 sensor frames, every heartbeat gap 1 s, but
 # for up to two shorter gaps each where the set-up's frame count hands over to the
 # run's step count and back for the wind-down; no gap longer; every GPS stamped with a
@@ -29,8 +29,10 @@ check_stream() {
   span=$(report_value "$r" span_s)
   echo "$what: $(tr '\n' ' ' <<<"$r")"
   check "$what: a few seconds streamed ($span s)" ge "$span" 3
+  # (-1 to +2: the slots count from step 0's frame once the run starts, as board none
+  # has them, hil_gps_due, so the hand-over can add one GPS frame, its shorter gap)
   check "$what: GPS at 10 per second of frame time ($(report_value "$r" gps) in $span s)" \
-    within "$(report_value "$r" gps)" "$(awk -v s="$span" 'BEGIN { print 10 * s }')" 1
+    within "$(report_value "$r" gps)" "$(awk -v s="$span" 'BEGIN { print 10 * s + 0.5 }')" 1.5
   check "$what: every GPS gap 0.1 s and $((rate / 10)) frames but at the hand-overs ($(report_value "$r" gps_off) off)" \
     le "$(report_value "$r" gps_off)" 2
   check "$what: no GPS gap longer than 0.1 s ($(report_value "$r" gps_max_gap_s) s; 0.11 from the SERVER BUG below)" \
