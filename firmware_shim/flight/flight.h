@@ -299,9 +299,15 @@ void flight_note_frame(flight_t *f);
  * climb rate is zero there); a second fix before that run replaces the first. No 3D
  * fix: ignored, nothing changes. Without GPS the code flies on the IMU and barometer
  * alone, as before. */
-#ifndef FLIGHT_GPS_CLIMB_GAIN
-#define FLIGHT_GPS_CLIMB_GAIN 0.1f
-#endif
+/* 0.05 a fix: at 10 Hz a 2 s time constant, twice INAV_TC_Z's default, so the
+ * barometer's filter stays the main reference and the GPS bounds what it is slow to see
+ * (a 0.5 m/s climb error: 0.33 m/s RMS over the next second, 0.38 without). Measured
+ * on the x525 hover (none, 5 seeds, the sensor model's 0.1 m/s white GPS noise), the
+ * gain's price is the noise it lets in, sigma * sqrt(k / (2 - k)): climb RMS error
+ * 1.27 cm/s without GPS, 1.60 at 0.05, 2.21 at 0.1; altitude RMS 1.37, 1.54, 1.79 cm;
+ * at 0.1 the 1 m step's steady-state error reached 4.0 of its 5 cm bound, 2.8 at 0.05.
+ * A constant, not a parameter: the 32 KB flash budget has no room for one. */
+#define FLIGHT_GPS_CLIMB_GAIN 0.05f
 void flight_gps(flight_t *f, int16_t vd_cms, bool fix3d);
 
 /* Arming resets the integrators and zeroes the altitude reference; refused (with the

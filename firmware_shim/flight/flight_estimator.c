@@ -44,7 +44,9 @@
  * bias) of the barometer and the vertical specific force, with one time constant
  * INAV_TC_Z (ArduPilot's inertial navigation does the same), so the climb rate is clean
  * enough to damp the altitude loop. On the ground it learns the accelerometer's bias
- * directly (the vehicle is not accelerating) and holds the barometer's mean. */
+ * directly (the vehicle is not accelerating) and holds the barometer's mean. In flight
+ * a GPS fix's vertical speed (flight_gps), when one has come since the filter last ran,
+ * pulls the climb rate toward it by FLIGHT_GPS_CLIMB_GAIN (flight.h says why that). */
 #include "flight.h"
 #include "flight_internal.h"
 #include "flight_math.h"

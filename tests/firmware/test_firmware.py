@@ -112,6 +112,29 @@ def test_stream():
                 % (flights, flights_after - flights))
 
 
+def test_gps():
+    """HIL_GPS's vertical speed in the board's altitude estimate: armed, a flat
+    barometer and a GPS fix climbing 1 m/s (vd = -100 cm/s) at 10 Hz pull the reported
+    climb (LOCAL_POSITION_NED vz = -climb) toward it; the same fixes without a 3D fix
+    (fix_type 0) leave it at 0, as does a barometer alone."""
+    vz = {}
+    for fix in (3, 0):
+        with VBoard() as vb:
+            vb.wait_idle()
+            R.check(arm_with_stream(vb, T0), 'gps: arms (fix %d)' % fix)
+            vb.take()
+            for i in range(100):  # 1 s of sensor time, the barometer flat
+                t = T0 + (10 + i) * STEP_US
+                vb.send(vb.enc.hil_sensor(t))
+                if i % 10 == 0:  # after its sensor frame, as the server sends it
+                    vb.send(vb.enc.hil_gps(t, vd_cms=-100, fix_type=fix))
+            pos = [d for m, d in vb.take() if m == 'LOCAL_POSITION_NED']
+            vz[fix] = pos[-1]['vz'] if pos else float('nan')
+    R.check(vz[3] < -0.1, 'gps: a 3D fix climbing 1 m/s pulls vz negative over a flat barometer '
+            '(vz %.3f m/s)' % vz[3])
+    R.check(abs(vz[0]) < 0.01, 'gps: without a 3D fix vz stays ~0 (%.4f m/s)' % vz[0])
+
+
 def test_armed():
     with VBoard() as vb:
         vb.wait_idle()
@@ -294,7 +317,9 @@ def flight_step_cycles(events):
 def test_step_budget():
     """Issue 4's budget of 40,000 AVR cycles a flight_step holds on every frame, the
     first (the estimator's initialisation) and the disarmed ones included, with 5 %
-    to spare (38,000): the float routines' cost depends on the values."""
+    to spare (38,000): the float routines' cost depends on the values. A GPS fix before
+    every frame, so that every run of the altitude filter also takes one (at most one
+    a run: the newest)."""
     with VBoard(elf=PROFILE_ELF, marks=True) as vb:
         vb.wait_idle()
         n0 = len(vb.events)
@@ -302,6 +327,7 @@ def test_step_budget():
         vb.send(vb.enc.attitude_target(0.55, q=(0.9996573, 0.0174524, 0.0, 0.0)))
         for i in range(40):
             g = 0.05 * ((i % 9) - 4) / 4
+            vb.send(vb.enc.hil_gps(T0 + (10 + i) * 6369, vd_cms=10 * ((i % 11) - 5)))
             vb.send(vb.enc.hil_sensor(T0 + (10 + i) * 6369, gyro=(g, -g / 2, g / 4), acc=(0.1 * g, -0.1 * g, -9.80665)))
         steps = flight_step_cycles(vb.events[n0:])
         R.check(len(steps) == 50, 'step budget: every frame measured (%d of 50)' % len(steps))
@@ -1774,7 +1800,7 @@ def test_level_refused():
         R.check(acks == [(241, 0)], 'level refused: and once the stream is back it is accepted (%s)' % acks)
 
 
-CASES = {'boot': test_boot, 'stream': test_stream, 'armed': test_armed, 'failsafe': test_failsafe,
+CASES = {'boot': test_boot, 'stream': test_stream, 'gps': test_gps, 'armed': test_armed, 'failsafe': test_failsafe,
          'failsafe_gap': test_failsafe_gap, 'repeat_after_disarm': test_repeat_after_disarm,
          'repeat_failsafe': test_repeat_failsafe, 'nonfinite': test_nonfinite, 'fs_timeout': test_fs_timeout,
          'arm_refused': test_arm_refused, 'pwm_ceiling': test_pwm_ceiling,

@@ -75,9 +75,9 @@ class Encoder:
         return self.msg('HIL_SENSOR', time_usec, *acc, *gyro, *mag, pressure_hpa, 0.0,
                         alt_m, 20.0, 0x1FFF)
 
-    def hil_gps(self, time_usec):
+    def hil_gps(self, time_usec, vd_cms=0, fix_type=3):
         return self.msg('HIL_GPS', time_usec, 473977420, 85455940, 488000, 100, 100, 0,
-                        0, 0, 0, 0, 3, 10)
+                        0, 0, vd_cms, 0, fix_type, 10)
 
     def command(self, command, *params):
         p = list(params) + [0.0] * (7 - len(params))

@@ -2,7 +2,8 @@
  *
  * The loop the `none` board runs: the plant (server/plant.c, physics at 1 kHz, motor
  * lag, drag, ground) and its synthetic sensors (server/sensors.c) at 250 Hz, each
- * frame through flight_step() and flight_tick(), the PWM back through the ESC curve
+ * frame through flight_step() and flight_tick() (and the GPS's vertical speed through
+ * flight_gps() at 10 Hz, as board `none` gives it), the PWM back through the ESC curve
  * (airframe_pwm_to_rads) as the rotor command for four 1 ms substeps. Every run
  * streams 2 s disarmed on the ground first (the gyro calibration, as on a real
  * board), arms, takes off in altitude hold to 1 m and settles before any step.

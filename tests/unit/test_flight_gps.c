@@ -70,7 +70,8 @@ static void test_pull_once(int16_t vd_cms)
     float gps_climb = -0.01f * (float)vd_cms;
     float want = (1.0f - FLIGHT_GPS_CLIMB_GAIN) * b.alt.climb_ms + FLIGHT_GPS_CLIMB_GAIN * gps_climb;
     CHECK_NEAR(a.alt.climb_ms, want, 1e-6, "climb pulled toward the GPS by the gain");
-    CHECK(vd_cms < 0 ? a.alt.climb_ms > b.alt.climb_ms + 0.05f : a.alt.climb_ms < b.alt.climb_ms - 0.05f,
+    float moved = 0.5f * FLIGHT_GPS_CLIMB_GAIN * fabsf(gps_climb); /* b is near 0 */
+    CHECK(vd_cms < 0 ? a.alt.climb_ms > b.alt.climb_ms + moved : a.alt.climb_ms < b.alt.climb_ms - moved,
           "vd %d cm/s: climb %.4f m/s against %.4f without GPS (the right sign)", vd_cms,
           (double)a.alt.climb_ms, (double)b.alt.climb_ms);
     CHECK(a.alt.alt_m == b.alt.alt_m, "the altitude itself untouched on that run");
