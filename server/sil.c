@@ -5,8 +5,9 @@
  * stream a real board gets), so its clock runs ahead of the plant's by the priming
  * time. MOT_THST_HOVER, which ArduCopter learns in flight, is set from the airframe
  * (the ESC pulse that carries the weight) unless the run sets it, and the level is
- * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. GPS goes in at
- * 10 Hz of frame time, as the HIL runner sends HIL_GPS (give_gps). Its altitude is relative to where it was armed, as on a real board; this file
+ * calibrated before arming (AHRS_TRIM_X/Y) unless the run sets the trims. The GPS's
+ * vertical speed goes in at 10 Hz, as the HIL runner sends HIL_GPS (give_gps). Its
+ * altitude is relative to where it was armed, as on a real board; this file
  * adds that reference back so setpoints and estimates are in the world's altitude. */
 #include "sil.h"
 
@@ -34,9 +35,10 @@ struct sil {
 };
 
 /* The GPS fix the HIL runner sends with a frame: the first frame in each 0.1 s slot
- * (hil_gps_due) of the priming's frame time, then of the run's time (plant time, from
- * step 0; hil_loop.c's send_step), the frame's own GPS in HIL_GPS's units, always a 3D
- * fix (hil_send_gps), so board `none` flies on the GPS the virtual board gets. */
+ * of the priming's frame time, then of the run's time (plant time, from step 0, as
+ * hil_gps_due counts it from step 0's frame), the frame's own GPS in HIL_GPS's units,
+ * always a 3D fix (hil_send_gps), so board `none` flies on the GPS the virtual board
+ * gets, in the same steps. */
 #define SIL_GPS_PERIOD_US 100000u
 
 static void give_gps(sil_t *s, const sensor_frame_t *fr, uint64_t time_us)
