@@ -55,7 +55,8 @@ static const char *hint_for(link_err_t kind, link_kind_t link)
         }
     }
     switch (kind) {
-    case LINK_ERR_PERMISSION: return "add your user to the dialout group, then log out and in";
+    case LINK_ERR_PERMISSION: return "join the group the message names (or give the port to "
+                                     "dialout), then log out and in";
     case LINK_ERR_BUSY: return "close the other program that has the port open (Mission Planner, "
                                "a serial monitor, another hilbench)";
     case LINK_ERR_NO_DEVICE: return "plug the board in; `ls /dev/ttyACM*` should show it";
@@ -190,6 +191,12 @@ out:
 int board_check_main(int argc, char **argv)
 {
     if (argc != 2) {
+        /* one line, as every bad input: what was wrong, then the usage */
+        if (argc < 2)
+            fprintf(stderr, "hilbench: board check needs a board SPEC; ");
+        else
+            fprintf(stderr, "hilbench: board check takes one SPEC and no options ('%s' is extra); ",
+                    argv[2]);
         fprintf(stderr, "usage: hilbench board check SPEC (virtual, serial:/dev/PATH[@BAUD], "
                         "tcp:HOST:PORT)\n");
         return 2;

@@ -96,7 +96,7 @@ as_user "$HB" board check "serial:$PTY" >"$T/out" 2>&1
 check "mode 000: exits 1" [ $? -eq 1 ]
 check "mode 000: says permission denied" grep -q "permission denied opening $PTY" "$T/out"
 check "mode 000: the dialout command" grep -q "sudo usermod -aG dialout \$USER" "$T/out"
-check "mode 000: what to do" grep -q "what to do: add your user to the dialout group, then log out and in" "$T/out"
+check "mode 000: what to do" grep -q "what to do: join the group the message names (or give the port to dialout), then log out and in" "$T/out"
 chmod 711 "$T" # for nobody to reach its own directory in it
 mkdir -m 777 "$T/nobody"
 id=$(as_user "$HB" run --db "$T/nobody/db" --props-off --board "serial:$PTY" --scenario hover 2>"$T/err")
