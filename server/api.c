@@ -387,10 +387,13 @@ static enum MHD_Result get_experiment(const http_req_t *req, int64_t id)
                 json_object_set_new(j, "status", json_string("running"));
                 json_object_set_new(j, "progress", json_real(s.progress));
             }
+            /* what its board's set-up does now, until the first step */
+            json_object_set_new(j, "stage", s.place == 0 && s.stage[0]
+                                                ? json_string(s.stage) : json_null());
         }
     } else if (status_is_final(st) && !json_object_get(j, "stored_status")) {
         /* (an end not stored yet is shown, not cached: the stored one may differ) */
-        char *text = json_dumps(j, JSON_COMPACT);
+        char *text = http_json_text(j);
         if (text) {
             cache_put(id, text, generation);
             free(text);
@@ -707,10 +710,12 @@ static bool parse_id(const char *s, size_t n, int64_t *id)
     return v > 0;
 }
 
-static enum MHD_Result not_allowed(const http_req_t *req)
+static enum MHD_Result not_allowed(const http_req_t *req, const char *allow)
 {
-    return http_send_error(req->conn, 405, "%s is not allowed on %s", req->method, req->url);
+    return http_send_not_allowed(req->conn, allow, req->method, req->url);
 }
+
+#define ALLOW_READ "GET, HEAD"
 
 static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
 {
@@ -718,10 +723,12 @@ static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
     size_t n = slash ? (size_t)(slash - rest) : strlen(rest);
     int64_t id;
     if (!parse_id(rest, n, &id))
-        return http_send_error(req->conn, 404, "no experiment '%.40s'", rest);
+        return http_send_error(req->conn, 404, "no experiment '%.*s'", (int)(n < 40 ? n : 40),
+                               rest);
     const char *sub = slash ? slash + 1 : "";
     bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
-    if (!get && !empty_body(req))
+    bool options = !strcmp(req->method, "OPTIONS");
+    if (!get && !options && !empty_body(req))
         return http_send_error(req->conn, 400, "%s takes no fields: send no body or {}",
                                *sub ? "POST /api/experiments/ID/stop" : "DELETE /api/experiments/ID");
     if (!*sub) {
@@ -729,12 +736,16 @@ static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
             return get_experiment(req, id);
         if (!strcmp(req->method, "DELETE"))
             return delete_experiment(req, id);
-        return not_allowed(req);
+        return not_allowed(req, "GET, HEAD, DELETE");
     }
     if (!strcmp(sub, "stop"))
-        return !strcmp(req->method, "POST") ? stop_experiment(req, id) : not_allowed(req);
-    if (!get)
-        return not_allowed(req);
+        return !strcmp(req->method, "POST") ? stop_experiment(req, id) : not_allowed(req, "POST");
+    static const char *const readable[] = {"samples", "samples.csv", "export.json", "live", NULL};
+    bool known = false;
+    for (int i = 0; readable[i]; i++)
+        known |= !strcmp(sub, readable[i]);
+    if (known && !get)
+        return not_allowed(req, ALLOW_READ);
     if (!strcmp(sub, "samples"))
         return get_samples(req, id);
     if (!strcmp(sub, "samples.csv"))
@@ -751,21 +762,21 @@ enum MHD_Result api_handle(const http_req_t *req)
     const char *p = req->url[4] == '/' ? req->url + 5 : "";
     bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
     if (!strcmp(p, "health"))
-        return get ? get_health(req) : not_allowed(req);
+        return get ? get_health(req) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "scenarios"))
-        return get ? send_text(req, g_scenarios_text) : not_allowed(req);
+        return get ? send_text(req, g_scenarios_text) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "airframes"))
-        return get ? send_text(req, g_airframes_text) : not_allowed(req);
+        return get ? send_text(req, g_airframes_text) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "gains"))
-        return get ? send_text(req, g_gains_text) : not_allowed(req);
+        return get ? send_text(req, g_gains_text) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "boards"))
-        return get ? get_boards(req) : not_allowed(req);
+        return get ? get_boards(req) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "experiments")) {
         if (get)
             return list_experiments(req);
         if (!strcmp(req->method, "POST"))
             return post_experiment(req);
-        return not_allowed(req);
+        return not_allowed(req, "GET, HEAD, POST");
     }
     if (!strncmp(p, "experiments/", 12))
         return route_experiment(req, p + 12);

@@ -1,6 +1,8 @@
 /* api_live.c — GET /api/experiments/ID/live: a run as server-sent events.
  *
- * Events: `status` {"id","status","place"} whenever it or the place changes,
+ * Events: `status` {"id","status","board","place","stage"} whenever one of them
+ * changes (place null once ended or when the run is not in this server's queues;
+ * stage what a board's set-up does now, null otherwise),
  * `progress` {"progress"} as it moves, `samples` {"fields","columns"} with the rows
  * since the last event (at most 200, evenly thinned), and a last `end`
  * {"id","status","reason"} after which the stream closes. About 20 events a second.
@@ -34,6 +36,7 @@ typedef struct stream {
     uint64_t cursor;
     char status[16];
     int place;
+    char stage[96];
     double progress;
     bool done;
     double last_emit_s, last_poll_s, last_events_s;
@@ -137,11 +140,18 @@ static void build_from_live(stream_t *s)
 {
     live_snapshot_t snap;
     live_snapshot(s->live, &snap);
-    if (strcmp(snap.status, s->status) || snap.place != s->place) {
+    if (snap.ended)
+        snap.stage[0] = '\0';
+    if (strcmp(snap.status, s->status) || snap.place != s->place ||
+        strcmp(snap.stage, s->stage)) {
         snprintf(s->status, sizeof s->status, "%s", snap.status);
+        snprintf(s->stage, sizeof s->stage, "%s", snap.stage);
         s->place = snap.place;
-        emit(s, "status", json_pack("{s:I,s:s,s:s,s:i}", "id", (json_int_t)s->id, "status",
-                                    snap.status, "board", snap.board, "place", snap.place));
+        emit(s, "status", json_pack("{s:I,s:s,s:s,s:o,s:o}", "id", (json_int_t)s->id, "status",
+                                    snap.status, "board", snap.board, "place",
+                                    snap.place >= 0 ? json_integer(snap.place) : json_null(),
+                                    "stage", snap.stage[0] ? json_string(snap.stage)
+                                                           : json_null()));
     }
     double p = snap.ended && !strcmp(snap.status, "done") ? 1.0 : snap.progress;
     if (fabs(p - s->progress) >= 0.001) {
@@ -179,8 +189,9 @@ static void build_from_store(stream_t *s, double t)
     st = st ? st : "unknown";
     if (strcmp(st, s->status)) {
         snprintf(s->status, sizeof s->status, "%s", st);
-        emit(s, "status", json_pack("{s:I,s:s,s:n}", "id", (json_int_t)s->id, "status", st,
-                                    "place"));
+        emit(s, "status", json_pack("{s:I,s:s,s:O?,s:n,s:n}", "id", (json_int_t)s->id,
+                                    "status", st, "board", json_object_get(j, "board"),
+                                    "place", "stage"));
     }
     if (fabs(p - s->progress) >= 0.001) {
         s->progress = p;

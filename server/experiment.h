@@ -151,6 +151,9 @@ typedef struct experiment_hooks {
     /* Called from the stepping thread; must not block. Either may be NULL. */
     void (*on_progress)(void *ctx, double progress01);
     void (*on_sample)(void *ctx, const sample_t *s);
+    /* A board's set-up moving on, before the first step ("waiting for its heartbeat",
+     * "priming its estimator..."): from the calling thread; may be NULL. */
+    void (*on_stage)(void *ctx, const char *stage);
     void *ctx;
     atomic_bool *stop; /* set by anyone to stop the run (status `aborted`, "stopped") */
     /* read once stop is set: why, when it was not a user's stop (NULL or "": "stopped") */

@@ -842,6 +842,8 @@ static void watch_idle(hil_run_t *h)
 static void stage(hil_run_t *h, const char *what)
 {
     snprintf(h->stage, sizeof h->stage, "%s", what);
+    if (h->rc.hooks.on_stage) /* the live view and GET /api/experiments/ID show it */
+        h->rc.hooks.on_stage(h->rc.hooks.ctx, what);
     /* test hook: a stop that lands as this stage begins (the races around arming) */
     const char *stop_at = getenv("HILBENCH_TEST_STOP_AT_STAGE");
     if (stop_at && *stop_at && !strcmp(stop_at, what) && h->rc.hooks.stop)

@@ -84,8 +84,10 @@ void http_add_common_headers(struct MHD_Response *r)
     MHD_add_response_header(r, "Cross-Origin-Resource-Policy", "same-origin");
 }
 
-enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
-                          const void *body, size_t len, bool no_store)
+/* A response with the common headers, and one more (name NULL: none). */
+static enum MHD_Result send_with(struct MHD_Connection *c, unsigned status, const char *ctype,
+                                 const void *body, size_t len, bool no_store,
+                                 const char *name, const char *value)
 {
     struct MHD_Response *r =
         MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
@@ -99,14 +101,110 @@ enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char 
         MHD_add_response_header(r, "WWW-Authenticate", "Bearer");
     if (status == 503 || status == 429)
         MHD_add_response_header(r, "Retry-After", "5");
+    if (name)
+        MHD_add_response_header(r, name, value);
     enum MHD_Result ret = MHD_queue_response(c, status, r);
     MHD_destroy_response(r);
     return ret;
 }
 
+enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
+                          const void *body, size_t len, bool no_store)
+{
+    return send_with(c, status, ctype, body, len, no_store, NULL, NULL);
+}
+
+/* The number starting at p (JSON's syntax), shortened into out when it is a real that
+ * has a shorter spelling reading back as the same double; returns its length in the
+ * text, and sets *out_len (0: leave it as it is). */
+static size_t shorten_number(const char *p, char *out, size_t *out_len)
+{
+    size_t n = strspn(p, "-+0123456789.eE");
+    *out_len = 0;
+    if (n < 17 || n > 40 || !memchr(p, '.', n)) /* 16 digits or fewer: already shortest */
+        return n;
+    char tok[48];
+    memcpy(tok, p, n);
+    tok[n] = '\0';
+    double v = strtod(tok, NULL);
+    char buf[48];
+    for (int prec = 1; prec <= 17; prec++) {
+        snprintf(buf, sizeof buf, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+    /* jansson's spelling: no '+' or leading zeros in the exponent, ".0" on a whole number */
+    char *e = strchr(buf, 'e');
+    if (e) {
+        char *d = e + 1, *from = e + 1;
+        if (*from == '-')
+            *d++ = *from++;
+        else if (*from == '+')
+            from++;
+        while (*from == '0' && from[1])
+            from++;
+        memmove(d, from, strlen(from) + 1);
+    } else if (!strchr(buf, '.')) {
+        strcat(buf, ".0");
+    }
+    size_t m = strlen(buf);
+    if (m < n) {
+        memcpy(out, buf, m);
+        *out_len = m;
+    }
+    return n;
+}
+
+void http_json_shorten_reals(char *text)
+{
+    char *w = text;
+    bool in_string = false;
+    for (const char *r = text; *r;) {
+        char ch = *r;
+        if (in_string) {
+            *w++ = *r++;
+            if (ch == '\\' && *r)
+                *w++ = *r++;
+            else if (ch == '"')
+                in_string = false;
+        } else if (ch == '"') {
+            in_string = true;
+            *w++ = *r++;
+        } else if (ch == '-' || (ch >= '0' && ch <= '9')) {
+            char buf[48];
+            size_t m, n = shorten_number(r, buf, &m);
+            if (m) {
+                memcpy(w, buf, m);
+                w += m;
+            } else {
+                memmove(w, r, n);
+                w += n;
+            }
+            r += n;
+        } else {
+            *w++ = *r++;
+        }
+    }
+    *w = '\0';
+}
+
+char *http_json_text(const json_t *j)
+{
+    char *text = json_dumps(j, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    if (text)
+        http_json_shorten_reals(text);
+    return text;
+}
+
 enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
 {
-    return http_send_json_prec(c, status, j, 17);
+    char *text = http_json_text(j);
+    json_decref(j);
+    if (!text)
+        return http_send_error(c, 500, "could not encode the answer");
+    enum MHD_Result ret = http_send(c, status, "application/json", text, strlen(text), true);
+    free(text);
+    return ret;
 }
 
 enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, json_t *j,
@@ -146,6 +244,26 @@ enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status, const
     va_end(ap);
     const char *body = text ? text : "{\"error\":\"out of memory while building the message\"}";
     enum MHD_Result ret = http_send(c, status, "application/json", body, strlen(body), true);
+    free(text);
+    return ret;
+}
+
+static char *error_textf(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *text = error_text(fmt, ap);
+    va_end(ap);
+    return text;
+}
+
+enum MHD_Result http_send_not_allowed(struct MHD_Connection *c, const char *allow,
+                                      const char *method, const char *url)
+{
+    char *text = error_textf("%.40s is not allowed on %.200s (allowed: %s)", method, url, allow);
+    const char *body = text ? text : "{\"error\":\"method not allowed\"}";
+    enum MHD_Result ret = send_with(c, 405, "application/json", body, strlen(body), true,
+                                    "Allow", allow);
     free(text);
     return ret;
 }
@@ -389,9 +507,17 @@ const char *http_mime_for(const char *path)
     return NULL;
 }
 
+/* Any spelling of INADDR_ANY ("0.0.0.0", "0", what inet_aton takes, as getaddrinfo
+ * does) or in6addr_any ("::", "0:0::0"). */
 static bool is_wildcard(const char *host)
 {
-    return !strcmp(host, "0.0.0.0") || !strcmp(host, "::") || !strcmp(host, "");
+    struct in_addr v4;
+    struct in6_addr v6;
+    if (!host[0])
+        return true;
+    if (inet_aton(host, &v4))
+        return v4.s_addr == htonl(INADDR_ANY);
+    return inet_pton(AF_INET6, host, &v6) == 1 && !memcmp(&v6, &in6addr_any, sizeof v6);
 }
 
 static bool is_ip_literal(const char *name)
@@ -404,6 +530,9 @@ static bool name_allowed(const http_config_t *cfg, const char *name)
 {
     if (!strcasecmp(name, cfg->host))
         return true;
+    for (int i = 0; i < cfg->n_names; i++)
+        if (!strcasecmp(name, cfg->names[i]))
+            return true;
     bool loopback_name = !strcasecmp(name, "localhost") || !strcmp(name, "127.0.0.1") ||
                          !strcmp(name, "::1");
     if (cfg->loopback && loopback_name)
@@ -474,9 +603,11 @@ bool http_origin_allowed(const http_config_t *cfg, const char *origin)
 
 /* ---- the access handler ----------------------------------------------------------- */
 
+/* OPTIONS changes nothing either: it goes on to the router's 405 with Allow (no
+ * preflight is answered, so a foreign page still cannot send JSON). */
 static bool is_mutating(const char *method)
 {
-    return strcmp(method, "GET") && strcmp(method, "HEAD");
+    return strcmp(method, "GET") && strcmp(method, "HEAD") && strcmp(method, "OPTIONS");
 }
 
 static bool content_type_is_json(const char *ct)
@@ -488,9 +619,43 @@ static bool content_type_is_json(const char *ct)
     return next == '\0' || next == ';' || next == ' ';
 }
 
+/* The headers the rules read, each of which must come at most once: a check reads
+ * one of two Host (or Origin, Content-Type, Authorization) headers, and a proxy or
+ * handler behind it might read the other. */
+static const char *const single_headers[] = {"Host", "Origin", "Content-Type",
+                                             "Authorization"};
+#define N_SINGLE (sizeof single_headers / sizeof single_headers[0])
+
+static enum MHD_Result count_single(void *cls, enum MHD_ValueKind kind, const char *key,
+                                    const char *value)
+{
+    (void)kind;
+    (void)value;
+    int *count = cls;
+    for (size_t i = 0; i < N_SINGLE; i++)
+        if (!strcasecmp(key, single_headers[i]))
+            count[i]++;
+    return MHD_YES;
+}
+
+static bool check_repeats(struct MHD_Connection *c, enum MHD_Result *ret)
+{
+    int count[N_SINGLE] = {0};
+    MHD_get_connection_values(c, MHD_HEADER_KIND, count_single, count);
+    for (size_t i = 0; i < N_SINGLE; i++)
+        if (count[i] > 1) {
+            *ret = http_send_error(c, 400, "the %s header is given %d times: give it once",
+                                   single_headers[i], count[i]);
+            return false;
+        }
+    return true;
+}
+
 /* Returns true when the request may go on; otherwise an error is queued in *ret. */
 static bool check_rules(struct MHD_Connection *c, const char *method, enum MHD_Result *ret)
 {
+    if (!check_repeats(c, ret))
+        return false;
     const char *host = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Host");
     if (!http_host_allowed(&g_cfg, host)) {
         *ret = http_send_error(c, 403, "the Host header (%s) does not name this server",
@@ -674,7 +839,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     if (!strncmp(url, "/api/", 5) || !strcmp(url, "/api"))
         return api_handle(&req);
     if (strcmp(method, "GET") && strcmp(method, "HEAD"))
-        return http_send_error(c, 405, "%s is not allowed here", method);
+        return http_send_not_allowed(c, "GET, HEAD", method, url);
     return http_static_serve(&req, &g_cfg);
 }
 

@@ -42,8 +42,15 @@
 #define HTTP_JOB_THREADS 2
 #define HTTP_JOB_QUEUE 8
 
+#define HTTP_MAX_NAMES 8 /* --host names */
+
 typedef struct http_config {
     char host[256];          /* listen address as given ("127.0.0.1", "::1", "0.0.0.0") */
+    /* Names this server may be called by besides its address (--host, repeatable): a
+     * bench shared as bench.lab.example.edu. Matched case-insensitively in Host and
+     * Origin. */
+    const char *names[HTTP_MAX_NAMES];
+    int n_names;
     uint16_t port;
     const char *web_dir;     /* static files: the page */
     const char *vendor_dir;  /* static files under /vendor/ (uPlot from npm) */
@@ -75,6 +82,10 @@ void http_stop(void);
 /* Responses. Each returns what the access handler must return. */
 enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char *ctype,
                           const void *body, size_t len, bool no_store);
+/* j as compact JSON text, every real in its shortest form that reads back as the same
+ * double (0.1, not 0.10000000000000001); NULL when out of memory. j is not released. */
+char *http_json_text(const json_t *j);
+/* j (released) as http_json_text. */
 enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j);
 /* The same with numbers to `digits` significant digits (plots need no 17). */
 enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, json_t *j,
@@ -82,6 +93,9 @@ enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, j
 enum MHD_Result http_send_error(struct MHD_Connection *c, unsigned status,
                                 const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
+/* 405 with Allow: allow (e.g. "GET, HEAD, POST"). */
+enum MHD_Result http_send_not_allowed(struct MHD_Connection *c, const char *allow,
+                                      const char *method, const char *url);
 /* Run work(arg) on one of HTTP_JOB_THREADS threads and send what it answers, so that
  * a slow request (a large samples answer) never holds an HTTP thread: the connection
  * is suspended meanwhile. free_arg(arg) is called after work. When HTTP_JOB_QUEUE jobs
@@ -107,5 +121,8 @@ bool http_host_allowed(const http_config_t *cfg, const char *host);
 bool http_origin_allowed(const http_config_t *cfg, const char *origin);
 bool http_token_ok(const char *expected, const char *authorization);
 int http_json_depth(const char *text, size_t len); /* deepest [ / { nesting */
+/* Rewrite, in place, every real number in JSON text to its shortest round-trip form
+ * (what http_json_text does after jansson's 17 digits). */
+void http_json_shorten_reals(char *text);
 
 #endif

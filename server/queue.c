@@ -41,6 +41,7 @@ struct live {
     int col[LIVE_NFIELDS];   /* sample column of each live field */
     pthread_mutex_t ring_mu;
     uint64_t pushed;         /* ring_mu: rows ever pushed */
+    char stage[96];          /* ring_mu: the set-up's stage, cleared by the first row */
     double ring[LIVE_RING][LIVE_NFIELDS];
 };
 
@@ -156,6 +157,9 @@ void live_snapshot(live_t *l, live_snapshot_t *out)
     out->place = place_locked(l);
     pthread_mutex_unlock(&g_mu);
     out->progress = live_progress(l);
+    pthread_mutex_lock(&l->ring_mu);
+    snprintf(out->stage, sizeof out->stage, "%s", l->stage);
+    pthread_mutex_unlock(&l->ring_mu);
 }
 
 size_t live_rows_since(live_t *l, uint64_t *cursor, double *rows, size_t max_rows)
@@ -185,6 +189,15 @@ static void hook_progress(void *ctx, double p)
     atomic_store(&l->progress_bits, bits);
 }
 
+/* The set-up's thread, not a stepping one: waiting a moment for a reader is fine. */
+static void hook_stage(void *ctx, const char *stage)
+{
+    live_t *l = ctx;
+    pthread_mutex_lock(&l->ring_mu);
+    snprintf(l->stage, sizeof l->stage, "%s", stage ? stage : "");
+    pthread_mutex_unlock(&l->ring_mu);
+}
+
 static void hook_sample(void *ctx, const sample_t *s)
 {
     live_t *l = ctx;
@@ -197,6 +210,7 @@ static void hook_sample(void *ctx, const sample_t *s)
     for (int i = 0; i < LIVE_NFIELDS; i++)
         row[i] = l->col[i] >= 0 ? cols[l->col[i]] : NAN;
     l->pushed++;
+    l->stage[0] = '\0'; /* the set-up is over */
     pthread_mutex_unlock(&l->ring_mu);
 }
 
@@ -213,7 +227,7 @@ static void finish_locked(live_t *l, const char *status, const char *reason)
 static void run_one(live_t *l)
 {
     experiment_hooks_t hooks = {.on_progress = hook_progress, .on_sample = hook_sample,
-                                .ctx = l, .stop = &l->stop,
+                                .on_stage = hook_stage, .ctx = l, .stop = &l->stop,
                                 .stop_reason = l->stop_reason};
     char err[256] = "", ran[16] = "";
     bk_execute(l->id, &l->req, &hooks, ran, sizeof ran, err, sizeof err);

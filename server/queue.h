@@ -45,6 +45,7 @@ typedef struct live_snapshot {
     double progress; /* 0..1 */
     bool ended;
     char reason[256];
+    char stage[96];  /* what a board's set-up does now; "" once the steps run, or none */
 } live_snapshot_t;
 
 int queue_start(void);

@@ -1,8 +1,10 @@
 /* serve.c — `hilbench serve`: the bench's daemon, start to finish.
  *
  *   1. options: --listen HOST:PORT (127.0.0.1:8080), --db FILE (var/hilbench.db),
- *      --board SPEC (repeatable; the boards this bench drives besides `none`),
- *      --token-file FILE (required for any address but 127.0.0.1), --web DIR;
+ *      --board SPEC (repeatable; the boards this bench drives besides `none`; the
+ *      virtual board is one whenever it is built), --host NAME (repeatable; the names
+ *      the bench is called by, for the Host and Origin checks), --token-file FILE
+ *      (required for any address but 127.0.0.1), --web DIR;
  *   2. open the store, which marks `interrupted` the runs a dead process left behind;
  *   3. the run queues (one runner thread per board, created on its first run);
  *   4. the HTTP server;
@@ -36,6 +38,8 @@ typedef struct serve_opts {
     const char *db;
     const char *token_file;
     const char *web_dir;
+    const char *names[HTTP_MAX_NAMES]; /* --host */
+    int n_names;
     api_config_t api;
 } serve_opts_t;
 
@@ -52,12 +56,16 @@ static void on_signal(int sig)
 static void usage(FILE *f)
 {
     fprintf(f, "usage: hilbench serve [--listen HOST:PORT] [--db FILE] [--board SPEC]...\n"
-               "                      [--token-file FILE] [--web DIR]\n"
+               "                      [--host NAME]... [--token-file FILE] [--web DIR]\n"
                "  --listen      address and port (default 127.0.0.1:8080; [::1]:PORT for IPv6;\n"
-               "                any address but 127.0.0.1 needs --token-file)\n"
+               "                0.0.0.0:PORT for every address; any address but 127.0.0.1\n"
+               "                needs --token-file)\n"
                "  --db          the SQLite store (default var/hilbench.db)\n"
                "  --board       a board this bench drives besides `none` (virtual,\n"
-               "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable\n"
+               "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable; the\n"
+               "                virtual board is listed anyway when it is built\n"
+               "  --host        a name this server is called by (bench.lab.example.edu), taken\n"
+               "                in the Host and Origin headers besides its address; repeatable\n"
                "  --token-file  a file holding the bearer token that requests which change\n"
                "                something must carry; required for any address but 127.0.0.1\n"
                "  --web         the page's directory, holding index.html (default: web/ next\n"
@@ -97,6 +105,22 @@ static int parse_listen(const char *text, serve_opts_t *o)
     return 0;
 }
 
+/* A DNS name (letters, digits, '-', '.') or an address literal, as a Host header
+ * would carry it (without the port). */
+static int add_name(serve_opts_t *o, const char *name)
+{
+    size_t n = strlen(name);
+    if (n == 0 || n > 253 || strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                          "0123456789-.:") != n || name[0] == '-' ||
+        name[0] == '.')
+        return cli_bad("--host wants a name such as bench.lab.example.edu (no port, no "
+                       "scheme), not '%s'", name);
+    if (o->n_names == HTTP_MAX_NAMES)
+        return cli_bad("serve takes at most %d --host options", HTTP_MAX_NAMES);
+    o->names[o->n_names++] = name;
+    return CLI_OK;
+}
+
 static int add_board(serve_opts_t *o, const char *spec)
 {
     if (!strcmp(spec, "none"))
@@ -123,6 +147,8 @@ static int parse_valued(int argc, char **argv, int *i, serve_opts_t *o)
     }
     if ((m = cli_opt_value(argc, argv, i, "--board", &v)) != 0)
         return m < 0 ? CLI_BAD_INPUT : add_board(o, v);
+    if ((m = cli_opt_value(argc, argv, i, "--host", &v)) != 0)
+        return m < 0 ? CLI_BAD_INPUT : add_name(o, v);
     static const char *const names[] = {"--db", "--token-file", "--web", NULL};
     const char **slots[] = {&o->db, &o->token_file, &o->web_dir};
     for (int k = 0; names[k]; k++)
@@ -185,6 +211,38 @@ static char *read_token(const char *path)
         return NULL;
     }
     return strdup(line);
+}
+
+/* name beside this program or one directory up, or the file env names: where the
+ * runner looks for the virtual board's pieces (hil_board.c). */
+static bool built_file(const char *env, const char *name)
+{
+    const char *e = getenv(env);
+    if (e && *e)
+        return access(e, R_OK) == 0;
+    char exe[PATH_MAX], path[PATH_MAX + 64];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0)
+        return false;
+    exe[n] = '\0';
+    const char *dir = dirname(exe);
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    if (access(path, R_OK) == 0)
+        return true;
+    snprintf(path, sizeof path, "%s/../%s", dir, name);
+    return access(path, R_OK) == 0;
+}
+
+/* The virtual board is this bench's whenever it is built (the vboard and the
+ * firmware): a student needs no hardware and the operator no --board virtual. */
+static void add_virtual_if_built(serve_opts_t *o)
+{
+    for (int i = 0; i < o->api.n_boards; i++)
+        if (!strcmp(o->api.boards[i], "virtual"))
+            return;
+    if (o->api.n_boards < API_MAX_BOARDS && built_file("HILBENCH_VBOARD", "hilbench-vboard") &&
+        built_file("HILBENCH_FIRMWARE_ELF", "firmware_shim.elf"))
+        o->api.boards[o->api.n_boards++] = "virtual";
 }
 
 static bool is_loopback(const char *host)
@@ -282,6 +340,7 @@ int serve_main(int argc, char **argv)
             return 2;
         }
     }
+    add_virtual_if_built(&o);
     char *token = o.token_file ? read_token(o.token_file) : NULL;
     if (o.token_file && !token)
         return 2;
@@ -308,6 +367,8 @@ int serve_main(int argc, char **argv)
     http_config_t hc = {.port = o.port, .web_dir = web, .vendor_dir = vendor,
                         .token = token, .loopback = is_loopback(o.host)};
     snprintf(hc.host, sizeof hc.host, "%s", o.host);
+    memcpy(hc.names, o.names, sizeof hc.names);
+    hc.n_names = o.n_names;
 
     int rc = 1;
     if (install_signals() || queue_start() || api_init(&o.api)) {
@@ -324,6 +385,8 @@ int serve_main(int argc, char **argv)
     for (int i = 0; i < o.api.n_boards; i++)
         fprintf(stderr, ", %s", o.api.boards[i]);
     fprintf(stderr, "%s)\n", token ? "; token required" : "");
+    for (int i = 0; i < o.n_names; i++)
+        fprintf(stderr, "hilbench serve: also called %s\n", o.names[i]);
     fprintf(stderr, "hilbench serve: the page from %s\n", web);
 
     wait_for_signal();

@@ -81,13 +81,16 @@ export async function liveView(main, id) {
     bar.style.width = `${(v * 100).toFixed(1)}%`;
     pct.textContent = `${Math.round(v * 100)} %`;
   }
-  function setStatus(st, place) {
+  // stage: what the board's set-up does now, from the server (null once it steps).
+  function setStatus(st, place, stage) {
     status = st;
     statusEl.replaceChildren(badge(st));
-    // A board spends seconds on its set-up (heartbeat, parameters, level calibration,
-    // arming) before the first row: say so rather than show a bar stuck at 0 %.
+    // A board spends seconds on its set-up (heartbeat, parameters, priming its
+    // estimator, level calibration, arming; priming alone is 10 s of the run's frames)
+    // before the first row: say which step it is on rather than show a bar stuck at 0 %.
     placeEl.textContent = st === 'queued' && place > 0 ? `${ordinal(place)} in line on ${run.board}`
-      : st === 'running' && !cols.t_s.length && run.board !== 'none' ? 'setting up the board…' : '';
+      : st === 'running' && !cols.t_s.length && run.board !== 'none'
+        ? (stage ? `setting up the board: ${stage}…` : 'setting up the board…') : '';
     stopBtn.textContent = st === 'queued' ? 'Cancel' : 'Stop';
     stopBtn.hidden = st !== 'queued' && st !== 'running';
   }
@@ -96,7 +99,7 @@ export async function liveView(main, id) {
     pending = true;
     requestAnimationFrame(() => { pending = false; plots.draw(cols); });
   }
-  setStatus(run.status, run.place);
+  setStatus(run.status, run.place, run.stage);
   setProgress(run.progress);
 
   stopBtn.addEventListener('click', async () => {
@@ -149,7 +152,7 @@ export async function liveView(main, id) {
     try {
       const cur = await api.get(run.id);
       if (FINAL.has(cur.status)) return finish(cur);
-      setStatus(cur.status, cur.place);
+      setStatus(cur.status, cur.place, cur.stage);
       setProgress(cur.progress);
     } catch (err) {
       if (!gaveUp) return;
@@ -160,7 +163,7 @@ export async function liveView(main, id) {
     }
   }
 
-  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place); });
+  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place, d.stage); });
   es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
   // What the board said (armed, failsafe, its build) as it said it; a stream opened
   // again after a break sends them all again.

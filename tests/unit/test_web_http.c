@@ -1,6 +1,9 @@
 /* test_web_http.c — the HTTP layer's pure rules: static paths, MIME types, Host and
- * Origin matching, the bearer token compare, JSON nesting depth, and the POST body
+ * Origin matching (--host names, every spelling of the wildcard address), the bearer
+ * token compare, JSON nesting depth, the shortest spelling of reals, and the POST body
  * parser's refusals. The API tests (tests/api) check the same rules end to end. */
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "api.h"
@@ -46,6 +49,30 @@ static void test_hosts(void)
     http_config_t any = {.host = "0.0.0.0", .port = 9000, .loopback = false};
     CHECK(http_host_allowed(&any, "192.168.1.20:9000"), "wildcard: address literal");
     CHECK(!http_host_allowed(&any, "attacker.example:9000"), "wildcard: foreign name");
+    /* --listen 0:PORT and other spellings of INADDR_ANY / in6addr_any are the wildcard */
+    const char *wild[] = {"0", "0.0.0.0", "::", "0:0::0", "0.0"};
+    for (size_t i = 0; i < sizeof wild / sizeof wild[0]; i++) {
+        http_config_t w = {.port = 9000};
+        snprintf(w.host, sizeof w.host, "%s", wild[i]);
+        CHECK(http_host_allowed(&w, "127.0.0.1:9000") && http_host_allowed(&w, "10.1.2.3:9000") &&
+                  !http_host_allowed(&w, "attacker.example:9000"),
+              "listening on '%s' is listening everywhere", wild[i]);
+    }
+    http_config_t lan = {.host = "10.1.2.3", .port = 9000};
+    CHECK(!http_host_allowed(&lan, "127.0.0.1:9000") && !http_host_allowed(&lan, "10.1.2.4:9000"),
+          "a specific address is not the wildcard");
+    /* --host names: taken in any case, with the port, in Host and Origin */
+    http_config_t named = {.host = "0.0.0.0", .port = 9000, .n_names = 2,
+                           .names = {"bench.lab.example.edu", "bench"}};
+    CHECK(http_host_allowed(&named, "bench.lab.example.edu:9000"), "--host name");
+    CHECK(http_host_allowed(&named, "BENCH.Lab.Example.EDU:9000"), "--host name, any case");
+    CHECK(http_host_allowed(&named, "bench:9000"), "second --host name");
+    CHECK(!http_host_allowed(&named, "bench.lab.example.edu:9001"), "--host name, other port");
+    CHECK(!http_host_allowed(&named, "bench.lab.example.edu.evil.example:9000") &&
+              !http_host_allowed(&named, "evil-bench.lab.example.edu:9000"),
+          "--host name: no suffix or prefix match");
+    CHECK(http_origin_allowed(&named, "http://bench.lab.example.edu:9000"), "--host name origin");
+    CHECK(!http_host_allowed(&any, "bench.lab.example.edu:9000"), "no --host: the name is refused");
     CHECK(http_origin_allowed(&lo, "http://127.0.0.1:8080"), "own origin");
     CHECK(!http_origin_allowed(&lo, "http://evil.example"), "foreign origin");
     CHECK(!http_origin_allowed(&lo, "null"), "null origin");
@@ -103,8 +130,35 @@ static void test_body(void)
     }
 }
 
+static void test_reals(void)
+{
+    json_t *j = json_pack("{s:f,s:f,s:f,s:f,s:f,s:I,s:s}", "a", 0.1, "b", 1.0 / 3, "c", 2.5e-7,
+                          "d", 100.0, "e", -1e300, "n", (json_int_t)12345678901234567, "s",
+                          "0.10000000000000001");
+    char *text = http_json_text(j);
+    CHECK(text && !strcmp(text, "{\"a\":0.1,\"b\":0.3333333333333333,\"c\":2.5e-7,\"d\":100.0,"
+                                "\"e\":-1e300,\"n\":12345678901234567,"
+                                "\"s\":\"0.10000000000000001\"}"),
+          "shortest reals, integers and strings as they are: %s", text ? text : "NULL");
+    /* every real reads back as the same double */
+    double v[] = {0.1, 1.0 / 3, 2.0 / 3, 1e-310, 123456.789e10, 5e-324, 1.7976931348623157e308};
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) {
+        json_t *one = json_pack("[f]", v[i]);
+        char *t = http_json_text(one);
+        json_error_t e;
+        json_t *back = t ? json_loads(t, JSON_DECODE_ANY, &e) : NULL;
+        CHECK(back && json_real_value(json_array_get(back, 0)) == v[i], "round trip of %s", t);
+        json_decref(back);
+        json_decref(one);
+        free(t);
+    }
+    free(text);
+    json_decref(j);
+}
+
 int main(void)
 {
+    test_reals();
     test_paths();
     test_mime();
     test_hosts();
