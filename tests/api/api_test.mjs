@@ -527,6 +527,28 @@ async function badInputs() {
   const anyId = (await get('/api/experiments?limit=1')).json.experiments[0]?.id ?? 1;
   const big = JSON.stringify({ scenario: 'hover', pad: 'x'.repeat(70 * 1024) });
   let deep = '{"scenario":"hover","params":' + '{"a":'.repeat(40) + '1' + '}'.repeat(40) + '}';
+  // Nesting beyond 8 levels is refused as such, before anything else is looked at:
+  // inside params, in a field that would be refused for its type, in an unknown field,
+  // as the whole body; each answer names the depth (every other refusal says another
+  // thing), so a missing depth check shows.
+  const nested = [
+    ['deeply nested JSON inside params', deep],
+    ['deeply nested JSON in a known field', '{"scenario":"hover","seed":' + '['.repeat(40) + '1' + ']'.repeat(40) + '}'],
+    ['deeply nested JSON in an unknown field', '{"scenario":"hover","x":' + '{"a":'.repeat(40) + '1' + '}'.repeat(40) + '}'],
+    ['deeply nested JSON as the body', '['.repeat(40) + '1' + ']'.repeat(40)],
+    ['nine levels of arrays', '{"scenario":"hover","params":{"a":' + '['.repeat(8) + '1' + ']'.repeat(8) + '}}'],
+  ];
+  for (const [what, body] of nested) {
+    const r = await request(srv.base, { method: 'POST', path: '/api/experiments', body, headers: { 'Content-Type': 'application/json' } });
+    check(r.status === 400 && /nested deeper than 8 levels/.test(r.json?.error || ''), `${what}: 400 naming the depth`, [r.status, r.json]);
+  }
+  {
+    // eight levels are fine as far as depth goes (then refused for what they hold)
+    const r = await request(srv.base, { method: 'POST', path: '/api/experiments',
+      body: '{"scenario":"hover","params":{"a":' + '['.repeat(6) + '1' + ']'.repeat(6) + '}}', headers: { 'Content-Type': 'application/json' } });
+    check(r.status === 400 && !/nested/.test(r.json?.error || '') && /parameter 'a' must be a number/.test(r.json?.error || ''),
+      'eight levels: refused for the value, not the depth', [r.status, r.json]);
+  }
   const cases = [
     ['malformed JSON', '{"scenario": "hover",', {}],
     ['not an object', '[1,2,3]', {}],
@@ -703,9 +725,22 @@ async function badInputs() {
 // long rows-as-fast-as-possible runs on none: those can starve another run's status
 // updates of the store's write lock (reported to the store's owner).
 let virtualPost = null;
+// Its set-up stages as they come, from the live stream and from GET meanwhile.
+let virtualLive = null, virtualStages = null;
 async function virtualStart() {
   virtualPost = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 2 });
   check(virtualPost.status === 201, 'POST a run on the virtual board', virtualPost.json);
+  virtualLive = listenLive(srv.base, virtualPost.json.id, 120000);
+  virtualStages = (async () => {
+    const seen = [];
+    for (let i = 0; i < 1200; i++) {
+      const e = (await get(`/api/experiments/${virtualPost.json.id}`)).json;
+      seen.push({ status: e.status, stage: e.stage, progress: e.progress, has: 'stage' in e });
+      if (!['queued', 'running'].includes(e.status)) break;
+      await sleep(100);
+    }
+    return seen;
+  })();
 }
 
 // Raw bytes that are not proper HTTP: the server answers 4xx or closes, and lives on.
@@ -827,6 +862,25 @@ async function gainBounds() {
 async function virtualRun() {
   const e = await waitFinal(srv.base, virtualPost.json.id, 120000);
   check(e.status === 'done' && e.samples > 0, 'the virtual board run reaches done', { status: e.status, reason: e.reason, samples: e.samples });
+  // The set-up's stages reach the API: GET says what the board is doing while it runs
+  // with no row yet, and null once the steps run; the stream's status events say it too,
+  // before the first samples, and clear it afterwards.
+  const seen = await virtualStages;
+  const stages = [...new Set(seen.filter(x => x.status === 'running' && typeof x.stage === 'string').map(x => x.stage))];
+  check(stages.some(x => /heartbeat|gains|priming|calibrating|arming|starting the virtual board/.test(x)),
+    'GET /api/experiments/ID shows the board\'s set-up stage while it sets up', { stages, n: seen.length });
+  check(seen.some(x => x.status === 'running' && x.stage === null && x.progress > 0) && !('stage' in e),
+    'and stage null once the steps run (no stage on the finished run)', seen.slice(-3));
+  await virtualLive.done;
+  const evs = virtualLive.events;
+  const firstRows = evs.findIndex(x => x.ev === 'samples');
+  const before = evs.slice(0, firstRows < 0 ? evs.length : firstRows).filter(x => x.ev === 'status' && typeof x.data.stage === 'string' && x.data.stage);
+  check(firstRows > 0 && before.length >= 2 && before.every(x => x.data.status === 'running'),
+    'the live stream\'s status events carry the set-up stages before the first samples', before.map(x => x.data.stage));
+  const after = evs.slice(firstRows).filter(x => x.ev === 'status');
+  check(after.length >= 1 && after.every(x => x.data.stage === null), 'and stage null after them', after.map(x => x.data));
+  const last = evs.filter(x => x.ev === 'status').at(-1);
+  check(last?.data.status === 'done' && last.data.place === null, 'the status event of the finished run: place null', last?.data);
   check(e.metrics && e.metrics.frames_received > 0, 'with link metrics', e.metrics);
   // Stopped while its board sets up: aborted (someone stopped it), not failed.
   const s = await post('/api/experiments', { scenario: 'hover', board: 'virtual', duration_s: 5 });
@@ -1086,6 +1140,143 @@ async function tokenRules() {
   }
 }
 
+// A bench shared by a DNS name: listening on 0.0.0.0 (the test still talks to
+// 127.0.0.1 only) with --host NAME, requests naming it in Host and Origin are served
+// (any case); other names are refused; address literals name it too. `--listen 0:PORT`
+// is the same wildcard.
+async function hostNames() {
+  const tokenFile = path.join(srv.dir, 'token-names');
+  const token = 'Zq8Lm3Nv5Bx7Cw9Dt1Fy2Gh';
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+  const name = 'bench.lab.example.edu';
+  const bad = spawnSync(BIN, ['serve', '--listen', `127.0.0.1:${freePort()}`, '--host', 'http://bench:80', '--db', path.join(srv.dir, 'h.db')],
+    { cwd: ROOT, encoding: 'utf8', timeout: 10000 });
+  check(bad.status === 2 && /--host wants a name/.test(bad.stderr), 'serve refuses a --host that is not a name (exit 2)', bad.stderr);
+  const t = await startServer({ host: '0.0.0.0', reach: '127.0.0.1', dir: srv.dir,
+    args: ['--token-file', tokenFile, '--host', name, '--host', 'bench'] });
+  try {
+    const at = host => request(t.base, { path: '/api/health', headers: { Host: host } });
+    for (const host of [`${name}:${t.port}`, `BENCH.Lab.Example.EDU:${t.port}`, `bench:${t.port}`, `127.0.0.1:${t.port}`, `localhost:${t.port}`]) {
+      const r = await at(host);
+      check(r.status === 200, `listening on 0.0.0.0 with --host: Host ${host} is served`, [r.status, r.json]);
+    }
+    for (const host of [`other.example.edu:${t.port}`, `${name}.evil.example:${t.port}`, `${name}:${t.port + 1}`, `x${name}:${t.port}`]) {
+      const r = await at(host);
+      check(r.status === 403, `listening on 0.0.0.0 with --host: Host ${host} is refused`, [r.status, r.json]);
+    }
+    const n0 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+    const mk = (headers) => request(t.base, { method: 'POST', path: '/api/experiments', body: JSON.stringify({ ...SHORT, duration_s: 0.2 }),
+      headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}`, Host: `${name}:${t.port}`, ...headers } });
+    const ok = await mk({ Origin: `http://${name}:${t.port}` });
+    check(ok.status === 201, 'a POST named by --host in Host and Origin, with the token: 201', [ok.status, ok.json]);
+    const foreign = await mk({ Origin: 'http://other.example.edu' });
+    const noTok = await mk({ Origin: `http://${name}:${t.port}`, Authorization: '' });
+    check(foreign.status === 403 && noTok.status === 401, 'a foreign Origin is still 403, no token still 401', [foreign.status, noTok.status]);
+    if (ok.json?.id) await waitFinal(t.base, ok.json.id, 30000);
+    const n1 = (await request(t.base, { path: '/api/experiments?limit=1' })).json.total;
+    check(n1 === n0 + 1, 'only the accepted run is stored', { n0, n1 });
+  } finally {
+    await t.stop();
+  }
+  // --listen 0:PORT is 0.0.0.0 too: loopback and address literals name it; a DNS name
+  // only when given with --host.
+  const z = await startServer({ host: '127.0.0.1', listen: '0', dir: srv.dir, args: ['--token-file', tokenFile] });
+  try {
+    const lo = await request(z.base, { path: '/api/health' });
+    const lit = await request(z.base, { path: '/api/health', headers: { Host: `10.1.2.3:${z.port}` } });
+    const nm = await request(z.base, { path: '/api/health', headers: { Host: `${name}:${z.port}` } });
+    check(lo.status === 200 && lit.status === 200 && nm.status === 403, '--listen 0:PORT: Host 127.0.0.1 and address literals served, a name without --host 403',
+      [lo.status, lit.status, nm.status]);
+    check(/http:\/\/0:\d+\//.test(z.log()) || /http:\/\/0\.0\.0\.0/.test(z.log()), 'and it says where it listens', z.log().slice(0, 300));
+  } finally {
+    await z.stop();
+  }
+}
+
+// The virtual board is listed (and taken) by a plain `hilbench serve` whenever it is
+// built, and not when its pieces are missing.
+async function virtualListed() {
+  const dir = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-plain-'));
+  try {
+    const plain = await startServer({ dir });
+    const specs = (await request(plain.base, { path: '/api/boards' })).json.boards.map(b => b.spec);
+    const v = (await request(plain.base, { path: '/api/boards' })).json.boards.find(b => b.spec === 'virtual');
+    check(specs.includes('virtual') && v.kind === 'virtual' && v.props_off_required === false,
+      'plain hilbench serve (no --board) lists the virtual board when it is built', specs);
+    await plain.stop();
+    const missing = await startServer({ dir, env: { HILBENCH_VBOARD: path.join(dir, 'no-vboard') } });
+    const specs2 = (await request(missing.base, { path: '/api/boards' })).json.boards.map(b => b.spec);
+    const r = await request(missing.base, { method: 'POST', path: '/api/experiments', body: { scenario: 'hover', board: 'virtual', duration_s: 1 } });
+    check(!specs2.includes('virtual') && r.status === 400 && /unknown board 'virtual'/.test(r.json?.error || ''),
+      'without the vboard built it is not listed, and a run on it is refused', { specs2, status: r.status, error: r.json?.error });
+    await missing.stop();
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+}
+
+// Protocol details: OPTIONS (no preflight is answered: 405 with Allow, no CORS),
+// Allow on every 405, a repeated Host / Origin / Content-Type / Authorization refused,
+// reals in their shortest form (as the samples answer has them), the unknown id named
+// as given.
+async function protocolDetails() {
+  const u = new URL(srv.base);
+  for (const [p, allow] of [['/api/experiments', 'GET, HEAD, POST'], ['/api/health', 'GET, HEAD'], ['/api/experiments/1', 'GET, HEAD, DELETE'],
+    ['/api/experiments/1/stop', 'POST'], ['/api/experiments/1/samples', 'GET, HEAD'], ['/index.html', 'GET, HEAD']]) {
+    for (const headers of [{}, { Origin: 'http://evil.example', 'Access-Control-Request-Method': 'POST' }]) {
+      const r = await request(srv.base, { method: 'OPTIONS', path: p, headers });
+      check(r.status === 405 && r.headers.allow === allow && r.json?.error && !Object.keys(r.headers).some(k => k.startsWith('access-control-')),
+        `OPTIONS ${p}${headers.Origin ? ' (a preflight from another site)' : ''}: 405, Allow: ${allow}, no CORS`, [r.status, r.headers.allow, r.json]);
+    }
+  }
+  const put = await request(srv.base, { method: 'PUT', path: '/api/experiments', body: {} });
+  const delStop = await request(srv.base, { method: 'DELETE', path: '/api/experiments/1/stop', headers: { 'Content-Type': 'application/json' } });
+  check(put.status === 405 && put.headers.allow === 'GET, HEAD, POST' && delStop.status === 405 && delStop.headers.allow === 'POST',
+    'PUT /api/experiments and DELETE .../stop: 405 with Allow', [put.status, put.headers.allow, delStop.status, delStop.headers.allow]);
+
+  const before = await total();
+  const body = JSON.stringify({ ...SHORT, duration_s: 0.2 });
+  const head = `POST /api/experiments HTTP/1.1\r\nConnection: close\r\nContent-Length: ${body.length}\r\n`;
+  for (const [what, extra] of [
+    ['two Host headers', `Host: ${u.host}\r\nHost: evil.example:${u.port}\r\nContent-Type: application/json\r\n`],
+    ['two Host headers, both ours', `Host: ${u.host}\r\nhost: ${u.host}\r\nContent-Type: application/json\r\n`],
+    ['two Origin headers', `Host: ${u.host}\r\nOrigin: ${srv.base}\r\nOrigin: http://evil.example\r\nContent-Type: application/json\r\n`],
+    ['two Content-Type headers', `Host: ${u.host}\r\nContent-Type: application/json\r\nContent-Type: text/plain\r\n`],
+  ]) {
+    const out = await raw(`${head}${extra}\r\n${body}`);
+    const status = Number((/^HTTP\/1\.\d (\d{3})/.exec(out) || [])[1] || 0);
+    const name = /two ([\w-]+) headers/.exec(what)[1];
+    let json = null;
+    try { json = JSON.parse(out.slice(out.indexOf('\r\n\r\n') + 4)); } catch { /* checked below */ }
+    check(status === 400 && new RegExp(`the ${name} header is given 2 times`).test(json?.error || ''), `${what}: 400 naming it`, [status, json, out.slice(0, 60)]);
+  }
+  const twoHostGet = await raw(`GET /api/health HTTP/1.1\r\nHost: ${u.host}\r\nHost: ${u.host}\r\nConnection: close\r\n\r\n`);
+  check(/^HTTP\/1\.1 400/.test(twoHostGet), 'a GET with two Host headers: 400', twoHostGet.slice(0, 40));
+  check(await total() === before, 'nothing stored for the repeated headers');
+
+  // Reals: shortest round trip, on the fresh answer and the cached one alike.
+  const r = await post('/api/experiments', { scenario: 'paper-fig4', board: 'none', duration_s: 0.1 });
+  const fin = await waitFinal(srv.base, r.json.id, 30000);
+  const a = await get(`/api/experiments/${r.json.id}`), b = await get(`/api/experiments/${r.json.id}`);
+  check(fin.status === 'done' && /"duration_s":0\.1[,}]/.test(a.text) && a.text === b.text,
+    'GET /api/experiments/ID: "duration_s":0.1 (shortest form), the same text when cached', a.text.match(/"duration_s":[^,}]*/)?.[0]);
+  // every real as JavaScript's shortest round trip spells its digits (strings left out)
+  const digits = x => x.replace(/^-/, '').replace(/e.*$/i, '').replace('.', '').replace(/^0+/, '').replace(/0+$/, '');
+  const reals = a.text.replace(/"(?:[^"\\]|\\.)*"/g, '""').match(/-?\d+\.\d+(e[-+]?\d+)?/gi) || [];
+  const noisy = reals.filter(x => digits(x) !== digits(String(Number(x))));
+  check(reals.length >= 3 && noisy.length === 0, `every real in the answer in its shortest form (${reals.length} reals)`, noisy);
+  for (const [method, p, what] of [['POST', '/api/experiments/abc/stop', 'abc'], ['GET', '/api/experiments/abc/samples', 'abc'],
+    ['DELETE', '/api/experiments/x1', 'x1']]) {
+    const x = await request(srv.base, { method, path: p, headers: { 'Content-Type': 'application/json' } });
+    check(x.status === 404 && x.json?.error === `no experiment '${what}'`, `${method} ${p}: 404 "no experiment '${what}'"`, [x.status, x.json]);
+  }
+  // A finished run's stream (read from the store): its status event says place null.
+  const { events, done } = listenLive(srv.base, r.json.id, 10000);
+  await done;
+  const st = events.find(x => x.ev === 'status');
+  check(st && st.data.status === 'done' && st.data.place === null && st.data.stage === null, 'the stream of a finished run: status with place null', st?.data);
+}
+
 // SIGHUP (the terminal the server ran in went away) stops it as SIGTERM does: the
 // running run is stopped with its rows kept and ends aborted, saying why.
 async function hangup() {
@@ -1178,7 +1369,8 @@ async function main() {
     return summary();
   }
   const steps = [virtualStart, catalogue, staticFiles, fullRunOnNone, virtualRun, gainBounds, listing, queueing, queueLimit, statusFilter,
-    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, rawRequests, heavyRequests, propsOff, tokenRules, hangup];
+    liveStream, liveProgress, badEventText, connectionLimit, deleteRace, badInputs, protocolDetails, rawRequests, heavyRequests, propsOff, tokenRules,
+    hostNames, virtualListed, hangup];
   let doneId = null, stoppedId = null;
   const idleClosed = idleProbe();
   // API_STEPS=a,b runs only those steps (while working on one); the default is all.

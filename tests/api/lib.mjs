@@ -60,11 +60,15 @@ export function freePort() {
 
 // Start `hilbench serve` and wait for /api/health. Returns {base, proc, dir, stop()}.
 // wrap: a command that execs the server (['nohup']: started with SIGHUP ignored).
-export async function startServer({ host = '127.0.0.1', args = [], dir, wrap = [], env = {} } = {}) {
+// reach: the address the test talks to (a server listening on 0.0.0.0 is reached on
+// 127.0.0.1: tests send nothing beyond loopback); listen: the --listen address when it
+// is spelled otherwise than host ('0' for 0.0.0.0).
+export async function startServer({ host = '127.0.0.1', args = [], dir, wrap = [], env = {}, reach, listen: listenAs } = {}) {
   dir = dir || fs.mkdtempSync(path.join(os.tmpdir(), 'hilbench-web-'));
   for (let attempt = 0; attempt < 5; attempt++) {
     const port = freePort();
-    const listen = host.includes(':') ? `[${host}]:${port}` : `${host}:${port}`;
+    const lh = listenAs || host;
+    const listen = lh.includes(':') ? `[${lh}]:${port}` : `${lh}:${port}`;
     const argv = ['serve', '--listen', listen, '--db', path.join(dir, 'hilbench.db'), ...args];
     const proc = spawn(wrap.length ? wrap[0] : BIN, wrap.length ? [...wrap.slice(1), BIN, ...argv] : argv,
       { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, ...env } });
@@ -72,7 +76,8 @@ export async function startServer({ host = '127.0.0.1', args = [], dir, wrap = [
     proc.stdout.on('data', d => { log += d; });
     proc.stderr.on('data', d => { log += d; });
     const exited = new Promise(r => proc.on('exit', (code, sig) => r({ code, sig })));
-    const base = `http://${host.includes(':') ? `[${host}]` : host}:${port}`;
+    const to = reach || host;
+    const base = `http://${to.includes(':') ? `[${to}]` : to}:${port}`;
     let up = false;
     for (let i = 0; i < 100 && proc.exitCode === null; i++) {
       try {
