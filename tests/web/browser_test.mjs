@@ -43,6 +43,22 @@ async function plotInk(page, scope) {
   }));
 }
 
+// The plots' palette (web/plots.js), for telling runs apart by colour.
+const palette = ['#1f5fae', '#d1495b', '#2a9d5c', '#e09f1f', '#7b4bb7', '#00798c', '#8d6e63', '#c2185b'];
+
+// Pixels of each plot canvas within a few levels of colour hex (a line's core; its
+// antialiased edges blend with the background).
+async function colourInk(page, scope, hex) {
+  const rgb = [1, 3, 5].map(i => parseInt(hex.slice(i, i + 2), 16));
+  return page.$$eval(`${scope} .plot canvas`, (canvases, rgb) => canvases.map(c => {
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4)
+      if (d[i + 3] > 200 && Math.abs(d[i] - rgb[0]) < 24 && Math.abs(d[i + 1] - rgb[1]) < 24 && Math.abs(d[i + 2] - rgb[2]) < 24) n++;
+    return n;
+  }), rgb);
+}
+
 // The test's MAVLink board behind tcp:127.0.0.1:PORT (it serves one connection).
 async function startPeer() {
   const bin = path.join(ROOT, 'build/tests/hil_peer');
@@ -256,6 +272,12 @@ async function run(ctx, browser) {
   const setUp = await page.waitForFunction(() => /setting up the board/.test(document.querySelector('#live-place')?.textContent || ''),
     null, { timeout: 5000 }).then(() => true, () => false);
   check(setUp, 'while a board sets up, the live view says so', await page.textContent('#live-place').catch(() => null));
+  // ... and which step of it (the server's set-up stage), not only "setting up"
+  const stageShown = await page.waitForFunction(() => {
+    const t = document.querySelector('#live-place')?.textContent || '';
+    return /setting up the board: (starting the virtual board|waiting for its heartbeat|reading and setting its gains|priming its estimator|calibrating its level|arming)/.test(t) && t;
+  }, null, { timeout: 30000 }).then(x => x.jsonValue(), () => null);
+  check(!!stageShown, 'the live view names the board\'s set-up stage', stageShown ?? await page.textContent('#live-place').catch(() => null));
   const said = await page.waitForFunction(() => /hilbench-fw/.test(document.querySelector('#live-messages')?.textContent || ''),
     null, { timeout: 30000 }).then(() => true, () => false);
   check(said, 'the board\'s messages (its build id) appear in the live view as they come',
@@ -473,11 +495,24 @@ async function run(ctx, browser) {
   const file = await download.path();
   const head = fs.readFileSync(file, 'utf8').split('\n')[0];
   check(head.startsWith('t_s,x_m,y_m,z_m,alt_m,'), 'downloaded CSV has the vocabulary header', head.slice(0, 50));
+  {
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#download-json')]);
+    let doc = null;
+    try { doc = JSON.parse(fs.readFileSync(await dl.path(), 'utf8')); } catch (err) { doc = { parseError: String(err) }; }
+    const stored = (await request(srv.base, { path: `/api/experiments/${id}` })).json;
+    const fields = doc?.fields || [];
+    check(dl.suggestedFilename() === `hilbench-${id}.json` && doc?.experiment?.id === id && doc.experiment.scenario === stored.scenario &&
+      fields.join(',') === head.trim() && Array.isArray(doc.rows) && doc.rows.length === stored.samples && doc.rows.length > 0 &&
+      doc.rows.every(r => Array.isArray(r) && r.length === fields.length) && doc.rows.every((r, i) => i === 0 || r[0] > doc.rows[i - 1][0]),
+    'downloaded JSON: {experiment, fields (the CSV\'s columns), rows (every stored row, in time order)}',
+    { name: dl.suggestedFilename(), keys: doc && Object.keys(doc), id: doc?.experiment?.id, fields: fields.length, rows: doc?.rows?.length, samples: stored.samples });
+  }
 
   await page.goto(`${srv.base}/#/runs`);
   await page.waitForSelector(`#runs-table tr[data-id="${id}"]`);
   await page.check(`#runs-table tr[data-id="${id}"] input[type=checkbox]`);
   await page.check(`#runs-table tr[data-id="${other.json.id}"] input[type=checkbox]`);
+  await hookCharts(page);
   await page.click('#compare-selected');
   await page.waitForURL(/#\/compare\//);
   await page.waitForFunction(() => document.querySelectorAll('#compare-plots .plot canvas').length >= 4);
@@ -486,6 +521,37 @@ async function run(ctx, browser) {
   check(inkCmp.filter(n => n > 200).length >= 4, 'compare plots drawn', inkCmp);
   const series = await page.$eval('#compare-plots .plot', p => p.querySelectorAll('.u-legend .u-series').length);
   check(series === 3, 'two runs overlaid (x + 2 series)', series);
+  {
+    // Each run is in each plot: its series (shown) holds every point the API answers
+    // for it, and the second run's colour is drawn on every canvas (it is drawn last,
+    // so nothing covers it).
+    const cmpIds = page.url().match(/#\/compare\/([\d,]+)/)[1].split(',').map(Number);
+    const vars = { Roll: 'roll_rad', Pitch: 'pitch_rad', Yaw: 'yaw_rad', Altitude: 'alt_m', 'Motor 1 PWM': 'pwm1_us', 'Motor 1 speed': 'rpm1' };
+    const want = {};
+    for (const rid of cmpIds) {
+      const sm = (await request(srv.base, { path: `/api/experiments/${rid}/samples?fields=${Object.values(vars).join(',')}&max_points=2000` })).json;
+      want[rid] = Object.fromEntries(Object.values(vars).map(f => [f, sm.columns[f].filter(v => v !== null).length]));
+    }
+    const drawn = await page.evaluate(() => [...(window.hilCharts || [])].filter(c => c.card.isConnected && c.u &&
+      c.card.closest('#compare-plots')).map(c => ({ title: c.card.dataset.plot,
+      series: c.u.series.slice(1).map((s, i) => ({ label: s.label, show: s.show, stroke: typeof s.stroke === 'function' ? s.stroke(c.u, i + 1) : s.stroke,
+        points: c.u.data[i + 1].filter(v => v !== null && v !== undefined && Number.isFinite(v)).length })) })));
+    const bad = [];
+    for (const [title, field] of Object.entries(vars)) {
+      const c = drawn.find(x => x.title === title);
+      if (!c) { bad.push(`no ${title} plot`); continue; }
+      cmpIds.forEach((rid, k) => {
+        const sr = c.series.find(x => x.label.startsWith(`#${rid} `));
+        if (!sr || !sr.show || sr.points !== want[rid][field] || !(sr.points > 10) || sr.stroke !== palette[k])
+          bad.push(`${title}: run #${rid} ${sr ? `${sr.points} of ${want[rid][field]} points, show ${sr.show}, ${sr.stroke}` : 'missing'}`);
+      });
+    }
+    check(cmpIds.length === 2 && bad.length === 0, 'compare: every plot holds both runs, each with all its points, in its own colour', bad);
+    const second = await colourInk(page, '#compare-plots', palette[1]);
+    const titles = await page.$$eval('#compare-plots .plot', cards => cards.map(c => (c.querySelector('canvas') ? c.dataset.plot : null)));
+    const thin = titles.map((t, i) => [t, second[i]]).filter(([t, n]) => t && t in vars && !(n > 30));
+    check(second.length >= 6 && thin.length === 0, 'compare: the second run\'s colour is drawn on every plot', titles.map((t, i) => `${t}: ${second[i]}`));
+  }
   await shot(page, 'compare.png');
 
   // The steps/s (wall clock) plot says something only where the wall clock paces the
