@@ -4,10 +4,14 @@
  * request; the live streams park themselves with suspend/resume instead of holding a
  * thread). A request's body is collected up to HTTP_BODY_LIMIT (a declared
  * Content-Length above it is refused before the body is read). Before any handler
- * runs: the Host header must name this server (this is what defeats DNS rebinding),
- * and a request that changes something must also carry a matching Origin if any,
- * Content-Type: application/json (which a foreign page cannot send without a CORS
- * preflight, and we answer no preflight), and the bearer token when one is set.
+ * runs: the Host header must name this server (this is what defeats DNS rebinding):
+ * its listen address, a --host name, loopback names on loopback, and on a wildcard
+ * address any address literal and this machine's gethostname() (and NAME.local);
+ * Host, Origin, Content-Type and Authorization come at most once each (400); and a
+ * request that changes something (not GET, HEAD or OPTIONS) must also carry a matching
+ * Origin if any, Content-Type: application/json (which a foreign page cannot send
+ * without a CORS preflight, and a preflight gets 405), and the bearer token when one
+ * is set.
  *
  * Nothing slow runs on the daemon's threads: a request whose answer takes long to
  * build (a large samples answer) is handed to a small pool of job threads with its

@@ -14,6 +14,7 @@
  *      `aborted`), end runs still queued `aborted`, close the store. */
 #include "serve.h"
 
+#include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <libgen.h>
@@ -110,9 +111,11 @@ static int parse_listen(const char *text, serve_opts_t *o)
 static int add_name(serve_opts_t *o, const char *name)
 {
     size_t n = strlen(name);
-    if (n == 0 || n > 253 || strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                          "0123456789-.:") != n || name[0] == '-' ||
-        name[0] == '.')
+    unsigned char v6[16];
+    bool v6_literal = inet_pton(AF_INET6, name, v6) == 1;
+    if (n == 0 || n > 253 || name[0] == '-' || name[0] == '.' ||
+        (!v6_literal && strspn(name, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                     "0123456789-.") != n))
         return cli_bad("--host wants a name such as bench.lab.example.edu (no port, no "
                        "scheme), not '%s'", name);
     if (o->n_names == HTTP_MAX_NAMES)
