@@ -65,6 +65,13 @@ static int find_program(const char *env, const char *name, char *out, size_t len
     return access(out, R_OK) == 0 ? 0 : -1;
 }
 
+bool hil_board_virtual_built(void)
+{
+    char path[PATH_MAX + 64];
+    return find_program("HILBENCH_VBOARD", "hilbench-vboard", path, sizeof path) == 0 &&
+           find_program("HILBENCH_FIRMWARE_ELF", "firmware_shim.elf", path, sizeof path) == 0;
+}
+
 /* The last non-empty line of the child's stderr, for messages (its last 4 KiB). */
 static void child_last_line(const hil_board_t *b, char *out, size_t len)
 {

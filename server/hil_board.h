@@ -45,6 +45,9 @@ int hil_board_spec_parse(const char *spec, bool *is_virtual, link_spec_t *ls, li
 /* Open the board. fast: the vboard's --fast (lockstep). Returns 0, or -1 with a
  * reason a user can act on (err->kind says which kind of failure). */
 int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err);
+/* Are the virtual board's program and firmware where hil_board_open looks for them
+ * (HILBENCH_VBOARD / HILBENCH_FIRMWARE_ELF, else beside this program or one up)? */
+bool hil_board_virtual_built(void);
 
 /* For the virtual board: false once the child has exited (why says how). */
 bool hil_board_alive(hil_board_t *b, char *why, size_t len);

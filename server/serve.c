@@ -30,6 +30,7 @@
 #include "api_backend.h"
 #include "cli.h"
 #include "hil.h"
+#include "hil_board.h"
 #include "http.h"
 #include "queue.h"
 
@@ -216,26 +217,6 @@ static char *read_token(const char *path)
     return strdup(line);
 }
 
-/* name beside this program or one directory up, or the file env names: where the
- * runner looks for the virtual board's pieces (hil_board.c). */
-static bool built_file(const char *env, const char *name)
-{
-    const char *e = getenv(env);
-    if (e && *e)
-        return access(e, R_OK) == 0;
-    char exe[PATH_MAX], path[PATH_MAX + 64];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n <= 0)
-        return false;
-    exe[n] = '\0';
-    const char *dir = dirname(exe);
-    snprintf(path, sizeof path, "%s/%s", dir, name);
-    if (access(path, R_OK) == 0)
-        return true;
-    snprintf(path, sizeof path, "%s/../%s", dir, name);
-    return access(path, R_OK) == 0;
-}
-
 /* The virtual board is this bench's whenever it is built (the vboard and the
  * firmware): a student needs no hardware and the operator no --board virtual. */
 static void add_virtual_if_built(serve_opts_t *o)
@@ -243,8 +224,7 @@ static void add_virtual_if_built(serve_opts_t *o)
     for (int i = 0; i < o->api.n_boards; i++)
         if (!strcmp(o->api.boards[i], "virtual"))
             return;
-    if (o->api.n_boards < API_MAX_BOARDS && built_file("HILBENCH_VBOARD", "hilbench-vboard") &&
-        built_file("HILBENCH_FIRMWARE_ELF", "firmware_shim.elf"))
+    if (o->api.n_boards < API_MAX_BOARDS && hil_board_virtual_built())
         o->api.boards[o->api.n_boards++] = "virtual";
 }
 
