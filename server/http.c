@@ -26,6 +26,8 @@
 
 #include <arpa/inet.h>
 #include <ctype.h>
+#include <errno.h>
+#include <netinet/in.h>
 #include <netdb.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -35,6 +37,7 @@
 #include <strings.h>
 #include <pthread.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include "api.h"
@@ -916,12 +919,9 @@ static void on_connection(void *cls, struct MHD_Connection *c, void **socket_con
     }
 }
 
-int http_start(const http_config_t *cfg, char *err, size_t errlen)
+int http_listen(http_config_t *cfg, char *err, size_t errlen)
 {
-    /* HILBENCH_HTTP_LIMIT_LOOPBACK=1 (a test hook) counts loopback peers too. */
-    const char *limit_loopback = getenv("HILBENCH_HTTP_LIMIT_LOOPBACK");
-    iplimit_init(&g_iplimit, HTTP_PER_IP_LIMIT, !(limit_loopback && !strcmp(limit_loopback, "1")));
-    g_cfg = *cfg;
+    cfg->listen_fd = -1;
     struct addrinfo hints = {.ai_socktype = SOCK_STREAM, .ai_flags = AI_NUMERICHOST | AI_PASSIVE};
     struct addrinfo *ai = NULL;
     char port_s[8];
@@ -932,8 +932,38 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                  gai_strerror(rc));
         return -1;
     }
+    int fd = socket(ai->ai_family, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+    int on = 1;
+    /* SO_REUSEADDR only passes a port's TIME_WAIT of a server just stopped; on Linux a
+     * second listener is still refused (that would take SO_REUSEPORT) */
+    bool ok = fd >= 0 && setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &on, sizeof on) == 0 &&
+              (ai->ai_family != AF_INET6 ||
+               setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &on, sizeof on) == 0) &&
+              bind(fd, ai->ai_addr, ai->ai_addrlen) == 0 && listen(fd, SOMAXCONN) == 0;
+    int e = errno;
+    freeaddrinfo(ai);
+    if (!ok) {
+        if (fd >= 0)
+            close(fd);
+        snprintf(err, errlen, "cannot listen on %s port %u: %s", cfg->host, cfg->port,
+                 e == EADDRINUSE      ? "the port is in use (another server? pick another with --listen)"
+                 : e == EADDRNOTAVAIL ? "not an address of this machine"
+                 : e == EACCES        ? "permission denied (ports below 1024 need root)"
+                                      : strerror(e));
+        return -1;
+    }
+    cfg->listen_fd = fd;
+    return 0;
+}
+
+int http_start(const http_config_t *cfg, char *err, size_t errlen)
+{
+    /* HILBENCH_HTTP_LIMIT_LOOPBACK=1 (a test hook) counts loopback peers too. */
+    const char *limit_loopback = getenv("HILBENCH_HTTP_LIMIT_LOOPBACK");
+    iplimit_init(&g_iplimit, HTTP_PER_IP_LIMIT, !(limit_loopback && !strcmp(limit_loopback, "1")));
+    g_cfg = *cfg;
     if (jobs_start()) {
-        freeaddrinfo(ai);
+        close(cfg->listen_fd);
         snprintf(err, errlen, "cannot start the HTTP job threads");
         return -1;
     }
@@ -941,11 +971,11 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
     unsigned pool = ncpu < 2 ? 2 : ncpu > 8 ? 8 : (unsigned)ncpu;
     unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME |
                      MHD_USE_ERROR_LOG;
-    if (ai->ai_family == AF_INET6)
+    if (strchr(cfg->host, ':'))
         flags |= MHD_USE_IPv6;
     g_daemon = MHD_start_daemon(flags, cfg->port, accept_policy, NULL, on_request, NULL,
                                 MHD_OPTION_EXTERNAL_LOGGER, mhd_log, NULL,
-                                MHD_OPTION_SOCK_ADDR, ai->ai_addr,
+                                MHD_OPTION_LISTEN_SOCKET, (MHD_socket)cfg->listen_fd,
                                 MHD_OPTION_THREAD_POOL_SIZE, pool,
                                 MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)HTTP_IDLE_TIMEOUT_S,
                                 MHD_OPTION_CONNECTION_LIMIT, (unsigned)HTTP_CONNECTION_LIMIT,
@@ -954,11 +984,10 @@ int http_start(const http_config_t *cfg, char *err, size_t errlen)
                                 MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL,
                                 MHD_OPTION_UNESCAPE_CALLBACK, unescape, NULL,
                                 MHD_OPTION_END);
-    freeaddrinfo(ai);
     if (!g_daemon) {
         jobs_stop();
-        snprintf(err, errlen, "cannot listen on %s port %u (in use, or not an address of "
-                              "this machine)", cfg->host, cfg->port);
+        close(cfg->listen_fd);
+        snprintf(err, errlen, "cannot start the HTTP server on %s port %u", cfg->host, cfg->port);
         return -1;
     }
     return 0;

@@ -56,6 +56,7 @@ typedef struct http_config {
     const char *vendor_dir;  /* static files under /vendor/ (uPlot from npm) */
     const char *token;       /* NULL = no token; else required on mutating requests */
     bool loopback;           /* the listen address is a loopback address */
+    int listen_fd;           /* from http_listen: bound and listening */
 } http_config_t;
 
 typedef struct http_req {
@@ -75,7 +76,12 @@ typedef struct http_answer {
 } http_answer_t;
 typedef void (*http_work_fn)(void *arg, http_answer_t *out);
 
-/* Start and stop the daemon. http_start returns 0 or -1 with a reason in err. */
+/* Bind and listen on cfg's host and port (cfg->listen_fd), without libmicrohttpd: so
+ * that serve knows the port is free before it opens (perhaps creates) the store.
+ * 0, or -1 with a reason in err (in use, not this machine's address, not permitted). */
+int http_listen(http_config_t *cfg, char *err, size_t errlen);
+/* Start and stop the daemon, on cfg->listen_fd (closed by http_stop, or here on
+ * failure). http_start returns 0 or -1 with a reason in err. */
 int http_start(const http_config_t *cfg, char *err, size_t errlen);
 void http_stop(void);
 

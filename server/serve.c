@@ -334,10 +334,22 @@ int serve_main(int argc, char **argv)
         return CLI_BAD_INPUT;
     }
 
+    http_config_t hc = {.port = o.port, .web_dir = web, .vendor_dir = vendor,
+                        .token = token, .loopback = is_loopback(o.host)};
+    snprintf(hc.host, sizeof hc.host, "%s", o.host);
+    memcpy(hc.names, o.names, sizeof hc.names);
+    hc.n_names = o.n_names;
     char err[512];
+    /* the port first: a server that cannot listen leaves no new store behind */
+    if (http_listen(&hc, err, sizeof err)) {
+        fprintf(stderr, "hilbench serve: %s\n", err);
+        free(token);
+        return 1;
+    }
     if (bk_open(o.db, err, sizeof err)) {
         /* As for sim: a --db that cannot be a store (not a database, another program's,
          * a newer schema, an unusable path) is bad input, refused before listening. */
+        close(hc.listen_fd);
         free(token);
         return cli_bad("%s", err);
     }
@@ -347,14 +359,9 @@ int serve_main(int argc, char **argv)
     if (recovered)
         fprintf(stderr, "hilbench serve: marked %d unfinished run(s) interrupted\n", recovered);
 
-    http_config_t hc = {.port = o.port, .web_dir = web, .vendor_dir = vendor,
-                        .token = token, .loopback = is_loopback(o.host)};
-    snprintf(hc.host, sizeof hc.host, "%s", o.host);
-    memcpy(hc.names, o.names, sizeof hc.names);
-    hc.n_names = o.n_names;
-
     int rc = 1;
     if (install_signals() || queue_start() || api_init(&o.api)) {
+        close(hc.listen_fd);
         fprintf(stderr, "hilbench serve: cannot start the run queues\n");
         goto out_store;
     }

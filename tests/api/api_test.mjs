@@ -799,8 +799,10 @@ async function rawRequests() {
   const dir2 = fs.mkdtempSync(path.join(path.dirname(srv.dir), 'hilbench-web-second-'));
   const second = spawnSync(BIN, ['serve', '--listen', `127.0.0.1:${srv.port}`, '--db', path.join(dir2, 'db')],
     { encoding: 'utf8', timeout: 10000 });
-  check(second.status === 1 && /cannot listen/.test(second.stderr), 'a second serve on a port in use exits 1 saying so',
+  check(second.status === 1 && /cannot listen .*the port is in use/.test(second.stderr), 'a second serve on a port in use exits 1 saying so',
     { status: second.status, stderr: second.stderr.slice(-200) });
+  check(second.stderr.trim().split('\n').length === 1, 'and says it on one line (not libmicrohttpd\'s as well)', second.stderr);
+  check(fs.readdirSync(dir2).length === 0, 'and leaves no new store behind', fs.readdirSync(dir2));
   for (const [what, args, re] of [
     ['a --listen with no address', ['--listen', `:${srv.port}`], /--listen wants/],
     ['the same --board twice', ['--board', 'virtual', '--board', 'virtual'], /given twice/],
