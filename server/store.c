@@ -138,7 +138,17 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
 static int busy_poll(void *ctx, int count)
 {
     (void)ctx;
-    if ((long)count * 250 >= (long)STORE_BUSY_TIMEOUT_MS * 1000)
+    /* Timed by the clock, not by the count: each nap oversleeps (timer slack), and
+     * 20000 naps of 250 us took 7 s. One connection is used by one thread at a time,
+     * so the start of its wait can live in the thread. */
+    static _Thread_local struct timespec started;
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (count == 0)
+        started = now;
+    long waited_ms = (now.tv_sec - started.tv_sec) * 1000L +
+                     (now.tv_nsec - started.tv_nsec) / 1000000L;
+    if (waited_ms >= STORE_BUSY_TIMEOUT_MS)
         return 0;
     struct timespec nap = {0, 250 * 1000};
     nanosleep(&nap, NULL);

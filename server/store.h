@@ -13,7 +13,8 @@
  * - Sample rows go through a bounded single-producer ring to a writer thread with its
  *   own connection that commits in batches (1000 rows or 100 ms); store_writer_push
  *   never blocks the stepping loop. A full disk or I/O error stops the writer with its
- *   reason; rows already committed stay.
+ *   reason; rows already committed stay. A write lock held by another connection is
+ *   waited out (up to two minutes; rows wait in the ring, noted once as a warning).
  * - A store_t may be shared by threads (calls are serialised by a mutex inside);
  *   writers, sample cursors and store_samples_columns use connections of their own,
  *   so a long read or a run's inserts never hold up the other calls.

@@ -29,7 +29,12 @@
  * SQLITE_FULL or an I/O error rolls the batch back and stops the writer; earlier
  * batches stay committed and pushes report the error, so the run can end `aborted`
  * ("disk full"). The rolled-back WAL frames are reused by the next small write (the
- * status update), which is why that update still fits on a full disk. */
+ * status update), which is why that update still fits on a full disk.
+ *
+ * A write lock held by another connection (an open transaction in another process)
+ * is waited out, not an error: the writer tries again, rows wait in the ring, and the
+ * wait is noted once as a "warning" event; only a lock held for STORE_LOCKED_MAX_MS
+ * stops the writer ("database is locked"). */
 #include "store_internal.h"
 
 #include <math.h>
@@ -51,6 +56,10 @@
  * insert rate; a real-time run never hits it. */
 #define STORE_YIELD_EVERY 2
 #define STORE_YIELD_US 300
+/* A write lock held elsewhere (another process's transaction, a backup) stalls the
+ * writer only: it tries again until the lock has been held this long, about the
+ * default ring's span at 250 Hz. */
+#define STORE_LOCKED_MAX_MS (120 * 1000)
 
 typedef struct block_acc {
     int64_t seq_first;
@@ -92,6 +101,7 @@ struct store_writer {
     /* writer-owned (read after join, or atomically) */
     _Atomic uint64_t committed;
     uint64_t batches, seq, txn_rows;
+    bool lock_noted; /* the wait for another connection's lock is in the events */
     double cpu_s;
     block_acc_t blk_acc;
 };
@@ -340,6 +350,53 @@ static void forget_uncommitted(store_writer_t *w)
     w->txn_rows = 0;
 }
 
+/* Once per run, in the batch that follows the wait: the wait, at the run time of the
+ * first row that waited. A failed insert only loses the note (the batch goes on). */
+static void note_lock_wait(store_writer_t *w, double t_s, double waited_ms)
+{
+    if (w->lock_noted)
+        return;
+    w->lock_noted = true;
+    static const char sql[] =
+        "INSERT INTO events (experiment_id, at, t_s, kind, message) "
+        "VALUES (?1, ?2, ?3, 'warning', ?4)";
+    char msg[200];
+    snprintf(msg, sizeof msg,
+             "store: the database was locked by another connection for %.1f s; "
+             "rows waited in the writer's ring meanwhile", waited_ms / 1000.0);
+    sqlite3_stmt *s = NULL;
+    if (sqlite3_prepare_v2(w->db, sql, -1, &s, NULL) != SQLITE_OK)
+        return;
+    sqlite3_bind_int64(s, 1, w->exp_id);
+    sqlite3_bind_double(s, 2, store_now());
+    if (isnan(t_s)) sqlite3_bind_null(s, 3); else sqlite3_bind_double(s, 3, t_s);
+    sqlite3_bind_text(s, 4, msg, -1, SQLITE_TRANSIENT);
+    sqlite3_step(s);
+    sqlite3_finalize(s);
+}
+
+/* BEGIN IMMEDIATE, retried while another connection holds the write lock (each try
+ * waits STORE_BUSY_TIMEOUT_MS in the busy handler): meanwhile rows wait in the ring
+ * (a sim's producer waits for room, a real-time one counts what it drops). Only a
+ * lock held for STORE_LOCKED_MAX_MS stops the writer. */
+static int begin_batch(store_writer_t *w, double first_t_s)
+{
+    double locked_since = NAN;
+    for (;;) {
+        double tried_at = mono_ms();
+        int rc = sqlite3_exec(w->db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+        if ((rc & 0xff) != SQLITE_BUSY) {
+            if (rc == SQLITE_OK && !isnan(locked_since))
+                note_lock_wait(w, first_t_s, mono_ms() - locked_since);
+            return rc;
+        }
+        if (isnan(locked_since))
+            locked_since = tried_at;
+        if (mono_ms() - locked_since >= STORE_LOCKED_MAX_MS)
+            return rc;
+    }
+}
+
 static void *writer_main(void *arg)
 {
     store_writer_t *w = arg;
@@ -355,7 +412,7 @@ static void *writer_main(void *arg)
                 checkpoint_catch_up(w); /* then this batch starts the WAL over */
                 w->wal_frames = 0;
             }
-            int rc = sqlite3_exec(w->db, "BEGIN IMMEDIATE", NULL, NULL, NULL);
+            int rc = begin_batch(w, w->ring[tail & w->mask].t_s);
             if (rc != SQLITE_OK) {
                 writer_stop_on(w, rc, "begin batch");
                 break;
