@@ -1,4 +1,4 @@
-/* metrics.c — online step-response metrics (definitions in metrics.h). */
+/* metrics.c — online step-response and error metrics (definitions in metrics.h). */
 #include "metrics.h"
 
 #include <math.h>
@@ -56,13 +56,12 @@ static double crossing(const metrics_acc_t *m, double t, double y, double level)
 
 /* At the step: the response is measured from where y really was (its mean over the
  * half second before), so a level offset that no sensor can reveal (an accelerometer
- * bias tilts the whole flight) is not counted as step error. */
+ * bias tilts the whole flight) is not counted as a slow or overshooting step. */
 static void set_baseline(metrics_acc_t *m)
 {
-    exp_metric_def_t *d = &m->def;
-    double base = m->pre_n ? m->pre_sum / (double)m->pre_n : d->from;
-    d->to = base + (d->to - d->from);
-    d->from = base;
+    const exp_metric_def_t *d = &m->def;
+    m->base_from = m->pre_n ? m->pre_sum / (double)m->pre_n : d->from;
+    m->base_to = m->base_from + (d->to - d->from);
     m->based = true;
 }
 
@@ -70,20 +69,19 @@ static void add_step_response(metrics_acc_t *m, double t, double y)
 {
     if (!m->based)
         set_baseline(m);
-    const exp_metric_def_t *d = &m->def;
-    double step = d->to - d->from;
+    double from = m->base_from, to = m->base_to, step = to - from;
     double sign = step >= 0 ? 1.0 : -1.0;
-    double progress = step != 0 ? (y - d->from) / step : 1.0; /* 0 at from, 1 at to */
+    double progress = step != 0 ? (y - from) / step : 1.0; /* 0 at from, 1 at to */
     if (isnan(m->first_t_after))
         m->first_t_after = t;
     if (isnan(m->t10) && progress >= 0.1)
-        m->t10 = crossing(m, t, y, d->from + 0.1 * step);
+        m->t10 = crossing(m, t, y, from + 0.1 * step);
     if (isnan(m->t90) && progress >= 0.9)
-        m->t90 = crossing(m, t, y, d->from + 0.9 * step);
-    double excursion = (y - d->to) * sign;
+        m->t90 = crossing(m, t, y, from + 0.9 * step);
+    double excursion = (y - to) * sign;
     if (excursion > m->peak)
         m->peak = excursion;
-    bool inside = fabs(offset(m, y, d->to)) <= SETTLE_BAND * fabs(step);
+    bool inside = fabs(offset(m, y, to)) <= SETTLE_BAND * fabs(step);
     if (!inside)
         m->enter_t = NAN;
     else if (isnan(m->enter_t))
@@ -118,13 +116,15 @@ void metrics_add(metrics_acc_t *m, const sample_t *s)
     if (t >= m->end_s - STEADY_WINDOW_S) {
         m->ss_sum += err;
         m->ss_n++;
+        if (m->based)
+            m->step_ss_sum += -offset(m, y, m->base_to);
     }
 }
 
 void metrics_result(const metrics_acc_t *m, metrics_t *out)
 {
     const exp_metric_def_t *d = &m->def;
-    *out = (metrics_t){NAN, NAN, NAN, NAN, NAN, NAN};
+    *out = (metrics_t){NAN, NAN, NAN, NAN, NAN, NAN, NAN};
     if (!d->active)
         return;
     out->rms_error = m->sq_n ? sqrt(m->sq_sum / (double)m->sq_n) : NAN;
@@ -132,6 +132,10 @@ void metrics_result(const metrics_acc_t *m, metrics_t *out)
     if (!d->has_step || isnan(m->first_t_after))
         return;
     double step = fabs(d->to - d->from);
+    /* Every sample of the last second is after the step unless the run ends within a
+     * second of it: then the step's own error is not a steady state. */
+    if (m->ss_n && m->end_s - STEADY_WINDOW_S >= d->step_time_s)
+        out->step_error = m->step_ss_sum / (double)m->ss_n;
     out->rise_time_s = !isnan(m->t10) && !isnan(m->t90) ? m->t90 - m->t10 : NAN;
     out->overshoot_pct = step > 0 && m->peak > 0 ? 100.0 * m->peak / step : 0.0;
     out->settling_time_s = m->enter_t - d->step_time_s; /* NaN: outside at the end */
@@ -151,6 +155,7 @@ json_t *metrics_to_json(const metrics_t *m)
     put(obj, "settling_time_s", m->settling_time_s);
     put(obj, "steady_state_error", m->steady_state_error);
     put(obj, "rms_error", m->rms_error);
+    put(obj, "step_error", m->step_error);
     put(obj, "wall_s", m->wall_s);
     return obj;
 }

@@ -30,7 +30,7 @@ static const char *const sort_columns[] = {
  * be added here to be filtered or sorted on. */
 static const char *const metric_names[] = {
     "rise_time_s", "overshoot_pct", "settling_time_s", "steady_state_error", "rms_error",
-    "link_rate_hz", "frames_sent", "frames_received", "frames_lost", "crc_errors",
+    "step_error", "link_rate_hz", "frames_sent", "frames_received", "frames_lost", "crc_errors",
     "held_steps", "latency_p50_ms", "latency_p99_ms", "jitter_p99_us", "deadline_misses",
     "wall_s",
     "latency_max_ms", "jitter_p50_us", "jitter_max_us", "answers_duplicate",

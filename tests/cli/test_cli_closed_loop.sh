@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # test_cli_closed_loop.sh — the closed-loop scenarios as a user runs them
 # (`hilbench sim`, board none, default gains), judged by the metrics the run stores
-# (metrics.h: a step's response is its change from the 0.5 s before the step).
+# (metrics.h: steady_state_error and rms_error against the commanded setpoint; a
+# step's rise, overshoot and settling are its change from the 0.5 s before the step).
 # "noise on" runs use seeds 1-3, all of which must pass. The bounds are those of
 # tests/unit/test_flight_closed_loop.c (the flight code on the same plant), one set:
 #   hover 20 s, noise on:          rms_error (alt, after 5 s) <= 0.05 m
@@ -19,6 +20,10 @@
 # often absent there; the noise-on settling checks use the steady-state tolerance as
 # the band instead, computed from the exported samples. Measured (seeds 1-6): yaw
 # 0.57-0.58 s, alt 1.12-1.60 s; noise off: roll 0.33 s, yaw 0.90 s, alt 2.09 s.
+# A controller that holds a constant offset (step-alt without the velocity loop's
+# integrator and with a hover throttle too low: it ends 0.39 m under 1.5 m) has it
+# in steady_state_error and rms_error, as the exported rows give them against
+# sp_alt_m; step_error is the step's own (from its baseline, 0.24 m lower).
 # Also: paper (its own motor numbering, through the quad X map) meets roll's and
 # pitch's bounds, and yaw steps of 180 and 170 deg (across the wrap) settle.
 . "$(dirname "$0")/lib.sh"
@@ -95,6 +100,23 @@ for deg in 180 170; do
   check "step-yaw $deg deg noise off: |sse| $sse <= 0.5 deg" le "$sse" 0.0087266
 done
 step_noise_off step-alt 8 15 3
+id=$(sim --scenario step-alt --no-noise --set PSC_VELZ_I=0 --set MOT_THST_HOVER=0.45)
+read -r want_sse want_rms < <("$HB" export "$id" --db "$DB" | python3 -c '
+import csv, math, sys
+rows = [(float(r["t_s"]), float(r["sp_alt_m"]) - float(r["alt_m"])) for r in csv.DictReader(sys.stdin)]
+last = [e for t, e in rows if t >= 6.0 - 1.0 - 1e-9]
+win = [e for t, e in rows if t >= 1.0 - 1e-9]
+print("%.12g %.12g" % (sum(last) / len(last), math.sqrt(sum(e * e for e in win) / len(win))))')
+sse=$(metric "$DB" "$id" steady_state_error) rms=$(metric "$DB" "$id" rms_error)
+ste=$(metric "$DB" "$id" step_error)
+echo "  step-alt with an offset: steady_state_error $sse (rows: $want_sse), rms_error $rms (rows: $want_rms), step_error $ste"
+check "offset step-alt: it has one (sp_alt_m - alt_m over the last second $want_sse m >= 0.3)" ge "$want_sse" 0.3
+check "offset step-alt: steady_state_error $sse is the rows' $want_sse" \
+  awk -v a="$sse" -v b="$want_sse" 'BEGIN { d = a - b; exit !(a != "" && d * d < 1e-12) }'
+check "offset step-alt: rms_error $rms is the rows' $want_rms" \
+  awk -v a="$rms" -v b="$want_rms" 'BEGIN { d = a - b; exit !(a != "" && d * d < 1e-12) }'
+check "offset step-alt: step_error $ste is smaller, from the step's baseline" \
+  awk -v a="$ste" -v b="$sse" 'BEGIN { exit !(a != "" && a > 0 && a < b - 0.1) }'
 step_noise_on step-alt 8 0.05
 settle_noise_on step-alt 8 alt_m 0.5 0.05 2.5                # 0.5 m into +-5 cm
 

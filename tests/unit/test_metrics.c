@@ -4,7 +4,10 @@
  * response that never settles, and hover's error-only metrics; and on yaw, which
  * wraps at +-180 deg, steps of 180 and 170 deg (the response reported wrapped, as
  * plant_euler does) give the metrics of the same response unwrapped, and a 180 deg
- * step that ends the other way round (-180) settles with no error. */
+ * step that ends the other way round (-180) settles with no error. A level offset
+ * before the step leaves the step-response figures and step_error as without it but
+ * is counted in full in steady_state_error and rms_error (measured against the
+ * command); a step within the last second has no step_error. */
 #include "check.h"
 #include "metrics.h"
 
@@ -101,6 +104,7 @@ int main(void)
                                   .step_time_s = t_step, .window_start_s = t_step, .from = 0,
                                   .to = M_PI};
     metrics_t h = run_column(&half_turn, 4.0, yaw_other_way, true);
+    CHECK(fabs(h.step_error) < 0.01, "180 deg step ended at -180: step_error %g", h.step_error);
     CHECK(fabs(h.steady_state_error) < 0.01, "180 deg step ended at -180: sse %g", h.steady_state_error);
     CHECK(h.settling_time_s > 0.7 && h.settling_time_s < 0.9,
           "180 deg step ended at -180: settles in about tau ln 50 = 0.78 s (%g)", h.settling_time_s);
@@ -119,12 +123,25 @@ int main(void)
     double rms = sqrt(4.0 * tau / 2.0 * (1 - exp(-2 * 3.0 / tau)) / 3.0);
     CHECK_NEAR(m.rms_error, rms, 1e-3, "first order rms error");
 
-    /* A level offset before the step is not step error: the same metrics, shifted. */
+    CHECK_NEAR(m.step_error, m.steady_state_error, 1e-12,
+               "no offset: the step's own error is the steady-state error");
+
+    /* A level offset of 0.3 before the step: the step's response figures are those of
+     * the same response (measured from its own baseline), but the errors are measured
+     * against the command, so the offset is in them in full. */
     metrics_t shifted = run_trace(&def, 4.0, offset_first_order);
     CHECK_NEAR(shifted.rise_time_s, m.rise_time_s, 1e-9, "offset: rise time unchanged");
     CHECK_NEAR(shifted.settling_time_s, m.settling_time_s, 1e-9, "offset: settling unchanged");
-    CHECK_NEAR(shifted.steady_state_error, m.steady_state_error, 1e-9, "offset: sse unchanged");
     CHECK_NEAR(shifted.overshoot_pct, 0.0, 1e-9, "offset: no overshoot");
+    CHECK_NEAR(shifted.steady_state_error, ss - 0.3, 1e-6,
+               "offset: sse against the command (0.3 above it)");
+    CHECK_NEAR(shifted.step_error, ss, 1e-6, "offset: the step's own error without it");
+    /* rms over [1, 4) of -0.3 + 2 e^{-u/tau}: mean of 0.09 - 1.2 e^{-u/tau} + 4 e^{-2u/tau} */
+    double rms_off = sqrt(0.09 - 1.2 * tau * (1 - exp(-3.0 / tau)) / 3.0 +
+                          4.0 * tau / 2.0 * (1 - exp(-2 * 3.0 / tau)) / 3.0);
+    CHECK_NEAR(shifted.rms_error, rms_off, 1e-3, "offset: rms against the command");
+    CHECK(shifted.rms_error > m.rms_error + 0.01, "offset: rms %g counts it (no offset: %g)",
+          shifted.rms_error, m.rms_error);
 
     exp_metric_def_t down = def;
     down.from = 2;
@@ -149,11 +166,16 @@ int main(void)
     exp_metric_def_t hover = {.active = true, .column = sample_column_index("roll_rad"),
                               .from = 1, .to = 1, .window_start_s = 5.0};
     m = run_trace(&hover, 10.0, hover_wobble);
-    CHECK(isnan(m.rise_time_s) && isnan(m.overshoot_pct) && isnan(m.settling_time_s),
-          "hover has no step metrics");
+    CHECK(isnan(m.rise_time_s) && isnan(m.overshoot_pct) && isnan(m.settling_time_s) &&
+          isnan(m.step_error), "hover has no step metrics");
     CHECK_NEAR(m.steady_state_error, -0.01, 1e-5, "hover steady state (mean over the last second)");
     CHECK(m.rms_error > 0.03 / sqrt(2) && m.rms_error < 0.03 / sqrt(2) + 0.004,
           "hover rms %g", m.rms_error);
+
+    exp_metric_def_t late = def;
+    late.step_time_s = 3.5;
+    m = run_trace(&late, 4.0, first_order);
+    CHECK(isnan(m.step_error), "a step in the last second: no step_error (%g)", m.step_error);
 
     exp_metric_def_t off = {.active = false};
     m = run_trace(&off, 1.0, first_order);
