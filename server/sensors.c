@@ -1,8 +1,11 @@
 /* sensors.c — synthetic IMU, compass, barometer and GPS from the plant's truth.
  *
- * Each reading is truth + a constant bias drawn once per run + white noise, from one
- * seeded generator (rng.c) consumed in a fixed order, so a seed reproduces a run. With
- * noise off nothing is drawn and every value is the truth itself, computed by the same
+ * Each reading is truth + a bias + white noise. The IMU's, compass's and barometer's
+ * bias is constant, drawn once per run; the GPS position's wanders (below). Everything
+ * comes from the run's seed (rng.c), consumed in a fixed order, so a seed reproduces a
+ * run: the GPS bias from a second stream of its own (seeded from the same seed), so
+ * adding it left every other sensor's numbers for a seed as they were. With noise off
+ * nothing is drawn and every value is the truth itself, computed by the same
  * expressions the tests use.
  *
  * Default noise (per sample, 1 sigma), from the APM 2.6's parts:
@@ -17,7 +20,15 @@
  *  - barometer, MS5611 at OSR 4096: 0.012 mbar RMS, about 0.1 m; bias 0.5 m (weather,
  *    estimate; the board zeroes its altitude on the ground anyway).
  *  - GPS, u-blox LEA-6H (2.5 m CEP): white 0.5 m horizontal, 1.0 m vertical,
- *    0.1 m/s velocity (estimate; real GPS error is slower, see README).
+ *    0.1 m/s velocity (estimate). Real GPS position error is mostly slow (satellite
+ *    geometry, ionosphere, multipath), so on top of the white noise a bias that
+ *    wanders: per axis (north, east, altitude) a first-order Gauss-Markov process
+ *    b(t + dt) = b e^(-dt/tau) + sigma sqrt(1 - e^(-2 dt/tau)) N(0, 1), with tau =
+ *    120 s and stationary sigma 2.0 m horizontal (with the white 0.5 m that is 2.06 m
+ *    per axis: 2.4 m CEP, the datasheet's 2.5) and 3.0 m on the altitude (estimate:
+ *    GPS altitude is 1.5 times worse), starting from a draw of that spread. It is
+ *    stepped by the plant time since the last reading, so how often the GPS is read
+ *    does not change how it wanders. The velocity (Doppler) has no bias: white only.
  *
  * Home and field: the Polytechnic University of Puerto Rico, Hato Rey, San Juan, at
  * about 18.4227 N, 66.0561 W, 10 m (estimate from the map). Earth field there from
@@ -47,6 +58,9 @@ struct sensors {
     sensors_config_t cfg;
     rng_t rng;
     double acc_bias[3], gyro_bias[3], mag_bias[3], baro_bias_m;
+    rng_t gps_rng;            /* the GPS bias's own stream */
+    double gps_bias_m[3];     /* north, east, altitude (up) */
+    double gps_bias_t_s;      /* plant time the bias is at; NaN before the first reading */
     double m_per_rad_lat, m_per_rad_lon; /* local flat-earth scale at home */
 };
 
@@ -85,7 +99,19 @@ void sensors_default_config(sensors_config_t *cfg)
     n->gps_pos_sigma_m = 0.5;
     n->gps_alt_sigma_m = 1.0;
     n->gps_vel_sigma_ms = 0.1;
+    n->gps_bias_sigma_m = 2.0;
+    n->gps_alt_bias_sigma_m = 3.0;
+    n->gps_bias_tau_s = 120.0;
 }
+
+/* The GPS bias's spread on axis i (north, east, altitude). */
+static double gps_bias_sigma(const sensor_noise_t *n, int i)
+{
+    return i < 2 ? n->gps_bias_sigma_m : n->gps_alt_bias_sigma_m;
+}
+
+/* The stream of the GPS bias: the run's seed, told apart from the main stream's. */
+#define GPS_STREAM_TAG 0x4750532d42494153ULL /* "GPS-BIAS" */
 
 static void draw3(rng_t *r, double sigma, double out[3])
 {
@@ -103,7 +129,11 @@ sensors_t *sensors_new(const sensors_config_t *cfg)
         draw3(&s->rng, cfg->n.gyro_bias_sigma_rads, s->gyro_bias);
         draw3(&s->rng, cfg->n.mag_bias_sigma_ga, s->mag_bias);
         s->baro_bias_m = cfg->n.baro_bias_sigma_m * rng_normal(&s->rng);
+        rng_seed(&s->gps_rng, cfg->seed ^ GPS_STREAM_TAG);
+        for (int i = 0; i < 3; i++)
+            s->gps_bias_m[i] = gps_bias_sigma(&cfg->n, i) * rng_normal(&s->gps_rng);
     }
+    s->gps_bias_t_s = NAN;
     /* WGS84 meridian and prime-vertical radii of curvature at home */
     const double sl = sin(cfg->home_lat_deg / DEG_PER_RAD);
     const double d = 1.0 - WGS84_E2 * sl * sl;
@@ -113,6 +143,31 @@ sensors_t *sensors_new(const sensors_config_t *cfg)
 }
 
 void sensors_free(sensors_t *s) { free(s); }
+
+/* The GPS bias moved on to plant time t_s (exact discretisation of the Gauss-Markov
+ * process, so any step gives the same statistics); a reading at the same time or
+ * earlier leaves it where it is. */
+static void gps_bias_advance(sensors_t *s, double t_s)
+{
+    const sensor_noise_t *n = &s->cfg.n;
+    if (!isnan(s->gps_bias_t_s)) {
+        const double dt = t_s - s->gps_bias_t_s;
+        if (!(dt > 0))
+            return;
+        const double keep = n->gps_bias_tau_s > 0 ? exp(-dt / n->gps_bias_tau_s) : 1.0;
+        const double fresh = sqrt(1.0 - keep * keep);
+        for (int i = 0; i < 3; i++)
+            s->gps_bias_m[i] = keep * s->gps_bias_m[i] +
+                               gps_bias_sigma(n, i) * fresh * rng_normal(&s->gps_rng);
+    }
+    s->gps_bias_t_s = t_s;
+}
+
+void sensors_gps_bias(const sensors_t *s, double out_m[3])
+{
+    for (int i = 0; i < 3; i++)
+        out_m[i] = s->gps_bias_m[i];
+}
 
 static double noisy(sensors_t *s, double truth, double bias, double sigma)
 {
@@ -138,11 +193,14 @@ void sensors_synth(sensors_t *s, const plant_t *p, sensor_frame_t *out)
     out->pressure_alt_m = baro_h_m;
     out->temperature_c = isa_temperature_c(h_m);
 
-    const double north_m = noisy(s, p->s.pos_m[0], 0.0, n->gps_pos_sigma_m);
-    const double east_m = noisy(s, p->s.pos_m[1], 0.0, n->gps_pos_sigma_m);
+    if (s->cfg.noise)
+        gps_bias_advance(s, p->t_s);
+    const double *gb = s->gps_bias_m;
+    const double north_m = noisy(s, p->s.pos_m[0], gb[0], n->gps_pos_sigma_m);
+    const double east_m = noisy(s, p->s.pos_m[1], gb[1], n->gps_pos_sigma_m);
     out->lat_deg = s->cfg.home_lat_deg + north_m / s->m_per_rad_lat * DEG_PER_RAD;
     out->lon_deg = s->cfg.home_lon_deg + east_m / s->m_per_rad_lon * DEG_PER_RAD;
-    out->gps_alt_m = noisy(s, h_m, 0.0, n->gps_alt_sigma_m);
+    out->gps_alt_m = noisy(s, h_m, gb[2], n->gps_alt_sigma_m);
     for (int i = 0; i < 3; i++)
         out->vel_ned_ms[i] = noisy(s, p->s.vel_ms[i], 0.0, n->gps_vel_sigma_ms);
 }

@@ -2,9 +2,12 @@
  *
  * Accelerometer (specific force, FRD, m/s^2), gyro (rad/s), magnetometer (gauss, the
  * earth field at home, default San Juan PR), barometer (standard atmosphere, hPa) and
- * GPS, each with white noise and a constant per-run bias drawn from a seeded generator.
- * With noise off every value equals the truth exactly. The values are what goes into
- * HIL_SENSOR / HIL_GPS (the link decides how often GPS is sent). */
+ * GPS, each with white noise and a bias drawn from a seeded generator: constant per run
+ * for the IMU, compass and barometer; for the GPS position (north, east, altitude) a
+ * slowly wandering one (first-order Gauss-Markov, time constant gps_bias_tau_s), the
+ * GPS velocity white noise only. With noise off every value equals the truth exactly.
+ * The values are what goes into HIL_SENSOR / HIL_GPS (the link decides how often GPS
+ * is sent). */
 #ifndef HILBENCH_SENSORS_H
 #define HILBENCH_SENSORS_H
 
@@ -30,6 +33,9 @@ typedef struct sensor_noise {
     double mag_sigma_ga, mag_bias_sigma_ga;
     double baro_sigma_m, baro_bias_sigma_m;   /* on the pressure altitude */
     double gps_pos_sigma_m, gps_alt_sigma_m, gps_vel_sigma_ms;
+    /* The GPS position bias: its spread (stationary 1 sigma, per horizontal axis and
+     * on the altitude) and how slowly it wanders (correlation time). */
+    double gps_bias_sigma_m, gps_alt_bias_sigma_m, gps_bias_tau_s;
 } sensor_noise_t;
 
 typedef struct sensors_config {
@@ -47,6 +53,9 @@ void sensors_default_config(sensors_config_t *cfg);
 sensors_t *sensors_new(const sensors_config_t *cfg);
 void sensors_free(sensors_t *s);
 void sensors_synth(sensors_t *s, const plant_t *p, sensor_frame_t *out);
+/* The GPS position bias as of the last reading: north, east, altitude (up), metres
+ * (zero with noise off). For tests and diagnostics. */
+void sensors_gps_bias(const sensors_t *s, double out_m[3]);
 
 /* International Standard Atmosphere (troposphere, below 11 km), geopotential metres. */
 double isa_pressure_hpa(double alt_m);

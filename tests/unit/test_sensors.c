@@ -1,7 +1,7 @@
 /* test_sensors.c — synthetic sensors at rest and in motion, with noise off (exact
  * truth; the accelerometer in tilted flight and tilted on the ground against the
  * specific force written out from the airframe's numbers) and on (mean and spread
- * within bounds, reproducible from the seed). */
+ * within bounds, reproducible from the seed), and the GPS's wandering position bias. */
 #include "check.h"
 
 #include <math.h>
@@ -189,7 +189,7 @@ static void test_noise(void)
     }
     const char *o_name[3] = {"baro altitude", "GPS north", "mag x"};
     const double o_sigma[3] = {cfg.n.baro_sigma_m, cfg.n.gps_pos_sigma_m, cfg.n.mag_sigma_ga};
-    const double o_bias[3] = {cfg.n.baro_bias_sigma_m, 0.0, cfg.n.mag_bias_sigma_ga};
+    const double o_bias[3] = {cfg.n.baro_bias_sigma_m, cfg.n.gps_bias_sigma_m, cfg.n.mag_bias_sigma_ga};
     for (int i = 0; i < 3; i++) {
         const double mean = o_sum[i] / n, sd = sqrt(o_sq[i] / n - mean * mean);
         CHECK(fabs(sd - o_sigma[i]) < 0.05 * o_sigma[i], "%s sd %g vs %g", o_name[i], sd, o_sigma[i]);
@@ -224,6 +224,133 @@ static void test_noise(void)
     sensors_free(s3);
 }
 
+/* The GPS position bias (a Gauss-Markov process, sensors.c): its spread over seeds,
+ * that the readings carry it and the velocity does not, how it wanders (the
+ * correlation after tau is 1/e; the change over 10 s the same at 250 Hz as at 1 Hz),
+ * and that its own stream leaves every other sensor's numbers as they were. */
+static void test_gps_bias(void)
+{
+    plant_t p;
+    plant_init(&p, &x525);
+    sensors_config_t cfg;
+    sensors_default_config(&cfg);
+    sensor_frame_t f;
+    double b[3];
+
+    cfg.noise = false;
+    sensors_t *s = sensors_new(&cfg);
+    for (int k = 0; k < 10; k++, p.t_s += 1.0)
+        sensors_synth(s, &p, &f);
+    sensors_gps_bias(s, b);
+    CHECK(b[0] == 0 && b[1] == 0 && b[2] == 0, "noise off: no GPS bias");
+    CHECK(f.lat_deg == cfg.home_lat_deg && f.gps_alt_m == cfg.home_alt_m, "noise off: GPS is the truth");
+    sensors_free(s);
+    cfg.noise = true;
+
+    /* Spread over 2000 seeds, per axis. */
+    const int seeds = 2000;
+    double sq[3] = {0};
+    for (int k = 0; k < seeds; k++) {
+        cfg.seed = 1000 + (uint64_t)k;
+        s = sensors_new(&cfg);
+        sensors_gps_bias(s, b);
+        for (int i = 0; i < 3; i++) sq[i] += b[i] * b[i];
+        sensors_free(s);
+    }
+    const double want_sd[3] = {cfg.n.gps_bias_sigma_m, cfg.n.gps_bias_sigma_m, cfg.n.gps_alt_bias_sigma_m};
+    for (int i = 0; i < 3; i++)
+        CHECK(fabs(sqrt(sq[i] / seeds) - want_sd[i]) < 0.05 * want_sd[i],
+              "GPS bias axis %d: spread %g over seeds, want %g", i, sqrt(sq[i] / seeds), want_sd[i]);
+
+    /* At one instant the readings are truth + bias + white noise; the velocity has none. */
+    cfg.seed = 7;
+    s = sensors_new(&cfg);
+    p.t_s = 0;
+    const int n = 20000;
+    double north = 0, alt = 0, vel[3] = {0};
+    for (int k = 0; k < n; k++) {
+        sensors_synth(s, &p, &f);
+        north += (f.lat_deg - cfg.home_lat_deg) * 110685.0 / n; /* m per degree at 18.4 N */
+        alt += (f.gps_alt_m - cfg.home_alt_m) / n;
+        for (int i = 0; i < 3; i++) vel[i] += f.vel_ned_ms[i] / n;
+    }
+    sensors_gps_bias(s, b);
+    CHECK(fabs(b[0]) > 0.05 && fabs(b[2]) > 0.05, "seed 7 has a GPS bias (%g, %g, %g)", b[0], b[1], b[2]);
+    CHECK_NEAR(north, b[0], 5 * cfg.n.gps_pos_sigma_m / sqrt(n) + 0.01, "GPS north carries the bias");
+    CHECK_NEAR(alt, b[2], 5 * cfg.n.gps_alt_sigma_m / sqrt(n), "GPS altitude carries the bias");
+    for (int i = 0; i < 3; i++)
+        CHECK(fabs(vel[i]) < 5 * cfg.n.gps_vel_sigma_ms / sqrt(n), "GPS velocity %d unbiased (%g)", i, vel[i]);
+    sensors_free(s);
+
+    /* It wanders: 400000 readings 1 s apart, the correlation at lag tau is 1/e. */
+    s = sensors_new(&cfg);
+    const int len = 400000, lag = (int)cfg.n.gps_bias_tau_s;
+    static double series[400000];
+    for (int k = 0; k < len; k++) {
+        p.t_s = k;
+        sensors_synth(s, &p, &f);
+        sensors_gps_bias(s, b);
+        series[k] = b[0];
+    }
+    double c0 = 0, cl = 0;
+    for (int k = 0; k + lag < len; k++) {
+        c0 += series[k] * series[k];
+        cl += series[k] * series[k + lag];
+    }
+    CHECK_NEAR(cl / c0, exp(-1.0), 0.06, "GPS bias correlation after tau");
+    CHECK_NEAR(sqrt(c0 / (len - lag)), cfg.n.gps_bias_sigma_m, 0.1 * cfg.n.gps_bias_sigma_m,
+               "GPS bias spread over time");
+    sensors_free(s);
+
+    /* Its change over 10 s, over 400 seeds, read at 250 Hz and at 1 Hz: both have the
+     * variance 2 sigma^2 (1 - e^(-10/tau)). */
+    const double want_var = 2 * cfg.n.gps_alt_bias_sigma_m * cfg.n.gps_alt_bias_sigma_m *
+                            (1 - exp(-10.0 / cfg.n.gps_bias_tau_s));
+    for (int hz = 1; hz <= 250; hz += 249) {
+        double var = 0;
+        for (int k = 0; k < 400; k++) {
+            cfg.seed = 5000 + (uint64_t)k;
+            s = sensors_new(&cfg);
+            p.t_s = 0;
+            sensors_synth(s, &p, &f);
+            sensors_gps_bias(s, b);
+            double start = b[2];
+            for (int j = 1; j <= 10 * hz; j++) {
+                p.t_s = (double)j / hz;
+                sensors_synth(s, &p, &f);
+            }
+            sensors_gps_bias(s, b);
+            var += (b[2] - start) * (b[2] - start) / 400;
+            sensors_free(s);
+        }
+        CHECK(fabs(var - want_var) < 0.2 * want_var, "GPS altitude bias change over 10 s at %d Hz: "
+              "variance %g, want %g", hz, var, want_var);
+    }
+
+    /* Its own stream: without it (spread 0) every other reading is the same. */
+    sensors_config_t plain = cfg;
+    plain.seed = cfg.seed = 3;
+    plain.n.gps_bias_sigma_m = plain.n.gps_alt_bias_sigma_m = 0;
+    sensors_t *with = sensors_new(&cfg), *without = sensors_new(&plain);
+    sensor_frame_t g;
+    bool same = true, gps_differs = false;
+    for (int k = 0; k < 1000; k++) {
+        p.t_s = k * 0.004;
+        sensors_synth(with, &p, &f);
+        sensors_synth(without, &p, &g);
+        same = same && !memcmp(f.acc_ms2, g.acc_ms2, sizeof f.acc_ms2) &&
+               !memcmp(f.gyro_rads, g.gyro_rads, sizeof f.gyro_rads) &&
+               !memcmp(f.mag_ga, g.mag_ga, sizeof f.mag_ga) &&
+               f.pressure_alt_m == g.pressure_alt_m &&
+               !memcmp(f.vel_ned_ms, g.vel_ned_ms, sizeof f.vel_ned_ms);
+        gps_differs = gps_differs || f.lat_deg != g.lat_deg;
+    }
+    CHECK(same, "the GPS bias leaves the other sensors' noise as it was");
+    CHECK(gps_differs, "and moves the GPS position");
+    sensors_free(with);
+    sensors_free(without);
+}
+
 int main(void)
 {
     char err[256];
@@ -235,5 +362,6 @@ int main(void)
     test_exact_in_motion();
     test_acc_formula();
     test_noise();
+    test_gps_bias();
     return check_summary();
 }
