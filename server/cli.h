@@ -34,6 +34,23 @@ bool cli_parse_u64(const char *text, uint64_t *out);
  * --airframe "$AF" with AF unset. */
 int cli_opt_value(int argc, char **argv, int *i, const char *name, const char **value);
 
+/* Options given once: a repeated one (--scenario a --scenario b, --set k=1 --set k=2)
+ * is refused rather than the last silently winning. */
+#define CLI_SEEN_MAX 48
+typedef struct cli_seen {
+    int n;
+    struct { char name[96]; char value[48]; } given[CLI_SEEN_MAX];
+} cli_seen_t;
+/* CLI_OK the first time name is given (value is what it was given, for the message),
+ * else CLI_BAD_INPUT with "hilbench: <name> given twice ('a', then 'b'): give it once". */
+int cli_once(cli_seen_t *seen, const char *name, const char *value);
+
+/* A store that did not open: bad input (exit 2) when it is the path's fault (not a
+ * database, not a file, nowhere a store can be made: STORE_BAD_INPUT, NOT_FOUND), a
+ * failure (exit 1) when it is the machine's (an I/O error, a full disk). Prints the
+ * line; returns CLI_BAD_INPUT or CLI_FAILED. */
+int cli_store_fail(int store_code, const char *err);
+
 /* True for "--help" and "-h". */
 bool cli_is_help(const char *arg);
 /* Prints the usage of every command (hilbench --help) on f. */

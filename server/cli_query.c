@@ -24,7 +24,7 @@ static int open_store(const char *path, store_t **out)
     if (st == STORE_NOT_FOUND)
         return cli_bad("no database at %s (sim, run and serve create one; see --db)", path);
     if (st < 0)
-        return cli_bad("%s", err);
+        return cli_store_fail(st, err);
     if (store_open_warning(*out))
         fprintf(stderr, "hilbench: warning: %s\n", store_open_warning(*out));
     return CLI_OK;
@@ -45,8 +45,22 @@ static const char *str_or(const json_t *obj, const char *key, const char *dflt)
     return s ? s : dflt;
 }
 
+/* text fitted to a column of width characters: as it is when it fits, else cut with
+ * a '~' at the end. With basename, a path is shown by its last component (an
+ * airframe given as a file). */
+static const char *fit(const char *text, int width, bool basename, char *buf, size_t len)
+{
+    if (basename && strrchr(text, '/') && strrchr(text, '/')[1])
+        text = strrchr(text, '/') + 1;
+    if ((int)strlen(text) <= width)
+        return text;
+    snprintf(buf, len, "%.*s~", width - 1, text);
+    return buf;
+}
+
 static void print_list_row(const json_t *e)
 {
+    char scenario[16], airframe[16], board[32];
     const json_t *metrics = json_object_get(e, "metrics");
     const json_t *rms = json_object_get(metrics, "rms_error");
     char rms_text[32] = "-";
@@ -54,10 +68,21 @@ static void print_list_row(const json_t *e)
         snprintf(rms_text, sizeof rms_text, "%.4g", json_number_value(rms));
     printf("%-6" JSON_INTEGER_FORMAT " %-12s %-8s %-22s %-11s %-20s %8" JSON_INTEGER_FORMAT
            " %10s\n",
-           json_integer_value(json_object_get(e, "id")), str_or(e, "scenario", "?"),
-           str_or(e, "airframe", "?"), str_or(e, "board", "?"), str_or(e, "status", "?"),
+           json_integer_value(json_object_get(e, "id")),
+           fit(str_or(e, "scenario", "?"), 12, false, scenario, sizeof scenario),
+           fit(str_or(e, "airframe", "?"), 8, true, airframe, sizeof airframe),
+           fit(str_or(e, "board", "?"), 22, false, board, sizeof board), str_or(e, "status", "?"),
            str_or(e, "created_at", "-"), json_integer_value(json_object_get(e, "samples")),
            rms_text);
+}
+
+/* A filter key given twice, as --KEY V or --filter KEY=V, is refused: both would be
+ * one setting, the last silently winning. */
+static int filter_once(cli_seen_t *seen, const char *key, const char *value)
+{
+    char name[96];
+    snprintf(name, sizeof name, "the %.80s filter", key);
+    return cli_once(seen, name, value);
 }
 
 static int list_filters(int argc, char **argv, store_list_query_t *q, const char **db,
@@ -65,13 +90,14 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
 {
     static const char *const keys[] = {"scenario", "status", "board", "since", "until",
                                        "sort", "order", "limit", "offset", NULL};
+    cli_seen_t seen = {0}; /* "--db" and each filter key (--scenario X is scenario=X) */
     for (int i = 1; i < argc; i++) {
         const char *v;
         int m;
         if (cli_is_help(argv[i])) return cli_help("list");
         if (strcmp(argv[i], "--json") == 0) { *as_json = true; continue; }
         if ((m = cli_opt_value(argc, argv, &i, "--db", db)) != 0) {
-            if (m < 0) return CLI_BAD_INPUT;
+            if (m < 0 || cli_once(&seen, "--db", *db) != CLI_OK) return CLI_BAD_INPUT;
             continue;
         }
         if ((m = cli_opt_value(argc, argv, &i, "--filter", &v)) != 0) {
@@ -82,6 +108,8 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
                 return cli_bad("--filter needs KEY=VALUE (e.g. max_overshoot_pct=10), got '%s'", v);
             memcpy(key, v, (size_t)(eq - v));
             key[eq - v] = '\0';
+            if (filter_once(&seen, key, eq + 1) != CLI_OK)
+                return CLI_BAD_INPUT;
             if (store_list_query_set(q, key, eq + 1, err, sizeof err) < 0)
                 return cli_bad("%s", err);
             continue;
@@ -93,6 +121,8 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
             if ((m = cli_opt_value(argc, argv, &i, flag, &v)) < 0) return CLI_BAD_INPUT;
             if (m > 0) {
                 char err[256];
+                if (filter_once(&seen, keys[k], v) != CLI_OK)
+                    return CLI_BAD_INPUT;
                 if (store_list_query_set(q, keys[k], v, err, sizeof err) < 0)
                     return cli_bad("%s", err);
                 matched = true;
@@ -150,12 +180,16 @@ static int id_and_db(int argc, char **argv, const char *cmd, int64_t *id, const 
                      extra_opt_fn extra, void *ctx)
 {
     bool have_id = false;
+    cli_seen_t seen = {0};
     for (int i = 1; i < argc; i++) {
         if (cli_is_help(argv[i]))
             return cli_help(cmd);
         int m = cli_opt_value(argc, argv, &i, "--db", db);
         if (m < 0) return CLI_BAD_INPUT;
-        if (m > 0) continue;
+        if (m > 0) {
+            if (cli_once(&seen, "--db", *db) != CLI_OK) return CLI_BAD_INPUT;
+            continue;
+        }
         if (argv[i][0] == '-') {
             m = extra ? extra(argc, argv, &i, ctx) : 0;
             if (m < 0) return CLI_BAD_INPUT;
@@ -277,6 +311,11 @@ int cli_show(int argc, char **argv)
     return CLI_OK;
 }
 
+typedef struct export_format {
+    const char *format;
+    bool given;
+} export_format_t;
+
 static int format_flag(int argc, char **argv, int *i, void *ctx)
 {
     const char *v;
@@ -287,15 +326,23 @@ static int format_flag(int argc, char **argv, int *i, void *ctx)
         cli_bad("unknown export format '%s' (csv or json)", v);
         return -1;
     }
-    *(const char **)ctx = v;
+    export_format_t *f = ctx;
+    if (f->given) {
+        cli_bad("--format given twice ('%s', then '%s'): give it once", f->format, v);
+        return -1;
+    }
+    f->format = v;
+    f->given = true;
     return 1;
 }
 
 int cli_export(int argc, char **argv)
 {
     int64_t id = 0;
-    const char *db = STORE_DEFAULT_DB, *format = "csv";
-    int rc = id_and_db(argc, argv, "export", &id, &db, format_flag, &format);
+    const char *db = STORE_DEFAULT_DB;
+    export_format_t fmt = {.format = "csv"};
+    int rc = id_and_db(argc, argv, "export", &id, &db, format_flag, &fmt);
+    const char *format = fmt.format;
     if (rc != CLI_OK)
         return rc;
     store_t *st;

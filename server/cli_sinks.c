@@ -151,8 +151,9 @@ int cli_open_sinks(const char *db, bool no_db, const char *csv, store_t **st, FI
         rc = cli_bad("--csv %s is %s (--db %s): name another file", csv, clash, db);
     if (rc == CLI_OK && !no_db) {
         note_store_paths(&np, db);
-        if (store_open(st, db, err, sizeof err) < 0)
-            rc = cli_bad("%s", err);
+        int got = store_open(st, db, err, sizeof err);
+        if (got < 0)
+            rc = cli_store_fail(got, err);
         else if (store_open_warning(*st))
             fprintf(stderr, "hilbench: warning: %s\n", store_open_warning(*st));
     }

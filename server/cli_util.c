@@ -71,3 +71,25 @@ bool cli_is_help(const char *arg)
 {
     return strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0;
 }
+
+int cli_once(cli_seen_t *seen, const char *name, const char *value)
+{
+    for (int i = 0; i < seen->n; i++)
+        if (strcmp(seen->given[i].name, name) == 0)
+            return cli_bad("%s given twice ('%s', then '%.40s'): give it once", name,
+                           seen->given[i].value, value);
+    if (seen->n < CLI_SEEN_MAX) {
+        snprintf(seen->given[seen->n].name, sizeof seen->given[0].name, "%s", name);
+        snprintf(seen->given[seen->n].value, sizeof seen->given[0].value, "%s", value);
+        seen->n++;
+    }
+    return CLI_OK;
+}
+
+int cli_store_fail(int store_code, const char *err)
+{
+    if (store_code == STORE_BAD_INPUT || store_code == STORE_NOT_FOUND)
+        return cli_bad("%s", err);
+    fprintf(stderr, "hilbench: %s\n", err);
+    return CLI_FAILED;
+}

@@ -35,10 +35,12 @@ typedef struct run_options {
     bool is_run;       /* `run` rather than `sim` */
     bool have_board;
     const char *mode_flag; /* the --lockstep or --realtime given, to refuse both */
+    cli_seen_t seen;       /* the valued options and --set keys given so far */
 } run_options_t;
 
-static int parse_set(experiment_request_t *req, const char *kv)
+static int parse_set(run_options_t *o, const char *kv)
 {
+    experiment_request_t *req = &o->req;
     const char *eq = strchr(kv, '=');
     if (!eq || eq == kv)
         return cli_bad("--set needs KEY=VALUE, got '%s'", kv);
@@ -48,6 +50,10 @@ static int parse_set(experiment_request_t *req, const char *kv)
         return cli_bad("parameter name too long in '%s'", kv);
     memcpy(key, kv, n);
     key[n] = '\0';
+    char name[96];
+    snprintf(name, sizeof name, "--set %s", key);
+    if (cli_once(&o->seen, name, eq + 1) != CLI_OK)
+        return CLI_BAD_INPUT;
     double value;
     const char *why;
     if (!cli_parse_double(eq + 1, &value, &why))
@@ -70,11 +76,18 @@ static int copy_text(char *dst, size_t len, const char *src, const char *what)
 static int parse_valued(run_options_t *o, const char *name, const char *v)
 {
     experiment_request_t *req = &o->req;
+    if (strcmp(name, "--board") == 0 && !o->is_run)
+        return cli_bad("'--board' is not an option of sim (sim always uses board none; "
+                       "see run --board)");
+    if (strcmp(name, "--set") == 0)
+        return parse_set(o, v);
+    if (cli_once(&o->seen, name, v) != CLI_OK)
+        return CLI_BAD_INPUT;
     if (strcmp(name, "--scenario") == 0)
         return copy_text(req->scenario, sizeof req->scenario, v, "scenario name");
     if (strcmp(name, "--airframe") == 0)
         return copy_text(req->airframe, sizeof req->airframe, v, "airframe");
-    if (strcmp(name, "--board") == 0 && o->is_run) {
+    if (strcmp(name, "--board") == 0) {
         o->have_board = true;
         return copy_text(req->board, sizeof req->board, v, "board spec");
     }
@@ -97,8 +110,6 @@ static int parse_valued(run_options_t *o, const char *name, const char *v)
                            (uint64_t)EXP_SEED_MAX);
         return CLI_OK;
     }
-    if (strcmp(name, "--set") == 0)
-        return parse_set(req, v);
     if (strcmp(name, "--db") == 0) { o->db = v; return CLI_OK; }
     if (strcmp(name, "--csv") == 0) { o->csv = v; return CLI_OK; }
     return -1;
@@ -108,8 +119,12 @@ static int parse_flag(run_options_t *o, const char *arg)
 {
     if (strcmp(arg, "--no-db") == 0) { o->no_db = true; return CLI_OK; }
     if (strcmp(arg, "--no-noise") == 0) { o->req.noise = false; return CLI_OK; }
+    bool run_only = strcmp(arg, "--lockstep") == 0 || strcmp(arg, "--realtime") == 0 ||
+                    strcmp(arg, "--props-off") == 0;
     if (!o->is_run)
-        return -1;
+        return run_only ? cli_bad("'%s' is not an option of sim (sim runs on board none, "
+                                  "as fast as it can; see run)", arg)
+                        : -1;
     if (strcmp(arg, "--lockstep") == 0 || strcmp(arg, "--realtime") == 0) {
         if (o->mode_flag && strcmp(o->mode_flag, arg) != 0)
             return cli_bad("%s and %s contradict each other: give one", o->mode_flag, arg);
@@ -180,6 +195,19 @@ static void report(const run_options_t *o, const experiment_result_t *res)
         printf("%" PRId64 "\n", res->id);
 }
 
+/* ^C, a kill and a hangup (the terminal closed) all stop the run cleanly: its rows
+ * committed, the row `aborted` ("stopped"). A hangup that was ignored when we were
+ * started (nohup) stays ignored: that run was meant to outlive its terminal. */
+static void catch_stop_signals(void)
+{
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    struct sigaction hup;
+    if (sigaction(SIGHUP, NULL, &hup) == 0 && hup.sa_handler != SIG_IGN)
+        signal(SIGHUP, on_signal);
+    signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
+}
+
 static int cmd_experiment(int argc, char **argv, bool is_run)
 {
     run_options_t o = {.is_run = is_run};
@@ -195,9 +223,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
     if ((rc = cli_open_sinks(o.db ? o.db : STORE_DEFAULT_DB, o.no_db, o.csv, &st, &csv)) !=
         CLI_OK)
         return rc;
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
-    signal(SIGPIPE, SIG_IGN); /* a closed CSV pipe is a write error, not a crash */
+    catch_stop_signals();
     experiment_sinks_t sinks = {.store = st, .csv = csv,
                                 .hooks = {.stop = &stop_requested}};
     if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))

@@ -1,20 +1,39 @@
 #!/usr/bin/env bash
-# test_cli_stop.sh — Ctrl-C (SIGINT) or SIGTERM on a running `hilbench sim` stops the
-# run cleanly: exit 1, status `aborted` with reason "stopped", every row up to the stop
-# committed; and `run` on a board this build cannot drive fails with its reason.
+# test_cli_stop.sh — Ctrl-C (SIGINT), SIGTERM or a hangup (SIGHUP: the terminal
+# closed) on a running `hilbench run` stops the run cleanly: exit 1, status `aborted`
+# with reason "stopped", every row up to the stop committed; under nohup (SIGHUP
+# ignored) a hangup leaves it running; and `run` on a board this build cannot drive
+# fails with its reason.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/stop.db
-for sig in INT TERM; do
-  # A live run (board none in real time): it runs until it is stopped.
-  "$HB" run --board none --realtime --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
-  pid=$!
-  CHILDREN=("$pid")
+# wait_rows: until the running run has committed rows (at most 5 s).
+wait_rows() {
   for _ in $(seq 1 100); do
     sleep 0.05
     n=$("$HB" list --db "$DB" --status running 2>/dev/null | awk 'NR == 2 { print $7 }')
     [ "${n:-0}" -gt 0 ] && break
   done
+}
+for sig in INT TERM HUP NOHUP; do
+  # A live run (board none in real time): it runs until it is stopped.
+  if [ $sig = NOHUP ]; then
+    nohup "$HB" run --board none --realtime --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
+  else
+    "$HB" run --board none --realtime --scenario hover --duration 86400 --db "$DB" >"$T/out" 2>"$T/err" &
+  fi
+  pid=$!
+  CHILDREN=("$pid")
+  wait_rows
+  if [ $sig = NOHUP ]; then
+    # nohup: the hangup is ignored, as nohup means; then ^C stops it as usual.
+    kill -HUP "$pid"
+    sleep 0.3
+    check "nohup: SIGHUP ignored, still running" kill -0 "$pid"
+    check "nohup: still running in the store" \
+      [ "$("$HB" list --db "$DB" --status running | awk 'NR > 1' | wc -l)" -eq 1 ]
+    sig=INT
+  fi
   kill -$sig "$pid"
   wait "$pid"
   rc=$?

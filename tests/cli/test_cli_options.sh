@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# test_cli_options.sh — options given where they do not belong or twice: `sim
+# --board` says that sim always uses board none (it named the board's value as an
+# unknown option), run's flags on sim say they are run's, and a repeated option
+# (--scenario a --scenario b, --set k=1 --set k=2, --db twice, a list filter given as
+# --KEY and as --filter KEY=, --format twice) is refused rather than the last one
+# silently winning. Each: exit 2, one line on stderr that says it, nothing stored.
+# Different --set keys, and a metric's min and max filters, still go together.
+. "$(dirname "$0")/lib.sh"
+
+DB=$T/opt.db
+"$HB" sim --scenario paper-fig4 --duration 0.1 --db "$DB" >/dev/null 2>&1
+rows=$("$HB" list --db "$DB" | wc -l)
+
+# refused WHAT PATTERN ARGS...: exit 2, one stderr line matching PATTERN, no new run.
+refused() {
+  local what=$1 pattern=$2
+  shift 2
+  "$HB" "$@" >"$T/out" 2>"$T/err"
+  local rc=$?
+  check "$what: exit 2 (got $rc)" [ "$rc" -eq 2 ]
+  check "$what: one line on stderr ($(wc -l <"$T/err"))" [ "$(wc -l <"$T/err")" -eq 1 ]
+  check "$what: it says '$pattern' ($(cat "$T/err"))" grep -q -- "$pattern" "$T/err"
+  check "$what: nothing on stdout" [ ! -s "$T/out" ]
+  check "$what: nothing stored" [ "$("$HB" list --db "$DB" | wc -l)" -eq "$rows" ]
+}
+
+refused "sim --board virtual" "'--board' is not an option of sim (sim always uses board none; see run --board)" \
+  sim --board virtual --scenario hover --db "$DB"
+refused "sim --board=none" "'--board' is not an option of sim" sim --board=none --scenario hover --db "$DB"
+refused "sim --realtime" "'--realtime' is not an option of sim" sim --realtime --scenario hover --db "$DB"
+refused "sim --props-off" "'--props-off' is not an option of sim" sim --scenario hover --props-off --db "$DB"
+refused "--scenario twice" "--scenario given twice ('hover', then 'step-roll'): give it once" \
+  sim --scenario hover --scenario step-roll --db "$DB"
+refused "--scenario= twice" "--scenario given twice" sim --scenario=hover --scenario=hover --db "$DB"
+refused "--set of one key twice" "--set rpm1 given twice ('3000', then '3100'): give it once" \
+  sim --scenario paper-fig4 --set rpm1=3000 --set rpm1=3100 --db "$DB"
+refused "--duration twice" "--duration given twice" sim --scenario hover --duration 1 --duration 2 --db "$DB"
+refused "--db twice" "--db given twice" sim --scenario hover --db "$DB" --db "$T/other.db"
+check "--db twice: the other store not made" [ ! -e "$T/other.db" ]
+refused "run --board twice" "--board given twice ('none', then 'virtual')" \
+  run --board none --board virtual --scenario hover --db "$DB"
+refused "run --seed twice" "--seed given twice" run --board none --scenario hover --seed 1 --seed 2 --db "$DB"
+refused "list --db twice" "--db given twice" list --db "$DB" --db "$DB"
+refused "list --scenario and --filter scenario=" "the scenario filter given twice ('hover', then 'step-roll')" \
+  list --db "$DB" --scenario hover --filter scenario=step-roll
+refused "list a metric bound twice" "the max_rms_error filter given twice" \
+  list --db "$DB" --filter max_rms_error=1 --filter max_rms_error=2
+refused "list --limit twice" "the limit filter given twice" list --db "$DB" --limit 1 --limit 2
+refused "show --db twice" "--db given twice" show 1 --db "$DB" --db "$DB"
+refused "export --format twice" "--format given twice ('csv', then 'json')" export 1 --db "$DB" --format csv --format json
+
+# Not repeats: these still work.
+id=$("$HB" sim --scenario paper-fig4 --duration 0.1 --set rpm1=3000 --set rpm2=3100 --db "$DB" 2>/dev/null)
+check "two different --set keys: run stored ($id)" [ -n "$id" ]
+check "both kept" sh -c "'$HB' show $id --db '$DB' --json | tr -d ' \n' | grep -q '\"rpm1\":3000.*\"rpm2\":3100'"
+check "a metric's min and max together" sh -c \
+  "'$HB' list --db '$DB' --filter min_rms_error=0 --filter max_rms_error=1e9 >/dev/null"
+check "--lockstep twice is one choice, not a conflict" sh -c \
+  "'$HB' run --board none --lockstep --lockstep --scenario paper-fig4 --duration 0.1 --db '$DB' >/dev/null 2>&1"
+summary
