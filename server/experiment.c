@@ -20,6 +20,7 @@
 #include "hil_stats.h"
 #include "run.h"
 #include "sil.h"
+#include "version.h"
 
 #define SIM_DEFAULT_RATE_HZ 250.0
 #define BOARD_DEFAULT_RATE_HZ 100.0
@@ -459,6 +460,11 @@ static int sim_execute(const experiment_request_t *req, const experiment_sinks_t
         }
         run_set_provenance(&rc, "gains", sil_gains_json(sil));
     }
+    /* What flew, under the key a board's build id goes (hil.c): on board none the
+     * flight code compiled into this server, so its version; open loop, nothing. */
+    run_set_provenance(&rc, "firmware_build",
+                       sil ? json_sprintf("host flight code (hilbench %s)", hilbench_version())
+                           : json_null());
     rc.realtime = req->mode == EXP_MODE_REALTIME;
     if (run_start(&rc, err, sizeof err) != 0) {
         int64_t id = rc.id;

@@ -11,6 +11,8 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
+#include <stdatomic.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -102,6 +104,20 @@ sqlite3_stmt *store_stmt(store_t *st, const char *sql, char *err, size_t errlen)
     return stmt;
 }
 
+/* An errno that is the machine's trouble (a full or failing disk, no memory), not the
+ * path's: the caller reports the first as a failure, the rest as bad input. */
+static bool system_trouble(int e)
+{
+    return e == ENOSPC || e == EDQUOT || e == EIO || e == ENOMEM;
+}
+
+static int dir_fail(const char *dir, char *err, size_t errlen)
+{
+    int e = errno;
+    return store_fail(err, errlen, system_trouble(e) ? STORE_ERR : STORE_BAD_INPUT,
+                      "cannot create the directory %s for the store: %s", dir, strerror(e));
+}
+
 /* mkdir -p of the directory part of path. */
 static int make_parent_dirs(const char *path, char *err, size_t errlen)
 {
@@ -117,15 +133,13 @@ static int make_parent_dirs(const char *path, char *err, size_t errlen)
                 continue;
             *p = '\0';
             if (mkdir(dir, 0777) != 0 && errno != EEXIST)
-                rc = store_fail(err, errlen, STORE_ERR, "cannot create %s: %s", dir,
-                                strerror(errno));
+                rc = dir_fail(dir, err, errlen);
             *p = '/';
             if (rc)
                 break;
         }
         if (!rc && mkdir(dir, 0777) != 0 && errno != EEXIST)
-            rc = store_fail(err, errlen, STORE_ERR, "cannot create %s: %s", dir,
-                            strerror(errno));
+            rc = dir_fail(dir, err, errlen);
     }
     free(dir);
     return rc;
@@ -368,6 +382,32 @@ static bool holds_no_store(const char *path, const struct stat *sb)
     return stat(wal, &wb) != 0 || wb.st_size == 0;
 }
 
+/* Opening the file, or making the write-ahead log (side "-wal") beside it, failed.
+ * A full or failing disk is a failure (store_sqlite_fail's codes); anything else is
+ * the path's (it is read-only, or a place such as /proc where no file can be made),
+ * said in those words, as bad input. */
+static int path_fail(store_t *st, int rc, const char *side, char *err, size_t errlen)
+{
+    int base = rc & 0xff, e = st->db ? sqlite3_system_errno(st->db) : 0;
+    if (base == SQLITE_FULL || base == SQLITE_NOMEM || (base == SQLITE_IOERR && system_trouble(e)))
+        return store_sqlite_fail(st->db, rc, st->path, err, errlen);
+    /* ENOENT with the directory there: a file system (/proc, /sys) that makes no
+     * files on request. */
+    const char *why = e == ENOENT ? "no new file can be made in that directory"
+                      : e         ? strerror(e)
+                                  : sqlite3_errstr(rc);
+    if (base == SQLITE_READONLY)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "cannot use %s as a store: it is read-only (a store is written "
+                          "to, even to be read)", st->path);
+    if (side)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          "cannot use %s as a store: its write-ahead log %s%s cannot be "
+                          "made beside it (%s)", st->path, st->path, side, why);
+    return store_fail(err, errlen, STORE_BAD_INPUT, "cannot open %s as a store: %s",
+                      st->path, why);
+}
+
 static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
 {
     struct stat sb;
@@ -387,7 +427,7 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
     int rc = sqlite3_open_v2(st->path, &st->db,
                              SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, NULL);
     if (rc != SQLITE_OK)
-        return store_sqlite_fail(st->db, rc, st->path, err, errlen);
+        return path_fail(st, rc, NULL, err, errlen);
     store_set_busy(st->db);
     int64_t version = 0;
     rc = classify(st->db, st->path, &version, err, errlen);
@@ -399,8 +439,10 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
         if ((rc = store_exec(st->db, sql, err, errlen)))
             return rc;
     }
-    if ((rc = store_exec(st->db, "PRAGMA journal_mode = WAL", err, errlen)) ||
-        (rc = apply_settings(st->db, 0, err, errlen)) ||
+    int wal = sqlite3_exec(st->db, "PRAGMA journal_mode = WAL", NULL, NULL, NULL);
+    if (wal != SQLITE_OK)
+        return path_fail(st, wal, "-wal", err, errlen);
+    if ((rc = apply_settings(st->db, 0, err, errlen)) ||
         (rc = bring_schema_up_to_date(st->db, version, err, errlen)) ||
         (rc = check_samples_columns(st->db, err, errlen)))
         return rc;
@@ -447,6 +489,43 @@ void store_reserve_release(const char *db_path)
     unlink(path);
 }
 
+/* ---- the test hooks ------------------------------------------------------------ */
+
+/* A whole decimal number in [lo, hi]. */
+static bool hook_number(const char *text, long long lo, long long hi, long long *out)
+{
+    if (!*text || strspn(text, "0123456789") != strlen(text))
+        return false;
+    errno = 0;
+    long long v = strtoll(text, NULL, 10);
+    if (errno == ERANGE || v < lo || v > hi)
+        return false;
+    *out = v;
+    return true;
+}
+
+/* The test hooks (a small disk, a failing write, a slow disk) take a whole number; a
+ * value that is not one is ignored, and said once on stderr, so a mistyped test
+ * does not pass for want of its fault. (store_vfs.c reads the last two itself.) */
+static void check_test_hooks(void)
+{
+    static const struct { const char *name, *want; long long lo, hi; } hooks[] = {
+        {"HILBENCH_STORE_MAX_PAGES", "a whole number of 16 KiB pages, 1 or more", 1, LLONG_MAX},
+        {"HILBENCH_STORE_IOERR_AFTER", "a whole number of bytes, 0 or more", 0, LLONG_MAX},
+        {"HILBENCH_STORE_SLOW_WRITE_MS", "a whole number of milliseconds, 0 to 10000", 0, 10000},
+    };
+    static atomic_bool warned[sizeof hooks / sizeof hooks[0]];
+    for (size_t i = 0; i < sizeof hooks / sizeof hooks[0]; i++) {
+        const char *v = getenv(hooks[i].name);
+        long long ignored;
+        if (!v || !*v || hook_number(v, hooks[i].lo, hooks[i].hi, &ignored))
+            continue;
+        if (!atomic_exchange(&warned[i], true))
+            fprintf(stderr, "hilbench: warning: %s='%.40s' is not %s: ignored\n",
+                    hooks[i].name, v, hooks[i].want);
+    }
+}
+
 int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
                      size_t errlen)
 {
@@ -460,11 +539,19 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
     }
     pthread_mutex_init(&st->lock, NULL);
     pthread_mutex_init(&st->pool_lock, NULL);
+    check_test_hooks();
     store_vfs_install_from_env(); /* HILBENCH_STORE_IOERR_AFTER, for tests */
     const char *env_pages = getenv("HILBENCH_STORE_MAX_PAGES");
-    if (env_pages && *env_pages)
-        st->max_pages = strtoll(env_pages, NULL, 10);
+    long long pages;
+    if (env_pages && *env_pages && hook_number(env_pages, 1, LLONG_MAX, &pages))
+        st->max_pages = pages;
     int rc = open_checked(st, flags, err, errlen);
+    if (rc == STORE_ERR || rc == STORE_DISK_FULL) {
+        /* The machine's trouble (I/O, a full disk): said as the store's. */
+        char why[256];
+        snprintf(why, sizeof why, "%s", err ? err : "");
+        store_fail(err, errlen, rc, "cannot open the store %s: %s", path, why);
+    }
     if (rc) {
         store_close(st);
         return rc;
