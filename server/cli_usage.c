@@ -16,7 +16,9 @@ static const char run_notes[] =
     "--set KEY=VALUE sets a scenario parameter or, on closed-loop scenarios, a flight\n"
     "gain. --csv - writes only the samples as CSV to stdout. --rate is control steps\n"
     "per second (default 250 for sim, 100 for a board); physics takes ceil(1000/rate)\n"
-    "substeps per step. Exit status: 0 done, 1 the run did not finish, 2 bad input.\n";
+    "substeps per step. Each option is given once (--set once per KEY). ^C, SIGTERM\n"
+    "or a hangup (not under nohup) stops the run: rows kept, status aborted.\n"
+    "Exit status: 0 done, 1 the run did not finish, 2 bad input.\n";
 
 static const char store_notes[] =
     "--db FILE names the store (default var/hilbench.db); it must exist.\n";
