@@ -8,12 +8,14 @@
 # two lockstep runs with the same seed store identical rows; a real-time run at 100 Hz
 # for 10 s has 1000 rows, its link rate within 2 % of 100 Hz, its latency between the
 # link's byte-time floor and two periods, few held steps or lost frames, and its
-# jitter and misses recorded; killing the board mid-run aborts the run within 2 s with
-# its rows kept, and the next run works; 0.1 % corrupted bytes complete with the CRC
-# errors counted (1 % is reported); a 300 ms stall of this process (SIGSTOP) mid-run
-# in real time trips the board's failsafe and aborts the run with its reason. Runs
-# other than the comparison with none prime the board for 1 s instead of 10
-# (HILBENCH_PRIME_S) to keep the test short.
+# jitter and misses recorded; lockstep runs faster than real time (--fast); killing
+# the board mid-run aborts the run within 2 s with every row it made kept (one per
+# answered step, also when the board dies between its answer and going idle), and
+# the next run works; 0.1 % corrupted bytes complete with the CRC errors counted (1 %
+# is reported); a 300 ms stall of this process (SIGSTOP) mid-run in real time trips
+# the board's failsafe and aborts the run with its reason, the stall counted in full
+# as jitter. Runs other than the comparison with none prime the board for 1 s instead
+# of 10 (HILBENCH_PRIME_S) to keep the test short.
 . "$(dirname "$0")/hil_lib.sh"
 
 for f in build/hilbench-vboard build/firmware_shim.elf; do
@@ -136,6 +138,19 @@ rows_sans_wall "$DB" "$id_h1" >"$T/h1.csv"
 rows_sans_wall "$DB" "$id_h2" >"$T/h2.csv"
 check "determinism: same seed, identical rows" cmp -s "$T/h1.csv" "$T/h2.csv"
 check "determinism: 300 rows each" eq "$(wc -l <"$T/h2.csv")" 301
+# Lockstep on the virtual board runs the vboard in --fast, faster than real time: the
+# steps' wall time (wall_s, set-up excluded) of the four lockstep runs so far (1400
+# steps at 100 Hz, 14 s simulated) under the time simulated. Measured 0.35 of it on an
+# idle machine, 0.80 to 0.87 at a load average of 7 on 2 cores; a vboard in real time
+# (no --fast) cannot go below the link's byte times and the AVR's flight step, 101 B x
+# 11 bits / 115200 plus ~3 ms in each 10 ms step, 1.26 of it (measured 1.42). Which
+# mode the vboard runs in is checked directly below (its command line).
+read -r w n < <(for v in "$id_vq" "$id_v" "$id_h1" "$id_h2"; do
+  echo "$(metric "$DB" "$v" wall_s) $(field "$DB" "$v" samples)"; done |
+  awk '{ w += $1; n += $2 } END { printf "%.3f %d\n", w, n }')
+check "lockstep on virtual faster than real time: $n steps at 100 Hz in $w s wall (< $n / 100 s)" \
+  awk -v w="$w" -v n="$n" 'BEGIN { exit !(n == 1400 && w > 0 && w < n / 100) }'
+echo "lockstep on virtual: $n steps (at 100 Hz) in $w s wall"
 
 # A low rate: the set-up frames go at 50 Hz, so the board arms; two runs agree.
 id_l1=$(run --board virtual --scenario hover --lockstep --rate 20 --duration 2 --seed 3)
@@ -223,6 +238,7 @@ start_running() {
 # Kill the virtual board in the middle of a run.
 start_running kill --lockstep --duration 60
 vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
+check "lockstep: the vboard runs --fast" grep -qx -- --fast < <(tr '\0' '\n' <"/proc/$vb/cmdline")
 sleep 1
 kill -9 "$vb" 2>/dev/null
 t0=$(date +%s.%N)
@@ -235,8 +251,26 @@ check "killed board: run exits 1" [ "$rc" -eq 1 ]
 check "killed board: aborted within 2 s (${dt} s)" le "$dt" 2
 check "killed board: status aborted" eq "$(field "$DB" "$id" status)" aborted
 check "killed board: reason names the board" grep -q "virtual board" <<<"$(reason "$DB" "$id")"
-check "killed board: rows kept" gt "$(field "$DB" "$id" samples)" 0
+# every row the run made is stored (the writer's last batch too): as many as the steps
+# the command line reports, and one for every answered frame (a step whose answer came
+# is a row, whether or not the board then died before saying it went idle)
+steps=$(sed -n 's/^hilbench: hover aborted: \([0-9]*\) steps .*/\1/p' "$T/kill.err")
+n=$(field "$DB" "$id" samples)
+check "killed board: rows kept ($n)" gt "$n" 0
+check "killed board: every step's row stored ($n rows, $steps steps said)" eq "$n" "$steps"
+check "killed board: a row for every answered frame ($n rows, $(metric "$DB" "$id" frames_received) answered)" \
+  eq "$n" "$(metric "$DB" "$id" frames_received)"
 echo "killed board: noticed and aborted in $dt s; reason: $(reason "$DB" "$id")"
+# The same, deterministic: the board killed (test hook) as soon as step 50's answer has
+# come and before it says it went idle. Steps 0 to 50 were answered: 51 rows (the row
+# of step 50 was lost, 50 stored, before the fix).
+id=$(HILBENCH_TEST_KILL_BOARD_AT_STEP=50 run --board virtual --scenario hover --lockstep --duration 3)
+steps=$(sed -n 's/^hilbench: hover aborted: \([0-9]*\) steps .*/\1/p' "$T/err")
+check "killed after step 50's answer: aborted, link lost ($(reason "$DB" "$id"))" \
+  grep -q "^link lost: the virtual board was killed" <<<"$(reason "$DB" "$id")"
+check "killed after step 50's answer: 51 rows" eq "$(field "$DB" "$id" samples)" 51
+check "killed after step 50's answer: 51 frames answered" eq "$(metric "$DB" "$id" frames_received)" 51
+check "killed after step 50's answer: the command line says 51 steps ($steps)" eq "$steps" 51
 id=$(run --board virtual --scenario hover --lockstep --duration 1)
 check "after a killed board the next run works" eq "$(field "$DB" "$id" status)" done
 
@@ -288,6 +322,8 @@ check "board check virtual names the firmware" grep -q "hilbench-fw" "$T/out"
 # reason and its rows, not done with half of them at idle PWM. (The real-time run
 # above, with no stall, stays done.)
 start_running stop --realtime --duration 8
+vb=$(pgrep -P "$hb" -f hilbench-vboard | head -n 1)
+check "real time: the vboard runs --realtime" grep -qx -- --realtime < <(tr '\0' '\n' <"/proc/$vb/cmdline")
 # stalled once the steps are under way (rows stored), not during the set-up's end
 for _ in $(seq 100); do
   "$HB" list --db "$DB" --status running | awk '/virtual/ && $7 > 50 { f = 1 } END { exit !f }' && break
@@ -307,6 +343,10 @@ check "stalled server: rows kept ($n)" gt "$n" 0
 check "stalled server: ended early ($n of 800 rows)" [ "${n:-800}" -lt 800 ]
 check "stalled server: missed releases counted ($(metric "$DB" "$id" deadline_misses))" \
   ge "$(metric "$DB" "$id" deadline_misses)" 20
-echo "stalled server: $n rows; deadline_misses $(metric "$DB" "$id" deadline_misses); reason: $(reason "$DB" "$id")"
+# the stall is jitter in full, against the release as it was due (it was taken after
+# the release had been moved past the stall: 300 ms at 100 Hz stored as < 10 ms)
+jmax=$(metric "$DB" "$id" jitter_max_us)
+check "stalled server: the stall in jitter_max_us ($jmax us >= 250000)" ge "$jmax" 250000
+echo "stalled server: $n rows; deadline_misses $(metric "$DB" "$id" deadline_misses); jitter_max_us $jmax; reason: $(reason "$DB" "$id")"
 
 summary
