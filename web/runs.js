@@ -34,7 +34,7 @@ const columns = [
 ];
 
 const metricNames = ['overshoot_pct', 'rise_time_s', 'settling_time_s', 'steady_state_error',
-  'rms_error', 'link_rate_hz', 'latency_p99_ms', 'jitter_p99_us', 'frames_lost', 'wall_s'];
+  'step_error', 'rms_error', 'link_rate_hz', 'latency_p99_ms', 'jitter_p99_us', 'frames_lost', 'wall_s'];
 
 function input(attrs) { return h('input', attrs); }
 function field(label, el) { return h('div', { class: 'field' }, h('label', { for: el.id }, label), el); }

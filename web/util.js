@@ -47,7 +47,7 @@ export function ordinal(n) {
 // Units of the run metrics (DESIGN.md), for tables.
 export const metricUnits = {
   rise_time_s: 's', overshoot_pct: '%', settling_time_s: 's', steady_state_error: '',
-  rms_error: '', link_rate_hz: 'Hz', frames_sent: '', frames_received: '', frames_lost: '',
+  step_error: '', rms_error: '', link_rate_hz: 'Hz', frames_sent: '', frames_received: '', frames_lost: '',
   crc_errors: '', held_steps: '', latency_p50_ms: 'ms', latency_p99_ms: 'ms',
   jitter_p99_us: 'µs', deadline_misses: '', wall_s: 's',
 };
