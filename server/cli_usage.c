@@ -88,6 +88,6 @@ int cli_help(const char *command)
             printf("\n%s", entries[i].notes);
         return CLI_HELP;
     }
-    cli_usage_all(stdout);
-    return CLI_HELP;
+    return cli_bad("help: no command '%s' (the commands: sim, run, list, show, export, "
+                   "scenarios, airframe, board, serve; see hilbench --help)", command);
 }

@@ -136,6 +136,7 @@ check "an empty file is no database" sh -c "'$HB' list --db '$T/empty.db' 2>&1 |
 check "and stays empty, alone" sh -c "[ ! -s '$T/empty.db' ] && [ -z \"\$(cd '$T' && ls -A | grep '^empty.db-')\" ]"
 bad "unknown command"         fly --db @FRESH@
 bad "no command"
+bad "help on an unknown command" help nosuch
 bad "run without board"       run --scenario hover --db @FRESH@
 bad "unparsable board"        run --board bogus:xx --scenario hover --db @FRESH@
 bad "serial board without --props-off" run --board serial:/dev/ttyACM0 --scenario hover --db @FRESH@
