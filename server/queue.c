@@ -8,6 +8,7 @@
 #include "queue.h"
 
 #include <math.h>
+#include <limits.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -292,6 +293,9 @@ static void *runner_main(void *arg)
 
 /* One line per device: serial:/dev/ttyACM0@57600 and serial:/dev/ttyACM0 are the same
  * board, so the key drops the baud rate. */
+/* One queue per device: a serial spec's baud does not count, and a path is taken to
+ * the device it names (/dev/serial/by-id/usb-... and /dev/ttyACM0 are one board; the
+ * second start queues rather than failing as "port busy"). */
 static void board_key(const char *board, char *out, size_t len)
 {
     snprintf(out, len, "%s", board);
@@ -299,6 +303,10 @@ static void board_key(const char *board, char *out, size_t len)
         char *at = strrchr(out, '@');
         if (at)
             *at = '\0';
+        char real[PATH_MAX];
+        if (realpath(out + 7, real) && strlen(real) + 8 <= len) {
+            memcpy(out + 7, real, strlen(real) + 1);
+        }
     }
 }
 

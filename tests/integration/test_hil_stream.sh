@@ -101,6 +101,11 @@ stop_run() {
   local hb=$!
   CHILDREN+=($hb)
   for _ in $(seq 200); do "$HB" list --db "$DB" --status running | grep -q tcp && break; sleep 0.05; done
+  # (the row is `running` from just before the arming or the motor test's stream: a
+  # run that must be stopped once something happened waits for it in the peer's log)
+  if [ -n "${STOP_WHEN_LOGGED:-}" ]; then
+    for _ in $(seq 200); do grep -qE "$STOP_WHEN_LOGGED" "$STOP_LOG" 2>/dev/null && break; sleep 0.05; done
+  fi
   sleep "$after"
   kill -INT "$hb"
   wait "$hb"
@@ -171,11 +176,13 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime)
 check "motor-step done ($(cat "$T/err"))" eq "$(field "$DB" "$id" status)" done
 check_motor_end "motor-step done" "$T/motor.log"
 HIL_PEER_LOG=$T/motor_stop.log start_peer
-stop_run motor_stop 1 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime --duration 30
+STOP_WHEN_LOGGED='^tx 36 [0-9]* 1600 ' STOP_LOG=$T/motor_stop.log \
+  stop_run motor_stop 0.5 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime --duration 30
 check_aborted "motor-step stopped" "$stop_id" stopped
 check_motor_end "motor-step stopped" "$T/motor_stop.log"
 HIL_PEER_LOG=$T/motor_ls.log start_peer
-stop_run motor_ls 0.3 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --lockstep --duration 600
+STOP_WHEN_LOGGED='^tx 36 [0-9]* 1600 ' STOP_LOG=$T/motor_ls.log \
+  stop_run motor_ls 0.3 --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --lockstep --duration 600
 check_aborted "motor-step stopped, lockstep" "$stop_id" stopped
 check_motor_end "motor-step stopped, lockstep" "$T/motor_ls.log"
 # The checker on a doctored log: no disarm after the motor test.

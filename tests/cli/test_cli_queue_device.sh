@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# test_cli_queue_device.sh — `serve` keeps one queue per serial device, whatever the
+# spec calls it: a stable symlink (as /dev/serial/by-id/usb-...) and the device's own
+# path are one board, so a second start queues behind the first instead of opening the
+# port the first run holds ("port busy"). The device is a pseudo-terminal from socat
+# with nothing answering, so the first run waits for a heartbeat (about 6 s) meanwhile.
+. "$(dirname "$0")/lib.sh"
+
+socat pty,raw,echo=0,link="$T/tty" pty,raw,echo=0,link="$T/other" 2>"$T/socat.err" &
+CHILDREN+=($!)
+for _ in $(seq 50); do [ -e "$T/tty" ] && break; sleep 0.1; done
+dev=$(readlink -f "$T/tty")
+check "socat made a pty ($dev)" [ -c "$dev" ]
+
+port=$((20000 + RANDOM % 20000))
+"$HB" serve --listen "127.0.0.1:$port" --db "$T/db" --board "serial:$T/tty" \
+  --board "serial:$dev@57600" >"$T/serve.out" 2>"$T/serve.err" &
+srv=$!
+CHILDREN+=($srv)
+check "serve starts" wait_serving "$srv" "$T/serve.err"
+
+post() {
+  curl -s -H 'Content-Type: application/json' -d "$1" "http://127.0.0.1:$port/api/experiments"
+}
+first=$(post "{\"scenario\":\"hover\",\"board\":\"serial:$T/tty\",\"duration_s\":1,\"props_off\":true}")
+second=$(post "{\"scenario\":\"hover\",\"board\":\"serial:$dev@57600\",\"duration_s\":1,\"props_off\":true}")
+check "the run on the symlink starts ($first)" grep -q '"status": *"running"' <<<"$first"
+check "the run on the device behind it queues behind it ($second)" \
+  grep -q '"status": *"queued".*"place": *1' <<<"$second"
+
+kill -TERM "$srv"
+wait "$srv"
+summary
