@@ -64,8 +64,8 @@ FW_BAUD_SAYS := $(if $(filter $(FW_USB_BAUD),$(FW_RADIO_BAUD)),a fixed $(FW_USB_
 $(FW_FLAGS_STAMP): FORCE | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	@echo '$(FW_STAMP_FLAGS)' | cmp -s - $@ || { \
-	  echo '$(FW_USB_BAUD) $(FW_RADIO_BAUD)' | grep -Eqx '[0-9]+ [0-9]+' || \
-	    { echo 'firmware: BAUD, USB_BAUD and RADIO_BAUD are whole numbers of bits per second (got USB $(FW_USB_BAUD), radio $(FW_RADIO_BAUD))' >&2; exit 2; }; \
+	  echo '$(FW_USB_BAUD) $(FW_RADIO_BAUD)' | grep -Eqx '[1-9][0-9]* [1-9][0-9]*' || \
+	    { echo 'firmware: BAUD, USB_BAUD and RADIO_BAUD are whole numbers of bits per second, without leading zeros (got USB $(FW_USB_BAUD), radio $(FW_RADIO_BAUD))' >&2; exit 2; }; \
 	  $(AVR_CC) $(FW_STAMP_FLAGS) -E firmware_shim/avr/uart0.c -o /dev/null || exit 2; \
 	  [ ! -f $@ ] || echo 'firmware: build flags changed: rebuilding for $(FW_BAUD_SAYS)'; \
 	  echo '$(FW_STAMP_FLAGS)' > $@; }

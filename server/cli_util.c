@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 int cli_bad(const char *fmt, ...)
 {
@@ -74,8 +75,10 @@ bool cli_is_help(const char *arg)
 
 int cli_once(cli_seen_t *seen, const char *name, const char *value)
 {
+    /* without case: gains are matched so (--set atc_rat_rll_p is ATC_RAT_RLL_P), and
+     * no two options differ only by it */
     for (int i = 0; i < seen->n; i++)
-        if (strcmp(seen->given[i].name, name) == 0)
+        if (strcasecmp(seen->given[i].name, name) == 0)
             return cli_bad("%s given twice ('%s', then '%.40s'): give it once", name,
                            seen->given[i].value, value);
     if (seen->n < CLI_SEEN_MAX) {

@@ -216,6 +216,8 @@ int run_begin(run_ctx_t *rc, char *err, size_t errlen)
             return -1;
         }
     }
+    if (rc->writer && rc->hooks.stop)
+        store_writer_abandon_on(rc->writer, rc->hooks.stop);
     if (rc->csv) {
         char header[SAMPLE_NCOLS * 24];
         store_csv_header(header, sizeof header);
@@ -526,9 +528,17 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
         if (rc->fault[0])
             store_event_add(rc->store, rc->id, rc->fault_t_s, "plant", rc->fault, err, sizeof err);
         json_t *metrics = final_metrics(rc, wall_s);
-        store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err);
-        store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
-        store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
+        /* a store another connection keeps locked (each write waits out the busy
+         * timeout) gets one try, not three: the run's end is then marked by the next
+         * open (`interrupted`), and a stopped run exits in seconds */
+        if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err) < 0 &&
+            strstr(err, "locked")) {
+            fprintf(stderr, "hilbench: experiment %lld: cannot store its end (%s): %s\n",
+                    (long long)rc->id, exp_status_name(status), err);
+        } else {
+            store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
+            store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
+        }
         json_decref(metrics);
     }
     if (result) {

@@ -239,6 +239,8 @@ int sil_arm(sil_t *s, sensors_t *sensors, const plant_t *plant, double step_dt_s
         flight_tick(&s->f, (uint32_t)fs.time_us, &out);
     }
     s->clock_offset_us = (uint64_t)frames * step_us;
+    s->gps_slot = -1; /* the run's slots count anew from step 0, which always has a fix
+                         (as hil_gps_due: even after a priming shorter than one slot) */
     /* The vehicle starts level: calibrate the accelerometer's level there, as a user
      * does on the bench before flying (its bias is otherwise a level error no
      * estimator can see). */

@@ -23,6 +23,7 @@
 #ifndef HILBENCH_STORE_H
 #define HILBENCH_STORE_H
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -217,6 +218,12 @@ int store_writer_push(store_writer_t *w, const sample_t *s);
 /* For runs that are not real time (sim, lockstep): waits for room instead of
  * dropping. Returns as store_writer_push, never STORE_QUEUE_FULL. */
 int store_writer_push_wait(store_writer_t *w, const sample_t *s);
+/* The run's stop flag (set before the writer's first row, or not at all): once it is
+ * set, push_wait no longer waits for room (STORE_QUEUE_FULL, counted as dropped) and a
+ * writer kept out by another connection's write lock gives up after the busy wait in
+ * progress (STORE_BUSY_TIMEOUT_MS) instead of STORE_LOCKED_MAX_MS, its unwritten rows lost: a
+ * user's ^C is not held up for minutes by a lock someone else holds. */
+void store_writer_abandon_on(store_writer_t *w, const atomic_bool *stop);
 /* Progress in [0, 1] committed with the next batch (no I/O on the caller's thread). */
 void store_writer_progress(store_writer_t *w, double progress01);
 /* STORE_OK while healthy, else the code and reason that stopped the writer

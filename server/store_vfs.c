@@ -154,10 +154,11 @@ static void install(void)
 {
     const char *env = getenv("HILBENCH_STORE_IOERR_AFTER");
     const char *slow = getenv("HILBENCH_STORE_SLOW_WRITE_MS");
-    char *end;
+    char *end = (char *)"";
     long long limit = env && *env ? strtoll(env, &end, 10) : -1;
     if (limit >= 0 && *end)
         limit = -1;
+    end = (char *)"";
     long slow_ms = slow && *slow ? strtol(slow, &end, 10) : 0;
     if (slow_ms < 0 || slow_ms > 10000 || *end)
         slow_ms = 0;

@@ -92,6 +92,7 @@ struct store_writer {
     _Atomic size_t head; /* next slot the producer writes */
     _Atomic size_t tail; /* next slot the writer reads */
     atomic_bool stop;
+    const atomic_bool *abandon; /* the run's stop flag (store_writer_abandon_on), or NULL */
     atomic_int state; /* STORE_OK, or the code that stopped the writer */
     char reason[256]; /* written before state is published */
     _Atomic uint64_t progress_bits; /* a double; all ones = unset */
@@ -394,6 +395,10 @@ static int begin_batch(store_writer_t *w, double first_t_s)
             locked_since = tried_at;
         if (mono_ms() - locked_since >= STORE_LOCKED_MAX_MS)
             return rc;
+        /* a run stopped by its user (or a shutdown) does not wait out another's lock:
+         * after the busy wait in progress, its rows still in the ring go */
+        if (w->abandon && atomic_load(w->abandon))
+            return rc;
     }
 }
 
@@ -602,9 +607,18 @@ int store_writer_push_wait(store_writer_t *w, const sample_t *s)
         int rc = try_push(w, s);
         if (rc != STORE_QUEUE_FULL)
             return rc;
+        if (w->abandon && atomic_load(w->abandon)) {
+            w->dropped++;
+            return STORE_QUEUE_FULL; /* stopped while the ring was full: do not wait on */
+        }
         struct timespec nap = {0, 200000};
         nanosleep(&nap, NULL);
     }
+}
+
+void store_writer_abandon_on(store_writer_t *w, const atomic_bool *stop)
+{
+    w->abandon = stop;
 }
 
 void store_writer_progress(store_writer_t *w, double progress01)

@@ -35,6 +35,8 @@ refused "--scenario twice" "--scenario given twice ('hover', then 'step-roll'): 
 refused "--scenario= twice" "--scenario given twice" sim --scenario=hover --scenario=hover --db "$DB"
 refused "--set of one key twice" "--set rpm1 given twice ('3000', then '3100'): give it once" \
   sim --scenario paper-fig4 --set rpm1=3000 --set rpm1=3100 --db "$DB"
+refused "--set of one gain twice, in two cases" "--set ATC_RAT_RLL_P given twice ('0.1', then '0.2'): give it once" \
+  sim --scenario hover --set atc_rat_rll_p=0.1 --set ATC_RAT_RLL_P=0.2 --db "$DB"
 refused "--duration twice" "--duration given twice" sim --scenario hover --duration 1 --duration 2 --db "$DB"
 refused "--db twice" "--db given twice" sim --scenario hover --db "$DB" --db "$T/other.db"
 check "--db twice: the other store not made" [ ! -e "$T/other.db" ]

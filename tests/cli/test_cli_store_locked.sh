@@ -45,4 +45,35 @@ echo "  $msg"
 secs=$(grep -o 'for [0-9.]* s' <<<"$msg" | grep -o '[0-9.]*')
 check "the wait it notes is the lock's ($secs s, held 9)" awk -v s="$secs" 'BEGIN { exit !(s != "" && s >= 7 && s <= 10) }'
 check "integrity_check ok" eq "$(sqlite3 "$DB" 'PRAGMA integrity_check')" ok
+
+# ^C while the lock is held (30 s) and a sim's ring is full: the run stops within a
+# few seconds (its remaining rows given up), not when the lock goes (it took 29 s).
+"$HB" sim --scenario hover --duration 3600 --db "$DB" >"$T/out2" 2>"$T/err2" &
+RUN=$!
+CHILDREN+=("$RUN")
+for _ in $(seq 1 100); do
+  n=$(sqlite3 "$DB" "SELECT n_samples FROM experiments WHERE status = 'running'" 2>/dev/null)
+  [ -n "$n" ] && [ "$n" -gt 0 ] && break
+  sleep 0.1
+done
+python3 - "$DB" <<'PY' &
+import sqlite3, sys, time
+con = sqlite3.connect(sys.argv[1], isolation_level=None, timeout=10)
+con.execute("BEGIN IMMEDIATE")
+time.sleep(30)
+con.execute("ROLLBACK")
+PY
+LOCK=$!
+CHILDREN+=("$LOCK")
+sleep 3
+t0=$(date +%s%N)
+kill -INT "$RUN"
+wait "$RUN"
+rc=$?
+dt_ms=$((($(date +%s%N) - t0) / 1000000))
+check "^C under a held lock: exits 1 ($rc)" [ "$rc" -eq 1 ]
+check "^C under a held lock: over within 15 s, not the lock's 30 (${dt_ms} ms)" [ "$dt_ms" -lt 15000 ]
+kill "$LOCK" 2>/dev/null
+wait "$LOCK" 2>/dev/null
+check "integrity_check ok after it" eq "$(sqlite3 "$DB" 'PRAGMA integrity_check')" ok
 summary
