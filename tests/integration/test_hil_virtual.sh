@@ -103,6 +103,10 @@ done
 paste -d, <(col "$DB" "$id_v" alt_m) <(col "$DB" "$id_none" alt_m) >"$T/alt.csv"
 rms=$(awk -F, '{ d = $1 - $2; s += d * d; n++ } END { printf "%.6f", n ? sqrt(s / n) : 1e9 }' "$T/alt.csv")
 check "step-roll altitude within 2 cm RMS of none ($rms m)" le "$rms" 0.02
+# Tighter, as a guard on the GPS: both boards take HIL_GPS on the same steps (its slots
+# counted from step 0's frame); with the slots offset by the set-up's frame count the
+# two traces were 19 mm RMS apart, with them aligned 1.5-1.7 mm.
+check "step-roll altitude within 5 mm RMS of none: GPS on the same steps ($rms m)" le "$rms" 0.005
 # The board's own altitude estimate (LOCAL_POSITION_NED at 25 Hz) beside the truth and
 # beside none's (the same estimator on the host, every step).
 paste -d, <(col "$DB" "$id_v" est_alt_m) <(col "$DB" "$id_none" est_alt_m) <(col "$DB" "$id_v" alt_m) >"$T/est.csv"
