@@ -2,6 +2,7 @@
  * scenarios, airframe show (from the built-in tables). Output goes to stdout, errors
  * to stderr as one line. */
 #include "cli.h"
+#include "json_text.h"
 
 #include <inttypes.h>
 #include <jansson.h>
@@ -13,6 +14,17 @@
 #include "airframe.h"
 #include "experiment.h"
 #include "store.h"
+
+/* --json output: the answer the API gives, reals in the same shortest spelling. */
+static void print_json(const json_t *j)
+{
+    char *text = json_text_dumps(j, JSON_INDENT(2));
+    if (text) {
+        fputs(text, stdout);
+        free(text);
+    }
+    fputc('\n', stdout);
+}
 
 /* Opens the store named by --db without creating it: a query on a path with no store
  * is bad input (one line, exit 2), never an empty answer from a store made for it. */
@@ -158,8 +170,7 @@ int cli_list(int argc, char **argv)
         json_t *out = json_pack("{s:O, s:I, s:I, s:I}", "experiments", items, "total",
                                 (json_int_t)total, "limit", (json_int_t)q.limit, "offset",
                                 (json_int_t)q.offset);
-        json_dumpf(out, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-        fputc('\n', stdout);
+        print_json(out);
         json_decref(out);
     } else {
         printf("%-6s %-12s %-8s %-22s %-11s %-20s %8s %10s\n", "ID", "SCENARIO", "AIRFRAME",
@@ -302,8 +313,7 @@ int cli_show(int argc, char **argv)
     if (got < 0)
         return cli_bad("%s", err);
     if (as_json) {
-        json_dumpf(e, stdout, JSON_INDENT(2) | JSON_REAL_PRECISION(17));
-        fputc('\n', stdout);
+        print_json(e);
     } else {
         print_experiment(e);
     }

@@ -42,6 +42,7 @@
 
 #include "api.h"
 #include "http_iplimit.h"
+#include "json_text.h"
 #include "utf8.h"
 
 #define HTTP_THREAD_NICE 10
@@ -121,87 +122,7 @@ enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char 
     return send_with(c, status, ctype, body, len, no_store, NULL, NULL);
 }
 
-/* The number starting at p (JSON's syntax), shortened into out when it is a real that
- * has a shorter spelling reading back as the same double; returns its length in the
- * text, and sets *out_len (0: leave it as it is). */
-static size_t shorten_number(const char *p, char *out, size_t *out_len)
-{
-    size_t n = strspn(p, "-+0123456789.eE");
-    *out_len = 0;
-    if (n < 17 || n > 40 || !memchr(p, '.', n)) /* 16 digits or fewer: already shortest */
-        return n;
-    char tok[48];
-    memcpy(tok, p, n);
-    tok[n] = '\0';
-    double v = strtod(tok, NULL);
-    char buf[48];
-    for (int prec = 1; prec <= 17; prec++) {
-        snprintf(buf, sizeof buf, "%.*g", prec, v);
-        if (strtod(buf, NULL) == v)
-            break;
-    }
-    /* jansson's spelling: no '+' or leading zeros in the exponent, ".0" on a whole number */
-    char *e = strchr(buf, 'e');
-    if (e) {
-        char *d = e + 1, *from = e + 1;
-        if (*from == '-')
-            *d++ = *from++;
-        else if (*from == '+')
-            from++;
-        while (*from == '0' && from[1])
-            from++;
-        memmove(d, from, strlen(from) + 1);
-    } else if (!strchr(buf, '.')) {
-        strcat(buf, ".0");
-    }
-    size_t m = strlen(buf);
-    if (m < n) {
-        memcpy(out, buf, m);
-        *out_len = m;
-    }
-    return n;
-}
-
-void http_json_shorten_reals(char *text)
-{
-    char *w = text;
-    bool in_string = false;
-    for (const char *r = text; *r;) {
-        char ch = *r;
-        if (in_string) {
-            *w++ = *r++;
-            if (ch == '\\' && *r)
-                *w++ = *r++;
-            else if (ch == '"')
-                in_string = false;
-        } else if (ch == '"') {
-            in_string = true;
-            *w++ = *r++;
-        } else if (ch == '-' || (ch >= '0' && ch <= '9')) {
-            char buf[48];
-            size_t m, n = shorten_number(r, buf, &m);
-            if (m) {
-                memcpy(w, buf, m);
-                w += m;
-            } else {
-                memmove(w, r, n);
-                w += n;
-            }
-            r += n;
-        } else {
-            *w++ = *r++;
-        }
-    }
-    *w = '\0';
-}
-
-char *http_json_text(const json_t *j)
-{
-    char *text = json_dumps(j, JSON_COMPACT | JSON_REAL_PRECISION(17));
-    if (text)
-        http_json_shorten_reals(text);
-    return text;
-}
+char *http_json_text(const json_t *j) { return json_text_dumps(j, JSON_COMPACT); }
 
 enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
 {
@@ -934,11 +855,16 @@ int http_listen(http_config_t *cfg, char *err, size_t errlen)
     }
     int fd = socket(ai->ai_family, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
     int on = 1;
+    /* [::] listens on every address, IPv4 ones too (dual stack), as 0.0.0.0 does for
+     * IPv4 and as the Host rules for a wildcard address expect; any other IPv6
+     * address is that address alone */
+    int v6only = !(ai->ai_family == AF_INET6 &&
+                   IN6_IS_ADDR_UNSPECIFIED(&((const struct sockaddr_in6 *)ai->ai_addr)->sin6_addr));
     /* SO_REUSEADDR only passes a port's TIME_WAIT of a server just stopped; on Linux a
      * second listener is still refused (that would take SO_REUSEPORT) */
     bool ok = fd >= 0 && setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &on, sizeof on) == 0 &&
               (ai->ai_family != AF_INET6 ||
-               setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &on, sizeof on) == 0) &&
+               setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &v6only, sizeof v6only) == 0) &&
               bind(fd, ai->ai_addr, ai->ai_addrlen) == 0 && listen(fd, SOMAXCONN) == 0;
     int e = errno;
     freeaddrinfo(ai);
@@ -948,9 +874,13 @@ int http_listen(http_config_t *cfg, char *err, size_t errlen)
         snprintf(err, errlen, "cannot listen on %s port %u: %s", cfg->host, cfg->port,
                  e == EADDRINUSE      ? "the port is in use (another server? pick another with --listen)"
                  : e == EADDRNOTAVAIL ? "not an address of this machine"
+                 : e == EINVAL        ? "not an address a server can listen on (an IPv4-mapped "
+                                        "address: give the IPv4 one; a link-local one needs "
+                                        "its interface)"
                  : e == EACCES        ? "permission denied (ports below 1024 need root)"
                                       : strerror(e));
-        return -1;
+        /* the port taken is the machine's state; an address it does not have, the user's */
+        return e == EADDRINUSE || e == EACCES ? -1 : -2;
     }
     cfg->listen_fd = fd;
     return 0;

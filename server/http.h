@@ -78,7 +78,8 @@ typedef void (*http_work_fn)(void *arg, http_answer_t *out);
 
 /* Bind and listen on cfg's host and port (cfg->listen_fd), without libmicrohttpd: so
  * that serve knows the port is free before it opens (perhaps creates) the store.
- * 0, or -1 with a reason in err (in use, not this machine's address, not permitted). */
+ * 0, or with a reason in err: -1 when the port is in use or not permitted, -2 when the
+ * address is not one this machine can listen on (bad input). */
 int http_listen(http_config_t *cfg, char *err, size_t errlen);
 /* Start and stop the daemon, on cfg->listen_fd (closed by http_stop, or here on
  * failure). http_start returns 0 or -1 with a reason in err. */
@@ -127,8 +128,5 @@ bool http_host_allowed(const http_config_t *cfg, const char *host);
 bool http_origin_allowed(const http_config_t *cfg, const char *origin);
 bool http_token_ok(const char *expected, const char *authorization);
 int http_json_depth(const char *text, size_t len); /* deepest [ / { nesting */
-/* Rewrite, in place, every real number in JSON text to its shortest round-trip form
- * (what http_json_text does after jansson's 17 digits). */
-void http_json_shorten_reals(char *text);
 
 #endif

@@ -341,14 +341,16 @@ int serve_main(int argc, char **argv)
     hc.n_names = o.n_names;
     char err[512];
     /* the port first: a server that cannot listen leaves no new store behind */
-    if (http_listen(&hc, err, sizeof err)) {
+    int listen_rc = http_listen(&hc, err, sizeof err);
+    if (listen_rc) {
         fprintf(stderr, "hilbench serve: %s\n", err);
         free(token);
-        return 1;
+        return listen_rc == -2 ? CLI_BAD_INPUT : 1;
     }
     if (bk_open(o.db, err, sizeof err)) {
         /* As for sim: a --db that cannot be a store (not a database, another program's,
-         * a newer schema, an unusable path) is bad input, refused before listening. */
+         * a newer schema, an unusable path) is bad input, refused before serving (the
+         * port, bound just before to know it is free, is let go unused). */
         close(hc.listen_fd);
         free(token);
         return cli_bad("%s", err);

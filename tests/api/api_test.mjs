@@ -133,6 +133,12 @@ async function fullRunOnNone() {
   try { shown = JSON.parse(cli.stdout); } catch { /* checked below */ }
   check(shown && canonical(shown) === canonical(e), '`hilbench show ID --json` and GET /api/experiments/ID give the same object',
     cli.stdout.slice(0, 200));
+  // ...spelled alike: every real in its shortest form, as the API (and JavaScript) has it
+  const sigDigits = tok => tok.split(/e/i)[0].replace(/[-.]/g, '').replace(/^0+/, '').length;
+  const shortest = v => { for (let p = 1; p <= 17; p++) if (Number(v.toPrecision(p)) === v) return p; return 17; };
+  const longReals = (cli.stdout.replace(/"(?:[^"\\]|\\.)*"/g, '""').match(/-?\d+\.\d+(e-?\d+)?/g) || [])
+    .filter(tok => !tok.endsWith('.0') && sigDigits(tok) > shortest(Number(tok)));
+  check(longReals.length === 0, '`hilbench show ID --json` spells each real shortest, as GET does', longReals.slice(0, 5));
 
   const s = await get(`/api/experiments/${id}/samples?fields=t_s,alt_m,yaw_rad&max_points=50`);
   check(s.status === 200 && s.json.columns && Array.isArray(s.json.columns.t_s) && Array.isArray(s.json.columns.alt_m),

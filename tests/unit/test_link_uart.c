@@ -11,7 +11,8 @@
  * read-only. The port's settings are saved
  * first and put back at the end (and on SIGINT/SIGTERM), and runs of this test on one
  * machine take turns through a lock file, so nothing is left at another baud. Nothing
- * is written to the port: on a VM it is often the console. Its own file because
+ * is written to the port; the kernel's active console (on a VM often ttyS0) is skipped
+ * unless HILBENCH_TEST_UART names it. Its own file because
  * <asm/termbits.h> (TCGETS2) cannot share one with glibc's <termios.h>. */
 #include <asm/termbits.h>
 #include <errno.h>
@@ -222,11 +223,33 @@ static int take_turn(void)
 }
 
 /* The port, if there is one this user can use; else why not. */
+/* Is the port (by its name under /dev) one of the kernel's active consoles? */
+static bool is_console(const char *path)
+{
+    const char *base = strrchr(path, '/') ? strrchr(path, '/') + 1 : path;
+    FILE *f = fopen("/sys/class/tty/console/active", "r");
+    char line[256] = "";
+    bool found = false;
+    if (f && fgets(line, sizeof line, f))
+        for (char *tok = strtok(line, " \n"); tok && !found; tok = strtok(NULL, " \n"))
+            found = strcmp(tok, base) == 0;
+    if (f)
+        fclose(f);
+    return found;
+}
+
 static bool usable(char *why, size_t len)
 {
     struct stat st;
     if (stat(uart, &st) != 0 || !S_ISCHR(st.st_mode)) {
         snprintf(why, len, "no serial device %s", uart);
+        return false;
+    }
+    /* the kernel's console (console=ttyS0 on many VMs) is not ours to reconfigure
+     * unless someone names it on purpose */
+    if (!getenv("HILBENCH_TEST_UART") && is_console(uart)) {
+        snprintf(why, len, "%s is the kernel's console (set HILBENCH_TEST_UART=%s to test "
+                           "on it anyway)", uart, uart);
         return false;
     }
     watch_fd = open(uart, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
