@@ -940,9 +940,14 @@ static int set_up(hil_run_t *h, bool *armed)
         stage(h, "streaming sensor frames before the motor test");
         /* open loop: no estimator to settle, but the board takes a motor test only
          * with a sensor stream coming in (ARM_MIN_FRAMES in 100 ms) */
-        for (int i = 0; i < 50; i++)
+        for (int i = 0; i < 50; i++) {
+            if (run_stop_flagged(&h->rc)) { /* stopped here: during the set-up, as it is */
+                run_stop_requested(&h->rc, h->reason, sizeof h->reason);
+                return -1;
+            }
             if (hil_setup_frame(h) != 0)
                 return -1;
+        }
     } else {
         h->alt_ref_m = plant_alt_m(&h->rc.plant); /* at rest from here to arming */
         char priming[64];

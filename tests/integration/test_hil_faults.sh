@@ -163,6 +163,18 @@ for mode in lockstep realtime; do
   check "stopped as the arming begins ($mode): the set-up took time ($setup_s s)" gt "$setup_s" 0
 done
 
+# A stop as the motor test's stream begins: acted on there (during the set-up), before
+# its 50 frames and with no motor test sent (it was noticed only once the loop began).
+export HIL_PEER_LOG=$T/stopmotor.log
+start_peer
+unset HIL_PEER_LOG
+id=$(HILBENCH_PRIME_S=1 HILBENCH_TEST_STOP_AT_STAGE="streaming sensor frames before the motor test" \
+  run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --realtime --duration 2)
+check "stopped before the motor test's stream: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "stopped before the motor test's stream: said as during the set-up ($(tail -n 1 "$T/err"))" \
+  grep -q "during the set-up" "$T/err"
+check "stopped before the motor test's stream: no motor test sent" not_grep '^rx 76 209' "$T/stopmotor.log"
+
 # ---- what a terminal sees ------------------------------------------------------------
 start_peer
 HILBENCH_PRIME_S=1 script -qec "'$HB' run --db '$DB' --props-off --board tcp:127.0.0.1:$PEER_PORT --scenario hover --lockstep --duration 1" \
