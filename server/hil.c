@@ -637,12 +637,20 @@ static bool level_text_seen(const hil_run_t *h, const void *arg)
     return false;
 }
 
-static void warn_event(hil_run_t *h, const char *message)
+void hil_event(hil_run_t *h, double t_s, const char *kind, const char *message)
 {
+    if (!h->rc.store || !h->rc.id)
+        return;
+    /* through the run's writer once it runs: stored with its next batch, so the step
+     * loop (a lockstep one answers the board from this thread) never waits on the
+     * disk or on another connection's lock */
+    if (h->rc.writer && store_writer_event(h->rc.writer, t_s, kind, message) == STORE_OK)
+        return;
     char err[128];
-    if (h->rc.store && h->rc.id)
-        store_event_add(h->rc.store, h->rc.id, NAN, "warning", message, err, sizeof err);
+    store_event_add(h->rc.store, h->rc.id, t_s, kind, message, err, sizeof err);
 }
+
+static void warn_event(hil_run_t *h, const char *message) { hil_event(h, NAN, "warning", message); }
 
 /* As board `none` does (sil.c), the level is calibrated at rest after the priming
  * stream and before arming, unless the run sets the trims: the accelerometer's bias is
@@ -759,10 +767,9 @@ void hil_store_messages(hil_run_t *h)
     if (!h->rc.store || !h->rc.id)
         return;
     size_t n = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
-    char err[128];
     for (; h->messages_stored < n; h->messages_stored++) {
         const hil_message_t *m = &h->s.messages[h->messages_stored];
-        store_event_add(h->rc.store, h->rc.id, m->t_s, "board", m->text, err, sizeof err);
+        hil_event(h, m->t_s, "board", m->text);
     }
 }
 
@@ -772,12 +779,11 @@ static void store_board_messages(hil_run_t *h)
     if (!h->rc.store || !h->rc.id)
         return;
     hil_store_messages(h);
-    char err[128];
     if (h->s.messages_dropped) {
         char note[96];
         snprintf(note, sizeof note, "%llu more board messages not kept (only the first %d are)",
                  (unsigned long long)h->s.messages_dropped, HIL_MAX_MESSAGES);
-        store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
+        warn_event(h, note);
     }
 }
 

@@ -139,6 +139,9 @@ void hil_rt_unlock(hil_run_t *h);
  * as they arrive and kept if this process dies (calling thread only: it writes the
  * store). */
 void hil_store_messages(hil_run_t *h);
+/* One event of the run (through its writer while that runs). Not from the real-time
+ * thread. */
+void hil_event(hil_run_t *h, double t_s, const char *kind, const char *message);
 
 /* Set h->reason from the link's last error (and the child's fate); marks it dead. */
 void hil_link_lost(hil_run_t *h);

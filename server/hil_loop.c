@@ -742,9 +742,7 @@ static void sched_warning(hil_run_t *h, const rt_job_t *j)
     snprintf(note, sizeof note, "%s%s%s", j->sched_note, j->sched_note[0] && !j->locked ? "; " : "",
              j->locked ? "" : "mlockall not permitted: memory may page");
     fprintf(stderr, "hilbench: %s\n", note);
-    char err[128];
-    if (h->rc.store && h->rc.id)
-        store_event_add(h->rc.store, h->rc.id, NAN, "warning", note, err, sizeof err);
+    hil_event(h, NAN, "warning", note);
 }
 
 exp_status_t hil_realtime_loop(hil_run_t *h)

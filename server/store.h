@@ -224,6 +224,11 @@ int store_writer_push_wait(store_writer_t *w, const sample_t *s);
  * progress (STORE_BUSY_TIMEOUT_MS) instead of STORE_LOCKED_MAX_MS, its unwritten rows lost: a
  * user's ^C is not held up for minutes by a lock someone else holds. */
 void store_writer_abandon_on(store_writer_t *w, const atomic_bool *stop);
+/* An event for the run, written by the writer with its next batch (its `at` is now):
+ * the caller never waits on the disk or on another connection's lock. STORE_OK,
+ * STORE_QUEUE_FULL (64 waiting: store it yourself), or the error that stopped the
+ * writer. Not from a real-time thread (it takes a mutex). */
+int store_writer_event(store_writer_t *w, double t_s, const char *kind, const char *message);
 /* Progress in [0, 1] committed with the next batch (no I/O on the caller's thread). */
 void store_writer_progress(store_writer_t *w, double progress01);
 /* STORE_OK while healthy, else the code and reason that stopped the writer

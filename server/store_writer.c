@@ -54,12 +54,22 @@
  * status update): so every STORE_YIELD_EVERY batches it leaves the lock free for
  * STORE_YIELD_US, which the store's 250 us busy poll catches. About 4 % of the peak
  * insert rate; a real-time run never hits it. */
+/* Events handed to the writer (store_writer_event): the step loop's board messages
+ * and warnings, written with the next batch rather than on the caller's thread. */
+#define STORE_WRITER_EVENTS 64
+#define STORE_WRITER_EVENT_LEN 384
 #define STORE_YIELD_EVERY 2
 #define STORE_YIELD_US 300
 /* A write lock held elsewhere (another process's transaction, a backup) stalls the
  * writer only: it tries again until the lock has been held this long, about the
  * default ring's span at 250 Hz. */
 #define STORE_LOCKED_MAX_MS (120 * 1000)
+
+typedef struct pending_event {
+    double at, t_s;
+    char kind[16];
+    char message[STORE_WRITER_EVENT_LEN];
+} pending_event_t;
 
 typedef struct block_acc {
     int64_t seq_first;
@@ -93,6 +103,12 @@ struct store_writer {
     _Atomic size_t tail; /* next slot the writer reads */
     atomic_bool stop;
     const atomic_bool *abandon; /* the run's stop flag (store_writer_abandon_on), or NULL */
+    sqlite3_stmt *evt;
+    pthread_mutex_t ev_lock; /* guards ev, ev_n */
+    pending_event_t ev[STORE_WRITER_EVENTS];
+    pending_event_t ev_taken[STORE_WRITER_EVENTS]; /* writer-owned: the ones being written */
+    int ev_n;
+    atomic_int ev_waiting; /* ev_n, readable without the lock */
     atomic_int state; /* STORE_OK, or the code that stopped the writer */
     char reason[256]; /* written before state is published */
     _Atomic uint64_t progress_bits; /* a double; all ones = unset */
@@ -376,6 +392,28 @@ static void note_lock_wait(store_writer_t *w, double t_s, double waited_ms)
     sqlite3_finalize(s);
 }
 
+/* The events handed over so far, in the open transaction, in the order given. A
+ * failed insert loses that event only (the batch goes on). */
+static void insert_events(store_writer_t *w)
+{
+    pending_event_t *batch = w->ev_taken;
+    pthread_mutex_lock(&w->ev_lock);
+    int n = w->ev_n;
+    memcpy(batch, w->ev, (size_t)n * sizeof w->ev[0]);
+    w->ev_n = 0;
+    atomic_store(&w->ev_waiting, 0);
+    pthread_mutex_unlock(&w->ev_lock);
+    for (int i = 0; i < n; i++) {
+        sqlite3_stmt *s = w->evt;
+        sqlite3_bind_double(s, 1, batch[i].at);
+        if (isnan(batch[i].t_s)) sqlite3_bind_null(s, 2); else sqlite3_bind_double(s, 2, batch[i].t_s);
+        sqlite3_bind_text(s, 3, batch[i].kind, -1, SQLITE_STATIC);
+        sqlite3_bind_text(s, 4, batch[i].message, -1, SQLITE_STATIC);
+        sqlite3_step(s);
+        sqlite3_reset(s);
+    }
+}
+
 /* BEGIN IMMEDIATE, retried while another connection holds the write lock (each try
  * waits STORE_BUSY_TIMEOUT_MS in the busy handler): meanwhile rows wait in the ring
  * (a sim's producer waits for room, a real-time one counts what it drops). Only a
@@ -412,12 +450,13 @@ static void *writer_main(void *arg)
         size_t tail = atomic_load_explicit(&w->tail, memory_order_relaxed);
         size_t head = atomic_load_explicit(&w->head, memory_order_acquire);
         bool stopping = atomic_load_explicit(&w->stop, memory_order_acquire);
-        if (head != tail && !in_txn) {
+        bool events = atomic_load(&w->ev_waiting) > 0;
+        if ((head != tail || events) && !in_txn) {
             if (w->wal_frames > STORE_WAL_MAX_FRAMES) {
                 checkpoint_catch_up(w); /* then this batch starts the WAL over */
                 w->wal_frames = 0;
             }
-            int rc = begin_batch(w, w->ring[tail & w->mask].t_s);
+            int rc = begin_batch(w, head != tail ? w->ring[tail & w->mask].t_s : NAN);
             if (rc != SQLITE_OK) {
                 writer_stop_on(w, rc, "begin batch");
                 break;
@@ -425,13 +464,15 @@ static void *writer_main(void *arg)
             in_txn = true;
             txn_start = mono_ms();
         }
+        if (events && in_txn)
+            insert_events(w);
         int rc = SQLITE_DONE;
         while (head != tail && w->txn_rows < STORE_BATCH_ROWS && rc == SQLITE_DONE) {
             rc = insert_row(w, &w->ring[tail & w->mask]);
             tail++;
             atomic_store_explicit(&w->tail, tail, memory_order_release);
         }
-        bool drained = head == tail;
+        bool drained = head == tail && atomic_load(&w->ev_waiting) == 0;
         if (rc == SQLITE_DONE && in_txn &&
             (w->txn_rows >= STORE_BATCH_ROWS || mono_ms() - txn_start >= STORE_BATCH_MS ||
              (stopping && drained))) {
@@ -482,10 +523,15 @@ static int prepare_all(store_writer_t *w, char *err, size_t errlen)
     static const char upd[] =
         "UPDATE experiments SET n_samples = ?2, progress = coalesce(?3, progress) "
         "WHERE id = ?1";
+    char evt[160];
+    snprintf(evt, sizeof evt,
+             "INSERT INTO events (experiment_id, at, t_s, kind, message) "
+             "VALUES (%lld, ?1, ?2, ?3, ?4)", (long long)w->exp_id);
     int rc;
     if ((rc = sqlite3_prepare_v2(w->db, sql, -1, &w->ins, NULL)) != SQLITE_OK ||
         (rc = sqlite3_prepare_v2(w->db, blk, -1, &w->blk, NULL)) != SQLITE_OK ||
-        (rc = sqlite3_prepare_v2(w->db, upd, -1, &w->upd, NULL)) != SQLITE_OK)
+        (rc = sqlite3_prepare_v2(w->db, upd, -1, &w->upd, NULL)) != SQLITE_OK ||
+        (rc = sqlite3_prepare_v2(w->db, evt, -1, &w->evt, NULL)) != SQLITE_OK)
         return store_sqlite_fail(w->db, rc, "prepare writer", err, errlen);
     /* Appends touch only the right edge of the b-tree: a batch of STORE_BATCH_ROWS
      * rows dirties about 27 pages of 16 KiB, and 64 pages hold that with room to
@@ -501,7 +547,9 @@ static void writer_free(store_writer_t *w)
     sqlite3_finalize(w->ins);
     sqlite3_finalize(w->blk);
     sqlite3_finalize(w->upd);
+    sqlite3_finalize(w->evt);
     sqlite3_close(w->db);
+    pthread_mutex_destroy(&w->ev_lock);
     sqlite3_close(w->ckpt_db);
     pthread_mutex_destroy(&w->ckpt_lock);
     pthread_cond_destroy(&w->ckpt_wake);
@@ -546,6 +594,7 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
         return store_fail(err, errlen, STORE_ERR, "out of memory for the writer ring");
     }
     w->exp_id = experiment_id;
+    pthread_mutex_init(&w->ev_lock, NULL);
     w->path = store_path(st);
     w->max_pages = st->max_pages;
     w->mask = cap - 1;
@@ -619,6 +668,28 @@ int store_writer_push_wait(store_writer_t *w, const sample_t *s)
 void store_writer_abandon_on(store_writer_t *w, const atomic_bool *stop)
 {
     w->abandon = stop;
+}
+
+int store_writer_event(store_writer_t *w, double t_s, const char *kind, const char *message)
+{
+    int state = atomic_load_explicit(&w->state, memory_order_acquire);
+    if (state != STORE_OK)
+        return state;
+    if (!kind || !*kind || strlen(kind) >= sizeof w->ev[0].kind)
+        return STORE_BAD_INPUT;
+    pthread_mutex_lock(&w->ev_lock);
+    int rc = STORE_QUEUE_FULL;
+    if (w->ev_n < STORE_WRITER_EVENTS) {
+        pending_event_t *e = &w->ev[w->ev_n++];
+        e->at = store_now();
+        e->t_s = t_s;
+        snprintf(e->kind, sizeof e->kind, "%s", kind);
+        snprintf(e->message, sizeof e->message, "%s", message ? message : "");
+        atomic_store(&w->ev_waiting, w->ev_n);
+        rc = STORE_OK;
+    }
+    pthread_mutex_unlock(&w->ev_lock);
+    return rc;
 }
 
 void store_writer_progress(store_writer_t *w, double progress01)

@@ -2,7 +2,8 @@
  * the busy timeout (5 s) while a run that is not real time writes (a sim): the writer
  * waits it out instead of stopping with "database is locked"; the producer, its ring
  * full (1024 rows), waits for room (store_writer_push_wait) rather than dropping; once
- * the lock is let go every row is committed, and the wait is one warning event. (The
+ * the lock is let go every row is committed, and the wait is one warning event; an
+ * event handed to the writer meanwhile returns at once and is stored after. (The
  * real-time case, a full ring dropping rows, is tests/cli/test_cli_store_locked.sh's.) */
 #include "check.h"
 #include "store.h"
@@ -63,6 +64,11 @@ int main(void)
     pthread_t releaser;
     pthread_create(&releaser, NULL, release_later, other);
 
+    /* An event handed to the writer while the lock is held: back at once (a step loop
+     * must not wait on the lock), stored once it is let go. */
+    double ev0 = now_s();
+    CHECK(w && store_writer_event(w, 0.5, "board", "armed") == STORE_OK, "event handed to the writer");
+    CHECK(now_s() - ev0 < 0.1, "without waiting on the lock (%.3f s)", now_s() - ev0);
     double t0 = now_s(), full_at = -1;
     int pushed = 0, rc = STORE_OK;
     sample_t s;
@@ -97,6 +103,10 @@ int main(void)
              "kind = 'warning' AND message LIKE '%%locked by another connection for%%'",
              (long long)id);
     CHECK(query_int(other, sql) == 1, "the wait noted once (%lld)", query_int(other, sql));
+    snprintf(sql, sizeof sql, "SELECT count(*) FROM events WHERE experiment_id = %lld AND "
+             "kind = 'board' AND message = 'armed' AND t_s = 0.5", (long long)id);
+    CHECK(query_int(other, sql) == 1, "the writer stored the event after the lock (%lld)",
+          query_int(other, sql));
     CHECK(store_experiment_set_status(st, id, STORE_RUNNING, NULL, err, sizeof err) == STORE_OK,
           "the store takes writes again: %s", err);
     sqlite3_close(other);
