@@ -124,10 +124,9 @@ enum MHD_Result http_send(struct MHD_Connection *c, unsigned status, const char 
 
 char *http_json_text(const json_t *j) { return json_text_dumps(j, JSON_COMPACT); }
 
-enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
+/* text (freed here; NULL: out of memory) as a JSON answer */
+static enum MHD_Result send_json_text(struct MHD_Connection *c, unsigned status, char *text)
 {
-    char *text = http_json_text(j);
-    json_decref(j);
     if (!text)
         return http_send_error(c, 500, "could not encode the answer");
     enum MHD_Result ret = http_send(c, status, "application/json", text, strlen(text), true);
@@ -135,16 +134,19 @@ enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t
     return ret;
 }
 
+enum MHD_Result http_send_json(struct MHD_Connection *c, unsigned status, json_t *j)
+{
+    char *text = http_json_text(j);
+    json_decref(j);
+    return send_json_text(c, status, text);
+}
+
 enum MHD_Result http_send_json_prec(struct MHD_Connection *c, unsigned status, json_t *j,
                                     int digits)
 {
     char *text = json_dumps(j, JSON_COMPACT | JSON_REAL_PRECISION(digits));
     json_decref(j);
-    if (!text)
-        return http_send_error(c, 500, "could not encode the answer");
-    enum MHD_Result ret = http_send(c, status, "application/json", text, strlen(text), true);
-    free(text);
-    return ret;
+    return send_json_text(c, status, text);
 }
 
 /* {"error": the message}, as text to free; NULL when out of memory. The message

@@ -10,16 +10,20 @@
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/locked.db
+# wait_rows: until the running run has rows committed (n its count), up to 10 s
+wait_rows() {
+  for _ in $(seq 1 100); do
+    n=$(sqlite3 "$DB" "SELECT n_samples FROM experiments WHERE status = 'running'" 2>/dev/null)
+    [ -n "$n" ] && [ "$n" -gt 0 ] && return
+    sleep 0.1
+  done
+}
 "$HB" sim --scenario paper-fig4 --duration 0.1 --db "$DB" >/dev/null 2>&1 # the store exists
 "$HB" run --board none --realtime --scenario hover --duration 12 --db "$DB" >"$T/out" 2>"$T/err" &
 RUN=$!
 CHILDREN+=("$RUN")
 # Wait for the run to be running with rows committed, then hold the lock for 9 s.
-for _ in $(seq 1 100); do
-  n=$(sqlite3 "$DB" "SELECT n_samples FROM experiments WHERE status = 'running'" 2>/dev/null)
-  [ -n "$n" ] && [ "$n" -gt 0 ] && break
-  sleep 0.1
-done
+wait_rows
 check "the run is running with rows committed before the lock (${n:-none})" gt "${n:-0}" 0
 python3 - "$DB" <<'PY'
 import sqlite3, sys, time
@@ -51,11 +55,7 @@ check "integrity_check ok" eq "$(sqlite3 "$DB" 'PRAGMA integrity_check')" ok
 "$HB" sim --scenario hover --duration 3600 --db "$DB" >"$T/out2" 2>"$T/err2" &
 RUN=$!
 CHILDREN+=("$RUN")
-for _ in $(seq 1 100); do
-  n=$(sqlite3 "$DB" "SELECT n_samples FROM experiments WHERE status = 'running'" 2>/dev/null)
-  [ -n "$n" ] && [ "$n" -gt 0 ] && break
-  sleep 0.1
-done
+wait_rows
 python3 - "$DB" <<'PY' &
 import sqlite3, sys, time
 con = sqlite3.connect(sys.argv[1], isolation_level=None, timeout=10)
