@@ -262,7 +262,12 @@ async function queueing() {
   const stopDone = await post(`/api/experiments/${b.json.id}/stop`, {});
   check(stopDone.status === 409, 'stop of a finished run is 409', stopDone.status);
   // One line per serial device, whatever baud rate the spec names.
-  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
+  // (not on the kernel's console, console=ttyS0 on many VMs: a run would write MAVLink
+  // to it; tests/cli/test_cli_queue_device.sh checks the same on a pty)
+  let consoles = [];
+  try { consoles = fs.readFileSync('/sys/class/tty/console/active', 'utf8').trim().split(/\s+/); } catch { /* none */ }
+  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial' &&
+    !consoles.includes(x.spec.replace(/@\d+$/, '').replace(/^serial:\/dev\//, '')));
   if (serial) {
     const dev = serial.spec.replace(/@\d+$/, '');
     const s1 = await post('/api/experiments', { scenario: 'hover', board: `${dev}@57600`, props_off: true, duration_s: 1 });
@@ -277,7 +282,7 @@ async function queueing() {
     await waitFinal(srv.base, s1.json.id, 20000);
     await waitFinal(srv.base, s2.json.id, 20000);
   } else {
-    console.log('note: no serial port on this machine; one line per device is not checked');
+    console.log('note: no serial port here but the console; one line per device is checked on a pty by tests/cli/test_cli_queue_device.sh');
   }
   return a.json.id;
 }
@@ -600,7 +605,12 @@ async function badInputs() {
   const host = fs.readFileSync('/etc/hostname', 'utf8').trim();
   check(leak.status === 400 && /built-in airframes/.test(leak.json?.error || '') && !(host && leak.json.error.includes(host)),
     'an airframe path is refused without reading the file', leak.json);
-  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial');
+  // (not on the kernel's console, console=ttyS0 on many VMs: a run would write MAVLink
+  // to it; tests/cli/test_cli_queue_device.sh checks the same on a pty)
+  let consoles = [];
+  try { consoles = fs.readFileSync('/sys/class/tty/console/active', 'utf8').trim().split(/\s+/); } catch { /* none */ }
+  const serial = (await get('/api/boards')).json.boards.find(x => x.kind === 'serial' &&
+    !consoles.includes(x.spec.replace(/@\d+$/, '').replace(/^serial:\/dev\//, '')));
   if (serial) {
     const r = await post('/api/experiments', { scenario: 'hover', board: serial.spec });
     check(r.status === 400 && /propellers/.test(r.json?.error || ''), `a real board (${serial.spec}) without props_off is refused`, r.json);
