@@ -14,3 +14,12 @@ wait_serving() {
   done
   grep -q "http://" "$2"
 }
+
+# mount_small_disk DIR WHAT: a 3 MiB tmpfs at DIR (made), 0; without the right to mount,
+# says that WHAT is not tested and returns 1 (the caller then ends with its summary).
+mount_small_disk() {
+  mkdir -p "$1"
+  mount -t tmpfs -o size=3m tmpfs "$1" 2>"$T/mount.err" && return 0
+  echo "cannot mount a 3 MiB tmpfs ($(cat "$T/mount.err")): $2 is not tested"
+  return 1
+}

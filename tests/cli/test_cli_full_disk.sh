@@ -61,10 +61,8 @@ check "its progress is its rows over its steps" progress_ok 1
 
 # ---- a disk that is full and stays full ----
 M=$T/m
-mkdir -p "$M"
 # (as test_store_faults: without the right to mount, the part above still stands)
-if ! mount -t tmpfs -o size=3m tmpfs "$M" 2>"$T/err"; then
-  echo "cannot mount a 3 MiB tmpfs ($(cat "$T/err")): the real full disk is not tested"
+if ! mount_small_disk "$M" "the real full disk"; then
   summary
   exit
 fi

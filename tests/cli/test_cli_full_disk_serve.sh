@@ -16,9 +16,7 @@
 . "$(dirname "$0")/lib.sh"
 
 M=$T/m
-mkdir -p "$M"
-if ! mount -t tmpfs -o size=3m tmpfs "$M" 2>"$T/err"; then
-  echo "cannot mount a 3 MiB tmpfs ($(cat "$T/err")): the two-board full disk is not tested"
+if ! mount_small_disk "$M" "the two-board full disk"; then
   summary
   exit
 fi

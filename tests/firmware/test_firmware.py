@@ -348,6 +348,20 @@ def all_pins_idle_ms(vb, since_cycle):
     return (max(falls.values()) - since_cycle) / 16000 if len(falls) == 4 else None
 
 
+def check_failsafe_trip(vb, what, n_sent, got, since_cycle):
+    """The failsafe tripped on frames that do not keep it off: every one of the n_sent
+    answered (got: their pulse widths), the failsafe said, the pins at 1000 us within
+    95..110 ms of the last new frame (since_cycle), and the last answer at idle."""
+    delay_ms = all_pins_idle_ms(vb, since_cycle)
+    R.check(len(got) == n_sent and any(t.startswith('failsafe') for t in vb.texts()),
+            '%s, each answered (%d), trip the failsafe (%s)' % (what, len(got), vb.texts()))
+    R.check(delay_ms is not None and 95 <= delay_ms <= 110,
+            '%s: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
+            % (what.split(':')[0], None if delay_ms is None else round(delay_ms, 2)))
+    R.check(got and got[-1] == [1000] * 4, '%s: and the later answers say so (%s)'
+            % (what.split(':')[0], got[-1:]))
+
+
 def test_failsafe():
     with VBoard() as vb:
         vb.wait_idle()
@@ -488,14 +502,7 @@ def test_repeat_failsafe():
         for _ in range(200):
             vb.send(frame)
         got = [servo4(d) for d in answers(vb)]
-        delay_ms = all_pins_idle_ms(vb, last_end)
-        R.check(len(got) == 200 and any(t.startswith('failsafe') for t in vb.texts()),
-                'repeat failsafe: 200 repeats of one frame, each answered (%d), trip the failsafe (%s)'
-                % (len(got), vb.texts()))
-        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
-                'repeat failsafe: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
-                % (None if delay_ms is None else round(delay_ms, 2)))
-        R.check(got and got[-1] == [1000] * 4, 'repeat failsafe: and the later repeats say so (%s)' % got[-1:])
+        check_failsafe_trip(vb, 'repeat failsafe: 200 repeats of one frame', 200, got, last_end)
 
 
 def set_param(vb, name, value):
@@ -1833,16 +1840,8 @@ def test_back_in_time_failsafe():
         vb.take()
         for i in range(60):
             vb.send(vb.enc.hil_sensor(last - STEP_US if i % 2 == 0 else last))
-        got = answers(vb)
-        delay_ms = all_pins_idle_ms(vb, last_end)
-        R.check(len(got) == 60 and any(t.startswith('failsafe') for t in vb.texts()),
-                'back in time: 60 alternating old frames, each answered (%d), trip the failsafe (%s)'
-                % (len(got), vb.texts()))
-        R.check(delay_ms is not None and 95 <= delay_ms <= 110,
-                'back in time: the pins fall to 1000 us 100 ms after the last new frame (%s ms)'
-                % (None if delay_ms is None else round(delay_ms, 2)))
-        R.check(got and servo4(got[-1]) == [1000] * 4, 'back in time: and the later answers say so (%s)'
-                % [servo4(d) for d in got[-1:]])
+        got = [servo4(d) for d in answers(vb)]
+        check_failsafe_trip(vb, 'back in time: 60 alternating old frames', 60, got, last_end)
 
 
 def test_back_in_time_steps():
