@@ -764,6 +764,17 @@ static enum MHD_Result takes_no_fields(const http_req_t *req, const char *what)
     return http_send_error(req->conn, 400, "%s takes no fields: send no body or {}", what);
 }
 
+/* An endpoint without arguments names an unknown one rather than ignore it: as with
+ * samples and the list, a misspelt or misplaced argument (?fields= on export.json) must
+ * not look as if it had been applied. */
+static bool takes_no_args(const http_req_t *req, enum MHD_Result *ret)
+{
+    static const char *const none[] = {NULL};
+    char what[1100];
+    snprintf(what, sizeof what, "%s %.1000s", req->method, req->url);
+    return http_args_known(req, none, what, ret);
+}
+
 static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
 {
     const char *slash = strchr(rest, '/');
@@ -776,6 +787,11 @@ static enum MHD_Result route_experiment(const http_req_t *req, const char *rest)
     if (slash && !*sub) /* the one '/' a path may end in is gone already (api_handle) */
         return http_send_error(req->conn, 404, "no such endpoint: %.200s", req->url);
     bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
+    enum MHD_Result refused;
+    static const char *const plain[] = {"", "stop", "samples.csv", "export.json", "live", NULL};
+    for (int i = 0; plain[i]; i++)
+        if (!strcmp(sub, plain[i]) && !takes_no_args(req, &refused))
+            return refused;
     if (!*sub) {
         if (get)
             return get_experiment(req, id);
@@ -821,6 +837,11 @@ enum MHD_Result api_handle(const http_req_t *req)
         p = bare;
     }
     bool get = !strcmp(req->method, "GET") || !strcmp(req->method, "HEAD");
+    enum MHD_Result refused;
+    static const char *const plain[] = {"health", "scenarios", "airframes", "gains", "boards", NULL};
+    for (int i = 0; plain[i]; i++)
+        if (!strcmp(p, plain[i]) && !takes_no_args(req, &refused))
+            return refused;
     if (!strcmp(p, "health"))
         return get ? get_health(req) : not_allowed(req, ALLOW_READ);
     if (!strcmp(p, "scenarios"))

@@ -1607,6 +1607,20 @@ async function queryArgs(doneId) {
   }
   const ok = await get(`${base}?fields=alt_m&max_points=10&&`);
   check(ok.status === 200 && ok.json.columns.alt_m.length <= 10, 'samples?fields=alt_m&max_points=10&&: 200', ok.status);
+  // endpoints without arguments name one given rather than ignore it
+  for (const p of ['/api/health?verbose=1', '/api/boards?refresh=1', `/api/experiments/${doneId}/export.json?fields=alt_m`,
+    `/api/experiments/${doneId}?fields=alt_m`, `/api/experiments/${doneId}/samples.csv?max_points=5`]) {
+    const r = await get(p);
+    const name = p.split('?')[1].split('=')[0];
+    check(r.status === 400 && r.json?.error?.includes(`unknown query argument '${name}'`) && /takes none/.test(r.json.error),
+      `GET ${p}: 400 naming '${name}', takes none`, r.json);
+  }
+  const d = await del(`/api/experiments/${doneId}?force=1`);
+  const still = await get(`/api/experiments/${doneId}`);
+  check(d.status === 400 && /unknown query argument 'force'/.test(d.json?.error || '') && still.status === 200,
+    'DELETE with ?force=1: 400, the run is still there', [d.status, d.json, still.status]);
+  const miss = await get('/api/nothing?x=1');
+  check(miss.status === 404, 'an unknown endpoint with an argument is still a 404', miss.status);
 }
 
 // Small protocol points: a 404 under /vendor/ names the path asked; a Host header with
