@@ -837,8 +837,8 @@ async function rawRequests() {
     check(r.status === want && r.json?.error && /application\/json/i.test(r.head) && /Content-Security-Policy/i.test(r.head) &&
       /X-Content-Type-Options: nosniff/i.test(r.head), `${what}: ${want} as JSON with CSP and nosniff`, [r.status, r.json, r.head.slice(0, 200)]);
   }
-  const sane = await get(`/api/health?pad=${'x'.repeat(5600)}`);
-  check(sane.status === 200 && sane.json.ok === true, 'a long but sane query string (5.6 KB) is answered', sane.status);
+  const sane = await get(`/api/experiments?limit=5&offset=${'0'.repeat(5600)}`);
+  check(sane.status === 200 && sane.json.offset === 0, 'a long but sane query string (5.6 KB) is answered', [sane.status, sane.json?.error]);
   const many = await get(`/api/experiments?${Array.from({ length: 300 }, (_, i) => `k${i}=1`).join('&')}`);
   check(many.status === 400 && /more than 256 arguments/.test(many.json?.error || ''), 'a query of 300 arguments: 400', [many.status, many.json]);
   const h = await get('/api/health');
