@@ -37,7 +37,6 @@ void flight_mix(const flight_params_t *p, const flight_command_t *cmd,
      * conversions instead of some fifty float operations (the AVR's cost). */
     int16_t pwm_min = (int16_t)p->pwm_min;
     int16_t range = (int16_t)((int16_t)p->pwm_max - pwm_min);
-    int16_t top = (int16_t)(p->pwm_ceil < p->pwm_max ? p->pwm_ceil : p->pwm_max);
     float thrust = flight_clampf(cmd->thrust, 0.0f, 1.0f);
     int16_t u[FLIGHT_MOTORS] = {0, 0, 0, 0};
     if (thrust > 0.0f) {
@@ -71,8 +70,7 @@ void flight_mix(const flight_params_t *p, const flight_command_t *cmd,
         for (int i = 0; i < FLIGHT_MOTORS; i++)
             u[i] = (int16_t)(u[i] + t);
     }
-    for (int i = 0; i < FLIGHT_MOTORS; i++) {
-        int16_t us = (int16_t)(pwm_min + u[i]);
-        motors->pwm_us[i] = (uint16_t)(us > top ? top : us);
-    }
+    /* within [pwm_min, pwm_max] by construction; MOT_PWM_CEIL is the supervisor's */
+    for (int i = 0; i < FLIGHT_MOTORS; i++)
+        motors->pwm_us[i] = (uint16_t)(pwm_min + u[i]);
 }

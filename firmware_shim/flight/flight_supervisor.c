@@ -66,9 +66,13 @@ void flight_supervise(const flight_t *f, const flight_motors_t *motors,
                       const flight_estimate_t *est, flight_output_t *out)
 {
     const flight_supervisor_t *s = &f->sup;
+    /* the ceiling here, not (only) in the mixer: a MOT_PWM_CEIL lowered while armed
+     * caps the outputs at once, also in the answer to a repeated frame and in the
+     * ticks before the next new one */
+    uint16_t ceil_us = pwm_ceil_us(&f->params);
     for (int i = 0; i < FLIGHT_MOTORS; i++) {
         if (s->armed)
-            out->pwm_us[i] = motors->pwm_us[i];
+            out->pwm_us[i] = motors->pwm_us[i] > ceil_us ? ceil_us : motors->pwm_us[i];
         else if (s->test_motor == i + 1)
             out->pwm_us[i] = s->test_pwm_us;
         else

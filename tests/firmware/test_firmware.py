@@ -169,6 +169,16 @@ def test_armed():
         R.check(max(max(w) for w in got) <= 1500 and max(pins) <= 1500.5,
                 'armed: MOT_PWM_CEIL=1500 clamps answers and pins (max %d, pins %s)'
                 % (max(max(w) for w in got), pins))
+        # a ceiling lowered while armed caps the pins at once, with no new frame, and
+        # the answer to a repeated frame too (not the width mixed before it)
+        vb.send(vb.enc.param_set('MOT_PWM_CEIL', 1200.0))
+        vb.command('run 50000')
+        pins = vb.pwm_now()
+        vb.send(vb.enc.hil_sensor(t + 69 * STEP_US))
+        again = [servo4(d) for d in answers(vb)]
+        R.check(max(pins) <= 1200.5 and again and max(again[-1]) <= 1200,
+                'armed: MOT_PWM_CEIL lowered to 1200 caps the pins before the next frame and '
+                'a repeat\'s answer (pins %s, repeat %s)' % (pins, again[-1:]))
         vb.send(vb.enc.arm(False))
         stream(vb, 3, t + 80 * STEP_US)
         R.check(near(vb.pwm_now(), [1000] * 4), 'armed: disarming drops the pins to 1000 us')

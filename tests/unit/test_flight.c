@@ -216,11 +216,12 @@ static void test_mixer(void)
           m.pwm_us[2], m.pwm_us[3]);
     CHECK(m.pwm_us[0] == 1500 && m.pwm_us[1] == 1500, "yaw dropped: %u %u", m.pwm_us[0],
           m.pwm_us[1]);
-    /* the ceiling caps every output */
-    p.pwm_ceil = 1600.0f;
-    mix(&p, 0.9f, 0, 0, 0, &m);
+    /* the mixer stays within MOT_PWM_MIN..MAX; the ceiling is the supervisor's
+     * (test_supervisor), so a lowered one caps without a new mix */
+    mix(&p, 1.0f, 1.0f, 1.0f, 1.0f, &m);
     for (int i = 0; i < 4; i++)
-        CHECK(m.pwm_us[i] == 1600, "ceiling on M%d (%u)", i + 1, m.pwm_us[i]);
+        CHECK(m.pwm_us[i] >= 1100 && m.pwm_us[i] <= 1900, "full demand in range on M%d (%u)",
+              i + 1, m.pwm_us[i]);
 }
 
 /* ---- estimator -------------------------------------------------------------------- */
@@ -468,6 +469,25 @@ static void test_supervisor(void)
     CHECK(o.pwm_us[0] > 1400 && o.pwm_us[0] < 1600, "follows thrust (%u)", o.pwm_us[0]);
     flight_event_t ev = flight_tick(&f, (uint32_t)t.t_us, &o);
     CHECK(ev == FLIGHT_EVENT_NONE && o.armed, "tick with a fresh frame");
+    /* MOT_PWM_CEIL caps every armed output, and a lowered one at once: on the next
+     * tick, before any new frame is mixed */
+    flight_setpoint_t full = {0, 0, 0, 0, 0.95f, false};
+    truth_step(&t, still, DT_US * 1e-6, &s);
+    flight_step(&f, &s, &full, &o);
+    CHECK(o.pwm_us[0] > 1700, "near full thrust (%u)", o.pwm_us[0]);
+    CHECK(flight_param_set_by_name(&f, "MOT_PWM_CEIL", 1600.0f) == FLIGHT_PARAM_OK, "ceiling 1600");
+    flight_tick(&f, (uint32_t)t.t_us, &o);
+    for (int i = 0; i < 4; i++)
+        CHECK(o.armed && o.pwm_us[i] <= 1600, "the lowered ceiling caps M%d at once (%u)", i + 1,
+              o.pwm_us[i]);
+    truth_step(&t, still, DT_US * 1e-6, &s);
+    flight_step(&f, &s, &full, &o);
+    for (int i = 0; i < 4; i++)
+        CHECK(o.pwm_us[i] == 1600, "and every new frame's M%d (%u)", i + 1, o.pwm_us[i]);
+    flight_param_set_by_name(&f, "MOT_PWM_CEIL", 1900.0f);
+    truth_step(&t, still, DT_US * 1e-6, &s);
+    flight_step(&f, &s, &sp, &o);
+    ev = flight_tick(&f, (uint32_t)t.t_us, &o);
 
     /* the stream stops: not at 100 ms, yes just after */
     uint32_t last = (uint32_t)t.t_us;
