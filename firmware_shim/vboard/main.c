@@ -273,11 +273,14 @@ static uint64_t wall_ns(void)
     return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
 }
 
-/* Waits up to timeout_ns for host input or a command; returns true if any came. */
+/* Waits up to timeout_ns for host input or a command; returns true if any came. Host
+ * input is waited for only while the input queue has room: a full queue leaves the
+ * link readable, and waking on it would end every wait at once (--realtime would then
+ * run ahead of the wall clock under a flood). */
 static bool wait_io(vboard_t *vb, int64_t timeout_ns)
 {
-    struct pollfd fds[2] = {{uart_bridge_master_fd(vb->uart), POLLIN, 0},
-                            {side_poll_fd(vb->side), POLLIN, 0}};
+    int link_fd = uart_bridge_input_room(vb->uart) ? uart_bridge_master_fd(vb->uart) : -1;
+    struct pollfd fds[2] = {{link_fd, POLLIN, 0}, {side_poll_fd(vb->side), POLLIN, 0}};
     struct timespec ts = {timeout_ns / 1000000000, timeout_ns % 1000000000};
     int n = ppoll(fds, vb->side ? 2 : 1, timeout_ns < 0 ? NULL : &ts, NULL);
     if (n <= 0)
@@ -332,7 +335,9 @@ static bool fast_step(vboard_t *vb)
     return true;
 }
 
-/* --realtime: one slice, then sleep off any lead over the wall clock. */
+/* --realtime: one slice, then sleep off all of its lead over the wall clock, taking
+ * input and commands as they come meanwhile (a wake for input does not end the wait:
+ * simulated time never runs ahead, however fast the host writes). */
 static bool realtime_step(vboard_t *vb, uint64_t *start_ns)
 {
     if (!run_slice(vb))
@@ -342,12 +347,18 @@ static bool realtime_step(vboard_t *vb, uint64_t *start_ns)
     side_flush(vb->side);
     int64_t sim = (int64_t)avr_cycles_to_nsec(vb->avr, vb->avr->cycle);
     int64_t wall = (int64_t)(wall_ns() - *start_ns);
-    if (wall - sim > 50000000) /* more than 50 ms behind: do not race to catch up */
+    if (wall - sim > 50000000) { /* more than 50 ms behind: do not race to catch up */
         *start_ns = wall_ns() - (uint64_t)sim;
-    else if (sim > wall)
-        wait_io(vb, sim - wall);
-    else
         read_commands(vb);
+        return true;
+    }
+    if (sim <= wall)
+        read_commands(vb);
+    while (sim > wall && !got_signal && !vb->quit && !uart_bridge_host_gone(vb->uart)) {
+        wait_io(vb, sim - wall);
+        uart_bridge_read_host(vb->uart);
+        wall = (int64_t)(wall_ns() - *start_ns);
+    }
     return true;
 }
 

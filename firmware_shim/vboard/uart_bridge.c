@@ -228,6 +228,8 @@ void uart_bridge_flush_host(uart_bridge_t *b)
     }
 }
 
+bool uart_bridge_input_room(const uart_bridge_t *b) { return queue_len(&b->to_avr) < QUEUE_BYTES; }
+
 bool uart_bridge_input_pending(const uart_bridge_t *b)
 {
     return queue_len(&b->to_avr) > 0 || b->uart->input.read != b->uart->input.write;

@@ -33,6 +33,8 @@ int uart_bridge_read_host(uart_bridge_t *b);
 /* Writes what the firmware sent to the pty; never blocks. */
 void uart_bridge_flush_host(uart_bridge_t *b);
 
+/* Whether the input queue can take more of what the host writes. */
+bool uart_bridge_input_room(const uart_bridge_t *b);
 /* Input still to be processed: queued here or waiting in the UART's FIFO. */
 bool uart_bridge_input_pending(const uart_bridge_t *b);
 /* Cycle of the last byte the firmware sent, 0 if none yet. */

@@ -882,6 +882,23 @@ def test_realtime():
         got = answers(vb)
         R.check([d['time_usec'] for d in got] == [t & 0xFFFFFFFF for t in times],
                 '--realtime: a 100 Hz stream is answered frame by frame (%d/20)' % len(got))
+        # a host writing faster than the link carries (here as fast as the pty takes,
+        # ~5x) fills the board's input queue after a second or so: the pacing holds
+        flood = bytes([0x55]) * 4096
+        marks, end = [], time.time() + 4.0
+        while time.time() < end:
+            try:
+                os.write(vb.fd, flood)
+            except BlockingIOError:
+                time.sleep(0.002)
+            if not marks and time.time() > end - 2.5:
+                marks.append((vb.cycle(), time.time()))
+            vb.pump(0)
+        c2, w2 = vb.cycle(), time.time()
+        c1, w1 = marks[0]
+        flood_rate = (c2 - c1) / 16e6 / (w2 - w1)
+        R.check(flood_rate <= 1.05, '--realtime: a flood at the pty\'s speed does not make the '
+                'board run ahead (%.3f simulated s per wall s over %.1f s)' % (flood_rate, w2 - w1))
 
 
 def test_bad_input():
