@@ -19,6 +19,7 @@
 #include "hil_internal.h"
 
 #include <limits.h>
+#include <inttypes.h>
 #include <math.h>
 #include <poll.h>
 #include <stddef.h>
@@ -119,16 +120,37 @@ bool hil_gps_due(hil_run_t *h, uint64_t t_us)
     return true;
 }
 
-/* Set-up: a board that answered nothing for HIL_SILENT_MS since its heartbeat is
- * silent (a frozen process, a bridge that lost its board); a set-up past its
- * allowance has stalled. Either fails the run: 0 while neither, -1 with h->reason.
- * Not after the run: the disarm's own attempts are bounded, and it keeps the reason. */
+/* Whether an echo names a set-up frame sent so far (set-up frames are at their own
+ * spacing from frame 0 on). */
+static bool setup_echo_sent(const hil_run_t *h, uint32_t echo)
+{
+    int32_t d = (int32_t)(echo - (uint32_t)hil_frame_time_us(h, 0));
+    if (d < 0)
+        return false;
+    long g = lround((double)d / h->setup_dt_us);
+    return g < h->frame_index && (uint32_t)hil_frame_time_us(h, g) == echo;
+}
+
+/* Set-up: a board that answered no frame it was sent for HIL_SILENT_MS since its
+ * heartbeat is silent (a frozen process, a bridge that lost its board, or answers
+ * whose echo names no frame: those are no sign that the frames are flown); a set-up
+ * past its allowance has stalled. Either fails the run: 0 while neither, -1 with
+ * h->reason. Not after the run: the disarm's own attempts are bounded, and it keeps
+ * the reason. */
 static int setup_alive(hil_run_t *h)
 {
     int64_t now = now_ns();
-    if (h->s.answers != h->setup_answers || !h->setup_heard_ns) {
+    if (!h->setup_heard_ns) {
         h->setup_answers = h->s.answers;
         h->setup_heard_ns = now;
+    } else if (h->s.answers != h->setup_answers) {
+        h->setup_answers = h->s.answers;
+        if (h->winding_down || setup_echo_sent(h, h->s.last.echo)) {
+            h->setup_heard_ns = now;
+        } else {
+            h->setup_wrong_echoes++;
+            h->setup_wrong_echo = h->s.last.echo;
+        }
     }
     if (h->winding_down || !h->s.have_heartbeat)
         return 0;
@@ -147,9 +169,17 @@ static int setup_alive(hil_run_t *h)
         return -1;
     }
     h->board_silent = true;
-    snprintf(h->reason, sizeof h->reason,
-             "board silent during set-up (%.60s): no answer to a sensor frame for %d s",
-             h->stage[0] ? h->stage : "setting up", HIL_SILENT_MS / 1000);
+    if (h->setup_wrong_echoes)
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent during set-up (%.60s): it answers, but for %d s no answer "
+                 "named a sensor frame it was sent (wrong echo, e.g. time_usec %" PRIu32
+                 "): is it firmware_shim?",
+                 h->stage[0] ? h->stage : "setting up", HIL_SILENT_MS / 1000,
+                 h->setup_wrong_echo);
+    else
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent during set-up (%.60s): no answer to a sensor frame for %d s",
+                 h->stage[0] ? h->stage : "setting up", HIL_SILENT_MS / 1000);
     return -1;
 }
 

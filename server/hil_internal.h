@@ -79,8 +79,11 @@ typedef struct hil_run {
 
     /* set-up: when the board last answered a sensor frame (0: not since its heartbeat),
      * and the wall-clock end of the set-up's allowance */
+    uint64_t unmatched_at_step;    /* answers_unmatched when lockstep's frame went out */
     uint64_t setup_answers;
-    int64_t setup_heard_ns;
+    int64_t setup_heard_ns;        /* the newest answer naming a set-up frame sent */
+    uint64_t setup_wrong_echoes;   /* answers seen naming none (checked at each look) */
+    uint32_t setup_wrong_echo;     /* the last such echo, for the reason */
     int64_t setup_deadline_ns;
     double setup_limit_s;
     char stage[96];          /* what the set-up is doing, for its messages */

@@ -28,6 +28,7 @@
 #include "hil_internal.h"
 
 #include <errno.h>
+#include <inttypes.h>
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
@@ -369,7 +370,13 @@ static exp_status_t silent(hil_run_t *h, long k)
         return EXP_ABORTED;
     }
     h->board_silent = true;
-    if (h->best_step < k)
+    if (h->best_step < k && h->st.answers_unmatched > h->unmatched_at_step)
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent: no answer to the sensor frame of t = %.3f s for %d s "
+                 "(%" PRIu64 " answers with a wrong echo came meanwhile)",
+                 run_time_s(&h->rc), HIL_SILENT_MS / 1000,
+                 h->st.answers_unmatched - h->unmatched_at_step);
+    else if (h->best_step < k)
         snprintf(h->reason, sizeof h->reason,
                  "board silent: no answer to the sensor frame of t = %.3f s for %d s",
                  run_time_s(&h->rc), HIL_SILENT_MS / 1000);
@@ -390,6 +397,7 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
     int64_t retry_ns = (int64_t)(side ? HIL_SIDE_SAFETY_MS : hil_retry_ms(h)) * 1000000;
     int64_t silent_ns = (int64_t)HIL_SILENT_MS * 1000000;
     int64_t t0 = now_ns(), retry_at = t0 + retry_ns;
+    h->unmatched_at_step = h->st.answers_unmatched;
     hil_board_side_mark(&h->board);
     /* done when answered and, with the side channel, the board has gone idle after it
      * (the next frame then finds it idle, as --fast takes input only then) */
@@ -638,7 +646,9 @@ static exp_status_t rt_steps(hil_run_t *h)
     h->queued_at_ns = now_ns();
     long applied = h->best_step;
     int64_t last_answer_ns = now_ns();
-    uint64_t answers_seen = h->s.answers;
+    /* alive means answering the frames sent: an answer whose echo names none (or a
+     * repeat of an old one) is no sign of that, and would hold stale motors for good */
+    uint64_t answers_seen = h->st.frames_received, unmatched_seen = h->st.answers_unmatched;
     spin_t spin = { .margin_ns = SPIN_MIN_NS };
     while (!run_done(rc)) {
         sleep_until(&spin, release);
@@ -702,17 +712,25 @@ static exp_status_t rt_steps(hil_run_t *h)
             hil_link_lost(h);
             return EXP_ABORTED;
         }
-        if (h->s.answers != answers_seen) {
-            answers_seen = h->s.answers;
+        if (h->st.frames_received != answers_seen) {
+            answers_seen = h->st.frames_received;
             last_answer_ns = now_ns();
+            unmatched_seen = h->st.answers_unmatched;
         } else if (now_ns() - last_answer_ns > (int64_t)HIL_SILENT_MS * 1000000) {
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why))
                 snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
             else {
                 h->board_silent = true;
-                snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
-                         HIL_SILENT_MS / 1000);
+                uint64_t wrong = h->st.answers_unmatched - unmatched_seen;
+                if (wrong)
+                    snprintf(h->reason, sizeof h->reason,
+                             "board silent: no answer named a sensor frame sent for %d s "
+                             "(%" PRIu64 " answers with a wrong echo)",
+                             HIL_SILENT_MS / 1000, wrong);
+                else
+                    snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
+                             HIL_SILENT_MS / 1000);
             }
             return EXP_ABORTED;
         }

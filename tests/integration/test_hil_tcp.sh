@@ -89,6 +89,18 @@ check "wrong answers counted" ge "$(metric "$DB" "$id" answers_unmatched)" 4
 check "wrong answers retried" ge "$(metric "$DB" "$id" sensor_retries)" 4
 check "nothing lost" eq "$(metric "$DB" "$id" frames_lost)" 0
 
+# Real time: answers that name no frame sent are no sign of life (the motors would fly
+# a stale answer for good): 2 s of them abort the run, and in the set-up fail it.
+start_peer --wrong-every 1 --from 300
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 4)
+check "wrong echoes only, real time: aborted ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" aborted
+check "wrong echoes only, real time: the reason says so" grep -q "board silent: no answer named a sensor frame sent for 2 s ([0-9]* answers with a wrong echo)" <<<"$(reason "$DB" "$id")"
+check "wrong echoes only, real time: rows kept" gt "$(field "$DB" "$id" samples)" 150
+start_peer --wrong-every 1 --from 5
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 4)
+check "wrong echoes in the set-up: failed" eq "$(field "$DB" "$id" status)" failed
+check "wrong echoes in the set-up: the reason says so" grep -q "no answer named a sensor frame it was sent (wrong echo" <<<"$(reason "$DB" "$id")"
+
 start_peer --late-every 60 --from 1000
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
 same_rows "late answers" "$id"
