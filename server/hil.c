@@ -77,8 +77,12 @@ void hil_link_lost(hil_run_t *h)
         usleep(10000);
         alive = hil_board_alive(&h->board, why, sizeof why);
     }
+    h->link_stalled = alive && e.kind == LINK_ERR_TIMEOUT;
     if (!alive)
         snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+    else if (h->link_stalled)
+        snprintf(h->reason, sizeof h->reason,
+                 "link lost: the board stopped reading its link (%.200s)", e.msg);
     else
         snprintf(h->reason, sizeof h->reason, "link lost: %.200s", e.msg);
 }
@@ -784,10 +788,36 @@ static bool motor_test_sent(const hil_run_t *h)
  * was armed or given a motor test is disarmed until it says so; one that went silent
  * is sent the disarm once, without waiting seconds more for an answer that is not
  * coming (its own sensor-timeout failsafe stops it too). */
+/* A disarm a real board did not confirm is said, since its motors may still turn (the
+ * virtual board has none, and is stopped after the run). Its own failsafe disarms it
+ * once the sensor stream stops, if its firmware still runs. */
+static void unconfirmed_disarm(hil_run_t *h)
+{
+    if (h->board.is_virtual)
+        return;
+    const char *note = "the board did not confirm the disarm: it may still be armed until "
+                       "its failsafe (the sensor stream has stopped); check it before "
+                       "going near the propellers";
+    fprintf(stderr, "hilbench: warning: %s\n", note);
+    warn_event(h, note);
+}
+
 static void wind_down(hil_run_t *h, bool armed)
 {
-    if (h->link_dead)
+    bool spinning = armed || h->s.armed || motor_test_sent(h);
+    if (h->link_dead) {
+        /* a board that stopped reading (a write deadline passed; not a link that closed
+         * or vanished) may read again: one disarm, bounded by the write deadline */
+        if (spinning && h->link_stalled) {
+            float p[7] = { 0 };
+            hil_discard(&h->s);
+            if (hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++) == 0)
+                hil_flush(&h->s);
+        }
+        if (spinning)
+            unconfirmed_disarm(h);
         return;
+    }
     char keep[256];
     snprintf(keep, sizeof keep, "%s", h->reason);
     h->realtime = false;    /* answered frames from here on */
@@ -795,12 +825,11 @@ static void wind_down(hil_run_t *h, bool armed)
     /* what is held was never sent, and should not be now: an arm command queued
      * behind a burst when the stop came would go out after the last look at it */
     hil_discard(&h->s);
-    bool spinning = armed || h->s.armed || motor_test_sent(h);
     if (h->board_silent) { /* armed or not (it may have armed unheard): one disarm */
         float p[7] = { 0 };
         hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++);
-    } else if (spinning) {
-        arm(h, false);
+    } else if (spinning && arm(h, false) != 0) {
+        unconfirmed_disarm(h);
     }
     hil_flush(&h->s);
     snprintf(h->reason, sizeof h->reason, "%s", keep);

@@ -106,6 +106,7 @@ typedef struct hil_run {
 
     long test_kill_step;     /* test hook: kill the vboard once this step is answered */
     bool link_dead;
+    bool link_stalled; /* link_dead by a write deadline, the board still there */
     bool board_silent;       /* the run ended for want of answers: do not wait for more */
     bool winding_down;       /* disarming after the run: the stop flag no longer stops */
     char reason[256];

@@ -27,6 +27,7 @@
  *                      in its PARAM_VALUE), as a board clamping to its range
  *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
  *   --refuse-motor-test answers every motor test DENIED, with a STATUSTEXT
+ *   --ignore-disarm    ignores every disarm command (no COMMAND_ACK; it stays armed)
  *   --answer-delay-ms N waits N ms before each answer (a board that is slow, not silent)
  * A motor test lasts at most 600 s (as firmware_shim clamps it).
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
@@ -59,6 +60,7 @@ typedef struct peer {
     flight_t f;
     flight_setpoint_t sp;
     bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
+    bool ignore_disarm;
     long freeze_after, answer_delay_ms;
     const char *clamp_param, *ignore_param;
     long late_every, dup_every, wrong_every, die_after, faults_from;
@@ -219,6 +221,9 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
         if (r != FLIGHT_OK)
             send_text(p, 4, flight_result_str(r));
         ack(p, 400, r == FLIGHT_OK ? 0 : 1);
+    } else if (c->command == 400 && p->ignore_disarm) {
+        if (getenv("HIL_PEER_DEBUG"))
+            fprintf(stderr, "disarm ignored\n");
     } else if (c->command == 400) {
         flight_disarm(&p->f);
         if (getenv("HIL_PEER_DEBUG"))
@@ -366,6 +371,7 @@ int main(int argc, char **argv)
     static peer_t p;
     p.no_heartbeat = opt_flag(argc, argv, "--no-heartbeat");
     p.refuse_arm = opt_flag(argc, argv, "--refuse-arm");
+    p.ignore_disarm = opt_flag(argc, argv, "--ignore-disarm");
     p.no_calibrate = opt_flag(argc, argv, "--no-calibrate");
     p.late_every = opt_long(argc, argv, "--late-every");
     p.dup_every = opt_long(argc, argv, "--dup-every");

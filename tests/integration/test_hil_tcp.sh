@@ -101,6 +101,16 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --durati
 check "wrong echoes in the set-up: failed" eq "$(field "$DB" "$id" status)" failed
 check "wrong echoes in the set-up: the reason says so" grep -q "no answer named a sensor frame it was sent (wrong echo" <<<"$(reason "$DB" "$id")"
 
+# A disarm the board never confirms is said (its motors may still turn), on stderr
+# and as a warning; a board that confirms gets no such word.
+export HIL_PEER_DEBUG=1; start_peer --ignore-disarm; unset HIL_PEER_DEBUG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "disarm unconfirmed: the run is done" eq "$(field "$DB" "$id" status)" done
+check "disarm unconfirmed: the board was asked" grep -q "disarm ignored" "$PEER_LOG"
+check "disarm unconfirmed: said on stderr" grep -q "warning: the board did not confirm the disarm" "$T/err"
+check "disarm unconfirmed: stored as a warning" grep -q "warning  the board did not confirm the disarm" <<<"$("$HB" show "$id" --db "$DB")"
+check "a confirmed disarm is not warned about" not grep -q "did not confirm the disarm" <<<"$("$HB" show "$id_ref" --db "$DB")"
+
 start_peer --late-every 60 --from 1000
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario step-roll --lockstep --duration 3)
 same_rows "late answers" "$id"

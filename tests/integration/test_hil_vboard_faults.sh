@@ -70,6 +70,26 @@ check "vboard frozen mid-run: over within 3.5 s (${dt} ms; was 10 s)" le "$dt" 3
 check "vboard frozen mid-run: rows kept" gt "$(field "$DB" "$id" samples)" 50
 check "vboard frozen mid-run: the frozen vboard reaped" gone "$VB"
 
+# ---- frozen mid-run (real time) ---------------------------------------------------------
+# The link's write deadline notices first; the reason says the board stopped reading.
+HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 600 \
+  >"$T/out" 2>"$T/err" &
+hb=$!
+CHILDREN+=($hb)
+vboard_of "$hb"
+CHILDREN+=($VB)
+sleep 1
+kill -STOP "$VB"
+t0=$(now_ms)
+wait "$hb"
+dt=$(($(now_ms) - t0))
+id=$(tail -n 1 "$T/out")
+check "vboard frozen in real time: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "vboard frozen in real time: the board stopped reading ($(reason "$DB" "$id"))" \
+  grep -q "^link lost: the board stopped reading its link\|^board silent" <<<"$(reason "$DB" "$id")"
+check "vboard frozen in real time: over within 3.5 s (${dt} ms)" le "$dt" 3500
+check "vboard frozen in real time: the frozen vboard reaped" gone "$VB"
+
 # ---- Ctrl-C: SIGINT to the whole process group -----------------------------------------
 HILBENCH_PRIME_S=1 setsid "$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 60 \
   >"$T/out" 2>"$T/err" &
