@@ -10,6 +10,7 @@
  * (no frames are streamed to an armed board), 2 for a spec that cannot be parsed. */
 #include "board_check.h"
 
+#include <inttypes.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -186,13 +187,24 @@ typedef struct probe {
     hil_stats_t st;
     uint64_t t0_us;     /* time_usec of frame 0; frame k is t0 + 10 ms k */
     long frames_answered;
+    long frames_sent;
+    long wrong_echoes;  /* answers naming no frame sent */
+    uint32_t wrong_echo; /* the last of them, for the report */
 } probe_t;
 
 static void on_probe_answer(void *ctx, const hil_answer_t *a)
 {
     probe_t *p = ctx;
-    uint32_t d = a->echo - (uint32_t)p->t0_us;
-    if (d % 10000 == 0 && !isnan(hil_stats_answer(&p->st, (long)(d / 10000), a->rx_ns)))
+    int32_t since = (int32_t)(a->echo - (uint32_t)p->t0_us);
+    if (since < 0)
+        return; /* a frame of the heartbeat wait's */
+    uint32_t d = (uint32_t)since;
+    if (d % 10000 != 0 || (long)(d / 10000) >= p->frames_sent) {
+        p->wrong_echoes++;
+        p->wrong_echo = a->echo;
+        return;
+    }
+    if (!isnan(hil_stats_answer(&p->st, (long)(d / 10000), a->rx_ns)))
         p->frames_answered++;
 }
 
@@ -209,6 +221,7 @@ static void measure(hil_session_t *s, probe_t *p, uint64_t t_us)
     for (long k = 0; now_ns() < end; k++) {
         if (hil_send_sensor(s, &f, p->t0_us + (uint64_t)k * 10000) != 0)
             break;
+        p->frames_sent = k + 1;
         hil_stats_sent(&p->st, k, now_ns());
         int64_t give_up = now_ns() + 500000000;
         while (now_ns() < give_up && !hil_stats_is_answered(&p->st, k))
@@ -282,9 +295,24 @@ int board_check_main(int argc, char **argv)
                    "station, or stop whatever armed it and wait for its failsafe) and check "
                    "again.\n");
         } else if (hil_stats_init(&p.st) == 0) {
-            p.frames_answered = 0;
+            p.frames_answered = p.frames_sent = p.wrong_echoes = 0;
             measure(&s, &p, t_us);
-            if (p.frames_answered == 0) {
+            uint64_t answers_before = s.answers;
+            if (p.frames_answered == 0 && p.wrong_echoes == 0) {
+                /* nothing within 0.8 s: a late answer still says the board is there */
+                int64_t until = now_ns() + 2000000000;
+                while (s.answers == answers_before && now_ns() < until)
+                    if (hil_pump(&s, 20) < 0)
+                        break;
+            }
+            if (p.frames_answered == 0 && p.wrong_echoes > 0) {
+                printf("  link: the board answers, but its %ld answers name no sensor frame it "
+                       "was sent (wrong echo, e.g. time_usec %" PRIu32 "): is it firmware_shim "
+                       "of this version?\n", p.wrong_echoes, p.wrong_echo);
+            } else if (p.frames_answered == 0 && s.answers != answers_before) {
+                printf("  link: the board answers, but late: no answer came within 0.5 s of "
+                       "its frame (a loaded machine, or a slow bridge between them?)\n");
+            } else if (p.frames_answered == 0) {
                 printf("  link: the board sent a heartbeat but answered no HIL_SENSOR frame: "
                        "is it firmware_shim, and not ArduCopter?\n");
             } else {
@@ -296,6 +324,20 @@ int board_check_main(int argc, char **argv)
                        (unsigned long long)p.st.frames_lost, hil_rx_stats(&s)->crc_errors);
                 print_capacity(&s, &ls, is_virtual);
                 status = 0;
+                if (p.wrong_echoes || p.st.answers_duplicate)
+                    printf("  answers: %ld named no frame sent (wrong echo), %llu came twice\n",
+                           p.wrong_echoes, (unsigned long long)p.st.answers_duplicate);
+                /* a run flies a held step for each lost frame */
+                if (p.wrong_echoes) {
+                    printf("  the board's answers do not all name the frame they answer: a "
+                           "run would fly on held steps\n");
+                    status = 1;
+                } else if (p.st.frames_lost * 20 > (uint64_t)p.frames_sent) {
+                    printf("  the link lost %llu of %ld frames (more than 5 %%): a run would fly "
+                           "on held steps; check the cable, the baud rate, the bridge\n",
+                           (unsigned long long)p.st.frames_lost, p.frames_sent);
+                    status = 1;
+                }
             }
             hil_stats_free(&p.st);
         }

@@ -175,5 +175,24 @@ unset HIL_PEER_LOG
 "$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
 check "disarmed: board OK" grep -q "^board OK" "$T/out"
 check "disarmed: the link measured ($(grep -c '^rx 107' "$T/disarmed.log") frames)" ge "$(grep -c '^rx 107' "$T/disarmed.log")" 100
+check "disarmed: no wrong echo reported (the heartbeat wait's own frames are not)" bash -c '! grep -q "$0" "$1"' "named no frame sent" "$T/out"
+
+# answers that do not name their frame, some or all; answers that come late; twice
+start_peer --wrong-every 2
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "every 2nd echo wrong: exit 1" [ $? -eq 1 ]
+check "every 2nd echo wrong: counted and NOT OK ($(tr '\n' '|' <"$T/out"))" \
+  grep -q "answers: [1-9][0-9]* named no frame sent" "$T/out"
+check "every 2nd echo wrong: board NOT OK" grep -q "^board NOT OK" "$T/out"
+start_peer --wrong-every 1 --from 1
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "every echo wrong: said so ($(tr '\n' '|' <"$T/out"))" grep -q "its [0-9]* answers name no sensor frame it was sent (wrong echo" "$T/out"
+start_peer --answer-delay-ms 1500
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "answers 1.5 s late: said to be late, not missing ($(tr '\n' '|' <"$T/out"))" grep -q "the board answers, but late" "$T/out"
+start_peer --dup-every 3
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "answers twice: counted, still OK" grep -q "^board OK" "$T/out"
+check "answers twice: reported" grep -q "[1-9][0-9]* came twice" "$T/out"
 
 summary
