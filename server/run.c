@@ -427,7 +427,10 @@ static void push_row(run_ctx_t *rc)
     if (rc->writer && !rc->sink_error[0]) {
         int st = rc->realtime ? store_writer_push(rc->writer, &rc->sample)
                               : store_writer_push_wait(rc->writer, &rc->sample);
-        if (st == STORE_QUEUE_FULL) {
+        if (st == STORE_ABANDONED) {
+            rc->row_abandoned = true; /* the run ends before this step (run_record) */
+            return;
+        } else if (st == STORE_QUEUE_FULL) {
             rc->rows_dropped++;
         } else if (st == STORE_OK) {
             rc->rows_pushed++;
@@ -465,8 +468,12 @@ void run_record(run_ctx_t *rc)
     s->pwm3_us = rc->pwm_us[2];
     s->pwm4_us = rc->pwm_us[3];
     s->wall_s = wall_since(&rc->wall0);
-    metrics_add(&rc->metrics, s);
     push_row(rc);
+    /* a stop that came while a sim waited for the writer's room: the run ends at the
+     * step before, in its rows, metrics and step count alike */
+    if (rc->row_abandoned)
+        return;
+    metrics_add(&rc->metrics, s);
     if (rc->hooks.on_sample)
         rc->hooks.on_sample(rc->hooks.ctx, s);
     report_progress(rc);
@@ -477,6 +484,8 @@ void run_record(run_ctx_t *rc)
  * at the time it happened (after the writer is done: the step never waits on it). */
 void run_advance(run_ctx_t *rc)
 {
+    if (rc->row_abandoned)
+        return;
     for (int i = 0; i < rc->substeps; i++)
         plant_step(&rc->plant, rc->cmd_rads, rc->phys_dt_s);
     rc->step++;

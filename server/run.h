@@ -78,6 +78,7 @@ typedef struct run_ctx {
     FILE *csv;
     experiment_hooks_t hooks;
     long rows_dropped;         /* rows the writer refused (real time only) */
+    bool row_abandoned;        /* stopped while waiting for the writer: no more steps */
     long rows_pushed;          /* rows the writer took */
     char sink_error[256];      /* first sink failure (disk full, CSV write error) */
     char fault[256];           /* the plant diverged (run_advance): the run ends aborted */

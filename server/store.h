@@ -48,6 +48,8 @@ enum {
     STORE_QUEUE_FULL = -5, /* writer ring full: the row was dropped (count it) */
     STORE_DISK_FULL = -6,  /* SQLITE_FULL, ENOSPC: no room (the writer stopped) */
     STORE_IO_ERROR = -7,   /* SQLITE_IOERR: the disk failed a read or write */
+    STORE_ABANDONED = 1,   /* push_wait: stopped while the ring was full; the row was
+                              not taken, and is no dropped row (the run ends before it) */
 };
 
 /* How long a run's own writes on the store (its start, status changes, end) wait for
@@ -243,10 +245,11 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
  * error. */
 int store_writer_push(store_writer_t *w, const sample_t *s);
 /* For runs that are not real time (sim, lockstep): waits for room instead of
- * dropping. Returns as store_writer_push, never STORE_QUEUE_FULL. */
+ * dropping. Returns as store_writer_push, or STORE_ABANDONED, never STORE_QUEUE_FULL. */
 int store_writer_push_wait(store_writer_t *w, const sample_t *s);
 /* The run's stop flag (set before the writer's first row, or not at all): once it is
- * set, push_wait no longer waits for room (STORE_QUEUE_FULL, counted as dropped) and a
+ * set, push_wait no longer waits for room (STORE_ABANDONED: the run ends before that
+ * row, which is not a dropped one) and a
  * writer kept out by another connection's write lock gives up after the busy wait in
  * progress (STORE_BUSY_TIMEOUT_MS) instead of STORE_LOCKED_MAX_MS, its unwritten rows lost: a
  * user's ^C is not held up for minutes by a lock someone else holds. */

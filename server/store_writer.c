@@ -657,10 +657,8 @@ int store_writer_push_wait(store_writer_t *w, const sample_t *s)
         int rc = try_push(w, s);
         if (rc != STORE_QUEUE_FULL)
             return rc;
-        if (w->abandon && atomic_load(w->abandon)) {
-            w->dropped++;
-            return STORE_QUEUE_FULL; /* stopped while the ring was full: do not wait on */
-        }
+        if (w->abandon && atomic_load(w->abandon))
+            return STORE_ABANDONED; /* stopped while the ring was full: do not wait on */
         struct timespec nap = {0, 200000};
         nanosleep(&nap, NULL);
     }

@@ -49,6 +49,29 @@ for sig in INT TERM HUP NOHUP; do
 done
 check "integrity_check ok" [ "$(sqlite3 "$DB" 'PRAGMA integrity_check')" = ok ]
 
+# A sim faster than real time waits for the writer's room: a stop while it waits ends
+# the run at the step before, no row lost and no "rows not stored" warning (two sims
+# on one store make the writer the bottleneck). Three rounds: it was 1 in 3 before.
+SDB=$T/sims.db
+for round in 1 2 3; do
+  "$HB" sim --scenario step-roll --duration 20000 --db "$SDB" >/dev/null 2>"$T/sa" &
+  a=$!
+  "$HB" sim --scenario step-roll --duration 20000 --db "$SDB" >/dev/null 2>"$T/sb" &
+  b=$!
+  CHILDREN=("$a" "$b")
+  sleep 1.2
+  kill -INT "$a" "$b"
+  wait "$a" "$b"
+  for f in sa sb; do
+    id=$(grep -o 'experiment [0-9]*' "$T/$f" | awk '{ print $2 }')
+    steps=$(grep -o '[0-9]* steps' "$T/$f" | awk '{ print $1 }')
+    check "stopped sim $round/$f: aborted, stopped ($(tail -n 1 "$T/$f"))" grep -q "aborted: .*stopped" "$T/$f"
+    check "stopped sim $round/$f: no row reported lost" bash -c '! grep -q "not stored" "$0"' "$T/$f"
+    check "stopped sim $round/$f: samples = steps ($steps)" eq "$(field "$SDB" "$id" samples)" "$steps"
+    check "stopped sim $round/$f: no rows_dropped metric" eq "$(metric "$SDB" "$id" rows_dropped)" ""
+  done
+done
+
 "$HB" run --board tcp:127.0.0.1:9 --props-off --scenario hover --db "$DB" >"$T/out" 2>"$T/err"
 rc=$?
 check "run on a board that cannot be driven exits non-zero ($rc)" [ "$rc" -ne 0 ]
