@@ -190,16 +190,18 @@ void metrics_result(const metrics_acc_t *m, metrics_t *out)
     if (!d->active)
         return;
     out->rms_error = m->sq_n ? sqrt(m->sq_sum / (double)m->sq_n) : NAN;
-    /* Where the run really ended: its last sample, before end_s when it was stopped or
-     * aborted. */
-    double ended_s = m->last_t;
+    /* Where the run really ended: end_s when it went to its end (its last second is the
+     * one before end_s), else its last sample (stopped or aborted). */
+    double ended_s = went_to_end(m) ? m->end_s : m->last_t;
     /* Every sample of the last second is after the step unless the run ends within a
      * second of it: then neither error is a steady state (it would average the hover
      * before the step with the transient after it). */
     double ss_sum, step_sum;
     long ss_n;
     last_second(m, &ss_sum, &step_sum, &ss_n);
-    bool steady = ss_n && (!d->has_step || ended_s - STEADY_WINDOW_S >= d->step_time_s);
+    /* hover's steady state too is a last second within its window (from settle_s) */
+    double from_s = d->has_step ? d->step_time_s : d->window_start_s;
+    bool steady = ss_n && ended_s - STEADY_WINDOW_S >= from_s;
     out->steady_state_error = steady ? ss_sum / (double)ss_n : NAN;
     if (!d->has_step || isnan(m->first_t_after))
         return;

@@ -283,6 +283,18 @@ int main(void)
     CHECK_NEAR(m.steady_state_error, -0.01, 1e-5, "hover steady state (mean over the last second)");
     CHECK(m.rms_error > 0.03 / sqrt(2) && m.rms_error < 0.03 / sqrt(2) + 0.004,
           "hover rms %g", m.rms_error);
+    /* hover's errors are measured from settle_s on: a run that ends before a whole
+     * second of that window has none, one that ends with exactly one has it */
+    m = run_trace(&hover, 3.0, hover_wobble);
+    CHECK(isnan(m.steady_state_error) && isnan(m.rms_error),
+          "hover of 3 s (settle 5 s): no steady_state_error (%g) nor rms_error (%g)",
+          m.steady_state_error, m.rms_error);
+    m = run_trace(&hover, 5.5, hover_wobble);
+    CHECK(isnan(m.steady_state_error), "hover of 5.5 s: half a second of window is no "
+          "steady state (%g)", m.steady_state_error);
+    m = run_trace(&hover, 6.0, hover_wobble);
+    CHECK_NEAR(m.steady_state_error, sample_mean(hover_wobble, 1.0, 5.0, 6.0), 1e-9,
+               "hover of 6 s: the window's one second [5, 6) is its steady state");
 
     exp_metric_def_t late = def;
     late.step_time_s = 3.5;
