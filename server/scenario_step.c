@@ -88,6 +88,8 @@ static void step_metric(const scenario_values_t *v, const airframe_t *af,
 /* The lowest altitude a closed-loop run hovers at (alt_m's minimum): a step-alt
  * target below it would fly into the ground (or below where it stands). */
 #define STEP_MIN_ALT_M 0.2
+#define STEP_MIN_DEG 0.1 /* the smallest angle step whose metrics mean something */
+#define STEP_MIN_M 0.01  /* the smallest altitude step */
 
 /* A step of zero has no response to measure; a step-alt target must stay above the
  * lowest hover altitude. */
@@ -99,10 +101,25 @@ static int step_check(const scenario_values_t *v, const airframe_t *af, char *er
     if (axis == AXIS_NONE)
         return 0;
     const char *key = axis == AXIS_ALT ? "step_m" : "step_deg";
-    if (scenario_value(v, key) == 0.0) {
+    double step = scenario_value(v, key);
+    if (step == 0.0) {
         snprintf(err, errlen, "%s=0: a step of zero leaves no response to measure (give "
                               "%s a nonzero value, or run hover)",
                  key, key);
+        return -1;
+    }
+    /* below the sensors' noise and the controller's deadband a step's rise and overshoot
+     * are noise divided by a tiny number */
+    double min_step = axis == AXIS_ALT ? STEP_MIN_M : STEP_MIN_DEG;
+    if (fabs(step) < min_step) {
+        snprintf(err, errlen, "%s=%g is too small a step to measure (at least %g in size)",
+                 key, step, min_step);
+        return -1;
+    }
+    if (axis == AXIS_YAW && fabs(step) >= 180.0) {
+        snprintf(err, errlen, "step_deg=%g: a half turn has no direction (the vehicle may "
+                              "turn either way); give at most 179.9 in size",
+                 step);
         return -1;
     }
     if (axis != AXIS_ALT)

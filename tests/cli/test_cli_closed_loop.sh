@@ -26,7 +26,7 @@
 # in steady_state_error and rms_error, as the exported rows give them against
 # sp_alt_m; step_error is the step's own (from its baseline, 0.24 m lower).
 # Also: paper (its own motor numbering, through the quad X map) meets roll's and
-# pitch's bounds, and yaw steps of 180 and 170 deg (across the wrap) settle.
+# pitch's bounds, and yaw steps of 179.9 and 170 deg (across the wrap) settle.
 . "$(dirname "$0")/lib.sh"
 
 DB=$T/cl.db
@@ -94,7 +94,7 @@ step_noise_on step-yaw 6 0.017453         # 1 deg
 settle_noise_on step-yaw 6 yaw_rad 0.52359878 0.017453 1.0   # 30 deg into +-1 deg
 # Yaw wraps at +-180 deg: the metrics follow it across (the yaw rate limit makes a
 # half turn take longer: settling within 3 s), and the error is the wrapped difference.
-for deg in 180 170; do
+for deg in 179.9 170; do
   step_noise_off step-yaw 6 15 3 --set step_deg=$deg
   id=$(sim --scenario step-yaw --no-noise --duration 6 --set step_deg=$deg)
   sse=$(abs "$(metric "$DB" "$id" steady_state_error)")

@@ -5,7 +5,9 @@
  *     default step_time_s 1; motor-step --duration 0.2 with 0.5);
  *   a step of zero (step_deg=0, step_m=0, motor-step from_us and to_us that the ESC
  *     turns into the same speed);
- *   a step-alt target below 0.2 m, the lowest hover altitude.
+ *   a step-alt target below 0.2 m, the lowest hover altitude;
+ *   a step too small to measure (|step_deg| < 0.1, |step_m| < 0.01), a yaw step of
+ *     a half turn (it has no direction).
  * And a duration that is not a whole number of steps becomes the one that runs (the
  * one asked for kept in duration_asked_s); a parameter's range message has no stray
  * blank when it has no unit. */
@@ -68,6 +70,15 @@ int main(void)
     REFUSED("both 0 rpm", "motor-step", NAN, "from_us", 900.0, "to_us", 1050.0);
     REFUSED("both 7500 rpm", "motor-step", NAN, "from_us", 1950.0, "to_us", 2000.0);
     ACCEPTED("step-roll", NAN, "step_deg", -0.5);
+    /* too small a step to measure, and a half turn of yaw (no direction) */
+    REFUSED("step_deg=1e-300 is too small a step to measure (at least 0.1", "step-roll", NAN, "step_deg", 1e-300);
+    REFUSED("too small a step", "step-pitch", NAN, "step_deg", -0.09);
+    REFUSED("step_m=0.005 is too small a step to measure (at least 0.01", "step-alt", NAN, "step_m", 0.005);
+    REFUSED("step_deg=180: a half turn has no direction", "step-yaw", NAN, "step_deg", 180.0);
+    REFUSED("step_deg=-180: a half turn", "step-yaw", NAN, "step_deg", -180.0);
+    ACCEPTED("step-yaw", NAN, "step_deg", -179.9);
+    ACCEPTED("step-roll", NAN, "step_deg", 0.1);
+    ACCEPTED("step-alt", NAN, "step_m", -0.01);
     ACCEPTED("motor-step", NAN, "from_us", 1000.0, "to_us", 1600.0);
 
     /* step-alt below the lowest hover altitude */
