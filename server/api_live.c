@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "api.h"
+#include "json_text.h"
 #include "api_backend.h"
 #include "queue.h"
 #include "utf8.h"
@@ -80,7 +81,10 @@ static void emit_raw(stream_t *s, const char *text, size_t n)
 
 static void emit(stream_t *s, const char *event, json_t *data)
 {
-    char *text = json_dumps(data, JSON_COMPACT | JSON_REAL_PRECISION(10));
+    /* samples at 10 digits (plots, and ~20 events a second); everything else in the
+     * shortest exact form GET gives */
+    char *text = !strcmp(event, "samples") ? json_dumps(data, JSON_COMPACT | JSON_REAL_PRECISION(10))
+                                           : json_text_dumps(data, JSON_COMPACT);
     json_decref(data);
     if (!text)
         return;
@@ -166,8 +170,8 @@ static void build_from_live(stream_t *s)
         /* The reason was copied into a fixed buffer and may end inside a character. */
         char reason[4 * sizeof snap.reason];
         utf8_clean(snap.reason, strlen(snap.reason), reason, sizeof reason);
-        emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
-                                 snap.status, "reason", reason));
+        emit(s, "end", json_pack("{s:I,s:s,s:s?}", "id", (json_int_t)s->id, "status",
+                                 snap.status, "reason", reason[0] ? reason : NULL));
         s->done = true;
     }
 }
@@ -245,8 +249,8 @@ static void build_from_store(stream_t *s, double t)
     if (!strcmp(st, "running") || (final && s->store_seq >= 0))
         emit_stored_rows(s, json_integer_value(json_object_get(j, "samples")));
     if (final) {
-        emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status", st,
-                                 "reason", reason ? reason : ""));
+        emit(s, "end", json_pack("{s:I,s:s,s:s?}", "id", (json_int_t)s->id, "status", st,
+                                 "reason", reason));
         s->done = true;
     }
     json_decref(j);

@@ -1619,6 +1619,12 @@ async function queryArgs(doneId) {
   const still = await get(`/api/experiments/${doneId}`);
   check(d.status === 400 && /unknown query argument 'force'/.test(d.json?.error || '') && still.status === 200,
     'DELETE with ?force=1: 400, the run is still there', [d.status, d.json, still.status]);
+  // the live stream spells the end as GET does: a done run's reason is null, not ""
+  const live = await get(`/api/experiments/${doneId}/live`);
+  const endLine = (live.text.split('\n\n').find(b => b.startsWith('event: end')) || '').split('\ndata: ')[1];
+  const one = await get(`/api/experiments/${doneId}`);
+  check(endLine && JSON.parse(endLine).reason === null && one.json.reason === null,
+    "live end of a done run: reason null, as GET's", [endLine, one.json.reason]);
   const miss = await get('/api/nothing?x=1');
   check(miss.status === 404, 'an unknown endpoint with an argument is still a 404', miss.status);
 }
