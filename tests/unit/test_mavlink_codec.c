@@ -280,6 +280,35 @@ static void test_lengths_and_flags(void)
               s.temperature == 20.0f && s.fields_updated == 0 && s.id == 0,
           "truncated v2 zero-extended");
 
+    /* ...also right after a full frame through the same parser (its tail must not
+     * show through: the parser zero-extends), and the unpacker alone reads bytes past
+     * len as zero whatever the buffer holds there */
+    mavlink_hil_sensor_t full;
+    memset(&full, 0, sizeof full);
+    full.temperature = 25.0f;
+    full.fields_updated = 0xffffffffu;
+    full.id = 7;
+    uint8_t full_frame[MAVLINK_MAX_FRAME_LEN];
+    size_t n_full = mavlink_encode_hil_sensor(&tx2, &full, full_frame);
+    mavlink_parser_init(&p);
+    CHECK(feed(&p, full_frame, n_full, &f, 1) == 1, "full HIL_SENSOR first");
+    CHECK(feed(&p, frame, n, &f, 1) == 1, "then the truncated one, same parser");
+    bool tail_zero = true;
+    for (uint8_t i = f.len; i < MAVLINK_MSG_HIL_SENSOR_FULL_LEN; i++)
+        tail_zero &= f.payload[i] == 0;
+    memset(&s, 0x55, sizeof(s));
+    CHECK(tail_zero && mavlink_decode_hil_sensor(&f, &s) && s.temperature == 20.0f &&
+              s.fields_updated == 0 && s.id == 0,
+          "truncated after a full frame: zero-extended, not the last frame's tail "
+          "(fields_updated %x id %u)", (unsigned)s.fields_updated, s.id);
+    uint8_t dirty[MAVLINK_MAX_PAYLOAD_LEN];
+    memset(dirty, 0xAA, sizeof dirty);
+    memcpy(dirty, f.payload, f.len);
+    memset(&s, 0x55, sizeof(s));
+    CHECK(mavlink_unpack_payload(MAVLINK_MSG_ID_HIL_SENSOR, dirty, f.len, &s) &&
+              s.temperature == 20.0f && s.fields_updated == 0 && s.id == 0,
+          "unpack reads past len as zero whatever the buffer holds");
+
     /* frame_raw refuses what no frame can carry */
     mavlink_header_t hv = {3, 0, 0, 0, 1, 1, 0};
     CHECK(mavlink_frame_raw(frame, &hv, payload, 9, 50) == 0, "version 3 refused");
