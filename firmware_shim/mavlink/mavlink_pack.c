@@ -103,7 +103,7 @@ size_t mavlink_frame_raw(uint8_t *out, const mavlink_header_t *h, const uint8_t 
         out[n++] = (uint8_t)(h->msgid >> 8);
         out[n++] = (uint8_t)(h->msgid >> 16);
     }
-    if (out + n != payload)
+    if (len && out + n != payload) /* memmove with a NULL payload, even of 0 bytes, is undefined */
         memmove(out + n, payload, len);
     n += len;
     uint16_t crc = mavlink_crc_buffer(MAVLINK_CRC_INIT, out + 1, n - 1);

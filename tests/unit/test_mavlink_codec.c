@@ -309,6 +309,12 @@ static void test_lengths_and_flags(void)
               s.temperature == 20.0f && s.fields_updated == 0 && s.id == 0,
           "unpack reads past len as zero whatever the buffer holds");
 
+    /* an empty payload may be given as NULL */
+    n = mavlink_frame_raw(frame, &h2, NULL, 0, 50);
+    mavlink_parser_init(&p);
+    CHECK(n == MAVLINK_V2_HEADER_LEN + MAVLINK_CRC_LEN && feed(&p, frame, n, &f, 1) == 1 && f.len == 0,
+          "frame_raw with a NULL empty payload: a valid empty frame (%u bytes)", (unsigned)n);
+
     /* frame_raw refuses what no frame can carry */
     mavlink_header_t hv = {3, 0, 0, 0, 1, 1, 0};
     CHECK(mavlink_frame_raw(frame, &hv, payload, 9, 50) == 0, "version 3 refused");
