@@ -164,7 +164,37 @@ static opener_t scan_process(pid_t pid, dev_t rdev, int pty_index)
     return o;
 }
 
-/* Another process with rdev open (not counting a pty's own master holder), or 0. */
+static pid_t parent_of(pid_t pid)
+{
+    char path[64], line[128];
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    FILE *f = fopen(path, "r");
+    long ppid = 0;
+    while (f && fgets(line, sizeof line, f))
+        if (sscanf(line, "PPid: %ld", &ppid) == 1)
+            break;
+    if (f)
+        fclose(f);
+    return (pid_t)ppid;
+}
+
+/* Whether pid's parent, or theirs (a few levels up), holds the pty's master: a bridge's
+ * own child (socat PTY,... EXEC:cmd hands the slave to cmd) is the pty's other side,
+ * not a second reader. */
+static bool ancestor_holds_master(pid_t pid, dev_t rdev, int pty_index)
+{
+    for (int depth = 0; depth < 8; depth++) {
+        pid = parent_of(pid);
+        if (pid <= 1)
+            return false;
+        if (scan_process(pid, rdev, pty_index).holds_master)
+            return true;
+    }
+    return false;
+}
+
+/* Another process with rdev open (not counting a pty's own master holder, or its
+ * children), or 0. */
 static pid_t other_opener(dev_t rdev)
 {
     unsigned maj = major(rdev);
@@ -180,7 +210,8 @@ static pid_t other_opener(dev_t rdev)
         if (*end || pid <= 0 || pid == self)
             continue;
         opener_t o = scan_process((pid_t)pid, rdev, pty_index);
-        if (o.opens_device && !o.holds_master)
+        if (o.opens_device && !o.holds_master &&
+            !(pty_index >= 0 && ancestor_holds_master((pid_t)pid, rdev, pty_index)))
             found = (pid_t)pid;
     }
     if (proc)

@@ -177,6 +177,17 @@ check "disarmed: board OK" grep -q "^board OK" "$T/out"
 check "disarmed: the link measured ($(grep -c '^rx 107' "$T/disarmed.log") frames)" ge "$(grep -c '^rx 107' "$T/disarmed.log")" 100
 check "disarmed: no wrong echo reported (the heartbeat wait's own frames are not)" bash -c '! grep -q "$0" "$1"' "named no frame sent" "$T/out"
 
+# A bridge's own child holds the pty's slave too (socat PTY,... EXEC:cmd): it is the
+# pty's other side, not a second reader: no "port busy".
+socat PTY,link="$T/ttyE",raw,echo=0 EXEC:"sleep 30" 2>/dev/null &
+bridge=$!
+CHILDREN+=($bridge)
+for _ in $(seq 100); do [ -e "$T/ttyE" ] && break; sleep 0.02; done
+"$HB" board check "serial:$T/ttyE" >"$T/out" 2>&1
+check "socat EXEC bridge: its child is not 'another program' ($(tr '\n' '|' <"$T/out"))" \
+  bash -c '! grep -q "port busy" "$0" && grep -q "not a byte came" "$0"' "$T/out"
+pkill -P "$bridge" 2>/dev/null; kill "$bridge" 2>/dev/null; wait "$bridge" 2>/dev/null
+
 # answers that do not name their frame, some or all; answers that come late; twice
 start_peer --wrong-every 2
 "$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
