@@ -503,8 +503,10 @@ static enum MHD_Result delete_experiment(const http_req_t *req, int64_t id)
 {
     int place = queue_place(id);
     if (place >= 0)
-        return http_send_error(req->conn, 409, "experiment %lld is %s: stop it first",
-                               (long long)id, place == 0 ? "running" : "queued");
+        return http_send_error(req->conn, 409, "experiment %lld is %s: %s it first (POST "
+                                               "/api/experiments/%lld/stop)",
+                               (long long)id, place == 0 ? "running" : "queued",
+                               place == 0 ? "stop" : "cancel", (long long)id);
     char err[256];
     int rc = bk_delete(id, err, sizeof err);
     if (rc == 0 || rc == 1) { /* gone from the store: gone from the caches too */

@@ -630,11 +630,13 @@ bool http_origin_allowed(const http_config_t *cfg, const char *origin)
 
 /* ---- the access handler ----------------------------------------------------------- */
 
-/* OPTIONS changes nothing either: it goes on to the router's 405 with Allow (no
- * preflight is answered, so a foreign page still cannot send JSON). */
+/* OPTIONS and TRACE change nothing either: they go on to the router's 405 with Allow
+ * (no preflight is answered, so a foreign page still cannot send JSON). Any other
+ * method, one unknown included, is held to the rules of one that changes things. */
 static bool is_mutating(const char *method)
 {
-    return strcmp(method, "GET") && strcmp(method, "HEAD") && strcmp(method, "OPTIONS");
+    return strcmp(method, "GET") && strcmp(method, "HEAD") && strcmp(method, "OPTIONS") &&
+           strcmp(method, "TRACE");
 }
 
 static bool content_type_is_json(const char *ct)

@@ -19,7 +19,7 @@ static enum MHD_Result send_file(struct MHD_Connection *c, const char *dir,
 {
     char path[4096];
     if (snprintf(path, sizeof path, "%s/%s", dir, rel) >= (int)sizeof path)
-        return http_send_error(c, 404, "no such file");
+        return http_send_error(c, 404, "no such file: %.300s", url);
     int fd = open(path, O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
     if (fd < 0)
         return http_send_error(c, 404, "no such file: %.300s", url);
@@ -48,16 +48,17 @@ enum MHD_Result http_static_serve(const http_req_t *req, const http_config_t *cf
     const char *url = req->url;
     if (!strcmp(url, "/"))
         url = "/index.html";
+    /* every 404 names the path asked (an unsafe one too: it is the client's own) */
     if (!http_path_is_safe(url))
-        return http_send_error(req->conn, 404, "no such file");
+        return http_send_error(req->conn, 404, "no such file: %.300s", req->url);
     const char *mime = http_mime_for(url);
     if (!mime)
-        return http_send_error(req->conn, 404, "no such file");
+        return http_send_error(req->conn, 404, "no such file: %.300s", req->url);
     static const char vendor[] = "/vendor/";
     if (!strncmp(url, vendor, sizeof vendor - 1)) {
         const char *rel = url + sizeof vendor - 1;
         if (strchr(rel, '/') || !cfg->vendor_dir)
-            return http_send_error(req->conn, 404, "no such file");
+            return http_send_error(req->conn, 404, "no such file: %.300s", req->url);
         return send_file(req->conn, cfg->vendor_dir, rel, url, mime);
     }
     return send_file(req->conn, cfg->web_dir, url + 1, url, mime);

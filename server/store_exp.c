@@ -571,8 +571,9 @@ int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
     if (!rc)
         rc = store_lookup_status(st, id, &cur, err, errlen);
     if (!rc && (cur == STORE_QUEUED || cur == STORE_RUNNING))
-        rc = store_fail(err, errlen, STORE_BUSY, "experiment %lld is %s: stop it first",
-                        (long long)id, store_status_name(cur));
+        rc = store_fail(err, errlen, STORE_BUSY, "experiment %lld is %s: %s it first",
+                        (long long)id, store_status_name(cur),
+                        cur == STORE_QUEUED ? "cancel" : "stop");
     if (!rc)
         rc = delete_rows(st, SQL_DEL_SAMPLES, id, err, errlen);
     if (!rc)

@@ -263,7 +263,8 @@ async function queueing() {
   const delRunning = await del(`/api/experiments/${a.json.id}`);
   check(delRunning.status === 409, 'DELETE of a running run is refused (409)', delRunning.status);
   const delQueued = await del(`/api/experiments/${b.json.id}`);
-  check(delQueued.status === 409, 'DELETE of a queued run is refused (409)', delQueued.status);
+  check(delQueued.status === 409 && /is queued: cancel it first/.test(delQueued.json?.error || ''),
+    'DELETE of a queued run is refused (409), "cancel it first"', [delQueued.status, delQueued.json]);
   await sleep(300);
   const aRun = await get(`/api/experiments/${a.json.id}`);
   check(aRun.json.status === 'running' && aRun.json.place === 0 && aRun.json.progress >= 0, 'the first runs', aRun.json);
@@ -1634,6 +1635,12 @@ async function queryArgs(doneId) {
 async function smallPoints() {
   const v = await get('/vendor/nothing.js');
   check(v.status === 404 && /\/vendor\/nothing\.js/.test(v.json?.error || ''), 'a 404 under /vendor/ names /vendor/FILE', v.json);
+  for (const p of ['/.git/config', '/vendor/', '/apix', '/a/../../etc/passwd.js']) {
+    const r = await get(p);
+    check(r.status === 404 && (r.json?.error || '').startsWith('no such file: /'), `a static 404 (${p}) names the path`, r.json);
+  }
+  const tr = await request(srv.base, { method: 'TRACE', path: '/api/health' });
+  check(tr.status === 405 && /GET, HEAD/.test(tr.headers?.allow || ''), 'TRACE: 405 with Allow, not 415', [tr.status, tr.headers?.allow]);
   const w = await get('/nothing.js');
   check(w.status === 404 && /no such file: \/nothing\.js/.test(w.json?.error || ''), 'and one under / names /FILE', w.json);
   const u = new URL(srv.base);
