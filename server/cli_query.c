@@ -153,7 +153,11 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
         const char *v;
         int m;
         if (cli_is_help(argv[i])) return cli_help("list");
-        if (strcmp(argv[i], "--json") == 0) { *as_json = true; continue; }
+        if (strcmp(argv[i], "--json") == 0) {
+            if (cli_once(&seen, "--json", "") != CLI_OK) return CLI_BAD_INPUT;
+            *as_json = true;
+            continue;
+        }
         if ((m = cli_opt_value(argc, argv, &i, "--db", db)) != 0) {
             if (m < 0 || cli_once(&seen, "--db", *db) != CLI_OK) return CLI_BAD_INPUT;
             continue;
@@ -280,6 +284,10 @@ static int json_flag(int argc, char **argv, int *i, void *ctx)
     (void)argc;
     if (strcmp(argv[*i], "--json") != 0)
         return 0;
+    if (*(bool *)ctx) {
+        cli_bad("--json given twice: give it once");
+        return -1;
+    }
     *(bool *)ctx = true;
     return 1;
 }
@@ -470,7 +478,9 @@ int cli_scenarios(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         if (cli_is_help(argv[i]))
             return cli_help("scenarios");
-        if (strcmp(argv[i], "--json") == 0)
+        if (strcmp(argv[i], "--json") == 0 && as_json)
+            return cli_bad("--json given twice: give it once");
+        else if (strcmp(argv[i], "--json") == 0)
             as_json = true;
         else
             return cli_bad("unknown option '%s' for scenarios (see hilbench --help)", argv[i]);

@@ -79,8 +79,10 @@ int cli_once(cli_seen_t *seen, const char *name, const char *value)
      * no two options differ only by it */
     for (int i = 0; i < seen->n; i++)
         if (strcasecmp(seen->given[i].name, name) == 0)
-            return cli_bad("%s given twice ('%s', then '%.40s'): give it once", name,
-                           seen->given[i].value, value);
+            return !value[0] && !seen->given[i].value[0] /* a flag */
+                       ? cli_bad("%s given twice: give it once", name)
+                       : cli_bad("%s given twice ('%s', then '%.40s'): give it once", name,
+                                 seen->given[i].value, value);
     if (seen->n < CLI_SEEN_MAX) {
         snprintf(seen->given[seen->n].name, sizeof seen->given[0].name, "%s", name);
         snprintf(seen->given[seen->n].value, sizeof seen->given[0].value, "%s", value);

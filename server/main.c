@@ -146,6 +146,8 @@ static int parse_run_options(int argc, char **argv, run_options_t *o)
         if (cli_is_help(argv[i]))
             return cli_help(cmd);
         int r = parse_flag(o, argv[i]);
+        if (r == CLI_OK && cli_once(&o->seen, argv[i], "") != CLI_OK)
+            return CLI_BAD_INPUT; /* a flag twice, as any option (--lockstep --lockstep) */
         for (int k = 0; r < 0 && valued[k]; k++) {
             const char *v;
             int m = cli_opt_value(argc, argv, &i, valued[k], &v);

@@ -71,6 +71,13 @@ check "  step_time_s" grep -q '"params":{[^}]*"step_time_s":0.5' "$T/case.json"
 check "  ATC_RAT_RLL_P" grep -q '"params":{[^}]*"ATC_RAT_RLL_P":0.05' "$T/case.json"
 check "a metric's min and max together" sh -c \
   "'$HB' list --db '$DB' --filter min_rms_error=0 --filter max_rms_error=1e9 >/dev/null"
-check "--lockstep twice is one choice, not a conflict" sh -c \
-  "'$HB' run --board none --lockstep --lockstep --scenario paper-fig4 --duration 0.1 --db '$DB' >/dev/null 2>&1"
+# a flag is an option too: given once (README: "Each option is given once")
+rows=$("$HB" list --db "$DB" | wc -l)
+refused "--lockstep twice" "--lockstep given twice: give it once" \
+  run --board none --lockstep --lockstep --scenario paper-fig4 --duration 0.1 --db "$DB"
+refused "--no-db twice" "--no-db given twice: give it once" sim --scenario hover --no-db --no-db
+refused "--no-noise twice" "--no-noise given twice" sim --scenario hover --no-noise --no-noise --db "$DB"
+refused "list --json twice" "--json given twice" list --json --json --db "$DB"
+refused "show --json twice" "--json given twice" show 1 --json --json --db "$DB"
+refused "scenarios --json twice" "--json given twice" scenarios --json --json
 summary
