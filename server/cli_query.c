@@ -466,7 +466,8 @@ static void print_scenario(const scenario_t *sc)
         const scenario_param_t *p = &sc->params[i];
         char dflt[48];
         snprintf(dflt, sizeof dflt, "%g%s%s", p->default_value, p->unit[0] ? " " : "", p->unit);
-        printf("    %-12s %-10s %s\n", p->key, dflt, p->description);
+        printf("    %-12s %-10s %s (%g..%g%s)\n", p->key, dflt, p->description, p->min, p->max,
+               p->integer ? ", whole" : "");
     }
     if (sc->closed_loop)
         printf("    (and any flight gain, e.g. --set ATC_RAT_RLL_P=0.03; a run's gains: show ID)\n");

@@ -197,7 +197,7 @@ static void report(const run_options_t *o, const experiment_result_t *res, doubl
     if (res->status != EXP_FAILED && in_setup)
         fprintf(stderr, " during the set-up (after %.3f s wall)", setup_wall_s);
     else if (res->status != EXP_FAILED)
-        fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
+        fprintf(stderr, ": %ld steps (%.6g s simulated) in %.3f s wall", res->steps, sim_s,
                 res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);

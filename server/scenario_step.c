@@ -116,12 +116,7 @@ static int step_check(const scenario_values_t *v, const airframe_t *af, char *er
                  key, step, min_step);
         return -1;
     }
-    if (axis == AXIS_YAW && fabs(step) >= 180.0) {
-        snprintf(err, errlen, "step_deg=%g: a half turn has no direction (the vehicle may "
-                              "turn either way); give at most 179.9 in size",
-                 step);
-        return -1;
-    }
+
     if (axis != AXIS_ALT)
         return 0;
     double target_m = scenario_value(v, "alt_m") + scenario_value(v, "step_m");
@@ -152,7 +147,9 @@ static const scenario_param_t hover_params[] = {
 
 static const scenario_param_t roll_params[] = ANGLE_STEP_PARAMS(10.0, 45.0);
 static const scenario_param_t pitch_params[] = ANGLE_STEP_PARAMS(10.0, 45.0);
-static const scenario_param_t yaw_params[] = ANGLE_STEP_PARAMS(30.0, 180.0);
+/* not a half turn: it has no direction (the vehicle may turn either way, and +180 and
+ * -180 would fly the same with different metrics) */
+static const scenario_param_t yaw_params[] = ANGLE_STEP_PARAMS(30.0, 179.9);
 static const scenario_param_t alt_params[] = {
     {"alt_m", 1.0, "m", "hover altitude (the run starts hovering there)", STEP_MIN_ALT_M, 100, false},
     {"step_m", 0.5, "m", "altitude step (up is positive)", -10, 10, false},

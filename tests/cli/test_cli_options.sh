@@ -80,4 +80,9 @@ refused "--no-noise twice" "--no-noise given twice" sim --scenario hover --no-no
 refused "list --json twice" "--json given twice" list --json --json --db "$DB"
 refused "show --json twice" "--json given twice" show 1 --json --json --db "$DB"
 refused "scenarios --json twice" "--json given twice" scenarios --json --json
+# the scenarios list shows each parameter's range, as --set checks it
+"$HB" scenarios >"$T/sc.txt"
+check "scenarios: step-roll's step_deg with its range" grep -q "step_deg .*step size (-45..45)" "$T/sc.txt"
+check "scenarios: motor-step's motor is whole" grep -q "motor .*(1..4, whole)" "$T/sc.txt"
+check "scenarios: step-yaw's step is short of a half turn" grep -q "(-179.9..179.9)" "$T/sc.txt"
 summary

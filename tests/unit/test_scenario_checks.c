@@ -74,8 +74,8 @@ int main(void)
     REFUSED("step_deg=1e-300 is too small a step to measure (at least 0.1", "step-roll", NAN, "step_deg", 1e-300);
     REFUSED("too small a step", "step-pitch", NAN, "step_deg", -0.09);
     REFUSED("step_m=0.005 is too small a step to measure (at least 0.01", "step-alt", NAN, "step_m", 0.005);
-    REFUSED("step_deg=180: a half turn has no direction", "step-yaw", NAN, "step_deg", 180.0);
-    REFUSED("step_deg=-180: a half turn", "step-yaw", NAN, "step_deg", -180.0);
+    REFUSED("step_deg=180 out of range (-179.9 to 179.9 deg)", "step-yaw", NAN, "step_deg", 180.0);
+    REFUSED("step_deg=-180 out of range", "step-yaw", NAN, "step_deg", -180.0);
     ACCEPTED("step-yaw", NAN, "step_deg", -179.9);
     ACCEPTED("step-roll", NAN, "step_deg", 0.1);
     ACCEPTED("step-alt", NAN, "step_m", -0.01);
