@@ -239,6 +239,11 @@ int cli_list(int argc, char **argv)
         json_t *e;
         json_array_foreach(items, i, e) print_list_row(e, sort_metric);
     }
+    /* an empty answer to a scenario this build does not know: likely a misspelling
+     * (step_roll for step-roll); a note, not an error, as older runs may have one */
+    if (total == 0 && q.scenario[0] && !scenario_find(q.scenario))
+        fprintf(stderr, "hilbench: note: no scenario is named '%s' (hilbench scenarios "
+                        "lists them)\n", q.scenario);
     json_decref(items);
     store_close(st);
     return CLI_OK;

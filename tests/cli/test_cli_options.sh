@@ -80,6 +80,12 @@ refused "--no-noise twice" "--no-noise given twice" sim --scenario hover --no-no
 refused "list --json twice" "--json given twice" list --json --json --db "$DB"
 refused "show --json twice" "--json given twice" show 1 --json --json --db "$DB"
 refused "scenarios --json twice" "--json given twice" scenarios --json --json
+# list by a scenario no build knows: a note on stderr (a misspelling?), exit 0
+"$HB" list --db "$DB" --scenario step_roll >"$T/out" 2>"$T/err"
+check "list --scenario step_roll: exit 0" [ $? -eq 0 ]
+check "list --scenario step_roll: a note names it" grep -q "note: no scenario is named 'step_roll'" "$T/err"
+"$HB" list --db "$DB" --scenario step-yaw >"$T/out" 2>"$T/err"
+check "list --scenario step-yaw (known, none stored): no note" [ ! -s "$T/err" ]
 # the scenarios list shows each parameter's range, as --set checks it
 "$HB" scenarios >"$T/sc.txt"
 check "scenarios: step-roll's step_deg with its range" grep -q "step_deg .*step size (-45..45)" "$T/sc.txt"
