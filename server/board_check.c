@@ -156,7 +156,8 @@ static void say_no_heartbeat(const hil_session_t *s, const hil_board_t *b, const
 {
     uint64_t bytes_in = link_counters(b->link).bytes_read;
     const mavlink_stats_t *ps = hil_rx_stats(s);
-    if (bytes_in > 0 && ps->frames == 0) {
+    hil_quiet_t quiet = hil_quiet_kind(s, bytes_in);
+    if (quiet == HIL_QUIET_GARBAGE) {
         printf("  no heartbeat within %d s: %llu bytes arrived but no MAVLink frame parses "
                "(%u with a bad checksum, %u malformed): wrong baud rate? The firmware runs "
                "115200 on USB, 57600 on a radio (serial:PATH@BAUD); other firmware (ArduCopter, "
@@ -170,8 +171,9 @@ static void say_no_heartbeat(const hil_session_t *s, const hil_board_t *b, const
                "a bridge that opens the port only when a client connects resets the board "
                "(~2 s in its bootloader): try again, or keep the port open on the bridge "
                "(ser2net: no DTR/hangup on connect).\n",
-               allowance_s, bytes_in ? "MAVLink frames came, but no HEARTBEAT" : "not a byte came back");
-    } else if (bytes_in > 0) {
+               allowance_s, quiet == HIL_QUIET_NO_HEARTBEAT ? "MAVLink frames came, but no HEARTBEAT"
+                                                             : "not a byte came back");
+    } else if (quiet == HIL_QUIET_NO_HEARTBEAT) {
         printf("  no heartbeat within %d s: %u MAVLink frames arrived (%llu bytes) but no "
                "HEARTBEAT among them: is it firmware_shim? Flash it (make flash PORT=...).\n",
                allowance_s, ps->frames, (unsigned long long)bytes_in);

@@ -154,6 +154,9 @@ typedef struct experiment_hooks {
     /* A board's set-up moving on, before the first step ("waiting for its heartbeat",
      * "priming its estimator..."): from the calling thread; may be NULL. */
     void (*on_stage)(void *ctx, const char *stage);
+    /* A warning line for a person ("the board did not keep up…"): NULL prints it on
+     * stderr as "hilbench: warning: TEXT"; the CLI's keeps it off the progress bar. */
+    void (*on_warning)(void *ctx, const char *text);
     void *ctx;
     atomic_bool *stop; /* set by anyone to stop the run (status `aborted`, "stopped") */
     /* read once stop is set: why, when it was not a user's stop (NULL or "": "stopped") */

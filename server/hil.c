@@ -360,15 +360,25 @@ static int wait_heartbeat(hil_run_t *h)
     int left_ms = allowance_s * 1000 - (int)((now_ns() - t0) / 1000000);
     int r = setup_until(h, have_heartbeat, NULL, left_ms > 0 ? left_ms : 0);
     if (r == 0) {
+        uint64_t bytes_in = link_counters(h->board.link).bytes_read;
+        hil_quiet_t quiet = hil_quiet_kind(&h->s, bytes_in);
         const char *hint = h->board.is_virtual
                                ? "the firmware in the virtual board is not answering"
-                           : h->board.is_serial
-                               ? "is firmware_shim flashed on it (make flash PORT=...) and "
-                                 "is it the right port and baud rate?"
-                               : "is the bridge connected to a board running firmware_shim "
-                                 "at its baud rate? (a bridge that opens the port on "
-                                 "connect resets the board: try again)";
-        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %.180s",
+                           : quiet == HIL_QUIET_GARBAGE
+                               ? "bytes came but no MAVLink frame parses: wrong baud rate? "
+                                 "(115200 on USB, 57600 on a radio: serial:PATH@BAUD)"
+                           : !h->board.is_serial && quiet == HIL_QUIET_NO_HEARTBEAT
+                               ? "MAVLink frames came but no HEARTBEAT: is the bridge connected "
+                                 "to a board running firmware_shim?"
+                           : !h->board.is_serial
+                               ? "not a byte came back: is the bridge connected to a board "
+                                 "running firmware_shim at its baud? (opening resets it)"
+                           : quiet == HIL_QUIET_NO_HEARTBEAT
+                               ? "MAVLink frames came but no HEARTBEAT: is it firmware_shim? "
+                                 "(make flash PORT=...)"
+                               : "not a byte came: is firmware_shim flashed on it (make flash "
+                                 "PORT=...), the right port and baud rate?";
+        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %.150s",
                  h->rc.req.board, allowance_s, hint);
         return -1;
     }
@@ -798,7 +808,7 @@ static void unconfirmed_disarm(hil_run_t *h)
     const char *note = "the board did not confirm the disarm: it may still be armed until "
                        "its failsafe (the sensor stream has stopped); check it before "
                        "going near the propellers";
-    fprintf(stderr, "hilbench: warning: %s\n", note);
+    run_say_warning(&h->rc, note);
     warn_event(h, note);
 }
 
@@ -814,7 +824,9 @@ static void wind_down(hil_run_t *h, bool armed)
             if (hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++) == 0)
                 hil_flush(&h->s);
         }
-        if (spinning)
+        /* a link that closed or vanished: nothing more can be sent or heard; the
+         * board's failsafe disarms it once the stream stops (the reason says so) */
+        if (spinning && h->link_stalled)
             unconfirmed_disarm(h);
         return;
     }
@@ -904,7 +916,7 @@ static void warn_not_kept_up(hil_run_t *h, exp_status_t status)
              "--rate or use --lockstep",
              (unsigned long long)h->st.frames_lost, (unsigned long long)h->st.frames_sent,
              (unsigned long long)held_after_0, steps - 1, lat);
-    fprintf(stderr, "hilbench: warning: %s\n", note);
+    run_say_warning(&h->rc, note);
     warn_event(h, note);
 }
 
@@ -1007,7 +1019,7 @@ static void link_budget(hil_run_t *h)
              "answer came, held_steps; not a deadline miss); use --rate %.0f or less",
              h->rc.rate_hz, need, h->link_Bps, floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES),
              floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES));
-    fprintf(stderr, "hilbench: %s\n", note);
+    run_say_warning(&h->rc, note);
     warn_event(h, note);
 }
 

@@ -163,4 +163,14 @@ int hil_send_setpoint(hil_session_t *s, double roll_rad, double pitch_rad, doubl
 /* The parser's drop counters (CRC errors etc.). */
 static inline const mavlink_stats_t *hil_rx_stats(const hil_session_t *s) { return &s->rx.stats; }
 
+/* What a link that gave no heartbeat did give: nothing, bytes no MAVLink frame parses
+ * from (a wrong baud rate, other firmware, a console), or MAVLink without a HEARTBEAT.
+ * `board check` and a run's reason tell them apart alike. */
+typedef enum { HIL_QUIET_SILENT, HIL_QUIET_GARBAGE, HIL_QUIET_NO_HEARTBEAT } hil_quiet_t;
+static inline hil_quiet_t hil_quiet_kind(const hil_session_t *s, uint64_t bytes_in)
+{
+    return !bytes_in ? HIL_QUIET_SILENT
+                     : s->rx.stats.frames == 0 ? HIL_QUIET_GARBAGE : HIL_QUIET_NO_HEARTBEAT;
+}
+
 #endif

@@ -184,6 +184,16 @@ static void progress_bar(void *ctx, double progress01)
         fputc('\n', stderr);
 }
 
+/* A warning during the run: on a line of its own, not after the bar's figure. */
+static void say_warning(void *ctx, const char *text)
+{
+    (void)ctx;
+    if (bar_drawn)
+        fputc('\n', stderr);
+    bar_drawn = false;
+    fprintf(stderr, "hilbench: warning: %s\n", text);
+}
+
 /* setup_wall_s: the whole execution's wall time, said for a run stopped during its
  * set-up (its result has no steps and no step-loop wall time). */
 static void report(const run_options_t *o, const experiment_result_t *res, double setup_wall_s)
@@ -241,7 +251,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
                              &st, &csv)) != CLI_OK)
         return rc;
     experiment_sinks_t sinks = {.store = st, .csv = csv,
-                                .hooks = {.stop = &stop_requested}};
+                                .hooks = {.stop = &stop_requested, .on_warning = say_warning}};
     if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;

@@ -276,6 +276,14 @@ double run_time_s(const run_ctx_t *rc)
     return (double)rc->step * rc->step_dt_s;
 }
 
+void run_say_warning(const run_ctx_t *rc, const char *text)
+{
+    if (rc->hooks.on_warning)
+        rc->hooks.on_warning(rc->hooks.ctx, text);
+    else
+        fprintf(stderr, "hilbench: warning: %s\n", text);
+}
+
 bool run_done(const run_ctx_t *rc)
 {
     return rc->step >= rc->n_steps;
@@ -584,7 +592,7 @@ static void warn_rows_dropped(run_ctx_t *rc)
              "%ld of %ld rows not stored: the store could not keep up with the real-time "
              "steps (its queue was full); the stored trace has gaps, the metrics are whole",
              rc->rows_dropped, rows);
-    fprintf(stderr, "hilbench: warning: %s\n", note);
+    run_say_warning(rc, note);
     if (rc->store && rc->id) {
         char err[128];
         store_event_add(rc->store, rc->id, NAN, "warning", note, err, sizeof err);

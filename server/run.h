@@ -116,6 +116,8 @@ void run_clock_start(run_ctx_t *rc);
 
 double run_time_s(const run_ctx_t *rc); /* simulated time of the current step */
 bool run_done(const run_ctx_t *rc);     /* all steps taken */
+/* A warning said to the person who started the run (hooks.on_warning, else stderr). */
+void run_say_warning(const run_ctx_t *rc, const char *text);
 /* The stop flag was set, a sink failed (disk full), the plant diverged, or the run,
  * not yet done, has taken longer than its wall-clock limit (RUN_WALL_LIMIT_BASE_S +
  * RUN_WALL_LIMIT_FACTOR x its duration, + RUN_WALL_LIMIT_STEP_S a step when not real

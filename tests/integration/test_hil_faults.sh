@@ -98,6 +98,19 @@ start_peer --no-heartbeat
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
 check "run, no heartbeat over tcp: the reason speaks of the bridge" grep -q "is the bridge connected to a board" <<<"$(reason "$DB" "$id")"
 
+# ---- text instead of MAVLink (a console, another firmware, a wrong baud rate) ---------
+# The run's reason tells it apart from silence, as board check does.
+gport=$((20000 + RANDOM % 20000))
+socat TCP-LISTEN:$gport,bind=127.0.0.1,reuseaddr,fork SYSTEM:'yes AT+GARBAGE | head -c 200000; sleep 10' 2>/dev/null &
+garbage=$!
+CHILDREN+=($garbage)
+for _ in $(seq 50); do (exec 3<>/dev/tcp/127.0.0.1/$gport) 2>/dev/null && break; sleep 0.05; done
+id=$(run --board "tcp:127.0.0.1:$gport" --scenario hover --lockstep --duration 1)
+check "run on a board sending text: failed" eq "$(field "$DB" "$id" status)" failed
+check "run on a board sending text: the reason says no frame parses ($(reason "$DB" "$id"))" \
+  grep -q "no heartbeat from .*: bytes came but no MAVLink frame parses: wrong baud rate" <<<"$(reason "$DB" "$id")"
+pkill -P "$garbage" 2>/dev/null; kill "$garbage" 2>/dev/null
+
 # ---- motor-step on a board -------------------------------------------------------------
 before=$("$HB" list --db "$DB" | wc -l)
 for bad in others_us=1200 from_us=900 to_us=1950; do
