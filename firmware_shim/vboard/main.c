@@ -212,6 +212,11 @@ static void do_command(vboard_t *vb, const char *cmd)
         for (int i = 0; i < PWM_CHANNELS; i++)
             w[i] = pwm_width_now_us(vb, i);
         side_printf(vb->side, "pwmnow %llu %.4f %.4f %.4f %.4f", now, w[0], w[1], w[2], w[3]);
+    } else if (strcmp(cmd, "period?") == 0) {
+        double p[PWM_CHANNELS];
+        for (int i = 0; i < PWM_CHANNELS; i++)
+            p[i] = avr_cycles_to_nsec(avr, pwm_meter_channel(vb->pwm, i)->period_cycles) / 1000.0;
+        side_printf(vb->side, "period %llu %.4f %.4f %.4f %.4f", now, p[0], p[1], p[2], p[3]);
     } else if (strcmp(cmd, "time?") == 0) {
         side_printf(vb->side, "time %llu", now);
     } else if (strcmp(cmd, "mem?") == 0) {

@@ -51,6 +51,7 @@ void options_usage(FILE *to)
           "          tx CYCLE BYTE (--tx-events) |\n"
           "          exit CYCLE REASON\n"
           "  commands: pwm? -> pwmnow CYCLE W1 W2 W3 W4 (0: no pulse in two periods) |\n"
+          "          period? -> period CYCLE P1 P2 P3 P4 (us, rise to rise; 0: < 2 pulses) |\n"
           "          time? -> time CYCLE |\n"
           "          mem? -> mem FREE_BYTES | run USEC (--fast) |\n"
           "          peek ADDR (0..RAMEND-1) -> peek ADDR B0 B1 or error ... |\n"

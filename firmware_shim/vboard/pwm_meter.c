@@ -43,6 +43,8 @@ static void on_edge(struct avr_irq_t *irq, uint32_t value, void *param)
     c->rise_cycle = 0;
     c->pulses++;
     c->width_cycles = width;
+    /* the PWM's period as an ESC sees it (490 Hz: ICR1/ICR4 + 1 timer ticks) */
+    c->period_cycles = c->last_rise_cycle ? (uint32_t)(rise - c->last_rise_cycle) : 0;
     c->last_rise_cycle = rise;
     uint32_t diff = width > c->reported_cycles ? width - c->reported_cycles
                                                 : c->reported_cycles - width;

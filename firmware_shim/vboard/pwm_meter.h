@@ -20,6 +20,7 @@ typedef struct pwm_channel {
     avr_cycle_count_t rise_cycle;      /* of the pulse in progress, 0 if none */
     avr_cycle_count_t last_rise_cycle; /* of the last accepted pulse */
     uint32_t width_cycles;             /* of the last accepted pulse, 0 if none */
+    uint32_t period_cycles;            /* rise to rise of the last two pulses, 0 if none */
     uint32_t reported_cycles;          /* width last reported as a change */
     uint64_t pulses;
 } pwm_channel_t;

@@ -155,6 +155,10 @@ def test_armed():
         R.check(len({tuple(w) for w in seen}) > 10, 'armed: the outputs follow the flight code (%d distinct)'
                 % len({tuple(w) for w in seen}))
         R.check(all(1100 <= x <= 1900 for w in seen for x in w), 'armed: outputs within MOT_PWM_MIN..MAX')
+        # 490 Hz on every pin: ICR 4081 at clk/8, a rise every 4082 ticks of 0.5 us
+        per = vb.periods()
+        R.check(all(abs(p - 2041.0) <= 1.0 for p in per),
+                'armed: each motor pin\'s period is 2041 us, 490 Hz (%s)' % per)
         # the PWM ceiling clamps every armed output
         vb.send(vb.enc.param_set('MOT_PWM_CEIL', 1500.0))
         vb.send(vb.enc.attitude_target(1.0))

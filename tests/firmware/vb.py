@@ -303,6 +303,10 @@ class VBoard:
         ev = self.command('pwm?', 'pwmnow')
         return [float(x) for x in ev[2:6]]
 
+    def periods(self):
+        ev = self.command('period?', 'period')
+        return [float(x) for x in ev[2:6]]
+
     def cycle(self):
         return int(self.command('time?', 'time')[1])
 
