@@ -80,6 +80,7 @@ typedef struct hil_run {
     /* set-up: when the board last answered a sensor frame (0: not since its heartbeat),
      * and the wall-clock end of the set-up's allowance */
     uint64_t unmatched_at_step;    /* answers_unmatched when lockstep's frame went out */
+    uint64_t setup_answers_late;   /* answers to set-up frames after the steps began */
     uint64_t setup_answers;
     int64_t setup_heard_ns;        /* the newest answer naming a set-up frame sent */
     uint64_t setup_wrong_echoes;   /* answers seen naming none (checked at each look) */

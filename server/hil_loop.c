@@ -78,8 +78,10 @@ static void on_answer(void *ctx, const hil_answer_t *a)
 {
     hil_run_t *h = ctx;
     long k = echo_step(h, a->echo);
-    if (k == ECHO_SETUP)
-        return; /* a late answer to a set-up frame: not the run's */
+    if (k == ECHO_SETUP) {
+        h->setup_answers_late++; /* not the run's, but a board alive (if far behind) */
+        return;
+    }
     double lat = hil_stats_answer(&h->st, k, a->rx_ns);
     if (isfinite(lat) && k > h->best_step) {
         h->best_step = k;
@@ -646,9 +648,12 @@ static exp_status_t rt_steps(hil_run_t *h)
     h->queued_at_ns = now_ns();
     long applied = h->best_step;
     int64_t last_answer_ns = now_ns();
-    /* alive means answering the frames sent: an answer whose echo names none (or a
-     * repeat of an old one) is no sign of that, and would hold stale motors for good */
-    uint64_t answers_seen = h->st.frames_received, unmatched_seen = h->st.answers_unmatched;
+    /* alive means answering the frames sent (a set-up frame's late answer too: a
+     * board far behind is slow, not silent, and is warned about as such); an answer
+     * whose echo names none, or a repeat of an old one, is no sign of that and would
+     * hold stale motors for good */
+    uint64_t answers_seen = h->st.frames_received + h->setup_answers_late;
+    uint64_t unmatched_seen = h->st.answers_unmatched;
     spin_t spin = { .margin_ns = SPIN_MIN_NS };
     while (!run_done(rc)) {
         sleep_until(&spin, release);
@@ -712,8 +717,8 @@ static exp_status_t rt_steps(hil_run_t *h)
             hil_link_lost(h);
             return EXP_ABORTED;
         }
-        if (h->st.frames_received != answers_seen) {
-            answers_seen = h->st.frames_received;
+        if (h->st.frames_received + h->setup_answers_late != answers_seen) {
+            answers_seen = h->st.frames_received + h->setup_answers_late;
             last_answer_ns = now_ns();
             unmatched_seen = h->st.answers_unmatched;
         } else if (now_ns() - last_answer_ns > (int64_t)HIL_SILENT_MS * 1000000) {

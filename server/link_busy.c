@@ -185,7 +185,9 @@ static bool ancestor_holds_master(pid_t pid, dev_t rdev, int pty_index)
 {
     for (int depth = 0; depth < 8; depth++) {
         pid = parent_of(pid);
-        if (pid <= 1)
+        /* not this process: one that holds a pty's master and then finds its own child
+         * on the slave has not made a bridge of it (a test, a terminal program) */
+        if (pid <= 1 || pid == getpid())
             return false;
         if (scan_process(pid, rdev, pty_index).holds_master)
             return true;
