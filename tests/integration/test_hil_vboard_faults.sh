@@ -50,40 +50,33 @@ check "vboard frozen in set-up: board silent ($(reason "$DB" "$id"))" grep -q "^
 check "vboard frozen in set-up: over within 4 s of the freeze (${dt} ms)" le "$dt" 4000
 check "vboard frozen in set-up: the frozen vboard reaped" gone "$VB"
 
-# ---- frozen mid-run (lockstep) ----------------------------------------------------------
-HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --lockstep --duration 600 \
-  >"$T/out" 2>"$T/err" &
-hb=$!
-CHILDREN+=($hb)
-vboard_of "$hb"
-CHILDREN+=($VB)
-sleep 1
-kill -STOP "$VB"
-t0=$(now_ms)
-wait "$hb"
-rc=$? dt=$(($(now_ms) - t0))
-id=$(tail -n 1 "$T/out")
+# ---- frozen mid-run ----------------------------------------------------------------------
+# freeze_mid_run MODE: a 600 s hover in MODE whose vboard is SIGSTOPped after 1 s of
+# steps; sets id and dt (ms from the freeze to the run's end).
+freeze_mid_run() {
+  HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover "$1" --duration 600 \
+    >"$T/out" 2>"$T/err" &
+  hb=$!
+  CHILDREN+=($hb)
+  vboard_of "$hb"
+  CHILDREN+=($VB)
+  sleep 1
+  kill -STOP "$VB"
+  t0=$(now_ms)
+  wait "$hb"
+  dt=$(($(now_ms) - t0))
+  id=$(tail -n 1 "$T/out")
+}
+freeze_mid_run --lockstep
 check "vboard frozen mid-run: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "vboard frozen mid-run: board silent ($(reason "$DB" "$id"))" \
   grep -q "^board silent: \(no answer to the sensor frame of t = .* for 2 s\|the virtual board answered the sensor frame of t = .* but did not finish its step for 2 s\)" <<<"$(reason "$DB" "$id")"
 check "vboard frozen mid-run: over within 3.5 s (${dt} ms; was 10 s)" le "$dt" 3500
 check "vboard frozen mid-run: rows kept" gt "$(field "$DB" "$id" samples)" 50
 check "vboard frozen mid-run: the frozen vboard reaped" gone "$VB"
-
-# ---- frozen mid-run (real time) ---------------------------------------------------------
-# The link's write deadline notices first; the reason says the board stopped reading.
-HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --board virtual --scenario hover --realtime --duration 600 \
-  >"$T/out" 2>"$T/err" &
-hb=$!
-CHILDREN+=($hb)
-vboard_of "$hb"
-CHILDREN+=($VB)
-sleep 1
-kill -STOP "$VB"
-t0=$(now_ms)
-wait "$hb"
-dt=$(($(now_ms) - t0))
-id=$(tail -n 1 "$T/out")
+# In real time the link's write deadline notices first; the reason says the board
+# stopped reading.
+freeze_mid_run --realtime
 check "vboard frozen in real time: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "vboard frozen in real time: the board stopped reading ($(reason "$DB" "$id"))" \
   grep -q "^link lost: the board stopped reading its link\|^board silent" <<<"$(reason "$DB" "$id")"
