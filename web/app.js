@@ -1,5 +1,5 @@
 // app.js — the page's router: the URL hash names a view (#/start, #/live/ID, #/runs,
-// #/run/ID, #/compare/1,2), which is drawn into <main>. A view may return a cleanup
+// #/run/ID, #/compare/1,2; #/runs?status=done keeps Past runs' filters), which is drawn into <main>. A view may return a cleanup
 // function (close a live stream, stop a poll, drop charts) that runs before the next
 // view, or as soon as it resolves when the route changed while it loaded.
 import { startHealth } from './health.js';
@@ -24,7 +24,8 @@ function runCleanup(fn) {
 
 async function route() {
   const gen = ++generation;
-  const [name = 'start', arg = ''] = location.hash.replace(/^#\/?/, '').split('/');
+  // A view's own state may follow a '?' (#/runs?status=done&page=2): the view reads it.
+  const [name = 'start', arg = ''] = location.hash.replace(/^#\/?/, '').split('?')[0].split('/');
   const view = views[name] ? name : 'start';
   for (const a of document.querySelectorAll('.top nav a')) {
     const v = a.dataset.view;

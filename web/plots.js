@@ -90,17 +90,20 @@ function si(v) {
   return String(+v.toFixed(3));
 }
 
-// uPlot's own y range, but never narrower than a ten-thousandth of the values' size
-// (and 1e-6): at a run's start a series can differ from its constant setpoint by 1e-8
-// (altitude 1 m), and uPlot's tick loop cannot step through so narrow a range around
-// 1 (it threw "Invalid array length" and left the chart blank).
-function yRange(u, min, max) {
+// uPlot's own y range, but never narrower than the values can be labelled by: a
+// series (nearly) constant to within a thousandth of its size (or a thousandth of its
+// unit near 0) is shown as flat over ±1 % of its value (±1 of its unit around 0). A
+// motor test's attitude is exactly 0; a run's first rows hold altitude 1 m against its
+// 1 m setpoint, 1e-8 apart, where uPlot's tick loop could not step at all ("Invalid
+// array length") and a narrower floor gave labels like -0.00000050.
+export function yRange(u, min, max) {
   if (min == null || max == null || !Number.isFinite(min) || !Number.isFinite(max)) return [min, max];
-  const need = Math.max(Math.abs(min), Math.abs(max)) * 1e-4 || 1e-6;
-  if (max - min < need) {
+  const size = Math.max(Math.abs(min), Math.abs(max));
+  if (max - min < Math.max(size * 2e-3, 1e-3)) {
     const mid = (min + max) / 2;
-    min = mid - need / 2;
-    max = mid + need / 2;
+    const half = size < 1e-3 ? 1 : Math.max(size * 0.01, 1e-3);
+    min = mid - half;
+    max = mid + half;
   }
   return uPlot.rangeNum(min, max, 0.1, true);
 }
@@ -111,18 +114,41 @@ function stepDecimals(incr) {
   if (!(incr > 0) || !Number.isFinite(incr)) return 3;
   const [mant, exp] = (+incr.toPrecision(6)).toExponential().split('e');
   const frac = mant.includes('.') ? mant.split('.')[1].length : 0;
-  return Math.min(10, Math.max(0, frac - Number(exp)));
+  return Math.max(0, frac - Number(exp));
 }
 
-function tickLabels(u, ticks, axisIdx, space, incr) {
+// Tick labels a few characters wide (yRange keeps a range at least a thousandth of
+// its values wide, so about 4 significant digits tell the ticks apart); a step finer
+// than 0.0001 would be written in 4 significant digits rather than in a dozen places.
+export function tickLabels(u, ticks, axisIdx, space, incr) {
   const d = stepDecimals(incr);
-  return ticks.map(v => (v == null ? '' : Math.abs(v) >= 1e4 ? si(v) : v.toFixed(d)));
+  return ticks.map(v => {
+    if (v == null) return '';
+    if (Math.abs(v) >= 1e4) return si(v);
+    if (d <= 4) return v.toFixed(d);
+    return String(+v.toPrecision(4));
+  });
 }
 
-function axisFor(label, side = 3, scale) {
-  return { label, side, scale, labelSize: 18, size: 56, stroke: 'currentColor', values: tickLabels,
-    grid: { stroke: 'rgba(128,128,128,.15)' }, ticks: { stroke: 'rgba(128,128,128,.3)' } };
+// The plot's ink as the page's CSS says it (dark on light, light in dark mode): a canvas
+// cannot draw in 'currentColor', so the colour is read from the element and given to
+// uPlot; grid and ticks are the same ink, faint.
+function inkOf(el) {
+  const c = getComputedStyle(el).color || 'rgb(27, 36, 48)';
+  const m = /rgba?\(([\d.]+)[ ,]+([\d.]+)[ ,]+([\d.]+)/.exec(c);
+  const rgb = m ? `${m[1]}, ${m[2]}, ${m[3]}` : '27, 36, 48';
+  return { stroke: `rgb(${rgb})`, grid: `rgba(${rgb}, .14)`, ticks: `rgba(${rgb}, .35)` };
 }
+
+function axisFor(ink, label, side = 3, scale) {
+  return { label, side, scale, labelSize: 18, size: 56, stroke: ink.stroke, values: tickLabels,
+    grid: { stroke: ink.grid }, ticks: { stroke: ink.ticks } };
+}
+
+// The charts drawn now: redrawn in the new ink when the system's light / dark changes.
+const liveCharts = new Set();
+const darkQuery = window.matchMedia ? window.matchMedia('(prefers-color-scheme: dark)') : null;
+if (darkQuery) darkQuery.addEventListener('change', () => { for (const c of liveCharts) c.rebuild(); });
 
 // One chart in a card; redraws itself on resize.
 export class Chart {
@@ -135,12 +161,15 @@ export class Chart {
     this.body.append(h('div', { class: 'empty' }, 'waiting for samples…'));
     parent.append(this.card);
     this.u = null;
+    this.last = null;
+    liveCharts.add(this);
     this.ro = new ResizeObserver(() => this.u && this.u.setSize(sizeOf(this.body)));
     this.ro.observe(this.body);
   }
 
   // x: array; ys: arrays in defs order (already transformed).
   draw(x, ys) {
+    this.last = [x, ys];
     const keep = this.defs.map((d, i) => hasData(ys[i]));
     if (!x.length || !keep.some(Boolean)) {
       if (this.u) { this.u.destroy(); this.u = null; }
@@ -155,10 +184,11 @@ export class Chart {
     this.body.replaceChildren();
     this.sig = sig;
     const scales = { x: { time: false }, y: { range: yRange } };
-    const axes = [axisFor('t (s)', 2, 'x'), axisFor(this.units[0], 3, 'y')];
+    const ink = inkOf(this.body);
+    const axes = [axisFor(ink, 't (s)', 2, 'x'), axisFor(ink, this.units[0], 3, 'y')];
     if (defs.some(d => d.scale === 'hz')) {
       scales.hz = { range: yRange };
-      axes.push({ ...axisFor(this.units[1], 1, 'hz'), size: 64, grid: { show: false },
+      axes.push({ ...axisFor(ink, this.units[1], 1, 'hz'), size: 64, grid: { show: false },
         values: (u, ticks) => ticks.map(si) });
     }
     const opts = {
@@ -175,7 +205,16 @@ export class Chart {
     this.u = new uPlot(opts, data, this.body);
   }
 
-  destroy() { this.ro.disconnect(); if (this.u) this.u.destroy(); this.card.remove(); }
+  // Drawn anew from its last data (the ink changed: light / dark).
+  rebuild() {
+    if (!this.card.isConnected) { liveCharts.delete(this); return; } // its view has gone
+    if (!this.last) return;
+    if (this.u) { this.u.destroy(); this.u = null; }
+    this.sig = null;
+    this.draw(...this.last);
+  }
+
+  destroy() { liveCharts.delete(this); this.ro.disconnect(); if (this.u) this.u.destroy(); this.card.remove(); }
 }
 
 // The run plots, fed columnar data.

@@ -2,12 +2,18 @@
 // dates, a metric threshold), sorting by any column (by mouse or keyboard), paging, delete (after asking), and
 // a selection to compare. The From / Until dates are days in the student's time zone:
 // they go to the server as that day's first and last instants, since the server reads
-// a bare date as a UTC day.
+// a bare date as a UTC day. Filters, sort and page are kept in the URL
+// (#/runs?status=done&sort=rms_error&order=asc&page=2), so a reload or a bookmark shows
+// the same list; #/runs alone shows the list as it was last left in this tab. The board
+// filter suggests the boards the server lists and those seen in the table.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel } from './util.js';
+import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel, unreadable } from './util.js';
 
 const PAGE_SIZES = [10, 25, 50, 100];
-const state = { filters: {}, sort: 'id', order: 'desc', offset: 0, limit: 25, selected: new Set() };
+const DEFAULTS = { sort: 'id', order: 'desc', limit: 25 };
+const state = { filters: {}, ...DEFAULTS, offset: 0, selected: new Set() };
+const FILTER_KEYS = ['scenario', 'status', 'board', 'since', 'until', 'metric', 'min', 'max'];
+const boardsSeen = new Set(); // every board a list answer named, in this tab
 
 // 'YYYY-MM-DD' (a local day) -> the ISO instant it starts at, or (end) its last millisecond.
 function dayBound(date, end) {
@@ -36,18 +42,56 @@ const columns = [
 const metricNames = ['overshoot_pct', 'rise_time_s', 'settling_time_s', 'steady_state_error',
   'step_error', 'rms_error', 'link_rate_hz', 'latency_p99_ms', 'jitter_p99_us', 'frames_lost', 'wall_s'];
 
+// The list's state from the URL's query (#/runs?...), when it has one: what a reload or
+// a bookmark asks for. A value the page does not know (a sort, a page size) is left at
+// its default; the filters go to the server, which says what is wrong with one.
+function readHash() {
+  const at = location.hash.indexOf('?');
+  if (at < 0) return;
+  const q = new URLSearchParams(location.hash.slice(at + 1));
+  state.filters = {};
+  for (const k of FILTER_KEYS) if (q.get(k)) state.filters[k] = q.get(k);
+  const sorts = new Set([...columns.map(c => c.sort), ...metricNames]);
+  state.sort = sorts.has(q.get('sort')) ? q.get('sort') : DEFAULTS.sort;
+  state.order = q.get('order') === 'asc' || q.get('order') === 'desc' ? q.get('order') : DEFAULTS.order;
+  const per = Number(q.get('per'));
+  state.limit = PAGE_SIZES.includes(per) ? per : DEFAULTS.limit;
+  const page = Number(q.get('page'));
+  state.offset = Number.isInteger(page) && page > 1 ? (page - 1) * state.limit : 0;
+}
+
+// The state into the URL (only what differs from the defaults), without a new history
+// entry or a hashchange (which would draw the view anew); only while Past runs is shown.
+function writeHash() {
+  if (!/^#\/runs(\?|$)/.test(location.hash)) return;
+  const q = new URLSearchParams();
+  for (const k of FILTER_KEYS) if (state.filters[k] !== undefined && state.filters[k] !== '') q.set(k, state.filters[k]);
+  if (state.sort !== DEFAULTS.sort || state.order !== DEFAULTS.order) { q.set('sort', state.sort); q.set('order', state.order); }
+  if (state.limit !== DEFAULTS.limit) q.set('per', String(state.limit));
+  if (state.offset > 0) q.set('page', String(Math.floor(state.offset / state.limit) + 1));
+  const hash = `#/runs${[...q].length ? `?${q}` : ''}`;
+  if (location.hash !== hash) history.replaceState(history.state, '', hash);
+}
+
 function input(attrs) { return h('input', attrs); }
 function field(label, el) { return h('div', { class: 'field' }, h('label', { for: el.id }, label), el); }
 
 export async function runsView(main) {
-  const { scenarios } = await loadCatalogue();
+  const [{ scenarios }, listed] = await Promise.all([loadCatalogue(), api.boards().catch(() => [])]);
+  readHash();
   const f = state.filters;
+  const knownBoards = () => [...new Set([...listed.map(b => b.spec), ...boardsSeen])].sort();
   const scenarioSel = h('select', { id: 'flt-scenario' }, h('option', { value: '' }, 'any'),
     scenarios.map(s => h('option', { value: s.name, selected: f.scenario === s.name }, s.name)));
   const statusSel = h('select', { id: 'flt-status' }, h('option', { value: '' }, 'any'),
     ['queued', 'running', 'done', 'aborted', 'failed', 'interrupted']
       .map(s => h('option', { value: s, selected: f.status === s }, s)));
-  const board = input({ id: 'flt-board', type: 'text', placeholder: 'any', value: f.board || '' });
+  // Board names are matched exactly: the list suggests them as one types.
+  const boardList = h('datalist', { id: 'flt-board-list' });
+  const fillBoards = () => boardList.replaceChildren(...knownBoards().map(b => h('option', { value: b })));
+  fillBoards();
+  const board = input({ id: 'flt-board', type: 'text', placeholder: 'any', value: f.board || '',
+    list: 'flt-board-list', autocomplete: 'off', spellcheck: 'false' });
   const since = input({ id: 'flt-since', type: 'date', value: f.since || '' });
   const until = input({ id: 'flt-until', type: 'date', value: f.until || '' });
   const metricSel = h('select', { id: 'flt-metric' }, h('option', { value: '' }, '—'),
@@ -73,15 +117,23 @@ export async function runsView(main) {
   const compareBtn = h('button', { class: 'btn primary', id: 'compare-selected', disabled: true }, 'Compare selected');
 
   const readFilters = () => {
+    // A bound the browser could not read ("1e", half a date) would be sent as no bound.
+    const bad = unreadable([since, until, mmin, mmax]);
+    if (bad) {
+      errors.replaceChildren(errorBox(new Error(bad.message.replace('Nothing was sent', 'The filters were not applied'))));
+      bad.inputs[0].focus();
+      return;
+    }
     Object.assign(f, { scenario: scenarioSel.value, status: statusSel.value, board: board.value.trim(),
       since: since.value, until: until.value, metric: metricSel.value, min: mmin.value, max: mmax.value });
     state.offset = 0;
     load();
   };
-  const filterForm = h('form', { class: 'card', id: 'filters' },
+  // novalidate: a bound the browser cannot read is said by readFilters, in words.
+  const filterForm = h('form', { class: 'card', id: 'filters', novalidate: true },
     h('div', { class: 'form' }, field('Scenario', scenarioSel), field('Status', statusSel),
-      field('Board', board), field('From', since), field('Until', until),
-      field('Metric', metricSel), field('at least', mmin), field('at most', mmax)),
+      h('div', { class: 'field' }, h('label', { for: board.id }, 'Board'), board, boardList), field('From', since), field('Until', until),
+      field('Metric', metricSel), field('Metric at least', mmin), field('Metric at most', mmax)),
     h('div', { class: 'actions' }, h('button', { class: 'btn', type: 'submit' }, 'Apply filters'),
       h('button', { class: 'btn', type: 'reset' }, 'Clear')));
   filterForm.addEventListener('submit', ev => { ev.preventDefault(); readFilters(); });
@@ -152,9 +204,11 @@ export async function runsView(main) {
       return h('tr', { 'data-id': e.id }, h('td', {}, box),
         columns.map(c => h('td', { class: c.num ? 'num' : '' }, c.cell(e))), h('td', {}, del));
     });
+    for (const e of res.experiments) boardsSeen.add(e.board);
+    fillBoards();
     tableEl.replaceChildren(res.experiments.length
       ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
-      : h('p', { class: 'muted' }, 'No runs match these filters.'));
+      : h('p', { class: 'muted', id: 'runs-none' }, 'No runs match these filters.', boardHint()));
     updateHint();
     if (focusSort) {
       tableEl.querySelector(`th[data-sort="${focusSort}"]`)?.focus();
@@ -169,12 +223,23 @@ export async function runsView(main) {
     updateCompare();
   }
 
+  // A board typed that no run or server list names: say that names are exact, and which
+  // one was perhaps meant.
+  function boardHint() {
+    const known = knownBoards();
+    if (!f.board || known.includes(f.board)) return null;
+    const near = known.filter(b => b.toLowerCase().includes(f.board.toLowerCase()));
+    return ` No board is called '${f.board}': board names are matched exactly` +
+      (near.length ? ` (did you mean ${near.map(b => `'${b}'`).join(' or ')}?)` : ` (known: ${known.join(', ')})`) + '.';
+  }
+
   // Each load is numbered: an answer that comes after a newer load was asked for (a
   // page, a filter or a sort clicked meanwhile) is dropped, so the table and the pager
   // always show the last request, never an older one drawn over it.
   let generation = 0;
   async function load() {
     const mine = ++generation;
+    writeHash();
     errors.replaceChildren();
     const q = { sort: state.sort, order: state.order, limit: state.limit, offset: state.offset };
     for (const k of ['scenario', 'status', 'board']) if (f[k]) q[k] = f[k];

@@ -7,7 +7,7 @@
 // the one that holds. "Other board…" takes a typed spec (serial:PATH@BAUD, or a tcp:
 // board the bench was started with) for what the list does not show.
 import { api, loadCatalogue } from './api.js';
-import { h, errorBox } from './util.js';
+import { h, errorBox, unreadable } from './util.js';
 
 function field(label, input, hint) {
   const id = input.id || `f-${Math.random().toString(36).slice(2, 8)}`;
@@ -142,6 +142,16 @@ export async function startView(main) {
     const board = boardValue();
     if (!board) {
       errors.append(errorBox(new Error('Type the board spec, e.g. serial:/dev/ttyACM0 or tcp:127.0.0.1:5760.')));
+      return;
+    }
+    // A number the browser could not read ("3e") reads as '' and would be left out,
+    // starting the run with the default: refused, naming the field, nothing sent.
+    const bad = unreadable([...form.querySelectorAll('input[type=number]')]
+      .filter(el => !(gainsBox.hidden && gainsBox.contains(el))));
+    if (bad) {
+      if (bad.inputs.some(el => gainsBox.contains(el))) gainsBox.open = true;
+      bad.inputs[0].focus();
+      errors.append(errorBox(new Error(bad.message)));
       return;
     }
     const req = { scenario: scenarioSel.value, board, mode: mode.value };

@@ -80,6 +80,17 @@ export function confirmDialog(text, okLabel = 'OK') {
   });
 }
 
+// The inputs among `inputs` the browser could not read (validity.badInput: "3e", "-",
+// half a date): their value reads '' and a form would silently leave them out, so the
+// caller refuses with this message ("Duration (s): not a number") instead. null: all read.
+export function unreadable(inputs) {
+  const bad = [...inputs].filter(el => el.validity && el.validity.badInput);
+  if (!bad.length) return null;
+  const name = el => (el.labels && el.labels[0] ? el.labels[0].textContent.trim() : el.name || el.id);
+  const what = el => (el.type === 'date' ? 'not a complete date' : 'not a number');
+  return { inputs: bad, message: `${bad.map(el => `${name(el)}: ${what(el)}`).join('; ')}. Nothing was sent: correct ${bad.length > 1 ? 'them' : 'it'} first.` };
+}
+
 export function errorBox(err) {
   return h('div', { class: 'alert error', role: 'alert' }, err.message || String(err));
 }
@@ -89,22 +100,41 @@ export function motorLabel(airframe, n) {
   return m ? `M${n} ${m.position} (${m.spin.toUpperCase()})` : `M${n}`;
 }
 
-// When a stored event happened: its run time (t = 1.25 s) when it has one, else the
-// clock time it was stored at (status changes, set-up), in the student's time zone.
-export function eventWhen(ev) {
-  if (Number.isFinite(ev.t_s)) return `t = ${ev.t_s.toFixed(2)} s`;
+// When a stored event happened, always as the clock time it was stored at, in the
+// student's time zone (the same column for status changes, set-up and the board's
+// messages); an event that happened during the flight also says its run time, as its
+// own part of the line ("t = 1.25 s").
+export function eventClock(ev) {
   const d = new Date(ev.at);
-  return Number.isNaN(d.getTime()) ? 'set-up' : d.toLocaleTimeString(undefined, { hour12: false });
+  return Number.isNaN(d.getTime()) ? '—' : d.toLocaleTimeString(undefined, { hour12: false });
 }
 
-// A run's events {at, t_s, kind, message} as a compact list: time, kind, message.
+// A run's events {at, t_s, kind, message} as a compact list: clock time, kind, message.
 export function eventItem(ev) {
   const kind = ev.kind || 'event';
-  return h('li', { class: kind, 'data-kind': kind, title: ev.at || undefined },
-    h('span', { class: 'when' }, eventWhen(ev)), h('span', { class: 'kind' }, kind),
-    h('span', { class: 'msg' }, ev.message || ''));
+  const runT = Number.isFinite(ev.t_s) ? `t = ${ev.t_s.toFixed(2)} s` : null;
+  return h('li', { class: kind, 'data-kind': kind,
+    title: [ev.at, runT && `run time ${runT}`].filter(Boolean).join(' · ') || undefined },
+  h('span', { class: 'when' }, eventClock(ev)), h('span', { class: 'kind' }, kind),
+  h('span', { class: 'msg' }, runT ? h('span', { class: 'run-t', title: 'run time' }, runT) : null, ev.message || ''));
 }
 
+// A long list shows its first and last events (the last says how the run ended) with a
+// button for the ones between; a short one shows them all.
+const EVENTS_SHOWN = 12, EVENTS_HEAD = 6, EVENTS_TAIL = 5;
 export function eventList(events, id) {
-  return h('ul', { class: 'events', id }, events.map(eventItem));
+  const ul = h('ul', { class: 'events', id });
+  if (events.length <= EVENTS_SHOWN) {
+    ul.append(...events.map(eventItem));
+    return ul;
+  }
+  const hidden = events.length - EVENTS_HEAD - EVENTS_TAIL;
+  const more = h('button', { class: 'btn small', type: 'button', id: id ? `${id}-all` : undefined },
+    `Show all ${events.length} events (${hidden} more)`);
+  const fold = h('li', { class: 'fold' }, more);
+  more.addEventListener('click', () => {
+    fold.replaceWith(...events.slice(EVENTS_HEAD, EVENTS_HEAD + hidden).map(eventItem));
+  });
+  ul.append(...events.slice(0, EVENTS_HEAD).map(eventItem), fold, ...events.slice(-EVENTS_TAIL).map(eventItem));
+  return ul;
 }

@@ -19,7 +19,9 @@
 // shows the server's refusal; ticked, the stored run has props_off. A run's page lists
 // its stored events. The server killed under a live view: the page says it is
 // reconnecting, and recovers with the run's final state once the server is back; on a
-// phone the header says the server is unreachable. No console error (a CSP violation
+// phone the header says the server is unreachable. review_checks.mjs: the reviewer's
+// findings of issue 6 (dark-mode axes, unreadable numbers, flat plots, events, board
+// filter, the list's state in the URL). No console error (a CSP violation
 // shows up as one) may occur. Screenshots of each view go to tests/artifacts/.
 import fs from 'node:fs';
 import os from 'node:os';
@@ -27,6 +29,7 @@ import path from 'node:path';
 import { spawn } from 'node:child_process';
 import { chromium } from 'playwright-core';
 import { ROOT, BIN, check, summary, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
+import { reviewChecks } from './review_checks.mjs';
 
 const ART = path.join(ROOT, 'tests/artifacts');
 fs.mkdirSync(ART, { recursive: true });
@@ -684,8 +687,8 @@ async function run(ctx, browser) {
     check(shown.some(e => e.kind === 'status' && e.message === 'running') && shown.some(e => e.kind === 'status' && e.message === 'done'),
       'and its status changes', shown);
     check((await page.textContent('#view')).includes('confirmed'), 'the run page says the propellers-off confirmation was given');
-    const box = await page.$eval('#run-events', el => ({ h: el.clientHeight, overflow: getComputedStyle(el).overflowY }));
-    check(box.overflow === 'auto' && box.h <= 14 * 15 + 2, 'the event list is compact and scrolls', box);
+    const box = await page.$eval('#run-events', el => ({ scrolls: el.scrollHeight > el.clientHeight + 1, items: el.children.length }));
+    check(!box.scrolls && box.items === shown.length, 'the event list shows every event, with no inner scroll', box);
     await shot(page, 'run-events.png');
   }
 
@@ -1130,7 +1133,7 @@ async function main() {
     });
     // WEB_STEPS=routeFlips runs only that part (while working on it); the default is all.
     const only = process.env.WEB_STEPS ? process.env.WEB_STEPS.split(',') : null;
-    for (const step of [run, routeFlips, tokenPrompt, endRace])
+    for (const step of [run, routeFlips, tokenPrompt, reviewChecks, endRace])
       if (!only || only.includes(step.name)) await step(ctx, browser);
   } catch (err) {
     check(false, 'no exception', err.stack);
