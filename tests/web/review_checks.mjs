@@ -264,7 +264,10 @@ async function urlState(page, srv) {
 const same = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
 
 export async function reviewChecks(ctx, browser) {
-  const srv = await startServer({ args: ['--board', 'virtual'] });
+  // REVIEW_WEB=DIR: the checks against another copy of the page (the one before the
+  // fixes, to see each check fail there).
+  const web = process.env.REVIEW_WEB ? ['--web', process.env.REVIEW_WEB] : [];
+  const srv = await startServer({ args: ['--board', 'virtual', ...web] });
   const page = await browser.newPage();
   const problems = [];
   page.on('pageerror', e => problems.push(e.stack || String(e)));
@@ -276,13 +279,15 @@ export async function reviewChecks(ctx, browser) {
     for (let i = 0; i < 10; i++) await post(srv, { scenario: 'paper-fig4', board: 'none', duration_s: 0.2 + 0.05 * i });
     await waitFinal(srv.base, motor.json.id, 30000);
     await waitFinal(srv.base, roll.json.id, 30000);
-    await darkMode(page, srv, roll.json.id);
-    await flatPlots(page, srv, motor.json.id);
-    await badNumbers(page, srv);
+    // Each part on its own: one that throws is counted failed and the next still runs.
+    const part = (fn, ...a) => fn(page, srv, ...a).catch(err => check(false, `${fn.name}: no exception`, err.stack));
+    await part(darkMode, roll.json.id);
+    await part(flatPlots, motor.json.id);
+    await part(badNumbers);
     check((await waitFinal(srv.base, virt.json.id, 90000)).status === 'done', 'the virtual-board run is done');
-    await events(page, srv, virt.json.id);
-    await boardFilter(page, srv);
-    await urlState(page, srv);
+    await part(events, virt.json.id);
+    await part(boardFilter);
+    await part(urlState);
     check(problems.length === 0, 'review checks: no console or script errors', problems);
   } finally {
     await page.close().catch(() => {});
