@@ -118,9 +118,10 @@ async function badNumbers(page, srv) {
       const before = await total(srv);
       posts.length = 0;
       await page.click('#start');
-      await page.waitForSelector('#start-form .alert.error', { timeout: 5000 }).catch(() => {});
+      await page.waitForFunction(() => document.querySelector('#start-form .alert.error') || /#\/live\//.test(location.hash),
+        null, { timeout: 5000 }).catch(() => {});
       await page.waitForTimeout(300);
-      const text = await page.textContent('#start-form .alert.error').catch(() => null);
+      const text = await page.evaluate(() => document.querySelector('#start-form .alert.error')?.textContent ?? null);
       return { text, posted: posts.length, stored: (await total(srv)) - before, url: page.url() };
     };
     await typeInto('#duration', '3e');
