@@ -153,7 +153,11 @@ static int list_filters(int argc, char **argv, store_list_query_t *q, const char
         const char *v;
         int m;
         if (cli_is_help(argv[i])) return cli_help("list");
-        if (strcmp(argv[i], "--json") == 0) { *as_json = true; continue; }
+        if (strcmp(argv[i], "--json") == 0) {
+            if (cli_once(&seen, "--json", "") != CLI_OK) return CLI_BAD_INPUT;
+            *as_json = true;
+            continue;
+        }
         if ((m = cli_opt_value(argc, argv, &i, "--db", db)) != 0) {
             if (m < 0 || cli_once(&seen, "--db", *db) != CLI_OK) return CLI_BAD_INPUT;
             continue;
@@ -235,6 +239,11 @@ int cli_list(int argc, char **argv)
         json_t *e;
         json_array_foreach(items, i, e) print_list_row(e, sort_metric);
     }
+    /* an empty answer to a scenario this build does not know: likely a misspelling
+     * (step_roll for step-roll); a note, not an error, as older runs may have one */
+    if (total == 0 && q.scenario[0] && !scenario_find(q.scenario))
+        fprintf(stderr, "hilbench: note: no scenario is named '%s' (hilbench scenarios "
+                        "lists them)\n", q.scenario);
     json_decref(items);
     store_close(st);
     return CLI_OK;
@@ -280,6 +289,10 @@ static int json_flag(int argc, char **argv, int *i, void *ctx)
     (void)argc;
     if (strcmp(argv[*i], "--json") != 0)
         return 0;
+    if (*(bool *)ctx) {
+        cli_bad("--json given twice: give it once");
+        return -1;
+    }
     *(bool *)ctx = true;
     return 1;
 }
@@ -458,7 +471,8 @@ static void print_scenario(const scenario_t *sc)
         const scenario_param_t *p = &sc->params[i];
         char dflt[48];
         snprintf(dflt, sizeof dflt, "%g%s%s", p->default_value, p->unit[0] ? " " : "", p->unit);
-        printf("    %-12s %-10s %s\n", p->key, dflt, p->description);
+        printf("    %-12s %-10s %s (%g..%g%s)\n", p->key, dflt, p->description, p->min, p->max,
+               p->integer ? ", whole" : "");
     }
     if (sc->closed_loop)
         printf("    (and any flight gain, e.g. --set ATC_RAT_RLL_P=0.03; a run's gains: show ID)\n");
@@ -470,7 +484,9 @@ int cli_scenarios(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         if (cli_is_help(argv[i]))
             return cli_help("scenarios");
-        if (strcmp(argv[i], "--json") == 0)
+        if (strcmp(argv[i], "--json") == 0 && as_json)
+            return cli_bad("--json given twice: give it once");
+        else if (strcmp(argv[i], "--json") == 0)
             as_json = true;
         else
             return cli_bad("unknown option '%s' for scenarios (see hilbench --help)", argv[i]);

@@ -146,6 +146,8 @@ static int parse_run_options(int argc, char **argv, run_options_t *o)
         if (cli_is_help(argv[i]))
             return cli_help(cmd);
         int r = parse_flag(o, argv[i]);
+        if (r == CLI_OK && cli_once(&o->seen, argv[i], "") != CLI_OK)
+            return CLI_BAD_INPUT; /* a flag twice, as any option (--lockstep --lockstep) */
         for (int k = 0; r < 0 && valued[k]; k++) {
             const char *v;
             int m = cli_opt_value(argc, argv, &i, valued[k], &v);
@@ -182,6 +184,16 @@ static void progress_bar(void *ctx, double progress01)
         fputc('\n', stderr);
 }
 
+/* A warning during the run: on a line of its own, not after the bar's figure. */
+static void say_warning(void *ctx, const char *text)
+{
+    (void)ctx;
+    if (bar_drawn)
+        fputc('\n', stderr);
+    bar_drawn = false;
+    fprintf(stderr, "hilbench: warning: %s\n", text);
+}
+
 /* setup_wall_s: the whole execution's wall time, said for a run stopped during its
  * set-up (its result has no steps and no step-loop wall time). */
 static void report(const run_options_t *o, const experiment_result_t *res, double setup_wall_s)
@@ -195,7 +207,7 @@ static void report(const run_options_t *o, const experiment_result_t *res, doubl
     if (res->status != EXP_FAILED && in_setup)
         fprintf(stderr, " during the set-up (after %.3f s wall)", setup_wall_s);
     else if (res->status != EXP_FAILED)
-        fprintf(stderr, ": %ld steps (%.3g s simulated) in %.3f s wall", res->steps, sim_s,
+        fprintf(stderr, ": %ld steps (%.6g s simulated) in %.3f s wall", res->steps, sim_s,
                 res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);
@@ -239,7 +251,7 @@ static int cmd_experiment(int argc, char **argv, bool is_run)
                              &st, &csv)) != CLI_OK)
         return rc;
     experiment_sinks_t sinks = {.store = st, .csv = csv,
-                                .hooks = {.stop = &stop_requested}};
+                                .hooks = {.stop = &stop_requested, .on_warning = say_warning}};
     if (isatty(STDERR_FILENO) && !(o.csv && strcmp(o.csv, "-") == 0 && isatty(STDOUT_FILENO)))
         sinks.hooks.on_progress = progress_bar;
     experiment_result_t res;

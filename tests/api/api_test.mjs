@@ -263,7 +263,8 @@ async function queueing() {
   const delRunning = await del(`/api/experiments/${a.json.id}`);
   check(delRunning.status === 409, 'DELETE of a running run is refused (409)', delRunning.status);
   const delQueued = await del(`/api/experiments/${b.json.id}`);
-  check(delQueued.status === 409, 'DELETE of a queued run is refused (409)', delQueued.status);
+  check(delQueued.status === 409 && /is queued: cancel it first/.test(delQueued.json?.error || ''),
+    'DELETE of a queued run is refused (409), "cancel it first"', [delQueued.status, delQueued.json]);
   await sleep(300);
   const aRun = await get(`/api/experiments/${a.json.id}`);
   check(aRun.json.status === 'running' && aRun.json.place === 0 && aRun.json.progress >= 0, 'the first runs', aRun.json);
@@ -1619,6 +1620,12 @@ async function queryArgs(doneId) {
   const still = await get(`/api/experiments/${doneId}`);
   check(d.status === 400 && /unknown query argument 'force'/.test(d.json?.error || '') && still.status === 200,
     'DELETE with ?force=1: 400, the run is still there', [d.status, d.json, still.status]);
+  // the live stream spells the end as GET does: a done run's reason is null, not ""
+  const live = await get(`/api/experiments/${doneId}/live`);
+  const endLine = (live.text.split('\n\n').find(b => b.startsWith('event: end')) || '').split('\ndata: ')[1];
+  const one = await get(`/api/experiments/${doneId}`);
+  check(endLine && JSON.parse(endLine).reason === null && one.json.reason === null,
+    "live end of a done run: reason null, as GET's", [endLine, one.json.reason]);
   const miss = await get('/api/nothing?x=1');
   check(miss.status === 404, 'an unknown endpoint with an argument is still a 404', miss.status);
 }
@@ -1628,6 +1635,12 @@ async function queryArgs(doneId) {
 async function smallPoints() {
   const v = await get('/vendor/nothing.js');
   check(v.status === 404 && /\/vendor\/nothing\.js/.test(v.json?.error || ''), 'a 404 under /vendor/ names /vendor/FILE', v.json);
+  for (const p of ['/.git/config', '/vendor/', '/apix', '/a/../../etc/passwd.js']) {
+    const r = await get(p);
+    check(r.status === 404 && (r.json?.error || '').startsWith('no such file: /'), `a static 404 (${p}) names the path`, r.json);
+  }
+  const tr = await request(srv.base, { method: 'TRACE', path: '/api/health' });
+  check(tr.status === 405 && /GET, HEAD/.test(tr.headers?.allow || ''), 'TRACE: 405 with Allow, not 415', [tr.status, tr.headers?.allow]);
   const w = await get('/nothing.js');
   check(w.status === 404 && /no such file: \/nothing\.js/.test(w.json?.error || ''), 'and one under / names /FILE', w.json);
   const u = new URL(srv.base);
