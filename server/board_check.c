@@ -334,6 +334,12 @@ int board_check_main(int argc, char **argv)
                     printf("  the board's answers do not all name the frame they answer: a "
                            "run would fly on held steps\n");
                     status = 1;
+                } else if (hil_hist_quantile(&p.st.latency_ms, 0.5) > 250.0) {
+                    /* frames given up on after 0.5 s count as lost: late, not lost */
+                    printf("  the board answers, but late (latency p50 %.0f ms): a loaded "
+                           "machine, or a slow bridge between them? A run would fly on held "
+                           "steps\n", hil_hist_quantile(&p.st.latency_ms, 0.5));
+                    status = 1;
                 } else if (p.st.frames_lost * 20 > (uint64_t)p.frames_sent) {
                     printf("  the link lost %llu of %ld frames (more than 5 %%): a run would fly "
                            "on held steps; check the cable, the baud rate, the bridge\n",

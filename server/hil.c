@@ -135,6 +135,19 @@ static bool setup_echo_sent(const hil_run_t *h, uint32_t echo)
     return g < h->frame_index && (uint32_t)hil_frame_time_us(h, g) == echo;
 }
 
+/* Each answer during the set-up, as it is parsed: one naming a set-up frame sent is
+ * the board alive; one naming none is counted (with its echo, for the reason). */
+static void on_setup_answer(void *ctx, const hil_answer_t *a)
+{
+    hil_run_t *h = ctx;
+    if (setup_echo_sent(h, a->echo)) {
+        h->setup_matched++;
+    } else {
+        h->setup_wrong_echoes++;
+        h->setup_wrong_echo = a->echo;
+    }
+}
+
 /* Set-up: a board that answered no frame it was sent for HIL_SILENT_MS since its
  * heartbeat is silent (a frozen process, a bridge that lost its board, or answers
  * whose echo names no frame: those are no sign that the frames are flown); a set-up
@@ -144,17 +157,9 @@ static bool setup_echo_sent(const hil_run_t *h, uint32_t echo)
 static int setup_alive(hil_run_t *h)
 {
     int64_t now = now_ns();
-    if (!h->setup_heard_ns) {
-        h->setup_answers = h->s.answers;
+    if (!h->setup_heard_ns || h->setup_matched != h->setup_answers) {
+        h->setup_answers = h->setup_matched;
         h->setup_heard_ns = now;
-    } else if (h->s.answers != h->setup_answers) {
-        h->setup_answers = h->s.answers;
-        if (h->winding_down || setup_echo_sent(h, h->s.last.echo)) {
-            h->setup_heard_ns = now;
-        } else {
-            h->setup_wrong_echoes++;
-            h->setup_wrong_echo = h->s.last.echo;
-        }
     }
     if (h->winding_down || !h->s.have_heartbeat)
         return 0;
@@ -840,6 +845,8 @@ static void wind_down(hil_run_t *h, bool armed)
     if (h->board_silent) { /* armed or not (it may have armed unheard): one disarm */
         float p[7] = { 0 };
         hil_send_command(&h->s, HIL_MAV_CMD_ARM_DISARM, p, h->confirmation++);
+        if (spinning) /* not waited for: a silent board confirms nothing */
+            unconfirmed_disarm(h);
     } else if (spinning && arm(h, false) != 0) {
         unconfirmed_disarm(h);
     }
@@ -1058,6 +1065,8 @@ static int set_up(hil_run_t *h, bool *armed)
         return -1;
     }
     hil_session_init(&h->s, h->board.link);
+    h->s.on_answer = on_setup_answer; /* the step loop puts its own in place */
+    h->s.on_answer_ctx = h;
     corruption_hook(h);
     rest_from_plant(h);
     stage(h, h->board.is_serial ? "waiting for its heartbeat (a board the port reset boots in ~2 s)"

@@ -81,9 +81,10 @@ typedef struct hil_run {
      * and the wall-clock end of the set-up's allowance */
     uint64_t unmatched_at_step;    /* answers_unmatched when lockstep's frame went out */
     uint64_t setup_answers_late;   /* answers to set-up frames after the steps began */
-    uint64_t setup_answers;
+    uint64_t setup_matched;        /* set-up answers naming a set-up frame sent */
+    uint64_t setup_answers;        /* setup_matched at the last look */
     int64_t setup_heard_ns;        /* the newest answer naming a set-up frame sent */
-    uint64_t setup_wrong_echoes;   /* answers seen naming none (checked at each look) */
+    uint64_t setup_wrong_echoes;   /* set-up answers naming no frame sent */
     uint32_t setup_wrong_echo;     /* the last such echo, for the reason */
     int64_t setup_deadline_ns;
     double setup_limit_s;

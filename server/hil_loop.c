@@ -653,7 +653,7 @@ static exp_status_t rt_steps(hil_run_t *h)
      * whose echo names none, or a repeat of an old one, is no sign of that and would
      * hold stale motors for good */
     uint64_t answers_seen = h->st.frames_received + h->setup_answers_late;
-    uint64_t unmatched_seen = h->st.answers_unmatched;
+    uint64_t unmatched_seen = h->st.answers_unmatched, duplicates_seen = h->st.answers_duplicate;
     spin_t spin = { .margin_ns = SPIN_MIN_NS };
     while (!run_done(rc)) {
         sleep_until(&spin, release);
@@ -721,6 +721,7 @@ static exp_status_t rt_steps(hil_run_t *h)
             answers_seen = h->st.frames_received + h->setup_answers_late;
             last_answer_ns = now_ns();
             unmatched_seen = h->st.answers_unmatched;
+            duplicates_seen = h->st.answers_duplicate;
         } else if (now_ns() - last_answer_ns > (int64_t)HIL_SILENT_MS * 1000000) {
             char why[256];
             if (!hil_board_alive(&h->board, why, sizeof why))
@@ -728,11 +729,16 @@ static exp_status_t rt_steps(hil_run_t *h)
             else {
                 h->board_silent = true;
                 uint64_t wrong = h->st.answers_unmatched - unmatched_seen;
+                uint64_t repeats = h->st.answers_duplicate - duplicates_seen;
                 if (wrong)
                     snprintf(h->reason, sizeof h->reason,
                              "board silent: no answer named a sensor frame sent for %d s "
                              "(%" PRIu64 " answers with a wrong echo)",
                              HIL_SILENT_MS / 1000, wrong);
+                else if (repeats)
+                    snprintf(h->reason, sizeof h->reason,
+                             "board silent: no new answer for %d s (%" PRIu64 " repeats of "
+                             "answers already given)", HIL_SILENT_MS / 1000, repeats);
                 else
                     snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
                              HIL_SILENT_MS / 1000);
@@ -834,7 +840,10 @@ static void sched_warning(hil_run_t *h, const rt_job_t *j)
     char note[256];
     snprintf(note, sizeof note, "%s%s%s", j->sched_note, j->sched_note[0] && !j->locked ? "; " : "",
              j->locked ? "" : "mlockall not permitted: memory may page");
-    fprintf(stderr, "hilbench: %s\n", note);
+    if (j->user_hooks.on_warning) /* the loop's own hooks are in place meanwhile */
+        j->user_hooks.on_warning(j->user_hooks.ctx, note);
+    else
+        fprintf(stderr, "hilbench: warning: %s\n", note);
     hil_event(h, NAN, "warning", note);
 }
 

@@ -20,6 +20,11 @@ done
 mk() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -s -j2 BUILD="$T/b" DEPS_STAMP=build/.deps-ok "$@"; }
 main_sum=$(sha256sum build/firmware_shim.elf build/avr/flags.stamp 2>/dev/null)
 
+# The flash budget (DESIGN: 32 KB of the chip's 256 KB, the share a firmware of ours
+# may take): .text + .data of the default build.
+read -r fw_text fw_data _ < <(avr-size build/firmware_shim.elf | awk 'NR == 2 { print $1, $2 }')
+check "firmware flash .text + .data = $((fw_text + fw_data)) B <= 32768 B budget" le "$((fw_text + fw_data))" 32768
+
 # refused WHAT PHRASE MAKE-ARGS...: the build fails saying PHRASE, with nothing compiled.
 refused() {
   local what=$1 phrase=$2; shift 2

@@ -201,6 +201,10 @@ check "every echo wrong: said so ($(tr '\n' '|' <"$T/out"))" grep -q "its [0-9]*
 start_peer --answer-delay-ms 1500
 "$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
 check "answers 1.5 s late: said to be late, not missing ($(tr '\n' '|' <"$T/out"))" grep -q "the board answers, but late" "$T/out"
+start_peer --answer-delay-ms 600
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
+check "answers 0.6 s late: late, not lost ($(tr '\n' '|' <"$T/out"))" \
+  bash -c 'grep -q "the board answers, but late" "$0" && ! grep -q "the link lost" "$0"' "$T/out"
 start_peer --dup-every 3
 "$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/out" 2>&1
 check "answers twice: counted, still OK" grep -q "^board OK" "$T/out"

@@ -109,6 +109,13 @@ check "disarm unconfirmed: the run is done" eq "$(field "$DB" "$id" status)" don
 check "disarm unconfirmed: the board was asked" grep -q "disarm ignored" "$PEER_LOG"
 check "disarm unconfirmed: said on stderr" grep -q "warning: the board did not confirm the disarm" "$T/err"
 check "disarm unconfirmed: stored as a warning" grep -q "warning  the board did not confirm the disarm" <<<"$("$HB" show "$id" --db "$DB")"
+# a board gone silent (here: answers that name no frame) while armed is sent one
+# disarm, not waited for: unconfirmed, and said
+export HIL_PEER_DEBUG=1; start_peer --ignore-disarm --wrong-every 1 --from 300; unset HIL_PEER_DEBUG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --realtime --duration 4)
+check "silent while armed: aborted" eq "$(field "$DB" "$id" status)" aborted
+check "silent while armed: the disarm was sent" grep -q "disarm ignored" "$PEER_LOG"
+check "silent while armed: the unconfirmed disarm said" grep -q "warning: the board did not confirm the disarm" "$T/err"
 check "a confirmed disarm is not warned about" not grep -q "did not confirm the disarm" <<<"$("$HB" show "$id_ref" --db "$DB")"
 
 start_peer --late-every 60 --from 1000

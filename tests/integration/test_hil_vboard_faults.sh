@@ -79,7 +79,7 @@ check "vboard frozen mid-run: the frozen vboard reaped" gone "$VB"
 freeze_mid_run --realtime
 check "vboard frozen in real time: aborted" eq "$(field "$DB" "$id" status)" aborted
 check "vboard frozen in real time: the board stopped reading ($(reason "$DB" "$id"))" \
-  grep -q "^link lost: the board stopped reading its link\|^board silent" <<<"$(reason "$DB" "$id")"
+  grep -q "^link lost: the board stopped reading its link (the virtual board: wrote [0-9]* of [0-9]* bytes before the deadline)" <<<"$(reason "$DB" "$id")"
 check "vboard frozen in real time: over within 3.5 s (${dt} ms)" le "$dt" 3500
 check "vboard frozen in real time: the frozen vboard reaped" gone "$VB"
 
