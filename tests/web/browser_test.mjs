@@ -309,8 +309,8 @@ async function run(ctx, browser) {
   check(said, 'the board\'s messages (its build id) appear in the live view as they come',
     await page.textContent('#live-messages').catch(() => null));
   // a run may say up to 200 messages: the live list scrolls in its own box, under the plots' way
-  const box = await page.$eval('#live-messages', el => { const c = getComputedStyle(el); return [c.overflowY, parseFloat(c.maxHeight)]; });
-  check(box[0] === 'auto' && box[1] > 0 && box[1] < 400, 'the live messages scroll in a bounded box', box);
+  const liveBox = await page.$eval('#live-messages', el => { const c = getComputedStyle(el); return [c.overflowY, parseFloat(c.maxHeight)]; });
+  check(liveBox[0] === 'auto' && liveBox[1] > 0 && liveBox[1] < 400, 'the live messages scroll in a bounded box', liveBox);
   await shot(page, 'live-virtual-setup.png');
   await checkLivePlots(page, srv.base, virt.json.id, true, 'live, virtual board');
   await shot(page, 'live-virtual.png');
