@@ -593,6 +593,57 @@ static void sleep_until(spin_t *sp, int64_t t_ns)
     }
 }
 
+/* Real time: alive means answering the frames sent (a set-up frame's late answer too:
+ * a board far behind is slow, not silent, and is warned about as such); an answer whose
+ * echo names none, or a repeat of an old one, is no sign of that and would hold stale
+ * motors for good. The counts at the last sign of life, for the reason. */
+typedef struct silence {
+    uint64_t alive, unmatched, duplicates;
+    int64_t heard_ns;
+} silence_t;
+
+static uint64_t signs_of_life(const hil_run_t *h)
+{
+    return h->st.frames_received + h->setup_answers_late;
+}
+
+static void silence_heard(const hil_run_t *h, silence_t *w)
+{
+    *w = (silence_t){signs_of_life(h), h->st.answers_unmatched, h->st.answers_duplicate,
+                     now_ns()};
+}
+
+/* true when HIL_SILENT_MS passed without a sign of life: h->reason says how */
+static bool silence_watch(hil_run_t *h, silence_t *w)
+{
+    if (signs_of_life(h) != w->alive) {
+        silence_heard(h, w);
+        return false;
+    }
+    if (now_ns() - w->heard_ns <= (int64_t)HIL_SILENT_MS * 1000000)
+        return false;
+    char why[256];
+    if (!hil_board_alive(&h->board, why, sizeof why)) {
+        snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
+        return true;
+    }
+    h->board_silent = true;
+    uint64_t wrong = h->st.answers_unmatched - w->unmatched;
+    uint64_t repeats = h->st.answers_duplicate - w->duplicates;
+    if (wrong)
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent: no answer named a sensor frame sent for %d s "
+                 "(%" PRIu64 " answers with a wrong echo)", HIL_SILENT_MS / 1000, wrong);
+    else if (repeats)
+        snprintf(h->reason, sizeof h->reason,
+                 "board silent: no new answer for %d s (%" PRIu64 " repeats of answers "
+                 "already given)", HIL_SILENT_MS / 1000, repeats);
+    else
+        snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
+                 HIL_SILENT_MS / 1000);
+    return true;
+}
+
 /* Collect answers as they come, until shortly before the next release (before the
  * spin, with 300 µs for the last read to end). */
 static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
@@ -647,13 +698,8 @@ static exp_status_t rt_steps(hil_run_t *h)
     h->queued_bytes = 0;
     h->queued_at_ns = now_ns();
     long applied = h->best_step;
-    int64_t last_answer_ns = now_ns();
-    /* alive means answering the frames sent (a set-up frame's late answer too: a
-     * board far behind is slow, not silent, and is warned about as such); an answer
-     * whose echo names none, or a repeat of an old one, is no sign of that and would
-     * hold stale motors for good */
-    uint64_t answers_seen = h->st.frames_received + h->setup_answers_late;
-    uint64_t unmatched_seen = h->st.answers_unmatched, duplicates_seen = h->st.answers_duplicate;
+    silence_t watch;
+    silence_heard(h, &watch);
     spin_t spin = { .margin_ns = SPIN_MIN_NS };
     while (!run_done(rc)) {
         sleep_until(&spin, release);
@@ -717,34 +763,8 @@ static exp_status_t rt_steps(hil_run_t *h)
             hil_link_lost(h);
             return EXP_ABORTED;
         }
-        if (h->st.frames_received + h->setup_answers_late != answers_seen) {
-            answers_seen = h->st.frames_received + h->setup_answers_late;
-            last_answer_ns = now_ns();
-            unmatched_seen = h->st.answers_unmatched;
-            duplicates_seen = h->st.answers_duplicate;
-        } else if (now_ns() - last_answer_ns > (int64_t)HIL_SILENT_MS * 1000000) {
-            char why[256];
-            if (!hil_board_alive(&h->board, why, sizeof why))
-                snprintf(h->reason, sizeof h->reason, "link lost: %.200s", why);
-            else {
-                h->board_silent = true;
-                uint64_t wrong = h->st.answers_unmatched - unmatched_seen;
-                uint64_t repeats = h->st.answers_duplicate - duplicates_seen;
-                if (wrong)
-                    snprintf(h->reason, sizeof h->reason,
-                             "board silent: no answer named a sensor frame sent for %d s "
-                             "(%" PRIu64 " answers with a wrong echo)",
-                             HIL_SILENT_MS / 1000, wrong);
-                else if (repeats)
-                    snprintf(h->reason, sizeof h->reason,
-                             "board silent: no new answer for %d s (%" PRIu64 " repeats of "
-                             "answers already given)", HIL_SILENT_MS / 1000, repeats);
-                else
-                    snprintf(h->reason, sizeof h->reason, "board silent: no answer for %d s",
-                             HIL_SILENT_MS / 1000);
-            }
+        if (silence_watch(h, &watch))
             return EXP_ABORTED;
-        }
     }
     /* late answers still count for loss and latency */
     int64_t drain_end = now_ns() + 200000000;
