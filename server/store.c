@@ -291,6 +291,8 @@ int store_reader_get(store_t *st, sqlite3 **out, char *err, size_t errlen)
         *out = db;
         return STORE_OK;
     }
+    if (st->read_only)
+        return store_connect_read_only(st, out, err, errlen);
     return store_connect(st->path, 0, out, err, errlen);
 }
 
@@ -579,6 +581,10 @@ static int build_new_store(store_t *st, const char *file, char *err, size_t errl
                           : e == ENAMETOOLONG ? "the path is too long"
                           : e == EEXIST       ? "no name for a new file is free beside it"
                                               : strerror(e);
+        char place[4200];
+        if ((e == EROFS || e == EACCES || e == EPERM) &&
+            store_read_only_place(file, place, sizeof place))
+            why = place; /* "its directory D is read-only (…)" */
         return new_store_fail(st, file, e, why, err, errlen);
     }
     sqlite3 *db = NULL;
@@ -601,6 +607,32 @@ static int build_new_store(store_t *st, const char *file, char *err, size_t errl
     return rc;
 }
 
+/* A store this process cannot write (a read-only mount, a copy on a CD): a run's open
+ * (STORE_OPEN_RUN) is refused, naming why, before anything is touched; the others
+ * (queries, serve) read it as it is: no migration, no marking of dead runs, no
+ * ballast, and every write on the handle refused (store_refuse_write). */
+static int open_read_only(store_t *st, const char *file, const char *place,
+                          unsigned flags, char *err, size_t errlen)
+{
+    if (flags & STORE_OPEN_RUN)
+        return store_fail(err, errlen, STORE_BAD_INPUT, "cannot store a run in %s: %s "
+                          "(list, show and export can still read it)", st->path, place);
+    int rc = store_open_read_only(st, file, place, err, errlen);
+    if (rc)
+        return rc;
+    store_set_busy(st->db, &st->wait);
+    int64_t version = 0;
+    if ((rc = classify(st->db, st->path, &version, err, errlen)))
+        return rc;
+    if (version == 0)
+        return store_fail(err, errlen, (flags & STORE_OPEN_NOCREATE) ? STORE_NOT_FOUND
+                                                                     : STORE_BAD_INPUT,
+                          "%s holds no hilbench store (an empty SQLite database)", st->path);
+    /* an older schema is read as it is: a read-only store cannot be migrated, and
+     * version 1 differs only in how new ids are given */
+    return check_samples_columns(st->db, err, errlen);
+}
+
 static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
 {
     /* A symlink, dangling or not, stands for the file it points to: a new store is
@@ -617,6 +649,11 @@ static int open_checked(store_t *st, unsigned flags, char *err, size_t errlen)
                               "%s is not a database (not a regular file)", st->path);
         if ((flags & STORE_OPEN_NOCREATE) && holds_no_store(st->path, &sb))
             return store_fail(err, errlen, STORE_NOT_FOUND, "%s is empty", st->path);
+        /* (a file with something in it: an empty one cannot be read as a store, and
+         * one of /proc's, always empty, is said as the place it is) */
+        char place[4200];
+        if (sb.st_size > 0 && store_read_only_place(file, place, sizeof place))
+            return open_read_only(st, file, place, flags, err, errlen);
         if (!(flags & STORE_OPEN_NOCREATE))
             store_drop_leftovers(file, &sb);
     } else if (flags & STORE_OPEN_NOCREATE) {
@@ -786,7 +823,7 @@ int store_open_watched(store_t **out, const char *path, unsigned flags,
     }
     /* The ballast is for a store that runs are written to: a query (list, show,
      * export, which open with NOCREATE) leaves the directory as it found it. */
-    if (!(flags & STORE_OPEN_NOCREATE))
+    if (!(flags & STORE_OPEN_NOCREATE) && !st->read_only)
         store_reserve_make(st->path); /* no room: a run's creation says so */
     *out = st;
     return STORE_OK;

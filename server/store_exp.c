@@ -71,6 +71,8 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
     if (strcmp(mode, "lockstep") != 0 && strcmp(mode, "realtime") != 0)
         return store_fail(err, errlen, STORE_BAD_INPUT,
                           "mode must be lockstep or realtime, not %s", mode);
+    if (st->read_only)
+        return store_refuse_write(st, err, errlen);
     /* A run starts only with its ballast in place: on a disk already full, the write
      * that ends it could fail, and it would stay queued or running. */
     int full = store_reserve_make(st->path);
@@ -565,6 +567,8 @@ static int delete_rows(store_t *st, const char *sql, int64_t id, char *err, size
 
 int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
 {
+    if (st->read_only)
+        return store_refuse_write(st, err, errlen);
     pthread_mutex_lock(&st->lock);
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
     store_status_t cur = STORE_DONE;

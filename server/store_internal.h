@@ -36,7 +36,13 @@ struct store {
     pthread_mutex_t lock;
     char *path;
     int recovered;
-    char warning[320]; /* what opening could not do ("" if nothing) */
+    char warning[1024]; /* what opening could not do ("" if nothing) */
+    /* A store that cannot be written (store_readonly.c): every connection opens
+     * ro_uri on ro_vfs ("" = the default), and writes are refused. */
+    bool read_only;
+    char ro_uri[4200];
+    char ro_vfs[32];
+    char ro_place[4200]; /* why it cannot be written: "its directory D is read-only (…)" */
     int64_t max_pages; /* 0 = no limit (a test's stand-in for a small disk) */
     struct { const char *sql; sqlite3_stmt *stmt; } cache[STORE_STMT_CACHE];
     /* Idle reader connections, reused by columns and cursors (own lock). */
@@ -72,6 +78,20 @@ void store_owner_set_proc_root(const char *dir);
 int store_reserve_make(const char *db_path);
 /* Frees the ballast beside the database (after a full disk). */
 void store_reserve_release(const char *db_path);
+
+/* Whether the store at file cannot be written here (its directory or the file itself
+ * is read-only to this process): 1 with what says so in what ("its directory D is
+ * read-only (Read-only file system)"), else 0. */
+int store_read_only_place(const char *file, char *what, size_t len);
+/* Opens the store at file read-only into st->db (store_readonly.c's ladder: mode=ro,
+ * immutable=1, or no shared memory), place being store_read_only_place's words; sets
+ * st->read_only and, when the reader cannot see a writer, st->warning. */
+int store_open_read_only(store_t *st, const char *file, const char *place, char *err,
+                         size_t errlen);
+/* One more connection to a read-only store, as st->db was opened. */
+int store_connect_read_only(const store_t *st, sqlite3 **out, char *err, size_t errlen);
+/* The error for a write on a read-only store (STORE_BAD_INPUT), naming why. */
+int store_refuse_write(const store_t *st, char *err, size_t errlen);
 
 /* Schema text embedded from db/schema.sql (store_schema.c). */
 extern const char store_schema_sql[];

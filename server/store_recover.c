@@ -90,6 +90,8 @@ int store_mark_interrupted(store_t *st, char *err, size_t errlen)
 
 int store_mark_dead_runs(store_t *st, char *err, size_t errlen)
 {
+    if (st->read_only)
+        return STORE_OK; /* nothing can be marked; the open said it is read-only */
     pthread_mutex_lock(&st->lock);
     int rc = store_mark_interrupted(st, err, errlen);
     pthread_mutex_unlock(&st->lock);

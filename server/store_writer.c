@@ -586,6 +586,8 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
                        store_writer_t **out, char *err, size_t errlen)
 {
     *out = NULL;
+    if (st->read_only)
+        return store_refuse_write(st, err, errlen);
     /* the ballast again as the rows begin: a run that waited in a queue (or beside
      * another run) may find it spent by a run that met the full disk meanwhile, and
      * without it this run's end could not be stored */

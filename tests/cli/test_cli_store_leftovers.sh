@@ -150,7 +150,7 @@ if as_user true 2>/dev/null; then
   rc=$?
   check "a symlink into a read-only directory: exit 2 (got $rc)" [ "$rc" -eq 2 ]
   check "names the target ($(tail -n 1 "$T/err"))" \
-    grep -qx "hilbench: cannot make the store at ro/x.db (the target of l.db): Permission denied" "$T/err"
+    grep -qx "hilbench: cannot make the store at ro/x.db (the target of l.db): its directory ro is read-only (Permission denied)" "$T/err"
   check "nothing made in it" [ -z "$(ls -A "$T/p/ro")" ]
 else
   echo "cannot run as another user here: the read-only target is not tested"

@@ -1,0 +1,134 @@
+#!/usr/bin/env bash
+# test_cli_store_readonly.sh — a store on a read-only file system (a read-only bind
+# mount, made in a mount namespace of this test's own so that nothing outlives it)
+# is read by list, show, export and serve in each shape a copy can have:
+# - with its -wal but no -shm (SQLite's mode=ro cannot open it: read with the log's
+#   index in memory), with the note on stderr that a concurrent writer is not seen;
+# - with -wal and -shm (mode=ro);
+# - checkpointed, without -wal or -shm (immutable=1), with its note;
+# and every run (sim, run) on it exits 2 naming the read-only directory, with every
+# file of the store byte for byte as it was.
+# Without a way to mount (no unshare, no right to mount) a non-root user's chmod'd
+# directory stands in; as root without one the test says what is not tested.
+if [ -z "${HB_RO_NS:-}" ] && command -v unshare >/dev/null 2>&1; then
+  flag=-m
+  [ "$(id -u)" -ne 0 ] && flag=-rm
+  if unshare $flag true 2>/dev/null; then
+    HB_RO_NS=1 exec unshare $flag bash "$0" "$@"
+  fi
+fi
+. "$(dirname "$0")/lib.sh"
+
+SRC=$T/src RO=$T/ro
+mkdir -p "$SRC" "$RO"
+MOUNTED=0
+ro_mount() { # the read-only view of $SRC at $RO
+  if mount --bind "$SRC" "$RO" 2>"$T/mount.err" &&
+     mount -o remount,ro,bind "$RO" 2>>"$T/mount.err"; then
+    MOUNTED=1
+    return 0
+  fi
+  [ "$MOUNTED" = 0 ] && umount "$RO" 2>/dev/null
+  if [ "$(id -u)" -ne 0 ]; then # chmod binds a user who is not root
+    rmdir "$RO" && ln -s "$SRC" "$RO" && chmod a-w "$SRC" && return 0
+  fi
+  echo "cannot make a read-only mount ($(cat "$T/mount.err")): the read-only store is not tested"
+  return 1
+}
+ro_umount() {
+  if [ "$MOUNTED" = 1 ]; then umount "$RO"; MOUNTED=0; else chmod u+w "$SRC"; fi
+}
+trap 'ro_umount 2>/dev/null; cleanup' EXIT
+
+DB=$SRC/h.db
+"$HB" sim --scenario hover --duration 1 --db "$DB" >/dev/null 2>&1
+"$HB" sim --scenario step-roll --duration 2 --db "$DB" >/dev/null 2>&1
+"$HB" export 2 --db "$DB" >"$T/export.want"
+rm -f "$DB-reserve"
+sums() { (cd "$SRC" && ls -a && md5sum h.db*) 2>&1; }
+
+# reads_all SHAPE NOTE: list, show, export and serve on $RO/h.db; NOTE (a regex) is
+# what stderr must say, or "" for nothing
+reads_all() {
+  local shape=$1 note=$2 rdb=$RO/h.db
+  "$HB" list --db "$rdb" >"$T/list" 2>"$T/err"
+  rc=$?
+  check "$shape: list exits 0 ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
+  check "$shape: list shows both runs done" eq "$(grep -c ' done ' "$T/list")" 2
+  if [ -n "$note" ]; then
+    check "$shape: the note says a concurrent writer is not seen ($(cat "$T/err"))" \
+      grep -q "warning: .*read-only.*$note.*not seen" "$T/err"
+  else
+    check "$shape: nothing on stderr ($(cat "$T/err"))" [ ! -s "$T/err" ]
+  fi
+  "$HB" show 2 --db "$rdb" --json >"$T/show" 2>/dev/null
+  check "$shape: show gives run 2 done" grep -q '"status": "done"' "$T/show"
+  "$HB" export 2 --db "$rdb" >"$T/export" 2>/dev/null
+  check "$shape: export gives every row" cmp -s "$T/export" "$T/export.want"
+  local port=$((20000 + RANDOM % 20000)) pid
+  "$HB" serve --listen "127.0.0.1:$port" --db "$rdb" >"$T/serve.out" 2>&1 &
+  pid=$!
+  CHILDREN+=("$pid")
+  if wait_serving "$pid" "$T/serve.out"; then
+    local got
+    got=$(curl -s "http://127.0.0.1:$port/api/experiments" | grep -o '"status": *"done"' | wc -l)
+    check "$shape: serve lists both runs done ($got)" eq "$got" 2
+    local code
+    code=$(curl -s -o "$T/post" -w '%{http_code}' -H 'Content-Type: application/json' \
+      -d '{"scenario": "hover", "board": "none", "duration_s": 1}' \
+      "http://127.0.0.1:$port/api/experiments")
+    check "$shape: serve refuses a new run ($code: $(head -c 200 "$T/post"))" \
+      grep -q "read-only" "$T/post"
+  else
+    fail "$shape: serve opens the store ($(head -c 300 "$T/serve.out"))"
+  fi
+  kill "$pid" 2>/dev/null
+  wait "$pid" 2>/dev/null
+  CHILDREN=()
+}
+
+# refuses_runs SHAPE: sim and run exit 2 naming the directory; nothing changes
+refuses_runs() {
+  local shape=$1 before
+  before=$(sums)
+  "$HB" sim --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
+  rc=$?
+  check "$shape: sim exits 2 ($rc)" [ $rc -eq 2 ]
+  check "$shape: naming the read-only directory ($(cat "$T/err"))" \
+    grep -q "cannot store a run in $RO/h.db: its directory $RO is read-only" "$T/err"
+  "$HB" run --board none --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
+  rc=$?
+  check "$shape: run exits 2 ($rc: $(cat "$T/err"))" [ $rc -eq 2 ]
+  "$HB" sim --scenario hover --duration 1 --db "$RO/new.db" >/dev/null 2>"$T/err"
+  rc=$?
+  check "$shape: a new store there exits 2 ($rc)" [ $rc -eq 2 ]
+  check "$shape: naming the directory ($(cat "$T/err"))" grep -q "its directory $RO is read-only" "$T/err"
+  check "$shape: nothing stored changed" eq "$(sums)" "$before"
+}
+
+if ! ro_mount; then
+  summary
+  exit
+fi
+ro_umount
+
+# ---- a copy with its write-ahead log but no -shm ----
+rm -f "$DB-shm"
+check "the runs' last commits are in the write-ahead log" [ -s "$DB-wal" ]
+ro_mount && reads_all "no -shm" "write-ahead log indexed in this process's memory" &&
+  refuses_runs "no -shm"
+ro_umount
+
+# ---- a whole copy: -wal and -shm ----
+"$HB" list --db "$DB" >/dev/null 2>&1 # makes the -shm again
+check "the -shm is back" [ -e "$DB-shm" ]
+ro_mount && reads_all "with -shm" "" && refuses_runs "with -shm"
+ro_umount
+
+# ---- checkpointed: no -wal, no -shm ----
+sqlite3 "$DB" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
+check "sqlite3 took the -wal and -shm away" [ ! -e "$DB-wal" ] && [ ! -e "$DB-shm" ]
+ro_mount && reads_all "no -wal" "database file alone" && refuses_runs "no -wal"
+ro_umount
+
+summary
