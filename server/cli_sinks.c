@@ -184,6 +184,18 @@ static const char *side_file_of_database(const char *csv)
     return NULL;
 }
 
+/* A run's own ballast beside the store (DB-reserve-ID), by its name: true if csv is
+ * one. */
+static bool run_ballast_named(const char *csv, const char *db)
+{
+    char prefix[4096];
+    if (snprintf(prefix, sizeof prefix, "%s-reserve-", db) >= (int)sizeof prefix)
+        return false;
+    size_t n = strlen(prefix);
+    return strncmp(csv, prefix, n) == 0 && csv[n] &&
+           strspn(csv + n, "0123456789") == strlen(csv + n);
+}
+
 /* The CSV file must not be a store or any SQLite file: truncating it would destroy
  * what it holds. db is always the store's path (--db or the default), with or without
  * --no-db: the default store is still there to be destroyed. */
@@ -192,6 +204,9 @@ static int check_csv_target(const char *csv, const char *db)
     const char *what = side_file_of_database(csv);
     if (what)
         return cli_bad("--csv %s is %s beside it: name another file", csv, what);
+    if (run_ballast_named(csv, db))
+        return cli_bad("--csv %s is a run's reserve (ballast) file beside the store (%s): "
+                       "name another file", csv, db);
     int fd = open(csv, O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0)
         return CLI_OK; /* missing (made later) or unreadable (open_csv_file says why) */

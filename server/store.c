@@ -722,10 +722,34 @@ static void reserve_path(const char *db_path, char *out, size_t len)
     snprintf(out, len, "%s-reserve", file); /* beside the file itself, as its WAL is */
 }
 
+static int reserve_file_make(const char *path);
+
 int store_reserve_make(const char *db_path)
 {
     char path[4096];
     reserve_path(db_path, path, sizeof path);
+    return reserve_file_make(path);
+}
+
+void store_reserve_release(const char *db_path)
+{
+    char path[4096];
+    reserve_path(db_path, path, sizeof path);
+    unlink(path);
+}
+
+/* A run's own ballast, FILE-reserve-ID: made as its rows begin, released (under the
+ * write lock) only for its own end, so that another run that met the same full disk
+ * and spent the store's ballast cannot leave this one without room for its end. */
+static void run_reserve_path(const char *db_path, int64_t id, char *out, size_t len)
+{
+    char base[4096];
+    reserve_path(db_path, base, sizeof base);
+    snprintf(out, len, "%.4060s-%lld", base, (long long)id);
+}
+
+static int reserve_file_make(const char *path)
+{
     struct stat sb;
     if (stat(path, &sb) == 0 && sb.st_size >= STORE_RESERVE_BYTES)
         return 0;
@@ -739,11 +763,18 @@ int store_reserve_make(const char *db_path)
     return rc;
 }
 
-void store_reserve_release(const char *db_path)
+int store_run_reserve_make(const char *db_path, int64_t id)
 {
     char path[4096];
-    reserve_path(db_path, path, sizeof path);
-    unlink(path);
+    run_reserve_path(db_path, id, path, sizeof path);
+    return reserve_file_make(path);
+}
+
+bool store_run_reserve_release(const char *db_path, int64_t id)
+{
+    char path[4096];
+    run_reserve_path(db_path, id, path, sizeof path);
+    return unlink(path) == 0;
 }
 
 /* ---- the test hooks ------------------------------------------------------------ */

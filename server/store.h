@@ -140,8 +140,10 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
  * cancelled meanwhile), so a runner can claim a run safely. done/aborted/failed/
  * interrupted stamp finished_at; aborted sets progress to the rows kept of the steps
  * planned. reason (may be NULL) is stored on the row and as a "status" event. On a
- * full disk an end (not queued, running) is tried again once, after releasing the
- * ballast and a checkpoint. */
+ * full disk an end (not queued, running) is tried again with the run's own ballast
+ * freed once the write lock is held (no other connection's rows can take that room
+ * first), then after a checkpoint with the store's ballast freed the same way. An
+ * end stored frees the run's own ballast. A store opened read-only refuses it. */
 int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
@@ -241,7 +243,8 @@ typedef struct store_writer_stats {
     double writer_cpu_s; /* CPU time the writer thread used */
 } store_writer_stats_t;
 
-/* Starts the writer thread for one experiment. capacity_rows 0 = default (32768, a
+/* Starts the writer thread for one experiment, with its own ballast beside the store
+ * (STORE_DISK_FULL, "no room for the run's rows", when there is no room for it). capacity_rows 0 = default (32768, a
  * little over two minutes at 250 Hz). Rows get seq 0, 1, 2, ... in push order. */
 int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
                        store_writer_t **out, char *err, size_t errlen);
@@ -276,9 +279,9 @@ uint64_t store_writer_committed(store_writer_t *w);
 void store_writer_flush(store_writer_t *w);
 /* Flushes the ring, commits, stops the thread and frees the writer. Returns STORE_OK
  * or the error that stopped it (e.g. STORE_DISK_FULL, "disk full"). stats may be NULL.
- * On a full disk it also frees the 256 KiB ballast file kept beside the database
- * (FILE-reserve, made at open when there is room), so that the status update that
- * ends the run (`aborted`, "disk full") has space. */
+ * It frees no ballast: the run's own (FILE-reserve-ID, 256 KiB, made by
+ * store_writer_start beside the store's FILE-reserve) is kept for the status update
+ * that ends the run, which frees it under the write lock if the disk is full. */
 int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *err,
                         size_t errlen);
 

@@ -274,8 +274,14 @@ static void bind_status(sqlite3_stmt *s, const void *arg)
         sqlite3_bind_text(s, 4, store_status_name(a->status), -1, SQLITE_STATIC);
 }
 
+/* Which ballast a try at a status frees for itself: none, the run's own, or the
+ * store's. It is freed once this connection holds the write lock, so that no other
+ * connection's commit (another run's rows) takes the room it leaves before this
+ * status is written. */
+typedef enum { FREE_NONE, FREE_OWN, FREE_STORE } ballast_t;
+
 static int set_status_once(store_t *st, int64_t id, store_status_t status,
-                           const char *reason, char *err, size_t errlen)
+                           const char *reason, ballast_t ballast, char *err, size_t errlen)
 {
     const char *name = store_status_name(status);
     const char *sql = status == STORE_RUNNING  ? SQL_SET_RUNNING
@@ -294,6 +300,10 @@ static int set_status_once(store_t *st, int64_t id, store_status_t status,
     if (is_end)
         sqlite3_exec(st->db, "PRAGMA synchronous = FULL", NULL, NULL, NULL);
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
+    if (!rc && ballast == FREE_OWN)
+        store_run_reserve_release(st->path, id);
+    else if (!rc && ballast == FREE_STORE)
+        store_reserve_release(st->path);
     if (!rc)
         rc = update_one(st, sql, id, bind_status, &arg, "set status", err, errlen);
     store_status_t cur;
@@ -315,10 +325,10 @@ static int set_status_once(store_t *st, int64_t id, store_status_t status,
 
 /* The WAL frames already copied into the database are written over by the next
  * transaction, in space the WAL file already has: a checkpoint makes room for a small
- * write on a disk with none left. */
-static void make_room(store_t *st)
+ * write on a disk with none left. It runs before a ballast is freed, since it may
+ * grow the database file into whatever room it finds. */
+static void checkpoint_for_room(store_t *st)
 {
-    store_reserve_release(st->path);
     pthread_mutex_lock(&st->lock);
     sqlite3_wal_checkpoint_v2(st->db, NULL, SQLITE_CHECKPOINT_PASSIVE, NULL, NULL);
     pthread_mutex_unlock(&st->lock);
@@ -334,15 +344,21 @@ int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
 {
     if (!store_status_name(status))
         return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
-    int rc = set_status_once(st, id, status, reason, err, errlen);
+    int rc = set_status_once(st, id, status, reason, FREE_NONE, err, errlen);
     bool is_end = status != STORE_QUEUED && status != STORE_RUNNING;
     /* an I/O error may pass (a failed write is not a failed disk): the end tried again */
     if (rc == STORE_IO_ERROR && is_end)
-        rc = set_status_once(st, id, status, reason, err, errlen);
+        rc = set_status_once(st, id, status, reason, FREE_NONE, err, errlen);
+    /* the run's own ballast first (a run whose rows began has one); then, after a
+     * checkpoint, the store's, for a run that has none (its rows never began) */
+    if (rc == STORE_DISK_FULL && is_end)
+        rc = set_status_once(st, id, status, reason, FREE_OWN, err, errlen);
     if (rc == STORE_DISK_FULL && is_end) {
-        make_room(st);
-        rc = set_status_once(st, id, status, reason, err, errlen);
+        checkpoint_for_room(st);
+        rc = set_status_once(st, id, status, reason, FREE_STORE, err, errlen);
     }
+    if (rc == STORE_OK && is_end)
+        store_run_reserve_release(st->path, id); /* ended: its ballast is not needed */
     return rc;
 }
 
@@ -569,6 +585,7 @@ int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
 {
     if (st->read_only)
         return store_refuse_write(st, err, errlen);
+    store_run_reserve_release(st->path, id); /* (a run being deleted has ended) */
     pthread_mutex_lock(&st->lock);
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
     store_status_t cur = STORE_DONE;

@@ -78,6 +78,10 @@ void store_owner_set_proc_root(const char *dir);
 int store_reserve_make(const char *db_path);
 /* Frees the ballast beside the database (after a full disk). */
 void store_reserve_release(const char *db_path);
+/* A run's own ballast, FILE-reserve-ID (store.c): made as its rows begin (0, or the
+ * errno), released for its own end only: true if there was one to release. */
+int store_run_reserve_make(const char *db_path, int64_t id);
+bool store_run_reserve_release(const char *db_path, int64_t id);
 
 /* Whether the store at file cannot be written here (its directory or the file itself
  * is read-only to this process): 1 with what says so in what ("its directory D is

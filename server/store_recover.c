@@ -48,6 +48,7 @@ static int mark_one(store_t *st, int64_t id, const char *reason, char *err,
     if (rc != SQLITE_DONE)
         return store_sqlite_fail(st->db, rc, "interrupted event", err, errlen);
     st->recovered++;
+    store_run_reserve_release(st->path, id); /* its process is gone: so is its need */
     return STORE_OK;
 }
 

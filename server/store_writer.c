@@ -592,6 +592,8 @@ int store_writer_start(store_t *st, int64_t experiment_id, size_t capacity_rows,
      * another run) may find it spent by a run that met the full disk meanwhile, and
      * without it this run's end could not be stored */
     int full = store_reserve_make(store_path(st));
+    if (full != ENOSPC && full != EDQUOT)
+        full = store_run_reserve_make(store_path(st), experiment_id);
     if (full == ENOSPC || full == EDQUOT)
         return store_fail(err, errlen, STORE_DISK_FULL,
                           "disk full: no room for the run's rows (the store keeps %d KiB "
@@ -746,9 +748,8 @@ int store_writer_finish(store_writer_t *w, store_writer_stats_t *stats, char *er
         stats->writer_cpu_s = w->cpu_s;
     }
     int rc = store_writer_status(w, err, errlen);
-    /* After the checkpointer stopped, so the space goes to ending the run. */
-    if (rc == STORE_DISK_FULL)
-        store_reserve_release(w->path);
+    /* No ballast is released here: the run's own goes for its end, under the write
+     * lock (store_experiment_set_status), where no other run's rows can take it. */
     writer_free(w);
     return rc;
 }

@@ -42,6 +42,7 @@ refused "--no-db, a store's -shm (not there now)" --no-db --csv kept.db-shm
 refused "--no-db, a store's -journal (not there now)" --no-db --csv kept.db-journal
 refused "another program's SQLite database" --no-db --csv other.sqlite
 refused "a copy of a write-ahead log" --db new.db --csv copied.wal
+refused "a run's own ballast beside the store (not there now)" --db kept.db --csv kept.db-reserve-7
 # --csv - with standard output appended to the store (the shell opened it, >>)
 for db in kept.db var/hilbench.db; do
   "$HB" sim --scenario paper-fig4 --duration 0.2 --db "$db" --csv - >>"$db" 2>err

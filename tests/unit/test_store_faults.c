@@ -593,13 +593,14 @@ static void test_full_disk(bool try_mount)
     store_writer_stats_t stats;
     rc = store_writer_finish(w, &stats, why, sizeof why);
     CHECK(rc == STORE_DISK_FULL && strstr(why, "disk full") != NULL, "finish: %s", why);
-    char reserve[200];
-    snprintf(reserve, sizeof reserve, "%s-reserve", path);
-    CHECK(access(reserve, F_OK) != 0, "the ballast file was released for the status update");
+    char reserve[220];
+    snprintf(reserve, sizeof reserve, "%s-reserve-%lld", path, (long long)id);
+    CHECK(access(reserve, F_OK) == 0, "the run's own ballast is kept for its end");
     CHECK(stats.committed > 0 && stats.committed < (uint64_t)i, "committed %llu of %lld",
           (unsigned long long)stats.committed, (long long)i);
     rc = store_experiment_set_status(st, id, STORE_ABORTED, "disk full", err, sizeof err);
     CHECK(rc == 0, "run ends aborted even on the full disk: %s", err);
+    CHECK(access(reserve, F_OK) != 0, "the run's ballast is gone with its end");
     store_close(st);
     if (reopen_kept_aborted(path, id, stats.committed, &st)) {
         json_t *o;
