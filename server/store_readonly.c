@@ -233,7 +233,9 @@ int store_open_read_only(store_t *st, const char *file, const char *place, char 
         return store_fail(err, errlen, STORE_BAD_INPUT, "cannot open %s: the path is too long",
                           st->path);
     int rc = try_open(st->ro_uri, NULL, &st->db);
-    if ((rc & 0xff) == SQLITE_CANTOPEN && file_size(shm) < 0) {
+    /* CANTOPEN: no -shm can be made; READONLY: nor a -wal, where there is none */
+    if (((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY) &&
+        file_size(shm) < 0) {
         int64_t wal_bytes = file_size(wal);
         if (wal_bytes <= 0) {
             make_uri(file, "immutable=1", st->ro_uri, sizeof st->ro_uri);

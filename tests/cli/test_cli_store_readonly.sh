@@ -8,9 +8,10 @@
 # - checkpointed, without -wal or -shm (immutable=1), with its note;
 # and every run (sim, run) on it exits 2 naming the read-only directory, with every
 # file of the store byte for byte as it was.
-# Without a way to mount (no unshare, no right to mount) a non-root user's chmod'd
-# directory stands in; as root without one the test says what is not tested.
-if [ -z "${HB_RO_NS:-}" ] && command -v unshare >/dev/null 2>&1; then
+# Without a way to mount (no unshare, no right to mount; or HB_RO_NOMOUNT=1) a
+# directory this user may not write stands in (as root: hilbench run as nobody); with
+# neither the test says what is not tested.
+if [ -z "${HB_RO_NS:-}${HB_RO_NOMOUNT:-}" ] && command -v unshare >/dev/null 2>&1; then
   flag=-m
   [ "$(id -u)" -ne 0 ] && flag=-rm
   if unshare $flag true 2>/dev/null; then
@@ -21,24 +22,31 @@ fi
 
 SRC=$T/src RO=$T/ro
 mkdir -p "$SRC" "$RO"
-MOUNTED=0
+MOUNTED=0 AS=()
 ro_mount() { # the read-only view of $SRC at $RO
-  if mount --bind "$SRC" "$RO" 2>"$T/mount.err" &&
+  if [ "${#AS[@]}" -eq 0 ] && [ -z "${HB_RO_NOMOUNT:-}" ] && mount --bind "$SRC" "$RO" 2>"$T/mount.err" &&
      mount -o remount,ro,bind "$RO" 2>>"$T/mount.err"; then
     MOUNTED=1
     return 0
   fi
-  [ "$MOUNTED" = 0 ] && umount "$RO" 2>/dev/null
-  if [ "$(id -u)" -ne 0 ]; then # chmod binds a user who is not root
-    rmdir "$RO" && ln -s "$SRC" "$RO" && chmod a-w "$SRC" && return 0
+  umount "$RO" 2>/dev/null
+  # no mount: a directory this user may not write stands in (root ignores the mode:
+  # then hilbench runs as nobody, as test_cli_store_leftovers does)
+  if [ "$(id -u)" -ne 0 ] ||
+     { setpriv --reuid=65534 --regid=65534 --clear-groups -- true 2>/dev/null &&
+       AS=(setpriv --reuid=65534 --regid=65534 --clear-groups --); }; then
+    [ -L "$RO" ] || { rmdir "$RO" && ln -s "$SRC" "$RO"; }
+    chmod 711 "$T" && chmod a-w "$SRC" && return 0
   fi
-  echo "cannot make a read-only mount ($(cat "$T/mount.err")): the read-only store is not tested"
+  echo "cannot make a read-only mount ($(cat "$T/mount.err")) nor run as another user:" \
+    "the read-only store is not tested"
   return 1
 }
 ro_umount() {
   if [ "$MOUNTED" = 1 ]; then umount "$RO"; MOUNTED=0; else chmod u+w "$SRC"; fi
 }
 trap 'ro_umount 2>/dev/null; cleanup' EXIT
+hb() { "${AS[@]}" "$HB" "$@"; }
 
 DB=$SRC/h.db
 "$HB" sim --scenario hover --duration 1 --db "$DB" >/dev/null 2>&1
@@ -51,7 +59,7 @@ sums() { (cd "$SRC" && ls -a && md5sum h.db*) 2>&1; }
 # what stderr must say, or "" for nothing
 reads_all() {
   local shape=$1 note=$2 rdb=$RO/h.db
-  "$HB" list --db "$rdb" >"$T/list" 2>"$T/err"
+  hb list --db "$rdb" >"$T/list" 2>"$T/err"
   rc=$?
   check "$shape: list exits 0 ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
   check "$shape: list shows both runs done" eq "$(grep -c ' done ' "$T/list")" 2
@@ -61,12 +69,12 @@ reads_all() {
   else
     check "$shape: nothing on stderr ($(cat "$T/err"))" [ ! -s "$T/err" ]
   fi
-  "$HB" show 2 --db "$rdb" --json >"$T/show" 2>/dev/null
+  hb show 2 --db "$rdb" --json >"$T/show" 2>/dev/null
   check "$shape: show gives run 2 done" grep -q '"status": "done"' "$T/show"
-  "$HB" export 2 --db "$rdb" >"$T/export" 2>/dev/null
+  hb export 2 --db "$rdb" >"$T/export" 2>/dev/null
   check "$shape: export gives every row" cmp -s "$T/export" "$T/export.want"
   local port=$((20000 + RANDOM % 20000)) pid
-  "$HB" serve --listen "127.0.0.1:$port" --db "$rdb" >"$T/serve.out" 2>&1 &
+  "${AS[@]}" "$HB" serve --listen "127.0.0.1:$port" --db "$rdb" >"$T/serve.out" 2>&1 &
   pid=$!
   CHILDREN+=("$pid")
   if wait_serving "$pid" "$T/serve.out"; then
@@ -91,15 +99,15 @@ reads_all() {
 refuses_runs() {
   local shape=$1 before
   before=$(sums)
-  "$HB" sim --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
+  hb sim --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
   rc=$?
   check "$shape: sim exits 2 ($rc)" [ $rc -eq 2 ]
   check "$shape: naming the read-only directory ($(cat "$T/err"))" \
     grep -q "cannot store a run in $RO/h.db: its directory $RO is read-only" "$T/err"
-  "$HB" run --board none --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
+  hb run --board none --scenario hover --duration 1 --db "$RO/h.db" >/dev/null 2>"$T/err"
   rc=$?
   check "$shape: run exits 2 ($rc: $(cat "$T/err"))" [ $rc -eq 2 ]
-  "$HB" sim --scenario hover --duration 1 --db "$RO/new.db" >/dev/null 2>"$T/err"
+  hb sim --scenario hover --duration 1 --db "$RO/new.db" >/dev/null 2>"$T/err"
   rc=$?
   check "$shape: a new store there exits 2 ($rc)" [ $rc -eq 2 ]
   check "$shape: naming the directory ($(cat "$T/err"))" grep -q "its directory $RO is read-only" "$T/err"
