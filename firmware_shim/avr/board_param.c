@@ -29,12 +29,13 @@ void board_on_param_set(board_t *b, const mavlink_frame_t *frame)
     }
     flight_param_result_t r = flight_param_set(&b->flight, index, m.param_value);
     if (r != FLIGHT_PARAM_OK) {
-        char text[51];
-        strncpy(text, name, sizeof text);
+        /* "NAME reason": board_text cuts it to the 50 characters a STATUSTEXT has */
+        char text[FLIGHT_PARAM_NAME_LEN + 1 + 24];
+        size_t n = strlen(name);
+        memcpy(text, name, n);
+        text[n] = ' ';
+        strncpy(text + n + 1, flight_param_result_str(r), sizeof text - n - 2);
         text[sizeof text - 1] = '\0';
-        size_t n = strlen(text);
-        strncpy(text + n, " ", sizeof text - 1 - n);
-        strncat(text, flight_param_result_str(r), sizeof text - 2 - n);
         board_text(MAV_SEVERITY_WARNING, PSTR("bad parameter "), text);
     }
     mav_send_param_value(&b->flight, index);

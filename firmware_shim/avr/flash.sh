@@ -3,8 +3,9 @@
 # bootloader (the same way Mission Planner and ArduPilot's Makefiles do), after
 # checking that the port exists, is a serial device we may open and that none of our
 # own programs (a ground station, the bench itself) holds it, since each would make
-# avrdude fail with a vaguer message. fuser sees only the caller's processes without
-# root, so when avrdude fails anyway the hint names the other causes.
+# avrdude fail with a vaguer message: the message names the programs that hold it.
+# /proc shows only the caller's processes without root, so when avrdude fails anyway
+# the hint names the other causes. A missing avrdude is said with its package.
 #
 # It says which link rate the firmware in HEX speaks (HEX.baud, written by
 # mk/firmware.mk next to the hex): `make flash` rebuilds for the rates it is given
@@ -14,8 +15,8 @@
 # The kernel's console is refused as the bench refuses it (HILBENCH_ALLOW_CONSOLE=1
 # lets a user who freed it go ahead).
 #
-# flash.sh --check-port PORT runs only the port's checks: `make flash` runs it before
-# it builds anything, so a missing or busy port is said at once.
+# flash.sh --check-port PORT runs only the port's checks (and avrdude's): `make flash`
+# runs it before it builds anything, so a missing or busy port is said at once.
 set -u
 check_only=
 if [ "${1:-}" = --check-port ]; then
@@ -66,9 +67,31 @@ if [ ! -r "$port" ] || [ ! -w "$port" ]; then
   echo "flash: $port: not permitted to open it (add yourself to group 'dialout' and log in again)" >&2
   exit 2
 fi
-if command -v fuser >/dev/null 2>&1 && fuser -s "$port" 2>/dev/null; then
-  echo "flash: $port is busy: in use by PID(s)$(fuser "$port" 2>/dev/null);" \
-       "close Mission Planner/QGroundControl or stop 'hilbench serve' first" >&2
+# Who holds the port, as "NAME (PID N: COMMAND LINE)", one a line: each process with
+# it open among those /proc lets us see (all of them as root, else the caller's own,
+# as fuser and lsof see them too), this script excepted.
+holders() {
+  local real=$1 fd pid seen=" " args
+  while IFS= read -r fd; do
+    pid=${fd#/proc/}; pid=${pid%%/*}
+    [[ $seen == *" $pid "* || $pid == "$$" || $pid == "$BASHPID" ]] && continue
+    seen+="$pid "
+    args=$(tr '\0' ' ' <"/proc/$pid/cmdline" 2>/dev/null | cut -c1-60)
+    echo "$(cat "/proc/$pid/comm" 2>/dev/null || echo '?') (PID $pid: ${args% })"
+  done < <(find /proc/[0-9]*/fd -maxdepth 1 -lname "$real" 2>/dev/null)
+}
+held_by=$(holders "$real")
+if [ -n "$held_by" ]; then
+  echo "flash: $port is busy: held by $(echo "$held_by" | paste -sd ';' - | sed 's/;/; /g')." \
+       "Close it (a ground station such as Mission Planner or QGroundControl, a serial" \
+       "terminal, 'hilbench serve' or a run) and flash again" >&2
+  exit 2
+fi
+# Said before anything is built: `make flash` checks the port (and this) first.
+if ! command -v avrdude >/dev/null 2>&1; then
+  echo "flash: avrdude is not installed (it writes the hex to the board): install" \
+       "Debian's package 'avrdude' (sudo apt-get install avrdude), or run 'make deps'," \
+       "which installs it with the bench's other packages" >&2
   exit 2
 fi
 [ -z "$check_only" ] || exit 0

@@ -161,7 +161,8 @@ typedef enum flight_param_result {
     FLIGHT_PARAM_UNKNOWN,        /* no such index or name */
     FLIGHT_PARAM_NOT_FINITE,     /* NaN or infinity */
     FLIGHT_PARAM_OUT_OF_RANGE,   /* outside [min, max] of the table */
-    FLIGHT_PARAM_INCONSISTENT    /* would break MOT_PWM_MIN < MOT_PWM_MAX */
+    FLIGHT_PARAM_INCONSISTENT,   /* would break MOT_PWM_MIN < MOT_PWM_MAX */
+    FLIGHT_PARAM_NOT_WHOLE       /* a fraction of a count (ARM_MIN_FRAMES) */
 } flight_param_result_t;
 
 /* ---- state -------------------------------------------------------------------------- */

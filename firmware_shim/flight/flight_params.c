@@ -164,6 +164,10 @@ flight_param_result_t flight_param_set(flight_t *f, int index, float value)
         return FLIGHT_PARAM_NOT_FINITE;
     if (value < e.min || value > e.max)
         return FLIGHT_PARAM_OUT_OF_RANGE;
+    /* a count of frames: 2.5 would silently mean 3 (frames_in_window >= it) */
+    if (e.offset == offsetof(flight_params_t, arm_min_frames) &&
+        value != (float)(uint8_t)value)
+        return FLIGHT_PARAM_NOT_WHOLE;
     flight_params_t trial = f->params;
     *field_of(&trial, e.offset) = value;
     if (!limits_consistent(&trial))
@@ -195,6 +199,7 @@ const char *flight_param_result_str(flight_param_result_t r)
     case FLIGHT_PARAM_OUT_OF_RANGE: return "value out of range";
     case FLIGHT_PARAM_INCONSISTENT:
         return "needs CEIL>=MIN<MAX"; /* only of MOT_PWM_MIN/MAX/CEIL (12) */
+    case FLIGHT_PARAM_NOT_WHOLE: return "not a whole number";
     }
     return "?";
 }

@@ -695,6 +695,14 @@ def test_params():
         vb.take()
         vb.send(vb.enc.param_set('FS_TIMEOUT_MS', float('nan')))
         R.check(any('FS_TIMEOUT_MS' in t for t in vb.texts()), 'params: NaN is refused')
+        # ARM_MIN_FRAMES counts frames: a fraction (2.5 would silently mean 3) is refused
+        # like any bad value, PARAM_VALUE keeping the whole number in force
+        kept, texts = set_param(vb, 'ARM_MIN_FRAMES', 3.0)
+        R.check(kept == 3.0 and not texts, 'params: ARM_MIN_FRAMES 3 is taken (%s %s)' % (kept, texts))
+        for frac in (2.5, 15.75, 3.0000002):
+            kept, texts = set_param(vb, 'ARM_MIN_FRAMES', frac)
+            R.check(kept == 3.0 and texts == ['bad parameter ARM_MIN_FRAMES not a whole number'],
+                    'params: ARM_MIN_FRAMES %r is refused, 3 kept (%s %s)' % (frac, kept, texts))
 
 
 def test_motor_test():
@@ -1551,6 +1559,40 @@ def test_flash():
         os.unlink(hexcopy + '.baud')
         rc, out, err, ran = run(name, hexcopy, rc=0)
         R.check(rc == 0 and 'not known' in out, 'flash: no .baud file: the rate is not known (%s)' % out.strip())
+        # a port another program holds: named (program, PID, command line), avrdude not run
+        holder = os.open(name, os.O_RDWR | os.O_NOCTTY)
+        sleeper = subprocess.Popen(['sleep', '60'], stdin=holder)
+        os.close(holder)
+        try:
+            for args in ((name, hexcopy), ('--check-port', name)):
+                rc, out, err, ran = run(*args)
+                R.check(rc == 2 and not ran and 'is busy: held by sleep (PID %d: sleep 60)' % sleeper.pid in err
+                        and 'Close it' in err, 'flash %s: a port held by another program names it (exit %s: %s)'
+                        % (args[0], rc, err.strip()[:200]))
+        finally:
+            sleeper.kill()
+            sleeper.wait()
+        rc, out, err, ran = run(name, hexcopy, rc=0)
+        R.check(rc == 0 and ran and 'busy' not in err, 'flash: once its holder is gone the port is free (exit %s: %s)'
+                % (rc, err.strip()[:120]))
+        # a PATH with everything but avrdude: the package to install, and make deps, which
+        # installs it (scripts/deps.sh lists it)
+        farm = os.path.join(tmp, 'no-avrdude')
+        os.mkdir(farm)
+        for d in os.environ['PATH'].split(':'):
+            for exe in (os.listdir(d) if os.path.isdir(d) else ()):
+                if exe != 'avrdude' and not os.path.lexists(os.path.join(farm, exe)):
+                    os.symlink(os.path.join(d, exe), os.path.join(farm, exe))
+        with open(os.path.join(ROOT, 'scripts', 'deps.sh')) as f:
+            deps_has_it = ' avrdude' in f.read()
+        for args in ((name, hexcopy), ('--check-port', name)):
+            p = subprocess.run([flash, *args], capture_output=True, text=True, timeout=30,
+                               env=dict(os.environ, PATH=farm))
+            R.check(p.returncode == 2 and deps_has_it and "package 'avrdude'" in p.stderr
+                    and 'apt-get install avrdude' in p.stderr and "'make deps'" in p.stderr
+                    and 'command not found' not in p.stderr,
+                    'flash %s: no avrdude on PATH: the Debian package and make deps (exit %s: %s)'
+                    % (args[0], p.returncode, p.stderr.strip()[:200]))
         os.close(master)
     finally:
         subprocess.run(['rm', '-rf', tmp])
