@@ -2,7 +2,9 @@
 #include "metrics.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <string.h>
 
 #define SETTLE_BAND 0.02
@@ -183,36 +185,107 @@ static void last_second(const metrics_acc_t *m, double *ss_sum, double *step_sum
     }
 }
 
+/* A reason a metric is left out, appended to out->not_measured as "NAMES: WHY". */
+static void say(metrics_t *out, const char *names, const char *fmt, ...)
+{
+    size_t n = strlen(out->not_measured);
+    if (n + 1 >= sizeof out->not_measured)
+        return;
+    int k = snprintf(out->not_measured + n, sizeof out->not_measured - n, "%s%s: ",
+                     n ? "; " : "", names);
+    if (k < 0 || (size_t)k >= sizeof out->not_measured - n)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(out->not_measured + n + k, sizeof out->not_measured - n - k, fmt, ap);
+    va_end(ap);
+}
+
+/* Whether the last second before ended_s lies wholly after from_s: strictly after a
+ * step (a last second that starts at the step is its transient, not a steady state;
+ * by more than half a sample, so that a step placed exactly a second before the end
+ * is not let through by the rounding of n * dt), from settle_s on for hover (its
+ * window starts where it has settled). */
+static bool steady_window(const metrics_acc_t *m, double ended_s, double from_s)
+{
+    double room_s = ended_s - STEADY_WINDOW_S - from_s;
+    if (!m->def.has_step)
+        return room_s >= -0.5 * m->spacing_s;
+    return room_s > 0.5 * m->spacing_s;
+}
+
+/* The step-response figures of a run with samples after its step. */
+static void step_result(const metrics_acc_t *m, double ended_s, metrics_t *out)
+{
+    const exp_metric_def_t *d = &m->def;
+    double step = fabs(d->to - d->from);
+    if (!isnan(m->t10) && !isnan(m->t90))
+        out->rise_time_s = m->t90 - m->t10;
+    else
+        say(out, "rise_time_s", "y did not reach %s of the step by the run's end (%g s)",
+            isnan(m->t10) ? "10 %" : "90 %", ended_s);
+    /* NaN: outside the band at the end, or inside it for less than SETTLE_HOLD_S */
+    bool held = !isnan(m->enter_t) && ended_s - m->enter_t >= SETTLE_HOLD_S;
+    if (held)
+        out->settling_time_s = m->enter_t - d->step_time_s;
+    else if (isnan(m->enter_t))
+        say(out, "settling_time_s", "y is not within 2 %% of the step's target at the run's "
+            "end (%g s)", ended_s);
+    else
+        say(out, "settling_time_s", "y is within 2 %% of the step's target for only the "
+            "last %.3g s of the run (%g s are needed)", ended_s - m->enter_t, SETTLE_HOLD_S);
+    /* "no overshoot" is known only of a response that rose (or settled): one sample
+     * after a step, or a response cut short at half its way, has not shown its peak */
+    if (!isnan(m->t90) || held)
+        out->overshoot_pct = step > 0 && m->peak > 0 ? 100.0 * m->peak / step : 0.0;
+    else
+        say(out, "overshoot_pct", "y did not reach 90 %% of the step by the run's end (%g "
+            "s): its peak is not known", ended_s);
+}
+
 void metrics_result(const metrics_acc_t *m, metrics_t *out)
 {
     const exp_metric_def_t *d = &m->def;
-    *out = (metrics_t){NAN, NAN, NAN, NAN, NAN, NAN, NAN};
+    *out = (metrics_t){NAN, NAN, NAN, NAN, NAN, NAN, NAN, ""};
     if (!d->active)
         return;
-    out->rms_error = m->sq_n ? sqrt(m->sq_sum / (double)m->sq_n) : NAN;
     /* Where the run really ended: end_s when it went to its end (its last second is the
      * one before end_s), else its last sample (stopped or aborted). */
     double ended_s = went_to_end(m) ? m->end_s : m->last_t;
-    /* Every sample of the last second is after the step unless the run ends within a
-     * second of it: then neither error is a steady state (it would average the hover
-     * before the step with the transient after it). */
+    if (isnan(ended_s))
+        ended_s = 0; /* no sample at all */
+    if (d->has_step && isnan(m->first_t_after)) {
+        say(out, "rise_time_s, overshoot_pct, settling_time_s, steady_state_error, "
+            "step_error, rms_error", "the step at %g s is at or after the run's end (%g s): "
+            "no response to measure", d->step_time_s, ended_s);
+        return;
+    }
+    if (m->sq_n)
+        out->rms_error = sqrt(m->sq_sum / (double)m->sq_n);
+    else
+        say(out, "rms_error, steady_state_error", "the run ends at %g s, before its window "
+            "starts (%g s)", ended_s, d->window_start_s);
+    /* The last second is a steady state only if it lies after the step (or in hover's
+     * window, from settle_s): else it would average the hover before the step with the
+     * transient after it, or be the transient alone. */
     double ss_sum, step_sum;
     long ss_n;
     last_second(m, &ss_sum, &step_sum, &ss_n);
-    /* hover's steady state too is a last second within its window (from settle_s) */
     double from_s = d->has_step ? d->step_time_s : d->window_start_s;
-    bool steady = ss_n && ended_s - STEADY_WINDOW_S >= from_s;
-    out->steady_state_error = steady ? ss_sum / (double)ss_n : NAN;
-    if (!d->has_step || isnan(m->first_t_after))
-        return;
-    double step = fabs(d->to - d->from);
-    if (steady)
-        out->step_error = step_sum / (double)ss_n;
-    out->rise_time_s = !isnan(m->t10) && !isnan(m->t90) ? m->t90 - m->t10 : NAN;
-    out->overshoot_pct = step > 0 && m->peak > 0 ? 100.0 * m->peak / step : 0.0;
-    /* NaN: outside the band at the end, or inside it for less than SETTLE_HOLD_S */
-    bool held = !isnan(m->enter_t) && ended_s - m->enter_t >= SETTLE_HOLD_S;
-    out->settling_time_s = held ? m->enter_t - d->step_time_s : NAN;
+    bool steady = ss_n && steady_window(m, ended_s, from_s);
+    if (steady) {
+        out->steady_state_error = ss_sum / (double)ss_n;
+        if (d->has_step)
+            out->step_error = step_sum / (double)ss_n;
+    } else if (d->has_step) {
+        say(out, "steady_state_error, step_error", "the step at %g s leaves no whole second "
+            "after it before the run's end (%g s)", d->step_time_s, ended_s);
+    } else if (m->sq_n) {
+        say(out, "steady_state_error", "less than a second of the window (from %g s) before "
+            "the run's end (%g s)", d->window_start_s, ended_s);
+    }
+    if (d->has_step)
+        step_result(m, ended_s, out);
 }
 
 static void put(json_t *obj, const char *key, double v)
@@ -231,5 +304,7 @@ json_t *metrics_to_json(const metrics_t *m)
     put(obj, "rms_error", m->rms_error);
     put(obj, "step_error", m->step_error);
     put(obj, "wall_s", m->wall_s);
+    if (m->not_measured[0])
+        json_object_set_new(obj, "not_measured", json_string(m->not_measured));
     return obj;
 }

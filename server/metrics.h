@@ -8,8 +8,9 @@
  *   steady_state_error mean of r - y over the last second of the run (signed): the
  *                      second before the planned end for a run that went to its end,
  *                      the second before its last sample for one stopped earlier;
- *                      NaN when a step falls within the second before the last
- *                      sample (no steady state yet);
+ *                      NaN unless that second lies wholly after the step, strictly
+ *                      (a step exactly a second before the end leaves only its
+ *                      transient there), or, for hover, within its window;
  *   rms_error          RMS of r - y from window_start_s to the end.
  * The step-response figures describe the response to the step itself, its change
  * from where y was: they use the step's own baseline b, y's mean over the 0.5 s
@@ -19,7 +20,9 @@
  *   rise_time_s        time from y first reaching b + 0.1 d to first reaching
  *                      b + 0.9 d (linear interpolation between samples);
  *   overshoot_pct      largest excursion of y beyond b + d, in the step's direction,
- *                      after the step, as a percentage of |d| (0 if none);
+ *                      after the step, as a percentage of |d| (0 if none); NaN for a
+ *                      response that neither reached b + 0.9 d nor settled (cut short:
+ *                      its peak is not known);
  *   settling_time_s    time after the step from which y stays within 2 % of |d| of
  *                      b + d to the end of the run, held there for at least the
  *                      second before its last sample (NaN: never settled, or not for
@@ -34,7 +37,12 @@
  * deg yaw step that ends at -179.9 deg is at 180.1 deg), r - y is the angle difference
  * wrapped to +-pi, and the settling band is measured the same way; so a step that ends
  * the other way round (-180 deg for +180) still settles with no error, though its rise
- * time, which follows the step's direction, is then NaN. Everything is online and O(1)
+ * time, which follows the step's direction, is then NaN. A step at or after the run's
+ * end has none of these (no sample after it); one before half a second has passed is
+ * measured from the nominal `from` for want of samples before it (where every
+ * scenario starts the plant). Each metric that applies but is NaN has its reason in
+ * metrics_t.not_measured ("NAMES: WHY; ..."), which the JSON carries as
+ * "not_measured" when there is any. Everything is online and O(1)
  * per sample; what a run keeps is its last second of errors (a fixed ring). wall_s and the link metrics are set by the
  * run itself. A value that does not apply is NaN and is left out of the JSON. */
 #ifndef HILBENCH_METRICS_H
@@ -47,10 +55,16 @@
 /* The samples of one second at EXP_RATE_MAX_HZ, with room for both ends. */
 #define METRICS_RING ((long)EXP_RATE_MAX_HZ + 16)
 
+/* Room for every reason at once (each ~100 characters). */
+#define METRICS_NOT_MEASURED_LEN 640
+
 typedef struct metrics {
     double rise_time_s, overshoot_pct, settling_time_s, steady_state_error, rms_error;
     double step_error;
     double wall_s;
+    /* Why each control metric that applies is NaN: "NAMES: WHY; ...", "" when all are
+     * there (JSON: "not_measured", left out when empty). */
+    char not_measured[METRICS_NOT_MEASURED_LEN];
 } metrics_t;
 
 typedef struct metrics_acc {
