@@ -304,7 +304,5 @@ json_t *metrics_to_json(const metrics_t *m)
     put(obj, "rms_error", m->rms_error);
     put(obj, "step_error", m->step_error);
     put(obj, "wall_s", m->wall_s);
-    if (m->not_measured[0])
-        json_object_set_new(obj, "not_measured", json_string(m->not_measured));
     return obj;
 }

@@ -41,10 +41,10 @@
  * end has none of these (no sample after it); one before half a second has passed is
  * measured from the nominal `from` for want of samples before it (where every
  * scenario starts the plant). Each metric that applies but is NaN has its reason in
- * metrics_t.not_measured ("NAMES: WHY; ..."), which the JSON carries as
- * "not_measured" when there is any. Everything is online and O(1)
- * per sample; what a run keeps is its last second of errors (a fixed ring). wall_s and the link metrics are set by the
- * run itself. A value that does not apply is NaN and is left out of the JSON. */
+ * metrics_t.not_measured ("NAMES: WHY; ..."), which the run stores as a note
+ * event (the JSON holds numbers only). Everything is online and O(1) per sample; what
+ * a run keeps is its last second of errors (a fixed ring). wall_s and the link metrics
+ * are set by the run itself. A value that does not apply is NaN and is left out of the JSON. */
 #ifndef HILBENCH_METRICS_H
 #define HILBENCH_METRICS_H
 
@@ -63,7 +63,7 @@ typedef struct metrics {
     double step_error;
     double wall_s;
     /* Why each control metric that applies is NaN: "NAMES: WHY; ...", "" when all are
-     * there (JSON: "not_measured", left out when empty). */
+     * there (stored by the run as the note "not measured: ..."). */
     char not_measured[METRICS_NOT_MEASURED_LEN];
 } metrics_t;
 

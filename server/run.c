@@ -532,11 +532,25 @@ static void store_final_status(run_ctx_t *rc, store_status_t status, const char 
                 (long long)rc->id, store_status_name(status), err);
 }
 
+/* Why a metric that applies is missing, as a note event: the metrics object holds
+ * numbers only (researchers' SQL averages over it). A hover whose window begins after
+ * its end was noted at its start (note_window), which says all there is. */
+static void note_not_measured(run_ctx_t *rc, const metrics_t *m)
+{
+    double end_s = (double)rc->n_steps * rc->step_dt_s;
+    if (!m->not_measured[0] || (!rc->metrics.def.has_step && rc->window_start_s >= end_s))
+        return;
+    char note[sizeof m->not_measured + 32], err[256];
+    snprintf(note, sizeof note, "not measured: %s", m->not_measured);
+    store_event_add(rc->store, rc->id, NAN, "note", note, err, sizeof err);
+}
+
 static json_t *final_metrics(run_ctx_t *rc, double wall_s)
 {
     metrics_t m;
     metrics_result(&rc->metrics, &m);
     m.wall_s = wall_s;
+    note_not_measured(rc, &m);
     json_t *obj = metrics_to_json(&m);
     json_object_update(obj, rc->extra_metrics);
     if (rc->rows_dropped)

@@ -58,13 +58,19 @@ static bool says(const metrics_t *m, const char *text)
     return strstr(m->not_measured, text) != NULL;
 }
 
-/* The JSON leaves the NaN out and carries the reasons. */
+/* The JSON leaves the NaN out and holds numbers only (the reasons go to a note
+ * event, written by run.c). */
 static void check_json(const metrics_t *m, const char *absent, const char *what)
 {
     json_t *j = metrics_to_json(m);
-    const char *why = json_string_value(json_object_get(j, "not_measured"));
-    CHECK(!json_object_get(j, absent) && why && strcmp(why, m->not_measured) == 0,
-          "%s: JSON without %s, with not_measured \"%s\"", what, absent, why ? why : "(none)");
+    bool numbers_only = true;
+    const char *key;
+    json_t *v;
+    json_object_foreach(j, key, v)
+        numbers_only = numbers_only && json_is_number(v);
+    CHECK(!json_object_get(j, absent) && numbers_only && m->not_measured[0],
+          "%s: JSON without %s, numbers only, a reason kept (\"%s\")", what, absent,
+          m->not_measured);
     json_decref(j);
 }
 
