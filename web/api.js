@@ -4,9 +4,10 @@
 // beyond loopback (`serve --token-file`) answers 401 to a change without its bearer
 // token: the page then asks for the token once and keeps it for this tab only
 // (sessionStorage), so it is never written to disk by the page. A request that gets no
-// answer at all tells the header's indicator (health.js).
+// answer at all tells the header's indicator (health.js), and its error is marked
+// `unreachable`; any answer (an error status too) tells it the server is back.
 
-import { noteUnreachable } from './health.js';
+import { noteUnreachable, noteReachable } from './health.js';
 
 const TOKEN_KEY = 'hilbench.token';
 
@@ -24,8 +25,11 @@ async function call(method, path, body, retried = false) {
     res = await fetch(path, opts);
   } catch (err) {
     noteUnreachable();
-    throw new Error(`the bench's server cannot be reached (${err.message})`);
+    const e = new Error(`the bench's server cannot be reached (${err.message})`);
+    e.unreachable = true;
+    throw e;
   }
+  noteReachable();
   if (res.status === 401 && method !== 'GET') {
     // A token refused is forgotten: the next try asks again rather than send it anew.
     sessionStorage.removeItem(TOKEN_KEY);

@@ -1,7 +1,9 @@
 // app.js — the page's router: the URL hash names a view (#/start, #/live/ID, #/runs,
 // #/run/ID, #/compare/1,2; #/runs?status=done keeps Past runs' filters), which is drawn into <main>. A view may return a cleanup
 // function (close a live stream, stop a poll, drop charts) that runs before the next
-// view, or as soon as it resolves when the route changed while it loaded.
+// view, or as soon as it resolves when the route changed while it loaded. A cleanup
+// with a reroute() method follows a new hash of its own view itself (Past runs: Back
+// and Forward through its filters and pages).
 import { startHealth } from './health.js';
 import { h, errorBox } from './util.js';
 import { startView } from './start.js';
@@ -17,6 +19,7 @@ const views = { start: startView, live: liveView, runs: runsView, run: runView, 
 // draws into its own pane, which leaves the page when the route changes.
 let generation = 0;
 let cleanup = null;
+let shown = null; // the view drawn now
 
 function runCleanup(fn) {
   try { if (fn) fn(); } catch { /* the old view is gone anyway */ }
@@ -31,6 +34,10 @@ async function route() {
     const v = a.dataset.view;
     a.classList.toggle('active', v === view || (v === 'runs' && view === 'run'));
   }
+  // The same view at a new hash (Back or Forward within Past runs): a view that can
+  // follow its own URL (its cleanup's reroute) does so rather than being drawn anew.
+  if (view === shown && cleanup && typeof cleanup.reroute === 'function' && cleanup.reroute()) return;
+  shown = view;
   runCleanup(cleanup);
   cleanup = null;
   const main = document.getElementById('view');

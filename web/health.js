@@ -2,11 +2,15 @@
 // server answers and every 3 s while it does not, and at once when any other request
 // of the page (api.js, the live stream) fails to reach the server, so a student sees
 // "server unreachable" within seconds, on a phone too. The check is a plain fetch, not
-// api.js, which reports its own network failures here.
+// api.js, which reports its own network failures here. Any answer the page gets
+// (api.js, the live stream opening again) says at once that the server is back: the
+// indicator turns green and the notes that said the server could not be reached
+// (errorBox of an `unreachable` error) leave the page, without waiting for the next
+// check.
 
 const UP_EVERY_MS = 10000;
 const DOWN_EVERY_MS = 3000;
-let timer = null, inFlight = false, down = false;
+let timer = null, inFlight = false, down = false, lastVersion = '';
 const listeners = new Set();
 
 function show(up, version) {
@@ -37,11 +41,22 @@ export async function checkHealth() {
     version = data.version || '';
   } catch { /* unreachable, or not the bench answering */ }
   inFlight = false;
+  if (up) lastVersion = version;
+  setUp(up, version);
+}
+
+function setUp(up, version) {
   const changed = up === down;
   down = !up;
   show(up, version);
+  if (up) for (const el of document.querySelectorAll('.alert.unreachable')) el.remove();
   if (changed) for (const f of listeners) f(up);
   schedule();
+}
+
+// A request got an answer (any status): the server is reachable now.
+export function noteReachable() {
+  if (down) setUp(true, lastVersion);
 }
 
 // A request failed before any answer came (the server or the network is gone).

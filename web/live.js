@@ -6,7 +6,7 @@
 // a run that ended in between shows its final state.
 import { api, loadCatalogue } from './api.js';
 import { h, badge, errorBox, ordinal, fmtTime, eventItem } from './util.js';
-import { noteUnreachable } from './health.js';
+import { noteUnreachable, noteReachable } from './health.js';
 import { RunPlots, runFields, showsStepRate } from './plots.js';
 
 // The live columns stay bounded: past MAX_LIVE_POINTS rows (about 400 s of the
@@ -245,6 +245,7 @@ export async function liveView(main, id) {
   });
   es.addEventListener('end', ev => finish(JSON.parse(ev.data)));
   es.onopen = () => {
+    noteReachable();
     if (!lost) return;
     lost = false;
     showConn('');

@@ -3,7 +3,7 @@
 // /samples or from the live stream; angles are shown in degrees, every axis says its
 // unit, and motors are labelled by their position on the airframe.
 import uPlot from '/vendor/uPlot.esm.js';
-import { h, motorLabel } from './util.js';
+import { h, motorLabel, fmtNum } from './util.js';
 
 export const palette = ['#1f5fae', '#d1495b', '#2a9d5c', '#e09f1f', '#7b4bb7', '#00798c',
   '#8d6e63', '#c2185b'];
@@ -200,7 +200,7 @@ export class Chart {
       series: [{ label: 't (s)', value: (u, v) => (v == null ? '—' : v.toFixed(3)) },
         ...defs.map(d => ({ label: d.label, stroke: d.color, width: 1.6, dash: d.dash,
           scale: d.scale || 'y', spanGaps: false,
-          value: (u, v) => (v == null ? '—' : Math.abs(v) >= 100 ? v.toFixed(0) : v.toFixed(3)) }))],
+          value: (u, v) => (v == null ? '—' : Math.abs(v) >= 100 ? v.toFixed(0) : fmtNum(v, 3)) }))],
     };
     this.u = new uPlot(opts, data, this.body);
   }
@@ -236,18 +236,35 @@ export class RunPlots {
   destroy() { this.charts.forEach(c => c.destroy()); }
 }
 
-// "#3 step-roll on none, step_deg=5": what tells overlaid runs apart.
+// "#3 step-roll on none, paper, step_deg=5": what tells overlaid runs apart.
 export function runLabel(r) {
   const params = Object.entries(r.params || {}).map(([k, v]) => `${k}=${v}`).join(' ');
-  return `#${r.id} ${r.scenario} on ${r.board}${params ? ', ' + params : ''}`;
+  return `#${r.id} ${r.scenario} on ${r.board}${r.airframe ? `, ${r.airframe}` : ''}${params ? ', ' + params : ''}`;
 }
 
-// Several runs overlaid: one chart per variable, one series per run, on a joined x.
+// Where motor n sits on each run's airframe, when the runs do not all agree: a note
+// for its chart ("motor 1 is not in the same place: #3 paper rear-left, #5 x525
+// front-right"), or null.
+export function motorMismatch(runs, n) {
+  const where = runs.map(r => r.frame?.motors?.find(m => m.n === n));
+  const key = m => (m ? `${m.position}/${m.spin}` : '?');
+  if (new Set(where.map(key)).size <= 1) return null;
+  return `Motor ${n} is not in the same place on these airframes: ` +
+    runs.map((r, i) => `#${r.id} ${r.airframe}: ${where[i] ? `${where[i].position} (${where[i].spin.toUpperCase()})` : 'unknown'}`).join(', ') +
+    '. The traces compare the same output number, not the same arm.';
+}
+
+// Several runs overlaid: one chart per variable, one series per run, on a joined x. A
+// motor's series also name the motor's place on that run's airframe.
 export function drawCompare(container, runs, variables) {
   const charts = [];
   for (const v of variables) {
-    const defs = runs.map((r, i) => ({ label: runLabel(r), color: palette[i % palette.length] }));
+    const defs = runs.map((r, i) => ({
+      label: v.motor ? `${runLabel(r)} · ${motorLabel(r.frame, v.motor)}` : runLabel(r),
+      color: palette[i % palette.length] }));
     const chart = new Chart(container, v.title, defs, [v.unit]);
+    const note = v.motor ? motorMismatch(runs, v.motor) : null;
+    if (note) chart.card.insertBefore(h('p', { class: 'alert warn motor-mismatch' }, note), chart.body);
     const tables = runs.map(r => [r.cols.t_s || [], (r.cols[v.field] || []).map(v.f || same)]);
     const joined = tables.length ? uPlot.join(tables) : [[]];
     chart.draw(joined[0], joined.slice(1));
@@ -261,7 +278,7 @@ export const compareVariables = [
   { field: 'pitch_rad', title: 'Pitch', unit: 'pitch (°)', f: deg },
   { field: 'yaw_rad', title: 'Yaw', unit: 'yaw (°)', f: deg },
   { field: 'alt_m', title: 'Altitude', unit: 'altitude (m)' },
-  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'pulse width (µs)' },
-  { field: 'rpm1', title: 'Motor 1 speed', unit: 'speed (rpm)' },
+  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'pulse width (µs)', motor: 1 },
+  { field: 'rpm1', title: 'Motor 1 speed', unit: 'speed (rpm)', motor: 1 },
   { field: 'latency_ms', title: 'Link latency', unit: 'latency (ms)' },
 ];

@@ -4,7 +4,7 @@
 import { api, loadCatalogue } from './api.js';
 import { h, badge, fmtNum, fmtTime, metricLabel, metricOrder, metricText, confirmDialog, errorBox, eventList } from './util.js';
 import { RunPlots, runFields, showsStepRate } from './plots.js';
-import { forgetRun } from './runs.js';
+import { forgetRun, selectForCompare } from './runs.js';
 
 function kv(rows) {
   return h('table', { class: 'kv' }, h('tbody', {}, rows.map(([k, v]) => h('tr', {}, h('td', {}, k), h('td', {}, v)))));
@@ -20,6 +20,10 @@ export async function runView(main, id) {
     if (!(await confirmDialog(`Delete run #${run.id} and all its samples? This cannot be undone.`, 'Delete'))) return;
     try { await api.remove(run.id); forgetRun(run.id); location.hash = '#/runs'; } catch (err) { errors.replaceChildren(errorBox(err)); }
   });
+  // Compare…: Past runs opens with this run already selected; the student picks the rest.
+  const compareLink = h('a', { class: 'btn', href: '#/runs', id: 'compare-this',
+    title: 'compare this run with others: it is selected in Past runs, pick the others there' }, 'Compare…');
+  compareLink.addEventListener('click', () => selectForCompare(run));
   const live = run.status === 'running' || run.status === 'queued'
     ? h('a', { class: 'btn', href: `#/live/${run.id}` }, 'Watch live') : null;
 
@@ -53,7 +57,7 @@ export async function runView(main, id) {
       live,
       h('a', { class: 'btn', href: api.csvUrl(run.id), download: `hilbench-${run.id}.csv`, id: 'download-csv' }, '⬇ CSV'),
       h('a', { class: 'btn', href: api.jsonUrl(run.id), download: `hilbench-${run.id}.json`, id: 'download-json' }, '⬇ JSON'),
-      h('a', { class: 'btn', href: `#/runs`, title: 'select runs to compare in the table' }, 'Compare…'),
+      compareLink,
       del),
     errors,
     h('div', { class: 'grid two' },

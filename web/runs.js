@@ -4,14 +4,24 @@
 // they go to the server as that day's first and last instants, since the server reads
 // a bare date as a UTC day. Filters, sort and page are kept in the URL
 // (#/runs?status=done&sort=rms_error&order=asc&page=2), so a reload or a bookmark shows
-// the same list; #/runs alone shows the list as it was last left in this tab. The board
-// filter suggests the boards the server lists and those seen in the table.
+// the same list; #/runs alone, from another view, shows the list as it was last left in
+// this tab. Each change the student makes (a filter applied, Clear, a sort, a page, the
+// page size) is a new history entry, so Back and Forward step through them: the view
+// reads the list's state from the URL again and asks for it, without being drawn anew.
+// The board filter suggests the boards the server lists and those seen in the table.
+//
+// The selection to compare is kept across filters and pages (a student filters to find
+// the second run after ticking the first): a line above the table lists every selected
+// run, says how many of them the table does not show now, lets any be dropped, and
+// "Compare selected (N)" compares exactly those N. "Compare…" on a run's page selects
+// that run (selectForCompare) before it opens this view.
 import { api, loadCatalogue } from './api.js';
 import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel, metricText, unreadable } from './util.js';
 
 const PAGE_SIZES = [10, 25, 50, 100];
 const DEFAULTS = { sort: 'id', order: 'desc', limit: 25 };
 const state = { filters: {}, ...DEFAULTS, offset: 0, selected: new Set() };
+const selectedInfo = new Map(); // id -> its scenario, for naming a run the table does not show
 const FILTER_KEYS = ['scenario', 'status', 'board', 'since', 'until', 'metric', 'min', 'max'];
 const boardsSeen = new Set(); // every board a list answer named, in this tab
 
@@ -24,7 +34,13 @@ function dayBound(date, end) {
 }
 
 // A run deleted elsewhere (its own page) leaves the compare selection too.
-export function forgetRun(id) { state.selected.delete(Number(id)); }
+export function forgetRun(id) { state.selected.delete(Number(id)); selectedInfo.delete(Number(id)); }
+
+// A run's page "Compare…": that run is selected when Past runs opens.
+export function selectForCompare(run) {
+  state.selected.add(Number(run.id));
+  selectedInfo.set(Number(run.id), run.scenario);
+}
 
 const columns = [
   { key: 'id', label: '#', sort: 'id', cell: e => h('a', { href: `#/run/${e.id}` }, `#${e.id}`) },
@@ -45,11 +61,14 @@ const metricNames = ['overshoot_pct', 'rise_time_s', 'settling_time_s', 'steady_
 // The list's state from the URL's query (#/runs?...), when it has one: what a reload or
 // a bookmark asks for. A value the page does not know (a sort, a page size) is left at
 // its default; the filters go to the server, which says what is wrong with one.
-function readHash() {
+// bare: what #/runs without a query means: the list as last left (false, from another
+// view) or the defaults (true: a Back or Forward within Past runs to such an entry).
+function readHash(bare = false) {
   const at = location.hash.indexOf('?');
-  if (at < 0) return;
-  const q = new URLSearchParams(location.hash.slice(at + 1));
-  state.filters = {};
+  if (at < 0 && !bare) return;
+  const q = new URLSearchParams(at < 0 ? '' : location.hash.slice(at + 1));
+  // Emptied in place: the view holds this object.
+  for (const k of Object.keys(state.filters)) delete state.filters[k];
   for (const k of FILTER_KEYS) if (q.get(k)) state.filters[k] = q.get(k);
   const sorts = new Set([...columns.map(c => c.sort), ...metricNames]);
   state.sort = sorts.has(q.get('sort')) ? q.get('sort') : DEFAULTS.sort;
@@ -60,9 +79,11 @@ function readHash() {
   state.offset = Number.isInteger(page) && page > 1 ? (page - 1) * state.limit : 0;
 }
 
-// The state into the URL (only what differs from the defaults), without a new history
-// entry or a hashchange (which would draw the view anew); only while Past runs is shown.
-function writeHash() {
+// The state into the URL (only what differs from the defaults), without a hashchange
+// (which would route anew): a change the student made is a new history entry (push),
+// anything else (the view drawn, a page corrected) rewrites the current one. Only while
+// Past runs is shown.
+function writeHash(push = false) {
   if (!/^#\/runs(\?|$)/.test(location.hash)) return;
   const q = new URLSearchParams();
   for (const k of FILTER_KEYS) if (state.filters[k] !== undefined && state.filters[k] !== '') q.set(k, state.filters[k]);
@@ -70,7 +91,9 @@ function writeHash() {
   if (state.limit !== DEFAULTS.limit) q.set('per', String(state.limit));
   if (state.offset > 0) q.set('page', String(Math.floor(state.offset / state.limit) + 1));
   const hash = `#/runs${[...q].length ? `?${q}` : ''}`;
-  if (location.hash !== hash) history.replaceState(history.state, '', hash);
+  if (location.hash === hash) return;
+  if (push) history.pushState(null, '', hash);
+  else history.replaceState(history.state, '', hash);
 }
 
 function input(attrs) { return h('input', attrs); }
@@ -113,7 +136,7 @@ export async function runsView(main) {
   const pager = h('div', { class: 'pager' });
   const pageSize = h('select', { id: 'page-size', 'aria-label': 'runs per page' },
     PAGE_SIZES.map(n => h('option', { value: n, selected: n === state.limit }, `${n} per page`)));
-  pageSize.addEventListener('change', () => { state.limit = Number(pageSize.value); state.offset = 0; load(); });
+  pageSize.addEventListener('change', () => { state.limit = Number(pageSize.value); state.offset = 0; change(); });
   const compareBtn = h('button', { class: 'btn primary', id: 'compare-selected', disabled: true }, 'Compare selected');
 
   const readFilters = () => {
@@ -127,7 +150,7 @@ export async function runsView(main) {
     Object.assign(f, { scenario: scenarioSel.value, status: statusSel.value, board: board.value.trim(),
       since: since.value, until: until.value, metric: metricSel.value, min: mmin.value, max: mmax.value });
     state.offset = 0;
-    load();
+    change();
   };
   // novalidate: a bound the browser cannot read is said by readFilters, in words.
   const filterForm = h('form', { class: 'card', id: 'filters', novalidate: true },
@@ -147,11 +170,36 @@ export async function runsView(main) {
   for (const el of [scenarioSel, statusSel, metricSel]) el.addEventListener('change', readFilters);
 
   compareBtn.addEventListener('click', () => {
-    location.hash = `#/compare/${[...state.selected].sort((a, b) => a - b).join(',')}`;
+    location.hash = `#/compare/${selectedIds().join(',')}`;
   });
+  const selectedIds = () => [...state.selected].sort((a, b) => a - b);
+  const selectionEl = h('div', { class: 'selection', id: 'runs-selection', 'aria-live': 'polite', hidden: true });
+  let shownIds = new Set(); // the rows of the table now
   const updateCompare = () => {
-    compareBtn.disabled = state.selected.size < 2;
-    compareBtn.textContent = `Compare selected (${state.selected.size})`;
+    const ids = selectedIds();
+    const hidden = ids.filter(id => !shownIds.has(id));
+    compareBtn.disabled = ids.length < 2;
+    compareBtn.textContent = `Compare selected (${ids.length})`;
+    selectionEl.hidden = !ids.length;
+    if (!ids.length) { selectionEl.replaceChildren(); return; }
+    const clear = h('button', { class: 'btn small', type: 'button', id: 'runs-selection-clear' }, 'Clear selection');
+    clear.addEventListener('click', () => { state.selected.clear(); selectedInfo.clear(); syncBoxes(); updateCompare(); });
+    selectionEl.replaceChildren(
+      h('span', { id: 'runs-selected-count' }, `${ids.length} selected`,
+        hidden.length ? ` (${hidden.length} not in the table: hidden by the filters or on another page)` : ''),
+      ...ids.map(id => {
+        const drop = h('button', { type: 'button', title: `unselect run ${id}`, 'aria-label': `unselect run ${id}` }, '×');
+        drop.addEventListener('click', () => { forgetRun(id); syncBoxes(); updateCompare(); });
+        return h('span', { class: `chip${shownIds.has(id) ? '' : ' hidden-row'}`, 'data-id': id },
+          `#${id}${selectedInfo.get(id) ? ` ${selectedInfo.get(id)}` : ''}`, drop);
+      }),
+      clear);
+  };
+  const syncBoxes = () => {
+    for (const tr of tableEl.querySelectorAll('#runs-table tbody tr')) {
+      const box = tr.querySelector('input[type=checkbox]');
+      if (box) box.checked = state.selected.has(Number(tr.dataset.id));
+    }
   };
 
   let focusSort = null; // the header sorted from the keyboard: focused again once drawn
@@ -160,7 +208,7 @@ export async function runsView(main) {
     if (!(await confirmDialog(`Delete run #${e.id} (${e.scenario}) and all its samples? This cannot be undone.`, 'Delete'))) return;
     try {
       await api.remove(e.id);
-      state.selected.delete(e.id);
+      forgetRun(e.id);
       load();
     } catch (err) { errors.replaceChildren(errorBox(err)); }
   }
@@ -184,7 +232,7 @@ export async function runsView(main) {
         if (state.sort === c.sort) state.order = state.order === 'asc' ? 'desc' : 'asc';
         else { state.sort = c.sort; state.order = c.num ? 'asc' : 'desc'; }
         state.offset = 0;
-        load();
+        change();
       };
       th.addEventListener('click', sort);
       th.addEventListener('keydown', ev => {
@@ -197,14 +245,21 @@ export async function runsView(main) {
     }), h('th', {}, ''));
     const body = res.experiments.map(e => {
       const box = h('input', { type: 'checkbox', 'aria-label': `select run ${e.id}`, checked: state.selected.has(e.id) });
-      box.addEventListener('change', () => { box.checked ? state.selected.add(e.id) : state.selected.delete(e.id); updateCompare(); });
+      box.addEventListener('change', () => {
+        if (box.checked) { state.selected.add(e.id); selectedInfo.set(e.id, e.scenario); } else forgetRun(e.id);
+        updateCompare();
+      });
       const del = h('button', { class: 'btn small danger', title: 'delete this run',
         disabled: e.status === 'running' || e.status === 'queued' }, 'Delete');
       del.addEventListener('click', () => remove(e));
       return h('tr', { 'data-id': e.id }, h('td', {}, box),
         columns.map(c => h('td', { class: c.num ? 'num' : '' }, c.cell(e))), h('td', {}, del));
     });
-    for (const e of res.experiments) boardsSeen.add(e.board);
+    for (const e of res.experiments) {
+      boardsSeen.add(e.board);
+      if (state.selected.has(e.id)) selectedInfo.set(e.id, e.scenario);
+    }
+    shownIds = new Set(res.experiments.map(e => e.id));
     fillBoards();
     tableEl.replaceChildren(res.experiments.length
       ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
@@ -217,8 +272,8 @@ export async function runsView(main) {
     const from = res.total ? state.offset + 1 : 0, to = state.offset + res.experiments.length;
     const prev = h('button', { class: 'btn small', id: 'runs-prev', disabled: state.offset === 0 }, '‹ Previous');
     const next = h('button', { class: 'btn small', id: 'runs-next', disabled: to >= res.total }, 'Next ›');
-    prev.addEventListener('click', () => { state.offset = Math.max(0, state.offset - state.limit); load(); });
-    next.addEventListener('click', () => { state.offset += state.limit; load(); });
+    prev.addEventListener('click', () => { state.offset = Math.max(0, state.offset - state.limit); change(); });
+    next.addEventListener('click', () => { state.offset += state.limit; change(); });
     pager.replaceChildren(h('span', { class: 'muted', id: 'runs-range' }, `${from}–${to} of ${res.total}`), pageSize, prev, next);
     updateCompare();
   }
@@ -237,9 +292,9 @@ export async function runsView(main) {
   // page, a filter or a sort clicked meanwhile) is dropped, so the table and the pager
   // always show the last request, never an older one drawn over it.
   let generation = 0;
-  async function load() {
+  async function load(push = false) {
     const mine = ++generation;
-    writeHash();
+    writeHash(push);
     errors.replaceChildren();
     const q = { sort: state.sort, order: state.order, limit: state.limit, offset: state.offset };
     for (const k of ['scenario', 'status', 'board']) if (f[k]) q[k] = f[k];
@@ -255,8 +310,34 @@ export async function runsView(main) {
     }
   }
 
+  // A change the student made: a new history entry.
+  function change() { return load(true); }
+
+  // The controls as the state says (after Back or Forward).
+  function syncControls() {
+    scenarioSel.value = f.scenario || '';
+    statusSel.value = f.status || '';
+    board.value = f.board || '';
+    since.value = f.since || '';
+    until.value = f.until || '';
+    metricSel.value = f.metric || '';
+    mmin.value = f.min ?? '';
+    mmax.value = f.max ?? '';
+    pageSize.value = String(state.limit);
+  }
+
   main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Past runs'), h('span', { class: 'spacer' }), compareBtn),
-    filterForm, errors, h('div', { class: 'card' }, scrollHint, tableEl, pager));
+    filterForm, errors, h('div', { class: 'card' }, selectionEl, scrollHint, tableEl, pager));
+  updateCompare();
   await load();
-  return () => resized.disconnect();
+  const cleanup = () => resized.disconnect();
+  // Back / Forward (or a typed URL) within Past runs: app.js hands the new hash here
+  // instead of drawing the view anew.
+  cleanup.reroute = () => {
+    readHash(true);
+    syncControls();
+    load();
+    return true;
+  };
+  return cleanup;
 }

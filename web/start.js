@@ -49,6 +49,31 @@ function gainInputs(gains) {
 
 const OTHER = '__other__';
 
+// The server names a request's fields as the API spells them ('duration_s' must be at
+// most 86400; rate 5000 Hz out of range; parameter step_deg=99 out of range): the
+// student sees the form's labels. The field a message names, as [input, its label,
+// the message in the label's words], or null; the server's words stay as detail.
+function namedField(form, message) {
+  const inputs = [...form.querySelectorAll('input[name], select[name]')];
+  const keyOf = el => el.dataset.param || el.dataset.gain || el.name;
+  const labelOf = el => (el.labels && el.labels[0] ? el.labels[0].textContent.trim() : keyOf(el));
+  const byKey = new Map(inputs.map(el => [keyOf(el), el]));
+  const esc = k => k.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
+  // The leading words the server uses for the run's own fields.
+  const lead = { duration: 'duration_s', rate: 'rate_hz', seed: 'seed' };
+  const m = /^(duration|rate|seed)\b\s*/.exec(message);
+  if (m && byKey.has(lead[m[1]])) {
+    const el = byKey.get(lead[m[1]]);
+    return [el, labelOf(el), `${labelOf(el)}: ${message.slice(m[0].length)}`];
+  }
+  for (const [key, el] of [...byKey].sort((a, b) => b[0].length - a[0].length)) {
+    const re = new RegExp(`(parameter |gain )?'${esc(key)}'|(parameter |gain )?\\b${esc(key)}\\b`);
+    if (!re.test(message)) continue;
+    return [el, labelOf(el), message.replace(new RegExp(re.source, 'g'), `“${labelOf(el)}”`)];
+  }
+  return null;
+}
+
 // The server's own rule (experiment_board_is_real) for a spec it did not list.
 const typedIsReal = spec => /^(serial|tcp):/.test(spec.trim());
 
@@ -188,7 +213,17 @@ export async function startView(main) {
       const res = await api.start(req);
       location.hash = `#/live/${res.id}`;
     } catch (err) {
-      errors.append(errorBox(err));
+      const named = err.status >= 400 && err.status < 500 ? namedField(form, err.message) : null;
+      if (named) {
+        const [el, , text] = named;
+        if (gainsBox.contains(el)) gainsBox.open = true;
+        el.setAttribute('aria-invalid', 'true');
+        el.addEventListener('input', () => el.removeAttribute('aria-invalid'), { once: true });
+        errors.append(errorBox(new Error(text), `The server said: ${err.message}`));
+        el.focus();
+      } else {
+        errors.append(errorBox(err));
+      }
     } finally {
       startBtn.disabled = false;
     }

@@ -23,13 +23,26 @@ export function badge(status) {
   return h('span', { class: `badge ${status}`, 'data-status': status }, status);
 }
 
+// Numbers as a student reads them: whole numbers as they are; from 1 up, `digits`
+// decimals; below 1, `digits` significant digits (0.00123, not 0.001 or 1.23e-3);
+// only below 1e-4 (or a fraction of a million and more) a power of ten, written out
+// ("1.2 × 10⁻⁵").
+const SUPERSCRIPT = { '-': '⁻', 0: '⁰', 1: '¹', 2: '²', 3: '³', 4: '⁴', 5: '⁵', 6: '⁶', 7: '⁷', 8: '⁸', 9: '⁹' };
+const trimZeros = s => (s.includes('.') ? s.replace(/\.?0+$/, '') : s);
+function powerOfTen(x, digits) {
+  const [mant, exp] = x.toExponential(Math.max(1, digits - 1)).split('e');
+  const e = String(Number(exp)).replace(/[-0-9]/g, c => SUPERSCRIPT[c]);
+  return `${trimZeros(mant)} × 10${e}`;
+}
 export function fmtNum(x, digits = 3) {
   if (x === null || x === undefined || Number.isNaN(x)) return '—';
   if (typeof x !== 'number') return String(x);
   if (Number.isInteger(x)) return String(x);
+  if (!Number.isFinite(x)) return x > 0 ? '∞' : '−∞';
   const a = Math.abs(x);
-  if (a !== 0 && (a < 1e-3 || a >= 1e6)) return x.toExponential(2);
-  return x.toFixed(digits).replace(/\.?0+$/, '');
+  if (a < 1e-4 || a >= 1e9) return powerOfTen(x, digits);
+  if (a < 1) return trimZeros(x.toPrecision(digits));
+  return trimZeros(x.toFixed(digits));
 }
 
 export function fmtTime(iso) {
@@ -107,8 +120,11 @@ export function unreadable(inputs) {
   return { inputs: bad, message: `${bad.map(el => `${name(el)}: ${what(el)}`).join('; ')}. Nothing was sent: correct ${bad.length > 1 ? 'them' : 'it'} first.` };
 }
 
-export function errorBox(err) {
-  return h('div', { class: 'alert error', role: 'alert' }, err.message || String(err));
+// An error the server's absence caused (api.js marks it `unreachable`) is marked too:
+// health.js takes such notes away as soon as the server answers again.
+export function errorBox(err, detail) {
+  return h('div', { class: `alert error${err && err.unreachable ? ' unreachable' : ''}`, role: 'alert' },
+    h('span', { class: 'msg' }, err.message || String(err)), detail ? h('div', { class: 'detail muted' }, detail) : null);
 }
 
 export function motorLabel(airframe, n) {

@@ -21,7 +21,10 @@
 // reconnecting, and recovers with the run's final state once the server is back; on a
 // phone the header says the server is unreachable. review_checks.mjs: the reviewer's
 // findings of issue 6 (dark-mode axes, unreadable numbers, flat plots, events, board
-// filter, the list's state in the URL). No console error (a CSP violation
+// filter, the list's state in the URL). defect_checks.mjs: the page's known defects of
+// issue 6 (Compare… preselects, the selection's count, Back / Forward through Past
+// runs, a stale unreachable note, the Start form's labels, duplicate compare ids, small
+// numbers, motors across airframes) and the live stream's min/max thinning. No console error (a CSP violation
 // shows up as one) may occur. Screenshots of each view go to tests/artifacts/.
 import fs from 'node:fs';
 import os from 'node:os';
@@ -30,6 +33,7 @@ import { spawn } from 'node:child_process';
 import { chromium } from 'playwright-core';
 import { ROOT, BIN, check, summary, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 import { reviewChecks } from './review_checks.mjs';
+import { defectChecks } from './defect_checks.mjs';
 
 const ART = path.join(ROOT, 'tests/artifacts');
 fs.mkdirSync(ART, { recursive: true });
@@ -1170,7 +1174,7 @@ async function main() {
     });
     // WEB_STEPS=routeFlips runs only that part (while working on it); the default is all.
     const only = process.env.WEB_STEPS ? process.env.WEB_STEPS.split(',') : null;
-    for (const step of [run, routeFlips, tokenPrompt, reviewChecks, endRace])
+    for (const step of [run, routeFlips, tokenPrompt, reviewChecks, defectChecks, endRace])
       if (!only || only.includes(step.name)) await step(ctx, browser);
   } catch (err) {
     check(false, 'no exception', err.stack);

@@ -1,0 +1,314 @@
+// defect_checks.mjs — the page's known defects of issue 6, each checked against a
+// server of its own (board none, short lockstep runs): "Compare…" on a run's page
+// selects that run; the selection to compare says how many of its runs the table does
+// not show and Compare takes exactly the runs it counts; Back and Forward step through
+// the filters, sorts and pages of Past runs; a "server unreachable" note leaves the page
+// as soon as a request is answered again; the Start form's errors name the form's
+// labels, not the API's field names; #/compare/1,1 shows run 1 once; small numbers in
+// readable form; motor traces of runs on different airframes say which airframe (and
+// where the motor sits) each is from. And the live stream (server/api_live.c): more rows
+// than an event carries are thinned to buckets that keep each field's min and max, so a
+// spike between kept rows still reaches the live plot.
+import http from 'node:http';
+import { check, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
+
+const post = (srv, body) => request(srv.base, { method: 'POST', path: '/api/experiments', body });
+
+// The first `samples` event of a run's live stream, read with node:http.
+function firstSamplesEvent(srv, id, ms = 10000) {
+  return new Promise((resolve, reject) => {
+    const u = new URL(srv.base);
+    const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
+      let buf = '';
+      res.setEncoding('utf8');
+      res.on('data', chunk => {
+        buf += chunk;
+        let at;
+        while ((at = buf.indexOf('\n\n')) >= 0) {
+          const block = buf.slice(0, at);
+          buf = buf.slice(at + 2);
+          const ev = /^event: (.*)$/m.exec(block)?.[1];
+          const data = /^data: (.*)$/m.exec(block)?.[1];
+          if (ev === 'samples') { req.destroy(); resolve(JSON.parse(data)); return; }
+        }
+      });
+    });
+    req.on('error', err => { if (err.code !== 'ECONNRESET') reject(err); });
+    setTimeout(() => { req.destroy(); reject(new Error('no samples event')); }, ms);
+  });
+}
+
+const near = (a, b) => a === b || (a !== null && b !== null && Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(b)));
+
+// A stream opened 6 s into a real-time run finds ~600 rows in its ring: its first event
+// carries at most 200 points, and for every field they reach the same min and max as
+// the rows the ring holds over that time (every second stored row at 100 steps/s).
+async function liveThinning(srv) {
+  const rate = 100, stride = 2; // server/queue.c: a ring row each round(rate / 50) steps
+  const r = await post(srv, { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 8, rate_hz: rate });
+  if (!check(r.status === 201 || r.status === 200, 'live thinning: a real-time run starts', r.text)) return;
+  const id = r.json.id;
+  for (let i = 0; i < 200; i++) {
+    const e = (await request(srv.base, { path: `/api/experiments/${id}` })).json;
+    if (e.progress >= 0.75 || ['done', 'failed', 'aborted'].includes(e.status)) break;
+    await sleep(100);
+  }
+  const ev = await firstSamplesEvent(srv, id);
+  const done = await waitFinal(srv.base, id, 20000);
+  const stored = (await request(srv.base, { path: `/api/experiments/${id}/samples?max_points=0&fields=${ev.fields.join(',')}` })).json.columns;
+  const t = ev.columns.t_s;
+  const t0 = t[0], t1 = t[t.length - 1];
+  const k0 = Math.round(t0 * rate);
+  // The stored rows the ring took: t_s in [t0, t1], every stride-th step from t0's.
+  const rows = stored.t_s.map((ts, i) => i).filter(i => stored.t_s[i] >= t0 - 1e-9 && stored.t_s[i] <= t1 + 1e-9 &&
+    (Math.round(stored.t_s[i] * rate) - k0) % stride === 0);
+  check(done.status === 'done' && rows.length > 300 && t.length <= 200,
+    'live thinning: the first event covers more rows than it carries (at most 200 points)',
+    { status: done.status, ringRows: rows.length, points: t.length });
+  const lost = [];
+  for (const f of ev.fields) {
+    if (f === 't_s') continue;
+    const want = rows.map(i => stored[f][i]).filter(v => v !== null);
+    const got = ev.columns[f].filter(v => v !== null);
+    if (!want.length) continue;
+    const [wmin, wmax] = [Math.min(...want), Math.max(...want)];
+    const [gmin, gmax] = [Math.min(...got), Math.max(...got)];
+    if (!near(gmin, wmin) || !near(gmax, wmax)) lost.push({ f, want: [wmin, wmax], got: [gmin, gmax] });
+  }
+  check(lost.length === 0, 'live thinning: every field\'s min and max over the rows reach the stream', lost);
+}
+
+// The rows the runs table shows, once drawn, and the list request's query.
+async function rowsAfter(page, action) {
+  const [resp] = await Promise.all([
+    page.waitForResponse(r => /\/api\/experiments\?/.test(r.url()) && r.request().method() === 'GET', { timeout: 10000 }),
+    action()]);
+  const ids = (await resp.json()).experiments.map(e => e.id);
+  await page.waitForFunction(want => JSON.stringify([...document.querySelectorAll('#runs-table tbody tr')]
+    .map(tr => Number(tr.dataset.id))) === want, JSON.stringify(ids), { timeout: 3000 }).catch(() => {});
+  return page.$$eval('#runs-table tbody tr', trs => trs.map(tr => Number(tr.dataset.id)));
+}
+
+// A new document at hash (the page's module state, such as the selection, starts afresh).
+async function fresh(page, srv, hash, ready) {
+  await page.goto('about:blank');
+  await page.goto(`${srv.base}/${hash}`);
+  await page.waitForSelector(ready);
+}
+
+const selectionText = page => page.$eval('#runs-selected-count', el => el.textContent).catch(() => null);
+
+async function compareFromRun(page, srv, hoverId, motorIds) {
+  // Past runs left filtered to the motor tests; then the hover run's page, Compare….
+  await fresh(page, srv, '#/runs?scenario=motor-step', '#runs-table');
+  await page.evaluate(id => { location.hash = `#/run/${id}`; }, hoverId);
+  await page.waitForSelector('#metrics');
+  await page.click('#compare-this');
+  await page.waitForSelector('#runs-table');
+  await page.waitForFunction(() => document.querySelector('#runs-selected-count'), null, { timeout: 5000 }).catch(() => {});
+  const text = await selectionText(page);
+  const btn = await page.textContent('#compare-selected');
+  check(/^1 selected \(1 not in the table/.test(text || '') && /\(1\)/.test(btn) &&
+    await page.$(`#runs-selection .chip[data-id="${hoverId}"]`) !== null,
+  'Compare… on a run\'s page: Past runs opens with that run selected (and says the filter hides it)', { text, btn });
+  await page.check(`#runs-table tr[data-id="${motorIds[0]}"] input[type=checkbox]`);
+  const text2 = await selectionText(page);
+  check(/^2 selected \(1 not in the table/.test(text2 || '') && /\(2\)/.test(await page.textContent('#compare-selected')),
+    'one more ticked: 2 selected, 1 of them not in the table', text2);
+  await page.click('#compare-selected');
+  await page.waitForURL(/#\/compare\//);
+  const want = [hoverId, motorIds[0]].sort((a, b) => a - b).join(',');
+  check(page.url().endsWith(`#/compare/${want}`), 'Compare takes exactly the runs counted', page.url());
+}
+
+async function selectionCount(page, srv, ids) {
+  await fresh(page, srv, '#/runs', '#runs-table');
+  const [a, b, c] = ids; // a, b motor tests; c a hover run
+  for (const id of [a, b, c]) await page.check(`#runs-table tr[data-id="${id}"] input[type=checkbox]`);
+  check(/^3 selected$/.test((await selectionText(page)) || ''), 'three ticked: "3 selected"', await selectionText(page));
+  await rowsAfter(page, () => page.selectOption('#flt-scenario', 'hover'));
+  const text = await selectionText(page);
+  const btn = await page.textContent('#compare-selected');
+  check(/^3 selected \(2 not in the table: hidden by the filters/.test(text || '') && /\(3\)/.test(btn),
+    'a filter hides two of them: "3 selected (2 not in the table: hidden by the filters…)", Compare (3)', { text, btn });
+  await page.click(`#runs-selection .chip[data-id="${b}"] button`);
+  const text2 = await selectionText(page);
+  check(/^2 selected \(1 not in the table/.test(text2 || '') && /\(2\)/.test(await page.textContent('#compare-selected')),
+    'a hidden run dropped from the selection: 2 selected, 1 hidden', text2);
+  await page.click('#compare-selected');
+  await page.waitForURL(/#\/compare\//);
+  const want = [a, c].sort((x, y) => x - y).join(',');
+  check(page.url().endsWith(`#/compare/${want}`), 'Compare takes the 2 counted, the hidden one too', page.url());
+}
+
+async function history(page, srv, base) {
+  await fresh(page, srv, '#/start', '#start');
+  await page.evaluate(() => { location.hash = '#/runs'; });
+  await page.waitForSelector('#runs-table');
+  const api = async q => (await request(srv.base, { path: `/api/experiments?${q}` })).json.experiments.map(e => e.id);
+  const r10 = await rowsAfter(page, () => page.selectOption('#page-size', '10'));
+  const r10b = await rowsAfter(page, () => page.click('#runs-next'));
+  const rMotor = await rowsAfter(page, () => page.selectOption('#flt-scenario', 'motor-step'));
+  const rAsc = await rowsAfter(page, () => page.click('#runs-table th[data-sort="id"]'));
+  const steps = [
+    { url: '#/runs?scenario=motor-step&per=10', rows: rMotor, scenario: 'motor-step' },
+    { url: '#/runs?per=10&page=2', rows: r10b, scenario: '' },
+    { url: '#/runs?per=10', rows: r10, scenario: '' },
+  ];
+  check(page.url().endsWith('#/runs?scenario=motor-step&sort=id&order=asc&per=10') &&
+    JSON.stringify(rAsc) === JSON.stringify(await api('scenario=motor-step&sort=id&order=asc&limit=10')),
+  'Past runs: page size, Next, a filter and a sort each change the URL', page.url());
+  for (const s of steps) {
+    const rows = await rowsAfter(page, () => page.goBack());
+    const scen = await page.inputValue('#flt-scenario');
+    check(page.url().endsWith(s.url) && JSON.stringify(rows) === JSON.stringify(s.rows) && scen === s.scenario,
+      `Back: ${s.url}, its rows and its filter shown`, { url: page.url(), rows, want: s.rows, scen });
+  }
+  const rows = await rowsAfter(page, () => page.goForward());
+  check(page.url().endsWith('#/runs?per=10&page=2') && JSON.stringify(rows) === JSON.stringify(r10b),
+    'Forward: page 2 again', { url: page.url(), rows });
+  const back = await rowsAfter(page, () => page.goBack());
+  const defaults = await rowsAfter(page, () => page.goBack());
+  check(JSON.stringify(back) === JSON.stringify(r10) && page.url().endsWith('#/runs') &&
+    JSON.stringify(defaults) === JSON.stringify(base) && await page.inputValue('#page-size') === '25',
+  'Back to the entry the view opened at: the default list and page size', { url: page.url(), defaults });
+}
+
+async function unreachable(page, srv) {
+  await fresh(page, srv, '#/runs', '#runs-table');
+  await page.waitForSelector('#health:not(.down) .dot');
+  const abort = route => route.abort('connectionrefused');
+  await page.route('**/api/**', abort);
+  await page.click('#filters button[type=submit]');
+  await page.waitForSelector('#view .alert.unreachable', { timeout: 5000 });
+  await page.waitForSelector('#health.down', { timeout: 5000 });
+  // The server is back, but its health check hangs (a slow answer): the next request
+  // answered must clear the note and the header at once.
+  const held = [];
+  await page.unroute('**/api/**', abort);
+  await page.route('**/api/health', route => { held.push(route); });
+  await rowsAfter(page, () => page.click('#filters button[type=submit]'));
+  await page.waitForTimeout(300);
+  const st = await page.evaluate(() => ({ down: document.querySelector('#health').classList.contains('down'),
+    label: document.querySelector('#health').textContent, notes: document.querySelectorAll('.alert.unreachable').length }));
+  check(!st.down && st.notes === 0 && /^server /.test(st.label) && !/unreachable/.test(st.label),
+    'a request answered again: "server unreachable" leaves the header at once', st);
+  // On Start: a start that could not reach the server leaves its note until an answer comes.
+  await page.unroute('**/api/health');
+  for (const r of held) await r.continue().catch(() => {});
+  await page.evaluate(() => { location.hash = '#/start'; });
+  await page.waitForSelector('#start');
+  await page.route('**/api/**', abort);
+  await page.selectOption('#board', 'none');
+  await page.click('#start');
+  await page.waitForSelector('#start-form .alert.unreachable', { timeout: 5000 });
+  await page.waitForSelector('#health.down', { timeout: 5000 });
+  await page.unroute('**/api/**', abort);
+  // The header's own retry (every 3 s while down) is the next answer here.
+  const gone = await page.waitForFunction(() => !document.querySelector('.alert.unreachable') &&
+    !document.querySelector('#health').classList.contains('down'), null, { timeout: 6000 }).then(() => true, () => false);
+  check(gone, 'on Start, the "cannot be reached" note leaves once the server answers again');
+}
+
+async function startLabels(page, srv) {
+  await page.goto(`${srv.base}/#/start`);
+  await page.waitForSelector('#start');
+  await page.selectOption('#scenario', 'hover');
+  await page.selectOption('#board', 'none');
+  await page.fill('#duration', '100000');
+  const before = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+  await page.click('#start');
+  await page.waitForSelector('#start-form .alert.error');
+  const box = await page.$eval('#start-form .alert.error', el => ({ msg: el.querySelector('.msg')?.textContent ?? el.textContent,
+    detail: el.querySelector('.detail')?.textContent || '' }));
+  const focus = await page.evaluate(() => ({ id: document.activeElement?.id, invalid: document.querySelector('#duration').getAttribute('aria-invalid') }));
+  const after = (await request(srv.base, { path: '/api/experiments?limit=1' })).json.total;
+  check(/Duration \(s\)/.test(box.msg) && !/duration_s/.test(box.msg) && /duration/.test(box.detail) &&
+    focus.id === 'duration' && focus.invalid === 'true' && after === before,
+  'Start: a refused duration is named by its label ("Duration (s)"), the server\'s words as detail, the field focused', { box, focus });
+  await page.fill('#duration', '2');
+  await page.fill('#rate', '100000');
+  await page.click('#start');
+  await page.waitForFunction(() => /Rate/.test(document.querySelector('#start-form .alert.error .msg')?.textContent || ''), null, { timeout: 5000 }).catch(() => {});
+  const msg = await page.$eval('#start-form .alert.error', el => el.querySelector('.msg')?.textContent ?? el.textContent);
+  check(/Rate \(steps\/s\)/.test(msg) && !/rate_hz/.test(msg), 'Start: a refused rate is named "Rate (steps/s)"', msg);
+}
+
+async function compareDedupe(page, srv, a, b) {
+  await page.goto(`${srv.base}/#/compare/${a},${b},${a}`);
+  await page.waitForSelector('#compare-table');
+  const cols = await page.$$eval('#compare-table thead th a', as => as.map(x => x.textContent));
+  check(JSON.stringify(cols) === JSON.stringify([`#${a}`, `#${b}`]) && page.url().endsWith(`#/compare/${a},${b}`),
+    `#/compare/${a},${b},${a}: each run once, in order`, { cols, url: page.url() });
+  await page.goto(`${srv.base}/#/compare/${a},${a}`);
+  await page.waitForSelector('#compare-help');
+  check(!(await page.$('#compare-table')) && /Only run #/.test(await page.textContent('#compare-help')),
+    `#/compare/${a},${a}: one run, said so, not drawn twice`);
+}
+
+async function numbers(page, srv, runId) {
+  await page.goto(`${srv.base}/#/run/${runId}`);
+  await page.waitForSelector('#metrics');
+  const f = await page.evaluate(async () => {
+    const { fmtNum, metricText } = await import('/util.js');
+    return [fmtNum(1.2e-5), fmtNum(0.000123), fmtNum(0.00123), fmtNum(0.5), fmtNum(12.3456), fmtNum(-4.56e-7),
+      metricText('rms_error', 0.00042, 'hover'), metricText('rms_error', 2e-5, 'step-roll')];
+  });
+  const want = ['1.2 × 10⁻⁵', '0.000123', '0.00123', '0.5', '12.346', '-4.56 × 10⁻⁷', '0.00042 m', '2 × 10⁻⁵ rad (0.00115°)'];
+  check(JSON.stringify(f) === JSON.stringify(want), 'small numbers: significant digits, a power of ten only below 1e-4, written out', { f, want });
+  const cells = await page.$$eval('#view .kv td, #runs-table td', tds => tds.map(td => td.textContent));
+  check(cells.length > 5 && !cells.some(t => /\de[-+]?\d/.test(t)), 'a run\'s page shows no number in e-notation', cells.filter(t => /\de[-+]?\d/.test(t)));
+}
+
+async function airframes(page, srv, paperId, x525Id, x525Id2) {
+  await page.goto(`${srv.base}/#/compare/${paperId},${x525Id}`);
+  await page.waitForFunction(() => document.querySelectorAll('#compare-plots .plot canvas').length >= 4, null, { timeout: 15000 });
+  const info = await page.evaluate(() => {
+    const card = [...document.querySelectorAll('#compare-plots .plot')].find(c => c.dataset.plot === 'Motor 1 PWM');
+    return { labels: [...card.querySelectorAll('.u-legend .u-series .u-label')].map(l => l.textContent).filter(t => t.startsWith('#')),
+      note: card.querySelector('.motor-mismatch')?.textContent || null,
+      row: [...document.querySelectorAll('#compare-table tbody tr')].find(tr => tr.cells[0].textContent === 'airframe')?.textContent };
+  });
+  const [lp, lx] = info.labels;
+  check(info.labels.length === 2 && /paper/.test(lp) && /M1 rear-left/.test(lp) && /x525/.test(lx) && /M1 front-right/.test(lx),
+    'compare motor 1 across airframes: each trace names its airframe and where motor 1 sits on it', info.labels);
+  check(/Motor 1 is not in the same place/.test(info.note || '') && /paper: rear-left/.test(info.note) && /x525: front-right/.test(info.note) &&
+    /paper/.test(info.row || '') && /x525/.test(info.row || ''),
+  'the Motor 1 chart says motor 1 sits in different places; the table has each run\'s airframe', info);
+  await page.goto(`${srv.base}/#/compare/${x525Id},${x525Id2}`);
+  await page.waitForFunction(() => document.querySelectorAll('#compare-plots .plot canvas').length >= 4, null, { timeout: 15000 });
+  check(!(await page.$('#compare-plots .motor-mismatch')), 'two runs on the same airframe: no mismatch note');
+}
+
+export async function defectChecks(ctx, browser) {
+  const srv = await startServer({ args: [] });
+  const page = await browser.newPage();
+  const errors = [];
+  page.on('pageerror', e => errors.push(String(e)));
+  try {
+    const quick = body => post(srv, { board: 'none', mode: 'lockstep', ...body });
+    const ids = { hover: [], motor: [] };
+    for (let i = 0; i < 7; i++) ids.hover.push((await quick({ scenario: 'hover', duration_s: 0.3 })).json.id);
+    ids.motor.push((await quick({ scenario: 'motor-step', duration_s: 1, airframe: 'paper' })).json.id);
+    for (let i = 0; i < 5; i++) ids.motor.push((await quick({ scenario: 'motor-step', duration_s: 1, airframe: 'x525' })).json.id);
+    for (const id of [...ids.hover, ...ids.motor]) await waitFinal(srv.base, id, 30000);
+    // A real-time run for the live stream's thinning goes on meanwhile (its rows are
+    // read from its stream 6 s in); the page's checks start no run that flies.
+    const thin = liveThinning(srv);
+    await sleep(300);
+    const base = (await request(srv.base, { path: '/api/experiments?limit=25' })).json.experiments.map(e => e.id);
+    await compareFromRun(page, srv, ids.hover[0], ids.motor);
+    await selectionCount(page, srv, [ids.motor[1], ids.motor[2], ids.hover[1]]);
+    await history(page, srv, base);
+    await unreachable(page, srv);
+    await startLabels(page, srv);
+    await compareDedupe(page, srv, ids.hover[0], ids.hover[1]);
+    await numbers(page, srv, ids.motor[3]);
+    await airframes(page, srv, ids.motor[0], ids.motor[1], ids.motor[2]);
+    await thin;
+    check(errors.length === 0, 'defect checks: no script errors', errors);
+  } finally {
+    await page.close();
+    await srv.stop();
+  }
+}
