@@ -283,6 +283,7 @@ async function airframes(page, srv, paperId, x525Id, x525Id2) {
 export async function defectChecks(ctx, browser) {
   const srv = await startServer({ args: [] });
   const page = await browser.newPage();
+  page.setDefaultTimeout(8000);
   const errors = [];
   page.on('pageerror', e => errors.push(String(e)));
   try {
@@ -297,14 +298,23 @@ export async function defectChecks(ctx, browser) {
     const thin = liveThinning(srv);
     await sleep(300);
     const base = (await request(srv.base, { path: '/api/experiments?limit=25' })).json.experiments.map(e => e.id);
-    await compareFromRun(page, srv, ids.hover[0], ids.motor);
-    await selectionCount(page, srv, [ids.motor[1], ids.motor[2], ids.hover[1]]);
-    await history(page, srv, base);
-    await unreachable(page, srv);
-    await startLabels(page, srv);
-    await compareDedupe(page, srv, ids.hover[0], ids.hover[1]);
-    await numbers(page, srv, ids.motor[3]);
-    await airframes(page, srv, ids.motor[0], ids.motor[1], ids.motor[2]);
+    // Each check on its own: one that fails (a missing control) does not skip the rest.
+    const steps = [
+      () => compareFromRun(page, srv, ids.hover[0], ids.motor),
+      () => selectionCount(page, srv, [ids.motor[1], ids.motor[2], ids.hover[1]]),
+      () => history(page, srv, base),
+      () => unreachable(page, srv),
+      () => startLabels(page, srv),
+      () => compareDedupe(page, srv, ids.hover[0], ids.hover[1]),
+      () => numbers(page, srv, ids.motor[3]),
+      () => airframes(page, srv, ids.motor[0], ids.motor[1], ids.motor[2]),
+    ];
+    for (const step of steps) {
+      try { await step(); } catch (err) {
+        check(false, `defect check ${/=> (\w+)/.exec(String(step))[1]} ran to its end`, err.message.split('\n')[0]);
+        await page.unrouteAll({ behavior: 'ignoreErrors' }).catch(() => {});
+      }
+    }
     await thin;
     check(errors.length === 0, 'defect checks: no script errors', errors);
   } finally {
