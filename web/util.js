@@ -32,7 +32,7 @@ const trimZeros = s => (s.includes('.') ? s.replace(/\.?0+$/, '') : s);
 function powerOfTen(x, digits) {
   const [mant, exp] = x.toExponential(Math.max(1, digits - 1)).split('e');
   const e = String(Number(exp)).replace(/[-0-9]/g, c => SUPERSCRIPT[c]);
-  return `${trimZeros(mant)} × 10${e}`;
+  return `${trimZeros(mant)}\u202f×\u202f10${e}`; // narrow no-break spaces: never split
 }
 export function fmtNum(x, digits = 3) {
   if (x === null || x === undefined || Number.isNaN(x)) return '—';

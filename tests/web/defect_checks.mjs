@@ -254,7 +254,8 @@ async function numbers(page, srv, runId) {
     return [fmtNum(1.2e-5), fmtNum(0.000123), fmtNum(0.00123), fmtNum(0.5), fmtNum(12.3456), fmtNum(-4.56e-7),
       metricText('rms_error', 0.00042, 'hover'), metricText('rms_error', 2e-5, 'step-roll')];
   });
-  const want = ['1.2 × 10⁻⁵', '0.000123', '0.00123', '0.5', '12.346', '-4.56 × 10⁻⁷', '0.00042 m', '2 × 10⁻⁵ rad (0.00115°)'];
+  const x = '\u202f×\u202f'; // narrow no-break spaces around the times sign
+  const want = [`1.2${x}10⁻⁵`, '0.000123', '0.00123', '0.5', '12.346', `-4.56${x}10⁻⁷`, '0.00042 m', `2${x}10⁻⁵ rad (0.00115°)`];
   check(JSON.stringify(f) === JSON.stringify(want), 'small numbers: significant digits, a power of ten only below 1e-4, written out', { f, want });
   const cells = await page.$$eval('#view .kv td, #runs-table td', tds => tds.map(td => td.textContent));
   check(cells.length > 5 && !cells.some(t => /\de[-+]?\d/.test(t)), 'a run\'s page shows no number in e-notation', cells.filter(t => /\de[-+]?\d/.test(t)));
