@@ -16,7 +16,7 @@ const listeners = new Set();
 function show(up, version) {
   const el = document.getElementById('health');
   if (!el) return;
-  const label = up ? `server ${version}` : 'server unreachable';
+  const label = up ? (version ? `server ${version}` : 'server answers') : 'server unreachable';
   el.replaceChildren(
     Object.assign(document.createElement('span'), { className: 'dot', ariaHidden: 'true' }),
     Object.assign(document.createElement('span'), { className: 'label', textContent: label }));
