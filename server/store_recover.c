@@ -48,7 +48,6 @@ static int mark_one(store_t *st, int64_t id, const char *reason, char *err,
     if (rc != SQLITE_DONE)
         return store_sqlite_fail(st->db, rc, "interrupted event", err, errlen);
     st->recovered++;
-    store_run_reserve_release(st->path, id); /* its process is gone: so is its need */
     return STORE_OK;
 }
 
@@ -82,6 +81,9 @@ int store_mark_interrupted(store_t *st, char *err, size_t errlen)
     }
     if (!rc)
         rc = store_exec(st->db, "COMMIT", err, errlen);
+    /* their processes are gone, and with them the need for their ballasts */
+    for (int i = 0; i < n && !rc; i++)
+        store_run_reserve_release(st->path, dead[i]);
     if (rc) {
         sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
         st->recovered = recovered_before; /* none of them was marked after all */
