@@ -8,6 +8,7 @@
 #include "api_backend.h"
 
 #include <math.h>
+#include <stdatomic.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -100,6 +101,9 @@ bool bk_pending_end(int64_t id, char *status, size_t statuslen, char *reason,
     return found;
 }
 
+static int write_status(int64_t id, store_status_t st, const char *reason, int tries,
+                        char *err, size_t errlen);
+
 /* One pending end written again: true when the store has it (or the row is gone). */
 static bool store_pending(const pending_t *p)
 {
@@ -107,7 +111,7 @@ static bool store_pending(const pending_t *p)
     char err[256];
     if (!g_store || store_status_parse(p->status, &st) < 0)
         return false;
-    int rc = store_experiment_set_status(g_store, p->id, st, p->reason, err, sizeof err);
+    int rc = write_status(p->id, st, p->reason, 1, err, sizeof err);
     if (rc == STORE_OK || rc == STORE_NOT_FOUND) {
         if (rc == STORE_OK)
             fprintf(stderr, "hilbench serve: run %lld: its end (%s) is stored now\n",
@@ -164,6 +168,12 @@ static void overlay_pending(json_t *e)
 void bk_close(void)
 {
     bk_retry_pending(true); /* last chance; the next open marks it interrupted anyway */
+    pthread_mutex_lock(&g_pending_mu);
+    for (pending_t *p = g_pending; p; p = p->next)
+        fprintf(stderr, "hilbench serve: run %lld: its end (%s: %s) is not stored (%s); "
+                        "the next open marks it interrupted\n",
+                (long long)p->id, p->status, p->reason, p->why);
+    pthread_mutex_unlock(&g_pending_mu);
     store_close(g_store);
     g_store = NULL;
 }
@@ -288,22 +298,65 @@ int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hoo
     return rc;
 }
 
+/* ---- shutdown -------------------------------------------------------------------- */
+
+/* At shutdown every end still to store (the queued runs', a running run's that its
+ * runner could not store) gets at most one wait for another connection's write lock
+ * between them: each write waits out the store's busy timeout (5 s) when the lock is
+ * held, and one per run, tried three times as a request's are, kept `serve` 15 s a
+ * queued run. Once one has found the lock held the rest are not tried: they are said
+ * on stderr and left for the next open, which marks them interrupted. */
+static atomic_bool g_shutting_down;
+static atomic_bool g_locked_at_shutdown;
+
+static bool is_lock_error(const char *err)
+{
+    return strstr(err, "locked") || strstr(err, "busy");
+}
+
+void bk_shutdown_begin(void)
+{
+    atomic_store(&g_shutting_down, true);
+}
+
+/* One status write, as a request makes it (tried again while a run's writer holds the
+ * lock past the busy timeout) or, at shutdown, once and only while the lock has not
+ * been found held. */
+static int write_status(int64_t id, store_status_t st, const char *reason, int tries,
+                        char *err, size_t errlen)
+{
+    bool shutting_down = atomic_load(&g_shutting_down);
+    if (shutting_down && atomic_load(&g_locked_at_shutdown)) {
+        snprintf(err, errlen, "another connection holds the store's write lock (not "
+                              "waited for again at shutdown)");
+        return STORE_ERR;
+    }
+    int rc = STORE_ERR;
+    for (int attempt = 0; attempt < (shutting_down ? 1 : tries) && rc < 0; attempt++) {
+        rc = store_experiment_set_status(g_store, id, st, reason, err, errlen);
+        if (rc < 0 && !is_lock_error(err))
+            break;
+    }
+    if (rc < 0 && shutting_down && is_lock_error(err))
+        atomic_store(&g_locked_at_shutdown, true);
+    return rc;
+}
+
 int bk_finish_unstarted(int64_t id, const char *status, const char *reason)
 {
     store_status_t st;
     if (store_status_parse(status, &st) < 0)
         return -1;
     char err[256];
-    int rc = STORE_ERR;
-    for (int attempt = 0; attempt < 3 && rc < 0; attempt++) /* see bk_create */
-        rc = store_experiment_set_status(g_store, id, st, reason, err, sizeof err);
+    int rc = write_status(id, st, reason, 3, err, sizeof err); /* see bk_create */
     if (rc == STORE_OK) {
         pending_drop(id);
         bk_retry_pending(false);
         return 0;
     }
-    fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s%s\n", (long long)id,
-            status, err, rc == STORE_NOT_FOUND ? "" : " (kept in memory, tried again later)");
+    if (!atomic_load(&g_shutting_down)) /* at shutdown bk_close names what is left */
+        fprintf(stderr, "hilbench serve: cannot mark run %lld %s: %s%s\n", (long long)id,
+                status, err, rc == STORE_NOT_FOUND ? "" : " (kept in memory, tried again later)");
     if (rc != STORE_NOT_FOUND)
         pending_put(id, status, reason, err);
     return -1;
@@ -332,13 +385,29 @@ static void mark_dead_runs(void)
     pthread_mutex_unlock(&mu);
 }
 
+/* At shutdown (HTTP already stopped) only a runner reads a run: the one it was running
+ * when the shutdown came. Found ended, its end was stored meanwhile, so the lock that
+ * held the first shutdown write is free again and the ends left are worth a try. */
+static void note_stored_end(const json_t *e)
+{
+    const char *st = json_string_value(json_object_get(e, "status"));
+    if (atomic_load(&g_shutting_down) && st && strcmp(st, "queued") && strcmp(st, "running"))
+        atomic_store(&g_locked_at_shutdown, false);
+}
+
 int bk_get(int64_t id, json_t **out, char *err, size_t errlen)
 {
-    bk_retry_pending(false);
-    mark_dead_runs();
+    bool shutting_down = atomic_load(&g_shutting_down);
+    if (!shutting_down) { /* writes, which a held lock would keep waiting */
+        bk_retry_pending(false);
+        mark_dead_runs();
+    }
     int rc = map_rc(store_experiment_get(g_store, id, out, err, errlen));
-    if (rc == 0)
+    if (rc == 0) {
+        if (shutting_down)
+            note_stored_end(*out);
         overlay_pending(*out);
+    }
     return rc;
 }
 

@@ -43,6 +43,13 @@ int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hoo
  * restart marks such a row interrupted anyway (its owner is gone). */
 int bk_finish_unstarted(int64_t id, const char *status, const char *reason);
 
+/* The server is shutting down: from now on each end is written once, and once one
+ * write has found another connection holding the store's write lock (after the
+ * store's busy wait) no other is tried; they stay pending, are named on stderr by
+ * bk_close, and the next open marks them interrupted. So a shutdown waits for a
+ * held lock once, not once per queued run. */
+void bk_shutdown_begin(void);
+
 /* Write the pending ends again (at most once a second unless force). */
 void bk_retry_pending(bool force);
 

@@ -11,7 +11,11 @@
  * request that changes something (not GET, HEAD or OPTIONS) must also carry a matching
  * Origin if any, Content-Type: application/json (which a foreign page cannot send
  * without a CORS preflight, and a preflight gets 405), and the bearer token when one
- * is set.
+ * is set. A request target in absolute-form (http://host:port/path, RFC 9112 3.2.2) is
+ * served by its path once its authority names this server as a Host must. Framing a
+ * proxy could read otherwise than MHD does (Transfer-Encoding with Content-Length, two
+ * of either, a transfer coding other than chunked, chunked in HTTP/1.0) is refused
+ * before the body is read, and the connection closed.
  *
  * Nothing slow runs on the daemon's threads: a request whose answer takes long to
  * build (a large samples answer) is handed to a small pool of job threads with its
@@ -797,6 +801,138 @@ static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
     return true;
 }
 
+/* ---- message framing (RFC 9112 6) ------------------------------------------------ */
+
+typedef struct framing {
+    int n_te, n_cl;
+    const char *te;
+} framing_t;
+
+static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value)
+{
+    (void)kind;
+    framing_t *f = cls;
+    if (!strcasecmp(key, "Transfer-Encoding")) {
+        f->n_te++;
+        f->te = value;
+    } else if (!strcasecmp(key, "Content-Length")) {
+        f->n_cl++;
+    }
+    return MHD_YES;
+}
+
+/* An answer that ends the connection: the body of a request whose framing is in doubt
+ * is never read as the start of another request. */
+static enum MHD_Result send_closing(struct MHD_Connection *c, unsigned status,
+                                    const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static enum MHD_Result send_closing(struct MHD_Connection *c, unsigned status,
+                                    const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *text = error_text(fmt, ap);
+    va_end(ap);
+    const char *body = text ? text : "{\"error\":\"bad request framing\"}";
+    enum MHD_Result ret = send_with(c, status, "application/json", body, strlen(body), true,
+                                    "Connection", "close");
+    free(text);
+    return ret;
+}
+
+/* What libmicrohttpd 0.9.75 (Debian's) lets through: it takes a chunked body whatever
+ * Content-Length also says and keeps the connection open, reads the first of two
+ * Content-Length or Transfer-Encoding headers, and waits until the idle timeout for a
+ * body in a transfer coding it does not know. A front proxy reading the other header,
+ * or the other length, would see another request in the same bytes: request
+ * smuggling. Each is refused here, before any of the body is read, and the connection
+ * closed. (MHD itself refuses a Content-Length it cannot parse, bad chunk sizes and a
+ * NUL in a header name; a NUL in a header value ends the value for MHD, so what is
+ * checked here is what is used.) */
+static bool check_framing(struct MHD_Connection *c, const char *version,
+                          enum MHD_Result *ret)
+{
+    framing_t f = {0};
+    MHD_get_connection_values(c, MHD_HEADER_KIND, scan_header, &f);
+    if (f.n_te > 1 || f.n_cl > 1) {
+        *ret = send_closing(c, 400, "the %s header is given %d times: give it once",
+                            f.n_te > 1 ? "Transfer-Encoding" : "Content-Length",
+                            f.n_te > 1 ? f.n_te : f.n_cl);
+        return false;
+    }
+    if (!f.n_te)
+        return true;
+    if (f.n_cl) {
+        *ret = send_closing(c, 400, "a request with both Transfer-Encoding and "
+                                    "Content-Length is refused (RFC 9112 6.1: they can "
+                                    "be read as two different requests): send one of them");
+        return false;
+    }
+    if (!strcmp(version, MHD_HTTP_VERSION_1_0)) {
+        *ret = send_closing(c, 400, "Transfer-Encoding is not HTTP/1.0 (RFC 9112 6.1): send "
+                                    "Content-Length, or use HTTP/1.1");
+        return false;
+    }
+    const char *te = f.te ? f.te : "";
+    while (*te == ' ' || *te == '\t')
+        te++;
+    size_t n = strlen(te);
+    while (n && (te[n - 1] == ' ' || te[n - 1] == '\t'))
+        n--;
+    if (n != 7 || strncasecmp(te, "chunked", 7)) {
+        /* RFC 9112 6.1: a transfer coding the server does not know is 501 */
+        *ret = send_closing(c, 501, "Transfer-Encoding '%.*s' is not supported: send the "
+                                    "body as it is (Content-Length) or chunked",
+                            (int)(n < 60 ? n : 60), te);
+        return false;
+    }
+    return true;
+}
+
+/* ---- the request target (RFC 9112 3.2) -------------------------------------------- */
+
+/* The path of the target: origin-form (/path) as it is, absolute-form
+ * (http://authority/path, which a server must accept, RFC 9112 3.2.2) by its path once
+ * its authority names this server, as the Host rules have it. The Host header must name
+ * it too (check_rules): a proxy in front reading Host and this server reading the
+ * target can then never disagree about which server a request is for. Any other scheme
+ * is 400: this server speaks plain http. */
+static bool target_path(struct MHD_Connection *c, const char *url, const char **path,
+                        enum MHD_Result *ret)
+{
+    *path = url;
+    static const char http[] = "http://";
+    if (strncasecmp(url, http, sizeof http - 1)) {
+        const char *colon = strstr(url, "://");
+        if (colon && url[0] != '/' && colon > url &&
+            strspn(url, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789+-.") ==
+                (size_t)(colon - url)) {
+            *ret = http_send_error(c, 400, "the request target %.200s is not an http:// URL "
+                                           "(this server speaks plain HTTP)", url);
+            return false;
+        }
+        return true;
+    }
+    const char *auth = url + sizeof http - 1;
+    size_t n = strcspn(auth, "/");
+    char authority[256];
+    if (n == 0 || n >= sizeof authority || memchr(auth, '@', n)) {
+        *ret = http_send_error(c, 400, "the request target %.200s needs an authority "
+                                       "(host:port, no user name)", url);
+        return false;
+    }
+    memcpy(authority, auth, n);
+    authority[n] = '\0';
+    if (!http_host_allowed(&g_cfg, authority)) {
+        *ret = http_send_error(c, 403, "the request target's authority (%s) does not name "
+                                       "this server", authority);
+        return false;
+    }
+    *path = auth[n] ? auth + n : "/";
+    return true;
+}
+
 static bool body_append(conn_ctx_t *cx, const char *data, size_t n)
 {
     if (cx->len + n > HTTP_BODY_LIMIT)
@@ -822,7 +958,6 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
                                   const char *upload, size_t *upload_size, void **con_cls)
 {
     (void)cls;
-    (void)version;
     /* The HTTP threads yield to the runs: a busy page must not starve the stepping
      * thread, the virtual board or the sample writer. (Linux: nice is per thread.) */
     static _Thread_local bool niced;
@@ -836,6 +971,11 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         if (!cx)
             return MHD_NO;
         *con_cls = cx;
+        enum MHD_Result refused;
+        if (!check_framing(c, version, &refused)) {
+            cx->answered = true;
+            return refused;
+        }
         const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Length");
         if (cl && strtoull(cl, NULL, 10) > HTTP_BODY_LIMIT) {
             cx->answered = true;
@@ -860,7 +1000,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
                                HTTP_BODY_LIMIT);
 
     enum MHD_Result refused;
-    if (!check_sizes(c, &refused) || !check_rules(c, method, &refused))
+    if (!target_path(c, url, &url, &refused) || !check_sizes(c, &refused) ||
+        !check_rules(c, method, &refused))
         return refused;
 
     http_req_t req = {.conn = c, .method = method, .url = url, .body = cx->body,

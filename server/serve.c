@@ -405,6 +405,7 @@ int serve_main(int argc, char **argv)
     wait_for_signal();
     fprintf(stderr, "hilbench serve: shutting down\n");
     rc = 0;
+    bk_shutdown_begin(); /* a held write lock is waited for once, not once per run */
     api_shutdown(); /* the live streams first: MHD cannot stop with parked connections */
     http_stop();
 out_queues:
