@@ -11,7 +11,10 @@
  *   5. wait for SIGINT, SIGTERM or SIGHUP (the handler only writes a byte to a pipe);
  *   6. shut down: close the live streams, stop the HTTP server, stop each running
  *      experiment (its runner disarms the board and commits its rows; it ends
- *      `aborted`), end runs still queued `aborted`, close the store. */
+ *      `aborted`), end runs still queued `aborted`, close the store. Another process
+ *      holding the store's write lock is waited for once in all (bk_shutdown_begin),
+ *      not once per run; ends it kept out are named on stderr and marked interrupted
+ *      by the next open. */
 #include "serve.h"
 
 #include <errno.h>
