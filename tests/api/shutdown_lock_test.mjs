@@ -15,9 +15,10 @@ import path from 'node:path';
 import { spawn, spawnSync } from 'node:child_process';
 import { check, summary, request, startServer, sleep } from './lib.mjs';
 
-// Far below the 45 s three queued runs waited before, with room for the running run's
-// own end writes (each waits the busy timeout once) on a loaded 2-core machine.
-const EXIT_BOUND_MS = 25000;
+// Well below the 45 s three queued runs waited before (100 s in all with the rest),
+// with room for the running run's own end writes in run.c, each of which waits the
+// busy timeout once (about 15 s in all here, 20 s under TSan).
+const EXIT_BOUND_MS = 30000;
 const LONG = { scenario: 'hover', board: 'none', duration_s: 600, rate_hz: 250, mode: 'realtime' };
 const SHORT = { scenario: 'hover', board: 'none', duration_s: 2 };
 
