@@ -249,6 +249,8 @@ static enum MHD_Result post_experiment(const http_req_t *req)
     pthread_mutex_unlock(&submit_mu);
     if (crc == 2) /* waiting would not help: room must be made first */
         return http_send_error(req->conn, 507, "%s", err);
+    if (crc == 3) /* nor here: the store is read-only */
+        return http_send_error(req->conn, 409, "%s", err);
     if (crc)
         return http_send_error(req->conn, 503, "could not store the experiment now (%s); "
                                                "try again", err);

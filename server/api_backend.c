@@ -283,7 +283,9 @@ int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t er
     json_decref(params);
     if (rc == STORE_OK)
         bk_retry_pending(false); /* a write went through: there may be room for them */
-    return rc == STORE_DISK_FULL ? 2 : rc < 0 ? -1 : 0;
+    /* BAD_INPUT (the request was validated before): a store this process can only
+     * read, which no retry mends */
+    return rc == STORE_DISK_FULL ? 2 : rc == STORE_BAD_INPUT ? 3 : rc < 0 ? -1 : 0;
 }
 
 int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hooks_t *hooks,
@@ -449,7 +451,8 @@ int bk_delete(int64_t id, char *err, size_t errlen)
     int rc = store_experiment_delete(g_store, id, err, errlen);
     if (rc == STORE_OK)
         pending_drop(id);
-    return rc == STORE_BUSY ? 3 : rc == STORE_DISK_FULL ? 4 : map_rc(rc);
+    /* BAD_INPUT: a store this process can only read (store_refuse_write) */
+    return rc == STORE_BUSY || rc == STORE_BAD_INPUT ? 3 : rc == STORE_DISK_FULL ? 4 : map_rc(rc);
 }
 
 int bk_samples(int64_t id, const char *fields, int64_t max_points, json_t **out,

@@ -27,7 +27,8 @@ json_t *bk_serial_ports(void); /* [{"spec","path","description"}] */
 
 /* Validate (fills defaults), then create the experiment row with status `queued`. */
 int bk_validate(experiment_request_t *req, char *err, size_t errlen);
-/* 0, -1 with err, or 2 when the disk is full (err: "disk full: no room for a new run"). */
+/* 0, -1 with err, 2 when the disk is full (err: "disk full: no room for a new run"),
+ * 3 when the store is read-only (err names why). */
 int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t errlen);
 
 /* Run a created experiment to its end on the calling thread; status gets how the

@@ -881,8 +881,9 @@ static bool check_framing(struct MHD_Connection *c, const char *version,
     while (n && (te[n - 1] == ' ' || te[n - 1] == '\t'))
         n--;
     if (n != 7 || strncasecmp(te, "chunked", 7)) {
-        /* RFC 9112 6.1: a transfer coding the server does not know is 501 */
-        *ret = send_closing(c, 501, "Transfer-Encoding '%.*s' is not supported: send the "
+        /* RFC 9112 6.1 suggests 501 here, but the bench answers every bad request with
+         * a 4xx (a 5xx reads as the server's fault and invites a retry) */
+        *ret = send_closing(c, 400, "Transfer-Encoding '%.*s' is not supported: send the "
                                     "body as it is (Content-Length) or chunked",
                             (int)(n < 60 ? n : 60), te);
         return false;

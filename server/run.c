@@ -620,7 +620,7 @@ static void finish_writer(run_ctx_t *rc, exp_status_t *status, char *reason, siz
 
 /* A store that failed (disk full, an I/O error) kept the rows it committed; the
  * steps went on to the stop check, so the metrics cover steps whose rows are gone. */
-static void warn_rows_lost(run_ctx_t *rc)
+static void warn_rows_lost(run_ctx_t *rc, store_t *events_to)
 {
     if (!rc->rows_lost || !rc->store || !rc->id)
         return;
@@ -631,14 +631,15 @@ static void warn_rows_lost(run_ctx_t *rc)
              "describe all %ld steps, the stored trace only the first %ld",
              stored, rc->step, rc->rows_lost, rc->step, stored);
     run_say_warning(rc, note);
-    store_event_add(rc->store, rc->id, NAN, "warning", note, err, sizeof err);
+    if (events_to)
+        store_event_add(events_to, rc->id, NAN, "warning", note, err, sizeof err);
 }
 
 /* A real-time run whose rows the writer could not keep up with (its ring full: a slow
  * disk) lost those rows: the run is still done (its metrics are whole, they never
  * depended on the rows), but its stored trace has gaps, which a warning says, with
  * how many, on stderr and among its events. */
-static void warn_rows_dropped(run_ctx_t *rc)
+static void warn_rows_dropped(run_ctx_t *rc, store_t *events_to)
 {
     if (!rc->rows_dropped)
         return;
@@ -649,9 +650,9 @@ static void warn_rows_dropped(run_ctx_t *rc)
              "steps (its queue was full); the stored trace has gaps, the metrics are whole",
              rc->rows_dropped, rows);
     run_say_warning(rc, note);
-    if (rc->store && rc->id) {
+    if (events_to && rc->id) {
         char err[128];
-        store_event_add(rc->store, rc->id, NAN, "warning", note, err, sizeof err);
+        store_event_add(events_to, rc->id, NAN, "warning", note, err, sizeof err);
     }
 }
 
@@ -668,28 +669,35 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
     /* the steps' wall time: the set-up before wall0 and the teardown, the drain and
      * the commit after the last step are not the run's pace */
     double wall_s = rc->step > 0 ? rc->steps_wall_s : wall_since(&rc->wall0);
-    warn_rows_dropped(rc);
-    warn_rows_lost(rc);
     if (rc->csv && fflush(rc->csv) == EOF && status == EXP_DONE) {
         status = EXP_ABORTED;
         snprintf(why, sizeof why, "cannot write the CSV output");
     }
+    /* A store another connection keeps locked (each write waits out the busy timeout)
+     * gets one try, not one per write: the provenance goes first, and when it finds
+     * the lock held the events and the end are not tried (the warnings still go to
+     * stderr); the next open marks the run `interrupted`, and a stopped run (a
+     * server shutting down) exits in one wait. */
+    bool locked = false;
     if (rc->store) {
+        char err[256];
+        if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err) < 0 &&
+            strstr(err, "locked")) {
+            locked = true;
+            fprintf(stderr, "hilbench: experiment %lld: cannot store its end (%s): %s\n",
+                    (long long)rc->id, exp_status_name(status), err);
+        }
+    }
+    store_t *events_to = locked ? NULL : rc->store;
+    warn_rows_dropped(rc, events_to);
+    warn_rows_lost(rc, events_to);
+    if (events_to) {
         char err[256];
         if (rc->fault[0])
             store_event_add(rc->store, rc->id, rc->fault_t_s, "plant", rc->fault, err, sizeof err);
         json_t *metrics = final_metrics(rc, wall_s);
-        /* a store another connection keeps locked (each write waits out the busy
-         * timeout) gets one try, not three: the run's end is then marked by the next
-         * open (`interrupted`), and a stopped run exits in seconds */
-        if (store_experiment_set_provenance(rc->store, rc->id, rc->provenance, err, sizeof err) < 0 &&
-            strstr(err, "locked")) {
-            fprintf(stderr, "hilbench: experiment %lld: cannot store its end (%s): %s\n",
-                    (long long)rc->id, exp_status_name(status), err);
-        } else {
-            store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
-            store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
-        }
+        store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
+        store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
         json_decref(metrics);
     }
     if (result) {

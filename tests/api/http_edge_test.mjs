@@ -97,8 +97,8 @@ async function framing() {
   const cases = [
     ['two Transfer-Encoding headers', `Transfer-Encoding: chunked\r\nTransfer-Encoding: chunked\r\n\r\n${chunked}`, 400, /Transfer-Encoding header is given 2 times/],
     ['two Content-Length headers', `Content-Length: ${body.length}\r\nContent-Length: ${body.length + 1}\r\n\r\n${body} `, 400, /Content-Length header is given 2 times/],
-    ['a transfer coding it does not know (gzip)', `Transfer-Encoding: gzip\r\n\r\n${body}`, 501, /'gzip' is not supported/],
-    ['gzip, chunked', `Transfer-Encoding: gzip, chunked\r\n\r\n${chunked}`, 501, /not supported/],
+    ['a transfer coding it does not know (gzip)', `Transfer-Encoding: gzip\r\n\r\n${body}`, 400, /'gzip' is not supported/],
+    ['gzip, chunked', `Transfer-Encoding: gzip, chunked\r\n\r\n${chunked}`, 400, /not supported/],
   ];
   for (const [what, rest, status, re] of cases) {
     const t0 = Date.now();

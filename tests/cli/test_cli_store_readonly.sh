@@ -87,6 +87,11 @@ reads_all() {
       "http://127.0.0.1:$port/api/experiments")
     check "$shape: serve refuses a new run ($code: $(head -c 200 "$T/post"))" \
       grep -q "read-only" "$T/post"
+    check "$shape: ... as 409, not a 5xx that says try again ($code)" eq "$code" 409
+    check "$shape: ... with no 'try again'" bash -c "! grep -q 'try again' '$T/post'"
+    code=$(curl -s -o "$T/del" -w '%{http_code}' -X DELETE -H 'Content-Type: application/json' \
+      "http://127.0.0.1:$port/api/experiments/1")
+    check "$shape: serve refuses a delete as 409 ($code: $(head -c 200 "$T/del"))" eq "$code" 409
   else
     fail "$shape: serve opens the store ($(head -c 300 "$T/serve.out"))"
   fi
