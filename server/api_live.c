@@ -12,7 +12,8 @@
  * suspended, and a ticker resumes every parked stream each 50 ms; the content reader
  * then looks again. A run that is not in this server's queues (finished, or run by
  * another process) is read from the store once a second until it ends: its status,
- * progress, and the rows it stored since the last look (at most 200, thinned). */
+ * progress, and the rows it stored since the last look (at most 200 points, in the
+ * same min/max buckets). */
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -26,6 +27,7 @@
 #include "api.h"
 #include "json_text.h"
 #include "api_backend.h"
+#include "minmax_buckets.h"
 #include "queue.h"
 #include "utf8.h"
 
@@ -97,59 +99,29 @@ static void emit(stream_t *s, const char *event, json_t *data)
     free(text);
 }
 
-/* Rows [from, to) of rows[] into one point (a single row) or two: per field its
- * minimum and maximum in the order they occurred, at the bucket's first and last t_s,
- * as the stored samples are downsampled (store_downsample.c), so that a spike between
- * two kept rows still reaches the plot. A field's NaNs are skipped; all NaN is null. */
-static void bucket_points(const double *rows, size_t from, size_t to, json_t **cols)
-{
-    bool two = to - from > 1;
-    for (int f = 0; f < LIVE_NFIELDS; f++) {
-        double lo = NAN, hi = NAN;
-        size_t at_lo = from, at_hi = from;
-        if (f == 0) { /* t_s: the x column, first and last */
-            lo = rows[from * LIVE_NFIELDS];
-            hi = rows[(to - 1) * LIVE_NFIELDS];
-        } else {
-            for (size_t i = from; i < to; i++) {
-                double v = rows[i * LIVE_NFIELDS + (size_t)f];
-                if (isnan(v))
-                    continue;
-                if (isnan(lo) || v < lo) { lo = v; at_lo = i; }
-                if (isnan(hi) || v > hi) { hi = v; at_hi = i; }
-            }
-        }
-        bool lo_first = f == 0 || at_lo <= at_hi;
-        double first = lo_first ? lo : hi, second = lo_first ? hi : lo;
-        json_array_append_new(cols[f], isfinite(first) ? json_real(first) : json_null());
-        if (two)
-            json_array_append_new(cols[f], isfinite(second) ? json_real(second) : json_null());
-    }
-}
-
 /* The rows since the last event; more than LIVE_MAX_ROWS_PER_EVENT (a lockstep run
- * faster than real time, a stream catching up on the ring) go in buckets of W rows,
- * two points each, the last bucket ending at the newest row. */
+ * faster than real time, a stream catching up on the ring) go in min/max buckets
+ * (minmax_buckets.h), as the stored samples are downsampled, so that a spike between
+ * two sent points still reaches the plot. */
 static void emit_rows(stream_t *s)
 {
     static double rows[LIVE_RING * LIVE_NFIELDS];
+    static double points[LIVE_MAX_ROWS_PER_EVENT * LIVE_NFIELDS];
     static pthread_mutex_t rows_mu = PTHREAD_MUTEX_INITIALIZER;
     pthread_mutex_lock(&rows_mu);
     size_t n = live_rows_since(s->live, &s->cursor, rows, LIVE_RING);
-    if (n) {
-        size_t width = n <= LIVE_MAX_ROWS_PER_EVENT
-                           ? 1
-                           : (n + LIVE_MAX_ROWS_PER_EVENT / 2 - 1) / (LIVE_MAX_ROWS_PER_EVENT / 2);
-        json_t *fields = json_array(), *cols = json_object(), *col[LIVE_NFIELDS];
+    size_t np = mm_rows_to_points(rows, n, LIVE_NFIELDS, LIVE_MAX_ROWS_PER_EVENT, points);
+    if (np) {
+        json_t *fields = json_array(), *cols = json_object();
         for (int f = 0; f < LIVE_NFIELDS; f++) {
-            col[f] = json_array();
+            json_t *col = json_array();
+            for (size_t i = 0; i < np; i++) {
+                double v = points[i * LIVE_NFIELDS + (size_t)f];
+                json_array_append_new(col, isfinite(v) ? json_real(v) : json_null());
+            }
             json_array_append_new(fields, json_string(live_field_names[f]));
-            json_object_set_new(cols, live_field_names[f], col[f]);
+            json_object_set_new(cols, live_field_names[f], col);
         }
-        /* Buckets counted from the newest row back: the first one may be shorter. */
-        size_t first = n % width ? n % width : width;
-        for (size_t from = 0, to = first; from < n; from = to, to += width)
-            bucket_points(rows, from, to, col);
         emit(s, "samples", json_pack("{s:o,s:o}", "fields", fields, "columns", cols));
     }
     pthread_mutex_unlock(&rows_mu);

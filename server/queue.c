@@ -4,7 +4,14 @@
  * each live record has its own mutex for its sample ring, so the stepping thread only
  * ever contends with a live-view reader copying rows out, and then it drops the row
  * instead of waiting (pthread_mutex_trylock). A record is reference counted: the
- * runner holds one while the run is queued or running, each live stream one more. */
+ * runner holds one while the run is queued or running, each live stream one more.
+ *
+ * The ring is thinned without losing a spike: the stepping thread folds each window
+ * of steps into one min/max cell per field (minmax_buckets.h: a few compares a field,
+ * no allocation) and pushes the window as two rows, the extremes in the order they
+ * occurred, at the window's first and last t_s. A window that finds the ring busy
+ * grows by the next step instead of being dropped, and the runner pushes the last
+ * partial window once the steps are over. */
 #include "queue.h"
 
 #include <math.h>
@@ -16,6 +23,7 @@
 #include <string.h>
 
 #include "api_backend.h"
+#include "minmax_buckets.h"
 
 const char *const live_field_names[LIVE_NFIELDS] = {
 #define LIVE_NAME_(n) #n,
@@ -24,6 +32,15 @@ const char *const live_field_names[LIVE_NFIELDS] = {
 };
 
 typedef struct runner runner_t;
+
+/* The steps since the last push, each field's extremes with the step they came at. */
+typedef struct live_window {
+    int64_t steps;
+    double t_first, t_last;
+    mm_cell_t cell[LIVE_NFIELDS]; /* [0], t_s, unused */
+} live_window_t;
+
+static void window_reset(live_window_t *w);
 
 struct live {
     int refs;                /* g_mu */
@@ -38,7 +55,8 @@ struct live {
     atomic_bool stop;
     char stop_reason[96];    /* written before stop is set; "" is a user's stop */
     _Atomic uint64_t progress_bits;
-    int stride, counter;     /* stepping thread only */
+    int window_steps;        /* steps folded into one pushed pair of rows */
+    live_window_t win;       /* stepping thread (the runner's once the steps are over) */
     int col[LIVE_NFIELDS];   /* sample column of each live field */
     pthread_mutex_t ring_mu;
     uint64_t pushed;         /* ring_mu: rows ever pushed */
@@ -72,9 +90,11 @@ static live_t *live_new(int64_t id, const experiment_request_t *req)
     l->req = *req;
     snprintf(l->status, sizeof l->status, "queued");
     pthread_mutex_init(&l->ring_mu, NULL);
-    /* About 50 rows per simulated second reach the live view. */
+    /* About 50 rows per simulated second reach the live view: a pair per window of
+     * rate / 25 steps (at 50 steps/s or fewer, every step as it is). */
     double rate = req->rate_hz > 0 ? req->rate_hz : 250.0;
-    l->stride = rate > 50.0 ? (int)lround(rate / 50.0) : 1;
+    l->window_steps = rate > 50.0 ? (int)fmax(2.0, (double)lround(rate / 25.0)) : 1;
+    window_reset(&l->win);
     for (int i = 0; i < LIVE_NFIELDS; i++)
         l->col[i] = sample_column_index(live_field_names[i]);
     return l;
@@ -180,6 +200,61 @@ size_t live_rows_since(live_t *l, uint64_t *cursor, double *rows, size_t max_row
     return n;
 }
 
+/* ---- the window a ring pair is made of (stepping thread) ------------------------ */
+
+static void window_reset(live_window_t *w)
+{
+    w->steps = 0;
+    w->t_first = w->t_last = NAN;
+    for (int f = 0; f < LIVE_NFIELDS; f++)
+        mm_cell_reset(&w->cell[f]);
+}
+
+static void window_add(live_window_t *w, const int *col, const double *cols)
+{
+    double t = cols[col[0]];
+    if (w->steps == 0)
+        w->t_first = t;
+    w->t_last = t;
+    for (int f = 1; f < LIVE_NFIELDS; f++) {
+        double v = col[f] >= 0 ? cols[col[f]] : NAN;
+        mm_cell_add(&w->cell[f], v, w->steps, v, w->steps);
+    }
+    w->steps++;
+}
+
+static void ring_put_locked(live_t *l, const double *row)
+{
+    memcpy(l->ring[l->pushed % LIVE_RING], row, sizeof l->ring[0]);
+    l->pushed++;
+}
+
+/* The window as one row (a single step) or two, into the ring; the window restarts. */
+static void window_push_locked(live_t *l)
+{
+    live_window_t *w = &l->win;
+    if (w->steps == 0)
+        return;
+    double first[LIVE_NFIELDS], second[LIVE_NFIELDS];
+    first[0] = w->t_first;
+    second[0] = w->t_last;
+    for (int f = 1; f < LIVE_NFIELDS; f++)
+        mm_cell_points(&w->cell[f], &first[f], &second[f]);
+    ring_put_locked(l, first);
+    if (w->steps > 1)
+        ring_put_locked(l, second);
+    l->stage[0] = '\0'; /* the set-up is over */
+    window_reset(w);
+}
+
+/* After the steps: the last partial window, so the live view reaches the last row. */
+static void window_flush(live_t *l)
+{
+    pthread_mutex_lock(&l->ring_mu);
+    window_push_locked(l);
+    pthread_mutex_unlock(&l->ring_mu);
+}
+
 /* ---- hooks (stepping thread: never block) -------------------------------------- */
 
 static void hook_progress(void *ctx, double p)
@@ -202,16 +277,12 @@ static void hook_stage(void *ctx, const char *stage)
 static void hook_sample(void *ctx, const sample_t *s)
 {
     live_t *l = ctx;
-    if (l->counter++ % l->stride)
+    window_add(&l->win, l->col, (const double *)s);
+    if (l->win.steps < l->window_steps)
         return;
     if (pthread_mutex_trylock(&l->ring_mu))
-        return;
-    const double *cols = (const double *)s;
-    double *row = l->ring[l->pushed % LIVE_RING];
-    for (int i = 0; i < LIVE_NFIELDS; i++)
-        row[i] = l->col[i] >= 0 ? cols[l->col[i]] : NAN;
-    l->pushed++;
-    l->stage[0] = '\0'; /* the set-up is over */
+        return; /* a reader is copying: this window takes the next step too */
+    window_push_locked(l);
     pthread_mutex_unlock(&l->ring_mu);
 }
 
@@ -232,6 +303,7 @@ static void run_one(live_t *l)
                                 .stop_reason = l->stop_reason};
     char err[256] = "", ran[16] = "";
     bk_execute(l->id, &l->req, &hooks, ran, sizeof ran, err, sizeof err);
+    window_flush(l);
     /* The store has the final word on how it ended (or, when it could not take the
      * end, the pending end bk_get shows in its place). */
     char status[16] = "failed", reason[256], gerr[128];

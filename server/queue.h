@@ -3,9 +3,11 @@
  * A board runs one experiment at a time; starts on a busy board wait in a FIFO (first
  * come, first served). Each queued or running experiment has a live record: its
  * status, place, progress, and a ring of recent samples (a subset of the columns,
- * decimated to about 50 rows per simulated second) that the live view streams. The
- * run's hooks write it without blocking: progress is an atomic, and a sample that
- * finds the ring busy is dropped rather than waited for.
+ * about 50 rows per simulated second: each window of steps as a pair of rows holding
+ * every field's minimum and maximum, so a one-step spike still reaches the live view)
+ * that the live view streams. The run's hooks write it without blocking: progress is
+ * an atomic, and a window that finds the ring busy takes in the next step rather than
+ * waiting.
  *
  * Shutdown: the running experiment on each board is told to stop (the runner disarms
  * the board and commits its rows, ending `aborted`), and runs still queued end

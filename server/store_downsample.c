@@ -11,6 +11,8 @@
  * buckets. Small runs (or max_points large against the row count) read the rows. */
 #include "store_internal.h"
 
+#include "minmax_buckets.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,8 +23,7 @@ typedef struct {
     int64_t nb, width;      /* buckets, rows per bucket */
     int64_t *n;             /* rows per bucket */
     double *t_first, *t_last;
-    double *min, *max;      /* [bucket * nf + f] */
-    int64_t *kmin, *kmax;   /* order keys: 2 * seq (+1 for the later extreme) */
+    mm_cell_t *cell;        /* [bucket * nf + f]; order keys 2 * seq (+1: the later extreme) */
 } buckets_t;
 
 int store_samples_fields(const char *fields, int *col, int *nf, char *err, size_t errlen)
@@ -79,21 +80,18 @@ static int buckets_alloc(buckets_t *b, int64_t nb, int64_t width)
     b->n = calloc((size_t)nb, sizeof *b->n);
     b->t_first = malloc((size_t)nb * sizeof(double));
     b->t_last = malloc((size_t)nb * sizeof(double));
-    b->min = malloc(cells * sizeof(double));
-    b->max = malloc(cells * sizeof(double));
-    b->kmin = malloc(cells * sizeof(int64_t));
-    b->kmax = malloc(cells * sizeof(int64_t));
-    if (!b->n || !b->t_first || !b->t_last || !b->min || !b->max || !b->kmin || !b->kmax)
+    b->cell = malloc(cells * sizeof *b->cell);
+    if (!b->n || !b->t_first || !b->t_last || !b->cell)
         return STORE_ERR;
     for (size_t i = 0; i < cells; i++)
-        b->min[i] = b->max[i] = NAN;
+        mm_cell_reset(&b->cell[i]);
     return STORE_OK;
 }
 
 static void buckets_free(buckets_t *b)
 {
     free(b->n); free(b->t_first); free(b->t_last);
-    free(b->min); free(b->max); free(b->kmin); free(b->kmax);
+    free(b->cell);
 }
 
 static int64_t bucket_of(const buckets_t *b, int64_t seq)
@@ -116,14 +114,7 @@ static void bucket_add(buckets_t *b, int64_t seq, int64_t n_rows, double t_first
         size_t k = (size_t)i * (size_t)b->nf + (size_t)f;
         int64_t kmin = 2 * seq + (min_first && !min_first[f]);
         int64_t kmax = 2 * seq + (min_first && min_first[f]);
-        if (!isnan(mins[f]) && (isnan(b->min[k]) || mins[f] < b->min[k])) {
-            b->min[k] = mins[f];
-            b->kmin[k] = kmin;
-        }
-        if (!isnan(maxs[f]) && (isnan(b->max[k]) || maxs[f] > b->max[k])) {
-            b->max[k] = maxs[f];
-            b->kmax[k] = kmax;
-        }
+        mm_cell_add(&b->cell[k], mins[f], kmin, maxs[f], kmax);
     }
 }
 
@@ -273,9 +264,8 @@ static void emit_buckets(const buckets_t *b, json_t **arrays, int64_t *points)
             json_array_append_new(arrays[0], num(b->t_last[i]));
         for (int f = 0; f < b->nf; f++) {
             size_t k = (size_t)i * (size_t)b->nf + (size_t)f;
-            bool min_first = isnan(b->max[k]) || b->kmin[k] <= b->kmax[k];
-            double first = min_first ? b->min[k] : b->max[k];
-            double second = min_first ? b->max[k] : b->min[k];
+            double first, second;
+            mm_cell_points(&b->cell[k], &first, &second);
             json_array_append_new(arrays[f + 1], num(first));
             if (two)
                 json_array_append_new(arrays[f + 1], num(second));
@@ -426,8 +416,11 @@ int store_samples_since(store_t *st, int64_t id, const char *fields, int64_t fro
     int rc = store_samples_fields(fields, b.col, &b.nf, err, errlen);
     if (rc)
         return rc;
-    if (max_rows < 1 || from_seq < 0)
-        return store_fail(err, errlen, STORE_BAD_INPUT, "max_rows must be at least 1");
+    if (max_rows < 2 || from_seq < 0)
+        return store_fail(err, errlen, STORE_BAD_INPUT,
+                          max_rows < 2 ? "max_rows must be at least 2 (a bucket's minimum "
+                                         "and maximum)"
+                                       : "from_seq must be 0 or more");
     double *rows = NULL;
     int64_t nrow = 0, last_seq = from_seq - 1;
     sqlite3 *db = NULL;
@@ -439,19 +432,25 @@ int store_samples_since(store_t *st, int64_t id, const char *fields, int64_t fro
         free(rows);
         return rc;
     }
-    /* Evenly thinned from the newest row back, so that the latest value is sent. */
-    int64_t step = (nrow + max_rows - 1) / max_rows;
-    int64_t first = nrow ? (nrow - 1) % step : 0;
-    json_t *names = json_array(), *cols = json_object();
+    /* More rows than max_rows: min/max buckets, as the stored samples downsample. */
     size_t width = (size_t)b.nf + 1;
+    size_t cap = nrow < max_rows ? (size_t)nrow : (size_t)max_rows;
+    double *points = cap ? malloc(cap * width * sizeof *points) : NULL;
+    if (cap && !points) {
+        free(rows);
+        return store_fail(err, errlen, STORE_ERR, "out of memory for live rows");
+    }
+    size_t np = mm_rows_to_points(rows, (size_t)nrow, width, (size_t)max_rows, points);
+    json_t *names = json_array(), *cols = json_object();
     for (size_t f = 0; f < width; f++) {
         const char *name = sample_column_names[f ? b.col[f - 1] : 0];
         json_t *col = json_array();
-        for (int64_t i = first; i < nrow; i += step)
-            json_array_append_new(col, num(rows[(size_t)i * width + f]));
+        for (size_t i = 0; i < np; i++)
+            json_array_append_new(col, num(points[i * width + f]));
         json_array_append_new(names, json_string(name));
         json_object_set_new(cols, name, col);
     }
+    free(points);
     free(rows);
     *next_seq = last_seq + 1;
     *out = json_pack("{s:I,s:o,s:o}", "rows", (json_int_t)nrow, "fields", names, "columns",
