@@ -81,6 +81,9 @@ int store_mark_interrupted(store_t *st, char *err, size_t errlen)
     }
     if (!rc)
         rc = store_exec(st->db, "COMMIT", err, errlen);
+    /* their processes are gone, and with them the need for their ballasts */
+    for (int i = 0; i < n && !rc; i++)
+        store_run_reserve_release(st->path, dead[i]);
     if (rc) {
         sqlite3_exec(st->db, "ROLLBACK", NULL, NULL, NULL);
         st->recovered = recovered_before; /* none of them was marked after all */
@@ -90,6 +93,8 @@ int store_mark_interrupted(store_t *st, char *err, size_t errlen)
 
 int store_mark_dead_runs(store_t *st, char *err, size_t errlen)
 {
+    if (st->read_only)
+        return STORE_OK; /* nothing can be marked; the open said it is read-only */
     pthread_mutex_lock(&st->lock);
     int rc = store_mark_interrupted(st, err, errlen);
     pthread_mutex_unlock(&st->lock);
