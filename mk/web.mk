@@ -19,12 +19,12 @@ ALL_TARGETS += $(WEB_VENDOR_FILES)
 # API tests start their own server (loopback, temporary store); the browser test
 # drives Debian's chromium through playwright-core.
 TEST_DEPS += $(BUILD)/hilbench $(WEB_VENDOR_FILES)
-TEST_CMDS += tests/api/run.sh tests/web/run.sh
+TEST_CMDS += tests/api/run.sh tests/web/run.sh tests/web/live_peaks.mjs
 
 BENCH_DEPS += $(BUILD)/hilbench $(WEB_VENDOR_FILES)
 BENCH_CMDS += tests/bench/bench_http.sh
 
-.PHONY: test-api test-web test-web-late
+.PHONY: test-api test-web test-web-late test-live-peaks
 test-api: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
 	tests/run-tests tests/api/run.sh
 test-web: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
@@ -32,3 +32,6 @@ test-web: $(BUILD)/hilbench $(WEB_VENDOR_FILES) $(BUILD)/tests/hil_peer $(BUILD)
 # A live view opened 100 s into a run (slow: not part of make test).
 test-web-late: $(BUILD)/hilbench $(WEB_VENDOR_FILES)
 	tests/run-tests tests/web/late_live.mjs
+# The live view keeps its peaks (the ring's and the stream's min/max thinning, end to end).
+test-live-peaks: $(BUILD)/hilbench
+	tests/run-tests tests/web/live_peaks.mjs

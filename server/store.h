@@ -322,7 +322,8 @@ int store_samples_columns(store_t *st, int64_t id, const char *fields,
  * check a list before reading. STORE_BAD_INPUT for an unknown name or an empty item. */
 int store_samples_fields(const char *fields, int *col, int *nf, char *err, size_t errlen);
 /* The rows of seq from_seq on, as they are now (a run another process writes), at most
- * max_rows of them (evenly thinned from the newest back): {"rows" (read), "fields",
+ * max_rows of them (in min/max buckets, the newest row closing the last; max_rows
+ * at least 2): {"rows" (read), "fields",
  * "columns"} like store_samples_columns. *next_seq is the seq after the last row read
  * (from_seq when none was). */
 int store_samples_since(store_t *st, int64_t id, const char *fields, int64_t from_seq,

@@ -42,9 +42,10 @@ const near = (a, b) => a === b || (a !== null && b !== null && Math.abs(a - b) <
 
 // A stream opened 6 s into a real-time run finds ~600 rows in its ring: its first event
 // carries at most 200 points, and for every field they reach the same min and max as
-// the rows the ring holds over that time (every second stored row at 100 steps/s).
+// the rows the ring holds over that time (every stored row: the ring keeps each
+// window's min and max).
 async function liveThinning(srv) {
-  const rate = 100, stride = 2; // server/queue.c: a ring row each round(rate / 50) steps
+  const rate = 100; // server/queue.c: each window of steps as a min/max pair of rows
   const r = await post(srv, { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 8, rate_hz: rate });
   if (!check(r.status === 201 || r.status === 200, 'live thinning: a real-time run starts', r.text)) return;
   const id = r.json.id;
@@ -58,10 +59,8 @@ async function liveThinning(srv) {
   const stored = (await request(srv.base, { path: `/api/experiments/${id}/samples?max_points=0&fields=${ev.fields.join(',')}` })).json.columns;
   const t = ev.columns.t_s;
   const t0 = t[0], t1 = t[t.length - 1];
-  const k0 = Math.round(t0 * rate);
-  // The stored rows the ring took: t_s in [t0, t1], every stride-th step from t0's.
-  const rows = stored.t_s.map((ts, i) => i).filter(i => stored.t_s[i] >= t0 - 1e-9 && stored.t_s[i] <= t1 + 1e-9 &&
-    (Math.round(stored.t_s[i] * rate) - k0) % stride === 0);
+  // The stored rows the ring's windows took in: every row with t_s in [t0, t1].
+  const rows = stored.t_s.map((ts, i) => i).filter(i => stored.t_s[i] >= t0 - 1e-9 && stored.t_s[i] <= t1 + 1e-9);
   check(done.status === 'done' && rows.length > 300 && t.length <= 200,
     'live thinning: the first event covers more rows than it carries (at most 200 points)',
     { status: done.status, ringRows: rows.length, points: t.length });
