@@ -425,72 +425,96 @@ static int wait_heartbeat(hil_run_t *h)
     return 0;
 }
 
-typedef struct param_wait { const char *name; uint64_t seen_before; } param_wait_t;
-
-static bool param_seen(const hil_run_t *h, const void *arg)
-{
-    const param_wait_t *w = arg;
-    return h->s.param_values > w->seen_before && json_object_get(h->s.params, w->name);
-}
+/* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
+ * the last (some were lost on the link). Complete is not enough: a repeated request
+ * restarts the board's list, whose tail would still be on the link, with the old
+ * values, when the PARAM_SETs begin; so the list's last index must come after its
+ * first since the request. */
+typedef struct list_wait { uint64_t seen; long quiet_frames; bool saw_first, saw_last; } list_wait_t;
 
 static bool params_complete(const hil_run_t *h)
 {
     return h->s.param_count >= 0 && json_object_size(h->s.params) >= (size_t)h->s.param_count;
 }
 
-/* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
- * the last (some were lost on the link). */
-typedef struct list_wait { uint64_t seen; long quiet_frames; } list_wait_t;
-
 static bool params_settled(const hil_run_t *h, const void *arg)
 {
     list_wait_t *w = (list_wait_t *)arg;
-    if (params_complete(h))
-        return true;
     if (h->s.param_values != w->seen) {
         w->seen = h->s.param_values;
         w->quiet_frames = 0;
-        return false;
+        if (h->s.param_last_index == 0)
+            w->saw_first = true;
+        if (w->saw_first && h->s.param_last_index == h->s.param_count - 1)
+            w->saw_last = true;
     }
+    if (params_complete(h) && w->saw_last)
+        return true;
     return h->s.param_values > 0 && ++w->quiet_frames > 25;
 }
 
 #define HIL_PARAM_ATTEMPTS 10
 #define HIL_LIST_ROUNDS 3
 
+typedef struct param_wait { uint64_t mismatched_before; } param_wait_t;
+
+static bool param_answered(const hil_run_t *h, const void *arg)
+{
+    const param_wait_t *w = arg;
+    return h->s.param_watch.matched > 0 || h->s.param_watch.mismatched > w->mismatched_before;
+}
+
 /* PARAM_SET one gain and check the value the board reports back; resent, waiting
- * longer each time, while no PARAM_VALUE for it comes (either frame may be lost). */
+ * longer each time, while no PARAM_VALUE for it comes (either frame may be lost).
+ * A PARAM_VALUE with the value sent confirms it; one with another value may be an
+ * older answer still on the link, so the value is asked again, and the board is
+ * said to have kept another value only when two PARAM_SETs in a row are answered
+ * with the same other value and none with the value sent. */
 static int set_param(hil_run_t *h, const char *name, float want)
 {
     int r = 0;
     uint64_t texts_before = h->s.texts;
-    for (int attempt = 0; attempt < HIL_PARAM_ATTEMPTS && r == 0; attempt++) {
-        json_object_del(h->s.params, name);
-        param_wait_t w = { name, h->s.param_values };
+    int same_other = 0; /* PARAM_SETs in a row answered with `other` */
+    float other = 0.0f;
+    hil_param_watch(&h->s, name, want);
+    for (int attempt = 0; attempt < HIL_PARAM_ATTEMPTS && h->s.param_watch.matched == 0; attempt++) {
+        param_wait_t w = { h->s.param_watch.mismatched };
         hil_hold(&h->s);
         if (hil_send_param_set(&h->s, name, want) != 0) {
             hil_link_lost(h);
-            return -1;
+            r = -1;
+            break;
         }
-        r = setup_until_n(h, param_seen, &w, backoff_frames(attempt), 1000);
+        r = setup_until_n(h, param_answered, &w, backoff_frames(attempt), 1000);
+        if (r < 0 || h->s.param_watch.matched > 0)
+            break;
+        if (r == 1) {
+            same_other = same_other > 0 && h->s.param_watch.other == other ? same_other + 1 : 1;
+            other = h->s.param_watch.other;
+            if (same_other >= 2)
+                break;
+        }
     }
+    bool matched = h->s.param_watch.matched > 0;
+    hil_param_watch(&h->s, NULL, 0.0f);
     if (r < 0)
         return -1;
-    if (r == 0) {
-        bool said = h->s.texts > texts_before; /* what it said since the PARAM_SET */
-        snprintf(h->reason, sizeof h->reason, "the board did not confirm %.16s = %g%s%.60s%s",
-                 name, (double)want, said ? " (it said: " : "", said ? h->s.last_text : "",
-                 said ? ")" : "");
-        return -1;
+    if (matched) {
+        /* the confirmed value, whatever older answer the dictionary last took in */
+        json_object_set_new(h->s.params, name, json_real(want));
+        return 0;
     }
-    double got = json_number_value(json_object_get(h->s.params, name));
-    if ((float)got != want) {
+    if (same_other >= 2) {
         snprintf(h->reason, sizeof h->reason,
-                 "the board kept %.16s = %g, not %g as asked (out of its range?)", name, got,
-                 (double)want);
+                 "the board kept %.16s = %g, not %g as asked (out of its range?)", name,
+                 (double)other, (double)want);
         return -1;
     }
-    return 0;
+    bool said = h->s.texts > texts_before; /* what it said since the PARAM_SET */
+    snprintf(h->reason, sizeof h->reason, "the board did not confirm %.16s = %g%s%.60s%s",
+             name, (double)want, said ? " (it said: " : "", said ? h->s.last_text : "",
+             said ? ")" : "");
+    return -1;
 }
 
 /* The board gets the gains board `none` would fly with (defaults, the run's --set
@@ -510,7 +534,7 @@ static int sync_gains(hil_run_t *h)
      * missing then is set, and its PARAM_VALUE read, one by one below */
     int r = 0;
     for (int round = 0; round < HIL_LIST_ROUNDS && r >= 0 && !params_complete(h); round++) {
-        list_wait_t w = { h->s.param_values, 0 };
+        list_wait_t w = { h->s.param_values, 0, false, false };
         hil_hold(&h->s);
         r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, 3000)
                                                      : (hil_link_lost(h), -1);

@@ -31,6 +31,7 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->board_compid = 1;
     s->params = json_object();
     s->param_count = -1;
+    s->param_last_index = -1;
     s->board_rx_overruns = s->board_rx_overruns_first = -1;
     s->clock_t_s = NAN;
 }
@@ -105,6 +106,15 @@ static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
     else if (!s->no_alloc)
         json_object_set_new(s->params, name, json_real(m.param_value));
     snprintf(s->last_param, sizeof s->last_param, "%s", name);
+    if (s->param_watch.name[0] && strcmp(name, s->param_watch.name) == 0) {
+        if (m.param_value == s->param_watch.want) {
+            s->param_watch.matched++;
+        } else {
+            s->param_watch.mismatched++;
+            s->param_watch.other = m.param_value;
+        }
+    }
+    s->param_last_index = m.param_index;
     s->param_count = m.param_count;
     s->param_values++;
 }
@@ -327,6 +337,14 @@ int hil_send_param_set(hil_session_t *s, const char *name, float value)
     size_t n = strlen(name); /* NUL-terminated only when shorter than 16 */
     memcpy(m.param_id, name, n < sizeof m.param_id ? n : sizeof m.param_id);
     return send_msg(s, MAVLINK_MSG_ID_PARAM_SET, &m);
+}
+
+void hil_param_watch(hil_session_t *s, const char *name, float want)
+{
+    memset(&s->param_watch, 0, sizeof s->param_watch);
+    if (name)
+        snprintf(s->param_watch.name, sizeof s->param_watch.name, "%s", name);
+    s->param_watch.want = want;
 }
 
 int hil_send_param_request_list(hil_session_t *s)

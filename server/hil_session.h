@@ -91,7 +91,17 @@ struct hil_session {
     json_t *params;                 /* name -> value, as the board reported them */
     uint64_t param_values;          /* PARAM_VALUEs received */
     int param_count;                /* the board's count, -1 until known */
+    int param_last_index;           /* the newest PARAM_VALUE's param_index, -1 */
     char last_param[17];
+    /* The PARAM_SET being confirmed: its PARAM_VALUEs counted by whether they carry
+     * the value sent, so an older answer (the list's, still on the link) that happens
+     * to come first is told from the reply (hil_param_watch). */
+    struct {
+        char name[17];              /* "" when none */
+        float want;
+        uint64_t matched, mismatched;
+        float other;                /* the newest mismatching value */
+    } param_watch;
 
     char last_text[51];             /* newest STATUSTEXT */
     uint64_t texts;
@@ -154,6 +164,9 @@ int hil_send_gps(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec);
 int hil_send_command(hil_session_t *s, uint16_t command, const float param[7],
                      uint8_t confirmation);
 int hil_send_param_set(hil_session_t *s, const char *name, float value);
+/* Counts NAME's PARAM_VALUEs from now on as carrying WANT or not (param_watch); a
+ * NULL name stops it. */
+void hil_param_watch(hil_session_t *s, const char *name, float want);
 int hil_send_param_request_list(hil_session_t *s);
 /* Attitude (and collective thrust, 0..1) target; with alt_hold also the altitude.
  * parts: HIL_SP_ATTITUDE and/or HIL_SP_POSITION (the latter only with alt_hold). */

@@ -28,6 +28,9 @@
  *   --clamp-param NAME keeps half the value a PARAM_SET of NAME asks for (and says so
  *                      in its PARAM_VALUE), as a board clamping to its range
  *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
+ *   --stale-param NAME answers the first PARAM_SET of NAME with the old value first (as
+ *                      the tail of a repeated list still on the link would), then
+ *                      sets it and answers with the new one 3 sensor frames later
  *   --refuse-motor-test answers every motor test DENIED, with a STATUSTEXT
  *   --ignore-disarm    ignores every disarm command (no COMMAND_ACK; it stays armed)
  *   --answer-delay-ms N waits N ms before each answer (a board that is slow, not silent)
@@ -64,7 +67,10 @@ typedef struct peer {
     bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
     bool ignore_disarm;
     long freeze_after, answer_delay_ms;
-    const char *clamp_param, *ignore_param;
+    const char *clamp_param, *ignore_param, *stale_param;
+    bool stale_sent;
+    int deferred_set_frames;
+    mavlink_param_set_t deferred_set;
     long late_every, dup_every, wrong_every, die_after, faults_from;
     long disarm_after, failsafe_after;
     long frames;                 /* distinct sensor frames */
@@ -283,6 +289,32 @@ static void log_frame(const mavlink_frame_t *fr)
     }
 }
 
+/* The stale answer goes at once; the set itself, and its reply, wait for the third
+ * sensor frame after it, so the server reads the stale one well before the reply. */
+static void on_param_set(peer_t *p, const mavlink_param_set_t *set)
+{
+    mavlink_param_set_t m = *set;
+    char name[17] = { 0 };
+    memcpy(name, m.param_id, 16);
+    if (p->ignore_param && strcmp(name, p->ignore_param) == 0)
+        return;
+    if (p->stale_param && !p->stale_sent && strcmp(name, p->stale_param) == 0 &&
+        flight_param_find(name) >= 0) {
+        param_value(p, flight_param_find(name));
+        p->stale_sent = true;
+        p->deferred_set = m;
+        p->deferred_set_frames = 3;
+        return;
+    }
+    if (p->clamp_param && strcmp(name, p->clamp_param) == 0)
+        m.param_value *= 0.5f;
+    if (flight_param_set_by_name(&p->f, name, m.param_value) != FLIGHT_PARAM_OK)
+        send_text(p, 4, "bad parameter");
+    int idx = flight_param_find(name);
+    if (idx >= 0)
+        param_value(p, idx);
+}
+
 static void on_frame(peer_t *p, const mavlink_frame_t *fr)
 {
     log_frame(fr);
@@ -300,6 +332,8 @@ static void on_frame(peer_t *p, const mavlink_frame_t *fr)
         mavlink_hil_sensor_t m;
         if (mavlink_decode_hil_sensor(fr, &m))
             on_sensor(p, &m);
+        if (p->deferred_set_frames > 0 && --p->deferred_set_frames == 0)
+            on_param_set(p, &p->deferred_set);
         break;
     }
     case MAVLINK_MSG_ID_COMMAND_LONG: {
@@ -314,19 +348,8 @@ static void on_frame(peer_t *p, const mavlink_frame_t *fr)
         break;
     case MAVLINK_MSG_ID_PARAM_SET: {
         mavlink_param_set_t m;
-        if (!mavlink_decode_param_set(fr, &m))
-            break;
-        char name[17] = { 0 };
-        memcpy(name, m.param_id, 16);
-        if (p->ignore_param && strcmp(name, p->ignore_param) == 0)
-            break;
-        if (p->clamp_param && strcmp(name, p->clamp_param) == 0)
-            m.param_value *= 0.5f;
-        if (flight_param_set_by_name(&p->f, name, m.param_value) != FLIGHT_PARAM_OK)
-            send_text(p, 4, "bad parameter");
-        int idx = flight_param_find(name);
-        if (idx >= 0)
-            param_value(p, idx);
+        if (mavlink_decode_param_set(fr, &m))
+            on_param_set(p, &m);
         break;
     }
     case MAVLINK_MSG_ID_SET_ATTITUDE_TARGET: {
@@ -400,6 +423,7 @@ int main(int argc, char **argv)
     p.refuse_motor_test = opt_flag(argc, argv, "--refuse-motor-test");
     p.clamp_param = opt_str(argc, argv, "--clamp-param");
     p.ignore_param = opt_str(argc, argv, "--ignore-param");
+    p.stale_param = opt_str(argc, argv, "--stale-param");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);

@@ -77,6 +77,11 @@ id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --durati
 check "an ignored gain: failed" eq "$(field "$DB" "$id" status)" failed
 check "an ignored gain: not confirmed ($(reason "$DB" "$id"))" \
   grep -q "^the board did not confirm ATC_RAT_RLL_P = 0.2" <<<"$(reason "$DB" "$id")"
+start_peer --stale-param ATC_RAT_RLL_P
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
+check "a stale PARAM_VALUE before the reply: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+check "a stale PARAM_VALUE before the reply: the confirmed gain is the one asked" \
+  grep -q '"ATC_RAT_RLL_P": 0.2000000029' <<<"$("$HB" show "$id" --db "$DB" --json)"
 start_peer --clamp-param ATC_RAT_PIT_P
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
 check "a clamp on a gain the run leaves alone: done" eq "$(field "$DB" "$id" status)" done
