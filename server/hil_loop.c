@@ -879,15 +879,32 @@ void hil_setup_boost(hil_run_t *h, bool on)
     }
 }
 
+#define HIL_RT_NOTE_LEN 512 /* the store writer keeps 383 chars of an event */
+
 /* Said on stderr and kept with the run as the real-time thread starts: the jitter
  * figures depend on it, and a user watching a long run should know at once. */
 static void sched_warning(hil_run_t *h, const rt_job_t *j)
 {
     if (!j->sched_note[0] && j->locked)
         return;
-    char note[256];
-    snprintf(note, sizeof note, "%s%s%s", j->sched_note, j->sched_note[0] && !j->locked ? "; " : "",
-             j->locked ? "" : "mlockall not permitted: memory may page");
+    bool fifo = j->fifo, locked = j->locked;
+    char exe[256];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    snprintf(exe + (n > 0 ? n : 0), sizeof exe - (size_t)(n > 0 ? n : 0), "%s",
+             n > 0 ? "" : "hilbench");
+    /* what a user can do about it: the capabilities on the binary, or the limits PAM
+     * gives a login (the capability the kernel checks for each, or the limit) */
+    char note[HIL_RT_NOTE_LEN];
+    snprintf(note, sizeof note,
+             "%s%s%s. To allow %s: sudo setcap %s+ep %.120s, or %s for your user in "
+             "/etc/security/limits.conf (then log in again)",
+             j->sched_note, j->sched_note[0] && !locked ? "; " : "",
+             locked ? "" : "mlockall not permitted: memory may page",
+             !fifo && !locked ? "them" : "it",
+             !fifo && !locked ? "cap_sys_nice,cap_ipc_lock" : !fifo ? "cap_sys_nice" : "cap_ipc_lock",
+             exe,
+             !fifo && !locked ? "rtprio 99 and memlock unlimited"
+                              : !fifo ? "rtprio 99" : "memlock unlimited");
     if (j->user_hooks.on_warning) /* the loop's own hooks are in place meanwhile */
         j->user_hooks.on_warning(j->user_hooks.ctx, note);
     else

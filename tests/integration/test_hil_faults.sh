@@ -222,6 +222,9 @@ sleep 1
 rid=$("$HB" list --db "$DB" --status running | awk '/tcp/ { print $1; exit }')
 check "not permitted: said on stderr while the run is running" grep -q "SCHED_FIFO not permitted" "$T/rt.err"
 check "not permitted: the warning stored while it runs" grep -q "warning.*SCHED_FIFO not permitted" <(events "$rid")
+check "not permitted: the advice names the capability and the binary ($(grep -o 'To allow.*' "$T/rt.err"))" \
+  grep -q "To allow .*: sudo setcap cap_sys_nice[a-z_,]*+ep $HB, or rtprio 99.* in /etc/security/limits.conf" "$T/rt.err"
+check "not permitted: the stored warning carries the advice" grep -q "warning.*sudo setcap cap_sys_nice.*limits.conf" <(events "$rid")
 kill -INT "$hb"
 wait "$hb"
 check "not permitted: said once" eq "$(grep -c "SCHED_FIFO not permitted" "$T/rt.err")" 1
