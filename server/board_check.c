@@ -72,10 +72,11 @@ static const char *hint_for(link_err_t kind, link_kind_t link)
 static bool wait_heartbeat(hil_session_t *s, hil_board_t *b, int allowance_s, uint64_t *t_us)
 {
     int64_t end = now_ns() + (int64_t)allowance_s * 1000000000;
-    /* a serial board has just been reset by the port's opening: listen first, and
+    /* a serial board (or a tcp: one said to reset) has just been reset by the port's
+     * opening: listen first, and
      * stream only to one still silent (HIL_BOOT_QUIET_S) */
     int64_t quiet_end = now_ns() + (int64_t)HIL_BOOT_QUIET_S * 1000000000;
-    while (b->is_serial && !s->have_heartbeat && now_ns() < quiet_end) {
+    while (b->resets_on_open && !s->have_heartbeat && now_ns() < quiet_end) {
         char why[256];
         if (!hil_board_alive(b, why, sizeof why) || hil_pump(s, 50) < 0)
             return false;
@@ -160,7 +161,8 @@ static void say_no_heartbeat(const hil_session_t *s, const hil_board_t *b, const
     if (quiet == HIL_QUIET_GARBAGE) {
         printf("  no heartbeat within %d s: %llu bytes arrived but no MAVLink frame parses "
                "(%u with a bad checksum, %u malformed): wrong baud rate? The firmware runs "
-               "115200 on USB, 57600 on a radio (serial:PATH@BAUD); other firmware (ArduCopter, "
+               "115200 on USB, 57600 on a radio, or the BAUD of its build (make firmware "
+               "BAUD=N; give serial:PATH@BAUD); other firmware (ArduCopter, "
                "a sketch printing text) or a console on the port gives the same.\n",
                allowance_s, (unsigned long long)bytes_in, ps->crc_errors, ps->bad_frames);
     } else if (ls->kind == LINK_KIND_TCP) {
@@ -275,7 +277,7 @@ int board_check_main(int argc, char **argv)
     printf("board %s: opened (%s)\n", spec, link_kind_name(link_kind(b.link)));
     hil_session_t s;
     hil_session_init(&s, b.link);
-    int allowance_s = b.is_serial ? 6 : 3;
+    int allowance_s = b.resets_on_open ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
     int status = 1;
     uint64_t t_us = 1000000;
     if (!wait_heartbeat(&s, &b, allowance_s, &t_us)) {

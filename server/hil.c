@@ -366,9 +366,9 @@ static int listen_for_heartbeat(hil_run_t *h, int quiet_ms)
 
 static int wait_heartbeat(hil_run_t *h)
 {
-    int allowance_s = h->board.is_serial ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
+    int allowance_s = h->board.resets_on_open ? HIL_HEARTBEAT_S_SERIAL : HIL_HEARTBEAT_S;
     int64_t t0 = now_ns();
-    if (h->board.is_serial && listen_for_heartbeat(h, HIL_BOOT_QUIET_S * 1000) < 0)
+    if (h->board.resets_on_open && listen_for_heartbeat(h, HIL_BOOT_QUIET_S * 1000) < 0)
         return -1;
     int left_ms = allowance_s * 1000 - (int)((now_ns() - t0) / 1000000);
     int r = setup_until(h, have_heartbeat, NULL, left_ms > 0 ? left_ms : 0);
@@ -379,13 +379,18 @@ static int wait_heartbeat(hil_run_t *h)
                                ? "the firmware in the virtual board is not answering"
                            : quiet == HIL_QUIET_GARBAGE
                                ? "bytes came but no MAVLink frame parses: wrong baud rate? "
-                                 "(115200 on USB, 57600 on a radio: serial:PATH@BAUD)"
+                                 "(firmware_shim runs 115200 on USB, 57600 on a radio, or the "
+                                 "BAUD it was built with: serial:PATH@BAUD)"
                            : !h->board.is_serial && quiet == HIL_QUIET_NO_HEARTBEAT
                                ? "MAVLink frames came but no HEARTBEAT: is the bridge connected "
                                  "to a board running firmware_shim?"
+                           : !h->board.is_serial && !h->board.resets_on_open
+                               ? "not a byte came back: is the bridge connected to a board "
+                                 "running firmware_shim at its baud? (one its connect resets "
+                                 "needs tcp:HOST:PORT,reset)"
                            : !h->board.is_serial
                                ? "not a byte came back: is the bridge connected to a board "
-                                 "running firmware_shim at its baud? (opening resets it)"
+                                 "running firmware_shim at its baud?"
                            : quiet == HIL_QUIET_NO_HEARTBEAT
                                ? "MAVLink frames came but no HEARTBEAT: is it firmware_shim? "
                                  "(make flash PORT=...)"
@@ -428,9 +433,9 @@ static int wait_heartbeat(hil_run_t *h)
 /* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
  * the last (some were lost on the link). Complete is not enough: a repeated request
  * restarts the board's list, whose tail would still be on the link, with the old
- * values, when the PARAM_SETs begin; so the list's last index must come after its
- * first since the request. */
-typedef struct list_wait { uint64_t seen; long quiet_frames; bool saw_first, saw_last; } list_wait_t;
+ * values, when the PARAM_SETs begin; so the list must also have ended (its last index
+ * after its first) since the request. */
+typedef struct list_wait { uint64_t seen; long quiet_frames; uint64_t ends_before; } list_wait_t;
 
 static bool params_complete(const hil_run_t *h)
 {
@@ -440,16 +445,13 @@ static bool params_complete(const hil_run_t *h)
 static bool params_settled(const hil_run_t *h, const void *arg)
 {
     list_wait_t *w = (list_wait_t *)arg;
+    if (params_complete(h) && h->s.param_list_ends > w->ends_before)
+        return true;
     if (h->s.param_values != w->seen) {
         w->seen = h->s.param_values;
         w->quiet_frames = 0;
-        if (h->s.param_last_index == 0)
-            w->saw_first = true;
-        if (w->saw_first && h->s.param_last_index == h->s.param_count - 1)
-            w->saw_last = true;
+        return false;
     }
-    if (params_complete(h) && w->saw_last)
-        return true;
     return h->s.param_values > 0 && ++w->quiet_frames > 25;
 }
 
@@ -534,7 +536,7 @@ static int sync_gains(hil_run_t *h)
      * missing then is set, and its PARAM_VALUE read, one by one below */
     int r = 0;
     for (int round = 0; round < HIL_LIST_ROUNDS && r >= 0 && !params_complete(h); round++) {
-        list_wait_t w = { h->s.param_values, 0, false, false };
+        list_wait_t w = { h->s.param_values, 0, h->s.param_list_ends };
         hil_hold(&h->s);
         r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, 3000)
                                                      : (hil_link_lost(h), -1);
@@ -587,16 +589,45 @@ static double prime_seconds(const hil_run_t *h)
     return prime_s > 0 ? prime_s : 0;
 }
 
+/* The link's baud: the board's own word when it gave it (firmware_shim's build text
+ * says its UART's rate, which over a pty or a bridge need not be the spec's), else the
+ * spec's; the virtual board's default is the firmware's USB rate. 0 on tcp:. */
+static long link_baud(const hil_run_t *h)
+{
+    bool has_baud = h->board.is_virtual || (h->board.is_serial && h->board.baud > 0) ||
+                    link_kind(h->board.link) == LINK_KIND_PTY;
+    if (!has_baud)
+        return 0;
+    if (h->s.board_baud > 0)
+        return h->s.board_baud;
+    return h->board.is_virtual ? LINK_DEFAULT_BAUD : h->board.baud;
+}
+
+/* Once: a serial board whose stated baud is not its spec's (a pty to a BAUD=N virtual
+ * board, a bridge whose far side runs another rate). Its word is the link budget. */
+static void check_stated_baud(hil_run_t *h)
+{
+    if (h->baud_warned || !h->board.is_serial || h->s.board_baud <= 0 ||
+        h->s.board_baud == h->board.baud)
+        return;
+    h->baud_warned = true;
+    char note[300];
+    snprintf(note, sizeof note,
+             "the board says its UART runs at %ld baud, the spec %d: the link budget and "
+             "link_baud use the board's %ld (on a USB port say serial:PATH@%ld)",
+             h->s.board_baud, h->board.baud, h->s.board_baud, h->s.board_baud);
+    run_say_warning(&h->rc, note);
+    hil_event(h, NAN, "warning", note);
+}
+
 /* The run's conditions the request does not say: the link's baud (serial, and the
  * virtual board's simulated USB rate; a tcp: link has none) and the priming length,
  * with where it came from when HILBENCH_PRIME_S set it. */
 static void record_link_and_priming(hil_run_t *h)
 {
-    bool has_baud = h->board.is_virtual || (h->board.is_serial && h->board.baud > 0) ||
-                    link_kind(h->board.link) == LINK_KIND_PTY;
-    /* the virtual board's UART runs at whatever its firmware set (a BAUD=500000 build) */
-    long baud = h->board.is_virtual && h->s.board_baud > 0 ? h->s.board_baud : h->board.baud;
-    run_set_provenance(&h->rc, "link_baud", has_baud ? json_integer(baud) : json_null());
+    long baud = link_baud(h);
+    check_stated_baud(h);
+    run_set_provenance(&h->rc, "link_baud", baud > 0 ? json_integer(baud) : json_null());
     run_set_provenance(&h->rc, "prime_s", json_real(prime_seconds(h)));
     const char *env = getenv("HILBENCH_PRIME_S");
     if (env && *env)
@@ -1037,9 +1068,11 @@ static void link_metrics(hil_run_t *h, exp_status_t status)
     json_object_set_new(o, "crc_errors", json_integer(ps->crc_errors));
     json_object_set_new(o, "bad_frames", json_integer(ps->bad_frames));
     json_object_set_new(o, "board_seq_lost", json_integer(ps->seq_lost));
-    /* the text that says the virtual board's baud may come after the set-up looked */
-    if (h->board.is_virtual && h->s.board_baud > 0)
-        run_set_provenance(&h->rc, "link_baud", json_integer(h->s.board_baud));
+    /* the text that says the board's baud may come after the set-up looked */
+    if (h->s.board_baud > 0 && link_baud(h) > 0) {
+        check_stated_baud(h);
+        run_set_provenance(&h->rc, "link_baud", json_integer(link_baud(h)));
+    }
     if (h->rx_overruns_run >= 0)
         json_object_set_new(o, "board_rx_overruns", json_integer(h->rx_overruns_run));
     if (h->rx_overruns_run > 0 && status == EXP_DONE) { /* a run that ended says it in its reason */
@@ -1193,8 +1226,8 @@ static int set_up(hil_run_t *h, bool *armed)
     h->s.on_answer_ctx = h;
     corruption_hook(h);
     rest_from_plant(h);
-    stage(h, h->board.is_serial ? "waiting for its heartbeat (a board the port reset boots in ~2 s)"
-                                : "waiting for its heartbeat");
+    stage(h, h->board.resets_on_open ? "waiting for its heartbeat (a board the port reset boots in ~2 s)"
+                                     : "waiting for its heartbeat");
     if (wait_heartbeat(h) != 0)
         return -1;
     run_set_provenance(&h->rc, "firmware_build",

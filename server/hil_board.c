@@ -291,6 +291,7 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
     /* a serial: spec, a pty included (a bridge to a board, a vboard in --realtime):
      * treated as a board that the open may just have reset */
     b->is_serial = !b->is_virtual && ls.kind == LINK_KIND_SERIAL;
+    b->resets_on_open = b->is_serial || (ls.kind == LINK_KIND_TCP && ls.resets);
     b->baud = ls.baud;
     return 0;
 }

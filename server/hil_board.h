@@ -22,6 +22,8 @@ typedef struct hil_board {
     char spec[256];
     bool is_virtual;
     bool is_serial;       /* a serial: board (a pty too): opening may reset it */
+    bool resets_on_open;  /* serial:, or tcp:...,reset: allow for the bootloader and
+                             only listen for the heartbeat first */
     int baud;             /* serial: the spec's rate (the link's byte budget) */
     link_t *link;
     pid_t child;          /* the vboard, 0 when none */
@@ -77,5 +79,9 @@ void hil_board_forget(hil_board_t *b);
  * programmer can stay in the bootloader. firmware_shim sends its first heartbeat as it
  * starts; a board still silent then is sent the stream for the rest of the allowance. */
 #define HIL_BOOT_QUIET_S 4
+/* the first heartbeat's allowance: a board the open resets (resets_on_open) has its
+ * ~2 s bootloader first; any other answers within 3 s */
+#define HIL_HEARTBEAT_S_SERIAL 6
+#define HIL_HEARTBEAT_S 3
 
 #endif

@@ -19,8 +19,6 @@
 #include "run.h"
 
 #define HIL_T0_US 1000000ull          /* the first frame's time: 1 s after "boot" */
-#define HIL_HEARTBEAT_S_SERIAL 6      /* USB open resets the board: ~2 s bootloader */
-#define HIL_HEARTBEAT_S 3
 #define HIL_SILENT_MS 2000            /* no answer this long: the board is silent */
 #define HIL_RETRY_MS 250              /* lockstep: resend an unanswered frame after at
                                          most this long (hil_retry_ms: sooner on a fast link) */
@@ -121,6 +119,7 @@ typedef struct hil_run {
     bool winding_down;       /* disarming after the run: the stop flag no longer stops */
     void *rt_ring;           /* real time: the live view's ring (hil_loop.c) */
     bool boosted;            /* the calling thread raised (hil_setup_boost) */
+    bool baud_warned;        /* said that the board's stated baud is not the spec's */
     int saved_policy;        /* ...and how it was */
     struct sched_param saved_param;
     bool draining;           /* real time, after arming: set-up frames wait for their

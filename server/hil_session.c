@@ -31,7 +31,6 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->board_compid = 1;
     s->params = json_object();
     s->param_count = -1;
-    s->param_last_index = -1;
     s->board_rx_overruns = s->board_rx_overruns_first = -1;
     s->clock_t_s = NAN;
 }
@@ -114,7 +113,12 @@ static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
             s->param_watch.other = m.param_value;
         }
     }
-    s->param_last_index = m.param_index;
+    if (m.param_index == 0)
+        s->param_list_started = true;
+    if (s->param_list_started && m.param_index + 1 == m.param_count) {
+        s->param_list_ends++;
+        s->param_list_started = false;
+    }
     s->param_count = m.param_count;
     s->param_values++;
 }
@@ -349,6 +353,7 @@ void hil_param_watch(hil_session_t *s, const char *name, float want)
 
 int hil_send_param_request_list(hil_session_t *s)
 {
+    s->param_list_started = false;
     mavlink_param_request_list_t m = { .target_system = s->board_sysid,
                                        .target_component = s->board_compid };
     return send_msg(s, MAVLINK_MSG_ID_PARAM_REQUEST_LIST, &m);

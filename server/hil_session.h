@@ -91,7 +91,11 @@ struct hil_session {
     json_t *params;                 /* name -> value, as the board reported them */
     uint64_t param_values;          /* PARAM_VALUEs received */
     int param_count;                /* the board's count, -1 until known */
-    int param_last_index;           /* the newest PARAM_VALUE's param_index, -1 */
+    /* the list's ends: a PARAM_VALUE of the last index after one of index 0 since the
+     * last PARAM_REQUEST_LIST (a repeated request restarts the board's list, whose
+     * earlier tail carries no index 0) */
+    bool param_list_started;
+    uint64_t param_list_ends;
     char last_param[17];
     /* The PARAM_SET being confirmed: its PARAM_VALUEs counted by whether they carry
      * the value sent, so an older answer (the list's, still on the link) that happens

@@ -185,8 +185,17 @@ static int parse_tcp(const char *text, const char *rest, link_spec_t *out,
         if (c < 0x21 || c == '/' || c == '@' || c == '[' || c == ']')
             return bad_spec(err, text, "the host name has characters a host cannot have");
     }
+    size_t port_len = strlen(colon + 1);
+    const char *comma = strchr(colon + 1, ',');
+    if (comma) {
+        if (strcmp(comma, ",reset") != 0)
+            return bad_spec(err, text, "the only option after the port is \",reset\" (the "
+                                       "bridge resets the board as it connects)");
+        out->resets = true;
+        port_len = (size_t)(comma - (colon + 1));
+    }
     long port;
-    if (!parse_uint(colon + 1, strlen(colon + 1), 1, 65535, &port))
+    if (!parse_uint(colon + 1, port_len, 1, 65535, &port))
         return bad_spec(err, text, "the port must be a number from 1 to 65535");
     memcpy(out->host, host, host_len);
     out->host[host_len] = '\0';
@@ -207,7 +216,7 @@ int link_spec_parse(const char *text, link_spec_t *out, link_error_t *err)
         out->kind = LINK_KIND_TCP;
         return parse_tcp(text, text + 4, out, err);
     }
-    return bad_spec(err, text, "expected serial:PATH[@BAUD] or tcp:HOST:PORT");
+    return bad_spec(err, text, "expected serial:PATH[@BAUD] or tcp:HOST:PORT[,reset]");
 }
 
 /* ---- the object ----------------------------------------------------------- */

@@ -73,10 +73,12 @@ typedef struct link_spec {
     int baud;       /* serial */
     char host[256]; /* tcp, without brackets */
     char port[8];   /* tcp, decimal 1..65535 */
+    bool resets;    /* tcp: ",reset": the bridge resets the board as it connects (ser2net
+                       to a USB APM), so the bootloader's seconds come first */
 } link_spec_t;
 
 /* Parse strictly: serial:/ABSOLUTE/PATH[@BAUD] (BAUD decimal 50..4000000) or
- * tcp:HOST:PORT. Returns 0, or -1 with err->kind = LINK_ERR_BAD_SPEC. */
+ * tcp:HOST:PORT[,reset]. Returns 0, or -1 with err->kind = LINK_ERR_BAD_SPEC. */
 int link_spec_parse(const char *text, link_spec_t *out, link_error_t *err);
 
 /* Open a link. connect_timeout_ms bounds a tcp connect (<= 0: 3000). Returns the link,

@@ -28,6 +28,9 @@
  *   --clamp-param NAME keeps half the value a PARAM_SET of NAME asks for (and says so
  *                      in its PARAM_VALUE), as a board clamping to its range
  *   --ignore-param NAME ignores every PARAM_SET of NAME (no PARAM_VALUE)
+ *   --says-baud N      its build text says ", baud N" (as firmware_shim says its UART's)
+ *   --boot-ms N        ignores what it reads for N ms after the connect, as a board that
+ *                      the bridge's connect reset into its bootloader
  *   --stale-param NAME answers the first PARAM_SET of NAME with the old value first (as
  *                      the tail of a repeated list still on the link would), then
  *                      sets it and answers with the new one 3 sensor frames later
@@ -54,6 +57,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "flight/flight.h"
@@ -64,6 +68,7 @@ typedef struct peer {
     mavlink_sender_t tx;
     flight_t f;
     flight_setpoint_t sp;
+    long says_baud;
     bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
     bool ignore_disarm;
     long freeze_after, answer_delay_ms;
@@ -108,6 +113,14 @@ static void send_text(peer_t *p, uint8_t severity, const char *text)
     send_msg(p, MAVLINK_MSG_ID_STATUSTEXT, &t);
 }
 
+static void send_build_text(peer_t *p)
+{
+    char text[80] = "hilbench-peer 1.0 build test";
+    if (p->says_baud > 0)
+        snprintf(text + strlen(text), sizeof text - strlen(text), ", baud %ld", p->says_baud);
+    send_text(p, 6, text);
+}
+
 static void heartbeat(peer_t *p)
 {
     if (p->no_heartbeat)
@@ -117,7 +130,7 @@ static void heartbeat(peer_t *p)
                                .system_status = 3, .mavlink_version = 3 };
     send_msg(p, MAVLINK_MSG_ID_HEARTBEAT, &hb);
     if (!p->said_build && !p->build_when_asked && !p->heartbeat_only) {
-        send_text(p, 6, "hilbench-peer 1.0 build test");
+        send_build_text(p);
         p->said_build = true;
     }
 }
@@ -260,7 +273,7 @@ static void on_command(peer_t *p, const mavlink_command_long_t *c)
         send_text(p, r == FLIGHT_OK ? 6 : 4, text);
     } else if (c->command == 520) { /* as firmware_shim: the build id again */
         ack(p, 520, 0);
-        send_text(p, 6, "hilbench-peer 1.0 build test");
+        send_build_text(p);
     } else {
         ack(p, c->command, 3);
     }
@@ -424,6 +437,8 @@ int main(int argc, char **argv)
     p.clamp_param = opt_str(argc, argv, "--clamp-param");
     p.ignore_param = opt_str(argc, argv, "--ignore-param");
     p.stale_param = opt_str(argc, argv, "--stale-param");
+    p.says_baud = opt_long(argc, argv, "--says-baud");
+    long boot_ms = opt_long(argc, argv, "--boot-ms");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
     flight_init(&p.f);
@@ -455,11 +470,17 @@ int main(int argc, char **argv)
     mavlink_parser_init(&rx);
     uint8_t buf[4096];
     ssize_t n;
-    while ((n = read(p.fd, buf, sizeof buf)) > 0)
+    struct timespec t0, t;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    while ((n = read(p.fd, buf, sizeof buf)) > 0) {
+        clock_gettime(CLOCK_MONOTONIC, &t);
+        if ((t.tv_sec - t0.tv_sec) * 1000 + (t.tv_nsec - t0.tv_nsec) / 1000000 < boot_ms)
+            continue; /* still in its bootloader */
         for (ssize_t i = 0; i < n; i++) {
             for (const mavlink_frame_t *fr = mavlink_parse_byte(&rx, buf[i]); fr;
                  fr = mavlink_parse_pending(&rx))
                 on_frame(&p, fr);
         }
+    }
     return 0;
 }

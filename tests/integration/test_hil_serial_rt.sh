@@ -9,6 +9,8 @@
 # 2. near the link's capacity (140 Hz of its 153) HIL_GPS and HEARTBEAT, which wait a
 #    few steps for room rather than push the next sensor frame out, still go at 10 Hz
 #    and 1 Hz of frame time: none lost, none waiting more than HIL_EXTRA_WAIT (5) steps.
+# 3. a board whose build text says another baud than the spec (a pty to a BAUD=N
+#    board): its word is the run's link_baud and budget, with a warning.
 # The figures are the frames' own times, not wall-clock: a loaded machine moves none.
 . "$(dirname "$0")/hil_lib.sh"
 
@@ -79,5 +81,20 @@ check "140 Hz: HEARTBEAT at 1 Hz ($(report_value "$r" hb) in 5 s)" in_range "$(r
 check "140 Hz: heartbeats a second apart ($(report_value "$r" hb_gap_min_s) .. $(report_value "$r" hb_gap_max_s) s)" \
   in_range "$(report_value "$r" hb_gap_max_s)" 0.99 "$(awk 'BEGIN { print 1 + 5 / 140 + 1e-6 }')"
 check "140 Hz: none sooner" in_range "$(report_value "$r" hb_gap_min_s)" "$(awk 'BEGIN { print 1 - 5 / 140 - 1e-6 }')" 1.04
+
+# ---- 3. the board's stated baud over the spec's -------------------------------------
+start_peer --says-baud 500000
+rm -f "$T/tty"
+socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
+CHILDREN+=($!)
+for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+id=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@115200" \
+  --scenario hover --lockstep --duration 0.3 2>"$T/err" </dev/null)
+check "a board saying 500000 baud: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "its link_baud is the board's ($(field "$DB" "$id" link_baud))" eq "$(field "$DB" "$id" link_baud)" 500000
+check "its capacity is reckoned at 500000 ($(metric "$DB" "$id" link_capacity_hz) Hz)" \
+  gt "$(metric "$DB" "$id" link_capacity_hz)" 600
+check "the disagreement is said on stderr" \
+  grep -q "warning: the board says its UART runs at 500000 baud, the spec 115200" "$T/err"
 
 summary

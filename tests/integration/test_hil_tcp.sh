@@ -213,6 +213,17 @@ check "no heartbeat: failed" eq "$(field "$DB" "$id" status)" failed
 check "no heartbeat: reason" grep -q "no heartbeat" <<<"$(reason "$DB" "$id")"
 check "no heartbeat: gives up within 6 s" le $(($(date +%s) - start)) 6
 
+# A bridge that resets its board as it connects (ser2net to a USB APM): its
+# bootloader's 3.5 s of silence fail a plain tcp: spec (3 s), not one said ",reset"
+# (the serial allowance: listen up to 4 s, then stream, 6 s in all).
+start_peer --boot-ms 3500
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 0.2)
+check "a board booting 3.5 s behind tcp: failed ($(reason "$DB" "$id"))" \
+  grep -q "^no heartbeat from tcp:127.0.0.1:$PEER_PORT within 3 s" <<<"$(reason "$DB" "$id")"
+start_peer --boot-ms 3500
+HILBENCH_PRIME_S=0.2 run --board "tcp:127.0.0.1:$PEER_PORT,reset" --scenario hover --lockstep --duration 0.2 >/dev/null
+check "a board booting 3.5 s behind tcp:...,reset: done ($(cat "$T/err"))" [ $? -eq 0 ]
+
 # A board that dies mid-run (after the 10 s priming and 1.5 s of the run): aborted,
 # every row kept, and the next run works. The peer answers 1150 distinct sensor frames
 # and closes on the next; the run's are those after the arm's ACK but the first (the

@@ -36,6 +36,11 @@ static void test_good_specs(void)
     CHECK(strcmp(s.host, "::1") == 0 && strcmp(s.port, "65535") == 0, "%s %s", s.host, s.port);
     CHECK(link_spec_parse("tcp:esp-link.local:23", &s, &e) == 0, "%s", e.msg);
     CHECK(strcmp(s.host, "esp-link.local") == 0, "%s", s.host);
+    CHECK(!s.resets, "a plain tcp: spec does not reset its board");
+    CHECK(link_spec_parse("tcp:10.0.0.5:3000,reset", &s, &e) == 0, "%s", e.msg);
+    CHECK(s.resets && strcmp(s.port, "3000") == 0 && strcmp(s.host, "10.0.0.5") == 0,
+          ",reset: resets %d, host %s port %s", s.resets, s.host, s.port);
+    CHECK(link_spec_parse("tcp:[::1]:23,reset", &s, &e) == 0 && s.resets, "%s", e.msg);
 }
 
 static void test_bad_specs(void)
@@ -47,7 +52,8 @@ static void test_bad_specs(void)
         "tcp:", "tcp:host", "tcp:host:", "tcp::5760", "tcp:host:0", "tcp:host:65536",
         "tcp:host:12ab", "tcp:::1:5760", "tcp:[::1]5760", "tcp:[::1", "tcp:a b:1",
         "udp:127.0.0.1:14550", "Serial:/dev/ttyACM0", "/dev/ttyACM0", "virtual", "none",
-        "tcp:host:+80", "tcp:host: 80",
+        "tcp:host:+80", "tcp:host: 80", "tcp:host:80,", "tcp:host:80,resets",
+        "tcp:host:80,reset,reset", "tcp:host:,reset", "tcp:host,reset",
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         link_spec_t s;
