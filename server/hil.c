@@ -1167,7 +1167,8 @@ static void stage(hil_run_t *h, const char *what)
  * but the run is not the one asked for. */
 static void link_budget(hil_run_t *h)
 {
-    h->link_Bps = hil_link_bytes_per_s(h);
+    h->link_Bps = h->link_Bps_nominal = hil_link_bytes_per_s(h);
+    memset(&h->rate_m, 0, sizeof h->rate_m);
     double extra = 10.0 * HIL_GPS_FRAME_BYTES + HIL_HEARTBEAT_FRAME_BYTES;
     double need = h->rc.rate_hz * HIL_SENSOR_FRAME_BYTES + extra;
     if (h->link_Bps < 1e8) /* not tcp */

@@ -100,7 +100,22 @@ typedef struct hil_run {
 
     /* real time: the link's unsent bytes as modelled (its byte rate drains them, each
      * answer bounds them by what was written after the frame it answers) */
-    double link_Bps;         /* the link's bytes per second (1e9: not the limit) */
+    double link_Bps;         /* the link's bytes per second (1e9: not the limit): the
+                                nominal figure, then in real time as measured */
+    double link_Bps_nominal; /* from the baud (hil_link_bytes_per_s) */
+    /* real time: the link's rate measured from the answers while it was busy (see
+     * hil_loop.c, link_rate_answer) */
+    struct {
+        bool anchored;
+        long k;              /* the answer the current interval starts at */
+        int64_t t_ns;
+        uint64_t written;    /* link bytes written when it came */
+        double lat_ms;       /* that answer's latency */
+        double floor_ms;     /* the lowest latency yet: an answer that did not queue */
+        double bytes, secs;  /* busy intervals gathered toward the next sample */
+        uint64_t samples;
+    } rate_m;
+    int64_t last_frame_ns;   /* real time: when the newest step's frame went out */
     double queued_bytes;
     int64_t queued_at_ns;
     uint64_t bytes_after[256]; /* link bytes written once step k's frames were, k % 256 */

@@ -74,6 +74,79 @@ static long echo_step(const hil_run_t *h, uint32_t echo)
     return k < 0 ? ECHO_SETUP : k;
 }
 
+/* Real time: the link's byte rate as the board's answers show it. An answer whose
+ * latency is more than a sensor frame's byte time above the lowest yet had bytes queued
+ * ahead of its frame: the link was busy. Between two such answers (steps k1 < k2, at
+ * t1 and t2) the board read the bytes written after k1's frames up to k2's, which
+ * over t2 - t1 is what the link carries (or what the board reads: the slower, the
+ * budget either way). Busy intervals are gathered to 0.1 s, a sample, smoothed (a
+ * quarter each), within a factor of two of the baud's figure: a pty or simavr at
+ * "115200" carries 11 bits a byte, a bridge may carry more than its nominal rate.
+ * An interval whose own rate is outside that factor is a stall (a pty's worker
+ * thread held bytes back) or its catch-up, not the link's pace. A link that keeps up
+ * gives no sample; its figure rises instead when a step was not
+ * sent for want of room while the answers came at the floor (link_rate_unused). */
+#define RATE_SAMPLE_S 0.1
+#define RATE_GAIN 0.25
+#define RATE_RISE 1.01
+
+static double rate_margin_ms(const hil_run_t *h)
+{
+    return HIL_SENSOR_FRAME_BYTES * 1000.0 / h->link_Bps_nominal;
+}
+
+static void rate_set(hil_run_t *h, double r)
+{
+    double lo = 0.5 * h->link_Bps_nominal, hi = 2.0 * h->link_Bps_nominal;
+    h->link_Bps = r < lo ? lo : r > hi ? hi : r;
+}
+
+static void link_rate_answer(hil_run_t *h, long k, int64_t t_ns, double lat_ms)
+{
+    if (!h->realtime || h->link_Bps_nominal >= 1e8 || k < 0)
+        return;
+    if (!h->rate_m.anchored || lat_ms < h->rate_m.floor_ms)
+        h->rate_m.floor_ms = lat_ms;
+    double busy_ms = h->rate_m.floor_ms + rate_margin_ms(h);
+    if (h->rate_m.anchored && k > h->rate_m.k && k - h->rate_m.k < 256) {
+        uint64_t from = h->bytes_after[h->rate_m.k % 256], to = h->bytes_after[k % 256];
+        double secs = (double)(t_ns - h->rate_m.t_ns) * 1e-9;
+        double own = secs > 0 ? (double)(to - from) / secs : 0; /* this interval's rate */
+        /* busy by the answers' latency and by the server's own figure (a latency
+         * that a pty's late delivery made is not a backlog: the board then reads at
+         * the offered rate, not the link's) */
+        if (h->rate_m.lat_ms > busy_ms && lat_ms > busy_ms && to > from &&
+            h->queued_bytes > HIL_SENSOR_FRAME_BYTES &&
+            own > 0.5 * h->link_Bps_nominal && own < 2.0 * h->link_Bps_nominal) {
+            h->rate_m.bytes += (double)(to - from);
+            h->rate_m.secs += secs;
+        } else {
+            /* not busy throughout, or a stall (a pty's kernel worker held the bytes
+             * back, then the catch-up): start again */
+            h->rate_m.bytes = h->rate_m.secs = 0;
+        }
+        if (h->rate_m.secs >= RATE_SAMPLE_S) {
+            double sample = h->rate_m.bytes / h->rate_m.secs;
+            rate_set(h, h->rate_m.samples++ == 0 ? sample
+                                                 : (1 - RATE_GAIN) * h->link_Bps + RATE_GAIN * sample);
+            h->rate_m.bytes = h->rate_m.secs = 0;
+        }
+    }
+    h->rate_m.anchored = true;
+    h->rate_m.k = k;
+    h->rate_m.t_ns = t_ns;
+    h->rate_m.lat_ms = lat_ms;
+}
+
+/* A step not sent for want of room while the newest answer came at the floor: the
+ * model was short of the link, which had room; the figure rises 1 %. */
+static void link_rate_unused(hil_run_t *h)
+{
+    if (h->rate_m.anchored && h->link_Bps_nominal < 1e8 &&
+        h->rate_m.lat_ms < h->rate_m.floor_ms + 0.25 * rate_margin_ms(h))
+        rate_set(h, h->link_Bps * RATE_RISE);
+}
+
 static void on_answer(void *ctx, const hil_answer_t *a)
 {
     hil_run_t *h = ctx;
@@ -84,6 +157,7 @@ static void on_answer(void *ctx, const hil_answer_t *a)
     }
     double lat = hil_stats_answer(&h->st, k, a->rx_ns);
     if (isfinite(lat) && k > h->best_step) {
+        link_rate_answer(h, k, a->rx_ns, lat);
         h->best_step = k;
         h->best = *a;
         h->best_latency_ms = lat;
@@ -433,6 +507,13 @@ static exp_status_t wait_answer(hil_run_t *h, long k)
     return EXP_DONE;
 }
 
+static double wall_since_s(const struct timespec *t0)
+{
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    return (double)(now.tv_sec - t0->tv_sec) + (double)(now.tv_nsec - t0->tv_nsec) * 1e-9;
+}
+
 exp_status_t hil_lockstep_loop(hil_run_t *h)
 {
     run_ctx_t *rc = &h->rc;
@@ -464,6 +545,10 @@ exp_status_t hil_lockstep_loop(hil_run_t *h)
         if (status != EXP_DONE)
             break;
     }
+    /* wall_s runs to where the run was judged over: the 2 s a silent board was waited
+     * for are the steps' time, not the teardown's (run_advance set it at the last step) */
+    if (status != EXP_DONE && rc->step > 0)
+        rc->steps_wall_s = wall_since_s(&rc->wall0);
     h->s.on_answer = NULL; /* answers after the run are not the run's */
     hil_stats_close(&h->st);
     if (status == EXP_DONE && run_stop_requested(rc, h->reason, sizeof h->reason))
@@ -659,12 +744,19 @@ static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
 }
 
 /* Real time: would this step's frame queue behind more than about a frame of bytes
- * still unsent on the link? The model drains what was written at the link's byte rate
- * (a conservative figure: simavr's 11 bits a byte), and an answer bounds it by what
- * was written after the frame it answers (the board has read that far). A rate above
- * the link's capacity then skips frames (frames_skipped; a link figure, not a
- * deadline miss) instead of queueing them until the latency is seconds. */
+ * still unsent on the link? Between answers the model drains what was written at the
+ * link's byte rate (measured: link_rate_answer). The newest answer says where the
+ * board was: it had read the bytes up to its frame's when it began to answer, which
+ * its lowest latency less the frame's byte time (p) before the answer came; since
+ * then the link carried at most its rate. So the bytes written after that frame, less
+ * that rate over the time since, is the backlog when the link stayed busy, and an
+ * upper bound otherwise (an idle link carried them all sooner, and the figure is then
+ * at most 0): the estimate both falls and rises with what the answers show, so a
+ * queue that built up before the rate was known is drained. A rate above the link's
+ * capacity then skips frames (frames_skipped; a link figure, not a deadline miss)
+ * instead of queueing them until the latency is seconds. */
 #define HIL_BACKLOG_BYTES (1.5 * HIL_SENSOR_FRAME_BYTES)
+#define HIL_SKIP_MAX_GAP_MS 40
 
 static bool link_backlogged(hil_run_t *h, int64_t now)
 {
@@ -672,11 +764,11 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
         return false;
     double q = h->queued_bytes - (double)(now - h->queued_at_ns) * 1e-9 * h->link_Bps;
     long newest = h->st.newest_step;
-    if (h->best_step >= 0 && h->best_step > newest - 256) {
+    if (h->rate_m.anchored && h->rate_m.k > newest - 256) {
+        double p_s = h->rate_m.floor_ms * 1e-3 - HIL_SENSOR_FRAME_BYTES / h->link_Bps;
         double after = (double)(link_counters(h->board.link).bytes_written -
-                                h->bytes_after[h->best_step % 256]);
-        if (after < q)
-            q = after;
+                                h->bytes_after[h->rate_m.k % 256]);
+        q = after - h->link_Bps * ((double)(now - h->rate_m.t_ns) * 1e-9 + (p_s > 0 ? p_s : 0));
     }
     h->queued_bytes = q > 0 ? q : 0;
     h->queued_at_ns = now;
@@ -685,6 +777,7 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
 
 static void link_wrote(hil_run_t *h, long k, uint64_t before)
 {
+    h->last_frame_ns = now_ns();
     uint64_t after = link_counters(h->board.link).bytes_written;
     h->queued_bytes += (double)(after - before);
     h->bytes_after[k % 256] = after;
@@ -740,7 +833,9 @@ static exp_status_t rt_steps(hil_run_t *h)
             return EXP_FAILED;
         long k = rc->step;
         int64_t now = now_ns();
-        bool skip = link_backlogged(h, now);
+        /* never so long without a frame that the board's 100 ms failsafe comes near */
+        bool skip = link_backlogged(h, now) &&
+                    now - h->last_frame_ns < HIL_SKIP_MAX_GAP_MS * 1000000;
         /* what this step may write and leave the next step's check below the limit */
         h->step_room = h->link_Bps >= 1e8 ? INFINITY
                        : HIL_BACKLOG_BYTES - h->queued_bytes - 4.0 +
@@ -753,6 +848,7 @@ static exp_status_t rt_steps(hil_run_t *h)
             run_sense(rc);
             run_targets(rc);
             h->frames_skipped++;
+            link_rate_unused(h);
             long per_s = lround(rc->rate_hz) > 0 ? lround(rc->rate_hz) : 1;
             if (k % per_s == 0 && !h->hb_late)
                 h->hb_late = 1; /* its heartbeat goes with a later step */
@@ -981,6 +1077,8 @@ exp_status_t hil_realtime_loop(hil_run_t *h)
     json_object_set_new(o, "sched_fifo", json_boolean(j.fifo));
     json_object_set_new(o, "frames_skipped", json_integer((json_int_t)h->frames_skipped));
     json_object_set_new(o, "mlockall", json_boolean(j.locked));
+    if (h->link_Bps != h->link_Bps_nominal) /* the link's byte rate as measured at the end */
+        json_object_set_new(o, "link_measured_Bps", json_real(round(h->link_Bps)));
     if (atomic_load(&ring->dropped))
         json_object_set_new(o, "live_rows_dropped", json_integer((json_int_t)atomic_load(&ring->dropped)));
     hil_realtime_release(h);

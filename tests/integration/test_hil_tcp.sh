@@ -213,6 +213,18 @@ check "no heartbeat: failed" eq "$(field "$DB" "$id" status)" failed
 check "no heartbeat: reason" grep -q "no heartbeat" <<<"$(reason "$DB" "$id")"
 check "no heartbeat: gives up within 6 s" le $(($(date +%s) - start)) 6
 
+# A board frozen mid-run (lockstep, at about step 50 of 100): aborted after its 2 s of
+# silence, which count in wall_s (the steps' wall time runs to the abort, not to the
+# last step flown).
+start_peer --freeze-after 181
+id=$(HILBENCH_PRIME_S=1 run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "frozen mid-run: board silent ($(reason "$DB" "$id"))" grep -q "^board silent" <<<"$(reason "$DB" "$id")"
+check "frozen mid-run: rows kept ($(field "$DB" "$id" samples))" gt "$(field "$DB" "$id" samples)" 10
+check "frozen mid-run: wall_s counts the 2 s of silence ($(metric "$DB" "$id" wall_s))" \
+  ge "$(metric "$DB" "$id" wall_s)" 2.0
+check "frozen mid-run: the CLI's wall time is the same figure" \
+  grep -q "in $(metric "$DB" "$id" wall_s | cut -c1-3)[0-9]* s wall" "$T/err"
+
 # A bridge that resets its board as it connects (ser2net to a USB APM): its
 # bootloader's 3.5 s of silence fail a plain tcp: spec (3 s), not one said ",reset"
 # (the serial allowance: listen up to 4 s, then stream, 6 s in all).
