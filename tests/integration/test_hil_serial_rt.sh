@@ -11,7 +11,12 @@
 #    and 1 Hz of frame time: none lost, none waiting more than HIL_EXTRA_WAIT (5) steps.
 # 3. a board whose build text says another baud than the spec (a pty to a BAUD=N
 #    board): its word is the run's link_baud and budget, with a warning.
-# The figures are the frames' own times, not wall-clock: a loaded machine moves none.
+# 4. the virtual board behind its pty (serial:PTY, 115200 in the spec, 11 bits a byte
+#    in simavr's UART) at 150 Hz, above the link's capacity: the budget follows the
+#    rate the answers show, so frames are skipped instead of queued (a 10-bit figure
+#    queued them: p50 ~300 ms after a few seconds).
+# The figures of 1-3 are the frames' own times, not wall-clock: a loaded machine moves
+# none.
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/serial.db
@@ -96,5 +101,20 @@ check "its capacity is reckoned at 500000 ($(metric "$DB" "$id" link_capacity_hz
   gt "$(metric "$DB" "$id" link_capacity_hz)" 600
 check "the disagreement is said on stderr" \
   grep -q "warning: the board says its UART runs at 500000 baud, the spec 115200" "$T/err"
+
+# ---- 4. a pty-vboard above the link's capacity --------------------------------------
+VB=$PWD/build/hilbench-vboard FW=$PWD/build/firmware_shim.elf
+rm -f "$T/board"
+"$VB" --realtime --link "$T/board" "$FW" >"$T/vb.out" 2>"$T/vb.err" &
+CHILDREN+=($!)
+for _ in $(seq 100); do [ -s "$T/vb.out" ] && [ -L "$T/board" ] && break; sleep 0.05; done
+id=$(HILBENCH_PRIME_S=1 "$HB" run --db "$DB" --props-off --board "serial:$T/board" \
+  --scenario hover --realtime --rate 150 --duration 4 2>"$T/err" </dev/null)
+p50=$(metric "$DB" "$id" latency_p50_ms)
+echo "pty-vboard 150 Hz: p50 $p50 ms p99 $(metric "$DB" "$id" latency_p99_ms) ms, skipped $(metric "$DB" "$id" frames_skipped), measured $(metric "$DB" "$id" link_measured_Bps) B/s"
+check "pty-vboard 150 Hz: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "pty-vboard 150 Hz: latency p50 under 50 ms ($p50)" le "$p50" 50
+check "pty-vboard 150 Hz: the rate measured is simavr's, not 115200/10 ($(metric "$DB" "$id" link_measured_Bps))" \
+  in_range "$(metric "$DB" "$id" link_measured_Bps)" 9500 11000
 
 summary
