@@ -45,6 +45,14 @@ static void param(const char *name, float v)
     board_says(MAVLINK_MSG_ID_PARAM_VALUE, &m);
 }
 
+static void param_at(const char *name, float v, uint16_t index, uint16_t count)
+{
+    mavlink_param_value_t m = { .param_value = v, .param_count = count, .param_index = index,
+                                .param_type = 9 };
+    memcpy(m.param_id, name, strlen(name) < sizeof m.param_id ? strlen(name) : sizeof m.param_id);
+    board_says(MAVLINK_MSG_ID_PARAM_VALUE, &m);
+}
+
 static int pump_all(hil_session_t *s)
 {
     int frames = 0, n;
@@ -139,6 +147,44 @@ static void test_cut_then_silence(hil_session_t *s)
           (unsigned long long)(s->heartbeats - before));
 }
 
+/* A PARAM_SET's watch counts the answers with the value sent apart from the others
+ * (an older answer still on the link), whatever order they come in, in one read. */
+static void test_param_watch(hil_session_t *s)
+{
+    hil_param_watch(s, "COMPASS_DEC", -0.240088f);
+    param("COMPASS_DEC", -0.2401f);  /* the list's, from before the PARAM_SET */
+    param("COMPASS_DEC", -0.240088f); /* the reply */
+    param("ATC_RAT_RLL_P", -0.2401f);
+    CHECK(pump_all(s) == 3, "three PARAM_VALUEs parsed");
+    CHECK(s->param_watch.matched == 1 && s->param_watch.mismatched == 1,
+          "watch: %llu matched, %llu other", (unsigned long long)s->param_watch.matched,
+          (unsigned long long)s->param_watch.mismatched);
+    CHECK_NEAR(s->param_watch.other, -0.2401f, 0, "watch: the other value kept");
+    hil_param_watch(s, NULL, 0);
+    param("COMPASS_DEC", 1.0f);
+    CHECK(pump_all(s) == 1 && s->param_watch.matched == 0 && s->param_watch.mismatched == 0,
+          "no watch: nothing counted");
+}
+
+/* The list ends at its last index after its first since the request: the tail of an
+ * earlier list (no index 0 since) does not end it. */
+static void test_list_end(hil_session_t *s)
+{
+    CHECK(hil_send_param_request_list(s) == 0, "request sent");
+    uint64_t ends = s->param_list_ends;
+    param_at("A", 1, 2, 3); /* an earlier list's tail */
+    CHECK(pump_all(s) == 1 && s->param_list_ends == ends, "a tail alone ends no list");
+    param_at("A", 1, 0, 3);
+    param_at("B", 1, 1, 3);
+    param_at("C", 1, 2, 3);
+    CHECK(pump_all(s) == 3 && s->param_list_ends == ends + 1, "0..2 of 3: a list ended");
+    param_at("A", 1, 0, 3);
+    CHECK(pump_all(s) == 1, "an index 0 parsed before the next request");
+    CHECK(hil_send_param_request_list(s) == 0, "request sent again");
+    param_at("C", 1, 2, 3); /* index 0 came before the request: not this list's */
+    CHECK(pump_all(s) >= 1 && s->param_list_ends == ends + 1, "a request restarts the count");
+}
+
 int main(void)
 {
     json_set_alloc_funcs(counting_malloc, free);
@@ -148,6 +194,8 @@ int main(void)
     hil_session_init(&s, server_end);
     test_no_alloc(&s);
     test_overflow(&s);
+    test_param_watch(&s);
+    test_list_end(&s);
     test_cut_then_silence(&s);
     hil_session_free(&s);
     link_close(server_end);
