@@ -751,8 +751,10 @@ static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
  * then the link carried at most its rate. So the bytes written after that frame, less
  * that rate over the time since, is the backlog when the link stayed busy, and an
  * upper bound otherwise (an idle link carried them all sooner, and the figure is then
- * at most 0): the estimate both falls and rises with what the answers show, so a
- * queue that built up before the rate was known is drained. A rate above the link's
+ * at most 0). The model's figure stands, bounded by the bytes written after the
+ * answered frame, unless the answer's is a frame more: then the answer's, so a queue
+ * that built up before the rate was known is drained (the estimate rises as well as
+ * falls). A rate above the link's
  * capacity then skips frames (frames_skipped; a link figure, not a deadline miss)
  * instead of queueing them until the latency is seconds. */
 #define HIL_BACKLOG_BYTES (1.5 * HIL_SENSOR_FRAME_BYTES)
@@ -768,7 +770,12 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
         double p_s = h->rate_m.floor_ms * 1e-3 - HIL_SENSOR_FRAME_BYTES / h->link_Bps;
         double after = (double)(link_counters(h->board.link).bytes_written -
                                 h->bytes_after[h->rate_m.k % 256]);
-        q = after - h->link_Bps * ((double)(now - h->rate_m.t_ns) * 1e-9 + (p_s > 0 ? p_s : 0));
+        double q_ans = after - h->link_Bps * ((double)(now - h->rate_m.t_ns) * 1e-9 +
+                                              (p_s > 0 ? p_s : 0));
+        /* the answer's bound as before; its figure over the model's only when it is a
+         * frame more (the lowest latency makes it a little high: the board's own step
+         * time varies), so a link the model follows is not cut short */
+        q = q_ans > q + HIL_SENSOR_FRAME_BYTES ? q_ans : after < q ? after : q;
     }
     h->queued_bytes = q > 0 ? q : 0;
     h->queued_at_ns = now;
