@@ -105,6 +105,20 @@ static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
     else if (!s->no_alloc)
         json_object_set_new(s->params, name, json_real(m.param_value));
     snprintf(s->last_param, sizeof s->last_param, "%s", name);
+    if (s->param_watch.name[0] && strcmp(name, s->param_watch.name) == 0) {
+        if (m.param_value == s->param_watch.want) {
+            s->param_watch.matched++;
+        } else {
+            s->param_watch.mismatched++;
+            s->param_watch.other = m.param_value;
+        }
+    }
+    if (m.param_index == 0)
+        s->param_list_started = true;
+    if (s->param_list_started && m.param_index + 1 == m.param_count) {
+        s->param_list_ends++;
+        s->param_list_started = false;
+    }
     s->param_count = m.param_count;
     s->param_values++;
 }
@@ -329,8 +343,17 @@ int hil_send_param_set(hil_session_t *s, const char *name, float value)
     return send_msg(s, MAVLINK_MSG_ID_PARAM_SET, &m);
 }
 
+void hil_param_watch(hil_session_t *s, const char *name, float want)
+{
+    memset(&s->param_watch, 0, sizeof s->param_watch);
+    if (name)
+        snprintf(s->param_watch.name, sizeof s->param_watch.name, "%s", name);
+    s->param_watch.want = want;
+}
+
 int hil_send_param_request_list(hil_session_t *s)
 {
+    s->param_list_started = false;
     mavlink_param_request_list_t m = { .target_system = s->board_sysid,
                                        .target_component = s->board_compid };
     return send_msg(s, MAVLINK_MSG_ID_PARAM_REQUEST_LIST, &m);
