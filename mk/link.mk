@@ -22,4 +22,4 @@ $(BUILD)/bench/bench_timer: tests/bench/bench_timer.c | $(DEPS_STAMP)
 	$(HOST_CC) $(HOST_CFLAGS) $< -lpthread -o $@
 
 BENCH_DEPS += $(BUILD)/bench/bench_timer $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
-BENCH_CMDS += $(BUILD)/bench/bench_timer tests/bench/bench_hil.sh
+BENCH_CMDS += $(BUILD)/bench/bench_timer tests/bench/bench_hil.sh tests/integration/bench_pty_vboard.sh
