@@ -986,6 +986,25 @@ static void wind_down(hil_run_t *h, bool armed)
     }
 }
 
+/* The board says its build id, and its memory line after it, at boot, again at the
+ * first heartbeat it hears, and once more when asked at the end (for its overrun
+ * count): a run's events hold the build id once, and a memory line after a repeat only
+ * when it came during the steps (t_s known), where its figures are the run's. */
+static bool repeated_boot_text(hil_run_t *h, const hil_message_t *m)
+{
+    bool after_repeat = h->after_repeat;
+    h->after_repeat = false;
+    if (h->s.build_id[0] && strcmp(m->text, h->s.build_id) == 0) {
+        if (!h->build_text_stored) {
+            h->build_text_stored = true;
+            return false;
+        }
+        h->after_repeat = true;
+        return true;
+    }
+    return after_repeat && isnan(m->t_s) && strncmp(m->text, "sram free", 9) == 0;
+}
+
 void hil_store_messages(hil_run_t *h)
 {
     if (!h->rc.store || !h->rc.id)
@@ -993,7 +1012,8 @@ void hil_store_messages(hil_run_t *h)
     size_t n = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
     for (; h->messages_stored < n; h->messages_stored++) {
         const hil_message_t *m = &h->s.messages[h->messages_stored];
-        hil_event(h, m->t_s, "board", m->text);
+        if (!repeated_boot_text(h, m))
+            hil_event(h, m->t_s, "board", m->text);
     }
 }
 

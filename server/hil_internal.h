@@ -51,6 +51,8 @@ typedef struct hil_run {
     bool realtime;
     bool mem_locked;         /* real time: mlockall held for the run (hil_rt_lock) */
     size_t messages_stored;  /* board messages already written as events */
+    bool build_text_stored;  /* the build id line is among them */
+    bool after_repeat;       /* the message before was a repeated build id line */
     bool messages_deferred;  /* from the run's start to its first step: no disk writes
                                 (a board arming then must not see its stream pause) */
     double dt_us;            /* a step */

@@ -116,6 +116,16 @@ check "the board's altitude estimate recorded (est_alt_m in $n_est of 400 rows)"
 check "est_alt_m within 3 cm RMS of none's estimate ($rms_none m)" le "$rms_none" 0.03
 check "est_alt_m within 5 cm RMS of the true altitude ($rms_truth m)" le "$rms_truth" 0.05
 check "firmware build id recorded" grep -q hilbench-fw <<<"$(metric "$DB" "$id_v" firmware_build)"
+# The board says its build id at boot, at the first heartbeat and when asked at the
+# end: the run's events hold it once, a memory line from the set-up once, and the
+# end's memory line (its overrun count) with its run time.
+ev=$("$HB" show "$id_v" --db "$DB" --json)
+check "build id stored once among the events" python3 -c 'import json,sys
+e=[x for x in json.load(sys.stdin)["events"] if x["kind"]=="board"]
+ids=[x for x in e if x["message"].startswith("hilbench-fw")]
+mem=[x for x in e if x["message"].startswith("sram free")]
+setup=[x for x in mem if x.get("t_s") is None]
+sys.exit(0 if len(ids)==1 and len(setup)==1 and len(mem)==2 else 1)' <<<"$ev"
 check "no frame lost" eq "$(metric "$DB" "$id_v" frames_lost)" 0
 check "the firmware calibrated its level before arming" eq "$(metric "$DB" "$id_v" level_calibration)" '"accepted"'
 check "the level trims it reported recorded" ge "$(metric "$DB" "$id_v" level_trim_x_deg)" -10
