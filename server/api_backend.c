@@ -256,8 +256,18 @@ int bk_validate(experiment_request_t *req, char *err, size_t errlen)
     return experiment_validate(req, err, errlen);
 }
 
+/* Set by bk_shutdown_begin (below, with the shutdown's other rules). */
+static atomic_bool g_shutting_down;
+
 int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t errlen)
 {
+    /* a start that arrives as the server shuts down would never run: refused before it
+     * waits on the store (a held write lock: 5 s a try, which the shutdown would wait
+     * out before it could stop the HTTP server) */
+    if (atomic_load(&g_shutting_down)) {
+        snprintf(err, errlen, "the server is shutting down");
+        return -1;
+    }
     json_t *params = json_object();
     for (int i = 0; i < req->n_params; i++)
         json_object_set_new(params, req->params[i].key, json_real(req->params[i].value));
@@ -277,7 +287,8 @@ int bk_create(const experiment_request_t *req, int64_t *id, char *err, size_t er
     int rc = STORE_ERR;
     for (int attempt = 0; attempt < 3 && rc < 0; attempt++) {
         rc = store_experiment_create(g_store, &spec, id, err, errlen);
-        if (rc < 0 && !strstr(err, "locked") && !strstr(err, "busy"))
+        if (rc < 0 && ((!strstr(err, "locked") && !strstr(err, "busy")) ||
+                       atomic_load(&g_shutting_down)))
             break;
     }
     json_decref(params);
@@ -308,7 +319,6 @@ int bk_execute(int64_t id, const experiment_request_t *req, const experiment_hoo
  * held, and one per run, tried three times as a request's are, kept `serve` 15 s a
  * queued run. Once one has found the lock held the rest are not tried: they are said
  * on stderr and left for the next open, which marks them interrupted. */
-static atomic_bool g_shutting_down;
 static atomic_bool g_locked_at_shutdown;
 
 static bool is_lock_error(const char *err)

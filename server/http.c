@@ -806,13 +806,41 @@ static bool check_sizes(struct MHD_Connection *c, enum MHD_Result *ret)
 typedef struct framing {
     int n_te, n_cl;
     const char *te;
+    const char *bad_name;  /* a header name that is no token, or a framing name run on */
+    const char *bad_value; /* the name of a header whose value holds a CR or LF */
 } framing_t;
+
+/* RFC 9110 5.6.2: a header name is a token. */
+static bool is_token(const char *s)
+{
+    if (!*s)
+        return false;
+    for (; *s; s++)
+        if (!isalnum((unsigned char)*s) && !strchr("!#$%&'*+-.^_`|~", *s))
+            return false;
+    return true;
+}
+
+/* libmicrohttpd 0.9.75 keeps what a proxy may read as a framing header under another
+ * name: "Transfer-Encoding : chunked" as "Transfer-Encoding ", a folded
+ * "Transfer-Encoding:\r\n chunked" as "Transfer-Encodingchunked", a continuation line
+ * glued onto the header before it. */
+static bool runs_on(const char *key, const char *name)
+{
+    size_t n = strlen(name);
+    return strncasecmp(key, name, n) == 0 && key[n] != '\0';
+}
 
 static enum MHD_Result scan_header(void *cls, enum MHD_ValueKind kind, const char *key,
                                    const char *value)
 {
     (void)kind;
     framing_t *f = cls;
+    if (!f->bad_name && (!is_token(key) || runs_on(key, "Transfer-Encoding") ||
+                         runs_on(key, "Content-Length")))
+        f->bad_name = key;
+    if (!f->bad_value && value && strpbrk(value, "\r\n"))
+        f->bad_value = key;
     if (!strcasecmp(key, "Transfer-Encoding")) {
         f->n_te++;
         f->te = value;
@@ -855,6 +883,17 @@ static bool check_framing(struct MHD_Connection *c, const char *version,
 {
     framing_t f = {0};
     MHD_get_connection_values(c, MHD_HEADER_KIND, scan_header, &f);
+    if (f.bad_name) {
+        *ret = send_closing(c, 400, "a header line is malformed (its name reads '%.60s'): "
+                                    "a name is a token followed at once by ':', on one line "
+                                    "(RFC 9112 5)", f.bad_name);
+        return false;
+    }
+    if (f.bad_value) {
+        *ret = send_closing(c, 400, "the %.60s header's value holds a CR or LF (RFC 9112 5): "
+                                    "give it on one line", f.bad_value);
+        return false;
+    }
     if (f.n_te > 1 || f.n_cl > 1) {
         *ret = send_closing(c, 400, "the %s header is given %d times: give it once",
                             f.n_te > 1 ? "Transfer-Encoding" : "Content-Length",

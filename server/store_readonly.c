@@ -4,11 +4,12 @@
  * A WAL database is read through its wal-index, FILE-shm, which a reader makes when
  * it is missing; where nothing can be made SQLite opens the file only in the ways its
  * rules for read-only WAL databases allow, tried here in order:
- *  1. mode=ro: enough when FILE-shm is there (SQLite reads a read-only one through a
- *     private copy in memory) or can be made (the file alone is read-only);
- *  2. no FILE-shm and none can be made, and no write-ahead log (or an empty one):
+ *  1. mode=ro, when FILE-shm is there (SQLite reads a read-only one through a private
+ *     copy in memory); never without one, which SQLite would make as this user's
+ *     (with a -wal) beside a store another user owns, breaking the owner's next run;
+ *  2. no FILE-shm, and no write-ahead log (or an empty one):
  *     immutable=1, the database file alone, which is then the whole store;
- *  3. no FILE-shm, none can be made, and a write-ahead log with frames in it (the
+ *  3. no FILE-shm, and a write-ahead log with frames in it (the
  *     runs' last commits, at least their ends): immutable=1 would not read the log,
  *     so the file is opened mode=ro through a VFS whose shared memory answers
  *     SQLITE_READONLY_CANTINIT, the VFS result that tells SQLite the wal-index is
@@ -212,6 +213,9 @@ static int try_open(const char *uri, const char *vfs, sqlite3 **out)
 {
     *out = NULL;
     int rc = sqlite3_open_v2(uri, out, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, vfs);
+    /* temporary tables and sorts in memory: the no-shm VFS refuses every write */
+    if (rc == SQLITE_OK)
+        rc = sqlite3_exec(*out, "PRAGMA temp_store = MEMORY", NULL, NULL, NULL);
     if (rc == SQLITE_OK)
         rc = sqlite3_exec(*out, "SELECT count(*) FROM sqlite_schema", NULL, NULL, NULL);
     if (rc != SQLITE_OK) {
@@ -232,7 +236,10 @@ int store_open_read_only(store_t *st, const char *file, const char *place, char 
     if (make_uri(file, query, st->ro_uri, sizeof st->ro_uri) != 0)
         return store_fail(err, errlen, STORE_BAD_INPUT, "cannot open %s: the path is too long",
                           st->path);
-    int rc = try_open(st->ro_uri, NULL, &st->db);
+    /* Without a -shm, mode=ro is not tried: in a directory this process may write (a
+     * store another user owns, in a shared folder) SQLite would make the -shm and
+     * -wal as this user's, which the owner's next run then cannot write. */
+    int rc = file_size(shm) >= 0 ? try_open(st->ro_uri, NULL, &st->db) : SQLITE_CANTOPEN;
     /* CANTOPEN: no -shm can be made; READONLY: nor a -wal, where there is none */
     if (((rc & 0xff) == SQLITE_CANTOPEN || (rc & 0xff) == SQLITE_READONLY) &&
         file_size(shm) < 0) {
@@ -250,11 +257,13 @@ int store_open_read_only(store_t *st, const char *file, const char *place, char 
         rc = try_open(st->ro_uri, vfs, &st->db);
         if (rc == SQLITE_OK)
             snprintf(st->warning, sizeof st->warning,
-                     "%s is read-only (%s) and has no %s-shm: it is read %s, so a run "
-                     "another process writes to it meanwhile is not seen (a long read "
-                     "could see it half-way)", st->path, place, st->path,
-                     vfs ? "with its write-ahead log indexed in this process's memory"
-                         : "from the database file alone (it has no write-ahead log)");
+                     "%s is read-only (%s) and has no %s-shm: it is read %s", st->path,
+                     place, st->path,
+                     vfs ? "with its write-ahead log indexed in this process's memory, "
+                           "without the locks that keep a read consistent: a run another "
+                           "process writes to it meanwhile may be read half-way"
+                         : "from the database file alone (it has no write-ahead log), so "
+                           "a run another process writes to it meanwhile is not seen");
     }
     if (rc != SQLITE_OK) {
         if ((rc & 0xff) == SQLITE_NOTADB)
@@ -280,6 +289,7 @@ int store_connect_read_only(const store_t *st, sqlite3 **out, char *err, size_t 
         return rc;
     }
     store_set_busy(*out, NULL);
+    sqlite3_exec(*out, "PRAGMA temp_store = MEMORY", NULL, NULL, NULL);
     return STORE_OK;
 }
 

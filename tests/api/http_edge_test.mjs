@@ -106,6 +106,22 @@ async function framing() {
     check(r.status === status && re.test(r.json?.error || '') && r.closed && Date.now() - t0 < 2500,
       `${what}: ${status} at once with a reason, the connection closed`, { text: r.text.slice(0, 300), ms: Date.now() - t0 });
   }
+  // What a proxy may read as a framing header that libmicrohttpd keeps under another
+  // name (or in another header's value): each would let the chunked body be read as
+  // the next request on the same connection.
+  const smuggled = [
+    ['a space before the colon (Transfer-Encoding : chunked)', `Content-Length: 4\r\nTransfer-Encoding : chunked\r\n\r\n${chunked}${next}`, /malformed/],
+    ['a space before the colon of Content-Length', `Content-Length : 4\r\nTransfer-Encoding: chunked\r\n\r\n${chunked}${next}`, /malformed/],
+    ['a folded Transfer-Encoding', `Content-Length: 4\r\nTransfer-Encoding:\r\n chunked\r\n\r\n${chunked}${next}`, /malformed/],
+    ['a continuation line carrying Transfer-Encoding', `Content-Length: 4\r\nX-A: 1\r\n Transfer-Encoding: chunked\r\n\r\n${chunked}${next}`, /malformed|CR or LF/],
+    ['a bare CR inside a header', `Content-Length: 4\r\nX-A: a\rTransfer-Encoding: chunked\r\n\r\n${chunked}${next}`, /malformed|CR or LF/],
+    ['a tab in a header name', `Content-Length: 4\r\nTransfer-Encoding\t: chunked\r\n\r\n${chunked}${next}`, /malformed/],
+  ];
+  for (const [what, rest, re] of smuggled) {
+    r = await raw(`POST /api/health HTTP/1.1\r\n${host()}Content-Type: application/json\r\n${rest}`);
+    check(r.statuses.length === 1 && r.status === 400 && re.test(r.json?.error || '') && r.closed,
+      `${what}: 400 with a reason, one answer, the connection closed`, { statuses: r.statuses, text: r.text.slice(0, 300) });
+  }
   r = await raw(`POST /api/experiments HTTP/1.0\r\n${host()}Content-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n${chunked}`);
   check(r.status === 400 && /not HTTP\/1\.0/.test(r.json?.error || ''), 'chunked in an HTTP/1.0 request is 400', r.text.slice(0, 300));
   check((await total()) === before, 'none of the refused requests stored a run', { before, after: await total() });

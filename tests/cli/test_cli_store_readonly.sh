@@ -7,7 +7,9 @@
 # - with -wal and -shm (mode=ro);
 # - checkpointed, without -wal or -shm (immutable=1), with its note;
 # and every run (sim, run) on it exits 2 naming the read-only directory, with every
-# file of the store byte for byte as it was.
+# file of the store byte for byte as it was. And a store another user owns, in a
+# directory both may write (a shared class folder): reading it makes no -shm or -wal
+# of the reader's, so the owner's next run still works.
 # Without a way to mount (no unshare, no right to mount; or HB_RO_NOMOUNT=1) a
 # directory this user may not write stands in (as root: hilbench run as nobody); with
 # neither the test says what is not tested.
@@ -64,8 +66,8 @@ reads_all() {
   check "$shape: list exits 0 ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
   check "$shape: list shows both runs done" eq "$(grep -c ' done ' "$T/list")" 2
   if [ -n "$note" ]; then
-    check "$shape: the note says a concurrent writer is not seen ($(cat "$T/err"))" \
-      grep -q "warning: .*read-only.*$note.*not seen" "$T/err"
+    check "$shape: the note says what a concurrent writer means ($(cat "$T/err"))" \
+      grep -q "warning: .*read-only.*$note" "$T/err"
   else
     check "$shape: nothing on stderr ($(cat "$T/err"))" [ ! -s "$T/err" ]
   fi
@@ -128,7 +130,7 @@ ro_umount
 # ---- a copy with its write-ahead log but no -shm ----
 rm -f "$DB-shm"
 check "the runs' last commits are in the write-ahead log" [ -s "$DB-wal" ]
-ro_mount && reads_all "no -shm" "write-ahead log indexed in this process's memory" &&
+ro_mount && reads_all "no -shm" "write-ahead log indexed in this process's memory.*without the locks.*read half-way" &&
   refuses_runs "no -shm"
 ro_umount
 
@@ -141,7 +143,31 @@ ro_umount
 # ---- checkpointed: no -wal, no -shm ----
 sqlite3 "$DB" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null
 check "sqlite3 took the -wal and -shm away" [ ! -e "$DB-wal" ] && [ ! -e "$DB-shm" ]
-ro_mount && reads_all "no -wal" "database file alone" && refuses_runs "no -wal"
+ro_mount && reads_all "no -wal" "database file alone.*not seen" && refuses_runs "no -wal"
 ro_umount
+
+# ---- another user's store in a shared, writable (sticky) directory ----
+NB=(setpriv --reuid=65534 --regid=65534 --clear-groups --)
+if [ "$(id -u)" -eq 0 ] && "${NB[@]}" true 2>/dev/null; then
+  SH=$T/shared
+  mkdir -p "$SH" && chmod 1777 "$SH" && chmod 755 "$T"
+  "${NB[@]}" "$HB" sim --scenario hover --duration 1 --db "$SH/o.db" >/dev/null 2>&1
+  sqlite3 "$SH/o.db" "PRAGMA wal_checkpoint(TRUNCATE);" >/dev/null 2>&1
+  chown 65534:65534 "$SH"/o.db* 2>/dev/null
+  rm -f "$SH/o.db-wal" "$SH/o.db-shm"
+  check "the owner's store has no -wal or -shm now" [ ! -e "$SH/o.db-wal" ] && [ ! -e "$SH/o.db-shm" ]
+  # root may write any file: the case is a reader that may not (a third user)
+  setpriv --reuid=65533 --regid=65533 --clear-groups -- "$HB" list --db "$SH/o.db" >"$T/list" 2>"$T/err"
+  rc=$?
+  check "another user's store, read by a third user: list exits 0 ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
+  check "... and shows its run" grep -q ' done ' "$T/list"
+  check "... leaving no side file of the reader's ($(ls -ln "$SH" | awk 'NR>1 {print $3, $9}' | tr '\n' ' '))" \
+    [ -z "$(find "$SH" -uid 65533)" ]
+  "${NB[@]}" "$HB" sim --scenario hover --duration 1 --db "$SH/o.db" >/dev/null 2>"$T/err"
+  rc=$?
+  check "... and the owner's next run works ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
+else
+  echo "not root (or no setpriv): the store of another user is not tested"
+fi
 
 summary
