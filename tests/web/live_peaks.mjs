@@ -79,7 +79,20 @@ function oneStepSpikes(stored, fields, stride) {
   return out;
 }
 
-// The stream's points against every stored row: per field the same min and max.
+// Whether t is one of the sorted times (to 1e-9 s): a binary search.
+function storedTime(sorted, t) {
+  let lo = 0, hi = sorted.length - 1;
+  while (lo <= hi) {
+    const mid = (lo + hi) >> 1;
+    if (Math.abs(sorted[mid] - t) <= 1e-9) return true;
+    if (sorted[mid] < t) lo = mid + 1; else hi = mid - 1;
+  }
+  return false;
+}
+
+// The stream's points against every stored row: per field the same min and max; and in
+// time order (t_s strictly increasing over all the events: a ring that sent a window's
+// min/max pair of rows last-first would not be), each point a stored row's time.
 async function compare(base, id, got, label) {
   const fields = got.samples[0]?.fields || [];
   const stored = (await request(base, { path: `/api/experiments/${id}/samples?max_points=0&fields=${fields.join(',')}` })).json;
@@ -94,6 +107,13 @@ async function compare(base, id, got, label) {
     const have = extremes(live[f]);
     if (!have || !near(have[0], want[0]) || !near(have[1], want[1])) lost.push({ f, want, have });
   }
+  const t = live.t_s || [];
+  const backwards = [];
+  for (let i = 1; i < t.length && backwards.length < 5; i++) if (!(t[i] > t[i - 1])) backwards.push({ i, prev: t[i - 1], t: t[i] });
+  check(t.length > 0 && backwards.length === 0, `${label}: t_s strictly increases over all the stream's events`, backwards);
+  const rowTimes = [...cols.t_s].sort((a, b) => a - b);
+  const strays = t.filter(x => !storedTime(rowTimes, x)).slice(0, 5);
+  check(t.length > 0 && strays.length === 0, `${label}: each point's t_s is a stored row's t_s`, strays);
   const spikes = oneStepSpikes(cols, fields.filter(f => /^pwm|^rpm|_rad$/.test(f)), OLD_STRIDE);
   check(spikes.length > 0, `${label}: the run has one-step extremes a plain stride skips (the test can fail)`,
     spikes.slice(0, 4));
