@@ -3,9 +3,15 @@
 // which run and airframe it is; a motor's traces also say where that motor sits on
 // its airframe, and when the runs' airframes put motor N in different places (motor 1
 // is rear-left on paper, front-right on the X525) the chart says so above its traces.
+// The motors drawn are those that matter (compareVariablesFor): the stepped motor(s) of
+// motor-step runs, all four otherwise. A named run that cannot be loaded (deleted
+// meanwhile) is said; with fewer than two loaded nothing is drawn.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, metricLabel, metricOrder, metricText, errorBox, motorLabel } from './util.js';
-import { drawCompare, compareVariables, palette } from './plots.js';
+import { h, badge, metricLabel, metricOrder, metricText, errorBox, scrollHint } from './util.js';
+import { drawCompare, compareVariablesFor, palette } from './plots.js';
+
+// Why a named run did not load: "#3 no longer exists", or its error.
+const whyNot = (id, err) => (err.status === 404 ? `#${id} no longer exists` : `#${id}: ${err.message}`);
 
 export async function compareView(main, arg) {
   // #/compare/1,1 (a hand-made or old link) shows run 1 once: ids deduped, order kept.
@@ -20,17 +26,25 @@ export async function compareView(main, arg) {
       h('a', { href: '#/runs' }, 'Past runs'), ' (tick their boxes) and press “Compare selected”.')));
     return null;
   }
-  const fields = ['t_s', ...compareVariables.map(v => v.field)];
-  const runs = [];
-  const errors = h('div');
-  const { airframes } = await loadCatalogue().catch(() => ({ airframes: [] }));
-  main.append(errors);
-  for (const id of ids) {
-    try {
-      const [run, s] = await Promise.all([api.get(id), api.samples(id, fields, 2000)]);
-      runs.push({ ...run, cols: s.columns, frame: airframes.find(a => a.name === run.airframe) });
-    } catch (err) { errors.append(errorBox(new Error(`run #${id}: ${err.message}`))); }
+  const { airframes, scenarios } = await loadCatalogue().catch(() => ({ airframes: [], scenarios: [] }));
+  const failed = [];
+  const loaded = await Promise.all(ids.map(id => api.get(id).catch(err => { failed.push([id, err]); return null; })));
+  let runs = loaded.filter(Boolean).map(run => ({ ...run, frame: airframes.find(a => a.name === run.airframe) }));
+  const variables = compareVariablesFor(runs, scenarios);
+  const fields = ['t_s', ...variables.map(v => v.field)];
+  await Promise.all(runs.map(run => api.samples(run.id, fields, 2000)
+    .then(s => { run.cols = s.columns; }, err => { failed.push([run.id, err]); })));
+  runs = runs.filter(r => r.cols);
+  const notLoaded = failed.sort((a, b) => ids.indexOf(a[0]) - ids.indexOf(b[0])).map(([id, err]) => whyNot(id, err)).join('; ');
+  if (runs.length < 2) {
+    main.append(h('div', { class: 'card', id: 'compare-help' }, h('p', { class: 'alert warn', id: 'compare-missing' },
+      runs.length ? ['Only run ', h('a', { href: `#/run/${runs[0].id}` }, `#${runs[0].id}`), ` could be loaded: ${notLoaded}.`]
+        : `None of the named runs could be loaded: ${notLoaded}.`),
+    h('p', {}, 'Nothing to compare. Pick two or more runs in ', h('a', { href: '#/runs' }, 'Past runs'),
+      ' (tick their boxes) and press “Compare selected”.')));
+    return null;
   }
+  if (failed.length) main.append(h('p', { class: 'alert warn', id: 'compare-missing' }, `Not compared: ${notLoaded}.`));
   const names = [...new Set(runs.flatMap(r => Object.keys(r.metrics || {})))].sort(metricOrder);
   const table = h('table', { id: 'compare-table' },
     h('thead', {}, h('tr', {}, h('th', {}, ''), runs.map((r, i) => h('th', { class: 'num' },
@@ -45,7 +59,11 @@ export async function compareView(main, arg) {
   // Colour each run's header like its line.
   table.querySelectorAll('thead .swatch').forEach((el, i) => { el.style.color = palette[i % palette.length]; });
   const plotsEl = h('div', { class: 'grid plots', id: 'compare-plots' });
-  main.append(h('div', { class: 'card' }, h('div', { class: 'table-wrap' }, table)), plotsEl);
-  const charts = drawCompare(plotsEl, runs, compareVariables);
-  return () => charts.forEach(c => c.destroy());
+  // On a phone the table is wider than its card: the runs table's sideways-scroll line.
+  const wrap = h('div', { class: 'table-wrap' }, table);
+  const hint = scrollHint(wrap, 'compare-scroll-hint');
+  main.append(h('div', { class: 'card' }, hint.el, wrap), plotsEl);
+  hint.update();
+  const charts = drawCompare(plotsEl, runs, variables);
+  return () => { hint.disconnect(); charts.forEach(c => c.destroy()); };
 }

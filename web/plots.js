@@ -273,12 +273,30 @@ export function drawCompare(container, runs, variables) {
   return charts;
 }
 
-export const compareVariables = [
+const attitudeVariables = [
   { field: 'roll_rad', title: 'Roll', unit: 'roll (°)', f: deg },
   { field: 'pitch_rad', title: 'Pitch', unit: 'pitch (°)', f: deg },
   { field: 'yaw_rad', title: 'Yaw', unit: 'yaw (°)', f: deg },
   { field: 'alt_m', title: 'Altitude', unit: 'altitude (m)' },
-  { field: 'pwm1_us', title: 'Motor 1 PWM', unit: 'pulse width (µs)', motor: 1 },
-  { field: 'rpm1', title: 'Motor 1 speed', unit: 'speed (rpm)', motor: 1 },
-  { field: 'latency_ms', title: 'Link latency', unit: 'latency (ms)' },
 ];
+
+// The motor a motor-step run steps: its `motor` parameter, else the scenario's default.
+function steppedMotor(run, scenarios) {
+  const def = scenarios?.find(s => s.name === run.scenario)?.params?.find(p => p.key === 'motor')?.default;
+  const n = Number(run.params?.motor ?? def ?? 1);
+  return Number.isInteger(n) && n >= 1 && n <= 4 ? n : 1;
+}
+
+// What Compare overlays for these runs: attitude and altitude, then PWM and speed of
+// the motors that matter (motor-step runs: the motor(s) their `motor` parameter names,
+// over all the runs; any other mix: all four), then the link's latency.
+export function compareVariablesFor(runs, scenarios) {
+  const motors = runs.length && runs.every(r => r.scenario === 'motor-step')
+    ? [...new Set(runs.map(r => steppedMotor(r, scenarios)))].sort()
+    : [1, 2, 3, 4];
+  return [...attitudeVariables,
+    ...motors.flatMap(n => [
+      { field: `pwm${n}_us`, title: `Motor ${n} PWM`, unit: 'pulse width (µs)', motor: n },
+      { field: `rpm${n}`, title: `Motor ${n} speed`, unit: 'speed (rpm)', motor: n }]),
+    { field: 'latency_ms', title: 'Link latency', unit: 'latency (ms)' }];
+}

@@ -16,7 +16,7 @@
 // "Compare selected (N)" compares exactly those N. "Compare…" on a run's page selects
 // that run (selectForCompare) before it opens this view.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel, metricText, unreadable } from './util.js';
+import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel, metricText, scrollHint, unreadable } from './util.js';
 
 const PAGE_SIZES = [10, 25, 50, 100];
 const DEFAULTS = { sort: 'id', order: 'desc', limit: 25 };
@@ -91,6 +91,9 @@ function writeHash(push = false) {
   if (state.limit !== DEFAULTS.limit) q.set('per', String(state.limit));
   if (state.offset > 0) q.set('page', String(Math.floor(state.offset / state.limit) + 1));
   const hash = `#/runs${[...q].length ? `?${q}` : ''}`;
+  // The header's "Past runs" link leads to the list as last left (also from Past runs
+  // itself, where a bare #/runs would be the defaults: the entry Back returns to).
+  document.querySelector('.top nav a[data-view="runs"]')?.setAttribute('href', hash);
   if (location.hash === hash) return;
   if (push) history.pushState(null, '', hash);
   else history.replaceState(history.state, '', hash);
@@ -125,14 +128,7 @@ export async function runsView(main) {
   const tableEl = h('div', { class: 'table-wrap' });
   // On a narrow screen (a phone) the table is wider than its card and scrolls sideways:
   // a line above it says so while columns are hidden to the right.
-  const scrollHint = h('p', { class: 'muted scroll-hint', id: 'runs-scroll-hint', hidden: true },
-    'More columns to the right: scroll the table sideways →');
-  const updateHint = () => {
-    scrollHint.hidden = tableEl.scrollWidth - tableEl.clientWidth - tableEl.scrollLeft <= 2;
-  };
-  tableEl.addEventListener('scroll', updateHint, { passive: true });
-  const resized = new ResizeObserver(updateHint);
-  resized.observe(tableEl);
+  const hint = scrollHint(tableEl, 'runs-scroll-hint');
   const pager = h('div', { class: 'pager' });
   const pageSize = h('select', { id: 'page-size', 'aria-label': 'runs per page' },
     PAGE_SIZES.map(n => h('option', { value: n, selected: n === state.limit }, `${n} per page`)));
@@ -169,12 +165,31 @@ export async function runsView(main) {
   });
   for (const el of [scenarioSel, statusSel, metricSel]) el.addEventListener('change', readFilters);
 
-  compareBtn.addEventListener('click', () => {
-    location.hash = `#/compare/${selectedIds().join(',')}`;
+  compareBtn.addEventListener('click', async () => {
+    compareBtn.disabled = true;
+    await dropGone();
+    updateCompare();
+    if (state.selected.size >= 2) location.hash = `#/compare/${selectedIds().join(',')}`;
   });
   const selectedIds = () => [...state.selected].sort((a, b) => a - b);
   const selectionEl = h('div', { class: 'selection', id: 'runs-selection', 'aria-live': 'polite', hidden: true });
   let shownIds = new Set(); // the rows of the table now
+  // A selected run the table does not show may have been deleted elsewhere (another
+  // student, another tab): each is asked for (GET /api/experiments/ID) and one that is
+  // gone (404) leaves the selection, said in a note. Other failures leave it selected.
+  const goneNote = h('p', { class: 'alert warn', id: 'runs-selection-gone', hidden: true });
+  const dropGone = async () => {
+    const hidden = selectedIds().filter(id => !shownIds.has(id));
+    const gone = [];
+    await Promise.all(hidden.map(id => api.get(id).catch(err => { if (err.status === 404) gone.push(id); })));
+    if (!gone.length) return;
+    gone.sort((a, b) => a - b).forEach(forgetRun);
+    goneNote.textContent = `${gone.length === 1 ? 'Run' : 'Runs'} ${gone.map(id => `#${id}`).join(', ')} no longer ` +
+      `${gone.length === 1 ? 'exists' : 'exist'} (deleted elsewhere): dropped from the selection.`;
+    goneNote.hidden = false;
+    syncBoxes();
+    updateCompare();
+  };
   const updateCompare = () => {
     const ids = selectedIds();
     const hidden = ids.filter(id => !shownIds.has(id));
@@ -264,7 +279,7 @@ export async function runsView(main) {
     tableEl.replaceChildren(res.experiments.length
       ? h('table', { id: 'runs-table' }, h('thead', {}, head), h('tbody', {}, body))
       : h('p', { class: 'muted', id: 'runs-none' }, 'No runs match these filters.', boardHint()));
-    updateHint();
+    hint.update();
     if (focusSort) {
       tableEl.querySelector(`th[data-sort="${focusSort}"]`)?.focus();
       focusSort = null;
@@ -276,6 +291,7 @@ export async function runsView(main) {
     next.addEventListener('click', () => { state.offset += state.limit; change(); });
     pager.replaceChildren(h('span', { class: 'muted', id: 'runs-range' }, `${from}–${to} of ${res.total}`), pageSize, prev, next);
     updateCompare();
+    dropGone();
   }
 
   // A board typed that no run or server list names: say that names are exact, and which
@@ -327,10 +343,10 @@ export async function runsView(main) {
   }
 
   main.append(h('div', { class: 'titlebar' }, h('h1', {}, 'Past runs'), h('span', { class: 'spacer' }), compareBtn),
-    filterForm, errors, h('div', { class: 'card' }, selectionEl, scrollHint, tableEl, pager));
+    filterForm, errors, h('div', { class: 'card' }, goneNote, selectionEl, hint.el, tableEl, pager));
   updateCompare();
   await load();
-  const cleanup = () => resized.disconnect();
+  const cleanup = () => hint.disconnect();
   // Back / Forward (or a typed URL) within Past runs: app.js hands the new hash here
   // instead of drawing the view anew.
   cleanup.reroute = () => {

@@ -20,7 +20,7 @@ function paramInputs(sc) {
   return (sc.params || []).map(p => {
     const input = h('input', { type: 'number', step: p.integer ? '1' : 'any', name: p.key,
       value: p.default, min: p.min ?? undefined, max: p.max ?? undefined,
-      'data-param': p.key, 'data-default': p.default });
+      'data-param': p.key, 'data-default': p.default, 'data-name': p.key, 'data-unit': p.unit || '' });
     const unit = p.unit ? ` (${p.unit})` : '';
     return field(`${p.key}${unit}`, input, p.description);
   });
@@ -37,7 +37,7 @@ function gainInputs(gains) {
     const derived = g.default_from ? `from the ${g.default_from === 'airframe' ? 'airframe' : 'sensor model'}` : null;
     const input = h('input', { type: 'number', step: g.integer ? 1 : 'any', name: g.key, min: g.min, max: g.max,
       value: derived ? '' : g.default, placeholder: derived || undefined,
-      'data-gain': g.key, 'data-default': derived ? '' : g.default });
+      'data-gain': g.key, 'data-default': derived ? '' : g.default, 'data-name': g.key, 'data-unit': g.unit || '' });
     const unit = g.unit ? ` (${g.unit})` : '';
     const whole = g.integer ? 'a whole number, ' : '';
     const board = g.max_on_board !== undefined ? ` (at most ${g.max_on_board} on a board)` : '';
@@ -53,6 +53,22 @@ const OTHER = '__other__';
 // most 86400; rate 5000 Hz out of range; parameter step_deg=99 out of range): the
 // student sees the form's labels. The field a message names, as [input, its label,
 // the message in the label's words], or null; the server's words stay as detail.
+// A scenario parameter or a flight gain is named as its label shows it (data-name), the
+// unit after the name: “Parameter “step_time_s” (s) = 50 s is not before …”.
+function paramMessage(el, message) {
+  const kind = el.dataset.gain ? 'Flight gain' : 'Parameter';
+  const name = `“${el.dataset.name}”`;
+  const esc = el.dataset.name.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
+  const lead = new RegExp(`^(?:flight gain |gain |parameter )?'?${esc}'?(=|: ?| )`, 'i');
+  const m = lead.exec(message);
+  if (!m) return `${kind} ${name}: ${message.replace(new RegExp(`'?\\b${esc}\\b'?`, 'gi'), name)}`;
+  const unit = el.dataset.unit ? ` (${el.dataset.unit})` : '';
+  const rest = message.slice(m[0].length)
+    .replace(new RegExp(`'?\\b${esc}\\b'?`, 'gi'), name) // "use a smaller step_time_s"
+    .replace(/^(\S+(?: s)?(?: \(the default\))?) out of range/, '$1 is out of range');
+  return m[1] === '=' ? `${kind} ${name}${unit} = ${rest}` : `${kind} ${name}${unit}: ${rest}`;
+}
+
 function namedField(form, message) {
   const inputs = [...form.querySelectorAll('input[name], select[name]')];
   const keyOf = el => el.dataset.param || el.dataset.gain || el.name;
@@ -69,6 +85,7 @@ function namedField(form, message) {
   for (const [key, el] of [...byKey].sort((a, b) => b[0].length - a[0].length)) {
     const re = new RegExp(`(parameter |gain )?'${esc(key)}'|(parameter |gain )?\\b${esc(key)}\\b`);
     if (!re.test(message)) continue;
+    if (el.dataset.name) return [el, labelOf(el), paramMessage(el, message)];
     return [el, labelOf(el), message.replace(new RegExp(re.source, 'g'), `“${labelOf(el)}”`)];
   }
   return null;
@@ -164,6 +181,8 @@ export async function startView(main) {
   form.addEventListener('submit', async ev => {
     ev.preventDefault();
     errors.replaceChildren();
+    // The last error's field is no longer marked: this submit's error (if any) marks its own.
+    for (const el of form.querySelectorAll('[aria-invalid]')) el.removeAttribute('aria-invalid');
     const board = boardValue();
     if (!board) {
       errors.append(errorBox(new Error('Type the board spec, e.g. serial:/dev/ttyACM0 or tcp:127.0.0.1:5760.')));

@@ -170,3 +170,17 @@ export function eventList(events, id) {
   ul.append(...events.slice(0, EVENTS_HEAD).map(eventItem), fold, ...events.slice(-EVENTS_TAIL).map(eventItem));
   return ul;
 }
+
+// A line above a table's scrolling wrapper (.table-wrap) that says, while columns are
+// hidden to the right (a phone), that the table scrolls sideways. Returns the line, to
+// place above the wrapper, with update() (call once the table is drawn) and
+// disconnect() (when the view goes).
+export function scrollHint(wrap, id) {
+  const el = h('p', { class: 'muted scroll-hint', id, hidden: true },
+    'More columns to the right: scroll the table sideways →');
+  const update = () => { el.hidden = wrap.scrollWidth - wrap.clientWidth - wrap.scrollLeft <= 2; };
+  wrap.addEventListener('scroll', update, { passive: true });
+  const resized = new ResizeObserver(update);
+  resized.observe(wrap);
+  return { el, update, disconnect: () => resized.disconnect() };
+}

@@ -9,6 +9,13 @@
 // where the motor sits) each is from. And the live stream (server/api_live.c): more rows
 // than an event carries are thinned to buckets that keep each field's min and max, so a
 // spike between kept rows still reaches the live plot.
+// The second review's: Compare draws the motors that matter (a motor-step run's stepped
+// motor, else all four); a selected run deleted elsewhere leaves the selection when
+// Compare is pressed or the list reloads, and Compare says which named run is gone;
+// the Start form's parameter and gain errors read as sentences, and a field is marked
+// invalid only while its error is shown; the "Past runs" link shows the list as last
+// left; on a phone the compare table says it scrolls, legends keep label, colon and
+// value together, and a chip's × is a 32 px target.
 import http from 'node:http';
 import { check, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 
@@ -280,6 +287,148 @@ async function airframes(page, srv, paperId, x525Id, x525Id2) {
   check(!(await page.$('#compare-plots .motor-mismatch')), 'two runs on the same airframe: no mismatch note');
 }
 
+// Compare's motor charts: two motor-step runs of motor 3 draw motor 3 (not motor 1);
+// two hover runs draw all four motors.
+async function compareMotors(page, srv, m3, hovers) {
+  const titles = async ids => {
+    await page.goto(`${srv.base}/#/compare/${ids.join(',')}`);
+    await page.waitForFunction(() => document.querySelectorAll('#compare-plots .plot canvas').length >= 4, null, { timeout: 15000 });
+    return page.$$eval('#compare-plots .plot', cs => cs.map(c => c.dataset.plot).filter(t => /^Motor/.test(t)));
+  };
+  const t3 = await titles(m3);
+  check(JSON.stringify(t3) === JSON.stringify(['Motor 3 PWM', 'Motor 3 speed']),
+    'compare two motor-step runs of motor 3: motor 3\'s PWM and speed are drawn, not motor 1\'s', t3);
+  const t4 = await titles(hovers);
+  const want = [1, 2, 3, 4].flatMap(n => [`Motor ${n} PWM`, `Motor ${n} speed`]);
+  check(JSON.stringify(t4) === JSON.stringify(want), 'compare two hover runs: all four motors drawn', t4);
+}
+
+// A selected run deleted elsewhere: Compare drops it (said), the list's reload does too,
+// and #/compare naming it says it is gone instead of drawing one run.
+async function goneRuns(page, srv, quick) {
+  const mk = async scenario => (await quick({ scenario, duration_s: scenario === 'hover' ? 0.3 : 1 })).json.id;
+  const [x, y, z, w] = [await mk('hover'), await mk('motor-step'), await mk('motor-step'), await mk('hover')];
+  // Deleted elsewhere: another client's DELETE (a JSON content type, as the server asks).
+  const del = async id => {
+    const r = await request(srv.base, { method: 'DELETE', path: `/api/experiments/${id}`, headers: { 'Content-Type': 'application/json' } });
+    check(r.status === 200, `run #${id} deleted by another client`, r.status);
+  };
+  for (const id of [x, y, z, w]) await waitFinal(srv.base, id, 30000);
+  await fresh(page, srv, '#/runs', '#runs-table');
+  for (const id of [x, y, z]) await page.check(`#runs-table tr[data-id="${id}"] input[type=checkbox]`);
+  await rowsAfter(page, () => page.selectOption('#flt-scenario', 'motor-step'));
+  await del(x);
+  await page.click('#compare-selected');
+  await page.waitForURL(/#\/compare\//);
+  check(page.url().endsWith(`#/compare/${y},${z}`), 'Compare pressed: a selected run deleted elsewhere is dropped', page.url());
+  // The list reloading finds one gone too.
+  await fresh(page, srv, '#/runs', '#runs-table');
+  for (const id of [y, w]) await page.check(`#runs-table tr[data-id="${id}"] input[type=checkbox]`);
+  await rowsAfter(page, () => page.selectOption('#flt-scenario', 'motor-step'));
+  await del(w);
+  await rowsAfter(page, () => page.click('#filters button[type=submit]'));
+  const gone = await page.waitForFunction(id => !document.querySelector(`#runs-selection .chip[data-id="${id}"]`) &&
+    /no longer exist/.test(document.querySelector('#runs-selection-gone:not([hidden])')?.textContent || ''), w, { timeout: 5000 })
+    .then(() => true, () => false);
+  check(gone && /^1 selected$/.test((await selectionText(page)) || ''),
+    'the list reloaded: the deleted run leaves the selection, with a note', { text: await selectionText(page) });
+  await page.goto(`${srv.base}/#/compare/${y},${x}`);
+  await page.waitForSelector('#compare-help');
+  const msg = await page.textContent('#compare-help');
+  check(new RegExp(`Only run #${y} could be loaded: #${x} no longer exists`).test(msg) && !(await page.$('#compare-table')),
+    '#/compare naming a deleted run: "only run #Y could be loaded: #X no longer exists", nothing drawn', msg);
+}
+
+// The Start form's parameter and gain errors as sentences; a field marked invalid only
+// while its error is the one shown.
+async function startSentences(page, srv) {
+  await fresh(page, srv, '#/start', '#start');
+  await page.selectOption('#scenario', 'step-roll');
+  await page.selectOption('#board', 'none');
+  await page.fill('#duration', '2');
+  const msg = async () => { await page.waitForSelector('#start-form .alert.error');
+    return page.$eval('#start-form .alert.error', el => el.querySelector('.msg')?.textContent ?? el.textContent); };
+  const invalid = () => page.$$eval('#start-form [aria-invalid]', els => els.map(e => e.dataset.param || e.dataset.gain || e.id));
+  await page.fill('input[data-param="step_time_s"]', '50');
+  await page.click('#start');
+  const m1 = await msg();
+  check(/^Parameter “step_time_s” \(s\) = 50 s is not before the end of the 2 s run/.test(m1) && !/“step_time_s \(s\)”/.test(m1),
+    'Start: a step time past the end reads "Parameter “step_time_s” (s) = 50 s is not before the end…"', m1);
+  const i1 = await invalid();
+  await page.fill('#duration', '100000');
+  await page.click('#start');
+  await page.waitForFunction(() => /Duration/.test(document.querySelector('#start-form .alert.error .msg')?.textContent || ''), null, { timeout: 5000 }).catch(() => {});
+  const i2 = await invalid();
+  check(JSON.stringify(i1) === '["step_time_s"]' && JSON.stringify(i2) === '["duration"]',
+    'Start: the next error moves the invalid mark (the step time, not edited, is no longer marked)', { i1, i2 });
+  await page.fill('#duration', '2');
+  await page.fill('input[data-param="step_time_s"]', '0.5');
+  await page.evaluate(() => { document.querySelector('#gains').open = true; });
+  await page.fill('input[data-gain="ATC_ANG_RLL_P"]', '1e9');
+  await page.click('#start');
+  await page.waitForFunction(() => /gain/i.test(document.querySelector('#start-form .alert.error .msg')?.textContent || ''), null, { timeout: 5000 }).catch(() => {});
+  const m2 = await msg();
+  check(/^Flight gain “ATC_ANG_RLL_P”( \(1\/s\))? = 1e\+09 is out of range \(0 to 20\)/.test(m2) && JSON.stringify(await invalid()) === '["ATC_ANG_RLL_P"]',
+    'Start: a gain out of range reads "Flight gain “ATC_ANG_RLL_P” = 1e+09 is out of range (0 to 20)", only it marked', m2);
+}
+
+// The header's "Past runs" link: the list as last left, from Past runs itself too; Back
+// still leaves it.
+async function runsLink(page, srv) {
+  await fresh(page, srv, '#/start', '#start');
+  await page.evaluate(() => { location.hash = '#/runs'; });
+  await page.waitForSelector('#runs-table');
+  await rowsAfter(page, () => page.selectOption('#flt-scenario', 'motor-step'));
+  const left = await rowsAfter(page, () => page.click('#runs-table th[data-sort="id"]'));
+  const url = page.url();
+  await page.click('.top nav a[data-view="runs"]');
+  await page.waitForTimeout(500);
+  const st = { url: page.url(), scen: await page.inputValue('#flt-scenario'),
+    rows: await page.$$eval('#runs-table tbody tr', trs => trs.map(tr => Number(tr.dataset.id))) };
+  check(st.url === url && st.scen === 'motor-step' && JSON.stringify(st.rows) === JSON.stringify(left),
+    'the "Past runs" link on a filtered list: the list stays as it was', { ...st, want: url });
+  await page.click('.top nav a[data-view="start"]');
+  await page.waitForSelector('#start');
+  await page.click('.top nav a[data-view="runs"]');
+  await page.waitForSelector('#runs-table');
+  const back = { url: page.url(), scen: await page.inputValue('#flt-scenario') };
+  await page.goBack();
+  await page.waitForSelector('#start');
+  check(back.url === url && back.scen === 'motor-step' && /#\/start$/.test(page.url()),
+    'from Start, the link shows the list as last left; Back returns to Start', { back, now: page.url() });
+}
+
+// A phone (390 px): the compare table's sideways-scroll hint, legends whose label, colon
+// and value stay on one line, a chip's × at least 32×32 px.
+async function phone(page, srv, ids) {
+  await page.setViewportSize({ width: 390, height: 844 });
+  try {
+    await page.goto(`${srv.base}/#/compare/${ids.join(',')}`);
+    await page.waitForFunction(() => document.querySelectorAll('#compare-plots .plot canvas').length >= 4, null, { timeout: 15000 });
+    await page.waitForTimeout(200);
+    const hint = await page.evaluate(() => {
+      const wrap = document.querySelector('#compare-table').closest('.table-wrap');
+      const el = document.querySelector('#compare-scroll-hint');
+      return { overflows: wrap.scrollWidth > wrap.clientWidth + 2, shown: !!el && el.offsetParent !== null };
+    });
+    check(hint.overflows && hint.shown, 'phone: the compare table scrolls sideways and says so', hint);
+    const bad = await page.evaluate(() => [...document.querySelectorAll('#compare-plots .u-legend tr.u-series')].slice(0, 12).map(tr => {
+      const th = tr.querySelector('th').getBoundingClientRect(), td = tr.querySelector('td').getBoundingClientRect();
+      const lab = tr.querySelector('.u-label').getBoundingClientRect();
+      return { label: tr.querySelector('.u-label').textContent.slice(0, 30), wraps: lab.height > 1.5 * parseFloat(getComputedStyle(tr).fontSize), oneLine: td.top < th.bottom && td.bottom > th.top && td.left >= th.right - 1,
+        colonBeside: th.height <= lab.height + 4 };
+    }).filter(x => !x.oneLine || !x.colonBeside));
+    const wrapped = await page.$$eval('#compare-plots .u-legend tr.u-series .u-label', ls => ls.filter(l => l.getBoundingClientRect().height > 1.5 * parseFloat(getComputedStyle(l).fontSize)).length);
+    check(wrapped > 0 && bad.length === 0, 'phone: each compare legend entry keeps its label, colon and value together (long labels wrap)', { wrapped, bad });
+    await fresh(page, srv, '#/runs', '#runs-table');
+    await page.check(`#runs-table tr[data-id="${ids[0]}"] input[type=checkbox]`);
+    const box = await page.$eval(`#runs-selection .chip[data-id="${ids[0]}"] button`, b => { const r = b.getBoundingClientRect(); return { w: r.width, h: r.height }; });
+    check(box.w >= 32 && box.h >= 32, 'phone: a selection chip\'s × is at least 32×32 px', box);
+  } finally {
+    await page.setViewportSize({ width: 1280, height: 900 });
+  }
+}
+
 export async function defectChecks(ctx, browser) {
   const srv = await startServer({ args: [] });
   const page = await browser.newPage();
@@ -292,7 +441,9 @@ export async function defectChecks(ctx, browser) {
     for (let i = 0; i < 7; i++) ids.hover.push((await quick({ scenario: 'hover', duration_s: 0.3 })).json.id);
     ids.motor.push((await quick({ scenario: 'motor-step', duration_s: 1, airframe: 'paper' })).json.id);
     for (let i = 0; i < 5; i++) ids.motor.push((await quick({ scenario: 'motor-step', duration_s: 1, airframe: 'x525' })).json.id);
-    for (const id of [...ids.hover, ...ids.motor]) await waitFinal(srv.base, id, 30000);
+    const motor3 = [];
+    for (let i = 0; i < 2; i++) motor3.push((await quick({ scenario: 'motor-step', duration_s: 1, params: { motor: 3 } })).json.id);
+    for (const id of [...ids.hover, ...ids.motor, ...motor3]) await waitFinal(srv.base, id, 30000);
     // A real-time run for the live stream's thinning goes on meanwhile (its rows are
     // read from its stream 6 s in); the page's checks start no run that flies.
     const thin = liveThinning(srv);
@@ -308,6 +459,11 @@ export async function defectChecks(ctx, browser) {
       () => compareDedupe(page, srv, ids.hover[0], ids.hover[1]),
       () => numbers(page, srv, ids.motor[3]),
       () => airframes(page, srv, ids.motor[0], ids.motor[1], ids.motor[2]),
+      () => compareMotors(page, srv, motor3, [ids.hover[2], ids.hover[3]]),
+      () => goneRuns(page, srv, quick),
+      () => startSentences(page, srv),
+      () => runsLink(page, srv),
+      () => phone(page, srv, [...motor3, ids.motor[1], ids.motor[2]]),
     ];
     for (const step of steps) {
       try { await step(); } catch (err) {
