@@ -16,6 +16,7 @@
 // invalid only while its error is shown; the "Past runs" link shows the list as last
 // left; on a phone the compare table says it scrolls, legends keep label, colon and
 // value together, and a chip's × is a 32 px target.
+import fs from 'node:fs';
 import http from 'node:http';
 import { check, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 
@@ -476,5 +477,6 @@ export async function defectChecks(ctx, browser) {
   } finally {
     await page.close();
     await srv.stop();
+    fs.rmSync(srv.dir, { recursive: true, force: true }); // its store: no temp dir left behind
   }
 }
