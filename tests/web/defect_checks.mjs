@@ -414,10 +414,13 @@ async function phone(page, srv, ids) {
     });
     check(hint.overflows && hint.shown, 'phone: the compare table scrolls sideways and says so', hint);
     const bad = await page.evaluate(() => [...document.querySelectorAll('#compare-plots .u-legend tr.u-series')].slice(0, 12).map(tr => {
-      const th = tr.querySelector('th').getBoundingClientRect(), td = tr.querySelector('td').getBoundingClientRect();
-      const lab = tr.querySelector('.u-label').getBoundingClientRect();
-      return { label: tr.querySelector('.u-label').textContent.slice(0, 30), wraps: lab.height > 1.5 * parseFloat(getComputedStyle(tr).fontSize), oneLine: td.top < th.bottom && td.bottom > th.top && td.left >= th.right - 1,
-        colonBeside: th.height <= lab.height + 4 };
+      // The label's last line, the colon (th::after, at the end of the th's last line)
+      // and the value (td) on one line, the value right of the colon.
+      const last = el => [...el.getClientRects()].at(-1);
+      const th = last(tr.querySelector('th')), td = last(tr.querySelector('td')), lab = last(tr.querySelector('.u-label'));
+      const sameLine = (a, b) => a.top < b.bottom && a.bottom > b.top;
+      return { label: tr.querySelector('.u-label').textContent.slice(0, 30), oneLine: sameLine(td, th) && td.left >= th.right - 1,
+        colonBeside: sameLine(lab, th) && th.right - lab.right < 40 };
     }).filter(x => !x.oneLine || !x.colonBeside));
     const wrapped = await page.$$eval('#compare-plots .u-legend tr.u-series .u-label', ls => ls.filter(l => l.getBoundingClientRect().height > 1.5 * parseFloat(getComputedStyle(l).fontSize)).length);
     check(wrapped > 0 && bad.length === 0, 'phone: each compare legend entry keeps its label, colon and value together (long labels wrap)', { wrapped, bad });
