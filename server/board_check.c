@@ -171,10 +171,12 @@ static void say_no_heartbeat(const hil_session_t *s, const hil_board_t *b, const
                "(ser2net, socat, esp-link) is connected to the board's port at the firmware's "
                "baud rate (115200 on USB, 57600 on a radio) and that firmware_shim is flashed; "
                "a bridge that opens the port only when a client connects resets the board "
-               "(~2 s in its bootloader): try again, or keep the port open on the bridge "
-               "(ser2net: no DTR/hangup on connect).\n",
+               "(~2 s in its bootloader), and each connect does it again: %s, or keep the "
+               "port open on the bridge (ser2net: no DTR/hangup on connect).\n",
                allowance_s, quiet == HIL_QUIET_NO_HEARTBEAT ? "MAVLink frames came, but no HEARTBEAT"
-                                                             : "not a byte came back");
+                                                             : "not a byte came back",
+               ls->resets ? "this check already waited for such a boot"
+                          : "check it as tcp:HOST:PORT,reset (which waits for the boot)");
     } else if (quiet == HIL_QUIET_NO_HEARTBEAT) {
         printf("  no heartbeat within %d s: %u MAVLink frames arrived (%llu bytes) but no "
                "HEARTBEAT among them: is it firmware_shim? Flash it (make flash PORT=...).\n",

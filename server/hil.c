@@ -934,6 +934,7 @@ static void ask_rx_overruns(hil_run_t *h)
     uint64_t before = h->s.overrun_texts;
     float p[7] = { 1, 0, 0, 0, 0, 0, 0 };
     hil_hold(&h->s);
+    h->asked_texts_from = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
     if (hil_send_command(&h->s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0 ||
         setup_until_n(h, overrun_text_seen, &before, 20, 500) != 1)
         return;
@@ -989,13 +990,16 @@ static void wind_down(hil_run_t *h, bool armed)
 /* The board says its build id, and its memory line after it, at boot, again at the
  * first heartbeat it hears, and once more when asked at the end (for its overrun
  * count): a run's events hold the build id once, and a memory line after a repeat only
- * when it came during the steps (t_s known), where its figures are the run's. */
-static bool repeated_boot_text(hil_run_t *h, const hil_message_t *m)
+ * when it came during the steps (t_s known), where its figures are the run's. A build
+ * id said again during the steps, unasked, is the board rebooting (a watchdog, a
+ * brown-out): that one is kept, with its memory line. */
+static bool repeated_boot_text(hil_run_t *h, const hil_message_t *m, size_t index)
 {
     bool after_repeat = h->after_repeat;
     h->after_repeat = false;
+    bool asked_or_setup = isnan(m->t_s) || (h->asked_texts_from && index >= h->asked_texts_from);
     if (h->s.build_id[0] && strcmp(m->text, h->s.build_id) == 0) {
-        if (!h->build_text_stored) {
+        if (!h->build_text_stored || !asked_or_setup) {
             h->build_text_stored = true;
             return false;
         }
@@ -1012,7 +1016,7 @@ void hil_store_messages(hil_run_t *h)
     size_t n = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
     for (; h->messages_stored < n; h->messages_stored++) {
         const hil_message_t *m = &h->s.messages[h->messages_stored];
-        if (!repeated_boot_text(h, m))
+        if (!repeated_boot_text(h, m, h->messages_stored))
             hil_event(h, m->t_s, "board", m->text);
     }
 }

@@ -53,6 +53,8 @@ typedef struct hil_run {
     size_t messages_stored;  /* board messages already written as events */
     bool build_text_stored;  /* the build id line is among them */
     bool after_repeat;       /* the message before was a repeated build id line */
+    size_t asked_texts_from; /* messages from this index on answer the end's request
+                                (0: not asked) */
     bool messages_deferred;  /* from the run's start to its first step: no disk writes
                                 (a board arming then must not see its stream pause) */
     double dt_us;            /* a step */

@@ -101,12 +101,30 @@ static void rate_set(hil_run_t *h, double r)
     h->link_Bps = r < lo ? lo : r > hi ? hi : r;
 }
 
+/* The lowest latency a board can answer in: its sensor frame's and its answer's byte
+ * times (SERVO_OUTPUT_RAW, 29 bytes in v1) at half the nominal rate (a link may carry
+ * less than its baud says), and a slack for the board's step and a pty's delivery. The
+ * floor of the answers is taken no higher, so a queue that is there from the first
+ * answer (a board slower than its link, a backlog built in the set-up) still shows as
+ * one instead of becoming the floor. */
+#define HIL_ANSWER_BYTES 29
+#define HIL_FLOOR_SLACK_MS 10.0
+
+static double latency_floor_cap_ms(const hil_run_t *h)
+{
+    return (HIL_SENSOR_FRAME_BYTES + HIL_ANSWER_BYTES) * 1000.0 /
+               (0.5 * h->link_Bps_nominal) + HIL_FLOOR_SLACK_MS;
+}
+
 static void link_rate_answer(hil_run_t *h, long k, int64_t t_ns, double lat_ms)
 {
     if (!h->realtime || h->link_Bps_nominal >= 1e8 || k < 0)
         return;
     if (!h->rate_m.anchored || lat_ms < h->rate_m.floor_ms)
         h->rate_m.floor_ms = lat_ms;
+    double cap_ms = latency_floor_cap_ms(h);
+    if (h->rate_m.floor_ms > cap_ms)
+        h->rate_m.floor_ms = cap_ms;
     double busy_ms = h->rate_m.floor_ms + rate_margin_ms(h);
     if (h->rate_m.anchored && k > h->rate_m.k && k - h->rate_m.k < 256) {
         uint64_t from = h->bytes_after[h->rate_m.k % 256], to = h->bytes_after[k % 256];
@@ -782,6 +800,23 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
     return h->queued_bytes > HIL_BACKLOG_BYTES;
 }
 
+/* A bound on the frames sent and not yet answered, whatever the byte model says: the
+ * answers' floor (at most latency_floor_cap_ms) in periods, and a few more. A board
+ * slower than its link (the AVR's step at 500000 baud, a peer that takes its time)
+ * reads a queue the byte model cannot see; once one is there from the first answer,
+ * only the answers' own count shows it. Steps beyond it are skipped as those the link
+ * has no room for are, so the latency stays that of the board. */
+#define HIL_IN_FLIGHT_SPARE 3 /* periods of a pty's or a loaded host's stall let through */
+
+static bool too_many_in_flight(const hil_run_t *h, long k)
+{
+    if (!h->realtime || h->link_Bps_nominal >= 1e8)
+        return false; /* (before the first answer best_step is -1: step 0 counts) */
+    double period_ms = h->rc.step_dt_s * 1e3;
+    long window = (long)ceil(latency_floor_cap_ms(h) / period_ms) + HIL_IN_FLIGHT_SPARE;
+    return k - h->best_step > window;
+}
+
 static void link_wrote(hil_run_t *h, long k, uint64_t before)
 {
     h->last_frame_ns = now_ns();
@@ -841,7 +876,7 @@ static exp_status_t rt_steps(hil_run_t *h)
         long k = rc->step;
         int64_t now = now_ns();
         /* never so long without a frame that the board's 100 ms failsafe comes near */
-        bool skip = link_backlogged(h, now) &&
+        bool skip = (link_backlogged(h, now) || too_many_in_flight(h, k)) &&
                     now - h->last_frame_ns < HIL_SKIP_MAX_GAP_MS * 1000000;
         /* what this step may write and leave the next step's check below the limit */
         h->step_room = h->link_Bps >= 1e8 ? INFINITY

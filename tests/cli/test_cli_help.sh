@@ -53,7 +53,8 @@ done
 check "hilbench --help shows serve --host" grep -q -- "--host NAME" "$T/out"
 check "hilbench --help shows airframe list" grep -qE "^  airframe list " "$T/out"
 "$HB" airframe list >"$T/af" 2>"$T/err"
-check "airframe list exits 0 ($(cat "$T/err"))" [ $? -eq 0 ]
+rc=$?
+check "airframe list exits 0 ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
 check "airframe list: one line each for paper and x525 ($(awk '{print $1}' "$T/af" | tr '\n' ' '))" \
   [ "$(awk '{print $1}' "$T/af" | tr '\n' ' ')" = "paper x525 " ]
 for af in $(awk '{print $1}' "$T/af"); do

@@ -58,7 +58,8 @@ check "integrity_check of the default store ok" eq "$(sqlite3 var/hilbench.db 'P
 
 # An ordinary file, with or without --no-db, is still truncated and written.
 "$HB" sim --scenario paper-fig4 --duration 0.2 --no-db --csv plain.csv >/dev/null 2>err
-check "an ordinary CSV file with --no-db: exit 0 ($(head -n 1 err))" [ $? -eq 0 ]
+rc=$?
+check "an ordinary CSV file with --no-db: exit 0 ($rc: $(head -n 1 err))" [ $rc -eq 0 ]
 check "and it holds the CSV now" grep -q '^t_s,' plain.csv
 check "not the old text" sh -c "! grep -q 'old text' plain.csv"
 summary

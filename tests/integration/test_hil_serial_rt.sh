@@ -15,6 +15,8 @@
 #    in simavr's UART) at 150 Hz, above the link's capacity: the budget follows the
 #    rate the answers show, so frames are skipped instead of queued (a 10-bit figure
 #    queued them: p50 ~300 ms after a few seconds).
+# 5. a board slower than its link (answers 12 ms late): the bound on frames in flight
+#    skips the steps it cannot take instead of queueing them in its input.
 # The figures of 1-3 are the frames' own times, not wall-clock: a loaded machine moves
 # none.
 . "$(dirname "$0")/hil_lib.sh"
@@ -24,7 +26,7 @@ DB=$T/serial.db
 # serial_run LOG RATE DURATION: a hover run over a fresh pty to a fresh peer logging
 # to LOG; sets ID (not in a command substitution: the children are the test's).
 serial_run() {
-  HIL_PEER_LOG=$1 start_peer
+  HIL_PEER_LOG=$1 start_peer "${@:4}"
   rm -f "$T/tty"
   socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
   CHILDREN+=($!)
@@ -116,5 +118,18 @@ check "pty-vboard 150 Hz: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" 
 check "pty-vboard 150 Hz: latency p50 under 50 ms ($p50)" le "$p50" 50
 check "pty-vboard 150 Hz: the rate measured is simavr's, not 115200/10 ($(metric "$DB" "$id" link_measured_Bps))" \
   in_range "$(metric "$DB" "$id" link_measured_Bps)" 9500 11000
+
+# ---- 5. a board slower than its link ------------------------------------------------
+# It answers each frame 12 ms late (an AVR whose step is longer than a frame's byte
+# time, as at 500000 baud): it reads about 80 frames a second of the 100 offered, and
+# the queue is in its own input, which the byte model cannot see; the bound on frames
+# in flight keeps the latency that of the board (before it: p50 0.3-2 s, frames lost).
+serial_run /dev/null 100 4 --answer-delay-ms 12; id=$ID
+p50=$(metric "$DB" "$id" latency_p50_ms)
+check "a board 12 ms slow at 100 Hz: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "... its latency p50 under 100 ms ($p50)" le "$p50" 100
+check "... the steps it cannot take are skipped ($(metric "$DB" "$id" frames_skipped))" \
+  gt "$(metric "$DB" "$id" frames_skipped)" 20
+check "... and no frame lost ($(metric "$DB" "$id" frames_lost))" le "$(metric "$DB" "$id" frames_lost)" 2
 
 summary

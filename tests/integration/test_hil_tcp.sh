@@ -234,7 +234,16 @@ check "a board booting 3.5 s behind tcp: failed ($(reason "$DB" "$id"))" \
   grep -q "^no heartbeat from tcp:127.0.0.1:$PEER_PORT within 3 s" <<<"$(reason "$DB" "$id")"
 start_peer --boot-ms 3500
 HILBENCH_PRIME_S=0.2 run --board "tcp:127.0.0.1:$PEER_PORT,reset" --scenario hover --lockstep --duration 0.2 >/dev/null
-check "a board booting 3.5 s behind tcp:...,reset: done ($(cat "$T/err"))" [ $? -eq 0 ]
+rc=$?
+check "a board booting 3.5 s behind tcp:...,reset: done ($rc: $(cat "$T/err"))" [ $rc -eq 0 ]
+start_peer --boot-ms 3500
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT" >"$T/bc" 2>&1
+check "board check of a board booting 3.5 s behind plain tcp: suggests ,reset ($(grep -o 'each connect.*' "$T/bc" | head -c 200))" \
+  grep -q "check it as tcp:HOST:PORT,reset" "$T/bc"
+start_peer --boot-ms 3500
+"$HB" board check "tcp:127.0.0.1:$PEER_PORT,reset" >"$T/bc" 2>&1
+rc=$?
+check "... and checked as tcp:...,reset it is found ($rc: $(tail -n 2 "$T/bc" | tr '\n' ' '))" [ $rc -eq 0 ]
 
 # A board that dies mid-run (after the 10 s priming and 1.5 s of the run): aborted,
 # every row kept, and the next run works. The peer answers 1150 distinct sensor frames
