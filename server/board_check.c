@@ -253,7 +253,7 @@ int board_check_main(int argc, char **argv)
             fprintf(stderr, "hilbench: board check takes one SPEC and no options ('%s' is extra); ",
                     argv[2]);
         fprintf(stderr, "usage: hilbench board check SPEC (virtual, serial:/dev/PATH[@BAUD], "
-                        "tcp:HOST:PORT)\n");
+                        "tcp:HOST:PORT[,reset])\n");
         return 2;
     }
     const char *spec = argv[1];

@@ -49,7 +49,7 @@ int hil_board_spec_parse(const char *spec, bool *is_virtual, link_spec_t *ls, li
     if (strncmp(spec, "serial:", 7) != 0 && strncmp(spec, "tcp:", 4) != 0)
         snprintf(err->msg, sizeof err->msg,
                  "unknown board '%.100s' (use none, virtual, serial:/dev/PATH[@BAUD] or "
-                 "tcp:HOST:PORT)", spec);
+                 "tcp:HOST:PORT[,reset])", spec);
     return -1;
 }
 

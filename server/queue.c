@@ -363,14 +363,18 @@ static void *runner_main(void *arg)
     return NULL;
 }
 
-/* One line per device: serial:/dev/ttyACM0@57600 and serial:/dev/ttyACM0 are the same
- * board, so the key drops the baud rate. */
 /* One queue per device: a serial spec's baud does not count, and a path is taken to
  * the device it names (/dev/serial/by-id/usb-... and /dev/ttyACM0 are one board; the
- * second start queues rather than failing as "port busy"). */
+ * second start queues rather than failing as "port busy"); tcp:HOST:PORT,reset is the
+ * bridge tcp:HOST:PORT is. */
 static void board_key(const char *board, char *out, size_t len)
 {
     snprintf(out, len, "%s", board);
+    if (!strncmp(out, "tcp:", 4)) {
+        char *comma = strrchr(out, ',');
+        if (comma && !strcasecmp(comma + 1, "reset"))
+            *comma = '\0';
+    }
     if (!strncmp(out, "serial:", 7)) {
         char *at = strrchr(out, '@');
         if (at)

@@ -68,7 +68,7 @@ static void usage(FILE *f)
                "                needs --token-file)\n"
                "  --db          the SQLite store (default var/hilbench.db)\n"
                "  --board       a board this bench drives besides `none` (virtual,\n"
-               "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT); repeatable; the\n"
+               "                serial:/dev/ttyACM0[@BAUD], tcp:HOST:PORT[,reset]); repeatable; the\n"
                "                virtual board is listed anyway when it is built\n"
                "  --host        a name this server is called by (bench.lab.example.edu), taken\n"
                "                in the Host and Origin headers besides its address; repeatable\n"

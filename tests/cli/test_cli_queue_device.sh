@@ -4,6 +4,7 @@
 # path are one board, so a second start queues behind the first instead of opening the
 # port the first run holds ("port busy"). The device is a pseudo-terminal from socat
 # with nothing answering, so the first run waits for a heartbeat (about 6 s) meanwhile.
+# Likewise tcp:HOST:PORT and tcp:HOST:PORT,reset are one bridge (a silent listener).
 . "$(dirname "$0")/lib.sh"
 
 socat pty,raw,echo=0,link="$T/tty" pty,raw,echo=0,link="$T/other" 2>"$T/socat.err" &
@@ -28,6 +29,24 @@ check "the run on the symlink starts ($first)" grep -q '"status": *"running"' <<
 check "the run on the device behind it queues behind it ($second)" \
   grep -q '"status": *"queued".*"place": *1' <<<"$second"
 
+kill -TERM "$srv"
+wait "$srv"
+
+tport=$((20000 + RANDOM % 20000))
+socat "tcp-listen:$tport,bind=127.0.0.1,reuseaddr,fork" system:"sleep 20" 2>"$T/tsocat.err" &
+CHILDREN+=($!)
+for _ in $(seq 50); do (exec 3<>"/dev/tcp/127.0.0.1/$tport") 2>/dev/null && break; sleep 0.1; done
+port=$((20000 + RANDOM % 20000))
+"$HB" serve --listen "127.0.0.1:$port" --db "$T/db" --board "tcp:127.0.0.1:$tport" \
+  --board "tcp:127.0.0.1:$tport,reset" >"$T/serve.out" 2>"$T/serve.err" &
+srv=$!
+CHILDREN+=($srv)
+check "serve starts with a tcp bridge named both ways" wait_serving "$srv" "$T/serve.err"
+first=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:127.0.0.1:$tport\",\"duration_s\":1,\"props_off\":true}")
+second=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:127.0.0.1:$tport,reset\",\"duration_s\":1,\"props_off\":true}")
+check "the run on tcp: starts ($first)" grep -q '"status": *"running"' <<<"$first"
+check "the run on the same bridge with ,reset queues behind it ($second)" \
+  grep -q '"status": *"queued".*"place": *1' <<<"$second"
 kill -TERM "$srv"
 wait "$srv"
 summary
