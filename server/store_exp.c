@@ -585,7 +585,6 @@ int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
 {
     if (st->read_only)
         return store_refuse_write(st, err, errlen);
-    store_run_reserve_release(st->path, id); /* (a run being deleted has ended) */
     pthread_mutex_lock(&st->lock);
     int rc = store_exec(st->db, "BEGIN IMMEDIATE", err, errlen);
     store_status_t cur = STORE_DONE;
@@ -595,6 +594,11 @@ int store_experiment_delete(store_t *st, int64_t id, char *err, size_t errlen)
         rc = store_fail(err, errlen, STORE_BUSY, "experiment %lld is %s: %s it first",
                         (long long)id, store_status_name(cur),
                         cur == STORE_QUEUED ? "cancel" : "stop");
+    /* Only a run known to have ended gives up its ballast, and before its rows go: on a
+     * full disk that room is what lets the delete itself be written. A refused delete
+     * (a running run) keeps it. */
+    if (!rc)
+        store_run_reserve_release(st->path, id);
     if (!rc)
         rc = delete_rows(st, SQL_DEL_SAMPLES, id, err, errlen);
     if (!rc)
