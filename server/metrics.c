@@ -93,6 +93,8 @@ static void add_step_response(metrics_acc_t *m, double t, double y)
     if (isnan(m->t90) && progress >= 0.9)
         m->t90 = crossing(m, t, y, from + 0.9 * step);
     double excursion = (y - to) * sign;
+    if (m->peak > 0 && excursion < m->peak)
+        m->peak_seen = true; /* past the target and back: the peak is behind */
     if (excursion > m->peak)
         m->peak = excursion;
     bool inside = fabs(offset(m, y, to)) <= SETTLE_BAND * fabs(step);
@@ -234,13 +236,14 @@ static void step_result(const metrics_acc_t *m, double ended_s, metrics_t *out)
     else
         say(out, "settling_time_s", "y is within 2 %% of the step's target for only the "
             "last %.3g s of the run (%g s are needed)", ended_s - m->enter_t, SETTLE_HOLD_S);
-    /* "no overshoot" is known only of a response that rose (or settled): one sample
-     * after a step, or a response cut short at half its way, has not shown its peak */
-    if (!isnan(m->t90) || held)
+    /* The peak is known only behind y: once y passed the target and turned back, or
+     * settled. A response cut short while still rising (even past 90 %) has not shown
+     * it, and "0 % overshoot" of it would be a guess. */
+    if (m->peak_seen || held)
         out->overshoot_pct = step > 0 && m->peak > 0 ? 100.0 * m->peak / step : 0.0;
     else
-        say(out, "overshoot_pct", "y did not reach 90 %% of the step by the run's end (%g "
-            "s): its peak is not known", ended_s);
+        say(out, "overshoot_pct", "the run ended before its peak (y had neither passed the "
+            "step's target and turned back nor settled by %g s)", ended_s);
 }
 
 void metrics_result(const metrics_acc_t *m, metrics_t *out)

@@ -20,9 +20,11 @@
  *   rise_time_s        time from y first reaching b + 0.1 d to first reaching
  *                      b + 0.9 d (linear interpolation between samples);
  *   overshoot_pct      largest excursion of y beyond b + d, in the step's direction,
- *                      after the step, as a percentage of |d| (0 if none); NaN for a
- *                      response that neither reached b + 0.9 d nor settled (cut short:
- *                      its peak is not known);
+ *                      after the step, as a percentage of |d| (0 if none); known
+ *                      only once y has passed b + d and turned back (a sample below
+ *                      its running peak) or has settled (held in the band); else NaN,
+ *                      "the run ended before its peak" (a response still rising, or
+ *                      still at its highest, at the end has not shown its peak);
  *   settling_time_s    time after the step from which y stays within 2 % of |d| of
  *                      b + d to the end of the run, held there for at least the
  *                      second before its last sample (NaN: never settled, or not for
@@ -76,6 +78,7 @@ typedef struct metrics_acc {
     bool have_prev;
     double t10, t90;          /* NaN until crossed */
     double peak;              /* largest (y - to) * sign(d) after the step */
+    bool peak_seen;           /* y passed the target and a later sample fell below peak */
     double enter_t;           /* time y last entered the 2 % band; NaN while outside */
     double first_t_after;     /* time of the first sample after the step */
     double pre_sum; long pre_n; /* y over the baseline window before the step */

@@ -17,10 +17,20 @@
 
 static double step_at_s, tau_s = 0.05, size = 1.0; /* the trace below */
 
-/* A first-order response of `size` from 0 at step_at_s. */
+static bool second_order; /* the trace: damped second order instead of first order */
+#define ZETA 0.5
+#define WN_RAD_S 10.0 /* peaks pi / wd = 0.363 s after the step, 16.3 % over */
+
+/* A first-order response of `size` from 0 at step_at_s (or a damped second-order one). */
 static double first_order(double t)
 {
-    return t < step_at_s ? 0.0 : size * (1.0 - exp(-(t - step_at_s) / tau_s));
+    if (t < step_at_s)
+        return 0.0;
+    double u = t - step_at_s;
+    if (!second_order)
+        return size * (1.0 - exp(-u / tau_s));
+    double k = sqrt(1.0 - ZETA * ZETA), wd = WN_RAD_S * k;
+    return size * (1.0 - exp(-ZETA * WN_RAD_S * u) * (cos(wd * u) + ZETA / k * sin(wd * u)));
 }
 
 /* y(t) sampled at rate_hz for n = duration * rate steps (as run.c), or until stop_s. */
@@ -92,10 +102,11 @@ static void check_step_one_second_before_end(double rate_hz)
           m.settling_time_s, m.not_measured);
     /* the rise was seen: its figures are real */
     CHECK_NEAR(m.rise_time_s, tau_s * log(9.0), 1.5 / rate_hz, "step at 9 s: rise time");
-    CHECK(m.overshoot_pct == 0.0, "step at 9 s: a first-order rise has no overshoot (%g)",
-          m.overshoot_pct);
-    CHECK(!says(&m, "rise_time_s") && !says(&m, "overshoot_pct"),
-          "step at 9 s: no reason for what was measured");
+    /* still creeping up to its target, not settled: its peak is not known yet */
+    CHECK(isnan(m.overshoot_pct) && says(&m, "overshoot_pct: the run ended before its peak"),
+          "%g Hz: step at 9 s: an unsettled first-order rise has no known overshoot (%g, "
+          "\"%s\")", rate_hz, m.overshoot_pct, m.not_measured);
+    CHECK(!says(&m, "rise_time_s"), "step at 9 s: no reason for what was measured");
     check_json(&m, "steady_state_error", "step at 9 s");
 
     /* two samples earlier: a last second wholly after the step */
@@ -141,7 +152,7 @@ static void check_step_at_end(void)
     step_at_s = 9.99;
     alt.step_time_s = alt.window_start_s = step_at_s;
     m = run(&alt, 10.0, 100.0, INFINITY, false);
-    CHECK(isnan(m.overshoot_pct) && says(&m, "overshoot_pct: y did not reach 90 % of the step"),
+    CHECK(isnan(m.overshoot_pct) && says(&m, "overshoot_pct: the run ended before its peak"),
           "one sample after the step: overshoot unknown, and why (%g, \"%s\")",
           m.overshoot_pct, m.not_measured);
     CHECK(isnan(m.rise_time_s) && says(&m, "rise_time_s: y did not reach 10 % of the step"),
@@ -149,6 +160,30 @@ static void check_step_at_end(void)
     CHECK(isnan(m.settling_time_s) && isnan(m.steady_state_error) && isnan(m.step_error),
           "one sample after the step: neither settled nor steady");
     CHECK(!isnan(m.rms_error), "one sample after the step: its rms error is that sample's");
+}
+
+/* A response cut off past its target but still rising (as `sim --scenario step-roll
+ * --duration 4 --set step_time_s=3.7`) has not shown its peak: no overshoot of 0 from
+ * it. Cut after the peak it has its overshoot. */
+static void check_cut_before_peak(void)
+{
+    size = 1.0;
+    step_at_s = 3.0;
+    second_order = true;
+    exp_metric_def_t alt = step_def("alt_m", 3.0, 1.0);
+    metrics_t m = run(&alt, 10.0, 100.0, 3.3, false); /* y = 1.12, rising */
+    CHECK(!isnan(m.rise_time_s), "cut 0.3 s after the step: it rose (%g)", m.rise_time_s);
+    CHECK(isnan(m.overshoot_pct) && says(&m, "overshoot_pct: the run ended before its peak"),
+          "cut past the target before the peak: overshoot unknown, and why (%g, \"%s\")",
+          m.overshoot_pct, m.not_measured);
+    m = run(&alt, 10.0, 100.0, 3.2, false); /* past 90 %, short of the target */
+    CHECK(isnan(m.overshoot_pct), "cut short of the target: overshoot unknown (%g)",
+          m.overshoot_pct);
+    m = run(&alt, 10.0, 100.0, 3.6, false);
+    CHECK_NEAR(m.overshoot_pct, 100.0 * exp(-ZETA * M_PI / sqrt(1 - ZETA * ZETA)), 0.5,
+               "cut after the peak: its overshoot");
+    CHECK(!says(&m, "overshoot_pct"), "cut after the peak: no reason for overshoot");
+    second_order = false;
 }
 
 /* A step at 0 has no half second before it: measured from the nominal `from`, where
@@ -197,6 +232,7 @@ static void check_hover_windows(void)
 
 int main(void)
 {
+    check_cut_before_peak();
     check_step_one_second_before_end(100.0);
     check_step_one_second_before_end(300.0);
     check_stopped_one_second_after_step();
