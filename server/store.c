@@ -335,13 +335,18 @@ static int classify(sqlite3 *db, const char *path, int64_t *version_out, char *e
 {
     int64_t app_id = 0, version = 0, n_objects = 0;
     char why[256];
-    if (read_int(db, "SELECT count(*) FROM sqlite_schema", &n_objects, why, sizeof why) ||
-        read_int(db, "PRAGMA application_id", &app_id, why, sizeof why) ||
-        read_int(db, "PRAGMA user_version", &version, why, sizeof why)) {
+    int rc = read_int(db, "SELECT count(*) FROM sqlite_schema", &n_objects, why, sizeof why);
+    if (!rc)
+        rc = read_int(db, "PRAGMA application_id", &app_id, why, sizeof why);
+    if (!rc)
+        rc = read_int(db, "PRAGMA user_version", &version, why, sizeof why);
+    if (rc) {
         if (sqlite3_errcode(db) == SQLITE_NOTADB)
             return store_fail(err, errlen, STORE_BAD_INPUT,
                               "%s is not a database (not an SQLite file)", path);
-        return store_fail(err, errlen, STORE_ERR, "cannot read %s: %s", path, why);
+        /* (a first read makes the wal-index, FILE-shm: on a full disk it finds no room) */
+        return store_fail(err, errlen, rc == STORE_DISK_FULL ? STORE_DISK_FULL : STORE_ERR,
+                          "cannot read %s: %s", path, why);
     }
     if (app_id == 0 && n_objects == 0) {
         *version_out = 0;
@@ -820,6 +825,87 @@ int store_open_flags(store_t **out, const char *path, unsigned flags, char *err,
     return store_open_watched(out, path, flags, NULL, err, errlen);
 }
 
+/* The ballast files beside the store that are there now ("h.db-reserve, h.db-reserve-3"),
+ * for an error that says what holds the disk's last room; "" when none. */
+static void ballast_names(const char *db_path, char *out, size_t len)
+{
+    char base[4096], dir[4096];
+    reserve_path(db_path, base, sizeof base);
+    const char *slash = strrchr(base, '/');
+    const char *name = slash ? slash + 1 : base;
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else
+        snprintf(dir, sizeof dir, "%.*s", slash == base ? 1 : (int)(slash - base), base);
+    size_t n = 0, name_len = strlen(name);
+    out[0] = '\0';
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    while (d && (e = readdir(d))) {
+        if (strncmp(e->d_name, name, name_len) != 0 ||
+            (e->d_name[name_len] && e->d_name[name_len] != '-'))
+            continue;
+        int k = snprintf(out + n, len - n, "%s%.*s%s", n ? ", " : "",
+                         (int)(name - base), base, e->d_name);
+        if (k < 0 || (size_t)k >= len - n)
+            break;
+        n += (size_t)k;
+    }
+    if (d)
+        closedir(d);
+}
+
+/* Back to a handle with nothing opened, for another try at the open. */
+static void open_reset(store_t *st)
+{
+    sqlite3_close(st->db);
+    st->db = NULL;
+    st->read_only = false;
+    st->warning[0] = '\0';
+    st->recovered = 0;
+}
+
+static bool is_full(const store_t *st, int rc)
+{
+    return rc == STORE_DISK_FULL || (st->db && (sqlite3_errcode(st->db) & 0xff) == SQLITE_FULL);
+}
+
+/* A query's or serve's open on a full disk (even its wal-index, FILE-shm, finds no room
+ * when it is missing): the store's ballast (FILE-reserve, never a run's own, which a
+ * live run's end needs) is given up for the open and made again where there is room
+ * after it; if even that is not enough, the store is read as a read-only one. A
+ * run's open fails as it did: a run cannot be stored there. */
+static int open_on_full_disk(store_t *st, unsigned flags, int rc, char *err, size_t errlen)
+{
+    char reserve[4096];
+    reserve_path(st->path, reserve, sizeof reserve);
+    bool had_ballast = access(reserve, F_OK) == 0;
+    if (had_ballast) {
+        open_reset(st);
+        store_reserve_release(st->path);
+        rc = open_checked(st, flags, err, errlen);
+        store_reserve_make(st->path); /* no room: the next run's creation says so */
+        if (!rc || !is_full(st, rc))
+            return rc;
+    }
+    char file[4096];
+    if (store_link_target(st->path, file, sizeof file) == 0) {
+        open_reset(st);
+        char why[256];
+        if (open_read_only(st, file, "the disk is full", flags, why, sizeof why) == STORE_OK)
+            return STORE_OK;
+        open_reset(st);
+    }
+    char names[1024];
+    ballast_names(st->path, names, sizeof names);
+    char why[256];
+    snprintf(why, sizeof why, "%s", err);
+    return store_fail(err, errlen, STORE_DISK_FULL, "%s (%s; %s)", why,
+                      had_ballast ? "even with the store's ballast given up"
+                                  : "the store has no ballast to give up",
+                      names[0] ? names : "no ballast files beside it");
+}
+
 int store_open_watched(store_t **out, const char *path, unsigned flags,
                        const atomic_bool *stop, char *err, size_t errlen)
 {
@@ -842,6 +928,8 @@ int store_open_watched(store_t **out, const char *path, unsigned flags,
     if (env_pages && *env_pages && hook_number(env_pages, 1, LLONG_MAX, &pages))
         st->max_pages = pages;
     int rc = open_checked(st, flags, err, errlen);
+    if (rc && !(flags & STORE_OPEN_RUN) && is_full(st, rc))
+        rc = open_on_full_disk(st, flags, rc, err, errlen);
     if (rc == STORE_ERR || rc == STORE_DISK_FULL || rc == STORE_IO_ERROR) {
         /* The machine's trouble (I/O, a full disk): said as the store's. */
         char why[256];
