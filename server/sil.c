@@ -74,12 +74,12 @@ int sil_param_check(const char *name, double value, int *known, char *err, size_
     bool finite = isfinite(value) && fabs(value) <= FLT_MAX;
     float f = finite ? (float)value : 0.0f;
     if (!finite || f < info.min || f > info.max) {
-        snprintf(err, errlen, "flight gain %s=%g out of range (%.9g to %.9g)", info.name, value,
+        snprintf(err, errlen, "flight gain %s=%.9g out of range (%.9g to %.9g)", info.name, value,
                  sil_float_shortest(info.min), sil_float_shortest(info.max));
         return -1;
     }
     if (sil_param_integer(info.name) && value != floor(value)) {
-        snprintf(err, errlen, "flight gain %s=%g is not a whole number (%.9g to %.9g)",
+        snprintf(err, errlen, "flight gain %s=%.9g is not a whole number (%.9g to %.9g)",
                  info.name, value, sil_float_shortest(info.min), sil_float_shortest(info.max));
         return -1;
     }

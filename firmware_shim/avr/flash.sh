@@ -111,8 +111,12 @@ esac
 avrdude -p atmega2560 -c wiring -P "$port" -b 115200 -D -U "flash:w:$hex:i"
 rc=$?
 if [ "$rc" -ne 0 ]; then
+  # (another user's process on the port is seen by root only)
+  if [ "$(id -u)" -eq 0 ]; then check="check 'fuser -v $port'"
+  else check="check 'sudo fuser -v $port' (without root, other users' programs are not seen)"
+  fi
   echo "flash: avrdude failed (exit $rc). Another program may hold $port (ModemManager," \
-       "a ground station) that fuser cannot see without root: check 'sudo fuser -v $port'." \
+       "a ground station): $check." \
        "Or the board is not in its bootloader: unplug and replug the USB cable, then flash again." >&2
 fi
 exit "$rc"

@@ -1495,8 +1495,8 @@ def test_flash():
     """firmware_shim/avr/flash.sh refuses what is not a serial port it may open, each
     with its own message, before avrdude runs; says which link rate the hex speaks
     (HEX.baud from mk/firmware.mk); and when avrdude fails, its exit code comes back
-    with a hint at what fuser cannot see (ModemManager, another user's ground station)
-    and at the bootloader. avrdude itself is a stand-in here (a real one waits 30 s on
+    with a hint at another program on the port (ModemManager, a ground station; `sudo
+    fuser -v` when not root, `fuser -v` as root) and at the bootloader. avrdude itself is a stand-in here (a real one waits 30 s on
     a pty that never answers)."""
     import tempfile
     flash = os.path.join(ROOT, 'firmware_shim', 'avr', 'flash.sh')
@@ -1544,7 +1544,10 @@ def test_flash():
         rc, out, err, ran = run(name, hexcopy, rc=1)
         with open(os.path.join(tmp, 'args')) as f:
             args = f.read().split()
-        R.check(rc == 1 and ran and 'sudo fuser -v %s' % name in err and 'ModemManager' in err
+        # the hint is worded for who runs it: root sees every user's programs itself
+        hint = ('fuser -v %s' if os.getuid() == 0 else 'sudo fuser -v %s') % name
+        R.check(rc == 1 and ran and hint in err and ('sudo' in err) == (os.getuid() != 0)
+                and 'ModemManager' in err
                 and 'bootloader' in err, 'flash: avrdude failing gives its exit code and the hint (exit %s: %s)'
                 % (rc, err.strip()[:160]))
         R.check(args[args.index('-P') + 1] == name and args[args.index('-b') + 1] == '115200' and '-D' in args
