@@ -258,9 +258,15 @@ void metrics_result(const metrics_acc_t *m, metrics_t *out)
     if (isnan(ended_s))
         ended_s = 0; /* no sample at all */
     if (d->has_step && isnan(m->first_t_after)) {
-        say(out, "rise_time_s, overshoot_pct, settling_time_s, steady_state_error, "
-            "step_error, rms_error", "the step at %g s is at or after the run's end (%g s): "
-            "no response to measure", d->step_time_s, ended_s);
+        /* (rms_error too: a step's window starts at the step, so it has no sample) */
+        const char *names = "rise_time_s, overshoot_pct, settling_time_s, "
+                            "steady_state_error, step_error, rms_error";
+        if (d->step_time_s < ended_s && !isnan(m->last_t)) /* between the last sample and the end */
+            say(out, names, "the step at %g s is after the last sample (%g s): no response "
+                "to measure", d->step_time_s, m->last_t);
+        else
+            say(out, names, "the step at %g s is at or after the run's end (%g s): no "
+                "response to measure", d->step_time_s, ended_s);
         return;
     }
     if (m->sq_n)

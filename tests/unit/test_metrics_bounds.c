@@ -148,6 +148,16 @@ static void check_step_at_end(void)
           "step at the end: why (\"%s\")", m.not_measured);
     check_json(&m, "overshoot_pct", "step at the end");
 
+    /* a step between the last sample (9.99 s) and the planned end: after the last sample */
+    step_at_s = 9.995;
+    alt.step_time_s = alt.window_start_s = step_at_s;
+    m = run(&alt, 10.0, 100.0, INFINITY, false);
+    CHECK(isnan(m.rise_time_s) && isnan(m.overshoot_pct) && isnan(m.rms_error) &&
+          says(&m, "the step at 9.995 s is after the last sample (9.99 s): no response to "
+                   "measure"),
+          "a step after the last sample: no metric, and said so (\"%s\")", m.not_measured);
+    CHECK(!says(&m, "at or after the run's end"), "not said to be at the run's end");
+
     /* one sample after the step: y has not moved; no "0 % overshoot" from it */
     step_at_s = 9.99;
     alt.step_time_s = alt.window_start_s = step_at_s;
