@@ -74,12 +74,14 @@ check "vboard frozen mid-run: board silent ($(reason "$DB" "$id"))" \
 check "vboard frozen mid-run: over within 3.5 s (${dt} ms; was 10 s)" le "$dt" 3500
 check "vboard frozen mid-run: rows kept" gt "$(field "$DB" "$id" samples)" 50
 check "vboard frozen mid-run: the frozen vboard reaped" gone "$VB"
-# In real time the link's write deadline notices first; the reason says the board
-# stopped reading.
+# In real time the frames the frozen board leaves unanswered soon pass the bound on
+# frames in flight, so the steps after them are skipped (a frame every 40 ms still
+# goes): its 2 s of silence end the run, or, where the link's buffer fills first, the
+# write deadline; the reason says which.
 freeze_mid_run --realtime
 check "vboard frozen in real time: aborted" eq "$(field "$DB" "$id" status)" aborted
-check "vboard frozen in real time: the board stopped reading ($(reason "$DB" "$id"))" \
-  grep -q "^link lost: the board stopped reading its link (the virtual board: wrote [0-9]* of [0-9]* bytes before the deadline)" <<<"$(reason "$DB" "$id")"
+check "vboard frozen in real time: board silent or stopped reading ($(reason "$DB" "$id"))" \
+  grep -q "^\(link lost: the board stopped reading its link (the virtual board: wrote [0-9]* of [0-9]* bytes before the deadline)\|board silent: no answer for 2 s\)" <<<"$(reason "$DB" "$id")"
 check "vboard frozen in real time: over within 3.5 s (${dt} ms)" le "$dt" 3500
 check "vboard frozen in real time: the frozen vboard reaped" gone "$VB"
 
