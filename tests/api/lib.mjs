@@ -119,3 +119,39 @@ export async function waitFinal(base, id, ms = 60000) {
   }
   return last;
 }
+
+// A run's live stream (server-sent events), read with node:http: onEvent(name, data)
+// for each event, data parsed from JSON; the stream is closed when it returns true,
+// when the server ends it, or after ms. Resolves with how it ended: 'stopped' (onEvent
+// said so), 'ended' (the server closed it) or 'timeout'.
+export function liveEvents(base, id, onEvent, ms = 30000) {
+  return new Promise((resolve, reject) => {
+    const u = new URL(base);
+    let timer = null, done = false;
+    const finish = (how, req) => {
+      if (done) return;
+      done = true;
+      clearTimeout(timer);
+      if (req) req.destroy();
+      resolve(how);
+    };
+    const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
+      let buf = '';
+      res.setEncoding('utf8');
+      res.on('data', chunk => {
+        buf += chunk;
+        let at;
+        while (!done && (at = buf.indexOf('\n\n')) >= 0) {
+          const block = buf.slice(0, at);
+          buf = buf.slice(at + 2);
+          const ev = /^event: (.*)$/m.exec(block)?.[1];
+          const data = /^data: (.*)$/m.exec(block)?.[1];
+          if (ev && onEvent(ev, data === undefined ? null : JSON.parse(data))) finish('stopped', req);
+        }
+      });
+      res.on('end', () => finish('ended'));
+    });
+    req.on('error', err => { if (err.code === 'ECONNRESET') finish('ended'); else if (!done) { done = true; clearTimeout(timer); reject(err); } });
+    timer = setTimeout(() => finish('timeout', req), ms);
+  });
+}

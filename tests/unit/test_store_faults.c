@@ -14,6 +14,7 @@
  *   store reopens intact;
  * - files that are not a hilbench store: refused with one line and left untouched. */
 #include "check.h"
+#include "fill_disk.h"
 #include "store.h"
 
 #include <errno.h>
@@ -615,22 +616,6 @@ out:
         printf("umount %s: %s\n", mnt, strerror(errno));
 }
 
-/* Writes zeros to path until the disk refuses: the disk stays full for what follows. */
-static void fill_disk(const char *path)
-{
-    FILE *f = fopen(path, "wb");
-    if (!f)
-        return;
-    static char block[4096];
-    while (fwrite(block, 1, sizeof block, f) == sizeof block)
-        ;
-    fclose(f);
-    f = fopen(path, "ab"); /* the last partial block, a byte at a time */
-    while (f && fputc(0, f) != EOF && fflush(f) == 0)
-        ;
-    if (f)
-        fclose(f);
-}
 
 /* A disk that fills up and stays full, on a real small filesystem (root only): the
  * end of a run still gets stored (the store releases its ballast and tries again), a

@@ -9,6 +9,7 @@
  * reader's snapshot keeps the WAL from starting over, so each end needs new room on
  * the disk, as on a disk the runs' rows filled. */
 #include "check.h"
+#include "fill_disk.h"
 #include "store.h"
 
 #include <errno.h>
@@ -22,22 +23,6 @@
 
 static char err[256];
 
-/* Writes zeros to path until the disk refuses: the disk stays full for what follows. */
-static void fill_disk(const char *path)
-{
-    FILE *f = fopen(path, "ab");
-    if (!f)
-        return;
-    static char block[4096];
-    while (fwrite(block, 1, sizeof block, f) == sizeof block)
-        ;
-    fclose(f);
-    f = fopen(path, "ab"); /* the last partial block, a byte at a time */
-    while (f && fputc(0, f) != EOF && fflush(f) == 0)
-        ;
-    if (f)
-        fclose(f);
-}
 
 static bool exists(const char *path)
 {

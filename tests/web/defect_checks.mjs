@@ -17,33 +17,16 @@
 // left; on a phone the compare table says it scrolls, legends keep label, colon and
 // value together, and a chip's × is a 32 px target.
 import fs from 'node:fs';
-import http from 'node:http';
-import { check, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
+import { check, liveEvents, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 
 const post = (srv, body) => request(srv.base, { method: 'POST', path: '/api/experiments', body });
 
-// The first `samples` event of a run's live stream, read with node:http.
-function firstSamplesEvent(srv, id, ms = 10000) {
-  return new Promise((resolve, reject) => {
-    const u = new URL(srv.base);
-    const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
-      let buf = '';
-      res.setEncoding('utf8');
-      res.on('data', chunk => {
-        buf += chunk;
-        let at;
-        while ((at = buf.indexOf('\n\n')) >= 0) {
-          const block = buf.slice(0, at);
-          buf = buf.slice(at + 2);
-          const ev = /^event: (.*)$/m.exec(block)?.[1];
-          const data = /^data: (.*)$/m.exec(block)?.[1];
-          if (ev === 'samples') { req.destroy(); resolve(JSON.parse(data)); return; }
-        }
-      });
-    });
-    req.on('error', err => { if (err.code !== 'ECONNRESET') reject(err); });
-    setTimeout(() => { req.destroy(); reject(new Error('no samples event')); }, ms);
-  });
+// The first `samples` event of a run's live stream.
+async function firstSamplesEvent(srv, id, ms = 10000) {
+  let first = null;
+  await liveEvents(srv.base, id, (ev, data) => { if (ev === 'samples') first = data; return first !== null; }, ms);
+  if (first === null) throw new Error('no samples event');
+  return first;
 }
 
 const near = (a, b) => a === b || (a !== null && b !== null && Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(b)));

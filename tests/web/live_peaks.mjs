@@ -13,42 +13,24 @@
 //     reads; store_samples_since): the same, at most 200 points an event.
 // Prints "N passed, N failed"; exits non-zero on failure. Every child is killed.
 import fs from 'node:fs';
-import http from 'node:http';
 import path from 'node:path';
 import os from 'node:os';
 import { spawn } from 'node:child_process';
-import { BIN, ROOT, check, request, sleep, startServer, summary, waitFinal } from '../api/lib.mjs';
+import { BIN, ROOT, check, liveEvents, request, sleep, startServer, summary, waitFinal } from '../api/lib.mjs';
 
 const children = new Set(); // killed by the watchdog too
 const RATE = 500, DURATION = 4, OLD_STRIDE = 10; // OLD_STRIDE: round(RATE / 50)
 
 // Every event of a run's live stream until `end` (or ms): {samples: [...], end}.
-function readStream(base, id, ms = 30000) {
-  return new Promise((resolve, reject) => {
-    const u = new URL(base);
-    const got = { samples: [], end: null, events: 0 };
-    let timer = null;
-    const req = http.get({ host: u.hostname, port: u.port, path: `/api/experiments/${id}/live` }, res => {
-      let buf = '';
-      res.setEncoding('utf8');
-      res.on('data', chunk => {
-        buf += chunk;
-        let at;
-        while ((at = buf.indexOf('\n\n')) >= 0) {
-          const block = buf.slice(0, at);
-          buf = buf.slice(at + 2);
-          const ev = /^event: (.*)$/m.exec(block)?.[1];
-          const data = /^data: (.*)$/m.exec(block)?.[1];
-          got.events++;
-          if (ev === 'samples') got.samples.push(JSON.parse(data));
-          if (ev === 'end') { got.end = JSON.parse(data); clearTimeout(timer); req.destroy(); resolve(got); return; }
-        }
-      });
-      res.on('end', () => { clearTimeout(timer); resolve(got); });
-    });
-    req.on('error', err => { clearTimeout(timer); if (err.code === 'ECONNRESET') resolve(got); else reject(err); });
-    timer = setTimeout(() => { req.destroy(); resolve(got); }, ms);
-  });
+async function readStream(base, id, ms = 30000) {
+  const got = { samples: [], end: null, events: 0 };
+  await liveEvents(base, id, (ev, data) => {
+    got.events++;
+    if (ev === 'samples') got.samples.push(data);
+    if (ev === 'end') { got.end = data; return true; }
+    return false;
+  }, ms);
+  return got;
 }
 
 const near = (a, b) => a === b || Math.abs(a - b) <= 1e-9 * Math.max(1, Math.abs(b));
