@@ -40,9 +40,9 @@
  * wrapped to +-pi, and the settling band is measured the same way; so a step that ends
  * the other way round (-180 deg for +180) still settles with no error, though its rise
  * time, which follows the step's direction, is then NaN. A step at or after the run's
- * end has none of these (no sample after it); one before half a second has passed is
- * measured from the nominal `from` for want of samples before it (where every
- * scenario starts the plant). Each metric that applies but is NaN has its reason in
+ * end has none of these (no sample after it); one at t = 0 is measured from the
+ * nominal `from` for want of samples before it (where every scenario starts the
+ * plant), one before half a second from the mean of the samples it has. Each metric that applies but is NaN has its reason in
  * metrics_t.not_measured ("NAMES: WHY; ..."), which the run stores as a note
  * event (the JSON holds numbers only). Everything is online and O(1) per sample; what
  * a run keeps is its last second of errors (a fixed ring). wall_s and the link metrics
