@@ -466,9 +466,23 @@ static bool param_answered(const hil_run_t *h, const void *arg)
     return h->s.param_watch.matched > 0 || h->s.param_watch.mismatched > w->mismatched_before;
 }
 
+/* Two values as text, with enough digits to tell them apart (a value a few ULPs off
+ * the one asked reads the same at %g). */
+static void two_values(char *a, char *b, size_t len, float x, float y)
+{
+    snprintf(a, len, "%g", (double)x);
+    snprintf(b, len, "%g", (double)y);
+    if (strcmp(a, b) == 0) {
+        snprintf(a, len, "%.9g", (double)x);
+        snprintf(b, len, "%.9g", (double)y);
+    }
+}
+
 /* PARAM_SET one gain and check the value the board reports back; resent, waiting
  * longer each time, while no PARAM_VALUE for it comes (either frame may be lost).
- * A PARAM_VALUE with the value sent confirms it; one with another value may be an
+ * A PARAM_VALUE that confirms the value sent (hil_param_confirms: the same float to a
+ * few ULPs, or the same whole number on an integer parameter) confirms it, and the
+ * value as the board said it is the one recorded; one with another value may be an
  * older answer still on the link, so the value is asked again, and the board is
  * said to have kept another value only when two PARAM_SETs in a row are answered
  * with the same other value and none with the value sent. */
@@ -498,18 +512,25 @@ static int set_param(hil_run_t *h, const char *name, float want)
         }
     }
     bool matched = h->s.param_watch.matched > 0;
+    float got = h->s.param_watch.got;
+    bool other_whole = hil_param_type_is_integer(h->s.param_watch.other_type);
     hil_param_watch(&h->s, NULL, 0.0f);
     if (r < 0)
         return -1;
     if (matched) {
-        /* the confirmed value, whatever older answer the dictionary last took in */
-        json_object_set_new(h->s.params, name, json_real(want));
+        /* the confirmed value as the board holds it, whatever older answer the
+         * dictionary last took in */
+        json_object_set_new(h->s.params, name, json_real(got));
         return 0;
     }
+    char a[32], b[32];
     if (same_other >= 2) {
-        snprintf(h->reason, sizeof h->reason,
-                 "the board kept %.16s = %g, not %g as asked (out of its range?)", name,
-                 (double)other, (double)want);
+        two_values(a, b, sizeof a, other, want);
+        snprintf(h->reason, sizeof h->reason, "the board kept %.16s = %s, not %s as asked (%s)",
+                 name, a, b,
+                 other_whole && nearbyintf(want) != want
+                     ? "an integer parameter on the board: it holds whole numbers"
+                     : "out of its range?");
         return -1;
     }
     bool said = h->s.texts > texts_before; /* what it said since the PARAM_SET */
@@ -548,7 +569,8 @@ static int sync_gains(hil_run_t *h)
             break;
         json_t *have = json_object_get(h->s.params, name);
         float target = (float)json_number_value(v);
-        if (!have || (float)json_number_value(have) != target)
+        if (!have || !hil_param_confirms(target, (float)json_number_value(have),
+                                         hil_param_type(&h->s, name)))
             r = set_param(h, name, target) == 0 ? 1 : -1;
     }
     json_decref(want);

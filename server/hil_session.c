@@ -30,6 +30,7 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->board_sysid = 1;
     s->board_compid = 1;
     s->params = json_object();
+    s->param_types = json_object();
     s->param_count = -1;
     s->board_rx_overruns = s->board_rx_overruns_first = -1;
     s->clock_t_s = NAN;
@@ -38,7 +39,8 @@ void hil_session_init(hil_session_t *s, link_t *link)
 void hil_session_free(hil_session_t *s)
 {
     json_decref(s->params);
-    s->params = NULL;
+    json_decref(s->param_types);
+    s->params = s->param_types = NULL;
 }
 
 /* ---- receiving ---------------------------------------------------------------- */
@@ -91,6 +93,44 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
         s->on_answer(s->on_answer_ctx, &a);
 }
 
+/* A float's place on the number line in units in the last place: adjacent floats are
+ * one apart, +0 and -0 the same. */
+static int64_t ulp_index(float x)
+{
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return (u & 0x80000000u) ? -(int64_t)(u & 0x7fffffffu) : (int64_t)u;
+}
+
+static bool within_ulps(float a, float b)
+{
+    if (isnan(a) || isnan(b))
+        return false;
+    if (a == b)
+        return true; /* infinities, and +0 / -0 */
+    if (isinf(a) || isinf(b))
+        return false;
+    int64_t d = ulp_index(a) - ulp_index(b);
+    return (d < 0 ? -d : d) <= HIL_PARAM_ULPS;
+}
+
+bool hil_param_confirms(float want, float got, uint8_t type)
+{
+    if (!hil_param_type_is_integer(type))
+        return within_ulps(want, got);
+    if (!isfinite(want))
+        return false;
+    /* whole values: ints past 2^24 reach a float a rounding away, hence ULPs again */
+    float whole = nearbyintf(want);
+    return within_ulps(want, whole) && within_ulps(got, whole);
+}
+
+uint8_t hil_param_type(const hil_session_t *s, const char *name)
+{
+    json_t *t = json_object_get(s->param_types, name);
+    return json_is_integer(t) ? (uint8_t)json_integer_value(t) : HIL_MAV_PARAM_TYPE_REAL32;
+}
+
 static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
 {
     mavlink_param_value_t m;
@@ -104,13 +144,20 @@ static void on_param_value(hil_session_t *s, const mavlink_frame_t *f)
         json_real_set(have, m.param_value); /* in place: no allocation */
     else if (!s->no_alloc)
         json_object_set_new(s->params, name, json_real(m.param_value));
+    json_t *type = json_object_get(s->param_types, name);
+    if (json_is_integer(type))
+        json_integer_set(type, m.param_type);
+    else if (!s->no_alloc)
+        json_object_set_new(s->param_types, name, json_integer(m.param_type));
     snprintf(s->last_param, sizeof s->last_param, "%s", name);
     if (s->param_watch.name[0] && strcmp(name, s->param_watch.name) == 0) {
-        if (m.param_value == s->param_watch.want) {
-            s->param_watch.matched++;
+        if (hil_param_confirms(s->param_watch.want, m.param_value, m.param_type)) {
+            if (!s->param_watch.matched++)
+                s->param_watch.got = m.param_value;
         } else {
             s->param_watch.mismatched++;
             s->param_watch.other = m.param_value;
+            s->param_watch.other_type = m.param_type;
         }
     }
     if (m.param_index == 0)

@@ -89,6 +89,7 @@ struct hil_session {
     uint8_t ack_result;
 
     json_t *params;                 /* name -> value, as the board reported them */
+    json_t *param_types;            /* name -> its MAV_PARAM_TYPE as the board said it */
     uint64_t param_values;          /* PARAM_VALUEs received */
     int param_count;                /* the board's count, -1 until known */
     /* the list's ends: a PARAM_VALUE of the last index after one of index 0 since the
@@ -104,7 +105,9 @@ struct hil_session {
         char name[17];              /* "" when none */
         float want;
         uint64_t matched, mismatched;
+        float got;                  /* the first confirming value, as the board said it */
         float other;                /* the newest mismatching value */
+        uint8_t other_type;         /* ...and its MAV_PARAM_TYPE */
     } param_watch;
 
     char last_text[51];             /* newest STATUSTEXT */
@@ -168,8 +171,20 @@ int hil_send_gps(hil_session_t *s, const sensor_frame_t *f, uint64_t time_usec);
 int hil_send_command(hil_session_t *s, uint16_t command, const float param[7],
                      uint8_t confirmation);
 int hil_send_param_set(hil_session_t *s, const char *name, float value);
-/* Counts NAME's PARAM_VALUEs from now on as carrying WANT or not (param_watch); a
- * NULL name stops it. */
+/* Whether a PARAM_VALUE of GOT (of MAV_PARAM_TYPE type) confirms a PARAM_SET of WANT:
+ * the board holds what was asked, as near as its storage can. A float parameter
+ * confirms within HIL_PARAM_ULPS units in the last place (a board that takes the value
+ * through another float path, a decimal text or a double, lands a rounding away); an
+ * integer-typed one (ArduPilot's AP_Int8/16/32, types 1..8) by its whole value, so a
+ * WANT that is no whole number never confirms on it; NaN never confirms. */
+#define HIL_PARAM_ULPS 4
+#define HIL_MAV_PARAM_TYPE_REAL32 9
+bool hil_param_confirms(float want, float got, uint8_t type);
+static inline bool hil_param_type_is_integer(uint8_t type) { return type >= 1 && type <= 8; }
+/* The type the board gave NAME in its PARAM_VALUEs (REAL32 until it said one). */
+uint8_t hil_param_type(const hil_session_t *s, const char *name);
+/* Counts NAME's PARAM_VALUEs from now on as confirming WANT or not (param_watch, by
+ * hil_param_confirms); a NULL name stops it. */
 void hil_param_watch(hil_session_t *s, const char *name, float want);
 int hil_send_param_request_list(hil_session_t *s);
 /* Attitude (and collective thrust, 0..1) target; with alt_hold also the altitude.

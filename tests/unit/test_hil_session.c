@@ -1,11 +1,14 @@
 /* test_hil_session.c — the server's side of the MAVLink conversation, over an in-memory
  * link: what the board says is remembered (its messages with severity and run time,
  * its attitude and altitude estimates carried by the answer that follows them,
- * parameters), and once no_alloc is set (the real-time thread's rule) parsing
+ * parameters, and when a PARAM_VALUE confirms a PARAM_SET: to a few ULPs, or by its
+ * whole value on an integer parameter), and once no_alloc is set (the real-time thread's rule) parsing
  * allocates nothing: counted through jansson's allocator, which is what the session
  * used to allocate board messages and parameters with. */
 #include "check.h"
 
+#include <float.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -49,6 +52,13 @@ static void param_at(const char *name, float v, uint16_t index, uint16_t count)
 {
     mavlink_param_value_t m = { .param_value = v, .param_count = count, .param_index = index,
                                 .param_type = 9 };
+    memcpy(m.param_id, name, strlen(name) < sizeof m.param_id ? strlen(name) : sizeof m.param_id);
+    board_says(MAVLINK_MSG_ID_PARAM_VALUE, &m);
+}
+
+static void param_typed(const char *name, float v, uint8_t type)
+{
+    mavlink_param_value_t m = { .param_value = v, .param_count = 40, .param_type = type };
     memcpy(m.param_id, name, strlen(name) < sizeof m.param_id ? strlen(name) : sizeof m.param_id);
     board_says(MAVLINK_MSG_ID_PARAM_VALUE, &m);
 }
@@ -166,6 +176,80 @@ static void test_param_watch(hil_session_t *s)
           "no watch: nothing counted");
 }
 
+/* Which read-backs confirm a PARAM_SET: a board that rounds confirms, one that holds
+ * another value (clamped, refused) does not. */
+static void test_param_confirms(void)
+{
+    const uint8_t real = HIL_MAV_PARAM_TYPE_REAL32, int16 = 4, int32 = 6;
+    float tenth = 0.1f;
+    CHECK(hil_param_confirms(tenth, tenth, real), "the same float confirms");
+    CHECK(hil_param_confirms(tenth, (float)(double)0.1, real),
+          "0.1 through a double path confirms");
+    CHECK(hil_param_confirms(tenth, (float)strtod("0.1000000015", NULL), real),
+          "0.1 from a decimal text a digit off confirms");
+    float up = tenth;
+    for (int i = 0; i < HIL_PARAM_ULPS; i++)
+        up = nextafterf(up, 1.0f);
+    CHECK(hil_param_confirms(tenth, up, real), "%d ULPs above confirms", HIL_PARAM_ULPS);
+    CHECK(!hil_param_confirms(tenth, nextafterf(up, 1.0f), real), "%d ULPs above does not",
+          HIL_PARAM_ULPS + 1);
+    CHECK(hil_param_confirms(-0.240088f, nextafterf(-0.240088f, 0.0f), real),
+          "negative values, a ULP towards zero");
+    CHECK(hil_param_confirms(0.0f, -0.0f, real), "+0 and -0");
+    CHECK(hil_param_confirms(0.0f, nextafterf(0.0f, -1.0f), real), "0 and the smallest "
+          "negative denormal (a ULP apart across zero)");
+    CHECK(!hil_param_confirms(1e-20f, -1e-20f, real), "opposite signs away from zero differ");
+    CHECK(!hil_param_confirms(0.2f, 0.1f, real), "a clamped value does not confirm");
+    CHECK(!hil_param_confirms(0.2f, 0.2001f, real), "a value 0.05 %% off does not confirm");
+    CHECK(!hil_param_confirms(NAN, NAN, real), "NaN never confirms, even NaN");
+    CHECK(!hil_param_confirms(0.2f, NAN, real) && !hil_param_confirms(NAN, 0.2f, real),
+          "NaN against a number");
+    CHECK(!hil_param_confirms(INFINITY, FLT_MAX, real), "infinity is not the largest float");
+    CHECK(hil_param_confirms(1100.0f, 1100.0f, int16), "an integer parameter, a whole value");
+    CHECK(!hil_param_confirms(1100.4f, 1100.0f, int16),
+          "an integer parameter asked 1100.4 holds 1100: not confirmed");
+    CHECK(!hil_param_confirms(2.5f, 3.0f, int16) && !hil_param_confirms(2.5f, 2.0f, int16),
+          "2.5 on an integer parameter: neither neighbour confirms");
+    CHECK(!hil_param_confirms(1101.0f, 1100.0f, int16), "another whole value does not confirm");
+    CHECK(hil_param_confirms(16777217.0f, 16777216.0f, int32),
+          "an int32 past 2^24 arrives a float rounding away: confirms");
+    CHECK(!hil_param_confirms(NAN, 0.0f, int16), "NaN never confirms an integer parameter");
+    CHECK(hil_param_confirms(5.0f, 5.0f, 1) && hil_param_confirms(-3.0f, -3.0f, 8),
+          "types 1 (UINT8) .. 8 (INT64) are integers");
+    CHECK(!hil_param_type_is_integer(real) && !hil_param_type_is_integer(10) &&
+              !hil_param_type_is_integer(0),
+          "REAL32, REAL64 and 0 are not");
+}
+
+/* The watch by the same rule, and the type the board gave each name remembered. */
+static void test_param_watch_typed(hil_session_t *s)
+{
+    hil_param_watch(s, "COMPASS_DEC", 0.1f);
+    param_typed("COMPASS_DEC", 0.2f, HIL_MAV_PARAM_TYPE_REAL32);             /* older */
+    param_typed("COMPASS_DEC", nextafterf(0.1f, 1.0f), HIL_MAV_PARAM_TYPE_REAL32); /* rounded */
+    param_typed("COMPASS_DEC", 0.1f, HIL_MAV_PARAM_TYPE_REAL32);
+    CHECK(pump_all(s) == 3, "three PARAM_VALUEs parsed");
+    CHECK(s->param_watch.matched == 2 && s->param_watch.mismatched == 1,
+          "a rounded reply confirms (%llu matched, %llu other)",
+          (unsigned long long)s->param_watch.matched,
+          (unsigned long long)s->param_watch.mismatched);
+    CHECK(s->param_watch.got == nextafterf(0.1f, 1.0f),
+          "the value as the board first confirmed it is kept (%.9g)", (double)s->param_watch.got);
+    hil_param_watch(s, "MOT_PWM_MIN", 1150.4f);
+    param_typed("MOT_PWM_MIN", 1150.0f, 4 /* INT16 */);
+    CHECK(pump_all(s) == 1 && s->param_watch.matched == 0 && s->param_watch.mismatched == 1 &&
+              s->param_watch.other == 1150.0f && s->param_watch.other_type == 4,
+          "an integer board's 1150 for 1150.4: another value, of an integer type");
+    CHECK(hil_param_type(s, "MOT_PWM_MIN") == 4, "its type remembered");
+    CHECK(hil_param_type(s, "COMPASS_DEC") == HIL_MAV_PARAM_TYPE_REAL32 &&
+              hil_param_type(s, "NOT_SAID") == HIL_MAV_PARAM_TYPE_REAL32,
+          "REAL32 as said, and for a name never said");
+    hil_param_watch(s, "MOT_PWM_MIN", 1150.0f);
+    param_typed("MOT_PWM_MIN", 1150.0f, 4);
+    CHECK(pump_all(s) == 1 && s->param_watch.matched == 1, "1150 for 1150 on it confirms");
+    hil_param_watch(s, NULL, 0);
+}
+
 /* The list ends at its last index after its first since the request: the tail of an
  * earlier list (no index 0 since) does not end it. */
 static void test_list_end(hil_session_t *s)
@@ -195,6 +279,8 @@ int main(void)
     test_no_alloc(&s);
     test_overflow(&s);
     test_param_watch(&s);
+    test_param_confirms();
+    test_param_watch_typed(&s);
     test_list_end(&s);
     test_cut_then_silence(&s);
     hil_session_free(&s);
