@@ -282,6 +282,8 @@ int hil_setup_frame(hil_run_t *h)
     }
 }
 
+static void record_baud(hil_run_t *h);
+
 int hil_wait_io(hil_run_t *h, int timeout_ms)
 {
     struct pollfd p[2] = { { link_fd(h->board.link), POLLIN, 0 },
@@ -292,6 +294,12 @@ int hil_wait_io(hil_run_t *h, int timeout_ms)
     int r = hil_pump(&h->s, 0) < 0 ? -1 : 0;
     if (!h->messages_deferred)
         hil_store_messages(h);
+    /* the board's baud as soon as it says it in the set-up (its text may come late, or
+     * be lost and come again): the provenance the run's row gets as it begins, and the
+     * warning, then, not only at the end; the step loops take it from the link budget */
+    if (h->s.board_baud != h->baud_recorded && h->step_base == LONG_MAX &&
+        !h->messages_deferred && h->rc.provenance)
+        record_baud(h);
     return r;
 }
 
@@ -430,12 +438,25 @@ static int wait_heartbeat(hil_run_t *h)
     return 0;
 }
 
-/* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
- * the last (some were lost on the link). Complete is not enough: a repeated request
+/* The list is complete, or has stopped coming: no new PARAM_VALUE for HIL_LIST_QUIET
+ * times the longest gap between its values so far, in frames, and at least
+ * HIL_LIST_QUIET_MIN frames (some were lost on the link, or its tail never comes), or
+ * for HIL_LIST_QUIET_MS of wall time. A board that lists slowly (one value every few
+ * frames, as firmware_shim does while armed) is so waited for to the end, not asked
+ * again, which would restart its list each time; a gap counted in frames keeps a
+ * lockstep set-up the same byte stream. Complete is not enough: a repeated request
  * restarts the board's list, whose tail would still be on the link, with the old
  * values, when the PARAM_SETs begin; so the list must also have ended (its last index
  * after its first) since the request. */
-typedef struct list_wait { uint64_t seen; long quiet_frames; uint64_t ends_before; } list_wait_t;
+#define HIL_LIST_QUIET 4
+#define HIL_LIST_QUIET_MIN 25
+#define HIL_LIST_QUIET_MS 3000
+typedef struct list_wait {
+    uint64_t seen;
+    long quiet_frames, max_gap;
+    int64_t heard_ns; /* the newest value's wall time (the request's at first) */
+    uint64_t ends_before;
+} list_wait_t;
 
 static bool params_complete(const hil_run_t *h)
 {
@@ -449,10 +470,19 @@ static bool params_settled(const hil_run_t *h, const void *arg)
         return true;
     if (h->s.param_values != w->seen) {
         w->seen = h->s.param_values;
+        if (w->quiet_frames > w->max_gap)
+            w->max_gap = w->quiet_frames;
         w->quiet_frames = 0;
+        w->heard_ns = now_ns();
         return false;
     }
-    return h->s.param_values > 0 && ++w->quiet_frames > 25;
+    long limit = HIL_LIST_QUIET * w->max_gap;
+    if (limit < HIL_LIST_QUIET_MIN)
+        limit = HIL_LIST_QUIET_MIN;
+    bool wall_quiet = now_ns() - w->heard_ns > (int64_t)HIL_LIST_QUIET_MS * 1000000;
+    /* before the board's first value ever, only the wall-time bound: how long its
+     * list takes to begin is the first gap, not yet known */
+    return (++w->quiet_frames > limit && h->s.param_values > 0) || wall_quiet;
 }
 
 #define HIL_PARAM_ATTEMPTS 10
@@ -556,11 +586,14 @@ static int sync_gains(hil_run_t *h)
     /* the list again while values are missing (lost on the link); what still is
      * missing then is set, and its PARAM_VALUE read, one by one below */
     int r = 0;
+    long max_gap = 0; /* the board's pace, kept from one request to the next */
     for (int round = 0; round < HIL_LIST_ROUNDS && r >= 0 && !params_complete(h); round++) {
-        list_wait_t w = { h->s.param_values, 0, h->s.param_list_ends };
+        list_wait_t w = { h->s.param_values, 0, max_gap, now_ns(), h->s.param_list_ends };
         hil_hold(&h->s);
-        r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, 3000)
+        /* bounded by params_settled's quiet, and the set-up's own allowance */
+        r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, INT_MAX)
                                                      : (hil_link_lost(h), -1);
+        max_gap = w.max_gap;
     }
     const char *name;
     json_t *v;
@@ -645,11 +678,17 @@ static void check_stated_baud(hil_run_t *h)
 /* The run's conditions the request does not say: the link's baud (serial, and the
  * virtual board's simulated USB rate; a tcp: link has none) and the priming length,
  * with where it came from when HILBENCH_PRIME_S set it. */
-static void record_link_and_priming(hil_run_t *h)
+static void record_baud(hil_run_t *h)
 {
     long baud = link_baud(h);
     check_stated_baud(h);
     run_set_provenance(&h->rc, "link_baud", baud > 0 ? json_integer(baud) : json_null());
+    h->baud_recorded = h->s.board_baud;
+}
+
+static void record_link_and_priming(hil_run_t *h)
+{
+    record_baud(h);
     run_set_provenance(&h->rc, "prime_s", json_real(prime_seconds(h)));
     const char *env = getenv("HILBENCH_PRIME_S");
     if (env && *env)
@@ -957,6 +996,7 @@ static void ask_rx_overruns(hil_run_t *h)
     float p[7] = { 1, 0, 0, 0, 0, 0, 0 };
     hil_hold(&h->s);
     h->asked_texts_from = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
+    h->s.build_asked = true; /* the build text it answers with is no reboot */
     if (hil_send_command(&h->s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0 ||
         setup_until_n(h, overrun_text_seen, &before, 20, 500) != 1)
         return;
@@ -1134,6 +1174,25 @@ static void link_metrics(hil_run_t *h, exp_status_t status)
     json_object_set_new(o, "link_bytes_out", json_integer((json_int_t)c.bytes_written));
     if (c.bytes_corrupted)
         json_object_set_new(o, "link_bytes_corrupted", json_integer((json_int_t)c.bytes_corrupted));
+}
+
+/* A board that booted again during the steps (hil_loop.c ends the run with the
+ * reason) keeps the run's firmware_build as the set-up read it: the build whose gains
+ * were confirmed. One that came back as another build says which, in the provenance;
+ * one that rebooted only as the run ended is said in a warning. */
+static void note_reboots(hil_run_t *h, exp_status_t status)
+{
+    if (!h->s.reboots)
+        return;
+    if (strcmp(h->s.reboot_text, h->s.build_id) != 0)
+        run_set_provenance(&h->rc, "firmware_build_after_reboot", json_string(h->s.reboot_text));
+    if (status != EXP_DONE)
+        return;
+    char note[200];
+    snprintf(note, sizeof note, "the board rebooted after the run's last step (at t = %.3f s "
+             "it said \"%.50s\" unasked)", h->s.reboot_t_s, h->s.reboot_text);
+    run_say_warning(&h->rc, note);
+    warn_event(h, note);
 }
 
 /* The run's first setpoint goes out before arming: the frames between arming and the
@@ -1392,6 +1451,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         wind_down(h, armed);
         h->realtime = was_rt;
         link_metrics(h, status);
+        note_reboots(h, status);
         store_board_messages(h);
         rcode = run_finish(&h->rc, status, status == EXP_DONE ? NULL : h->reason, result);
         run_close(&h->rc, NULL);

@@ -399,6 +399,16 @@ static void test_kill_board(hil_run_t *h, long k)
  * does. The session latches these as it parses; the real-time thread only reads. */
 static bool board_gave_up(hil_run_t *h)
 {
+    /* a board that booted again mid-run (open loop too: its motor test is gone) flies
+     * none of the run's set-up: disarmed, on its power-on gains (firmware_shim keeps
+     * no PARAM_SET over a reset) */
+    if (h->s.reboots) {
+        snprintf(h->reason, sizeof h->reason,
+                 "the board rebooted during the run at t = %.3f s (it said \"%.50s\" "
+                 "unasked): it came back disarmed, with its power-on gains",
+                 h->s.reboot_t_s, h->s.reboot_text);
+        return true;
+    }
     if (!h->rc.sc->closed_loop)
         return false;
     if (h->s.failsafe)

@@ -203,7 +203,16 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
             s->board_rx_overruns_first = said_overruns;
         s->board_rx_overruns = said_overruns;
     }
-    if (!s->build_id[0] && names_build(s->last_text))
+    bool build_text = names_build(s->last_text);
+    if (build_text && s->build_id[0] && !isnan(s->clock_t_s) && !s->build_asked) {
+        s->reboots++;
+        memcpy(s->reboot_text, s->last_text, sizeof s->reboot_text);
+        s->reboot_t_s = s->clock_t_s;
+        /* its overrun count starts again from 0: the next text that says it is the
+         * base the end's count is taken from */
+        s->overrun_texts = 0;
+    }
+    if (!s->build_id[0] && build_text)
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);
     size_t n = atomic_load_explicit(&s->n_messages, memory_order_relaxed);
     if (n < HIL_MAX_MESSAGES) {

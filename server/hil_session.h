@@ -112,7 +112,15 @@ struct hil_session {
 
     char last_text[51];             /* newest STATUSTEXT */
     uint64_t texts;
-    char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c) */
+    char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c): the
+                                       first, kept for the run */
+    /* A build text during the steps (clock_t_s set) that nobody asked for is the board
+     * booting again (a watchdog, a brown-out, a replug): counted and latched here, as
+     * it is parsed, so the step loop (the real-time thread too) can end the run. */
+    bool build_asked;               /* set before asking for it (MAV_CMD 520) after the steps */
+    uint64_t reboots;
+    char reboot_text[51];           /* the newest such text (its build id) */
+    double reboot_t_s;              /* ...and the run's time it came at */
     long board_baud;                /* its UART rate as it said it ("..., baud N, ..."), 0 */
     long board_rx_overruns;         /* bytes its receive ring dropped since its boot, as
                                        it said it ("..., rx overruns N"), -1 until said */

@@ -37,6 +37,22 @@
  *   --refuse-motor-test answers every motor test DENIED, with a STATUSTEXT
  *   --ignore-disarm    ignores every disarm command (no COMMAND_ACK; it stays armed)
  *   --answer-delay-ms N waits N ms before each answer (a board that is slow, not silent)
+ *   --rounding         stores parameters as a board with its own types does: the whole
+ *                      ones (MOT_PWM_*, FS_TIMEOUT_MS, ARM_MIN_FRAMES) as integers (type
+ *                      INT16 in its PARAM_VALUEs, set as ArduPilot's AP_Int does: the
+ *                      value plus 0.01, truncated), every other one set a float ULP
+ *                      away from zero from the value asked (another float path)
+ *   --list-drop-tail N its parameter list leaves out its last N entries (a board whose
+ *                      list stops short: the last index never comes)
+ *   --list-every N     its parameter list goes out one PARAM_VALUE every N sensor frames
+ *                      (a board that lists slowly; a request restarts the list)
+ *   --reboot-at N      reboots at the Nth sensor frame: its flight code back to its
+ *                      defaults (disarmed, its parameters as at power-on), a new
+ *                      MAVLink sequence, its heartbeat and build text again at once
+ *   --reboot-build T   ...and comes back saying build text T (another firmware build)
+ *   --baud-text-at N   says --says-baud's rate not in its build text but in a text of
+ *                      its own at the Nth sensor frame ("sram free 1000 B, baud B", as
+ *                      firmware_shim's second line), i.e. late
  * A motor test lasts at most 600 s (as firmware_shim clamps it).
  * With HIL_PEER_DEBUG set it says on stderr when it was disarmed and what a motor test
  * command gave. With HIL_PEER_LOG=FILE it writes one line per message received, in
@@ -48,6 +64,7 @@
  *   rx MSGID                  anything else (0 is a HEARTBEAT)
  *   tx 36 ECHO PWM1 .. PWM4   SERVO_OUTPUT_RAW (the answers, duplicates and all)
  *   tx 77 COMMAND RESULT      COMMAND_ACK
+ *   tx 22 NAME VALUE TYPE     PARAM_VALUE (VALUE with 9 digits: the float exactly)
  * Prints the port on stdout, serves one connection, exits when it closes. */
 #include <arpa/inet.h>
 #include <math.h>
@@ -72,6 +89,11 @@ typedef struct peer {
     bool no_heartbeat, refuse_arm, no_calibrate, build_when_asked, refuse_motor_test;
     bool ignore_disarm;
     long freeze_after, answer_delay_ms;
+    bool rounding;
+    long list_drop_tail, list_every, list_next; /* list_next: the slow list's next index, -1 */
+    long reboot_at, baud_text_at;
+    const char *reboot_build;
+    bool rebooted;
     const char *clamp_param, *ignore_param, *stale_param;
     bool stale_sent;
     int deferred_set_frames;
@@ -116,7 +138,9 @@ static void send_text(peer_t *p, uint8_t severity, const char *text)
 static void send_build_text(peer_t *p)
 {
     char text[80] = "hilbench-peer 1.0 build test";
-    if (p->says_baud > 0)
+    if (p->rebooted && p->reboot_build)
+        snprintf(text, sizeof text, "%s", p->reboot_build);
+    if (p->says_baud > 0 && !p->baud_text_at)
         snprintf(text + strlen(text), sizeof text - strlen(text), ", baud %ld", p->says_baud);
     send_text(p, 6, text);
 }
@@ -135,6 +159,21 @@ static void heartbeat(peer_t *p)
     }
 }
 
+/* --rounding: the parameters an ArduPilot board would keep as integers */
+static bool whole_param(const char *name)
+{
+    return strncmp(name, "MOT_PWM_", 8) == 0 || strcmp(name, "FS_TIMEOUT_MS") == 0 ||
+           strcmp(name, "ARM_MIN_FRAMES") == 0;
+}
+
+/* --rounding: what the board stores for a PARAM_SET of v */
+static float rounded(const char *name, float v)
+{
+    if (whole_param(name)) /* AP_Param::set_float: + 0.01 (away from zero), truncated */
+        return (float)(long)(v + (v < 0 ? -0.01f : 0.01f));
+    return v == 0.0f ? v : nextafterf(v, v < 0 ? -INFINITY : INFINITY);
+}
+
 static void param_value(peer_t *p, int index)
 {
     flight_param_info_t info;
@@ -142,9 +181,12 @@ static void param_value(peer_t *p, int index)
     if (!flight_param_info(index, &info) || flight_param_get(&p->f, index, &v) != FLIGHT_PARAM_OK)
         return;
     mavlink_param_value_t m = { .param_value = v, .param_count = (uint16_t)flight_param_count(),
-                                .param_index = (uint16_t)index, .param_type = 9 };
+                                .param_index = (uint16_t)index,
+                                .param_type = p->rounding && whole_param(info.name) ? 4 : 9 };
     memcpy(m.param_id, info.name, strlen(info.name) < 16 ? strlen(info.name) : 16);
     send_msg(p, MAVLINK_MSG_ID_PARAM_VALUE, &m);
+    if (msg_log)
+        fprintf(msg_log, "tx 22 %s %.9g %u\n", info.name, (double)v, m.param_type);
 }
 
 static bool fault(const peer_t *p, long every)
@@ -189,6 +231,20 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
     p->frames++;
     if (p->die_after && p->frames > p->die_after)
         exit(0);
+    if (p->frames == p->reboot_at) {
+        /* as a watchdog reset: all state gone, the boot's heartbeat and text at once */
+        flight_init(&p->f);
+        memset(&p->sp, 0, sizeof p->sp);
+        p->tx.seq = 0;
+        p->rebooted = true;
+        p->said_build = false;
+        p->next_heartbeat_us = now;
+    }
+    if (p->baud_text_at && p->frames == p->baud_text_at) {
+        char text[51];
+        snprintf(text, sizeof text, "sram free 1000 B, baud %ld", p->says_baud);
+        send_text(p, 6, text);
+    }
     if (p->frames == p->disarm_after || p->frames == p->failsafe_after)
         flight_disarm(&p->f);
     if (p->frames == p->failsafe_after)
@@ -321,6 +377,8 @@ static void on_param_set(peer_t *p, const mavlink_param_set_t *set)
     }
     if (p->clamp_param && strcmp(name, p->clamp_param) == 0)
         m.param_value *= 0.5f;
+    if (p->rounding)
+        m.param_value = rounded(name, m.param_value);
     if (flight_param_set_by_name(&p->f, name, m.param_value) != FLIGHT_PARAM_OK)
         send_text(p, 4, "bad parameter");
     int idx = flight_param_find(name);
@@ -347,6 +405,11 @@ static void on_frame(peer_t *p, const mavlink_frame_t *fr)
             on_sensor(p, &m);
         if (p->deferred_set_frames > 0 && --p->deferred_set_frames == 0)
             on_param_set(p, &p->deferred_set);
+        if (p->list_next >= 0 && p->frames % p->list_every == 0) {
+            param_value(p, (int)p->list_next++);
+            if (p->list_next >= flight_param_count() - p->list_drop_tail)
+                p->list_next = -1;
+        }
         break;
     }
     case MAVLINK_MSG_ID_COMMAND_LONG: {
@@ -356,7 +419,11 @@ static void on_frame(peer_t *p, const mavlink_frame_t *fr)
         break;
     }
     case MAVLINK_MSG_ID_PARAM_REQUEST_LIST:
-        for (int i = 0; i < flight_param_count(); i++)
+        if (p->list_every) {
+            p->list_next = 0; /* from the start again, a value every list_every frames */
+            break;
+        }
+        for (int i = 0; i < flight_param_count() - p->list_drop_tail; i++)
             param_value(p, i);
         break;
     case MAVLINK_MSG_ID_PARAM_SET: {
@@ -438,6 +505,13 @@ int main(int argc, char **argv)
     p.ignore_param = opt_str(argc, argv, "--ignore-param");
     p.stale_param = opt_str(argc, argv, "--stale-param");
     p.says_baud = opt_long(argc, argv, "--says-baud");
+    p.rounding = opt_flag(argc, argv, "--rounding");
+    p.list_drop_tail = opt_long(argc, argv, "--list-drop-tail");
+    p.list_every = opt_long(argc, argv, "--list-every");
+    p.list_next = -1;
+    p.reboot_at = opt_long(argc, argv, "--reboot-at");
+    p.reboot_build = opt_str(argc, argv, "--reboot-build");
+    p.baud_text_at = opt_long(argc, argv, "--baud-text-at");
     long boot_ms = opt_long(argc, argv, "--boot-ms");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };
