@@ -61,6 +61,7 @@
  *   rx 107 TIME_USEC          HIL_SENSOR (a retry repeats the time)
  *   rx 113 TIME_USEC          HIL_GPS
  *   rx 76 COMMAND PARAM1      COMMAND_LONG (400 0 is the disarm, 209 N a motor test)
+ *   rx 23 NAME VALUE          PARAM_SET (21 is PARAM_REQUEST_LIST)
  *   rx MSGID                  anything else (0 is a HEARTBEAT)
  *   tx 36 ECHO PWM1 .. PWM4   SERVO_OUTPUT_RAW (the answers, duplicates and all)
  *   tx 77 COMMAND RESULT      COMMAND_ACK
@@ -353,6 +354,13 @@ static void log_frame(const mavlink_frame_t *fr)
         mavlink_command_long_t c;
         if (mavlink_decode_command_long(fr, &c))
             fprintf(msg_log, "rx 76 %u %g\n", c.command, (double)c.param1);
+    } else if (fr->msgid == MAVLINK_MSG_ID_PARAM_SET) {
+        mavlink_param_set_t m;
+        char name[17] = { 0 };
+        if (mavlink_decode_param_set(fr, &m)) {
+            memcpy(name, m.param_id, 16);
+            fprintf(msg_log, "rx 23 %s %.9g\n", name, (double)m.param_value);
+        }
     } else {
         fprintf(msg_log, "rx %u\n", (unsigned)fr->msgid);
     }

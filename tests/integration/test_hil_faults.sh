@@ -4,7 +4,9 @@
 # ("board silent during set-up"), lockstep and real time, and is sent a disarm; a
 # parameter the board clamps or ignores fails the run with the read-back's words;
 # `board check` asks a board for its build id when it does not say it unasked; the
-# "no heartbeat" advice for a tcp board speaks of the bridge; a real-time run
+# "no heartbeat" advice for a tcp board speaks of the bridge; a board that rounds what
+# it stores confirms the values asked (recorded as it holds them); a parameter list
+# that stops short or comes slowly; a board that reboots mid-run ends the run saying so; a real-time run
 # without SCHED_FIFO/mlockall says so as its thread starts, not at the end; motor-step
 # values a board's motor test cannot do are refused before anything is stored, a
 # motor test the board refuses fails the run with its reason, and a run longer than
@@ -85,6 +87,125 @@ check "a stale PARAM_VALUE before the reply: the confirmed gain is the one asked
 start_peer --clamp-param ATC_RAT_PIT_P
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
 check "a clamp on a gain the run leaves alone: done" eq "$(field "$DB" "$id" status)" done
+
+# A board that stores what it is sent with its own rounding (--rounding: a float a ULP
+# away from the value asked, the PWM and timeout parameters as integers, INT16): its
+# read-backs confirm, and the provenance holds the values as the board confirmed them;
+# a fraction asked of an integer parameter, or a clamped value, still fails.
+gain() { "$HB" show "$1" --db "$DB" --json | python3 -c 'import json, sys
+g = json.load(sys.stdin)["provenance"]["gains"]
+print(g.get(sys.argv[1], "absent"))' "$2"; }
+board_value() { awk -v n="$2" '$1 == "tx" && $2 == 22 && $3 == n { v = $4 } END { print v }' "$1"; }
+# same_float A B: A and B are one float32 (and, with a third argument, not that one)
+same_float() { python3 -c 'import struct, sys
+f = lambda x: struct.unpack("<f", struct.pack("<f", float(x)))[0]
+sys.exit(not (f(sys.argv[1]) == f(sys.argv[2]) and (len(sys.argv) < 4 or f(sys.argv[1]) != f(sys.argv[3]))))' "$@"; }
+export HIL_PEER_LOG=$T/round.log
+start_peer --rounding
+unset HIL_PEER_LOG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 \
+  --set ATC_RAT_RLL_P=0.2 --set MOT_PWM_MIN=1150 --set FS_TIMEOUT_MS=200)
+check "a board that rounds: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+held=$(board_value "$T/round.log" ATC_RAT_RLL_P)
+check "a board that rounds: it holds ATC_RAT_RLL_P a ULP off 0.2 ($held)" same_float "$held" "$held" 0.2
+check "a board that rounds: the provenance has the board's value ($(gain "$id" ATC_RAT_RLL_P))" \
+  same_float "$(gain "$id" ATC_RAT_RLL_P)" "$held"
+check "a board that rounds: COMPASS_DEC as it confirmed it too" \
+  same_float "$(gain "$id" COMPASS_DEC)" "$(board_value "$T/round.log" COMPASS_DEC)"
+check "a board that rounds: integer MOT_PWM_MIN 1150 ($(gain "$id" MOT_PWM_MIN))" eq "$(gain "$id" MOT_PWM_MIN)" 1150.0
+check "a board that rounds: integer FS_TIMEOUT_MS 200 ($(gain "$id" FS_TIMEOUT_MS))" eq "$(gain "$id" FS_TIMEOUT_MS)" 200.0
+check "a board that rounds: said INT16 for them" grep -q '^tx 22 MOT_PWM_MIN 1150 4$' "$T/round.log"
+check "a board that rounds: each gain set once" eq "$(grep -c '^rx 23 ATC_RAT_RLL_P ' "$T/round.log")" 1
+start_peer --rounding
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set MOT_PWM_MIN=1150.4)
+check "a fraction of an integer parameter: failed" eq "$(field "$DB" "$id" status)" failed
+check "a fraction of an integer parameter: says why ($(reason "$DB" "$id"))" \
+  grep -q "^the board kept MOT_PWM_MIN = 1150, not 1150.4 as asked (an integer parameter on the board" <<<"$(reason "$DB" "$id")"
+start_peer --rounding --clamp-param ATC_RAT_RLL_P
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1 --set ATC_RAT_RLL_P=0.2)
+check "a board that rounds and clamps: failed ($(reason "$DB" "$id"))" \
+  grep -q "^the board kept ATC_RAT_RLL_P = 0.1, not 0.2 as asked" <<<"$(reason "$DB" "$id")"
+
+# ---- the parameter list --------------------------------------------------------------
+# What a board that lists at once gets: one request, the gains that differ set.
+export HIL_PEER_LOG=$T/list.log
+start_peer
+unset HIL_PEER_LOG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "a whole list: done" eq "$(field "$DB" "$id" status)" done
+listed=$(awk '$1 == "rx" && $2 == 23 { exit } $1 == "tx" && $2 == 22 { print $3 }' "$T/list.log")
+sets=$(grep -c '^rx 23 ' "$T/list.log")
+check "a whole list: $(wc -l <<<"$listed") values, asked once" eq "$(grep -c '^rx 21$' "$T/list.log")" 1
+# A list that stops short (its last 3 entries, the last index among them, never come):
+# it is asked again, then what is missing is set and read back one by one.
+export HIL_PEER_LOG=$T/short.log
+start_peer --list-drop-tail 3
+unset HIL_PEER_LOG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "a list short of its tail: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+check "a list short of its tail: asked again ($(grep -c '^rx 21$' "$T/short.log") requests)" \
+  ge "$(grep -c '^rx 21$' "$T/short.log")" 2
+for name in $(tail -n 3 <<<"$listed"); do
+  check "a list short of its tail: $name set one by one, and read back" \
+    awk -v n="$name" '$1 == "rx" && $2 == 23 && $3 == n { set = 1 } set && $1 == "tx" && $2 == 22 && $3 == n { ok = 1 }
+      END { exit !ok }' "$T/short.log"
+done
+# (the trims among them the level calibration sets again; the last is as confirmed)
+last=$(tail -n 1 <<<"$listed")
+check "a list short of its tail: $last in the provenance as confirmed ($(gain "$id" "$last"))" \
+  same_float "$(gain "$id" "$last")" "$(board_value "$T/short.log" "$last")"
+check "a list short of its tail: 3 PARAM_SETs more than a whole list" \
+  eq "$(grep -c '^rx 23 ' "$T/short.log")" "$((sets + 3))"
+# ...and one of the missing ones it does not answer either: the run fails, naming it.
+start_peer --list-drop-tail 1 --ignore-param "$last"
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "a list short of $last, which it never confirms: failed" eq "$(field "$DB" "$id" status)" failed
+check "a list short of $last, which it never confirms: names it ($(reason "$DB" "$id"))" \
+  grep -q "^the board did not confirm $last = " <<<"$(reason "$DB" "$id")"
+# A board that lists slowly (a value every 40 frames, longer than the 25 frames of
+# quiet that end a list otherwise): waited for at its pace, not asked again (each
+# request restarted its list), and only what differs set, as for a whole list.
+export HIL_PEER_LOG=$T/slow.log
+start_peer --list-every 40
+unset HIL_PEER_LOG
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
+check "a slow list: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+check "a slow list: asked once ($(grep -c '^rx 21$' "$T/slow.log"))" eq "$(grep -c '^rx 21$' "$T/slow.log")" 1
+check "a slow list: all of it came before the first PARAM_SET" eq \
+  "$(awk '$1 == "rx" && $2 == 23 { exit } $1 == "tx" && $2 == 22 { print $3 }' "$T/slow.log")" "$listed"
+check "a slow list: as many PARAM_SETs as a whole list ($(grep -c '^rx 23 ' "$T/slow.log"), $sets)" \
+  eq "$(grep -c '^rx 23 ' "$T/slow.log")" "$sets"
+
+# ---- a board that reboots during the run ---------------------------------------------
+# At its 350th frame (some 2 s into a 3 s run) it boots again, as another build: the
+# run ends there saying so (it is disarmed, on its power-on gains), its rows kept; the
+# set-up's build id stays the run's, the other one beside it, and its text an event
+# at its time.
+for mode in lockstep realtime; do
+  start_peer --reboot-at 350 --reboot-build "hilbench-peer 1.1 build other"
+  id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --$mode --duration 3)
+  check "a reboot mid-run ($mode): aborted" eq "$(field "$DB" "$id" status)" aborted
+  check "a reboot mid-run ($mode): says so ($(reason "$DB" "$id"))" \
+    grep -q '^the board rebooted during the run at t = [0-9.]* s (it said \\"hilbench-peer 1.1 build other\\" unasked): it came back disarmed' <<<"$(reason "$DB" "$id")"
+  prov=$("$HB" show "$id" --db "$DB" --json | python3 -c 'import json, sys
+o = json.load(sys.stdin)
+p = o["provenance"]
+print(p["firmware_build"], "|", p.get("firmware_build_after_reboot"), "|",
+      [e["t_s"] for e in o["events"] if e["kind"] == "board" and "1.1 build other" in e["message"]])')
+  check "a reboot mid-run ($mode): the set-up's build id kept, the other beside it ($prov)" \
+    grep -q '^hilbench-peer 1.0 build test | hilbench-peer 1.1 build other | \[[0-9.]*\]$' <<<"$prov"
+  rows=$("$HB" export "$id" --db "$DB" --format csv | wc -l)
+  check "a reboot mid-run ($mode): the rows before it kept ($rows)" gt "$rows" 50
+done
+start_peer --reboot-at 350
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "a reboot into the same build: says so ($(reason "$DB" "$id"))" \
+  grep -q '^the board rebooted during the run at t = [0-9.]* s (it said \\"hilbench-peer 1.0 build test\\" unasked)' <<<"$(reason "$DB" "$id")"
+check "a reboot into the same build: no second build id" not_grep firmware_build_after_reboot <("$HB" show "$id" --db "$DB" --json)
+start_peer --reboot-at 150
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --lockstep --duration 3)
+check "a reboot during a motor test (open loop): aborted, saying so ($(reason "$DB" "$id"))" \
+  grep -q '^the board rebooted during the run' <<<"$(reason "$DB" "$id")"
 unset HILBENCH_PRIME_S
 
 # ---- board check asks for the build id -----------------------------------------------

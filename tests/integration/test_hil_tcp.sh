@@ -135,7 +135,7 @@ unset HIL_PEER_LOG
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 1)
 check "already armed: failed" eq "$(field "$DB" "$id" status)" failed
 check "already armed: the reason says so" grep -q "the board was already armed when the run began" <<<"$(reason "$DB" "$id")"
-check "already armed: no PARAM_SET sent (23)" not grep -qx 'rx 23' "$T/armed.log"
+check "already armed: no PARAM_SET sent (23)" not grep -q '^rx 23' "$T/armed.log"
 check "already armed: sent a disarm (command 400, param1 0)" grep -q '^rx 76 400 0' "$T/armed.log"
 
 start_peer --late-every 60 --from 1000
