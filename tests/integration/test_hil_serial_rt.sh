@@ -10,7 +10,8 @@
 #    few steps for room rather than push the next sensor frame out, still go at 10 Hz
 #    and 1 Hz of frame time: none lost, none waiting more than HIL_EXTRA_WAIT (5) steps.
 # 3. a board whose build text says another baud than the spec (a pty to a BAUD=N
-#    board): its word is the run's link_baud and budget, with a warning.
+#    board): its word is the run's link_baud and budget, with a warning; said late in
+#    the set-up, it is taken in as it comes.
 # 4. the virtual board behind its pty (serial:PTY, 115200 in the spec, 11 bits a byte
 #    in simavr's UART) at 150 Hz, above the link's capacity: the budget follows the
 #    rate the answers show, so frames are skipped instead of queued (a 10-bit figure
@@ -103,6 +104,24 @@ check "its capacity is reckoned at 500000 ($(metric "$DB" "$id" link_capacity_hz
   gt "$(metric "$DB" "$id" link_capacity_hz)" 600
 check "the disagreement is said on stderr" \
   grep -q "warning: the board says its UART runs at 500000 baud, the spec 115200" "$T/err"
+# The same said late (its own text at the 30th frame, in the set-up's gains stage),
+# and a run that then fails at the arming (never reaching the end, where the baud was
+# once first taken in): the row stored as the run began has the board's baud, and
+# the warning was said.
+start_peer --says-baud 500000 --baud-text-at 30 --refuse-arm
+rm -f "$T/tty"
+socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
+CHILDREN+=($!)
+for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+id=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@115200" \
+  --scenario hover --lockstep --duration 0.3 2>"$T/err" </dev/null)
+check "the baud said late, arming refused: failed ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" failed
+check "the baud said late: the stored link_baud is the board's ($(field "$DB" "$id" link_baud))" \
+  eq "$(field "$DB" "$id" link_baud)" 500000
+check "the baud said late: the disagreement is said" \
+  grep -q "warning: the board says its UART runs at 500000 baud, the spec 115200" "$T/err"
+check "the baud said late: and stored as a warning" \
+  grep -q "warning.*the board says its UART runs at 500000 baud" <("$HB" show "$id" --db "$DB")
 
 # ---- 4. a pty-vboard above the link's capacity --------------------------------------
 VB=$PWD/build/hilbench-vboard FW=$PWD/build/firmware_shim.elf
