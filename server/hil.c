@@ -1000,7 +1000,10 @@ static void ask_rx_overruns(hil_run_t *h)
     if (hil_send_command(&h->s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0 ||
         setup_until_n(h, overrun_text_seen, &before, 20, 500) != 1)
         return;
-    h->rx_overruns_run = (h->s.board_rx_overruns - h->s.board_rx_overruns_first) & 0xffff;
+    /* a rebooted board counts from 0 again: from its first text after the reboot */
+    long base = h->rebooted ? h->s.board_rx_overruns_repeat : h->s.board_rx_overruns_first;
+    if (base >= 0)
+        h->rx_overruns_run = (h->s.board_rx_overruns - base) & 0xffff;
 }
 
 static void wind_down(hil_run_t *h, bool armed)
@@ -1178,21 +1181,25 @@ static void link_metrics(hil_run_t *h, exp_status_t status)
 
 /* A board that booted again during the steps (hil_loop.c ends the run with the
  * reason) keeps the run's firmware_build as the set-up read it: the build whose gains
- * were confirmed. One that came back as another build says which, in the provenance;
- * one that rebooted only as the run ended is said in a warning. */
-static void note_reboots(hil_run_t *h, exp_status_t status)
+ * were confirmed; one that came back as another build says which, in the provenance.
+ * A build text said again that the run went on through (no sign of a reboot after
+ * it: firmware_shim says it when the server's heartbeats were lost for 3 s) is a
+ * note, beside the board's text among the events. */
+static void note_build_repeats(hil_run_t *h)
 {
-    if (!h->s.reboots)
+    if (!h->s.build_repeats)
         return;
-    if (strcmp(h->s.reboot_text, h->s.build_id) != 0)
-        run_set_provenance(&h->rc, "firmware_build_after_reboot", json_string(h->s.reboot_text));
-    if (status != EXP_DONE)
+    if (strcmp(h->s.repeat_text, h->s.build_id) != 0)
+        run_set_provenance(&h->rc, "firmware_build_after_reboot", json_string(h->s.repeat_text));
+    if (h->rebooted)
         return;
-    char note[200];
-    snprintf(note, sizeof note, "the board rebooted after the run's last step (at t = %.3f s "
-             "it said \"%.50s\" unasked)", h->s.reboot_t_s, h->s.reboot_text);
-    run_say_warning(&h->rc, note);
-    warn_event(h, note);
+    char note[240];
+    snprintf(note, sizeof note, "the board said its build id again during the run, unasked "
+             "(%llu time%s, the last at t = %.3f s), and flew on: it heard no server heartbeat "
+             "for a while (lost on the link: firmware_shim then says it), or it rebooted as "
+             "the run ended", (unsigned long long)h->s.build_repeats,
+             h->s.build_repeats == 1 ? "" : "s", h->s.repeat_t_s);
+    hil_event(h, NAN, "note", note);
 }
 
 /* The run's first setpoint goes out before arming: the frames between arming and the
@@ -1451,7 +1458,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         wind_down(h, armed);
         h->realtime = was_rt;
         link_metrics(h, status);
-        note_reboots(h, status);
+        note_build_repeats(h);
         store_board_messages(h);
         rcode = run_finish(&h->rc, status, status == EXP_DONE ? NULL : h->reason, result);
         run_close(&h->rc, NULL);

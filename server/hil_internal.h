@@ -139,6 +139,7 @@ typedef struct hil_run {
     void *rt_ring;           /* real time: the live view's ring (hil_loop.c) */
     bool boosted;            /* the calling thread raised (hil_setup_boost) */
     bool baud_warned;        /* said that the board's stated baud is not the spec's */
+    bool rebooted;           /* the step loop ended the run: the board rebooted */
     long baud_recorded;      /* the board's stated baud as link_baud last took it in (0) */
     int saved_policy;        /* ...and how it was */
     struct sched_param saved_param;

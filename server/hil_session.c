@@ -32,7 +32,7 @@ void hil_session_init(hil_session_t *s, link_t *link)
     s->params = json_object();
     s->param_types = json_object();
     s->param_count = -1;
-    s->board_rx_overruns = s->board_rx_overruns_first = -1;
+    s->board_rx_overruns = s->board_rx_overruns_first = s->board_rx_overruns_repeat = -1;
     s->clock_t_s = NAN;
 }
 
@@ -86,6 +86,10 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     for (int i = 0; i < HIL_MAX_MOTORS; i++)
         idle = idle && a.pwm_us[i] < s->idle_below_us;
     s->idle_answers = idle ? s->idle_answers + 1 : 0;
+    bool off = true;
+    for (int i = 0; i < HIL_MAX_MOTORS; i++)
+        off = off && a.pwm_us[i] <= 1000;
+    s->off_after_repeat = off && s->build_repeats ? s->off_after_repeat + 1 : 0;
     s->last = a;
     s->have_answer = true;
     s->answers++;
@@ -201,16 +205,17 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     if (overruns && sscanf(overruns + 12, "%ld", &said_overruns) == 1 && said_overruns >= 0) {
         if (!s->overrun_texts++)
             s->board_rx_overruns_first = said_overruns;
+        if (s->build_repeats && s->board_rx_overruns_repeat < 0 && !s->build_asked)
+            s->board_rx_overruns_repeat = said_overruns;
         s->board_rx_overruns = said_overruns;
     }
     bool build_text = names_build(s->last_text);
     if (build_text && s->build_id[0] && !isnan(s->clock_t_s) && !s->build_asked) {
-        s->reboots++;
-        memcpy(s->reboot_text, s->last_text, sizeof s->reboot_text);
-        s->reboot_t_s = s->clock_t_s;
-        /* its overrun count starts again from 0: the next text that says it is the
-         * base the end's count is taken from */
-        s->overrun_texts = 0;
+        s->build_repeats++;
+        memcpy(s->repeat_text, s->last_text, sizeof s->repeat_text);
+        s->repeat_t_s = s->clock_t_s;
+        s->off_after_repeat = 0;
+        s->board_rx_overruns_repeat = -1;
     }
     if (!s->build_id[0] && build_text)
         snprintf(s->build_id, sizeof s->build_id, "%s", s->last_text);

@@ -114,13 +114,19 @@ struct hil_session {
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c): the
                                        first, kept for the run */
-    /* A build text during the steps (clock_t_s set) that nobody asked for is the board
-     * booting again (a watchdog, a brown-out, a replug): counted and latched here, as
-     * it is parsed, so the step loop (the real-time thread too) can end the run. */
+    /* A build text during the steps (clock_t_s set) that nobody asked for: the board
+     * booting again (a watchdog, a brown-out, a replug), or firmware_shim starting a
+     * session again after 3 s without a server heartbeat (lost on the link). Counted
+     * and latched as it is parsed, so the step loop (the real-time thread too) can
+     * tell a reboot by what follows (hil_loop.c, board_gave_up). */
     bool build_asked;               /* set before asking for it (MAV_CMD 520) after the steps */
-    uint64_t reboots;
-    char reboot_text[51];           /* the newest such text (its build id) */
-    double reboot_t_s;              /* ...and the run's time it came at */
+    uint64_t build_repeats;
+    char repeat_text[51];           /* the newest such text (its build id) */
+    double repeat_t_s;              /* ...and the run's time it came at */
+    uint64_t off_after_repeat;      /* answers in a row since then with every motor at or
+                                       below 1000 us */
+    long board_rx_overruns_repeat;  /* the overrun count the first text after it said (a
+                                       rebooted board's counts from there), -1 */
     long board_baud;                /* its UART rate as it said it ("..., baud N, ..."), 0 */
     long board_rx_overruns;         /* bytes its receive ring dropped since its boot, as
                                        it said it ("..., rx overruns N"), -1 until said */

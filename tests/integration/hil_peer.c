@@ -50,6 +50,8 @@
  *                      defaults (disarmed, its parameters as at power-on), a new
  *                      MAVLink sequence, its heartbeat and build text again at once
  *   --reboot-build T   ...and comes back saying build text T (another firmware build)
+ *   --build-again-at N says its build text again at the Nth sensor frame, unasked and
+ *                      flying on (as firmware_shim after 3 s without a server heartbeat)
  *   --baud-text-at N   says --says-baud's rate not in its build text but in a text of
  *                      its own at the Nth sensor frame ("sram free 1000 B, baud B", as
  *                      firmware_shim's second line), i.e. late
@@ -92,7 +94,7 @@ typedef struct peer {
     long freeze_after, answer_delay_ms;
     bool rounding;
     long list_drop_tail, list_every, list_next; /* list_next: the slow list's next index, -1 */
-    long reboot_at, baud_text_at;
+    long reboot_at, baud_text_at, build_again_at;
     const char *reboot_build;
     bool rebooted;
     const char *clamp_param, *ignore_param, *stale_param;
@@ -241,6 +243,8 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
         p->said_build = false;
         p->next_heartbeat_us = now;
     }
+    if (p->build_again_at && p->frames == p->build_again_at)
+        send_build_text(p);
     if (p->baud_text_at && p->frames == p->baud_text_at) {
         char text[51];
         snprintf(text, sizeof text, "sram free 1000 B, baud %ld", p->says_baud);
@@ -520,6 +524,7 @@ int main(int argc, char **argv)
     p.reboot_at = opt_long(argc, argv, "--reboot-at");
     p.reboot_build = opt_str(argc, argv, "--reboot-build");
     p.baud_text_at = opt_long(argc, argv, "--baud-text-at");
+    p.build_again_at = opt_long(argc, argv, "--build-again-at");
     long boot_ms = opt_long(argc, argv, "--boot-ms");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };

@@ -206,6 +206,16 @@ start_peer --reboot-at 150
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario motor-step --lockstep --duration 3)
 check "a reboot during a motor test (open loop): aborted, saying so ($(reason "$DB" "$id"))" \
   grep -q '^the board rebooted during the run' <<<"$(reason "$DB" "$id")"
+# The build text said again with no reboot behind it (firmware_shim says it after 3 s
+# without a server heartbeat: lost on a corrupted link): the run flies on, done, with
+# a note; closed and open loop.
+for scenario in hover motor-step; do
+  start_peer --build-again-at 300
+  id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario $scenario --lockstep --duration 3)
+  check "the build text again, no reboot ($scenario): done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+  check "the build text again, no reboot ($scenario): a note says so" \
+    grep -q "note.*the board said its build id again during the run, unasked (1 time, the last at t = " <(events "$id")
+done
 unset HILBENCH_PRIME_S
 
 # ---- board check asks for the build id -----------------------------------------------
