@@ -400,19 +400,21 @@ static void test_kill_board(hil_run_t *h, long k)
 static bool board_gave_up(hil_run_t *h)
 {
     /* A build text said again unasked (hil_session.h) is a reboot when it names
-     * another build, or when the board then stopped without a word: disarmed with no
-     * failsafe or disarm text (a fresh boot says neither), or, open loop, a running
-     * motor test gone from its answers. Otherwise it was a session restarted after
-     * lost heartbeats, and the run goes on. */
+     * another build, or when the board then stopped without a word and flew nothing
+     * since: disarmed (its answers all off, or its heartbeat) with no failsafe or
+     * disarm text (a fresh boot says neither), or, open loop, a running motor test
+     * gone from its answers. Otherwise it was a session restarted after lost
+     * heartbeats, and the run goes on. */
     bool repeat = h->s.build_repeats > 0;
     bool other_build = repeat && strcmp(h->s.repeat_text, h->s.build_id) != 0;
-    bool test_gone = repeat && h->test_motor >= 0 && h->test_pwm[h->test_motor] > 1000 &&
-                     h->s.off_after_repeat >= HIL_IDLE_ANSWERS;
+    bool still = repeat && !h->s.repeat_flew;
+    bool off = h->s.off_after_repeat >= HIL_IDLE_ANSWERS;
     bool closed = h->rc.sc->closed_loop;
-    bool silent_disarm = closed && !h->s.failsafe && !h->s.disarm_said &&
-                         (h->s.idle_answers >= HIL_IDLE_ANSWERS ||
-                          h->s.disarms != h->disarms_at_start);
-    if (other_build || (repeat && (silent_disarm || (!closed && test_gone)))) {
+    bool silent_disarm = closed && still && !h->s.failsafe && !h->s.disarm_said &&
+                         (off || h->s.disarms != h->disarms_at_start);
+    bool test_gone = !closed && still && off && h->test_motor >= 0 &&
+                     h->test_pwm[h->test_motor] > 1000;
+    if (other_build || silent_disarm || test_gone) {
         h->rebooted = true;
         snprintf(h->reason, sizeof h->reason,
                  "the board rebooted during the run at t = %.3f s (it said \"%.50s\" "

@@ -89,7 +89,10 @@ static void on_servo(hil_session_t *s, const mavlink_frame_t *f)
     bool off = true;
     for (int i = 0; i < HIL_MAX_MOTORS; i++)
         off = off && a.pwm_us[i] <= 1000;
-    s->off_after_repeat = off && s->build_repeats ? s->off_after_repeat + 1 : 0;
+    if (s->build_repeats && !s->repeat_flew) {
+        s->off_after_repeat += off;
+        s->repeat_flew = !off;
+    }
     s->last = a;
     s->have_answer = true;
     s->answers++;
@@ -215,6 +218,7 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
         memcpy(s->repeat_text, s->last_text, sizeof s->repeat_text);
         s->repeat_t_s = s->clock_t_s;
         s->off_after_repeat = 0;
+        s->repeat_flew = false;
         s->board_rx_overruns_repeat = -1;
     }
     if (!s->build_id[0] && build_text)

@@ -123,8 +123,9 @@ struct hil_session {
     uint64_t build_repeats;
     char repeat_text[51];           /* the newest such text (its build id) */
     double repeat_t_s;              /* ...and the run's time it came at */
-    uint64_t off_after_repeat;      /* answers in a row since then with every motor at or
-                                       below 1000 us */
+    uint64_t off_after_repeat;      /* answers since then with every motor at or below
+                                       1000 us, while none had one above (repeat_flew) */
+    bool repeat_flew;
     long board_rx_overruns_repeat;  /* the overrun count the first text after it said (a
                                        rebooted board's counts from there), -1 */
     long board_baud;                /* its UART rate as it said it ("..., baud N, ..."), 0 */

@@ -216,6 +216,11 @@ for scenario in hover motor-step; do
   check "the build text again, no reboot ($scenario): a note says so" \
     grep -q "note.*the board said its build id again during the run, unasked (1 time, the last at t = " <(events "$id")
 done
+# ...and a board that flew on after it, then disarmed without a word, disarmed: no reboot.
+start_peer --build-again-at 300 --disarm-after 350
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "the build text again, then a silent disarm later: disarmed itself ($(reason "$DB" "$id"))" \
+  grep -q '^the board disarmed itself' <<<"$(reason "$DB" "$id")"
 unset HILBENCH_PRIME_S
 
 # ---- board check asks for the build id -----------------------------------------------
