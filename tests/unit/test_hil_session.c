@@ -250,6 +250,59 @@ static void test_param_watch_typed(hil_session_t *s)
     hil_param_watch(s, NULL, 0);
 }
 
+/* A build text said again during the steps, unasked, is counted with what the board
+ * answered after it (all motors off, or flying); in the set-up, or asked for, not. */
+static void answer_us(uint32_t echo, uint16_t pwm)
+{
+    mavlink_servo_output_raw_t a = { .time_usec = echo, .servo1_raw = pwm, .servo2_raw = pwm,
+                                     .servo3_raw = pwm, .servo4_raw = pwm };
+    board_says(MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, &a);
+}
+
+static void test_build_repeats(hil_session_t *s)
+{
+    s->clock_t_s = NAN;
+    text(6, "hilbench-fw 0.1.0+abc");
+    text(6, "hilbench-fw 0.1.0+abc"); /* at boot and at the first heartbeat: set-up */
+    CHECK(pump_all(s) == 2 && strcmp(s->build_id, "hilbench-fw 0.1.0+abc") == 0 &&
+              s->build_repeats == 0,
+          "set-up: the build id taken, its repeat no reboot (%llu)",
+          (unsigned long long)s->build_repeats);
+    s->clock_t_s = 2.5;
+    answer_us(1, 1000);
+    text(6, "sram free 900 B, baud 115200, rx overruns 7");
+    CHECK(pump_all(s) == 2 && s->build_repeats == 0 && s->off_after_repeat == 0,
+          "steps: an off answer and other texts, no repeat yet");
+    text(6, "hilbench-fw 0.2.0+def");
+    answer_us(2, 1000);
+    answer_us(3, 1000);
+    text(6, "sram free 900 B, baud 115200, rx overruns 2");
+    CHECK(pump_all(s) == 4 && s->build_repeats == 1 &&
+              strcmp(s->repeat_text, "hilbench-fw 0.2.0+def") == 0 && s->repeat_t_s == 2.5,
+          "steps: a build text unasked counted, with its text and time");
+    CHECK(strcmp(s->build_id, "hilbench-fw 0.1.0+abc") == 0, "the first build id kept");
+    CHECK(s->off_after_repeat == 2 && !s->repeat_flew, "two answers off after it (%llu)",
+          (unsigned long long)s->off_after_repeat);
+    CHECK(s->board_rx_overruns_repeat == 2 && s->board_rx_overruns_first == 7,
+          "the overruns said after it kept apart (%ld, first %ld)", s->board_rx_overruns_repeat,
+          s->board_rx_overruns_first);
+    answer_us(4, 1300);
+    answer_us(5, 1000);
+    CHECK(pump_all(s) == 2 && s->repeat_flew && s->off_after_repeat == 2,
+          "one answer flying after it: no more counted off");
+    text(6, "hilbench-fw 0.1.0+abc");
+    CHECK(pump_all(s) == 1 && s->build_repeats == 2 && !s->repeat_flew &&
+              s->off_after_repeat == 0 && s->board_rx_overruns_repeat == -1,
+          "another repeat starts the count again");
+    s->build_asked = true;
+    text(6, "hilbench-fw 0.1.0+abc");
+    text(6, "sram free 900 B, baud 115200, rx overruns 9");
+    CHECK(pump_all(s) == 2 && s->build_repeats == 2 && s->board_rx_overruns_repeat == -1,
+          "asked for: no repeat, and its overruns are not a reboot's base");
+    s->build_asked = false;
+    s->clock_t_s = NAN;
+}
+
 /* The list ends at its last index after its first since the request: the tail of an
  * earlier list (no index 0 since) does not end it. */
 static void test_list_end(hil_session_t *s)
@@ -282,6 +335,7 @@ int main(void)
     test_param_confirms();
     test_param_watch_typed(&s);
     test_list_end(&s);
+    test_build_repeats(&s);
     test_cut_then_silence(&s);
     hil_session_free(&s);
     link_close(server_end);
