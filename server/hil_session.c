@@ -213,7 +213,12 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
         s->board_rx_overruns = said_overruns;
     }
     bool build_text = names_build(s->last_text);
-    if (build_text && s->build_id[0] && !isnan(s->clock_t_s) && !s->build_asked) {
+    /* a build text again: the same firmware's first word ("hilbench-fw 0.2+..." after
+     * "hilbench-fw 0.1+..."), not any text with "build" in it */
+    size_t family = strcspn(s->build_id, " ");
+    bool same_family = family > 0 && strncmp(s->last_text, s->build_id, family) == 0 &&
+                       (s->last_text[family] == ' ' || s->last_text[family] == '\0');
+    if (build_text && same_family && !isnan(s->clock_t_s) && !s->build_asked) {
         s->build_repeats++;
         memcpy(s->repeat_text, s->last_text, sizeof s->repeat_text);
         s->repeat_t_s = s->clock_t_s;

@@ -114,7 +114,8 @@ struct hil_session {
     uint64_t texts;
     char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c): the
                                        first, kept for the run */
-    /* A build text during the steps (clock_t_s set) that nobody asked for: the board
+    /* A build text (of the build id's firmware: its first word) during the steps
+     * (clock_t_s set) that nobody asked for: the board
      * booting again (a watchdog, a brown-out, a replug), or firmware_shim starting a
      * session again after 3 s without a server heartbeat (lost on the link). Counted
      * and latched as it is parsed, so the step loop (the real-time thread too) can

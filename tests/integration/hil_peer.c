@@ -50,6 +50,7 @@
  *                      defaults (disarmed, its parameters as at power-on), a new
  *                      MAVLink sequence, its heartbeat and build text again at once
  *   --reboot-build T   ...and comes back saying build text T (another firmware build)
+ *   --say-at N TEXT    says TEXT (a STATUSTEXT) at the Nth sensor frame
  *   --build-again-at N says its build text again at the Nth sensor frame, unasked and
  *                      flying on (as firmware_shim after 3 s without a server heartbeat)
  *   --baud-text-at N   says --says-baud's rate not in its build text but in a text of
@@ -94,7 +95,8 @@ typedef struct peer {
     long freeze_after, answer_delay_ms;
     bool rounding;
     long list_drop_tail, list_every, list_next; /* list_next: the slow list's next index, -1 */
-    long reboot_at, baud_text_at, build_again_at;
+    long reboot_at, baud_text_at, build_again_at, say_at;
+    const char *say_text;
     const char *reboot_build;
     bool rebooted;
     const char *clamp_param, *ignore_param, *stale_param;
@@ -245,6 +247,8 @@ static void on_sensor(peer_t *p, const mavlink_hil_sensor_t *m)
     }
     if (p->build_again_at && p->frames == p->build_again_at)
         send_build_text(p);
+    if (p->say_at && p->frames == p->say_at && p->say_text)
+        send_text(p, 6, p->say_text);
     if (p->baud_text_at && p->frames == p->baud_text_at) {
         char text[51];
         snprintf(text, sizeof text, "sram free 1000 B, baud %ld", p->says_baud);
@@ -525,6 +529,10 @@ int main(int argc, char **argv)
     p.reboot_build = opt_str(argc, argv, "--reboot-build");
     p.baud_text_at = opt_long(argc, argv, "--baud-text-at");
     p.build_again_at = opt_long(argc, argv, "--build-again-at");
+    p.say_at = opt_long(argc, argv, "--say-at");
+    for (int i = 1; i + 2 < argc; i++)
+        if (strcmp(argv[i], "--say-at") == 0)
+            p.say_text = argv[i + 2];
     long boot_ms = opt_long(argc, argv, "--boot-ms");
     p.tx = (mavlink_sender_t){ .version = opt_flag(argc, argv, "--v2") ? 2 : 1, .sysid = 1,
                                .compid = 1 };

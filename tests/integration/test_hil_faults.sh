@@ -216,6 +216,12 @@ for scenario in hover motor-step; do
   check "the build text again, no reboot ($scenario): a note says so" \
     grep -q "note.*the board said its build id again during the run, unasked (1 time, the last at t = " <(events "$id")
 done
+# A text that merely has "build" in it is no build id: the run flies on, with no note.
+start_peer --say-at 300 "prearm: rebuild the EKF"
+id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)
+check "a text with \"build\" in it: done ($(reason "$DB" "$id"))" eq "$(field "$DB" "$id" status)" done
+check "a text with \"build\" in it: stored" grep -q "board.*prearm: rebuild the EKF" <(events "$id")
+check "a text with \"build\" in it: no note" not_grep "said its build id again" <(events "$id")
 # ...and a board that flew on after it, then disarmed without a word, disarmed: no reboot.
 start_peer --build-again-at 300 --disarm-after 350
 id=$(run --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover --lockstep --duration 3)

@@ -273,6 +273,10 @@ static void test_build_repeats(hil_session_t *s)
     text(6, "sram free 900 B, baud 115200, rx overruns 7");
     CHECK(pump_all(s) == 2 && s->build_repeats == 0 && s->off_after_repeat == 0,
           "steps: an off answer and other texts, no repeat yet");
+    text(4, "PreArm: rebuild the EKF");
+    text(6, "hilbench-fwx build 9");
+    CHECK(pump_all(s) == 2 && s->build_repeats == 0,
+          "steps: texts with \"build\" in them but not of the firmware's first word: none");
     text(6, "hilbench-fw 0.2.0+def");
     answer_us(2, 1000);
     answer_us(3, 1000);
