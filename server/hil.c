@@ -1057,7 +1057,8 @@ static void wind_down(hil_run_t *h, bool armed)
  * count): a run's events hold the build id once, and a memory line after a repeat only
  * when it came during the steps (t_s known), where its figures are the run's. A build
  * id said again during the steps, unasked, is the board rebooting (a watchdog, a
- * brown-out): that one is kept, with its memory line. */
+ * brown-out) or starting a session again after lost heartbeats (board_gave_up in
+ * hil_loop.c tells which): that one is kept, with its memory line. */
 static bool repeated_boot_text(hil_run_t *h, const hil_message_t *m, size_t index)
 {
     bool after_repeat = h->after_repeat;
