@@ -282,6 +282,8 @@ int hil_setup_frame(hil_run_t *h)
     }
 }
 
+static void record_baud(hil_run_t *h);
+
 int hil_wait_io(hil_run_t *h, int timeout_ms)
 {
     struct pollfd p[2] = { { link_fd(h->board.link), POLLIN, 0 },
@@ -292,6 +294,12 @@ int hil_wait_io(hil_run_t *h, int timeout_ms)
     int r = hil_pump(&h->s, 0) < 0 ? -1 : 0;
     if (!h->messages_deferred)
         hil_store_messages(h);
+    /* the board's baud as soon as it says it in the set-up (its text may come late, or
+     * be lost and come again): the provenance the run's row gets as it begins, and the
+     * warning, then, not only at the end; the step loops take it from the link budget */
+    if (h->s.board_baud != h->baud_recorded && h->step_base == LONG_MAX &&
+        !h->messages_deferred && h->rc.provenance)
+        record_baud(h);
     return r;
 }
 
@@ -430,12 +438,25 @@ static int wait_heartbeat(hil_run_t *h)
     return 0;
 }
 
-/* The list is complete, or has stopped coming: no new PARAM_VALUE for 25 frames since
- * the last (some were lost on the link). Complete is not enough: a repeated request
+/* The list is complete, or has stopped coming: no new PARAM_VALUE for HIL_LIST_QUIET
+ * times the longest gap between its values so far, in frames, and at least
+ * HIL_LIST_QUIET_MIN frames (some were lost on the link, or its tail never comes), or
+ * for HIL_LIST_QUIET_MS of wall time. A board that lists slowly (one value every few
+ * frames, as firmware_shim does while armed) is so waited for to the end, not asked
+ * again, which would restart its list each time; a gap counted in frames keeps a
+ * lockstep set-up the same byte stream. Complete is not enough: a repeated request
  * restarts the board's list, whose tail would still be on the link, with the old
  * values, when the PARAM_SETs begin; so the list must also have ended (its last index
  * after its first) since the request. */
-typedef struct list_wait { uint64_t seen; long quiet_frames; uint64_t ends_before; } list_wait_t;
+#define HIL_LIST_QUIET 4
+#define HIL_LIST_QUIET_MIN 25
+#define HIL_LIST_QUIET_MS 3000
+typedef struct list_wait {
+    uint64_t seen;
+    long quiet_frames, max_gap;
+    int64_t heard_ns; /* the newest value's wall time (the request's at first) */
+    uint64_t ends_before;
+} list_wait_t;
 
 static bool params_complete(const hil_run_t *h)
 {
@@ -449,10 +470,19 @@ static bool params_settled(const hil_run_t *h, const void *arg)
         return true;
     if (h->s.param_values != w->seen) {
         w->seen = h->s.param_values;
+        if (w->quiet_frames > w->max_gap)
+            w->max_gap = w->quiet_frames;
         w->quiet_frames = 0;
+        w->heard_ns = now_ns();
         return false;
     }
-    return h->s.param_values > 0 && ++w->quiet_frames > 25;
+    long limit = HIL_LIST_QUIET * w->max_gap;
+    if (limit < HIL_LIST_QUIET_MIN)
+        limit = HIL_LIST_QUIET_MIN;
+    bool wall_quiet = now_ns() - w->heard_ns > (int64_t)HIL_LIST_QUIET_MS * 1000000;
+    /* before the board's first value ever, only the wall-time bound: how long its
+     * list takes to begin is the first gap, not yet known */
+    return (++w->quiet_frames > limit && h->s.param_values > 0) || wall_quiet;
 }
 
 #define HIL_PARAM_ATTEMPTS 10
@@ -466,9 +496,23 @@ static bool param_answered(const hil_run_t *h, const void *arg)
     return h->s.param_watch.matched > 0 || h->s.param_watch.mismatched > w->mismatched_before;
 }
 
+/* Two values as text, with enough digits to tell them apart (a value a few ULPs off
+ * the one asked reads the same at %g). */
+static void two_values(char *a, char *b, size_t len, float x, float y)
+{
+    snprintf(a, len, "%g", (double)x);
+    snprintf(b, len, "%g", (double)y);
+    if (strcmp(a, b) == 0) {
+        snprintf(a, len, "%.9g", (double)x);
+        snprintf(b, len, "%.9g", (double)y);
+    }
+}
+
 /* PARAM_SET one gain and check the value the board reports back; resent, waiting
  * longer each time, while no PARAM_VALUE for it comes (either frame may be lost).
- * A PARAM_VALUE with the value sent confirms it; one with another value may be an
+ * A PARAM_VALUE that confirms the value sent (hil_param_confirms: the same float to a
+ * few ULPs, or the same whole number on an integer parameter) confirms it, and the
+ * value as the board said it is the one recorded; one with another value may be an
  * older answer still on the link, so the value is asked again, and the board is
  * said to have kept another value only when two PARAM_SETs in a row are answered
  * with the same other value and none with the value sent. */
@@ -498,18 +542,25 @@ static int set_param(hil_run_t *h, const char *name, float want)
         }
     }
     bool matched = h->s.param_watch.matched > 0;
+    float got = h->s.param_watch.got;
+    bool other_whole = hil_param_type_is_integer(h->s.param_watch.other_type);
     hil_param_watch(&h->s, NULL, 0.0f);
     if (r < 0)
         return -1;
     if (matched) {
-        /* the confirmed value, whatever older answer the dictionary last took in */
-        json_object_set_new(h->s.params, name, json_real(want));
+        /* the confirmed value as the board holds it, whatever older answer the
+         * dictionary last took in */
+        json_object_set_new(h->s.params, name, json_real(got));
         return 0;
     }
+    char a[32], b[32];
     if (same_other >= 2) {
-        snprintf(h->reason, sizeof h->reason,
-                 "the board kept %.16s = %g, not %g as asked (out of its range?)", name,
-                 (double)other, (double)want);
+        two_values(a, b, sizeof a, other, want);
+        snprintf(h->reason, sizeof h->reason, "the board kept %.16s = %s, not %s as asked (%s)",
+                 name, a, b,
+                 other_whole && nearbyintf(want) != want
+                     ? "an integer parameter on the board: it holds whole numbers"
+                     : "out of its range?");
         return -1;
     }
     bool said = h->s.texts > texts_before; /* what it said since the PARAM_SET */
@@ -535,11 +586,14 @@ static int sync_gains(hil_run_t *h)
     /* the list again while values are missing (lost on the link); what still is
      * missing then is set, and its PARAM_VALUE read, one by one below */
     int r = 0;
+    long max_gap = 0; /* the board's pace, kept from one request to the next */
     for (int round = 0; round < HIL_LIST_ROUNDS && r >= 0 && !params_complete(h); round++) {
-        list_wait_t w = { h->s.param_values, 0, h->s.param_list_ends };
+        list_wait_t w = { h->s.param_values, 0, max_gap, now_ns(), h->s.param_list_ends };
         hil_hold(&h->s);
-        r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, 3000)
+        /* bounded by params_settled's quiet, and the set-up's own allowance */
+        r = hil_send_param_request_list(&h->s) == 0 ? setup_until(h, params_settled, &w, INT_MAX)
                                                      : (hil_link_lost(h), -1);
+        max_gap = w.max_gap;
     }
     const char *name;
     json_t *v;
@@ -548,7 +602,8 @@ static int sync_gains(hil_run_t *h)
             break;
         json_t *have = json_object_get(h->s.params, name);
         float target = (float)json_number_value(v);
-        if (!have || (float)json_number_value(have) != target)
+        if (!have || !hil_param_confirms(target, (float)json_number_value(have),
+                                         hil_param_type(&h->s, name)))
             r = set_param(h, name, target) == 0 ? 1 : -1;
     }
     json_decref(want);
@@ -623,11 +678,17 @@ static void check_stated_baud(hil_run_t *h)
 /* The run's conditions the request does not say: the link's baud (serial, and the
  * virtual board's simulated USB rate; a tcp: link has none) and the priming length,
  * with where it came from when HILBENCH_PRIME_S set it. */
-static void record_link_and_priming(hil_run_t *h)
+static void record_baud(hil_run_t *h)
 {
     long baud = link_baud(h);
     check_stated_baud(h);
     run_set_provenance(&h->rc, "link_baud", baud > 0 ? json_integer(baud) : json_null());
+    h->baud_recorded = h->s.board_baud;
+}
+
+static void record_link_and_priming(hil_run_t *h)
+{
+    record_baud(h);
     run_set_provenance(&h->rc, "prime_s", json_real(prime_seconds(h)));
     const char *env = getenv("HILBENCH_PRIME_S");
     if (env && *env)
@@ -935,10 +996,14 @@ static void ask_rx_overruns(hil_run_t *h)
     float p[7] = { 1, 0, 0, 0, 0, 0, 0 };
     hil_hold(&h->s);
     h->asked_texts_from = atomic_load_explicit(&h->s.n_messages, memory_order_acquire);
+    h->s.build_asked = true; /* the build text it answers with is no reboot */
     if (hil_send_command(&h->s, HIL_MAV_CMD_REQUEST_CAPABILITIES, p, 0) != 0 ||
         setup_until_n(h, overrun_text_seen, &before, 20, 500) != 1)
         return;
-    h->rx_overruns_run = (h->s.board_rx_overruns - h->s.board_rx_overruns_first) & 0xffff;
+    /* a rebooted board counts from 0 again: from its first text after the reboot */
+    long base = h->rebooted ? h->s.board_rx_overruns_repeat : h->s.board_rx_overruns_first;
+    if (base >= 0)
+        h->rx_overruns_run = (h->s.board_rx_overruns - base) & 0xffff;
 }
 
 static void wind_down(hil_run_t *h, bool armed)
@@ -992,7 +1057,8 @@ static void wind_down(hil_run_t *h, bool armed)
  * count): a run's events hold the build id once, and a memory line after a repeat only
  * when it came during the steps (t_s known), where its figures are the run's. A build
  * id said again during the steps, unasked, is the board rebooting (a watchdog, a
- * brown-out): that one is kept, with its memory line. */
+ * brown-out) or starting a session again after lost heartbeats (board_gave_up in
+ * hil_loop.c tells which): that one is kept, with its memory line. */
 static bool repeated_boot_text(hil_run_t *h, const hil_message_t *m, size_t index)
 {
     bool after_repeat = h->after_repeat;
@@ -1112,6 +1178,29 @@ static void link_metrics(hil_run_t *h, exp_status_t status)
     json_object_set_new(o, "link_bytes_out", json_integer((json_int_t)c.bytes_written));
     if (c.bytes_corrupted)
         json_object_set_new(o, "link_bytes_corrupted", json_integer((json_int_t)c.bytes_corrupted));
+}
+
+/* A board that booted again during the steps (hil_loop.c ends the run with the
+ * reason) keeps the run's firmware_build as the set-up read it: the build whose gains
+ * were confirmed; one that came back as another build says which, in the provenance.
+ * A build text said again that the run went on through (no sign of a reboot after
+ * it: firmware_shim says it when the server's heartbeats were lost for 3 s) is a
+ * note, beside the board's text among the events. */
+static void note_build_repeats(hil_run_t *h)
+{
+    if (!h->s.build_repeats)
+        return;
+    if (strcmp(h->s.repeat_text, h->s.build_id) != 0)
+        run_set_provenance(&h->rc, "firmware_build_after_reboot", json_string(h->s.repeat_text));
+    if (h->rebooted)
+        return;
+    char note[240];
+    snprintf(note, sizeof note, "the board said its build id again during the run, unasked "
+             "(%llu time%s, the last at t = %.3f s), and flew on: it heard no server heartbeat "
+             "for a while (lost on the link: firmware_shim then says it), or it rebooted as "
+             "the run ended", (unsigned long long)h->s.build_repeats,
+             h->s.build_repeats == 1 ? "" : "s", h->s.repeat_t_s);
+    hil_event(h, NAN, "note", note);
 }
 
 /* The run's first setpoint goes out before arming: the frames between arming and the
@@ -1370,6 +1459,7 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         wind_down(h, armed);
         h->realtime = was_rt;
         link_metrics(h, status);
+        note_build_repeats(h);
         store_board_messages(h);
         rcode = run_finish(&h->rc, status, status == EXP_DONE ? NULL : h->reason, result);
         run_close(&h->rc, NULL);
