@@ -35,6 +35,9 @@
 #define HIL_HEARTBEAT_FRAME_BYTES 17  /* a v1 HEARTBEAT */
 #define HIL_SP_ATTITUDE_FRAME_BYTES 47 /* a v1 SET_ATTITUDE_TARGET */
 #define HIL_SP_POSITION_FRAME_BYTES 61 /* a v1 SET_POSITION_TARGET_LOCAL_NED */
+#define HIL_SKIP_MAX_GAP_MS 40       /* real time: a sensor frame goes out at least this
+                                         often, however busy the link (the board fails
+                                         safe after 100 ms without one) */
 #define HIL_PRIME_S 10.0              /* at-rest frames before arming (as sil.c) */
 #define HIL_PRIME_RT_S 2.0            /* the same in real time, where it costs wall time */
 #define HIL_SETUP_MIN_HZ 50.0         /* set-up frames at least this often (arming check) */

@@ -15,7 +15,8 @@
  * applied, step 0 included); a step whose frame would wait behind more than about a
  * frame of unsent bytes (a rate above the link's capacity) is not sent at all: in
  * frames_skipped (and held unless an answer came), not a deadline miss, so that the
- * latency stays that of the link and not of a growing queue; a step's GPS and
+ * latency stays that of the link and not of a growing queue (on tcp:, which has no
+ * byte rate to model, the bound on frames in flight alone does it); a step's GPS and
  * heartbeat wait a few steps for room rather than push the next frame out. Jitter is the
  * wake-up lateness against the release as it was due (a stall counts in full); a
  * deadline miss is a step whose work ended after the next release; after a stall
@@ -110,21 +111,43 @@ static void rate_set(hil_run_t *h, double r)
 #define HIL_ANSWER_BYTES 29
 #define HIL_FLOOR_SLACK_MS 10.0
 
+/* A tcp: link has no baud to reckon it by (a bridge to a serial board, a peer): its
+ * floor is taken at most HIL_TCP_FLOOR_CAP_MS and HIL_TCP_FLOOR_CAP_PERIODS periods.
+ * 30 ms is a bridge's serial side down to about 38400 baud (a sensor frame and its
+ * answer, 101 bytes, in 26 ms) and the board's step; the periods are a board that
+ * answers on its next tick and a bridge that forwards on a timer of its own (socat,
+ * ser2net), which make a floor that grows with the period, not with a queue. Above
+ * the cap the floor is a queue (a board slower than the offered rate from the first
+ * answer on), and taking it as the floor would keep that queue for good. */
+#define HIL_TCP_FLOOR_CAP_MS 30.0
+#define HIL_TCP_FLOOR_CAP_PERIODS 2.0
+
+static bool link_unmetered(const hil_run_t *h) { return h->link_Bps_nominal >= 1e8; }
+
 static double latency_floor_cap_ms(const hil_run_t *h)
 {
+    if (link_unmetered(h))
+        return HIL_TCP_FLOOR_CAP_MS + HIL_TCP_FLOOR_CAP_PERIODS * h->rc.step_dt_s * 1e3;
     return (HIL_SENSOR_FRAME_BYTES + HIL_ANSWER_BYTES) * 1000.0 /
                (0.5 * h->link_Bps_nominal) + HIL_FLOOR_SLACK_MS;
 }
 
 static void link_rate_answer(hil_run_t *h, long k, int64_t t_ns, double lat_ms)
 {
-    if (!h->realtime || h->link_Bps_nominal >= 1e8 || k < 0)
+    if (!h->realtime || k < 0)
         return;
     if (!h->rate_m.anchored || lat_ms < h->rate_m.floor_ms)
         h->rate_m.floor_ms = lat_ms;
     double cap_ms = latency_floor_cap_ms(h);
     if (h->rate_m.floor_ms > cap_ms)
         h->rate_m.floor_ms = cap_ms;
+    if (link_unmetered(h)) { /* tcp: the floor alone (too_many_in_flight), no byte rate */
+        h->rate_m.anchored = true;
+        h->rate_m.k = k;
+        h->rate_m.t_ns = t_ns;
+        h->rate_m.lat_ms = lat_ms;
+        return;
+    }
     double busy_ms = h->rate_m.floor_ms + rate_margin_ms(h);
     if (h->rate_m.anchored && k > h->rate_m.k && k - h->rate_m.k < 256) {
         uint64_t from = h->bytes_after[h->rate_m.k % 256], to = h->bytes_after[k % 256];
@@ -776,7 +799,6 @@ static int collect_until(hil_run_t *h, const spin_t *sp, int64_t release_ns)
  * capacity then skips frames (frames_skipped; a link figure, not a deadline miss)
  * instead of queueing them until the latency is seconds. */
 #define HIL_BACKLOG_BYTES (1.5 * HIL_SENSOR_FRAME_BYTES)
-#define HIL_SKIP_MAX_GAP_MS 40
 
 static bool link_backlogged(hil_run_t *h, int64_t now)
 {
@@ -805,15 +827,24 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
  * slower than its link (the AVR's step at 500000 baud, a peer that takes its time)
  * reads a queue the byte model cannot see; once one is there from the first answer,
  * only the answers' own count shows it. Steps beyond it are skipped as those the link
- * has no room for are, so the latency stays that of the board. */
+ * has no room for are, so the latency stays that of the board.
+ * On serial the floor is the cap the baud gives. A tcp: link has no byte model at all
+ * (a bridge to a 115200 board queued frames in the bridge: p50 ~150 ms at 150 Hz), so
+ * the bound is all there is, and it is the answers' own lowest latency (capped as
+ * latency_floor_cap_ms says; the cap itself before the first answer) plus
+ * HIL_FLOOR_SLACK_MS for a peer's or bridge's scheduling, in periods: a board that
+ * keeps up has a few periods and that slack in hand, and is never skipped. */
 #define HIL_IN_FLIGHT_SPARE 3 /* periods of a pty's or a loaded host's stall let through */
 
 static bool too_many_in_flight(const hil_run_t *h, long k)
 {
-    if (!h->realtime || h->link_Bps_nominal >= 1e8)
+    if (!h->realtime)
         return false; /* (before the first answer best_step is -1: step 0 counts) */
     double period_ms = h->rc.step_dt_s * 1e3;
-    long window = (long)ceil(latency_floor_cap_ms(h) / period_ms) + HIL_IN_FLIGHT_SPARE;
+    double floor_ms = !link_unmetered(h) ? latency_floor_cap_ms(h)
+                      : h->rate_m.anchored ? h->rate_m.floor_ms + HIL_FLOOR_SLACK_MS
+                                           : latency_floor_cap_ms(h) + HIL_FLOOR_SLACK_MS;
+    long window = (long)ceil(floor_ms / period_ms) + HIL_IN_FLIGHT_SPARE;
     return k - h->best_step > window;
 }
 
