@@ -1185,12 +1185,59 @@ static void stage(hil_run_t *h, const char *what)
         fprintf(stderr, "hilbench: setting up the board (%s): %s...\n", h->rc.req.board, what);
 }
 
+/* Real time on a serial link sends, however many steps it skips for want of room
+ * (hil_loop.c), a sensor frame at least every HIL_SKIP_MAX_GAP_MS (the board fails
+ * safe after 100 ms without one), HIL_GPS at 10 Hz, a heartbeat a second and the
+ * setpoint's refresh (both its messages) once a second: below about 24 kbaud that
+ * alone is more than the link carries, and the queue, and every answer's latency,
+ * would grow for the whole run. Such a run is refused before arming (a failed run
+ * naming the least baud; lockstep has no such floor). 0, or -1 with h->reason. */
+static double realtime_least_Bps(const hil_run_t *h)
+{
+    double rate_hz = h->rc.rate_hz;
+    /* the frame goes at the first step at least HIL_SKIP_MAX_GAP_MS after the last */
+    double steps_apart = ceil(HIL_SKIP_MAX_GAP_MS * 1e-3 * rate_hz - 1e-9);
+    double frames_hz = rate_hz / (steps_apart > 1 ? steps_apart : 1);
+    double gps_hz = rate_hz < 10.0 ? rate_hz : 10.0;
+    double setpoint_Bps = h->rc.sc->closed_loop
+                              ? HIL_SP_ATTITUDE_FRAME_BYTES + HIL_SP_POSITION_FRAME_BYTES : 0;
+    return frames_hz * HIL_SENSOR_FRAME_BYTES + gps_hz * HIL_GPS_FRAME_BYTES +
+           HIL_HEARTBEAT_FRAME_BYTES + setpoint_Bps;
+}
+
+static int realtime_link_fits(hil_run_t *h)
+{
+    double link_Bps = hil_link_bytes_per_s(h);
+    if (!h->realtime || link_Bps >= 1e8) /* tcp: no baud (hil_loop.c bounds it otherwise) */
+        return 0;
+    double least_Bps = realtime_least_Bps(h);
+    if (least_Bps <= link_Bps)
+        return 0;
+    double bits = h->board.is_virtual ? 11.0 : 10.0; /* as hil_link_bytes_per_s reckons */
+    long least_baud = (long)ceil(least_Bps * bits);
+    static const long standard[] = { 38400, 57600, 115200, 230400, 460800, 500000, 921600 };
+    long next = 0;
+    for (size_t i = 0; i < sizeof standard / sizeof standard[0] && !next; i++)
+        if (standard[i] >= least_baud)
+            next = standard[i];
+    snprintf(h->reason, sizeof h->reason,
+             "the link is too slow for real time: even skipping steps it sends %.0f B/s (a "
+             "sensor frame every %d ms for the board's failsafe, GPS, heartbeat, setpoint), "
+             "%ld baud carries %.0f: it needs %ld baud or more (%ld); run it --lockstep",
+             least_Bps, HIL_SKIP_MAX_GAP_MS, lround(link_Bps * bits), link_Bps, least_baud, next);
+    return -1;
+}
+
 /* Before the steps: the link's byte rate (the board's own baud when it said it), and in
  * real time a warning when the run's frames need more than it carries: the steps
  * whose frame would queue are then not sent (hil_loop.c), so the figures stay honest,
- * but the run is not the one asked for. */
-static void link_budget(hil_run_t *h)
+ * but the run is not the one asked for; and a link too slow for real time at all
+ * refused (realtime_link_fits: again here, as the board's word on its baud may have
+ * come after the set-up's first look). 0, or -1 with h->reason. */
+static int link_budget(hil_run_t *h)
 {
+    if (realtime_link_fits(h) != 0)
+        return -1;
     h->link_Bps = h->link_Bps_nominal = hil_link_bytes_per_s(h);
     memset(&h->rate_m, 0, sizeof h->rate_m);
     double extra = 10.0 * HIL_GPS_FRAME_BYTES + HIL_HEARTBEAT_FRAME_BYTES;
@@ -1199,7 +1246,7 @@ static void link_budget(hil_run_t *h)
         json_object_set_new(h->rc.extra_metrics, "link_capacity_hz",
                             json_real(floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES)));
     if (!h->realtime || need <= h->link_Bps)
-        return;
+        return 0;
     char note[320];
     snprintf(note, sizeof note,
              "real time at %g Hz needs about %.0f B/s to the board, more than the link's "
@@ -1210,6 +1257,7 @@ static void link_budget(hil_run_t *h)
              floor((h->link_Bps - extra) / HIL_SENSOR_FRAME_BYTES));
     run_say_warning(&h->rc, note);
     warn_event(h, note);
+    return 0;
 }
 
 /* The run's row goes to running and its writer starts before the last stage of the
@@ -1220,7 +1268,8 @@ static void link_budget(hil_run_t *h)
 static int begin_run(hil_run_t *h)
 {
     watch_idle(h);
-    link_budget(h);
+    if (link_budget(h) != 0)
+        return -1;
     char err[256];
     if (run_begin(&h->rc, err, sizeof err) != 0) {
         snprintf(h->reason, sizeof h->reason, "%s", err);
@@ -1260,6 +1309,8 @@ static int set_up(hil_run_t *h, bool *armed)
     run_set_provenance(&h->rc, "mavlink_version", json_integer(h->s.version));
     run_set_provenance(&h->rc, "board_link", json_string(link_kind_name(link_kind(h->board.link))));
     record_link_and_priming(h);
+    if (realtime_link_fits(h) != 0) /* before its gains, priming and arming */
+        return -1;
     stage(h, "reading and setting its gains");
     if (sync_gains(h) != 0)
         return -1;
