@@ -17,6 +17,10 @@
 #    queued them: p50 ~300 ms after a few seconds).
 # 5. a board slower than its link (answers 12 ms late): the bound on frames in flight
 #    skips the steps it cannot take instead of queueing them in its input.
+# 6. a link too slow for real time at all (below ~24 kbaud the frame forced every 40 ms,
+#    the GPS, heartbeat and setpoint refresh alone exceed it): refused before arming,
+#    a failed run naming the least baud and --lockstep; lockstep at that baud, and
+#    real time at 38400, run.
 # The figures of 1-3 are the frames' own times, not wall-clock: a loaded machine moves
 # none.
 . "$(dirname "$0")/hil_lib.sh"
@@ -131,5 +135,38 @@ check "... its latency p50 under 100 ms ($p50)" le "$p50" 100
 check "... the steps it cannot take are skipped ($(metric "$DB" "$id" frames_skipped))" \
   gt "$(metric "$DB" "$id" frames_skipped)" 20
 check "... and no frame lost ($(metric "$DB" "$id" frames_lost))" le "$(metric "$DB" "$id" frames_lost)" 2
+
+# ---- 6. a link too slow for real time ----------------------------------------------
+# slow_run BAUD MODE [PEER OPTIONS]: a short hover run over a fresh pty (which carries
+# any rate: the refusal is the server's reckoning from the baud) to a fresh peer whose
+# log is $T/slow.msgs; sets ID.
+slow_run() {
+  HIL_PEER_LOG=$T/slow.msgs start_peer "${@:3}"
+  rm -f "$T/tty"
+  socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
+  CHILDREN+=($!)
+  for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+  ID=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@$1" \
+    --scenario hover "--$2" --duration 0.5 2>"$T/err" </dev/null)
+  RC=$?
+}
+armed_never() { ! grep -q '^rx 76 400 1' "$T/slow.msgs"; }
+slow_run 19200 realtime; id=$ID
+why=$(reason "$DB" "$id")
+check "real time at 19200 baud: failed, exit 1 ($RC: $why)" eq "$(field "$DB" "$id" status)/$RC" failed/1
+check "... the reason says why and what to do" \
+  grep -q "^the link is too slow for real time: even skipping steps it sends 2365 B/s .* 19200 baud carries 1920: it needs 23650 baud or more (38400); run it --lockstep$" <<<"$why"
+check "... said on stderr" grep -q "too slow for real time" "$T/err"
+check "... refused before arming (no arm command sent)" armed_never
+check "... no step flown" eq "$(field "$DB" "$id" samples)" 0
+slow_run 115200 realtime --says-baud 19200; id=$ID
+check "a board saying 19200 baud behind a 115200 spec: refused by its word ($(reason "$DB" "$id" | head -c 80))" \
+  grep -q "19200 baud carries 1920: it needs" <<<"$(reason "$DB" "$id")"
+check "... before arming" armed_never
+slow_run 19200 lockstep; id=$ID
+check "lockstep at 19200 baud: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+slow_run 38400 realtime; id=$ID
+check "real time at 38400 baud: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
+check "... warned that 100 Hz is above its capacity" grep -q "more than the link's 3840 B/s" "$T/err"
 
 summary
