@@ -1083,9 +1083,36 @@ static void warn_not_kept_up(hil_run_t *h, exp_status_t status)
     warn_event(h, note);
 }
 
+/* A serial run is warned up front when its rate is above the link's capacity
+ * (link_budget); a tcp: link has no figure to warn by, so a real-time run there is
+ * warned afterwards when the bound on frames in flight (hil_loop.c) skipped more than
+ * HIL_WARN_SKIPPED_FRAC of its steps: the board, or its bridge's serial side, took
+ * fewer frames than offered, and the rate it took is the one to ask for. */
+#define HIL_WARN_SKIPPED_FRAC 0.05
+
+static void warn_tcp_skipped(hil_run_t *h, exp_status_t status)
+{
+    long steps = h->rc.step;
+    if (!h->realtime || status != EXP_DONE || hil_link_bytes_per_s(h) < 1e8 || steps <= 0 ||
+        (double)steps * h->rc.step_dt_s < HIL_WARN_MIN_S - 1e-9 ||
+        (double)h->frames_skipped <= HIL_WARN_SKIPPED_FRAC * (double)steps)
+        return;
+    double taken_hz = h->rc.rate_hz * (double)(steps - (long)h->frames_skipped) / (double)steps;
+    char note[320];
+    snprintf(note, sizeof note,
+             "the board took fewer frames than offered over tcp: %llu of %ld steps not sent "
+             "(frames_skipped: too many frames unanswered), about %.0f of %g a second; "
+             "use --rate %.0f or less",
+             (unsigned long long)h->frames_skipped, steps, taken_hz, h->rc.rate_hz,
+             floor(taken_hz));
+    run_say_warning(&h->rc, note);
+    warn_event(h, note);
+}
+
 static void link_metrics(hil_run_t *h, exp_status_t status)
 {
     warn_not_kept_up(h, status);
+    warn_tcp_skipped(h, status);
     json_t *o = h->rc.extra_metrics;
     const mavlink_stats_t *ps = hil_rx_stats(&h->s);
     hil_stats_to_json(&h->st, h->realtime, o);

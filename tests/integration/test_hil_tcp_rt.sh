@@ -4,9 +4,9 @@
 # taken from the answers' own lowest latency, keeps the latency that of the board.
 # 1. a board slower than the offered rate (the test peer answering each frame 12 ms
 #    late: about 80 of the 100 frames a second): the steps it cannot take are skipped
-#    (frames_skipped, held steps), the latency p50 stays bounded (without the bound
-#    the frames queued in its input: p50 ~0.8 s after 5 s, ~100 frames lost) and no
-#    frame goes unanswered; the skips never leave the board HIL_SKIP_MAX_GAP_MS (40
+#    (frames_skipped, held steps, a warning naming the rate it took), the latency p50
+#    stays bounded (without the bound the frames queued in its input: p50 ~0.8 s
+#    after 5 s, ~100 frames lost) and no frame goes unanswered; the skips never leave the board HIL_SKIP_MAX_GAP_MS (40
 #    ms) without a frame, which the peer's log shows in the frames' own time;
 # 2. a board that keeps up gets no skips (unless it stalled: its latency says so);
 # 3. the same slow board in lockstep: every step waits for its answer, nothing is
@@ -17,6 +17,7 @@
 
 DB=$T/tcp_rt.db
 export HILBENCH_PRIME_S=1
+not() { ! "$@"; }
 run() { "$HB" run --db "$DB" --props-off --board "tcp:127.0.0.1:$PEER_PORT" --scenario hover "$@" 2>"$T/err" </dev/null; }
 
 # ---- 1. a board slower than the offered rate ---------------------------------------
@@ -34,6 +35,8 @@ check "... no frame lost ($(metric "$DB" "$id" frames_lost))" le "$(metric "$DB"
 # (misses are the host's stalls, a few on a loaded machine, not one per skip)
 check "... skips are no deadline misses ($(metric "$DB" "$id" deadline_misses))" le "$(metric "$DB" "$id" deadline_misses)" "$((skipped / 4))"
 accounting "slow peer" "$id"
+check "... warned, with the rate it took ($(grep -o 'took fewer.*' "$T/err" | head -c 200))" \
+  grep -q "warning: the board took fewer frames than offered over tcp: $skipped of 500 steps not sent .* use --rate [0-9]* or less" "$T/err"
 # in the frames' own time (the peer's log): between the arm and the disarm, no two
 # sensor frames further apart than the forced frame's 40 ms and a period (the board
 # fails safe at 100 ms)
@@ -54,6 +57,7 @@ skipped=$(metric "$DB" "$id" frames_skipped) max=$(metric "$DB" "$id" latency_ma
 check "... nothing skipped, unless the peer stalled ($skipped skipped, latency max $max ms)" \
   awk -v n="$skipped" -v m="$max" 'BEGIN { exit !(n == 0 || (m + 0 >= 40 && n <= 20)) }'
 check "... nothing lost" eq "$(metric "$DB" "$id" frames_lost)" 0
+check "... and no word of frames not taken" not grep -q "took fewer frames" "$T/err"
 
 # ---- 3. the slow board in lockstep -------------------------------------------------
 start_peer --answer-delay-ms 12
