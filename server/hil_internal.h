@@ -119,6 +119,8 @@ typedef struct hil_run {
         uint64_t written;    /* link bytes written when it came */
         double lat_ms;       /* that answer's latency */
         double floor_ms;     /* the lowest latency yet: an answer that did not queue */
+        long probe_k;        /* tcp: a frame sent with none in flight (-1: none yet) */
+        bool floor_known;    /* tcp: its answer came: floor_ms had no queue in it */
         double bytes, secs;  /* busy intervals gathered toward the next sample */
         uint64_t samples;
     } rate_m;
@@ -126,6 +128,8 @@ typedef struct hil_run {
     double queued_bytes;
     int64_t queued_at_ns;
     uint64_t bytes_after[256]; /* link bytes written once step k's frames were, k % 256 */
+    uint64_t run_frames;     /* real time: the steps' sensor frames sent so far */
+    uint64_t frames_upto[256]; /* ...once step k was sent or skipped, k % 256 */
     uint64_t frames_skipped; /* steps whose frame was not sent: the link still busy */
     double step_room;        /* real time: bytes this step may write and still leave the
                                 next step's frame room (INFINITY in lockstep) */

@@ -142,6 +142,13 @@ static void link_rate_answer(hil_run_t *h, long k, int64_t t_ns, double lat_ms)
     if (h->rate_m.floor_ms > cap_ms)
         h->rate_m.floor_ms = cap_ms;
     if (link_unmetered(h)) { /* tcp: the floor alone (too_many_in_flight), no byte rate */
+        if (h->rate_m.probe_k >= 0 && k >= h->rate_m.probe_k) {
+            /* the answer to a frame that went out with none in flight (or to one
+             * after it): no queue ahead of it but the board's own, the floor uncapped */
+            if (!h->rate_m.floor_known || lat_ms < h->rate_m.floor_ms)
+                h->rate_m.floor_ms = lat_ms;
+            h->rate_m.floor_known = true;
+        }
         h->rate_m.anchored = true;
         h->rate_m.k = k;
         h->rate_m.t_ns = t_ns;
@@ -827,13 +834,23 @@ static bool link_backlogged(hil_run_t *h, int64_t now)
  * slower than its link (the AVR's step at 500000 baud, a peer that takes its time)
  * reads a queue the byte model cannot see; once one is there from the first answer,
  * only the answers' own count shows it. Steps beyond it are skipped as those the link
- * has no room for are, so the latency stays that of the board.
- * On serial the floor is the cap the baud gives. A tcp: link has no byte model at all
- * (a bridge to a 115200 board queued frames in the bridge: p50 ~150 ms at 150 Hz), so
- * the bound is all there is, and it is the answers' own lowest latency (capped as
- * latency_floor_cap_ms says; the cap itself before the first answer) plus
- * HIL_FLOOR_SLACK_MS for a peer's or bridge's scheduling, in periods: a board that
- * keeps up has a few periods and that slack in hand, and is never skipped. */
+ * has no room for are, so the latency stays that of the board. On serial the floor
+ * is the cap the baud gives, and the bound counts steps since the newest answered
+ * one: a backstop behind the byte model, which keeps the link's rate.
+ * A tcp: link has no byte model at all (a bridge to a 115200 board queued frames in
+ * the bridge: p50 ~150 ms at 150 Hz, growing), so the bound is all there is, and it
+ * must keep the board's rate as well as its latency: it counts the frames sent and
+ * not yet answered (a count of steps, skipped ones included, held a bridge to the
+ * virtual board to ~35 of the ~135 frames a second it carries), at most the answers'
+ * own lowest latency plus HIL_FLOOR_SLACK_MS for a peer's or bridge's scheduling, in
+ * periods, and the spare: a board that keeps up has a few periods and that slack in
+ * hand, and is not skipped unless it stalls longer than that; one slower than the
+ * offered rate holds that many frames in its input (its latency: the window times
+ * its own step). The floor must not have the set-up's backlog in it (a slow board
+ * still holds it at step 0): after the first answer one frame goes at a time until a
+ * frame sent with none in flight is answered (rate_m.probe_k), whose latency is the
+ * floor; before the first answer the window is the cap's (latency_floor_cap_ms),
+ * which also bounds the floor learned. */
 #define HIL_IN_FLIGHT_SPARE 3 /* periods of a pty's or a loaded host's stall let through */
 
 static bool too_many_in_flight(const hil_run_t *h, long k)
@@ -841,16 +858,30 @@ static bool too_many_in_flight(const hil_run_t *h, long k)
     if (!h->realtime)
         return false; /* (before the first answer best_step is -1: step 0 counts) */
     double period_ms = h->rc.step_dt_s * 1e3;
-    double floor_ms = !link_unmetered(h) ? latency_floor_cap_ms(h)
-                      : h->rate_m.anchored ? h->rate_m.floor_ms + HIL_FLOOR_SLACK_MS
-                                           : latency_floor_cap_ms(h) + HIL_FLOOR_SLACK_MS;
-    long window = (long)ceil(floor_ms / period_ms) + HIL_IN_FLIGHT_SPARE;
-    return k - h->best_step > window;
+    if (!link_unmetered(h))
+        return k - h->best_step > (long)ceil(latency_floor_cap_ms(h) / period_ms) + HIL_IN_FLIGHT_SPARE;
+    if (h->best_step >= 0 && k - h->best_step > 255)
+        return true; /* nothing answered for 256 steps: the forced frames go on */
+    uint64_t answered = h->best_step >= 0 ? h->frames_upto[h->best_step % 256] : 0;
+    uint64_t in_flight = h->run_frames - answered;
+    if (!h->rate_m.floor_known) {
+        /* until a frame sent with none in flight is answered: one at a time after the
+         * first answer (the set-up's backlog, which a slow board still holds, drains
+         * and the floor is learned without it); before it, the cap's window */
+        if (h->best_step < 0)
+            return in_flight > (uint64_t)ceil((latency_floor_cap_ms(h) + HIL_FLOOR_SLACK_MS) /
+                                              period_ms) + HIL_IN_FLIGHT_SPARE;
+        return in_flight > 0;
+    }
+    double cap_ms = latency_floor_cap_ms(h);
+    double floor_ms = (h->rate_m.floor_ms < cap_ms ? h->rate_m.floor_ms : cap_ms) + HIL_FLOOR_SLACK_MS;
+    return in_flight > (uint64_t)ceil(floor_ms / period_ms) + HIL_IN_FLIGHT_SPARE;
 }
 
 static void link_wrote(hil_run_t *h, long k, uint64_t before)
 {
     h->last_frame_ns = now_ns();
+    h->run_frames++;
     uint64_t after = link_counters(h->board.link).bytes_written;
     h->queued_bytes += (double)(after - before);
     h->bytes_after[k % 256] = after;
@@ -874,6 +905,9 @@ static exp_status_t rt_steps(hil_run_t *h)
     int64_t release = now_ns() + period;
     h->queued_bytes = 0;
     h->queued_at_ns = now_ns();
+    h->run_frames = 0;
+    h->rate_m.probe_k = -1;
+    h->rate_m.floor_known = false;
     long applied = h->best_step;
     silence_t watch;
     silence_heard(h, &watch);
@@ -928,8 +962,15 @@ static exp_status_t rt_steps(hil_run_t *h)
         } else if (sense_and_send(h, k) != 0) {
             return EXP_ABORTED;
         } else {
+            /* tcp: a frame that goes with none in flight, after the first answer, is
+             * the probe whose answer says the floor (too_many_in_flight) */
+            if (link_unmetered(h) && !h->rate_m.floor_known && h->rate_m.probe_k < 0 &&
+                h->best_step >= 0 && k - h->best_step <= 255 &&
+                h->run_frames == h->frames_upto[h->best_step % 256])
+                h->rate_m.probe_k = k;
             link_wrote(h, k, before);
         }
+        h->frames_upto[k % 256] = h->run_frames;
         /* held: no fresh answer applied this step (step 0 flies the set-up's at-rest
          * answer, a skipped step may still apply one that came) */
         bool fresh = h->best_step > applied;

@@ -12,7 +12,8 @@
 # 3. the same slow board in lockstep: every step waits for its answer, nothing is
 #    skipped (the bound is real time's only).
 # The bounds are loose on purpose (the figures are wall-clock on a shared machine):
-# a p50 under 150 ms against the 12 ms board's ~40 ms, and the seconds without it.
+# a p50 under 150 ms against the ~80 ms the 12 ms board holds with the bound (the
+# window, 6 frames, times its step), and the seconds without it.
 . "$(dirname "$0")/hil_lib.sh"
 
 DB=$T/tcp_rt.db
