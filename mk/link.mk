@@ -21,5 +21,7 @@ $(BUILD)/bench/bench_timer: tests/bench/bench_timer.c | $(DEPS_STAMP)
 	@mkdir -p $(@D)
 	$(HOST_CC) $(HOST_CFLAGS) $< -lpthread -o $@
 
-BENCH_DEPS += $(BUILD)/bench/bench_timer $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf
-BENCH_CMDS += $(BUILD)/bench/bench_timer tests/bench/bench_hil.sh tests/integration/bench_pty_vboard.sh
+BENCH_DEPS += $(BUILD)/bench/bench_timer $(BUILD)/hilbench $(BUILD)/hilbench-vboard $(BUILD)/firmware_shim.elf \
+              $(BUILD)/tests/hil_peer
+BENCH_CMDS += $(BUILD)/bench/bench_timer tests/bench/bench_hil.sh tests/integration/bench_pty_vboard.sh \
+              tests/integration/bench_tcp_link.sh
