@@ -1218,7 +1218,7 @@ static void stage(hil_run_t *h, const char *what)
  * setpoint's refresh (both its messages) once a second: below about 24 kbaud that
  * alone is more than the link carries, and the queue, and every answer's latency,
  * would grow for the whole run. Such a run is refused before arming (a failed run
- * naming the least baud; lockstep has no such floor). 0, or -1 with h->reason. */
+ * naming the least baud; lockstep has no such floor). */
 static double realtime_least_Bps(const hil_run_t *h)
 {
     double rate_hz = h->rc.rate_hz;
@@ -1232,6 +1232,7 @@ static double realtime_least_Bps(const hil_run_t *h)
            HIL_HEARTBEAT_FRAME_BYTES + setpoint_Bps;
 }
 
+/* 0, or -1 with h->reason: real time on a link too slow for its least stream. */
 static int realtime_link_fits(hil_run_t *h)
 {
     double link_Bps = hil_link_bytes_per_s(h);
