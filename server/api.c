@@ -499,9 +499,14 @@ static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
     const char *st = json_string_value(json_object_get(j, "status"));
     if (json_object_get(j, "stored_status") || (st && !status_is_final(st) && owned_here(id)))
         return stop_unheld(req, id, j);
-    ret = http_send_error(req->conn, 409,
-                                          "experiment %lld is not running here (status %s)",
-                                          (long long)id, st ? st : "unknown");
+    if (st && !status_is_final(st))
+        ret = http_send_error(req->conn, 409, "experiment %lld is %s in another process on "
+                                              "this store (a hilbench run beside this "
+                                              "server): stop it there",
+                              (long long)id, st);
+    else
+        ret = http_send_error(req->conn, 409, "experiment %lld is not running (status %s)",
+                              (long long)id, st ? st : "unknown");
     json_decref(j);
     return ret;
 }

@@ -458,9 +458,23 @@ int bk_delete(int64_t id, char *err, size_t errlen)
             return 4;
         }
     }
+    /* a run whose owner died is marked first, unthrottled: "stop it first" would send
+     * the user to a stop that cannot work (its process is gone) */
+    if (!atomic_load(&g_shutting_down)) {
+        char mark_err[256];
+        store_mark_dead_runs(g_store, mark_err, sizeof mark_err);
+    }
     int rc = store_experiment_delete(g_store, id, err, errlen);
     if (rc == STORE_OK)
         pending_drop(id);
+    bool mine = true;
+    char owner_err[256];
+    if (rc == STORE_BUSY &&
+        store_experiment_owned_here(g_store, id, &mine, owner_err, sizeof owner_err) == 0 &&
+        !mine)
+        snprintf(err, errlen, "experiment %lld is being run by another process on this store "
+                 "(a hilbench run beside this server): stop it there, then delete it",
+                 (long long)id);
     /* BAD_INPUT: a store this process can only read (store_refuse_write) */
     return rc == STORE_BUSY || rc == STORE_BAD_INPUT ? 3 : rc == STORE_DISK_FULL ? 4 : map_rc(rc);
 }

@@ -270,7 +270,7 @@ int board_check_main(int argc, char **argv)
         return 2;
     }
     hil_board_t b;
-    if (hil_board_open(&b, spec, false, &e) != 0) {
+    if (hil_board_open(&b, spec, false, NULL, &e) != 0) {
         const char *hint = hint_for(e.kind, ls.kind);
         printf("board %s: cannot open: %s\n%s%s%s", spec, e.msg, hint[0] ? "  what to do: " : "",
                hint, hint[0] ? "\n" : "");

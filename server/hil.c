@@ -1397,6 +1397,19 @@ static int begin_run(hil_run_t *h)
     return 0;
 }
 
+/* A run stopped during its set-up ends for that stop ("stopped", "stopped: the server
+ * shut down"), whatever the stage it cut short said; that stage's text follows. */
+static void stop_reason_first(hil_run_t *h)
+{
+    char why[60]; /* "stopped", "stopped: the server shut down" */
+    run_stop_requested(&h->rc, why, sizeof why);
+    if (!strncmp(h->reason, why, strlen(why)))
+        return;
+    char full[sizeof h->reason];
+    snprintf(full, sizeof full, "%s (during the set-up: %.170s)", why, h->reason);
+    snprintf(h->reason, sizeof h->reason, "%s", full);
+}
+
 /* Everything before the first step; 0, or -1 with h->reason (a failed run). */
 static int set_up(hil_run_t *h, bool *armed)
 {
@@ -1408,7 +1421,7 @@ static int set_up(hil_run_t *h, bool *armed)
     h->setup_deadline_ns = now_ns() + (int64_t)(h->setup_limit_s * 1e9);
     stage(h, h->board.is_virtual || !strcmp(h->rc.req.board, "virtual")
                  ? "starting the virtual board" : "opening the link");
-    if (hil_board_open(&h->board, h->rc.req.board, !h->realtime, &e) != 0) {
+    if (hil_board_open(&h->board, h->rc.req.board, !h->realtime, h->rc.hooks.stop, &e) != 0) {
         snprintf(h->reason, sizeof h->reason, "%s", e.msg);
         return -1;
     }
@@ -1517,6 +1530,8 @@ int hil_execute(const experiment_request_t *req, const experiment_sinks_t *sinks
         store_board_messages(h);
         int64_t id = h->rc.id;
         bool stopped = run_stop_flagged(&h->rc);
+        if (stopped)
+            stop_reason_first(h);
         if (stopped)
             run_close_stopped(&h->rc, h->reason);
         else

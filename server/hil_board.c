@@ -117,8 +117,10 @@ static int open_child_log(hil_board_t *b)
 }
 
 /* Read the first stdout line (`fd 4`, or a pty's path) within the start-up allowance:
- * the board is up once it is there. */
-static int read_ready_line(int fd, char *out, size_t len)
+ * the board is up once it is there. 0; -1 it did not start; -2 stop was set (looked
+ * at every 50 ms: a stop during a slow start is answered at once, not in 5 s). */
+#define VBOARD_STOP_POLL_MS 50
+static int read_ready_line(int fd, char *out, size_t len, const atomic_bool *stop)
 {
     size_t got = 0;
     struct timespec t0;
@@ -127,10 +129,15 @@ static int read_ready_line(int fd, char *out, size_t len)
         struct timespec now;
         clock_gettime(CLOCK_MONOTONIC, &now);
         long ms = (now.tv_sec - t0.tv_sec) * 1000 + (now.tv_nsec - t0.tv_nsec) / 1000000;
+        if (stop && atomic_load(stop))
+            return -2;
         if (ms >= VBOARD_START_MS)
             return -1;
         struct pollfd p = { .fd = fd, .events = POLLIN };
-        if (poll(&p, 1, (int)(VBOARD_START_MS - ms)) <= 0)
+        long wait_ms = VBOARD_START_MS - ms;
+        if (stop && wait_ms > VBOARD_STOP_POLL_MS)
+            wait_ms = VBOARD_STOP_POLL_MS;
+        if (poll(&p, 1, (int)wait_ms) <= 0)
             continue;
         ssize_t r = read(fd, out + got, len - 1 - got);
         if (r <= 0)
@@ -175,7 +182,8 @@ static void exec_vboard(const char *vboard, const char *elf, bool fast, int link
     _exit(127);
 }
 
-static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *err)
+static int spawn_vboard(hil_board_t *b, bool fast, const atomic_bool *stop, int *link_out,
+                        link_error_t *err)
 {
     char vboard[PATH_MAX], elf[PATH_MAX];
     const char *missing = find_program("HILBENCH_VBOARD", "hilbench-vboard", vboard, sizeof vboard)
@@ -247,8 +255,15 @@ static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *
     }
     b->child = pid;
     char ready[64];
-    int r = read_ready_line(out[0], ready, sizeof ready);
+    int r = read_ready_line(out[0], ready, sizeof ready, stop);
     close(out[0]);
+    if (r == -2) {
+        close(link[0]);
+        hil_board_close(b);
+        snprintf(err->msg, sizeof err->msg, "stopped while the virtual board was starting");
+        err->kind = LINK_ERR_IO;
+        return -1;
+    }
     if (r != 0) {
         char last[256];
         close(link[0]);
@@ -263,7 +278,8 @@ static int spawn_vboard(hil_board_t *b, bool fast, int *link_out, link_error_t *
     return 0;
 }
 
-int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err)
+int hil_board_open(hil_board_t *b, const char *spec, bool fast, const atomic_bool *stop,
+                   link_error_t *err)
 {
     memset(b, 0, sizeof *b);
     b->side_fd = -1;
@@ -274,7 +290,7 @@ int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *er
         return -1;
     if (b->is_virtual) {
         int fd;
-        if (spawn_vboard(b, fast, &fd, err) != 0) {
+        if (spawn_vboard(b, fast, stop, &fd, err) != 0) {
             hil_board_forget(b);
             return -1;
         }

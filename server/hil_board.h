@@ -12,6 +12,7 @@
 #ifndef HILBENCH_HIL_BOARD_H
 #define HILBENCH_HIL_BOARD_H
 
+#include <stdatomic.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <sys/types.h>
@@ -53,9 +54,11 @@ void hil_board_exit_why(const hil_board_t *b, char *why, size_t len);
 /* Syntax only: virtual, serial:PATH[@BAUD], tcp:HOST:PORT. */
 int hil_board_spec_parse(const char *spec, bool *is_virtual, link_spec_t *ls, link_error_t *err);
 
-/* Open the board. fast: the vboard's --fast (lockstep). Returns 0, or -1 with a
- * reason a user can act on (err->kind says which kind of failure). */
-int hil_board_open(hil_board_t *b, const char *spec, bool fast, link_error_t *err);
+/* Open the board. fast: the vboard's --fast (lockstep). stop (or NULL): a flag that,
+ * once set, ends the wait for the virtual board to start at once. Returns 0, or -1
+ * with a reason a user can act on (err->kind says which kind of failure). */
+int hil_board_open(hil_board_t *b, const char *spec, bool fast, const atomic_bool *stop,
+                   link_error_t *err);
 /* Are the virtual board's program and firmware where hil_board_open looks for them
  * (HILBENCH_VBOARD / HILBENCH_FIRMWARE_ELF, else beside this program or one up)? */
 bool hil_board_virtual_built(void);

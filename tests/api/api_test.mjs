@@ -1554,6 +1554,34 @@ async function liveOtherProcess() {
   }
   await liveOtherProcessEnd();
   await liveOtherProcessKilled();
+  await deleteOtherProcessRun();
+}
+
+// DELETE and stop of a run another process is flying name that process (neither can
+// work from here), and a DELETE right after that process died marks the run and deletes
+// it, instead of "stop it first" (a stop that cannot work either).
+async function deleteOtherProcessRun() {
+  const run = await spawnOtherRun(30, 100);
+  const { id } = run;
+  try {
+    check(id !== null, 'a run by another process to delete shows running', run.out);
+    if (!id) return;
+    const d = await del(`/api/experiments/${id}`);
+    check(d.status === 409 && /another process/.test(d.json?.error || ''),
+      'DELETE of a run another process flies: 409 naming the other process', [d.status, d.json]);
+    const s = await post(`/api/experiments/${id}/stop`, {});
+    check(s.status === 409 && /another process.*stop it there/.test(s.json?.error || ''),
+      'stop of a run another process flies: 409, stop it there', [s.status, s.json]);
+    run.child.kill('SIGKILL');
+    await run.exited;
+    const d2 = await del(`/api/experiments/${id}`);
+    check(d2.status === 200 && d2.json?.deleted === id,
+      'DELETE right after that process was killed: the run is marked and deleted (200)', [d2.status, d2.json]);
+    const g = await get(`/api/experiments/${id}`);
+    check(g.status === 404, 'and it is gone (404)', g.status);
+  } finally {
+    if (run.child.exitCode === null && run.child.signalCode === null) await stopOtherRun(run);
+  }
 }
 
 // A run of another process killed with SIGKILL: the server marks it interrupted as soon

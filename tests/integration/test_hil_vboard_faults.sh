@@ -205,4 +205,21 @@ for var in HILBENCH_VBOARD HILBENCH_FIRMWARE_ELF; do
     grep -q "$var names $T/no-such-file, which cannot be read" <<<"$(reason "$DB" "$id")"
 done
 
+# A stop while the virtual board is still starting (one that never says it is up) is
+# answered then, not when the start-up allowance runs out, and the run ends for the
+# stop: aborted, "stopped", the stage named.
+printf '#!/bin/sh\nexec sleep 1000\n' >"$T/slow-vboard"
+chmod +x "$T/slow-vboard"
+HILBENCH_VBOARD="$T/slow-vboard" "$HB" run --db "$DB" --board virtual --scenario hover \
+  --duration 1 >"$T/slow.id" 2>"$T/slow.err" &
+run_pid=$!
+for _ in $(seq 1 100); do [ -n "$(pgrep -P "$run_pid")" ] && break; sleep 0.05; done # its child
+sleep 0.3
+kill -INT "$run_pid"
+wait "$run_pid"
+id=$(cat "$T/slow.id")
+check "stop while the vboard starts: aborted ($(field "$DB" "$id" status))" eq "$(field "$DB" "$id" status)" aborted
+check "stop while the vboard starts: the stop is the reason ($(reason "$DB" "$id"))" \
+  grep -q "^stopped (during the set-up: stopped while the virtual board was starting)" <<<"$(reason "$DB" "$id")"
+
 summary
