@@ -7,6 +7,9 @@
  * since the last event (more than 200 in buckets, each its min and max per field),
  * and a last `end`
  * {"id","status","reason"} after which the stream closes. About 20 events a second.
+ * At shutdown only a run this server was flying gets its `end` (the stored one, once
+ * its runner has stopped it); every other stream closes without one, so that the page
+ * takes it for a lost stream and reconnects.
  *
  * No thread waits for a stream: when a stream has nothing to send its connection is
  * suspended, and a ticker resumes every parked stream each 50 ms; the content reader
@@ -58,6 +61,10 @@ static stream_t *g_streams;
 static pthread_t g_ticker;
 /* Read by the HTTP threads and the ticker while the main thread shuts down. */
 static atomic_bool g_ticker_run, g_stopping;
+/* When g_stopping was set (written before it, read only once it is seen set). */
+static double g_stop_at_s;
+/* How long a stream of a run this server flies waits at shutdown for the run's end. */
+#define LIVE_STOP_WAIT_S 4.0
 
 static double now_s(void)
 {
@@ -271,11 +278,14 @@ static ssize_t sse_read(void *cls, uint64_t pos, char *out, size_t max)
         if (s->done)
             return MHD_CONTENT_READER_END_OF_STREAM;
         double t = now_s();
-        if (g_stopping) { /* say so, so that the page does not report a lost stream */
-            emit(s, "end", json_pack("{s:I,s:s,s:s}", "id", (json_int_t)s->id, "status",
-                                     "aborted", "reason", "stopped: the server shut down"));
-            s->done = true;
-        } else if (t - s->last_emit_s >= 0.045) {
+        /* Shutting down: a run this server flies sends its stored end (its runner was
+         * told to stop first, queue_shutdown_begin) if that comes within
+         * LIVE_STOP_WAIT_S; any other stream (a run another process flies, one that had
+         * ended, one whose end did not come in time) closes without an end, as a lost
+         * stream, so that the page reconnects and reads the run's real state then. */
+        if (g_stopping && (!s->live || t - g_stop_at_s > LIVE_STOP_WAIT_S))
+            return MHD_CONTENT_READER_END_OF_STREAM;
+        if (t - s->last_emit_s >= 0.045) {
             if (s->live)
                 build_from_live(s);
             else
@@ -399,9 +409,11 @@ void api_live_stop(void)
 {
     if (!g_ticker_run)
         return;
+    g_stop_at_s = now_s();
     g_stopping = true;
-    /* Let every stream see g_stopping and close (the ticker keeps resuming them). */
-    for (int i = 0; i < 40; i++) {
+    /* Let every stream see g_stopping and close (the ticker keeps resuming them): a
+     * stream of a running run once the run's end is stored, LIVE_STOP_WAIT_S at most. */
+    for (int i = 0; i < (int)(LIVE_STOP_WAIT_S * 40) + 20; i++) {
         pthread_mutex_lock(&g_mu);
         bool empty = g_streams == NULL;
         pthread_mutex_unlock(&g_mu);

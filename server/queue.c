@@ -522,7 +522,7 @@ void queue_board_load(const char *spec, int64_t *running_id, int *waiting)
     pthread_mutex_unlock(&g_mu);
 }
 
-void queue_shutdown(void)
+void queue_shutdown_begin(void)
 {
     static const char why[] = "the server stopped before this run started";
     pthread_mutex_lock(&g_mu);
@@ -553,6 +553,11 @@ void queue_shutdown(void)
         bk_finish_unstarted(l->id, "aborted", why);
         queue_live_release(l);
     }
+}
+
+void queue_shutdown(void)
+{
+    queue_shutdown_begin(); /* (nothing is left to stop when it was called before) */
     pthread_mutex_lock(&g_mu);
     runner_t *runners = g_runners;
     g_runners = NULL;

@@ -51,7 +51,11 @@ typedef struct live_snapshot {
 } live_snapshot_t;
 
 int queue_start(void);
-/* Stop the running experiments, mark the queued ones, join the runners. */
+/* Stop the running experiments and end the queued ones `aborted`, without waiting:
+ * each run's live record ends once its end is stored (serve calls it before it closes
+ * the live streams, so that they can send each run's stored end). Again is a no-op. */
+void queue_shutdown_begin(void);
+/* queue_shutdown_begin, then join the runners. */
 void queue_shutdown(void);
 
 /* Runs that may wait in one board's line, the running one not counted: a bench is

@@ -9,9 +9,10 @@
  *   3. the run queues (one runner thread per board, created on its first run);
  *   4. the HTTP server;
  *   5. wait for SIGINT, SIGTERM or SIGHUP (the handler only writes a byte to a pipe);
- *   6. shut down: close the live streams, stop the HTTP server, stop each running
- *      experiment (its runner disarms the board and commits its rows; it ends
- *      `aborted`), end runs still queued `aborted`, close the store. Another process
+ *   6. shut down: stop each running experiment (its runner disarms the board and
+ *      commits its rows; it ends `aborted`), end runs still queued `aborted`, close
+ *      the live streams (each of a run this server flew once its end is stored, or
+ *      a few seconds at most), stop the HTTP server, join the runners, close the store. Another process
  *      holding the store's write lock is waited for once in all (bk_shutdown_begin),
  *      not once per run; ends it kept out are named on stderr and marked interrupted
  *      by the next open. */
@@ -409,6 +410,9 @@ int serve_main(int argc, char **argv)
     fprintf(stderr, "hilbench serve: shutting down\n");
     rc = 0;
     bk_shutdown_begin(); /* a held write lock is waited for once, not once per run */
+    /* The runs are told to stop first, so that a live stream of one can send the end
+     * its runner stores (the streams wait a moment for it, see api_live_stop). */
+    queue_shutdown_begin();
     api_shutdown(); /* the live streams first: MHD cannot stop with parked connections */
     http_stop();
 out_queues:

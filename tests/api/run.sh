@@ -2,13 +2,15 @@
 # tests/api/run.sh — the HTTP API tests; each starts its own server. api_test.mjs: the
 # endpoints, bad inputs, tokens and shutdown; http_edge_test.mjs: the request target's
 # forms and message framing; shutdown_lock_test.mjs: a shutdown while another process
-# holds the store's write lock. One "N passed, N failed" line for them all.
+# holds the store's write lock; live_shutdown_test.mjs: the live streams a shutdown
+# ends (with a run's stored end) or closes (for the page to reconnect). One
+# "N passed, N failed" line for them all.
 set -u
 cd "$(dirname "$0")/../.."
 # playwright-core needs Node.js 20: an older one is said as that, not as a crash.
 scripts/deps.sh --need-node || exit 1
 passed=0 failed=0 rc=0
-for t in api_test.mjs http_edge_test.mjs shutdown_lock_test.mjs; do
+for t in api_test.mjs http_edge_test.mjs shutdown_lock_test.mjs live_shutdown_test.mjs; do
     out=$(mktemp)
     timeout 480 node "tests/api/$t" | tee "$out"
     status=${PIPESTATUS[0]}
