@@ -19,6 +19,9 @@ const PAST_POINTS = 4000;
 // The plots are drawn at most this often (the stream brings about 20 events a second).
 const REDRAW_MS = 200;
 const FINAL = new Set(['done', 'aborted', 'failed', 'interrupted']);
+// A stream the browser gave up on (not a network error: an answer such as a 503) is
+// opened again by the page after this long, as the browser does after a network error.
+const RETRY_MS = 3000;
 
 // The runs now queued or running, read again every LIST_POLL_MS while the list is
 // shown (runs start, move up the line and end meanwhile); a failed read keeps the last
@@ -152,7 +155,7 @@ export async function liveView(main, id) {
   let lost = false;
   const showConn = text => { conn.textContent = text || ''; conn.hidden = !text; };
 
-  const es = new EventSource(api.liveUrl(run.id));
+  let es = null, retryTimer = null;
 
   // A view opened late in a long run: the rows so far from the store (downsampled)
   // go beneath what the stream brings, since its ring holds only the last minute or so.
@@ -193,73 +196,86 @@ export async function liveView(main, id) {
   }
 
   // After a break: what the store says now (the run may have ended meanwhile).
-  async function reread(gaveUp) {
+  async function reread() {
     try {
       const cur = await api.get(run.id);
       if (FINAL.has(cur.status)) return finish(cur);
       setStatus(cur.status, cur.place, cur.stage);
       setProgress(cur.progress);
     } catch (err) {
-      if (!gaveUp) return;
-    }
-    if (gaveUp && !ended) {
-      showConn('');
-      notes.replaceChildren(errorBox(new Error('Lost the live stream; reload the page to try again.')));
+      // Deleted meanwhile: nothing to reconnect to.
+      if (err.status === 404 && !ended) {
+        ended = true;
+        es.close();
+        clearTimeout(retryTimer);
+        showConn('');
+        notes.replaceChildren(errorBox(new Error(`Run #${run.id} no longer exists (it was deleted).`)));
+      }
     }
   }
 
-  es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place, d.stage); });
-  es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
-  // What the board said (armed, failsafe, its build) as it said it; a stream opened
-  // again after a break sends them all again.
-  es.addEventListener('message', ev => {
-    const d = JSON.parse(ev.data);
-    const key = `${d.at}|${d.kind}|${d.message}`;
-    if (seenMessages.has(key)) return;
-    seenMessages.add(key);
-    messages.hidden = false;
-    // The newest in view ("armed", "failsafe…" come last), unless the reader has
-    // scrolled up to an older one.
-    const atEnd = messages.scrollHeight - messages.scrollTop - messages.clientHeight < 8;
-    messages.append(eventItem(d));
-    if (atEnd) messages.scrollTop = messages.scrollHeight;
-  });
-  es.addEventListener('samples', ev => {
-    const d = JSON.parse(ev.data);
-    // Rows this view has already (a stream opened again may repeat some) are skipped.
-    const t = d.columns.t_s || [];
-    const last = cols.t_s.length ? cols.t_s[cols.t_s.length - 1] : -Infinity;
-    let from = 0;
-    while (from < t.length && !(t[from] > last)) from++;
-    if (t.length && from === t.length) return;
-    for (const f of runFields) {
-      const src = d.columns[f];
-      if (!src) continue;
-      const dst = cols[f];
-      for (let i = from; i < src.length; i++) dst.push(src[i]);
-      if (dst.length > 2 * MAX_LIVE_POINTS) dst.splice(0, dst.length - 2 * MAX_LIVE_POINTS);
-    }
-    if (cols.t_s.length > MAX_LIVE_POINTS) compact();
-    if (placeEl.textContent.startsWith('setting up') && cols.t_s.length) placeEl.textContent = '';
-    redraw();
-  });
-  es.addEventListener('end', ev => finish(JSON.parse(ev.data)));
-  es.onopen = () => {
-    noteReachable();
-    if (!lost) return;
-    lost = false;
-    showConn('');
-    reread(false);
-  };
-  es.onerror = () => {
-    if (ended) return;
-    noteUnreachable();
-    if (es.readyState === EventSource.CONNECTING) {
+  // The stream, opened again by the page itself when the browser gave up on it (an
+  // answer other than the stream, such as the 503 of a server shutting down).
+  function connect() {
+    es = new EventSource(api.liveUrl(run.id));
+    listen(es);
+  }
+  function listen(es) {
+    es.addEventListener('status', ev => { const d = JSON.parse(ev.data); setStatus(d.status, d.place, d.stage); });
+    es.addEventListener('progress', ev => setProgress(JSON.parse(ev.data).progress));
+    // What the board said (armed, failsafe, its build) as it said it; a stream opened
+    // again after a break sends them all again.
+    es.addEventListener('message', ev => {
+      const d = JSON.parse(ev.data);
+      const key = `${d.at}|${d.kind}|${d.message}`;
+      if (seenMessages.has(key)) return;
+      seenMessages.add(key);
+      messages.hidden = false;
+      // The newest in view ("armed", "failsafe…" come last), unless the reader has
+      // scrolled up to an older one.
+      const atEnd = messages.scrollHeight - messages.scrollTop - messages.clientHeight < 8;
+      messages.append(eventItem(d));
+      if (atEnd) messages.scrollTop = messages.scrollHeight;
+    });
+    es.addEventListener('samples', ev => {
+      const d = JSON.parse(ev.data);
+      // Rows this view has already (a stream opened again may repeat some) are skipped.
+      const t = d.columns.t_s || [];
+      const last = cols.t_s.length ? cols.t_s[cols.t_s.length - 1] : -Infinity;
+      let from = 0;
+      while (from < t.length && !(t[from] > last)) from++;
+      if (t.length && from === t.length) return;
+      for (const f of runFields) {
+        const src = d.columns[f];
+        if (!src) continue;
+        const dst = cols[f];
+        for (let i = from; i < src.length; i++) dst.push(src[i]);
+        if (dst.length > 2 * MAX_LIVE_POINTS) dst.splice(0, dst.length - 2 * MAX_LIVE_POINTS);
+      }
+      if (cols.t_s.length > MAX_LIVE_POINTS) compact();
+      if (placeEl.textContent.startsWith('setting up') && cols.t_s.length) placeEl.textContent = '';
+      redraw();
+    });
+    es.addEventListener('end', ev => finish(JSON.parse(ev.data)));
+    es.onopen = () => {
+      noteReachable();
+      if (!lost) return;
+      lost = false;
+      showConn('');
+      reread();
+    };
+    es.onerror = () => {
+      if (ended || gone) return;
+      noteUnreachable();
       lost = true;
       showConn('Reconnecting to the server… the live stream broke; the page keeps trying.');
-    } else {
-      reread(true);
-    }
-  };
-  return () => { gone = true; clearTimeout(drawTimer); es.close(); plots.destroy(); };
+      if (es.readyState === EventSource.CLOSED) {
+        reread();
+        clearTimeout(retryTimer);
+        retryTimer = setTimeout(() => { if (!ended && !gone) connect(); }, RETRY_MS);
+      }
+    };
+  }
+  connect();
+  return () => { gone = true; clearTimeout(drawTimer); clearTimeout(retryTimer); es.close(); plots.destroy(); };
 }
