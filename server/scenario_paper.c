@@ -43,10 +43,10 @@ static void paper_metric(const scenario_values_t *v, const airframe_t *af,
 
 #define PAPER_PARAMS(r1, r2, r3, r4)                                              \
     {                                                                             \
-        {"rpm1", r1, "rpm", "motor 1 (rear-left, CCW) speed", 0, 20000, false},                    \
-        {"rpm2", r2, "rpm", "motor 2 (front-right, CCW) speed", 0, 20000, false},                  \
-        {"rpm3", r3, "rpm", "motor 3 (rear-right, CW) speed", 0, 20000, false},                    \
-        {"rpm4", r4, "rpm", "motor 4 (front-left, CW) speed", 0, 20000, false},                    \
+        {"rpm1", r1, "rpm", "motor 1 speed (the airframe's numbering)", 0, 20000, false}, \
+        {"rpm2", r2, "rpm", "motor 2 speed (the airframe's numbering)", 0, 20000, false}, \
+        {"rpm3", r3, "rpm", "motor 3 speed (the airframe's numbering)", 0, 20000, false}, \
+        {"rpm4", r4, "rpm", "motor 4 speed (the airframe's numbering)", 0, 20000, false}, \
         {0},                                                             \
     }
 

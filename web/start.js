@@ -16,13 +16,24 @@ function field(label, input, hint) {
     hint ? h('span', { class: 'hint' }, hint) : null);
 }
 
-function paramInputs(sc) {
+// A motor's speed parameter (rpmN) says where motor N sits on the airframe picked
+// (GET /api/airframes lists each motor's position and spin): motor 1 is rear-left on
+// `paper`, front-right on `x525`. Any other parameter: the server's description.
+function paramHint(p, airframe) {
+  const n = /^rpm([1-4])$/.exec(p.key)?.[1];
+  const m = n && airframe?.motors?.find(x => x.n === Number(n));
+  return m ? `motor ${n} speed: ${m.position}, ${m.spin.toUpperCase()} on ${airframe.name}` : p.description;
+}
+
+function paramInputs(sc, airframe) {
   return (sc.params || []).map(p => {
     const input = h('input', { type: 'number', step: p.integer ? '1' : 'any', name: p.key,
       value: p.default, min: p.min ?? undefined, max: p.max ?? undefined,
       'data-param': p.key, 'data-default': p.default, 'data-name': p.key, 'data-unit': p.unit || '' });
     const unit = p.unit ? ` (${p.unit})` : '';
-    return field(`${p.key}${unit}`, input, p.description);
+    const f = field(`${p.key}${unit}`, input, paramHint(p, airframe));
+    f.querySelector('.hint')?.setAttribute('data-hint', p.key);
+    return f;
   });
 }
 
@@ -55,26 +66,51 @@ const OTHER = '__other__';
 // the message in the label's words], or null; the server's words stay as detail.
 // A scenario parameter or a flight gain is named as its label shows it (data-name), the
 // unit after the name: “Parameter “step_time_s” (s) = 50 s is not before …”.
+const escRe = k => k.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
+// How the server quotes a name: 'key', or key=VALUE; a name with an underscore
+// (step_time_s) is also taken bare ("use a smaller step_time_s"), a plain word
+// (motor, board) never: it may be the server's prose.
+const quotedName = key => (/_/.test(key) ? `'?\\b${escRe(key)}\\b'?` : `'${escRe(key)}'|\\b${escRe(key)}(?==)`);
+
 function paramMessage(el, message) {
   const kind = el.dataset.gain ? 'Flight gain' : 'Parameter';
   const name = `“${el.dataset.name}”`;
-  const esc = el.dataset.name.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
+  const esc = escRe(el.dataset.name);
   const lead = new RegExp(`^(?:flight gain |gain |parameter )?'?${esc}'?(=|: ?| )`, 'i');
   const m = lead.exec(message);
-  if (!m) return `${kind} ${name}: ${message.replace(new RegExp(`'?\\b${esc}\\b'?`, 'gi'), name)}`;
+  const named = new RegExp(quotedName(el.dataset.name), 'gi');
+  if (!m) return `${kind} ${name}: ${message.replace(named, name)}`;
   const unit = el.dataset.unit ? ` (${el.dataset.unit})` : '';
   const rest = message.slice(m[0].length)
-    .replace(new RegExp(`'?\\b${esc}\\b'?`, 'gi'), name) // "use a smaller step_time_s"
+    .replace(named, name) // "use a smaller step_time_s"
     .replace(/^(\S+(?: s)?(?: \(the default\))?) out of range/, '$1 is out of range');
   return m[1] === '=' ? `${kind} ${name}${unit} = ${rest}` : `${kind} ${name}${unit}: ${rest}`;
 }
 
-function namedField(form, message) {
+// The field a 4xx answer of POST /api/experiments names, as [input, its label, the
+// message in the form's words], or null (a full queue, or a message that names no
+// field: then nothing is marked). The server names a field only in a few set forms
+// (see server/api_request.c, server/experiment.c): 'key' quoted, key=VALUE, a leading
+// "duration", "rate" or "seed", "unknown board/airframe '…'", and "props_off" for a
+// real board's confirmation. The earliest name in the message is the field it is
+// about ("from_us=1600 to to_us=1600 is no step: the ESC of airframe x525 …" is about
+// from_us); words of the server's prose (airframe, board) are never taken for fields.
+function namedField(form, message, status) {
+  if (status === 429) return null;
   const inputs = [...form.querySelectorAll('input[name], select[name]')];
   const keyOf = el => el.dataset.param || el.dataset.gain || el.name;
   const labelOf = el => (el.labels && el.labels[0] ? el.labels[0].textContent.trim() : keyOf(el));
   const byKey = new Map(inputs.map(el => [keyOf(el), el]));
-  const esc = k => k.replace(/[.*+?^${}()|[\]\\]/g, '\\$&');
+  const props = form.querySelector('#props-off');
+  if (props && /"props_off"|propellers are off/.test(message)) {
+    return [props, 'The propellers are off', 'This is a real board: tick “The propellers are off” (take them off first).'];
+  }
+  const unknown = /^unknown (board|airframe) /.exec(message);
+  if (unknown) {
+    const boardSel = byKey.get('board');
+    const el = unknown[1] === 'board' && boardSel?.value === OTHER ? byKey.get('board_spec') : byKey.get(unknown[1]);
+    if (el) return [el, labelOf(el), `“${labelOf(el)}”: ${message}`];
+  }
   // The leading words the server uses for the run's own fields.
   const lead = { duration: 'duration_s', rate: 'rate_hz', seed: 'seed' };
   const m = /^(duration|rate|seed)\b\s*/.exec(message);
@@ -82,13 +118,23 @@ function namedField(form, message) {
     const el = byKey.get(lead[m[1]]);
     return [el, labelOf(el), `${labelOf(el)}: ${message.slice(m[0].length)}`];
   }
-  for (const [key, el] of [...byKey].sort((a, b) => b[0].length - a[0].length)) {
-    const re = new RegExp(`(parameter |gain )?'${esc(key)}'|(parameter |gain )?\\b${esc(key)}\\b`);
-    if (!re.test(message)) continue;
-    if (el.dataset.name) return [el, labelOf(el), paramMessage(el, message)];
-    return [el, labelOf(el), message.replace(new RegExp(re.source, 'g'), `“${labelOf(el)}”`)];
+  let first = null;
+  for (const [key, el] of byKey) {
+    if (!key || key === 'board_spec') continue;
+    const at = message.search(new RegExp(quotedName(key)));
+    if (at >= 0 && (!first || at < first.at)) first = { at, key, el };
   }
-  return null;
+  if (!first) return null;
+  const { key, el } = first;
+  if (el.dataset.name) return [el, labelOf(el), paramMessage(el, message)];
+  return [el, labelOf(el), message.replace(new RegExp(quotedName(key), 'g'), `“${labelOf(el)}”`)];
+}
+
+// A field marked invalid (and focused) until the student edits it.
+function markInvalid(el) {
+  el.setAttribute('aria-invalid', 'true');
+  el.addEventListener(el.type === 'checkbox' ? 'change' : 'input', () => el.removeAttribute('aria-invalid'), { once: true });
+  el.focus();
 }
 
 // The server's own rule (experiment_board_is_real) for a spec it did not list.
@@ -137,13 +183,27 @@ export async function startView(main) {
   const startBtn = h('button', { class: 'btn primary', type: 'submit', id: 'start' }, '▶ Start');
 
   const current = () => scenarios.find(s => s.name === scenarioSel.value);
+  const pickedAirframe = () => airframes.find(a => a.name === (airframeSel.value || current().default_airframe));
+  // An error (and its field's mark) is about the form as it was: another scenario
+  // (other parameters, perhaps without the field named) or a new submit clears it.
+  function clearErrors() {
+    errors.replaceChildren();
+    for (const el of (errors.closest('form') || document).querySelectorAll('[aria-invalid]')) el.removeAttribute('aria-invalid');
+  }
+  function onAirframe() {
+    for (const hint of params.querySelectorAll('.hint[data-hint]')) {
+      const p = (current().params || []).find(x => x.key === hint.dataset.hint);
+      if (p) hint.textContent = paramHint(p, pickedAirframe());
+    }
+  }
   function onScenario() {
     const sc = current();
+    clearErrors();
     desc.textContent = sc.description || '';
     duration.value = sc.default_duration_s;
     airframeSel.replaceChildren(h('option', { value: '' }, `default (${sc.default_airframe})`),
       ...airframes.map(a => h('option', { value: a.name }, a.name)));
-    params.replaceChildren(...paramInputs(sc));
+    params.replaceChildren(...paramInputs(sc, pickedAirframe()));
     if (!sc.params || !sc.params.length) params.append(h('p', { class: 'muted' }, 'This scenario has no parameters.'));
     // Gains matter only where the flight code flies (a motor test drives the outputs).
     gainsBox.hidden = !sc.closed_loop;
@@ -161,6 +221,7 @@ export async function startView(main) {
     mode.value = boardValue() === 'none' ? 'lockstep' : mode.value;
   }
   scenarioSel.addEventListener('change', onScenario);
+  airframeSel.addEventListener('change', onAirframe);
   boardSel.addEventListener('change', onBoard);
   boardSpec.addEventListener('input', onBoard);
   propsOff.addEventListener('change', () => { confirmedFor = propsOff.checked ? boardValue() : null; });
@@ -180,9 +241,8 @@ export async function startView(main) {
 
   form.addEventListener('submit', async ev => {
     ev.preventDefault();
-    errors.replaceChildren();
     // The last error's field is no longer marked: this submit's error (if any) marks its own.
-    for (const el of form.querySelectorAll('[aria-invalid]')) el.removeAttribute('aria-invalid');
+    clearErrors();
     const board = boardValue();
     if (!board) {
       errors.append(errorBox(new Error('Type the board spec, e.g. serial:/dev/ttyACM0 or tcp:127.0.0.1:5760.')));
@@ -205,7 +265,8 @@ export async function startView(main) {
     if (seed.value !== '') {
       // The page's numbers are doubles: a larger seed would be sent rounded.
       if (!/^\d+$/.test(seed.value) || BigInt(seed.value) > BigInt(Number.MAX_SAFE_INTEGER)) {
-        errors.append(errorBox(new Error(`The seed is a whole number from 0 to ${Number.MAX_SAFE_INTEGER} here (the command line takes up to 2^63 - 1).`)));
+        errors.append(errorBox(new Error(`“Seed”: a whole number from 0 to ${Number.MAX_SAFE_INTEGER} here (the command line takes up to 2^63 - 1).`)));
+        markInvalid(seed);
         return;
       }
       req.seed = Number(seed.value);
@@ -232,14 +293,12 @@ export async function startView(main) {
       const res = await api.start(req);
       location.hash = `#/live/${res.id}`;
     } catch (err) {
-      const named = err.status >= 400 && err.status < 500 ? namedField(form, err.message) : null;
+      const named = err.status >= 400 && err.status < 500 ? namedField(form, err.message, err.status) : null;
       if (named) {
         const [el, , text] = named;
         if (gainsBox.contains(el)) gainsBox.open = true;
-        el.setAttribute('aria-invalid', 'true');
-        el.addEventListener('input', () => el.removeAttribute('aria-invalid'), { once: true });
         errors.append(errorBox(new Error(text), `The server said: ${err.message}`));
-        el.focus();
+        markInvalid(el);
       } else {
         errors.append(errorBox(err));
       }
