@@ -16,9 +16,14 @@
 // "Compare selected (N)" compares exactly those N. "Compare…" on a run's page selects
 // that run (selectForCompare) before it opens this view.
 import { api, loadCatalogue } from './api.js';
+import { onHealthChange } from './health.js';
 import { h, badge, fmtNum, fmtTime, confirmDialog, errorBox, metricLabel, metricText, scrollHint, unreadable } from './util.js';
 
 const PAGE_SIZES = [10, 25, 50, 100];
+const STATUSES = ['queued', 'running', 'done', 'aborted', 'failed', 'interrupted'];
+// While a row shown is queued or running, the list is read again this often (its
+// status, metrics and Delete change when the run ends); not while none is.
+const ACTIVE_POLL_MS = 3000;
 const DEFAULTS = { sort: 'id', order: 'desc', limit: 25 };
 const state = { filters: {}, ...DEFAULTS, offset: 0, selected: new Set() };
 const selectedInfo = new Map(); // id -> its scenario, for naming a run the table does not show
@@ -110,8 +115,16 @@ export async function runsView(main) {
   const scenarioSel = h('select', { id: 'flt-scenario' }, h('option', { value: '' }, 'any'),
     scenarios.map(s => h('option', { value: s.name, selected: f.scenario === s.name }, s.name)));
   const statusSel = h('select', { id: 'flt-status' }, h('option', { value: '' }, 'any'),
-    ['queued', 'running', 'done', 'aborted', 'failed', 'interrupted']
-      .map(s => h('option', { value: s, selected: f.status === s }, s)));
+    STATUSES.map(s => h('option', { value: s, selected: f.status === s }, s)));
+  // A list of statuses (status=done,aborted, from a link or the Live view's query) is
+  // an option of its own, shown as what it filters and kept when another filter
+  // changes; it stays in the list for this view.
+  const statusOption = v => {
+    if (!v || [...statusSel.options].some(o => o.value === v)) return;
+    statusSel.append(h('option', { value: v, 'data-list': 'true' }, v.split(',').map(x => x.trim()).join(' or ')));
+  };
+  statusOption(f.status);
+  statusSel.value = f.status || '';
   // Board names are matched exactly: the list suggests them as one types.
   const boardList = h('datalist', { id: 'flt-board-list' });
   const fillBoards = () => boardList.replaceChildren(...knownBoards().map(b => h('option', { value: b })));
@@ -135,11 +148,15 @@ export async function runsView(main) {
   pageSize.addEventListener('change', () => { state.limit = Number(pageSize.value); state.offset = 0; change(); });
   const compareBtn = h('button', { class: 'btn primary', id: 'compare-selected', disabled: true }, 'Compare selected');
 
+  const filterInputs = [scenarioSel, statusSel, board, since, until, metricSel, mmin, mmax];
+  const clearMarks = () => { for (const el of filterInputs) el.removeAttribute('aria-invalid'); };
   const readFilters = () => {
+    clearMarks();
     // A bound the browser could not read ("1e", half a date) would be sent as no bound.
     const bad = unreadable([since, until, mmin, mmax]);
     if (bad) {
       errors.replaceChildren(errorBox(new Error(bad.message.replace('Nothing was sent', 'The filters were not applied'))));
+      for (const el of bad.inputs) el.setAttribute('aria-invalid', 'true');
       bad.inputs[0].focus();
       return;
     }
@@ -160,7 +177,7 @@ export async function runsView(main) {
   // drawn with (its controls' initial values), not to none.
   filterForm.addEventListener('reset', ev => {
     ev.preventDefault();
-    for (const el of [scenarioSel, statusSel, board, since, until, metricSel, mmin, mmax]) el.value = '';
+    for (const el of filterInputs) el.value = '';
     readFilters();
   });
   for (const el of [scenarioSel, statusSel, metricSel]) el.addEventListener('change', readFilters);
@@ -308,10 +325,55 @@ export async function runsView(main) {
   // page, a filter or a sort clicked meanwhile) is dropped, so the table and the pager
   // always show the last request, never an older one drawn over it.
   let generation = 0;
+  let pollTimer = null, retryWhenUp = false, gone = false;
+  // What the filters say that no list can match, checked before asking: a metric bound
+  // with no metric (it would be left out, listing every run), a From day after the
+  // Until day. [message, the fields to mark] or null.
+  function filterProblem() {
+    const hasMin = f.min !== '' && f.min !== undefined, hasMax = f.max !== '' && f.max !== undefined;
+    if ((hasMin || hasMax) && !f.metric) {
+      return ['“Metric at least” and “Metric at most” bound the metric picked in “Metric”: pick one (or clear the bound).',
+        [metricSel, ...(hasMin ? [mmin] : []), ...(hasMax ? [mmax] : [])]];
+    }
+    if (f.since && f.until && /^\d{4}-\d{2}-\d{2}$/.test(f.since) && /^\d{4}-\d{2}-\d{2}$/.test(f.until) && f.since > f.until) {
+      return [`“From” ${f.since} is after “Until” ${f.until}: no run can lie between them (swapped?).`, [since, until]];
+    }
+    return null;
+  }
+  // The server's words name the query it was sent: the dates as the instants they were
+  // turned into (dayBound), the bounds as min_METRIC. Said in the form's words: the
+  // days the student typed, the field labels.
+  function inFormWords(message, q) {
+    let m = message;
+    if (q.since) m = m.split(q.since).join(f.since);
+    if (q.until) m = m.split(q.until).join(f.until);
+    return m.replace(/^since\b/, '“From”').replace(/^until\b/, '“Until”')
+      .replace(/\buntil earlier than since\b/, '“Until” earlier than “From”')
+      .replace(new RegExp(`\\bmin_${f.metric}\\b`), '“Metric at least”').replace(new RegExp(`\\bmax_${f.metric}\\b`), '“Metric at most”');
+  }
+  // A list that could not be had: the table and the pager are emptied (they would show
+  // another query's rows under this URL), and when the server was unreachable the list
+  // is asked for again as soon as it answers.
+  function failed(err, marks = []) {
+    errors.replaceChildren(errorBox(err));
+    for (const el of marks) el.setAttribute('aria-invalid', 'true');
+    tableEl.replaceChildren(h('p', { class: 'muted', id: 'runs-unlisted' },
+      err.unreachable ? 'The list could not be read: the server does not answer. It is read again as soon as it does.'
+        : 'No list for these filters: see the error above.'));
+    pager.replaceChildren(h('span', { class: 'muted', id: 'runs-range' }, '—'), pageSize);
+    shownIds = new Set();
+    updateCompare();
+    retryWhenUp = !!err.unreachable;
+  }
   async function load(push = false) {
     const mine = ++generation;
+    clearTimeout(pollTimer);
     writeHash(push);
     errors.replaceChildren();
+    clearMarks();
+    retryWhenUp = false;
+    const problem = filterProblem();
+    if (problem) { failed(new Error(problem[0]), problem[1]); return; }
     const q = { sort: state.sort, order: state.order, limit: state.limit, offset: state.offset };
     for (const k of ['scenario', 'status', 'board']) if (f[k]) q[k] = f[k];
     if (f.since) q.since = dayBound(f.since, false);
@@ -320,11 +382,23 @@ export async function runsView(main) {
     if (f.metric && f.max !== '' && f.max !== undefined) q[`max_${f.metric}`] = f.max;
     try {
       const res = await api.list(q);
-      if (mine === generation) render(res);
+      if (mine !== generation || gone) return;
+      render(res);
+      // A run shown queued or running ends (or starts) meanwhile: read again.
+      if (res.experiments.some(e => e.status === 'queued' || e.status === 'running')) {
+        pollTimer = setTimeout(() => { if (mine === generation && !gone) load(); }, ACTIVE_POLL_MS);
+      }
     } catch (err) {
-      if (mine === generation) errors.replaceChildren(errorBox(err));
+      if (mine !== generation || gone) return;
+      const e = new Error(inFormWords(err.message, q));
+      e.unreachable = err.unreachable;
+      e.status = err.status;
+      const marks = /^“From”/.test(e.message) ? [since] : /^“Until”/.test(e.message) ? [until]
+        : [[mmin, /“Metric at least”/], [mmax, /“Metric at most”/]].filter(([, re]) => re.test(e.message)).map(([el]) => el);
+      failed(e, marks);
     }
   }
+  const stopHealth = onHealthChange(up => { if (up && retryWhenUp && !gone) load(); });
 
   // A change the student made: a new history entry.
   function change() { return load(true); }
@@ -332,6 +406,7 @@ export async function runsView(main) {
   // The controls as the state says (after Back or Forward).
   function syncControls() {
     scenarioSel.value = f.scenario || '';
+    statusOption(f.status);
     statusSel.value = f.status || '';
     board.value = f.board || '';
     since.value = f.since || '';
@@ -346,7 +421,7 @@ export async function runsView(main) {
     filterForm, errors, h('div', { class: 'card' }, goneNote, selectionEl, hint.el, tableEl, pager));
   updateCompare();
   await load();
-  const cleanup = () => hint.disconnect();
+  const cleanup = () => { gone = true; clearTimeout(pollTimer); stopHealth(); hint.disconnect(); };
   // Back / Forward (or a typed URL) within Past runs: app.js hands the new hash here
   // instead of drawing the view anew.
   cleanup.reroute = () => {
