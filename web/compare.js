@@ -7,7 +7,7 @@
 // motor-step runs, all four otherwise. A named run that cannot be loaded (deleted
 // meanwhile) is said; with fewer than two loaded nothing is drawn.
 import { api, loadCatalogue } from './api.js';
-import { h, badge, metricLabel, metricOrder, metricText, errorBox, scrollHint } from './util.js';
+import { h, badge, metricLabel, metricOrder, metricText, errorBox, scrollHint, modeText, noiseText } from './util.js';
 import { drawCompare, compareVariablesFor, palette } from './plots.js';
 
 // Why a named run did not load: "#3 no longer exists", or its error.
@@ -53,6 +53,8 @@ export async function compareView(main, arg) {
       h('tr', {}, h('td', {}, 'scenario'), runs.map(r => h('td', {}, r.scenario))),
       h('tr', {}, h('td', {}, 'board'), runs.map(r => h('td', {}, r.board))),
       h('tr', {}, h('td', {}, 'airframe'), runs.map(r => h('td', {}, r.airframe))),
+      h('tr', { 'data-row': 'mode' }, h('td', {}, 'mode'), runs.map(r => h('td', {}, modeText(r.mode)))),
+      h('tr', { 'data-row': 'noise' }, h('td', {}, 'sensor noise'), runs.map(r => h('td', {}, noiseText(r)))),
       h('tr', {}, h('td', {}, 'status'), runs.map(r => h('td', {}, badge(r.status)))),
       names.map(m => h('tr', {}, h('td', {}, metricLabel(m)),
         runs.map(r => h('td', { class: 'num' }, metricText(m, r.metrics?.[m], r.scenario)))))));

@@ -3,13 +3,31 @@
 // /samples or from the live stream; angles are shown in degrees, every axis says its
 // unit, and motors are labelled by their position on the airframe.
 import uPlot from '/vendor/uPlot.esm.js';
-import { h, motorLabel, fmtNum } from './util.js';
+import { h, motorLabel, fmtNum, sensorNoise } from './util.js';
 
 export const palette = ['#1f5fae', '#d1495b', '#2a9d5c', '#e09f1f', '#7b4bb7', '#00798c',
   '#8d6e63', '#c2185b'];
 
 const deg = v => (v === null || v === undefined ? null : v * 180 / Math.PI);
 const same = v => (v === undefined ? null : v);
+
+// Yaw in degrees made continuous: each value moved by whole turns to within 180° of the
+// value before it (gaps skipped), so that a yaw crossing ±180° is drawn going on (180.6°)
+// rather than jumping a full turn down and back. The first value stays in ±180°, so a
+// yaw and its setpoint, each unwrapped alike, stay on the same turn.
+export function unwrapDeg(values) {
+  const out = new Array(values.length);
+  let prev = null;
+  for (let i = 0; i < values.length; i++) {
+    let v = values[i];
+    if (v === null || v === undefined || !Number.isFinite(v)) { out[i] = v ?? null; continue; }
+    if (prev !== null) v -= 360 * Math.round((v - prev) / 360);
+    out[i] = v;
+    prev = v;
+  }
+  return out;
+}
+const yawDeg = values => unwrapDeg(values.map(deg));
 
 // A lockstep run on board none steps as fast as the host can: its steps per wall-clock
 // second say nothing about the run (and there is no link, so no latency either), so
@@ -24,13 +42,13 @@ export function runGroups(airframe, { stepRate = true } = {}) {
   const motors = [1, 2, 3, 4];
   return [
     {
-      id: 'attitude', title: 'Attitude vs setpoint (dashed)', unit: 'angle (°)', series: [
+      id: 'attitude', title: 'Attitude vs setpoint (dashed)', unit: 'angle (°; yaw unwrapped)', series: [
         { field: 'roll_rad', label: 'roll', color: palette[0], f: deg },
         { field: 'sp_roll_rad', label: 'roll setpoint', color: palette[0], f: deg, dash: [6, 4] },
         { field: 'pitch_rad', label: 'pitch', color: palette[1], f: deg },
         { field: 'sp_pitch_rad', label: 'pitch setpoint', color: palette[1], f: deg, dash: [6, 4] },
-        { field: 'yaw_rad', label: 'yaw', color: palette[2], f: deg },
-        { field: 'sp_yaw_rad', label: 'yaw setpoint', color: palette[2], f: deg, dash: [6, 4] },
+        { field: 'yaw_rad', label: 'yaw', color: palette[2], all: yawDeg },
+        { field: 'sp_yaw_rad', label: 'yaw setpoint', color: palette[2], all: yawDeg, dash: [6, 4] },
       ],
     },
     {
@@ -140,8 +158,23 @@ function inkOf(el) {
   return { stroke: `rgb(${rgb})`, grid: `rgba(${rgb}, .14)`, ticks: `rgba(${rgb}, .35)` };
 }
 
+// A vertical axis as wide as its widest tick label (measured in the axis' font) plus
+// its ticks and gap, so that its title never overlaps labels like "-150.5" or
+// "1.0005"; the x axis keeps a fixed height.
+export function axisSize(u, values, axisIdx, cycleNum) {
+  const axis = u.axes[axisIdx];
+  if (cycleNum > 1) return axis._size; // settled: uPlot asks again while it converges
+  let size = (axis.ticks?.size ?? 10) + (axis.gap ?? 5);
+  const longest = (values || []).reduce((a, v) => (String(v).length > a.length ? String(v) : a), '');
+  if (longest) {
+    u.ctx.font = axis.font?.[0] || '12px system-ui, sans-serif';
+    size += u.ctx.measureText(longest).width / (window.devicePixelRatio || 1);
+  }
+  return Math.max(40, Math.ceil(size) + 2);
+}
+
 function axisFor(ink, label, side = 3, scale) {
-  return { label, side, scale, labelSize: 18, size: 56, stroke: ink.stroke, values: tickLabels,
+  return { label, side, scale, labelSize: 18, size: side === 2 ? 56 : axisSize, stroke: ink.stroke, values: tickLabels,
     grid: { stroke: ink.grid }, ticks: { stroke: ink.ticks } };
 }
 
@@ -188,7 +221,7 @@ export class Chart {
     const axes = [axisFor(ink, 't (s)', 2, 'x'), axisFor(ink, this.units[0], 3, 'y')];
     if (defs.some(d => d.scale === 'hz')) {
       scales.hz = { range: yRange };
-      axes.push({ ...axisFor(ink, this.units[1], 1, 'hz'), size: 64, grid: { show: false },
+      axes.push({ ...axisFor(ink, this.units[1], 1, 'hz'), grid: { show: false },
         values: (u, ticks) => ticks.map(si) });
     }
     const opts = {
@@ -217,6 +250,12 @@ export class Chart {
   destroy() { liveCharts.delete(this); this.ro.disconnect(); if (this.u) this.u.destroy(); this.card.remove(); }
 }
 
+// A series' values from its column: `all` takes the whole column (yaw unwrapping looks
+// at the values before), `f` one value at a time.
+function seriesValues(col, s) {
+  return s.all ? s.all(col) : col.map(s.f || same);
+}
+
 // The run plots, fed columnar data.
 export class RunPlots {
   constructor(container, airframe, rateHz, options = {}) {
@@ -229,17 +268,20 @@ export class RunPlots {
     addLinkRate(cols, this.rateHz);
     const x = cols.t_s || [];
     this.groups.forEach((g, i) => {
-      this.charts[i].draw(x, g.series.map(s => (cols[s.field] || []).map(s.f || same)));
+      this.charts[i].draw(x, g.series.map(s => seriesValues(cols[s.field] || [], s)));
     });
   }
 
   destroy() { this.charts.forEach(c => c.destroy()); }
 }
 
-// "#3 step-roll on none, paper, step_deg=5": what tells overlaid runs apart.
+// "#3 step-roll on none, paper, real time, noise off, step_deg=5": what tells overlaid
+// runs apart (the mode only when it is real time, the noise only when it is off: the
+// defaults are left out to keep the legend short).
 export function runLabel(r) {
   const params = Object.entries(r.params || {}).map(([k, v]) => `${k}=${v}`).join(' ');
-  return `#${r.id} ${r.scenario} on ${r.board}${r.airframe ? `, ${r.airframe}` : ''}${params ? ', ' + params : ''}`;
+  return `#${r.id} ${r.scenario} on ${r.board}${r.airframe ? `, ${r.airframe}` : ''}` +
+    `${r.mode === 'realtime' ? ', real time' : ''}${sensorNoise(r) === false ? ', noise off' : ''}${params ? ', ' + params : ''}`;
 }
 
 // Where motor n sits on each run's airframe, when the runs do not all agree: a note
@@ -265,7 +307,7 @@ export function drawCompare(container, runs, variables) {
     const chart = new Chart(container, v.title, defs, [v.unit]);
     const note = v.motor ? motorMismatch(runs, v.motor) : null;
     if (note) chart.card.insertBefore(h('p', { class: 'alert warn motor-mismatch' }, note), chart.body);
-    const tables = runs.map(r => [r.cols.t_s || [], (r.cols[v.field] || []).map(v.f || same)]);
+    const tables = runs.map(r => [r.cols.t_s || [], seriesValues(r.cols[v.field] || [], v)]);
     const joined = tables.length ? uPlot.join(tables) : [[]];
     chart.draw(joined[0], joined.slice(1));
     charts.push(chart);
@@ -276,7 +318,7 @@ export function drawCompare(container, runs, variables) {
 const attitudeVariables = [
   { field: 'roll_rad', title: 'Roll', unit: 'roll (°)', f: deg },
   { field: 'pitch_rad', title: 'Pitch', unit: 'pitch (°)', f: deg },
-  { field: 'yaw_rad', title: 'Yaw', unit: 'yaw (°)', f: deg },
+  { field: 'yaw_rad', title: 'Yaw', unit: 'yaw (°, unwrapped)', all: yawDeg },
   { field: 'alt_m', title: 'Altitude', unit: 'altitude (m)' },
 ];
 

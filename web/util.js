@@ -127,6 +127,18 @@ export function errorBox(err, detail) {
     h('span', { class: 'msg' }, err.message || String(err)), detail ? h('div', { class: 'detail muted' }, detail) : null);
 }
 
+// Whether a run had sensor noise: its provenance says (sensor_noise); true, false, or
+// undefined when the run does not say (an older store).
+export function sensorNoise(run) {
+  const v = run?.noise ?? run?.provenance?.sensor_noise;
+  return typeof v === 'boolean' ? v : undefined;
+}
+export function noiseText(run) {
+  const v = sensorNoise(run);
+  return v === undefined ? '—' : v ? 'on' : 'off';
+}
+export const modeText = mode => (mode === 'realtime' ? 'real time' : mode || '—');
+
 export function motorLabel(airframe, n) {
   const m = airframe && airframe.motors && airframe.motors.find(x => x.n === n);
   return m ? `M${n} ${m.position} (${m.spin.toUpperCase()})` : `M${n}`;
@@ -141,6 +153,13 @@ export function eventClock(ev) {
   return Number.isNaN(d.getTime()) ? '—' : d.toLocaleTimeString(undefined, { hour12: false });
 }
 
+// The server's messages speak to the command line ("use --rate 139 or less"): on the
+// page they name the Start form's field instead.
+export function pageWords(message) {
+  return String(message ?? '').replace(/\buse --rate (\d+(?:\.\d+)?) or less\b/g,
+    'set “Rate (steps/s)” to $1 or less on the Start form');
+}
+
 // A run's events {at, t_s, kind, message} as a compact list: clock time, kind, message.
 export function eventItem(ev) {
   const kind = ev.kind || 'event';
@@ -148,7 +167,7 @@ export function eventItem(ev) {
   return h('li', { class: kind, 'data-kind': kind,
     title: [ev.at, runT && `run time ${runT}`].filter(Boolean).join(' · ') || undefined },
   h('span', { class: 'when' }, eventClock(ev)), h('span', { class: 'kind' }, kind),
-  h('span', { class: 'msg' }, runT ? h('span', { class: 'run-t', title: 'run time' }, runT) : null, ev.message || ''));
+  h('span', { class: 'msg' }, runT ? h('span', { class: 'run-t', title: 'run time' }, runT) : null, pageWords(ev.message)));
 }
 
 // A long list shows its first and last events (the last says how the run ended) with a
