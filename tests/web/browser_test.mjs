@@ -24,7 +24,10 @@
 // filter, the list's state in the URL). defect_checks.mjs: the page's known defects of
 // issue 6 (Compare… preselects, the selection's count, Back / Forward through Past
 // runs, a stale unreachable note, the Start form's labels, duplicate compare ids, small
-// numbers, motors across airframes) and the live stream's min/max thinning. No console error (a CSP violation
+// numbers, motors across airframes) and the live stream's min/max thinning.
+// webfix_checks.mjs: the third review's (a live view across a server restart, Past runs
+// when a list fails or goes stale, yaw across ±180°, the Start form's error fields and
+// hints, noise and mode shown, axis widths, #/run/, the rate warning). No console error (a CSP violation
 // shows up as one) may occur. Screenshots of each view go to tests/artifacts/.
 import fs from 'node:fs';
 import os from 'node:os';
@@ -34,6 +37,7 @@ import { chromium } from 'playwright-core';
 import { ROOT, BIN, check, summary, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
 import { reviewChecks } from './review_checks.mjs';
 import { defectChecks } from './defect_checks.mjs';
+import { webfixChecks } from './webfix_checks.mjs';
 
 const ART = path.join(ROOT, 'tests/artifacts');
 fs.mkdirSync(ART, { recursive: true });
@@ -1174,7 +1178,7 @@ async function main() {
     });
     // WEB_STEPS=routeFlips runs only that part (while working on it); the default is all.
     const only = process.env.WEB_STEPS ? process.env.WEB_STEPS.split(',') : null;
-    for (const step of [run, routeFlips, tokenPrompt, reviewChecks, defectChecks, endRace])
+    for (const step of [run, routeFlips, tokenPrompt, reviewChecks, defectChecks, webfixChecks, endRace])
       if (!only || only.includes(step.name)) await step(ctx, browser);
   } catch (err) {
     check(false, 'no exception', err.stack);

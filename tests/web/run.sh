@@ -4,4 +4,4 @@ set -u
 cd "$(dirname "$0")/../.."
 # playwright-core needs Node.js 20: an older one is said as that, not as a crash.
 scripts/deps.sh --need-node || exit 1
-exec timeout 240 node tests/web/browser_test.mjs
+exec timeout 420 node tests/web/browser_test.mjs
