@@ -696,8 +696,11 @@ int run_finish(run_ctx_t *rc, exp_status_t status, const char *reason,
         if (rc->fault[0])
             store_event_add(rc->store, rc->id, rc->fault_t_s, "plant", rc->fault, err, sizeof err);
         json_t *metrics = final_metrics(rc, wall_s);
-        store_experiment_set_metrics(rc->store, rc->id, metrics, err, sizeof err);
-        store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
+        /* the metrics with the end, in one transaction: a crash between the two left a
+         * finished run's metrics on a row the next open marked interrupted */
+        if (store_experiment_end(rc->store, rc->id, store_status_of(status), why[0] ? why : NULL,
+                                 metrics, err, sizeof err) < 0)
+            store_final_status(rc, store_status_of(status), why[0] ? why : NULL);
         json_decref(metrics);
     }
     if (result) {

@@ -146,6 +146,10 @@ int store_experiment_create(store_t *st, const store_experiment_spec_t *spec,
  * end stored frees the run's own ballast. A store opened read-only refuses it. */
 int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
                                 const char *reason, char *err, size_t errlen);
+/* A run's end (done, aborted, failed, interrupted) with its metrics object (or NULL),
+ * in one transaction: a crash leaves either both or neither. As set_status otherwise. */
+int store_experiment_end(store_t *st, int64_t id, store_status_t status, const char *reason,
+                         const json_t *metrics, char *err, size_t errlen);
 int store_experiment_get_status(store_t *st, int64_t id, store_status_t *out,
                                 char *err, size_t errlen);
 /* *mine = the row's owner is this process (pid, start time and boot all match). */

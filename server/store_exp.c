@@ -280,8 +280,19 @@ static void bind_status(sqlite3_stmt *s, const void *arg)
  * status is written. */
 typedef enum { FREE_NONE, FREE_OWN, FREE_STORE } ballast_t;
 
+static const char SQL_METRICS[] = "UPDATE experiments SET metrics = ?2 WHERE id = ?1";
+
+static void bind_text2(sqlite3_stmt *s, const void *arg)
+{
+    sqlite3_bind_text(s, 2, (const char *)arg, -1, SQLITE_TRANSIENT);
+}
+
+/* metrics_text (or NULL): the run's metrics, written in the same transaction as its
+ * end, so that no crash between the two leaves a finished run's metrics on a row the
+ * next open marks interrupted. */
 static int set_status_once(store_t *st, int64_t id, store_status_t status,
-                           const char *reason, ballast_t ballast, char *err, size_t errlen)
+                           const char *reason, const char *metrics_text, ballast_t ballast,
+                           char *err, size_t errlen)
 {
     const char *name = store_status_name(status);
     const char *sql = status == STORE_RUNNING  ? SQL_SET_RUNNING
@@ -304,6 +315,8 @@ static int set_status_once(store_t *st, int64_t id, store_status_t status,
         store_run_reserve_release(st->path, id);
     else if (!rc && ballast == FREE_STORE)
         store_reserve_release(st->path);
+    if (!rc && metrics_text)
+        rc = update_one(st, SQL_METRICS, id, bind_text2, metrics_text, "metrics", err, errlen);
     if (!rc)
         rc = update_one(st, sql, id, bind_status, &arg, "set status", err, errlen);
     store_status_t cur;
@@ -339,26 +352,48 @@ static void checkpoint_for_room(store_t *st)
  * alive to everyone until that process is gone. So on a full disk the ballast goes
  * (the writer releases it only when it met the full disk itself), a checkpoint makes
  * room in the WAL, and the write is tried once more. */
-int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
-                                const char *reason, char *err, size_t errlen)
+static int set_status_with(store_t *st, int64_t id, store_status_t status,
+                           const char *reason, const char *metrics_text, char *err,
+                           size_t errlen)
 {
     if (!store_status_name(status))
         return store_fail(err, errlen, STORE_BAD_INPUT, "unknown status %d", (int)status);
-    int rc = set_status_once(st, id, status, reason, FREE_NONE, err, errlen);
+    const char *m = metrics_text;
+    int rc = set_status_once(st, id, status, reason, m, FREE_NONE, err, errlen);
     bool is_end = status != STORE_QUEUED && status != STORE_RUNNING;
     /* an I/O error may pass (a failed write is not a failed disk): the end tried again */
     if (rc == STORE_IO_ERROR && is_end)
-        rc = set_status_once(st, id, status, reason, FREE_NONE, err, errlen);
+        rc = set_status_once(st, id, status, reason, m, FREE_NONE, err, errlen);
     /* the run's own ballast first (a run whose rows began has one); then, after a
      * checkpoint, the store's, for a run that has none (its rows never began) */
     if (rc == STORE_DISK_FULL && is_end)
-        rc = set_status_once(st, id, status, reason, FREE_OWN, err, errlen);
+        rc = set_status_once(st, id, status, reason, m, FREE_OWN, err, errlen);
     if (rc == STORE_DISK_FULL && is_end) {
         checkpoint_for_room(st);
-        rc = set_status_once(st, id, status, reason, FREE_STORE, err, errlen);
+        rc = set_status_once(st, id, status, reason, m, FREE_STORE, err, errlen);
     }
     if (rc == STORE_OK && is_end)
         store_run_reserve_release(st->path, id); /* ended: its ballast is not needed */
+    return rc;
+}
+
+int store_experiment_set_status(store_t *st, int64_t id, store_status_t status,
+                                const char *reason, char *err, size_t errlen)
+{
+    return set_status_with(st, id, status, reason, NULL, err, errlen);
+}
+
+int store_experiment_end(store_t *st, int64_t id, store_status_t status, const char *reason,
+                         const json_t *metrics, char *err, size_t errlen)
+{
+    if (status == STORE_QUEUED || status == STORE_RUNNING || !store_status_name(status))
+        return store_fail(err, errlen, STORE_BAD_INPUT, "not an end: status %d", (int)status);
+    char *text = NULL;
+    int rc = metrics ? json_object_text(metrics, "metrics", &text, err, errlen) : STORE_OK;
+    if (rc)
+        return rc;
+    rc = set_status_with(st, id, status, reason, text, err, errlen);
+    free(text);
     return rc;
 }
 
@@ -381,11 +416,6 @@ int store_experiment_set_progress(store_t *st, int64_t id, double progress01,
     return rc;
 }
 
-static void bind_text2(sqlite3_stmt *s, const void *arg)
-{
-    sqlite3_bind_text(s, 2, (const char *)arg, -1, SQLITE_TRANSIENT);
-}
-
 static int set_json(store_t *st, const char *sql, int64_t id, const json_t *obj,
                     const char *what, char *err, size_t errlen)
 {
@@ -402,7 +432,6 @@ static int set_json(store_t *st, const char *sql, int64_t id, const json_t *obj,
     return rc;
 }
 
-static const char SQL_METRICS[] = "UPDATE experiments SET metrics = ?2 WHERE id = ?1";
 static const char SQL_PROVENANCE[] = "UPDATE experiments SET provenance = ?2 WHERE id = ?1";
 
 int store_experiment_set_metrics(store_t *st, int64_t id, const json_t *metrics,

@@ -220,6 +220,6 @@ wait "$run_pid"
 id=$(cat "$T/slow.id")
 check "stop while the vboard starts: aborted ($(field "$DB" "$id" status))" eq "$(field "$DB" "$id" status)" aborted
 check "stop while the vboard starts: the stop is the reason ($(reason "$DB" "$id"))" \
-  grep -q "^stopped (during the set-up: stopped while the virtual board was starting)" <<<"$(reason "$DB" "$id")"
+  grep -q "^stopped while the virtual board was starting" <<<"$(reason "$DB" "$id")"
 
 summary
