@@ -26,6 +26,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -47,6 +48,7 @@ typedef struct serve_opts {
     char name_text[HTTP_MAX_NAMES][256];
     int n_names;
     api_config_t api;
+    cli_seen_t seen; /* the options given once (--listen, --db, --token-file, --web) */
 } serve_opts_t;
 
 static int g_wake[2] = {-1, -1};
@@ -121,6 +123,10 @@ static int add_name(serve_opts_t *o, const char *name)
     if (!http_name_valid(name, o->name_text[o->n_names], sizeof o->name_text[0]))
         return cli_bad("--host wants a name such as bench.lab.example.edu or an address "
                        "(no port, no scheme), not '%s'", name);
+    /* names are matched without case (RFC 4343): BENCH and bench are one name */
+    for (int i = 0; i < o->n_names; i++)
+        if (!strcasecmp(o->names[i], o->name_text[o->n_names]))
+            return cli_bad("--host %s given twice: give it once", name);
     o->names[o->n_names] = o->name_text[o->n_names];
     o->n_names++;
     return CLI_OK;
@@ -145,7 +151,7 @@ static int parse_valued(int argc, char **argv, int *i, serve_opts_t *o)
     const char *v;
     int m;
     if ((m = cli_opt_value(argc, argv, i, "--listen", &v)) != 0) {
-        if (m < 0) return CLI_BAD_INPUT;
+        if (m < 0 || cli_once(&o->seen, "--listen", v) != CLI_OK) return CLI_BAD_INPUT;
         int bad = parse_listen(v, o);
         if (bad == -2)
             return cli_bad("--listen %s: brackets are for an IPv6 address such as [::1]:PORT; "
@@ -162,7 +168,8 @@ static int parse_valued(int argc, char **argv, int *i, serve_opts_t *o)
     const char **slots[] = {&o->db, &o->token_file, &o->web_dir};
     for (int k = 0; names[k]; k++)
         if ((m = cli_opt_value(argc, argv, i, names[k], slots[k])) != 0)
-            return m < 0 ? CLI_BAD_INPUT : CLI_OK;
+            return m < 0 || cli_once(&o->seen, names[k], *slots[k]) != CLI_OK ? CLI_BAD_INPUT
+                                                                               : CLI_OK;
     return 1;
 }
 
@@ -189,7 +196,9 @@ static int parse_opts(int argc, char **argv, serve_opts_t *o)
     return CLI_OK;
 }
 
-/* The token: the file's first line, trimmed; at least 16 characters. */
+/* The token: the file's first line, trimmed of spaces and tabs at both ends (an
+ * editor's indent or a pasted space is no part of it: a client would never send it,
+ * so nobody could sign in); at least 16 characters, no NUL byte. */
 static char *read_token(const char *path)
 {
     FILE *f = fopen(path, "r");
@@ -206,14 +215,35 @@ static char *read_token(const char *path)
         fclose(f);
         return NULL;
     }
-    char line[512] = "";
-    if (!fgets(line, sizeof line, f))
-        line[0] = '\0';
+    /* read byte by byte: fgets would hide a NUL (the line would seem to end there) */
+    char line[512];
+    size_t n = 0;
+    bool nul = false;
+    int c;
+    while ((c = getc(f)) != EOF && c != '\n' && c != '\r') {
+        if (c == '\0')
+            nul = true;
+        if (n < sizeof line - 1)
+            line[n++] = (char)c;
+    }
+    bool too_long = n == sizeof line - 1 && c != EOF && c != '\n' && c != '\r';
     fclose(f);
-    size_t n = strcspn(line, "\r\n");
-    while (n && (line[n - 1] == ' ' || line[n - 1] == '\t'))
-        n--;
     line[n] = '\0';
+    if (nul) {
+        fprintf(stderr, "hilbench serve: the token in %s contains a NUL byte; write it as "
+                        "text on the first line\n", path);
+        return NULL;
+    }
+    if (too_long) {
+        fprintf(stderr, "hilbench serve: the token in %s is longer than %zu characters\n",
+                path, sizeof line - 2);
+        return NULL;
+    }
+    while (n && (line[n - 1] == ' ' || line[n - 1] == '\t'))
+        line[--n] = '\0';
+    size_t lead = strspn(line, " \t");
+    memmove(line, line + lead, n - lead + 1);
+    n -= lead;
     if (n < 16) {
         fprintf(stderr, "hilbench serve: the token in %s must be at least 16 characters\n",
                 path);

@@ -1186,6 +1186,21 @@ async function tokenRules() {
   const r = await t.stop();
   check(r.code === 0, 'token server shuts down cleanly', r);
 
+  // A token file's line with a space or a tab before the token (an editor's indent):
+  // the token is what lies between, and a client sending it is let in.
+  fs.writeFileSync(tokenFile, ` \t${token} \n`, { mode: 0o600 });
+  const ts = await startServer({ host: '127.0.0.2', dir: srv.dir, args: ['--token-file', tokenFile] });
+  const delTok = await request(ts.base, { method: 'DELETE', path: '/api/experiments/999999',
+    headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` } });
+  check(delTok.status === 404, 'a token file indented with blanks: the bare token is let in (404, not 401)', delTok.status);
+  await ts.stop();
+  // A NUL byte inside the token is said as that, not as "too short".
+  fs.writeFileSync(tokenFile, Buffer.from(`k7Qd\0${token}\n`), { mode: 0o600 });
+  const nul = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(nul.status === 2 && /contains a NUL byte/.test(nul.stderr), 'a token with a NUL byte is refused as that', nul.stderr);
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+
   // The same rule on IPv6 loopback ([::1]), with its own Host spelling.
   let v6 = null;
   try { v6 = await startServer({ host: '::1', dir: srv.dir, args: ['--token-file', tokenFile] }); } catch (err) {

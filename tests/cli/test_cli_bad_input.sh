@@ -241,6 +241,15 @@ serve_bad "missing --db value" --db
 serve_bad "empty board"       --db @FRESH@ --board ''
 serve_bad "bad board"         --db @FRESH@ --board bogus:xx
 serve_bad "board twice"       --db @FRESH@ --board virtual --board virtual
+# Every valued option but --board and --host is given once, as for the other
+# commands: the last one silently winning would serve another store or address.
+serve_bad "db twice"          --db @FRESH@ --db @T@/second.db
+serve_bad "listen twice"      --listen 127.0.0.1:2 --db @FRESH@
+WEB=$(cd "$(dirname "$0")/../../web" && pwd)
+printf 'k7Qd9f2LxP0aZs8WmR4tYv6B\n' >"$IO/token" && chmod 600 "$IO/token"
+serve_bad "web twice"         --db @FRESH@ --web "$WEB" --web "$WEB"
+serve_bad "token file twice"  --db @FRESH@ --token-file "$IO/token" --token-file "$IO/token"
+serve_bad "host twice"        --db @FRESH@ --host bench.example.org --host BENCH.example.org
 serve_bad "empty token file"  --db @FRESH@ --token-file ''
 serve_bad "missing token file" --db @FRESH@ --token-file /nonexistent/token
 bad "serve: bad listen"       serve --listen nowhere --db @FRESH@
@@ -250,6 +259,9 @@ bad "serve: other address without token" serve --listen 127.0.0.2:1 --db @FRESH@
 "$HB" serve --bogus >"$IO/out" 2>"$IO/err"
 check "serve --bogus says what and where" \
   grep -qx "hilbench: unknown option '--bogus' for serve (see hilbench --help)" "$IO/err"
+(cd "$T" && exec timeout 20 "$HB" serve --db a.db --db b.db) >"$IO/out" 2>"$IO/err"
+check "serve --db twice says both, as the other commands do" \
+  grep -qx "hilbench: --db given twice ('a.db', then 'b.db'): give it once" "$IO/err"
 
 # The gains' own bounds, as GET /api/gains lists them (the floats' shortest decimals),
 # are taken: 0.1 is below 0.1f as doubles, and the flight code checks the float.
