@@ -14,8 +14,12 @@
  * partial window once the steps are over. */
 #include "queue.h"
 
-#include <math.h>
+#include <arpa/inet.h>
+#include <ctype.h>
 #include <limits.h>
+#include <math.h>
+#include <netdb.h>
+#include <netinet/in.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
@@ -23,6 +27,7 @@
 #include <string.h>
 
 #include "api_backend.h"
+#include "link.h"
 #include "minmax_buckets.h"
 
 const char *const live_field_names[LIVE_NFIELDS] = {
@@ -363,17 +368,73 @@ static void *runner_main(void *arg)
     return NULL;
 }
 
+/* A tcp board's key: the address the bridge is reached at, not how it is spelt, so that
+ * tcp:localhost:P, tcp:LOCALHOST:P, tcp:127.0.0.1:P and tcp:[::1]:P are one line and
+ * two runs never fly one board at once. A name is resolved as link_tcp.c connects
+ * (getaddrinfo); every loopback address is this machine's bridge ("loopback": a
+ * bridge listening on a wildcard answers 127.0.0.1 and ::1 alike, and a name such as
+ * localhost resolves to both); otherwise the smallest numeric address of the name
+ * (the order DNS answers in may change between calls, the set seldom). A name that
+ * does not resolve keys by its lower-cased text: its runs fail to connect anyway. */
+static void tcp_key(const link_spec_t *ls, char *out, size_t len)
+{
+    struct addrinfo hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_STREAM };
+    struct addrinfo *res = NULL;
+    char best[INET6_ADDRSTRLEN] = "";
+    bool loopback = false;
+    if (getaddrinfo(ls->host, ls->port, &hints, &res) == 0) {
+        for (struct addrinfo *ai = res; ai; ai = ai->ai_next) {
+            char a[INET6_ADDRSTRLEN];
+            if (ai->ai_family == AF_INET) {
+                const struct in_addr *v4 = &((const struct sockaddr_in *)ai->ai_addr)->sin_addr;
+                loopback |= (ntohl(v4->s_addr) >> 24) == 127;
+                inet_ntop(AF_INET, v4, a, sizeof a);
+            } else if (ai->ai_family == AF_INET6) {
+                const struct in6_addr *v6 = &((const struct sockaddr_in6 *)ai->ai_addr)->sin6_addr;
+                if (IN6_IS_ADDR_V4MAPPED(v6)) {
+                    loopback |= v6->s6_addr[12] == 127;
+                    inet_ntop(AF_INET, v6->s6_addr + 12, a, sizeof a);
+                } else {
+                    loopback |= IN6_IS_ADDR_LOOPBACK(v6);
+                    inet_ntop(AF_INET6, v6, a, sizeof a);
+                }
+            } else {
+                continue;
+            }
+            if (!best[0] || strcmp(a, best) < 0)
+                snprintf(best, sizeof best, "%s", a);
+        }
+        freeaddrinfo(res);
+    }
+    if (loopback) {
+        snprintf(out, len, "tcp:loopback:%s", ls->port);
+    } else if (best[0]) {
+        bool v6 = strchr(best, ':') != NULL;
+        snprintf(out, len, "tcp:%s%s%s:%s", v6 ? "[" : "", best, v6 ? "]" : "", ls->port);
+    } else {
+        char host[sizeof ls->host];
+        size_t i = 0;
+        for (; ls->host[i] && i + 1 < sizeof host; i++)
+            host[i] = (char)tolower((unsigned char)ls->host[i]);
+        host[i] = '\0';
+        bool v6 = strchr(host, ':') != NULL;
+        snprintf(out, len, "tcp:%s%s%s:%s", v6 ? "[" : "", host, v6 ? "]" : "", ls->port);
+    }
+}
+
 /* One queue per device: a serial spec's baud does not count, and a path is taken to
  * the device it names (/dev/serial/by-id/usb-... and /dev/ttyACM0 are one board; the
- * second start queues rather than failing as "port busy"); tcp:HOST:PORT,reset is the
- * bridge tcp:HOST:PORT is. */
-static void board_key(const char *board, char *out, size_t len)
+ * second start queues rather than failing as "port busy"); a tcp spec is keyed by
+ * the address it reaches (tcp_key), with or without ",reset". */
+void queue_board_key(const char *board, char *out, size_t len)
 {
     snprintf(out, len, "%s", board);
-    if (!strncmp(out, "tcp:", 4)) {
-        char *comma = strrchr(out, ',');
-        if (comma && !strcasecmp(comma + 1, "reset"))
-            *comma = '\0';
+    link_spec_t ls;
+    link_error_t err;
+    if (!strncmp(board, "tcp:", 4) && link_spec_parse(board, &ls, &err) == 0 &&
+        ls.kind == LINK_KIND_TCP) {
+        tcp_key(&ls, out, len);
+        return;
     }
     if (!strncmp(out, "serial:", 7)) {
         char *at = strrchr(out, '@');
@@ -386,10 +447,10 @@ static void board_key(const char *board, char *out, size_t len)
     }
 }
 
-static runner_t *runner_get_locked(const char *spec, char *err, size_t errlen)
+/* board: the spec's queue_board_key, worked out before g_mu is taken (a name's
+ * lookup may take a while). */
+static runner_t *runner_get_locked(const char *board, char *err, size_t errlen)
 {
-    char board[sizeof ((runner_t *)0)->board];
-    board_key(spec, board, sizeof board);
     for (runner_t *r = g_runners; r; r = r->next)
         if (!strcmp(r->board, board))
             return r;
@@ -424,8 +485,10 @@ int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t 
         snprintf(err, errlen, "out of memory");
         return -1;
     }
+    char key[sizeof ((runner_t *)0)->board];
+    queue_board_key(req->board, key, sizeof key);
     pthread_mutex_lock(&g_mu);
-    runner_t *r = g_shutting_down ? NULL : runner_get_locked(req->board, err, errlen);
+    runner_t *r = g_shutting_down ? NULL : runner_get_locked(key, err, errlen);
     if (!r) {
         if (g_shutting_down)
             snprintf(err, errlen, "the server is shutting down");
@@ -437,7 +500,7 @@ int queue_submit(int64_t id, const experiment_request_t *req, char *err, size_t 
     for (live_t *w = r->head; w; w = w->next)
         waiting++;
     if (waiting >= QUEUE_MAX_WAITING) {
-        snprintf(err, errlen, "board %s already has %d runs waiting", r->board, waiting);
+        snprintf(err, errlen, "board %s already has %d runs waiting", req->board, waiting);
         pthread_mutex_unlock(&g_mu);
         live_unref_locked(l); /* not shared yet */
         return QUEUE_FULL;
@@ -507,7 +570,7 @@ queue_stop_t queue_stop(int64_t id)
 void queue_board_load(const char *spec, int64_t *running_id, int *waiting)
 {
     char board[sizeof ((runner_t *)0)->board];
-    board_key(spec, board, sizeof board);
+    queue_board_key(spec, board, sizeof board);
     *running_id = 0;
     *waiting = 0;
     pthread_mutex_lock(&g_mu);

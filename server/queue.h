@@ -69,6 +69,11 @@ int queue_place(int64_t id);
 typedef enum { QUEUE_NOT_FOUND, QUEUE_STOPPING, QUEUE_CANCELLED } queue_stop_t;
 queue_stop_t queue_stop(int64_t id);
 
+/* The name of the line a board spec's runs wait in: two specs with one key are one
+ * board (a serial device however its path is spelt and at any baud; a tcp bridge by
+ * the address it resolves to, every loopback address one). A tcp name is looked up. */
+void queue_board_key(const char *board, char *out, size_t len);
+
 /* Per-board load for /api/boards: running id (0 none) and how many wait. */
 void queue_board_load(const char *board, int64_t *running_id, int *waiting);
 

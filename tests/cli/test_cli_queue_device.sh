@@ -4,7 +4,9 @@
 # path are one board, so a second start queues behind the first instead of opening the
 # port the first run holds ("port busy"). The device is a pseudo-terminal from socat
 # with nothing answering, so the first run waits for a heartbeat (about 6 s) meanwhile.
-# Likewise tcp:HOST:PORT and tcp:HOST:PORT,reset are one bridge (a silent listener).
+# Likewise tcp:HOST:PORT and tcp:HOST:PORT,reset are one bridge (a silent listener),
+# and so are the spellings of one address: 127.0.0.1, localhost, LOCALHOST, [::1] (every
+# loopback address is this machine's bridge).
 . "$(dirname "$0")/lib.sh"
 
 socat pty,raw,echo=0,link="$T/tty" pty,raw,echo=0,link="$T/other" 2>"$T/socat.err" &
@@ -47,6 +49,25 @@ second=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:127.0.0.1:$tport,reset\",
 check "the run on tcp: starts ($first)" grep -q '"status": *"running"' <<<"$first"
 check "the run on the same bridge with ,reset queues behind it ($second)" \
   grep -q '"status": *"queued".*"place": *1' <<<"$second"
+kill -TERM "$srv"
+wait "$srv"
+
+port=$((20000 + RANDOM % 20000))
+"$HB" serve --listen "127.0.0.1:$port" --db "$T/db" --board "tcp:127.0.0.1:$tport" \
+  --board "tcp:localhost:$tport" --board "tcp:LOCALHOST:$tport" --board "tcp:[::1]:$tport" \
+  >"$T/serve.out" 2>"$T/serve.err" &
+srv=$!
+CHILDREN+=($srv)
+check "serve starts with one bridge spelt four ways" wait_serving "$srv" "$T/serve.err"
+first=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:localhost:$tport\",\"duration_s\":1,\"props_off\":true}")
+check "the run on tcp:localhost starts ($first)" grep -q '"status": *"running"' <<<"$first"
+place=1
+for spelling in "127.0.0.1" "LOCALHOST" "[::1]"; do
+  next=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:$spelling:$tport\",\"duration_s\":1,\"props_off\":true}")
+  check "the run on tcp:$spelling queues behind it, place $place ($next)" \
+    grep -q "\"status\": *\"queued\".*\"place\": *$place" <<<"$next"
+  place=$((place + 1))
+done
 kill -TERM "$srv"
 wait "$srv"
 summary
