@@ -12,6 +12,7 @@
 #include <jansson.h>
 
 #include "api.h"
+#include "decimal.h"
 
 static int fail(char *err, size_t errlen, const char *msg, const char *field)
 {
@@ -40,7 +41,8 @@ static int get_positive(json_t *v, const char *field, double max, double *dst, c
     if (!isfinite(x) || x <= 0)
         return fail(err, errlen, "'%s' must be greater than 0", field);
     if (x > max) {
-        snprintf(err, errlen, "'%s' must be at most %g", field, max);
+        snprintf(err, errlen, "'%s' must be at most %s, not %s", field,
+                 decimal_shortest(max).s, decimal_shortest(x).s);
         return -1;
     }
     *dst = x;

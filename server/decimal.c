@@ -6,6 +6,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdbool.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 /* Skips digits; returns how many, and whether any of them was not a zero. */
@@ -66,4 +67,24 @@ const char *decimal_result_str(decimal_result_t r)
     case DECIMAL_TOO_SMALL: return "is too small (it rounds to 0)";
     }
     return "is not a number";
+}
+
+decimal_text_t decimal_shortest(double v)
+{
+    decimal_text_t t;
+    int prec = 1;
+    for (; prec < 17; prec++) {
+        snprintf(t.s, sizeof t.s, "%.*g", prec, v);
+        if (!isfinite(v) || strtod(t.s, NULL) == v)
+            break;
+    }
+    /* whole digits as such (10000, not 1e+04), as JavaScript spells them: %g keeps an
+     * exponent below the precision out of the text */
+    if (isfinite(v) && v != 0.0) {
+        int exp10 = (int)floor(log10(fabs(v)));
+        if (exp10 >= prec && exp10 < 17)
+            prec = exp10 + 1;
+    }
+    snprintf(t.s, sizeof t.s, "%.*g", prec, v);
+    return t;
 }

@@ -22,4 +22,12 @@ decimal_result_t decimal_parse(const char *text, double *out);
 /* "is not a decimal number", "is too large", "is too small (it rounds to 0)". */
 const char *decimal_result_str(decimal_result_t r);
 
+/* v as the shortest decimal that reads back as the same double (%g at the fewest
+ * significant digits that do, up to 17): how a message quotes a number, so that a
+ * rejected 0.9999999 is never said as its bound, 1 (as %g would). The text lives in the
+ * returned struct, so decimal_shortest(x).s may be passed to printf within one
+ * expression (C11 6.2.4p8), several of them at once. */
+typedef struct decimal_text { char s[32]; } decimal_text_t;
+decimal_text_t decimal_shortest(double v);
+
 #endif

@@ -16,6 +16,7 @@
 #include <strings.h>
 #include <time.h>
 
+#include "decimal.h"
 #include "hil.h"
 #include "hil_stats.h"
 #include "run.h"
@@ -76,9 +77,10 @@ static int check_param(const scenario_t *sc, const char *key, double value, char
         const scenario_param_t *p = &sc->params[i];
         if (!isfinite(value) || value < p->min || value > p->max ||
             (p->integer && value != floor(value))) {
-            snprintf(err, errlen, "parameter %s=%g out of range (%s%g to %g%s%s)", key, value,
-                     p->integer ? "a whole number, " : "", p->min, p->max, p->unit[0] ? " " : "",
-                     p->unit);
+            snprintf(err, errlen, "parameter %s=%s out of range (%s%s to %s%s%s)", key,
+                     decimal_shortest(value).s, p->integer ? "a whole number, " : "",
+                     decimal_shortest(p->min).s, decimal_shortest(p->max).s,
+                     p->unit[0] ? " " : "", p->unit);
             return -1;
         }
         return 0;
@@ -139,25 +141,27 @@ static int check_numbers(experiment_request_t *req, const scenario_t *sc, char *
     if (isnan(req->rate_hz))
         req->rate_hz = board_none ? SIM_DEFAULT_RATE_HZ : BOARD_DEFAULT_RATE_HZ;
     if (!(req->duration_s > 0) || req->duration_s > EXP_DURATION_MAX_S) {
-        snprintf(err, errlen, "duration %g s out of range (more than 0, at most %g)",
-                 req->duration_s, EXP_DURATION_MAX_S);
+        snprintf(err, errlen, "duration %s s out of range (more than 0, at most %s)",
+                 decimal_shortest(req->duration_s).s, decimal_shortest(EXP_DURATION_MAX_S).s);
         return -1;
     }
     if (!(req->rate_hz >= EXP_RATE_MIN_HZ && req->rate_hz <= EXP_RATE_MAX_HZ)) {
-        snprintf(err, errlen, "rate %g Hz out of range (%g to %g)", req->rate_hz,
-                 EXP_RATE_MIN_HZ, EXP_RATE_MAX_HZ);
+        snprintf(err, errlen, "rate %s Hz out of range (%s to %s)",
+                 decimal_shortest(req->rate_hz).s, decimal_shortest(EXP_RATE_MIN_HZ).s,
+                 decimal_shortest(EXP_RATE_MAX_HZ).s);
         return -1;
     }
     if (req->duration_s * req->rate_hz > EXP_STEPS_MAX) {
-        snprintf(err, errlen, "duration %g s at %g Hz is %.0f steps, more than the %.0f a run "
+        snprintf(err, errlen, "duration %s s at %s Hz is %.0f steps, more than the %.0f a run "
                               "may record (shorten it or lower the rate)",
-                 req->duration_s, req->rate_hz, req->duration_s * req->rate_hz, EXP_STEPS_MAX);
+                 decimal_shortest(req->duration_s).s, decimal_shortest(req->rate_hz).s,
+                 req->duration_s * req->rate_hz, EXP_STEPS_MAX);
         return -1;
     }
     long steps = lround(req->duration_s * req->rate_hz);
     if (steps < 1) {
-        snprintf(err, errlen, "duration %g s is shorter than one step at %g Hz",
-                 req->duration_s, req->rate_hz);
+        snprintf(err, errlen, "duration %s s is shorter than one step at %s Hz",
+                 decimal_shortest(req->duration_s).s, decimal_shortest(req->rate_hz).s);
         return -1;
     }
     /* A run is a whole number of steps: the duration stored is the one that runs
@@ -184,18 +188,20 @@ static int check_times(const experiment_request_t *req, const scenario_values_t 
         bool set = false;
         for (int i = 0; i < req->n_params; i++)
             set |= strcmp(req->params[i].key, "step_time_s") == 0;
-        snprintf(err, errlen, "step_time_s=%g s%s is not before the end of the %g s run "
+        snprintf(err, errlen, "step_time_s=%s s%s is not before the end of the %s s run "
                               "(use a smaller step_time_s or a longer duration)",
-                 sv->value[k], set ? "" : " (the default)", req->duration_s);
+                 decimal_shortest(sv->value[k]).s, set ? "" : " (the default)",
+                 decimal_shortest(req->duration_s).s);
         return -1;
     }
     for (int i = 0; i < req->n_params; i++) {
         const char *key = req->params[i].key;
         if (strcmp(key, "settle_s") == 0 && scenario_param_index(sc, key) >= 0 &&
             req->params[i].value >= req->duration_s) {
-            snprintf(err, errlen, "parameter %s=%g s is not before the end of the %g s run "
+            snprintf(err, errlen, "parameter %s=%s s is not before the end of the %s s run "
                                   "(use a smaller %s or a longer duration)",
-                     key, req->params[i].value, req->duration_s, key);
+                     key, decimal_shortest(req->params[i].value).s,
+                     decimal_shortest(req->duration_s).s, key);
             return -1;
         }
     }
@@ -224,30 +230,30 @@ static int check_arm_rate(const experiment_request_t *req, const scenario_t *sc,
     if (strcmp(req->board, "none") != 0) {
         double frames = param_in_force(req, "ARM_MIN_FRAMES");
         if (frames > HIL_ARM_MAX_FRAMES) {
-            snprintf(err, errlen, "ARM_MIN_FRAMES=%g is too many for a board: at most %d "
+            snprintf(err, errlen, "ARM_MIN_FRAMES=%s is too many for a board: at most %d "
                                   "frames reach it in the 100 ms before the arm command "
                                   "(its 115200-baud link), so it would never arm (board "
                                   "none takes up to the table's 16)",
-                     frames, HIL_ARM_MAX_FRAMES);
+                     decimal_shortest(frames).s, HIL_ARM_MAX_FRAMES);
             return -1;
         }
         double fs_ms = param_in_force(req, "FS_TIMEOUT_MS");
         double min_hz = 2000.0 / fs_ms;
         if (req->rate_hz >= min_hz)
             return 0;
-        snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on a board: "
-                              "its failsafe trips after FS_TIMEOUT_MS=%g ms without a frame, "
+        snprintf(err, errlen, "rate %s Hz is too low for a closed-loop scenario on a board: "
+                              "its failsafe trips after FS_TIMEOUT_MS=%s ms without a frame, "
                               "which needs at least %.10g Hz (a step of at most half of it)",
-                 req->rate_hz, fs_ms, ceil(min_hz * 1000.0) / 1000.0);
+                 decimal_shortest(req->rate_hz).s, decimal_shortest(fs_ms).s, ceil(min_hz * 1000.0) / 1000.0);
         return -1;
     }
     double frames = param_in_force(req, "ARM_MIN_FRAMES");
     if (sil_rate_can_arm(req->rate_hz, frames))
         return 0;
-    snprintf(err, errlen, "rate %g Hz is too low for a closed-loop scenario on board none: "
-                          "the flight code arms only with ARM_MIN_FRAMES=%g frames in 100 ms, "
+    snprintf(err, errlen, "rate %s Hz is too low for a closed-loop scenario on board none: "
+                          "the flight code arms only with ARM_MIN_FRAMES=%s frames in 100 ms, "
                           "which needs at least %.10g Hz",
-             req->rate_hz, frames, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
+             decimal_shortest(req->rate_hz).s, decimal_shortest(frames).s, ceil(sil_min_arm_rate_hz(frames) * 1000.0) / 1000.0);
     return -1;
 }
 

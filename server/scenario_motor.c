@@ -7,6 +7,7 @@
  * board this is MAV_CMD_DO_MOTOR_TEST with the propellers off, which limits the values
  * a board run may ask for (board_can_test). */
 #include "experiment.h"
+#include "decimal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -74,19 +75,19 @@ static int board_can_test(const scenario_values_t *v, char *err, size_t errlen)
     int i = flight_param_find("MOT_PWM_CEIL");
     double ceil_us = i >= 0 && flight_param_info(i, &info) ? info.def : 1900.0;
     if (scenario_value(v, "others_us") != 1000.0) {
-        snprintf(err, errlen, "others_us=%g cannot run on board %s: its motor test drives one "
+        snprintf(err, errlen, "others_us=%s cannot run on board %s: its motor test drives one "
                               "motor at a time, the others stopped (others_us=1000; other "
                               "values only on board none)",
-                 scenario_value(v, "others_us"), v->board);
+                 decimal_shortest(scenario_value(v, "others_us")).s, v->board);
         return -1;
     }
     static const char *const keys[] = { "from_us", "to_us" };
     for (int k = 0; k < 2; k++) {
         double us = scenario_value(v, keys[k]);
         if (us < 1000.0 || us > ceil_us) {
-            snprintf(err, errlen, "%s=%g cannot run on board %s: its motor test takes pulses "
+            snprintf(err, errlen, "%s=%s cannot run on board %s: its motor test takes pulses "
                                   "from 1000 to %g us (MOT_PWM_CEIL); wider only on board none",
-                     keys[k], us, v->board, ceil_us);
+                     keys[k], decimal_shortest(us).s, v->board, ceil_us);
             return -1;
         }
     }
@@ -104,9 +105,9 @@ static int motor_check(const scenario_values_t *v, const airframe_t *af, char *e
     double from_rads = airframe_pwm_to_rads(af, from_us), to_rads = airframe_pwm_to_rads(af, to_us);
     if (from_rads != to_rads)
         return 0;
-    snprintf(err, errlen, "from_us=%g to to_us=%g is no step: the ESC of airframe %s gives "
+    snprintf(err, errlen, "from_us=%s to to_us=%s is no step: the ESC of airframe %s gives "
                           "both %g rpm (its range is %g to %g us)",
-             from_us, to_us, af->name, from_rads * RADS_TO_RPM, af->esc_min_us, af->esc_max_us);
+             decimal_shortest(from_us).s, decimal_shortest(to_us).s, af->name, from_rads * RADS_TO_RPM, af->esc_min_us, af->esc_max_us);
     return -1;
 }
 

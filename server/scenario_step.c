@@ -7,6 +7,7 @@
  * step_time_s to the end; the control metrics (metrics.h) are computed on the stepped
  * variable. Hover has no step: its error is measured after settle_s. */
 #include "experiment.h"
+#include "decimal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -112,8 +113,8 @@ static int step_check(const scenario_values_t *v, const airframe_t *af, char *er
      * are noise divided by a tiny number */
     double min_step = axis == AXIS_ALT ? STEP_MIN_M : STEP_MIN_DEG;
     if (fabs(step) < min_step) {
-        snprintf(err, errlen, "%s=%g is too small a step to measure (at least %g in size)",
-                 key, step, min_step);
+        snprintf(err, errlen, "%s=%s is too small a step to measure (at least %g in size)",
+                 key, decimal_shortest(step).s, min_step);
         return -1;
     }
 
@@ -121,10 +122,11 @@ static int step_check(const scenario_values_t *v, const airframe_t *af, char *er
         return 0;
     double target_m = scenario_value(v, "alt_m") + scenario_value(v, "step_m");
     if (target_m < STEP_MIN_ALT_M - 1e-9) { /* 1 - 0.8 is 0.19999999999999996 */
-        snprintf(err, errlen, "the step-alt target alt_m + step_m = %g + %g = %g m is below "
+        snprintf(err, errlen, "the step-alt target alt_m + step_m = %s + %s = %g m is below "
                               "%g m, the lowest altitude a run hovers at (raise alt_m or "
                               "shorten the step down)",
-                 scenario_value(v, "alt_m"), scenario_value(v, "step_m"), target_m,
+                 decimal_shortest(scenario_value(v, "alt_m")).s,
+                 decimal_shortest(scenario_value(v, "step_m")).s, target_m,
                  STEP_MIN_ALT_M);
         return -1;
     }

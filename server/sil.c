@@ -19,6 +19,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "decimal.h"
 #include "flight/flight.h"
 
 /* A real board gets its sensor stream for seconds before it is armed, and the
@@ -74,13 +75,14 @@ int sil_param_check(const char *name, double value, int *known, char *err, size_
     bool finite = isfinite(value) && fabs(value) <= FLT_MAX;
     float f = finite ? (float)value : 0.0f;
     if (!finite || f < info.min || f > info.max) {
-        snprintf(err, errlen, "flight gain %s=%.9g out of range (%.9g to %.9g)", info.name, value,
+        snprintf(err, errlen, "flight gain %s=%s out of range (%.9g to %.9g)", info.name,
+                 decimal_shortest(value).s,
                  sil_float_shortest(info.min), sil_float_shortest(info.max));
         return -1;
     }
     if (sil_param_integer(info.name) && value != floor(value)) {
-        snprintf(err, errlen, "flight gain %s=%.9g is not a whole number (%.9g to %.9g)",
-                 info.name, value, sil_float_shortest(info.min), sil_float_shortest(info.max));
+        snprintf(err, errlen, "flight gain %s=%s is not a whole number (%.9g to %.9g)",
+                 info.name, decimal_shortest(value).s, sil_float_shortest(info.min), sil_float_shortest(info.max));
         return -1;
     }
     return 0;

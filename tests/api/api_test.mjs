@@ -631,6 +631,17 @@ async function badInputs() {
       headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
     check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
   }
+  // A refused number is quoted as given, never as the bound it missed by a hair
+  // (%g said 0.9999999 Hz as "1 Hz out of range (1 to 10000)").
+  for (const [body, want] of [
+    [{ scenario: 'hover', rate_hz: 0.9999999 }, 'rate 0.9999999 Hz out of range (1 to 10000)'],
+    [{ scenario: 'hover', duration_s: 86400.00001 }, "'duration_s' must be at most 86400, not 86400.00001"],
+    [{ scenario: 'hover', rate_hz: 10000.000001 }, "'rate_hz' must be at most 10000, not 10000.000001"],
+    [{ scenario: 'step-alt', params: { alt_m: 100.0000001 } }, 'parameter alt_m=100.0000001 out of range (0.2 to 100 m)'],
+  ]) {
+    const r = await post('/api/experiments', body);
+    check(r.status === 400 && r.json?.error === want, `the refused number is quoted exactly: ${want}`, [r.status, r.json?.error]);
+  }
   // Parameter names are case-insensitive, as --set's: two spellings of one (a scenario
   // parameter, a flight gain) are a repeat, refused naming both, not one of them kept.
   for (const params of [{ step_deg: 5, STEP_DEG: 6 }, { ATC_RAT_RLL_P: 0.1, atc_rat_rll_p: 0.2 }]) {
