@@ -159,12 +159,15 @@ static void say_no_heartbeat(const hil_session_t *s, const hil_board_t *b, const
     const mavlink_stats_t *ps = hil_rx_stats(s);
     hil_quiet_t quiet = hil_quiet_kind(s, bytes_in);
     if (quiet == HIL_QUIET_GARBAGE) {
+        bool tcp = ls->kind == LINK_KIND_TCP;
         printf("  no heartbeat within %d s: %llu bytes arrived but no MAVLink frame parses "
-               "(%u with a bad checksum, %u malformed): wrong baud rate? The firmware runs "
+               "(%u with a bad checksum, %u malformed): wrong baud rate%s? The firmware runs "
                "115200 on USB, 57600 on a radio, or the BAUD of its build (make firmware "
-               "BAUD=N; give serial:PATH@BAUD); other firmware (ArduCopter, "
+               "BAUD=N; %s); other firmware (ArduCopter, "
                "a sketch printing text) or a console on the port gives the same.\n",
-               allowance_s, (unsigned long long)bytes_in, ps->crc_errors, ps->bad_frames);
+               allowance_s, (unsigned long long)bytes_in, ps->crc_errors, ps->bad_frames,
+               tcp ? " on the bridge's serial side" : "",
+               tcp ? "set the bridge's serial side to the same" : "give serial:PATH@BAUD");
     } else if (ls->kind == LINK_KIND_TCP) {
         printf("  no heartbeat within %d s: the bridge accepted the connection but no "
                "firmware is answering through it (%s). Check that the bridge "

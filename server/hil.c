@@ -385,10 +385,14 @@ static int wait_heartbeat(hil_run_t *h)
         hil_quiet_t quiet = hil_quiet_kind(&h->s, bytes_in);
         const char *hint = h->board.is_virtual
                                ? "the firmware in the virtual board is not answering"
+                           : quiet == HIL_QUIET_GARBAGE && !h->board.is_serial
+                               ? "bytes came but no MAVLink frame parses: wrong baud rate on "
+                                 "the bridge's serial side? (firmware_shim runs 115200 on USB, "
+                                 "57600 on a radio, or its build's BAUD)"
                            : quiet == HIL_QUIET_GARBAGE
                                ? "bytes came but no MAVLink frame parses: wrong baud rate? "
-                                 "(firmware_shim runs 115200 on USB, 57600 on a radio, or the "
-                                 "BAUD it was built with: serial:PATH@BAUD)"
+                                 "(firmware_shim runs 115200 on USB, 57600 on a radio, or its "
+                                 "build's BAUD: serial:PATH@BAUD)"
                            : !h->board.is_serial && quiet == HIL_QUIET_NO_HEARTBEAT
                                ? "MAVLink frames came but no HEARTBEAT: is the bridge connected "
                                  "to a board running firmware_shim?"
@@ -404,7 +408,9 @@ static int wait_heartbeat(hil_run_t *h)
                                  "(make flash PORT=...)"
                                : "not a byte came: is firmware_shim flashed on it (make flash "
                                  "PORT=...), the right port and baud rate?";
-        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %.150s",
+        /* whole: the longest hint (about 150 characters) fits with a 60-character board
+         * name in the 256 of h->reason; a hint cut mid-word reads as another one */
+        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %s",
                  h->rc.req.board, allowance_s, hint);
         return -1;
     }
