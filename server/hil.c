@@ -23,6 +23,7 @@
 #include <math.h>
 #include <poll.h>
 #include <stddef.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +31,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "decimal.h"
 #include "sil.h"
 
 static int64_t now_ns(void)
@@ -643,11 +645,33 @@ static void frame_add(sensor_frame_t *sum, const sensor_frame_t *f, long n)
  * them at 1 % of bytes corrupted) would leave the board without its target. In the priming, not after it, so that the frames
  * before arming stay as many, and as noisy, as board `none` sees (quiet extra frames
  * there moved the board's altitude estimate by centimetres). */
+/* HILBENCH_PRIME_S, when it is a plain decimal of seconds in (0, HIL_PRIME_ENV_MAX_S]
+ * (empty: unset, as the other hooks). Anything else (abc, nan, 0x10, -1, 0, 1e308) is
+ * ignored, and said once on stderr as the store's hooks do, so a mistyped test
+ * neither runs with no priming nor waits for ever. */
+#define HIL_PRIME_ENV_MAX_S 3600.0
+static bool prime_from_env(double *prime_s)
+{
+    static atomic_bool warned;
+    const char *env = getenv("HILBENCH_PRIME_S");
+    if (!env || !*env)
+        return false;
+    double v;
+    if (decimal_parse(env, &v) == DECIMAL_OK && v > 0 && v <= HIL_PRIME_ENV_MAX_S) {
+        *prime_s = v;
+        return true;
+    }
+    if (!atomic_exchange(&warned, true))
+        fprintf(stderr, "hilbench: warning: HILBENCH_PRIME_S='%.40s' is not a number of "
+                        "seconds, more than 0 and at most %.0f: ignored\n",
+                env, HIL_PRIME_ENV_MAX_S);
+    return false;
+}
+
 static double prime_seconds(const hil_run_t *h)
 {
-    const char *env = getenv("HILBENCH_PRIME_S"); /* empty: unset, as the other hooks */
-    double prime_s = env && *env ? strtod(env, NULL) : h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
-    return prime_s > 0 ? prime_s : 0;
+    double prime_s;
+    return prime_from_env(&prime_s) ? prime_s : h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
 }
 
 /* The link's baud: the board's own word when it gave it (firmware_shim's build text
@@ -696,8 +720,8 @@ static void record_link_and_priming(hil_run_t *h)
 {
     record_baud(h);
     run_set_provenance(&h->rc, "prime_s", json_real(prime_seconds(h)));
-    const char *env = getenv("HILBENCH_PRIME_S");
-    if (env && *env)
+    double prime_s;
+    if (prime_from_env(&prime_s))
         run_set_provenance(&h->rc, "prime_s_from", json_string("HILBENCH_PRIME_S"));
 }
 
