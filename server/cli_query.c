@@ -15,6 +15,7 @@
 #include "airframe.h"
 #include "experiment.h"
 #include "store.h"
+#include "utf8.h"
 
 /* --json output: the answer the API gives, reals in the same shortest spelling. */
 static void print_json(const json_t *j)
@@ -330,9 +331,16 @@ static void print_events(const json_t *events)
         char t_text[32] = "";
         if (json_is_number(t))
             snprintf(t_text, sizeof t_text, "t=%.3f s", json_number_value(t));
-        printf("  %s %-10s %-8s %s\n", json_string_value(json_object_get(ev, "at")), t_text,
-               json_string_value(json_object_get(ev, "kind")),
-               json_string_value(json_object_get(ev, "message")));
+        /* a board's message (or a store another program wrote) may hold control
+         * characters: shown as \xNN, never sent to the terminal raw */
+        char *at = utf8_clean_controls_dup(str_or(ev, "at", "?"));
+        char *kind = utf8_clean_controls_dup(str_or(ev, "kind", "?"));
+        char *message = utf8_clean_controls_dup(str_or(ev, "message", ""));
+        printf("  %s %-10s %-8s %s\n", at ? at : "?", t_text, kind ? kind : "?",
+               message ? message : "?");
+        free(at);
+        free(kind);
+        free(message);
     }
 }
 
@@ -357,7 +365,7 @@ static void print_experiment(const json_t *e)
         json_t *v = json_object_get(e, fields[i]);
         if (!v || json_is_null(v))
             continue;
-        char *text = json_is_string(v) ? strdup(json_string_value(v))
+        char *text = json_is_string(v) ? utf8_clean_controls_dup(json_string_value(v))
                                        : json_dumps(v, JSON_ENCODE_ANY | JSON_REAL_PRECISION(10));
         printf("%-12s %s\n", fields[i], text ? text : "?");
         free(text);

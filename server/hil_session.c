@@ -12,6 +12,8 @@
 #include <strings.h>
 #include <time.h>
 
+#include "utf8.h"
+
 static int64_t now_ns(void)
 {
     struct timespec ts;
@@ -188,8 +190,9 @@ static void on_statustext(hil_session_t *s, const mavlink_frame_t *f)
     mavlink_statustext_t m;
     if (!mavlink_decode_statustext(f, &m))
         return;
-    memcpy(s->last_text, m.text, 50);
-    s->last_text[50] = '\0';
+    /* cleaned as it enters: every reason, event and log line quoting it is then safe
+     * to print (a "failsafe \x1b]0;...\x07" would retitle or clear a terminal) */
+    utf8_clean_controls(m.text, sizeof m.text, s->last_text, sizeof s->last_text);
     s->texts++;
     if (strcasestr(s->last_text, "failsafe")) {
         s->failsafe = true;

@@ -41,10 +41,15 @@ typedef struct hil_answer {
     float est_alt_m;                /* above where it armed, up-positive */
 } hil_answer_t;
 
-/* One STATUSTEXT as the board said it. */
+/* A STATUSTEXT's text as kept: its 50 bytes with every control character and byte
+ * that is no UTF-8 written as \xNN (utf8_clean_controls), up to four characters a
+ * byte: a board's ESC or BEL never reaches a terminal that shows a reason or event. */
+#define HIL_TEXT_CAP (4 * 50 + 1)
+
+/* One STATUSTEXT as the board said it (cleaned, as above). */
 #define HIL_MAX_MESSAGES 200
 typedef struct hil_message {
-    char text[51];
+    char text[HIL_TEXT_CAP];
     uint8_t severity;
     double t_s;                     /* the run's time when it came; NaN in set-up */
 } hil_message_t;
@@ -110,9 +115,9 @@ struct hil_session {
         uint8_t other_type;         /* ...and its MAV_PARAM_TYPE */
     } param_watch;
 
-    char last_text[51];             /* newest STATUSTEXT */
+    char last_text[HIL_TEXT_CAP];   /* newest STATUSTEXT (cleaned) */
     uint64_t texts;
-    char build_id[64];              /* from a STATUSTEXT "... build ..." (see .c): the
+    char build_id[HIL_TEXT_CAP];    /* from a STATUSTEXT "... build ..." (see .c): the
                                        first, kept for the run */
     /* A build text (of the build id's firmware: its first word) during the steps
      * (clock_t_s set) that nobody asked for: the board
@@ -122,7 +127,7 @@ struct hil_session {
      * tell a reboot by what follows (hil_loop.c, board_gave_up). */
     bool build_asked;               /* set before asking for it (MAV_CMD 520) after the steps */
     uint64_t build_repeats;
-    char repeat_text[51];           /* the newest such text (its build id) */
+    char repeat_text[HIL_TEXT_CAP];           /* the newest such text (its build id) */
     double repeat_t_s;              /* ...and the run's time it came at */
     uint64_t off_after_repeat;      /* answers since then with every motor at or below
                                        1000 us, while none had one above (repeat_flew) */
@@ -146,9 +151,9 @@ struct hil_session {
                                        then updates a known name only */
     bool failsafe;                  /* a STATUSTEXT said "failsafe" (latched; the
                                        step loop clears it as it starts) */
-    char failsafe_text[51];
+    char failsafe_text[HIL_TEXT_CAP];
     bool disarm_said;               /* a STATUSTEXT began "disarmed" (latched likewise) */
-    char disarm_text[51];
+    char disarm_text[HIL_TEXT_CAP];
 
     uint64_t sensor_frames_sent;
     uint64_t frames_sent;           /* every frame written */

@@ -19,6 +19,7 @@
 #include "experiment.h"
 #include "serve.h"
 #include "store.h"
+#include "utf8.h"
 #include "version.h"
 
 static atomic_bool stop_requested;
@@ -192,7 +193,9 @@ static void say_warning(void *ctx, const char *text)
     if (bar_drawn)
         fputc('\n', stderr);
     bar_drawn = false;
-    fprintf(stderr, "hilbench: warning: %s\n", text);
+    fputs("hilbench: warning: ", stderr);
+    utf8_print_clean(stderr, text);
+    fputc('\n', stderr);
 }
 
 /* setup_wall_s: the whole execution's wall time, said for a run stopped during its
@@ -212,8 +215,10 @@ static void report(const run_options_t *o, const experiment_result_t *res, doubl
                 res->wall_s);
     if (res->id)
         fprintf(stderr, ", experiment %" PRId64, res->id);
-    if (res->reason[0])
-        fprintf(stderr, ": %s", res->reason);
+    if (res->reason[0]) { /* a board's words may be in it: no raw control characters */
+        fputs(": ", stderr);
+        utf8_print_clean(stderr, res->reason);
+    }
     fputc('\n', stderr);
     bool csv_on_stdout = o->csv && strcmp(o->csv, "-") == 0;
     if (res->id && !csv_on_stdout)

@@ -29,6 +29,7 @@
 #include "api_backend.h"
 #include "link.h"
 #include "minmax_buckets.h"
+#include "utf8.h"
 
 const char *const live_field_names[LIVE_NFIELDS] = {
 #define LIVE_NAME_(n) #n,
@@ -333,8 +334,11 @@ static void run_one(live_t *l)
         if (bk_finish_unstarted(l->id, status, reason) < 0)
             bk_pending_end(l->id, status, sizeof status, reason, sizeof reason);
     }
-    fprintf(stderr, "hilbench serve: run %lld on %s: %s%s%s\n", (long long)l->id,
-            l->req.board, status, reason[0] ? " — " : "", reason);
+    /* the serve log is often a terminal: a board's words in the reason go cleaned */
+    fprintf(stderr, "hilbench serve: run %lld on %s: %s%s", (long long)l->id, l->req.board,
+            status, reason[0] ? " — " : "");
+    utf8_print_clean(stderr, reason);
+    fputc('\n', stderr);
     pthread_mutex_lock(&g_mu);
     finish_locked(l, status, reason);
     l->runner->current = NULL;

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "version.h"
+#include "utf8.h"
 
 #define RADS_TO_RPM (60.0 / (2.0 * M_PI))
 /* Progress goes out every 0.1 % of the run, and at least four times a second of run
@@ -297,8 +298,11 @@ void run_say_warning(const run_ctx_t *rc, const char *text)
 {
     if (rc->hooks.on_warning)
         rc->hooks.on_warning(rc->hooks.ctx, text);
-    else
-        fprintf(stderr, "hilbench: warning: %s\n", text);
+    else {
+        fputs("hilbench: warning: ", stderr);
+        utf8_print_clean(stderr, text);
+        fputc('\n', stderr);
+    }
 }
 
 bool run_done(const run_ctx_t *rc)

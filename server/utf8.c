@@ -47,7 +47,8 @@ bool utf8_valid(const char *in, size_t n)
     return true;
 }
 
-size_t utf8_clean(const char *in, size_t n, char *out, size_t cap)
+/* controls: also escape C0, DEL and C1 (see utf8_clean_controls). */
+static size_t clean(const char *in, size_t n, char *out, size_t cap, bool controls)
 {
     const unsigned char *s = (const unsigned char *)in;
     size_t o = 0;
@@ -55,27 +56,57 @@ size_t utf8_clean(const char *in, size_t n, char *out, size_t cap)
         size_t len = sequence_len(s + i, n - i);
         if (len && memchr(s + i, 0, len))
             len = 0; /* a NUL inside a sequence ends the text: the lead byte is bad */
-        size_t need = len ? len : 4;
+        bool control = controls && ((len == 1 && (s[i] < 0x20 || s[i] == 0x7F)) ||
+                                    (len == 2 && s[i] == 0xC2 && s[i + 1] <= 0x9F));
+        size_t escaped = len ? len : 1; /* bytes written as \xNN */
+        size_t need = len && !control ? len : 4 * escaped;
         if (o + need >= cap)
             break;
-        if (len) {
+        if (len && !control) {
             memcpy(out + o, s + i, len);
-            i += len;
         } else {
-            snprintf(out + o, 5, "\\x%02X", s[i]);
-            i++;
+            for (size_t k = 0; k < escaped; k++)
+                snprintf(out + o + 4 * k, 5, "\\x%02X", s[i + k]);
         }
+        i += escaped;
         o += need;
     }
     out[o] = '\0';
     return o;
 }
 
-char *utf8_clean_dup(const char *in)
+size_t utf8_clean(const char *in, size_t n, char *out, size_t cap)
+{
+    return clean(in, n, out, cap, false);
+}
+
+size_t utf8_clean_controls(const char *in, size_t n, char *out, size_t cap)
+{
+    return clean(in, n, out, cap, true);
+}
+
+static char *clean_dup(const char *in, bool controls)
 {
     size_t n = strlen(in);
     char *out = malloc(4 * n + 1);
     if (out)
-        utf8_clean(in, n, out, 4 * n + 1);
+        clean(in, n, out, 4 * n + 1, controls);
     return out;
+}
+
+char *utf8_clean_dup(const char *in)
+{
+    return clean_dup(in, false);
+}
+
+char *utf8_clean_controls_dup(const char *in)
+{
+    return clean_dup(in, true);
+}
+
+void utf8_print_clean(FILE *f, const char *text)
+{
+    char *clean = utf8_clean_controls_dup(text);
+    fputs(clean ? clean : "(text not shown: out of memory)", f);
+    free(clean);
 }
