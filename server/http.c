@@ -735,6 +735,7 @@ typedef struct query_keys {
     const char *key[QUERY_MAX_KEYS];
     int n;
     bool too_many;
+    const char *nameless; /* the value of an argument with no name (?=1), if any */
 } query_keys_t;
 
 static enum MHD_Result add_key(void *cls, enum MHD_ValueKind kind, const char *key,
@@ -743,6 +744,10 @@ static enum MHD_Result add_key(void *cls, enum MHD_ValueKind kind, const char *k
     (void)kind;
     (void)value;
     query_keys_t *k = cls;
+    if (!key[0] && value) { /* ?=1: a value for no name, which every handler skipped */
+        k->nameless = value;
+        return MHD_NO;
+    }
     if (!key[0]) /* ?a=1&&b=2: an empty piece, no argument (every handler skips it) */
         return MHD_YES;
     if (k->n == QUERY_MAX_KEYS) {
@@ -764,6 +769,13 @@ static bool check_query_keys(struct MHD_Connection *c, enum MHD_Result *ret)
 {
     query_keys_t k = {.n = 0};
     MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, add_key, &k);
+    if (k.nameless) {
+        char shown[64];
+        utf8_clean(k.nameless, strlen(k.nameless), shown, sizeof shown);
+        *ret = http_send_error(c, 400, "a query argument has no name ('=%s'): give it as "
+                                       "NAME=VALUE", shown);
+        return false;
+    }
     if (k.too_many) {
         *ret = http_send_error(c, 400, "the query string has more than %d arguments",
                                QUERY_MAX_KEYS);
@@ -876,8 +888,10 @@ static enum MHD_Result send_closing(struct MHD_Connection *c, unsigned status,
  * or the other length, would see another request in the same bytes: request
  * smuggling. Each is refused here, before any of the body is read, and the connection
  * closed. (MHD itself refuses a Content-Length it cannot parse, bad chunk sizes and a
- * NUL in a header name; a NUL in a header value ends the value for MHD, so what is
- * checked here is what is used.) */
+ * NUL in a header name. A NUL in a header value, or in the request target, libmicrohttpd
+ * 0.9.75 ends the text at and hands on no length that tells it (MHD_get_connection_values_n
+ * counts the cut text): what is checked here and used is the text before the NUL, and
+ * nothing after it reaches a handler.) */
 static bool check_framing(struct MHD_Connection *c, const char *version,
                           enum MHD_Result *ret)
 {

@@ -749,6 +749,25 @@ async function badInputs() {
     const r = await request(srv.base, { method, path: p, body: '{"x":1}', headers: { 'Content-Type': 'application/json' } });
     check(r.status === 404 && /no such endpoint/.test(r.json?.error || ''), `${method} ${p} with a body: 404`, [r.status, r.json]);
   }
+  // An empty field list names no field, as an empty item does not: 400, not every
+  // field; a value with no name (?=1) is no filter or argument: 400, not ignored.
+  for (const [p, re] of [
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=`, /the field list is empty/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=%20`, /the field list is empty/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=,alt_m`, /empty item/],
+    ['/api/experiments?=1', /a query argument has no name \('=1'\)/],
+    ['/api/experiments?limit=1&=', /a query argument has no name \('='\)/],
+    ['/api/health?=x', /a query argument has no name/],
+  ]) {
+    const r = await get(p);
+    check(r.status === 400 && re.test(r.json?.error || ''), `GET ${p}: 400 naming it`, [r.status, r.json ?? r.text.slice(0, 120)]);
+  }
+  {
+    const r = await get('/api/experiments?limit=1&&offset=0&');
+    check(r.status === 200, 'empty pieces of a query (&&, a trailing &) are still ignored', [r.status, r.json]);
+    const all = await get(`/api/experiments/${anyId}/samples?max_points=2`);
+    check(all.status === 200 && all.json?.fields?.length > 5, 'samples without fields: every field', [all.status, all.json?.fields]);
+  }
   // Bytes that are not UTF-8 (and a key cut inside a character): 4xx whose error names
   // what was wrong, with the bad bytes spelled \xNN (jansson takes no other text).
   for (const [what, p, want, re] of [

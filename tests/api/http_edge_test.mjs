@@ -147,6 +147,15 @@ async function oddRequests() {
   check(r.status === 431 && await alive(), 'a 200 KB header is 431 and the server goes on', r.statuses);
   r = await raw(`GET /api/health HTTP/1.1\r\n${host()}X-\0A: b\r\nConnection: close\r\n\r\n`);
   check(r.status === 400 && await alive(), 'a NUL in a header name is 400', r.statuses);
+  // A raw NUL in a header value or the target: libmicrohttpd ends the text there and
+  // reports no more (README), so the text before it is what is checked and used; what
+  // follows never reaches a handler. An escaped %00 is kept as text, never cut.
+  r = await raw(`GET /api/health HTTP/1.1\r\nHost: evil.example\x00127.0.0.1:${srv.port}\r\nConnection: close\r\n\r\n`);
+  check(r.status === 403, 'a Host with a NUL is checked as the text before it (evil.example: 403)', r.statuses);
+  r = await raw(`GET /api/health\0/../experiments HTTP/1.1\r\n${host()}Connection: close\r\n\r\n`);
+  check(r.status === 200 && r.json?.ok === true, 'a target with a NUL is read as the path before it (/api/health)', r.text.slice(0, 200));
+  r = await raw(`GET /api/health%00x HTTP/1.1\r\n${host()}Connection: close\r\n\r\n`);
+  check(r.status === 404, 'an escaped %00 in an API path is kept, not cut: 404', r.statuses);
 
   const secret = fs.readFileSync(new URL('../../package.json', import.meta.url), 'utf8').slice(0, 20);
   for (const p of ['/%2e%2e/package.json', '/vendor/%2e%2e/%2e%2e/package.json', '/vendor/..%2f..%2fpackage.json',
