@@ -697,11 +697,12 @@ static enum MHD_Result get_samples(const http_req_t *req, int64_t id)
                                    API_SAMPLES_MAX_POINTS, API_SAMPLES_MAX_POINTS);
         max_points = v;
     }
-    /* as an empty item (",alt_m") is: no field is named; all of them is fields left out */
-    if (fields && !fields[strspn(fields, " ")])
-        return http_send_error(req->conn, 400, "the field list is empty: name the fields "
-                                               "(fields=alt_m,roll_rad), or leave fields out "
-                                               "for all of them");
+    /* fields= names no field, as an empty item (",alt_m", " ") does not: refused alike
+     * (every field is fields left out), where the store would take "" for all */
+    if (fields && !*fields)
+        return http_send_error(req->conn, 400, "the field list '' has an empty item: name "
+                                               "the fields (fields=alt_m,roll_rad), or leave "
+                                               "fields out for all of them");
     if (fields && strlen(fields) >= 1000)
         return http_send_error(req->conn, 400, "the field list is too long");
     char key[600];

@@ -752,8 +752,8 @@ async function badInputs() {
   // An empty field list names no field, as an empty item does not: 400, not every
   // field; a value with no name (?=1) is no filter or argument: 400, not ignored.
   for (const [p, re] of [
-    [`/api/experiments/${anyId}/samples?max_points=2&fields=`, /the field list is empty/],
-    [`/api/experiments/${anyId}/samples?max_points=2&fields=%20`, /the field list is empty/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=`, /the field list '' has an empty item/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=%20`, /has an empty item/],
     [`/api/experiments/${anyId}/samples?max_points=2&fields=,alt_m`, /empty item/],
     ['/api/experiments?=1', /a query argument has no name \('=1'\)/],
     ['/api/experiments?limit=1&=', /a query argument has no name \('='\)/],
@@ -1539,7 +1539,7 @@ async function everyRowRunning() {
 
 // One rule for a field list: an empty item is refused wherever it is, saying so.
 async function fieldLists(doneId) {
-  for (const f of ['alt_m,', ',alt_m', 'alt_m,,roll_rad', ',', ' ']) {
+  for (const f of ['alt_m,', ',alt_m', 'alt_m,,roll_rad', ',', ' ', '']) {
     const r = await get(`/api/experiments/${doneId}/samples?fields=${encodeURIComponent(f)}`);
     check(r.status === 400 && /empty item/.test(r.json?.error || ''), `fields='${f}': 400 naming the empty item`, [r.status, r.json]);
   }
