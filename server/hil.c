@@ -23,6 +23,7 @@
 #include <math.h>
 #include <poll.h>
 #include <stddef.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,6 +31,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "decimal.h"
 #include "sil.h"
 
 static int64_t now_ns(void)
@@ -385,10 +387,14 @@ static int wait_heartbeat(hil_run_t *h)
         hil_quiet_t quiet = hil_quiet_kind(&h->s, bytes_in);
         const char *hint = h->board.is_virtual
                                ? "the firmware in the virtual board is not answering"
+                           : quiet == HIL_QUIET_GARBAGE && !h->board.is_serial
+                               ? "bytes came but no MAVLink frame parses: wrong baud rate on "
+                                 "the bridge's serial side? (firmware_shim runs 115200 on USB, "
+                                 "57600 on a radio, or its build's BAUD)"
                            : quiet == HIL_QUIET_GARBAGE
                                ? "bytes came but no MAVLink frame parses: wrong baud rate? "
-                                 "(firmware_shim runs 115200 on USB, 57600 on a radio, or the "
-                                 "BAUD it was built with: serial:PATH@BAUD)"
+                                 "(firmware_shim runs 115200 on USB, 57600 on a radio, or its "
+                                 "build's BAUD: serial:PATH@BAUD)"
                            : !h->board.is_serial && quiet == HIL_QUIET_NO_HEARTBEAT
                                ? "MAVLink frames came but no HEARTBEAT: is the bridge connected "
                                  "to a board running firmware_shim?"
@@ -404,7 +410,9 @@ static int wait_heartbeat(hil_run_t *h)
                                  "(make flash PORT=...)"
                                : "not a byte came: is firmware_shim flashed on it (make flash "
                                  "PORT=...), the right port and baud rate?";
-        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %.150s",
+        /* whole: the longest hint (about 150 characters) fits with a 60-character board
+         * name in the 256 of h->reason; a hint cut mid-word reads as another one */
+        snprintf(h->reason, sizeof h->reason, "no heartbeat from %.60s within %d s: %s",
                  h->rc.req.board, allowance_s, hint);
         return -1;
     }
@@ -637,11 +645,33 @@ static void frame_add(sensor_frame_t *sum, const sensor_frame_t *f, long n)
  * them at 1 % of bytes corrupted) would leave the board without its target. In the priming, not after it, so that the frames
  * before arming stay as many, and as noisy, as board `none` sees (quiet extra frames
  * there moved the board's altitude estimate by centimetres). */
+/* HILBENCH_PRIME_S, when it is a plain decimal of seconds in (0, HIL_PRIME_ENV_MAX_S]
+ * (empty: unset, as the other hooks). Anything else (abc, nan, 0x10, -1, 0, 1e308) is
+ * ignored, and said once on stderr as the store's hooks do, so a mistyped test
+ * neither runs with no priming nor waits for ever. */
+#define HIL_PRIME_ENV_MAX_S 3600.0
+static bool prime_from_env(double *prime_s)
+{
+    static atomic_bool warned;
+    const char *env = getenv("HILBENCH_PRIME_S");
+    if (!env || !*env)
+        return false;
+    double v;
+    if (decimal_parse(env, &v) == DECIMAL_OK && v > 0 && v <= HIL_PRIME_ENV_MAX_S) {
+        *prime_s = v;
+        return true;
+    }
+    if (!atomic_exchange(&warned, true))
+        fprintf(stderr, "hilbench: warning: HILBENCH_PRIME_S='%.40s' is not a number of "
+                        "seconds, more than 0 and at most %.0f: ignored\n",
+                env, HIL_PRIME_ENV_MAX_S);
+    return false;
+}
+
 static double prime_seconds(const hil_run_t *h)
 {
-    const char *env = getenv("HILBENCH_PRIME_S"); /* empty: unset, as the other hooks */
-    double prime_s = env && *env ? strtod(env, NULL) : h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
-    return prime_s > 0 ? prime_s : 0;
+    double prime_s;
+    return prime_from_env(&prime_s) ? prime_s : h->realtime ? HIL_PRIME_RT_S : HIL_PRIME_S;
 }
 
 /* The link's baud: the board's own word when it gave it (firmware_shim's build text
@@ -690,8 +720,8 @@ static void record_link_and_priming(hil_run_t *h)
 {
     record_baud(h);
     run_set_provenance(&h->rc, "prime_s", json_real(prime_seconds(h)));
-    const char *env = getenv("HILBENCH_PRIME_S");
-    if (env && *env)
+    double prime_s;
+    if (prime_from_env(&prime_s))
         run_set_provenance(&h->rc, "prime_s_from", json_string("HILBENCH_PRIME_S"));
 }
 

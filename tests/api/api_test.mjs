@@ -631,6 +631,17 @@ async function badInputs() {
       headers: typeof body === 'string' ? { 'Content-Type': 'application/json' } : {} });
     check(r.status >= 400 && r.status < 500 && r.json && typeof r.json.error === 'string', `${what}: ${r.status} ${r.json?.error ?? r.text.slice(0, 80)}`);
   }
+  // A refused number is quoted as given, never as the bound it missed by a hair
+  // (%g said 0.9999999 Hz as "1 Hz out of range (1 to 10000)").
+  for (const [body, want] of [
+    [{ scenario: 'hover', rate_hz: 0.9999999 }, 'rate 0.9999999 Hz out of range (1 to 10000)'],
+    [{ scenario: 'hover', duration_s: 86400.00001 }, "'duration_s' must be at most 86400, not 86400.00001"],
+    [{ scenario: 'hover', rate_hz: 10000.000001 }, "'rate_hz' must be at most 10000, not 10000.000001"],
+    [{ scenario: 'step-alt', params: { alt_m: 100.0000001 } }, 'parameter alt_m=100.0000001 out of range (0.2 to 100 m)'],
+  ]) {
+    const r = await post('/api/experiments', body);
+    check(r.status === 400 && r.json?.error === want, `the refused number is quoted exactly: ${want}`, [r.status, r.json?.error]);
+  }
   // Parameter names are case-insensitive, as --set's: two spellings of one (a scenario
   // parameter, a flight gain) are a repeat, refused naming both, not one of them kept.
   for (const params of [{ step_deg: 5, STEP_DEG: 6 }, { ATC_RAT_RLL_P: 0.1, atc_rat_rll_p: 0.2 }]) {
@@ -737,6 +748,25 @@ async function badInputs() {
     ['DELETE', '/api/experiments/1/samples/x']]) {
     const r = await request(srv.base, { method, path: p, body: '{"x":1}', headers: { 'Content-Type': 'application/json' } });
     check(r.status === 404 && /no such endpoint/.test(r.json?.error || ''), `${method} ${p} with a body: 404`, [r.status, r.json]);
+  }
+  // An empty field list names no field, as an empty item does not: 400, not every
+  // field; a value with no name (?=1) is no filter or argument: 400, not ignored.
+  for (const [p, re] of [
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=`, /the field list '' has an empty item/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=%20`, /has an empty item/],
+    [`/api/experiments/${anyId}/samples?max_points=2&fields=,alt_m`, /empty item/],
+    ['/api/experiments?=1', /a query argument has no name \('=1'\)/],
+    ['/api/experiments?limit=1&=', /a query argument has no name \('='\)/],
+    ['/api/health?=x', /a query argument has no name/],
+  ]) {
+    const r = await get(p);
+    check(r.status === 400 && re.test(r.json?.error || ''), `GET ${p}: 400 naming it`, [r.status, r.json ?? r.text.slice(0, 120)]);
+  }
+  {
+    const r = await get('/api/experiments?limit=1&&offset=0&');
+    check(r.status === 200, 'empty pieces of a query (&&, a trailing &) are still ignored', [r.status, r.json]);
+    const all = await get(`/api/experiments/${anyId}/samples?max_points=2`);
+    check(all.status === 200 && all.json?.fields?.length > 5, 'samples without fields: every field', [all.status, all.json?.fields]);
   }
   // Bytes that are not UTF-8 (and a key cut inside a character): 4xx whose error names
   // what was wrong, with the bad bytes spelled \xNN (jansson takes no other text).
@@ -1186,6 +1216,21 @@ async function tokenRules() {
   const r = await t.stop();
   check(r.code === 0, 'token server shuts down cleanly', r);
 
+  // A token file's line with a space or a tab before the token (an editor's indent):
+  // the token is what lies between, and a client sending it is let in.
+  fs.writeFileSync(tokenFile, ` \t${token} \n`, { mode: 0o600 });
+  const ts = await startServer({ host: '127.0.0.2', dir: srv.dir, args: ['--token-file', tokenFile] });
+  const delTok = await request(ts.base, { method: 'DELETE', path: '/api/experiments/999999',
+    headers: { 'Content-Type': 'application/json', Authorization: `Bearer ${token}` } });
+  check(delTok.status === 404, 'a token file indented with blanks: the bare token is let in (404, not 401)', delTok.status);
+  await ts.stop();
+  // A NUL byte inside the token is said as that, not as "too short".
+  fs.writeFileSync(tokenFile, Buffer.from(`k7Qd\0${token}\n`), { mode: 0o600 });
+  const nul = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(nul.status === 2 && /contains a NUL byte/.test(nul.stderr), 'a token with a NUL byte is refused as that', nul.stderr);
+  fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
+
   // The same rule on IPv6 loopback ([::1]), with its own Host spelling.
   let v6 = null;
   try { v6 = await startServer({ host: '::1', dir: srv.dir, args: ['--token-file', tokenFile] }); } catch (err) {
@@ -1494,7 +1539,7 @@ async function everyRowRunning() {
 
 // One rule for a field list: an empty item is refused wherever it is, saying so.
 async function fieldLists(doneId) {
-  for (const f of ['alt_m,', ',alt_m', 'alt_m,,roll_rad', ',', ' ']) {
+  for (const f of ['alt_m,', ',alt_m', 'alt_m,,roll_rad', ',', ' ', '']) {
     const r = await get(`/api/experiments/${doneId}/samples?fields=${encodeURIComponent(f)}`);
     check(r.status === 400 && /empty item/.test(r.json?.error || ''), `fields='${f}': 400 naming the empty item`, [r.status, r.json]);
   }
