@@ -499,6 +499,15 @@ static enum MHD_Result stop_experiment(const http_req_t *req, int64_t id)
     const char *st = json_string_value(json_object_get(j, "status"));
     if (json_object_get(j, "stored_status") || (st && !status_is_final(st) && owned_here(id)))
         return stop_unheld(req, id, j);
+    if (st && !status_is_final(st)) {
+        /* another process's run: if that process died, it is interrupted now, and the
+         * answer says so rather than "stop it there" */
+        bk_mark_dead_now();
+        json_decref(j);
+        if (!api_fetch_experiment(req, id, &j, &ret))
+            return ret;
+        st = json_string_value(json_object_get(j, "status"));
+    }
     if (st && !status_is_final(st))
         ret = http_send_error(req->conn, 409, "experiment %lld is %s in another process on "
                                               "this store (a hilbench run beside this "

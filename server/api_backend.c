@@ -446,6 +446,14 @@ int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen)
     return 0;
 }
 
+void bk_mark_dead_now(void)
+{
+    if (atomic_load(&g_shutting_down))
+        return; /* a write a held lock would keep waiting */
+    char err[256];
+    store_mark_dead_runs(g_store, err, sizeof err); /* a busy store: the next look */
+}
+
 int bk_delete(int64_t id, char *err, size_t errlen)
 {
     char status[16], reason[600];
@@ -460,10 +468,7 @@ int bk_delete(int64_t id, char *err, size_t errlen)
     }
     /* a run whose owner died is marked first, unthrottled: "stop it first" would send
      * the user to a stop that cannot work (its process is gone) */
-    if (!atomic_load(&g_shutting_down)) {
-        char mark_err[256];
-        store_mark_dead_runs(g_store, mark_err, sizeof mark_err);
-    }
+    bk_mark_dead_now();
     int rc = store_experiment_delete(g_store, id, err, errlen);
     if (rc == STORE_OK)
         pending_drop(id);

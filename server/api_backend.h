@@ -70,6 +70,9 @@ int bk_list(const store_list_query_t *q, json_t **out, char *err, size_t errlen)
 /* 1 = no such id, 3 = queued or running (the store refuses those too), 4 = disk
  * full (a pending end that still cannot be stored first, or the delete itself). */
 int bk_delete(int64_t id, char *err, size_t errlen);
+/* Runs of other processes whose process died are marked interrupted now, not at most
+ * once a second as a GET does (a stop or DELETE about to name "another process"). */
+void bk_mark_dead_now(void);
 
 /* Columnar samples (store_samples_columns): fields comma-separated, NULL = all,
  * max_points 0 = every row. 1 = no such id, 2 = bad field or max_points. */

@@ -426,6 +426,50 @@ static void tcp_key(const link_spec_t *ls, char *out, size_t len)
     }
 }
 
+/* A tcp name's key is worked out once per process and kept: looked up again it could
+ * change (a lookup that failed for a moment keys by the text, a round-robin name's
+ * set moves), and one spec with two keys is two queues flying one bridge. serve
+ * works out its boards' keys at start-up (queue_board_keys_warm), so neither a POST
+ * nor GET /api/boards waits on a lookup later. The API takes only the boards serve
+ * lists, so the table is bounded; a name beyond it keys by its text. */
+#define TCP_KEYS_MAX 32
+static struct {
+    char name[300]; /* host:port as spelt */
+    char key[300];
+} g_tcp_keys[TCP_KEYS_MAX];
+static int g_n_tcp_keys;
+static pthread_mutex_t g_tcp_keys_mu = PTHREAD_MUTEX_INITIALIZER;
+
+static void tcp_key_once(const link_spec_t *ls, char *out, size_t len)
+{
+    char name[sizeof g_tcp_keys[0].name];
+    snprintf(name, sizeof name, "%s:%s", ls->host, ls->port);
+    pthread_mutex_lock(&g_tcp_keys_mu);
+    for (int i = 0; i < g_n_tcp_keys; i++)
+        if (!strcmp(g_tcp_keys[i].name, name)) {
+            snprintf(out, len, "%s", g_tcp_keys[i].key);
+            pthread_mutex_unlock(&g_tcp_keys_mu);
+            return;
+        }
+    /* held across the lookup: two first lookups of one name must not differ */
+    if (g_n_tcp_keys < TCP_KEYS_MAX) {
+        tcp_key(ls, g_tcp_keys[g_n_tcp_keys].key, sizeof g_tcp_keys[0].key);
+        snprintf(g_tcp_keys[g_n_tcp_keys].name, sizeof name, "%s", name);
+        snprintf(out, len, "%s", g_tcp_keys[g_n_tcp_keys++].key);
+    } else {
+        snprintf(out, len, "tcp:%s", name);
+    }
+    pthread_mutex_unlock(&g_tcp_keys_mu);
+}
+
+void queue_board_keys_warm(const char *const *boards, int n)
+{
+    for (int i = 0; i < n; i++) {
+        char key[256];
+        queue_board_key(boards[i], key, sizeof key);
+    }
+}
+
 /* One queue per device: a serial spec's baud does not count, and a path is taken to
  * the device it names (/dev/serial/by-id/usb-... and /dev/ttyACM0 are one board; the
  * second start queues rather than failing as "port busy"); a tcp spec is keyed by
@@ -437,7 +481,7 @@ void queue_board_key(const char *board, char *out, size_t len)
     link_error_t err;
     if (!strncmp(board, "tcp:", 4) && link_spec_parse(board, &ls, &err) == 0 &&
         ls.kind == LINK_KIND_TCP) {
-        tcp_key(&ls, out, len);
+        tcp_key_once(&ls, out, len);
         return;
     }
     if (!strncmp(out, "serial:", 7)) {

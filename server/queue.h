@@ -77,6 +77,9 @@ queue_stop_t queue_stop(int64_t id);
  * board (a serial device however its path is spelt and at any baud; a tcp bridge by
  * the address it resolves to, every loopback address one). A tcp name is looked up. */
 void queue_board_key(const char *board, char *out, size_t len);
+/* The boards' keys worked out now (serve, at start-up: a tcp name's lookup happens
+ * there, once, and the key is kept for the process's life). */
+void queue_board_keys_warm(const char *const *boards, int n);
 
 /* Per-board load for /api/boards: running id (0 none) and how many wait. */
 void queue_board_load(const char *board, int64_t *running_id, int *waiting);

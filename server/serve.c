@@ -219,15 +219,16 @@ static char *read_token(const char *path)
     /* read byte by byte: fgets would hide a NUL (the line would seem to end there) */
     char line[512];
     size_t n = 0;
-    bool nul = false;
+    bool nul = false, too_long = false;
     int c;
     while ((c = getc(f)) != EOF && c != '\n' && c != '\r') {
         if (c == '\0')
             nul = true;
         if (n < sizeof line - 1)
             line[n++] = (char)c;
+        else
+            too_long = true; /* a byte dropped: the token would be cut */
     }
-    bool too_long = n == sizeof line - 1 && c != EOF && c != '\n' && c != '\r';
     fclose(f);
     line[n] = '\0';
     if (nul) {
@@ -379,6 +380,7 @@ int serve_main(int argc, char **argv)
         }
     }
     add_virtual_if_built(&o);
+    queue_board_keys_warm(o.api.boards, o.api.n_boards); /* tcp names looked up here, once */
     char *token = o.token_file ? read_token(o.token_file) : NULL;
     if (o.token_file && !token)
         return 2;

@@ -365,12 +365,16 @@ export async function runsView(main) {
     updateCompare();
     retryWhenUp = !!err.unreachable;
   }
-  async function load(push = false) {
+  // poll: the read again while a run shown is active; it leaves the errors and marks
+  // shown (a filter not applied, a refused Delete) until the student acts again.
+  async function load(push = false, poll = false) {
     const mine = ++generation;
     clearTimeout(pollTimer);
     writeHash(push);
-    errors.replaceChildren();
-    clearMarks();
+    if (!poll) {
+      errors.replaceChildren();
+      clearMarks();
+    }
     retryWhenUp = false;
     const problem = filterProblem();
     if (problem) { failed(new Error(problem[0]), problem[1]); return; }
@@ -386,7 +390,7 @@ export async function runsView(main) {
       render(res);
       // A run shown queued or running ends (or starts) meanwhile: read again.
       if (res.experiments.some(e => e.status === 'queued' || e.status === 'running')) {
-        pollTimer = setTimeout(() => { if (mine === generation && !gone) load(); }, ACTIVE_POLL_MS);
+        pollTimer = setTimeout(() => { if (mine === generation && !gone) load(false, true); }, ACTIVE_POLL_MS);
       }
     } catch (err) {
       if (mine !== generation || gone) return;

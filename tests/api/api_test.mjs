@@ -1229,6 +1229,12 @@ async function tokenRules() {
   const nul = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
     { encoding: 'utf8', timeout: 10000 });
   check(nul.status === 2 && /contains a NUL byte/.test(nul.stderr), 'a token with a NUL byte is refused as that', nul.stderr);
+  // A token longer than the file's line is refused, not cut (a client sending it whole
+  // would never get in).
+  fs.writeFileSync(tokenFile, 'A'.repeat(600) + '\n', { mode: 0o600 });
+  const long = spawnSync(BIN, ['serve', '--listen', `127.0.0.2:${port}`, '--token-file', tokenFile, '--db', path.join(srv.dir, 't.db')],
+    { encoding: 'utf8', timeout: 10000 });
+  check(long.status === 2 && /is longer than 510 characters/.test(long.stderr), 'a 600-character token is refused as too long', [long.status, long.stderr]);
   fs.writeFileSync(tokenFile, token + '\n', { mode: 0o600 });
 
   // The same rule on IPv6 loopback ([::1]), with its own Host spelling.

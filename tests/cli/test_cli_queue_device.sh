@@ -70,4 +70,26 @@ for spelling in "127.0.0.1" "LOCALHOST" "[::1]"; do
 done
 kill -TERM "$srv"
 wait "$srv"
+
+# A name whose lookup fails for a moment (after the first run started): its key was
+# worked out once, at start-up, and kept, so the second run queues behind the first
+# instead of keying by the name's text and flying the bridge beside it.
+cc -shared -fPIC -o "$T/flaky_dns.so" "$(dirname "$0")/flaky_dns.c" -ldl
+check "the flaky-lookup shim builds" [ -f "$T/flaky_dns.so" ]
+port=$((20000 + RANDOM % 20000))
+rm -f "$T/dns-down"
+FLAKY_DNS_FAIL_FILE="$T/dns-down" LD_PRELOAD="$T/flaky_dns.so" "$HB" serve \
+  --listen "127.0.0.1:$port" --db "$T/db" --board "tcp:flaky.example:$tport" \
+  >"$T/serve.out" 2>"$T/serve.err" &
+srv=$!
+CHILDREN+=($srv)
+check "serve starts with a bridge by name" wait_serving "$srv" "$T/serve.err"
+first=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:flaky.example:$tport\",\"duration_s\":1,\"props_off\":true}")
+touch "$T/dns-down"
+second=$(post "{\"scenario\":\"hover\",\"board\":\"tcp:flaky.example:$tport\",\"duration_s\":1,\"props_off\":true}")
+check "the first run on it starts ($first)" grep -q '"status": *"running"' <<<"$first"
+check "the second, its name's lookup now failing, queues behind it ($second)" \
+  grep -q '"status": *"queued".*"place": *1' <<<"$second"
+kill -TERM "$srv"
+wait "$srv"
 summary

@@ -28,14 +28,19 @@
 
 DB=$T/serial.db
 
-# serial_run LOG RATE DURATION: a hover run over a fresh pty to a fresh peer logging
-# to LOG; sets ID (not in a command substitution: the children are the test's).
-serial_run() {
-  HIL_PEER_LOG=$1 start_peer "${@:4}"
+# peer_tty: a fresh pty at $T/tty bridged (socat) to the peer on $PEER_PORT.
+peer_tty() {
   rm -f "$T/tty"
   socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
   CHILDREN+=($!)
   for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+}
+
+# serial_run LOG RATE DURATION: a hover run over a fresh pty to a fresh peer logging
+# to LOG; sets ID (not in a command substitution: the children are the test's).
+serial_run() {
+  HIL_PEER_LOG=$1 start_peer "${@:4}"
+  peer_tty
   ID=$("$HB" run --db "$DB" --props-off --board "serial:$T/tty@115200" --scenario hover \
     --realtime --rate "$2" --duration "$3" 2>"$T/err" </dev/null)
 }
@@ -96,10 +101,7 @@ check "140 Hz: none sooner" in_range "$(report_value "$r" hb_gap_min_s)" "$(awk 
 
 # ---- 3. the board's stated baud over the spec's -------------------------------------
 start_peer --says-baud 500000
-rm -f "$T/tty"
-socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
-CHILDREN+=($!)
-for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+peer_tty
 id=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@115200" \
   --scenario hover --lockstep --duration 0.3 2>"$T/err" </dev/null)
 check "a board saying 500000 baud: done ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" done
@@ -113,10 +115,7 @@ check "the disagreement is said on stderr" \
 # once first taken in): the row stored as the run began has the board's baud, and
 # the warning was said.
 start_peer --says-baud 500000 --baud-text-at 30 --refuse-arm
-rm -f "$T/tty"
-socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
-CHILDREN+=($!)
-for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+peer_tty
 id=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@115200" \
   --scenario hover --lockstep --duration 0.3 2>"$T/err" </dev/null)
 check "the baud said late, arming refused: failed ($(tail -n 1 "$T/err"))" eq "$(field "$DB" "$id" status)" failed
@@ -161,10 +160,7 @@ check "... and no frame lost ($(metric "$DB" "$id" frames_lost))" le "$(metric "
 # log is $T/slow.msgs; sets ID.
 slow_run() {
   HIL_PEER_LOG=$T/slow.msgs start_peer "${@:3}"
-  rm -f "$T/tty"
-  socat pty,raw,echo=0,link="$T/tty" "tcp:127.0.0.1:$PEER_PORT" >/dev/null 2>"$T/socat.err" &
-  CHILDREN+=($!)
-  for _ in $(seq 250); do [ -e "$T/tty" ] && break; sleep 0.02; done
+  peer_tty
   ID=$(HILBENCH_PRIME_S=0.2 "$HB" run --db "$DB" --props-off --board "serial:$T/tty@$1" \
     --scenario hover "--$2" --duration 0.5 2>"$T/err" </dev/null)
   RC=$?

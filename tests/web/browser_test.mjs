@@ -38,6 +38,7 @@ import { ROOT, BIN, check, summary, request, sleep, startServer, waitFinal } fro
 import { reviewChecks } from './review_checks.mjs';
 import { defectChecks } from './defect_checks.mjs';
 import { webfixChecks } from './webfix_checks.mjs';
+import { hookCharts } from './charts.mjs';
 
 const ART = path.join(ROOT, 'tests/artifacts');
 fs.mkdirSync(ART, { recursive: true });
@@ -214,20 +215,7 @@ async function checkList(page, base, what, action, { want, sort, offset = 0, lim
 }
 const same = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
 
-// The charts as drawn, read from their uPlot instances: the page's own plots.js module
-// (the same instance the views use) gets its Chart.draw wrapped to note each chart.
-async function hookCharts(page) {
-  await page.evaluate(async () => {
-    const { Chart } = await import('/plots.js');
-    if (Chart.prototype.drawUnhooked) return;
-    Chart.prototype.drawUnhooked = Chart.prototype.draw;
-    Chart.prototype.draw = function (x, ys) {
-      this.drawUnhooked(x, ys);
-      (window.hilCharts ||= new Set()).add(this);
-      (window.hilDraws ||= new Map()).set(this, ((window.hilDraws.get(this)) || 0) + 1);
-    };
-  });
-}
+// The charts as drawn, read from their uPlot instances (noted by hookCharts).
 const chartData = page => page.evaluate(() => [...(window.hilCharts || [])].filter(c => c.card.isConnected).map(c => ({
   title: c.card.dataset.plot, x: c.u ? c.u.data[0].length : 0,
   series: c.u ? c.u.series.slice(1).map((s, i) => ({ label: s.label,

@@ -352,8 +352,8 @@ async function startSentences(page, srv) {
   await page.click('#start');
   await page.waitForFunction(() => /gain/i.test(document.querySelector('#start-form .alert.error .msg')?.textContent || ''), null, { timeout: 5000 }).catch(() => {});
   const m2 = await msg();
-  check(/^Flight gain “ATC_ANG_RLL_P”( \(1\/s\))? = 1e\+09 is out of range \(0 to 20\)/.test(m2) && JSON.stringify(await invalid()) === '["ATC_ANG_RLL_P"]',
-    'Start: a gain out of range reads "Flight gain “ATC_ANG_RLL_P” = 1e+09 is out of range (0 to 20)", only it marked', m2);
+  check(/^Flight gain “ATC_ANG_RLL_P”( \(1\/s\))? = 1000000000 is out of range \(0 to 20\)/.test(m2) && JSON.stringify(await invalid()) === '["ATC_ANG_RLL_P"]',
+    'Start: a gain out of range reads "Flight gain “ATC_ANG_RLL_P” = 1000000000 is out of range (0 to 20)", only it marked', m2);
 }
 
 // The header's "Past runs" link: the list as last left, from Past runs itself too; Back

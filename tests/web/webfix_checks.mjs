@@ -22,6 +22,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { spawn } from 'node:child_process';
 import { BIN, ROOT, check, request, sleep, startServer, waitFinal } from '../api/lib.mjs';
+import { hookCharts } from './charts.mjs';
 
 const post = (srv, body) => request(srv.base, { method: 'POST', path: '/api/experiments', body });
 const text = (page, sel) => page.$eval(sel, el => el.textContent).catch(() => null);
@@ -31,19 +32,6 @@ const until = async (fn, ms = 10000, step = 100) => {
   while (!(v = await fn()) && Date.now() < end) await sleep(step);
   return v;
 };
-
-// The page's own plots.js Chart.draw wrapped to note each chart (as browser_test does).
-async function hookCharts(page) {
-  await page.evaluate(async () => {
-    const { Chart } = await import('/plots.js');
-    if (Chart.prototype.drawUnhooked) return;
-    Chart.prototype.drawUnhooked = Chart.prototype.draw;
-    Chart.prototype.draw = function (x, ys) {
-      this.drawUnhooked(x, ys);
-      (window.hilCharts ||= new Set()).add(this);
-    };
-  });
-}
 
 // The largest jump between neighbouring finite values of each series called label in
 // the charts titled title (one entry per chart).
@@ -185,6 +173,21 @@ async function pastRuns(browser, srv) {
     const after = await until(async () => (await rowState()).status === 'done' && await rowState(), 15000, 250);
     check(['running', 'queued'].includes(before.status) && before.del && after && !after.del,
       'Past runs: a row shown running turns done, Delete enabled, without a reload', { before, after });
+
+    // The read again while a run is shown active leaves the page's own filter error
+    // (and the field's mark) until the student acts again.
+    const r2 = await post(srv, { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 8, rate_hz: 100 });
+    await page.goto(`${srv.base}/#/runs`);
+    await page.waitForSelector(`#runs-table tr[data-id="${r2.json.id}"]`);
+    await page.fill('#flt-min', '1e');
+    await page.click('#filters button[type=submit]');
+    await page.waitForSelector('#view .alert.error');
+    await sleep(4000); // past the 3 s read again
+    const kept = { msg: await text(page, '#view .alert.error'),
+      marked: await page.$$eval('#filters [aria-invalid]', els => els.map(e => e.id)) };
+    check(/not a number/.test(kept.msg || '') && kept.marked.includes('flt-min'),
+      'Past runs: a filter not applied keeps its error and mark through the read again of active rows', kept);
+    await waitFinal(srv.base, r2.json.id, 30000);
   } finally {
     await page.close();
   }
