@@ -1625,9 +1625,12 @@ async function deleteOtherProcessRun() {
       'stop of a run another process flies: 409, stop it there', [s.status, s.json]);
     run.child.kill('SIGKILL');
     await run.exited;
+    const s2 = await post(`/api/experiments/${id}/stop`, {});
+    check(s2.status === 409 && /not running \(status interrupted\)/.test(s2.json?.error || ''),
+      'stop right after that process was killed: it is marked interrupted first, and said so', [s2.status, s2.json]);
     const d2 = await del(`/api/experiments/${id}`);
     check(d2.status === 200 && d2.json?.deleted === id,
-      'DELETE right after that process was killed: the run is marked and deleted (200)', [d2.status, d2.json]);
+      'DELETE after that: the run (marked) is deleted (200)', [d2.status, d2.json]);
     const g = await get(`/api/experiments/${id}`);
     check(g.status === 404, 'and it is gone (404)', g.status);
   } finally {
