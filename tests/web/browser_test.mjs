@@ -893,6 +893,9 @@ async function run(ctx, browser) {
   }
   {
     const rid = other.json.id;
+    // ended first: a page opened on an active run reads it again as it ends, and a
+    // read in flight as the run is deleted is a 404 the console shows
+    await waitFinal(srv.base, rid, 30000);
     await page.goto(`${srv.base}/#/run/${rid}`);
     await page.waitForSelector('#delete-run');
     await page.click('#delete-run');

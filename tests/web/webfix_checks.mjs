@@ -177,9 +177,11 @@ async function pastRuns(browser, srv) {
     // The read again while a run is shown active leaves the page's own filter error
     // (and the field's mark) until the student acts again.
     const r2 = await post(srv, { scenario: 'hover', board: 'none', mode: 'realtime', duration_s: 8, rate_hz: 100 });
+    await page.goto('about:blank'); // the same #/runs again would not be a new view
     await page.goto(`${srv.base}/#/runs`);
     await page.waitForSelector(`#runs-table tr[data-id="${r2.json.id}"]`);
-    await page.fill('#flt-min', '1e');
+    await page.fill('#flt-min', '');
+    await page.locator('#flt-min').pressSequentially('1e'); // a number input takes no fill of "1e"
     await page.click('#filters button[type=submit]');
     await page.waitForSelector('#view .alert.error');
     await sleep(4000); // past the 3 s read again
