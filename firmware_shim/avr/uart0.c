@@ -74,6 +74,9 @@ static void start(void)
 
 void uart0_init(void)
 {
+    /* RX0's pull-up, as ArduPilot's APM2 HAL sets it: the telemetry side with no radio
+     * leaves the line floating, and coupling then reads the board's own TX as input */
+    PORTE |= _BV(PE0);
     if (UART0_SENSE) {
         DDRA &= (uint8_t)~_BV(PA1); /* input, no pull-up, as ArduPilot's APM2 HAL */
         usb_sense = PINA & _BV(PA1);

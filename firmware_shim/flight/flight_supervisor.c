@@ -96,6 +96,10 @@ flight_event_t flight_tick(flight_t *f, uint32_t now_us, flight_output_t *out)
     flight_event_t ev = FLIGHT_EVENT_NONE;
     note_arrivals(s, now_us);
     bool lost = stream_lost(s, &f->params, now_us);
+    /* forgotten: 2^32 us (71.6 min) on, the last stamp would look fresh again (the
+     * stream back, stamps as old in the window are as harmless as its new ones) */
+    if (lost)
+        s->have_rx = false;
     if (s->armed && lost) {
         s->armed = false;
         s->failsafe = true;

@@ -585,6 +585,30 @@ static void test_supervisor(void)
     CHECK(strlen(flight_result_str(FLIGHT_ERR_NO_SENSORS)) > 0, "reason text");
 }
 
+/* A stream that stopped is forgotten once lost: the stamps are 32-bit µs, and 2^32 µs
+ * (71.6 min) later the last ones looked fresh again, for the arming check and the motor
+ * test alike (armed at 1100 µs with no stream at all). */
+static void test_stamp_wrap(void)
+{
+    flight_t f;
+    flight_output_t o;
+    truth_t t;
+    flight_init(&f);
+    truth_init(&t, 0, 0, 0);
+    run(&f, &t, still, 20, &o);
+    uint32_t last_us = (uint32_t)t.t_us;
+    flight_tick(&f, last_us + 200000u, &o); /* the board ticks on: the stream is lost */
+    uint32_t wrapped_us = last_us + 20000u; /* 2^32 us + 20 ms after the last frame */
+    flight_tick(&f, wrapped_us, &o);
+    CHECK(flight_arm(&f, wrapped_us) == FLIGHT_ERR_NO_SENSORS && !f.sup.armed,
+          "no arming 2^32 us after the stream stopped");
+    CHECK(flight_motor_test(&f, 1, 1600, 500, wrapped_us) == FLIGHT_ERR_NO_SENSORS,
+          "no motor test then either");
+    flight_tick(&f, wrapped_us + 1000u, &o);
+    for (int i = 0; i < 4; i++)
+        CHECK(o.pwm_us[i] == 1000, "outputs stay 1000 (%u)", o.pwm_us[i]);
+}
+
 /* Level calibration: a biased accelerometer reads a tilt while level; calibrating
  * moves that into AHRS_TRIM_X/Y and the estimate reads level from then on. */
 static void test_level_calibration(void)
@@ -712,6 +736,7 @@ int main(void)
     test_estimator();
     test_control();
     test_supervisor();
+    test_stamp_wrap();
     test_level_calibration();
     test_repeat_frame();
     return check_summary();
