@@ -36,7 +36,8 @@ static const char *const metric_names[] = {
     "latency_max_ms", "jitter_p50_us", "jitter_max_us", "answers_duplicate",
     "answers_unmatched", "sensor_retries", "bad_frames", "board_seq_lost", "board_rx_overruns",
     "link_bytes_in", "link_bytes_out", "link_bytes_corrupted", "link_corrupt_rate",
-    "live_rows_dropped", "sched_fifo", "mlockall", "rows_dropped", "rows_lost", NULL,
+    "live_rows_dropped", "sched_fifo", "mlockall", "rows_dropped", "rows_lost",
+    "frames_skipped", "link_capacity_hz", "link_measured_Bps", NULL,
 };
 
 void store_list_query_init(store_list_query_t *q)

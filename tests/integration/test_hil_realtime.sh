@@ -164,4 +164,13 @@ check "slow store: a warning on stderr names how many" grep -q "warning: $droppe
 check "slow store: the warning stored as an event" \
   grep -qE "warning +$dropped of 3000 rows not stored" <<<"$("$HB" show "$id" --db "$DB")"
 
+# Every metric these runs stored can be sorted and filtered on (README: "a metric"):
+# the list's allow-list once missed frames_skipped, link_capacity_hz, link_measured_Bps.
+keys=$(sqlite3 "$DB" "SELECT DISTINCT j.key FROM experiments, json_each(experiments.metrics) AS j ORDER BY 1")
+check "the runs stored metrics ($(wc -w <<<"$keys") names)" [ "$(wc -w <<<"$keys")" -gt 20 ]
+for k in $keys; do
+  check "list --sort $k" "$HB" list --db "$DB" --sort "$k" --limit 1
+  check "list --filter min_$k=0" "$HB" list --db "$DB" --filter "min_$k=0" --limit 1
+done
+
 summary
